@@ -1,0 +1,45 @@
+// The rowpilot command-line tool. Exit codes (docs/cli.md):
+//   0 ok, 2 bad input, 3 infeasible or planning failed, 4 link or device error.
+
+#include <CLI/CLI.hpp>
+#include <exception>
+#include <iostream>
+
+#include "commands.hpp"
+#include "rowpilot/core/error.hpp"
+
+#ifndef ROWPILOT_VERSION
+#error "ROWPILOT_VERSION must be defined by the build"
+#endif
+
+int main(int argc, char** argv) {
+  CLI::App app{"rowpilot: trajectory planning and tracking for 4WIS/4WID crop-row robots"};
+  app.set_version_flag("--version", std::string("rowpilot ") + ROWPILOT_VERSION + "\nbuilt with " + ROWPILOT_DEPENDENCIES);
+  app.require_subcommand(1);
+  app.footer("Exit codes: 0 ok, 2 bad input, 3 infeasible or planning failed, 4 link or device error.\n"
+             "Run 'rowpilot SUBCOMMAND --help' for the options of each subcommand.");
+
+  const rowpilot::cli::Run eds = rowpilot::cli::add_eds_command(app);
+  const rowpilot::cli::Run vehicle_check = rowpilot::cli::add_vehicle_command(app);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help and --version are "errors" with exit code 0 in CLI11.
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+
+  try {
+    if (app.got_subcommand("eds")) return eds();
+    if (app.got_subcommand("vehicle")) return vehicle_check();
+    std::cerr << "rowpilot: no subcommand\n";
+    return 2;
+  } catch (const rowpilot::Error& e) {
+    std::cerr << "rowpilot: " << e.what() << "\n";
+    return rowpilot::exit_code(e.kind());
+  } catch (const std::exception& e) {
+    std::cerr << "rowpilot: internal error: " << e.what() << "\n";
+    return 1;
+  }
+}

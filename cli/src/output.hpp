@@ -1,0 +1,14 @@
+#pragma once
+
+#include <string>
+#include <string_view>
+
+namespace rowpilot::cli {
+
+// Writes the result to stdout, or atomically to `out_path` when it is not empty.
+void emit(const std::string& out_path, std::string_view text);
+
+// A right-aligned column of the given width.
+[[nodiscard]] std::string pad(std::string_view text, std::size_t width);
+
+}  // namespace rowpilot::cli

@@ -1,0 +1,24 @@
+include(GoogleTest)
+
+function(rowpilot_add_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE GTest::gtest GTest::gmock GTest::gtest_main rowpilot_warnings ${ROWPILOT_TEST_LIBS})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES ENVIRONMENT "ROWPILOT_SOURCE_DIR=${PROJECT_SOURCE_DIR};ROWPILOT_BIN=$<TARGET_FILE:rowpilot>")
+endfunction()
+
+set(ROWPILOT_TEST_LIBS rowpilot::core)
+rowpilot_add_test(core_tests core/angles_test.cpp)
+
+set(ROWPILOT_TEST_LIBS rowpilot::vehicle)
+rowpilot_add_test(vehicle_model_tests
+  vehicle_model/kinematics_test.cpp
+  vehicle_model/paper_eds_test.cpp
+  vehicle_model/profile_test.cpp
+  vehicle_model/firmware_units_test.cpp
+  vehicle_model/capabilities_test.cpp)
+
+set(ROWPILOT_TEST_LIBS rowpilot_cli_lib)
+rowpilot_add_test(cli_tests cli/cli_test.cpp cli/atomic_write_test.cpp)
+add_dependencies(cli_tests rowpilot)

@@ -1,0 +1,12 @@
+add_library(rowpilot_vehicle
+  src/profile.cpp
+  src/profile_yaml.cpp
+  src/steering_mode.cpp
+  src/kinematics.cpp
+  src/paper_eds.cpp
+  src/firmware_units.cpp
+  src/capabilities.cpp)
+add_library(rowpilot::vehicle ALIAS rowpilot_vehicle)
+target_include_directories(rowpilot_vehicle PUBLIC include)
+# yaml-cpp is private: only profile_yaml.cpp reads files; the kinematics do no I/O.
+target_link_libraries(rowpilot_vehicle PUBLIC rowpilot::core PRIVATE yaml-cpp rowpilot_warnings)

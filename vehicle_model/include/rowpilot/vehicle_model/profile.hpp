@@ -1,0 +1,105 @@
+#pragma once
+// A vehicle profile: geometry, actuator limits and firmware parameters of one
+// 4WIS/4WID robot. All members are SI (metres, seconds, radians); the YAML file
+// uses degrees where a name says _deg (see docs/vehicle-profile.md).
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "rowpilot/core/geometry.hpp"
+
+namespace rowpilot {
+
+// Wheel order everywhere: front-left, front-right, rear-left, rear-right.
+enum class Wheel : std::uint8_t { fl = 0, fr = 1, rl = 2, rr = 3 };
+inline constexpr std::array<Wheel, 4> kWheels{Wheel::fl, Wheel::fr, Wheel::rl, Wheel::rr};
+
+template <typename T>
+using WheelArray = std::array<T, 4>;
+
+[[nodiscard]] constexpr std::size_t index(Wheel w) noexcept { return static_cast<std::size_t>(w); }
+[[nodiscard]] const char* wheel_name(Wheel w) noexcept;
+
+struct Geometry {
+  double wheelbase_m = 0.0;         // L: front to rear axle
+  double track_m = 0.0;             // W: left to right wheel contact points
+  double wheel_radius_m = 0.0;      // R_w
+  double footprint_length_m = 0.0;  // outer body rectangle, centred on the body origin
+  double footprint_width_m = 0.0;
+  double ground_clearance_m = 0.0;  // free height under the body between the wheels
+
+  // Contact point of a wheel in the body frame (origin at the geometric centre).
+  [[nodiscard]] constexpr Vec2 wheel_position(Wheel w) const noexcept {
+    const double x = (w == Wheel::fl || w == Wheel::fr) ? 0.5 * wheelbase_m : -0.5 * wheelbase_m;
+    const double y = (w == Wheel::fl || w == Wheel::rl) ? 0.5 * track_m : -0.5 * track_m;
+    return {x, y};
+  }
+};
+
+struct SteeringLimits {
+  double angle_min_rad = 0.0;  // every wheel's steering angle lies in [min, max]; left is +
+  double angle_max_rad = 0.0;
+  double rate_max_radps = 0.0;     // at the wheel, after the worm gear
+  double accel_max_radps2 = 0.0;
+  double backlash_rad = 0.0;       // dead band of the worm gear and linkage
+};
+
+struct Stepper {
+  int steps_per_rev = 0;          // full steps of the motor
+  int microsteps = 0;             // driver microstepping
+  double gear_ratio = 0.0;        // motor turns per wheel-module turn (the 1:15 worm gear gives 15)
+  double max_step_rate_hz = 0.0;  // highest (micro)step pulse rate the firmware generates
+};
+
+struct Drive {
+  double max_speed_mps = 0.0;  // wheel rim speed limit
+  double max_accel_mps2 = 0.0;
+  double motor_time_constant_s = 0.0;  // first-order hub motor + driver response
+};
+
+struct Encoder {
+  int ppr = 0;             // pulses per encoder revolution, per channel
+  int quadrature = 0;      // edges counted per pulse: 1, 2 or 4
+  double gear_ratio = 0.0; // encoder turns per wheel turn (the 1:2 speed-up gear gives 2)
+};
+
+struct PidGains {
+  double kp = 0.0;  // duty per (m/s) of speed error
+  double ki = 0.0;  // duty per (m/s * s)
+  double kd = 0.0;  // duty per (m/s / s)
+  double output_limit = 0.0;  // |duty| <= limit, 1 = full PWM
+};
+
+struct Control {
+  double tick_hz = 0.0;  // firmware wheel-speed loop rate
+  PidGains pid;
+};
+
+// Planning speed limits per steering mode (measured at the body origin).
+struct ModeSpeedLimits {
+  double counter_phase_mps = 0.0;
+  double crab_mps = 0.0;
+  double general_4ws_mps = 0.0;
+  double front_ackermann_mps = 0.0;
+  double pivot_yaw_rate_radps = 0.0;
+};
+
+struct VehicleProfile {
+  std::string name;
+  Geometry geometry;
+  SteeringLimits steering;
+  Stepper stepper;
+  Drive drive;
+  Encoder encoder;
+  Control control;
+  ModeSpeedLimits mode_limits;
+};
+
+// Cross-field checks that a field-by-field range check cannot make (angle range
+// contains straight ahead, the footprint covers the wheels, the steering rate is
+// reachable by the stepper). Throws rowpilot::Error (bad_input) naming the YAML
+// fields involved.
+void validate(const VehicleProfile& profile);
+
+}  // namespace rowpilot

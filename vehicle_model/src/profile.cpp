@@ -1,0 +1,59 @@
+#include "rowpilot/vehicle_model/profile.hpp"
+
+#include <numbers>
+
+#include "rowpilot/core/angles.hpp"
+#include "rowpilot/core/error.hpp"
+#include "rowpilot/core/format.hpp"
+
+namespace rowpilot {
+
+const char* wheel_name(Wheel w) noexcept {
+  switch (w) {
+    case Wheel::fl: return "fl";
+    case Wheel::fr: return "fr";
+    case Wheel::rl: return "rl";
+    case Wheel::rr: return "rr";
+  }
+  return "?";
+}
+
+void validate(const VehicleProfile& p) {
+  const Geometry& g = p.geometry;
+  if (g.footprint_length_m < g.wheelbase_m + 2.0 * g.wheel_radius_m) {
+    throw_bad_input("geometry.footprint_length_m: " + fixed(g.footprint_length_m, 3) +
+                    " m is shorter than wheelbase_m + 2 * wheel_radius_m (" +
+                    fixed(g.wheelbase_m + 2.0 * g.wheel_radius_m, 3) + " m); the footprint must cover the wheels");
+  }
+  if (g.footprint_width_m < g.track_m) {
+    throw_bad_input("geometry.footprint_width_m: " + fixed(g.footprint_width_m, 3) + " m is narrower than track_m (" +
+                    fixed(g.track_m, 3) + " m); the footprint must cover the wheels");
+  }
+  const SteeringLimits& s = p.steering;
+  if (s.angle_max_rad - s.angle_min_rad < deg_to_rad(10.0)) {
+    throw_bad_input("steering.angle_min_deg/angle_max_deg: the range must span at least 10 degrees");
+  }
+  // The steering rate at the wheel cannot exceed what the stepper can step.
+  const double steps_per_wheel_rad =
+      p.stepper.steps_per_rev * p.stepper.microsteps * p.stepper.gear_ratio / (2.0 * std::numbers::pi);
+  const double reachable_rate_radps = p.stepper.max_step_rate_hz / steps_per_wheel_rad;
+  if (s.rate_max_radps > reachable_rate_radps * (1.0 + 1e-9)) {
+    throw_bad_input("steering.rate_max_deg_s: " + fixed(rad_to_deg(s.rate_max_radps), 2) +
+                    " deg/s needs more than stepper.max_step_rate_hz allows (" +
+                    fixed(rad_to_deg(reachable_rate_radps), 2) + " deg/s at the wheel through the gear)");
+  }
+  const ModeSpeedLimits& m = p.mode_limits;
+  const double vmax = p.drive.max_speed_mps;
+  const std::pair<const char*, double> mode_speeds[] = {{"counter_phase_mps", m.counter_phase_mps},
+                                                        {"crab_mps", m.crab_mps},
+                                                        {"general_4ws_mps", m.general_4ws_mps},
+                                                        {"front_ackermann_mps", m.front_ackermann_mps}};
+  for (const auto& [name, speed] : mode_speeds) {
+    if (speed > vmax) {
+      throw_bad_input(std::string("mode_speed_limits.") + name + ": " + fixed(speed, 3) +
+                      " m/s exceeds drive.max_speed_mps (" + fixed(vmax, 3) + " m/s)");
+    }
+  }
+}
+
+}  // namespace rowpilot

@@ -1,0 +1,177 @@
+#include "rowpilot/vehicle_model/profile_yaml.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "rowpilot/core/angles.hpp"
+#include "rowpilot/core/error.hpp"
+#include "rowpilot/core/format.hpp"
+
+namespace rowpilot {
+namespace {
+
+enum class Bound { inclusive, exclusive };
+
+struct Range {
+  double min;
+  double max;
+  Bound min_bound = Bound::inclusive;
+};
+
+std::string describe(const Range& r) {
+  return std::string(r.min_bound == Bound::inclusive ? "[" : "(") + fixed(r.min, 6) + ", " + fixed(r.max, 6) + "]";
+}
+
+// Reads one mapping of the profile, remembering which keys it consumed so that
+// the rest can be reported as unknown.
+class Section {
+ public:
+  Section(const YAML::Node& root, std::string name) : name_(std::move(name)) {
+    node_ = root[name_];
+    if (!node_) throw_bad_input(name_ + ": missing section");
+    if (!node_.IsMap()) throw_bad_input(name_ + ": must be a mapping of fields");
+  }
+
+  double number(const std::string& key, Range range) {
+    const std::string field = name_ + "." + key;
+    const YAML::Node value = node_[key];
+    seen_.insert(key);
+    if (!value) throw_bad_input(field + ": missing");
+    if (!value.IsScalar()) throw_bad_input(field + ": must be a number");
+    double x = 0.0;
+    try {
+      x = value.as<double>();
+    } catch (const YAML::Exception&) {
+      throw_bad_input(field + ": '" + value.Scalar() + "' is not a number");
+    }
+    if (!std::isfinite(x)) throw_bad_input(field + ": must be finite, got " + value.Scalar());
+    const bool below = range.min_bound == Bound::inclusive ? x < range.min : x <= range.min;
+    if (below || x > range.max) throw_bad_input(field + ": " + value.Scalar() + " is outside " + describe(range));
+    return x;
+  }
+
+  int integer(const std::string& key, Range range) {
+    const double x = number(key, range);
+    if (x != std::floor(x)) throw_bad_input(name_ + "." + key + ": must be a whole number, got " + fixed(x, 6));
+    return static_cast<int>(x);
+  }
+
+  void reject_unknown_keys() const {
+    for (const auto& item : node_) {
+      const auto key = item.first.as<std::string>();
+      if (!seen_.contains(key)) throw_bad_input(name_ + "." + key + ": unknown field");
+    }
+  }
+
+ private:
+  std::string name_;
+  YAML::Node node_;
+  std::set<std::string> seen_;
+};
+
+constexpr Range kPositiveLength{0.0, 20.0, Bound::exclusive};
+
+VehicleProfile parse_root(const YAML::Node& root) {
+  if (!root.IsMap()) throw_bad_input("the document must be a mapping with the sections of a vehicle profile");
+  static const std::set<std::string> kSections{"name",    "geometry", "steering", "stepper",
+                                               "drive",   "encoder",  "control",  "mode_speed_limits"};
+  for (const auto& item : root) {
+    const auto key = item.first.as<std::string>();
+    if (!kSections.contains(key)) throw_bad_input(key + ": unknown section");
+  }
+
+  VehicleProfile p;
+  if (!root["name"] || !root["name"].IsScalar() || root["name"].Scalar().empty()) {
+    throw_bad_input("name: missing (a short name for the vehicle)");
+  }
+  p.name = root["name"].Scalar();
+
+  Section g(root, "geometry");
+  p.geometry.wheelbase_m = g.number("wheelbase_m", kPositiveLength);
+  p.geometry.track_m = g.number("track_m", kPositiveLength);
+  p.geometry.wheel_radius_m = g.number("wheel_radius_m", {0.0, 2.0, Bound::exclusive});
+  p.geometry.footprint_length_m = g.number("footprint_length_m", kPositiveLength);
+  p.geometry.footprint_width_m = g.number("footprint_width_m", kPositiveLength);
+  p.geometry.ground_clearance_m = g.number("ground_clearance_m", {0.0, 5.0});
+  g.reject_unknown_keys();
+
+  Section s(root, "steering");
+  p.steering.angle_min_rad = deg_to_rad(s.number("angle_min_deg", {-180.0, 0.0}));
+  p.steering.angle_max_rad = deg_to_rad(s.number("angle_max_deg", {0.0, 180.0}));
+  p.steering.rate_max_radps = deg_to_rad(s.number("rate_max_deg_s", {0.0, 7200.0, Bound::exclusive}));
+  p.steering.accel_max_radps2 = deg_to_rad(s.number("accel_max_deg_s2", {0.0, 1.0e6, Bound::exclusive}));
+  p.steering.backlash_rad = deg_to_rad(s.number("backlash_deg", {0.0, 20.0}));
+  s.reject_unknown_keys();
+
+  Section st(root, "stepper");
+  p.stepper.steps_per_rev = st.integer("steps_per_rev", {1.0, 100000.0});
+  p.stepper.microsteps = st.integer("microsteps", {1.0, 256.0});
+  p.stepper.gear_ratio = st.number("gear_ratio", {0.0, 1000.0, Bound::exclusive});
+  p.stepper.max_step_rate_hz = st.number("max_step_rate_hz", {0.0, 1.0e6, Bound::exclusive});
+  st.reject_unknown_keys();
+
+  Section d(root, "drive");
+  p.drive.max_speed_mps = d.number("max_speed_mps", {0.0, 50.0, Bound::exclusive});
+  p.drive.max_accel_mps2 = d.number("max_accel_mps2", {0.0, 100.0, Bound::exclusive});
+  p.drive.motor_time_constant_s = d.number("motor_time_constant_s", {0.0, 10.0, Bound::exclusive});
+  d.reject_unknown_keys();
+
+  Section e(root, "encoder");
+  p.encoder.ppr = e.integer("ppr", {1.0, 1.0e6});
+  p.encoder.quadrature = e.integer("quadrature", {1.0, 4.0});
+  p.encoder.gear_ratio = e.number("gear_ratio", {0.0, 100.0, Bound::exclusive});
+  e.reject_unknown_keys();
+
+  Section c(root, "control");
+  p.control.tick_hz = c.number("tick_hz", {0.0, 10000.0, Bound::exclusive});
+  p.control.pid.kp = c.number("pid_kp", {0.0, 1.0e6});
+  p.control.pid.ki = c.number("pid_ki", {0.0, 1.0e6});
+  p.control.pid.kd = c.number("pid_kd", {0.0, 1.0e6});
+  p.control.pid.output_limit = c.number("pid_output_limit", {0.0, 1.0, Bound::exclusive});
+  c.reject_unknown_keys();
+
+  Section m(root, "mode_speed_limits");
+  constexpr Range kSpeed{0.0, 50.0, Bound::exclusive};
+  p.mode_limits.counter_phase_mps = m.number("counter_phase_mps", kSpeed);
+  p.mode_limits.crab_mps = m.number("crab_mps", kSpeed);
+  p.mode_limits.general_4ws_mps = m.number("general_4ws_mps", kSpeed);
+  p.mode_limits.front_ackermann_mps = m.number("front_ackermann_mps", kSpeed);
+  p.mode_limits.pivot_yaw_rate_radps = m.number("pivot_yaw_rate_radps", {0.0, 100.0, Bound::exclusive});
+  m.reject_unknown_keys();
+
+  validate(p);
+  return p;
+}
+
+}  // namespace
+
+VehicleProfile parse_vehicle_profile(const std::string& yaml_text, const std::string& source_name) {
+  try {
+    YAML::Node root;
+    try {
+      root = YAML::Load(yaml_text);
+    } catch (const YAML::ParserException& e) {
+      throw_bad_input("not valid YAML (line " + std::to_string(e.mark.line + 1) + "): " + e.msg);
+    }
+    return parse_root(root);
+  } catch (const Error& e) {
+    throw e.with_context(source_name);
+  } catch (const YAML::Exception& e) {
+    throw Error(ErrorKind::bad_input, source_name + ": " + e.what());
+  }
+}
+
+VehicleProfile load_vehicle_profile(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw Error(ErrorKind::bad_input, path.string() + ": cannot open vehicle profile");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw Error(ErrorKind::bad_input, path.string() + ": read error");
+  return parse_vehicle_profile(text.str(), path.string());
+}
+
+}  // namespace rowpilot
