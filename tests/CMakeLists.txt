@@ -4,8 +4,9 @@ function(rowpilot_add_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE GTest::gtest GTest::gmock GTest::gtest_main rowpilot_warnings ${ROWPILOT_TEST_LIBS})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-    PROPERTIES ENVIRONMENT "ROWPILOT_SOURCE_DIR=${PROJECT_SOURCE_DIR};ROWPILOT_BIN=$<TARGET_FILE:rowpilot>")
+  target_compile_definitions(${name} PRIVATE
+    ROWPILOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}" ROWPILOT_BIN="$<TARGET_FILE:rowpilot>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 set(ROWPILOT_TEST_LIBS rowpilot::core)
@@ -21,4 +22,5 @@ rowpilot_add_test(vehicle_model_tests
 
 set(ROWPILOT_TEST_LIBS rowpilot_cli_lib)
 rowpilot_add_test(cli_tests cli/cli_test.cpp cli/atomic_write_test.cpp)
+target_link_libraries(cli_tests PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(cli_tests rowpilot)

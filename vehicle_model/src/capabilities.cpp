@@ -9,18 +9,29 @@
 namespace rowpilot {
 namespace {
 
-// Largest x in [0, hi) with feasible(x) true, assuming feasible holds on [0, x*]
-// and not just above it. Returns 0 when feasible(0) already fails.
+// End of the feasible interval that starts at 0: feasible holds on [0, x*] and
+// fails just above it. Feasibility need not be monotone further out (a
+// counter-phase turn whose ICR falls between the wheels is feasible again with
+// flipped wheels), so a coarse scan finds the first failure and bisection
+// refines it. Returns 0 when feasible(0) already fails, hi when nothing fails.
 template <typename Feasible>
-double bisect_limit(double hi, Feasible feasible) {
+double feasible_limit(double hi, Feasible feasible) {
   if (!feasible(0.0)) return 0.0;
+  constexpr int kScanSteps = 2000;
   double lo = 0.0;
-  if (feasible(hi)) return hi;
-  for (int i = 0; i < 60; ++i) {
-    const double mid = 0.5 * (lo + hi);
-    (feasible(mid) ? lo : hi) = mid;
+  for (int k = 1; k <= kScanSteps; ++k) {
+    const double x = hi * k / kScanSteps;
+    if (!feasible(x)) {
+      double bad = x;
+      for (int i = 0; i < 50; ++i) {
+        const double mid = 0.5 * (lo + bad);
+        (feasible(mid) ? lo : bad) = mid;
+      }
+      return lo;
+    }
+    lo = x;
   }
-  return lo;
+  return hi;
 }
 
 }  // namespace
@@ -38,18 +49,18 @@ Capabilities capabilities(const VehicleProfile& profile) {
   const double almost_right_angle = 0.5 * kPi - 1e-6;
 
   Capabilities c;
-  c.max_delta_front_counter_phase_rad = bisect_limit(almost_right_angle, [&](double d) {
+  c.max_delta_front_counter_phase_rad = feasible_limit(almost_right_angle, [&](double d) {
     return feasible(CounterPhase{kProbeSpeedMps, d}) && feasible(CounterPhase{kProbeSpeedMps, -d});
   });
   c.min_radius_counter_phase_m = 0.5 * g.wheelbase_m / std::tan(c.max_delta_front_counter_phase_rad);
 
-  c.max_delta_front_ackermann_rad = bisect_limit(almost_right_angle, [&](double d) {
+  c.max_delta_front_ackermann_rad = feasible_limit(almost_right_angle, [&](double d) {
     return feasible(FrontAckermann{kProbeSpeedMps, d}) && feasible(FrontAckermann{kProbeSpeedMps, -d});
   });
   const double icr_lateral = g.wheelbase_m / std::tan(c.max_delta_front_ackermann_rad);
   c.min_radius_ackermann_m = std::hypot(0.5 * g.wheelbase_m, icr_lateral);
 
-  c.max_crab_rad = bisect_limit(kPi, [&](double b) {
+  c.max_crab_rad = feasible_limit(kPi, [&](double b) {
     return feasible(Crab{kProbeSpeedMps, b}) && feasible(Crab{kProbeSpeedMps, -b});
   });
   c.can_pivot = feasible(Pivot{kProbeSpeedMps}) && feasible(Pivot{-kProbeSpeedMps});

@@ -1,0 +1,153 @@
+// Vehicle profile loading: every field is required, finite and in range, and
+// every error names the file and the field.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "rowpilot/core/error.hpp"
+#include "test_profiles.hpp"
+
+namespace rowpilot {
+namespace {
+
+using testing::AllOf;
+using testing::HasSubstr;
+
+std::string example_text() {
+  std::ifstream in(test::example_path("examples/vehicles/paper_prototype.yaml"));
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+struct FieldLine {
+  std::size_t line;
+  std::string section, key, value;
+};
+
+// "  key: value   # comment" lines with the section they belong to.
+std::vector<FieldLine> field_lines(const std::vector<std::string>& lines) {
+  std::vector<FieldLine> out;
+  std::string section;
+  const std::regex section_re(R"(^([a-z_]+):\s*(#.*)?$)"), field_re(R"(^  ([a-z0-9_]+):\s*([^ #]+))");
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    std::smatch m;
+    if (std::regex_search(lines[i], m, section_re)) section = m[1];
+    else if (std::regex_search(lines[i], m, field_re)) out.push_back({i, section, m[1], m[2]});
+  }
+  return out;
+}
+
+std::vector<std::string> split_lines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::stringstream s(text);
+  for (std::string l; std::getline(s, l);) lines.push_back(l);
+  return lines;
+}
+
+std::string join(const std::vector<std::string>& lines) {
+  std::string t;
+  for (const auto& l : lines) t += l + "\n";
+  return t;
+}
+
+std::string error_of(const std::string& yaml) {
+  try {
+    (void)parse_vehicle_profile(yaml, "vehicle.yaml");
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::bad_input);
+    return e.what();
+  }
+  return "";
+}
+
+TEST(VehicleProfile, ExampleHoldsThePapersTable1) {
+  const VehicleProfile p = test::paper_prototype();
+  EXPECT_EQ(p.name, "paper_prototype");
+  EXPECT_DOUBLE_EQ(p.geometry.wheelbase_m, 0.5);
+  EXPECT_DOUBLE_EQ(p.geometry.track_m, 0.44);
+  EXPECT_DOUBLE_EQ(p.geometry.wheel_radius_m, 0.065);
+  EXPECT_DOUBLE_EQ(p.stepper.gear_ratio, 15.0);
+  EXPECT_EQ(p.encoder.ppr, 600);
+  EXPECT_DOUBLE_EQ(p.encoder.gear_ratio, 2.0);
+  EXPECT_NEAR(p.steering.angle_max_rad, deg_to_rad(60.0), 1e-15);
+}
+
+TEST(VehicleProfile, EveryFieldIsRequired) {
+  const auto lines = split_lines(example_text());
+  const auto fields = field_lines(lines);
+  ASSERT_GE(fields.size(), 30u);
+  for (const FieldLine& f : fields) {
+    auto edited = lines;
+    edited.erase(edited.begin() + static_cast<std::ptrdiff_t>(f.line));
+    EXPECT_THAT(error_of(join(edited)), AllOf(HasSubstr("vehicle.yaml"), HasSubstr(f.section + "." + f.key + ": missing")));
+  }
+}
+
+TEST(VehicleProfile, NanAndNegativeValuesAreRefusedByName) {
+  const auto lines = split_lines(example_text());
+  for (const FieldLine& f : field_lines(lines)) {
+    for (const char* bad : {".nan", "-1", ".inf", "fast"}) {
+      if (f.key == "angle_min_deg" && std::string(bad) == "-1") continue;  // a legal minimum angle
+      auto edited = lines;
+      edited[f.line] = "  " + f.key + ": " + bad;
+      EXPECT_THAT(error_of(join(edited)), HasSubstr("vehicle.yaml: " + f.section + "." + f.key + ":"))
+          << f.key << " = " << bad;
+    }
+  }
+}
+
+TEST(VehicleProfile, OutOfRangeUnknownAndMalformedAreRefused) {
+  const std::string text = example_text();
+  const auto replace = [&](const std::string& from, const std::string& to) {
+    std::string t = text;
+    const auto at = t.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    return t.replace(at, from.size(), to);
+  };
+  EXPECT_THAT(error_of(replace("angle_max_deg: 60", "angle_max_deg: 200")),
+              HasSubstr("steering.angle_max_deg: 200 is outside [0.000000, 180.000000]"));
+  EXPECT_THAT(error_of(replace("microsteps: 8", "microsteps: 2.5")), HasSubstr("stepper.microsteps: must be a whole number"));
+  EXPECT_THAT(error_of(replace("wheelbase_m: 0.5", "wheelbase_m: 0.5\n  wheelbase_mm: 500")),
+              HasSubstr("geometry.wheelbase_mm: unknown field"));
+  EXPECT_THAT(error_of(replace("encoder:", "encoders:")), HasSubstr("encoders: unknown section"));
+  EXPECT_THAT(error_of(replace("track_m: 0.44", "track_m: [0.44]")), HasSubstr("geometry.track_m: must be a number"));
+  EXPECT_THAT(error_of("geometry: {wheelbase_m: 0.5"), HasSubstr("not valid YAML"));
+  EXPECT_THAT(error_of("- a\n- list\n"), HasSubstr("must be a mapping"));
+  EXPECT_THAT(error_of(""), HasSubstr("must be a mapping"));
+}
+
+TEST(VehicleProfile, CrossFieldChecksNameTheFields) {
+  const std::string text = example_text();
+  const auto replace = [&](const std::string& from, const std::string& to) {
+    std::string t = text;
+    return t.replace(t.find(from), from.size(), to);
+  };
+  EXPECT_THAT(error_of(replace("footprint_width_m: 0.6", "footprint_width_m: 0.3")),
+              HasSubstr("geometry.footprint_width_m"));
+  EXPECT_THAT(error_of(replace("footprint_length_m: 0.8", "footprint_length_m: 0.55")),
+              HasSubstr("geometry.footprint_length_m"));
+  EXPECT_THAT(error_of(replace("rate_max_deg_s: 90", "rate_max_deg_s: 500")),
+              HasSubstr("steering.rate_max_deg_s: 500.00 deg/s needs more than stepper.max_step_rate_hz allows (120.00"));
+  EXPECT_THAT(error_of(replace("crab_mps: 3.5", "crab_mps: 9")), HasSubstr("mode_speed_limits.crab_mps"));
+  EXPECT_EQ(error_of(replace("angle_min_deg: -60", "angle_min_deg: -2")), "");  // asymmetric ranges are fine
+  EXPECT_THAT(error_of(replace("angle_max_deg: 60", "angle_max_deg: 1").replace(text.find("angle_min_deg: -60"), 18, "angle_min_deg: -1 ")),
+              HasSubstr("span"));
+}
+
+TEST(VehicleProfile, MissingFileNamesThePath) {
+  try {
+    (void)load_vehicle_profile("/nonexistent/robot.yaml");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::bad_input);
+    EXPECT_THAT(e.what(), HasSubstr("/nonexistent/robot.yaml: cannot open"));
+  }
+}
+
+}  // namespace
+}  // namespace rowpilot
