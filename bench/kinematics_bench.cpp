@@ -3,12 +3,14 @@
 
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <random>
 #include <vector>
 
 #include "rowpilot/vehicle_model/kinematics.hpp"
 #include "rowpilot/vehicle_model/paper_eds.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
+#include "rowpilot/vehicle_model/steering_mode.hpp"
 
 namespace {
 
@@ -19,7 +21,19 @@ const VehicleProfile& profile() {
   return p;
 }
 
-// A ring of varied, mostly feasible twists so the branch predictor sees real work.
+// A control loop's commands: a weave like the paper's Case 3 (counter-phase,
+// growing steering amplitude up to 30 deg) sampled at 50 Hz, every one feasible.
+std::vector<Twist2> weave() {
+  std::vector<Twist2> out(1024);
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    const double t = static_cast<double>(k) / 50.0;
+    const double delta = 0.5236 * (t / 20.48) * std::sin(2.0 * 3.14159 * t / 3.0);
+    out[k] = *to_twist(CounterPhase{2.778, delta}, profile().geometry);
+  }
+  return out;
+}
+
+// Random twists, a sixth of them infeasible: the worst case for branch prediction.
 std::vector<Twist2> twists() {
   std::mt19937 rng(1);
   std::uniform_real_distribution<double> v(0.2, 2.5), vy(-0.5, 0.5), w(-1.5, 1.5);
@@ -30,6 +44,19 @@ std::vector<Twist2> twists() {
 
 void BM_InverseKinematics(benchmark::State& state) {
   const InverseKinematics ik(profile());
+  const auto input = weave();
+  WheelAngles current{};
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const IkResult r = ik.solve(input[i++ & 1023], current);
+    current = {r.wheels[0].angle_rad, r.wheels[1].angle_rad, r.wheels[2].angle_rad, r.wheels[3].angle_rad};
+    benchmark::DoNotOptimize(r);
+  }
+}
+BENCHMARK(BM_InverseKinematics);
+
+void BM_InverseKinematicsRandom(benchmark::State& state) {
+  const InverseKinematics ik(profile());
   const auto input = twists();
   WheelAngles current{};
   std::size_t i = 0;
@@ -38,7 +65,7 @@ void BM_InverseKinematics(benchmark::State& state) {
     benchmark::DoNotOptimize(r);
   }
 }
-BENCHMARK(BM_InverseKinematics);
+BENCHMARK(BM_InverseKinematicsRandom);
 
 void BM_ForwardKinematics(benchmark::State& state) {
   const InverseKinematics ik(profile());

@@ -52,3 +52,47 @@ TEST(Fixed, FormatsAndNeverPrintsMinusZero) {
 
 }  // namespace
 }  // namespace rowpilot
+
+namespace rowpilot {
+namespace {
+
+TEST(OppositeDirection, AddsPiAndStaysWrapped) {
+  EXPECT_DOUBLE_EQ(opposite_direction(0.0), kPi);
+  EXPECT_DOUBLE_EQ(opposite_direction(kPi), 0.0);
+  EXPECT_DOUBLE_EQ(opposite_direction(-kPi), 0.0);
+  EXPECT_NEAR(opposite_direction(deg_to_rad(30.0)), deg_to_rad(-150.0), 1e-12);
+  EXPECT_NEAR(opposite_direction(deg_to_rad(-30.0)), deg_to_rad(150.0), 1e-12);
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> any(-10.0, 10.0);
+  for (int i = 0; i < 10000; ++i) {
+    const double a = any(rng);
+    ASSERT_NEAR(opposite_direction(a), wrap_to_pi(a + kPi), 1e-12);
+  }
+}
+
+}  // namespace
+}  // namespace rowpilot
+
+namespace rowpilot {
+namespace {
+
+TEST(DirectionOf, MatchesAtan2InsideTheWrappedRange) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> any(-5.0, 5.0);
+  std::uniform_int_distribution<int> exponent(-30, 30);
+  for (int i = 0; i < 200000; ++i) {
+    const double y = std::ldexp(any(rng), exponent(rng)), x = std::ldexp(any(rng), exponent(rng));
+    ASSERT_NEAR(direction_of(y, x), std::atan2(y, x), 1e-15 * std::max(1.0, std::abs(std::atan2(y, x)))) << y << ", " << x;
+  }
+  EXPECT_EQ(direction_of(0.0, 0.0), 0.0);
+  EXPECT_EQ(direction_of(0.0, 1.0), 0.0);
+  EXPECT_DOUBLE_EQ(direction_of(0.0, -1.0), kPi);
+  EXPECT_DOUBLE_EQ(direction_of(-0.0, -1.0), kPi);  // std::atan2 gives -pi here, outside (-pi, pi]
+  EXPECT_DOUBLE_EQ(direction_of(1.0, 0.0), 0.5 * kPi);
+  EXPECT_DOUBLE_EQ(direction_of(-1.0, 0.0), -0.5 * kPi);
+  EXPECT_DOUBLE_EQ(direction_of(1.0, 1.0), 0.25 * kPi);
+  EXPECT_DOUBLE_EQ(direction_of(-1.0, -1.0), -0.75 * kPi);
+}
+
+}  // namespace
+}  // namespace rowpilot

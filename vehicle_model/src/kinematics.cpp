@@ -29,7 +29,7 @@ std::string describe_failure(const IkResult& result, const SteeringLimits& limit
     case IkStatus::angle_out_of_range: {
       const double a = result.required_angle_rad;
       return std::string("wheel ") + wheel_name(result.failed_wheel) + " must point at " + fixed(rad_to_deg(a), 1) +
-             " deg (or " + fixed(rad_to_deg(wrap_to_pi(a + kPi)), 1) + " deg reversed); the steering range is [" +
+             " deg (or " + fixed(rad_to_deg(opposite_direction(a)), 1) + " deg reversed); the steering range is [" +
              fixed(rad_to_deg(limits.angle_min_rad), 1) + ", " + fixed(rad_to_deg(limits.angle_max_rad), 1) + "] deg";
     }
   }
@@ -60,8 +60,8 @@ IkResult InverseKinematics::solve(const Twist2& twist, const WheelAngles& curren
     const Vec2 v = twist.velocity_at(positions_m_[i]);  // v + omega x r_i
     const double speed = std::sqrt(v.x * v.x + v.y * v.y);
     if (speed < kWheelAtRestMps) continue;  // keeps its current angle
-    const double forward = std::atan2(v.y, v.x);
-    const double reversed = wrap_to_pi(forward + kPi);
+    const double forward = direction_of(v.y, v.x);
+    const double reversed = opposite_direction(forward);
     const bool forward_ok = in_range(forward);
     const bool reversed_ok = in_range(reversed);
     if (!forward_ok && !reversed_ok) {

@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Sets up (Debian packages), builds and runs the whole test suite:
+#   1. the "ci" preset: optimised with assertions, warnings as errors, every test;
+#   2. the "asan" preset: the same tests under AddressSanitizer + UBSan;
+#   3. a short run of the Google Benchmarks (reported, never a pass/fail gate).
+# ccache and Ninja keep repeated runs fast. ROWPILOT_SKIP_ASAN=1 skips step 2.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+bash scripts/setup.sh
+
+jobs=$(nproc)
+for preset in ci $([[ ${ROWPILOT_SKIP_ASAN:-0} == 1 ]] || echo asan); do
+  echo "== configure + build: $preset"
+  cmake --preset "$preset" >/dev/null
+  cmake --build --preset "$preset" -j "$jobs"
+  echo "== test: $preset"
+  ctest --preset "$preset" -j "$jobs"
+done
+
+echo "== benchmarks (build/ci, short run; targets in bench/README.md)"
+build/ci/bin/bench_kinematics --benchmark_min_time=0.2
