@@ -1,4 +1,5 @@
-# The 4WIS/4WID prototype of the paper (seed 000): Table 1 and the text give
+# The 4WIS/4WID prototype of the paper ("Investigation of Steering Angle Influence on the Velocities of
+# Four Independently Driven Wheels for a Mobile Robot"): Table 1 and the text give
 # L, W, R_w, the 1:15 worm gears, the 600 ppr encoders through a 1:2 gear, the
 # Nema 86 steppers and the Arduino Mega. Values marked "assumed" are not in the
 # paper; they are plausible for that hardware and documented in

@@ -1,4 +1,4 @@
-// The paper's mapping (seed 000, eq. (1)-(4)) against its own Table 2, and
+// The paper's mapping (eq. (1)-(4)) against its own Table 2, and
 // against the exact kinematics.
 
 #include "rowpilot/vehicle_model/paper_eds.hpp"

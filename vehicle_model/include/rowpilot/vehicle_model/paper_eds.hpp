@@ -1,5 +1,7 @@
 #pragma once
-// The electronic differential of the paper (seed 000, eq. (1) to (4)),
+// The electronic differential of the paper ("Investigation of Steering Angle Influence on
+// the Velocities of Four Independently Driven Wheels for a Mobile Robot",
+// eq. (1) to (4)),
 // implemented verbatim for comparison. It is NOT the zero-slip distribution:
 // eq. (4) scales each wheel's speed by R_i * delta_i / (R_axle * delta_axle),
 // and the extra angle factor nearly cancels the radius ratio. See
