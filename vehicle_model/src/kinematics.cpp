@@ -54,13 +54,21 @@ IkResult InverseKinematics::solve(const Twist2& twist, const WheelAngles& curren
   constexpr double kAngleTolRad = 1e-9;
   const auto in_range = [&](double a) { return a >= angle_min_rad_ - kAngleTolRad && a <= angle_max_rad_ + kAngleTolRad; };
 
+  // First the four directions, with no branch between them, so that the four
+  // atan calls (most of the cost) overlap; then the decisions per wheel.
+  WheelArray<double> forward_rad{}, speed_mps{};
+  for (std::size_t i = 0; i < 4; ++i) {
+    const Vec2 v = twist.velocity_at(positions_m_[i]);  // v + omega x r_i
+    forward_rad[i] = direction_of(v.y, v.x);
+    speed_mps[i] = std::sqrt(v.x * v.x + v.y * v.y);
+  }
+
   double fastest_mps = 0.0;
   for (Wheel w : kWheels) {
     const std::size_t i = index(w);
-    const Vec2 v = twist.velocity_at(positions_m_[i]);  // v + omega x r_i
-    const double speed = std::sqrt(v.x * v.x + v.y * v.y);
+    const double speed = speed_mps[i];
     if (speed < kWheelAtRestMps) continue;  // keeps its current angle
-    const double forward = direction_of(v.y, v.x);
+    const double forward = forward_rad[i];
     const double reversed = opposite_direction(forward);
     const bool forward_ok = in_range(forward);
     const bool reversed_ok = in_range(reversed);
