@@ -18,7 +18,8 @@ rowpilot_add_test(vehicle_model_tests
   vehicle_model/paper_eds_test.cpp
   vehicle_model/profile_test.cpp
   vehicle_model/firmware_units_test.cpp
-  vehicle_model/capabilities_test.cpp)
+  vehicle_model/capabilities_test.cpp
+  vehicle_model/closed_form_test.cpp)
 
 set(ROWPILOT_TEST_LIBS rowpilot_cli_lib)
 rowpilot_add_test(cli_tests cli/cli_test.cpp cli/atomic_write_test.cpp)

@@ -240,8 +240,7 @@ nlohmann::json wheels_json(const Evaluation& e, const VehicleProfile& profile, c
                      {"speed_mps", s.speed_mps},
                      {"omega_radps", s.speed_mps / profile.geometry.wheel_radius_m},
                      {"steps", units.angle_to_steps(s.angle_rad)},
-                     {"counts_per_tick", units.speed_to_counts_per_tick_q8(s.speed_mps) /
-                                             static_cast<double>(1 << kCountsPerTickFractionBits)}};
+                     {"counts_per_tick", units.quantized_counts_per_tick(s.speed_mps)}};
     if (e.slip_vs_exact_pct) j["slip_vs_exact_pct"] = (*e.slip_vs_exact_pct)[index(w)];
     wheels[wheel_name(w)] = j;
   }
@@ -305,7 +304,7 @@ std::string render_single_table(const Row& row, const ModeCommand& command, Stee
       out += "  " + std::string(wheel_name(w)) + "   " + pad(fixed(rad_to_deg(s.angle_rad), 3), 10) +
              pad(fixed(s.speed_mps, 4), 11) + pad(fixed(s.speed_mps / profile.geometry.wheel_radius_m, 3), 13) +
              pad(std::to_string(units.angle_to_steps(s.angle_rad)), 8) +
-             pad(fixed(units.speed_to_counts_per_tick_q8(s.speed_mps) / 256.0, 3), 17);
+             pad(fixed(units.quantized_counts_per_tick(s.speed_mps), 3), 17);
       if (e.slip_vs_exact_pct) out += pad(fixed((*e.slip_vs_exact_pct)[index(w)], 2), 17);
       out += "\n";
     }

@@ -66,3 +66,15 @@ TEST_F(FirmwareUnitsTest, SaturatesInsteadOfOverflowing) {
 
 }  // namespace
 }  // namespace rowpilot
+
+namespace rowpilot {
+namespace {
+
+TEST(FirmwareUnitsQuantized, IsTheQ8ValueAsANumber) {
+  const FirmwareUnits u(test::paper_prototype());
+  EXPECT_DOUBLE_EQ(u.quantized_counts_per_tick(2.778), u.speed_to_counts_per_tick_q8(2.778) / 256.0);
+  EXPECT_NEAR(u.quantized_counts_per_tick(2.778), u.speed_to_counts_per_tick(2.778), 1.0 / 512.0);
+}
+
+}  // namespace
+}  // namespace rowpilot

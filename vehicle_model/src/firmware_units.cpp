@@ -50,6 +50,10 @@ double FirmwareUnits::counts_per_tick_q8_to_speed_mps(std::int32_t q8) const noe
   return counts_per_tick_to_speed_mps(q8 / kQ8Scale);
 }
 
+double FirmwareUnits::quantized_counts_per_tick(double speed_mps) const noexcept {
+  return speed_to_counts_per_tick_q8(speed_mps) / kQ8Scale;
+}
+
 double FirmwareUnits::max_speed_error_mps() const noexcept { return counts_per_tick_to_speed_mps(0.5 / kQ8Scale); }
 
 }  // namespace rowpilot

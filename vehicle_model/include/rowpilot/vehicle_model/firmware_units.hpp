@@ -37,6 +37,8 @@ class FirmwareUnits {
   // Fixed-point counts per tick (value * 2^8), nearest; saturates at int32.
   [[nodiscard]] std::int32_t speed_to_counts_per_tick_q8(double speed_mps) const noexcept;
   [[nodiscard]] double counts_per_tick_q8_to_speed_mps(std::int32_t q8) const noexcept;
+  // The counts per tick the firmware receives for this speed: the q8 value as a number.
+  [[nodiscard]] double quantized_counts_per_tick(double speed_mps) const noexcept;
   // |counts_per_tick_q8_to_speed_mps(speed_to_counts_per_tick_q8(v)) - v| <= this.
   [[nodiscard]] double max_speed_error_mps() const noexcept;
   // Rim speed of one whole encoder count per tick: what the firmware resolves
