@@ -4,10 +4,12 @@ add_library(rowpilot_cli_lib STATIC
   src/atomic_write.cpp
   src/output.cpp
   src/eds_command.cpp
-  src/vehicle_command.cpp)
+  src/vehicle_command.cpp
+  src/map_command.cpp
+  src/field_input.cpp)
 target_include_directories(rowpilot_cli_lib PUBLIC src)
 target_link_libraries(rowpilot_cli_lib
-  PUBLIC rowpilot::vehicle CLI11::CLI11
+  PUBLIC rowpilot::vehicle rowpilot::maps CLI11::CLI11
   PRIVATE nlohmann_json::nlohmann_json rowpilot_warnings)
 
 add_executable(rowpilot src/main.cpp)

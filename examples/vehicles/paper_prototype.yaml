@@ -10,6 +10,7 @@ geometry:
   wheelbase_m: 0.5            # paper Table 1, L
   track_m: 0.44               # paper Table 1, W
   wheel_radius_m: 0.065       # paper text, R_w
+  wheel_width_m: 0.06         # assumed: hub-motor tyre
   footprint_length_m: 0.8     # paper: 800 x 600 mm deck
   footprint_width_m: 0.6
   ground_clearance_m: 0.25    # assumed

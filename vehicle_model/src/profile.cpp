@@ -25,9 +25,10 @@ void validate(const VehicleProfile& p) {
                     " m is shorter than wheelbase_m + 2 * wheel_radius_m (" +
                     fixed(g.wheelbase_m + 2.0 * g.wheel_radius_m, 3) + " m); the footprint must cover the wheels");
   }
-  if (g.footprint_width_m < g.track_m) {
-    throw_bad_input("geometry.footprint_width_m: " + fixed(g.footprint_width_m, 3) + " m is narrower than track_m (" +
-                    fixed(g.track_m, 3) + " m); the footprint must cover the wheels");
+  if (g.footprint_width_m < g.track_m + g.wheel_width_m) {
+    throw_bad_input("geometry.footprint_width_m: " + fixed(g.footprint_width_m, 3) +
+                    " m is narrower than track_m + wheel_width_m (" + fixed(g.track_m + g.wheel_width_m, 3) +
+                    " m); the footprint must cover the wheels");
   }
   const SteeringLimits& s = p.steering;
   if (s.angle_max_rad - s.angle_min_rad < deg_to_rad(10.0)) {

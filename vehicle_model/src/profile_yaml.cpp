@@ -94,6 +94,7 @@ VehicleProfile parse_root(const YAML::Node& root) {
   p.geometry.wheelbase_m = g.number("wheelbase_m", kPositiveLength);
   p.geometry.track_m = g.number("track_m", kPositiveLength);
   p.geometry.wheel_radius_m = g.number("wheel_radius_m", {0.0, 2.0, Bound::exclusive});
+  p.geometry.wheel_width_m = g.number("wheel_width_m", {0.0, 2.0, Bound::exclusive});
   p.geometry.footprint_length_m = g.number("footprint_length_m", kPositiveLength);
   p.geometry.footprint_width_m = g.number("footprint_width_m", kPositiveLength);
   p.geometry.ground_clearance_m = g.number("ground_clearance_m", {0.0, 5.0});

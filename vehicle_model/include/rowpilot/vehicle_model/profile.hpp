@@ -25,6 +25,7 @@ struct Geometry {
   double wheelbase_m = 0.0;         // L: front to rear axle
   double track_m = 0.0;             // W: left to right wheel contact points
   double wheel_radius_m = 0.0;      // R_w
+  double wheel_width_m = 0.0;       // tyre width across the contact patch
   double footprint_length_m = 0.0;  // outer body rectangle, centred on the body origin
   double footprint_width_m = 0.0;
   double ground_clearance_m = 0.0;  // free height under the body between the wheels

@@ -1,0 +1,61 @@
+#pragma once
+// A field in the local east-north-up frame (metres): boundary with holes, crop
+// rows, obstacles, no-go zones and entrances. Loaders (geojson.hpp, ...) fill
+// it; lanes.hpp derives what the robot drives.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "rowpilot/maps/geometry.hpp"
+
+namespace rowpilot::maps {
+
+// WGS84 point the local frame is anchored at (east-north-up tangent plane).
+struct GeoOrigin {
+  double lat_deg = 0.0;
+  double lon_deg = 0.0;
+  double alt_m = 0.0;
+};
+
+struct Row {
+  std::string id;
+  Polyline line;          // the plant line, ENU metres
+  double width_m = 0.0;   // canopy width across the row
+  double height_m = 0.0;  // canopy height; 0 = unknown
+  std::string block;      // the block (group of parallel rows) it belongs to, if given
+};
+
+struct Obstacle {
+  std::string id;
+  Polygon shape;
+  double height_m = 0.0;  // 0 = unknown, treated as blocking at any clearance
+};
+
+struct NoGoZone {
+  std::string id;
+  Polygon shape;
+};
+
+struct Field {
+  std::string name;
+  Polygon boundary;  // outer ring CCW, holes CW
+  // True when the file had no boundary and it was derived from the rows and
+  // blocks (their convex hull grown by the headland depth).
+  bool boundary_derived = false;
+  std::vector<Row> rows;
+  std::vector<Obstacle> obstacles;
+  std::vector<NoGoZone> no_go;
+  std::vector<Vec2> entrances;
+  std::optional<GeoOrigin> origin;          // set for fields read from WGS84
+  std::optional<std::string> octomap_path;  // 3-D canopy, relative to the field file
+  // What the loader assumed or ignored, for the user to read (map info prints it).
+  std::vector<std::string> notes;
+};
+
+// Structural checks on a field in memory (closed, simple boundary; finite
+// coordinates; rows inside the boundary and not overlapping). Throws
+// rowpilot::Error (bad_input) naming the feature.
+void validate(const Field& field);
+
+}  // namespace rowpilot::maps

@@ -1,0 +1,391 @@
+#include "rowpilot/maps/geojson.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "rowpilot/core/error.hpp"
+#include "rowpilot/core/format.hpp"
+#include "rowpilot/maps/projection.hpp"
+
+namespace rowpilot::maps {
+namespace {
+
+using nlohmann::json;
+
+enum class Frame { wgs84, local };
+
+// A coordinate reader that knows the frame and names the feature on error.
+class Coordinates {
+ public:
+  Coordinates(Frame frame, std::string where) : frame_(frame), where_(std::move(where)) {}
+
+  // [x, y] or [x, y, z] (z ignored): lon, lat in WGS84, east, north in local metres.
+  [[nodiscard]] Vec2 raw(const json& c) const {
+    if (!c.is_array() || c.size() < 2 || c.size() > 3) fail("a position must be [x, y] or [x, y, z]");
+    for (const auto& v : c) {
+      if (!v.is_number()) fail("a coordinate is not a number");
+    }
+    const double x = c[0].get<double>(), y = c[1].get<double>();
+    if (!std::isfinite(x) || !std::isfinite(y)) fail("a coordinate is not finite");
+    if (frame_ == Frame::wgs84) {
+      if (y < -90.0 || y > 90.0) fail("latitude " + fixed(y, 6) + " is outside [-90, 90]");
+      if (x < -180.0 || x > 180.0) fail("longitude " + fixed(x, 6) + " is outside [-180, 180]");
+    }
+    return {x, y};
+  }
+
+  [[noreturn]] void fail(const std::string& problem) const { throw_bad_input(where_ + ": " + problem); }
+
+ private:
+  Frame frame_;
+  std::string where_;
+};
+
+struct RawFeature {
+  std::size_t index = 0;
+  std::string role;
+  std::string id;
+  json geometry;
+  json properties;
+  std::string where;
+};
+
+double number_property(const RawFeature& f, const char* key, double fallback, double min, double max) {
+  if (!f.properties.contains(key)) return fallback;
+  const json& v = f.properties[key];
+  if (!v.is_number()) throw_bad_input(f.where + ": property " + key + " must be a number");
+  const double x = v.get<double>();
+  if (!std::isfinite(x) || x < min || x > max) {
+    throw_bad_input(f.where + ": property " + key + " = " + fixed(x, 6) + " is outside [" + fixed(min, 3) + ", " +
+                    fixed(max, 3) + "]");
+  }
+  return x;
+}
+
+std::string string_property(const json& properties, const char* key) {
+  if (!properties.is_object() || !properties.contains(key)) return "";
+  const json& v = properties[key];
+  return v.is_string() ? v.get<std::string>() : v.dump();
+}
+
+// The role of a feature: "role" as rowpilot writes it, else the convention of
+// AGRIDS-style vineyard maps (properties.type / properties.class), else none.
+std::string role_of(const json& properties) {
+  const std::string role = string_property(properties, "role");
+  if (!role.empty()) return role;
+  const std::string type = string_property(properties, "type");
+  const std::string cls = string_property(properties, "class");
+  if (type == "row" || cls == "row") return "row";
+  if (type == "block" || cls == "block") return "block";
+  if (cls == "building") return "obstacle";
+  if (cls == "conservation") return "no_go";
+  if (cls == "entrance_exit") return "entrance";
+  return "";
+}
+
+class Loader {
+ public:
+  Loader(std::string source, const GeoJsonOptions& options) : source_(std::move(source)), options_(options) {}
+
+  Field load(const std::string& text) {
+    json doc;
+    try {
+      doc = json::parse(text);
+    } catch (const json::parse_error& e) {
+      throw_bad_input("not JSON: " + std::string(e.what()));
+    }
+    if (!doc.is_object() || doc.value("type", "") != "FeatureCollection") {
+      throw_bad_input("a field must be a GeoJSON FeatureCollection");
+    }
+    if (!doc.contains("features") || !doc["features"].is_array()) throw_bad_input("'features' must be an array");
+    read_header(doc);
+
+    std::vector<RawFeature> raw;
+    for (std::size_t i = 0; i < doc["features"].size(); ++i) raw.push_back(read_feature(doc["features"][i], i));
+    choose_origin(raw);
+
+    std::vector<const RawFeature*> unassigned_polygons;
+    for (const RawFeature& f : raw) {
+      if (f.role == "boundary") add_boundary(f);
+      else if (f.role == "row") add_row(f);
+      else if (f.role == "row_block") add_row_block(f);
+      else if (f.role == "obstacle") add_obstacle(f);
+      else if (f.role == "no_go") field_.no_go.push_back({f.id, polygon_of(f)});
+      else if (f.role == "entrance") add_entrance(f);
+      else if (f.role == "block") add_block(f);
+      else if (f.role.empty()) {
+        const std::string type = f.geometry.value("type", "");
+        if (type == "Polygon" || type == "MultiPolygon") unassigned_polygons.push_back(&f);
+        else notes_.push_back(f.where + ": no role, ignored");
+      } else {
+        throw_bad_input(f.where + ": unknown role '" + f.role +
+                        "' (boundary, row, row_block, obstacle, no_go, entrance, block)");
+      }
+    }
+    // A field-boundary file (fiboa, Fields2Cover) has polygons and no roles:
+    // the first polygon is the boundary.
+    if (!has_boundary_ && !unassigned_polygons.empty()) {
+      add_boundary(*unassigned_polygons.front());
+      for (std::size_t k = 1; k < unassigned_polygons.size(); ++k) {
+        notes_.push_back(unassigned_polygons[k]->where + ": a further polygon without a role, ignored");
+      }
+    }
+    if (!has_boundary_) derive_boundary();
+    if (field_.name.empty()) field_.name = std::filesystem::path(source_).stem().string();
+    validate(field_);
+    return field_;
+  }
+
+  const std::vector<std::string>& notes() const { return notes_; }
+
+ private:
+  void read_header(const json& doc) {
+    if (!doc.contains("rowpilot")) return;
+    const json& h = doc["rowpilot"];
+    if (!h.is_object()) throw_bad_input("'rowpilot' must be an object");
+    const std::string frame = h.value("frame", "wgs84");
+    if (frame == "local") frame_ = Frame::local;
+    else if (frame != "wgs84") throw_bad_input("rowpilot.frame must be \"wgs84\" or \"local\", got \"" + frame + "\"");
+    field_.name = h.value("name", "");
+    if (h.contains("octomap")) {
+      if (!h["octomap"].is_string()) throw_bad_input("rowpilot.octomap must be a file name");
+      field_.octomap_path = h["octomap"].get<std::string>();
+    }
+    if (h.contains("origin")) {
+      const json& o = h["origin"];
+      if (!o.is_object() || !o.contains("lat") || !o.contains("lon") || !o["lat"].is_number() || !o["lon"].is_number()) {
+        throw_bad_input("rowpilot.origin must be {\"lat\": deg, \"lon\": deg[, \"alt\": m]}");
+      }
+      GeoOrigin g{o["lat"].get<double>(), o["lon"].get<double>(), o.value("alt", 0.0)};
+      if (!std::isfinite(g.lat_deg) || std::abs(g.lat_deg) > 90.0 || !std::isfinite(g.lon_deg) ||
+          std::abs(g.lon_deg) > 180.0 || !std::isfinite(g.alt_m)) {
+        throw_bad_input("rowpilot.origin is not a valid WGS84 position");
+      }
+      origin_ = g;
+    }
+  }
+
+  RawFeature read_feature(const json& f, std::size_t i) {
+    RawFeature r;
+    r.index = i;
+    const std::string base = "feature " + std::to_string(i);
+    if (!f.is_object() || f.value("type", "") != "Feature") throw_bad_input(base + ": not a GeoJSON Feature");
+    r.properties = f.contains("properties") && f["properties"].is_object() ? f["properties"] : json::object();
+    r.role = role_of(r.properties);
+    r.id = string_property(r.properties, "id");
+    if (r.id.empty() && f.contains("id")) r.id = f["id"].is_string() ? f["id"].get<std::string>() : f["id"].dump();
+    const std::string short_code = string_property(r.properties, "shortCode");
+    if (!short_code.empty()) r.id = short_code;
+    r.where = base + (r.role.empty() ? "" : " (" + r.role + (r.id.empty() ? "" : " '" + r.id + "'") + ")");
+    if (!f.contains("geometry") || !f["geometry"].is_object()) throw_bad_input(r.where + ": no geometry");
+    r.geometry = f["geometry"];
+    if (!r.geometry.contains("coordinates")) throw_bad_input(r.where + ": geometry has no coordinates");
+    return r;
+  }
+
+  // First position of a geometry in file coordinates.
+  std::optional<Vec2> first_position(const RawFeature& f) const {
+    const json* c = &f.geometry["coordinates"];
+    while (c->is_array() && !c->empty() && (*c)[0].is_array()) c = &(*c)[0];
+    if (!c->is_array() || c->size() < 2) return std::nullopt;
+    return Coordinates(frame_, f.where).raw(*c);
+  }
+
+  void choose_origin(const std::vector<RawFeature>& raw) {
+    if (frame_ == Frame::local) return;
+    if (!origin_) {
+      // The first boundary vertex, else the first position in the file.
+      const RawFeature* pick = nullptr;
+      for (const RawFeature& f : raw) {
+        if (f.role == "boundary") { pick = &f; break; }
+      }
+      for (const RawFeature& f : raw) {
+        if (pick == nullptr && first_position(f)) pick = &f;
+      }
+      if (pick == nullptr) throw_bad_input("the file has no positions");
+      const Vec2 p = *first_position(*pick);
+      origin_ = GeoOrigin{p.y, p.x, 0.0};
+    }
+    projection_.emplace(*origin_);
+    field_.origin = origin_;
+  }
+
+  Vec2 position(const json& c, const std::string& where) const {
+    const Vec2 p = Coordinates(frame_, where).raw(c);
+    return frame_ == Frame::wgs84 ? projection_->to_local(p.y, p.x) : p;
+  }
+
+  Polyline line_of(const json& coords, const std::string& where) const {
+    if (!coords.is_array() || coords.size() < 2) throw_bad_input(where + ": a LineString needs at least two positions");
+    Polyline line;
+    for (const auto& c : coords) line.push_back(to_point(position(c, where)));
+    return line;
+  }
+
+  Polygon::ring_type ring_of(const json& coords, const std::string& where) const {
+    if (!coords.is_array() || coords.size() < 4) throw_bad_input(where + ": a polygon ring needs at least four positions");
+    Polygon::ring_type ring;
+    for (const auto& c : coords) ring.push_back(to_point(position(c, where)));
+    if (!bg::equals(ring.front(), ring.back())) throw_bad_input(where + ": ring is not closed (its last position must repeat the first)");
+    return ring;
+  }
+
+  Polygon polygon_from(const json& rings, const std::string& where) const {
+    if (!rings.is_array() || rings.empty()) throw_bad_input(where + ": a Polygon needs at least one ring");
+    Polygon poly;
+    poly.outer() = ring_of(rings[0], where + ", outer ring");
+    for (std::size_t k = 1; k < rings.size(); ++k) poly.inners().push_back(ring_of(rings[k], where + ", hole " + std::to_string(k)));
+    bg::correct(poly);  // orientation only; validity is checked below
+    std::string reason;
+    if (!bg::is_valid(poly, reason)) throw_bad_input(where + ": invalid polygon: " + reason);
+    return poly;
+  }
+
+  // A Polygon, or a MultiPolygon of exactly one part (as AGRIDS writes blocks).
+  Polygon polygon_of(const RawFeature& f) const {
+    const std::string type = f.geometry.value("type", "");
+    const json& c = f.geometry["coordinates"];
+    if (type == "Polygon") return polygon_from(c, f.where);
+    if (type == "MultiPolygon") {
+      if (!c.is_array() || c.size() != 1) throw_bad_input(f.where + ": a MultiPolygon must have exactly one part here");
+      return polygon_from(c[0], f.where);
+    }
+    throw_bad_input(f.where + ": geometry must be a Polygon, got " + (type.empty() ? "none" : type));
+  }
+
+  void add_boundary(const RawFeature& f) {
+    if (has_boundary_) throw_bad_input(f.where + ": a second boundary (a field has one; use holes or no_go zones)");
+    field_.boundary = polygon_of(f);
+    has_boundary_ = true;
+    if (field_.name.empty()) field_.name = string_property(f.properties, "name");
+  }
+
+  void add_row(const RawFeature& f) {
+    if (f.geometry.value("type", "") != "LineString") throw_bad_input(f.where + ": a row must be a LineString");
+    Row row;
+    row.id = f.id.empty() ? "row" + std::to_string(field_.rows.size()) : f.id;
+    row.line = line_of(f.geometry["coordinates"], f.where);
+    if (length_m(row.line) <= 0.0) throw_bad_input(f.where + ": row has zero length");
+    row.width_m = number_property(f, "row_width_m", options_.default_row_width_m, 0.0, 20.0);
+    row.height_m = number_property(f, "height_m", 0.0, 0.0, 50.0);
+    row.block = string_property(f.properties, "block");
+    field_.rows.push_back(std::move(row));
+  }
+
+  // count rows parallel to a reference (AB) line, spacing_m apart, towards the
+  // left of its direction (side "left"), right, or centred on it ("centre").
+  void add_row_block(const RawFeature& f) {
+    if (f.geometry.value("type", "") != "LineString") throw_bad_input(f.where + ": a row_block's reference line must be a LineString");
+    const Polyline ref = line_of(f.geometry["coordinates"], f.where);
+    const double spacing = number_property(f, "spacing_m", NAN, 0.05, 50.0);
+    if (std::isnan(spacing)) throw_bad_input(f.where + ": a row_block needs spacing_m");
+    const double count_d = number_property(f, "count", NAN, 1.0, 10000.0);
+    if (std::isnan(count_d) || count_d != std::floor(count_d)) throw_bad_input(f.where + ": a row_block needs a whole count");
+    const auto count = static_cast<int>(count_d);
+    const std::string side = f.properties.value("side", "left");
+    double first = 0.0, step = spacing;
+    if (side == "right") step = -spacing;
+    else if (side == "centre" || side == "center") first = -0.5 * spacing * (count - 1);
+    else if (side != "left") throw_bad_input(f.where + ": side must be left, right or centre");
+    for (int k = 0; k < count; ++k) {
+      Row row;
+      row.id = (f.id.empty() ? "block" : f.id) + "-" + std::to_string(k);
+      row.line = offset_polyline(ref, first + k * step);
+      row.width_m = number_property(f, "row_width_m", options_.default_row_width_m, 0.0, 20.0);
+      row.height_m = number_property(f, "height_m", 0.0, 0.0, 50.0);
+      row.block = f.id;
+      field_.rows.push_back(std::move(row));
+    }
+  }
+
+  void add_obstacle(const RawFeature& f) {
+    Obstacle o;
+    o.id = f.id;
+    o.height_m = number_property(f, "height_m", 0.0, 0.0, 1000.0);
+    if (f.geometry.value("type", "") == "Point") {
+      const double r = number_property(f, "radius_m", NAN, 0.01, 1000.0);
+      if (std::isnan(r)) throw_bad_input(f.where + ": a Point obstacle needs radius_m");
+      o.shape = circle(position(f.geometry["coordinates"], f.where), r);
+    } else {
+      o.shape = polygon_of(f);
+    }
+    field_.obstacles.push_back(std::move(o));
+  }
+
+  void add_entrance(const RawFeature& f) {
+    if (f.geometry.value("type", "") != "Point") throw_bad_input(f.where + ": an entrance must be a Point");
+    field_.entrances.push_back(position(f.geometry["coordinates"], f.where));
+  }
+
+  void add_block(const RawFeature& f) { blocks_.push_back(polygon_of(f)); }
+
+  void derive_boundary() {
+    if (field_.rows.empty() && blocks_.empty()) throw_bad_input("the file has no boundary and no rows to derive one from");
+    bg::model::multi_point<Point> points;
+    for (const Row& r : field_.rows) {
+      for (const Point& p : r.line) points.push_back(p);
+    }
+    for (const Polygon& b : blocks_) {
+      for (const Point& p : b.outer()) points.push_back(p);
+    }
+    Polygon hull;
+    bg::convex_hull(points, hull);
+    const MultiPolygon grown = buffer(hull, options_.derived_headland_m);
+    if (grown.size() != 1) throw_bad_input("could not derive a boundary from the rows");
+    field_.boundary = grown.front();
+    field_.boundary_derived = true;
+    notes_.push_back("no boundary in the file: derived as the convex hull of rows and blocks grown by " +
+                     fixed(options_.derived_headland_m, 1) + " m");
+  }
+
+  std::string source_;
+  GeoJsonOptions options_;
+  Frame frame_ = Frame::wgs84;
+  std::optional<GeoOrigin> origin_;
+  std::optional<LocalProjection> projection_;
+  Field field_;
+  bool has_boundary_ = false;
+  std::vector<Polygon> blocks_;
+  std::vector<std::string> notes_;
+};
+
+}  // namespace
+
+std::string read_text_file(const std::filesystem::path& path, const char* what) {
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec) throw Error(ErrorKind::bad_input, path.string() + ": cannot read " + what + " (" + ec.message() + ")");
+  if (size > kMaxFieldFileBytes) {
+    throw Error(ErrorKind::bad_input, path.string() + ": " + std::to_string(size >> 20) + " MiB is larger than the " +
+                                          std::to_string(kMaxFieldFileBytes >> 20) + " MiB a " + what + " may have");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(ErrorKind::bad_input, path.string() + ": cannot open " + what);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+Field parse_field_geojson(const std::string& text, const std::string& source_name, const GeoJsonOptions& options) {
+  try {
+    if (text.find_first_not_of(" \t\r\n") == std::string::npos) throw_bad_input("the file is empty");
+    Loader loader(source_name, options);
+    Field f = loader.load(text);
+    f.notes = loader.notes();
+    return f;
+  } catch (const Error& e) {
+    throw e.with_context(source_name);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(ErrorKind::bad_input, source_name + ": " + e.what());
+  } catch (const bg::exception& e) {
+    throw Error(ErrorKind::bad_input, source_name + ": geometry error: " + e.what());
+  }
+}
+
+Field load_field_geojson(const std::filesystem::path& path, const GeoJsonOptions& options) {
+  return parse_field_geojson(read_text_file(path, "field file"), path.string(), options);
+}
+
+}  // namespace rowpilot::maps

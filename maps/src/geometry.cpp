@@ -1,0 +1,112 @@
+#include "rowpilot/maps/geometry.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "rowpilot/core/angles.hpp"
+
+namespace rowpilot::maps {
+
+double length_m(const Polyline& line) { return static_cast<double>(bg::length(line)); }
+
+PolylineSample sample_at(const Polyline& line, double s_m) {
+  if (line.empty()) return {};
+  if (line.size() == 1) return {to_vec(line.front()), {1.0, 0.0}};
+  double remaining = std::max(0.0, s_m);
+  for (std::size_t i = 0; i + 1 < line.size(); ++i) {
+    const Vec2 a = to_vec(line[i]), b = to_vec(line[i + 1]);
+    const double seg = (b - a).norm();
+    if (seg <= 0.0) continue;
+    const Vec2 t = (b - a) * (1.0 / seg);
+    if (remaining <= seg || i + 2 == line.size()) {
+      const double u = std::min(remaining, seg);
+      return {a + t * u, t};
+    }
+    remaining -= seg;
+  }
+  // Every segment had zero length.
+  return {to_vec(line.front()), {1.0, 0.0}};
+}
+
+Polyline resample(const Polyline& line, double step_m) {
+  const double total = length_m(line);
+  if (line.size() < 2 || total <= 0.0) return line;
+  const auto n = static_cast<std::size_t>(std::ceil(total / step_m));
+  Polyline out;
+  out.reserve(n + 1);
+  for (std::size_t k = 0; k <= n; ++k) out.push_back(to_point(sample_at(line, total * static_cast<double>(k) / static_cast<double>(n)).point));
+  return out;
+}
+
+Projection project(const Polyline& line, Vec2 p) {
+  Projection best;
+  best.distance_m = INFINITY;
+  double s = 0.0;
+  if (line.size() == 1) return {to_vec(line.front()), 0.0, (to_vec(line.front()) - p).norm()};
+  for (std::size_t i = 0; i + 1 < line.size(); ++i) {
+    const Vec2 a = to_vec(line[i]), b = to_vec(line[i + 1]);
+    const Vec2 ab = b - a;
+    const double seg2 = ab.dot(ab);
+    const double u = seg2 > 0.0 ? std::clamp((p - a).dot(ab) / seg2, 0.0, 1.0) : 0.0;
+    const Vec2 q = a + ab * u;
+    const double d = (p - q).norm();
+    const double seg = std::sqrt(seg2);
+    if (d < best.distance_m) best = {q, s + u * seg, d};
+    s += seg;
+  }
+  return best;
+}
+
+Vec2 vertex_tangent(const Polyline& line, std::size_t k) {
+  if (line.size() < 2) return {1.0, 0.0};
+  const Vec2 prev = to_vec(line[k == 0 ? 0 : k - 1]);
+  const Vec2 next = to_vec(line[k + 1 >= line.size() ? line.size() - 1 : k + 1]);
+  const Vec2 t = next - prev;
+  const double n = t.norm();
+  return n > 0.0 ? t * (1.0 / n) : Vec2{1.0, 0.0};
+}
+
+Polyline offset_polyline(const Polyline& line, double d_m) {
+  Polyline out;
+  out.reserve(line.size());
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const Vec2 t = vertex_tangent(line, i);
+    out.push_back(to_point(to_vec(line[i]) + Vec2{-t.y, t.x} * d_m));
+  }
+  return out;
+}
+
+namespace {
+
+template <typename Geometry>
+MultiPolygon buffer_impl(const Geometry& g, double distance_m, bool flat_ends) {
+  namespace strategy = bg::strategy::buffer;
+  MultiPolygon out;
+  const strategy::distance_symmetric<double> distance(distance_m);
+  const strategy::join_miter join(2.0);
+  const strategy::end_flat end_flat;
+  const strategy::point_circle point(16);
+  const strategy::side_straight side;
+  (void)flat_ends;
+  bg::buffer(g, out, distance, side, join, end_flat, point);
+  return out;
+}
+
+}  // namespace
+
+MultiPolygon buffer(const MultiPolygon& area, double distance_m) { return buffer_impl(area, distance_m, false); }
+MultiPolygon buffer(const Polygon& area, double distance_m) { return buffer_impl(MultiPolygon{area}, distance_m, false); }
+MultiPolygon band(const Polyline& line, double half_width_m) { return buffer_impl(line, half_width_m, true); }
+
+Polygon circle(Vec2 centre, double radius_m, int segments) {
+  Polygon out;
+  // Vertices on a circle of radius r / cos(pi/n) so the polygon contains the circle.
+  const double r = radius_m / std::cos(kPi / segments);
+  for (int k = 0; k <= segments; ++k) {
+    const double a = 2.0 * kPi * (k % segments) / segments;
+    out.outer().push_back({centre.x + r * std::cos(a), centre.y + r * std::sin(a)});
+  }
+  return out;
+}
+
+}  // namespace rowpilot::maps
