@@ -6,11 +6,12 @@ add_library(rowpilot_cli_lib STATIC
   src/eds_command.cpp
   src/vehicle_command.cpp
   src/map_command.cpp
-  src/field_input.cpp)
+  src/field_input.cpp
+  src/plot.cpp)
 target_include_directories(rowpilot_cli_lib PUBLIC src)
 target_link_libraries(rowpilot_cli_lib
   PUBLIC rowpilot::vehicle rowpilot::maps CLI11::CLI11
-  PRIVATE nlohmann_json::nlohmann_json rowpilot_warnings)
+  PRIVATE nlohmann_json::nlohmann_json PkgConfig::CAIRO rowpilot_warnings)
 
 add_executable(rowpilot src/main.cpp)
 string(JOIN ", " ROWPILOT_DEPENDENCIES

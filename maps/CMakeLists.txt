@@ -4,7 +4,8 @@ add_library(rowpilot_maps
   src/projection.cpp
   src/geojson.cpp
   src/lanes.cpp
-  src/grid.cpp)
+  src/grid.cpp
+  src/generator.cpp)
 add_library(rowpilot::maps ALIAS rowpilot_maps)
 target_include_directories(rowpilot_maps PUBLIC include)
 # Ceres is private and header-only here: grid.cpp uses its BiCubicInterpolator.

@@ -20,6 +20,8 @@ PACKAGES=(
   libyaml-cpp-dev
   nlohmann-json3-dev
   libtinyxml2-dev
+  # drawing fields and runs (SVG and PNG) and the font for their labels
+  libcairo2-dev fonts-dejavu-core
   # tests and benchmarks
   libgtest-dev libgmock-dev googletest libbenchmark-dev
 )

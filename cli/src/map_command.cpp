@@ -1,6 +1,8 @@
 // rowpilot map: field maps (info, generate, render).
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -8,8 +10,14 @@
 #include "commands.hpp"
 #include "field_input.hpp"
 #include "output.hpp"
+#include "rowpilot/core/angles.hpp"
+#include "rowpilot/core/error.hpp"
 #include "rowpilot/core/format.hpp"
+#include "plot.hpp"
+#include "rowpilot/maps/generator.hpp"
+#include "rowpilot/maps/geojson.hpp"
 #include "rowpilot/maps/lanes.hpp"
+#include "rowpilot/maps/projection.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
 
 namespace rowpilot::cli {
@@ -128,6 +136,128 @@ int run_info(const InfoOptions& o) {
   return 0;
 }
 
+struct RenderOptions {
+  std::string field_path;
+  std::string vehicle_path;
+  std::string placement = "auto";
+  std::string out_path;
+  double width_px = 1200;
+};
+
+std::vector<Vec2> points_of(const Polyline& l) {
+  std::vector<Vec2> out;
+  for (const Point& p : l) out.push_back(to_vec(p));
+  return out;
+}
+
+std::vector<std::vector<Vec2>> rings_of(const Polygon& p) {
+  std::vector<std::vector<Vec2>> rings;
+  std::vector<Vec2> outer;
+  for (const Point& q : p.outer()) outer.push_back(to_vec(q));
+  rings.push_back(outer);
+  for (const auto& hole : p.inners()) {
+    std::vector<Vec2> h;
+    for (const Point& q : hole) h.push_back(to_vec(q));
+    rings.push_back(h);
+  }
+  return rings;
+}
+
+int run_render(const RenderOptions& o) {
+  const Field field = load_field(o.field_path);
+  std::optional<FieldLayout> layout;
+  if (!o.vehicle_path.empty()) {
+    LaneOptions lo;
+    lo.placement = placement_of(o.placement);
+    layout = derive_layout(field, load_vehicle_profile(o.vehicle_path), lo);
+  }
+  const Box box = bg::return_envelope<Box>(field.boundary);
+  if (!(o.width_px >= 100 && o.width_px <= 10000)) throw_bad_input("--width must be in [100, 10000] px");
+  Canvas c(o.out_path, to_vec(box.min_corner()), to_vec(box.max_corner()), o.width_px);
+  c.polygon(rings_of(field.boundary), {0.93, 0.96, 0.90}, {0.2, 0.3, 0.2}, 2.0);
+  if (layout) {
+    for (const Polygon& p : layout->headland) c.polygon(rings_of(p), {0.98, 0.90, 0.70, 0.8}, {0.85, 0.65, 0.3}, 0.5);
+  }
+  for (const NoGoZone& z : field.no_go) c.polygon(rings_of(z.shape), {0.9, 0.5, 0.5, 0.35}, {0.7, 0.1, 0.1}, 1.0);
+  for (const Row& r : field.rows) c.polyline(points_of(r.line), {0.1, 0.55, 0.15}, 2.0);
+  if (layout) {
+    for (const Lane& l : layout->lanes) {
+      c.polyline(points_of(l.centre), l.kind == LaneKind::edge ? Colour{0.5, 0.5, 0.9} : Colour{0.2, 0.3, 0.9}, 1.0, true);
+    }
+  }
+  for (const Obstacle& ob : field.obstacles) c.polygon(rings_of(ob.shape), {0.35, 0.35, 0.35}, {0.1, 0.1, 0.1}, 1.0);
+  for (const Vec2& e : field.entrances) c.circle(e, 5.0, {0.9, 0.4, 0.0});
+  c.decorations();
+  std::string title = field.name + ": " + std::to_string(field.rows.size()) + " rows";
+  if (layout) title += ", " + std::to_string(layout->lanes.size()) + " lanes (dashed), headland shaded";
+  c.text_px(40, 24, title, 14, {0, 0, 0});
+  c.finish();
+  return 0;
+}
+
+struct GenerateOptions {
+  maps::SyntheticFieldSpec synthetic;
+  std::string wgs84;
+  std::string boundary_path;
+  std::string heading = "auto";
+  std::vector<double> ab_line;
+  std::string out_path;
+  CLI::Option* headland = nullptr;
+  CLI::Option* spacing = nullptr;
+};
+
+int run_generate(const GenerateOptions& o) {
+  if (!o.wgs84.empty() && !o.boundary_path.empty()) throw_bad_input("--wgs84: a --boundary file already has its position");
+  Field field;
+  if (!o.boundary_path.empty()) {
+    const Field input = load_field(o.boundary_path);
+    FillSpec fill;
+    fill.spacing_m = o.synthetic.spacing_m;
+    fill.headland_m = o.synthetic.headland_m;
+    fill.row_width_m = o.synthetic.row_width_m;
+    if (!o.ab_line.empty()) {
+      if (o.ab_line.size() != 4) throw_bad_input("--ab-line: give X1,Y1,X2,Y2 (local metres) or LAT1,LON1,LAT2,LON2 for a WGS84 field");
+      fill.heading = RowHeading::ab_line;
+      if (input.origin) {
+        const LocalProjection proj(*input.origin);
+        fill.ab_a = proj.to_local(o.ab_line[0], o.ab_line[1]);
+        fill.ab_b = proj.to_local(o.ab_line[2], o.ab_line[3]);
+      } else {
+        fill.ab_a = {o.ab_line[0], o.ab_line[1]};
+        fill.ab_b = {o.ab_line[2], o.ab_line[3]};
+      }
+    } else if (o.heading == "auto") {
+      fill.heading = RowHeading::min_rows;
+    } else if (o.heading == "longest-edge") {
+      fill.heading = RowHeading::longest_edge;
+    } else {
+      fill.heading = RowHeading::given;
+      try {
+        std::size_t used = 0;
+        const double deg = std::stod(o.heading, &used);
+        if (used != o.heading.size() || !std::isfinite(deg)) throw std::invalid_argument(o.heading);
+        fill.heading_rad = deg_to_rad(deg);
+      } catch (const std::exception&) {
+        throw_bad_input("--heading: '" + o.heading + "' must be degrees, auto or longest-edge");
+      }
+    }
+    field = fill_with_rows(input, fill);
+  } else {
+    SyntheticFieldSpec spec = o.synthetic;
+    if (!o.wgs84.empty()) {
+      double lat = NAN, lon = NAN;
+      if (std::sscanf(o.wgs84.c_str(), "%lf,%lf", &lat, &lon) != 2 || !std::isfinite(lat) || !std::isfinite(lon) ||
+          std::abs(lat) > 90.0 || std::abs(lon) > 180.0) {
+        throw_bad_input("--wgs84: '" + o.wgs84 + "' must be LAT,LON in degrees");
+      }
+      spec.wgs84_origin = GeoOrigin{lat, lon, 0.0};
+    }
+    field = generate_field(spec);
+  }
+  emit(o.out_path, to_geojson(field));
+  return 0;
+}
+
 }  // namespace
 
 Run add_map_command(CLI::App& app) {
@@ -143,9 +273,43 @@ Run add_map_command(CLI::App& app) {
   cmd->add_option("--out", info->out_path, "Write to this file (atomically) instead of stdout");
   cmd->footer("Exit codes: 0 ok, 2 bad input (the message names the file and the feature), 3 no lane fits the vehicle.");
 
-  return [map, cmd, info] {
+  auto render = std::make_shared<RenderOptions>();
+  CLI::App* rcmd = map->add_subcommand("render", "Draw a field: boundary, rows, lanes, headland, obstacles, scale bar, north arrow");
+  rcmd->add_option("field", render->field_path, "Field file")->required();
+  rcmd->add_option("--vehicle", render->vehicle_path, "Vehicle profile: also draw its lanes and the headland");
+  rcmd->add_option("--lanes", render->placement, "Lane placement")->check(CLI::IsMember({"auto", "between", "straddle"}))->capture_default_str();
+  rcmd->add_option("--width", render->width_px, "Drawing width in pixels")->capture_default_str();
+  rcmd->add_option("--out", render->out_path, "field.svg or field.png")->required();
+
+  auto gen = std::make_shared<GenerateOptions>();
+  CLI::App* gcmd = map->add_subcommand("generate", "Make a field: synthetic rows, or rows filling a real boundary");
+  gcmd->add_option("--rows", gen->synthetic.rows, "Synthetic: number of rows")->capture_default_str();
+  gen->spacing = gcmd->add_option("--spacing", gen->synthetic.spacing_m, "Row spacing, m")->capture_default_str();
+  gcmd->add_option("--length", gen->synthetic.length_m, "Synthetic: row length, m")->capture_default_str();
+  gcmd->add_option("--curvature", gen->synthetic.curvature_per_m, "Synthetic: curvature of the first row, 1/m (left is +)")->capture_default_str();
+  gen->headland = gcmd->add_option("--headland", gen->synthetic.headland_m, "Headland depth, m")->capture_default_str();
+  gcmd->add_option("--gaps", gen->synthetic.gap_fraction, "Synthetic: share of each row with missing plants, 0..0.9")->capture_default_str();
+  gcmd->add_option("--obstacles", gen->synthetic.obstacles, "Synthetic: obstacles, alternately in rows and headlands")->capture_default_str();
+  gcmd->add_option("--seed", gen->synthetic.seed, "Synthetic: random seed")->capture_default_str();
+  gcmd->add_option("--row-width", gen->synthetic.row_width_m, "Canopy width of the rows, m")->capture_default_str();
+  gcmd->add_option("--wgs84", gen->wgs84, "Synthetic: anchor at LAT,LON and write WGS84");
+  gcmd->add_option("--boundary", gen->boundary_path, "Fill this field's boundary with rows instead");
+  gcmd->add_option("--heading", gen->heading, "With --boundary: row direction in degrees counter-clockwise from east, auto (fewest rows) or longest-edge")
+      ->capture_default_str();
+  gcmd->add_option("--ab-line", gen->ab_line, "With --boundary: rows parallel to A->B, one through it: X1,Y1,X2,Y2 (or LAT,LON pairs)")
+      ->delimiter(',')
+      ->expected(4);
+  gcmd->add_option("--out", gen->out_path, "Write the field (GeoJSON) here, atomically")->required();
+  gcmd->footer(
+      "Synthetic rows run east, row k at k * spacing to the north; curved rows are concentric arcs.\n"
+      "Deterministic per --seed. Examples:\n"
+      "  rowpilot map generate --rows 20 --spacing 2.5 --length 80 --curvature 0.005 --obstacles 4 --out field.geojson\n"
+      "  rowpilot map generate --boundary boundary.geojson --spacing 3 --heading auto --headland 10 --out field.geojson");
+
+  return [cmd, info, rcmd, render, gcmd, gen] {
     if (cmd->parsed()) return run_info(*info);
-    (void)map;
+    if (rcmd->parsed()) return run_render(*render);
+    if (gcmd->parsed()) return run_generate(*gen);
     return 2;
   };
 }

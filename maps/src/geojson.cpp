@@ -271,6 +271,17 @@ class Loader {
     row.width_m = number_property(f, "row_width_m", options_.default_row_width_m, 0.0, 20.0);
     row.height_m = number_property(f, "height_m", 0.0, 0.0, 50.0);
     row.block = string_property(f.properties, "block");
+    if (f.properties.contains("missing_m")) {
+      const json& m = f.properties["missing_m"];
+      const auto bad = [&] { throw_bad_input(f.where + ": missing_m must be a list of [from_m, to_m] pairs along the row"); };
+      if (!m.is_array()) bad();
+      for (const json& gap : m) {
+        if (!gap.is_array() || gap.size() != 2 || !gap[0].is_number() || !gap[1].is_number()) bad();
+        const double a = gap[0].get<double>(), b = gap[1].get<double>();
+        if (!std::isfinite(a) || !std::isfinite(b) || a < 0.0 || b < a) bad();
+        row.missing.emplace_back(a, b);
+      }
+    }
     field_.rows.push_back(std::move(row));
   }
 
@@ -330,13 +341,21 @@ class Loader {
     for (const Polygon& b : blocks_) {
       for (const Point& p : b.outer()) points.push_back(p);
     }
+    // Buildings, protected areas and entrances of the farm belong inside too.
+    for (const Obstacle& o : field_.obstacles) {
+      for (const Point& p : o.shape.outer()) points.push_back(p);
+    }
+    for (const NoGoZone& z : field_.no_go) {
+      for (const Point& p : z.shape.outer()) points.push_back(p);
+    }
+    for (const Vec2& e : field_.entrances) points.push_back(to_point(e));
     Polygon hull;
     bg::convex_hull(points, hull);
     const MultiPolygon grown = buffer(hull, options_.derived_headland_m);
     if (grown.size() != 1) throw_bad_input("could not derive a boundary from the rows");
     field_.boundary = grown.front();
     field_.boundary_derived = true;
-    notes_.push_back("no boundary in the file: derived as the convex hull of rows and blocks grown by " +
+    notes_.push_back("no boundary in the file: derived as the convex hull of all its features grown by " +
                      fixed(options_.derived_headland_m, 1) + " m");
   }
 
@@ -387,5 +406,83 @@ Field parse_field_geojson(const std::string& text, const std::string& source_nam
 Field load_field_geojson(const std::filesystem::path& path, const GeoJsonOptions& options) {
   return parse_field_geojson(read_text_file(path, "field file"), path.string(), options);
 }
+
+}  // namespace rowpilot::maps
+
+namespace rowpilot::maps {
+namespace {
+
+class Writer {
+ public:
+  explicit Writer(const Field& f) : field_(f) {
+    if (f.origin) projection_.emplace(*f.origin);
+  }
+
+  std::string write() const {
+    nlohmann::json doc{{"type", "FeatureCollection"}};
+    nlohmann::json header{{"frame", projection_ ? "wgs84" : "local"}, {"name", field_.name}};
+    if (field_.origin) header["origin"] = {{"lat", field_.origin->lat_deg}, {"lon", field_.origin->lon_deg}, {"alt", field_.origin->alt_m}};
+    if (field_.octomap_path) header["octomap"] = *field_.octomap_path;
+    doc["rowpilot"] = header;
+    nlohmann::json features = nlohmann::json::array();
+    features.push_back(feature("boundary", "boundary", polygon(field_.boundary)));
+    for (const Row& r : field_.rows) {
+      nlohmann::json f = feature("row", r.id, {{"type", "LineString"}, {"coordinates", positions(r.line)}});
+      f["properties"]["row_width_m"] = r.width_m;
+      if (r.height_m > 0.0) f["properties"]["height_m"] = r.height_m;
+      if (!r.block.empty()) f["properties"]["block"] = r.block;
+      if (!r.missing.empty()) {
+        nlohmann::json m = nlohmann::json::array();
+        for (const auto& [a, b] : r.missing) m.push_back({a, b});
+        f["properties"]["missing_m"] = m;
+      }
+      features.push_back(f);
+    }
+    for (const Obstacle& o : field_.obstacles) {
+      nlohmann::json f = feature("obstacle", o.id, polygon(o.shape));
+      if (o.height_m > 0.0) f["properties"]["height_m"] = o.height_m;
+      features.push_back(f);
+    }
+    for (const NoGoZone& z : field_.no_go) features.push_back(feature("no_go", z.id, polygon(z.shape)));
+    for (std::size_t i = 0; i < field_.entrances.size(); ++i) {
+      features.push_back(feature("entrance", "entrance-" + std::to_string(i + 1),
+                                 {{"type", "Point"}, {"coordinates", position(field_.entrances[i])}}));
+    }
+    doc["features"] = features;
+    return doc.dump(1) + "\n";
+  }
+
+ private:
+  static nlohmann::json feature(const char* role, const std::string& id, nlohmann::json geometry) {
+    return {{"type", "Feature"}, {"properties", {{"role", role}, {"id", id}}}, {"geometry", std::move(geometry)}};
+  }
+
+  nlohmann::json position(Vec2 p) const {
+    if (!projection_) return {p.x, p.y};
+    const GeoOrigin g = projection_->to_wgs84(p);
+    return {g.lon_deg, g.lat_deg};
+  }
+
+  template <typename Range>
+  nlohmann::json positions(const Range& points) const {
+    nlohmann::json out = nlohmann::json::array();
+    for (const Point& p : points) out.push_back(position(to_vec(p)));
+    return out;
+  }
+
+  nlohmann::json polygon(const Polygon& p) const {
+    nlohmann::json rings = nlohmann::json::array();
+    rings.push_back(positions(p.outer()));
+    for (const auto& hole : p.inners()) rings.push_back(positions(hole));
+    return {{"type", "Polygon"}, {"coordinates", rings}};
+  }
+
+  const Field& field_;
+  std::optional<LocalProjection> projection_;
+};
+
+}  // namespace
+
+std::string to_geojson(const Field& field) { return Writer(field).write(); }
 
 }  // namespace rowpilot::maps

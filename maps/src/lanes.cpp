@@ -19,7 +19,8 @@ constexpr double kMaxGapFactor = 1.6;
 
 struct RowInfo {
   const Row* row = nullptr;
-  Polyline line;  // oriented along its family's direction, resampled
+  Polyline line;    // oriented along its family's direction, resampled: where lanes are sampled
+  Polyline coarse;  // the same orientation at the file's vertices: what samples are projected onto
   Vec2 dir;
   Box box;
   int family = -1;
@@ -111,8 +112,9 @@ class LayoutBuilder {
         std::reverse(line.begin(), line.end());
         r.dir = r.dir * -1.0;
       }
+      r.coarse = line;
       r.line = resample(line, opt_.sample_step_m);
-      r.length = length_m(r.line);
+      r.length = length_m(r.coarse);  // arc lengths of projections are along coarse
       r.box = bg::return_envelope<Box>(r.line);
     }
     // Median nearest-row distance per family: the row spacing.
@@ -123,7 +125,7 @@ class LayoutBuilder {
       double best = INFINITY;
       for (std::size_t j = 0; j < rows_.size(); ++j) {
         if (j == i || rows_[j].family != rows_[i].family) continue;
-        const Projection p = project(rows_[j].line, mid);
+        const Projection p = project(rows_[j].coarse, mid);
         if (p.s_m <= 1e-6 || p.s_m >= rows_[j].length - 1e-6) continue;  // not beside it
         best = std::min(best, p.distance_m);
       }
@@ -155,11 +157,13 @@ class LayoutBuilder {
       for (std::size_t j = 0; j < rows_.size(); ++j) {
         const RowInfo& b = rows_[j];
         if (j == i || b.family != a.family || !bg::intersects(search, b.box)) continue;
+        // Cheap rejection: a row whose nearest point to a's middle is far away is no neighbour.
+        if (project(b.coarse, sample_at(a.line, 0.5 * a.length).point).distance_m > 3.0 * max_gap) continue;
         std::size_t beside = 0;
         double sum = 0.0;
         for (std::size_t k = 0; k < a.line.size(); ++k) {
           const Vec2 p = to_vec(a.line[k]);
-          const Projection q = project(b.line, p);
+          const Projection q = project(b.coarse, p);
           const Vec2 t = vertex_tangent(a.line, k);
           if (q.s_m <= 1e-6 || q.s_m >= b.length - 1e-6 || q.distance_m > max_gap || t.cross(q.point - p) <= 0.0) continue;
           ++beside;
@@ -251,7 +255,7 @@ class LayoutBuilder {
         };
         for (std::size_t k = 0; k < a.line.size(); ++k) {
           const Vec2 p = to_vec(a.line[k]);
-          const Projection q = project(b.line, p);
+          const Projection q = project(b.coarse, p);
           const Vec2 t = vertex_tangent(a.line, k);
           const bool beside = q.s_m > 1e-6 && q.s_m < b.length - 1e-6 && q.distance_m <= max_gap && t.cross(q.point - p) > 0.0;
           if (!beside) {

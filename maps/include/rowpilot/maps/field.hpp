@@ -5,6 +5,7 @@
 
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "rowpilot/maps/geometry.hpp"
@@ -24,6 +25,9 @@ struct Row {
   double width_m = 0.0;   // canopy width across the row
   double height_m = 0.0;  // canopy height; 0 = unknown
   std::string block;      // the block (group of parallel rows) it belongs to, if given
+  // Stretches with missing plants, as [from, to] arc lengths along the line, m.
+  // The row still bounds its lanes there.
+  std::vector<std::pair<double, double>> missing;
 };
 
 struct Obstacle {
@@ -40,8 +44,8 @@ struct NoGoZone {
 struct Field {
   std::string name;
   Polygon boundary;  // outer ring CCW, holes CW
-  // True when the file had no boundary and it was derived from the rows and
-  // blocks (their convex hull grown by the headland depth).
+  // True when the file had no boundary and it was derived from its features
+  // (their convex hull grown by the headland depth).
   bool boundary_derived = false;
   std::vector<Row> rows;
   std::vector<Obstacle> obstacles;

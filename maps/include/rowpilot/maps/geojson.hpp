@@ -1,6 +1,7 @@
 #pragma once
 // Fields as GeoJSON FeatureCollections (format: docs/formats.md).
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 
@@ -20,8 +21,8 @@ struct GeoJsonOptions {
 [[nodiscard]] Field parse_field_geojson(const std::string& text, const std::string& source_name,
                                         const GeoJsonOptions& options = {});
 
-// Writes a field as GeoJSON: in WGS84 when it has an origin (or wgs84_origin is
-// given), else in the local frame (rowpilot.frame = "local").
+// Writes a field as GeoJSON: in WGS84 when it has an origin, else in the local
+// frame (rowpilot.frame = "local"). parse_field_geojson reads it back.
 [[nodiscard]] std::string to_geojson(const Field& field);
 
 // Files larger than this are refused before parsing.

@@ -1,0 +1,225 @@
+#include "rowpilot/maps/generator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "rowpilot/core/angles.hpp"
+#include "rowpilot/core/error.hpp"
+#include "rowpilot/core/format.hpp"
+
+namespace rowpilot::maps {
+namespace {
+
+// The first row: straight along +x, or an arc of radius 1/curvature turning
+// left (right for negative curvature), sampled every 0.5 m.
+Polyline reference_row(double length_m, double curvature) {
+  Polyline line;
+  const int n = std::max(2, static_cast<int>(std::ceil(length_m / 0.5)) + 1);
+  for (int k = 0; k < n; ++k) {
+    const double s = length_m * k / (n - 1);
+    if (std::abs(curvature) < 1e-9) {
+      line.push_back({s, 0.0});
+    } else {
+      const double a = s * curvature;
+      line.push_back({std::sin(a) / curvature, (1.0 - std::cos(a)) / curvature});
+    }
+  }
+  return line;
+}
+
+Polyline extend(const Polyline& line, double by_m) {
+  Polyline out = line;
+  const Vec2 t0 = vertex_tangent(line, 0), t1 = vertex_tangent(line, line.size() - 1);
+  out.insert(out.begin(), to_point(to_vec(line.front()) - t0 * by_m));
+  out.push_back(to_point(to_vec(line.back()) + t1 * by_m));
+  return out;
+}
+
+}  // namespace
+
+Field generate_field(const SyntheticFieldSpec& s) {
+  if (s.rows < 1 || s.rows > 10000) throw_bad_input("--rows must be in [1, 10000]");
+  if (!(s.spacing_m > 0.1 && s.spacing_m <= 50.0)) throw_bad_input("--spacing must be in (0.1, 50] m");
+  if (!(s.length_m >= 1.0 && s.length_m <= 10000.0)) throw_bad_input("--length must be in [1, 10000] m");
+  if (!(s.headland_m >= 0.0 && s.headland_m <= 1000.0)) throw_bad_input("--headland must be in [0, 1000] m");
+  if (!(s.gap_fraction >= 0.0 && s.gap_fraction < 0.9)) throw_bad_input("--gaps must be in [0, 0.9)");
+  if (s.obstacles < 0 || s.obstacles > 1000) throw_bad_input("--obstacles must be in [0, 1000]");
+  if (!(s.row_width_m >= 0.0 && s.row_width_m < s.spacing_m)) throw_bad_input("the row width must be below the spacing");
+  const double span = (s.rows - 1) * s.spacing_m + s.headland_m;
+  if (!std::isfinite(s.curvature_per_m) || std::abs(s.curvature_per_m) * span >= 0.9) {
+    throw_bad_input("--curvature: |K| * (rows * spacing + headland) must stay below 0.9 so the inner rows keep a radius");
+  }
+  std::mt19937_64 rng(s.seed);
+  Field f;
+  f.name = "generated";
+  const Polyline ref = reference_row(s.length_m, s.curvature_per_m);
+  for (int k = 0; k < s.rows; ++k) {
+    Row r;
+    r.id = "row-" + std::to_string(k + 1);
+    r.line = offset_polyline(ref, k * s.spacing_m);
+    r.width_m = s.row_width_m;
+    r.height_m = s.row_height_m;
+    f.rows.push_back(std::move(r));
+  }
+  // Boundary: the outer rows pushed out by the headland, extended beyond the row ends.
+  const double side = 0.5 * s.spacing_m + s.headland_m;
+  const Polyline right = extend(offset_polyline(ref, -side), s.headland_m);
+  const Polyline left = extend(offset_polyline(ref, (s.rows - 1) * s.spacing_m + side), s.headland_m);
+  Polygon boundary;
+  for (const Point& p : right) boundary.outer().push_back(p);
+  for (auto it = left.rbegin(); it != left.rend(); ++it) boundary.outer().push_back(*it);
+  boundary.outer().push_back(boundary.outer().front());
+  bg::correct(boundary);
+  f.boundary = boundary;
+  f.entrances.push_back(to_vec(right.front()) + vertex_tangent(right, 0) * 1.0 + Vec2{0.0, 0.0});
+
+  // Missing plants: one gap per row of the requested share, at a random place.
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (Row& r : f.rows) {
+    if (s.gap_fraction <= 0.0) break;
+    const double len = length_m(r.line), gap = s.gap_fraction * len;
+    const double start = unit(rng) * (len - gap);
+    r.missing.push_back({start, start + gap});
+  }
+  // Obstacles: alternately on a row (blocking the lanes beside it) and in the headland beyond the row ends.
+  for (int k = 0; k < s.obstacles; ++k) {
+    Obstacle o;
+    o.id = "obstacle-" + std::to_string(k + 1);
+    o.height_m = 1.0 + unit(rng);
+    const double radius = 0.3 + 0.4 * unit(rng);
+    Vec2 centre;
+    if (k % 2 == 0) {
+      const Row& r = f.rows[static_cast<std::size_t>(rng() % static_cast<std::uint64_t>(s.rows))];
+      centre = sample_at(r.line, (0.2 + 0.6 * unit(rng)) * length_m(r.line)).point;
+    } else {
+      const bool far_end = unit(rng) < 0.5;
+      const double lateral = unit(rng) * (s.rows - 1) * s.spacing_m;
+      const Polyline across = offset_polyline(ref, lateral);
+      const PolylineSample end = sample_at(across, far_end ? s.length_m : 0.0);
+      centre = end.point + end.tangent * ((far_end ? 1.0 : -1.0) * 0.5 * s.headland_m);
+    }
+    o.shape = circle(centre, radius);
+    f.obstacles.push_back(std::move(o));
+  }
+  if (s.wgs84_origin) f.origin = s.wgs84_origin;
+  validate(f);
+  return f;
+}
+
+namespace {
+
+// Rows across `area` parallel to unit direction d, spacing apart, with one row
+// through the line at lateral offset `phase` (left of d is +).
+std::vector<Polyline> sweep(const MultiPolygon& area, Vec2 d, double spacing, double phase, double min_len) {
+  const Vec2 n{-d.y, d.x};
+  double lo = INFINITY, hi = -INFINITY, a_lo = INFINITY, a_hi = -INFINITY;
+  for (const Polygon& p : area) {
+    for (const Point& q : p.outer()) {
+      lo = std::min(lo, n.dot(to_vec(q)));
+      hi = std::max(hi, n.dot(to_vec(q)));
+      a_lo = std::min(a_lo, d.dot(to_vec(q)));
+      a_hi = std::max(a_hi, d.dot(to_vec(q)));
+    }
+  }
+  std::vector<Polyline> rows;
+  if (!(hi > lo)) return rows;
+  const double first = phase + std::ceil((lo - phase) / spacing) * spacing;
+  for (double c = first; c <= hi; c += spacing) {
+    const Polyline line{to_point(d * (a_lo - 1.0) + n * c), to_point(d * (a_hi + 1.0) + n * c)};
+    MultiPolyline pieces;
+    bg::intersection(line, area, pieces);
+    for (Polyline& piece : pieces) {
+      if (piece.size() >= 2 && length_m(piece) >= min_len) {
+        if ((to_vec(piece.back()) - to_vec(piece.front())).dot(d) < 0.0) std::reverse(piece.begin(), piece.end());
+        rows.push_back(std::move(piece));
+      }
+    }
+  }
+  return rows;
+}
+
+}  // namespace
+
+Field fill_with_rows(const Field& input, const FillSpec& s) {
+  if (!(s.spacing_m > 0.1 && s.spacing_m <= 50.0)) throw_bad_input("--spacing must be in (0.1, 50] m");
+  if (!(s.headland_m >= 0.0)) throw_bad_input("--headland must be >= 0");
+  MultiPolygon area = s.headland_m > 0.0 ? buffer(input.boundary, -s.headland_m) : MultiPolygon{input.boundary};
+  for (const Obstacle& o : input.obstacles) {
+    MultiPolygon cut;
+    bg::difference(area, buffer(o.shape, 0.5 * s.spacing_m), cut);
+    area = std::move(cut);
+  }
+  for (const NoGoZone& z : input.no_go) {
+    MultiPolygon cut;
+    bg::difference(area, buffer(z.shape, 0.5 * s.spacing_m), cut);
+    area = std::move(cut);
+  }
+  if (area.empty()) throw_infeasible("the headland of " + fixed(s.headland_m, 1) + " m leaves no room for rows");
+
+  double heading = s.heading_rad;
+  double phase = 0.5 * s.spacing_m;
+  std::string why;
+  switch (s.heading) {
+    case RowHeading::given: why = "given"; break;
+    case RowHeading::ab_line: {
+      const Vec2 ab = s.ab_b - s.ab_a;
+      if (!(ab.norm() > 0.0)) throw_bad_input("the AB line needs two distinct points");
+      heading = direction_of(ab.y, ab.x);
+      const Vec2 d = ab * (1.0 / ab.norm());
+      phase = Vec2{-d.y, d.x}.dot(s.ab_a);
+      why = "along the AB line";
+      break;
+    }
+    case RowHeading::longest_edge: {
+      double best = -1.0;
+      const auto& ring = input.boundary.outer();
+      for (std::size_t i = 0; i + 1 < ring.size(); ++i) {
+        const Vec2 e = to_vec(ring[i + 1]) - to_vec(ring[i]);
+        if (e.norm() > best) {
+          best = e.norm();
+          heading = direction_of(e.y, e.x);
+        }
+      }
+      why = "along the longest boundary edge (" + fixed(best, 1) + " m)";
+      break;
+    }
+    case RowHeading::min_rows: {
+      // Whole degrees over a half turn: the count of rows (pieces), ties to the longer total.
+      std::size_t best = SIZE_MAX;
+      double best_len = 0.0;
+      for (int deg = 0; deg < 180; ++deg) {
+        const double h = deg_to_rad(deg);
+        const auto rows = sweep(area, {std::cos(h), std::sin(h)}, s.spacing_m, phase, s.min_row_length_m);
+        double len = 0.0;
+        for (const Polyline& r : rows) len += length_m(r);
+        if (!rows.empty() && (rows.size() < best || (rows.size() == best && len > best_len))) {
+          best = rows.size();
+          best_len = len;
+          heading = h;
+        }
+      }
+      why = "that needs the fewest rows";
+      break;
+    }
+  }
+  heading = wrap_to_pi(heading);
+  Field f = input;
+  f.rows.clear();
+  const auto rows = sweep(area, {std::cos(heading), std::sin(heading)}, s.spacing_m, phase, s.min_row_length_m);
+  if (rows.empty()) throw_infeasible("no row of at least " + fixed(s.min_row_length_m, 1) + " m fits the boundary");
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    Row r;
+    r.id = "row-" + std::to_string(k + 1);
+    r.line = rows[k];
+    r.width_m = s.row_width_m;
+    f.rows.push_back(std::move(r));
+  }
+  f.notes.push_back("rows generated at heading " + fixed(rad_to_deg(heading), 1) + " deg (counter-clockwise from east), " +
+                    why + ": " + std::to_string(rows.size()) + " rows, spacing " + fixed(s.spacing_m, 2) + " m, headland " +
+                    fixed(s.headland_m, 1) + " m");
+  validate(f);
+  return f;
+}
+
+}  // namespace rowpilot::maps
