@@ -6,7 +6,6 @@ add_library(rowpilot_cli_lib STATIC
   src/eds_command.cpp
   src/vehicle_command.cpp
   src/map_command.cpp
-  src/field_input.cpp
   src/plot.cpp)
 target_include_directories(rowpilot_cli_lib PUBLIC src)
 target_link_libraries(rowpilot_cli_lib

@@ -5,13 +5,14 @@ add_library(rowpilot_maps
   src/geojson.cpp
   src/lanes.cpp
   src/grid.cpp
-  src/generator.cpp)
+  src/generator.cpp
+  src/field_io.cpp)
 add_library(rowpilot::maps ALIAS rowpilot_maps)
 target_include_directories(rowpilot_maps PUBLIC include)
 # Ceres is private and header-only here: grid.cpp uses its BiCubicInterpolator.
 target_link_libraries(rowpilot_maps
   PUBLIC rowpilot::core rowpilot::vehicle Boost::headers
-  PRIVATE rowpilot_geographiclib nlohmann_json::nlohmann_json Ceres::ceres rowpilot_warnings)
+  PRIVATE rowpilot_geographiclib nlohmann_json::nlohmann_json tinyxml2::tinyxml2 Ceres::ceres rowpilot_warnings)
 # GCC 12 reports maybe-uninitialized inside Boost.Geometry's envelope code
 # (a known false positive of its inlined templates); keep -Werror for the rest.
 target_compile_options(rowpilot_maps PRIVATE -Wno-maybe-uninitialized)

@@ -8,12 +8,12 @@
 #include <string>
 
 #include "commands.hpp"
-#include "field_input.hpp"
 #include "output.hpp"
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/core/format.hpp"
 #include "plot.hpp"
+#include "rowpilot/maps/field_io.hpp"
 #include "rowpilot/maps/generator.hpp"
 #include "rowpilot/maps/geojson.hpp"
 #include "rowpilot/maps/lanes.hpp"
@@ -201,6 +201,7 @@ struct GenerateOptions {
   std::string boundary_path;
   std::string heading = "auto";
   std::vector<double> ab_line;
+  std::string guidance;
   std::string out_path;
   CLI::Option* headland = nullptr;
   CLI::Option* spacing = nullptr;
@@ -217,15 +218,31 @@ int run_generate(const GenerateOptions& o) {
     fill.row_width_m = o.synthetic.row_width_m;
     if (!o.ab_line.empty()) {
       if (o.ab_line.size() != 4) throw_bad_input("--ab-line: give X1,Y1,X2,Y2 (local metres) or LAT1,LON1,LAT2,LON2 for a WGS84 field");
-      fill.heading = RowHeading::ab_line;
+      fill.heading = RowHeading::reference;
+      Vec2 a{o.ab_line[0], o.ab_line[1]}, b{o.ab_line[2], o.ab_line[3]};
       if (input.origin) {
         const LocalProjection proj(*input.origin);
-        fill.ab_a = proj.to_local(o.ab_line[0], o.ab_line[1]);
-        fill.ab_b = proj.to_local(o.ab_line[2], o.ab_line[3]);
-      } else {
-        fill.ab_a = {o.ab_line[0], o.ab_line[1]};
-        fill.ab_b = {o.ab_line[2], o.ab_line[3]};
+        a = proj.to_local(o.ab_line[0], o.ab_line[1]);
+        b = proj.to_local(o.ab_line[2], o.ab_line[3]);
       }
+      fill.reference_line = Polyline{to_point(a), to_point(b)};
+    } else if (!o.guidance.empty()) {
+      const GuidanceLine* g = nullptr;
+      for (const GuidanceLine& candidate : input.guidance) {
+        const bool usable = candidate.pattern == "AB" || candidate.pattern == "A+" || candidate.pattern == "curve";
+        if (usable && (o.guidance == "first" || candidate.name == o.guidance)) {
+          g = &candidate;
+          break;
+        }
+      }
+      if (g == nullptr) {
+        std::string names;
+        for (const GuidanceLine& c : input.guidance) names += (names.empty() ? "" : ", ") + c.name + " (" + c.pattern + ")";
+        throw_bad_input("--guidance: no AB, A+ or curve pattern '" + o.guidance + "' in " + o.boundary_path +
+                        (names.empty() ? " (it has none)" : " (it has: " + names + ")"));
+      }
+      fill.heading = RowHeading::reference;
+      fill.reference_line = g->line;
     } else if (o.heading == "auto") {
       fill.heading = RowHeading::min_rows;
     } else if (o.heading == "longest-edge") {
@@ -299,6 +316,7 @@ Run add_map_command(CLI::App& app) {
   gcmd->add_option("--ab-line", gen->ab_line, "With --boundary: rows parallel to A->B, one through it: X1,Y1,X2,Y2 (or LAT,LON pairs)")
       ->delimiter(',')
       ->expected(4);
+  gcmd->add_option("--guidance", gen->guidance, "With --boundary: rows along the field's guidance pattern NAME (or 'first'), e.g. from TASKDATA.XML");
   gcmd->add_option("--out", gen->out_path, "Write the field (GeoJSON) here, atomically")->required();
   gcmd->footer(
       "Synthetic rows run east, row k at k * spacing to the north; curved rows are concentric arcs.\n"

@@ -139,6 +139,32 @@ std::vector<Polyline> sweep(const MultiPolygon& area, Vec2 d, double spacing, do
   return rows;
 }
 
+// Rows as parallel copies of a reference line (straight or curved) at whole
+// multiples of the spacing, each clipped to the area. The reference is first
+// extended along its end tangents past the area, as terminals extend AB lines.
+std::vector<Polyline> offsets_of(const MultiPolygon& area, const Polyline& reference, double spacing, double min_len) {
+  const Box box = bg::return_envelope<Box>(area);
+  const double diag = (to_vec(box.max_corner()) - to_vec(box.min_corner())).norm();
+  const double reach = diag + (to_vec(box.min_corner()) - to_vec(reference.front())).norm() +
+                       (to_vec(box.min_corner()) - to_vec(reference.back())).norm();
+  Polyline base = reference;
+  const Vec2 t0 = vertex_tangent(reference, 0), t1 = vertex_tangent(reference, reference.size() - 1);
+  base.insert(base.begin(), to_point(to_vec(reference.front()) - t0 * reach));
+  base.push_back(to_point(to_vec(reference.back()) + t1 * reach));
+  const int k_max = static_cast<int>(std::ceil(reach / spacing));
+  std::vector<std::pair<int, Polyline>> found;
+  for (int k = -k_max; k <= k_max; ++k) {
+    MultiPolyline pieces;
+    bg::intersection(offset_polyline(base, k * spacing), area, pieces);
+    for (Polyline& piece : pieces) {
+      if (piece.size() >= 2 && length_m(piece) >= min_len) found.emplace_back(k, std::move(piece));
+    }
+  }
+  std::vector<Polyline> rows;
+  for (auto& [k, piece] : found) rows.push_back(std::move(piece));
+  return rows;
+}
+
 }  // namespace
 
 Field fill_with_rows(const Field& input, const FillSpec& s) {
@@ -162,13 +188,11 @@ Field fill_with_rows(const Field& input, const FillSpec& s) {
   std::string why;
   switch (s.heading) {
     case RowHeading::given: why = "given"; break;
-    case RowHeading::ab_line: {
-      const Vec2 ab = s.ab_b - s.ab_a;
-      if (!(ab.norm() > 0.0)) throw_bad_input("the AB line needs two distinct points");
-      heading = direction_of(ab.y, ab.x);
-      const Vec2 d = ab * (1.0 / ab.norm());
-      phase = Vec2{-d.y, d.x}.dot(s.ab_a);
-      why = "along the AB line";
+    case RowHeading::reference: {
+      if (s.reference_line.size() < 2 || !(length_m(s.reference_line) > 0.0)) {
+        throw_bad_input("the reference line needs two distinct points");
+      }
+      why = "parallel to the reference line";
       break;
     }
     case RowHeading::longest_edge: {
@@ -206,7 +230,11 @@ Field fill_with_rows(const Field& input, const FillSpec& s) {
   heading = wrap_to_pi(heading);
   Field f = input;
   f.rows.clear();
-  const auto rows = sweep(area, {std::cos(heading), std::sin(heading)}, s.spacing_m, phase, s.min_row_length_m);
+  const auto rows = s.heading == RowHeading::reference
+                        ? offsets_of(area, s.reference_line, s.spacing_m, s.min_row_length_m)
+                        : sweep(area, {std::cos(heading), std::sin(heading)}, s.spacing_m, phase, s.min_row_length_m);
+  if (s.heading == RowHeading::reference) heading = direction_of((to_vec(s.reference_line.back()) - to_vec(s.reference_line.front())).y,
+                                                                 (to_vec(s.reference_line.back()) - to_vec(s.reference_line.front())).x);
   if (rows.empty()) throw_infeasible("no row of at least " + fixed(s.min_row_length_m, 1) + " m fits the boundary");
   for (std::size_t k = 0; k < rows.size(); ++k) {
     Row r;

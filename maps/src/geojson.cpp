@@ -115,13 +115,14 @@ class Loader {
       else if (f.role == "no_go") field_.no_go.push_back({f.id, polygon_of(f)});
       else if (f.role == "entrance") add_entrance(f);
       else if (f.role == "block") add_block(f);
+      else if (f.role == "guidance") add_guidance(f);
       else if (f.role.empty()) {
         const std::string type = f.geometry.value("type", "");
         if (type == "Polygon" || type == "MultiPolygon") unassigned_polygons.push_back(&f);
         else notes_.push_back(f.where + ": no role, ignored");
       } else {
         throw_bad_input(f.where + ": unknown role '" + f.role +
-                        "' (boundary, row, row_block, obstacle, no_go, entrance, block)");
+                        "' (boundary, row, row_block, obstacle, no_go, entrance, guidance, block)");
       }
     }
     // A field-boundary file (fiboa, Fields2Cover) has polygons and no roles:
@@ -332,6 +333,15 @@ class Loader {
 
   void add_block(const RawFeature& f) { blocks_.push_back(polygon_of(f)); }
 
+  void add_guidance(const RawFeature& f) {
+    if (f.geometry.value("type", "") != "LineString") throw_bad_input(f.where + ": a guidance line must be a LineString");
+    GuidanceLine g;
+    g.name = f.id.empty() ? "guidance-" + std::to_string(field_.guidance.size() + 1) : f.id;
+    g.pattern = f.properties.value("pattern", "AB");
+    g.line = line_of(f.geometry["coordinates"], f.where);
+    field_.guidance.push_back(std::move(g));
+  }
+
   void derive_boundary() {
     if (field_.rows.empty() && blocks_.empty()) throw_bad_input("the file has no boundary and no rows to derive one from");
     bg::model::multi_point<Point> points;
@@ -444,6 +454,11 @@ class Writer {
       features.push_back(f);
     }
     for (const NoGoZone& z : field_.no_go) features.push_back(feature("no_go", z.id, polygon(z.shape)));
+    for (const GuidanceLine& g : field_.guidance) {
+      nlohmann::json f = feature("guidance", g.name, {{"type", "LineString"}, {"coordinates", positions(g.line)}});
+      f["properties"]["pattern"] = g.pattern;
+      features.push_back(f);
+    }
     for (std::size_t i = 0; i < field_.entrances.size(); ++i) {
       features.push_back(feature("entrance", "entrance-" + std::to_string(i + 1),
                                  {{"type", "Point"}, {"coordinates", position(field_.entrances[i])}}));

@@ -41,6 +41,14 @@ struct NoGoZone {
   Polygon shape;
 };
 
+// A guidance line set on a tractor terminal (ISO 11783 GPN) or in a field
+// file: the reference rows can be planted or driven parallel to.
+struct GuidanceLine {
+  std::string name;
+  std::string pattern;  // "AB", "A+", "curve", "pivot", "spiral"
+  Polyline line;        // A+ lines are A plus a point 100 m along the heading
+};
+
 struct Field {
   std::string name;
   Polygon boundary;  // outer ring CCW, holes CW
@@ -51,6 +59,7 @@ struct Field {
   std::vector<Obstacle> obstacles;
   std::vector<NoGoZone> no_go;
   std::vector<Vec2> entrances;
+  std::vector<GuidanceLine> guidance;
   std::optional<GeoOrigin> origin;          // set for fields read from WGS84
   std::optional<std::string> octomap_path;  // 3-D canopy, relative to the field file
   // What the loader assumed or ignored, for the user to read (map info prints it).

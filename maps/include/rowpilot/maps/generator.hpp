@@ -30,7 +30,7 @@ struct SyntheticFieldSpec {
 
 enum class RowHeading {
   given,         // heading_rad
-  ab_line,       // parallel to A->B, one row through the AB line
+  reference,     // parallel to a reference (AB line or curve): one row on it, the others offset from it
   longest_edge,  // parallel to the longest boundary edge
   min_rows,      // the direction that needs the fewest rows (Fields2Cover's NSwath objective)
 };
@@ -40,7 +40,7 @@ struct FillSpec {
   double headland_m = 8.0;  // rows end this far inside the boundary
   RowHeading heading = RowHeading::min_rows;
   double heading_rad = 0.0;  // row direction, counter-clockwise from east
-  Vec2 ab_a, ab_b;           // in the field frame, for ab_line
+  Polyline reference_line;   // field frame, for RowHeading::reference (2 points: an AB line)
   double row_width_m = 0.5;
   double min_row_length_m = 2.0;
 };
