@@ -1,6 +1,8 @@
 // rowpilot map: field maps (info, generate, render).
 
 #include <algorithm>
+#include <filesystem>
+#include <iostream>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -17,6 +19,7 @@
 #include "rowpilot/maps/generator.hpp"
 #include "rowpilot/maps/geojson.hpp"
 #include "rowpilot/maps/lanes.hpp"
+#include "rowpilot/maps/octomap_grid.hpp"
 #include "rowpilot/maps/projection.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
 
@@ -195,6 +198,34 @@ int run_render(const RenderOptions& o) {
   return 0;
 }
 
+struct FromOctomapOptions {
+  std::string octomap_path;
+  std::string vehicle_path;
+  double resolution_m = 0.1;
+  std::optional<double> ground_z;
+  std::string out_path;
+};
+
+int run_from_octomap(const FromOctomapOptions& o) {
+  const VehicleProfile vehicle = load_vehicle_profile(o.vehicle_path);
+  const OctomapProjection p = project_octomap(o.octomap_path, vehicle.geometry.ground_clearance_m, o.resolution_m, o.ground_z);
+  Field f;
+  f.name = std::filesystem::path(o.octomap_path).stem().string();
+  const Vec2 lo = to_vec(p.extent.min_corner()), hi = to_vec(p.extent.max_corner());
+  f.boundary.outer() = {{lo.x, lo.y}, {hi.x, lo.y}, {hi.x, hi.y}, {lo.x, hi.y}, {lo.x, lo.y}};
+  // The field names the OctoMap relative to where it is written.
+  const auto out_dir = std::filesystem::absolute(o.out_path).parent_path();
+  f.octomap_path = std::filesystem::relative(std::filesystem::absolute(o.octomap_path), out_dir).string();
+  emit(o.out_path, to_geojson(f));
+  const auto tall = static_cast<std::size_t>(std::count(p.tall.begin(), p.tall.end(), 1));
+  const auto low = static_cast<std::size_t>(std::count(p.low.begin(), p.low.end(), 1));
+  std::cerr << o.octomap_path << ": " << p.occupied_leaves << " occupied voxels at " << fixed(p.octree_resolution_m, 3)
+            << " m; ground at z = " << fixed(p.ground_z_m, 3) << " m; " << tall << " of " << p.spec.size() << " cells ("
+            << fixed(o.resolution_m, 2) << " m) blocked above the " << fixed(vehicle.geometry.ground_clearance_m, 2)
+            << " m clearance, " << low << " with low crop only\n";
+  return 0;
+}
+
 struct GenerateOptions {
   maps::SyntheticFieldSpec synthetic;
   std::string wgs84;
@@ -324,7 +355,18 @@ Run add_map_command(CLI::App& app) {
       "  rowpilot map generate --rows 20 --spacing 2.5 --length 80 --curvature 0.005 --obstacles 4 --out field.geojson\n"
       "  rowpilot map generate --boundary boundary.geojson --spacing 3 --heading auto --headland 10 --out field.geojson");
 
-  return [cmd, info, rcmd, render, gcmd, gen] {
+  auto oct = std::make_shared<FromOctomapOptions>();
+  CLI::App* ocmd = map->add_subcommand("from-octomap", "Turn an OctoMap (.bt/.ot) into a field that names it");
+  ocmd->add_option("octomap", oct->octomap_path, "OctoMap file (.bt binary or .ot)")->required();
+  ocmd->add_option("--vehicle", oct->vehicle_path, "Vehicle profile (its ground clearance splits low crop from obstacles)")->required();
+  ocmd->add_option("--resolution", oct->resolution_m, "2-D grid resolution, m")->capture_default_str();
+  ocmd->add_option("--ground-z", oct->ground_z, "Ground height, m (default: the lowest occupied voxel)");
+  ocmd->add_option("--out", oct->out_path, "Field (GeoJSON, local frame) to write")->required();
+  ocmd->footer("The field's boundary is the octree's occupied xy extent; its rowpilot.octomap names the file, so\n"
+               "distance fields built from the field block every cell whose voxels rise above the clearance.");
+
+  return [cmd, info, rcmd, render, gcmd, gen, ocmd, oct] {
+    if (ocmd->parsed()) return run_from_octomap(*oct);
     if (cmd->parsed()) return run_info(*info);
     if (rcmd->parsed()) return run_render(*render);
     if (gcmd->parsed()) return run_generate(*gen);

@@ -414,7 +414,12 @@ Field parse_field_geojson(const std::string& text, const std::string& source_nam
 }
 
 Field load_field_geojson(const std::filesystem::path& path, const GeoJsonOptions& options) {
-  return parse_field_geojson(read_text_file(path, "field file"), path.string(), options);
+  Field f = parse_field_geojson(read_text_file(path, "field file"), path.string(), options);
+  // An OctoMap named by a field file is relative to that file.
+  if (f.octomap_path && std::filesystem::path(*f.octomap_path).is_relative()) {
+    f.octomap_path = (path.parent_path() / *f.octomap_path).lexically_normal().string();
+  }
+  return f;
 }
 
 }  // namespace rowpilot::maps
@@ -429,11 +434,9 @@ class Writer {
   }
 
   std::string write() const {
-    nlohmann::json doc{{"type", "FeatureCollection"}};
     nlohmann::json header{{"frame", projection_ ? "wgs84" : "local"}, {"name", field_.name}};
     if (field_.origin) header["origin"] = {{"lat", field_.origin->lat_deg}, {"lon", field_.origin->lon_deg}, {"alt", field_.origin->alt_m}};
     if (field_.octomap_path) header["octomap"] = *field_.octomap_path;
-    doc["rowpilot"] = header;
     nlohmann::json features = nlohmann::json::array();
     features.push_back(feature("boundary", "boundary", polygon(field_.boundary)));
     for (const Row& r : field_.rows) {
@@ -463,8 +466,10 @@ class Writer {
       features.push_back(feature("entrance", "entrance-" + std::to_string(i + 1),
                                  {{"type", "Point"}, {"coordinates", position(field_.entrances[i])}}));
     }
-    doc["features"] = features;
-    return doc.dump(1) + "\n";
+    // One feature per line: readable, and diffs of field files stay small.
+    std::string out = "{\"type\":\"FeatureCollection\",\"rowpilot\":" + header.dump() + ",\"features\":[\n";
+    for (std::size_t i = 0; i < features.size(); ++i) out += features[i].dump() + (i + 1 < features.size() ? ",\n" : "\n");
+    return out + "]}\n";
   }
 
  private:
