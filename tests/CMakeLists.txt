@@ -21,6 +21,17 @@ rowpilot_add_test(vehicle_model_tests
   vehicle_model/capabilities_test.cpp
   vehicle_model/closed_form_test.cpp)
 
+set(ROWPILOT_TEST_LIBS rowpilot::maps ${OCTOMAP_LIBRARIES})
+rowpilot_add_test(maps_tests
+  maps/geojson_test.cpp
+  maps/lanes_test.cpp
+  maps/grid_test.cpp
+  maps/octomap_test.cpp
+  maps/formats_test.cpp
+  maps/generator_test.cpp)
+target_include_directories(maps_tests SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+target_compile_options(maps_tests PRIVATE -Wno-maybe-uninitialized)
+
 set(ROWPILOT_TEST_LIBS rowpilot_cli_lib)
 rowpilot_add_test(cli_tests cli/cli_test.cpp cli/atomic_write_test.cpp)
 target_link_libraries(cli_tests PRIVATE nlohmann_json::nlohmann_json)

@@ -109,9 +109,9 @@ Field generate_field(const SyntheticFieldSpec& s) {
 
 namespace {
 
-// Rows across `area` parallel to unit direction d, spacing apart, with one row
-// through the line at lateral offset `phase` (left of d is +).
-std::vector<Polyline> sweep(const MultiPolygon& area, Vec2 d, double spacing, double phase, double min_len) {
+// Rows across `area` parallel to unit direction d, spacing apart, the first
+// half a spacing inside the area's edge.
+std::vector<Polyline> sweep(const MultiPolygon& area, Vec2 d, double spacing, double min_len) {
   const Vec2 n{-d.y, d.x};
   double lo = INFINITY, hi = -INFINITY, a_lo = INFINITY, a_hi = -INFINITY;
   for (const Polygon& p : area) {
@@ -124,7 +124,7 @@ std::vector<Polyline> sweep(const MultiPolygon& area, Vec2 d, double spacing, do
   }
   std::vector<Polyline> rows;
   if (!(hi > lo)) return rows;
-  const double first = phase + std::ceil((lo - phase) / spacing) * spacing;
+  const double first = lo + 0.5 * spacing;
   for (double c = first; c <= hi; c += spacing) {
     const Polyline line{to_point(d * (a_lo - 1.0) + n * c), to_point(d * (a_hi + 1.0) + n * c)};
     MultiPolyline pieces;
@@ -184,7 +184,6 @@ Field fill_with_rows(const Field& input, const FillSpec& s) {
   if (area.empty()) throw_infeasible("the headland of " + fixed(s.headland_m, 1) + " m leaves no room for rows");
 
   double heading = s.heading_rad;
-  double phase = 0.5 * s.spacing_m;
   std::string why;
   switch (s.heading) {
     case RowHeading::given: why = "given"; break;
@@ -214,7 +213,7 @@ Field fill_with_rows(const Field& input, const FillSpec& s) {
       double best_len = 0.0;
       for (int deg = 0; deg < 180; ++deg) {
         const double h = deg_to_rad(deg);
-        const auto rows = sweep(area, {std::cos(h), std::sin(h)}, s.spacing_m, phase, s.min_row_length_m);
+        const auto rows = sweep(area, {std::cos(h), std::sin(h)}, s.spacing_m, s.min_row_length_m);
         double len = 0.0;
         for (const Polyline& r : rows) len += length_m(r);
         if (!rows.empty() && (rows.size() < best || (rows.size() == best && len > best_len))) {
@@ -232,7 +231,7 @@ Field fill_with_rows(const Field& input, const FillSpec& s) {
   f.rows.clear();
   const auto rows = s.heading == RowHeading::reference
                         ? offsets_of(area, s.reference_line, s.spacing_m, s.min_row_length_m)
-                        : sweep(area, {std::cos(heading), std::sin(heading)}, s.spacing_m, phase, s.min_row_length_m);
+                        : sweep(area, {std::cos(heading), std::sin(heading)}, s.spacing_m, s.min_row_length_m);
   if (s.heading == RowHeading::reference) heading = direction_of((to_vec(s.reference_line.back()) - to_vec(s.reference_line.front())).y,
                                                                  (to_vec(s.reference_line.back()) - to_vec(s.reference_line.front())).x);
   if (rows.empty()) throw_infeasible("no row of at least " + fixed(s.min_row_length_m, 1) + " m fits the boundary");

@@ -238,6 +238,7 @@ class Loader {
     Polygon poly;
     poly.outer() = ring_of(rings[0], where + ", outer ring");
     for (std::size_t k = 1; k < rings.size(); ++k) poly.inners().push_back(ring_of(rings[k], where + ", hole " + std::to_string(k)));
+    if (bg::intersects(poly)) throw_bad_input(where + ": the polygon crosses itself");
     bg::correct(poly);  // orientation only; validity is checked below
     std::string reason;
     if (!bg::is_valid(poly, reason)) throw_bad_input(where + ": invalid polygon: " + reason);

@@ -59,10 +59,20 @@ MultiPolygon union_all(std::vector<MultiPolygon> parts) {
 double ray_to_boundary(const Polygon& boundary, Vec2 p, Vec2 t) {
   Polyline ray{to_point(p), to_point(p + t * 1e5)};
   std::vector<Point> hits;
-  bg::intersection(ray, boundary.outer(), hits);
+  bg::intersection(ray, ring_line(boundary.outer()), hits);
   double best = INFINITY;
   for (const Point& h : hits) best = std::min(best, (to_vec(h) - p).norm());
   return std::isfinite(best) ? best : 0.0;
+}
+
+// Whether p lies beside polyline b at its projection q: inside b's extent, or
+// at one of b's ends but square to it (rows of equal length end side by side).
+bool beside_at(const Polyline& b, double b_length, const Projection& q, Vec2 p) {
+  constexpr double kEndTol = 1e-6;
+  if (q.s_m > kEndTol && q.s_m < b_length - kEndTol) return true;
+  if (q.distance_m <= 0.0) return false;
+  const Vec2 t = q.s_m <= kEndTol ? vertex_tangent(b, 0) : vertex_tangent(b, b.size() - 1);
+  return std::abs(t.dot(p - q.point)) / q.distance_m < 1e-3;
 }
 
 class LayoutBuilder {
@@ -126,7 +136,7 @@ class LayoutBuilder {
       for (std::size_t j = 0; j < rows_.size(); ++j) {
         if (j == i || rows_[j].family != rows_[i].family) continue;
         const Projection p = project(rows_[j].coarse, mid);
-        if (p.s_m <= 1e-6 || p.s_m >= rows_[j].length - 1e-6) continue;  // not beside it
+        if (!beside_at(rows_[j].coarse, rows_[j].length, p, mid)) continue;
         best = std::min(best, p.distance_m);
       }
       if (std::isfinite(best)) nearest[static_cast<std::size_t>(rows_[i].family)].push_back(best);
@@ -165,7 +175,7 @@ class LayoutBuilder {
           const Vec2 p = to_vec(a.line[k]);
           const Projection q = project(b.coarse, p);
           const Vec2 t = vertex_tangent(a.line, k);
-          if (q.s_m <= 1e-6 || q.s_m >= b.length - 1e-6 || q.distance_m > max_gap || t.cross(q.point - p) <= 0.0) continue;
+          if (!beside_at(b.coarse, b.length, q, p) || q.distance_m > max_gap || t.cross(q.point - p) <= 0.0) continue;
           ++beside;
           sum += q.distance_m;
         }
@@ -257,7 +267,7 @@ class LayoutBuilder {
           const Vec2 p = to_vec(a.line[k]);
           const Projection q = project(b.coarse, p);
           const Vec2 t = vertex_tangent(a.line, k);
-          const bool beside = q.s_m > 1e-6 && q.s_m < b.length - 1e-6 && q.distance_m <= max_gap && t.cross(q.point - p) > 0.0;
+          const bool beside = beside_at(b.coarse, b.length, q, p) && q.distance_m <= max_gap && t.cross(q.point - p) > 0.0;
           if (!beside) {
             flush();
             continue;

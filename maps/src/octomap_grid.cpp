@@ -90,6 +90,8 @@ OctomapProjection project_octomap(const std::filesystem::path& path, double clea
       for (int ix = x0; ix <= x1; ++ix) (tall ? out.tall : out.low)[s.index(ix, iy)] = 1;
     }
   }
+  // Low crop only where nothing taller stands.
+  for (std::size_t i = 0; i < out.low.size(); ++i) out.low[i] = out.low[i] != 0 && out.tall[i] == 0 ? 1 : 0;
   return out;
 }
 

@@ -27,6 +27,13 @@ using Box = bg::model::box<Point>;
 [[nodiscard]] inline Vec2 to_vec(const Point& p) noexcept { return {p.x(), p.y()}; }
 [[nodiscard]] inline Point to_point(Vec2 v) noexcept { return {v.x, v.y}; }
 
+// A polygon ring as a closed polyline (Boost.Geometry treats a ring as an area:
+// distance to a ring is 0 inside it; distance to this is to its edge).
+template <typename Ring>
+[[nodiscard]] Polyline ring_line(const Ring& ring) {
+  return Polyline(ring.begin(), ring.end());
+}
+
 // Length of a polyline, m.
 [[nodiscard]] double length_m(const Polyline& line);
 
