@@ -1,3 +1,8 @@
 add_executable(bench_kinematics kinematics_bench.cpp)
 target_link_libraries(bench_kinematics PRIVATE rowpilot::vehicle benchmark::benchmark benchmark::benchmark_main rowpilot_warnings)
 target_compile_definitions(bench_kinematics PRIVATE ROWPILOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(bench_maps maps_bench.cpp)
+target_link_libraries(bench_maps PRIVATE rowpilot::maps benchmark::benchmark benchmark::benchmark_main rowpilot_warnings)
+target_compile_definitions(bench_maps PRIVATE ROWPILOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_options(bench_maps PRIVATE -Wno-maybe-uninitialized)

@@ -14,6 +14,7 @@ macro(rowpilot_find_config pkg debian_package)
   endif()
 endmacro()
 
+find_package(Threads REQUIRED)
 rowpilot_find_config(Eigen3 libeigen3-dev)
 rowpilot_find_config(Ceres libceres-dev)
 rowpilot_find_config(octomap liboctomap-dev)

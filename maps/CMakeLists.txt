@@ -13,7 +13,7 @@ target_include_directories(rowpilot_maps PUBLIC include)
 target_include_directories(rowpilot_maps SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 # Ceres is private and header-only here: grid.cpp uses its BiCubicInterpolator.
 target_link_libraries(rowpilot_maps
-  PUBLIC rowpilot::core rowpilot::vehicle Boost::headers
+  PUBLIC rowpilot::core rowpilot::vehicle Boost::headers Threads::Threads
   PRIVATE ${OCTOMAP_LIBRARIES} rowpilot_geographiclib nlohmann_json::nlohmann_json tinyxml2::tinyxml2 Ceres::ceres rowpilot_warnings)
 # GCC 12 reports maybe-uninitialized inside Boost.Geometry's envelope code
 # (a known false positive of its inlined templates); keep -Werror for the rest.

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <future>
 #include <limits>
 
 #include "rowpilot/core/error.hpp"
@@ -12,28 +13,33 @@
 namespace rowpilot::maps {
 namespace {
 
+// Squared distances in cells are whole numbers: int32 holds them exactly for
+// any grid below 100 million cells, with half the memory traffic of double.
+constexpr std::int32_t kFar = std::numeric_limits<std::int32_t>::max() / 2;
+
 // Squared Euclidean distance transform in one dimension (Felzenszwalb and
 // Huttenlocher, "Distance Transforms of Sampled Functions", 2012): the lower
-// envelope of the parabolas (q - p)^2 + f(p). f holds 0 at seeds and +inf
-// elsewhere on the first pass; d receives the transform.
-void edt_1d(const double* f, double* d, int n, int* v, double* z) {
+// envelope of the parabolas (q - p)^2 + f(p) over the finite f(p). kFar marks
+// cells with no seed in their row.
+void edt_1d(const std::int32_t* f, std::int32_t* d, int n, int* v, double* z) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   int k = 0;
   int first = 0;
-  while (first < n && f[first] == kInf) ++first;
+  while (first < n && f[first] >= kFar) ++first;
   if (first == n) {
-    std::fill(d, d + n, kInf);
+    std::fill(d, d + n, kFar);
     return;
   }
   v[0] = first;
   z[0] = -kInf;
   z[1] = kInf;
   for (int q = first + 1; q < n; ++q) {
-    if (f[q] == kInf) continue;
+    if (f[q] >= kFar) continue;
     double s = 0.0;
     while (true) {
       const int p = v[k];
-      s = ((f[q] + static_cast<double>(q) * q) - (f[p] + static_cast<double>(p) * p)) / (2.0 * (q - p));
+      s = (static_cast<double>(f[q]) + static_cast<double>(q) * q - static_cast<double>(f[p]) - static_cast<double>(p) * p) /
+          (2.0 * (q - p));
       if (s > z[k] || k == 0) break;
       --k;
     }
@@ -50,29 +56,53 @@ void edt_1d(const double* f, double* d, int n, int* v, double* z) {
   k = 0;
   for (int q = 0; q < n; ++q) {
     while (z[k + 1] < q) ++k;
-    const double dq = q - v[k];
+    const std::int32_t dq = q - v[k];
     d[q] = dq * dq + f[v[k]];
   }
 }
 
-// Squared distance (in cells) from every cell to the nearest seed cell.
-std::vector<double> squared_edt(const GridSpec& s, const std::vector<std::uint8_t>& cells, std::uint8_t seed) {
-  constexpr double kInf = std::numeric_limits<double>::infinity();
-  const int w = s.width, h = s.height, n = std::max(w, h);
-  std::vector<double> grid(s.size());
-  for (std::size_t i = 0; i < grid.size(); ++i) grid[i] = cells[i] == seed ? 0.0 : kInf;
-  std::vector<double> f(static_cast<std::size_t>(n)), d(static_cast<std::size_t>(n)), z(static_cast<std::size_t>(n) + 1);
-  std::vector<int> v(static_cast<std::size_t>(n));
-  // Columns, then rows.
-  for (int x = 0; x < w; ++x) {
-    for (int y = 0; y < h; ++y) f[static_cast<std::size_t>(y)] = grid[s.index(x, y)];
-    edt_1d(f.data(), d.data(), h, v.data(), z.data());
-    for (int y = 0; y < h; ++y) grid[s.index(x, y)] = d[static_cast<std::size_t>(y)];
-  }
+// Squared distance (in cells) from every cell to the nearest seed cell. The
+// first pass, along rows, is the exact 1-D distance by two sweeps; the second,
+// along columns, is the lower envelope of parabolas (edt_1d), run on blocks of
+// columns copied out contiguously so that it does not stride through memory.
+std::vector<std::int32_t> squared_edt(const GridSpec& s, const std::vector<std::uint8_t>& cells, std::uint8_t seed) {
+  const int w = s.width, h = s.height;
+  std::vector<std::int32_t> grid(s.size());
   for (int y = 0; y < h; ++y) {
-    double* row = &grid[s.index(0, y)];
-    std::copy(row, row + w, f.begin());
-    edt_1d(f.data(), row, w, v.data(), z.data());
+    const std::uint8_t* c = &cells[s.index(0, y)];
+    std::int32_t* g = &grid[s.index(0, y)];
+    int last = -1;
+    for (int x = 0; x < w; ++x) {
+      if (c[x] == seed) last = x;
+      g[x] = last < 0 ? kFar : x - last;
+    }
+    last = -1;
+    for (int x = w - 1; x >= 0; --x) {
+      if (c[x] == seed) last = x;
+      if (last >= 0) g[x] = std::min(g[x], last - x);
+      g[x] = g[x] >= kFar ? kFar : g[x] * g[x];
+    }
+  }
+  constexpr int kBlock = 16;
+  std::vector<std::int32_t> f(static_cast<std::size_t>(kBlock) * static_cast<std::size_t>(h));
+  std::vector<std::int32_t> d(static_cast<std::size_t>(h));
+  std::vector<double> z(static_cast<std::size_t>(h) + 1);
+  std::vector<int> v(static_cast<std::size_t>(h));
+  for (int x0 = 0; x0 < w; x0 += kBlock) {
+    const int n = std::min(kBlock, w - x0);
+    for (int y = 0; y < h; ++y) {
+      const std::int32_t* row = &grid[s.index(x0, y)];
+      for (int b = 0; b < n; ++b) f[static_cast<std::size_t>(b * h + y)] = row[b];
+    }
+    for (int b = 0; b < n; ++b) {
+      std::int32_t* column = &f[static_cast<std::size_t>(b * h)];
+      edt_1d(column, d.data(), h, v.data(), z.data());
+      std::copy(d.begin(), d.end(), column);
+    }
+    for (int y = 0; y < h; ++y) {
+      std::int32_t* row = &grid[s.index(x0, y)];
+      for (int b = 0; b < n; ++b) row[b] = f[static_cast<std::size_t>(b * h + y)];
+    }
   }
   return grid;
 }
@@ -145,17 +175,18 @@ OccupancyGrid rasterize(const Field& field, const RasterOptions& o) {
 }
 
 DistanceField::DistanceField(const OccupancyGrid& grid) : spec_(grid.spec()), values_(spec_.size()) {
+  // The two transforms are independent: the second runs on another thread.
+  auto to_free_future = std::async(std::launch::async, [&] { return squared_edt(spec_, grid.cells(), 0); });
   const auto to_occupied = squared_edt(spec_, grid.cells(), 1);
-  const auto to_free = squared_edt(spec_, grid.cells(), 0);
+  const auto to_free = to_free_future.get();
   const double res = spec_.resolution_m;
-  constexpr double kInf = std::numeric_limits<double>::infinity();
   // A grid with no free cell (or no occupied one) has no finite distance:
   // cap it at the grid's diagonal.
   const double cap = res * std::hypot(spec_.width, spec_.height);
   for (std::size_t i = 0; i < values_.size(); ++i) {
     const bool occupied = grid.cells()[i] != 0;
-    const double d2 = occupied ? to_free[i] : to_occupied[i];
-    const double d = d2 == kInf ? cap : res * std::sqrt(d2);
+    const std::int32_t d2 = occupied ? to_free[i] : to_occupied[i];
+    const double d = d2 >= kFar ? cap : res * std::sqrt(static_cast<double>(d2));
     values_[i] = occupied ? -d : d;
   }
 }

@@ -122,7 +122,10 @@ class LayoutBuilder {
         std::reverse(line.begin(), line.end());
         r.dir = r.dir * -1.0;
       }
-      r.coarse = line;
+      // Projections go to the row simplified to 5 mm (Douglas-Peucker): a
+      // densely sampled row costs as little as its shape needs.
+      bg::simplify(line, r.coarse, 0.005);
+      if (r.coarse.size() < 2) r.coarse = line;
       r.line = resample(line, opt_.sample_step_m);
       r.length = length_m(r.coarse);  // arc lengths of projections are along coarse
       r.box = bg::return_envelope<Box>(r.line);
@@ -135,6 +138,7 @@ class LayoutBuilder {
       double best = INFINITY;
       for (std::size_t j = 0; j < rows_.size(); ++j) {
         if (j == i || rows_[j].family != rows_[i].family) continue;
+        if (bg::distance(to_point(mid), rows_[j].box) >= best) continue;  // cannot be nearer
         const Projection p = project(rows_[j].coarse, mid);
         if (!beside_at(rows_[j].coarse, rows_[j].length, p, mid)) continue;
         best = std::min(best, p.distance_m);
