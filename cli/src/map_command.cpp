@@ -134,6 +134,16 @@ int run_info(const InfoOptions& o) {
   } else {
     out += "  (give --vehicle to derive the lanes and the headland)\n";
   }
+  if (field.octomap_path) {
+    out += "  octomap         " + *field.octomap_path;
+    if (!o.vehicle_path.empty()) {
+      const VehicleProfile vehicle = load_vehicle_profile(o.vehicle_path);
+      const OctomapProjection p = project_octomap(*field.octomap_path, vehicle.geometry.ground_clearance_m, 0.1);
+      out += ": " + std::to_string(p.occupied_leaves) + " occupied voxels, " +
+             std::to_string(std::count(p.tall.begin(), p.tall.end(), 1)) + " cells of 0.1 m blocked above the clearance";
+    }
+    out += "\n";
+  }
   for (const std::string& n : field.notes) out += "  note: " + n + "\n";
   emit(o.out_path, out);
   return 0;

@@ -15,6 +15,7 @@ namespace {
 // left (right for negative curvature), sampled every 0.5 m.
 Polyline reference_row(double length_m, double curvature) {
   Polyline line;
+  if (std::abs(curvature) < 1e-9) return Polyline{{0.0, 0.0}, {length_m, 0.0}};
   const int n = std::max(2, static_cast<int>(std::ceil(length_m / 0.5)) + 1);
   for (int k = 0; k < n; ++k) {
     const double s = length_m * k / (n - 1);

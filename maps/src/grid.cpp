@@ -1,5 +1,7 @@
 #include "rowpilot/maps/grid.hpp"
 
+#include "rowpilot/maps/octomap_grid.hpp"
+
 #include <ceres/cubic_interpolation.h>
 
 #include <algorithm>
@@ -170,6 +172,9 @@ OccupancyGrid rasterize(const Field& field, const RasterOptions& o) {
       if (r.width_m <= 0.0) continue;
       for (const Polygon& p : band(r.line, 0.5 * r.width_m)) grid.fill(p, true);
     }
+  }
+  if (field.octomap_path && o.octomap_clearance_m) {
+    block_tall_cells(grid, project_octomap(*field.octomap_path, *o.octomap_clearance_m, o.resolution_m));
   }
   return grid;
 }

@@ -134,3 +134,71 @@ TEST(Cli, VehicleCheckPrintsDerivedCapabilities) {
 }
 
 }  // namespace
+
+namespace {
+
+const std::string kFields = std::string(ROWPILOT_SOURCE_DIR) + "/examples/fields/";
+
+TEST(CliMap, InfoOnEveryRealFieldAndTheVineyardLanes) {
+  for (const char* f : {"jojos_vineyard.geojson", "fields2cover_test.json", "ee_field_103.wkt", "example_de_nrw.json", "TASKDATA.XML"}) {
+    const Invocation r = rowpilot("map info " + kFields + f);
+    EXPECT_EQ(r.exit_code, 0) << f << "\n" << r.out;
+  }
+  const Invocation v = rowpilot("map info " + kFields + "jojos_vineyard.geojson --vehicle " + kVehicle + " --format json");
+  ASSERT_EQ(v.exit_code, 0) << v.out;
+  const auto j = nlohmann::json::parse(v.out);
+  EXPECT_EQ(j["rows"], 92);
+  EXPECT_GE(j["lanes"].size(), 93u);
+  EXPECT_TRUE(j["boundary_derived"].get<bool>());
+}
+
+TEST(CliMap, GenerateRenderAndFill) {
+  const auto dir = std::filesystem::temp_directory_path() / "rowpilot_cli_map";
+  std::filesystem::create_directories(dir);
+  const std::string field = (dir / "gen.geojson").string();
+  const Invocation g = rowpilot("map generate --rows 6 --spacing 2.5 --length 30 --curvature 0.01 --obstacles 2 --seed 7 --wgs84 51.5,-0.9 --out " + field);
+  ASSERT_EQ(g.exit_code, 0) << g.out;
+  const Invocation again = rowpilot("map generate --rows 6 --spacing 2.5 --length 30 --curvature 0.01 --obstacles 2 --seed 7 --wgs84 51.5,-0.9 --out " + field + ".2");
+  ASSERT_EQ(again.exit_code, 0);
+  std::ifstream a(field), b(field + ".2");
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(a), {}), std::string(std::istreambuf_iterator<char>(b), {}));
+  for (const char* ext : {".svg", ".png"}) {
+    const std::string out = (dir / (std::string("gen") + ext)).string();
+    const Invocation r = rowpilot("map render " + field + " --vehicle " + kVehicle + " --out " + out);
+    EXPECT_EQ(r.exit_code, 0) << r.out;
+    EXPECT_GT(std::filesystem::file_size(out), 1000u);
+  }
+  const Invocation fill = rowpilot("map generate --boundary " + kFields + "TASKDATA.XML --guidance blt --spacing 3 --headland 5 --out " + (dir / "iso.geojson").string());
+  EXPECT_EQ(fill.exit_code, 0) << fill.out;
+  const Invocation none = rowpilot("map generate --boundary " + kFields + "TASKDATA.XML --guidance nosuch --spacing 3 --out " + (dir / "x.geojson").string());
+  EXPECT_EQ(none.exit_code, 2);
+  EXPECT_THAT(none.out, HasSubstr("it has: "));
+}
+
+TEST(CliMap, BadFieldsExitTwoAndNameTheFile) {
+  const auto dir = std::filesystem::temp_directory_path() / "rowpilot_cli_map";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "bad.geojson") << R"({"type":"FeatureCollection","features":[{"type":"Feature","properties":{"role":"row"},"geometry":{"type":"Point","coordinates":[0,0]}}]})";
+  const Invocation r = rowpilot("map info " + (dir / "bad.geojson").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.out, HasSubstr("bad.geojson: feature 0 (row): a row must be a LineString"));
+  EXPECT_EQ(rowpilot("map info /nonexistent.geojson").exit_code, 2);
+  EXPECT_EQ(rowpilot("map render " + kFields + "TASKDATA.XML --out " + (dir / "x.jpg").string()).exit_code, 2);
+  EXPECT_EQ(rowpilot("map generate --rows 0 --out " + (dir / "x.geojson").string()).exit_code, 2);
+  const Invocation o = rowpilot("map from-octomap " + kVehicle + " --vehicle " + kVehicle + " --out " + (dir / "o.geojson").string());
+  EXPECT_EQ(o.exit_code, 2);
+  EXPECT_THAT(o.out, HasSubstr("not an OctoMap file"));
+}
+
+TEST(CliMap, FromOctomapWritesAFieldThatNamesIt) {
+  const auto dir = std::filesystem::temp_directory_path() / "rowpilot_cli_map";
+  std::filesystem::create_directories(dir);
+  const std::string out = (dir / "building.geojson").string();
+  const Invocation r = rowpilot("map from-octomap " + kFields + "geb079.bt --vehicle " + kVehicle + " --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("blocked above the 0.25 m clearance"));
+  const Invocation info = rowpilot("map info " + out + " --format json");
+  ASSERT_EQ(info.exit_code, 0) << info.out;
+}
+
+}  // namespace

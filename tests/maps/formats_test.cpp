@@ -29,6 +29,18 @@ TEST(Formats, EveryRealFieldLoads) {
   }
 }
 
+TEST(Formats, TheDocumentedExampleLoads) {
+  const Field f = load_field(test::source_path("examples/fields/example_local.geojson"));
+  EXPECT_EQ(f.name, "example");
+  EXPECT_EQ(f.rows.size(), 2u);
+  EXPECT_EQ(f.rows[1].missing.size(), 1u);
+  EXPECT_EQ(f.obstacles.size(), 1u);
+  EXPECT_EQ(f.no_go.size(), 1u);
+  EXPECT_EQ(f.entrances.size(), 1u);
+  EXPECT_EQ(f.guidance.size(), 1u);
+  EXPECT_FALSE(f.origin);
+}
+
 TEST(Formats, IsoXmlGuidanceBecomesRows) {
   const Field f = load_field(test::source_path("examples/fields/TASKDATA.XML"));
   EXPECT_EQ(f.name, "Blt");

@@ -83,3 +83,23 @@ TEST(Octomap, RealFileLoadsAndBadFilesAreRefused) {
 
 }  // namespace
 }  // namespace rowpilot::maps
+
+namespace rowpilot::maps {
+namespace {
+
+TEST(Octomap, AFieldThatNamesAnOctomapRasterizesItsTallCells) {
+  const auto tree = make_tree("field_tree.bt", true);
+  Field f;
+  f.boundary.outer() = {{0, 0}, {3, 0}, {3, 3}, {0, 3}, {0, 0}};
+  bg::correct(f.boundary);
+  f.octomap_path = tree.string();
+  RasterOptions o;
+  o.resolution_m = 0.05;
+  o.padding_m = 0.0;
+  const std::size_t without = rasterize(f, o).count_occupied();
+  o.octomap_clearance_m = 0.25;
+  EXPECT_EQ(rasterize(f, o).count_occupied(), without + 4);
+}
+
+}  // namespace
+}  // namespace rowpilot::maps

@@ -7,6 +7,7 @@
 // within one cell of the true Euclidean distance to the shapes.
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "rowpilot/maps/field.hpp"
@@ -53,6 +54,9 @@ struct RasterOptions {
   double resolution_m = 0.1;
   double padding_m = 1.0;       // grid margin around the boundary (occupied)
   bool rows_block = true;       // row canopies (row_width_m bands) are occupied
+  // With a value, a field that names an OctoMap also has every cell blocked
+  // where its voxels rise above this clearance (the vehicle's ground_clearance_m).
+  std::optional<double> octomap_clearance_m;
 };
 
 // Outside the boundary, its holes, obstacles, no-go zones and (optionally)
