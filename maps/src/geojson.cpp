@@ -92,7 +92,14 @@ class Loader {
   Field load(const std::string& text) {
     json doc;
     try {
-      doc = json::parse(text);
+      // GeoJSON nests at most about ten levels; refusing deeper documents
+      // while parsing keeps copies and destructors of the tree off the stack
+      // limit (they recurse).
+      constexpr int kMaxDepth = 32;
+      doc = json::parse(text, [](int depth, json::parse_event_t, json&) {
+        if (depth > kMaxDepth) throw_bad_input("nested deeper than " + std::to_string(kMaxDepth) + " levels: not a GeoJSON field");
+        return true;
+      });
     } catch (const json::parse_error& e) {
       throw_bad_input("not JSON: " + std::string(e.what()));
     }

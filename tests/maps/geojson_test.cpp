@@ -112,6 +112,10 @@ TEST(GeoJson, BadInputNamesFileFeatureAndProblem) {
   EXPECT_THAT(err(local_field("")), HasSubstr("no boundary and no rows"));
   EXPECT_THAT(err(local_field(kSquare + "," + kSquare)), HasSubstr("feature 1 (boundary): a second boundary"));
   EXPECT_THAT(err(R"({"type":"FeatureCollection","rowpilot":{"frame":"utm"},"features":[]})"), HasSubstr("rowpilot.frame"));
+  // Deep nesting is refused while parsing, before anything recurses over it.
+  const std::string deep = R"({"type":"FeatureCollection","features":[{"type":"Feature","properties":{"role":"boundary"},"geometry":{"type":"Polygon","coordinates":)" +
+                           std::string(100000, '[') + std::string(100000, ']') + "}}]}";
+  EXPECT_THAT(err(deep), HasSubstr("nested deeper than 32 levels"));
 }
 
 TEST(GeoJson, HugeAndMissingFilesAreRefusedBeforeReading) {
