@@ -261,7 +261,14 @@ int run_generate(const GenerateOptions& o) {
       if (o.ab_line.size() != 4) throw_bad_input("--ab-line: give X1,Y1,X2,Y2 (local metres) or LAT1,LON1,LAT2,LON2 for a WGS84 field");
       fill.heading = RowHeading::reference;
       Vec2 a{o.ab_line[0], o.ab_line[1]}, b{o.ab_line[2], o.ab_line[3]};
+      for (double v : o.ab_line) {
+        if (!std::isfinite(v)) throw_bad_input("--ab-line: every coordinate must be finite");
+      }
       if (input.origin) {
+        if (std::abs(o.ab_line[0]) > 90.0 || std::abs(o.ab_line[2]) > 90.0 || std::abs(o.ab_line[1]) > 180.0 ||
+            std::abs(o.ab_line[3]) > 180.0) {
+          throw_bad_input("--ab-line: " + o.boundary_path + " is in WGS84: give LAT1,LON1,LAT2,LON2 in degrees");
+        }
         const LocalProjection proj(*input.origin);
         a = proj.to_local(o.ab_line[0], o.ab_line[1]);
         b = proj.to_local(o.ab_line[2], o.ab_line[3]);

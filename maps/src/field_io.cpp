@@ -61,7 +61,11 @@ class IsoXmlReader {
       if (std::strcmp(attr(pln, "A"), "1") != 0) continue;
       if (const auto* lsg = pln->FirstChildElement("LSG")) {
         if (const auto* pnt = lsg->FirstChildElement("PNT")) {
-          origin_ = GeoOrigin{number_attr(pnt, "C", "PNT"), number_attr(pnt, "D", "PNT"), 0.0};
+          const std::string where = "boundary PLN '" + std::string(attr(pln, "B")) + "', first PNT";
+          origin_ = GeoOrigin{number_attr(pnt, "C", where), number_attr(pnt, "D", where), 0.0};
+          if (std::abs(origin_->lat_deg) > 90.0 || std::abs(origin_->lon_deg) > 180.0) {
+            throw_bad_input(where + ": latitude/longitude out of range");
+          }
         }
       }
       if (origin_) break;
@@ -253,7 +257,7 @@ Field load_field(const std::filesystem::path& path) {
   if (head.empty()) throw Error(ErrorKind::bad_input, path.string() + ": the file is empty");
   if (head.front() == '<') return parse_field_isoxml(text, path.string());
   if (head.rfind("POLYGON", 0) == 0 || head.rfind("MULTIPOLYGON", 0) == 0) return parse_field_wkt(text, path.string());
-  return parse_field_geojson(text, path.string());
+  return load_field_geojson(path);  // resolves an OctoMap named relative to the file
 }
 
 }  // namespace rowpilot::maps

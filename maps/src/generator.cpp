@@ -46,10 +46,18 @@ Field generate_field(const SyntheticFieldSpec& s) {
   if (!(s.headland_m >= 0.0 && s.headland_m <= 1000.0)) throw_bad_input("--headland must be in [0, 1000] m");
   if (!(s.gap_fraction >= 0.0 && s.gap_fraction < 0.9)) throw_bad_input("--gaps must be in [0, 0.9)");
   if (s.obstacles < 0 || s.obstacles > 1000) throw_bad_input("--obstacles must be in [0, 1000]");
-  if (!(s.row_width_m >= 0.0 && s.row_width_m < s.spacing_m)) throw_bad_input("the row width must be below the spacing");
-  const double span = (s.rows - 1) * s.spacing_m + s.headland_m;
+  if (!(s.row_width_m >= 0.0 && s.row_width_m < s.spacing_m && s.row_width_m <= kMaxRowWidthM)) {
+    throw_bad_input("the row width must be below the spacing and at most " + fixed(kMaxRowWidthM, 0) + " m");
+  }
+  // The boundary's inner edge lies (rows - 1 + 0.5) spacings and a headland to
+  // the left of the first row: its radius must stay positive, and the arc may
+  // not turn past a half circle.
+  const double span = (s.rows - 0.5) * s.spacing_m + s.headland_m;
   if (!std::isfinite(s.curvature_per_m) || std::abs(s.curvature_per_m) * span >= 0.9) {
-    throw_bad_input("--curvature: |K| * (rows * spacing + headland) must stay below 0.9 so the inner rows keep a radius");
+    throw_bad_input("--curvature: |K| * ((rows - 0.5) * spacing + headland) must stay below 0.9 so the inner edge keeps a radius");
+  }
+  if (std::abs(s.curvature_per_m) * (s.length_m + 2.0 * s.headland_m) >= 0.9 * kPi) {
+    throw_bad_input("--curvature: the rows would turn through more than 160 degrees; shorten --length or reduce --curvature");
   }
   std::mt19937_64 rng(s.seed);
   Field f;
@@ -146,8 +154,14 @@ std::vector<Polyline> sweep(const MultiPolygon& area, Vec2 d, double spacing, do
 std::vector<Polyline> offsets_of(const MultiPolygon& area, const Polyline& reference, double spacing, double min_len) {
   const Box box = bg::return_envelope<Box>(area);
   const double diag = (to_vec(box.max_corner()) - to_vec(box.min_corner())).norm();
+  // The reference must lie near the field: within ten field diagonals (and 10 km).
+  const double away = bg::distance(reference, box);
+  if (!(away <= std::min(10.0 * diag + 100.0, 1e4))) {
+    throw_bad_input("the reference line lies " + fixed(away, 0) + " m from the field");
+  }
   const double reach = diag + (to_vec(box.min_corner()) - to_vec(reference.front())).norm() +
                        (to_vec(box.min_corner()) - to_vec(reference.back())).norm();
+  if (!(reach / spacing <= 1e5)) throw_bad_input("the reference line is too long for the spacing");
   Polyline base = reference;
   const Vec2 t0 = vertex_tangent(reference, 0), t1 = vertex_tangent(reference, reference.size() - 1);
   base.insert(base.begin(), to_point(to_vec(reference.front()) - t0 * reach));
@@ -170,7 +184,10 @@ std::vector<Polyline> offsets_of(const MultiPolygon& area, const Polyline& refer
 
 Field fill_with_rows(const Field& input, const FillSpec& s) {
   if (!(s.spacing_m > 0.1 && s.spacing_m <= 50.0)) throw_bad_input("--spacing must be in (0.1, 50] m");
-  if (!(s.headland_m >= 0.0)) throw_bad_input("--headland must be >= 0");
+  if (!(s.headland_m >= 0.0 && s.headland_m <= 1000.0)) throw_bad_input("--headland must be in [0, 1000] m");
+  if (!(s.row_width_m >= 0.0 && s.row_width_m < s.spacing_m && s.row_width_m <= kMaxRowWidthM)) {
+    throw_bad_input("the row width must be below the spacing and at most " + fixed(kMaxRowWidthM, 0) + " m");
+  }
   MultiPolygon area = s.headland_m > 0.0 ? buffer(input.boundary, -s.headland_m) : MultiPolygon{input.boundary};
   for (const Obstacle& o : input.obstacles) {
     MultiPolygon cut;
@@ -189,6 +206,9 @@ Field fill_with_rows(const Field& input, const FillSpec& s) {
   switch (s.heading) {
     case RowHeading::given: why = "given"; break;
     case RowHeading::reference: {
+      for (const Point& p : s.reference_line) {
+        if (!std::isfinite(p.x()) || !std::isfinite(p.y())) throw_bad_input("the reference line has a non-finite point");
+      }
       if (s.reference_line.size() < 2 || !(length_m(s.reference_line) > 0.0)) {
         throw_bad_input("the reference line needs two distinct points");
       }

@@ -64,6 +64,14 @@ double number_property(const RawFeature& f, const char* key, double fallback, do
   return x;
 }
 
+// A string member, or `fallback` when absent; any other type is an error naming `where`.
+std::string text_value(const json& object, const char* key, const std::string& fallback, const std::string& where) {
+  if (!object.is_object() || !object.contains(key)) return fallback;
+  const json& v = object[key];
+  if (!v.is_string()) throw_bad_input(where + ": '" + key + "' must be a string");
+  return v.get<std::string>();
+}
+
 std::string string_property(const json& properties, const char* key) {
   if (!properties.is_object() || !properties.contains(key)) return "";
   const json& v = properties[key];
@@ -103,7 +111,7 @@ class Loader {
     } catch (const json::parse_error& e) {
       throw_bad_input("not JSON: " + std::string(e.what()));
     }
-    if (!doc.is_object() || doc.value("type", "") != "FeatureCollection") {
+    if (!doc.is_object() || text_value(doc, "type", "", "the document") != "FeatureCollection") {
       throw_bad_input("a field must be a GeoJSON FeatureCollection");
     }
     if (!doc.contains("features") || !doc["features"].is_array()) throw_bad_input("'features' must be an array");
@@ -124,7 +132,7 @@ class Loader {
       else if (f.role == "block") add_block(f);
       else if (f.role == "guidance") add_guidance(f);
       else if (f.role.empty()) {
-        const std::string type = f.geometry.value("type", "");
+        const std::string type = text_value(f.geometry, "type", "", f.where);
         if (type == "Polygon" || type == "MultiPolygon") unassigned_polygons.push_back(&f);
         else notes_.push_back(f.where + ": no role, ignored");
       } else {
@@ -153,10 +161,10 @@ class Loader {
     if (!doc.contains("rowpilot")) return;
     const json& h = doc["rowpilot"];
     if (!h.is_object()) throw_bad_input("'rowpilot' must be an object");
-    const std::string frame = h.value("frame", "wgs84");
+    const std::string frame = text_value(h, "frame", "wgs84", "rowpilot");
     if (frame == "local") frame_ = Frame::local;
     else if (frame != "wgs84") throw_bad_input("rowpilot.frame must be \"wgs84\" or \"local\", got \"" + frame + "\"");
-    field_.name = h.value("name", "");
+    field_.name = text_value(h, "name", "", "rowpilot");
     if (h.contains("octomap")) {
       if (!h["octomap"].is_string()) throw_bad_input("rowpilot.octomap must be a file name");
       field_.octomap_path = h["octomap"].get<std::string>();
@@ -166,7 +174,8 @@ class Loader {
       if (!o.is_object() || !o.contains("lat") || !o.contains("lon") || !o["lat"].is_number() || !o["lon"].is_number()) {
         throw_bad_input("rowpilot.origin must be {\"lat\": deg, \"lon\": deg[, \"alt\": m]}");
       }
-      GeoOrigin g{o["lat"].get<double>(), o["lon"].get<double>(), o.value("alt", 0.0)};
+      if (o.contains("alt") && !o["alt"].is_number()) throw_bad_input("rowpilot.origin.alt must be a number");
+      GeoOrigin g{o["lat"].get<double>(), o["lon"].get<double>(), o.contains("alt") ? o["alt"].get<double>() : 0.0};
       if (!std::isfinite(g.lat_deg) || std::abs(g.lat_deg) > 90.0 || !std::isfinite(g.lon_deg) ||
           std::abs(g.lon_deg) > 180.0 || !std::isfinite(g.alt_m)) {
         throw_bad_input("rowpilot.origin is not a valid WGS84 position");
@@ -179,7 +188,7 @@ class Loader {
     RawFeature r;
     r.index = i;
     const std::string base = "feature " + std::to_string(i);
-    if (!f.is_object() || f.value("type", "") != "Feature") throw_bad_input(base + ": not a GeoJSON Feature");
+    if (!f.is_object() || text_value(f, "type", "", base) != "Feature") throw_bad_input(base + ": not a GeoJSON Feature");
     r.properties = f.contains("properties") && f["properties"].is_object() ? f["properties"] : json::object();
     r.role = role_of(r.properties);
     r.id = string_property(r.properties, "id");
@@ -207,7 +216,10 @@ class Loader {
       // The first boundary vertex, else the first position in the file.
       const RawFeature* pick = nullptr;
       for (const RawFeature& f : raw) {
-        if (f.role == "boundary") { pick = &f; break; }
+        if (f.role == "boundary" && first_position(f)) {
+          pick = &f;
+          break;
+        }
       }
       for (const RawFeature& f : raw) {
         if (pick == nullptr && first_position(f)) pick = &f;
@@ -254,7 +266,7 @@ class Loader {
 
   // A Polygon, or a MultiPolygon of exactly one part (as AGRIDS writes blocks).
   Polygon polygon_of(const RawFeature& f) const {
-    const std::string type = f.geometry.value("type", "");
+    const std::string type = text_value(f.geometry, "type", "", f.where);
     const json& c = f.geometry["coordinates"];
     if (type == "Polygon") return polygon_from(c, f.where);
     if (type == "MultiPolygon") {
@@ -272,12 +284,12 @@ class Loader {
   }
 
   void add_row(const RawFeature& f) {
-    if (f.geometry.value("type", "") != "LineString") throw_bad_input(f.where + ": a row must be a LineString");
+    if (text_value(f.geometry, "type", "", f.where) != "LineString") throw_bad_input(f.where + ": a row must be a LineString");
     Row row;
     row.id = f.id.empty() ? "row" + std::to_string(field_.rows.size()) : f.id;
     row.line = line_of(f.geometry["coordinates"], f.where);
     if (length_m(row.line) <= 0.0) throw_bad_input(f.where + ": row has zero length");
-    row.width_m = number_property(f, "row_width_m", options_.default_row_width_m, 0.0, 20.0);
+    row.width_m = number_property(f, "row_width_m", options_.default_row_width_m, 0.0, kMaxRowWidthM);
     row.height_m = number_property(f, "height_m", 0.0, 0.0, 50.0);
     row.block = string_property(f.properties, "block");
     if (f.properties.contains("missing_m")) {
@@ -297,14 +309,14 @@ class Loader {
   // count rows parallel to a reference (AB) line, spacing_m apart, towards the
   // left of its direction (side "left"), right, or centred on it ("centre").
   void add_row_block(const RawFeature& f) {
-    if (f.geometry.value("type", "") != "LineString") throw_bad_input(f.where + ": a row_block's reference line must be a LineString");
+    if (text_value(f.geometry, "type", "", f.where) != "LineString") throw_bad_input(f.where + ": a row_block's reference line must be a LineString");
     const Polyline ref = line_of(f.geometry["coordinates"], f.where);
     const double spacing = number_property(f, "spacing_m", NAN, 0.05, 50.0);
     if (std::isnan(spacing)) throw_bad_input(f.where + ": a row_block needs spacing_m");
     const double count_d = number_property(f, "count", NAN, 1.0, 10000.0);
     if (std::isnan(count_d) || count_d != std::floor(count_d)) throw_bad_input(f.where + ": a row_block needs a whole count");
     const auto count = static_cast<int>(count_d);
-    const std::string side = f.properties.value("side", "left");
+    const std::string side = text_value(f.properties, "side", "left", f.where);
     double first = 0.0, step = spacing;
     if (side == "right") step = -spacing;
     else if (side == "centre" || side == "center") first = -0.5 * spacing * (count - 1);
@@ -313,7 +325,7 @@ class Loader {
       Row row;
       row.id = (f.id.empty() ? "block" : f.id) + "-" + std::to_string(k);
       row.line = offset_polyline(ref, first + k * step);
-      row.width_m = number_property(f, "row_width_m", options_.default_row_width_m, 0.0, 20.0);
+      row.width_m = number_property(f, "row_width_m", options_.default_row_width_m, 0.0, kMaxRowWidthM);
       row.height_m = number_property(f, "height_m", 0.0, 0.0, 50.0);
       row.block = f.id;
       field_.rows.push_back(std::move(row));
@@ -324,7 +336,7 @@ class Loader {
     Obstacle o;
     o.id = f.id;
     o.height_m = number_property(f, "height_m", 0.0, 0.0, 1000.0);
-    if (f.geometry.value("type", "") == "Point") {
+    if (text_value(f.geometry, "type", "", f.where) == "Point") {
       const double r = number_property(f, "radius_m", NAN, 0.01, 1000.0);
       if (std::isnan(r)) throw_bad_input(f.where + ": a Point obstacle needs radius_m");
       o.shape = circle(position(f.geometry["coordinates"], f.where), r);
@@ -335,17 +347,17 @@ class Loader {
   }
 
   void add_entrance(const RawFeature& f) {
-    if (f.geometry.value("type", "") != "Point") throw_bad_input(f.where + ": an entrance must be a Point");
+    if (text_value(f.geometry, "type", "", f.where) != "Point") throw_bad_input(f.where + ": an entrance must be a Point");
     field_.entrances.push_back(position(f.geometry["coordinates"], f.where));
   }
 
   void add_block(const RawFeature& f) { blocks_.push_back(polygon_of(f)); }
 
   void add_guidance(const RawFeature& f) {
-    if (f.geometry.value("type", "") != "LineString") throw_bad_input(f.where + ": a guidance line must be a LineString");
+    if (text_value(f.geometry, "type", "", f.where) != "LineString") throw_bad_input(f.where + ": a guidance line must be a LineString");
     GuidanceLine g;
     g.name = f.id.empty() ? "guidance-" + std::to_string(field_.guidance.size() + 1) : f.id;
-    g.pattern = f.properties.value("pattern", "AB");
+    g.pattern = text_value(f.properties, "pattern", "AB", f.where);
     g.line = line_of(f.geometry["coordinates"], f.where);
     field_.guidance.push_back(std::move(g));
   }
@@ -369,6 +381,16 @@ class Loader {
     for (const Vec2& e : field_.entrances) points.push_back(to_point(e));
     Polygon hull;
     bg::convex_hull(points, hull);
+    if (!(bg::area(hull) > 1.0)) {
+      // Collinear features (a single row) or a single point: a metre around
+      // every point keeps the hull an area.
+      bg::model::multi_point<Point> spread;
+      for (const Point& p : points) {
+        for (const Vec2 d : {Vec2{1, 1}, Vec2{1, -1}, Vec2{-1, 1}, Vec2{-1, -1}}) spread.push_back(to_point(to_vec(p) + d));
+      }
+      hull.clear();
+      bg::convex_hull(spread, hull);
+    }
     const MultiPolygon grown = buffer(hull, options_.derived_headland_m);
     if (grown.size() != 1) throw_bad_input("could not derive a boundary from the rows");
     field_.boundary = grown.front();

@@ -11,30 +11,47 @@ double length_m(const Polyline& line) { return static_cast<double>(bg::length(li
 
 PolylineSample sample_at(const Polyline& line, double s_m) {
   if (line.empty()) return {};
-  if (line.size() == 1) return {to_vec(line.front()), {1.0, 0.0}};
   double remaining = std::max(0.0, s_m);
+  // The end of the last segment of non-zero length, for s beyond the end (and
+  // for lines that end in repeated vertices).
+  PolylineSample last{to_vec(line.front()), {1.0, 0.0}};
   for (std::size_t i = 0; i + 1 < line.size(); ++i) {
     const Vec2 a = to_vec(line[i]), b = to_vec(line[i + 1]);
     const double seg = (b - a).norm();
-    if (seg <= 0.0) continue;
+    if (!(seg > 0.0)) continue;
     const Vec2 t = (b - a) * (1.0 / seg);
-    if (remaining <= seg || i + 2 == line.size()) {
-      const double u = std::min(remaining, seg);
-      return {a + t * u, t};
-    }
+    if (remaining <= seg) return {a + t * remaining, t};
     remaining -= seg;
+    last = {b, t};
   }
-  // Every segment had zero length.
-  return {to_vec(line.front()), {1.0, 0.0}};
+  return last;
 }
 
 Polyline resample(const Polyline& line, double step_m) {
   const double total = length_m(line);
-  if (line.size() < 2 || total <= 0.0) return line;
+  if (line.size() < 2 || !(total > 0.0) || !(step_m > 0.0)) return line;
   const auto n = static_cast<std::size_t>(std::ceil(total / step_m));
+  const double step = total / static_cast<double>(n);
+  // One forward pass over the segments.
   Polyline out;
   out.reserve(n + 1);
-  for (std::size_t k = 0; k <= n; ++k) out.push_back(to_point(sample_at(line, total * static_cast<double>(k) / static_cast<double>(n)).point));
+  out.push_back(line.front());
+  double seg_start = 0.0;  // arc length at the start of segment i
+  std::size_t i = 0;
+  for (std::size_t k = 1; k < n; ++k) {
+    const double s = step * static_cast<double>(k);
+    while (i + 1 < line.size()) {
+      const double seg = (to_vec(line[i + 1]) - to_vec(line[i])).norm();
+      if (s <= seg_start + seg && seg > 0.0) {
+        const double u = (s - seg_start) / seg;
+        out.push_back(to_point(to_vec(line[i]) + (to_vec(line[i + 1]) - to_vec(line[i])) * u));
+        break;
+      }
+      seg_start += seg;
+      ++i;
+    }
+  }
+  out.push_back(line.back());
   return out;
 }
 

@@ -15,9 +15,11 @@
 namespace rowpilot::maps {
 namespace {
 
-// Squared distances in cells are whole numbers: int32 holds them exactly for
-// any grid below 100 million cells, with half the memory traffic of double.
+// Squared distances in cells are whole numbers: int32 holds them exactly, with
+// half the memory traffic of double, while dx^2 + dy^2 < kFar, i.e. for grids
+// of at most kMaxGridSide cells a side (rasterize and DistanceField check it).
 constexpr std::int32_t kFar = std::numeric_limits<std::int32_t>::max() / 2;
+constexpr int kMaxGridSide = 23169;  // 2 * 23169^2 < kFar
 
 // Squared Euclidean distance transform in one dimension (Felzenszwalb and
 // Huttenlocher, "Distance Transforms of Sampled Functions", 2012): the lower
@@ -161,6 +163,10 @@ OccupancyGrid rasterize(const Field& field, const RasterOptions& o) {
     throw_bad_input("a " + fixed(w, 0) + " x " + fixed(h, 0) + " cell grid is too large; use a coarser resolution than " +
                     fixed(o.resolution_m, 3) + " m");
   }
+  if (!(w <= kMaxGridSide && h <= kMaxGridSide)) {
+    throw_bad_input("a " + fixed(w, 0) + " x " + fixed(h, 0) + " cell grid is too large (at most " + std::to_string(kMaxGridSide) +
+                    " cells a side); use a coarser resolution than " + fixed(o.resolution_m, 3) + " m");
+  }
   spec.width = std::max(1, static_cast<int>(std::ceil(w)));
   spec.height = std::max(1, static_cast<int>(std::ceil(h)));
   OccupancyGrid grid(spec, true);
@@ -180,6 +186,9 @@ OccupancyGrid rasterize(const Field& field, const RasterOptions& o) {
 }
 
 DistanceField::DistanceField(const OccupancyGrid& grid) : spec_(grid.spec()), values_(spec_.size()) {
+  if (spec_.width > kMaxGridSide || spec_.height > kMaxGridSide) {
+    throw_bad_input("a distance field is limited to " + std::to_string(kMaxGridSide) + " cells a side");
+  }
   // The two transforms are independent: the second runs on another thread.
   auto to_free_future = std::async(std::launch::async, [&] { return squared_edt(spec_, grid.cells(), 0); });
   const auto to_occupied = squared_edt(spec_, grid.cells(), 1);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <tuple>
 
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/error.hpp"
@@ -55,13 +56,17 @@ MultiPolygon union_all(std::vector<MultiPolygon> parts) {
   return parts.front();
 }
 
-// Distance from p along unit direction t to the boundary's outer ring.
+// Distance from p along unit direction t to the boundary (its outer ring or a hole).
 double ray_to_boundary(const Polygon& boundary, Vec2 p, Vec2 t) {
   Polyline ray{to_point(p), to_point(p + t * 1e5)};
-  std::vector<Point> hits;
-  bg::intersection(ray, ring_line(boundary.outer()), hits);
   double best = INFINITY;
-  for (const Point& h : hits) best = std::min(best, (to_vec(h) - p).norm());
+  const auto hit = [&](const Polyline& ring) {
+    std::vector<Point> hits;
+    bg::intersection(ray, ring, hits);
+    for (const Point& h : hits) best = std::min(best, (to_vec(h) - p).norm());
+  };
+  hit(ring_line(boundary.outer()));
+  for (const auto& hole : boundary.inners()) hit(ring_line(hole));
   return std::isfinite(best) ? best : 0.0;
 }
 
@@ -344,10 +349,11 @@ class LayoutBuilder {
       }
     }
     // Ordered right to left across each family, then along it.
+    // Lateral positions in 5 cm bins, so pieces of one lane sort along it (a
+    // tolerance compare would not be a strict weak ordering).
     std::sort(pieces.begin(), pieces.end(), [](const Keyed& a, const Keyed& b) {
-      if (a.family != b.family) return a.family < b.family;
-      if (std::abs(a.lateral - b.lateral) > 0.05) return a.lateral < b.lateral;
-      return a.along < b.along;
+      const long la = std::lround(a.lateral / 0.05), lb = std::lround(b.lateral / 0.05);
+      return std::tie(a.family, la, a.along) < std::tie(b.family, lb, b.along);
     });
     std::vector<Lane> out;
     for (Keyed& k : pieces) {

@@ -80,12 +80,14 @@ OctomapProjection project_octomap(const std::filesystem::path& path, double clea
     const double top = it.getZ() + h - out.ground_z_m;
     if (top <= ground_band + 1e-9) continue;  // the ground itself
     const bool tall = top > clearance + 1e-9;
-    // Cells whose centre lies inside the voxel's xy square.
+    // Every cell the voxel's xy square overlaps: a voxel smaller than a cell
+    // still blocks it (erring on the safe side).
     const GridSpec& s = out.spec;
-    const int x0 = std::max(0, static_cast<int>(std::ceil((it.getX() - h - s.origin_m.x) / resolution - 0.5)));
-    const int x1 = std::min(s.width - 1, static_cast<int>(std::ceil((it.getX() + h - s.origin_m.x) / resolution - 0.5)) - 1);
-    const int y0 = std::max(0, static_cast<int>(std::ceil((it.getY() - h - s.origin_m.y) / resolution - 0.5)));
-    const int y1 = std::min(s.height - 1, static_cast<int>(std::ceil((it.getY() + h - s.origin_m.y) / resolution - 0.5)) - 1);
+    const double eps = 1e-9;
+    const int x0 = std::max(0, static_cast<int>(std::floor((it.getX() - h - s.origin_m.x) / resolution + eps)));
+    const int x1 = std::min(s.width - 1, static_cast<int>(std::ceil((it.getX() + h - s.origin_m.x) / resolution - eps)) - 1);
+    const int y0 = std::max(0, static_cast<int>(std::floor((it.getY() - h - s.origin_m.y) / resolution + eps)));
+    const int y1 = std::min(s.height - 1, static_cast<int>(std::ceil((it.getY() + h - s.origin_m.y) / resolution - eps)) - 1);
     for (int iy = y0; iy <= y1; ++iy) {
       for (int ix = x0; ix <= x1; ++ix) (tall ? out.tall : out.low)[s.index(ix, iy)] = 1;
     }

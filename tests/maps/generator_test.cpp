@@ -87,3 +87,29 @@ TEST(Fill, NoRoomIsInfeasible) {
 
 }  // namespace
 }  // namespace rowpilot::maps
+
+namespace rowpilot::maps {
+namespace {
+
+TEST(Generator, ReviewedLimits) {
+  SyntheticFieldSpec spec;
+  spec.rows = 1;
+  spec.headland_m = 0.0;
+  spec.spacing_m = 10.0;
+  spec.curvature_per_m = 0.25;
+  EXPECT_THAT(test::error_of([&] { (void)generate_field(spec); }), testing::HasSubstr("--curvature"));
+  spec = {};
+  spec.length_m = 1000.0;
+  spec.curvature_per_m = 0.02;
+  spec.rows = 2;
+  EXPECT_THAT(test::error_of([&] { (void)generate_field(spec); }), testing::HasSubstr("160 degrees"));
+  FillSpec fill;
+  fill.heading = RowHeading::reference;
+  fill.reference_line = Polyline{{0, 0}, {1e12, 0}};
+  EXPECT_THAT(test::error_of([&] { (void)fill_with_rows(rectangle(100, 100), fill); }), testing::HasSubstr("reference line"));
+  fill.reference_line = Polyline{{5e5, 5e5}, {5e5 + 10, 5e5}};
+  EXPECT_THAT(test::error_of([&] { (void)fill_with_rows(rectangle(100, 100), fill); }), testing::HasSubstr("from the field"));
+}
+
+}  // namespace
+}  // namespace rowpilot::maps

@@ -139,3 +139,33 @@ TEST(GeoJson, RowBlocksExpandAnAbLine) {
 
 }  // namespace
 }  // namespace rowpilot::maps
+
+namespace rowpilot::maps {
+namespace {
+
+TEST(GeoJson, ReviewedEdgeCasesGiveErrorsOrSaneFields) {
+  // A boundary without positions and no origin: an error, not a crash.
+  EXPECT_THAT(test::error_of([] {
+                (void)parse(R"({"type":"FeatureCollection","features":[{"type":"Feature","properties":{"role":"boundary"},"geometry":{"type":"Polygon","coordinates":[]}}]})");
+              }),
+              HasSubstr("field.geojson"));
+  // A single row without a boundary gets an area around it, not a circle at one end.
+  const Field one = parse(local_field(row(10, "only")));
+  EXPECT_TRUE(bg::within(one.rows.front().line, one.boundary));
+  // Non-string members are named.
+  EXPECT_THAT(test::error_of([] { (void)parse(local_field(kSquare + R"(,{"type":"Feature","properties":{"role":"row_block","spacing_m":2,"count":2,"side":1},"geometry":{"type":"LineString","coordinates":[[5,5],[45,5]]}})")); }),
+              HasSubstr("feature 1 (row_block): 'side' must be a string"));
+}
+
+TEST(Geometry, SamplingAndResamplingIgnoreRepeatedVertices) {
+  const Polyline l{{0, 0}, {10, 0}, {10, 0}};
+  EXPECT_NEAR(sample_at(l, 11.0).point.x, 10.0, 1e-12);
+  EXPECT_NEAR(sample_at(l, 10.0).point.x, 10.0, 1e-12);
+  const Polyline r = resample(l, 0.3);
+  EXPECT_NEAR(bg::get<0>(r.back()), 10.0, 1e-12);
+  for (std::size_t i = 0; i + 1 < r.size(); ++i) EXPECT_LE(bg::get<0>(r[i]), bg::get<0>(r[i + 1]) + 1e-12);
+  EXPECT_NEAR(length_m(r), 10.0, 1e-9);
+}
+
+}  // namespace
+}  // namespace rowpilot::maps

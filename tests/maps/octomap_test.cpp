@@ -103,3 +103,16 @@ TEST(Octomap, AFieldThatNamesAnOctomapRasterizesItsTallCells) {
 
 }  // namespace
 }  // namespace rowpilot::maps
+
+namespace rowpilot::maps {
+namespace {
+
+TEST(Octomap, AVoxelSmallerThanACellStillBlocksIt) {
+  const auto path = make_tree("small_voxels.bt", true);
+  // 0.25 m cells over 0.1 m voxels: the post's single column must still show.
+  const OctomapProjection p = project_octomap(path, 0.25, 0.25);
+  EXPECT_GE(std::count(p.tall.begin(), p.tall.end(), 1), 1);
+}
+
+}  // namespace
+}  // namespace rowpilot::maps

@@ -19,6 +19,9 @@ struct GeoOrigin {
   double alt_m = 0.0;
 };
 
+// Widest canopy a row may have, m (loaders and generators share it).
+inline constexpr double kMaxRowWidthM = 20.0;
+
 struct Row {
   std::string id;
   Polyline line;          // the plant line, ENU metres
