@@ -20,7 +20,8 @@ const VehicleProfile& vehicle() {
   return v;
 }
 
-// 100 rows 0.8 m apart and 100 m long, headland 5 m: about 1.1 ha inside the boundary.
+// 100 gently curved rows 0.8 m apart and 100 m long, headland 5 m: about 1.1 ha
+// inside the boundary.
 const std::string& one_hectare() {
   static const std::string text = [] {
     SyntheticFieldSpec spec;
@@ -30,6 +31,7 @@ const std::string& one_hectare() {
     spec.row_height_m = 0.1;
     spec.length_m = 100.0;
     spec.headland_m = 5.0;
+    spec.curvature_per_m = 0.001;  // gently curved: rows of 201 vertices, like surveyed rows
     spec.obstacles = 4;
     spec.wgs84_origin = GeoOrigin{51.597, -0.978, 0.0};
     return to_geojson(generate_field(spec));

@@ -176,7 +176,11 @@ OccupancyGrid rasterize(const Field& field, const RasterOptions& o) {
   if (o.rows_block) {
     for (const Row& r : field.rows) {
       if (r.width_m <= 0.0) continue;
-      for (const Polygon& p : band(r.line, 0.5 * r.width_m)) grid.fill(p, true);
+      // Simplified to a tenth of a cell first: buffering costs per vertex.
+      Polyline line;
+      bg::simplify(r.line, line, std::min(0.005, 0.1 * o.resolution_m));
+      if (line.size() < 2) line = r.line;
+      for (const Polygon& p : band(line, 0.5 * r.width_m)) grid.fill(p, true);
     }
   }
   if (field.octomap_path && o.octomap_clearance_m) {

@@ -306,6 +306,11 @@ class LayoutBuilder {
   }
 
   void push(Lane lane, int family) {
+    // Centre lines keep their shape to 5 mm with the vertices it needs: cutting
+    // them against the field costs per vertex.
+    Polyline simple;
+    bg::simplify(lane.centre, simple, 0.005);
+    if (simple.size() >= 2) lane.centre = std::move(simple);
     lanes_.push_back(std::move(lane));
     lane_family_.push_back(family);
   }
@@ -372,7 +377,10 @@ class LayoutBuilder {
 
   MultiPolygon cropped_area() const {
     std::vector<MultiPolygon> bands;
-    for (const RowInfo& r : rows_) bands.push_back(band(r.row->line, 0.5 * spacing_of(r)));
+    // Half a spacing and 5 % more: the bands of neighbouring rows then overlap
+    // instead of sharing nearly coincident edges, which overlay handles slowly.
+    // The simplified lines are used because buffers cost per vertex.
+    for (const RowInfo& r : rows_) bands.push_back(band(r.coarse, 0.525 * spacing_of(r)));
     return union_all(std::move(bands));
   }
 

@@ -45,7 +45,7 @@ struct LaneOptions {
 
 struct FieldLayout {
   std::vector<Lane> lanes;
-  MultiPolygon cropped;   // the area taken by the rows (each row +- half its spacing)
+  MultiPolygon cropped;   // the area taken by the rows (each row +- 0.525 of its spacing)
   MultiPolygon headland;  // boundary shrunk by the margin, minus cropped, obstacles and no-go zones
   double median_spacing_m = 0.0;
 };
