@@ -48,19 +48,19 @@ TEST_F(FirmwareUnitsTest, SpeedRoundingErrorIsBounded) {
   double worst = 0.0;
   for (int i = 0; i < 100000; ++i) {
     const double v = speed(rng);
-    const double err = std::abs(u.counts_per_tick_q8_to_speed_mps(u.speed_to_counts_per_tick_q8(v)) - v);
+    const double err = std::abs(u.counts_per_tick_fixed_to_speed_mps(u.speed_to_counts_per_tick_fixed(v)) - v);
     ASSERT_LE(err, u.max_speed_error_mps() * (1.0 + 1e-12));
     worst = std::max(worst, err);
   }
   EXPECT_GT(worst, 0.9 * u.max_speed_error_mps());
-  EXPECT_LT(u.max_speed_error_mps(), 1e-4);  // well below the 0.003 m/s the paper resolves
+  EXPECT_LT(u.max_speed_error_mps(), 3e-4);  // a tenth of the 0.003 m/s the paper resolves
   EXPECT_NEAR(u.counts_per_tick_to_speed_mps(u.speed_to_counts_per_tick(1.234)), 1.234, 1e-12);
 }
 
 TEST_F(FirmwareUnitsTest, SaturatesInsteadOfOverflowing) {
   EXPECT_EQ(u.angle_to_steps(1e30), std::numeric_limits<std::int32_t>::max());
   EXPECT_EQ(u.angle_to_steps(-1e30), std::numeric_limits<std::int32_t>::min());
-  EXPECT_EQ(u.speed_to_counts_per_tick_q8(1e30), std::numeric_limits<std::int32_t>::max());
+  EXPECT_EQ(u.speed_to_counts_per_tick_fixed(1e30), std::numeric_limits<std::int32_t>::max());
   EXPECT_EQ(u.angle_to_steps(NAN), 0);
 }
 
@@ -70,10 +70,10 @@ TEST_F(FirmwareUnitsTest, SaturatesInsteadOfOverflowing) {
 namespace rowpilot {
 namespace {
 
-TEST(FirmwareUnitsQuantized, IsTheQ8ValueAsANumber) {
+TEST(FirmwareUnitsQuantized, IsTheFixedPointValueAsANumber) {
   const FirmwareUnits u(test::paper_prototype());
-  EXPECT_DOUBLE_EQ(u.quantized_counts_per_tick(2.778), u.speed_to_counts_per_tick_q8(2.778) / 256.0);
-  EXPECT_NEAR(u.quantized_counts_per_tick(2.778), u.speed_to_counts_per_tick(2.778), 1.0 / 512.0);
+  EXPECT_DOUBLE_EQ(u.quantized_counts_per_tick(2.778), u.speed_to_counts_per_tick_fixed(2.778) / 16.0);
+  EXPECT_NEAR(u.quantized_counts_per_tick(2.778), u.speed_to_counts_per_tick(2.778), 1.0 / 32.0);
 }
 
 }  // namespace

@@ -8,7 +8,7 @@
 namespace rowpilot {
 namespace {
 
-constexpr double kQ8Scale = static_cast<double>(1 << kCountsPerTickFractionBits);
+constexpr double kFixedScale = static_cast<double>(1 << kCountsPerTickFractionBits);
 
 std::int32_t round_saturated(double x) noexcept {
   constexpr double lo = std::numeric_limits<std::int32_t>::min();
@@ -42,18 +42,18 @@ double FirmwareUnits::counts_per_tick_to_speed_mps(double counts_per_tick) const
   return counts_per_tick * tick_hz_ / counts_per_rev_ * (2.0 * kPi) * wheel_radius_m_;
 }
 
-std::int32_t FirmwareUnits::speed_to_counts_per_tick_q8(double speed_mps) const noexcept {
-  return round_saturated(speed_to_counts_per_tick(speed_mps) * kQ8Scale);
+std::int32_t FirmwareUnits::speed_to_counts_per_tick_fixed(double speed_mps) const noexcept {
+  return round_saturated(speed_to_counts_per_tick(speed_mps) * kFixedScale);
 }
 
-double FirmwareUnits::counts_per_tick_q8_to_speed_mps(std::int32_t q8) const noexcept {
-  return counts_per_tick_to_speed_mps(q8 / kQ8Scale);
+double FirmwareUnits::counts_per_tick_fixed_to_speed_mps(std::int32_t fixed_value) const noexcept {
+  return counts_per_tick_to_speed_mps(fixed_value / kFixedScale);
 }
 
 double FirmwareUnits::quantized_counts_per_tick(double speed_mps) const noexcept {
-  return speed_to_counts_per_tick_q8(speed_mps) / kQ8Scale;
+  return speed_to_counts_per_tick_fixed(speed_mps) / kFixedScale;
 }
 
-double FirmwareUnits::max_speed_error_mps() const noexcept { return counts_per_tick_to_speed_mps(0.5 / kQ8Scale); }
+double FirmwareUnits::max_speed_error_mps() const noexcept { return counts_per_tick_to_speed_mps(0.5 / kFixedScale); }
 
 }  // namespace rowpilot

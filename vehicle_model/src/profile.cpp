@@ -1,5 +1,6 @@
 #include "rowpilot/vehicle_model/profile.hpp"
 
+#include <algorithm>
 #include <numbers>
 
 #include "rowpilot/core/angles.hpp"
@@ -42,6 +43,19 @@ void validate(const VehicleProfile& p) {
     throw_bad_input("steering.rate_max_deg_s: " + fixed(rad_to_deg(s.rate_max_radps), 2) +
                     " deg/s needs more than stepper.max_step_rate_hz allows (" +
                     fixed(rad_to_deg(reachable_rate_radps), 2) + " deg/s at the wheel through the gear)");
+  }
+  // The wire format (docs/protocol.md) carries steps and speeds as int16.
+  const double max_steps = steps_per_wheel_rad * std::max(-s.angle_min_rad, s.angle_max_rad);
+  if (max_steps > 32767.0) {
+    throw_bad_input("steering.angle_min_deg/angle_max_deg: " + fixed(max_steps, 0) +
+                    " steps from straight ahead exceed the wire format's int16 (32767); reduce microsteps");
+  }
+  const double counts_per_rev = p.encoder.ppr * p.encoder.quadrature * p.encoder.gear_ratio;
+  const double max_fixed = p.drive.max_speed_mps / p.geometry.wheel_radius_m / (2.0 * std::numbers::pi) * counts_per_rev /
+                           p.control.tick_hz * 16.0;
+  if (max_fixed > 32767.0) {
+    throw_bad_input("drive.max_speed_mps: " + fixed(max_fixed / 16.0, 0) +
+                    " encoder counts per tick exceed the wire format's 2047; raise control.tick_hz");
   }
   const ModeSpeedLimits& m = p.mode_limits;
   const double vmax = p.drive.max_speed_mps;

@@ -5,8 +5,9 @@
 //    wheel-module turn;
 //  - wheel speed <-> encoder counts per control tick: ppr * quadrature *
 //    encoder gear_ratio counts per wheel turn, control.tick_hz ticks per second.
-//    Speed setpoints travel as fixed point with kCountsPerTickFractionBits
-//    fractional bits ("q8"), so their rounding error is 1/512 count per tick.
+//    Speeds travel as fixed point with kCountsPerTickFractionBits fractional
+//    bits (1/16 count per tick), so their rounding error is 1/32 count per tick;
+//    on the wire (docs/protocol.md) they and the step counts are int16.
 // Rounding is to nearest, and the bounds below are what the tests check.
 
 #include <cstdint>
@@ -15,7 +16,7 @@
 
 namespace rowpilot {
 
-inline constexpr int kCountsPerTickFractionBits = 8;
+inline constexpr int kCountsPerTickFractionBits = 4;
 
 class FirmwareUnits {
  public:
@@ -34,12 +35,12 @@ class FirmwareUnits {
   // Exact (unrounded) encoder counts per tick for a signed rim speed.
   [[nodiscard]] double speed_to_counts_per_tick(double speed_mps) const noexcept;
   [[nodiscard]] double counts_per_tick_to_speed_mps(double counts_per_tick) const noexcept;
-  // Fixed-point counts per tick (value * 2^8), nearest; saturates at int32.
-  [[nodiscard]] std::int32_t speed_to_counts_per_tick_q8(double speed_mps) const noexcept;
-  [[nodiscard]] double counts_per_tick_q8_to_speed_mps(std::int32_t q8) const noexcept;
-  // The counts per tick the firmware receives for this speed: the q8 value as a number.
+  // Fixed-point counts per tick (value * 2^4), nearest; saturates at int32.
+  [[nodiscard]] std::int32_t speed_to_counts_per_tick_fixed(double speed_mps) const noexcept;
+  [[nodiscard]] double counts_per_tick_fixed_to_speed_mps(std::int32_t fixed_value) const noexcept;
+  // The counts per tick the firmware receives for this speed: the fixed-point value as a number.
   [[nodiscard]] double quantized_counts_per_tick(double speed_mps) const noexcept;
-  // |counts_per_tick_q8_to_speed_mps(speed_to_counts_per_tick_q8(v)) - v| <= this.
+  // |counts_per_tick_fixed_to_speed_mps(speed_to_counts_per_tick_fixed(v)) - v| <= this.
   [[nodiscard]] double max_speed_error_mps() const noexcept;
   // Rim speed of one whole encoder count per tick: what the firmware resolves
   // when it measures speed by counting edges over one tick.
