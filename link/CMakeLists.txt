@@ -1,0 +1,11 @@
+# link/protocol is header-only and freestanding (shared with the firmware);
+# the host side of link/ (serial port, streamer, emulator) comes next.
+add_library(rowpilot_link_protocol INTERFACE)
+add_library(rowpilot::link_protocol ALIAS rowpilot_link_protocol)
+target_include_directories(rowpilot_link_protocol INTERFACE protocol/include)
+
+# Proof that the protocol needs no hosted library: compile it freestanding,
+# without exceptions or RTTI, as the AVR build will.
+add_library(rowpilot_link_protocol_freestanding OBJECT protocol/freestanding_check.cpp)
+target_link_libraries(rowpilot_link_protocol_freestanding PRIVATE rowpilot_link_protocol rowpilot_warnings)
+target_compile_options(rowpilot_link_protocol_freestanding PRIVATE -ffreestanding -fno-exceptions -fno-rtti)

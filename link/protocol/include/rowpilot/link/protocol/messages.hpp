@@ -1,0 +1,207 @@
+#pragma once
+// The payloads of protocol version 1 (docs/protocol.md gives every field's
+// offset, type, unit and range). Units are the firmware's
+// (vehicle_model/firmware_units.hpp): steering in stepper steps from straight
+// ahead (left is +), wheel speed in encoder counts per control tick times 16
+// (signed, + rolls forward along the wheel's angle). Wheel order fl, fr, rl, rr.
+
+#include "rowpilot/link/protocol/wire.hpp"
+
+namespace rowpilot::link::protocol {
+
+enum class WireMode : std::uint8_t { counter_phase = 0, crab = 1, general = 2, pivot = 3, ackermann = 4, twist = 5 };
+
+// Fault bits of TELEMETRY.
+enum FaultBit : std::uint16_t {
+  kFaultWatchdog = 1u << 0,      // no valid SETPOINT or HEARTBEAT within the watchdog time: motors stopped
+  kFaultNotHomed = 1u << 1,      // steering not homed since power-up
+  kFaultStall = 1u << 2,         // a wheel does not turn under full duty
+  kFaultEncoder = 1u << 3,       // implausible encoder edge rate
+  kFaultConfig = 1u << 4,        // running on defaults: no CONFIG accepted yet
+  kFaultExpired = 1u << 5,       // the last SETPOINT's validity ran out: motors stopped
+  kFaultStopped = 1u << 6,       // a STOP was received; the next SETPOINT clears it
+};
+
+struct Setpoint {
+  WireMode mode = WireMode::counter_phase;
+  std::int16_t angle_steps[4] = {};
+  std::int16_t speed_counts_x16[4] = {};
+  std::uint16_t valid_ms = 0;  // the firmware stops the wheels this long after receipt unless renewed
+};
+
+struct Telemetry {
+  std::int16_t speed_counts_x16[4] = {};  // measured by the encoders
+  std::int16_t angle_steps[4] = {};       // stepper positions
+  std::uint16_t faults = 0;
+  std::uint16_t last_seq = 0;  // sequence number of the last valid frame received
+  std::uint32_t time_ms = 0;   // firmware clock since power-up
+};
+
+struct Heartbeat {
+  std::uint32_t time_ms = 0;  // sender's clock
+};
+
+enum class StopReason : std::uint8_t { user = 0, end_of_plan = 1, error = 2, link_lost = 3 };
+struct Stop {
+  StopReason reason = StopReason::user;
+};
+
+struct Config {
+  std::uint16_t kp_x256 = 0;  // duty per (count/tick) of error, times 256
+  std::uint16_t ki_x256 = 0;  // per (count/tick) per second
+  std::uint16_t kd_x256 = 0;  // duty per (count/tick per second) of error change, times 256
+  std::uint8_t output_limit_pct = 100;
+  std::uint16_t watchdog_ms = 200;
+  std::uint16_t steer_rate_steps_s = 0;
+  std::uint16_t steer_accel_steps_s2 = 0;
+};
+
+struct Ack {
+  FrameType type = FrameType::config;
+  std::uint16_t seq = 0;
+};
+
+enum class NackReason : std::uint8_t { out_of_range = 0, not_now = 1, unsupported = 2 };
+struct Nack {
+  FrameType type = FrameType::config;
+  std::uint16_t seq = 0;
+  NackReason reason = NackReason::out_of_range;
+};
+
+enum class ErrorCode : std::uint8_t { crc = 0, framing = 1, length = 2, version = 3, type = 4, internal = 5 };
+struct ErrorReport {
+  ErrorCode code = ErrorCode::crc;
+  std::uint16_t count = 0;  // how many of these since power-up (saturating)
+};
+
+namespace detail {
+constexpr Frame start(FrameType t, std::uint16_t seq) {
+  Frame f;
+  f.type = t;
+  f.seq = seq;
+  f.length = static_cast<std::uint8_t>(payload_size(t));
+  return f;
+}
+}  // namespace detail
+
+constexpr Frame to_frame(const Setpoint& m, std::uint16_t seq) {
+  Frame f = detail::start(FrameType::setpoint, seq);
+  f.payload[0] = static_cast<std::uint8_t>(m.mode);
+  for (int i = 0; i < 4; ++i) put_i16(f.payload + 1 + 2 * i, m.angle_steps[i]);
+  for (int i = 0; i < 4; ++i) put_i16(f.payload + 9 + 2 * i, m.speed_counts_x16[i]);
+  put_u16(f.payload + 17, m.valid_ms);
+  return f;
+}
+constexpr Frame to_frame(const Telemetry& m, std::uint16_t seq) {
+  Frame f = detail::start(FrameType::telemetry, seq);
+  for (int i = 0; i < 4; ++i) put_i16(f.payload + 2 * i, m.speed_counts_x16[i]);
+  for (int i = 0; i < 4; ++i) put_i16(f.payload + 8 + 2 * i, m.angle_steps[i]);
+  put_u16(f.payload + 16, m.faults);
+  put_u16(f.payload + 18, m.last_seq);
+  put_u32(f.payload + 20, m.time_ms);
+  return f;
+}
+constexpr Frame to_frame(const Heartbeat& m, std::uint16_t seq) {
+  Frame f = detail::start(FrameType::heartbeat, seq);
+  put_u32(f.payload, m.time_ms);
+  return f;
+}
+constexpr Frame to_frame(const Stop& m, std::uint16_t seq) {
+  Frame f = detail::start(FrameType::stop, seq);
+  f.payload[0] = static_cast<std::uint8_t>(m.reason);
+  return f;
+}
+constexpr Frame to_frame(const Config& m, std::uint16_t seq) {
+  Frame f = detail::start(FrameType::config, seq);
+  put_u16(f.payload + 0, m.kp_x256);
+  put_u16(f.payload + 2, m.ki_x256);
+  put_u16(f.payload + 4, m.kd_x256);
+  f.payload[6] = m.output_limit_pct;
+  put_u16(f.payload + 7, m.watchdog_ms);
+  put_u16(f.payload + 9, m.steer_rate_steps_s);
+  put_u16(f.payload + 11, m.steer_accel_steps_s2);
+  return f;
+}
+constexpr Frame to_frame(const Ack& m, std::uint16_t seq) {
+  Frame f = detail::start(FrameType::ack, seq);
+  f.payload[0] = static_cast<std::uint8_t>(m.type);
+  put_u16(f.payload + 1, m.seq);
+  return f;
+}
+constexpr Frame to_frame(const Nack& m, std::uint16_t seq) {
+  Frame f = detail::start(FrameType::nack, seq);
+  f.payload[0] = static_cast<std::uint8_t>(m.type);
+  put_u16(f.payload + 1, m.seq);
+  f.payload[3] = static_cast<std::uint8_t>(m.reason);
+  return f;
+}
+constexpr Frame to_frame(const ErrorReport& m, std::uint16_t seq) {
+  Frame f = detail::start(FrameType::error, seq);
+  f.payload[0] = static_cast<std::uint8_t>(m.code);
+  put_u16(f.payload + 1, m.count);
+  return f;
+}
+
+// Each parse returns false when the frame is of another type or a field is out
+// of its range (the caller answers NACK or ERROR); `out` is then unchanged.
+constexpr bool parse(const Frame& f, Setpoint& out) {
+  if (f.type != FrameType::setpoint || f.payload[0] > static_cast<std::uint8_t>(WireMode::twist)) return false;
+  out.mode = static_cast<WireMode>(f.payload[0]);
+  for (int i = 0; i < 4; ++i) out.angle_steps[i] = get_i16(f.payload + 1 + 2 * i);
+  for (int i = 0; i < 4; ++i) out.speed_counts_x16[i] = get_i16(f.payload + 9 + 2 * i);
+  out.valid_ms = get_u16(f.payload + 17);
+  return true;
+}
+constexpr bool parse(const Frame& f, Telemetry& out) {
+  if (f.type != FrameType::telemetry) return false;
+  for (int i = 0; i < 4; ++i) out.speed_counts_x16[i] = get_i16(f.payload + 2 * i);
+  for (int i = 0; i < 4; ++i) out.angle_steps[i] = get_i16(f.payload + 8 + 2 * i);
+  out.faults = get_u16(f.payload + 16);
+  out.last_seq = get_u16(f.payload + 18);
+  out.time_ms = get_u32(f.payload + 20);
+  return true;
+}
+constexpr bool parse(const Frame& f, Heartbeat& out) {
+  if (f.type != FrameType::heartbeat) return false;
+  out.time_ms = get_u32(f.payload);
+  return true;
+}
+constexpr bool parse(const Frame& f, Stop& out) {
+  if (f.type != FrameType::stop || f.payload[0] > static_cast<std::uint8_t>(StopReason::link_lost)) return false;
+  out.reason = static_cast<StopReason>(f.payload[0]);
+  return true;
+}
+constexpr bool parse(const Frame& f, Config& out) {
+  if (f.type != FrameType::config || f.payload[6] > 100 || get_u16(f.payload + 7) == 0) return false;
+  out.kp_x256 = get_u16(f.payload + 0);
+  out.ki_x256 = get_u16(f.payload + 2);
+  out.kd_x256 = get_u16(f.payload + 4);
+  out.output_limit_pct = f.payload[6];
+  out.watchdog_ms = get_u16(f.payload + 7);
+  out.steer_rate_steps_s = get_u16(f.payload + 9);
+  out.steer_accel_steps_s2 = get_u16(f.payload + 11);
+  return true;
+}
+constexpr bool parse(const Frame& f, Ack& out) {
+  if (f.type != FrameType::ack || !known_type(f.payload[0])) return false;
+  out.type = static_cast<FrameType>(f.payload[0]);
+  out.seq = get_u16(f.payload + 1);
+  return true;
+}
+constexpr bool parse(const Frame& f, Nack& out) {
+  if (f.type != FrameType::nack || !known_type(f.payload[0]) || f.payload[3] > static_cast<std::uint8_t>(NackReason::unsupported)) {
+    return false;
+  }
+  out.type = static_cast<FrameType>(f.payload[0]);
+  out.seq = get_u16(f.payload + 1);
+  out.reason = static_cast<NackReason>(f.payload[3]);
+  return true;
+}
+constexpr bool parse(const Frame& f, ErrorReport& out) {
+  if (f.type != FrameType::error || f.payload[0] > static_cast<std::uint8_t>(ErrorCode::internal)) return false;
+  out.code = static_cast<ErrorCode>(f.payload[0]);
+  out.count = get_u16(f.payload + 1);
+  return true;
+}
+
+}  // namespace rowpilot::link::protocol
