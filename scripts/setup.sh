@@ -22,8 +22,9 @@ PACKAGES=(
   libtinyxml2-dev
   # drawing fields and runs (SVG and PNG) and the font for their labels
   libcairo2-dev fonts-dejavu-core
-  # tests and benchmarks
+  # tests and benchmarks; clang for the libFuzzer target
   libgtest-dev libgmock-dev googletest libbenchmark-dev
+  clang-14 libclang-rt-14-dev
 )
 
 missing=()

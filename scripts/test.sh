@@ -2,7 +2,8 @@
 # Sets up (Debian packages), builds and runs the whole test suite:
 #   1. the "ci" preset: optimised with assertions, warnings as errors, every test;
 #   2. the "asan" preset: the same tests under AddressSanitizer + UBSan;
-#   3. a short run of the Google Benchmarks (reported, never a pass/fail gate).
+#   3. a bounded libFuzzer run of the wire-protocol decoder (fails on any crash);
+#   4. a short run of the Google Benchmarks (reported, never a pass/fail gate).
 # ccache and Ninja keep repeated runs fast. ROWPILOT_SKIP_ASAN=1 skips step 2.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -17,6 +18,14 @@ for preset in ci $([[ ${ROWPILOT_SKIP_ASAN:-0} == 1 ]] || echo asan); do
   echo "== test: $preset"
   ctest --preset "$preset" -j "$jobs"
 done
+
+echo "== fuzz: the wire-protocol decoder, libFuzzer + ASan + UBSan, ${ROWPILOT_FUZZ_SECONDS:-30} s"
+mkdir -p build/fuzz/corpus
+clang++-14 -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
+  -I link/protocol/include tests/link/protocol_fuzz.cpp -o build/fuzz/protocol_fuzz
+# Seeded with the documented test vectors; new inputs go to build/fuzz/corpus.
+build/fuzz/protocol_fuzz -max_total_time="${ROWPILOT_FUZZ_SECONDS:-30}" -max_len=512 -print_final_stats=1 \
+  build/fuzz/corpus tests/link/fuzz_corpus 2>&1 | tail -n 5
 
 echo "== benchmarks (build/ci, short run; targets in bench/README.md)"
 build/ci/bin/bench_kinematics --benchmark_min_time=0.2
