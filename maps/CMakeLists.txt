@@ -10,6 +10,9 @@ add_library(rowpilot_maps
   src/octomap_grid.cpp)
 add_library(rowpilot::maps ALIAS rowpilot_maps)
 target_include_directories(rowpilot_maps PUBLIC include)
+# Boost 1.74's own headers include a header it has deprecated, which prints a
+# note in every file that includes Boost.Geometry; the note is not ours to fix.
+target_compile_definitions(rowpilot_maps PUBLIC BOOST_ALLOW_DEPRECATED_HEADERS)
 target_include_directories(rowpilot_maps SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 # Ceres is private and header-only here: grid.cpp uses its BiCubicInterpolator.
 target_link_libraries(rowpilot_maps
