@@ -9,3 +9,9 @@ target_include_directories(rowpilot_link_protocol INTERFACE protocol/include)
 add_library(rowpilot_link_protocol_freestanding OBJECT protocol/freestanding_check.cpp)
 target_link_libraries(rowpilot_link_protocol_freestanding PRIVATE rowpilot_link_protocol rowpilot_warnings)
 target_compile_options(rowpilot_link_protocol_freestanding PRIVATE -ffreestanding -fno-exceptions -fno-rtti)
+
+# Host side: serial port (termios), pseudo-terminals, firmware emulator.
+add_library(rowpilot_link src/serial_port.cpp src/emulator.cpp)
+add_library(rowpilot::link ALIAS rowpilot_link)
+target_include_directories(rowpilot_link PUBLIC include)
+target_link_libraries(rowpilot_link PUBLIC rowpilot::link_protocol rowpilot::vehicle PRIVATE rowpilot_warnings)

@@ -32,8 +32,8 @@ rowpilot_add_test(maps_tests
 target_include_directories(maps_tests SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_compile_options(maps_tests PRIVATE -Wno-maybe-uninitialized)
 
-set(ROWPILOT_TEST_LIBS rowpilot::link_protocol)
-rowpilot_add_test(link_tests link/protocol_test.cpp)
+set(ROWPILOT_TEST_LIBS rowpilot::link)
+rowpilot_add_test(link_tests link/protocol_test.cpp link/emulator_test.cpp link/serial_test.cpp)
 
 set(ROWPILOT_TEST_LIBS rowpilot_cli_lib)
 rowpilot_add_test(cli_tests cli/cli_test.cpp cli/atomic_write_test.cpp)

@@ -13,5 +13,6 @@ using Run = std::function<int()>;
 Run add_eds_command(CLI::App& app);
 Run add_vehicle_command(CLI::App& app);
 Run add_map_command(CLI::App& app);
+Run add_emulate_command(CLI::App& app);
 
 }  // namespace rowpilot::cli

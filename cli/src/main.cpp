@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   const rowpilot::cli::Run eds = rowpilot::cli::add_eds_command(app);
   const rowpilot::cli::Run vehicle_check = rowpilot::cli::add_vehicle_command(app);
   const rowpilot::cli::Run map = rowpilot::cli::add_map_command(app);
+  const rowpilot::cli::Run emulate = rowpilot::cli::add_emulate_command(app);
 
   try {
     app.parse(argc, argv);
@@ -35,6 +36,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("eds")) return eds();
     if (app.got_subcommand("vehicle")) return vehicle_check();
     if (app.got_subcommand("map")) return map();
+    if (app.got_subcommand("emulate")) return emulate();
     std::cerr << "rowpilot: no subcommand\n";
     return 2;
   } catch (const rowpilot::Error& e) {

@@ -3,6 +3,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
 
 #include <array>
 #include <cstdio>
@@ -199,6 +203,45 @@ TEST(CliMap, FromOctomapWritesAFieldThatNamesIt) {
   EXPECT_THAT(r.out, HasSubstr("blocked above the 0.25 m clearance"));
   const Invocation info = rowpilot("map info " + out + " --format json");
   ASSERT_EQ(info.exit_code, 0) << info.out;
+}
+
+}  // namespace
+
+#include "rowpilot/link/protocol/messages.hpp"
+#include "rowpilot/link/serial_port.hpp"
+
+namespace {
+
+TEST(CliEmulate, AnswersConfigOverItsPseudoTerminal) {
+  namespace lp = rowpilot::link::protocol;
+  const auto link = std::filesystem::temp_directory_path() / "rowpilot_cli_emulate_link";
+  std::filesystem::remove(link);
+  const std::string cmd = std::string(ROWPILOT_BIN) + " emulate --pty --vehicle " + kVehicle + " --link " + link.string() +
+                          " --duration 8 > /dev/null 2>&1 &";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  for (int i = 0; i < 100 && !std::filesystem::exists(link); ++i) ::usleep(50'000);
+  ASSERT_TRUE(std::filesystem::exists(link));
+  rowpilot::link::SerialPort port = rowpilot::link::SerialPort::open(link.string());
+  lp::Config config;
+  config.watchdog_ms = 250;
+  std::uint8_t w[lp::kMaxEncoded];
+  const std::size_t n = lp::encode(lp::to_frame(config, 77), w, sizeof w);
+  port.write(w, n);
+  lp::Decoder d;
+  bool acked = false, telemetry = false;
+  std::uint8_t buf[256];
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (!(acked && telemetry) && std::chrono::steady_clock::now() < deadline) {
+    const std::size_t r = port.read(buf, sizeof buf, 100);
+    for (std::size_t i = 0; i < r; ++i) {
+      if (d.feed(buf[i]) != lp::DecodeStatus::frame) continue;
+      lp::Ack a;
+      if (lp::parse(d.frame(), a) && a.seq == 77) acked = true;
+      telemetry = telemetry || d.frame().type == lp::FrameType::telemetry;
+    }
+  }
+  EXPECT_TRUE(acked);
+  EXPECT_TRUE(telemetry);
 }
 
 }  // namespace

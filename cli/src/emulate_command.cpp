@@ -1,0 +1,95 @@
+// rowpilot emulate: the Mega firmware, emulated on a pseudo-terminal.
+
+#include <poll.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "commands.hpp"
+#include "rowpilot/core/error.hpp"
+#include "rowpilot/link/emulator.hpp"
+#include "rowpilot/link/serial_port.hpp"
+#include "rowpilot/vehicle_model/profile_yaml.hpp"
+
+namespace rowpilot::cli {
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop = true; }
+
+struct EmulateOptions {
+  bool pty = false;
+  std::string link_path;
+  std::string vehicle_path;
+  int watchdog_ms = 200;
+  double telemetry_hz = 50.0;
+  double duration_s = 0.0;
+};
+
+int run_emulate(const EmulateOptions& o) {
+  if (!o.pty) throw_bad_input("--pty is required (the emulator serves a pseudo-terminal)");
+  if (o.watchdog_ms < 1 || o.watchdog_ms > 65535) throw_bad_input("--watchdog-ms must be in [1, 65535]");
+  if (!(o.telemetry_hz > 0.0 && o.telemetry_hz <= 1000.0)) throw_bad_input("--telemetry-hz must be in (0, 1000]");
+  const VehicleProfile vehicle = load_vehicle_profile(o.vehicle_path);
+  link::PseudoTerminal pty = link::PseudoTerminal::open();
+  if (!o.link_path.empty()) {
+    std::error_code ec;
+    std::filesystem::remove(o.link_path, ec);
+    std::filesystem::create_symlink(pty.slave_path(), o.link_path, ec);
+    if (ec) throw Error(ErrorKind::link, o.link_path + ": cannot create the link (" + ec.message() + ")");
+  }
+  std::cout << (o.link_path.empty() ? pty.slave_path() : o.link_path) << std::endl;
+  std::cerr << "emulating the firmware of '" << vehicle.name << "' on " << pty.slave_path() << " (watchdog " << o.watchdog_ms
+            << " ms, telemetry " << o.telemetry_hz << " Hz); Ctrl-C ends\n";
+
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto now_ms = [&] {
+    return static_cast<std::uint32_t>(
+        std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - t0).count());
+  };
+  link::EmulatorOptions eo;
+  eo.watchdog_ms = static_cast<std::uint16_t>(o.watchdog_ms);
+  eo.telemetry_hz = o.telemetry_hz;
+  link::FirmwareEmulator emulator(vehicle, eo, now_ms());
+  std::uint8_t buffer[256];
+  while (!g_stop && (o.duration_s <= 0.0 || now_ms() < o.duration_s * 1000.0)) {
+    pollfd p{pty.master_fd(), POLLIN, 0};
+    if (::poll(&p, 1, 2) > 0 && (p.revents & POLLIN) != 0) {
+      const ssize_t n = ::read(pty.master_fd(), buffer, sizeof buffer);
+      if (n > 0) emulator.receive(buffer, static_cast<std::size_t>(n), now_ms());
+    }
+    emulator.advance(now_ms());
+    const auto out = emulator.take_output();
+    // A host that is not reading fills the pty; the firmware's UART would drop bytes too.
+    if (!out.empty()) (void)!::write(pty.master_fd(), out.data(), out.size());
+  }
+  if (!o.link_path.empty()) std::filesystem::remove(o.link_path);
+  std::cerr << "emulator: " << emulator.frames_received() << " frames received, " << emulator.decode_errors()
+            << " rejected\n";
+  return 0;
+}
+
+}  // namespace
+
+Run add_emulate_command(CLI::App& app) {
+  auto o = std::make_shared<EmulateOptions>();
+  CLI::App* cmd = app.add_subcommand("emulate", "Emulate the Mega firmware on a pseudo-terminal (docs/protocol.md)");
+  cmd->add_flag("--pty", o->pty, "Serve a pseudo-terminal; its path is printed on stdout")->required();
+  cmd->add_option("--link", o->link_path, "Also make this path a symlink to the pseudo-terminal");
+  cmd->add_option("--vehicle", o->vehicle_path, "Vehicle profile (motor time constant, steering rate)")->required();
+  cmd->add_option("--watchdog-ms", o->watchdog_ms, "Motors stop without a valid SETPOINT or HEARTBEAT for this long")->capture_default_str();
+  cmd->add_option("--telemetry-hz", o->telemetry_hz, "TELEMETRY rate")->capture_default_str();
+  cmd->add_option("--duration", o->duration_s, "Stop after this many seconds (default: until Ctrl-C)");
+  cmd->footer("Exit codes: 0 ok, 2 bad input, 4 the pseudo-terminal could not be made.");
+  return [o] { return run_emulate(*o); };
+}
+
+}  // namespace rowpilot::cli
