@@ -53,12 +53,13 @@ int run_info(const InfoOptions& o) {
   const Box box = bg::return_envelope<Box>(field.boundary);
   std::vector<double> row_lengths;
   for (const Row& r : field.rows) row_lengths.push_back(length_m(r.line));
+  std::optional<VehicleProfile> vehicle;
   std::optional<FieldLayout> layout;
   if (!o.vehicle_path.empty()) {
-    const VehicleProfile vehicle = load_vehicle_profile(o.vehicle_path);
+    vehicle = load_vehicle_profile(o.vehicle_path);
     LaneOptions lo;
     lo.placement = placement_of(o.placement);
-    layout = derive_layout(field, vehicle, lo);
+    layout = derive_layout(field, *vehicle, lo);
   }
 
   nlohmann::json j;
@@ -136,9 +137,8 @@ int run_info(const InfoOptions& o) {
   }
   if (field.octomap_path) {
     out += "  octomap         " + *field.octomap_path;
-    if (!o.vehicle_path.empty()) {
-      const VehicleProfile vehicle = load_vehicle_profile(o.vehicle_path);
-      const OctomapProjection p = project_octomap(*field.octomap_path, vehicle.geometry.ground_clearance_m, 0.1);
+    if (vehicle) {
+      const OctomapProjection p = project_octomap(*field.octomap_path, vehicle->geometry.ground_clearance_m, 0.1);
       out += ": " + std::to_string(p.occupied_leaves) + " occupied voxels, " +
              std::to_string(std::count(p.tall.begin(), p.tall.end(), 1)) + " cells of 0.1 m blocked above the clearance";
     }
