@@ -7,16 +7,12 @@
 
 #include <vector>
 
-#include "rowpilot/vehicle_model/profile_yaml.hpp"
+#include "support/test_data.hpp"
 
 namespace rowpilot::link {
 namespace {
 
 using namespace protocol;
-
-VehicleProfile prototype() {
-  return load_vehicle_profile(std::string(ROWPILOT_SOURCE_DIR) + "/examples/vehicles/paper_prototype.yaml");
-}
 
 std::vector<std::uint8_t> wire(const Frame& f) {
   std::vector<std::uint8_t> w(kMaxEncoded);
@@ -45,7 +41,7 @@ Setpoint case2_setpoint(std::uint16_t valid_ms = 0) {
 }
 
 TEST(Emulator, ConfigIsAnsweredAndApplied) {
-  FirmwareEmulator e(prototype(), {}, 0);
+  FirmwareEmulator e(test::paper_prototype(), {}, 0);
   Config c;
   c.watchdog_ms = 300;
   auto w = wire(to_frame(c, 11));
@@ -71,7 +67,7 @@ TEST(Emulator, ConfigIsAnsweredAndApplied) {
 }
 
 TEST(Emulator, WheelsReachTheirSetpointsAndTheWatchdogStopsThem) {
-  const VehicleProfile p = prototype();
+  const VehicleProfile p = test::paper_prototype();
   FirmwareEmulator e(p, {}, 0);
   const Setpoint s = case2_setpoint();
   std::uint32_t t = 0;
@@ -105,7 +101,7 @@ TEST(Emulator, WheelsReachTheirSetpointsAndTheWatchdogStopsThem) {
 }
 
 TEST(Emulator, SteeringMovesAtItsRate) {
-  const VehicleProfile p = prototype();
+  const VehicleProfile p = test::paper_prototype();
   FirmwareEmulator e(p, {}, 0);
   Setpoint s;
   s.angle_steps[0] = 4000;  // 60 degrees at 66.7 steps/deg; 90 deg/s = 6000 steps/s
@@ -121,7 +117,7 @@ TEST(Emulator, SteeringMovesAtItsRate) {
 }
 
 TEST(Emulator, StopAndValidityStopTheWheels) {
-  FirmwareEmulator e(prototype(), {}, 0);
+  FirmwareEmulator e(test::paper_prototype(), {}, 0);
   auto w = wire(to_frame(case2_setpoint(100), 0));
   e.receive(w.data(), w.size(), 0);
   e.advance(50);
@@ -139,7 +135,7 @@ TEST(Emulator, StopAndValidityStopTheWheels) {
 }
 
 TEST(Emulator, GarbageIsReportedAndSurvived) {
-  FirmwareEmulator e(prototype(), {}, 0);
+  FirmwareEmulator e(test::paper_prototype(), {}, 0);
   std::vector<std::uint8_t> junk = {0x13, 0x37, 0x00, 0x04, 0x01, 0x01, 0x00};
   e.receive(junk.data(), junk.size(), 1);
   const auto out = frames_in(e.take_output());

@@ -42,7 +42,7 @@ TEST(Lanes, StraightRowsGiveOneLanePerGapPlusTwoEdges) {
   SyntheticFieldSpec spec;
   spec.rows = 12;
   const Field f = generate_field(spec);
-  const FieldLayout layout = derive_layout(f, test::prototype());
+  const FieldLayout layout = derive_layout(f, test::paper_prototype());
   std::size_t between = 0, edge = 0;
   for (const Lane& l : layout.lanes) {
     EXPECT_TRUE(midway_and_inside(f, l, 1e-9));
@@ -68,7 +68,7 @@ TEST(Lanes, CurvedRowsAreFollowed) {
   spec.curvature_per_m = 0.02;
   spec.length_m = 60.0;
   const Field f = generate_field(spec);
-  const FieldLayout layout = derive_layout(f, test::prototype());
+  const FieldLayout layout = derive_layout(f, test::paper_prototype());
   ASSERT_EQ(layout.lanes.size(), 9u);
   for (const Lane& l : layout.lanes) EXPECT_TRUE(midway_and_inside(f, l, 0.01));
 }
@@ -77,10 +77,10 @@ TEST(Lanes, ObstacleInALaneSplitsIt) {
   SyntheticFieldSpec spec;
   spec.rows = 4;
   Field f = generate_field(spec);
-  const std::size_t before = derive_layout(f, test::prototype()).lanes.size();
+  const std::size_t before = derive_layout(f, test::paper_prototype()).lanes.size();
   // A 0.5 m post midway between rows 1 and 2, halfway along.
   f.obstacles.push_back({"post", circle({25.0, 1.25}, 0.5), 1.5});
-  const FieldLayout layout = derive_layout(f, test::prototype());
+  const FieldLayout layout = derive_layout(f, test::paper_prototype());
   EXPECT_EQ(layout.lanes.size(), before + 1);
   for (const Lane& l : layout.lanes) {
     // The body (half its longer side, 0.4 m) stays clear of the post.
@@ -107,7 +107,7 @@ TEST(Lanes, BoundaryCutsRowsIntoLanePieces) {
     for (std::size_t k = 0; k < pieces.size(); ++k) kept.push_back({r.id + "." + std::to_string(k), pieces[k], r.width_m, r.height_m, "", {}});
   }
   f.rows = kept;
-  const FieldLayout layout = derive_layout(f, test::prototype());
+  const FieldLayout layout = derive_layout(f, test::paper_prototype());
   for (const Lane& l : layout.lanes) EXPECT_TRUE(midway_and_inside(f, l, 1e-6));
   EXPECT_GT(layout.lanes.size(), 7u);  // the lanes north of the notch come in two pieces
 }
@@ -119,7 +119,7 @@ TEST(Lanes, LowNarrowRowsAreStraddled) {
   spec.row_width_m = 0.2;
   spec.row_height_m = 0.15;  // below the prototype's 0.25 m clearance
   const Field f = generate_field(spec);
-  const FieldLayout layout = derive_layout(f, test::prototype());
+  const FieldLayout layout = derive_layout(f, test::paper_prototype());
   ASSERT_EQ(layout.lanes.size(), 5u);
   for (const Lane& l : layout.lanes) {
     EXPECT_EQ(l.kind, LaneKind::straddle);
@@ -129,7 +129,7 @@ TEST(Lanes, LowNarrowRowsAreStraddled) {
   LaneOptions between;
   between.placement = LanePlacement::between;
   // At 1 m spacing the 0.6 m body does not fit between 0.2 m canopies with room: 0.5*(0.8) - 0.3 = 0.1 m > 0.
-  EXPECT_EQ(derive_layout(f, test::prototype(), between).lanes.front().kind, LaneKind::edge);
+  EXPECT_EQ(derive_layout(f, test::paper_prototype(), between).lanes.front().kind, LaneKind::edge);
 }
 
 TEST(Lanes, TooNarrowForTheVehicleIsInfeasible) {
@@ -139,11 +139,11 @@ TEST(Lanes, TooNarrowForTheVehicleIsInfeasible) {
   spec.row_width_m = 0.5;
   spec.row_height_m = 1.5;
   const Field f = generate_field(spec);
-  EXPECT_THAT(test::error_of([&] { (void)derive_layout(f, test::prototype()); }, ErrorKind::infeasible),
+  EXPECT_THAT(test::error_of([&] { (void)derive_layout(f, test::paper_prototype()); }, ErrorKind::infeasible),
               testing::HasSubstr("no lane is wide enough"));
   LaneOptions straddle;
   straddle.placement = LanePlacement::straddle;
-  EXPECT_THAT(test::error_of([&] { (void)derive_layout(f, test::prototype(), straddle); }, ErrorKind::infeasible),
+  EXPECT_THAT(test::error_of([&] { (void)derive_layout(f, test::paper_prototype(), straddle); }, ErrorKind::infeasible),
               testing::HasSubstr("cannot be straddled"));
 }
 
@@ -151,7 +151,7 @@ TEST(Lanes, RealVineyardEveryRowHasALaneBesideIt) {
   const Field f = load_field(test::source_path("examples/fields/jojos_vineyard.geojson"));
   ASSERT_EQ(f.rows.size(), 92u);
   EXPECT_TRUE(f.boundary_derived);
-  const FieldLayout layout = derive_layout(f, test::prototype());
+  const FieldLayout layout = derive_layout(f, test::paper_prototype());
   std::set<std::string> served;
   for (const Lane& l : layout.lanes) {
     EXPECT_TRUE(midway_and_inside(f, l, 0.15));  // real rows are not exactly parallel

@@ -6,12 +6,9 @@
 
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
+#include "support/test_data.hpp"
 
 namespace rowpilot::test {
-
-inline std::string source_path(const std::string& relative) { return std::string(ROWPILOT_SOURCE_DIR) + "/" + relative; }
-
-inline VehicleProfile prototype() { return load_vehicle_profile(source_path("examples/vehicles/paper_prototype.yaml")); }
 
 inline std::filesystem::path temp_file(const std::string& name, const std::string& contents) {
   const auto dir = std::filesystem::temp_directory_path() / "rowpilot_map_tests";

@@ -18,7 +18,7 @@ using testing::AllOf;
 using testing::HasSubstr;
 
 std::string example_text() {
-  std::ifstream in(test::example_path("examples/vehicles/paper_prototype.yaml"));
+  std::ifstream in(test::source_path("examples/vehicles/paper_prototype.yaml"));
   std::stringstream s;
   s << in.rdbuf();
   return s.str();

@@ -6,14 +6,9 @@
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/vehicle_model/profile.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
+#include "support/test_data.hpp"
 
 namespace rowpilot::test {
-
-inline std::string example_path(const std::string& relative) { return std::string(ROWPILOT_SOURCE_DIR) + "/" + relative; }
-
-inline VehicleProfile paper_prototype() {
-  return load_vehicle_profile(example_path("examples/vehicles/paper_prototype.yaml"));
-}
 
 // The prototype with a given symmetric steering range and no practical speed limit.
 inline VehicleProfile with_range(double limit_deg, double max_speed_mps = 1e6) {

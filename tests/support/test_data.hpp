@@ -1,0 +1,15 @@
+#pragma once
+// Where tests find the project's own files, and the paper's prototype profile
+// that most of them run on.
+
+#include <string>
+
+#include "rowpilot/vehicle_model/profile_yaml.hpp"
+
+namespace rowpilot::test {
+
+inline std::string source_path(const std::string& relative) { return std::string(ROWPILOT_SOURCE_DIR) + "/" + relative; }
+
+inline VehicleProfile paper_prototype() { return load_vehicle_profile(source_path("examples/vehicles/paper_prototype.yaml")); }
+
+}  // namespace rowpilot::test
