@@ -33,6 +33,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
 add_subdirectory(core)
 add_subdirectory(vehicle_model)
 add_subdirectory(maps)
+add_subdirectory(planner)
 add_subdirectory(link)
 add_subdirectory(cli)
 

@@ -6,3 +6,7 @@ add_executable(bench_maps maps_bench.cpp)
 target_link_libraries(bench_maps PRIVATE rowpilot::maps benchmark::benchmark benchmark::benchmark_main rowpilot_warnings)
 target_compile_definitions(bench_maps PRIVATE ROWPILOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(bench_maps PRIVATE -Wno-maybe-uninitialized)
+
+add_executable(bench_link link_bench.cpp)
+target_link_libraries(bench_link PRIVATE rowpilot::link benchmark::benchmark benchmark::benchmark_main rowpilot_warnings)
+target_compile_definitions(bench_link PRIVATE ROWPILOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

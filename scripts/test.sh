@@ -30,3 +30,4 @@ build/fuzz/protocol_fuzz -max_total_time="${ROWPILOT_FUZZ_SECONDS:-30}" -max_len
 echo "== benchmarks (build/ci, short run; targets in bench/README.md)"
 build/ci/bin/bench_kinematics --benchmark_min_time=0.2
 build/ci/bin/bench_maps --benchmark_min_time=0.2
+build/ci/bin/bench_link --benchmark_min_time=0.2

@@ -19,7 +19,8 @@ rowpilot_add_test(vehicle_model_tests
   vehicle_model/profile_test.cpp
   vehicle_model/firmware_units_test.cpp
   vehicle_model/capabilities_test.cpp
-  vehicle_model/closed_form_test.cpp)
+  vehicle_model/closed_form_test.cpp
+  vehicle_model/paper_profiles_test.cpp)
 
 set(ROWPILOT_TEST_LIBS rowpilot::maps ${OCTOMAP_LIBRARIES})
 rowpilot_add_test(maps_tests
@@ -32,8 +33,12 @@ rowpilot_add_test(maps_tests
 target_include_directories(maps_tests SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_compile_options(maps_tests PRIVATE -Wno-maybe-uninitialized)
 
+set(ROWPILOT_TEST_LIBS rowpilot::planner)
+rowpilot_add_test(planner_tests planner/trajectory_test.cpp)
+
 set(ROWPILOT_TEST_LIBS rowpilot::link)
-rowpilot_add_test(link_tests link/protocol_test.cpp link/emulator_test.cpp link/serial_test.cpp)
+rowpilot_add_test(link_tests link/protocol_test.cpp link/emulator_test.cpp link/serial_test.cpp
+  link/streamer_test.cpp link/wire_units_test.cpp)
 
 set(ROWPILOT_TEST_LIBS rowpilot_cli_lib)
 rowpilot_add_test(cli_tests cli/cli_test.cpp cli/atomic_write_test.cpp)

@@ -5,7 +5,8 @@ add_library(rowpilot_vehicle
   src/kinematics.cpp
   src/paper_eds.cpp
   src/firmware_units.cpp
-  src/capabilities.cpp)
+  src/capabilities.cpp
+  src/paper_profiles.cpp)
 add_library(rowpilot::vehicle ALIAS rowpilot_vehicle)
 target_include_directories(rowpilot_vehicle PUBLIC include)
 # yaml-cpp is private: only profile_yaml.cpp reads files; the kinematics do no I/O.

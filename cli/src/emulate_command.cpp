@@ -1,8 +1,5 @@
 // rowpilot emulate: the Mega firmware, emulated on a pseudo-terminal.
 
-#include <poll.h>
-#include <unistd.h>
-
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -50,27 +47,11 @@ int run_emulate(const EmulateOptions& o) {
 
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
-  const auto t0 = std::chrono::steady_clock::now();
-  const auto now_ms = [&] {
-    return static_cast<std::uint32_t>(
-        std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - t0).count());
-  };
   link::EmulatorOptions eo;
   eo.watchdog_ms = static_cast<std::uint16_t>(o.watchdog_ms);
   eo.telemetry_hz = o.telemetry_hz;
-  link::FirmwareEmulator emulator(vehicle, eo, now_ms());
-  std::uint8_t buffer[256];
-  while (!g_stop && (o.duration_s <= 0.0 || now_ms() < o.duration_s * 1000.0)) {
-    pollfd p{pty.master_fd(), POLLIN, 0};
-    if (::poll(&p, 1, 2) > 0 && (p.revents & POLLIN) != 0) {
-      const ssize_t n = ::read(pty.master_fd(), buffer, sizeof buffer);
-      if (n > 0) emulator.receive(buffer, static_cast<std::size_t>(n), now_ms());
-    }
-    emulator.advance(now_ms());
-    const auto out = emulator.take_output();
-    // A host that is not reading fills the pty; the firmware's UART would drop bytes too.
-    if (!out.empty()) (void)!::write(pty.master_fd(), out.data(), out.size());
-  }
+  link::FirmwareEmulator emulator(vehicle, eo, 0);
+  link::serve(emulator, pty, std::chrono::steady_clock::now(), g_stop, o.duration_s);
   if (!o.link_path.empty()) std::filesystem::remove(o.link_path);
   std::cerr << "emulator: " << emulator.frames_received() << " frames received, " << emulator.decode_errors()
             << " rejected\n";

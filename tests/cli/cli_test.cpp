@@ -15,6 +15,11 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "rowpilot/core/angles.hpp"
+#include "rowpilot/link/protocol/messages.hpp"
+#include "rowpilot/link/serial_port.hpp"
+#include "rowpilot/planner/trajectory_io.hpp"
+
 namespace {
 
 using testing::HasSubstr;
@@ -137,9 +142,6 @@ TEST(Cli, VehicleCheckPrintsDerivedCapabilities) {
   EXPECT_THAT(r.out, HasSubstr("4800 counts per wheel turn"));
 }
 
-}  // namespace
-
-namespace {
 
 const std::string kFields = std::string(ROWPILOT_SOURCE_DIR) + "/examples/fields/";
 
@@ -205,12 +207,6 @@ TEST(CliMap, FromOctomapWritesAFieldThatNamesIt) {
   ASSERT_EQ(info.exit_code, 0) << info.out;
 }
 
-}  // namespace
-
-#include "rowpilot/link/protocol/messages.hpp"
-#include "rowpilot/link/serial_port.hpp"
-
-namespace {
 
 TEST(CliEmulate, AnswersConfigOverItsPseudoTerminal) {
   namespace lp = rowpilot::link::protocol;
@@ -242,6 +238,142 @@ TEST(CliEmulate, AnswersConfigOverItsPseudoTerminal) {
   }
   EXPECT_TRUE(acked);
   EXPECT_TRUE(telemetry);
+}
+
+
+// `rowpilot emulate` in the background on a symlinked pty; waits until it is up.
+std::filesystem::path start_emulator(const std::string& name, double duration_s) {
+  const auto link = std::filesystem::temp_directory_path() / (name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove(link);
+  const std::string cmd = std::string(ROWPILOT_BIN) + " emulate --pty --vehicle " + kVehicle + " --link " + link.string() +
+                          " --duration " + std::to_string(duration_s) + " > /dev/null 2>&1 &";
+  if (std::system(cmd.c_str()) != 0) return {};
+  for (int i = 0; i < 100 && !std::filesystem::exists(link); ++i) ::usleep(50'000);
+  return link;
+}
+
+std::string read_text(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::size_t count(const std::string& text, const std::string& needle) {
+  std::size_t n = 0;
+  for (std::size_t at = text.find(needle); at != std::string::npos; at = text.find(needle, at + 1)) ++n;
+  return n;
+}
+
+TEST(CliStream, StreamsABenchProfileToTheEmulatorLosingNothing) {
+  const auto port = start_emulator("rowpilot_cli_stream", 10);
+  ASSERT_TRUE(std::filesystem::exists(port));
+  const auto log = std::filesystem::temp_directory_path() / ("rowpilot_stream_" + std::to_string(::getpid()) + ".csv");
+  const Invocation r = rowpilot("stream --port " + port.string() + " --vehicle " + kVehicle +
+                                " --profile paper-case2 --duration 1.5 --quiet --log " + log.string());
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("end of plan"));
+  EXPECT_THAT(r.out, HasSubstr("nothing lost"));
+  EXPECT_THAT(r.out, HasSubstr("STOP sent"));
+  const std::string csv = read_text(log);
+  EXPECT_EQ(csv.rfind("host_time_s,direction,type,seq", 0), 0u);
+  EXPECT_EQ(count(csv, ",tx,SETPOINT,"), 76u);  // 0 .. 1.5 s at 50 Hz
+  EXPECT_GE(count(csv, ",rx,TELEMETRY,"), 70u);
+  EXPECT_EQ(count(csv, ",tx,STOP,"), 1u);
+  std::filesystem::remove(log);
+}
+
+TEST(CliStream, ALostPortIsExitFourAndTheLogIsKept) {
+  const auto port = start_emulator("rowpilot_cli_stream_lost", 1.5);
+  ASSERT_TRUE(std::filesystem::exists(port));
+  const auto log = std::filesystem::temp_directory_path() / ("rowpilot_lost_" + std::to_string(::getpid()) + ".csv");
+  const Invocation r = rowpilot("stream --port " + port.string() + " --vehicle " + kVehicle +
+                                " --profile paper-case1 --quiet --reconnect-timeout-ms 300 --log " + log.string());
+  EXPECT_EQ(r.exit_code, 4) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("link lost"));
+  EXPECT_THAT(r.out, HasSubstr(port.string()));
+  const std::string csv = read_text(log);
+  EXPECT_GT(count(csv, ",tx,SETPOINT,"), 10u);
+  EXPECT_THAT(csv, HasSubstr("link lost"));
+  std::filesystem::remove(log);
+}
+
+TEST(CliStream, BadRequestsAreExitTwoAndAMissingPortIsExitFour) {
+  const std::string base = "stream --vehicle " + kVehicle + " ";
+  EXPECT_EQ(rowpilot(base + "--port /dev/null").exit_code, 2);  // neither --plan nor --profile
+  EXPECT_EQ(rowpilot(base + "--port /dev/null --plan a.json --profile paper-case1").exit_code, 2);
+  const Invocation unknown = rowpilot(base + "--port /dev/null --profile paper-case9");
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_THAT(unknown.out, HasSubstr("paper-case9"));
+  const Invocation missing = rowpilot(base + "--port /dev/rowpilot-none --profile paper-case1 --quiet");
+  EXPECT_EQ(missing.exit_code, 4);
+  EXPECT_THAT(missing.out, HasSubstr("/dev/rowpilot-none"));
+  const auto bad = std::filesystem::temp_directory_path() / "rowpilot_bad_plan.json";
+  std::ofstream(bad) << "{\"format\": \"rowpilot-trajectory\", \"version\": 1, \"columns\": 3}";
+  const Invocation malformed = rowpilot(base + "--port /dev/null --plan " + bad.string());
+  EXPECT_EQ(malformed.exit_code, 2);
+  EXPECT_THAT(malformed.out, HasSubstr(bad.string()));
+  EXPECT_THAT(malformed.out, HasSubstr("columns"));
+}
+
+
+// A short plan: 1 s straight at 0.5 m/s, a counter-phase arc, then a crab shift.
+rowpilot::Trajectory short_plan(double arc_curvature) {
+  rowpilot::Trajectory t;
+  t.vehicle = "paper_prototype";
+  double s = 0.0, x = 0.0, y = 0.0, heading = 0.0;
+  for (int i = 0; i <= 60; ++i) {
+    rowpilot::TrajectorySample p;
+    p.t_s = 0.05 * i;
+    p.s_m = s;
+    p.x_m = x;
+    p.y_m = y;
+    p.heading_rad = heading;
+    p.speed_mps = 0.5;
+    p.lane_id = 0;
+    if (i >= 20 && i < 40) {
+      p.curvature_1pm = arc_curvature;
+      p.yaw_rate_radps = 0.5 * arc_curvature;
+      p.kind = rowpilot::SegmentKind::transition;
+    } else if (i >= 40) {
+      p.mode = rowpilot::SteeringMode::crab;
+      p.crab_rad = 0.5;
+      p.lane_id = 1;
+    }
+    t.samples.push_back(p);
+    s += 0.025;
+    heading = rowpilot::wrap_to_pi(heading + 0.025 * p.curvature_1pm);
+    x += 0.025 * std::cos(heading + p.crab_rad);
+    y += 0.025 * std::sin(heading + p.crab_rad);
+  }
+  return t;
+}
+
+TEST(CliStream, ReplaysAPlanFileThroughTheExactKinematics) {
+  const auto port = start_emulator("rowpilot_cli_stream_plan", 10);
+  ASSERT_TRUE(std::filesystem::exists(port));
+  const auto plan = std::filesystem::temp_directory_path() / ("rowpilot_plan_" + std::to_string(::getpid()) + ".json");
+  std::ofstream(plan) << rowpilot::trajectory_to_json(short_plan(1.0));
+  const auto log = std::filesystem::temp_directory_path() / ("rowpilot_plan_" + std::to_string(::getpid()) + ".csv");
+  const Invocation r = rowpilot("stream --port " + port.string() + " --vehicle " + kVehicle + " --plan " + plan.string() +
+                                " --quiet --log " + log.string());
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("nothing lost"));
+  const std::string csv = read_text(log);
+  EXPECT_EQ(count(csv, ",tx,SETPOINT,"), 151u);  // 3 s of plan at 50 Hz
+  // Crab rows: wire mode 1 and all four wheels at +0.5 rad (28.648 deg).
+  EXPECT_THAT(csv, HasSubstr(",1,1910,1910,1910,1910,"));
+  std::filesystem::remove(plan);
+  std::filesystem::remove(log);
+}
+
+TEST(CliStream, APlanBeyondTheSteeringRangeIsExitThreeNamingTheSample) {
+  const auto plan = std::filesystem::temp_directory_path() / ("rowpilot_tight_" + std::to_string(::getpid()) + ".json");
+  std::ofstream(plan) << rowpilot::trajectory_to_json(short_plan(8.0));  // r = 0.125 m: no counter-phase reaches it
+  const Invocation r = rowpilot("stream --port /dev/null --vehicle " + kVehicle + " --plan " + plan.string());
+  EXPECT_EQ(r.exit_code, 3) << r.out;
+  EXPECT_THAT(r.out, HasSubstr(plan.string() + ": sample 20"));
+  std::filesystem::remove(plan);
 }
 
 }  // namespace

@@ -68,8 +68,8 @@ TEST(Protocol, DocumentedTestVectors) {
   t.last_seq = 1;
   t.time_ms = 123456;
   Config c;
-  c.kp_x256 = 64;
-  c.ki_x256 = 384;
+  c.kp_q16 = 139;
+  c.ki_q16 = 836;
   c.watchdog_ms = 200;
   c.steer_rate_steps_s = 6000;
   c.steer_accel_steps_s2 = 24000;
@@ -78,7 +78,7 @@ TEST(Protocol, DocumentedTestVectors) {
       {to_frame(t, 1), "04 01 02 01 12 18 82 10 c9 19 85 10 d2 19 08 05 30 03 f8 fa d0 fc 01 02 01 04 40 e2 01 03 da 0b 00"},
       {to_frame(Heartbeat{1000}, 2), "04 01 03 02 04 04 e8 03 01 03 b8 8a 00"},
       {to_frame(Stop{StopReason::end_of_plan}, 3), "04 01 04 03 05 01 01 7a 7a 00"},
-      {to_frame(c, 4), "04 01 05 04 03 0d 40 03 80 01 01 03 64 c8 07 70 17 c0 5d 96 6f 00"},
+      {to_frame(c, 4), "04 01 05 04 03 0d 8b 03 44 03 01 03 64 c8 07 70 17 c0 5d ab 06 00"},
       {to_frame(Ack{FrameType::config, 4}, 5), "04 01 06 05 04 03 05 04 03 21 28 00"},
       {to_frame(Nack{FrameType::config, 4, NackReason::out_of_range}, 6), "04 01 07 06 04 04 05 04 01 03 ef 7c 00"},
       {to_frame(ErrorReport{ErrorCode::crc, 3}, 7), "04 01 08 07 02 03 02 03 03 8e e3 00"},

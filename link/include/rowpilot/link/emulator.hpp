@@ -9,10 +9,13 @@
 // measures them. Time is passed in: deterministic, and fast in tests.
 
 #include <array>
+#include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <vector>
 
 #include "rowpilot/link/protocol/messages.hpp"
+#include "rowpilot/link/serial_port.hpp"
 #include "rowpilot/vehicle_model/profile.hpp"
 
 namespace rowpilot::link {
@@ -70,5 +73,12 @@ class FirmwareEmulator {
   std::uint32_t decode_errors_ = 0;
   std::array<std::uint16_t, 6> error_counts_{};
 };
+
+// Serves `emulator` on the master side of `pty` in real time, its clock in
+// milliseconds since `origin`, until `stop` is set or `duration_s` (when > 0)
+// has passed. Output the host does not read is dropped once the pty's buffer
+// is full, as the Mega's UART would drop it.
+void serve(FirmwareEmulator& emulator, PseudoTerminal& pty, std::chrono::steady_clock::time_point origin,
+           const std::atomic<bool>& stop, double duration_s = 0.0);
 
 }  // namespace rowpilot::link

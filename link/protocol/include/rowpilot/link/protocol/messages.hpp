@@ -47,9 +47,9 @@ struct Stop {
 };
 
 struct Config {
-  std::uint16_t kp_x256 = 0;  // duty per (count/tick) of error, times 256
-  std::uint16_t ki_x256 = 0;  // per (count/tick) per second
-  std::uint16_t kd_x256 = 0;  // duty per (count/tick per second) of error change, times 256
+  std::uint16_t kp_q16 = 0;  // PWM duty (1 = full) per (count/tick) of speed error, times 65536
+  std::uint16_t ki_q16 = 0;  // the same per (count/tick x s) of integrated error
+  std::uint16_t kd_q16 = 0;  // the same per (count/tick / s) of error change
   std::uint8_t output_limit_pct = 100;
   std::uint16_t watchdog_ms = 200;
   std::uint16_t steer_rate_steps_s = 0;
@@ -113,9 +113,9 @@ constexpr Frame to_frame(const Stop& m, std::uint16_t seq) {
 }
 constexpr Frame to_frame(const Config& m, std::uint16_t seq) {
   Frame f = detail::start(FrameType::config, seq);
-  put_u16(f.payload + 0, m.kp_x256);
-  put_u16(f.payload + 2, m.ki_x256);
-  put_u16(f.payload + 4, m.kd_x256);
+  put_u16(f.payload + 0, m.kp_q16);
+  put_u16(f.payload + 2, m.ki_q16);
+  put_u16(f.payload + 4, m.kd_q16);
   f.payload[6] = m.output_limit_pct;
   put_u16(f.payload + 7, m.watchdog_ms);
   put_u16(f.payload + 9, m.steer_rate_steps_s);
@@ -173,9 +173,9 @@ constexpr bool parse(const Frame& f, Stop& out) {
 }
 constexpr bool parse(const Frame& f, Config& out) {
   if (f.type != FrameType::config || f.payload[6] > 100 || get_u16(f.payload + 7) == 0) return false;
-  out.kp_x256 = get_u16(f.payload + 0);
-  out.ki_x256 = get_u16(f.payload + 2);
-  out.kd_x256 = get_u16(f.payload + 4);
+  out.kp_q16 = get_u16(f.payload + 0);
+  out.ki_q16 = get_u16(f.payload + 2);
+  out.kd_q16 = get_u16(f.payload + 4);
   out.output_limit_pct = f.payload[6];
   out.watchdog_ms = get_u16(f.payload + 7);
   out.steer_rate_steps_s = get_u16(f.payload + 9);

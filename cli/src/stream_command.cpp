@@ -1,0 +1,223 @@
+// rowpilot stream: send a plan's or a bench profile's setpoints to the firmware.
+
+#include <unistd.h>
+
+#include <atomic>
+#include <cmath>
+#include <csignal>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "atomic_write.hpp"
+#include "commands.hpp"
+#include "rowpilot/core/angles.hpp"
+#include "rowpilot/core/error.hpp"
+#include "rowpilot/core/format.hpp"
+#include "rowpilot/link/stream_log.hpp"
+#include "rowpilot/link/streamer.hpp"
+#include "rowpilot/link/wire_units.hpp"
+#include "rowpilot/planner/trajectory_io.hpp"
+#include "rowpilot/vehicle_model/kinematics.hpp"
+#include "rowpilot/vehicle_model/paper_eds.hpp"
+#include "rowpilot/vehicle_model/paper_profiles.hpp"
+#include "rowpilot/vehicle_model/profile_yaml.hpp"
+#include "stream_schedule.hpp"
+
+namespace rowpilot::cli {
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_stop_signal(int) { g_stop = true; }
+
+struct StreamCliOptions {
+  std::string port;
+  int baud = 115200;
+  std::string plan_path;
+  std::string profile_name;
+  std::string vehicle_path;
+  std::string model = "exact";
+  double speed_mps = kPaperBenchSpeedMps;
+  double rate_hz = 50.0;
+  int valid_ms = 100;
+  int watchdog_ms = 200;
+  bool no_config = false;
+  int boot_timeout_ms = 5000;
+  int reconnect_timeout_ms = 5000;
+  double duration_s = 0.0;
+  std::string log_path;
+  bool quiet = false;
+};
+
+// Progress on stderr: one updating line on a terminal, a line every 5 s otherwise.
+class Progress final : public link::StreamObserver {
+ public:
+  explicit Progress(bool quiet) : quiet_(quiet), tty_(::isatty(STDERR_FILENO) != 0) {}
+  void on_progress(const link::StreamStats& s, double duration_s) override {
+    if (quiet_) return;
+    if (!tty_ && s.stream_time_s < next_line_s_) return;
+    next_line_s_ = s.stream_time_s + 5.0;
+    std::string line = "stream " + fixed(s.stream_time_s, 1) + (duration_s > 0 ? " / " + fixed(duration_s, 1) : "") +
+                       " s  sent " + std::to_string(s.setpoints_sent) + "  telemetry " + std::to_string(s.telemetry_received) +
+                       "  faults 0x" + hex4(s.firmware_faults);
+    if (tty_) {
+      std::cerr << "\r" << line << "   " << std::flush;
+      dirty_ = true;
+    } else {
+      std::cerr << line << "\n";
+    }
+  }
+  void on_event(double host_time_s, std::string_view text) override {
+    if (quiet_) return;
+    end_line();
+    std::cerr << "[" << fixed(host_time_s, 2) << " s] " << text << "\n";
+  }
+  void end_line() {
+    if (dirty_) std::cerr << "\n";
+    dirty_ = false;
+  }
+  static std::string hex4(unsigned v) {
+    static constexpr char kHex[] = "0123456789abcdef";
+    std::string s(4, '0');
+    for (int i = 3; i >= 0; --i, v >>= 4) s[static_cast<std::size_t>(i)] = kHex[v & 0xF];
+    return s;
+  }
+
+ private:
+  bool quiet_;
+  bool tty_;
+  bool dirty_ = false;
+  double next_line_s_ = 0.0;
+};
+
+std::string describe_faults(std::uint16_t f) {
+  using namespace link::protocol;
+  std::string s;
+  const std::pair<std::uint16_t, const char*> bits[] = {
+      {kFaultWatchdog, "watchdog"}, {kFaultNotHomed, "not homed"}, {kFaultStall, "stall"},     {kFaultEncoder, "encoder"},
+      {kFaultConfig, "no config"},  {kFaultExpired, "expired"},    {kFaultStopped, "stopped"}};
+  for (const auto& [bit, name] : bits) {
+    if ((f & bit) != 0) s += (s.empty() ? "" : ", ") + std::string(name);
+  }
+  return s.empty() ? "none" : s;
+}
+
+int run_stream(const StreamCliOptions& o) {
+  if (o.plan_path.empty() == o.profile_name.empty()) throw_bad_input("give exactly one of --plan FILE and --profile NAME");
+  if (o.valid_ms < 0 || o.valid_ms > 65535) throw_bad_input("--valid-ms must be in [0, 65535]");
+  if (o.watchdog_ms < 1 || o.watchdog_ms > 65535) throw_bad_input("--watchdog-ms must be in [1, 65535]");
+  const VehicleProfile vehicle = load_vehicle_profile(o.vehicle_path);
+  const FirmwareUnits units(vehicle);
+
+  std::vector<link::TimedSetpoint> schedule;
+  std::string what;
+  if (!o.profile_name.empty()) {
+    const auto c = parse_paper_case(o.profile_name);
+    if (!c) throw_bad_input("--profile: '" + o.profile_name + "' is not one of paper-case1, paper-case2, paper-case3");
+    if (o.model != "exact" && o.model != "paper") throw_bad_input("--model must be exact or paper");
+    schedule = paper_profile_schedule(*c, o.model == "paper" ? EdsModel::paper : EdsModel::exact, o.speed_mps, o.rate_hz,
+                                      vehicle);
+    what = std::string(to_string(*c)) + " (" + o.model + " EDS, " + fixed(o.speed_mps, 3) + " m/s)";
+  } else {
+    const Trajectory plan = load_trajectory(o.plan_path);
+    schedule = trajectory_schedule(plan, vehicle, o.plan_path);
+    what = o.plan_path + " (" + std::to_string(plan.samples.size()) + " samples, " + fixed(plan.duration_s(), 1) + " s)";
+  }
+  if (o.duration_s < 0.0 || !std::isfinite(o.duration_s)) throw_bad_input("--duration must be a positive number of seconds");
+  if (o.duration_s > 0.0) std::erase_if(schedule, [&](const link::TimedSetpoint& s) { return s.t_s > o.duration_s; });
+  link::ReplaySource source(std::move(schedule));
+
+  link::StreamOptions so;
+  so.baud = o.baud;
+  so.rate_hz = o.rate_hz;
+  so.valid_ms = static_cast<std::uint16_t>(o.valid_ms);
+  so.boot_timeout_ms = o.boot_timeout_ms;
+  so.reconnect_timeout_ms = o.reconnect_timeout_ms;
+  if (!o.no_config) so.config = link::to_wire_config(vehicle, static_cast<std::uint16_t>(o.watchdog_ms));
+
+  std::optional<AtomicFileWriter> log_file;
+  std::optional<link::CsvStreamLog> log;
+  if (!o.log_path.empty()) {
+    log_file.emplace(o.log_path);
+    log.emplace(log_file->stream(), units);
+  }
+  link::StreamObserver no_log;
+  Progress progress(o.quiet);
+  link::TeeObserver observer(log ? static_cast<link::StreamObserver&>(*log) : no_log, progress);
+
+  if (!o.quiet) std::cerr << "streaming " << what << " to " << o.port << " at " << fixed(o.rate_hz, 0) << " Hz; Ctrl-C stops\n";
+  g_stop = false;
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+  link::StreamResult r;
+  try {
+    r = link::stream_setpoints(o.port, source, so, observer, g_stop);
+  } catch (...) {
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+    if (log_file) log_file->commit();  // the log so far is kept
+    throw;
+  }
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  progress.end_line();
+  if (log_file) log_file->commit();
+
+  const link::StreamStats& s = r.stats;
+  std::cout << "stream: " << to_string(r.end) << " after " << fixed(s.stream_time_s, 2) << " s"
+            << (r.stop_sent ? ", STOP sent" : ", STOP could not be sent") << "\n"
+            << "  sent " << s.frames_sent << " frames (" << s.setpoints_sent << " SETPOINT), received " << s.frames_received
+            << " (" << s.telemetry_received << " TELEMETRY, " << s.heartbeats_received << " HEARTBEAT)\n";
+  if (s.firmware_last_seq) {
+    const bool all = *s.firmware_last_seq == s.last_seq_sent && s.firmware_errors == 0;
+    std::cout << "  firmware received up to seq " << *s.firmware_last_seq << " of " << s.last_seq_sent << " sent, "
+              << s.firmware_errors << " rejected" << (all ? ": nothing lost" : "") << "\n";
+  }
+  std::cout << "  firmware faults at the end: " << describe_faults(s.firmware_faults) << "\n";
+  if (s.decode_errors || s.received_seq_gaps) {
+    std::cout << "  from the firmware: " << s.decode_errors << " corrupt, " << s.received_seq_gaps << " missing frames\n";
+  }
+  if (s.config_round_trip_ms >= 0) std::cout << "  CONFIG round trip " << fixed(s.config_round_trip_ms, 2) << " ms\n";
+  if (s.reconnects) std::cout << "  reconnected " << s.reconnects << " time(s)\n";
+  if (s.late_ticks) std::cout << "  " << s.late_ticks << " send periods missed (host too slow)\n";
+  if (!o.log_path.empty()) std::cout << "  log: " << o.log_path << "\n";
+
+  switch (r.end) {
+    case link::StreamEnd::end_of_plan: return 0;
+    case link::StreamEnd::user_stop: return 130;
+    case link::StreamEnd::link_lost:
+    case link::StreamEnd::no_heartbeat:
+    case link::StreamEnd::config_refused: throw Error(ErrorKind::link, r.message);
+  }
+  return 1;
+}
+
+}  // namespace
+
+Run add_stream_command(CLI::App& app) {
+  auto o = std::make_shared<StreamCliOptions>();
+  CLI::App* cmd = app.add_subcommand("stream", "Stream setpoints to the firmware over serial (docs/protocol.md)");
+  cmd->add_option("--port", o->port, "Serial device of the Mega (or the emulator's pty)")->required();
+  cmd->add_option("--baud", o->baud, "Baud rate, 8N1")->capture_default_str();
+  auto* plan = cmd->add_option("--plan", o->plan_path, "Trajectory JSON to replay open-loop (docs/formats.md)");
+  auto* profile = cmd->add_option("--profile", o->profile_name, "A bench profile of the paper: paper-case1, paper-case2, paper-case3");
+  plan->excludes(profile);
+  cmd->add_option("--vehicle", o->vehicle_path, "Vehicle profile YAML (geometry, firmware units, PID gains)")->required();
+  cmd->add_option("--model", o->model, "EDS for --profile: exact (rigid body) or paper (eq. 4)")->capture_default_str();
+  cmd->add_option("--speed", o->speed_mps, "Body speed for --profile, m/s")->capture_default_str();
+  cmd->add_option("--rate", o->rate_hz, "SETPOINTs per second")->capture_default_str();
+  cmd->add_option("--valid-ms", o->valid_ms, "Validity of each SETPOINT; the firmware stops when it runs out (0: off)")->capture_default_str();
+  cmd->add_option("--watchdog-ms", o->watchdog_ms, "Watchdog sent in CONFIG")->capture_default_str();
+  cmd->add_flag("--no-config", o->no_config, "Do not send CONFIG (PID gains and limits from the profile)");
+  cmd->add_option("--boot-timeout-ms", o->boot_timeout_ms, "Wait this long for the firmware's first HEARTBEAT")->capture_default_str();
+  cmd->add_option("--reconnect-timeout-ms", o->reconnect_timeout_ms, "Retry a vanished port this long")->capture_default_str();
+  cmd->add_option("--duration", o->duration_s, "Stream only the first this many seconds");
+  cmd->add_option("--log", o->log_path, "CSV of every frame and event with host timestamps (docs/formats.md)");
+  cmd->add_flag("--quiet", o->quiet, "No progress on stderr");
+  cmd->footer("Exit codes: 0 end of plan, 2 bad input, 3 the plan exceeds the vehicle's limits,\n"
+              "4 link error (no firmware, port lost; STOP was attempted and the log is kept), 130 stopped by Ctrl-C.");
+  return [o] { return run_stream(*o); };
+}
+
+}  // namespace rowpilot::cli

@@ -1,0 +1,74 @@
+// SI <-> wire fields: rounding within the firmware units' bounds, no silent
+// wrap of int16, and the CONFIG of the paper's prototype.
+
+#include "rowpilot/link/wire_units.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "rowpilot/core/error.hpp"
+#include "support/test_data.hpp"
+
+namespace rowpilot::link {
+namespace {
+
+TEST(WireUnits, SetpointsRoundTripWithinHalfAStepAndHalfAFixedPointCount) {
+  const VehicleProfile p = test::paper_prototype();
+  const FirmwareUnits units(p);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> angle(p.steering.angle_min_rad, p.steering.angle_max_rad);
+  std::uniform_real_distribution<double> speed(-p.drive.max_speed_mps, p.drive.max_speed_mps);
+  for (int k = 0; k < 1000; ++k) {
+    WheelStates w{};
+    for (auto& s : w) s = {angle(rng), speed(rng)};
+    const auto wire = to_wire_setpoint(SteeringMode::crab, w, units, 80);
+    ASSERT_TRUE(wire.has_value());
+    EXPECT_EQ(wire->mode, protocol::WireMode::crab);
+    EXPECT_EQ(wire->valid_ms, 80);
+    const WheelStates back = wheels_of(*wire, units);
+    for (std::size_t i = 0; i < 4; ++i) {
+      EXPECT_LE(std::abs(back[i].angle_rad - w[i].angle_rad), units.max_angle_error_rad() + 1e-12);
+      EXPECT_LE(std::abs(back[i].speed_mps - w[i].speed_mps), units.max_speed_error_mps() + 1e-12);
+    }
+  }
+}
+
+TEST(WireUnits, ValuesBeyondInt16AreRefusedNotWrapped) {
+  const FirmwareUnits units(test::paper_prototype());
+  WheelStates w{};
+  w[2].speed_mps = 100.0;  // ~11,750 counts per tick x 16 x ... far beyond int16
+  EXPECT_FALSE(to_wire_setpoint(SteeringMode::twist, w, units, 0).has_value());
+  w[2] = {10.0, 0.0};  // 10 rad of steering: 38,197 steps
+  EXPECT_FALSE(to_wire_setpoint(SteeringMode::twist, w, units, 0).has_value());
+  w[2] = {std::nan(""), 0.0};
+  EXPECT_FALSE(to_wire_setpoint(SteeringMode::twist, w, units, 0).has_value());
+}
+
+TEST(WireUnits, ConfigCarriesTheProfilesGainsInFirmwareUnits) {
+  const VehicleProfile p = test::paper_prototype();
+  const protocol::Config c = to_wire_config(p, 250);
+  // One count per tick is 100 / 4800 rev/s on a 0.065 m wheel: 0.0085085 m/s.
+  EXPECT_EQ(c.kp_q16, 139);  // 0.25 duty per m/s
+  EXPECT_EQ(c.ki_q16, 836);  // 1.5
+  EXPECT_EQ(c.kd_q16, 0);
+  EXPECT_EQ(c.output_limit_pct, 100);
+  EXPECT_EQ(c.watchdog_ms, 250);
+  EXPECT_EQ(c.steer_rate_steps_s, 6000);     // 90 deg/s at 3819.7 steps/rad
+  EXPECT_EQ(c.steer_accel_steps_s2, 24000);  // 360 deg/s^2
+}
+
+TEST(WireUnits, AGainTooLargeForTheFieldNamesTheProfileField) {
+  VehicleProfile p = test::paper_prototype();
+  p.control.pid.ki = 1000.0;
+  try {
+    (void)to_wire_config(p, 200);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("control.pid_ki"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace rowpilot::link
