@@ -1,9 +1,9 @@
 #include "rowpilot/link/stream_log.hpp"
 
 #include <cstdio>
-#include "rowpilot/core/angles.hpp"
 #include <string>
 
+#include "rowpilot/core/angles.hpp"
 #include "rowpilot/link/wire_units.hpp"
 
 namespace rowpilot::link {
