@@ -7,6 +7,9 @@ add_library(rowpilot_cli_lib STATIC
   src/vehicle_command.cpp
   src/map_command.cpp
   src/plot.cpp
+  src/field_plot.cpp
+  src/plan_command.cpp
+  src/plan_output.cpp
   src/emulate_command.cpp
   src/stream_command.cpp
   src/stream_schedule.cpp)

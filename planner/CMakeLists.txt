@@ -1,10 +1,18 @@
-# The planner: the Trajectory type and its files first; route order, OMPL
-# transitions and the Ceres smoother build on it.
+# The planner: the Trajectory type and its files, the 4WIS motion model,
+# footprint collision checks, headland transitions (OMPL), lane order and the
+# whole-field plan.
 add_library(rowpilot_planner
   src/trajectory.cpp
-  src/trajectory_io.cpp)
+  src/trajectory_io.cpp
+  src/motion_model.cpp
+  src/footprint.cpp
+  src/transition.cpp
+  src/ompl_steering.cpp
+  src/route.cpp
+  src/plan.cpp)
 add_library(rowpilot::planner ALIAS rowpilot_planner)
 target_include_directories(rowpilot_planner PUBLIC include)
+# OMPL is private: only ompl_steering.cpp includes it (it costs ~15 s per file to compile).
 target_link_libraries(rowpilot_planner
   PUBLIC rowpilot::vehicle rowpilot::maps
-  PRIVATE nlohmann_json::nlohmann_json rowpilot_warnings)
+  PRIVATE rowpilot_ompl nlohmann_json::nlohmann_json rowpilot_warnings)

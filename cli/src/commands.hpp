@@ -15,5 +15,6 @@ Run add_vehicle_command(CLI::App& app);
 Run add_map_command(CLI::App& app);
 Run add_emulate_command(CLI::App& app);
 Run add_stream_command(CLI::App& app);
+Run add_plan_command(CLI::App& app);
 
 }  // namespace rowpilot::cli

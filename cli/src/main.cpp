@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   const rowpilot::cli::Run map = rowpilot::cli::add_map_command(app);
   const rowpilot::cli::Run emulate = rowpilot::cli::add_emulate_command(app);
   const rowpilot::cli::Run stream = rowpilot::cli::add_stream_command(app);
+  const rowpilot::cli::Run plan = rowpilot::cli::add_plan_command(app);
 
   try {
     app.parse(argc, argv);
@@ -39,6 +40,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("map")) return map();
     if (app.got_subcommand("emulate")) return emulate();
     if (app.got_subcommand("stream")) return stream();
+    if (app.got_subcommand("plan")) return plan();
     std::cerr << "rowpilot: no subcommand\n";
     return 2;
   } catch (const rowpilot::Error& e) {

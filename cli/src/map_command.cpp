@@ -14,6 +14,7 @@
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/core/format.hpp"
+#include "field_plot.hpp"
 #include "plot.hpp"
 #include "rowpilot/maps/field_io.hpp"
 #include "rowpilot/maps/generator.hpp"
@@ -157,25 +158,6 @@ struct RenderOptions {
   double width_px = 1200;
 };
 
-std::vector<Vec2> points_of(const Polyline& l) {
-  std::vector<Vec2> out;
-  for (const Point& p : l) out.push_back(to_vec(p));
-  return out;
-}
-
-std::vector<std::vector<Vec2>> rings_of(const Polygon& p) {
-  std::vector<std::vector<Vec2>> rings;
-  std::vector<Vec2> outer;
-  for (const Point& q : p.outer()) outer.push_back(to_vec(q));
-  rings.push_back(outer);
-  for (const auto& hole : p.inners()) {
-    std::vector<Vec2> h;
-    for (const Point& q : hole) h.push_back(to_vec(q));
-    rings.push_back(h);
-  }
-  return rings;
-}
-
 int run_render(const RenderOptions& o) {
   const Field field = load_field(o.field_path);
   std::optional<FieldLayout> layout;
@@ -187,19 +169,7 @@ int run_render(const RenderOptions& o) {
   const Box box = bg::return_envelope<Box>(field.boundary);
   if (!(o.width_px >= 100 && o.width_px <= 10000)) throw_bad_input("--width must be in [100, 10000] px");
   Canvas c(o.out_path, to_vec(box.min_corner()), to_vec(box.max_corner()), o.width_px);
-  c.polygon(rings_of(field.boundary), {0.93, 0.96, 0.90}, {0.2, 0.3, 0.2}, 2.0);
-  if (layout) {
-    for (const Polygon& p : layout->headland) c.polygon(rings_of(p), {0.98, 0.90, 0.70, 0.8}, {0.85, 0.65, 0.3}, 0.5);
-  }
-  for (const NoGoZone& z : field.no_go) c.polygon(rings_of(z.shape), {0.9, 0.5, 0.5, 0.35}, {0.7, 0.1, 0.1}, 1.0);
-  for (const Row& r : field.rows) c.polyline(points_of(r.line), {0.1, 0.55, 0.15}, 2.0);
-  if (layout) {
-    for (const Lane& l : layout->lanes) {
-      c.polyline(points_of(l.centre), l.kind == LaneKind::edge ? Colour{0.5, 0.5, 0.9} : Colour{0.2, 0.3, 0.9}, 1.0, true);
-    }
-  }
-  for (const Obstacle& ob : field.obstacles) c.polygon(rings_of(ob.shape), {0.35, 0.35, 0.35}, {0.1, 0.1, 0.1}, 1.0);
-  for (const Vec2& e : field.entrances) c.circle(e, 5.0, {0.9, 0.4, 0.0});
+  draw_field(c, field, layout ? &*layout : nullptr);
   c.decorations();
   std::string title = field.name + ": " + std::to_string(field.rows.size()) + " rows";
   if (layout) title += ", " + std::to_string(layout->lanes.size()) + " lanes (dashed), headland shaded";

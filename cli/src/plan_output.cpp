@@ -1,0 +1,146 @@
+#include "plan_output.hpp"
+
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "field_plot.hpp"
+#include "plot.hpp"
+#include "rowpilot/core/format.hpp"
+#include "rowpilot/maps/projection.hpp"
+
+namespace rowpilot::cli {
+
+using planner::Plan;
+
+namespace {
+
+bool same_run(const TrajectorySample& a, const TrajectorySample& b) {
+  return a.kind == b.kind && a.mode == b.mode && a.direction == b.direction && a.lane_id == b.lane_id;
+}
+
+Colour mode_colour(SteeringMode m) {
+  switch (m) {
+    case SteeringMode::counter_phase: return {0.10, 0.35, 0.85};
+    case SteeringMode::crab: return {0.85, 0.25, 0.55};
+    case SteeringMode::pivot: return {0.95, 0.55, 0.05};
+    case SteeringMode::general_4ws: return {0.45, 0.20, 0.75};
+    case SteeringMode::front_ackermann: return {0.30, 0.30, 0.30};
+    case SteeringMode::twist: return {0.0, 0.6, 0.6};
+  }
+  return {0, 0, 0};
+}
+
+// Runs of consecutive samples [first, last] with the same kind, mode, direction and lane.
+template <typename F>
+void for_each_run(const Trajectory& t, F f) {
+  std::size_t first = 0;
+  for (std::size_t i = 1; i <= t.samples.size(); ++i) {
+    if (i == t.samples.size() || !same_run(t.samples[i], t.samples[first])) {
+      // Runs share their joint sample so the lines join up.
+      f(first, i - 1 + (i < t.samples.size() ? 1 : 0));
+      first = i;
+    }
+  }
+}
+
+}  // namespace
+
+std::string plan_to_geojson(const Plan& plan, const maps::Field& field) {
+  using nlohmann::json;
+  std::unique_ptr<maps::LocalProjection> proj;
+  if (field.origin) proj = std::make_unique<maps::LocalProjection>(*field.origin);
+  const Trajectory& t = plan.trajectory;
+  json features = json::array();
+  for_each_run(t, [&](std::size_t a, std::size_t b) {
+    json coords = json::array();
+    for (std::size_t i = a; i <= b; ++i) {
+      const TrajectorySample& s = t.samples[i];
+      if (proj) {
+        const maps::GeoOrigin g = proj->to_wgs84({s.x_m, s.y_m});
+        coords.push_back({g.lon_deg, g.lat_deg});
+      } else {
+        coords.push_back({s.x_m, s.y_m});
+      }
+    }
+    if (coords.size() < 2) coords.push_back(coords.front());
+    const TrajectorySample& s = t.samples[a];
+    features.push_back({{"type", "Feature"},
+                        {"geometry", {{"type", "LineString"}, {"coordinates", coords}}},
+                        {"properties",
+                         {{"kind", to_string(s.kind)},
+                          {"mode", to_string(s.mode)},
+                          {"direction", to_string(s.direction)},
+                          {"lane", s.lane_id},
+                          {"t_start_s", s.t_s},
+                          {"t_end_s", t.samples[b].t_s},
+                          {"length_m", t.samples[b].s_m - s.s_m}}}});
+  });
+  json fc = {{"type", "FeatureCollection"}, {"frame", proj ? "wgs84" : "local_enu"}, {"features", features}};
+  return fc.dump(1) + "\n";
+}
+
+void draw_plan(const std::string& path, const Plan& plan, const maps::Field& field, const maps::FieldLayout& layout) {
+  const maps::Box box = boost::geometry::return_envelope<maps::Box>(field.boundary);
+  Canvas c(path, maps::to_vec(box.min_corner()), maps::to_vec(box.max_corner()), 1400);
+  draw_field(c, field, &layout);
+  const Trajectory& t = plan.trajectory;
+  for_each_run(t, [&](std::size_t a, std::size_t b) {
+    std::vector<Vec2> pts;
+    for (std::size_t i = a; i <= b; ++i) pts.push_back({t.samples[i].x_m, t.samples[i].y_m});
+    const TrajectorySample& s = t.samples[a];
+    c.polyline(pts, mode_colour(s.mode), s.kind == SegmentKind::lane ? 1.5 : 2.5, s.direction == DrivingDirection::reverse);
+    if (s.mode == SteeringMode::pivot) c.circle(pts.front(), 3.0, mode_colour(s.mode));
+  });
+  c.circle({plan.start.x_m, plan.start.y_m}, 6.0, {0.1, 0.7, 0.1});
+  c.decorations();
+  c.text_px(40, 24,
+            field.name + ": " + std::to_string(plan.route.size()) + " lanes, " + fixed(t.duration_s() / 60.0, 1) + " min, " +
+                fixed(t.length_m(), 0) + " m",
+            14, {0, 0, 0});
+  c.text_px(40, 42, "counter-phase blue, crab magenta, pivot orange; reversing dashed", 11, {0.2, 0.2, 0.2});
+  c.finish();
+}
+
+std::string explain(const Plan& plan) {
+  std::string out;
+  for (std::size_t i = 0; i < plan.transitions.size(); ++i) {
+    const planner::PlannedTransition& pt = plan.transitions[i];
+    out += "transition " + std::to_string(i + 1) + ": " + pt.from + " -> " + pt.to + "\n";
+    for (std::size_t k = 0; k < pt.plan.candidates.size(); ++k) {
+      const planner::Candidate& c = pt.plan.candidates[k];
+      const bool won = pt.plan.chosen && *pt.plan.chosen == k;
+      out += std::string(won ? "  * " : "    ") + std::string(to_string(c.family));
+      out += std::string(10 - std::min<std::size_t>(9, to_string(c.family).size()), ' ');
+      out += fixed(c.time_s, 2) + " s  " + fixed(c.length_m, 2) + " m  depth " + fixed(c.depth_m, 2) + " m  " +
+             std::to_string(c.stops) + " stops  " + c.variant + (c.feasible ? "" : "  -- " + c.why_not) + "\n";
+    }
+    out += "    " + pt.plan.reason + "\n";
+  }
+  return out;
+}
+
+std::string summary(const Plan& plan, const maps::FieldLayout& layout, double planning_s) {
+  const Trajectory& t = plan.trajectory;
+  std::map<std::string, int> families;
+  int ompl = 0;
+  for (const planner::PlannedTransition& pt : plan.transitions) {
+    if (pt.plan.chosen) ++families[std::string(to_string(pt.plan.candidates[*pt.plan.chosen].family))];
+    if (pt.plan.used_ompl) ++ompl;
+  }
+  double lane_m = 0.0, lane_s = 0.0;
+  for (std::size_t i = 1; i < t.samples.size(); ++i) {
+    if (t.samples[i].kind == SegmentKind::lane) {
+      lane_m += t.samples[i].s_m - t.samples[i - 1].s_m;
+      lane_s += t.samples[i].t_s - t.samples[i - 1].t_s;
+    }
+  }
+  std::string fam;
+  for (const auto& [name, n] : families) fam += (fam.empty() ? "" : ", ") + std::to_string(n) + " " + name;
+  return "plan: " + std::to_string(plan.route.size()) + " of " + std::to_string(layout.lanes.size()) + " lanes, " +
+         std::to_string(plan.transitions.size()) + " transitions (" + fam + ")\n" +
+         "  length " + fixed(t.length_m(), 1) + " m (" + fixed(lane_m, 1) + " m in lanes), time " + fixed(t.duration_s(), 1) +
+         " s (" + fixed(lane_s, 1) + " s in lanes), " + std::to_string(t.samples.size()) + " samples\n" +
+         "  OMPL searched " + std::to_string(ompl) + " transitions; planned in " + fixed(planning_s, 2) + " s\n";
+}
+
+}  // namespace rowpilot::cli

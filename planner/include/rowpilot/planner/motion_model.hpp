@@ -1,0 +1,101 @@
+#pragma once
+// The 4WIS motion model of the planner: the primitives the robot can drive in
+// a headland, what each costs in time, and what switching between them costs.
+//
+//  - counter-phase arcs at the tightest radius the wheel-angle limits allow
+//    through the exact kinematics (capabilities.hpp), forwards and in reverse,
+//    and straights (counter-phase at delta = 0);
+//  - crab segments: a translation at a crab angle within the limit, heading
+//    unchanged;
+//  - pivot turns on the spot, where the profile allows them.
+//
+// Every joint where the wheels must take other angles, or the driving
+// direction reverses, is a stop: the worm-gear steering is too slow to
+// re-steer on the move. Its cost is the re-steering time of the slowest wheel
+// at the profile's steering rate and acceleration; each primitive is driven
+// rest to rest with a trapezoidal speed profile.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "rowpilot/core/geometry.hpp"
+#include "rowpilot/planner/trajectory.hpp"
+#include "rowpilot/vehicle_model/capabilities.hpp"
+#include "rowpilot/vehicle_model/kinematics.hpp"
+#include "rowpilot/vehicle_model/profile.hpp"
+
+namespace rowpilot::planner {
+
+enum class PrimitiveKind { arc, straight, crab, pivot };
+
+struct Primitive {
+  PrimitiveKind kind = PrimitiveKind::straight;
+  DrivingDirection direction = DrivingDirection::forward;
+  double length_m = 0.0;       // path length (arc, straight, crab); 0 for a pivot
+  double curvature_1pm = 0.0;  // arc: d heading / d s, CCW + (its sign includes the direction)
+  double crab_rad = 0.0;       // crab: travel direction relative to the heading when driving forwards
+  double turn_rad = 0.0;       // pivot: heading change, CCW +
+
+  [[nodiscard]] SteeringMode mode() const noexcept;
+};
+
+struct Maneuver {
+  std::vector<Primitive> primitives;
+  [[nodiscard]] double length_m() const noexcept;
+  [[nodiscard]] bool empty() const noexcept { return primitives.empty(); }
+};
+
+// The pose after driving `u_m` along a primitive (for a pivot, u is the
+// fraction of the turn in [0, 1]).
+[[nodiscard]] Pose2 advance(const Pose2& from, const Primitive& p, double u) noexcept;
+[[nodiscard]] Pose2 end_pose(const Pose2& from, const Maneuver& m) noexcept;
+
+struct MotionLimits {
+  double max_lateral_accel_mps2 = 1.0;  // bounds the speed on arcs: v <= sqrt(a * R)
+  double transition_speed_mps = 1.0;    // top speed in headland transitions (the mode limits cap it too)
+};
+
+class MotionModel {
+ public:
+  MotionModel(const VehicleProfile& profile, const MotionLimits& limits);
+
+  [[nodiscard]] const VehicleProfile& profile() const noexcept { return profile_; }
+  [[nodiscard]] const Capabilities& capabilities() const noexcept { return caps_; }
+  [[nodiscard]] const MotionLimits& limits() const noexcept { return limits_; }
+  // The tightest counter-phase radius, 1 mm wider so that rounding never puts a wheel past its limit.
+  [[nodiscard]] double min_turning_radius_m() const noexcept { return caps_.min_radius_counter_phase_m + 1e-3; }
+  [[nodiscard]] double max_crab_rad() const noexcept { return caps_.max_crab_rad; }
+  [[nodiscard]] bool can_pivot() const noexcept { return caps_.can_pivot; }
+
+  // Top speed of a primitive (m/s; rad/s for a pivot): the mode's limit, the
+  // transition speed, the lateral acceleration on an arc, and the wheel speed limit.
+  [[nodiscard]] double top_speed(const Primitive& p) const noexcept;
+  // Rest-to-rest time of one primitive (trapezoidal profile at max_accel).
+  [[nodiscard]] double drive_time_s(const Primitive& p) const noexcept;
+  // The wheel angles a primitive needs (flipped as the IK chooses, nearest to `current`).
+  [[nodiscard]] std::optional<WheelAngles> wheel_angles(const Primitive& p, const WheelAngles& current) const noexcept;
+  // Time to re-steer from one set of wheel angles to another, at rest.
+  [[nodiscard]] double resteer_time_s(const WheelAngles& from, const WheelAngles& to) const noexcept;
+
+  // Whole maneuver from straight wheels to straight wheels (how a lane is
+  // left and entered): drive times plus every re-steer; nullopt when a
+  // primitive has no wheel setting (beyond the limits).
+  struct Cost {
+    double time_s = 0.0;
+    double resteer_s = 0.0;  // of which re-steering
+    int stops = 0;           // joints that stop the robot
+  };
+  [[nodiscard]] std::optional<Cost> cost(const Maneuver& m) const noexcept;
+
+  // The body twist of a primitive at unit speed (1 m/s; 1 rad/s for a pivot).
+  [[nodiscard]] static Twist2 unit_twist(const Primitive& p) noexcept;
+
+ private:
+  VehicleProfile profile_;
+  Capabilities caps_;
+  MotionLimits limits_;
+  InverseKinematics ik_;
+};
+
+}  // namespace rowpilot::planner

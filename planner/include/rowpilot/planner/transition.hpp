@@ -1,0 +1,102 @@
+#pragma once
+// Headland transitions: from the end of one lane to the start of the next.
+// For each transition the planner builds candidates of every family the
+// motion model allows, checks each for collisions along its whole sweep,
+// measures the headland depth it needs, and picks the fastest free one:
+//
+//   uturn     forward-only counter-phase arcs and straights (Dubins curves at
+//             the 4WIS radius), the next lane entered forwards
+//   fishtail  arcs and straights with reversing (Reeds-Shepp curves), e.g. the
+//             three-point or omega turns when the lanes are too close for a U
+//   crab      out of the lane, a crab shift in a V (forwards out, reversing
+//             in), the next lane entered in reverse: heading unchanged
+//   pivot     out of the lane, pivot, straight, pivot, into the next lane
+//   ompl      when no analytic candidate is free: OMPL's RRTConnect on the
+//             counter-phase Reeds-Shepp steering, through the free space
+//
+// Poses here are in the travel frame: the robot leaves the lane moving
+// "forwards" along `from.yaw_rad`. The plan assembler flips the frame for a
+// robot that drives a lane in reverse (the 4WIS body is symmetric).
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "rowpilot/planner/footprint.hpp"
+#include "rowpilot/planner/motion_model.hpp"
+
+namespace rowpilot::planner {
+
+enum class TransitionFamily { uturn, fishtail, crab, pivot, ompl };
+[[nodiscard]] std::string_view to_string(TransitionFamily f) noexcept;
+
+// Which families a plan may use: auto = all; uturn = uturn, fishtail (and OMPL); crab; pivot.
+enum class HeadlandMode { automatic, uturn, crab, pivot };
+[[nodiscard]] std::optional<HeadlandMode> parse_headland_mode(std::string_view name) noexcept;
+[[nodiscard]] std::string_view to_string(HeadlandMode m) noexcept;
+
+struct TransitionRequest {
+  Pose2 from;                 // the exit pose, heading = direction of travel out of the lane
+  Vec2 to_point;              // the next lane's entry point
+  double to_heading_rad = 0;  // the next lane's direction of travel into it
+  bool allow_reverse_entry = true;
+  std::string label;          // for messages, e.g. "lane-003 -> lane-004"
+  // How far the robot must drive out of each lane before it may turn on the
+  // spot or shift sideways (clear of the rows, see clear_depth_m); negative:
+  // the footprint's half diagonal plus the margin.
+  double exit_clear_m = -1.0;
+  double entry_clear_m = -1.0;
+};
+
+// The shortest run-out e (the same out of both lanes) after which the robot
+// can move straight across from one lane's end to the other's, keeping the
+// exit heading, without touching anything: it is then past the rows' ends.
+// Searched in half-cell steps up to max_m; max_m when nothing is free.
+[[nodiscard]] double runout_depth_m(const FootprintChecker& checker, const TransitionRequest& request, double max_m = 10.0);
+
+struct TransitionOptions {
+  HeadlandMode mode = HeadlandMode::automatic;
+  double ompl_time_limit_s = 0.5;  // per transition, when the analytic candidates all collide
+  bool use_ompl = true;
+  double clear_margin_m = 0.1;  // extra depth when a candidate first drives out of the rows
+  // Names what blocks a pose (an obstacle, a row, the boundary), for messages.
+  std::function<std::string(Vec2)> describe_blocker;
+};
+
+struct Candidate {
+  TransitionFamily family = TransitionFamily::uturn;
+  std::string variant;  // e.g. "enter forwards", "out 0.60 m, enter reversed"
+  Maneuver maneuver;    // travel frame, starting at request.from
+  bool enters_reversed = false;
+  double time_s = 0.0;
+  double resteer_s = 0.0;
+  int stops = 0;
+  double length_m = 0.0;
+  double depth_m = 0.0;  // headland needed beyond the exit lane's end line, footprint included
+  bool feasible = false;  // kinematically (every primitive has a wheel setting) and collision-free
+  std::string why_not;    // when not feasible
+};
+
+struct TransitionPlan {
+  std::vector<Candidate> candidates;  // fastest first; infeasible after feasible
+  std::optional<std::size_t> chosen;  // index into candidates
+  std::string reason;                 // why the winner won, or why nothing works
+  bool used_ompl = false;
+};
+
+// Plans one transition. `checker` may be null (no collision checking: used
+// for the route's cost estimates). Never throws for an infeasible request:
+// the result has no `chosen` and a reason.
+[[nodiscard]] TransitionPlan plan_transition(const TransitionRequest& request, const MotionModel& model,
+                                             const FootprintChecker* checker, const TransitionOptions& options);
+
+// The cheapest analytic time, without collision checks, for ordering lanes.
+[[nodiscard]] double estimate_transition_time(const TransitionRequest& request, const MotionModel& model, HeadlandMode mode);
+
+// Headland depth the footprint reaches beyond the line through `from`
+// perpendicular to its heading, along a maneuver.
+[[nodiscard]] double headland_depth_m(const Pose2& from, const Maneuver& m, const Geometry& geometry);
+
+}  // namespace rowpilot::planner

@@ -1,0 +1,131 @@
+#include "rowpilot/planner/motion_model.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "rowpilot/core/angles.hpp"
+
+namespace rowpilot::planner {
+
+SteeringMode Primitive::mode() const noexcept {
+  switch (kind) {
+    case PrimitiveKind::arc:
+    case PrimitiveKind::straight: return SteeringMode::counter_phase;
+    case PrimitiveKind::crab: return SteeringMode::crab;
+    case PrimitiveKind::pivot: return SteeringMode::pivot;
+  }
+  return SteeringMode::counter_phase;
+}
+
+double Maneuver::length_m() const noexcept {
+  double l = 0.0;
+  for (const Primitive& p : primitives) l += p.length_m;
+  return l;
+}
+
+Pose2 advance(const Pose2& from, const Primitive& p, double u) noexcept {
+  const double d = p.direction == DrivingDirection::forward ? 1.0 : -1.0;
+  switch (p.kind) {
+    case PrimitiveKind::pivot: return {from.x_m, from.y_m, wrap_to_pi(from.yaw_rad + p.turn_rad * std::clamp(u, 0.0, 1.0))};
+    case PrimitiveKind::crab:
+    case PrimitiveKind::straight: {
+      const double a = from.yaw_rad + (p.kind == PrimitiveKind::crab ? p.crab_rad : 0.0);
+      return {from.x_m + d * u * std::cos(a), from.y_m + d * u * std::sin(a), from.yaw_rad};
+    }
+    case PrimitiveKind::arc: {
+      // dx/du = d cos(theta(u)), dy/du = d sin(theta(u)), theta(u) = theta0 + k u.
+      const double k = p.curvature_1pm;
+      const double t0 = from.yaw_rad, t1 = from.yaw_rad + k * u;
+      if (std::abs(k * u) < 1e-9) return {from.x_m + d * u * std::cos(t0), from.y_m + d * u * std::sin(t0), wrap_to_pi(t1)};
+      return {from.x_m + d * (std::sin(t1) - std::sin(t0)) / k, from.y_m - d * (std::cos(t1) - std::cos(t0)) / k,
+              wrap_to_pi(t1)};
+    }
+  }
+  return from;
+}
+
+Pose2 end_pose(const Pose2& from, const Maneuver& m) noexcept {
+  Pose2 p = from;
+  for (const Primitive& q : m.primitives) p = advance(p, q, q.kind == PrimitiveKind::pivot ? 1.0 : q.length_m);
+  return p;
+}
+
+MotionModel::MotionModel(const VehicleProfile& profile, const MotionLimits& limits)
+    : profile_(profile), caps_(rowpilot::capabilities(profile)), limits_(limits), ik_(profile) {}
+
+Twist2 MotionModel::unit_twist(const Primitive& p) noexcept {
+  const double d = p.direction == DrivingDirection::forward ? 1.0 : -1.0;
+  switch (p.kind) {
+    // omega = d heading / dt = curvature * speed (the curvature's sign already holds the direction).
+    case PrimitiveKind::arc: return {d, 0.0, p.curvature_1pm};
+    case PrimitiveKind::straight: return {d, 0.0, 0.0};
+    case PrimitiveKind::crab: return {d * std::cos(p.crab_rad), d * std::sin(p.crab_rad), 0.0};
+    case PrimitiveKind::pivot: return {0.0, 0.0, p.turn_rad >= 0.0 ? 1.0 : -1.0};
+  }
+  return {};
+}
+
+double MotionModel::top_speed(const Primitive& p) const noexcept {
+  const ModeSpeedLimits& m = profile_.mode_limits;
+  double v = 0.0;
+  switch (p.kind) {
+    case PrimitiveKind::pivot: v = m.pivot_yaw_rate_radps; break;
+    case PrimitiveKind::crab: v = std::min(m.crab_mps, limits_.transition_speed_mps); break;
+    case PrimitiveKind::straight: v = std::min(m.counter_phase_mps, limits_.transition_speed_mps); break;
+    case PrimitiveKind::arc:
+      v = std::min({m.counter_phase_mps, limits_.transition_speed_mps,
+                    std::sqrt(limits_.max_lateral_accel_mps2 / std::max(std::abs(p.curvature_1pm), 1e-9))});
+      break;
+  }
+  // No wheel above its limit: the fastest wheel at unit body speed scales it.
+  const Twist2 t = unit_twist(p);
+  double fastest = 0.0;
+  for (Wheel w : kWheels) fastest = std::max(fastest, t.velocity_at(profile_.geometry.wheel_position(w)).norm());
+  if (fastest > 0.0) v = std::min(v, profile_.drive.max_speed_mps / fastest);
+  return v;
+}
+
+double MotionModel::drive_time_s(const Primitive& p) const noexcept {
+  const double distance = p.kind == PrimitiveKind::pivot ? std::abs(p.turn_rad) : p.length_m;
+  if (distance <= 0.0) return 0.0;
+  const double v = top_speed(p);
+  // Angular acceleration of a pivot: the wheels' linear limit at their radius.
+  const double radius = p.kind == PrimitiveKind::pivot ? profile_.geometry.wheel_position(Wheel::fl).norm() : 1.0;
+  const double a = profile_.drive.max_accel_mps2 / radius;
+  if (distance >= v * v / a) return distance / v + v / a;
+  return 2.0 * std::sqrt(distance / a);
+}
+
+std::optional<WheelAngles> MotionModel::wheel_angles(const Primitive& p, const WheelAngles& current) const noexcept {
+  const IkResult r = ik_.solve(unit_twist(p).scaled(0.1), current);
+  if (!r.ok()) return std::nullopt;
+  WheelAngles a{};
+  for (std::size_t i = 0; i < 4; ++i) a[i] = r.wheels[i].angle_rad;
+  return a;
+}
+
+double MotionModel::resteer_time_s(const WheelAngles& from, const WheelAngles& to) const noexcept {
+  double t = 0.0;
+  for (std::size_t i = 0; i < 4; ++i) t = std::max(t, steering_move_time_s(profile_.steering, std::abs(to[i] - from[i])));
+  return t;
+}
+
+std::optional<MotionModel::Cost> MotionModel::cost(const Maneuver& m) const noexcept {
+  Cost c;
+  WheelAngles wheels{};  // lanes are driven with straight wheels
+  for (const Primitive& p : m.primitives) {
+    const auto next = wheel_angles(p, wheels);
+    if (!next) return std::nullopt;
+    const double resteer = resteer_time_s(wheels, *next);
+    c.resteer_s += resteer;
+    c.time_s += resteer + drive_time_s(p);
+    ++c.stops;
+    wheels = *next;
+  }
+  const double back = resteer_time_s(wheels, WheelAngles{});
+  c.resteer_s += back;
+  c.time_s += back;
+  return c;
+}
+
+}  // namespace rowpilot::planner

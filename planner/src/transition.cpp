@@ -1,0 +1,331 @@
+#include "rowpilot/planner/transition.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "ompl_steering.hpp"
+#include "rowpilot/core/angles.hpp"
+#include "rowpilot/core/format.hpp"
+
+namespace rowpilot::planner {
+
+std::string_view to_string(TransitionFamily f) noexcept {
+  switch (f) {
+    case TransitionFamily::uturn: return "uturn";
+    case TransitionFamily::fishtail: return "fishtail";
+    case TransitionFamily::crab: return "crab";
+    case TransitionFamily::pivot: return "pivot";
+    case TransitionFamily::ompl: return "ompl";
+  }
+  return "?";
+}
+
+std::optional<HeadlandMode> parse_headland_mode(std::string_view name) noexcept {
+  if (name == "auto") return HeadlandMode::automatic;
+  if (name == "uturn") return HeadlandMode::uturn;
+  if (name == "crab") return HeadlandMode::crab;
+  if (name == "pivot") return HeadlandMode::pivot;
+  return std::nullopt;
+}
+
+std::string_view to_string(HeadlandMode m) noexcept {
+  switch (m) {
+    case HeadlandMode::automatic: return "auto";
+    case HeadlandMode::uturn: return "uturn";
+    case HeadlandMode::crab: return "crab";
+    case HeadlandMode::pivot: return "pivot";
+  }
+  return "?";
+}
+
+namespace {
+
+bool allowed(TransitionFamily f, HeadlandMode m) {
+  switch (m) {
+    case HeadlandMode::automatic: return true;
+    case HeadlandMode::uturn: return f == TransitionFamily::uturn || f == TransitionFamily::fishtail || f == TransitionFamily::ompl;
+    case HeadlandMode::crab: return f == TransitionFamily::crab;
+    case HeadlandMode::pivot: return f == TransitionFamily::pivot;
+  }
+  return false;
+}
+
+Vec2 dir(double a) { return {std::cos(a), std::sin(a)}; }
+Vec2 xy(const Pose2& p) { return {p.x_m, p.y_m}; }
+
+Primitive straight(double length, DrivingDirection d) {
+  Primitive p;
+  p.kind = PrimitiveKind::straight;
+  p.direction = d;
+  p.length_m = length;
+  return p;
+}
+
+Primitive pivot(double turn) {
+  Primitive p;
+  p.kind = PrimitiveKind::pivot;
+  p.turn_rad = turn;
+  return p;
+}
+
+Primitive crab(double length, double crab_rad, DrivingDirection d) {
+  Primitive p;
+  p.kind = PrimitiveKind::crab;
+  p.direction = d;
+  p.length_m = length;
+  p.crab_rad = crab_rad;
+  return p;
+}
+
+void push_nonzero(Maneuver& m, const Primitive& p) {
+  if (p.kind == PrimitiveKind::pivot ? std::abs(p.turn_rad) > 1e-9 : p.length_m > 1e-9) m.primitives.push_back(p);
+}
+
+// A candidate's maneuver before costing.
+struct Draft {
+  TransitionFamily family;
+  std::string variant;
+  Maneuver maneuver;
+  bool enters_reversed;
+};
+
+// How far a candidate first drives straight out of the exit lane and last
+// drives straight into the entry lane: not at all, and far enough to clear the rows.
+std::vector<std::pair<double, double>> runouts(const TransitionRequest& r, const MotionModel& model, double margin) {
+  const Geometry& g = model.profile().geometry;
+  const double fallback = std::hypot(0.5 * g.footprint_length_m, 0.5 * g.footprint_width_m) + margin;
+  const double a = r.exit_clear_m >= 0.0 ? r.exit_clear_m : fallback;
+  const double b = r.entry_clear_m >= 0.0 ? r.entry_clear_m : fallback;
+  if (a < 1e-9 && b < 1e-9) return {{0.0, 0.0}};
+  return {{0.0, 0.0}, {a, b}};
+}
+
+std::string runout_text(const std::pair<double, double>& e) {
+  if (e.first < 1e-9 && e.second < 1e-9) return "no run-out";
+  return "run-out " + fixed(e.first, 2) + "/" + fixed(e.second, 2) + " m";
+}
+
+void crab_drafts(const TransitionRequest& r, const MotionModel& model, double margin, std::vector<Draft>& out) {
+  // The heading is kept: the next lane is entered in reverse, so its travel
+  // direction must be opposite to the exit's (parallel lanes).
+  if (!r.allow_reverse_entry) return;
+  if (std::abs(angle_diff(r.to_heading_rad + kPi, r.from.yaw_rad)) > deg_to_rad(1.0)) return;
+  const double h = r.from.yaw_rad;
+  const double cmax = 0.97 * model.max_crab_rad();
+  if (cmax < deg_to_rad(5.0)) return;
+  const Vec2 fwd = dir(h), left = dir(h + kPi / 2);
+  for (const auto& e : runouts(r, model, margin)) {
+    const Vec2 a = xy(r.from) + fwd * e.first;     // out of the exit lane
+    const Vec2 b = r.to_point + fwd * e.second;    // out of the entry lane (its outward direction is the exit heading)
+    const Vec2 ab = b - a;
+    const double lat = ab.dot(left), lon = ab.dot(fwd);
+    // The V's apex: half the shift on each leg, deep enough for both crab angles to stay within the limit.
+    const double reach = 0.5 * std::abs(lat) / std::tan(cmax);
+    const double apex_lon = std::max(0.0, lon) + reach;
+    const Vec2 apex = a + fwd * apex_lon + left * (0.5 * lat);
+    const Vec2 leg1 = apex - a, leg2 = b - apex;
+    Maneuver m;
+    push_nonzero(m, straight(e.first, DrivingDirection::forward));
+    push_nonzero(m, crab(leg1.norm(), wrap_to_pi(direction_of(leg1.dot(left), leg1.dot(fwd))), DrivingDirection::forward));
+    // Reversing with crab angle c moves along heading + c + pi.
+    push_nonzero(m, crab(leg2.norm(), wrap_to_pi(direction_of(leg2.dot(left), leg2.dot(fwd)) - kPi), DrivingDirection::reverse));
+    push_nonzero(m, straight(e.second, DrivingDirection::reverse));
+    out.push_back({TransitionFamily::crab, "V-shift, " + runout_text(e) + ", enter reversed", m, true});
+  }
+}
+
+void pivot_drafts(const TransitionRequest& r, const MotionModel& model, double margin, std::vector<Draft>& out) {
+  if (!model.can_pivot()) return;
+  const double h = r.from.yaw_rad;
+  for (const bool reversed : {false, true}) {
+    if (reversed && !r.allow_reverse_entry) continue;
+    const double goal_heading = reversed ? wrap_to_pi(r.to_heading_rad + kPi) : r.to_heading_rad;
+    for (const auto& e : runouts(r, model, margin)) {
+      const Vec2 a = xy(r.from) + dir(h) * e.first;
+      const Vec2 b = r.to_point - dir(r.to_heading_rad) * e.second;  // back out along the entry lane
+      const Vec2 ab = b - a;
+      Maneuver m;
+      push_nonzero(m, straight(e.first, DrivingDirection::forward));
+      double heading = h;
+      if (ab.norm() > 1e-9) {
+        // Face the far point forwards or backwards, whichever turns less.
+        const double face = direction_of(ab.y, ab.x);
+        const double turn_f = angle_diff(face, heading), turn_b = angle_diff(face + kPi, heading);
+        const bool backwards = std::abs(turn_b) < std::abs(turn_f);
+        push_nonzero(m, pivot(backwards ? turn_b : turn_f));
+        heading = wrap_to_pi(heading + (backwards ? turn_b : turn_f));
+        push_nonzero(m, straight(ab.norm(), backwards ? DrivingDirection::reverse : DrivingDirection::forward));
+      }
+      push_nonzero(m, pivot(angle_diff(goal_heading, heading)));
+      push_nonzero(m, straight(e.second, reversed ? DrivingDirection::reverse : DrivingDirection::forward));
+      out.push_back({TransitionFamily::pivot, runout_text(e) + ", enter " + (reversed ? "reversed" : "forwards"), m, reversed});
+    }
+  }
+}
+
+void curve_drafts(const TransitionRequest& r, const MotionModel& model, double margin, std::vector<Draft>& out) {
+  const double radius = model.min_turning_radius_m();
+  for (const auto& e : runouts(r, model, margin)) {
+    const Pose2 from = advance(r.from, straight(e.first, DrivingDirection::forward), e.first);
+    for (const bool reversed : {false, true}) {
+      if (reversed && !r.allow_reverse_entry) continue;
+      // The pose where the run-in starts: back out of the entry lane along its direction.
+      const Vec2 in = r.to_point - dir(r.to_heading_rad) * e.second;
+      const Pose2 goal{in.x, in.y, reversed ? wrap_to_pi(r.to_heading_rad + kPi) : r.to_heading_rad};
+      const DrivingDirection run_in = reversed ? DrivingDirection::reverse : DrivingDirection::forward;
+      const std::string label = std::string(reversed ? "enter reversed" : "enter forwards") + ", " + runout_text(e);
+      const auto wrap = [&](const Maneuver& core) {
+        Maneuver m;
+        push_nonzero(m, straight(e.first, DrivingDirection::forward));
+        m.primitives.insert(m.primitives.end(), core.primitives.begin(), core.primitives.end());
+        push_nonzero(m, straight(e.second, run_in));
+        return m;
+      };
+      // Reversed entry arrives with the robot's back first: a forward-only curve cannot end reversing.
+      if (!reversed) out.push_back({TransitionFamily::uturn, "Dubins, " + label, wrap(dubins_maneuver(from, goal, radius)), false});
+      Maneuver rs = reeds_shepp_maneuver(from, goal, radius);
+      const bool reverses = std::any_of(rs.primitives.begin(), rs.primitives.end(),
+                                        [](const Primitive& p) { return p.direction == DrivingDirection::reverse; });
+      if (reverses || reversed) out.push_back({TransitionFamily::fishtail, "Reeds-Shepp, " + label, wrap(rs), reversed});
+    }
+  }
+}
+
+std::vector<Draft> drafts(const TransitionRequest& r, const MotionModel& model, const TransitionOptions& o) {
+  std::vector<Draft> d;
+  if (allowed(TransitionFamily::uturn, o.mode)) curve_drafts(r, model, o.clear_margin_m, d);
+  if (allowed(TransitionFamily::crab, o.mode)) crab_drafts(r, model, o.clear_margin_m, d);
+  if (allowed(TransitionFamily::pivot, o.mode)) pivot_drafts(r, model, o.clear_margin_m, d);
+  return d;
+}
+
+Candidate evaluate(const TransitionRequest& r, Draft&& draft, const MotionModel& model, const FootprintChecker* checker,
+                   const TransitionOptions& o) {
+  Candidate c;
+  c.family = draft.family;
+  c.variant = std::move(draft.variant);
+  c.maneuver = std::move(draft.maneuver);
+  c.enters_reversed = draft.enters_reversed;
+  c.length_m = c.maneuver.length_m();
+  c.depth_m = headland_depth_m(r.from, c.maneuver, model.profile().geometry);
+  const auto cost = model.cost(c.maneuver);
+  if (!cost) {
+    c.why_not = "a primitive is beyond the wheel-angle limits";
+    return c;
+  }
+  c.time_s = cost->time_s;
+  c.resteer_s = cost->resteer_s;
+  c.stops = cost->stops;
+  if (checker != nullptr) {
+    const FootprintChecker::Sweep s = checker->sweep(r.from, c.maneuver);
+    if (!s.free) {
+      c.why_not = "collides at (" + fixed(s.worst.x_m, 2) + ", " + fixed(s.worst.y_m, 2) + ") by " +
+                  fixed(-s.min_clearance_m, 2) + " m";
+      if (o.describe_blocker) c.why_not += " with " + o.describe_blocker({s.worst.x_m, s.worst.y_m});
+      return c;
+    }
+  }
+  c.feasible = true;
+  return c;
+}
+
+void rank(std::vector<Candidate>& cs) {
+  std::stable_sort(cs.begin(), cs.end(), [](const Candidate& a, const Candidate& b) {
+    if (a.feasible != b.feasible) return a.feasible;
+    return a.time_s < b.time_s;
+  });
+}
+
+}  // namespace
+
+double runout_depth_m(const FootprintChecker& checker, const TransitionRequest& r, double max_m) {
+  const double step = 0.5 * checker.distance_field().spec().resolution_m;
+  const Vec2 out_a = dir(r.from.yaw_rad), out_b = dir(r.to_heading_rad) * -1.0;
+  for (double e = 0.0; e <= max_m; e += step) {
+    const Vec2 a = xy(r.from) + out_a * e, b = r.to_point + out_b * e;
+    const Vec2 ab = b - a;
+    const int n = std::max(1, static_cast<int>(std::ceil(ab.norm() / step)));
+    bool free = true;
+    for (int k = 0; k <= n && free; ++k) {
+      const Vec2 p = a + ab * (static_cast<double>(k) / n);
+      free = checker.free({p.x, p.y, r.from.yaw_rad});
+    }
+    if (free) return e;
+  }
+  return max_m;
+}
+
+double headland_depth_m(const Pose2& from, const Maneuver& m, const Geometry& g) {
+  const Vec2 out = dir(from.yaw_rad);
+  const double hl = 0.5 * g.footprint_length_m, hw = 0.5 * g.footprint_width_m;
+  double depth = -1e300;
+  for_each_pose(from, m, 0.02, std::hypot(hl, hw), [&](const Pose2& p, std::size_t) {
+    // The footprint's furthest extent along `out`: centre plus the rectangle's support.
+    const double c = std::cos(p.yaw_rad), s = std::sin(p.yaw_rad);
+    const double support = hl * std::abs(c * out.x + s * out.y) + hw * std::abs(-s * out.x + c * out.y);
+    depth = std::max(depth, (Vec2{p.x_m, p.y_m} - xy(from)).dot(out) + support);
+  });
+  return depth;
+}
+
+TransitionPlan plan_transition(const TransitionRequest& r, const MotionModel& model, const FootprintChecker* checker,
+                               const TransitionOptions& o) {
+  TransitionPlan plan;
+  for (Draft& d : drafts(r, model, o)) plan.candidates.push_back(evaluate(r, std::move(d), model, checker, o));
+  rank(plan.candidates);
+  const bool any = !plan.candidates.empty() && plan.candidates.front().feasible;
+  if (!any && checker != nullptr && o.use_ompl && allowed(TransitionFamily::ompl, o.mode)) {
+    plan.used_ompl = true;
+    for (const bool reversed : {false, true}) {
+      if (reversed && !r.allow_reverse_entry) continue;
+      const Pose2 goal{r.to_point.x, r.to_point.y, reversed ? wrap_to_pi(r.to_heading_rad + kPi) : r.to_heading_rad};
+      const OmplResult found = plan_with_ompl(r.from, goal, model, *checker, o.ompl_time_limit_s);
+      Draft d{TransitionFamily::ompl, std::string("RRTConnect, ") + (reversed ? "enter reversed" : "enter forwards"),
+              found.maneuver, reversed};
+      Candidate c = evaluate(r, std::move(d), model, checker, o);
+      if (!found.exact) {
+        c.feasible = false;
+        c.why_not = found.message;
+      }
+      plan.candidates.push_back(std::move(c));
+    }
+    rank(plan.candidates);
+  }
+  if (plan.candidates.empty()) {
+    plan.reason = "no family is allowed by --headland-mode " + std::string(to_string(o.mode)) + " for this pair of lanes";
+    return plan;
+  }
+  const Candidate& best = plan.candidates.front();
+  if (!best.feasible) {
+    plan.reason = "every candidate fails";
+    return plan;
+  }
+  plan.chosen = 0;
+  plan.reason = std::string(to_string(best.family)) + " is the fastest free candidate (" + fixed(best.time_s, 2) + " s";
+  // The runner-up of another family, for the explanation.
+  for (std::size_t i = 1; i < plan.candidates.size(); ++i) {
+    const Candidate& c = plan.candidates[i];
+    if (c.family == best.family) continue;
+    if (c.feasible) {
+      plan.reason += ", " + fixed(c.time_s - best.time_s, 2) + " s ahead of " + std::string(to_string(c.family)) +
+                     "; needs " + fixed(best.depth_m, 2) + " m of headland against " + fixed(c.depth_m, 2) + " m";
+    } else {
+      plan.reason += "; " + std::string(to_string(c.family)) + " " + c.why_not;
+    }
+    break;
+  }
+  plan.reason += ")";
+  return plan;
+}
+
+double estimate_transition_time(const TransitionRequest& r, const MotionModel& model, HeadlandMode mode) {
+  TransitionOptions o;
+  o.mode = mode;
+  double best = 1e300;
+  for (Draft& d : drafts(r, model, o)) {
+    if (const auto c = model.cost(d.maneuver)) best = std::min(best, c->time_s);
+  }
+  return best;
+}
+
+}  // namespace rowpilot::planner
