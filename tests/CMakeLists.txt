@@ -34,7 +34,9 @@ target_include_directories(maps_tests SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_compile_options(maps_tests PRIVATE -Wno-maybe-uninitialized)
 
 set(ROWPILOT_TEST_LIBS rowpilot::planner)
-rowpilot_add_test(planner_tests planner/trajectory_test.cpp)
+rowpilot_add_test(planner_tests planner/trajectory_test.cpp planner/motion_model_test.cpp planner/transition_test.cpp
+  planner/plan_test.cpp)
+target_compile_options(planner_tests PRIVATE -Wno-maybe-uninitialized)
 
 set(ROWPILOT_TEST_LIBS rowpilot::link)
 rowpilot_add_test(link_tests link/protocol_test.cpp link/emulator_test.cpp link/serial_test.cpp

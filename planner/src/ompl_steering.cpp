@@ -9,6 +9,7 @@
 
 #include <cmath>
 
+#include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/format.hpp"
 
 namespace rowpilot::planner {
@@ -17,15 +18,16 @@ namespace {
 namespace ob = ompl::base;
 namespace og = ompl::geometric;
 
+// OMPL's SO(2) is [-pi, pi); rowpilot's headings are (-pi, pi].
 void set(ob::State* s, const Pose2& p) {
   auto* se2 = s->as<ob::SE2StateSpace::StateType>();
   se2->setXY(p.x_m, p.y_m);
-  se2->setYaw(p.yaw_rad);
+  se2->setYaw(p.yaw_rad >= kPi ? p.yaw_rad - 2.0 * kPi : p.yaw_rad);
 }
 
 Pose2 get(const ob::State* s) {
   const auto* se2 = s->as<ob::SE2StateSpace::StateType>();
-  return {se2->getX(), se2->getY(), se2->getYaw()};
+  return {se2->getX(), se2->getY(), wrap_to_pi(se2->getYaw())};
 }
 
 // OMPL's Reeds-Shepp lengths are in units of the radius and signed: negative
@@ -148,7 +150,7 @@ OmplResult plan_with_ompl(const Pose2& from, const Pose2& to, const MotionModel&
   if (status != ob::PlannerStatus::EXACT_SOLUTION) {
     result.message = status == ob::PlannerStatus::APPROXIMATE_SOLUTION
                          ? "OMPL found only an approximate solution (rejected) within " + fixed(time_limit_s, 2) + " s"
-                         : "OMPL found no path within " + fixed(time_limit_s, 2) + " s";
+                         : "OMPL found no path within " + fixed(time_limit_s, 2) + " s (" + status.asString() + ")";
     return result;
   }
   ss.simplifySolution(0.5 * time_limit_s);

@@ -40,14 +40,17 @@ Primitive physical(Primitive p, bool flipped) {
 
 double heading_of(const Pose2& travel, bool flipped) { return flipped ? wrap_to_pi(travel.yaw_rad + kPi) : travel.yaw_rad; }
 
-// Repeats the last sample `pause_s` later, at rest (a stop to re-steer).
-void pause(Trajectory& t, double pause_s, SteeringMode next_mode) {
+// Repeats the last sample `pause_s` later, at rest, with the wheels set for
+// the next primitive (a stop to re-steer); nullptr: straight, for a lane.
+void pause(Trajectory& t, double pause_s, const Primitive* next) {
   if (t.samples.empty() || pause_s <= 0.0) return;
   TrajectorySample s = t.samples.back();
   s.t_s += pause_s;
   s.speed_mps = 0.0;
   s.yaw_rate_radps = 0.0;
-  s.mode = next_mode;
+  s.mode = next ? next->mode() : SteeringMode::counter_phase;
+  s.curvature_1pm = next ? next->curvature_1pm : 0.0;
+  s.crab_rad = next ? next->crab_rad : 0.0;
   t.samples.push_back(s);
 }
 
@@ -157,12 +160,13 @@ void append_maneuver(Trajectory& t, const Pose2& from, const Maneuver& m, bool f
   for (const Primitive& travel : m.primitives) {
     const Primitive p = physical(travel, flipped);
     const WheelAngles next = model.wheel_angles(p, wheels).value_or(wheels);
-    pause(t, model.resteer_time_s(wheels, next), p.mode());
+    pause(t, model.resteer_time_s(wheels, next), &p);
     wheels = next;
     const bool is_pivot = p.kind == PrimitiveKind::pivot;
     const double total = is_pivot ? std::abs(p.turn_rad) : p.length_m;
     const double reach = std::hypot(0.5 * prof.geometry.footprint_length_m, 0.5 * prof.geometry.footprint_width_m);
-    const int n = std::max(1, static_cast<int>(std::ceil(is_pivot ? total * reach / spacing : total / spacing)));
+    // At least two steps, so the middle sample carries the peak speed.
+    const int n = std::max(2, static_cast<int>(std::ceil(is_pivot ? total * reach / spacing : total / spacing)));
     const double a = is_pivot ? prof.drive.max_accel_mps2 / prof.geometry.wheel_position(Wheel::fl).norm() : prof.drive.max_accel_mps2;
     const Trapezoid tz{total, model.top_speed(p), a};
     const double t0 = t.samples.back().t_s, s0 = t.samples.back().s_m;
@@ -192,7 +196,7 @@ void append_maneuver(Trajectory& t, const Pose2& from, const Maneuver& m, bool f
     }
     at = advance(at, travel, is_pivot ? 1.0 : p.length_m);
   }
-  pause(t, model.resteer_time_s(wheels, WheelAngles{}), SteeringMode::counter_phase);
+  pause(t, model.resteer_time_s(wheels, WheelAngles{}), nullptr);
 }
 
 Plan plan_field(const maps::Field& field, const maps::FieldLayout& layout, const maps::DistanceField& distance,

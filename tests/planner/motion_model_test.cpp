@@ -1,0 +1,102 @@
+// The motion model against an independent oracle: advance() must agree with
+// integrating the primitive's own body twist; costs and wheel settings follow
+// the profile's limits.
+
+#include "rowpilot/planner/motion_model.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "rowpilot/core/angles.hpp"
+#include "support/test_data.hpp"
+
+namespace rowpilot::planner {
+namespace {
+
+// Euler integration of the body twist in the field frame, 1e5 steps.
+Pose2 integrate(const Pose2& from, const Primitive& p) {
+  const Twist2 tw = MotionModel::unit_twist(p);
+  const double total = p.kind == PrimitiveKind::pivot ? std::abs(p.turn_rad) : p.length_m;
+  const int n = 100000;
+  const double dt = total / n;
+  double x = from.x_m, y = from.y_m, h = from.yaw_rad;
+  for (int i = 0; i < n; ++i) {
+    const double hm = h + 0.5 * dt * tw.omega_radps;  // midpoint rule
+    x += dt * (tw.vx_mps * std::cos(hm) - tw.vy_mps * std::sin(hm));
+    y += dt * (tw.vx_mps * std::sin(hm) + tw.vy_mps * std::cos(hm));
+    h += dt * tw.omega_radps;
+  }
+  return {x, y, wrap_to_pi(h)};
+}
+
+TEST(MotionModel, AdvanceAgreesWithIntegratingTheTwist) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int k = 0; k < 200; ++k) {
+    Primitive p;
+    p.kind = static_cast<PrimitiveKind>(k % 4);
+    p.direction = k % 8 < 4 ? DrivingDirection::forward : DrivingDirection::reverse;
+    p.length_m = p.kind == PrimitiveKind::pivot ? 0.0 : 0.1 + 3.0 * std::abs(u(rng));
+    if (p.kind == PrimitiveKind::arc) p.curvature_1pm = 2.5 * u(rng);
+    if (p.kind == PrimitiveKind::crab) p.crab_rad = 1.0 * u(rng);
+    if (p.kind == PrimitiveKind::pivot) p.turn_rad = 3.0 * u(rng);
+    const Pose2 from{5 * u(rng), 5 * u(rng), kPi * u(rng)};
+    const Pose2 a = advance(from, p, p.kind == PrimitiveKind::pivot ? 1.0 : p.length_m);
+    const Pose2 b = integrate(from, p);
+    EXPECT_NEAR(a.x_m, b.x_m, 1e-6) << k;
+    EXPECT_NEAR(a.y_m, b.y_m, 1e-6) << k;
+    EXPECT_NEAR(angle_diff(a.yaw_rad, b.yaw_rad), 0.0, 1e-6) << k;
+  }
+}
+
+TEST(MotionModel, TheTightestArcIsFeasibleAndATighterOneIsNot) {
+  const MotionModel m(test::paper_prototype(), {});
+  // Through the exact kinematics: 0.364 m for the prototype's +-60 deg wheels, not Ackermann's 0.567 m.
+  EXPECT_NEAR(m.min_turning_radius_m(), 0.365, 0.002);
+  Primitive arc;
+  arc.kind = PrimitiveKind::arc;
+  arc.curvature_1pm = 1.0 / m.min_turning_radius_m();
+  EXPECT_TRUE(m.wheel_angles(arc, {}).has_value());
+  arc.direction = DrivingDirection::reverse;
+  arc.curvature_1pm = -arc.curvature_1pm;
+  EXPECT_TRUE(m.wheel_angles(arc, {}).has_value());
+  arc.curvature_1pm = 1.1 / m.capabilities().min_radius_counter_phase_m;
+  EXPECT_FALSE(m.wheel_angles(arc, {}).has_value());
+  Primitive crab;
+  crab.kind = PrimitiveKind::crab;
+  crab.crab_rad = m.max_crab_rad() * 0.99;
+  EXPECT_TRUE(m.wheel_angles(crab, {}).has_value());
+  crab.crab_rad = m.max_crab_rad() + 0.05;
+  EXPECT_FALSE(m.wheel_angles(crab, {}).has_value());
+}
+
+TEST(MotionModel, CostsCountEveryResteerAndStayWithinTheSpeedLimits) {
+  const VehicleProfile prof = test::paper_prototype();
+  const MotionModel m(prof, {});
+  Primitive crab;
+  crab.kind = PrimitiveKind::crab;
+  crab.crab_rad = deg_to_rad(45);
+  crab.length_m = 2.0;
+  Maneuver one{{crab}};
+  const auto c = m.cost(one);
+  ASSERT_TRUE(c.has_value());
+  // Out to 45 deg and back: two moves of 45 deg at 90 deg/s, 360 deg/s^2.
+  EXPECT_NEAR(c->resteer_s, 2.0 * steering_move_time_s(prof.steering, deg_to_rad(45)), 1e-9);
+  EXPECT_NEAR(c->time_s, c->resteer_s + m.drive_time_s(crab), 1e-9);
+  EXPECT_GT(m.drive_time_s(crab), 2.0 / m.top_speed(crab));
+  EXPECT_LE(m.top_speed(crab), prof.mode_limits.crab_mps);
+  Primitive arc;
+  arc.kind = PrimitiveKind::arc;
+  arc.curvature_1pm = 2.0;
+  EXPECT_LE(m.top_speed(arc), std::sqrt(1.0 / 2.0) + 1e-12);  // lateral acceleration 1 m/s^2 at r = 0.5 m
+  Primitive pivot;
+  pivot.kind = PrimitiveKind::pivot;
+  pivot.turn_rad = kPi;
+  EXPECT_LE(m.top_speed(pivot), prof.mode_limits.pivot_yaw_rate_radps);
+  EXPECT_TRUE(m.can_pivot());
+}
+
+}  // namespace
+}  // namespace rowpilot::planner

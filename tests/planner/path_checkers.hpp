@@ -1,0 +1,146 @@
+#pragma once
+// Reusable checkers for planned trajectories: each returns a
+// testing::AssertionResult naming the first sample that breaks the property.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <sstream>
+
+#include "rowpilot/core/angles.hpp"
+#include "rowpilot/maps/lanes.hpp"
+#include "rowpilot/planner/footprint.hpp"
+#include "rowpilot/planner/motion_model.hpp"
+#include "rowpilot/planner/trajectory.hpp"
+#include "rowpilot/vehicle_model/kinematics.hpp"
+
+namespace rowpilot::test {
+
+inline std::string at(const Trajectory& t, std::size_t i) {
+  const TrajectorySample& s = t.samples[i];
+  std::ostringstream o;
+  o << "sample " << i << " (t " << s.t_s << " s, at " << s.x_m << ", " << s.y_m << ", " << to_string(s.mode) << ", "
+    << to_string(s.kind) << " lane " << s.lane_id << ")";
+  return o.str();
+}
+
+// Every lane of the layout is driven exactly once, as one run of lane samples
+// covering its whole centre line.
+inline testing::AssertionResult EveryLaneCoveredOnce(const Trajectory& t, const maps::FieldLayout& layout, double tolerance_m) {
+  std::map<int, int> runs;
+  std::map<int, double> length;
+  for (std::size_t i = 0; i < t.samples.size(); ++i) {
+    const TrajectorySample& s = t.samples[i];
+    if (s.kind != SegmentKind::lane) continue;
+    const bool starts = i == 0 || t.samples[i - 1].kind != SegmentKind::lane || t.samples[i - 1].lane_id != s.lane_id;
+    if (starts) ++runs[s.lane_id];
+    if (i > 0) length[s.lane_id] += s.s_m - t.samples[i - 1].s_m;
+  }
+  for (std::size_t l = 0; l < layout.lanes.size(); ++l) {
+    const int id = static_cast<int>(l);
+    if (runs[id] != 1) return testing::AssertionFailure() << layout.lanes[l].id << " is driven " << runs[id] << " times";
+    const double want = maps::length_m(layout.lanes[l].centre);
+    if (std::abs(length[id] - want) > tolerance_m) {
+      return testing::AssertionFailure() << layout.lanes[l].id << ": " << length[id] << " m driven of " << want << " m";
+    }
+  }
+  if (runs.size() != layout.lanes.size()) return testing::AssertionFailure() << "samples name lanes the layout does not have";
+  return testing::AssertionSuccess();
+}
+
+inline testing::AssertionResult EverySampleCollisionFree(const Trajectory& t, const planner::FootprintChecker& checker) {
+  for (std::size_t i = 0; i < t.samples.size(); ++i) {
+    const double c = checker.clearance(t.samples[i].pose());
+    if (c < 0.0) return testing::AssertionFailure() << at(t, i) << " overlaps by " << -c << " m";
+  }
+  return testing::AssertionSuccess();
+}
+
+// Each sample's twist is one the wheels can realise (the exact IK finds a
+// setting in range), within the limits of its mode.
+inline testing::AssertionResult WithinModeLimits(const Trajectory& t, const planner::MotionModel& model) {
+  const InverseKinematics ik(model.profile());
+  const double k_max = 1.0 / model.capabilities().min_radius_counter_phase_m;
+  WheelAngles current{};
+  for (std::size_t i = 0; i < t.samples.size(); ++i) {
+    const TrajectorySample& s = t.samples[i];
+    switch (s.mode) {
+      case SteeringMode::counter_phase:
+        if (std::abs(s.curvature_1pm) > k_max * (1 + 1e-6)) return testing::AssertionFailure() << at(t, i) << ": curvature " << s.curvature_1pm << " beyond " << k_max;
+        if (s.crab_rad != 0.0) return testing::AssertionFailure() << at(t, i) << ": counter-phase with a crab angle";
+        if (s.speed_mps > model.profile().mode_limits.counter_phase_mps + 1e-9) return testing::AssertionFailure() << at(t, i) << ": too fast";
+        break;
+      case SteeringMode::crab:
+        if (std::abs(s.crab_rad) > model.max_crab_rad() + 1e-9) return testing::AssertionFailure() << at(t, i) << ": crab " << s.crab_rad;
+        if (s.yaw_rate_radps != 0.0) return testing::AssertionFailure() << at(t, i) << ": crab with a yaw rate";
+        if (s.speed_mps > model.profile().mode_limits.crab_mps + 1e-9) return testing::AssertionFailure() << at(t, i) << ": too fast";
+        break;
+      case SteeringMode::pivot:
+        if (s.speed_mps != 0.0) return testing::AssertionFailure() << at(t, i) << ": a pivot that moves";
+        if (!model.can_pivot()) return testing::AssertionFailure() << at(t, i) << ": pivot on a vehicle that cannot";
+        break;
+      default: return testing::AssertionFailure() << at(t, i) << ": unexpected mode";
+    }
+    const IkResult r = ik.solve(s.body_twist(), current);
+    if (!r.ok()) return testing::AssertionFailure() << at(t, i) << ": " << describe_failure(r, model.profile().steering);
+    if (r.speed_scale < 1.0) return testing::AssertionFailure() << at(t, i) << ": a wheel beyond its speed limit";
+    for (std::size_t w = 0; w < 4; ++w) current[w] = r.wheels[w].angle_rad;
+  }
+  return testing::AssertionSuccess();
+}
+
+// Consecutive crab samples of one run keep the heading.
+inline testing::AssertionResult CrabKeepsHeading(const Trajectory& t) {
+  for (std::size_t i = 1; i < t.samples.size(); ++i) {
+    const TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
+    if (a.mode == SteeringMode::crab && b.mode == SteeringMode::crab && std::abs(angle_diff(a.heading_rad, b.heading_rad)) > 1e-9) {
+      return testing::AssertionFailure() << at(t, i) << ": heading changed while crabbing";
+    }
+  }
+  return testing::AssertionSuccess();
+}
+
+// No jumps: consecutive samples are at most `spacing` apart (with the slack of
+// a chord), the heading turns by what the curvature (or the pivot) explains,
+// and the path length grows by the distance moved.
+inline testing::AssertionResult PoseContinuous(const Trajectory& t, double spacing_m, double max_pivot_step_rad) {
+  for (std::size_t i = 1; i < t.samples.size(); ++i) {
+    const TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
+    const double d = std::hypot(b.x_m - a.x_m, b.y_m - a.y_m);
+    if (d > 1.5 * spacing_m + 1e-6) return testing::AssertionFailure() << at(t, i) << ": jumps " << d << " m";
+    if (d > (b.s_m - a.s_m) + 1e-6) return testing::AssertionFailure() << at(t, i) << ": moved " << d << " m but s grew by " << b.s_m - a.s_m;
+    const double turn = std::abs(angle_diff(b.heading_rad, a.heading_rad));
+    const double allowed = b.mode == SteeringMode::pivot ? max_pivot_step_rad : std::abs(b.curvature_1pm) * (b.s_m - a.s_m) + 0.05;
+    if (turn > allowed + 1e-6) return testing::AssertionFailure() << at(t, i) << ": heading turns " << turn << " rad, " << allowed << " allowed";
+  }
+  return testing::AssertionSuccess();
+}
+
+// The driving direction changes only where the robot is at rest.
+inline testing::AssertionResult DirectionChangesOnlyAtStops(const Trajectory& t) {
+  for (std::size_t i = 1; i < t.samples.size(); ++i) {
+    const TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
+    if (a.direction != b.direction && a.speed_mps != 0.0) {
+      return testing::AssertionFailure() << at(t, i) << ": direction changes at " << a.speed_mps << " m/s";
+    }
+  }
+  return testing::AssertionSuccess();
+}
+
+// Time runs forward and agrees with speed: the distance between samples is
+// the mean speed times the time between them.
+inline testing::AssertionResult TimingConsistent(const Trajectory& t, double tolerance_m) {
+  for (std::size_t i = 1; i < t.samples.size(); ++i) {
+    const TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
+    if (b.t_s < a.t_s) return testing::AssertionFailure() << at(t, i) << ": time runs back";
+    const double ds = b.s_m - a.s_m, dt = b.t_s - a.t_s;
+    // Trapezoid ramps make the mean-speed rule exact at constant acceleration.
+    if (std::abs(ds - 0.5 * (a.speed_mps + b.speed_mps) * dt) > tolerance_m) {
+      return testing::AssertionFailure() << at(t, i) << ": " << ds << " m in " << dt << " s at " << a.speed_mps << " -> " << b.speed_mps << " m/s";
+    }
+  }
+  return testing::AssertionSuccess();
+}
+
+}  // namespace rowpilot::test

@@ -1,0 +1,164 @@
+// Whole-field plans run through the path checkers: the bundled example, a
+// synthetic field per pattern, the real 92-row vineyard, and a headland too
+// narrow to turn in.
+
+#include "rowpilot/planner/plan.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "path_checkers.hpp"
+#include "rowpilot/core/error.hpp"
+#include "rowpilot/maps/field_io.hpp"
+#include "rowpilot/maps/generator.hpp"
+#include "support/test_data.hpp"
+
+namespace rowpilot::planner {
+namespace {
+
+using testing::HasSubstr;
+
+struct Planned {
+  maps::Field field;
+  maps::FieldLayout layout;
+  std::unique_ptr<maps::DistanceField> distance;
+  Plan plan;
+};
+
+Planned plan_of(maps::Field field, const PlanOptions& o = {}) {
+  Planned p;
+  p.field = std::move(field);
+  const VehicleProfile v = test::paper_prototype();
+  p.layout = maps::derive_layout(p.field, v);
+  maps::RasterOptions ro;
+  ro.resolution_m = 0.1;
+  p.distance = std::make_unique<maps::DistanceField>(maps::rasterize(p.field, ro));
+  p.plan = plan_field(p.field, p.layout, *p.distance, v, o);
+  return p;
+}
+
+void check_all(const Planned& p, const PlanOptions& o = {}) {
+  const VehicleProfile v = test::paper_prototype();
+  const MotionModel model(v, o.limits);
+  // The same clearance the planner kept, less a hair for the sampling of sweeps.
+  const FootprintChecker checker(*p.distance, v.geometry, o.clearance_margin_m - 0.01);
+  const Trajectory& t = p.plan.trajectory;
+  EXPECT_TRUE(test::EveryLaneCoveredOnce(t, p.layout, 0.05));
+  EXPECT_TRUE(test::EverySampleCollisionFree(t, checker));
+  EXPECT_TRUE(test::WithinModeLimits(t, model));
+  EXPECT_TRUE(test::CrabKeepsHeading(t));
+  // A pivot step moves the footprint's corners by at most the spacing: 0.1 m at 0.5 m from the centre.
+  EXPECT_TRUE(test::PoseContinuous(t, o.sample_spacing_m, o.sample_spacing_m / 0.5 + 1e-9));
+  EXPECT_TRUE(test::DirectionChangesOnlyAtStops(t));
+  EXPECT_TRUE(test::TimingConsistent(t, 0.02));
+  EXPECT_NO_THROW(validate(t));
+}
+
+TEST(Plan, TheBundledExampleFieldPassesEveryChecker) {
+  const Planned p = plan_of(maps::load_field(test::source_path("examples/fields/example_local.geojson")));
+  check_all(p);
+  EXPECT_EQ(p.plan.route.size(), p.layout.lanes.size());
+  EXPECT_EQ(p.plan.transitions.size(), p.layout.lanes.size() + 1);  // from the entrance, between lanes, back
+  EXPECT_EQ(p.plan.transitions.front().from, "start");
+  EXPECT_EQ(p.plan.transitions.back().to, "end");
+}
+
+class PlanPatterns : public testing::TestWithParam<std::string> {};
+
+TEST_P(PlanPatterns, ASyntheticFieldPassesEveryChecker) {
+  maps::SyntheticFieldSpec spec;
+  spec.rows = 9;
+  spec.spacing_m = 1.5;
+  spec.length_m = 15.0;
+  spec.headland_m = 4.0;
+  maps::Field f = maps::generate_field(spec);
+  PlanOptions o;
+  o.pattern = *parse_pattern(GetParam());
+  o.start = Pose2{-2.0, -2.0, 0.0};
+  const Planned p = plan_of(std::move(f), o);
+  check_all(p, o);
+}
+
+INSTANTIATE_TEST_SUITE_P(Patterns, PlanPatterns, testing::Values("snake", "skip:1", "skip:2", "optimal"));
+
+TEST(Plan, OptimalIsNoSlowerThanSnake) {
+  maps::SyntheticFieldSpec spec;
+  spec.rows = 8;
+  spec.spacing_m = 1.5;
+  spec.length_m = 12.0;
+  spec.headland_m = 4.0;
+  PlanOptions snake, optimal;
+  snake.start = optimal.start = Pose2{-2.0, -2.0, 0.0};
+  optimal.pattern = Pattern{PatternKind::optimal, 0};
+  const Planned a = plan_of(maps::generate_field(spec), snake);
+  const Planned b = plan_of(maps::generate_field(spec), optimal);
+  // The route estimate and the planned time agree closely enough that the
+  // exact order is never worse by more than the estimate's slack.
+  EXPECT_LE(b.plan.trajectory.duration_s(), a.plan.trajectory.duration_s() * 1.02);
+}
+
+TEST(Plan, TheRealVineyardIsPlannedLaneByLane) {
+  const Planned p = plan_of(maps::load_field(test::source_path("examples/fields/jojos_vineyard.geojson")));
+  EXPECT_EQ(p.layout.lanes.size(), 94u);
+  check_all(p);
+  // Crab shifts do most of the work: the lanes are 2.4 m apart and the 4WIS body turns in none of that.
+  std::size_t crab = 0;
+  for (const PlannedTransition& t : p.plan.transitions) {
+    if (t.plan.chosen && t.plan.candidates[*t.plan.chosen].family == TransitionFamily::crab) ++crab;
+  }
+  EXPECT_GT(crab, p.plan.transitions.size() / 2);
+}
+
+TEST(Plan, AHeadlandTooNarrowIsInfeasibleNamingTheLanesAndTheShortfall) {
+  maps::SyntheticFieldSpec spec;
+  spec.rows = 4;
+  spec.spacing_m = 1.5;
+  spec.length_m = 10.0;
+  spec.headland_m = 0.45;
+  PlanOptions o;
+  o.transition.ompl_time_limit_s = 0.1;
+  const maps::Field f = maps::generate_field(spec);
+  try {
+    (void)plan_of(f, o);
+    FAIL() << "planned through a 0.45 m headland";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::infeasible);
+    EXPECT_THAT(e.what(), HasSubstr("lane-00"));
+    EXPECT_THAT(e.what(), HasSubstr("no transition fits"));
+    EXPECT_THAT(e.what(), HasSubstr("crab"));
+    EXPECT_THAT(e.what(), HasSubstr("too narrow"));
+  }
+}
+
+TEST(Route, PatternsVisitEveryLaneOnceAndSkipSpansKPlusOne) {
+  EXPECT_FALSE(parse_pattern("skip:0").has_value());
+  EXPECT_FALSE(parse_pattern("zigzag").has_value());
+  EXPECT_EQ(to_string(*parse_pattern("skip:3")), "skip:3");
+  maps::SyntheticFieldSpec spec;
+  spec.rows = 11;
+  spec.spacing_m = 1.5;
+  const maps::Field f = maps::generate_field(spec);
+  const maps::FieldLayout layout = maps::derive_layout(f, test::paper_prototype());
+  const auto blocks = lane_blocks(f, layout);
+  const TransitionCost cost = [](const Pose2& a, const Pose2& b) { return std::hypot(a.x_m - b.x_m, a.y_m - b.y_m); };
+  for (const char* name : {"snake", "skip:2", "optimal"}) {
+    const std::vector<LaneVisit> route = order_lanes(layout, blocks, {-5, -5, 0}, *parse_pattern(name), cost);
+    std::set<std::size_t> seen;
+    for (const LaneVisit& v : route) seen.insert(v.lane);
+    EXPECT_EQ(seen.size(), layout.lanes.size()) << name;
+    EXPECT_EQ(route.size(), layout.lanes.size()) << name;
+  }
+  // skip:2: consecutive lanes three apart across the block, except where a sweep turns back.
+  const std::vector<LaneVisit> route = order_lanes(layout, blocks, {-5, -5, 0}, *parse_pattern("skip:2"), cost);
+  const auto y_of = [&](std::size_t lane) { return maps::to_vec(layout.lanes[lane].centre.front()).y; };
+  int spans = 0;
+  for (std::size_t i = 1; i < route.size(); ++i) {
+    if (std::abs(std::abs(y_of(route[i].lane) - y_of(route[i - 1].lane)) - 3 * 1.5) < 0.2) ++spans;
+  }
+  EXPECT_GE(spans, static_cast<int>(route.size()) - 3);
+}
+
+}  // namespace
+}  // namespace rowpilot::planner

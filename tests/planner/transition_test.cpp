@@ -1,0 +1,154 @@
+// Headland transitions between adjacent lanes: every candidate ends exactly
+// where the next lane starts, the fastest free one wins, a blocked headland
+// sends the search to OMPL, and an impossible one says why.
+
+#include "rowpilot/planner/transition.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "rowpilot/core/angles.hpp"
+#include "rowpilot/maps/grid.hpp"
+#include "support/test_data.hpp"
+
+namespace rowpilot::planner {
+namespace {
+
+using testing::HasSubstr;
+
+// A headland: free space east of x = 0 up to x = depth, from y = -5 to y = 5,
+// and rows (blocked) west of x = 0 except the lane corridors at y = 0 and y = d.
+maps::OccupancyGrid headland(double depth_m, double spacing_m, double corridor_half_m) {
+  maps::GridSpec g;
+  g.origin_m = {-6.0, -6.0};
+  g.resolution_m = 0.05;
+  g.width = static_cast<int>((depth_m + 6.0 + 1.0) / g.resolution_m);
+  g.height = 240;
+  maps::OccupancyGrid grid(g, false);
+  for (int iy = 0; iy < g.height; ++iy) {
+    for (int ix = 0; ix < g.width; ++ix) {
+      const Vec2 c = g.centre(ix, iy);
+      const bool in_lane = std::abs(c.y) < corridor_half_m || std::abs(c.y - spacing_m) < corridor_half_m;
+      const bool blocked = (c.x < 0.0 && !in_lane) || c.x > depth_m || std::abs(c.y) > 5.0;
+      grid.set(ix, iy, blocked);
+    }
+  }
+  return grid;
+}
+
+TransitionRequest adjacent(double spacing) {
+  // Leave the lane at y = 0 heading east; the next lane at y = spacing is driven west.
+  return {{0.0, 0.0, 0.0}, {0.0, spacing}, kPi, true, "a -> b"};
+}
+
+TEST(Transition, EveryCandidateEndsExactlyAtTheNextLane) {
+  const MotionModel model(test::paper_prototype(), {});
+  for (double spacing : {0.5, 0.75, 1.0, 2.4}) {
+    const TransitionPlan plan = plan_transition(adjacent(spacing), model, nullptr, {});
+    ASSERT_FALSE(plan.candidates.empty());
+    for (const Candidate& c : plan.candidates) {
+      const Pose2 end = end_pose({0, 0, 0}, c.maneuver);
+      EXPECT_NEAR(end.x_m, 0.0, 1e-6) << to_string(c.family) << " " << c.variant;
+      EXPECT_NEAR(end.y_m, spacing, 1e-6) << to_string(c.family) << " " << c.variant;
+      const double want = c.enters_reversed ? 0.0 : kPi;
+      EXPECT_NEAR(angle_diff(end.yaw_rad, want), 0.0, 1e-6) << to_string(c.family) << " " << c.variant;
+    }
+  }
+}
+
+TEST(Transition, TheFastestFreeCandidateWinsAndEachFamilyIsTried) {
+  const MotionModel model(test::paper_prototype(), {});
+  const maps::DistanceField df(headland(3.0, 1.0, 0.42));
+  const FootprintChecker checker(df, model.profile().geometry, 0.0);
+  TransitionRequest r = adjacent(1.0);
+  r.exit_clear_m = r.entry_clear_m = runout_depth_m(checker, r);
+  const TransitionPlan plan = plan_transition(r, model, &checker, {});
+  ASSERT_TRUE(plan.chosen.has_value()) << plan.reason;
+  const Candidate& best = plan.candidates[*plan.chosen];
+  for (const Candidate& c : plan.candidates) {
+    if (!c.feasible) continue;
+    EXPECT_LE(best.time_s, c.time_s);
+    EXPECT_TRUE(checker.sweep(r.from, c.maneuver).free);  // the sweep of a feasible candidate is free
+  }
+  bool families[4] = {};
+  for (const Candidate& c : plan.candidates) families[static_cast<int>(c.family)] = true;
+  EXPECT_TRUE(families[0] && families[1] && families[2] && families[3]);
+  EXPECT_THAT(plan.reason, HasSubstr("fastest free candidate"));
+}
+
+TEST(Transition, CrabAndPivotTurnWithinLittleMoreThanTheBodyLength) {
+  // Lanes 1 m apart (0.6 m body, 0.2 m rows): a crab shift or a pivot needs
+  // the body out of the rows and a little more, far less than any U-turn of a
+  // front-steered vehicle (bench_planner compares with that baseline).
+  const MotionModel model(test::paper_prototype(), {});
+  const maps::DistanceField df(headland(5.0, 1.0, 0.42));
+  const FootprintChecker checker(df, model.profile().geometry, 0.0);
+  TransitionRequest r = adjacent(1.0);
+  r.exit_clear_m = r.entry_clear_m = runout_depth_m(checker, r);
+  const TransitionPlan plan = plan_transition(r, model, &checker, {});
+  double best_depth = 1e9;
+  for (const Candidate& c : plan.candidates) {
+    if (c.feasible && (c.family == TransitionFamily::crab || c.family == TransitionFamily::pivot)) best_depth = std::min(best_depth, c.depth_m);
+  }
+  EXPECT_LT(best_depth, 1.6);
+  EXPECT_GT(best_depth, 0.8);  // at least the whole body out of the rows
+}
+
+TEST(Transition, ABlockedHeadlandFallsBackToOmplAndStaysFree) {
+  const MotionModel model(test::paper_prototype(), {});
+  maps::OccupancyGrid grid = headland(4.0, 2.4, 0.9);
+  // A post right where every analytic turn would go.
+  for (int iy = 0; iy < grid.spec().height; ++iy) {
+    for (int ix = 0; ix < grid.spec().width; ++ix) {
+      const Vec2 c = grid.spec().centre(ix, iy);
+      if (std::hypot(c.x - 1.1, c.y - 1.2) < 0.35) grid.set(ix, iy, true);
+    }
+  }
+  const maps::DistanceField df(grid);
+  const FootprintChecker checker(df, model.profile().geometry, 0.0);
+  TransitionRequest r = adjacent(2.4);
+  r.exit_clear_m = r.entry_clear_m = runout_depth_m(checker, r);
+  TransitionOptions o;
+  o.ompl_time_limit_s = 2.0;
+  const TransitionPlan plan = plan_transition(r, model, &checker, o);
+  ASSERT_TRUE(plan.chosen.has_value()) << plan.reason;
+  const Candidate& best = plan.candidates[*plan.chosen];
+  EXPECT_TRUE(checker.sweep(r.from, best.maneuver).free);
+  const Pose2 end = end_pose(r.from, best.maneuver);
+  EXPECT_NEAR(end.x_m, 0.0, 1e-6);
+  EXPECT_NEAR(end.y_m, 2.4, 1e-6);
+}
+
+TEST(Transition, AHeadlandTooShallowForEveryFamilyGivesTheReasons) {
+  const MotionModel model(test::paper_prototype(), {});
+  const maps::DistanceField df(headland(0.3, 2.4, 0.9));  // 0.3 m: the body's half length does not even fit
+  const FootprintChecker checker(df, model.profile().geometry, 0.0);
+  TransitionRequest r = adjacent(2.4);
+  TransitionOptions o;
+  o.ompl_time_limit_s = 0.2;
+  const TransitionPlan plan = plan_transition(r, model, &checker, o);
+  EXPECT_FALSE(plan.chosen.has_value());
+  EXPECT_TRUE(plan.used_ompl);
+  for (const Candidate& c : plan.candidates) {
+    EXPECT_FALSE(c.feasible);
+    EXPECT_FALSE(c.why_not.empty());
+  }
+}
+
+TEST(Transition, HeadlandModesRestrictTheFamilies) {
+  const MotionModel model(test::paper_prototype(), {});
+  for (const auto& [mode, family] : {std::pair{HeadlandMode::crab, TransitionFamily::crab}, std::pair{HeadlandMode::pivot, TransitionFamily::pivot}}) {
+    TransitionOptions o;
+    o.mode = mode;
+    const TransitionPlan plan = plan_transition(adjacent(1.0), model, nullptr, o);
+    ASSERT_FALSE(plan.candidates.empty());
+    for (const Candidate& c : plan.candidates) EXPECT_EQ(c.family, family);
+  }
+  EXPECT_EQ(parse_headland_mode("auto"), HeadlandMode::automatic);
+  EXPECT_FALSE(parse_headland_mode("fly").has_value());
+}
+
+}  // namespace
+}  // namespace rowpilot::planner
