@@ -10,3 +10,13 @@ target_compile_options(bench_maps PRIVATE -Wno-maybe-uninitialized)
 add_executable(bench_link link_bench.cpp)
 target_link_libraries(bench_link PRIVATE rowpilot::link benchmark::benchmark benchmark::benchmark_main rowpilot_warnings)
 target_compile_definitions(bench_link PRIVATE ROWPILOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(bench_planner planner_bench.cpp)
+target_link_libraries(bench_planner PRIVATE rowpilot::planner rowpilot_ompl benchmark::benchmark benchmark::benchmark_main rowpilot_warnings)
+target_compile_definitions(bench_planner PRIVATE ROWPILOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_options(bench_planner PRIVATE -Wno-maybe-uninitialized)
+
+add_executable(bench_planner_arena planner_arena.cpp)
+target_link_libraries(bench_planner_arena PRIVATE rowpilot::planner rowpilot_ompl rowpilot_warnings)
+target_compile_definitions(bench_planner_arena PRIVATE ROWPILOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_options(bench_planner_arena PRIVATE -Wno-maybe-uninitialized)

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# Sets up (Debian packages), builds the release preset and runs rowpilot on the
-# bundled examples: the electronic-differential table of the paper's prototype
-# (exact kinematics beside the paper's eq. (1)-(4), a 2.778 m/s counter-phase
-# turn swept from 0 to 30 degrees), then the real 92-row vineyard: its lanes
-# and headland for that robot, drawn to build/demo/vineyard.svg and .png.
+# Sets up (Debian packages), builds the release preset and runs rowpilot's main
+# job on the bundled examples: it plans the example field and the real 92-row
+# vineyard for the paper's prototype (every lane, every headland transition
+# with its steering mode, explained for the small field) and draws both to
+# build/demo/*.svg and .png; before that, the electronic-differential table of
+# the prototype (exact kinematics beside the paper's eq. (1)-(4)).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -18,5 +19,11 @@ build/release/bin/rowpilot eds --vehicle "$vehicle" --mode counter-phase --speed
 build/release/bin/rowpilot eds --vehicle "$vehicle" --mode counter-phase --speed 2.778 --sweep 0:30:5 --model both
 mkdir -p build/demo
 build/release/bin/rowpilot map info examples/fields/jojos_vineyard.geojson --vehicle "$vehicle" | head -n 16
-build/release/bin/rowpilot map render examples/fields/jojos_vineyard.geojson --vehicle "$vehicle" --out build/demo/vineyard.svg
-build/release/bin/rowpilot map render examples/fields/jojos_vineyard.geojson --vehicle "$vehicle" --out build/demo/vineyard.png
+build/release/bin/rowpilot plan --field examples/fields/example_local.geojson --vehicle "$vehicle" --explain \
+  --out build/demo/example_plan.json --svg build/demo/example_plan.svg
+build/release/bin/rowpilot plan --field examples/fields/example_local.geojson --vehicle "$vehicle" --quiet \
+  --out build/demo/example_plan.json --svg build/demo/example_plan.png
+build/release/bin/rowpilot plan --field examples/fields/jojos_vineyard.geojson --vehicle "$vehicle" \
+  --out build/demo/vineyard_plan.json --geojson build/demo/vineyard_plan.geojson --svg build/demo/vineyard_plan.svg
+build/release/bin/rowpilot plan --field examples/fields/jojos_vineyard.geojson --vehicle "$vehicle" --quiet \
+  --out build/demo/vineyard_plan.json --svg build/demo/vineyard_plan.png

@@ -31,3 +31,4 @@ echo "== benchmarks (build/ci, short run; targets in bench/README.md)"
 build/ci/bin/bench_kinematics --benchmark_min_time=0.2
 build/ci/bin/bench_maps --benchmark_min_time=0.2
 build/ci/bin/bench_link --benchmark_min_time=0.2
+build/ci/bin/bench_planner --benchmark_min_time=0.2

@@ -7,22 +7,32 @@ namespace rowpilot::planner {
 
 FootprintChecker::FootprintChecker(const maps::DistanceField& distance, const Geometry& g, double margin_m)
     : distance_(distance),
-      margin_(margin_m + distance.spec().resolution_m),
+      // The field holds distances to occupied cell centres: the occupied
+      // region's edge may be up to half a cell diagonal nearer.
+      margin_(margin_m + 0.71 * distance.spec().resolution_m),
       half_length_(0.5 * g.footprint_length_m),
       half_width_(0.5 * g.footprint_width_m),
       half_diagonal_(std::hypot(half_length_, half_width_)) {
-  // n circles, each covering a slice of length L/n: radius sqrt((L/2n)^2 + (W/2)^2).
-  const int n = std::max(2, static_cast<int>(std::ceil(1.5 * g.footprint_length_m / g.footprint_width_m)));
-  const double slice = g.footprint_length_m / n;
-  radius_ = std::hypot(0.5 * slice, half_width_);
-  for (int i = 0; i < n; ++i) offsets_x_.push_back(-half_length_ + (i + 0.5) * slice);
+  // A grid of nx x ny circles, each circumscribing one cell of the rectangle:
+  // radius sqrt((L/2nx)^2 + (W/2ny)^2). A grid rather than a row of circles
+  // keeps the cover tight at the corners: for the prototype's 0.8 x 0.6 m deck
+  // (4 x 2) it sticks out 0.08 m ahead and behind and 0.03 m at the sides,
+  // where one row of circles would stick out 0.22 m ahead.
+  const int ny = 2;
+  // Cells a little shorter than wide: 4 along the prototype's deck.
+  const int nx = std::max(2, static_cast<int>(std::ceil(g.footprint_length_m / (0.75 * g.footprint_width_m / ny))));
+  const double cx = g.footprint_length_m / nx, cy = g.footprint_width_m / ny;
+  radius_ = std::hypot(0.5 * cx, 0.5 * cy);
+  for (int i = 0; i < nx; ++i) {
+    for (int j = 0; j < ny; ++j) centres_.push_back({-half_length_ + (i + 0.5) * cx, -half_width_ + (j + 0.5) * cy});
+  }
 }
 
 double FootprintChecker::clearance(const Pose2& pose) const noexcept {
   const double c = std::cos(pose.yaw_rad), s = std::sin(pose.yaw_rad);
   double worst = 1e300;
-  for (const double dx : offsets_x_) {
-    const Vec2 centre{pose.x_m + c * dx, pose.y_m + s * dx};
+  for (const Vec2& o : centres_) {
+    const Vec2 centre{pose.x_m + c * o.x - s * o.y, pose.y_m + s * o.x + c * o.y};
     worst = std::min(worst, distance_.bilinear(centre) - radius_ - margin_);
   }
   return worst;

@@ -130,13 +130,17 @@ OmplResult plan_with_ompl(const Pose2& from, const Pose2& to, const MotionModel&
   ss.setStateValidityChecker([&checker](const ob::State* s) { return checker.free(get(s)); });
   const ob::SpaceInformationPtr& si = ss.getSpaceInformation();
   si->setMotionValidator(std::make_shared<ob::ReedsSheppMotionValidator>(si));
-  // Check motions every half cell of the distance field.
-  si->setStateValidityCheckingResolution(0.5 * g.resolution_m / space->getMaximumExtent());
+  // Check motions so that no footprint corner moves more than half a cell
+  // between checks: on the tightest arc a corner half a diagonal from the
+  // centre moves (1 + reach / radius) times as far as the centre.
+  const double corner_factor = 1.0 + checker.half_diagonal_m() / radius;
+  si->setStateValidityCheckingResolution(0.5 * g.resolution_m / corner_factor / space->getMaximumExtent());
   ob::ScopedState<> start(space), goal(space);
   set(start.get(), from);
   set(goal.get(), to);
   if (!checker.free(from) || !checker.free(to)) {
-    result.message = std::string("the ") + (checker.free(from) ? "goal" : "start") + " pose itself is not free";
+    result.message = std::string("the footprint is not free at the ") + (checker.free(from) ? "next lane's entry" : "transition's start") +
+                     " itself";
     return result;
   }
   ss.setStartAndGoalStates(start, goal);

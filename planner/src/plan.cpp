@@ -249,14 +249,24 @@ Plan plan_field(const maps::Field& field, const maps::FieldLayout& layout, const
   }
   // Run-outs: how far out of the lanes the robot must drive before it can cross between them.
   for (PlannedTransition& pt : todo) {
-    const double e = pt.from == "start" ? 0.0 : runout_depth_m(checker, pt.request);
-    pt.request.exit_clear_m = pt.request.entry_clear_m = e;
+    if (pt.from == "start") {
+      const Pose2 out{pt.request.to_point.x, pt.request.to_point.y, wrap_to_pi(pt.request.to_heading_rad + kPi)};
+      pt.request.exit_clear_m = 0.0;
+      const double e = turn_clear_depth_m(checker, out);
+      pt.request.entry_clear_m = e < 10.0 ? e : 0.0;
+    } else {
+      // No free crossing within 10 m: no run-out variants (the candidates without one still say why they fail).
+      const double e = runout_depth_m(checker, pt.request);
+      pt.request.exit_clear_m = pt.request.entry_clear_m = e < 10.0 ? e : 0.0;
+    }
   }
   std::optional<Pose2> end = o.end ? o.end : start;
   if (end) {
     const LaneEnds last = lane_ends(layout.lanes[plan.route.back().lane], plan.route.back().along);
     todo.push_back({lane_name(plan.route.size() - 1), "end", {last.exit, {end->x_m, end->y_m}, end->yaw_rad, true, lane_name(plan.route.size() - 1) + " -> end"}, {}});
-    todo.back().request.exit_clear_m = todo.back().request.entry_clear_m = 0.0;
+    const double e = turn_clear_depth_m(checker, last.exit);
+    todo.back().request.exit_clear_m = e < 10.0 ? e : 0.0;
+    todo.back().request.entry_clear_m = 0.0;
   }
 
   Trajectory& traj = plan.trajectory;

@@ -255,6 +255,16 @@ double runout_depth_m(const FootprintChecker& checker, const TransitionRequest& 
   return max_m;
 }
 
+double turn_clear_depth_m(const FootprintChecker& checker, const Pose2& pose, double max_m) {
+  const maps::DistanceField& df = checker.distance_field();
+  const double need = checker.half_diagonal_m() + checker.margin_m();
+  const Vec2 out = dir(pose.yaw_rad);
+  for (double e = 0.0; e <= max_m; e += 0.5 * df.spec().resolution_m) {
+    if (df.bilinear(xy(pose) + out * e) >= need) return e;
+  }
+  return max_m;
+}
+
 double headland_depth_m(const Pose2& from, const Maneuver& m, const Geometry& g) {
   const Vec2 out = dir(from.yaw_rad);
   const double hl = 0.5 * g.footprint_length_m, hw = 0.5 * g.footprint_width_m;

@@ -377,3 +377,72 @@ TEST(CliStream, APlanBeyondTheSteeringRangeIsExitThreeNamingTheSample) {
 }
 
 }  // namespace
+
+namespace {
+
+const std::string kExampleField = std::string(ROWPILOT_SOURCE_DIR) + "/examples/fields/example_local.geojson";
+
+TEST(CliPlan, PlansTheExampleFieldAndWritesEveryOutput) {
+  const auto dir = std::filesystem::temp_directory_path() / ("rowpilot_plan_cli_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string out = (dir / "plan.json").string();
+  const Invocation r = rowpilot("plan --field " + kExampleField + " --vehicle " + kVehicle + " --out " + out + " --csv " +
+                                (dir / "plan.csv").string() + " --geojson " + (dir / "plan.geojson").string() + " --svg " +
+                                (dir / "plan.svg").string() + " --explain --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("transition 1: start -> lane-"));
+  EXPECT_THAT(r.out, HasSubstr("fastest free candidate"));
+  EXPECT_THAT(r.out, HasSubstr("plan: 3 of 3 lanes"));
+  const rowpilot::Trajectory t = rowpilot::load_trajectory(out);
+  EXPECT_GT(t.samples.size(), 100u);
+  EXPECT_EQ(t.vehicle, "paper_prototype");
+  const nlohmann::json gj = nlohmann::json::parse(read_text(dir / "plan.geojson"));
+  EXPECT_EQ(gj["type"], "FeatureCollection");
+  EXPECT_EQ(gj["frame"], "local_enu");
+  EXPECT_GT(gj["features"].size(), 3u);
+  EXPECT_THAT(read_text(dir / "plan.svg"), HasSubstr("<svg"));
+  EXPECT_EQ(read_text(dir / "plan.csv").rfind("t_s,s_m,x_m", 0), 0u);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CliPlan, AWgs84FieldGivesWgs84GeoJson) {
+  const auto dir = std::filesystem::temp_directory_path() / ("rowpilot_plan_wgs_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string field = std::string(ROWPILOT_SOURCE_DIR) + "/examples/fields/jojos_vineyard.geojson";
+  const Invocation r = rowpilot("plan --field " + field + " --vehicle " + kVehicle + " --out " + (dir / "p.json").string() +
+                                " --geojson " + (dir / "p.geojson").string() + " --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("94 of 94 lanes"));
+  const nlohmann::json gj = nlohmann::json::parse(read_text(dir / "p.geojson"));
+  EXPECT_EQ(gj["frame"], "wgs84");
+  const auto& c = gj["features"][0]["geometry"]["coordinates"][0];
+  EXPECT_NEAR(c[0].get<double>(), -0.977, 0.01);  // lon, near Jojo's vineyard
+  EXPECT_NEAR(c[1].get<double>(), 51.597, 0.01);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CliPlan, BadOptionsAreExitTwoAndAnImpossibleHeadlandIsExitThree) {
+  const std::string base = "plan --field " + kExampleField + " --vehicle " + kVehicle + " --out /tmp/rowpilot_never.json ";
+  const Invocation pattern = rowpilot(base + "--pattern zigzag");
+  EXPECT_EQ(pattern.exit_code, 2);
+  EXPECT_THAT(pattern.out, HasSubstr("--pattern"));
+  EXPECT_EQ(rowpilot(base + "--headland-mode fly").exit_code, 2);
+  EXPECT_EQ(rowpilot(base + "--start 1,2").exit_code, 2);
+  EXPECT_EQ(rowpilot(base + "--spacing nan").exit_code, 2);
+  // A start inside the obstacle post.
+  const Invocation blocked = rowpilot(base + "--start 55,20,0 --quiet");
+  EXPECT_EQ(blocked.exit_code, 3) << blocked.out;
+  EXPECT_THAT(blocked.out, HasSubstr("obstacle 'post'"));
+  EXPECT_FALSE(std::filesystem::exists("/tmp/rowpilot_never.json"));
+  // A headland of 0.45 m around 4 rows: nothing turns there.
+  const auto narrow = std::filesystem::temp_directory_path() / ("rowpilot_narrow_" + std::to_string(::getpid()) + ".geojson");
+  ASSERT_EQ(rowpilot("map generate --rows 4 --spacing 1.5 --length 10 --headland 0.45 --out " + narrow.string()).exit_code, 0);
+  const Invocation tight = rowpilot("plan --field " + narrow.string() + " --vehicle " + kVehicle +
+                                    " --out /tmp/rowpilot_never.json --ompl-time 0.1 --quiet");
+  EXPECT_EQ(tight.exit_code, 3) << tight.out;
+  EXPECT_THAT(tight.out, HasSubstr("no transition fits"));
+  EXPECT_THAT(tight.out, HasSubstr("too narrow"));
+  std::filesystem::remove(narrow);
+}
+
+}  // namespace

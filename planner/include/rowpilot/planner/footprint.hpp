@@ -1,8 +1,8 @@
 #pragma once
 // Collision checking of the vehicle's footprint on a signed distance field.
-// The footprint rectangle is covered by circles along the body x axis; a pose
-// is free when every circle's centre is at least its radius (plus the
-// margin) from the nearest occupied cell. The cover over-approximates the
+// The footprint rectangle is covered by a grid of circles; a pose is free
+// when every circle's centre is at least its radius (plus the margin) from
+// the nearest occupied cell. The cover over-approximates the
 // rectangle, so a free pose is free for the true footprint too, within the
 // distance field's one-cell accuracy (added to the margin).
 
@@ -44,7 +44,7 @@ class FootprintChecker {
 
  private:
   const maps::DistanceField& distance_;
-  std::vector<double> offsets_x_;  // circle centres along body x
+  std::vector<Vec2> centres_;  // circle centres in the body frame
   double radius_;
   double margin_;
   double half_length_, half_width_, half_diagonal_;

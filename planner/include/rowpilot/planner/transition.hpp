@@ -55,6 +55,10 @@ struct TransitionRequest {
 // exit heading, without touching anything: it is then past the rows' ends.
 // Searched in half-cell steps up to max_m; max_m when nothing is free.
 [[nodiscard]] double runout_depth_m(const FootprintChecker& checker, const TransitionRequest& request, double max_m = 10.0);
+// The shortest run-out straight ahead of `pose` after which the robot could
+// turn on the spot (its circumscribed circle is free): for transits from the
+// start or to the end, which have no second lane.
+[[nodiscard]] double turn_clear_depth_m(const FootprintChecker& checker, const Pose2& pose, double max_m = 10.0);
 
 struct TransitionOptions {
   HeadlandMode mode = HeadlandMode::automatic;

@@ -1,0 +1,162 @@
+// Planner benchmarks (targets in bench/README.md):
+//  - adjacent-lane transitions at 0.5, 0.75 and 1.0 m lane spacing: rowpilot's
+//    4WIS transition planner against the baseline of OMPL's stock
+//    ReedsSheppStateSpace at the same vehicle's front-only Ackermann radius
+//    (its analytic curve, and RRTConnect within the same time budget when that
+//    collides), reporting planning time, path length, time to drive and the
+//    headland depth each needs;
+//  - whole fields of 20, 100 and 400 lanes, route and every transition.
+
+#include <benchmark/benchmark.h>
+
+#include <ompl/base/ScopedState.h>
+#include <ompl/base/goals/GoalState.h>
+#include <ompl/base/spaces/ReedsSheppStateSpace.h>
+#include <ompl/geometric/SimpleSetup.h>
+#include <ompl/geometric/planners/rrt/RRTConnect.h>
+#include <ompl/util/Console.h>
+
+#include <cmath>
+
+#include "rowpilot/core/angles.hpp"
+#include "rowpilot/maps/generator.hpp"
+#include "rowpilot/maps/grid.hpp"
+#include "rowpilot/maps/lanes.hpp"
+#include "rowpilot/planner/plan.hpp"
+#include "rowpilot/planner/transition.hpp"
+#include "rowpilot/vehicle_model/profile_yaml.hpp"
+#include "transition_problem.hpp"
+
+namespace {
+
+using namespace rowpilot;
+using namespace rowpilot::planner;
+namespace ob = ompl::base;
+namespace og = ompl::geometric;
+
+const VehicleProfile& vehicle() {
+  static const VehicleProfile v = load_vehicle_profile(ROWPILOT_SOURCE_DIR "/examples/vehicles/paper_prototype.yaml");
+  return v;
+}
+
+struct Headland {
+  explicit Headland(double spacing)
+      : spacing_m(spacing), distance(bench::headland_grid(spacing)), checker(distance, vehicle().geometry, 0.02) {}
+  TransitionRequest request() const {
+    TransitionRequest r{{0.0, 0.0, 0.0}, {0.0, spacing_m}, kPi, true, "a -> b"};
+    r.exit_clear_m = r.entry_clear_m = runout_depth_m(checker, r);
+    return r;
+  }
+  double spacing_m;
+  maps::DistanceField distance;
+  FootprintChecker checker;
+};
+
+void report(benchmark::State& state, const Maneuver& m, double drive_s) {
+  state.counters["length_m"] = m.length_m();
+  state.counters["drive_s"] = drive_s;
+  state.counters["depth_m"] = headland_depth_m({0, 0, 0}, m, vehicle().geometry);
+}
+
+void BM_Transition4wis(benchmark::State& state) {
+  const Headland h(static_cast<double>(state.range(0)) / 100.0);
+  const MotionModel model(vehicle(), {});
+  const TransitionRequest r = h.request();
+  TransitionPlan plan;
+  for (auto _ : state) {
+    plan = plan_transition(r, model, &h.checker, {});
+    benchmark::DoNotOptimize(plan);
+  }
+  if (!plan.chosen) {
+    state.SkipWithError(plan.reason.c_str());
+    return;
+  }
+  const Candidate& c = plan.candidates[*plan.chosen];
+  report(state, c.maneuver, c.time_s);
+  state.SetLabel(std::string(to_string(c.family)));
+}
+BENCHMARK(BM_Transition4wis)->Arg(50)->Arg(75)->Arg(100)->Unit(benchmark::kMillisecond);
+
+// Baseline: the stock Reeds-Shepp space at the front-only Ackermann radius.
+// Its analytic curve first (as a car planner would); RRTConnect with the same
+// 0.5 s budget as rowpilot's fallback when that curve collides.
+void BM_TransitionReedsSheppFrontOnly(benchmark::State& state) {
+  ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
+  const Headland h(static_cast<double>(state.range(0)) / 100.0);
+  const MotionModel model(vehicle(), {});
+  const double radius = model.capabilities().min_radius_ackermann_m + 1e-3;
+  const auto setup = bench::reeds_shepp_setup(radius, h.checker, h.spacing_m);
+  og::SimpleSetup& ss = *setup;
+  const auto space = std::static_pointer_cast<ob::ReedsSheppStateSpace>(ss.getStateSpace());
+  const ob::State* start = ss.getProblemDefinition()->getStartState(0);
+  const ob::State* goal = ss.getProblemDefinition()->getGoal()->as<ob::GoalState>()->getState();
+  ss.setPlanner(std::make_shared<og::RRTConnect>(ss.getSpaceInformation()));
+  double length = 0.0;
+  bool solved = false;
+  for (auto _ : state) {
+    if (ss.getSpaceInformation()->checkMotion(start, goal)) {
+      length = space->distance(start, goal);
+      solved = true;
+      continue;
+    }
+    ss.clear();
+    solved = ss.solve(0.5) == ob::PlannerStatus::EXACT_SOLUTION;
+    if (solved) {
+      ss.simplifySolution(0.25);
+      length = ss.getSolutionPath().length();
+    }
+  }
+  if (!solved) {
+    state.SkipWithError("no solution within 0.5 s");
+    return;
+  }
+  // Drive time on the same cost model: arcs at this radius and straights,
+  // stopping to re-steer at every joint (the last path found).
+  Maneuver m;
+  const og::PathGeometric path = ss.haveExactSolutionPath() ? ss.getSolutionPath() : og::PathGeometric(ss.getSpaceInformation(), start, goal);
+  for (unsigned i = 0; i + 1 < static_cast<unsigned>(path.getStateCount()); ++i) {
+    const auto rs = space->reedsShepp(path.getState(i), path.getState(i + 1));
+    for (int k = 0; k < 5; ++k) {
+      if (rs.type_[k] == ob::ReedsSheppStateSpace::RS_NOP || std::abs(rs.length_[k]) < 1e-12) continue;
+      Primitive p;
+      p.direction = rs.length_[k] > 0 ? DrivingDirection::forward : DrivingDirection::reverse;
+      p.length_m = std::abs(rs.length_[k]) * radius;
+      const double sign = rs.length_[k] > 0 ? 1.0 : -1.0;
+      if (rs.type_[k] == ob::ReedsSheppStateSpace::RS_STRAIGHT) {
+        p.kind = PrimitiveKind::straight;
+      } else {
+        p.kind = PrimitiveKind::arc;
+        p.curvature_1pm = (rs.type_[k] == ob::ReedsSheppStateSpace::RS_LEFT ? sign : -sign) / radius;
+      }
+      m.primitives.push_back(p);
+    }
+  }
+  const auto cost = model.cost(m);
+  report(state, m, cost ? cost->time_s : 0.0);
+  state.counters["length_m"] = length;
+}
+BENCHMARK(BM_TransitionReedsSheppFrontOnly)->Arg(50)->Arg(75)->Arg(100)->Unit(benchmark::kMillisecond);
+
+// Whole fields: N straight rows 1.2 m apart (0.2 m canopies), 40 m long, 6 m headland.
+void BM_PlanField(benchmark::State& state) {
+  maps::SyntheticFieldSpec spec;
+  spec.rows = static_cast<int>(state.range(0)) + 1;
+  spec.spacing_m = 1.2;
+  spec.row_width_m = 0.2;
+  spec.length_m = 40.0;
+  spec.headland_m = 6.0;
+  const maps::Field field = maps::generate_field(spec);
+  maps::LaneOptions lo;
+  lo.edge_lanes = false;
+  const maps::FieldLayout layout = maps::derive_layout(field, vehicle(), lo);
+  maps::RasterOptions ro;
+  ro.resolution_m = 0.1;
+  const maps::DistanceField distance(maps::rasterize(field, ro));
+  PlanOptions o;
+  o.start = Pose2{-3.0, -3.0, 0.0};
+  for (auto _ : state) benchmark::DoNotOptimize(plan_field(field, layout, distance, vehicle(), o));
+  state.counters["lanes"] = static_cast<double>(layout.lanes.size());
+}
+BENCHMARK(BM_PlanField)->Arg(20)->Arg(100)->Arg(400)->Unit(benchmark::kMillisecond);
+
+}  // namespace
