@@ -20,3 +20,8 @@ add_executable(bench_planner_arena planner_arena.cpp)
 target_link_libraries(bench_planner_arena PRIVATE rowpilot::planner rowpilot_ompl rowpilot_warnings)
 target_compile_definitions(bench_planner_arena PRIVATE ROWPILOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(bench_planner_arena PRIVATE -Wno-maybe-uninitialized)
+
+add_executable(bench_smoother smoother_bench.cpp)
+target_link_libraries(bench_smoother PRIVATE rowpilot::planner benchmark::benchmark benchmark::benchmark_main rowpilot_warnings)
+target_compile_definitions(bench_smoother PRIVATE ROWPILOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_options(bench_smoother PRIVATE -Wno-maybe-uninitialized)

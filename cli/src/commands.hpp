@@ -16,5 +16,6 @@ Run add_map_command(CLI::App& app);
 Run add_emulate_command(CLI::App& app);
 Run add_stream_command(CLI::App& app);
 Run add_plan_command(CLI::App& app);
+Run add_smooth_command(CLI::App& app);
 
 }  // namespace rowpilot::cli

@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   const rowpilot::cli::Run emulate = rowpilot::cli::add_emulate_command(app);
   const rowpilot::cli::Run stream = rowpilot::cli::add_stream_command(app);
   const rowpilot::cli::Run plan = rowpilot::cli::add_plan_command(app);
+  const rowpilot::cli::Run smooth = rowpilot::cli::add_smooth_command(app);
 
   try {
     app.parse(argc, argv);
@@ -41,6 +42,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("emulate")) return emulate();
     if (app.got_subcommand("stream")) return stream();
     if (app.got_subcommand("plan")) return plan();
+    if (app.got_subcommand("smooth")) return smooth();
     std::cerr << "rowpilot: no subcommand\n";
     return 2;
   } catch (const rowpilot::Error& e) {

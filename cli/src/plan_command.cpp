@@ -19,28 +19,82 @@
 #include "rowpilot/maps/grid.hpp"
 #include "rowpilot/maps/lanes.hpp"
 #include "rowpilot/planner/plan.hpp"
+#include "rowpilot/planner/smoother.hpp"
 #include "rowpilot/planner/trajectory_io.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
 
 namespace rowpilot::cli {
 namespace {
 
-struct PlanCliOptions {
+// What plan and smooth share: the field and vehicle, the lanes, the speeds and the grid.
+struct FieldMotionOptions {
   std::string field_path, vehicle_path;
-  std::string pattern = "snake";
-  std::string headland_mode = "auto";
   std::string lanes = "auto";
-  std::string start, end;
-  double spacing_m = 0.1;
   double lane_speed_mps = 1.0;
   double transition_speed_mps = 1.0;
   double lateral_accel_mps2 = 1.0;
   double grid_resolution_m = 0.1;
+
+  void add_to(CLI::App* cmd, const char* field_help) {
+    cmd->add_option("--field", field_path, field_help)->required();
+    cmd->add_option("--vehicle", vehicle_path, "Vehicle profile YAML")->required();
+    cmd->add_option("--lanes", lanes, "Lane placement: auto, between or straddle")
+        ->check(CLI::IsMember({"auto", "between", "straddle"}))
+        ->capture_default_str();
+    cmd->add_option("--lane-speed", lane_speed_mps, "Cruise speed in lanes, m/s (capped by the counter-phase limit)")->capture_default_str();
+    cmd->add_option("--transition-speed", transition_speed_mps, "Top speed in the headland, m/s (capped per mode)")->capture_default_str();
+    cmd->add_option("--lateral-accel", lateral_accel_mps2, "Lateral acceleration limit on arcs, m/s^2")->capture_default_str();
+    cmd->add_option("--grid-resolution", grid_resolution_m, "Collision grid resolution, m")->capture_default_str();
+  }
+  planner::MotionLimits limits() const {
+    positive(lane_speed_mps, "--lane-speed", 20.0);
+    positive(transition_speed_mps, "--transition-speed", 20.0);
+    positive(lateral_accel_mps2, "--lateral-accel", 20.0);
+    positive(grid_resolution_m, "--grid-resolution", 2.0);
+    planner::MotionLimits l;
+    l.transition_speed_mps = transition_speed_mps;
+    l.max_lateral_accel_mps2 = lateral_accel_mps2;
+    return l;
+  }
+  static void positive(double v, const char* name, double hi) {
+    if (!(v > 0.0 && v <= hi)) throw_bad_input(std::string(name) + " must be in (0, " + fixed(hi, 1) + "]");
+  }
+};
+
+// The field, its lanes for the vehicle, and its distance field.
+struct LoadedField {
+  maps::Field field;
+  maps::FieldLayout layout;
+  std::unique_ptr<maps::DistanceField> distance;
+};
+
+maps::LanePlacement placement(const std::string& s);
+
+LoadedField load(const FieldMotionOptions& o, const VehicleProfile& vehicle) {
+  LoadedField f;
+  f.field = maps::load_field(o.field_path);
+  maps::LaneOptions lo;
+  lo.placement = placement(o.lanes);
+  f.layout = maps::derive_layout(f.field, vehicle, lo);
+  maps::RasterOptions ro;
+  ro.resolution_m = o.grid_resolution_m;
+  ro.rows_block = true;
+  f.distance = std::make_unique<maps::DistanceField>(maps::rasterize(f.field, ro));
+  return f;
+}
+
+struct PlanCliOptions {
+  FieldMotionOptions common;
+  std::string pattern = "snake";
+  std::string headland_mode = "auto";
+  std::string start, end;
+  double spacing_m = 0.1;
   double ompl_time_s = 0.5;
   unsigned seed = 1;
   std::string out_path, csv_path, geojson_path, svg_path;
   bool explain = false;
   bool quiet = false;
+  bool no_smooth = false;
 };
 
 Pose2 parse_pose(const std::string& text, const char* option) {
@@ -69,33 +123,21 @@ int run_plan(const PlanCliOptions& o) {
   const auto mode = planner::parse_headland_mode(o.headland_mode);
   if (!mode) throw_bad_input("--headland-mode: '" + o.headland_mode + "' is not auto, uturn, crab or pivot");
   po.transition.mode = *mode;
-  const auto positive = [](double v, const char* name, double hi) {
-    if (!(v > 0.0 && v <= hi)) throw_bad_input(std::string(name) + " must be in (0, " + fixed(hi, 1) + "]");
-  };
-  positive(o.spacing_m, "--spacing", 5.0);
-  positive(o.lane_speed_mps, "--lane-speed", 20.0);
-  positive(o.transition_speed_mps, "--transition-speed", 20.0);
-  positive(o.lateral_accel_mps2, "--lateral-accel", 20.0);
-  positive(o.grid_resolution_m, "--grid-resolution", 2.0);
-  positive(o.ompl_time_s, "--ompl-time", 600.0);
+  po.limits = o.common.limits();
+  FieldMotionOptions::positive(o.spacing_m, "--spacing", 5.0);
+  FieldMotionOptions::positive(o.ompl_time_s, "--ompl-time", 600.0);
   po.sample_spacing_m = o.spacing_m;
-  po.lane_speed_mps = o.lane_speed_mps;
-  po.limits.transition_speed_mps = o.transition_speed_mps;
-  po.limits.max_lateral_accel_mps2 = o.lateral_accel_mps2;
+  po.lane_speed_mps = o.common.lane_speed_mps;
   po.transition.ompl_time_limit_s = o.ompl_time_s;
   po.seed = o.seed;
   if (!o.start.empty()) po.start = parse_pose(o.start, "--start");
   if (!o.end.empty()) po.end = parse_pose(o.end, "--end");
 
-  const VehicleProfile vehicle = load_vehicle_profile(o.vehicle_path);
-  const maps::Field field = maps::load_field(o.field_path);
-  maps::LaneOptions lo;
-  lo.placement = placement(o.lanes);
-  const maps::FieldLayout layout = maps::derive_layout(field, vehicle, lo);
-  maps::RasterOptions ro;
-  ro.resolution_m = o.grid_resolution_m;
-  ro.rows_block = true;
-  const maps::DistanceField distance(maps::rasterize(field, ro));
+  const VehicleProfile vehicle = load_vehicle_profile(o.common.vehicle_path);
+  const LoadedField loaded = load(o.common, vehicle);
+  const maps::Field& field = loaded.field;
+  const maps::FieldLayout& layout = loaded.layout;
+  const maps::DistanceField& distance = *loaded.distance;
 
   const bool tty = ::isatty(STDERR_FILENO) != 0;
   if (!o.quiet) {
@@ -111,7 +153,18 @@ int run_plan(const PlanCliOptions& o) {
       }
     };
   }
-  const planner::Plan plan = planner::plan_field(field, layout, distance, vehicle, po);
+  planner::Plan plan = planner::plan_field(field, layout, distance, vehicle, po);
+  std::string smoothing;
+  if (!o.no_smooth) {
+    const planner::MotionModel model(vehicle, po.limits);
+    const planner::FootprintChecker checker(distance, vehicle.geometry, po.clearance_margin_m);
+    planner::SmootherOptions so;
+    so.lane_speed_mps = po.lane_speed_mps;
+    so.lanes = &layout.lanes;
+    planner::SmoothResult smoothed = planner::smooth(plan.trajectory, model, checker, so);
+    smoothing = smoothing_report(smoothed);
+    plan.trajectory = std::move(smoothed.trajectory);
+  }
   const double planning_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   write_file_atomically(o.out_path, trajectory_to_json(plan.trajectory));
@@ -119,7 +172,7 @@ int run_plan(const PlanCliOptions& o) {
   if (!o.geojson_path.empty()) write_file_atomically(o.geojson_path, plan_to_geojson(plan, field));
   if (!o.svg_path.empty()) draw_plan(o.svg_path, plan, field, layout);
   if (o.explain) std::cout << explain(plan);
-  std::cout << summary(plan, layout, planning_s);
+  std::cout << smoothing << summary(plan, layout, planning_s);
   return 0;
 }
 
@@ -128,31 +181,70 @@ int run_plan(const PlanCliOptions& o) {
 Run add_plan_command(CLI::App& app) {
   auto o = std::make_shared<PlanCliOptions>();
   CLI::App* cmd = app.add_subcommand("plan", "Plan every lane of a field and its headland transitions (docs/planner.md)");
-  cmd->add_option("--field", o->field_path, "Field file (GeoJSON, WKT, fiboa, ISO 11783 TASKDATA.XML)")->required();
-  cmd->add_option("--vehicle", o->vehicle_path, "Vehicle profile YAML")->required();
+  o->common.add_to(cmd, "Field file (GeoJSON, WKT, fiboa, ISO 11783 TASKDATA.XML)");
   cmd->add_option("--pattern", o->pattern, "Lane order: snake, skip:K or optimal")->capture_default_str();
   cmd->add_option("--headland-mode", o->headland_mode, "Transitions allowed: auto (all), uturn, crab or pivot")->capture_default_str();
-  cmd->add_option("--lanes", o->lanes, "Lane placement: auto, between or straddle")
-      ->check(CLI::IsMember({"auto", "between", "straddle"}))
-      ->capture_default_str();
   cmd->add_option("--start", o->start, "Start pose X,Y,YAW (m, m, deg CCW from east); default: the field's entrance");
   cmd->add_option("--end", o->end, "End pose X,Y,YAW; default: the start");
   cmd->add_option("--spacing", o->spacing_m, "Trajectory sample spacing, m")->capture_default_str();
-  cmd->add_option("--lane-speed", o->lane_speed_mps, "Cruise speed in lanes, m/s (capped by the counter-phase limit)")->capture_default_str();
-  cmd->add_option("--transition-speed", o->transition_speed_mps, "Top speed in the headland, m/s (capped per mode)")->capture_default_str();
-  cmd->add_option("--lateral-accel", o->lateral_accel_mps2, "Lateral acceleration limit on arcs, m/s^2")->capture_default_str();
-  cmd->add_option("--grid-resolution", o->grid_resolution_m, "Collision grid resolution, m")->capture_default_str();
   cmd->add_option("--ompl-time", o->ompl_time_s, "OMPL time limit per transition, s")->capture_default_str();
   cmd->add_option("--seed", o->seed, "OMPL random seed (plans are reproducible)")->capture_default_str();
   cmd->add_option("--out", o->out_path, "Trajectory JSON (docs/formats.md)")->required();
   cmd->add_option("--csv", o->csv_path, "Also the trajectory as CSV");
   cmd->add_option("--geojson", o->geojson_path, "Also the path as GeoJSON (WGS84 when the field is)");
   cmd->add_option("--svg", o->svg_path, "Also a drawing: plan.svg or plan.png");
+  cmd->add_flag("--no-smooth", o->no_smooth, "Keep the planned path: stop to re-steer at every joint (no Ceres smoothing)");
   cmd->add_flag("--explain", o->explain, "Print every transition's candidates and why the winner won");
   cmd->add_flag("--quiet", o->quiet, "No progress on stderr");
   cmd->footer("Exit codes: 0 ok, 2 bad input, 3 a transition or the start cannot be planned (the message names the lanes,\n"
               "the candidates tried and why).");
   return [o] { return run_plan(*o); };
+}
+
+namespace {
+
+struct SmoothCliOptions {
+  FieldMotionOptions common;
+  std::string plan_path, out_path, csv_path, svg_path;
+};
+
+int run_smooth(const SmoothCliOptions& o) {
+  const Trajectory planned = load_trajectory(o.plan_path);
+  const VehicleProfile vehicle = load_vehicle_profile(o.common.vehicle_path);
+  const planner::MotionModel model(vehicle, o.common.limits());
+  const LoadedField loaded = load(o.common, vehicle);
+  const maps::Field& field = loaded.field;
+  const maps::FieldLayout& layout = loaded.layout;
+  const maps::DistanceField& distance = *loaded.distance;
+  const planner::FootprintChecker checker(distance, vehicle.geometry, planner::PlanOptions{}.clearance_margin_m);
+  planner::SmootherOptions so;
+  so.lane_speed_mps = o.common.lane_speed_mps;
+  so.lanes = &layout.lanes;
+  const planner::SmoothResult r = planner::smooth(planned, model, checker, so);
+  write_file_atomically(o.out_path, trajectory_to_json(r.trajectory));
+  if (!o.csv_path.empty()) write_file_atomically(o.csv_path, trajectory_to_csv(r.trajectory));
+  if (!o.svg_path.empty()) {
+    planner::Plan shown;
+    shown.trajectory = r.trajectory;
+    shown.start = r.trajectory.samples.front().pose();
+    draw_plan(o.svg_path, shown, field, layout);
+  }
+  std::cout << smoothing_report(r);
+  return 0;
+}
+
+}  // namespace
+
+Run add_smooth_command(CLI::App& app) {
+  auto o = std::make_shared<SmoothCliOptions>();
+  CLI::App* cmd = app.add_subcommand("smooth", "Smooth a planned trajectory with Ceres and re-time it (docs/smoother.md)");
+  cmd->add_option("--plan", o->plan_path, "Trajectory JSON from rowpilot plan --no-smooth (or any trajectory)")->required();
+  o->common.add_to(cmd, "The field it was planned on (clearance and lane corridors)");
+  cmd->add_option("--out", o->out_path, "Smoothed trajectory JSON")->required();
+  cmd->add_option("--csv", o->csv_path, "Also as CSV");
+  cmd->add_option("--svg", o->svg_path, "Also a drawing: .svg or .png");
+  cmd->footer("Exit codes: 0 ok, 2 bad input (the plan, field or profile).");
+  return [o] { return run_smooth(*o); };
 }
 
 }  // namespace rowpilot::cli

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "field_plot.hpp"
+#include "output.hpp"
 #include "plot.hpp"
 #include "rowpilot/core/format.hpp"
 #include "rowpilot/maps/projection.hpp"
@@ -116,6 +117,29 @@ std::string explain(const Plan& plan) {
     }
     out += "    " + pt.plan.reason + "\n";
   }
+  return out;
+}
+
+std::string smoothing_report(const planner::SmoothResult& r) {
+  const auto row = [](const std::string& name, double a, double b, int decimals, const std::string& unit) {
+    return "  " + name + std::string(22 - name.size(), ' ') + pad(fixed(a, decimals), 10) + pad(fixed(b, decimals), 10) + "  " + unit + "\n";
+  };
+  const auto rates = [](const planner::PathStats& s) {
+    std::string o;
+    for (double v : s.peak_steer_rate_radps) o += (o.empty() ? "" : "/") + fixed(v * 180.0 / 3.14159265358979323846, 0);
+    return o;
+  };
+  std::string out = "smoothing: " + std::to_string(r.runs_smoothed) + " runs smoothed, " + std::to_string(r.runs_kept) + " kept as planned\n";
+  out += "                            before     after\n";
+  out += row("max |curvature|", r.before.max_curvature_1pm, r.after.max_curvature_1pm, 3, "1/m");
+  out += row("max |dcurvature/ds|", r.before.max_curvature_rate_1pm2, r.after.max_curvature_rate_1pm2, 2, "1/m^2 (in motion)");
+  out += row("min clearance", r.before.min_clearance_m, r.after.min_clearance_m, 3, "m (beyond the margin)");
+  out += row("length", r.before.length_m, r.after.length_m, 1, "m");
+  out += row("time to drive", r.before.duration_s, r.after.duration_s, 1, "s");
+  out += row("stops", r.before.stops, r.after.stops, 0, "");
+  out += "  peak steering rate    " + rates(r.before) + " -> " + rates(r.after) + " deg/s (fl/fr/rl/rr; limit " +
+         fixed(r.after.steer_rate_limit_radps * 180.0 / 3.14159265358979323846, 0) + ")\n";
+  for (const std::string& n : r.notes) out += "  " + n + "\n";
   return out;
 }
 

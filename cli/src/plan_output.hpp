@@ -7,6 +7,7 @@
 #include "rowpilot/maps/field.hpp"
 #include "rowpilot/maps/lanes.hpp"
 #include "rowpilot/planner/plan.hpp"
+#include "rowpilot/planner/smoother.hpp"
 
 namespace rowpilot::cli {
 
@@ -21,6 +22,9 @@ void draw_plan(const std::string& path, const planner::Plan& plan, const maps::F
 // For each transition: every candidate's time, length, headland depth and
 // verdict, and why the winner won.
 [[nodiscard]] std::string explain(const planner::Plan& plan);
+
+// The smoother's before/after table.
+[[nodiscard]] std::string smoothing_report(const planner::SmoothResult& r);
 
 [[nodiscard]] std::string summary(const planner::Plan& plan, const maps::FieldLayout& layout, double planning_s);
 

@@ -51,6 +51,7 @@ void pause(Trajectory& t, double pause_s, const Primitive* next) {
   s.mode = next ? next->mode() : SteeringMode::counter_phase;
   s.curvature_1pm = next ? next->curvature_1pm : 0.0;
   s.crab_rad = next ? next->crab_rad : 0.0;
+  if (next) s.direction = next->direction;
   t.samples.push_back(s);
 }
 

@@ -446,3 +446,28 @@ TEST(CliPlan, BadOptionsAreExitTwoAndAnImpossibleHeadlandIsExitThree) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(CliSmooth, SmoothsAPlanMadeWithoutSmoothing) {
+  const auto dir = std::filesystem::temp_directory_path() / ("rowpilot_smooth_cli_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string field = std::string(ROWPILOT_SOURCE_DIR) + "/examples/fields/example_local.geojson";
+  const std::string raw = (dir / "raw.json").string(), out = (dir / "smooth.json").string();
+  const Invocation p = rowpilot("plan --field " + field + " --vehicle " + kVehicle + " --no-smooth --quiet --out " + raw);
+  ASSERT_EQ(p.exit_code, 0) << p.out;
+  EXPECT_THAT(p.out, testing::Not(HasSubstr("smoothing:")));
+  const Invocation s = rowpilot("smooth --plan " + raw + " --field " + field + " --vehicle " + kVehicle + " --out " + out);
+  ASSERT_EQ(s.exit_code, 0) << s.out;
+  EXPECT_THAT(s.out, HasSubstr("runs smoothed"));
+  EXPECT_THAT(s.out, HasSubstr("peak steering rate"));
+  const rowpilot::Trajectory a = rowpilot::load_trajectory(raw), b = rowpilot::load_trajectory(out);
+  EXPECT_LT(b.duration_s(), a.duration_s());
+  EXPECT_DOUBLE_EQ(a.samples.back().x_m, b.samples.back().x_m);
+  const Invocation bad = rowpilot("smooth --plan " + field + " --field " + field + " --vehicle " + kVehicle + " --out " + out);
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_THAT(bad.out, HasSubstr("not a rowpilot trajectory"));
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace

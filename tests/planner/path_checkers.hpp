@@ -111,7 +111,9 @@ inline testing::AssertionResult PoseContinuous(const Trajectory& t, double spaci
     if (d > 1.5 * spacing_m + 1e-6) return testing::AssertionFailure() << at(t, i) << ": jumps " << d << " m";
     if (d > (b.s_m - a.s_m) + 1e-6) return testing::AssertionFailure() << at(t, i) << ": moved " << d << " m but s grew by " << b.s_m - a.s_m;
     const double turn = std::abs(angle_diff(b.heading_rad, a.heading_rad));
-    const double allowed = b.mode == SteeringMode::pivot ? max_pivot_step_rad : std::abs(b.curvature_1pm) * (b.s_m - a.s_m) + 0.05;
+    // Curvature may change along the interval: the larger of its ends bounds the turn.
+    const double k = std::max(std::abs(a.curvature_1pm), std::abs(b.curvature_1pm));
+    const double allowed = b.mode == SteeringMode::pivot ? max_pivot_step_rad : k * (b.s_m - a.s_m) + 0.05;
     if (turn > allowed + 1e-6) return testing::AssertionFailure() << at(t, i) << ": heading turns " << turn << " rad, " << allowed << " allowed";
   }
   return testing::AssertionSuccess();
@@ -139,6 +141,47 @@ inline testing::AssertionResult TimingConsistent(const Trajectory& t, double tol
     if (std::abs(ds - 0.5 * (a.speed_mps + b.speed_mps) * dt) > tolerance_m) {
       return testing::AssertionFailure() << at(t, i) << ": " << ds << " m in " << dt << " s at " << a.speed_mps << " -> " << b.speed_mps << " m/s";
     }
+  }
+  return testing::AssertionSuccess();
+}
+
+}  // namespace rowpilot::test
+
+namespace rowpilot::test {
+
+// No wheel turns faster than the steering allows: between consecutive
+// samples, the change of every wheel's angle (for the sample's geometry:
+// mode, curvature, crab angle, direction; through the exact IK) over the
+// time between them stays within the rate limit. `slack` covers the
+// rounding of sample times.
+inline testing::AssertionResult SteeringRateWithinLimit(const Trajectory& t, const VehicleProfile& p, double slack = 1.02) {
+  const InverseKinematics ik(p);
+  WheelAngles current{};
+  std::optional<WheelAngles> prev;
+  for (std::size_t i = 0; i < t.samples.size(); ++i) {
+    const TrajectorySample& s = t.samples[i];
+    const double d = s.direction == DrivingDirection::forward ? 1.0 : -1.0;
+    Twist2 unit;
+    switch (s.mode) {
+      case SteeringMode::pivot: unit = {0.0, 0.0, 1.0}; break;
+      case SteeringMode::crab: unit = {d * std::cos(s.crab_rad), d * std::sin(s.crab_rad), 0.0}; break;
+      default: unit = {d, 0.0, s.curvature_1pm}; break;
+    }
+    const IkResult r = ik.solve(unit.scaled(0.1), current);
+    if (!r.ok()) return testing::AssertionFailure() << at(t, i) << ": no wheel setting for its geometry";
+    WheelAngles a{};
+    for (std::size_t w = 0; w < 4; ++w) a[w] = r.wheels[w].angle_rad;
+    if (prev) {
+      const double dt = s.t_s - t.samples[i - 1].t_s;
+      for (std::size_t w = 0; w < 4; ++w) {
+        const double turn = std::abs(a[w] - (*prev)[w]);
+        if (turn > 1e-6 && turn > p.steering.rate_max_radps * slack * dt) {
+          return testing::AssertionFailure() << at(t, i) << ": wheel " << w << " turns " << turn << " rad in " << dt << " s";
+        }
+      }
+    }
+    current = a;
+    prev = a;
   }
   return testing::AssertionSuccess();
 }

@@ -41,6 +41,9 @@ class FootprintChecker {
   [[nodiscard]] double half_diagonal_m() const noexcept { return half_diagonal_; }
   // The margin every clearance keeps, the distance field's cell included.
   [[nodiscard]] double margin_m() const noexcept { return margin_; }
+  // The covering circles: centres in the body frame, and their common radius.
+  [[nodiscard]] const std::vector<Vec2>& circle_centres() const noexcept { return centres_; }
+  [[nodiscard]] double circle_radius_m() const noexcept { return radius_; }
 
  private:
   const maps::DistanceField& distance_;

@@ -1,0 +1,70 @@
+// The smoother on one serpentine run of N points (straights and counter-phase
+// U-turns at 2 m radius, planned with a stop at every joint), 0.1 m apart, in
+// open space: Ceres problem, solve and re-timing. Target: 1,000 points under
+// 50 ms.
+
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+
+#include "rowpilot/core/angles.hpp"
+#include "rowpilot/maps/grid.hpp"
+#include "rowpilot/planner/plan.hpp"
+#include "rowpilot/planner/smoother.hpp"
+#include "rowpilot/vehicle_model/profile_yaml.hpp"
+
+namespace {
+
+using namespace rowpilot;
+using namespace rowpilot::planner;
+
+const VehicleProfile& vehicle() {
+  static const VehicleProfile v = load_vehicle_profile(ROWPILOT_SOURCE_DIR "/examples/vehicles/paper_prototype.yaml");
+  return v;
+}
+
+Maneuver serpentine(double length_m) {
+  Maneuver m;
+  const double r = 2.0;
+  double total = 0.0;
+  for (int k = 0; total < length_m; ++k) {
+    Primitive s;
+    s.kind = PrimitiveKind::straight;
+    s.length_m = 4.0;
+    Primitive a;
+    a.kind = PrimitiveKind::arc;
+    a.curvature_1pm = (k % 2 == 0 ? 1.0 : -1.0) / r;
+    a.length_m = kPi * r;
+    m.primitives.push_back(s);
+    m.primitives.push_back(a);
+    total += s.length_m + a.length_m;
+  }
+  return m;
+}
+
+void BM_Smooth(benchmark::State& state) {
+  const auto points = static_cast<double>(state.range(0));
+  const MotionModel model(vehicle(), {});
+  const Maneuver m = serpentine(0.1 * points);
+  Trajectory t;
+  append_maneuver(t, {0.0, 0.0, 0.0}, m, false, model, 0.1, 0);
+  maps::GridSpec g;
+  g.origin_m = {-6.0, -6.0};
+  g.resolution_m = 0.1;
+  g.width = 140;
+  g.height = static_cast<int>((0.1 * points / 10.0 * 4.0 + 20.0) / 0.1);
+  const maps::DistanceField distance{maps::OccupancyGrid(g, false)};
+  const FootprintChecker checker(distance, vehicle().geometry, 0.02);
+  SmoothResult r;
+  for (auto _ : state) {
+    r = smooth(t, model, checker, {});
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["points"] = static_cast<double>(t.samples.size());
+  state.counters["time_before_s"] = r.before.duration_s;
+  state.counters["time_after_s"] = r.after.duration_s;
+  state.counters["stops_after"] = r.after.stops;
+}
+BENCHMARK(BM_Smooth)->Arg(100)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
+
+}  // namespace

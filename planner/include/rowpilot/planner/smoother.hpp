@@ -1,0 +1,80 @@
+#pragma once
+// The smoother: turns a planned trajectory into one the slow worm-gear
+// steering can follow without stopping, then re-times it.
+//
+// The planner stops at every joint of its primitives to re-steer. The
+// smoother joins each run of samples driven in one mode and one direction
+// (a lane, or the arcs and straights of one transition between reversals)
+// into one path with continuous curvature and a bounded curvature rate, by a
+// Ceres least-squares problem over the run's points (cost terms in
+// docs/smoother.md). Mode switches, reversals and pivots stay where they
+// are: the robot stops there. A run whose smoothed path would collide, or
+// leave its lane corridor, is kept as planned.
+//
+// The time parametrisation then gives every run a speed profile within the
+// mode's speed limit, the lateral acceleration, the fastest wheel's speed
+// limit and the steering-rate limit of every wheel (through the exact
+// kinematics), accelerating from and braking to rest at its ends; each stop
+// lasts as long as the wheels need to re-steer.
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "rowpilot/maps/lanes.hpp"
+#include "rowpilot/planner/footprint.hpp"
+#include "rowpilot/planner/motion_model.hpp"
+#include "rowpilot/planner/trajectory.hpp"
+
+namespace rowpilot::planner {
+
+struct SmootherWeights {
+  double smoothness = 1.0;       // change of curvature between neighbouring points, 1/m
+  double curvature = 100.0;      // |curvature| beyond the mode's limit, 1/m
+  double curvature_rate = 1.0;   // |d curvature / ds| beyond the steering's limit, 1/m^2
+  double spacing = 10.0;         // relative departure from even spacing
+  double deviation = 0.1;        // distance from the planned point, m
+  double clearance = 200.0;      // footprint clearance below the target
+  double corridor = 200.0;       // distance from the lane centre beyond the corridor
+};
+
+struct SmootherOptions {
+  SmootherWeights weights;
+  double target_clearance_m = 0.05;  // kept beyond the checker's own margin
+  double lane_speed_mps = 1.0;       // as planned (PlanOptions::lane_speed_mps)
+  double spacing_m = 0.1;            // runs are resampled at this spacing before smoothing
+  int max_iterations = 100;
+  // Lanes by trajectory lane id, for their corridors (may be empty: no corridor term).
+  const std::vector<maps::Lane>* lanes = nullptr;
+};
+
+// What a trajectory demands, for the before/after report.
+struct PathStats {
+  double max_curvature_1pm = 0.0;        // over samples in motion
+  double max_curvature_rate_1pm2 = 0.0;  // |d curvature / ds| between samples in motion
+  double min_clearance_m = 0.0;          // of the footprint, by the checker
+  double length_m = 0.0;
+  double duration_s = 0.0;
+  int stops = 0;                                  // samples at rest inside the trajectory
+  std::array<double, 4> peak_steer_rate_radps{};  // per wheel fl, fr, rl, rr
+  double steer_rate_limit_radps = 0.0;
+};
+[[nodiscard]] PathStats path_stats(const Trajectory& t, const MotionModel& model, const FootprintChecker& checker);
+
+struct SmoothResult {
+  Trajectory trajectory;
+  PathStats before, after;
+  int runs_smoothed = 0;
+  int runs_kept = 0;  // left as planned (already straight, too short, or smoothing would collide)
+  std::vector<std::string> notes;
+};
+
+// Never throws for a trajectory that validates; rowpilot::Error (bad_input) otherwise.
+[[nodiscard]] SmoothResult smooth(const Trajectory& planned, const MotionModel& model, const FootprintChecker& checker,
+                                  const SmootherOptions& options);
+
+// Re-times a trajectory as described above (the smoother's last step; also
+// usable on its own). Geometry, modes and stops are kept.
+void time_parametrize(Trajectory& t, const MotionModel& model, double lane_speed_mps);
+
+}  // namespace rowpilot::planner

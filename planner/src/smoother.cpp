@@ -1,0 +1,689 @@
+#include "rowpilot/planner/smoother.hpp"
+
+#include <ceres/ceres.h>
+#include <ceres/cubic_interpolation.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "rowpilot/core/angles.hpp"
+#include "rowpilot/core/error.hpp"
+#include "rowpilot/core/format.hpp"
+
+namespace rowpilot::planner {
+namespace {
+
+// ---------------------------------------------------------------- pieces
+//
+// A trajectory is a sequence of pieces driven without stopping: a run (one
+// mode, one direction, one kind, one lane; counter-phase or crab) or a pivot.
+// Between pieces, and wherever the samples repeat a pose, the robot stops.
+
+struct Piece {
+  bool pivot = false;
+  SteeringMode mode = SteeringMode::counter_phase;
+  DrivingDirection direction = DrivingDirection::forward;
+  SegmentKind kind = SegmentKind::lane;
+  int lane_id = -1;
+  std::vector<Pose2> poses;  // at least two
+  std::vector<double> crab;  // per pose (crab runs)
+  std::vector<std::size_t> stops;  // indices of poses where the planner stopped inside the piece
+};
+
+// The piece cut at its planned stops, for a run that stays as planned.
+std::vector<Piece> split_at_stops(const Piece& p) {
+  std::vector<Piece> out;
+  std::size_t from = 0;
+  std::vector<std::size_t> cuts = p.stops;
+  cuts.push_back(p.poses.size() - 1);
+  for (const std::size_t to : cuts) {
+    if (to <= from) continue;
+    Piece q = p;
+    q.stops.clear();
+    q.poses.assign(p.poses.begin() + static_cast<std::ptrdiff_t>(from), p.poses.begin() + static_cast<std::ptrdiff_t>(to) + 1);
+    q.crab.assign(p.crab.begin() + static_cast<std::ptrdiff_t>(from), p.crab.begin() + static_cast<std::ptrdiff_t>(to) + 1);
+    out.push_back(std::move(q));
+    from = to;
+  }
+  return out;
+}
+
+bool same_pose(const TrajectorySample& a, const TrajectorySample& b) {
+  return std::abs(a.x_m - b.x_m) < 1e-9 && std::abs(a.y_m - b.y_m) < 1e-9 && std::abs(angle_diff(a.heading_rad, b.heading_rad)) < 1e-9;
+}
+
+// A stop between two stretches of the same mode, direction, kind and lane
+// (the planner's re-steer between an arc and a straight) does not end a
+// piece: driving through it is what smoothing is for. A change of any of
+// those, or a pivot, does.
+std::vector<Piece> pieces_of(const Trajectory& t) {
+  std::vector<Piece> out;
+  for (std::size_t i = 1; i < t.samples.size(); ++i) {
+    const TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
+    if (same_pose(a, b)) continue;  // a stop
+    const bool pivot = b.mode == SteeringMode::pivot;
+    const bool extends = !out.empty() && !pivot && !out.back().pivot && out.back().mode == b.mode &&
+                         out.back().direction == b.direction && out.back().kind == b.kind && out.back().lane_id == b.lane_id &&
+                         same_pose(TrajectorySample{.x_m = out.back().poses.back().x_m, .y_m = out.back().poses.back().y_m,
+                                                    .heading_rad = out.back().poses.back().yaw_rad},
+                                   a);
+    if (!extends) {
+      Piece p;
+      p.pivot = pivot, p.mode = b.mode, p.direction = b.direction, p.kind = b.kind, p.lane_id = b.lane_id;
+      p.poses.push_back(a.pose());
+      p.crab.push_back(b.crab_rad);
+      out.push_back(std::move(p));
+    } else if (i >= 2 && same_pose(t.samples[i - 2], a)) {
+      out.back().stops.push_back(out.back().poses.size() - 1);  // drove through a planned stop
+    }
+    out.back().poses.push_back(b.pose());
+    out.back().crab.push_back(b.crab_rad);
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------- geometry
+
+double seg(const Pose2& a, const Pose2& b) { return std::hypot(b.x_m - a.x_m, b.y_m - a.y_m); }
+
+// Headings and curvatures of a run's poses from its points: the tangent
+// (central differences; the given headings at the ends), reversed when
+// driving backwards; crab runs keep their heading.
+void derive_headings(Piece& p) {
+  const std::size_t n = p.poses.size();
+  if (p.mode == SteeringMode::crab || n < 3) return;
+  const double flip = p.direction == DrivingDirection::reverse ? kPi : 0.0;
+  for (std::size_t i = 1; i + 1 < n; ++i) {
+    const double dx = p.poses[i + 1].x_m - p.poses[i - 1].x_m, dy = p.poses[i + 1].y_m - p.poses[i - 1].y_m;
+    p.poses[i].yaw_rad = wrap_to_pi(direction_of(dy, dx) + flip);
+  }
+}
+
+std::vector<double> arc_lengths(const Piece& p) {
+  std::vector<double> s(p.poses.size(), 0.0);
+  for (std::size_t i = 1; i < s.size(); ++i) s[i] = s[i - 1] + seg(p.poses[i - 1], p.poses[i]);
+  return s;
+}
+
+// Signed curvature at each pose: Menger's (the circle through the pose and
+// its neighbours, exact for points on an arc) inside, the neighbour's at the
+// ends; for a run of two points 2 sin(dtheta/2) / chord (exact on an arc
+// too). Crab runs: 0.
+std::vector<double> curvatures(const Piece& p, const std::vector<double>& s) {
+  (void)s;
+  const std::size_t n = p.poses.size();
+  std::vector<double> k(n, 0.0);
+  if (p.mode == SteeringMode::crab || n < 2) return k;
+  // The heading turns with the direction of travel (reversing, it is that direction plus pi),
+  // so the path's signed curvature is d heading / d s either way.
+  for (std::size_t i = 1; i + 1 < n; ++i) {
+    const double ux = p.poses[i].x_m - p.poses[i - 1].x_m, uy = p.poses[i].y_m - p.poses[i - 1].y_m;
+    const double vx = p.poses[i + 1].x_m - p.poses[i].x_m, vy = p.poses[i + 1].y_m - p.poses[i].y_m;
+    const double denom = std::hypot(ux, uy) * std::hypot(vx, vy) * std::hypot(ux + vx, uy + vy);
+    if (denom > 1e-15) k[i] = 2.0 * (ux * vy - uy * vx) / denom;
+  }
+  const auto end_k = [&](std::size_t a, std::size_t b) {
+    const double chord = seg(p.poses[a], p.poses[b]);
+    return chord > 1e-12 ? 2.0 * std::sin(0.5 * angle_diff(p.poses[b].yaw_rad, p.poses[a].yaw_rad)) / chord : 0.0;
+  };
+  if (n == 2) {
+    k[0] = k[1] = end_k(0, 1);
+  } else {
+    // At the ends, the bend of the path next to them (a stop: the wheels hold that setting).
+    k[0] = k[1];
+    k[n - 1] = k[n - 2];
+  }
+  return k;
+}
+
+Primitive primitive_at(const Piece& p, double curvature, double crab) {
+  Primitive q;
+  q.direction = p.direction;
+  if (p.pivot) {
+    q.kind = PrimitiveKind::pivot;
+    q.turn_rad = 1.0;
+  } else if (p.mode == SteeringMode::crab) {
+    q.kind = PrimitiveKind::crab;
+    q.crab_rad = crab;
+  } else {
+    q.kind = std::abs(curvature) > 1e-9 ? PrimitiveKind::arc : PrimitiveKind::straight;
+    q.curvature_1pm = curvature;
+  }
+  return q;
+}
+
+// The wheel setting of a primitive; a curvature a hair beyond the limit (from
+// the sampling of a planned arc at the limit) is taken at the limit, so that
+// every re-steer is counted.
+WheelAngles setting(const MotionModel& model, Primitive q, const WheelAngles& current) {
+  if (const auto a = model.wheel_angles(q, current)) return *a;
+  if (q.kind == PrimitiveKind::arc) {
+    const double k_max = 1.0 / model.min_turning_radius_m();
+    q.curvature_1pm = std::clamp(q.curvature_1pm, -k_max, k_max);
+    if (const auto a = model.wheel_angles(q, current)) return *a;
+  }
+  return current;
+}
+
+// ---------------------------------------------------------------- time
+
+// Rest-to-rest speed profile of a run: per-point caps, then forward and
+// backward passes at the acceleration limit. Returns speeds and times.
+struct Timing {
+  std::vector<double> v, t;
+};
+
+Timing time_run(const Piece& p, const MotionModel& model, double lane_speed, WheelAngles& wheels,
+                std::vector<WheelAngles>& angles_out) {
+  const std::size_t n = p.poses.size();
+  const std::vector<double> s = arc_lengths(p);
+  const std::vector<double> k = curvatures(p, s);
+  const VehicleProfile& prof = model.profile();
+  std::vector<double> cap(n);
+  angles_out.assign(n, wheels);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Primitive q = primitive_at(p, k[i], p.crab[i]);
+    cap[i] = model.top_speed(q);
+    if (p.kind == SegmentKind::lane) cap[i] = std::min(cap[i], lane_speed);
+    wheels = setting(model, q, wheels);
+    angles_out[i] = wheels;
+  }
+  // Steering rate: over each interval every wheel turns by at most rate * dt,
+  // and dt >= ds / max(v_i, v_i+1): capping both ends by ds * rate / d(angle) suffices.
+  const double rate = prof.steering.rate_max_radps;
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    double turn = 0.0;
+    for (std::size_t w = 0; w < 4; ++w) turn = std::max(turn, std::abs(angles_out[i + 1][w] - angles_out[i][w]));
+    if (turn > 1e-12) {
+      const double c = (s[i + 1] - s[i]) * rate / turn;
+      cap[i] = std::min(cap[i], c);
+      cap[i + 1] = std::min(cap[i + 1], c);
+    }
+  }
+  Timing tm;
+  tm.v.assign(n, 0.0);
+  tm.t.assign(n, 0.0);
+  const double a = prof.drive.max_accel_mps2;
+  for (std::size_t i = 1; i + 1 < n; ++i) tm.v[i] = cap[i];
+  for (std::size_t i = 1; i < n; ++i) tm.v[i] = std::min(tm.v[i], std::sqrt(tm.v[i - 1] * tm.v[i - 1] + 2 * a * (s[i] - s[i - 1])));
+  tm.v[n - 1] = 0.0;
+  for (std::size_t i = n - 1; i-- > 0;) tm.v[i] = std::min(tm.v[i], std::sqrt(tm.v[i + 1] * tm.v[i + 1] + 2 * a * (s[i + 1] - s[i])));
+  tm.v[0] = 0.0;
+  for (std::size_t i = 1; i < n; ++i) {
+    const double ds = s[i] - s[i - 1], vm = tm.v[i - 1] + tm.v[i];
+    // Both ends at rest over a single interval (a run of two points): a triangle at the acceleration limit.
+    tm.t[i] = tm.t[i - 1] + (vm > 1e-12 ? 2.0 * ds / vm : 2.0 * std::sqrt(ds / a));
+    if (vm <= 1e-12 && n == 2) tm.v[0] = 0.0;
+  }
+  return tm;
+}
+
+// Builds the trajectory from pieces: times from the speed profiles, a stop
+// sample wherever the wheels must re-steer between pieces.
+Trajectory assemble(const Trajectory& like, const std::vector<Piece>& pieces, const MotionModel& model, double lane_speed) {
+  Trajectory out;
+  out.vehicle = like.vehicle;
+  out.origin_lat_deg = like.origin_lat_deg;
+  out.origin_lon_deg = like.origin_lon_deg;
+  WheelAngles wheels{};
+  double t0 = like.samples.empty() ? 0.0 : like.samples.front().t_s;
+  double s0 = like.samples.empty() ? 0.0 : like.samples.front().s_m;
+  const auto push = [&](TrajectorySample q) { out.samples.push_back(q); };
+  for (std::size_t pi = 0; pi < pieces.size(); ++pi) {
+    const Piece& p = pieces[pi];
+    const std::vector<double> s = arc_lengths(p);
+    const std::vector<double> k = curvatures(p, s);
+    // The re-steer stop before the piece: from the wheels as they are to the piece's first setting.
+    const Primitive first = primitive_at(p, k.front(), p.crab.front());
+    const WheelAngles target = setting(model, first, wheels);
+    const double pause = model.resteer_time_s(wheels, target);
+    TrajectorySample q;
+    q.x_m = p.poses[0].x_m, q.y_m = p.poses[0].y_m, q.heading_rad = p.poses[0].yaw_rad;
+    q.mode = p.mode, q.direction = p.direction, q.kind = p.kind, q.lane_id = p.lane_id;
+    q.curvature_1pm = p.pivot ? 0.0 : k.front();
+    q.crab_rad = p.crab.front();
+    q.s_m = s0;
+    q.t_s = t0;
+    if (out.samples.empty()) push(q);  // the very first pose
+    if (pause > 0.0) {
+      t0 += pause;
+      q.t_s = t0;
+      push(q);
+    }
+    if (p.pivot) {
+      // Rest to rest in angle at the pivot rate and the wheels' acceleration.
+      double turned = 0.0;
+      std::vector<double> ang(p.poses.size(), 0.0);
+      for (std::size_t i = 1; i < p.poses.size(); ++i) ang[i] = ang[i - 1] + std::abs(angle_diff(p.poses[i].yaw_rad, p.poses[i - 1].yaw_rad));
+      turned = ang.back();
+      const double w = model.profile().mode_limits.pivot_yaw_rate_radps;
+      const double acc = model.profile().drive.max_accel_mps2 / model.profile().geometry.wheel_position(Wheel::fl).norm();
+      const double sign = angle_diff(p.poses.back().yaw_rad, p.poses.front().yaw_rad) >= 0 ? 1.0 : -1.0;
+      const double ramp = std::min(0.5 * turned, 0.5 * w * w / acc), peak = std::sqrt(2 * acc * ramp);
+      for (std::size_t i = 1; i < p.poses.size(); ++i) {
+        const double u = ang[i];
+        double tt, vv;
+        if (u <= ramp) tt = std::sqrt(2 * u / acc), vv = std::sqrt(2 * acc * u);
+        else if (u <= turned - ramp) tt = peak / acc + (u - ramp) / peak, vv = peak;
+        else tt = 2 * peak / acc + (turned - 2 * ramp) / peak - std::sqrt(2 * std::max(0.0, turned - u) / acc), vv = std::sqrt(2 * acc * std::max(0.0, turned - u));
+        TrajectorySample r = q;
+        r.x_m = p.poses[i].x_m, r.y_m = p.poses[i].y_m, r.heading_rad = p.poses[i].yaw_rad;
+        r.t_s = t0 + tt;
+        r.speed_mps = 0.0;
+        r.yaw_rate_radps = i + 1 == p.poses.size() ? 0.0 : sign * vv;
+        push(r);
+      }
+      t0 = out.samples.back().t_s;
+      wheels = target;
+      continue;
+    }
+    std::vector<WheelAngles> angles;
+    WheelAngles w = wheels;
+    const Timing tm = time_run(p, model, lane_speed, w, angles);
+    for (std::size_t i = 1; i < p.poses.size(); ++i) {
+      TrajectorySample r = q;
+      r.x_m = p.poses[i].x_m, r.y_m = p.poses[i].y_m, r.heading_rad = p.poses[i].yaw_rad;
+      r.s_m = s0 + s[i];
+      r.t_s = t0 + tm.t[i];
+      r.speed_mps = tm.v[i];
+      r.curvature_1pm = k[i];
+      r.crab_rad = p.crab[i];
+      r.yaw_rate_radps = r.speed_mps * r.curvature_1pm;
+      push(r);
+    }
+    t0 = out.samples.back().t_s;
+    s0 = out.samples.back().s_m;
+    wheels = w;
+  }
+  // Back to straight wheels at the end, as the planner leaves them.
+  if (!out.samples.empty()) {
+    const double pause = model.resteer_time_s(wheels, WheelAngles{});
+    if (pause > 0.0) {
+      TrajectorySample r = out.samples.back();
+      r.t_s += pause;
+      r.mode = SteeringMode::counter_phase, r.curvature_1pm = 0.0, r.crab_rad = 0.0, r.speed_mps = 0.0, r.yaw_rate_radps = 0.0;
+      push(r);
+    }
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------- cost terms
+//
+// Points p_i = (x_i, y_i) of one run; ds is the planned spacing.
+
+// Even spacing: (|p_{i+1} - p_i| - ds) / ds. Without it the points slide
+// along the path and bunch, and discrete curvature over bunched points is noise.
+struct Spacing {
+  double w, ds;
+  template <typename T>
+  bool operator()(const T* a, const T* b, T* r) const {
+    const T dx = b[0] - a[0], dy = b[1] - a[1];
+    r[0] = T(w / ds) * (ceres::sqrt(dx * dx + dy * dy + T(1e-18)) - T(ds));
+    return true;
+  }
+};
+
+// Discrete (Menger) curvature at b: the circle through a, b, c.
+template <typename T>
+T curvature_at(const T* a, const T* b, const T* c) {
+  const T ux = b[0] - a[0], uy = b[1] - a[1], vx = c[0] - b[0], vy = c[1] - b[1];
+  const T wx = ux + vx, wy = uy + vy;
+  const T denom = ceres::sqrt((ux * ux + uy * uy) * (vx * vx + vy * vy) * (wx * wx + wy * wy) + T(1e-24));
+  return T(2) * (ux * vy - uy * vx) / denom;
+}
+
+template <typename T>
+T hinge(const T& x) {
+  return x > T(0) ? x : T(0);
+}
+
+// max(0, |k| - k_max): the mode's curvature limit.
+struct CurvatureLimit {
+  double w, k_max;
+  template <typename T>
+  bool operator()(const T* a, const T* b, const T* c, T* r) const {
+    r[0] = T(w) * hinge(ceres::abs(curvature_at(a, b, c)) - T(k_max));
+    return true;
+  }
+};
+
+// Smoothness: k(c) - k(b), the change of curvature between neighbours
+// (continuous curvature is what the steering can follow; second differences
+// of the points would instead pull every bend straight).
+struct CurvatureChange {
+  double w;
+  template <typename T>
+  bool operator()(const T* a, const T* b, const T* c, const T* d, T* r) const {
+    r[0] = T(w) * (curvature_at(b, c, d) - curvature_at(a, b, c));
+    return true;
+  }
+};
+
+// max(0, |k(c) - k(b)| / ds - rate_max): the curvature rate the steering
+// follows at the planned speed.
+struct CurvatureRate {
+  double w, inv_ds, rate_max;
+  template <typename T>
+  bool operator()(const T* a, const T* b, const T* c, const T* d, T* r) const {
+    r[0] = T(w) * hinge(ceres::abs(curvature_at(b, c, d) - curvature_at(a, b, c)) * T(inv_ds) - T(rate_max));
+    return true;
+  }
+};
+
+// p_i - p0_i: stay near the planned path.
+struct Deviation {
+  double w, x0, y0;
+  template <typename T>
+  bool operator()(const T* p, T* r) const {
+    r[0] = T(w) * (p[0] - T(x0));
+    r[1] = T(w) * (p[1] - T(y0));
+    return true;
+  }
+};
+
+// max(0, distance from the planned point - half width): the lane corridor.
+struct Corridor {
+  double w, x0, y0, half_width;
+  template <typename T>
+  bool operator()(const T* p, T* r) const {
+    const T dx = p[0] - T(x0), dy = p[1] - T(y0);
+    r[0] = T(w) * hinge(ceres::sqrt(dx * dx + dy * dy + T(1e-18)) - T(half_width));
+    return true;
+  }
+};
+
+using Interpolator = ceres::BiCubicInterpolator<ceres::Grid2D<double, 1>>;
+
+// Clearance of the footprint's covering circles at b, the heading along
+// a -> c (a counter-phase run) or fixed (crab): max(0, target - (d - radius))
+// per circle, d from the distance field's bicubic interpolation.
+struct Clearance {
+  const Interpolator* field;
+  const maps::GridSpec* grid;
+  const std::vector<Vec2>* circles;
+  double w, radius, target;
+  double fixed_heading;  // NaN: along the path
+  // Dynamic: as many residuals as circles; parameters a, b, c.
+  template <typename T>
+  bool operator()(T const* const* p, T* r) const {
+    const T *a = p[0], *b = p[1], *c = p[2];
+    T h = std::isnan(fixed_heading) ? ceres::atan2(c[1] - a[1], c[0] - a[0]) : T(fixed_heading);
+    const T ch = ceres::cos(h), sh = ceres::sin(h);
+    for (std::size_t k = 0; k < circles->size(); ++k) {
+      const Vec2 o = (*circles)[k];
+      const T x = b[0] + ch * o.x - sh * o.y, y = b[1] + sh * o.x + ch * o.y;
+      const T row = (y - T(grid->origin_m.y)) / T(grid->resolution_m) - T(0.5);
+      const T col = (x - T(grid->origin_m.x)) / T(grid->resolution_m) - T(0.5);
+      T d;
+      field->Evaluate(row, col, &d);
+      r[k] = T(w) * hinge(T(target + radius) - d);
+    }
+    return true;
+  }
+};
+
+// The run resampled at a uniform spacing near `spacing`, its end poses kept
+// exactly and its second and second-to-last points placed along the end
+// headings, so that fixing two points at each end fixes position and heading.
+// Tiny planned segments (a few millimetres of Reeds-Shepp) disappear, which
+// matters because discrete curvature over them is noise.
+Piece resampled(const Piece& p, double spacing) {
+  const std::vector<double> s = arc_lengths(p);
+  const double length = s.back();
+  const std::size_t n = std::max<std::size_t>(5, static_cast<std::size_t>(std::ceil(length / spacing)) + 1);
+  const double ds = length / static_cast<double>(n - 1);
+  Piece q = p;
+  q.poses.assign(n, p.poses.front());
+  q.crab.assign(n, p.crab.front());
+  std::size_t seg_i = 1;
+  for (std::size_t i = 1; i + 1 < n; ++i) {
+    const double at = ds * static_cast<double>(i);
+    while (seg_i + 1 < s.size() && s[seg_i] < at) ++seg_i;
+    const double span = s[seg_i] - s[seg_i - 1];
+    const double f = span > 1e-12 ? (at - s[seg_i - 1]) / span : 0.0;
+    q.poses[i].x_m = p.poses[seg_i - 1].x_m + f * (p.poses[seg_i].x_m - p.poses[seg_i - 1].x_m);
+    q.poses[i].y_m = p.poses[seg_i - 1].y_m + f * (p.poses[seg_i].y_m - p.poses[seg_i - 1].y_m);
+  }
+  q.poses.back() = p.poses.back();
+  const double flip = p.direction == DrivingDirection::reverse ? kPi : 0.0;
+  const Pose2 &a = p.poses.front(), &b = p.poses.back();
+  q.poses[1].x_m = a.x_m + ds * std::cos(a.yaw_rad + flip);
+  q.poses[1].y_m = a.y_m + ds * std::sin(a.yaw_rad + flip);
+  q.poses[n - 2].x_m = b.x_m - ds * std::cos(b.yaw_rad + flip);
+  q.poses[n - 2].y_m = b.y_m - ds * std::sin(b.yaw_rad + flip);
+  q.stops.clear();
+  return q;
+}
+
+bool straight(const Piece& p) {
+  for (std::size_t i = 1; i + 1 < p.poses.size(); ++i) {
+    const Pose2 &a = p.poses[i - 1], &b = p.poses[i], &c = p.poses[i + 1];
+    const double cross = (b.x_m - a.x_m) * (c.y_m - b.y_m) - (b.y_m - a.y_m) * (c.x_m - b.x_m);
+    if (std::abs(cross) > 1e-9) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+PathStats path_stats(const Trajectory& t, const MotionModel& model, const FootprintChecker& checker) {
+  PathStats st;
+  st.steer_rate_limit_radps = model.profile().steering.rate_max_radps;
+  st.length_m = t.length_m();
+  st.duration_s = t.duration_s();
+  st.min_clearance_m = std::numeric_limits<double>::infinity();
+  const InverseKinematics ik(model.profile());
+  WheelAngles wheels{};
+  std::optional<WheelAngles> prev;
+  for (std::size_t i = 0; i < t.samples.size(); ++i) {
+    const TrajectorySample& s = t.samples[i];
+    st.min_clearance_m = std::min(st.min_clearance_m, checker.clearance(s.pose()));
+    const bool moving = s.speed_mps > 0.0 || s.yaw_rate_radps != 0.0;
+    if (moving) st.max_curvature_1pm = std::max(st.max_curvature_1pm, std::abs(s.curvature_1pm));
+    // A stop: the robot comes to rest here (consecutive samples at rest count once).
+    if (i > 0 && i + 1 < t.samples.size() && !moving) {
+      const TrajectorySample& b = t.samples[i - 1];
+      if (b.speed_mps > 0.0 || b.yaw_rate_radps != 0.0) ++st.stops;
+    }
+    if (i > 0) {
+      const TrajectorySample& a = t.samples[i - 1];
+      const double ds = s.s_m - a.s_m;
+      if (ds > 1e-9 && a.mode == s.mode && a.direction == s.direction && (a.speed_mps > 0 || s.speed_mps > 0)) {
+        st.max_curvature_rate_1pm2 = std::max(st.max_curvature_rate_1pm2, std::abs(s.curvature_1pm - a.curvature_1pm) / ds);
+      }
+    }
+    // The wheels' setting for the sample's geometry (what they must hold or be turning to).
+    Primitive q;
+    q.direction = s.direction;
+    if (s.mode == SteeringMode::pivot) q.kind = PrimitiveKind::pivot, q.turn_rad = 1.0;
+    else if (s.mode == SteeringMode::crab) q.kind = PrimitiveKind::crab, q.crab_rad = s.crab_rad;
+    else q.kind = PrimitiveKind::arc, q.curvature_1pm = s.curvature_1pm;
+    const auto a = model.wheel_angles(q, wheels);
+    if (a) {
+      if (prev && i > 0) {
+        const double dt = s.t_s - t.samples[i - 1].t_s;
+        if (dt > 1e-9) {
+          for (std::size_t w = 0; w < 4; ++w) st.peak_steer_rate_radps[w] = std::max(st.peak_steer_rate_radps[w], std::abs((*a)[w] - (*prev)[w]) / dt);
+        }
+      }
+      wheels = *a;
+      prev = a;
+    }
+  }
+  return st;
+}
+
+std::vector<Piece> as_planned(const std::vector<Piece>& pieces) {
+  std::vector<Piece> out;
+  for (const Piece& p : pieces) {
+    for (Piece& q : split_at_stops(p)) out.push_back(std::move(q));
+  }
+  return out;
+}
+
+void time_parametrize(Trajectory& t, const MotionModel& model, double lane_speed_mps) {
+  validate(t);
+  t = assemble(t, as_planned(pieces_of(t)), model, lane_speed_mps);
+}
+
+SmoothResult smooth(const Trajectory& planned, const MotionModel& model, const FootprintChecker& checker, const SmootherOptions& o) {
+  validate(planned);
+  SmoothResult result;
+  result.before = path_stats(planned, model, checker);
+  std::vector<Piece> pieces = pieces_of(planned);
+  const maps::DistanceField& df = checker.distance_field();
+  const maps::GridSpec& spec = df.spec();
+  const ceres::Grid2D<double, 1> grid(df.values().data(), 0, spec.height, 0, spec.width);
+  const Interpolator field(grid);
+  const VehicleProfile& prof = model.profile();
+  // The feasibility limit (the tightest radius through the exact kinematics);
+  // the cost aims 3 % inside it so that the result lands within it.
+  const double k_max = 1.0 / model.capabilities().min_radius_counter_phase_m;
+  const double k_target = 0.97 * k_max;
+  // Curvature rate the steering follows at the planned speed: the fastest
+  // wheel angle's sensitivity to curvature, through the exact kinematics, at
+  // the tightest turn (where it is largest), times the speed.
+  const auto rate_limit = [&](double speed) {
+    Primitive a, b;
+    a.kind = b.kind = PrimitiveKind::arc;
+    a.curvature_1pm = 0.95 * k_max;
+    b.curvature_1pm = 0.95 * k_max - 0.01;
+    const auto wa = model.wheel_angles(a, {}), wb = model.wheel_angles(b, {});
+    double sens = 1e-3;
+    if (wa && wb) {
+      for (std::size_t w = 0; w < 4; ++w) sens = std::max(sens, std::abs((*wa)[w] - (*wb)[w]) / 0.01);
+    }
+    return prof.steering.rate_max_radps / (sens * std::max(speed, 0.05));
+  };
+
+  ceres::Problem problem;
+  std::vector<std::vector<std::array<double, 2>>> points(pieces.size());
+  std::vector<Piece> smoothed_pieces(pieces.size());
+  std::vector<bool> optimised(pieces.size(), false);
+  for (std::size_t pi = 0; pi < pieces.size(); ++pi) {
+    const Piece& p = pieces[pi];
+    if (p.pivot || p.mode != SteeringMode::counter_phase || p.poses.size() < 6 || straight(p)) {
+      ++result.runs_kept;
+      continue;
+    }
+    if (arc_lengths(p).back() < 0.5) {  // too short to bend smoothly: kept
+      ++result.runs_kept;
+      continue;
+    }
+    optimised[pi] = true;
+    smoothed_pieces[pi] = resampled(p, o.spacing_m);
+    const Piece& r = smoothed_pieces[pi];
+    const std::size_t n = r.poses.size();
+    auto& pts = points[pi];
+    pts.resize(n);
+    for (std::size_t i = 0; i < n; ++i) pts[i] = {r.poses[i].x_m, r.poses[i].y_m};
+    const double ds = std::max(1e-3, arc_lengths(r).back() / static_cast<double>(n - 1));
+    const double speed = p.kind == SegmentKind::lane ? o.lane_speed_mps : model.limits().transition_speed_mps;
+    const SmootherWeights& w = o.weights;
+    for (std::size_t i = 0; i < n; ++i) {
+      problem.AddParameterBlock(pts[i].data(), 2);
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<Deviation, 2, 2>(new Deviation{w.deviation, pts[i][0], pts[i][1]}),
+                               nullptr, pts[i].data());
+      if (p.kind == SegmentKind::lane && o.lanes && p.lane_id >= 0 && static_cast<std::size_t>(p.lane_id) < o.lanes->size()) {
+        const double half = (*o.lanes)[static_cast<std::size_t>(p.lane_id)].corridor_half_width_m;
+        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<Corridor, 1, 2>(new Corridor{w.corridor, pts[i][0], pts[i][1], half}),
+                                 nullptr, pts[i].data());
+      }
+    }
+    for (std::size_t i = 1; i + 1 < n; ++i) {
+      double* a = pts[i - 1].data();
+      double* b = pts[i].data();
+      double* c = pts[i + 1].data();
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<Spacing, 1, 2, 2>(new Spacing{w.spacing, ds}), nullptr, a, b);
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<CurvatureLimit, 1, 2, 2, 2>(new CurvatureLimit{w.curvature, k_target}), nullptr, a, b, c);
+      // Clearance terms only where an obstacle is near enough to matter: the
+      // deviation term keeps points within a few decimetres of the plan.
+      if (checker.clearance(r.poses[i]) <= 0.5) {
+        const int nc = static_cast<int>(checker.circle_centres().size());
+        auto* clear = new ceres::DynamicAutoDiffCostFunction<Clearance>(
+            new Clearance{&field, &spec, &checker.circle_centres(), w.clearance, checker.circle_radius_m(), checker.margin_m() + o.target_clearance_m,
+                          std::numeric_limits<double>::quiet_NaN()});
+        clear->AddParameterBlock(2);
+        clear->AddParameterBlock(2);
+        clear->AddParameterBlock(2);
+        clear->SetNumResiduals(nc);
+        problem.AddResidualBlock(clear, nullptr, a, b, c);
+      }
+      if (i + 2 < n) {
+        double* d = pts[i + 2].data();
+        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<CurvatureChange, 1, 2, 2, 2, 2>(new CurvatureChange{w.smoothness}), nullptr, a, b, c, d);
+        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<CurvatureRate, 1, 2, 2, 2, 2>(new CurvatureRate{w.curvature_rate, 1.0 / ds, rate_limit(speed)}),
+                                 nullptr, a, b, c, d);
+      }
+    }
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<Spacing, 1, 2, 2>(new Spacing{w.spacing, ds}), nullptr, pts[n - 2].data(), pts[n - 1].data());
+    // The ends and their headings are kept: the first two and last two points.
+    for (const std::size_t i : {std::size_t{0}, std::size_t{1}, n - 2, n - 1}) problem.SetParameterBlockConstant(pts[i].data());
+  }
+  if (problem.NumResidualBlocks() > 0) {
+    ceres::Solver::Options so;
+    so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+    so.max_num_iterations = o.max_iterations;
+    so.function_tolerance = 1e-8;
+    so.num_threads = 1;
+    so.logging_type = ceres::SILENT;
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, &problem, &summary);
+    result.notes.push_back("Ceres: " + std::to_string(summary.iterations.size()) + " iterations, cost " + fixed(summary.initial_cost, 3) +
+                           " -> " + fixed(summary.final_cost, 3) + (summary.IsSolutionUsable() ? "" : " (not usable: kept as planned)"));
+    if (!summary.IsSolutionUsable()) std::fill(optimised.begin(), optimised.end(), false);
+  }
+  // Take each smoothed run only if it is free, inside its corridor and within the curvature limit.
+  for (std::size_t pi = 0; pi < pieces.size(); ++pi) {
+    if (!optimised[pi]) continue;
+    Piece candidate = smoothed_pieces[pi];
+    for (std::size_t i = 0; i < candidate.poses.size(); ++i) candidate.poses[i].x_m = points[pi][i][0], candidate.poses[i].y_m = points[pi][i][1];
+    derive_headings(candidate);
+    const std::vector<double> s = arc_lengths(candidate);
+    const std::vector<double> k = curvatures(candidate, s);
+    bool ok = true;
+    std::string why;
+    for (std::size_t i = 0; i < candidate.poses.size() && ok; ++i) {
+      if (checker.clearance(candidate.poses[i]) < 0.0) ok = false, why = "would collide";
+      Primitive arc;
+      arc.kind = PrimitiveKind::arc;
+      arc.direction = candidate.direction;
+      arc.curvature_1pm = k[i];
+      if (!model.wheel_angles(arc, {})) ok = false, why = "would need a wheel beyond its angle limit";
+      // The headings must agree: no interval may turn faster than the tightest radius allows.
+      if (i > 0 && std::abs(angle_diff(candidate.poses[i].yaw_rad, candidate.poses[i - 1].yaw_rad)) > k_max * (s[i] - s[i - 1]) * 1.05 + 1e-9) {
+        ok = false, why = "would kink (a heading step beyond the tightest turn)";
+      }
+      if (candidate.kind == SegmentKind::lane && o.lanes && candidate.lane_id >= 0 &&
+          std::hypot(candidate.poses[i].x_m - smoothed_pieces[pi].poses[i].x_m, candidate.poses[i].y_m - smoothed_pieces[pi].poses[i].y_m) >
+              (*o.lanes)[static_cast<std::size_t>(candidate.lane_id)].corridor_half_width_m) {
+        ok = false, why = "would leave the lane corridor";
+      }
+    }
+    if (ok) {
+      candidate.stops.clear();  // driven through without stopping
+      pieces[pi] = std::move(candidate);
+      ++result.runs_smoothed;
+    } else {
+      ++result.runs_kept;
+      result.notes.push_back("a " + std::string(to_string(pieces[pi].kind)) + " run of lane " + std::to_string(pieces[pi].lane_id) + " kept as planned: smoothing " + why);
+    }
+  }
+  // Runs not smoothed keep their planned stops.
+  std::vector<Piece> final_pieces;
+  for (std::size_t pi = 0; pi < pieces.size(); ++pi) {
+    if (pieces[pi].stops.empty()) {
+      final_pieces.push_back(std::move(pieces[pi]));
+    } else {
+      for (Piece& q : split_at_stops(pieces[pi])) final_pieces.push_back(std::move(q));
+    }
+  }
+  result.trajectory = assemble(planned, final_pieces, model, o.lane_speed_mps);
+  validate(result.trajectory);
+  result.after = path_stats(result.trajectory, model, checker);
+  return result;
+}
+
+}  // namespace rowpilot::planner
