@@ -34,6 +34,7 @@ add_subdirectory(core)
 add_subdirectory(vehicle_model)
 add_subdirectory(maps)
 add_subdirectory(planner)
+add_subdirectory(tracker)
 add_subdirectory(link)
 add_subdirectory(cli)
 

@@ -38,6 +38,10 @@ rowpilot_add_test(planner_tests planner/trajectory_test.cpp planner/motion_model
   planner/plan_test.cpp planner/smoother_test.cpp)
 target_compile_options(planner_tests PRIVATE -Wno-maybe-uninitialized)
 
+set(ROWPILOT_TEST_LIBS rowpilot::tracker)
+rowpilot_add_test(tracker_tests tracker/tracker_test.cpp)
+target_compile_options(tracker_tests PRIVATE -Wno-maybe-uninitialized)
+
 set(ROWPILOT_TEST_LIBS rowpilot::link)
 rowpilot_add_test(link_tests link/protocol_test.cpp link/emulator_test.cpp link/serial_test.cpp
   link/streamer_test.cpp link/wire_units_test.cpp)

@@ -17,5 +17,7 @@ Run add_emulate_command(CLI::App& app);
 Run add_stream_command(CLI::App& app);
 Run add_plan_command(CLI::App& app);
 Run add_smooth_command(CLI::App& app);
+Run add_track_command(CLI::App& app);
+Run add_bench_command(CLI::App& app);
 
 }  // namespace rowpilot::cli

@@ -26,6 +26,8 @@ int main(int argc, char** argv) {
   const rowpilot::cli::Run stream = rowpilot::cli::add_stream_command(app);
   const rowpilot::cli::Run plan = rowpilot::cli::add_plan_command(app);
   const rowpilot::cli::Run smooth = rowpilot::cli::add_smooth_command(app);
+  const rowpilot::cli::Run track = rowpilot::cli::add_track_command(app);
+  const rowpilot::cli::Run bench = rowpilot::cli::add_bench_command(app);
 
   try {
     app.parse(argc, argv);
@@ -43,6 +45,8 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("stream")) return stream();
     if (app.got_subcommand("plan")) return plan();
     if (app.got_subcommand("smooth")) return smooth();
+    if (app.got_subcommand("track")) return track();
+    if (app.got_subcommand("bench")) return bench();
     std::cerr << "rowpilot: no subcommand\n";
     return 2;
   } catch (const rowpilot::Error& e) {

@@ -410,7 +410,7 @@ TEST(CliPlan, AWgs84FieldGivesWgs84GeoJson) {
   std::filesystem::create_directories(dir);
   const std::string field = std::string(ROWPILOT_SOURCE_DIR) + "/examples/fields/jojos_vineyard.geojson";
   const Invocation r = rowpilot("plan --field " + field + " --vehicle " + kVehicle + " --out " + (dir / "p.json").string() +
-                                " --geojson " + (dir / "p.geojson").string() + " --quiet");
+                                " --geojson " + (dir / "p.geojson").string() + " --quiet --no-smooth");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_THAT(r.out, HasSubstr("94 of 94 lanes"));
   const nlohmann::json gj = nlohmann::json::parse(read_text(dir / "p.geojson"));

@@ -1,0 +1,281 @@
+// rowpilot track and rowpilot bench: closed-loop path following on the simulator.
+
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "atomic_write.hpp"
+#include "commands.hpp"
+#include "field_plot.hpp"
+#include "output.hpp"
+#include "plot.hpp"
+#include "rowpilot/core/angles.hpp"
+#include "rowpilot/core/error.hpp"
+#include "rowpilot/core/format.hpp"
+#include "rowpilot/planner/trajectory_io.hpp"
+#include "rowpilot/tracker/run.hpp"
+#include "rowpilot/tracker/scenarios.hpp"
+#include "rowpilot/vehicle_model/profile_yaml.hpp"
+
+namespace rowpilot::cli {
+namespace {
+
+using namespace tracker;
+
+struct SimCli {
+  double noise_m = 0.0, heading_noise_deg = 0.0, slip = 0.0, lateral_slip = 0.0, latency_ms = 0.0;
+  bool perfect = false;
+  std::uint64_t seed = 1;
+  double rate_hz = 50.0;
+  void add_to(CLI::App* c) {
+    c->add_option("--noise", noise_m, "Pose noise sigma, m (RTK-GNSS: 0.02)")->capture_default_str();
+    c->add_option("--heading-noise", heading_noise_deg, "Heading noise sigma, deg")->capture_default_str();
+    c->add_option("--slip", slip, "Longitudinal slip, fraction of wheel speed lost (0.05 = 5 %)")->capture_default_str();
+    c->add_option("--lateral-slip", lateral_slip, "Sideways drift per unit forward speed")->capture_default_str();
+    c->add_option("--latency", latency_ms, "Control latency, ms")->capture_default_str();
+    c->add_flag("--perfect-actuators", perfect, "Wheels take their setpoints at once (no PID, no encoder)");
+    c->add_option("--seed", seed, "Random seed (runs are reproducible)")->capture_default_str();
+    c->add_option("--rate", rate_hz, "Control rate, Hz")->capture_default_str();
+  }
+  SimOptions options() const {
+    const auto in = [](double v, double lo, double hi, const char* name) {
+      if (!(v >= lo && v <= hi)) throw_bad_input(std::string(name) + " must be in [" + fixed(lo, 2) + ", " + fixed(hi, 2) + "]");
+    };
+    in(noise_m, 0.0, 10.0, "--noise");
+    in(heading_noise_deg, 0.0, 45.0, "--heading-noise");
+    in(slip, 0.0, 0.9, "--slip");
+    in(lateral_slip, -0.5, 0.5, "--lateral-slip");
+    in(latency_ms, 0.0, 2000.0, "--latency");
+    in(rate_hz, 1.0, 1000.0, "--rate");
+    SimOptions o;
+    o.pose_noise_m = noise_m;
+    o.heading_noise_rad = deg_to_rad(heading_noise_deg);
+    o.slip_longitudinal = slip;
+    o.slip_lateral = lateral_slip;
+    o.latency_s = latency_ms / 1000.0;
+    o.perfect_actuators = perfect;
+    o.seed = seed;
+    return o;
+  }
+};
+
+std::string run_csv(const RunResult& r) {
+  std::ostringstream o;
+  o << "t_s,x_m,y_m,heading_rad,measured_x_m,measured_y_m,ref_x_m,ref_y_m,cross_track_m,heading_error_rad,phase,segment";
+  for (const char* w : {"fl", "fr", "rl", "rr"}) o << ",sp_angle_deg_" << w << ",sp_speed_mps_" << w;
+  for (const char* w : {"fl", "fr", "rl", "rr"}) o << ",angle_deg_" << w << ",speed_mps_" << w;
+  o << "\n";
+  static constexpr const char* kPhase[] = {"resteer", "drive", "pivot", "done"};
+  for (const RunLogRow& x : r.log) {
+    o << fixed(x.t_s, 3) << "," << fixed(x.pose.x_m, 4) << "," << fixed(x.pose.y_m, 4) << "," << fixed(x.pose.yaw_rad, 5) << ","
+      << fixed(x.measured.x_m, 4) << "," << fixed(x.measured.y_m, 4) << "," << fixed(x.reference.point.x, 4) << ","
+      << fixed(x.reference.point.y, 4) << "," << fixed(x.cross_track_m, 4) << "," << fixed(x.heading_error_rad, 5) << ","
+      << kPhase[static_cast<int>(x.phase)] << "," << x.segment;
+    for (const WheelState& w : x.setpoints) o << "," << fixed(rad_to_deg(w.angle_rad), 3) << "," << fixed(w.speed_mps, 4);
+    for (const WheelState& w : x.actual) o << "," << fixed(rad_to_deg(w.angle_rad), 3) << "," << fixed(w.speed_mps, 4);
+    o << "\n";
+  }
+  return o.str();
+}
+
+nlohmann::json metrics_json(const RunMetrics& m) {
+  return {{"cross_track_rms_m", m.cross_track_rms_m},
+          {"cross_track_p95_m", m.cross_track_p95_m},
+          {"cross_track_max_m", m.cross_track_max_m},
+          {"heading_rms_deg", rad_to_deg(m.heading_rms_rad)},
+          {"wheel_speed_error_pct", m.wheel_speed_error_pct},
+          {"scrub_rms_mps", m.scrub_rms_mps},
+          {"time_s", m.time_s},
+          {"distance_m", m.distance_m},
+          {"lanes_completed", m.lanes_completed},
+          {"lanes_total", m.lanes_total},
+          {"feedback_reduced_steps", m.feedback_reduced_steps},
+          {"stopped_steps", m.stopped_steps},
+          {"peak_steer_rate_deg_s", rad_to_deg(m.peak_steer_rate_radps)},
+          {"finished", m.finished}};
+}
+
+std::string metrics_line(const std::string& name, const std::string& controller, const RunMetrics& m) {
+  return pad(name, 16) + pad(controller, 13) + pad(fixed(100 * m.cross_track_rms_m, 1), 9) + pad(fixed(100 * m.cross_track_p95_m, 1), 9) +
+         pad(fixed(100 * m.cross_track_max_m, 1), 9) + pad(fixed(rad_to_deg(m.heading_rms_rad), 2), 10) + pad(fixed(m.time_s, 1), 9) +
+         pad(m.finished ? "yes" : "NO", 9) + "\n";
+}
+
+const std::string kMetricsHeader = pad("scenario", 16) + pad("controller", 13) + pad("xt_rms", 9) + pad("xt_p95", 9) + pad("xt_max", 9) +
+                                   pad("head_deg", 10) + pad("time_s", 9) + pad("finished", 9) + "\n" +
+                                   pad("", 16) + pad("", 13) + pad("cm", 9) + pad("cm", 9) + pad("cm", 9) + "\n";
+
+// The planned path and each run's actual path.
+void draw_runs(const std::string& path, const Trajectory& plan, const std::vector<std::pair<std::string, const RunResult*>>& runs) {
+  Vec2 lo{1e300, 1e300}, hi{-1e300, -1e300};
+  for (const TrajectorySample& s : plan.samples) lo = {std::min(lo.x, s.x_m), std::min(lo.y, s.y_m)}, hi = {std::max(hi.x, s.x_m), std::max(hi.y, s.y_m)};
+  lo = lo - Vec2{1.0, 1.0};
+  hi = hi + Vec2{1.0, 1.0};
+  Canvas c(path, lo, hi, 1000);
+  std::vector<Vec2> planned;
+  for (const TrajectorySample& s : plan.samples) planned.push_back({s.x_m, s.y_m});
+  c.polyline(planned, {0.6, 0.6, 0.6}, 4.0);
+  const Colour colours[] = {{0.1, 0.35, 0.85}, {0.85, 0.25, 0.2}, {0.1, 0.6, 0.2}};
+  std::size_t k = 0;
+  for (const auto& [name, run] : runs) {
+    std::vector<Vec2> actual;
+    for (const RunLogRow& r : run->log) actual.push_back({r.pose.x_m, r.pose.y_m});
+    const Colour col = colours[k % 3];
+    c.polyline(actual, col, 1.5);
+    c.text_px(40, 40 + 16.0 * static_cast<double>(k), name, 12, col);
+    ++k;
+  }
+  c.text_px(40, 24, "planned (grey) and driven paths", 13, {0, 0, 0});
+  c.decorations();
+  c.finish();
+}
+
+struct TrackCli {
+  std::string plan_path, vehicle_path, controller = "4ws", log_path, svg_path;
+  SimCli sim;
+};
+
+int run_track(const TrackCli& o) {
+  const auto kind = parse_controller(o.controller);
+  if (!kind) throw_bad_input("--controller: '" + o.controller + "' is not 4ws, pure-pursuit or stanley");
+  const SimOptions so = o.sim.options();
+  const Trajectory plan = load_trajectory(o.plan_path);
+  const VehicleProfile vehicle = load_vehicle_profile(o.vehicle_path);
+  RunOptions ro;
+  ro.control_hz = o.sim.rate_hz;
+  const RunResult r = run_closed_loop(plan, vehicle, *kind, so, ro);
+  if (!o.log_path.empty()) write_file_atomically(o.log_path, run_csv(r));
+  if (!o.svg_path.empty()) draw_runs(o.svg_path, plan, {{o.controller, &r}});
+  const RunMetrics& m = r.metrics;
+  std::cout << "track: " << o.plan_path << " with " << o.controller << (m.finished ? ", finished" : ", NOT finished (time limit)") << "\n"
+            << "  cross-track  rms " << fixed(100 * m.cross_track_rms_m, 2) << " cm, p95 " << fixed(100 * m.cross_track_p95_m, 2) << " cm, max "
+            << fixed(100 * m.cross_track_max_m, 2) << " cm\n"
+            << "  heading      rms " << fixed(rad_to_deg(m.heading_rms_rad), 2) << " deg\n"
+            << "  wheel speed  error " << fixed(m.wheel_speed_error_pct[0], 2) << " / " << fixed(m.wheel_speed_error_pct[1], 2) << " / "
+            << fixed(m.wheel_speed_error_pct[2], 2) << " / " << fixed(m.wheel_speed_error_pct[3], 2) << " % (fl/fr/rl/rr)\n"
+            << "  scrub        " << fixed(m.scrub_rms_mps, 4) << " m/s rms (forward-kinematics residual)\n"
+            << "  time " << fixed(m.time_s, 1) << " s (planned " << fixed(plan.duration_s(), 1) << " s), distance " << fixed(m.distance_m, 1)
+            << " m, lanes " << m.lanes_completed << " of " << m.lanes_total << "\n"
+            << "  correction reduced in " << m.feedback_reduced_steps << " steps, safe stops " << m.stopped_steps << "\n";
+  return m.finished ? 0 : 3;
+}
+
+struct BenchCli {
+  std::string vehicle_path, suite = "default", out_path, plots_dir;
+  SimCli sim;
+  bool sim_given = false;
+};
+
+int run_bench(const BenchCli& o) {
+  const VehicleProfile vehicle = load_vehicle_profile(o.vehicle_path);
+  nlohmann::json report;
+  if (o.suite == "paper") {
+    const std::vector<PaperBenchRow> rows = paper_bench(vehicle, o.sim.seed);
+    std::cout << "the paper's bench (wheels off the ground, V = 2.778 m/s, counter-phase), simulated wheel loops\n"
+              << pad("case", 12) << pad("t_s", 6) << pad("delta", 7) << "  " << pad("source", 16) << pad("V_fl", 8) << pad("V_fr", 8)
+              << pad("V_rl", 8) << pad("V_rr", 8) << pad("err_%", 8) << "\n";
+    report["suite"] = "paper";
+    for (const PaperBenchRow& r : rows) {
+      const std::string mapping = r.mapping == EdsMapping::exact ? "exact" : "paper eq. 4";
+      const auto line = [&](const std::string& source, const std::array<double, 4>& v, const std::string& err) {
+        std::cout << pad(std::string(to_string(r.c)), 12) << pad(fixed(r.t_s, 0), 6) << pad(fixed(r.delta_deg, 0), 7) << "  " << pad(source, 16);
+        for (double x : v) std::cout << pad(fixed(x, 3), 8);
+        std::cout << pad(err, 8) << "\n";
+      };
+      line(mapping + " ref", r.reference_mps, "");
+      line(mapping + " sim", r.simulated_mps, fixed(r.max_error_pct, 2));
+      if (r.mapping == EdsMapping::paper) {
+        for (const PaperTableRow& t : paper_table2(r.c)) {
+          if (t.t_s != r.t_s) continue;
+          line("Table 2 sim", {t.sim_mps[0], t.sim_mps[1], t.sim_mps[2], t.sim_mps[3]}, "");
+          line("Table 2 exp", {t.exp_mps[0], t.exp_mps[1], t.exp_mps[2], t.exp_mps[3]}, "");
+        }
+      }
+      report["rows"].push_back({{"case", to_string(r.c)}, {"t_s", r.t_s}, {"delta_deg", r.delta_deg}, {"mapping", mapping},
+                                {"reference_mps", r.reference_mps}, {"simulated_mps", r.simulated_mps}, {"max_error_pct", r.max_error_pct}});
+    }
+  } else if (o.suite == "default") {
+    SimOptions so;
+    if (o.sim_given) {
+      so = o.sim.options();
+    } else {
+      // The suite's conditions: RTK-grade pose noise, 50 ms latency, 5 % slip.
+      so.pose_noise_m = 0.02;
+      so.latency_s = 0.05;
+      so.slip_longitudinal = 0.05;
+      so.seed = o.sim.seed;
+    }
+    report["suite"] = "default";
+    report["conditions"] = {{"pose_noise_m", so.pose_noise_m}, {"latency_s", so.latency_s}, {"slip", so.slip_longitudinal}, {"seed", so.seed}};
+    const std::vector<Scenario> scenarios = default_scenarios(vehicle);
+    std::cout << "path following: pose noise " << fixed(100 * so.pose_noise_m, 1) << " cm, latency " << fixed(1000 * so.latency_s, 0)
+              << " ms, slip " << fixed(100 * so.slip_longitudinal, 0) << " %, 1 m/s\n"
+              << kMetricsHeader;
+    const bool tty = ::isatty(STDERR_FILENO) != 0;
+    std::size_t done = 0;
+    const std::size_t total = scenarios.size() * 3;
+    for (const Scenario& sc : scenarios) {
+      std::vector<RunResult> runs;
+      for (ControllerKind k : {ControllerKind::four_ws, ControllerKind::pure_pursuit, ControllerKind::stanley}) {
+        runs.push_back(run_closed_loop(sc.plan, vehicle, k, so));
+        ++done;
+        if (tty) std::cerr << "\r  [" << std::string(done * 30 / total, '#') << std::string(30 - done * 30 / total, '.') << "] " << done << "/" << total << std::flush;
+        const RunMetrics& m = runs.back().metrics;
+        std::cout << (tty ? "\r" : "") << metrics_line(sc.name, std::string(to_string(k)), m);
+        report["runs"].push_back({{"scenario", sc.name}, {"controller", to_string(k)}, {"metrics", metrics_json(m)}});
+      }
+      if (!o.plots_dir.empty()) {
+        std::filesystem::create_directories(o.plots_dir);
+        std::string file = sc.name;
+        for (char& ch : file) ch = std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
+        draw_runs((std::filesystem::path(o.plots_dir) / (file + ".svg")).string(), sc.plan,
+                  {{"4ws", &runs[0]}, {"pure-pursuit", &runs[1]}, {"stanley", &runs[2]}});
+      }
+    }
+    if (tty) std::cerr << "\n";
+  } else {
+    throw_bad_input("--suite: '" + o.suite + "' is not default or paper");
+  }
+  if (!o.out_path.empty()) write_file_atomically(o.out_path, report.dump(1) + "\n");
+  return 0;
+}
+
+}  // namespace
+
+Run add_track_command(CLI::App& app) {
+  auto o = std::make_shared<TrackCli>();
+  CLI::App* cmd = app.add_subcommand("track", "Follow a trajectory in the closed-loop simulator (docs/tracker.md)");
+  cmd->add_option("--plan", o->plan_path, "Trajectory JSON (rowpilot plan --out)")->required();
+  cmd->add_option("--vehicle", o->vehicle_path, "Vehicle profile YAML")->required();
+  cmd->add_option("--controller", o->controller, "4ws, pure-pursuit or stanley")->capture_default_str();
+  o->sim.add_to(cmd);
+  cmd->add_option("--log", o->log_path, "CSV of every control step (docs/formats.md, \"Tracking log\")");
+  cmd->add_option("--svg", o->svg_path, "Planned and driven path: .svg or .png");
+  cmd->footer("Exit codes: 0 finished, 2 bad input, 3 the plan was not finished within the time limit.");
+  return [o] { return run_track(*o); };
+}
+
+Run add_bench_command(CLI::App& app) {
+  auto o = std::make_shared<BenchCli>();
+  CLI::App* cmd = app.add_subcommand("bench", "Path-following scenario suite, or the paper's bench experiment (docs/tracker.md)");
+  cmd->add_option("--vehicle", o->vehicle_path, "Vehicle profile YAML")->required();
+  cmd->add_option("--suite", o->suite, "default (scenarios x controllers) or paper (Table 2)")->capture_default_str();
+  cmd->add_option("--out", o->out_path, "JSON report");
+  cmd->add_option("--plots", o->plots_dir, "Directory for one SVG per scenario");
+  o->sim.add_to(cmd);
+  cmd->callback([o, cmd] {
+    for (const char* opt : {"--noise", "--heading-noise", "--slip", "--lateral-slip", "--latency", "--perfect-actuators"}) {
+      if (cmd->count(opt) > 0) o->sim_given = true;
+    }
+  });
+  cmd->footer("Exit codes: 0 ok, 2 bad input.");
+  return [o] { return run_bench(*o); };
+}
+
+}  // namespace rowpilot::cli

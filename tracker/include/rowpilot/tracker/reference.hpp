@@ -1,0 +1,61 @@
+#pragma once
+// A trajectory prepared for tracking: its segments (stretches driven without
+// stopping, in one direction; or pivots) and, within a segment, the nearest
+// point to a pose with the path's heading, curvature, crab angle and speed
+// there. Lookups are windowed around the last one: O(1) per control step.
+
+#include <optional>
+#include <vector>
+
+#include "rowpilot/core/geometry.hpp"
+#include "rowpilot/planner/trajectory.hpp"
+
+namespace rowpilot::tracker {
+
+struct Segment {
+  std::size_t first = 0;  // sample indices, inclusive
+  std::size_t last = 0;
+  bool pivot = false;
+  DrivingDirection direction = DrivingDirection::forward;
+  SteeringMode mode = SteeringMode::counter_phase;
+  double length_m = 0.0;
+};
+
+// The path at the point nearest a pose.
+struct PathPoint {
+  std::size_t segment = 0;
+  double s_m = 0.0;          // along the segment from its start
+  Vec2 point;                // on the path
+  double heading_rad = 0.0;  // the planned body heading there
+  double travel_rad = 0.0;   // direction of travel (heading, + crab, + pi reversing)
+  double curvature_1pm = 0.0;
+  double crab_rad = 0.0;
+  double speed_mps = 0.0;
+  int lane_id = -1;
+  SegmentKind kind = SegmentKind::lane;
+  double cross_track_m = 0.0;  // signed: + when the pose is left of the travel direction
+  double remaining_m = 0.0;    // to the segment's end
+};
+
+class PathReference {
+ public:
+  // Throws rowpilot::Error (bad_input) for a trajectory that does not validate.
+  explicit PathReference(Trajectory trajectory);
+
+  [[nodiscard]] const Trajectory& trajectory() const noexcept { return trajectory_; }
+  [[nodiscard]] const std::vector<Segment>& segments() const noexcept { return segments_; }
+
+  // Nearest point of segment `k` to `p`, searching from `hint_sample` (a sample
+  // index inside it) over a window; pass the previous result's sample.
+  [[nodiscard]] PathPoint nearest(std::size_t k, Vec2 p, std::size_t& hint_sample) const noexcept;
+  // The point `ahead_m` further along segment k from `from` (clamped at its end).
+  [[nodiscard]] PathPoint ahead(const PathPoint& from, double ahead_m) const noexcept;
+
+ private:
+  [[nodiscard]] PathPoint at(std::size_t k, std::size_t i, double f) const noexcept;
+  Trajectory trajectory_;
+  std::vector<Segment> segments_;
+  std::vector<double> seg_s_;  // per sample: arc length from its segment's start
+};
+
+}  // namespace rowpilot::tracker

@@ -1,0 +1,56 @@
+#pragma once
+// A closed-loop run: a tracker following a trajectory on the simulator, with
+// the metrics of the run and its log at the control rate.
+
+#include <functional>
+#include <optional>
+#include <vector>
+
+#include "rowpilot/tracker/simulator.hpp"
+#include "rowpilot/tracker/tracker.hpp"
+
+namespace rowpilot::tracker {
+
+struct RunOptions {
+  double control_hz = 50.0;
+  double time_limit_factor = 3.0;  // give up after this many times the plan's duration (+ 30 s)
+  std::optional<Pose2> start;      // where the robot is at the start; default: the plan's first pose
+};
+
+struct RunLogRow {
+  double t_s = 0.0;
+  Pose2 pose{};       // true
+  Pose2 measured{};   // what the controller saw
+  PathPoint reference{};
+  double cross_track_m = 0.0;  // true pose to the path
+  double heading_error_rad = 0.0;
+  WheelStates setpoints{};
+  WheelStates actual{};
+  TrackerPhase phase = TrackerPhase::drive;
+  std::size_t segment = 0;
+};
+
+struct RunMetrics {
+  double cross_track_rms_m = 0.0, cross_track_p95_m = 0.0, cross_track_max_m = 0.0;
+  double heading_rms_rad = 0.0;
+  std::array<double, 4> wheel_speed_error_pct{};  // mean |actual - setpoint| / |setpoint| while driving
+  double scrub_rms_mps = 0.0;                      // mean forward-kinematics residual while driving
+  double time_s = 0.0;
+  double distance_m = 0.0;
+  int lanes_completed = 0;
+  int lanes_total = 0;
+  int feedback_reduced_steps = 0;
+  int stopped_steps = 0;  // steps that returned a safe stop with a reason
+  double peak_steer_rate_radps = 0.0;  // of the setpoints
+  bool finished = false;
+};
+
+struct RunResult {
+  RunMetrics metrics;
+  std::vector<RunLogRow> log;
+};
+
+[[nodiscard]] RunResult run_closed_loop(const Trajectory& plan, const VehicleProfile& profile, ControllerKind controller,
+                                        const SimOptions& sim, const RunOptions& options = {}, const TrackerGains& gains = {});
+
+}  // namespace rowpilot::tracker

@@ -1,0 +1,42 @@
+#pragma once
+// The path-following scenario suite and the paper's bench experiment.
+
+#include <string>
+#include <vector>
+
+#include "rowpilot/planner/trajectory.hpp"
+#include "rowpilot/tracker/run.hpp"
+#include "rowpilot/vehicle_model/paper_profiles.hpp"
+#include "rowpilot/vehicle_model/profile.hpp"
+
+namespace rowpilot::tracker {
+
+struct Scenario {
+  std::string name;
+  Trajectory plan;
+};
+
+// straight lane (20 m), curved row (R = 10 m, 20 m), headland U-turn between
+// lanes 2.4 m apart, crab shift to the adjacent lane entered in reverse, and
+// an S-curve weave whose amplitude grows like the paper's Case 3; all at
+// 1 m/s, timed by the smoother's time parametrisation.
+[[nodiscard]] std::vector<Scenario> default_scenarios(const VehicleProfile& profile);
+
+// The paper's bench: wheels off the ground, the Case's steering profile at
+// V = 2.778 m/s in counter-phase, setpoints from the exact kinematics or the
+// paper's eq. (4) at 50 Hz, into the simulated wheel loops (PID, motor,
+// encoder). For each Table 2 sample: the reference and the simulated wheel
+// speeds, and the loops' tracking error against their reference.
+enum class EdsMapping { exact, paper };
+struct PaperBenchRow {
+  PaperCase c;
+  double t_s;
+  double delta_deg;
+  EdsMapping mapping;
+  std::array<double, 4> reference_mps;  // the setpoints
+  std::array<double, 4> simulated_mps;  // the wheel loops' speed (encoder, averaged over 0.1 s)
+  double max_error_pct;                 // of the four, |sim - ref| / ref
+};
+[[nodiscard]] std::vector<PaperBenchRow> paper_bench(const VehicleProfile& profile, std::uint64_t seed = 1);
+
+}  // namespace rowpilot::tracker

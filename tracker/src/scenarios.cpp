@@ -1,0 +1,150 @@
+#include "rowpilot/tracker/scenarios.hpp"
+
+#include <cmath>
+
+#include "rowpilot/core/angles.hpp"
+#include "rowpilot/core/error.hpp"
+#include "rowpilot/planner/plan.hpp"
+#include "rowpilot/planner/smoother.hpp"
+#include "rowpilot/planner/transition.hpp"
+#include "rowpilot/vehicle_model/kinematics.hpp"
+#include "rowpilot/vehicle_model/paper_eds.hpp"
+
+namespace rowpilot::tracker {
+
+using namespace planner;
+
+namespace {
+
+Primitive straight(double length, DrivingDirection d = DrivingDirection::forward) {
+  Primitive p;
+  p.kind = PrimitiveKind::straight;
+  p.length_m = length;
+  p.direction = d;
+  return p;
+}
+
+// Samples of a maneuver, re-timed; `lane` marks lane samples.
+Trajectory build(const Maneuver& m, const MotionModel& model, SegmentKind kind, int lane) {
+  Trajectory t;
+  t.vehicle = model.profile().name;
+  append_maneuver(t, {0.0, 0.0, 0.0}, m, false, model, 0.1, lane);
+  for (TrajectorySample& s : t.samples) s.kind = kind;
+  time_parametrize(t, model, 1.0);
+  return t;
+}
+
+// A sampled curve: curvature as a function of s, driven forwards.
+Trajectory curve(double length, double (*kappa)(double), const MotionModel& model) {
+  Trajectory t;
+  t.vehicle = model.profile().name;
+  double x = 0, y = 0, h = 0;
+  const int n = static_cast<int>(length / 0.1);
+  for (int i = 0; i <= n; ++i) {
+    const double s = 0.1 * i;
+    TrajectorySample q;
+    q.s_m = s, q.x_m = x, q.y_m = y, q.heading_rad = wrap_to_pi(h), q.curvature_1pm = kappa(s);
+    q.t_s = s;  // re-timed below
+    q.speed_mps = (i == 0 || i == n) ? 0.0 : 1.0;
+    q.kind = SegmentKind::lane;
+    q.lane_id = 0;
+    t.samples.push_back(q);
+    // Midpoint integration of the heading over the step.
+    const double hm = h + 0.5 * 0.1 * kappa(s);
+    x += 0.1 * std::cos(hm), y += 0.1 * std::sin(hm);
+    h += 0.1 * 0.5 * (kappa(s) + kappa(s + 0.1));
+  }
+  time_parametrize(t, model, 1.0);
+  return t;
+}
+
+double row_curvature(double) { return 0.1; }
+// Growing weave: amplitude 0 -> 1.2 1/m over 40 m, period 8 m.
+double weave_curvature(double s) { return 1.2 * std::min(1.0, s / 40.0) * std::sin(2.0 * kPi * s / 8.0); }
+
+Trajectory transition_scenario(const MotionModel& model, HeadlandMode mode) {
+  // Lane out (5 m east), the transition to the lane 2.4 m north, lane back (5 m).
+  TransitionRequest r{{5.0, 0.0, 0.0}, {5.0, 2.4}, kPi, true, "scenario"};
+  r.exit_clear_m = r.entry_clear_m = 0.0;
+  TransitionOptions o;
+  o.mode = mode;
+  const TransitionPlan tp = plan_transition(r, model, nullptr, o);
+  if (!tp.chosen) throw_infeasible("scenario transition: " + tp.reason);
+  const Candidate& c = tp.candidates[*tp.chosen];
+  Maneuver m;
+  m.primitives.push_back(straight(5.0));
+  m.primitives.insert(m.primitives.end(), c.maneuver.primitives.begin(), c.maneuver.primitives.end());
+  m.primitives.push_back(straight(5.0, c.enters_reversed ? DrivingDirection::reverse : DrivingDirection::forward));
+  return build(m, model, SegmentKind::transition, 1);
+}
+
+}  // namespace
+
+std::vector<Scenario> default_scenarios(const VehicleProfile& profile) {
+  const MotionModel model(profile, {});
+  std::vector<Scenario> out;
+  out.push_back({"straight lane", build(Maneuver{{straight(20.0)}}, model, SegmentKind::lane, 0)});
+  out.push_back({"curved row", curve(20.0, row_curvature, model)});
+  out.push_back({"headland U-turn", transition_scenario(model, HeadlandMode::uturn)});
+  out.push_back({"crab shift", transition_scenario(model, HeadlandMode::crab)});
+  out.push_back({"S-curve weave", curve(48.0, weave_curvature, model)});
+  return out;
+}
+
+std::vector<PaperBenchRow> paper_bench(const VehicleProfile& profile, std::uint64_t seed) {
+  std::vector<PaperBenchRow> rows;
+  const InverseKinematics ik(profile);
+  for (PaperCase c : {PaperCase::straight, PaperCase::periodic, PaperCase::dynamic}) {
+    for (EdsMapping mapping : {EdsMapping::exact, EdsMapping::paper}) {
+      SimOptions so;
+      so.wheels_off_ground = true;
+      so.seed = seed;
+      Simulator sim(profile, so, {});
+      const auto setpoint_at = [&](double t, WheelAngles& current) {
+        const double delta = paper_bench_delta_front_rad(c, t);
+        WheelStates w{};
+        if (mapping == EdsMapping::paper) {
+          if (const auto p = paper_eds(profile.geometry, kPaperBenchSpeedMps, delta, delta)) w = p->wheels;
+        } else if (const auto tw = to_twist(CounterPhase{kPaperBenchSpeedMps, delta}, profile.geometry)) {
+          const IkResult r = ik.solve(*tw, current);
+          if (r.ok()) w = r.wheels;
+        }
+        for (std::size_t i = 0; i < 4; ++i) current[i] = w[i].angle_rad;
+        return w;
+      };
+      WheelAngles current{};
+      const auto table = paper_table2(c);
+      std::size_t next_row = 0;
+      std::array<double, 4> sum{};
+      int n = 0;
+      const double dt = 0.02;
+      for (double t = 0.0; t <= paper_bench_duration_s(c) + 1e-9 && next_row < table.size(); t += dt) {
+        sim.command(setpoint_at(t, current));
+        sim.advance(t + dt);
+        // The loops' speed averaged over the 0.1 s before the Table 2 time (the paper filters its encoder).
+        const double t_row = table[next_row].t_s;
+        if (t + dt > t_row - 0.1 && t + dt <= t_row + 1e-9) {
+          for (std::size_t i = 0; i < 4; ++i) sum[i] += sim.measured_speeds_mps()[i];
+          ++n;
+        }
+        if (t + dt >= t_row - 1e-9) {
+          PaperBenchRow row{c, t_row, table[next_row].delta_deg, mapping, {}, {}, 0.0};
+          WheelAngles probe = current;
+          const WheelStates ref = setpoint_at(t_row, probe);
+          for (std::size_t i = 0; i < 4; ++i) {
+            row.reference_mps[i] = ref[i].speed_mps;
+            row.simulated_mps[i] = n > 0 ? sum[i] / n : 0.0;
+            row.max_error_pct = std::max(row.max_error_pct, 100.0 * std::abs(row.simulated_mps[i] - ref[i].speed_mps) / std::abs(ref[i].speed_mps));
+          }
+          rows.push_back(row);
+          sum = {};
+          n = 0;
+          ++next_row;
+        }
+      }
+    }
+  }
+  return rows;
+}
+
+}  // namespace rowpilot::tracker
