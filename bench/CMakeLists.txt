@@ -25,3 +25,8 @@ add_executable(bench_smoother smoother_bench.cpp)
 target_link_libraries(bench_smoother PRIVATE rowpilot::planner benchmark::benchmark benchmark::benchmark_main rowpilot_warnings)
 target_compile_definitions(bench_smoother PRIVATE ROWPILOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(bench_smoother PRIVATE -Wno-maybe-uninitialized)
+
+add_executable(bench_tracker tracker_bench.cpp)
+target_link_libraries(bench_tracker PRIVATE rowpilot::tracker benchmark::benchmark benchmark::benchmark_main rowpilot_warnings)
+target_compile_definitions(bench_tracker PRIVATE ROWPILOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_options(bench_tracker PRIVATE -Wno-maybe-uninitialized)

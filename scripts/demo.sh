@@ -4,7 +4,8 @@
 # vineyard for the paper's prototype (every lane, every headland transition
 # with its steering mode, explained for the small field) and draws both to
 # build/demo/*.svg and .png; before that, the electronic-differential table of
-# the prototype (exact kinematics beside the paper's eq. (1)-(4)).
+# the prototype (exact kinematics beside the paper's eq. (1)-(4)); after, the
+# path-following scenario suite and the paper's bench experiment in simulation.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -27,3 +28,5 @@ build/release/bin/rowpilot plan --field examples/fields/jojos_vineyard.geojson -
   --out build/demo/vineyard_plan.json --geojson build/demo/vineyard_plan.geojson --svg build/demo/vineyard_plan.svg
 build/release/bin/rowpilot plan --field examples/fields/jojos_vineyard.geojson --vehicle "$vehicle" --quiet \
   --out build/demo/vineyard_plan.json --svg build/demo/vineyard_plan.png
+build/release/bin/rowpilot bench --vehicle "$vehicle" --out build/demo/bench.json --plots build/demo/bench
+build/release/bin/rowpilot bench --vehicle "$vehicle" --suite paper

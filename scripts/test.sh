@@ -33,3 +33,4 @@ build/ci/bin/bench_maps --benchmark_min_time=0.2
 build/ci/bin/bench_link --benchmark_min_time=0.2
 build/ci/bin/bench_planner --benchmark_min_time=0.2
 build/ci/bin/bench_smoother --benchmark_min_time=0.2
+build/ci/bin/bench_tracker --benchmark_min_time=0.2

@@ -136,6 +136,56 @@ void draw_runs(const std::string& path, const Trajectory& plan, const std::vecto
   c.finish();
 }
 
+// One scenario's runs in OMPL's benchmark log format (ompl::tools::Benchmark::
+// saveResultsToStream), the controllers as its "planners" and the seeds as its
+// runs, so that ompl_benchmark_statistics.py and Planner Arena compare them.
+std::string ompl_log(const Scenario& sc, const VehicleProfile& vehicle, const SimOptions& base, int seeds) {
+  std::ostringstream o;
+  o << "OMPL version 1.5\nExperiment rowpilot tracking: " << sc.name << "\n0 experiment properties\nRunning on rowpilot\n"
+    << "Starting at 1970-01-01 00:00:00\n<<<|\nrowpilot closed-loop simulator: pose noise " << base.pose_noise_m << " m, latency "
+    << base.latency_s << " s, slip " << base.slip_longitudinal << "\n|>>>\n<<<|\n|>>>\n"
+    << base.seed << " is the random seed\n" << 3.0 * sc.plan.duration_s() + 30.0 << " seconds per run\n0 MB per run\n"
+    << seeds << " runs per planner\n0 seconds spent to collect the data\n0 enum types\n3 planners\n";
+  for (ControllerKind k : {ControllerKind::four_ws, ControllerKind::pure_pursuit, ControllerKind::stanley}) {
+    o << "tracker_" << to_string(k) << "\n0 common properties\n8 properties for each run\n"
+      << "time REAL\nsolved BOOLEAN\ncross track rms REAL\ncross track max REAL\nheading rms REAL\n"
+      << "peak steering rate REAL\nsaturation count INTEGER\ndistance REAL\n" << seeds << " runs\n";
+    for (int i = 0; i < seeds; ++i) {
+      SimOptions so = base;
+      so.seed = base.seed + static_cast<std::uint64_t>(i);
+      const RunMetrics m = run_closed_loop(sc.plan, vehicle, k, so).metrics;
+      o << m.time_s << "; " << (m.finished ? 1 : 0) << "; " << m.cross_track_rms_m << "; " << m.cross_track_max_m << "; "
+        << m.heading_rms_rad << "; " << m.peak_steer_rate_radps << "; " << m.feedback_reduced_steps + m.stopped_steps << "; "
+        << m.distance_m << "; \n";
+    }
+    o << ".\n";
+  }
+  return o.str();
+}
+
+// Cross-track error over time for each run (a time plot: x is seconds, y is centimetres).
+void draw_errors(const std::string& path, const std::vector<std::pair<std::string, const RunResult*>>& runs) {
+  double t_max = 1.0, e_max = 1.0;
+  for (const auto& [name, run] : runs) {
+    for (const RunLogRow& r : run->log) t_max = std::max(t_max, r.t_s), e_max = std::max(e_max, 100.0 * std::abs(r.cross_track_m));
+  }
+  // Scale the time axis so that the plot is about 3:1.
+  const double sx = 3.0 * 2.0 * e_max / t_max;
+  Canvas c(path, {0.0, -e_max}, {t_max * sx, e_max}, 1200);
+  c.polyline({{0.0, 0.0}, {t_max * sx, 0.0}}, {0.6, 0.6, 0.6}, 1.0);
+  const Colour colours[] = {{0.1, 0.35, 0.85}, {0.85, 0.25, 0.2}, {0.1, 0.6, 0.2}};
+  std::size_t k = 0;
+  for (const auto& [name, run] : runs) {
+    std::vector<Vec2> pts;
+    for (const RunLogRow& r : run->log) pts.push_back({r.t_s * sx, 100.0 * r.cross_track_m});
+    c.polyline(pts, colours[k % 3], 1.2);
+    c.text_px(40, 40 + 16.0 * static_cast<double>(k), name, 12, colours[k % 3]);
+    ++k;
+  }
+  c.text_px(40, 24, "cross-track error (cm, +- " + fixed(e_max, 1) + ") over " + fixed(t_max, 1) + " s", 13, {0, 0, 0});
+  c.finish();
+}
+
 struct TrackCli {
   std::string plan_path, vehicle_path, controller = "4ws", log_path, svg_path;
   SimCli sim;
@@ -167,7 +217,8 @@ int run_track(const TrackCli& o) {
 }
 
 struct BenchCli {
-  std::string vehicle_path, suite = "default", out_path, plots_dir;
+  std::string vehicle_path, suite = "default", out_path, plots_dir, ompl_logs_dir;
+  int ompl_runs = 5;
   SimCli sim;
   bool sim_given = false;
 };
@@ -230,12 +281,19 @@ int run_bench(const BenchCli& o) {
         std::cout << (tty ? "\r" : "") << metrics_line(sc.name, std::string(to_string(k)), m);
         report["runs"].push_back({{"scenario", sc.name}, {"controller", to_string(k)}, {"metrics", metrics_json(m)}});
       }
+      if (!o.ompl_logs_dir.empty()) {
+        std::filesystem::create_directories(o.ompl_logs_dir);
+        std::string file = sc.name;
+        for (char& ch : file) ch = std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
+        write_file_atomically(std::filesystem::path(o.ompl_logs_dir) / (file + ".log"), ompl_log(sc, vehicle, so, o.ompl_runs));
+      }
       if (!o.plots_dir.empty()) {
         std::filesystem::create_directories(o.plots_dir);
         std::string file = sc.name;
         for (char& ch : file) ch = std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
-        draw_runs((std::filesystem::path(o.plots_dir) / (file + ".svg")).string(), sc.plan,
-                  {{"4ws", &runs[0]}, {"pure-pursuit", &runs[1]}, {"stanley", &runs[2]}});
+        const std::vector<std::pair<std::string, const RunResult*>> named{{"4ws", &runs[0]}, {"pure-pursuit", &runs[1]}, {"stanley", &runs[2]}};
+        draw_runs((std::filesystem::path(o.plots_dir) / (file + ".svg")).string(), sc.plan, named);
+        draw_errors((std::filesystem::path(o.plots_dir) / (file + "_cross_track.svg")).string(), named);
       }
     }
     if (tty) std::cerr << "\n";
@@ -268,6 +326,8 @@ Run add_bench_command(CLI::App& app) {
   cmd->add_option("--suite", o->suite, "default (scenarios x controllers) or paper (Table 2)")->capture_default_str();
   cmd->add_option("--out", o->out_path, "JSON report");
   cmd->add_option("--plots", o->plots_dir, "Directory for one SVG per scenario");
+  cmd->add_option("--ompl-logs", o->ompl_logs_dir, "Directory for one OMPL benchmark log per scenario (Planner Arena)");
+  cmd->add_option("--ompl-runs", o->ompl_runs, "Seeds per controller in those logs")->check(CLI::Range(1, 100))->capture_default_str();
   o->sim.add_to(cmd);
   cmd->callback([o, cmd] {
     for (const char* opt : {"--noise", "--heading-noise", "--slip", "--lateral-slip", "--latency", "--perfect-actuators"}) {

@@ -471,3 +471,43 @@ TEST(CliSmooth, SmoothsAPlanMadeWithoutSmoothing) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(CliTrack, TracksAPlanAndLogsEveryStep) {
+  const auto dir = std::filesystem::temp_directory_path() / ("rowpilot_track_cli_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string field = std::string(ROWPILOT_SOURCE_DIR) + "/examples/fields/example_local.geojson";
+  const std::string plan = (dir / "plan.json").string(), log = (dir / "run.csv").string();
+  ASSERT_EQ(rowpilot("plan --field " + field + " --vehicle " + kVehicle + " --quiet --out " + plan).exit_code, 0);
+  const Invocation t = rowpilot("track --plan " + plan + " --vehicle " + kVehicle + " --noise 0.02 --latency 50 --slip 0.05 --log " + log +
+                                " --svg " + (dir / "run.svg").string());
+  ASSERT_EQ(t.exit_code, 0) << t.out;
+  EXPECT_THAT(t.out, HasSubstr("finished"));
+  EXPECT_THAT(t.out, HasSubstr("lanes 3 of 3"));
+  const std::string csv = read_text(log);
+  EXPECT_EQ(csv.rfind("t_s,x_m,y_m,heading_rad", 0), 0u);
+  EXPECT_GT(count(csv, ",drive,"), 1000u);
+  EXPECT_EQ(rowpilot("track --plan " + plan + " --vehicle " + kVehicle + " --controller fly").exit_code, 2);
+  EXPECT_EQ(rowpilot("track --plan " + plan + " --vehicle " + kVehicle + " --slip 2").exit_code, 2);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CliBench, RunsTheSuiteAndThePaperBench) {
+  const auto dir = std::filesystem::temp_directory_path() / ("rowpilot_bench_cli_" + std::to_string(::getpid()));
+  const Invocation b = rowpilot("bench --vehicle " + kVehicle + " --out " + (dir / "r.json").string() + " --plots " + (dir / "plots").string() +
+                                " --ompl-logs " + (dir / "logs").string() + " --ompl-runs 1");
+  ASSERT_EQ(b.exit_code, 0) << b.out;
+  EXPECT_THAT(b.out, HasSubstr("S-curve weave"));
+  const nlohmann::json r = nlohmann::json::parse(read_text(dir / "r.json"));
+  EXPECT_EQ(r["runs"].size(), 15u);
+  EXPECT_TRUE(std::filesystem::exists(dir / "plots" / "crab_shift.svg"));
+  EXPECT_THAT(read_text(dir / "logs" / "crab_shift.log"), HasSubstr("3 planners"));
+  const Invocation p = rowpilot("bench --vehicle " + kVehicle + " --suite paper");
+  ASSERT_EQ(p.exit_code, 0) << p.out;
+  EXPECT_THAT(p.out, HasSubstr("Table 2 exp"));
+  EXPECT_EQ(rowpilot("bench --vehicle " + kVehicle + " --suite nope").exit_code, 2);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace

@@ -17,7 +17,10 @@ bool same_place(const TrajectorySample& a, const TrajectorySample& b) {
 PathReference::PathReference(Trajectory t) : trajectory_(std::move(t)) {
   validate(trajectory_);
   const auto& s = trajectory_.samples;
+  // Distance along the samples from the first: a sample that ends one
+  // segment and starts the next has one value for both.
   seg_s_.assign(s.size(), 0.0);
+  for (std::size_t i = 1; i < s.size(); ++i) seg_s_[i] = seg_s_[i - 1] + std::hypot(s[i].x_m - s[i - 1].x_m, s[i].y_m - s[i - 1].y_m);
   // A segment runs from a sample at rest through samples in motion to the
   // next sample at rest; a repeated pose (a stop to re-steer) is skipped.
   for (std::size_t i = 1; i < s.size(); ++i) {
@@ -30,12 +33,10 @@ PathReference::PathReference(Trajectory t) : trajectory_(std::move(t)) {
       g.direction = s[i].direction;
       g.mode = s[i].mode;
       segments_.push_back(g);
-      seg_s_[i - 1] = 0.0;
     }
     Segment& g = segments_.back();
     g.last = i;
-    seg_s_[i] = seg_s_[i - 1] + std::hypot(s[i].x_m - s[i - 1].x_m, s[i].y_m - s[i - 1].y_m);
-    g.length_m = seg_s_[i];
+    g.length_m = seg_s_[i] - seg_s_[g.first];
   }
 }
 
@@ -53,7 +54,7 @@ PathPoint PathReference::at(std::size_t k, std::size_t i, double f) const noexce
   p.speed_mps = a.speed_mps + f * (b.speed_mps - a.speed_mps);
   p.lane_id = b.lane_id;
   p.kind = b.kind;
-  p.s_m = seg_s_[i] + f * (seg_s_[j] - seg_s_[i]);
+  p.s_m = seg_s_[i] + f * (seg_s_[j] - seg_s_[i]) - seg_s_[g.first];
   p.remaining_m = g.length_m - p.s_m;
   p.travel_rad = wrap_to_pi(p.heading_rad + p.crab_rad + (g.direction == DrivingDirection::reverse ? kPi : 0.0));
   return p;
@@ -88,7 +89,7 @@ PathPoint PathReference::nearest(std::size_t k, Vec2 q, std::size_t& hint) const
 
 PathPoint PathReference::ahead(const PathPoint& from, double ahead_m) const noexcept {
   const Segment& g = segments_[from.segment];
-  const double target = std::min(g.length_m, from.s_m + ahead_m);
+  const double target = seg_s_[g.first] + std::min(g.length_m, from.s_m + ahead_m);
   std::size_t i = g.first;
   while (i + 1 < g.last && seg_s_[i + 1] < target) ++i;
   const double span = seg_s_[std::min(i + 1, g.last)] - seg_s_[i];

@@ -30,6 +30,7 @@ RunResult run_closed_loop(const Trajectory& plan, const VehicleProfile& profile,
     if (s.kind == SegmentKind::lane) lanes_all.insert(s.lane_id);
   }
   std::optional<WheelStates> last_sp;
+  TrackerPhase last_phase = TrackerPhase::resteer;
   Pose2 last_pose = sim.true_pose();
   while (!tracker.finished() && sim.time_s() < limit) {
     const Pose2 seen = sim.measured_pose();
@@ -43,10 +44,13 @@ RunResult run_closed_loop(const Trajectory& plan, const VehicleProfile& profile,
     sim.command(r.setpoints);
     if (r.feedback_reduced) ++m.feedback_reduced_steps;
     if (r.stop_reason != nullptr) ++m.stopped_steps;
-    if (last_sp) {
+    // The steering rate the controller asks for while driving (a re-steer at
+    // rest jumps its setpoint on purpose: the actuators take their time).
+    if (last_sp && r.phase == TrackerPhase::drive && last_phase == TrackerPhase::drive) {
       for (std::size_t i = 0; i < 4; ++i) m.peak_steer_rate_radps = std::max(m.peak_steer_rate_radps, std::abs(r.setpoints[i].angle_rad - (*last_sp)[i].angle_rad) / dt);
     }
     last_sp = r.setpoints;
+    last_phase = r.phase;
     RunLogRow row;
     row.t_s = sim.time_s();
     row.pose = sim.true_pose();

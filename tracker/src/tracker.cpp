@@ -66,7 +66,9 @@ Twist2 PathTracker::drive_twist(const Pose2& pose, const PathPoint& ref, double 
       const double e_heading = angle_diff(pose.yaw_rad, ref.heading_rad);
       const double travel = ref.travel_rad - feedback * std::atan(g_.k_lateral_1pm * ref.cross_track_m);
       const double rel = travel - pose.yaw_rad;
-      const double omega = v * ref.curvature_1pm - feedback * g_.k_heading_1ps * e_heading;
+      // In path terms (per metre, times the speed): the wheel angles then do
+      // not depend on the speed, and creeping does not make them jitter.
+      const double omega = v * (ref.curvature_1pm - feedback * g_.k_heading_1pm * e_heading);
       return {v * std::cos(rel), v * std::sin(rel), omega};
     }
     case ControllerKind::pure_pursuit: {

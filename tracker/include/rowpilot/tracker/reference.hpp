@@ -55,7 +55,7 @@ class PathReference {
   [[nodiscard]] PathPoint at(std::size_t k, std::size_t i, double f) const noexcept;
   Trajectory trajectory_;
   std::vector<Segment> segments_;
-  std::vector<double> seg_s_;  // per sample: arc length from its segment's start
+  std::vector<double> seg_s_;  // per sample: distance along the samples from the first
 };
 
 }  // namespace rowpilot::tracker

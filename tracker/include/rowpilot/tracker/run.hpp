@@ -41,7 +41,7 @@ struct RunMetrics {
   int lanes_total = 0;
   int feedback_reduced_steps = 0;
   int stopped_steps = 0;  // steps that returned a safe stop with a reason
-  double peak_steer_rate_radps = 0.0;  // of the setpoints
+  double peak_steer_rate_radps = 0.0;  // of the setpoints while driving
   bool finished = false;
 };
 

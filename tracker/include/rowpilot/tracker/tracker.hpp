@@ -8,8 +8,8 @@
 // Controllers:
 //  - four_ws: heading and lateral position controlled separately, as in the
 //    decoupled front/rear laws for 4WS farm robots (Lenain et al., INRAE):
-//    the yaw rate is the path's curvature times the speed (feedforward) minus
-//    k_heading times the heading error; the direction of travel is the
+//    the yaw rate is the speed times (the path's curvature, as feedforward,
+//    minus k_heading times the heading error); the direction of travel is the
 //    path's, turned back toward it by atan(k_lateral * cross-track error).
 //    The lateral correction therefore comes from crabbing, not from turning,
 //    and crab segments keep their heading.
@@ -36,7 +36,7 @@ enum class ControllerKind { four_ws, pure_pursuit, stanley };
 
 struct TrackerGains {
   double k_lateral_1pm = 2.0;      // four_ws: travel direction turned by atan(k * cross-track)
-  double k_heading_1ps = 2.0;      // four_ws: yaw rate per rad of heading error
+  double k_heading_1pm = 2.0;      // four_ws: yaw rate per rad of heading error, per m/s of speed
   double lookahead_s = 0.8;        // pure pursuit: lookahead distance = max(min, speed * this)
   double lookahead_min_m = 0.4;
   double k_stanley = 1.5;          // stanley: cross-track gain
