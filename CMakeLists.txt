@@ -36,6 +36,7 @@ add_subdirectory(maps)
 add_subdirectory(planner)
 add_subdirectory(tracker)
 add_subdirectory(link)
+add_subdirectory(firmware)
 add_subdirectory(cli)
 
 if(ROWPILOT_BUILD_TESTS)

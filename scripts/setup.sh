@@ -22,6 +22,8 @@ PACKAGES=(
   libtinyxml2-dev
   # drawing fields and runs (SVG and PNG) and the font for their labels
   libcairo2-dev fonts-dejavu-core
+  # the Mega firmware (avr-gcc, avr-libc), its simulator (simavr) and avrdude to flash a board
+  gcc-avr avr-libc binutils-avr simavr libsimavr-dev libelf-dev avrdude
   # tests and benchmarks; clang for the libFuzzer target
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   clang-14 libclang-rt-14-dev

@@ -42,6 +42,9 @@ set(ROWPILOT_TEST_LIBS rowpilot::tracker)
 rowpilot_add_test(tracker_tests tracker/tracker_test.cpp)
 target_compile_options(tracker_tests PRIVATE -Wno-maybe-uninitialized)
 
+set(ROWPILOT_TEST_LIBS rowpilot::firmware_core)
+rowpilot_add_test(firmware_tests firmware/firmware_core_test.cpp)
+
 set(ROWPILOT_TEST_LIBS rowpilot::link)
 rowpilot_add_test(link_tests link/protocol_test.cpp link/emulator_test.cpp link/serial_test.cpp
   link/streamer_test.cpp link/wire_units_test.cpp)

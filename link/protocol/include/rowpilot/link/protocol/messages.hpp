@@ -7,7 +7,10 @@
 
 #include "rowpilot/link/protocol/wire.hpp"
 
-namespace rowpilot::link::protocol {
+// Nested the C++11 way: avr-gcc 5 has no C++17 nested namespace definitions.
+namespace rowpilot {
+namespace link {
+namespace protocol {
 
 enum class WireMode : std::uint8_t { counter_phase = 0, crab = 1, general = 2, pivot = 3, ackermann = 4, twist = 5 };
 
@@ -204,4 +207,6 @@ constexpr bool parse(const Frame& f, ErrorReport& out) {
   return true;
 }
 
-}  // namespace rowpilot::link::protocol
+}  // namespace protocol
+}  // namespace link
+}  // namespace rowpilot

@@ -14,18 +14,36 @@
 // On the line each frame is COBS-encoded and followed by one 0x00 byte, so a
 // receiver resynchronises at the next 0x00 after any garbage.
 
+#if defined(__AVR__)
+// avr-libc has the C headers only (no C++ library); give the fixed-width
+// types their std:: names for this header's sake.
+#include <stddef.h>
+#include <stdint.h>
+namespace std {
+using ::int16_t;
+using ::int32_t;
+using ::size_t;
+using ::uint16_t;
+using ::uint32_t;
+using ::uint8_t;
+}  // namespace std
+#else
 #include <cstddef>
 #include <cstdint>
+#endif
 
-namespace rowpilot::link::protocol {
+// Nested the C++11 way: avr-gcc 5 has no C++17 nested namespace definitions.
+namespace rowpilot {
+namespace link {
+namespace protocol {
 
-inline constexpr std::uint8_t kVersion = 1;
-inline constexpr std::size_t kHeaderSize = 5;
-inline constexpr std::size_t kCrcSize = 2;
-inline constexpr std::size_t kMaxPayload = 32;
-inline constexpr std::size_t kMaxFrame = kHeaderSize + kMaxPayload + kCrcSize;
+constexpr std::uint8_t kVersion = 1;
+constexpr std::size_t kHeaderSize = 5;
+constexpr std::size_t kCrcSize = 2;
+constexpr std::size_t kMaxPayload = 32;
+constexpr std::size_t kMaxFrame = kHeaderSize + kMaxPayload + kCrcSize;
 // COBS adds one byte per 254 and the delimiter follows.
-inline constexpr std::size_t kMaxEncoded = kMaxFrame + kMaxFrame / 254 + 2;
+constexpr std::size_t kMaxEncoded = kMaxFrame + kMaxFrame / 254 + 2;
 
 enum class FrameType : std::uint8_t {
   setpoint = 0x01,
@@ -218,4 +236,6 @@ class Decoder {
   Frame frame_{};
 };
 
-}  // namespace rowpilot::link::protocol
+}  // namespace protocol
+}  // namespace link
+}  // namespace rowpilot
