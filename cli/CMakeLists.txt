@@ -27,3 +27,8 @@ string(JOIN ", " ROWPILOT_DEPENDENCIES
 target_compile_definitions(rowpilot PRIVATE
   ROWPILOT_VERSION="${PROJECT_VERSION}" ROWPILOT_DEPENDENCIES="${ROWPILOT_DEPENDENCIES}")
 target_link_libraries(rowpilot PRIVATE rowpilot_cli_lib rowpilot_warnings)
+
+if(ROWPILOT_HAVE_FIRMWARE_SIM)
+  target_link_libraries(rowpilot_cli_lib PRIVATE rowpilot::firmware_sim)
+  target_compile_definitions(rowpilot_cli_lib PRIVATE ROWPILOT_HAVE_FIRMWARE_SIM)
+endif()

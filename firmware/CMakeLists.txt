@@ -38,3 +38,18 @@ if(AVR_GXX AND AVR_OBJCOPY AND AVR_SIZE)
 else()
   message(STATUS "avr-gcc not found: the Mega firmware is not built (scripts/setup.sh installs gcc-avr and avr-libc)")
 endif()
+
+# Firmware in the loop: the real .elf on simavr with the actuators modelled
+# (host library; needs libsimavr-dev, installed by scripts/setup.sh).
+pkg_check_modules(SIMAVR IMPORTED_TARGET simavr)
+if(SIMAVR_FOUND AND TARGET firmware)
+  add_library(rowpilot_firmware_sim sim/src/avr_board.cpp)
+  add_library(rowpilot::firmware_sim ALIAS rowpilot_firmware_sim)
+  target_include_directories(rowpilot_firmware_sim PUBLIC sim/include)
+  target_link_libraries(rowpilot_firmware_sim PUBLIC rowpilot::vehicle PRIVATE PkgConfig::SIMAVR elf rowpilot_warnings)
+  # simavr's C headers: not ours to warn about.
+  target_include_directories(rowpilot_firmware_sim SYSTEM PRIVATE ${SIMAVR_INCLUDE_DIRS})
+  target_compile_definitions(rowpilot_firmware_sim PUBLIC ROWPILOT_FIRMWARE_ELF="${FW_ELF}")
+  add_dependencies(rowpilot_firmware_sim firmware)
+  set(ROWPILOT_HAVE_FIRMWARE_SIM ON PARENT_SCOPE)
+endif()

@@ -6,7 +6,11 @@ function(rowpilot_add_test name)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     ROWPILOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}" ROWPILOT_BIN="$<TARGET_FILE:rowpilot>")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  if(ROWPILOT_TEST_SERIAL)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  endif()
 endfunction()
 
 set(ROWPILOT_TEST_LIBS rowpilot::core)
@@ -44,6 +48,13 @@ target_compile_options(tracker_tests PRIVATE -Wno-maybe-uninitialized)
 
 set(ROWPILOT_TEST_LIBS rowpilot::firmware_core)
 rowpilot_add_test(firmware_tests firmware/firmware_core_test.cpp)
+if(ROWPILOT_HAVE_FIRMWARE_SIM)
+  set(ROWPILOT_TEST_LIBS rowpilot::firmware_sim rowpilot::link)
+  # Seconds of one core at full load: run alone, so that the pty tests' timing is not disturbed.
+  set(ROWPILOT_TEST_SERIAL ON)
+  rowpilot_add_test(firmware_loop_tests firmware/avr_in_the_loop_test.cpp)
+  set(ROWPILOT_TEST_SERIAL OFF)
+endif()
 
 set(ROWPILOT_TEST_LIBS rowpilot::link)
 rowpilot_add_test(link_tests link/protocol_test.cpp link/emulator_test.cpp link/serial_test.cpp

@@ -1,6 +1,10 @@
 // rowpilot emulate: the Mega firmware, emulated on a pseudo-terminal.
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <atomic>
+#include <thread>
 #include <chrono>
 #include <csignal>
 #include <filesystem>
@@ -12,7 +16,11 @@
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/link/emulator.hpp"
 #include "rowpilot/link/serial_port.hpp"
+#include "rowpilot/core/format.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
+#ifdef ROWPILOT_HAVE_FIRMWARE_SIM
+#include "rowpilot/firmware_sim/avr_board.hpp"
+#endif
 
 namespace rowpilot::cli {
 namespace {
@@ -22,12 +30,39 @@ extern "C" void on_signal(int) { g_stop = true; }
 
 struct EmulateOptions {
   bool pty = false;
+  std::string avr_elf;
   std::string link_path;
   std::string vehicle_path;
   int watchdog_ms = 200;
   double telemetry_hz = 50.0;
   double duration_s = 0.0;
 };
+
+// The real firmware binary on simavr, its UART bridged to the pty, paced to
+// real time (simavr runs faster than the 16 MHz chip; the host should see a
+// board, not a burst).
+void serve_avr(const EmulateOptions& o, const VehicleProfile& vehicle, link::PseudoTerminal& pty) {
+#ifdef ROWPILOT_HAVE_FIRMWARE_SIM
+  firmware_sim::AvrBoard board(o.avr_elf, vehicle);
+  const int fd = pty.master_fd();
+  ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::uint8_t buffer[256];
+  while (!g_stop && (o.duration_s <= 0.0 || board.time_s() < o.duration_s)) {
+    const ssize_t n = ::read(fd, buffer, sizeof buffer);
+    if (n > 0) board.write_uart(buffer, static_cast<std::size_t>(n));
+    board.run_for(0.001);
+    const std::vector<std::uint8_t> out = board.take_uart_output();
+    if (!out.empty()) (void)!::write(fd, out.data(), out.size());
+    const auto due = t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(board.time_s()));
+    std::this_thread::sleep_until(due);
+  }
+  std::cerr << "simulated firmware: " << fixed(board.time_s(), 1) << " s\n";
+#else
+  (void)o, (void)vehicle, (void)pty;
+  throw_bad_input("--avr: this rowpilot was built without simavr (libsimavr-dev) or avr-gcc");
+#endif
+}
 
 int run_emulate(const EmulateOptions& o) {
   if (!o.pty) throw_bad_input("--pty is required (the emulator serves a pseudo-terminal)");
@@ -47,6 +82,11 @@ int run_emulate(const EmulateOptions& o) {
 
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
+  if (!o.avr_elf.empty()) {
+    serve_avr(o, vehicle, pty);
+    if (!o.link_path.empty()) std::filesystem::remove(o.link_path);
+    return 0;
+  }
   link::EmulatorOptions eo;
   eo.watchdog_ms = static_cast<std::uint16_t>(o.watchdog_ms);
   eo.telemetry_hz = o.telemetry_hz;
@@ -65,6 +105,7 @@ Run add_emulate_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("emulate", "Emulate the Mega firmware on a pseudo-terminal (docs/protocol.md)");
   cmd->add_flag("--pty", o->pty, "Serve a pseudo-terminal; its path is printed on stdout")->required();
   cmd->add_option("--link", o->link_path, "Also make this path a symlink to the pseudo-terminal");
+  cmd->add_option("--avr", o->avr_elf, "Run this firmware ELF (build/<preset>/firmware/rowpilot_mega.elf) on a simulated ATmega2560 instead");
   cmd->add_option("--vehicle", o->vehicle_path, "Vehicle profile (motor time constant, steering rate)")->required();
   cmd->add_option("--watchdog-ms", o->watchdog_ms, "Motors stop without a valid SETPOINT or HEARTBEAT for this long")->capture_default_str();
   cmd->add_option("--telemetry-hz", o->telemetry_hz, "TELEMETRY rate")->capture_default_str();

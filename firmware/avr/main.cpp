@@ -2,16 +2,14 @@
 // register-level, no Arduino core. The protocol, watchdog, PID loops and
 // step planning are firmware/core/ (host-tested); this file is the hardware:
 //   Timer0  1 kHz system tick (milliseconds, 100 Hz control tick, step planning)
-//   Timer1  10 kHz step pulses (phase accumulators)
+//   Timer1  20 kHz step pulses (phase accumulators)
 //   Timer3/4 20 kHz PWM to the four motor drivers
-//   PCINT2  quadrature decoding of the four encoders on port K
+//   PCINT0  quadrature decoding of the four encoders on port B
 //   USART0  115200 8N1, interrupt-driven ring buffers
-// Encoder edge budget: one PCINT interrupt handles every edge on port K in
-// about 70 cycles with its entry and exit, so the chip serves some 200,000
-// edges/s at most and the design keeps under half of that: 25,000 edges/s
-// per wheel, which is 2.1 m/s at 4800 counts per turn of a 0.065 m wheel
-// (4x decoding). The robot's counter-phase limit is 2.8 m/s: faster
-// than 2.1 m/s, set the encoders' gear to 1:1 or decode 2x (docs/firmware.md).
+// Encoders: a pin-change interrupt on every edge of the four A lines (2x
+// decoding; B gives the direction), counted in 16-bit accumulators that the
+// control tick reads and clears; each count is worth 2 of the profile's 4x
+// counts. Edge budget and what was measured in simavr: docs/firmware.md.
 
 #include <avr/interrupt.h>
 #include <avr/io.h>
@@ -29,14 +27,12 @@ Core core;
 Ring rx;
 
 volatile uint32_t g_ms = 0;
-volatile bool g_tick = false;  // 100 Hz control tick due
-volatile bool g_plan = false;  // 1 kHz step planning due
+volatile uint8_t g_ticks = 0;  // 100 Hz control ticks elapsed (wraps)
+volatile bool g_plan = false;  // 250 Hz step planning due
 
-// Encoders.
-volatile int32_t g_counts[4] = {};
-volatile uint8_t g_last_k = 0;
-// -1, 0, +1 for each (previous AB, current AB) pair: the quadrature table.
-const int8_t kQuad[16] = {0, 1, -1, 0, -1, 0, 0, 1, 1, 0, 0, -1, 0, -1, 1, 0};
+// Encoders: A-line edges since the last control tick, signed.
+volatile int16_t g_edges[4] = {};
+volatile uint8_t g_last_b = 0;
 
 // Steppers: position, target and the phase accumulator driven by the 10 kHz ISR.
 volatile int32_t g_step_pos[4] = {};
@@ -63,10 +59,10 @@ void timers_init() {
   TCCR0B = _BV(CS01) | _BV(CS00);
   OCR0A = 249;
   TIMSK0 = _BV(OCIE0A);
-  // Timer1: CTC, /8, 200 counts = 100 us.
+  // Timer1: CTC, /8, 100 counts = 50 us.
   TCCR1A = 0;
   TCCR1B = _BV(WGM12) | _BV(CS11);
-  OCR1A = 199;
+  OCR1A = 99;
   TIMSK1 = _BV(OCIE1A);
   // Timer3 (OC3A/B/C) and Timer4 (OC4A): fast PWM mode 14, TOP = ICRn, no prescaler.
   TCCR3A = _BV(COM3A1) | _BV(COM3B1) | _BV(COM3C1) | _BV(WGM31);
@@ -83,13 +79,13 @@ void io_init() {
   DDRH |= _BV(PH3);
   DDRC |= pins::kMotorDirMask;
   DDRA = 0xFF;  // STEP and DIR
-  DDRK = 0x00;
-  PORTK = 0xFF;  // encoder inputs with pull-ups
-  DDRL &= static_cast<uint8_t>(~pins::kHomeMask);
-  PORTL |= pins::kHomeMask;  // home switches with pull-ups
-  g_last_k = PINK;
-  PCMSK2 = 0xFF;
-  PCICR = _BV(PCIE2);
+  DDRB = 0x00;
+  PORTB = 0xFF;  // encoder inputs with pull-ups
+  DDRL &= static_cast<uint8_t>(~(pins::kHomeMask | pins::kHomeEnableMask));
+  PORTL |= pins::kHomeMask | pins::kHomeEnableMask;  // home switches and the homing jumper, pulled up
+  g_last_b = PINB;
+  PCMSK0 = 0x55;  // the A lines: PB0, PB2, PB4, PB6
+  PCICR = _BV(PCIE0);
 }
 
 void set_motor(int i, float duty) {
@@ -106,11 +102,13 @@ void set_motor(int i, float duty) {
   }
 }
 
-// Homing: every axis steps toward negative until its switch closes, at a
-// slow 500 steps/s, for at most one wheel-module turn; then that is step 0.
-// Without switches (or if one never closes) the position at power-up is
-// step 0 and TELEMETRY keeps the "not homed" fault.
+// Homing, when enabled by grounding PL7 (D42): every axis steps toward
+// negative at 500 steps/s until its switch closes, for at most one wheel-
+// module turn; then that is step 0. Not enabled (PL7 open), or a switch that
+// never closes: the power-up position is step 0 and TELEMETRY keeps the
+// "not homed" fault.
 void home() {
+  if ((PINL & pins::kHomeEnableMask) != 0) return;  // jumper open: no homing
   const uint32_t max_steps = 200UL * 8UL * 15UL;  // one turn of the module through 1:15 at 1/8 microstepping
   uint8_t homed = 0;
   PORTA &= static_cast<uint8_t>(~(_BV(1) | _BV(3) | _BV(5) | _BV(7)));  // DIR low: negative
@@ -124,21 +122,27 @@ void home() {
     __builtin_avr_delay_cycles(80);  // 5 us STEP pulse
     PORTA &= static_cast<uint8_t>(~pulse);
     __builtin_avr_delay_cycles(32000 - 80);  // 2 ms: 500 steps/s
-    // Stop trying early when nothing is wired: the inputs float high.
-    if (n == 2000 && homed == 0) break;
   }
   core.set_fault(rowpilot::link::protocol::kFaultNotHomed, homed != 0x0F);
 }
 
 }  // namespace
 
+// Byte counters, not g_ms % n: a 32-bit modulo is a software division of
+// some 600 cycles, and an ISR that long loses encoder edges.
 ISR(TIMER0_COMPA_vect) {
+  static uint8_t to_plan = 0, to_tick = 0;
   ++g_ms;
-  g_plan = true;
-  if (g_ms % 10 == 0) g_tick = true;
+  if (++to_plan == 4) to_plan = 0, g_plan = true;
+  if (++to_tick == 10) to_tick = 0, ++g_ticks;
 }
 
+// 20 kHz: end the previous STEP pulses, then advance each axis's phase
+// accumulator and start this period's pulses (each 50 us long, so up to
+// 10,000 steps/s). Short, so that encoder interrupts are not held up: an A
+// edge comes every 24 us at the profile's top wheel speed.
 ISR(TIMER1_COMPA_vect) {
+  PORTA &= static_cast<uint8_t>(~pins::kStepMask);
   uint8_t pulse = 0, dir_set = 0, dir_clear = 0;
   for (int i = 0; i < 4; ++i) {
     if (g_step_pos[i] == g_step_target[i]) continue;
@@ -157,21 +161,22 @@ ISR(TIMER1_COMPA_vect) {
   }
   if (pulse != 0) {
     PORTA = static_cast<uint8_t>((PORTA | dir_set) & ~dir_clear);
-    __builtin_avr_delay_cycles(16);  // DIR setup time before STEP
+    __builtin_avr_delay_cycles(8);  // DIR setup before STEP: 0.5 us
     PORTA |= pulse;
-    __builtin_avr_delay_cycles(48);  // STEP high for 3 us
-    PORTA &= static_cast<uint8_t>(~pulse);
   }
 }
 
-ISR(PCINT2_vect) {
-  const uint8_t now = PINK;
-  const uint8_t before = g_last_k;
-  g_last_k = now;
-  for (int i = 0; i < 4; ++i) {
-    const uint8_t idx = static_cast<uint8_t>((((before >> (2 * i)) & 3u) << 2) | ((now >> (2 * i)) & 3u));
-    g_counts[i] += kQuad[idx];
-  }
+// On an A edge the wheel moved forward when A and B now differ (A rises
+// with B low, falls with B high), backward when they are equal.
+ISR(PCINT0_vect) {
+  const uint8_t now = PINB;
+  const uint8_t changed = static_cast<uint8_t>(now ^ g_last_b);
+  g_last_b = now;
+  const uint8_t ab = static_cast<uint8_t>(now ^ (now >> 1));  // bit 2i: A_i xor B_i
+  if (changed & 0x01) g_edges[0] += (ab & 0x01) ? 1 : -1;
+  if (changed & 0x04) g_edges[1] += (ab & 0x04) ? 1 : -1;
+  if (changed & 0x10) g_edges[2] += (ab & 0x10) ? 1 : -1;
+  if (changed & 0x40) g_edges[3] += (ab & 0x40) ? 1 : -1;
 }
 
 ISR(USART0_RX_vect) { rx.push(UDR0); }
@@ -191,7 +196,7 @@ int main() {
   timers_init();
   sei();
   home();
-  int32_t last_counts[4] = {};
+  uint8_t last_tick = g_ticks;
   for (;;) {
     uint8_t b;
     while (rx.pop(b)) core.receive(b, millis());
@@ -203,22 +208,24 @@ int main() {
       ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
         for (int i = 0; i < 4; ++i) pos[i] = g_step_pos[i];
       }
-      core.plan_steppers(pos, 1e-3f, 10000.0f, inc);
+      // Soft floating point on the AVR: planning costs about 2,000 cycles per
+      // moving axis, so it runs at 250 Hz (a few per cent of the CPU).
+      core.plan_steppers(pos, 4e-3f, 20000.0f, inc);
       ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
         for (int i = 0; i < 4; ++i) g_step_inc[i] = inc[i], g_step_target[i] = core.steer_target(i);
       }
     }
-    if (g_tick) {
-      g_tick = false;
+    const uint8_t ticks_now = g_ticks;
+    if (ticks_now != last_tick) {
+      // Normally one tick; if the loop fell behind, the counts span several.
+      const uint8_t elapsed = static_cast<uint8_t>(ticks_now - last_tick);
+      last_tick = ticks_now;
       int16_t per_tick[4];
-      int32_t counts[4];
       ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-        for (int i = 0; i < 4; ++i) counts[i] = g_counts[i];
+        for (int i = 0; i < 4; ++i) per_tick[i] = g_edges[i], g_edges[i] = 0;
       }
-      for (int i = 0; i < 4; ++i) {
-        per_tick[i] = static_cast<int16_t>(counts[i] - last_counts[i]);
-        last_counts[i] = counts[i];
-      }
+      // 2x decoding: each A edge is two of the profile's 4x counts.
+      for (int i = 0; i < 4; ++i) per_tick[i] = static_cast<int16_t>(2 * per_tick[i] / elapsed);
       core.control_tick(per_tick);
       for (int i = 0; i < 4; ++i) set_motor(i, core.duty(i));
     }

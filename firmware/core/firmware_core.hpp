@@ -72,6 +72,7 @@ class StepPlanner {
  public:
   float plan(int32_t position, float dt, float max_rate, float max_accel) {
     const int32_t to_go = target_ - position;
+    if (to_go == 0 && velocity_ == 0.0f) return 0.0f;  // idle: no floating point
     const float dist = static_cast<float>(to_go < 0 ? -to_go : to_go);
     const float dir = to_go > 0 ? 1.0f : (to_go < 0 ? -1.0f : 0.0f);
     float v_allowed = max_rate;
@@ -180,7 +181,8 @@ class Core {
   void plan_steppers(const int32_t positions[4], float dt, float isr_hz, int32_t increments[4]) {
     for (int i = 0; i < 4; ++i) {
       positions_[i] = positions[i];
-      increments[i] = phase_increment(steppers_[i].plan(positions[i], dt, steer_rate_, steer_accel_), isr_hz);
+      const float v = steppers_[i].plan(positions[i], dt, steer_rate_, steer_accel_);
+      increments[i] = v == 0.0f ? 0 : phase_increment(v, isr_hz);
     }
   }
   int32_t steer_target(int i) const { return steppers_[i].target(); }

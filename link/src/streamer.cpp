@@ -87,7 +87,10 @@ class Session {
             ++stats_.setpoints_sent;
           }
           next_tick += period;
-          if (now - next_tick > period) {  // fell a whole period behind: resynchronise rather than burst
+          // A host that falls behind catches up (the schedule is sampled at
+          // nominal times, so every setpoint is still sent); one that is more
+          // than ten periods behind skips ahead rather than burst.
+          if (now - next_tick > 10 * period) {
             stats_.late_ticks += static_cast<std::uint32_t>((now - next_tick) / period);
             next_tick = now + period;
           }

@@ -1,0 +1,140 @@
+#include "rowpilot/firmware_sim/avr_board.hpp"
+
+#include <cmath>
+#include <deque>
+
+extern "C" {
+#include <avr_ioport.h>
+#include <avr_uart.h>
+#include <sim_avr.h>
+#include <sim_elf.h>
+#include <sim_irq.h>
+}
+
+#include "rowpilot/core/error.hpp"
+
+namespace rowpilot::firmware_sim {
+
+namespace {
+// ATmega2560 data-space addresses (datasheet, register summary).
+constexpr int kPortA = 0x22, kPortC = 0x28;
+constexpr int kOcr3a = 0x98, kOcr3b = 0x9A, kOcr3c = 0x9C, kOcr4a = 0xA8;
+constexpr double kPwmTop = 799.0;
+// Gray code of a quadrature encoder: A in bit 0, B in bit 1.
+constexpr std::uint8_t kGray[4] = {0b00, 0b01, 0b11, 0b10};
+}  // namespace
+
+struct AvrBoard::State {
+  avr_t* avr = nullptr;
+  std::deque<std::uint8_t> to_avr;
+  std::vector<std::uint8_t> from_avr;
+  bool xon = true;
+  AvrBoard* board = nullptr;
+  std::uint8_t last_port_a = 0;
+};
+
+namespace {
+
+void on_uart_out(avr_irq_t*, std::uint32_t value, void* param) {
+  static_cast<AvrBoard::State*>(param)->from_avr.push_back(static_cast<std::uint8_t>(value));
+}
+void on_xon(avr_irq_t*, std::uint32_t, void* param) { static_cast<AvrBoard::State*>(param)->xon = true; }
+void on_xoff(avr_irq_t*, std::uint32_t, void* param) { static_cast<AvrBoard::State*>(param)->xon = false; }
+
+}  // namespace
+
+AvrBoard::AvrBoard(const std::string& elf_path, const VehicleProfile& profile) : s_(std::make_unique<State>()), p_(profile) {
+  elf_firmware_t fw{};
+  if (elf_read_firmware(elf_path.c_str(), &fw) != 0) throw Error(ErrorKind::bad_input, elf_path + ": cannot read the firmware ELF");
+  s_->avr = avr_make_mcu_by_name("atmega2560");
+  if (s_->avr == nullptr) throw Error(ErrorKind::bad_input, "simavr does not know the atmega2560");
+  avr_init(s_->avr);
+  s_->avr->frequency = 16000000;
+  avr_load_firmware(s_->avr, &fw);
+  s_->board = this;
+  // UART0: no console echo; bytes out to us, flow control from its input FIFO.
+  std::uint32_t flags = 0;
+  avr_ioctl(s_->avr, AVR_IOCTL_UART_GET_FLAGS('0'), &flags);
+  flags &= ~static_cast<std::uint32_t>(AVR_UART_FLAG_STDIO);
+  avr_ioctl(s_->avr, AVR_IOCTL_UART_SET_FLAGS('0'), &flags);
+  avr_irq_register_notify(avr_io_getirq(s_->avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUTPUT), on_uart_out, s_.get());
+  avr_irq_register_notify(avr_io_getirq(s_->avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XON), on_xon, s_.get());
+  avr_irq_register_notify(avr_io_getirq(s_->avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XOFF), on_xoff, s_.get());
+  // Encoders idle at state 0 on both lines.
+  for (int pin = 0; pin < 8; ++pin) avr_raise_irq(avr_io_getirq(s_->avr, AVR_IOCTL_IOPORT_GETIRQ('B'), pin), 0);
+}
+
+AvrBoard::~AvrBoard() {
+  if (s_->avr != nullptr) avr_terminate(s_->avr);
+}
+
+void AvrBoard::write_uart(const std::uint8_t* data, std::size_t n) { s_->to_avr.insert(s_->to_avr.end(), data, data + n); }
+
+std::vector<std::uint8_t> AvrBoard::take_uart_output() {
+  std::vector<std::uint8_t> out;
+  out.swap(s_->from_avr);
+  return out;
+}
+
+double AvrBoard::time_s() const noexcept { return static_cast<double>(s_->avr->cycle) / 16e6; }
+
+double AvrBoard::duty(int wheel) const noexcept {
+  const std::uint8_t* d = s_->avr->data;
+  const int at[4] = {kOcr3a, kOcr3b, kOcr3c, kOcr4a};
+  const double ocr = d[at[wheel]] | (d[at[wheel] + 1] << 8);
+  const bool reverse = (d[kPortC] >> wheel) & 1;
+  return (reverse ? -1.0 : 1.0) * ocr / kPwmTop;
+}
+
+void AvrBoard::run_for(double seconds) {
+  avr_t* avr = s_->avr;
+  // The models' step: 2 us (32 AVR cycles), so that encoder edges arrive one
+  // at a time, as they do from a real encoder, and not in bursts.
+  const double dt = 2e-6;
+  const auto cycles_per_step = static_cast<avr_cycle_count_t>(dt * 16e6);
+  const double counts_per_m = p_.encoder.ppr * p_.encoder.quadrature * p_.encoder.gear_ratio / (2.0 * M_PI * p_.geometry.wheel_radius_m);
+  const double alpha = 1.0 - std::exp(-dt / p_.drive.motor_time_constant_s);
+  // One UART byte per 10 bits at 115200 baud.
+  const auto cycles_per_byte = static_cast<avr_cycle_count_t>(16e6 * 10.0 / 115200.0);
+  static thread_local avr_cycle_count_t next_byte = 0;
+  const avr_cycle_count_t end = avr->cycle + static_cast<avr_cycle_count_t>(seconds * 16e6);
+  while (avr->cycle < end) {
+    const avr_cycle_count_t step_end = avr->cycle + cycles_per_step;
+    while (avr->cycle < step_end) {
+      const int state = avr_run(avr);
+      if (state == cpu_Done || state == cpu_Crashed) throw Error(ErrorKind::link, "the simulated firmware stopped (simavr state " + std::to_string(state) + ")");
+      // STEP edges: count on the rising edge, signed by DIR.
+      const std::uint8_t a = avr->data[kPortA];
+      const std::uint8_t rising = static_cast<std::uint8_t>(a & ~s_->last_port_a);
+      if (rising != 0) {
+        for (int i = 0; i < 4; ++i) {
+          if ((rising >> (2 * i)) & 1) steps_[static_cast<std::size_t>(i)] += ((a >> (2 * i + 1)) & 1) ? 1 : -1;
+        }
+      }
+      s_->last_port_a = a;
+    }
+    if (!s_->to_avr.empty() && s_->xon && avr->cycle >= next_byte) {
+      avr_raise_irq(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_INPUT), s_->to_avr.front());
+      s_->to_avr.pop_front();
+      next_byte = avr->cycle + cycles_per_byte;
+    }
+    // Motors and encoders.
+    for (int i = 0; i < 4; ++i) {
+      const std::size_t k = static_cast<std::size_t>(i);
+      speed_[k] += (duty(i) * p_.drive.max_speed_mps - speed_[k]) * alpha;
+      turn_counts_[k] += speed_[k] * dt * counts_per_m;
+      const auto target = static_cast<std::int64_t>(std::floor(turn_counts_[k]));
+      while (edges_[k] != target) {
+        edges_[k] += target > edges_[k] ? 1 : -1;
+        // One line changes per count (Gray code): raise only that one.
+        const std::uint8_t g = kGray[static_cast<std::size_t>(((edges_[k] % 4) + 4) % 4)];
+        const std::uint8_t changed = static_cast<std::uint8_t>(g ^ lines_[k]);
+        lines_[k] = g;
+        if (changed & 1) avr_raise_irq(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('B'), 2 * i), g & 1);
+        if (changed & 2) avr_raise_irq(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('B'), 2 * i + 1), (g >> 1) & 1);
+      }
+    }
+  }
+}
+
+}  // namespace rowpilot::firmware_sim

@@ -1,0 +1,136 @@
+// Firmware in the loop: the real rowpilot_mega.elf on simavr, its UART
+// talking the wire protocol with the host's code, its PWM driving modelled
+// motors whose encoders feed it back. The host streams the paper's Case 2
+// profile; the firmware's PID must bring the wheels within 5 % of their
+// setpoints, the steppers must reach the commanded angles, the watchdog must
+// stop the motors when the stream stops, and garbage must be survived.
+
+#include "rowpilot/firmware_sim/avr_board.hpp"
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <random>
+
+#include "rowpilot/link/protocol/messages.hpp"
+#include "rowpilot/link/wire_units.hpp"
+#include "rowpilot/vehicle_model/kinematics.hpp"
+#include "rowpilot/vehicle_model/paper_profiles.hpp"
+#include "support/test_data.hpp"
+
+namespace rowpilot::firmware_sim {
+namespace {
+
+using namespace link::protocol;
+
+struct Host {
+  AvrBoard& board;
+  Decoder decoder;
+  std::vector<Frame> received;
+  std::uint16_t seq = 0;
+  void send(const Frame& f) {
+    std::uint8_t w[kMaxEncoded];
+    board.write_uart(w, encode(f, w, sizeof w));
+  }
+  void run(double s) {
+    board.run_for(s);
+    for (std::uint8_t b : board.take_uart_output()) {
+      if (decoder.feed(b) == DecodeStatus::frame) received.push_back(decoder.frame());
+    }
+  }
+  template <typename M>
+  std::optional<M> last() const {
+    for (auto it = received.rbegin(); it != received.rend(); ++it) {
+      M m;
+      if (parse(*it, m)) return m;
+    }
+    return std::nullopt;
+  }
+};
+
+TEST(FirmwareInTheLoop, StreamsCase2AtHalfSpeedTracksWithinFivePercentAndStopsOnTheWatchdog) {
+  const VehicleProfile p = test::paper_prototype();
+  AvrBoard board(ROWPILOT_FIRMWARE_ELF, p);
+  Host host{board, {}, {}, 0};
+  host.run(0.05);
+  ASSERT_TRUE(host.last<Heartbeat>().has_value()) << "no HEARTBEAT after boot";
+  host.send(to_frame(link::to_wire_config(p, 200), host.seq++));
+  host.run(0.05);
+  const auto ack = host.last<Ack>();
+  ASSERT_TRUE(ack.has_value());
+  EXPECT_EQ(ack->type, FrameType::config);
+
+  // The paper's Case 2 steering through the exact kinematics, 50 Hz, up to its
+  // +15 deg peak at t = 4 s, at half the paper's speed: at 2.778 m/s the outer
+  // wheels turn at 3.5 m/s and the encoder path loses edges (docs/firmware.md).
+  const double speed = 0.5 * kPaperBenchSpeedMps;
+  const FirmwareUnits units(p);
+  const InverseKinematics ik(p);
+  WheelAngles current{};
+  Setpoint last_sp;
+  for (double t = 0.0; t < 4.0 - 1e-9; t += 0.02) {
+    const auto tw = to_twist(CounterPhase{speed, paper_bench_delta_front_rad(PaperCase::periodic, t)}, p.geometry);
+    const IkResult r = ik.solve(*tw, current);
+    ASSERT_TRUE(r.ok());
+    for (std::size_t i = 0; i < 4; ++i) current[i] = r.wheels[i].angle_rad;
+    last_sp = *link::to_wire_setpoint(SteeringMode::counter_phase, r.wheels, units, 100);
+    host.send(to_frame(last_sp, host.seq++));
+    host.run(0.02);
+  }
+  // Steady state at the peak. The firmware's measured speeds (encoder counts
+  // per tick, averaged over the last 0.2 s of TELEMETRY) within 5 % of the
+  // setpoints: the paper's bench criterion. The modelled wheels' true speed
+  // within 8 %: the encoder path loses a few per cent of its edges at these
+  // rates (docs/firmware.md).
+  const WheelStates want = link::wheels_of(last_sp, units);
+  std::array<double, 4> mean{};
+  int n = 0;
+  for (std::size_t k = host.received.size(); k-- > 0 && n < 10;) {
+    Telemetry t;
+    if (!parse(host.received[k], t)) continue;
+    for (int i = 0; i < 4; ++i) mean[static_cast<std::size_t>(i)] += t.speed_counts_x16[i];
+    ++n;
+  }
+  ASSERT_EQ(n, 10);
+  for (int i = 0; i < 4; ++i) {
+    const double sp = last_sp.speed_counts_x16[i];
+    EXPECT_NEAR(mean[static_cast<std::size_t>(i)] / n, sp, 0.05 * sp) << "wheel " << i << " (measured)";
+    const double truth = want[static_cast<std::size_t>(i)].speed_mps;
+    EXPECT_NEAR(board.wheel_speed_mps(i), truth, 0.08 * truth) << "wheel " << i << " (true)";
+    EXPECT_NEAR(board.steps(i), last_sp.angle_steps[i], 20) << "axis " << i;  // the steering followed
+  }
+  const auto telemetry = host.last<Telemetry>();
+  ASSERT_TRUE(telemetry.has_value());
+  EXPECT_EQ(telemetry->faults & (kFaultWatchdog | kFaultExpired | kFaultStopped | kFaultConfig), 0);
+  EXPECT_GE(telemetry->last_seq + 2, host.seq - 1);  // it received every frame (telemetry lags a frame or two)
+
+  // The stream stops: 0.2 s later the watchdog (or the validity) has stopped the motors.
+  host.run(0.6);
+  const auto stopped = host.last<Telemetry>();
+  ASSERT_TRUE(stopped.has_value());
+  EXPECT_NE(stopped->faults & (kFaultWatchdog | kFaultExpired), 0);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(board.duty(i), 0.0) << i;
+    EXPECT_LT(std::abs(board.wheel_speed_mps(i)), 0.2) << i;
+  }
+
+  // Garbage on the line: ERROR frames, then the next good frame is answered.
+  std::mt19937 rng(5);
+  std::vector<std::uint8_t> junk(200);
+  for (auto& b : junk) b = static_cast<std::uint8_t>(rng());
+  board.write_uart(junk.data(), junk.size());
+  const std::uint8_t delimiter = 0x00;  // the line resynchronises at the next delimiter
+  board.write_uart(&delimiter, 1);
+  host.run(0.05);
+  EXPECT_TRUE(host.last<ErrorReport>().has_value());
+  const std::uint16_t config_seq = host.seq;
+  host.send(to_frame(link::to_wire_config(p, 250), host.seq++));
+  host.run(0.05);
+  const auto ack2 = host.last<Ack>();
+  ASSERT_TRUE(ack2.has_value());
+  EXPECT_EQ(ack2->seq, config_seq);
+}
+
+}  // namespace
+}  // namespace rowpilot::firmware_sim
