@@ -1,6 +1,7 @@
 #include "rowpilot/firmware_sim/avr_board.hpp"
 
 #include <cmath>
+#include <cstdlib>
 #include <deque>
 
 extern "C" {
@@ -26,6 +27,7 @@ constexpr std::uint8_t kGray[4] = {0b00, 0b01, 0b11, 0b10};
 
 struct AvrBoard::State {
   avr_t* avr = nullptr;
+  elf_firmware_t fw{};  // simavr allocates its buffers; freed with the board
   std::deque<std::uint8_t> to_avr;
   std::vector<std::uint8_t> from_avr;
   bool xon = true;
@@ -44,7 +46,7 @@ void on_xoff(avr_irq_t*, std::uint32_t, void* param) { static_cast<AvrBoard::Sta
 }  // namespace
 
 AvrBoard::AvrBoard(const std::string& elf_path, const VehicleProfile& profile) : s_(std::make_unique<State>()), p_(profile) {
-  elf_firmware_t fw{};
+  elf_firmware_t& fw = s_->fw;
   if (elf_read_firmware(elf_path.c_str(), &fw) != 0) throw Error(ErrorKind::bad_input, elf_path + ": cannot read the firmware ELF");
   s_->avr = avr_make_mcu_by_name("atmega2560");
   if (s_->avr == nullptr) throw Error(ErrorKind::bad_input, "simavr does not know the atmega2560");
@@ -66,6 +68,14 @@ AvrBoard::AvrBoard(const std::string& elf_path, const VehicleProfile& profile) :
 
 AvrBoard::~AvrBoard() {
   if (s_->avr != nullptr) avr_terminate(s_->avr);
+  // What elf_read_firmware allocated (the core may point into the symbols until terminated).
+  elf_firmware_t& fw = s_->fw;
+  std::free(fw.flash);
+  std::free(fw.eeprom);
+  std::free(fw.fuse);
+  std::free(fw.lockbits);
+  for (std::uint32_t i = 0; i < fw.symbolcount; ++i) std::free(fw.symbol[i]);
+  std::free(fw.symbol);
 }
 
 void AvrBoard::write_uart(const std::uint8_t* data, std::size_t n) { s_->to_avr.insert(s_->to_avr.end(), data, data + n); }
