@@ -32,6 +32,7 @@ volatile bool g_plan = false;  // 250 Hz step planning due
 
 // Encoders: A-line edges since the last control tick, signed.
 volatile int16_t g_edges[4] = {};
+volatile int16_t g_tick_edges[4] = {};  // the edges of the last whole 10 ms tick
 volatile uint8_t g_last_b = 0;
 
 // Steppers: position, target and the phase accumulator driven by the 10 kHz ISR.
@@ -129,12 +130,20 @@ void home() {
 }  // namespace
 
 // Byte counters, not g_ms % n: a 32-bit modulo is a software division of
-// some 600 cycles, and an ISR that long loses encoder edges.
-ISR(TIMER0_COMPA_vect) {
+// some 600 cycles. The tick takes the encoder counts at its boundary, so that
+// every control tick measures exactly 10 ms however late the main loop is.
+// Interrupts stay enabled inside (ISR_NOBLOCK): encoder edges must not wait.
+ISR(TIMER0_COMPA_vect, ISR_NOBLOCK) {
   static uint8_t to_plan = 0, to_tick = 0;
   ++g_ms;
   if (++to_plan == 4) to_plan = 0, g_plan = true;
-  if (++to_tick == 10) to_tick = 0, ++g_ticks;
+  if (++to_tick == 10) {
+    to_tick = 0;
+    cli();
+    for (uint8_t i = 0; i < 4; ++i) g_tick_edges[i] = g_edges[i], g_edges[i] = 0;
+    sei();
+    ++g_ticks;
+  }
 }
 
 // 20 kHz: end the previous STEP pulses, then advance each axis's phase
@@ -142,6 +151,10 @@ ISR(TIMER0_COMPA_vect) {
 // 10,000 steps/s). Short, so that encoder interrupts are not held up: an A
 // edge comes every 24 us at the profile's top wheel speed.
 ISR(TIMER1_COMPA_vect) {
+  // Encoder edges must not wait for this either: mask only this interrupt
+  // (it must not nest in itself) and let the others in.
+  TIMSK1 &= static_cast<uint8_t>(~_BV(OCIE1A));
+  sei();
   PORTA &= static_cast<uint8_t>(~pins::kStepMask);
   uint8_t pulse = 0, dir_set = 0, dir_clear = 0;
   for (int i = 0; i < 4; ++i) {
@@ -159,11 +172,13 @@ ISR(TIMER1_COMPA_vect) {
       dir_clear |= static_cast<uint8_t>(1u << pins::kDirBit[i]);
     }
   }
+  cli();
   if (pulse != 0) {
     PORTA = static_cast<uint8_t>((PORTA | dir_set) & ~dir_clear);
     __builtin_avr_delay_cycles(8);  // DIR setup before STEP: 0.5 us
     PORTA |= pulse;
   }
+  TIMSK1 |= _BV(OCIE1A);
 }
 
 // On an A edge the wheel moved forward when A and B now differ (A rises
@@ -217,15 +232,13 @@ int main() {
     }
     const uint8_t ticks_now = g_ticks;
     if (ticks_now != last_tick) {
-      // Normally one tick; if the loop fell behind, the counts span several.
-      const uint8_t elapsed = static_cast<uint8_t>(ticks_now - last_tick);
       last_tick = ticks_now;
       int16_t per_tick[4];
       ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-        for (int i = 0; i < 4; ++i) per_tick[i] = g_edges[i], g_edges[i] = 0;
+        for (int i = 0; i < 4; ++i) per_tick[i] = g_tick_edges[i];
       }
       // 2x decoding: each A edge is two of the profile's 4x counts.
-      for (int i = 0; i < 4; ++i) per_tick[i] = static_cast<int16_t>(2 * per_tick[i] / elapsed);
+      for (int i = 0; i < 4; ++i) per_tick[i] = static_cast<int16_t>(2 * per_tick[i]);
       core.control_tick(per_tick);
       for (int i = 0; i < 4; ++i) set_motor(i, core.duty(i));
     }

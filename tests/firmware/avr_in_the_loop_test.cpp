@@ -49,7 +49,7 @@ struct Host {
   }
 };
 
-TEST(FirmwareInTheLoop, StreamsCase2AtHalfSpeedTracksWithinFivePercentAndStopsOnTheWatchdog) {
+TEST(FirmwareInTheLoop, StreamsCase2TracksWithinFivePercentAndStopsOnTheWatchdog) {
   const VehicleProfile p = test::paper_prototype();
   AvrBoard board(ROWPILOT_FIRMWARE_ELF, p);
   Host host{board, {}, {}, 0};
@@ -61,10 +61,9 @@ TEST(FirmwareInTheLoop, StreamsCase2AtHalfSpeedTracksWithinFivePercentAndStopsOn
   ASSERT_TRUE(ack.has_value());
   EXPECT_EQ(ack->type, FrameType::config);
 
-  // The paper's Case 2 steering through the exact kinematics, 50 Hz, up to its
-  // +15 deg peak at t = 4 s, at half the paper's speed: at 2.778 m/s the outer
-  // wheels turn at 3.5 m/s and the encoder path loses edges (docs/firmware.md).
-  const double speed = 0.5 * kPaperBenchSpeedMps;
+  // The paper's Case 2 through the exact kinematics at 2.778 m/s, 50 Hz, up
+  // to its +15 deg peak at t = 4 s (the outer wheels then turn at 3.5 m/s).
+  const double speed = kPaperBenchSpeedMps;
   const FirmwareUnits units(p);
   const InverseKinematics ik(p);
   WheelAngles current{};
@@ -78,11 +77,9 @@ TEST(FirmwareInTheLoop, StreamsCase2AtHalfSpeedTracksWithinFivePercentAndStopsOn
     host.send(to_frame(last_sp, host.seq++));
     host.run(0.02);
   }
-  // Steady state at the peak. The firmware's measured speeds (encoder counts
-  // per tick, averaged over the last 0.2 s of TELEMETRY) within 5 % of the
-  // setpoints: the paper's bench criterion. The modelled wheels' true speed
-  // within 8 %: the encoder path loses a few per cent of its edges at these
-  // rates (docs/firmware.md).
+  // Steady state at the peak: the firmware's measured speeds (encoder counts
+  // per tick, averaged over the last 0.2 s of TELEMETRY) and the modelled
+  // wheels' true speeds within 5 % of the setpoints (the paper's bench criterion).
   const WheelStates want = link::wheels_of(last_sp, units);
   std::array<double, 4> mean{};
   int n = 0;
@@ -97,7 +94,7 @@ TEST(FirmwareInTheLoop, StreamsCase2AtHalfSpeedTracksWithinFivePercentAndStopsOn
     const double sp = last_sp.speed_counts_x16[i];
     EXPECT_NEAR(mean[static_cast<std::size_t>(i)] / n, sp, 0.05 * sp) << "wheel " << i << " (measured)";
     const double truth = want[static_cast<std::size_t>(i)].speed_mps;
-    EXPECT_NEAR(board.wheel_speed_mps(i), truth, 0.08 * truth) << "wheel " << i << " (true)";
+    EXPECT_NEAR(board.wheel_speed_mps(i), truth, 0.05 * truth) << "wheel " << i << " (true)";
     EXPECT_NEAR(board.steps(i), last_sp.angle_steps[i], 20) << "axis " << i;  // the steering followed
   }
   const auto telemetry = host.last<Telemetry>();
