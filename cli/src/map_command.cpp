@@ -37,12 +37,6 @@ struct InfoOptions {
   std::string out_path;
 };
 
-LanePlacement placement_of(const std::string& s) {
-  if (s == "between") return LanePlacement::between;
-  if (s == "straddle") return LanePlacement::straddle;
-  return LanePlacement::automatic;
-}
-
 double median_of(std::vector<double> v) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
@@ -59,7 +53,7 @@ int run_info(const InfoOptions& o) {
   if (!o.vehicle_path.empty()) {
     vehicle = load_vehicle_profile(o.vehicle_path);
     LaneOptions lo;
-    lo.placement = placement_of(o.placement);
+    lo.placement = parse_lane_placement(o.placement).value_or(LanePlacement::automatic);
     layout = derive_layout(field, *vehicle, lo);
   }
 
@@ -163,7 +157,7 @@ int run_render(const RenderOptions& o) {
   std::optional<FieldLayout> layout;
   if (!o.vehicle_path.empty()) {
     LaneOptions lo;
-    lo.placement = placement_of(o.placement);
+    lo.placement = parse_lane_placement(o.placement).value_or(LanePlacement::automatic);
     layout = derive_layout(field, load_vehicle_profile(o.vehicle_path), lo);
   }
   const Box box = bg::return_envelope<Box>(field.boundary);

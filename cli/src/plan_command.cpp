@@ -68,13 +68,11 @@ struct LoadedField {
   std::unique_ptr<maps::DistanceField> distance;
 };
 
-maps::LanePlacement placement(const std::string& s);
-
 LoadedField load(const FieldMotionOptions& o, const VehicleProfile& vehicle) {
   LoadedField f;
   f.field = maps::load_field(o.field_path);
   maps::LaneOptions lo;
-  lo.placement = placement(o.lanes);
+  lo.placement = maps::parse_lane_placement(o.lanes).value_or(maps::LanePlacement::automatic);
   f.layout = maps::derive_layout(f.field, vehicle, lo);
   maps::RasterOptions ro;
   ro.resolution_m = o.grid_resolution_m;
@@ -108,11 +106,6 @@ Pose2 parse_pose(const std::string& text, const char* option) {
   return {x, y, wrap_to_pi(deg_to_rad(yaw_deg))};
 }
 
-maps::LanePlacement placement(const std::string& s) {
-  if (s == "between") return maps::LanePlacement::between;
-  if (s == "straddle") return maps::LanePlacement::straddle;
-  return maps::LanePlacement::automatic;
-}
 
 int run_plan(const PlanCliOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();

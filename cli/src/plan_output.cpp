@@ -6,6 +6,7 @@
 #include "field_plot.hpp"
 #include "output.hpp"
 #include "plot.hpp"
+#include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/format.hpp"
 #include "rowpilot/maps/projection.hpp"
 
@@ -126,7 +127,7 @@ std::string smoothing_report(const planner::SmoothResult& r) {
   };
   const auto rates = [](const planner::PathStats& s) {
     std::string o;
-    for (double v : s.peak_steer_rate_radps) o += (o.empty() ? "" : "/") + fixed(v * 180.0 / 3.14159265358979323846, 0);
+    for (double v : s.peak_steer_rate_radps) o += (o.empty() ? "" : "/") + fixed(rad_to_deg(v), 0);
     return o;
   };
   std::string out = "smoothing: " + std::to_string(r.runs_smoothed) + " runs smoothed, " + std::to_string(r.runs_kept) + " kept as planned\n";
@@ -138,7 +139,7 @@ std::string smoothing_report(const planner::SmoothResult& r) {
   out += row("time to drive", r.before.duration_s, r.after.duration_s, 1, "s");
   out += row("stops", r.before.stops, r.after.stops, 0, "");
   out += "  peak steering rate    " + rates(r.before) + " -> " + rates(r.after) + " deg/s (fl/fr/rl/rr; limit " +
-         fixed(r.after.steer_rate_limit_radps * 180.0 / 3.14159265358979323846, 0) + ")\n";
+         fixed(rad_to_deg(r.after.steer_rate_limit_radps), 0) + ")\n";
   for (const std::string& n : r.notes) out += "  " + n + "\n";
   return out;
 }

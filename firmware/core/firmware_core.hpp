@@ -126,11 +126,7 @@ class Core {
       case p::DecodeStatus::empty: return;
       case p::DecodeStatus::frame: handle(decoder_.frame(), now_ms); return;
       default: {
-        const p::ErrorCode code = s == p::DecodeStatus::bad_crc        ? p::ErrorCode::crc
-                                  : s == p::DecodeStatus::bad_version  ? p::ErrorCode::version
-                                  : s == p::DecodeStatus::unknown_type ? p::ErrorCode::type
-                                  : s == p::DecodeStatus::bad_length   ? p::ErrorCode::length
-                                                                       : p::ErrorCode::framing;
+        const p::ErrorCode code = p::error_code_of(s);
         uint16_t& count = error_counts_[static_cast<uint8_t>(code)];
         if (count < 0xFFFF) ++count;
         send(p::to_frame(p::ErrorReport{code, count}, seq_++));

@@ -51,11 +51,7 @@ void FirmwareEmulator::receive(const std::uint8_t* data, std::size_t n, std::uin
         break;
       default: {
         ++decode_errors_;
-        const ErrorCode code = s == DecodeStatus::bad_crc        ? ErrorCode::crc
-                               : s == DecodeStatus::bad_version  ? ErrorCode::version
-                               : s == DecodeStatus::unknown_type ? ErrorCode::type
-                               : s == DecodeStatus::bad_length   ? ErrorCode::length
-                                                                 : ErrorCode::framing;
+        const ErrorCode code = error_code_of(s);
         auto& count = error_counts_[static_cast<std::size_t>(code)];
         if (count < 0xFFFF) ++count;
         send(to_frame(ErrorReport{code, count}, seq_++));

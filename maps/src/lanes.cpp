@@ -10,6 +10,13 @@
 #include "rowpilot/core/format.hpp"
 
 namespace rowpilot::maps {
+
+std::optional<LanePlacement> parse_lane_placement(std::string_view name) noexcept {
+  if (name == "between") return LanePlacement::between;
+  if (name == "straddle") return LanePlacement::straddle;
+  if (name == "auto") return LanePlacement::automatic;
+  return std::nullopt;
+}
 namespace {
 
 // Rows whose directions differ by less than this are one family of parallel rows.

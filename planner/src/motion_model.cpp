@@ -91,9 +91,7 @@ double MotionModel::drive_time_s(const Primitive& p) const noexcept {
   const double v = top_speed(p);
   // Angular acceleration of a pivot: the wheels' linear limit at their radius.
   const double radius = p.kind == PrimitiveKind::pivot ? profile_.geometry.wheel_position(Wheel::fl).norm() : 1.0;
-  const double a = profile_.drive.max_accel_mps2 / radius;
-  if (distance >= v * v / a) return distance / v + v / a;
-  return 2.0 * std::sqrt(distance / a);
+  return RestToRest{distance, v, profile_.drive.max_accel_mps2 / radius}.duration();
 }
 
 std::optional<WheelAngles> MotionModel::wheel_angles(const Primitive& p, const WheelAngles& current) const noexcept {

@@ -12,27 +12,6 @@
 namespace rowpilot::planner {
 namespace {
 
-// Rest-to-rest trapezoidal motion over `length` at top speed v and acceleration a:
-// the time at which position u is reached, and the speed there.
-struct Trapezoid {
-  double length, v, a;
-  [[nodiscard]] double ramp() const { return std::min(0.5 * length, 0.5 * v * v / a); }
-  [[nodiscard]] double peak() const { return std::sqrt(2.0 * a * ramp()); }
-  [[nodiscard]] double time_at(double u) const {
-    const double r = ramp(), vp = peak();
-    if (u <= r) return std::sqrt(2.0 * u / a);
-    const double t_ramp = vp / a;
-    if (u <= length - r) return t_ramp + (u - r) / vp;
-    return 2.0 * t_ramp + (length - 2.0 * r) / vp - std::sqrt(2.0 * std::max(0.0, length - u) / a);
-  }
-  [[nodiscard]] double speed_at(double u) const {
-    const double r = ramp();
-    if (u <= r) return std::sqrt(2.0 * a * u);
-    if (u <= length - r) return peak();
-    return std::sqrt(2.0 * a * std::max(0.0, length - u));
-  }
-};
-
 Primitive physical(Primitive p, bool flipped) {
   if (flipped) p.direction = p.direction == DrivingDirection::forward ? DrivingDirection::reverse : DrivingDirection::forward;
   return p;
@@ -106,7 +85,7 @@ void append_lane(Trajectory& t, const maps::Lane& lane, bool along, bool flipped
   const VehicleProfile& p = model.profile();
   const double v = std::min({lane_speed, p.mode_limits.counter_phase_mps,
                              std::sqrt(model.limits().max_lateral_accel_mps2 / std::max(max_k, 1e-9))});
-  const Trapezoid tz{s.back(), v, p.drive.max_accel_mps2};
+  const RestToRest tz{s.back(), v, p.drive.max_accel_mps2};
   const double t0 = t.samples.empty() ? 0.0 : t.samples.back().t_s;
   const double s0 = t.samples.empty() ? 0.0 : t.samples.back().s_m;
   for (std::size_t i = t.samples.empty() ? 0 : 1; i < n; ++i) {
@@ -169,7 +148,7 @@ void append_maneuver(Trajectory& t, const Pose2& from, const Maneuver& m, bool f
     // At least two steps, so the middle sample carries the peak speed.
     const int n = std::max(2, static_cast<int>(std::ceil(is_pivot ? total * reach / spacing : total / spacing)));
     const double a = is_pivot ? prof.drive.max_accel_mps2 / prof.geometry.wheel_position(Wheel::fl).norm() : prof.drive.max_accel_mps2;
-    const Trapezoid tz{total, model.top_speed(p), a};
+    const RestToRest tz{total, model.top_speed(p), a};
     const double t0 = t.samples.back().t_s, s0 = t.samples.back().s_m;
     for (int k = 1; k <= n; ++k) {
       const double u = total * k / n;

@@ -260,13 +260,9 @@ Trajectory assemble(const Trajectory& like, const std::vector<Piece>& pieces, co
       const double w = model.profile().mode_limits.pivot_yaw_rate_radps;
       const double acc = model.profile().drive.max_accel_mps2 / model.profile().geometry.wheel_position(Wheel::fl).norm();
       const double sign = angle_diff(p.poses.back().yaw_rad, p.poses.front().yaw_rad) >= 0 ? 1.0 : -1.0;
-      const double ramp = std::min(0.5 * turned, 0.5 * w * w / acc), peak = std::sqrt(2 * acc * ramp);
+      const RestToRest profile{turned, w, acc};
       for (std::size_t i = 1; i < p.poses.size(); ++i) {
-        const double u = ang[i];
-        double tt, vv;
-        if (u <= ramp) tt = std::sqrt(2 * u / acc), vv = std::sqrt(2 * acc * u);
-        else if (u <= turned - ramp) tt = peak / acc + (u - ramp) / peak, vv = peak;
-        else tt = 2 * peak / acc + (turned - 2 * ramp) / peak - std::sqrt(2 * std::max(0.0, turned - u) / acc), vv = std::sqrt(2 * acc * std::max(0.0, turned - u));
+        const double tt = profile.time_at(ang[i]), vv = profile.speed_at(ang[i]);
         TrajectorySample r = q;
         r.x_m = p.poses[i].x_m, r.y_m = p.poses[i].y_m, r.heading_rad = p.poses[i].yaw_rad;
         r.t_s = t0 + tt;

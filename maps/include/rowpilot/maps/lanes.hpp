@@ -2,7 +2,9 @@
 // What a robot drives in a field: lanes between (or over) crop rows, their
 // ends, and the headland where it turns. Derived from a Field for a vehicle.
 
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "rowpilot/maps/field.hpp"
@@ -34,6 +36,8 @@ struct Lane {
 };
 
 enum class LanePlacement { between, straddle, automatic };
+// "between", "straddle", "auto".
+[[nodiscard]] std::optional<LanePlacement> parse_lane_placement(std::string_view name) noexcept;
 
 struct LaneOptions {
   LanePlacement placement = LanePlacement::automatic;

@@ -15,6 +15,8 @@
 // at the profile's steering rate and acceleration; each primitive is driven
 // rest to rest with a trapezoidal speed profile.
 
+#include <algorithm>
+#include <cmath>
 #include <optional>
 #include <string>
 #include <vector>
@@ -50,6 +52,31 @@ struct Maneuver {
 // fraction of the turn in [0, 1]).
 [[nodiscard]] Pose2 advance(const Pose2& from, const Primitive& p, double u) noexcept;
 [[nodiscard]] Pose2 end_pose(const Pose2& from, const Maneuver& m) noexcept;
+
+// Rest-to-rest motion over `length` at top speed `v_max` and acceleration
+// `accel` (trapezoidal, or triangular when too short to reach v_max): the
+// time at which position u is reached, the speed there, the whole duration.
+// Lengths may be metres or radians (a pivot), speeds per second of either.
+struct RestToRest {
+  double length, v_max, accel;
+  [[nodiscard]] double ramp() const noexcept { return std::min(0.5 * length, 0.5 * v_max * v_max / accel); }
+  [[nodiscard]] double peak() const noexcept { return std::sqrt(2.0 * accel * ramp()); }
+  [[nodiscard]] double duration() const noexcept { return time_at(length); }
+  [[nodiscard]] double time_at(double u) const noexcept {
+    const double r = ramp(), vp = peak();
+    if (length <= 0.0 || vp <= 0.0) return 0.0;
+    if (u <= r) return std::sqrt(2.0 * u / accel);
+    const double t_ramp = vp / accel;
+    if (u <= length - r) return t_ramp + (u - r) / vp;
+    return 2.0 * t_ramp + (length - 2.0 * r) / vp - std::sqrt(2.0 * std::max(0.0, length - u) / accel);
+  }
+  [[nodiscard]] double speed_at(double u) const noexcept {
+    const double r = ramp();
+    if (u <= r) return std::sqrt(2.0 * accel * std::max(0.0, u));
+    if (u <= length - r) return peak();
+    return std::sqrt(2.0 * accel * std::max(0.0, length - u));
+  }
+};
 
 struct MotionLimits {
   double max_lateral_accel_mps2 = 1.0;  // bounds the speed on arcs: v <= sqrt(a * R)

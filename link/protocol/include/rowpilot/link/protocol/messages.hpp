@@ -77,6 +77,16 @@ struct ErrorReport {
   std::uint16_t count = 0;  // how many of these since power-up (saturating)
 };
 
+// The ERROR code that reports a failed decode (DecodeStatus other than
+// frame, incomplete or empty).
+constexpr ErrorCode error_code_of(DecodeStatus s) {
+  return s == DecodeStatus::bad_crc        ? ErrorCode::crc
+         : s == DecodeStatus::bad_version  ? ErrorCode::version
+         : s == DecodeStatus::unknown_type ? ErrorCode::type
+         : s == DecodeStatus::bad_length   ? ErrorCode::length
+                                           : ErrorCode::framing;
+}
+
 namespace detail {
 constexpr Frame start(FrameType t, std::uint16_t seq) {
   Frame f;
