@@ -46,7 +46,7 @@ if(SIMAVR_FOUND AND TARGET firmware)
   add_library(rowpilot_firmware_sim sim/src/avr_board.cpp)
   add_library(rowpilot::firmware_sim ALIAS rowpilot_firmware_sim)
   target_include_directories(rowpilot_firmware_sim PUBLIC sim/include)
-  target_link_libraries(rowpilot_firmware_sim PUBLIC rowpilot::vehicle PRIVATE PkgConfig::SIMAVR elf rowpilot_warnings)
+  target_link_libraries(rowpilot_firmware_sim PUBLIC rowpilot::vehicle rowpilot::link_protocol PRIVATE PkgConfig::SIMAVR elf rowpilot_warnings)
   # simavr's C headers: not ours to warn about.
   target_include_directories(rowpilot_firmware_sim SYSTEM PRIVATE ${SIMAVR_INCLUDE_DIRS})
   target_compile_definitions(rowpilot_firmware_sim PUBLIC ROWPILOT_FIRMWARE_ELF="${FW_ELF}")

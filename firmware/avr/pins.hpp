@@ -24,6 +24,7 @@ constexpr uint8_t kMotorDirMask = 0x0F;  // PORTC bits 0..3, fl fr rl rr
 constexpr uint8_t kStepBit[4] = {0, 2, 4, 6};  // PORTA
 constexpr uint8_t kDirBit[4] = {1, 3, 5, 7};   // PORTA
 constexpr uint8_t kStepMask = 0x55;            // PORTA bits 0, 2, 4, 6
+constexpr uint8_t kDirMask = 0xAA;             // PORTA bits 1, 3, 5, 7
 constexpr uint8_t kHomeMask = 0x0F;        // PINL bits 0..3, low = at home
 constexpr uint8_t kHomeEnableMask = 0x80;  // PINL bit 7, low = home at power-up
 

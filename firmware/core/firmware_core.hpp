@@ -62,7 +62,7 @@ struct Pid {
 };
 
 // Acceleration-limited step planning for one steering axis. plan() runs in
-// the main loop (1 kHz): from the axis's position it sets the speed, braking
+// the main loop (250 Hz): from the axis's position it sets the speed, braking
 // in time to stop at the target (v^2 <= 2 a d). The pulses themselves come
 // from a fixed-rate timer ISR as a phase accumulator (phase_increment), which
 // needs no floating point. At the target the axis stops at once from the
@@ -98,6 +98,90 @@ class StepPlanner {
 inline int32_t phase_increment(float steps_per_s, float isr_hz) {
   return static_cast<int32_t>(steps_per_s / isr_hz * 65536.0f);
 }
+
+// One wheel's encoder over one control tick, as the AVR measured it: the
+// signed A edges of the tick, and, while edge timing is on for the wheel, the
+// free-running timer's count at the tick's last rising A edge with the
+// number of the tick's edges up to and including it, and the timer's count
+// at the tick's end.
+struct EdgeWindow {
+  int16_t edges = 0;
+  bool stamped = false;        // a rising A edge was timed in this tick
+  uint16_t stamp = 0;          // timer count at the last timed edge
+  int16_t edges_at_stamp = 0;  // of `edges`, those up to and including that one
+  uint16_t end = 0;            // timer count at the end of the tick
+  bool gap = false;            // the tick before this one was missed
+};
+
+// Speed from the encoder, in A edges per tick: counted per tick at speed,
+// and from edge timing at low speed (the M/T method: the edges between two
+// timed rising A edges over the time between them, so the measurement is as
+// fine as the timer whatever the speed, and A's duty cycle and the A/B phase
+// error cancel). Timing costs interrupt time on every edge, so it is only on
+// below kTimingOnEdges and switched off above kTimingOffEdges (hysteresis):
+// at the robot's top speed the pin-change interrupt does no timing at all.
+// Between rising edges the estimate is bounded by what the time since the
+// last one allows (a wheel faster than that would have given an edge). The
+// timer is 16 bits: a reference older than kMaxRefTicks is dropped.
+class EdgeSpeed {
+ public:
+  static constexpr float kTimingOnEdges = 24.0f;
+  static constexpr float kTimingOffEdges = 40.0f;
+  static constexpr uint8_t kMaxRefTicks = 25;  // 250 ms: under the 16-bit wrap at 4 us per count
+
+  // timer_per_tick: the timer's counts in one tick (2,500 at 4 us and 100 Hz).
+  float update(const EdgeWindow& w, float timer_per_tick) {
+    if (w.gap || !timing_) have_ref_ = false, ref_age_ = 0, since_ref_ = 0;
+    float est = static_cast<float>(w.edges);
+    if (!timing_) {
+      // Counted: what the tick saw.
+    } else if (w.stamped) {
+      const int16_t n = static_cast<int16_t>(since_ref_ + w.edges_at_stamp);
+      if (have_ref_) {
+        const uint16_t dt = static_cast<uint16_t>(w.stamp - ref_);
+        if (dt != 0) est = static_cast<float>(n) * timer_per_tick / static_cast<float>(dt);
+      } else if (ref_age_ > kMaxRefTicks) {
+        est = static_cast<float>(n) / static_cast<float>(ref_age_);  // slower than the timer spans
+      }
+      // M/T never strays from the count by more than the count's own
+      // quantisation; a bounce or a missed edge would.
+      const float lo = static_cast<float>(w.edges) - 2.0f, hi = static_cast<float>(w.edges) + 2.0f;
+      est = est < lo ? lo : (est > hi ? hi : est);
+      ref_ = w.stamp;
+      since_ref_ = static_cast<int16_t>(w.edges - w.edges_at_stamp);
+      have_ref_ = true;
+      ref_age_ = 0;
+    } else {
+      since_ref_ = static_cast<int16_t>(since_ref_ + w.edges);
+      if (ref_age_ < 255) ++ref_age_;
+      if (have_ref_ && ref_age_ > kMaxRefTicks) have_ref_ = false;
+      if (have_ref_) {
+        // No rising edge since ref_: at most two edges in that time.
+        const uint16_t age = static_cast<uint16_t>(w.end - ref_);
+        const float bound = age == 0 ? 2.0f : 2.0f * timer_per_tick / static_cast<float>(age);
+        est = estimate_ > bound ? bound : (estimate_ < -bound ? -bound : estimate_);
+      } else if (ref_age_ > kMaxRefTicks) {
+        est = 0.0f;  // below what the timer measures (two edges in 250 ms)
+      }
+    }
+    estimate_ = est;
+    const float mag = est < 0.0f ? -est : est;
+    if (mag < kTimingOnEdges) timing_ = true;
+    else if (mag > kTimingOffEdges) timing_ = false;
+    return est;
+  }
+  // Whether the pin-change interrupt should time this wheel's edges.
+  bool timing() const { return timing_; }
+  float estimate() const { return estimate_; }
+
+ private:
+  bool timing_ = true;  // at rest at power-up
+  bool have_ref_ = false;
+  uint16_t ref_ = 0;
+  int16_t since_ref_ = 0;  // edges after the reference edge
+  uint8_t ref_age_ = 0;    // ticks since the reference edge (saturating)
+  float estimate_ = 0.0f;
+};
 
 struct CoreDefaults {
   uint16_t watchdog_ms = 200;
@@ -140,24 +224,25 @@ class Core {
     if (expiry_ && static_cast<int32_t>(now_ms - expires_ms_) > 0) stop_motors(p::kFaultExpired);
     if (static_cast<int32_t>(now_ms - next_heartbeat_ms_) >= 0) {
       send(p::to_frame(p::Heartbeat{now_ms}, seq_++));
-      next_heartbeat_ms_ = now_ms + d_.heartbeat_period_ms;
+      next_heartbeat_ms_ = next_on_grid(next_heartbeat_ms_, d_.heartbeat_period_ms, now_ms);
     }
     if (static_cast<int32_t>(now_ms - next_telemetry_ms_) >= 0) {
       p::Telemetry t;
       for (int i = 0; i < 4; ++i) {
-        t.speed_counts_x16[i] = static_cast<int16_t>(measured_counts_[i] * 16);
+        t.speed_counts_x16[i] = x16_of(measured_counts_[i]);
         t.angle_steps[i] = static_cast<int16_t>(positions_[i]);
       }
       t.faults = faults_;
       t.last_seq = last_rx_seq_;
       t.time_ms = now_ms;
       send(p::to_frame(t, seq_++));
-      next_telemetry_ms_ = now_ms + d_.telemetry_period_ms;
+      next_telemetry_ms_ = next_on_grid(next_telemetry_ms_, d_.telemetry_period_ms, now_ms);
     }
   }
 
-  // The 100 Hz control tick: counts measured over the last tick in, duties out.
-  void control_tick(const int16_t counts_this_tick[4]) {
+  // The 100 Hz control tick: the speeds measured over the last tick in (the
+  // profile's counts per tick, fractional from edge timing), duties out.
+  void control_tick(const float counts_this_tick[4]) {
     const float dt = 1.0f / d_.tick_hz;
     for (int i = 0; i < 4; ++i) {
       measured_counts_[i] = counts_this_tick[i];
@@ -167,7 +252,7 @@ class Core {
         continue;
       }
       // Error in counts per tick: the setpoint's x16 fixed point over 16.
-      const float error = static_cast<float>(speed_x16_[i]) / 16.0f - static_cast<float>(counts_this_tick[i]);
+      const float error = static_cast<float>(speed_x16_[i]) / 16.0f - counts_this_tick[i];
       duty_[i] = pid_[i].step(error, dt, kp_, ki_, kd_, limit_);
     }
   }
@@ -193,6 +278,19 @@ class Core {
   bool stopped() const { return (faults_ & (p::kFaultWatchdog | p::kFaultExpired | p::kFaultStopped)) != 0; }
 
  private:
+  // Periodic frames keep their rate when the main loop comes late (they stay
+  // on the grid of their period); after a stall of over a period they start
+  // again from now rather than catch up in a burst.
+  static uint32_t next_on_grid(uint32_t due_ms, uint16_t period_ms, uint32_t now_ms) {
+    const uint32_t next = due_ms + period_ms;
+    return static_cast<int32_t>(now_ms - next) >= 0 ? now_ms + period_ms : next;
+  }
+  static int16_t x16_of(float counts) {
+    const float v = counts * 16.0f;
+    if (v >= 32767.0f) return 32767;
+    if (v <= -32767.0f) return -32767;
+    return static_cast<int16_t>(v < 0.0f ? v - 0.5f : v + 0.5f);
+  }
   void send(const p::Frame& f) {
     uint8_t wire[p::kMaxEncoded];
     const size_t n = p::encode(f, wire, sizeof wire);
@@ -258,7 +356,7 @@ class Core {
   uint16_t watchdog_ms_;
   float kp_, ki_, kd_, limit_, steer_rate_, steer_accel_;
   int16_t speed_x16_[4] = {};
-  int16_t measured_counts_[4] = {};
+  float measured_counts_[4] = {};
   float duty_[4] = {};
   Pid pid_[4];
   StepPlanner steppers_[4];

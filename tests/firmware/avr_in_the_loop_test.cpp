@@ -3,9 +3,12 @@
 // motors whose encoders feed it back. The host streams the paper's Case 2
 // profile; the firmware's PID must bring the wheels within 5 % of their
 // setpoints, the steppers must reach the commanded angles, the watchdog must
-// stop the motors when the stream stops, and garbage must be survived.
+// stop the motors when the stream stops, and garbage must be survived. Slow
+// wheels are measured by edge timing, and at the top speed the firmware still
+// keeps up with every edge and every frame.
 
 #include "rowpilot/firmware_sim/avr_board.hpp"
+#include "rowpilot/firmware_sim/frame_host.hpp"
 
 #include <gtest/gtest.h>
 
@@ -24,38 +27,13 @@ namespace {
 
 using namespace link::protocol;
 
-struct Host {
-  AvrBoard& board;
-  Decoder decoder;
-  std::vector<Frame> received;
-  std::uint16_t seq = 0;
-  void send(const Frame& f) {
-    std::uint8_t w[kMaxEncoded];
-    board.write_uart(w, encode(f, w, sizeof w));
-  }
-  void run(double s) {
-    board.run_for(s);
-    for (std::uint8_t b : board.take_uart_output()) {
-      if (decoder.feed(b) == DecodeStatus::frame) received.push_back(decoder.frame());
-    }
-  }
-  template <typename M>
-  std::optional<M> last() const {
-    for (auto it = received.rbegin(); it != received.rend(); ++it) {
-      M m;
-      if (parse(*it, m)) return m;
-    }
-    return std::nullopt;
-  }
-};
-
 TEST(FirmwareInTheLoop, StreamsCase2TracksWithinFivePercentAndStopsOnTheWatchdog) {
   const VehicleProfile p = test::paper_prototype();
   AvrBoard board(ROWPILOT_FIRMWARE_ELF, p);
-  Host host{board, {}, {}, 0};
+  FrameHost host(board);
   host.run(0.05);
   ASSERT_TRUE(host.last<Heartbeat>().has_value()) << "no HEARTBEAT after boot";
-  host.send(to_frame(link::to_wire_config(p, 200), host.seq++));
+  host.send(link::to_wire_config(p, 200));
   host.run(0.05);
   const auto ack = host.last<Ack>();
   ASSERT_TRUE(ack.has_value());
@@ -74,7 +52,7 @@ TEST(FirmwareInTheLoop, StreamsCase2TracksWithinFivePercentAndStopsOnTheWatchdog
     ASSERT_TRUE(r.ok());
     for (std::size_t i = 0; i < 4; ++i) current[i] = r.wheels[i].angle_rad;
     last_sp = *link::to_wire_setpoint(SteeringMode::counter_phase, r.wheels, units, 100);
-    host.send(to_frame(last_sp, host.seq++));
+    host.send(last_sp);
     host.run(0.02);
   }
   // Steady state at the peak: the firmware's measured speeds (encoder counts
@@ -83,9 +61,9 @@ TEST(FirmwareInTheLoop, StreamsCase2TracksWithinFivePercentAndStopsOnTheWatchdog
   const WheelStates want = link::wheels_of(last_sp, units);
   std::array<double, 4> mean{};
   int n = 0;
-  for (std::size_t k = host.received.size(); k-- > 0 && n < 10;) {
+  for (std::size_t k = host.received().size(); k-- > 0 && n < 10;) {
     Telemetry t;
-    if (!parse(host.received[k], t)) continue;
+    if (!parse(host.received()[k], t)) continue;
     for (int i = 0; i < 4; ++i) mean[static_cast<std::size_t>(i)] += t.speed_counts_x16[i];
     ++n;
   }
@@ -100,7 +78,7 @@ TEST(FirmwareInTheLoop, StreamsCase2TracksWithinFivePercentAndStopsOnTheWatchdog
   const auto telemetry = host.last<Telemetry>();
   ASSERT_TRUE(telemetry.has_value());
   EXPECT_EQ(telemetry->faults & (kFaultWatchdog | kFaultExpired | kFaultStopped | kFaultConfig), 0);
-  EXPECT_GE(telemetry->last_seq + 2, host.seq - 1);  // it received every frame (telemetry lags a frame or two)
+  EXPECT_GE(telemetry->last_seq + 2, host.next_seq() - 1);  // it received every frame (telemetry lags a frame or two)
 
   // The stream stops: 0.2 s later the watchdog (or the validity) has stopped the motors.
   host.run(0.6);
@@ -121,12 +99,59 @@ TEST(FirmwareInTheLoop, StreamsCase2TracksWithinFivePercentAndStopsOnTheWatchdog
   board.write_uart(&delimiter, 1);
   host.run(0.05);
   EXPECT_TRUE(host.last<ErrorReport>().has_value());
-  const std::uint16_t config_seq = host.seq;
-  host.send(to_frame(link::to_wire_config(p, 250), host.seq++));
+  const std::uint16_t config_seq = host.next_seq();
+  host.send(link::to_wire_config(p, 250));
   host.run(0.05);
   const auto ack2 = host.last<Ack>();
   ASSERT_TRUE(ack2.has_value());
   EXPECT_EQ(ack2->seq, config_seq);
+}
+
+// Straight ahead at v on all four wheels for `seconds`, SETPOINTs at 50 Hz;
+// returns the TELEMETRY of the last `window_s`.
+std::vector<Telemetry> cruise(FrameHost& host, const FirmwareUnits& units, double v, double seconds, double window_s) {
+  WheelStates w{};
+  for (auto& x : w) x.speed_mps = v;
+  const Setpoint sp = *link::to_wire_setpoint(SteeringMode::crab, w, units, 100);
+  std::size_t window_from = 0;
+  for (double t = 0.0; t < seconds - 1e-9; t += 0.02) {
+    if (t < seconds - window_s - 1e-9) window_from = host.received().size();
+    host.send(sp);
+    host.run(0.02);
+  }
+  return host.all_since<Telemetry>(window_from);
+}
+
+// At 0.1 m/s a wheel gives under six A edges per 10 ms tick: counted, every
+// TELEMETRY speed would be off by up to 17 %. Timed, each one is within 3 %
+// and so is the wheel the PID drives. Then 3.5 m/s on all four wheels, the
+// edge rate the pin-change interrupt must keep up with (82,000 edges/s), with
+// timing switched off: every frame is answered, TELEMETRY comes every 20 ms,
+// the speeds are within 5 %; and back to slow, timed again.
+TEST(FirmwareInTheLoop, SlowWheelsAreTimedAndTheTopSpeedIsKeptUpWith) {
+  const VehicleProfile p = test::paper_prototype();
+  AvrBoard board(ROWPILOT_FIRMWARE_ELF, p);
+  FrameHost host(board);
+  host.run(0.05);
+  host.send(link::to_wire_config(p, 200));
+  host.run(0.05);
+  ASSERT_TRUE(host.last<Ack>().has_value());
+  const FirmwareUnits units(p);
+  const auto check = [&](const std::vector<Telemetry>& tel, double v, double tol, std::size_t want_n) {
+    EXPECT_GE(tel.size(), want_n) << v << " m/s";
+    for (const Telemetry& t : tel) {
+      const WheelStates m = link::wheels_of(t, units);
+      for (std::size_t i = 0; i < 4; ++i) EXPECT_NEAR(m[i].speed_mps, v, tol * v) << v << " m/s, wheel " << i << " at " << t.time_ms << " ms";
+      EXPECT_EQ(t.faults & (kFaultWatchdog | kFaultExpired | kFaultStopped), 0);
+    }
+    for (int i = 0; i < 4; ++i) EXPECT_NEAR(board.wheel_speed_mps(i), v, tol * v) << v << " m/s, wheel " << i << " (true)";
+  };
+  check(cruise(host, units, 0.1, 2.0, 0.5), 0.1, 0.03, 24);
+  check(cruise(host, units, 3.5, 1.5, 0.5), 3.5, 0.05, 24);
+  const auto last = host.last<Telemetry>();
+  ASSERT_TRUE(last.has_value());
+  EXPECT_GE(last->last_seq + 2, host.next_seq() - 1);  // every frame received at the top speed
+  check(cruise(host, units, 0.1, 2.0, 0.5), 0.1, 0.03, 24);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 // The firmware's hardware-independent core, compiled for the host: frames,
-// watchdog, CONFIG, telemetry, the PID on a motor model, step generation.
+// watchdog, CONFIG, telemetry, the PID on a motor model, speed from edge
+// timing, step generation.
 
 #include "firmware_core.hpp"
 
@@ -50,7 +51,7 @@ TEST(FirmwareCore, ASetpointDrivesTheLoopsAndTheWatchdogStopsThem) {
   EXPECT_TRUE(c.stopped());
   EXPECT_NE(c.faults() & kFaultWatchdog, 0);
   EXPECT_EQ(c.speed_setpoint_x16(0), 0);
-  const int16_t counts[4] = {100, 100, 100, 100};
+  const float counts[4] = {100, 100, 100, 100};
   c.control_tick(counts);
   EXPECT_EQ(c.duty(0), 0.0f);
 }
@@ -112,6 +113,30 @@ TEST(FirmwareCore, TelemetryAndHeartbeatArePeriodic) {
   EXPECT_EQ(heartbeat, 2);   // at 0 and at 1000
 }
 
+// A busy main loop polls late and unevenly (here every 3 or 7 ms): TELEMETRY
+// keeps its 50 per second; after a stall it resumes with one frame, not a burst.
+TEST(FirmwareCore, TelemetryKeepsItsRateWhenPolledLate) {
+  Core c;
+  int telemetry = 0;
+  uint32_t t = 0;
+  for (int k = 0; t < 10000; ++k) {
+    c.poll(t);
+    for (const Frame& f : drain(c)) telemetry += f.type == FrameType::telemetry;
+    t += (k % 2 == 0) ? 3 : 7;
+  }
+  EXPECT_NEAR(telemetry, 500, 1);
+  c.poll(10500);  // half a second stalled
+  int burst = 0;
+  for (const Frame& f : drain(c)) burst += f.type == FrameType::telemetry;
+  EXPECT_EQ(burst, 1);
+  for (uint32_t u = 10501; u <= 10520; ++u) {
+    c.poll(u);
+    int sent = 0;
+    for (const Frame& f : drain(c)) sent += f.type == FrameType::telemetry;
+    EXPECT_EQ(sent, u == 10520 ? 1 : 0) << u;  // the next one 20 ms after the resumed one
+  }
+}
+
 // The PID at 100 Hz against a first-order motor (tau 0.15 s, full duty =
 // 5 m/s = 587.6 counts per tick), measured in whole counts per tick.
 TEST(FirmwareCore, ThePidBringsAWheelToItsSetpointWithinTwoPercent) {
@@ -122,9 +147,9 @@ TEST(FirmwareCore, ThePidBringsAWheelToItsSetpointWithinTwoPercent) {
     c.poll(static_cast<uint32_t>(tick * 10));
     if (tick % 10 == 0) feed(c, to_frame(Heartbeat{0}, static_cast<uint16_t>(2 + tick)), static_cast<uint32_t>(tick * 10));
     const double counts_now = std::floor(turned);
-    const int16_t measured = static_cast<int16_t>(counts_now - last_counts);
+    const auto measured = static_cast<float>(counts_now - last_counts);
     last_counts = counts_now;
-    const int16_t counts[4] = {measured, measured, measured, measured};
+    const float counts[4] = {measured, measured, measured, measured};
     c.control_tick(counts);
     for (int k = 0; k < 10; ++k) {  // 1 ms motor steps
       speed += (static_cast<double>(c.duty(0)) * 587.6 - speed) * (1.0 - std::exp(-0.001 / 0.15));
@@ -170,6 +195,139 @@ TEST(FirmwareCore, StepPlanningReachesTheTargetWithinRateAndAcceleration) {
   EXPECT_LE(peak_a, 24000.0f * 1.001f);
   a.run(-200, 6000.0f, 24000.0f, peak_v, peak_a);
   EXPECT_EQ(a.position, -200);
+}
+
+// One wheel's A line as the AVR sees it, in 1 us steps: A is high over the
+// first `duty` of each encoder cycle (not 50 %: real encoders are not), the
+// window is built as main.cpp builds it (timing only while EdgeSpeed asks,
+// the timer at 4 us per count, wrapping at 16 bits).
+struct EncoderRig {
+  double duty = 0.42;
+  double cycles = 0.37;  // position in encoder cycles (two A edges each)
+  long us = 12345;       // not a multiple of the tick: windows and edges unaligned
+  EdgeSpeed speed;
+  bool missed = false;
+
+  static bool high(double c, double duty) { return c - std::floor(c) < duty; }
+  // One 10 ms tick at cycles_per_s; returns the estimate in A edges per tick
+  // (or NaN for a tick the main loop did not see).
+  float tick(double cycles_per_s, bool skip = false) {
+    EdgeWindow w;
+    const bool timing = speed.timing();
+    for (int k = 0; k < 10000; ++k) {
+      const double before = cycles;
+      cycles += cycles_per_s * 1e-6;
+      ++us;
+      if (high(before, duty) == high(cycles, duty)) continue;
+      w.edges = static_cast<int16_t>(w.edges + (cycles > before ? 1 : -1));
+      if (timing && high(cycles, duty)) {
+        w.stamped = true, w.stamp = static_cast<uint16_t>(us / 4), w.edges_at_stamp = w.edges;
+      }
+    }
+    w.end = static_cast<uint16_t>(us / 4);
+    if (skip) {
+      missed = true;
+      return std::nanf("");
+    }
+    w.gap = missed;
+    missed = false;
+    return speed.update(w, 2500.0f);
+  }
+};
+
+// Whole counts per tick are off by up to one edge in `edges`: at 0.1 m/s a
+// wheel gives 5.9 A edges per tick (17 %). Timed, the estimate is within
+// 0.5 % at every tick, whatever the duty cycle.
+TEST(EdgeSpeed, TimesSlowWheelsToWithinHalfAPercentAtEveryTick) {
+  for (const double edges_per_tick : {0.3, 1.0, 2.9, 5.9, 17.0, 35.0}) {
+    for (const double sign : {1.0, -1.0}) {
+      EncoderRig rig;
+      const double cps = sign * edges_per_tick / 2.0 * 100.0;
+      double worst = 0.0;
+      const int warmup = edges_per_tick < 1.0 ? 40 : 5;
+      for (int t = 0; t < 400; ++t) {
+        const double est = rig.tick(cps);
+        if (t >= warmup) worst = std::max(worst, std::abs(est - sign * edges_per_tick) / edges_per_tick);
+      }
+      EXPECT_LT(worst, 0.005) << edges_per_tick << " edges per tick, sign " << sign;
+      EXPECT_TRUE(rig.speed.timing());
+    }
+  }
+}
+
+// At speed the edges are counted, not timed (the interrupt does no timing),
+// and the count is what the estimate says. On a ramp a timed estimate is the
+// mean speed over the last encoder cycle: between the true speeds of the
+// ticks that cycle spans.
+TEST(EdgeSpeed, CountsAtSpeedAndSwitchesWithHysteresis) {
+  EncoderRig rig;
+  bool was_timing = true;
+  int switches = 0;
+  std::vector<double> truth;
+  // 0 to 100 edges per tick and back down over 6 s.
+  for (int t = 0; t <= 600; ++t) {
+    const double e = 100.0 * (t <= 300 ? t : 600 - t) / 300.0;
+    truth.push_back(e);
+    const double est = rig.tick(e / 2.0 * 100.0);
+    if (t < 3) continue;
+    const auto back = static_cast<std::size_t>(std::ceil(2.0 / std::max(e, 0.5))) + 1;
+    double lo = e, hi = e;
+    for (std::size_t k = 0; k <= back && k <= static_cast<std::size_t>(t); ++k) {
+      lo = std::min(lo, truth[truth.size() - 1 - k]);
+      hi = std::max(hi, truth[truth.size() - 1 - k]);
+    }
+    // Counted: within one edge and a half of the speed; timed: within 1 %.
+    const double tol = (!rig.speed.timing() || !was_timing) ? 1.5 : 0.01 * hi + 0.02;
+    EXPECT_GE(est, lo - tol) << "tick " << t;
+    EXPECT_LE(est, hi + tol) << "tick " << t;
+    if (rig.speed.timing() != was_timing) {
+      ++switches;
+      const double mag = std::abs(est);
+      if (rig.speed.timing()) EXPECT_LT(mag, EdgeSpeed::kTimingOnEdges);
+      else EXPECT_GT(mag, EdgeSpeed::kTimingOffEdges);
+    }
+    was_timing = rig.speed.timing();
+  }
+  EXPECT_EQ(switches, 2);  // off on the way up, on again on the way down: no chatter
+  for (int t = 0; t < 50; ++t) rig.tick(100.0 / 2.0 * 100.0);
+  EXPECT_FALSE(rig.speed.timing());
+}
+
+// A wheel that stops: the estimate falls with the time since the last edge
+// and is zero within 0.3 s; one that starts again is measured again.
+TEST(EdgeSpeed, AStoppedWheelReadsZeroAndARestartIsMeasured) {
+  EncoderRig rig;
+  for (int t = 0; t < 100; ++t) rig.tick(10.0);  // 0.2 edges per tick
+  EXPECT_NEAR(rig.speed.estimate(), 0.2f, 0.002f);
+  float last = rig.speed.estimate();
+  for (int t = 0; t < 30; ++t) {
+    const float est = rig.tick(0.0);
+    EXPECT_LE(est, last + 1e-6f);
+    EXPECT_GE(est, 0.0f);
+    last = est;
+  }
+  EXPECT_EQ(rig.speed.estimate(), 0.0f);
+  for (int t = 0; t < 300; ++t) rig.tick(0.0);  // long enough for the 16-bit timer to wrap several times
+  for (int t = 0; t < 10; ++t) rig.tick(200.0);  // 4 edges per tick
+  EXPECT_NEAR(rig.speed.estimate(), 4.0f, 0.02f);
+  // Creeping at one edge every 400 ms, slower than the timer spans: once the
+  // 4 edges per tick have decayed (0.3 s), small, never a spike.
+  for (int t = 0; t < 300; ++t) {
+    const float est = rig.tick(1.25);
+    if (t >= 30) {
+      EXPECT_LE(std::abs(est), 0.1f) << "tick " << t;
+    }
+  }
+}
+
+// A tick the main loop missed loses that tick's edges: the next estimate
+// starts over rather than dividing the wrong count by the wrong time.
+TEST(EdgeSpeed, AMissedTickDoesNotCorruptTheEstimate) {
+  EncoderRig rig;
+  for (int t = 0; t < 20; ++t) rig.tick(300.0);  // 6 edges per tick
+  rig.tick(300.0, true);
+  for (int t = 0; t < 5; ++t) EXPECT_NEAR(rig.tick(300.0), 6.0f, 1.01f);
+  EXPECT_NEAR(rig.tick(300.0), 6.0f, 0.03f);
 }
 
 }  // namespace

@@ -33,6 +33,7 @@ struct AvrBoard::State {
   bool xon = true;
   AvrBoard* board = nullptr;
   std::uint8_t last_port_a = 0;
+  avr_cycle_count_t next_byte = 0;  // when the line can carry the next byte to the AVR
 };
 
 namespace {
@@ -99,17 +100,18 @@ double AvrBoard::duty(int wheel) const noexcept {
 void AvrBoard::run_for(double seconds) {
   avr_t* avr = s_->avr;
   // The models' step: 2 us (32 AVR cycles), so that encoder edges arrive one
-  // at a time, as they do from a real encoder, and not in bursts.
-  const double dt = 2e-6;
-  const auto cycles_per_step = static_cast<avr_cycle_count_t>(dt * 16e6);
+  // at a time, as they do from a real encoder, and not in bursts. The last
+  // instruction runs past a step's end: each step lasts the cycles it took
+  // (counting a fixed 2 us ran the motors 1.6 % slow against the AVR's clock).
+  const auto cycles_per_step = static_cast<avr_cycle_count_t>(2e-6 * 16e6);
   const double counts_per_m = p_.encoder.ppr * p_.encoder.quadrature * p_.encoder.gear_ratio / (2.0 * M_PI * p_.geometry.wheel_radius_m);
-  const double alpha = 1.0 - std::exp(-dt / p_.drive.motor_time_constant_s);
   // One UART byte per 10 bits at 115200 baud.
   const auto cycles_per_byte = static_cast<avr_cycle_count_t>(16e6 * 10.0 / 115200.0);
-  static thread_local avr_cycle_count_t next_byte = 0;
+  avr_cycle_count_t& next_byte = s_->next_byte;
   const avr_cycle_count_t end = avr->cycle + static_cast<avr_cycle_count_t>(seconds * 16e6);
   while (avr->cycle < end) {
-    const avr_cycle_count_t step_end = avr->cycle + cycles_per_step;
+    const avr_cycle_count_t step_start = avr->cycle;
+    const avr_cycle_count_t step_end = step_start + cycles_per_step;
     while (avr->cycle < step_end) {
       const int state = avr_run(avr);
       if (state == cpu_Done || state == cpu_Crashed) throw Error(ErrorKind::link, "the simulated firmware stopped (simavr state " + std::to_string(state) + ")");
@@ -129,6 +131,8 @@ void AvrBoard::run_for(double seconds) {
       next_byte = avr->cycle + cycles_per_byte;
     }
     // Motors and encoders.
+    const double dt = static_cast<double>(avr->cycle - step_start) / 16e6;
+    const double alpha = dt / p_.drive.motor_time_constant_s;  // first order, dt << tau
     for (int i = 0; i < 4; ++i) {
       const std::size_t k = static_cast<std::size_t>(i);
       speed_[k] += (duty(i) * p_.drive.max_speed_mps - speed_[k]) * alpha;
