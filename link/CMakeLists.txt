@@ -14,4 +14,5 @@ target_compile_options(rowpilot_link_protocol_freestanding PRIVATE -ffreestandin
 add_library(rowpilot_link src/serial_port.cpp src/emulator.cpp src/wire_units.cpp src/streamer.cpp src/emulator_pty.cpp src/stream_log.cpp)
 add_library(rowpilot::link ALIAS rowpilot_link)
 target_include_directories(rowpilot_link PUBLIC include)
-target_link_libraries(rowpilot_link PUBLIC rowpilot::link_protocol rowpilot::vehicle PRIVATE rowpilot_warnings)
+# The emulator runs the firmware's own core (firmware/core/, header-only).
+target_link_libraries(rowpilot_link PUBLIC rowpilot::link_protocol rowpilot::vehicle PRIVATE rowpilot::firmware_core rowpilot_warnings)

@@ -106,7 +106,7 @@ Run add_emulate_command(CLI::App& app) {
   cmd->add_flag("--pty", o->pty, "Serve a pseudo-terminal; its path is printed on stdout")->required();
   cmd->add_option("--link", o->link_path, "Also make this path a symlink to the pseudo-terminal");
   cmd->add_option("--avr", o->avr_elf, "Run this firmware ELF (build/<preset>/firmware/rowpilot_mega.elf) on a simulated ATmega2560 instead");
-  cmd->add_option("--vehicle", o->vehicle_path, "Vehicle profile (motor time constant, steering rate)")->required();
+  cmd->add_option("--vehicle", o->vehicle_path, "Vehicle profile (PID gains, motor time constant, encoder, steering rate and acceleration)")->required();
   cmd->add_option("--watchdog-ms", o->watchdog_ms, "Motors stop without a valid SETPOINT or HEARTBEAT for this long")->capture_default_str();
   cmd->add_option("--telemetry-hz", o->telemetry_hz, "TELEMETRY rate")->capture_default_str();
   cmd->add_option("--duration", o->duration_s, "Stop after this many seconds (default: until Ctrl-C)");

@@ -208,8 +208,12 @@ class Core {
     switch (s) {
       case p::DecodeStatus::incomplete:
       case p::DecodeStatus::empty: return;
-      case p::DecodeStatus::frame: handle(decoder_.frame(), now_ms); return;
+      case p::DecodeStatus::frame:
+        ++frames_received_;
+        handle(decoder_.frame(), now_ms);
+        return;
       default: {
+        ++decode_errors_;
         const p::ErrorCode code = p::error_code_of(s);
         uint16_t& count = error_counts_[static_cast<uint8_t>(code)];
         if (count < 0xFFFF) ++count;
@@ -275,6 +279,8 @@ class Core {
   void set_fault(uint16_t bit, bool on) { faults_ = static_cast<uint16_t>(on ? (faults_ | bit) : (faults_ & ~bit)); }
   int16_t speed_setpoint_x16(int i) const { return speed_x16_[i]; }
   uint16_t watchdog_ms() const { return watchdog_ms_; }
+  uint32_t frames_received() const { return frames_received_; }
+  uint32_t decode_errors() const { return decode_errors_; }
   bool stopped() const { return (faults_ & (p::kFaultWatchdog | p::kFaultExpired | p::kFaultStopped)) != 0; }
 
  private:
@@ -362,6 +368,7 @@ class Core {
   StepPlanner steppers_[4];
   int32_t positions_[4] = {};
   uint16_t error_counts_[6] = {};
+  uint32_t frames_received_ = 0, decode_errors_ = 0;
 };
 
 }  // namespace firmware

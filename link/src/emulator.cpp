@@ -1,136 +1,175 @@
 #include "rowpilot/link/emulator.hpp"
 
-#include <algorithm>
 #include <cmath>
-#include <numbers>
+
+#include "firmware_core.hpp"
+#include "rowpilot/link/wire_units.hpp"
+#include "rowpilot/vehicle_model/firmware_units.hpp"
 
 namespace rowpilot::link {
 
-using namespace protocol;
+namespace {
+
+namespace fw = rowpilot::firmware;
+
+// The firmware's defaults from a profile: what its CONFIG would carry.
+fw::CoreDefaults defaults_of(const VehicleProfile& p, const EmulatorOptions& o) {
+  const protocol::Config c = to_wire_config(p, o.watchdog_ms);
+  fw::CoreDefaults d;
+  d.watchdog_ms = o.watchdog_ms;
+  d.kp = static_cast<float>(c.kp_q16) / 65536.0f;
+  d.ki = static_cast<float>(c.ki_q16) / 65536.0f;
+  d.kd = static_cast<float>(c.kd_q16) / 65536.0f;
+  d.output_limit = static_cast<float>(c.output_limit_pct) / 100.0f;
+  d.steer_rate_steps_s = c.steer_rate_steps_s;
+  d.steer_accel_steps_s2 = c.steer_accel_steps_s2;
+  d.telemetry_period_ms = static_cast<std::uint16_t>(std::lround(1000.0 / o.telemetry_hz));
+  d.heartbeat_period_ms = static_cast<std::uint16_t>(o.heartbeat_period_ms);
+  d.tick_hz = static_cast<float>(p.control.tick_hz);
+  return d;
+}
+
+constexpr double kTimerUs = 4.0;  // Timer5: 4 us per count
+constexpr int kPlanMs = 4;        // step planning at 250 Hz, as on the Mega
+
+}  // namespace
+
+// One wheel's encoder as the firmware's pin-change ISR sees it: positions in
+// A edges (2x decoding), edges crossed within each 1 ms step at the times a
+// constant speed over the step puts them, rising A edges timed while the
+// firmware's EdgeSpeed asks for it.
+struct Encoder {
+  double position = 0.0;  // A edges, real-valued
+  fw::EdgeWindow window;
+  fw::EdgeSpeed speed;
+
+  void move(double edges_per_s, double t0_us) {
+    const double from = position, to = position + edges_per_s * 1e-3;
+    position = to;
+    if (from == to) return;
+    const bool forward = to > from;
+    // The integers crossed, in the order they are crossed.
+    auto k = static_cast<long long>(forward ? std::floor(from) + 1 : std::ceil(from) - 1);
+    for (; forward ? static_cast<double>(k) <= to : static_cast<double>(k) >= to; k += forward ? 1 : -1) {
+      window.edges = static_cast<std::int16_t>(window.edges + (forward ? 1 : -1));
+      // A is high at odd positions: a rising edge lands on one going forward, leaves an even one backward.
+      const long long state = forward ? k : k - 1;
+      if (speed.timing() && (state & 1) != 0) {
+        const double t_us = t0_us + (static_cast<double>(k) - from) / (to - from) * 1000.0;
+        window.stamped = true;
+        window.stamp = static_cast<std::uint16_t>(static_cast<long long>(t_us / kTimerUs) & 0xFFFF);
+        window.edges_at_stamp = window.edges;
+      }
+    }
+  }
+  // The control tick's boundary: the firmware's estimate in A edges per tick.
+  float tick(double t_us) {
+    window.end = static_cast<std::uint16_t>(static_cast<long long>(t_us / kTimerUs) & 0xFFFF);
+    const float est = speed.update(window, static_cast<float>(10000.0 / kTimerUs));
+    window = fw::EdgeWindow{};
+    return est;
+  }
+};
+
+struct FirmwareEmulator::State {
+  State(const VehicleProfile& p, const EmulatorOptions& o)
+      : core(defaults_of(p, o)), units(p), max_speed_mps(p.drive.max_speed_mps), tau_s(p.drive.motor_time_constant_s),
+        tick_ms(static_cast<int>(std::lround(1000.0 / p.control.tick_hz))) {}
+
+  fw::Core core;
+  FirmwareUnits units;
+  double max_speed_mps, tau_s;
+  int tick_ms;
+  std::uint32_t now_ms = 0, boot_ms = 0;
+  std::array<double, 4> speed_mps{};
+  std::array<Encoder, 4> encoders{};
+  std::array<std::int32_t, 4> steps{}, step_inc{};
+  std::array<std::int32_t, 4> step_acc{};
+  std::vector<std::uint8_t> out;
+
+  std::uint32_t since_boot() const { return now_ms - boot_ms; }
+
+  void drain() {
+    std::uint8_t b;
+    while (core.take_output(b)) out.push_back(b);
+  }
+
+  // One millisecond of the firmware's main loop and of the actuators.
+  void step() {
+    ++now_ms;
+    const std::uint32_t t = since_boot();
+    const double t0_us = (static_cast<double>(t) - 1.0) * 1000.0;
+    const double alpha = 1.0 - std::exp(-1e-3 / tau_s);
+    const double a_edges_per_m = units.speed_to_counts_per_tick(1.0) * units.tick_hz() / 2.0;  // 2x of the 4x counts
+    for (std::size_t i = 0; i < 4; ++i) {
+      speed_mps[i] += (static_cast<double>(core.duty(static_cast<int>(i))) * max_speed_mps - speed_mps[i]) * alpha;
+      encoders[i].move(speed_mps[i] * a_edges_per_m, t0_us);
+      // The step ISR at 1 kHz here: Q16 steps per millisecond, stopping at the target.
+      const std::int32_t target = core.steer_target(static_cast<int>(i));
+      step_acc[i] += step_inc[i];
+      while (step_acc[i] >= 65536 && steps[i] != target) step_acc[i] -= 65536, ++steps[i];
+      while (step_acc[i] <= -65536 && steps[i] != target) step_acc[i] += 65536, --steps[i];
+      if (steps[i] == target) step_acc[i] = 0;
+    }
+    core.poll(t);
+    if (t % kPlanMs == 0) {
+      std::int32_t inc[4];
+      core.plan_steppers(steps.data(), static_cast<float>(kPlanMs) * 1e-3f, 1000.0f, inc);
+      for (std::size_t i = 0; i < 4; ++i) step_inc[i] = inc[i];
+    }
+    if (static_cast<int>(t % static_cast<std::uint32_t>(tick_ms)) == 0) {
+      float counts[4];
+      for (std::size_t i = 0; i < 4; ++i) counts[i] = 2.0f * encoders[i].tick(static_cast<double>(t) * 1000.0);
+      core.control_tick(counts);
+    }
+    drain();
+  }
+};
 
 FirmwareEmulator::FirmwareEmulator(const VehicleProfile& p, const EmulatorOptions& o, std::uint32_t now_ms)
-    : tau_s_(p.drive.motor_time_constant_s),
-      steer_rate_steps_s_(p.steering.rate_max_radps * p.stepper.steps_per_rev * p.stepper.microsteps * p.stepper.gear_ratio /
-                          (2.0 * std::numbers::pi)),
-      options_(o),
-      watchdog_ms_(o.watchdog_ms),
-      now_ms_(now_ms),
-      last_valid_rx_ms_(now_ms),
-      next_telemetry_ms_(now_ms),
-      next_heartbeat_ms_(now_ms),
-      boot_ms_(now_ms) {}
+    : s_(std::make_unique<State>(p, o)) {
+  s_->now_ms = s_->boot_ms = now_ms;
+  // The emulated steering knows where it is: homed.
+  s_->core.set_fault(protocol::kFaultNotHomed, false);
+  s_->core.poll(0);  // the boot HEARTBEAT
+  s_->drain();
+}
 
-void FirmwareEmulator::send(const Frame& f) {
-  std::uint8_t wire[kMaxEncoded];
-  const std::size_t n = encode(f, wire, sizeof wire);
-  out_.insert(out_.end(), wire, wire + n);
+FirmwareEmulator::~FirmwareEmulator() = default;
+FirmwareEmulator::FirmwareEmulator(FirmwareEmulator&&) noexcept = default;
+FirmwareEmulator& FirmwareEmulator::operator=(FirmwareEmulator&&) noexcept = default;
+
+void FirmwareEmulator::receive(const std::uint8_t* data, std::size_t n, std::uint32_t now_ms) {
+  advance(now_ms);
+  for (std::size_t i = 0; i < n; ++i) s_->core.receive(data[i], s_->since_boot());
+  s_->drain();
+}
+
+void FirmwareEmulator::advance(std::uint32_t now_ms) {
+  while (static_cast<std::int32_t>(now_ms - s_->now_ms) > 0) s_->step();
 }
 
 std::vector<std::uint8_t> FirmwareEmulator::take_output() {
   std::vector<std::uint8_t> o;
-  o.swap(out_);
+  o.swap(s_->out);
   return o;
 }
 
-void FirmwareEmulator::stop_motors(std::uint16_t fault_bit) {
-  speed_target_.fill(0.0);
-  faults_ = static_cast<std::uint16_t>(faults_ | fault_bit);
-  setpoint_expiry_ = false;
+std::array<double, 4> FirmwareEmulator::wheel_speed_counts_x16() const noexcept {
+  std::array<double, 4> out{};
+  for (std::size_t i = 0; i < 4; ++i) out[i] = s_->units.speed_to_counts_per_tick(s_->speed_mps[i]) * 16.0;
+  return out;
 }
 
-void FirmwareEmulator::receive(const std::uint8_t* data, std::size_t n, std::uint32_t now_ms) {
-  advance(now_ms);
-  for (std::size_t i = 0; i < n; ++i) {
-    const DecodeStatus s = decoder_.feed(data[i]);
-    switch (s) {
-      case DecodeStatus::incomplete:
-      case DecodeStatus::empty: break;
-      case DecodeStatus::frame:
-        ++frames_received_;
-        handle(decoder_.frame(), now_ms);
-        break;
-      default: {
-        ++decode_errors_;
-        const ErrorCode code = error_code_of(s);
-        auto& count = error_counts_[static_cast<std::size_t>(code)];
-        if (count < 0xFFFF) ++count;
-        send(to_frame(ErrorReport{code, count}, seq_++));
-      }
-    }
-  }
+std::array<double, 4> FirmwareEmulator::steering_steps() const noexcept {
+  std::array<double, 4> out{};
+  for (std::size_t i = 0; i < 4; ++i) out[i] = static_cast<double>(s_->steps[i]);
+  return out;
 }
 
-void FirmwareEmulator::handle(const Frame& f, std::uint32_t now_ms) {
-  last_rx_seq_ = f.seq;
-  switch (f.type) {
-    case FrameType::setpoint: {
-      Setpoint s;
-      if (!parse(f, s)) {
-        send(to_frame(Nack{f.type, f.seq, NackReason::out_of_range}, seq_++));
-        return;
-      }
-      last_valid_rx_ms_ = now_ms;
-      for (std::size_t i = 0; i < 4; ++i) {
-        speed_target_[i] = s.speed_counts_x16[i];
-        steps_target_[i] = s.angle_steps[i];
-      }
-      setpoint_expiry_ = s.valid_ms != 0;
-      setpoint_expires_ms_ = now_ms + s.valid_ms;
-      faults_ = static_cast<std::uint16_t>(faults_ & ~(kFaultWatchdog | kFaultExpired | kFaultStopped));
-      return;
-    }
-    case FrameType::heartbeat: last_valid_rx_ms_ = now_ms; return;
-    case FrameType::stop: stop_motors(kFaultStopped); return;
-    case FrameType::config: {
-      Config c;
-      if (!parse(f, c)) {
-        send(to_frame(Nack{f.type, f.seq, NackReason::out_of_range}, seq_++));
-        return;
-      }
-      watchdog_ms_ = c.watchdog_ms;
-      if (c.steer_rate_steps_s > 0) steer_rate_steps_s_ = c.steer_rate_steps_s;
-      faults_ = static_cast<std::uint16_t>(faults_ & ~kFaultConfig);
-      send(to_frame(Ack{f.type, f.seq}, seq_++));
-      return;
-    }
-    case FrameType::telemetry:
-    case FrameType::ack:
-    case FrameType::nack:
-    case FrameType::error: send(to_frame(Nack{f.type, f.seq, NackReason::unsupported}, seq_++)); return;
-  }
-}
-
-void FirmwareEmulator::advance(std::uint32_t now_ms) {
-  // Integrate in 1 ms steps so that events (watchdog, telemetry) land on time.
-  while (static_cast<std::int32_t>(now_ms - now_ms_) > 0) {
-    ++now_ms_;
-    if (now_ms_ - last_valid_rx_ms_ > watchdog_ms_ && (faults_ & kFaultWatchdog) == 0) stop_motors(kFaultWatchdog);
-    if (setpoint_expiry_ && static_cast<std::int32_t>(now_ms_ - setpoint_expires_ms_) > 0) stop_motors(kFaultExpired);
-    const double dt = 1e-3;
-    const double alpha = 1.0 - std::exp(-dt / tau_s_);
-    const double max_step = steer_rate_steps_s_ * dt;
-    for (std::size_t i = 0; i < 4; ++i) {
-      speed_[i] += alpha * (speed_target_[i] - speed_[i]);
-      steps_[i] += std::clamp(steps_target_[i] - steps_[i], -max_step, max_step);
-    }
-    if (static_cast<std::int32_t>(now_ms_ - next_heartbeat_ms_) >= 0) {
-      send(to_frame(Heartbeat{now_ms_ - boot_ms_}, seq_++));
-      next_heartbeat_ms_ += options_.heartbeat_period_ms;
-    }
-    if (static_cast<std::int32_t>(now_ms_ - next_telemetry_ms_) >= 0) {
-      Telemetry t;
-      for (std::size_t i = 0; i < 4; ++i) {
-        // The firmware counts whole encoder edges per tick.
-        t.speed_counts_x16[i] = static_cast<std::int16_t>(std::lround(speed_[i] / 16.0) * 16);
-        t.angle_steps[i] = static_cast<std::int16_t>(std::lround(steps_[i]));
-      }
-      t.faults = faults_;
-      t.last_seq = last_rx_seq_;
-      t.time_ms = now_ms_ - boot_ms_;
-      send(to_frame(t, seq_++));
-      next_telemetry_ms_ += static_cast<std::uint32_t>(std::lround(1000.0 / options_.telemetry_hz));
-    }
-  }
-}
+std::uint16_t FirmwareEmulator::faults() const noexcept { return s_->core.faults(); }
+std::uint16_t FirmwareEmulator::watchdog_ms() const noexcept { return s_->core.watchdog_ms(); }
+std::uint32_t FirmwareEmulator::frames_received() const noexcept { return s_->core.frames_received(); }
+std::uint32_t FirmwareEmulator::decode_errors() const noexcept { return s_->core.decode_errors(); }
 
 }  // namespace rowpilot::link

@@ -1,10 +1,12 @@
 // The firmware emulator in simulated time: CONFIG handshake, wheels reaching
-// their setpoints, steering at its rate, the watchdog, STOP, validity, garbage.
+// their setpoints, steering within its rate and acceleration, the watchdog,
+// STOP, validity, garbage. The emulator runs the firmware's own core.
 
 #include "rowpilot/link/emulator.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <vector>
 
 #include "support/test_data.hpp"
@@ -100,20 +102,57 @@ TEST(Emulator, WheelsReachTheirSetpointsAndTheWatchdogStopsThem) {
   EXPECT_EQ(last.last_seq, seq - 1);
 }
 
-TEST(Emulator, SteeringMovesAtItsRate) {
+// The firmware's step planning: from rest at the profile's acceleration
+// (360 deg/s^2 = 24,000 steps/s^2), never over its rate (90 deg/s = 6,000
+// steps/s), onto the target without overshoot.
+TEST(Emulator, SteeringMovesWithinItsRateAndAcceleration) {
   const VehicleProfile p = test::paper_prototype();
   FirmwareEmulator e(p, {}, 0);
   Setpoint s;
-  s.angle_steps[0] = 4000;  // 60 degrees at 66.7 steps/deg; 90 deg/s = 6000 steps/s
+  s.angle_steps[0] = 4000;  // 60 degrees at 66.7 steps/deg
   const auto w = wire(to_frame(s, 0));
   e.receive(w.data(), w.size(), 0);
-  e.advance(100);
-  EXPECT_NEAR(e.steering_steps()[0], 600.0, 1.0);
-  for (std::uint32_t t = 100; t <= 1000; t += 50) {
-    const auto hb = wire(to_frame(Heartbeat{t}, 1));
-    e.receive(hb.data(), hb.size(), t);
+  std::vector<double> at;  // position at each ms
+  for (std::uint32_t t = 1; t <= 1200; ++t) {
+    if (t % 50 == 0) {
+      const auto hb = wire(to_frame(Heartbeat{t}, 1));
+      e.receive(hb.data(), hb.size(), t);
+    }
+    e.advance(t);
+    at.push_back(e.steering_steps()[0]);
+    EXPECT_LE(at.back(), 4000.0) << t;
   }
-  EXPECT_NEAR(e.steering_steps()[0], 4000.0, 1e-9);
+  EXPECT_NEAR(at[99], 0.5 * 24000.0 * 0.1 * 0.1, 15.0);  // accelerating at 100 ms
+  double peak = 0.0;
+  for (std::size_t k = 10; k < at.size(); ++k) peak = std::max(peak, (at[k] - at[k - 10]) / 0.01);
+  EXPECT_LE(peak, 6000.0 * 1.02);
+  EXPECT_GE(peak, 6000.0 * 0.9);  // and it does reach the rate
+  EXPECT_EQ(at.back(), 4000.0);
+}
+
+// A slow wheel: the firmware's edge timing makes every TELEMETRY speed
+// within 3 % of the setpoint, where the A edges counted per tick would be off
+// by up to 17 % (0.1 m/s is 11.75 counts per tick, 5.9 A edges).
+TEST(Emulator, SlowWheelsAreMeasuredByEdgeTiming) {
+  const VehicleProfile p = test::paper_prototype();
+  FirmwareEmulator e(p, {}, 0);
+  Setpoint s;
+  for (auto& v : s.speed_counts_x16) v = 188;  // 11.75 counts per tick: 0.1 m/s
+  std::uint16_t seq = 0;
+  std::vector<Telemetry> tel;
+  for (std::uint32_t t = 0; t < 3000; t += 20) {
+    const auto w = wire(to_frame(s, seq++));
+    e.receive(w.data(), w.size(), t);
+    for (const Frame& f : frames_in(e.take_output())) {
+      Telemetry m;
+      if (t >= 2500 && parse(f, m)) tel.push_back(m);
+    }
+  }
+  ASSERT_GE(tel.size(), 24u);
+  for (const Telemetry& m : tel) {
+    for (int i = 0; i < 4; ++i) EXPECT_NEAR(m.speed_counts_x16[i], 188, 0.03 * 188) << "wheel " << i << " at " << m.time_ms;
+  }
+  for (double v : e.wheel_speed_counts_x16()) EXPECT_NEAR(v, 188.0, 0.03 * 188.0);
 }
 
 TEST(Emulator, StopAndValidityStopTheWheels) {
