@@ -29,4 +29,4 @@ build/release/bin/rowpilot plan --field examples/fields/jojos_vineyard.geojson -
 build/release/bin/rowpilot plan --field examples/fields/jojos_vineyard.geojson --vehicle "$vehicle" --quiet \
   --out build/demo/vineyard_plan.json --svg build/demo/vineyard_plan.png
 build/release/bin/rowpilot bench --vehicle "$vehicle" --out build/demo/bench.json --plots build/demo/bench
-build/release/bin/rowpilot bench --vehicle "$vehicle" --suite paper
+build/release/bin/rowpilot bench --vehicle "$vehicle" --suite paper --plots build/demo/bench

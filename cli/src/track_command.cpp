@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -186,6 +187,57 @@ void draw_errors(const std::string& path, const std::vector<std::pair<std::strin
   c.finish();
 }
 
+// One case of the paper's bench over time, as its Fig. 8-10 draw it: each
+// wheel's speed (m/s) from the exact kinematics (solid), what the simulated
+// loops' encoders measured (dashed), and the paper's eq. (4) (faint).
+void draw_wheel_speeds(const std::string& path, const PaperBenchTrace& exact, const PaperBenchTrace& paper) {
+  double lo = 1e9, hi = -1e9;
+  for (const PaperBenchTrace* tr : {&exact, &paper}) {
+    for (const auto& v : tr->reference_mps) {
+      for (double x : v) lo = std::min(lo, x), hi = std::max(hi, x);
+    }
+  }
+  const double pad = std::max(0.05, 0.15 * (hi - lo));
+  lo -= pad, hi += pad;
+  const double t_max = exact.t_s.back();
+  const double sx = 3.0 * (hi - lo) / t_max;  // about 3:1
+  Canvas c(path, {0.0, lo}, {t_max * sx, hi}, 1200);
+  const Colour grid{0.85, 0.85, 0.85}, ink{0.0, 0.0, 0.0};
+  // Grid: a round speed step giving 4 to 10 lines, and every 2 s.
+  double step = 0.01;
+  for (double cand : {0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0}) {
+    step = cand;
+    if ((hi - lo) / cand <= 10.0) break;
+  }
+  for (double y = std::ceil(lo / step) * step; y <= hi; y += step) {
+    c.polyline({{0.0, y}, {t_max * sx, y}}, grid, 0.8);
+    c.text({0.0, y}, fixed(y, step < 0.1 ? 2 : 1), 10, {0.4, 0.4, 0.4});
+  }
+  for (double t = 0.0; t <= t_max + 1e-9; t += 2.0) {
+    c.polyline({{t * sx, lo}, {t * sx, hi}}, grid, 0.8);
+    c.text({t * sx, lo}, fixed(t, 0) + " s", 10, {0.4, 0.4, 0.4});
+  }
+  const Colour wheel[4] = {{0.1, 0.35, 0.85}, {0.85, 0.25, 0.2}, {0.1, 0.6, 0.2}, {0.9, 0.55, 0.0}};
+  const char* names[4] = {"fl", "fr", "rl", "rr"};
+  const auto curve = [&](const PaperBenchTrace& tr, bool measured, std::size_t i) {
+    std::vector<Vec2> pts;
+    const auto& v = measured ? tr.measured_mps : tr.reference_mps;
+    for (std::size_t k = 0; k < tr.t_s.size(); ++k) pts.push_back({tr.t_s[k] * sx, std::clamp(v[k][i], lo, hi)});
+    return pts;
+  };
+  for (std::size_t i = 0; i < 4; ++i) {
+    Colour faint = wheel[i];
+    faint.a = 0.4;
+    c.polyline(curve(paper, false, i), faint, 0.8);
+    c.polyline(curve(exact, false, i), wheel[i], 1.4);
+    c.polyline(curve(exact, true, i), wheel[i], 1.2, true);
+    c.text_px(40 + 36.0 * static_cast<double>(i), 42, names[i], 12, wheel[i]);
+  }
+  c.text_px(40, 24, std::string(to_string(exact.c)) + ": wheel speeds (m/s) over " + fixed(t_max, 0) +
+                        " s. Solid: exact kinematics (fl = rl, fr = rr in counter-phase); dashed: the simulated loops' encoders; faint: the paper's eq. (4)", 13, ink);
+  c.finish();
+}
+
 struct TrackCli {
   std::string plan_path, vehicle_path, controller = "4ws", log_path, svg_path;
   SimCli sim;
@@ -227,7 +279,8 @@ int run_bench(const BenchCli& o) {
   const VehicleProfile vehicle = load_vehicle_profile(o.vehicle_path);
   nlohmann::json report;
   if (o.suite == "paper") {
-    const std::vector<PaperBenchRow> rows = paper_bench(vehicle, o.sim.seed);
+    const PaperBench bench = paper_bench(vehicle, o.sim.seed);
+    const std::vector<PaperBenchRow>& rows = bench.rows;
     std::cout << "the paper's bench (wheels off the ground, V = 2.778 m/s, counter-phase), simulated wheel loops\n"
               << pad("case", 12) << pad("t_s", 6) << pad("delta", 7) << "  " << pad("source", 16) << pad("V_fl", 8) << pad("V_fr", 8)
               << pad("V_rl", 8) << pad("V_rr", 8) << pad("err_%", 8) << "\n";
@@ -250,6 +303,18 @@ int run_bench(const BenchCli& o) {
       }
       report["rows"].push_back({{"case", to_string(r.c)}, {"t_s", r.t_s}, {"delta_deg", r.delta_deg}, {"mapping", mapping},
                                 {"reference_mps", r.reference_mps}, {"simulated_mps", r.simulated_mps}, {"max_error_pct", r.max_error_pct}});
+    }
+    if (!o.plots_dir.empty()) {
+      std::filesystem::create_directories(o.plots_dir);
+      for (const PaperBenchTrace& exact : bench.traces) {
+        if (exact.mapping != EdsMapping::exact) continue;
+        for (const PaperBenchTrace& paper : bench.traces) {
+          if (paper.c != exact.c || paper.mapping != EdsMapping::paper) continue;
+          const auto file = std::filesystem::path(o.plots_dir) / (std::string(to_string(exact.c)) + "_wheel_speeds.svg");
+          draw_wheel_speeds(file.string(), exact, paper);
+          std::cerr << "wrote " << file.string() << "\n";
+        }
+      }
     }
   } else if (o.suite == "default") {
     SimOptions so;
@@ -325,7 +390,7 @@ Run add_bench_command(CLI::App& app) {
   cmd->add_option("--vehicle", o->vehicle_path, "Vehicle profile YAML")->required();
   cmd->add_option("--suite", o->suite, "default (scenarios x controllers) or paper (Table 2)")->capture_default_str();
   cmd->add_option("--out", o->out_path, "JSON report");
-  cmd->add_option("--plots", o->plots_dir, "Directory for one SVG per scenario");
+  cmd->add_option("--plots", o->plots_dir, "Directory for the plots: per scenario the paths and the cross-track error; for --suite paper each case's wheel speeds over time");
   cmd->add_option("--ompl-logs", o->ompl_logs_dir, "Directory for one OMPL benchmark log per scenario (Planner Arena)");
   cmd->add_option("--ompl-runs", o->ompl_runs, "Seeds per controller in those logs")->check(CLI::Range(1, 100))->capture_default_str();
   o->sim.add_to(cmd);

@@ -503,9 +503,17 @@ TEST(CliBench, RunsTheSuiteAndThePaperBench) {
   EXPECT_EQ(r["runs"].size(), 15u);
   EXPECT_TRUE(std::filesystem::exists(dir / "plots" / "crab_shift.svg"));
   EXPECT_THAT(read_text(dir / "logs" / "crab_shift.log"), HasSubstr("3 planners"));
-  const Invocation p = rowpilot("bench --vehicle " + kVehicle + " --suite paper");
+  const Invocation p = rowpilot("bench --vehicle " + kVehicle + " --suite paper --plots " + (dir / "paper").string());
   ASSERT_EQ(p.exit_code, 0) << p.out;
   EXPECT_THAT(p.out, HasSubstr("Table 2 exp"));
+  for (const char* c : {"paper-case1", "paper-case2", "paper-case3"}) {
+    // An SVG with at least a curve per wheel for each of exact, measured and eq. (4).
+    const std::string svg = read_text(dir / "paper" / (std::string(c) + "_wheel_speeds.svg"));
+    EXPECT_THAT(svg, HasSubstr("<svg")) << c;
+    std::size_t paths = 0;
+    for (std::size_t at = svg.find("<path"); at != std::string::npos; at = svg.find("<path", at + 1)) ++paths;
+    EXPECT_GE(paths, 12u) << c;
+  }
   EXPECT_EQ(rowpilot("bench --vehicle " + kVehicle + " --suite nope").exit_code, 2);
   std::filesystem::remove_all(dir);
 }

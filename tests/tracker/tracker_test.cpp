@@ -121,7 +121,8 @@ TEST(Tracker, TheRealActuatorsStillFinishWithinCentimetres) {
 }
 
 TEST(PaperBench, RowsComeOutOfTheSimulatedWheelLoops) {
-  const std::vector<PaperBenchRow> rows = paper_bench(test::paper_prototype());
+  const PaperBench bench = paper_bench(test::paper_prototype());
+  const std::vector<PaperBenchRow>& rows = bench.rows;
   EXPECT_EQ(rows.size(), 2u * (1 + 3 + 6));  // both mappings, every Table 2 row
   for (const PaperBenchRow& r : rows) {
     // The loops track their references within the paper's 5 % (its no-load bench).
@@ -132,6 +133,33 @@ TEST(PaperBench, RowsComeOutOfTheSimulatedWheelLoops) {
   for (const PaperBenchRow& r : rows) {
     if (r.c != PaperCase::periodic || r.t_s != 4) continue;
     EXPECT_NEAR(r.reference_mps[0], r.mapping == EdsMapping::paper ? 2.7991 : 2.2497, 1e-3);
+  }
+}
+
+// The runs over time (the paper's Fig. 8-10): every case and mapping over its
+// whole duration, the loops on their references once started (mean error
+// under 3 %: 1.7 % where Case 3 weaves fastest, as in Fig. 10 the curves lag
+// a little), and the exact straight case flat at 2.778 m/s on every wheel.
+TEST(PaperBench, TracesCoverEveryCaseAndTheLoopsFollowTheirReferences) {
+  const PaperBench bench = paper_bench(test::paper_prototype());
+  ASSERT_EQ(bench.traces.size(), 6u);
+  for (const PaperBenchTrace& tr : bench.traces) {
+    ASSERT_EQ(tr.t_s.size(), tr.reference_mps.size());
+    ASSERT_EQ(tr.t_s.size(), tr.measured_mps.size());
+    EXPECT_NEAR(tr.t_s.back(), paper_bench_duration_s(tr.c), 0.03) << to_string(tr.c);
+    double err = 0.0;
+    int n = 0;
+    for (std::size_t k = 0; k < tr.t_s.size(); ++k) {
+      if (tr.t_s[k] < 1.0) continue;
+      for (std::size_t i = 0; i < 4; ++i) {
+        err += std::abs(tr.measured_mps[k][i] - tr.reference_mps[k][i]) / tr.reference_mps[k][i];
+        ++n;
+        if (tr.c == PaperCase::straight && tr.mapping == EdsMapping::exact) {
+          EXPECT_NEAR(tr.reference_mps[k][i], kPaperBenchSpeedMps, 1e-9);
+        }
+      }
+    }
+    EXPECT_LT(err / n, 0.03) << to_string(tr.c);
   }
 }
 

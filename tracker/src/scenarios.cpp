@@ -91,8 +91,9 @@ std::vector<Scenario> default_scenarios(const VehicleProfile& profile) {
   return out;
 }
 
-std::vector<PaperBenchRow> paper_bench(const VehicleProfile& profile, std::uint64_t seed) {
-  std::vector<PaperBenchRow> rows;
+PaperBench paper_bench(const VehicleProfile& profile, std::uint64_t seed) {
+  PaperBench out;
+  std::vector<PaperBenchRow>& rows = out.rows;
   const InverseKinematics ik(profile);
   for (PaperCase c : {PaperCase::straight, PaperCase::periodic, PaperCase::dynamic}) {
     for (EdsMapping mapping : {EdsMapping::exact, EdsMapping::paper}) {
@@ -117,10 +118,17 @@ std::vector<PaperBenchRow> paper_bench(const VehicleProfile& profile, std::uint6
       std::size_t next_row = 0;
       std::array<double, 4> sum{};
       int n = 0;
+      PaperBenchTrace trace{c, mapping, {}, {}, {}};
       const double dt = 0.02;
-      for (double t = 0.0; t <= paper_bench_duration_s(c) + 1e-9 && next_row < table.size(); t += dt) {
-        sim.command(setpoint_at(t, current));
+      for (double t = 0.0; t <= paper_bench_duration_s(c) + 1e-9; t += dt) {
+        const WheelStates w = setpoint_at(t, current);
+        sim.command(w);
         sim.advance(t + dt);
+        trace.t_s.push_back(t + dt);
+        trace.reference_mps.push_back({w[0].speed_mps, w[1].speed_mps, w[2].speed_mps, w[3].speed_mps});
+        const auto& m = sim.measured_speeds_mps();
+        trace.measured_mps.push_back({m[0], m[1], m[2], m[3]});
+        if (next_row >= table.size()) continue;
         // The loops' speed averaged over the 0.1 s before the Table 2 time (the paper filters its encoder).
         const double t_row = table[next_row].t_s;
         if (t + dt > t_row - 0.1 && t + dt <= t_row + 1e-9) {
@@ -142,9 +150,10 @@ std::vector<PaperBenchRow> paper_bench(const VehicleProfile& profile, std::uint6
           ++next_row;
         }
       }
+      out.traces.push_back(std::move(trace));
     }
   }
-  return rows;
+  return out;
 }
 
 }  // namespace rowpilot::tracker

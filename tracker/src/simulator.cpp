@@ -40,14 +40,16 @@ void Simulator::advance(double until_s) {
 }
 
 void Simulator::step(double dt) {
-  while (!queue_.empty() && queue_.front().first <= t_ + 1e-12) {
+  // Times compare within half a step: t_ and next_tick_ are sums of many
+  // steps and ticks, and a tick a step late measured 11 ms of counts as 10.
+  while (!queue_.empty() && queue_.front().first <= t_ + 0.5 * dt) {
     active_ = queue_.front().second;
     queue_.pop_front();
   }
   const double rate = p_.steering.rate_max_radps;
   const double half_backlash = 0.5 * p_.steering.backlash_rad;
   const double tick = 1.0 / p_.control.tick_hz;
-  const bool tick_now = t_ + 1e-12 >= next_tick_;
+  const bool tick_now = t_ + 0.5 * dt >= next_tick_;
   if (tick_now) next_tick_ += tick;
   for (std::size_t i = 0; i < 4; ++i) {
     if (o_.perfect_actuators) {

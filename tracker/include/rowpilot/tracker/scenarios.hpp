@@ -26,7 +26,8 @@ struct Scenario {
 // V = 2.778 m/s in counter-phase, setpoints from the exact kinematics or the
 // paper's eq. (4) at 50 Hz, into the simulated wheel loops (PID, motor,
 // encoder). For each Table 2 sample: the reference and the simulated wheel
-// speeds, and the loops' tracking error against their reference.
+// speeds, and the loops' tracking error against their reference; and for
+// each case and mapping the whole run over time (the paper's Fig. 8-10).
 enum class EdsMapping { exact, paper };
 struct PaperBenchRow {
   PaperCase c;
@@ -37,6 +38,17 @@ struct PaperBenchRow {
   std::array<double, 4> simulated_mps;  // the wheel loops' speed (encoder, averaged over 0.1 s)
   double max_error_pct;                 // of the four, |sim - ref| / ref
 };
-[[nodiscard]] std::vector<PaperBenchRow> paper_bench(const VehicleProfile& profile, std::uint64_t seed = 1);
+struct PaperBenchTrace {
+  PaperCase c;
+  EdsMapping mapping;
+  std::vector<double> t_s;                           // every 20 ms over the case's duration
+  std::vector<std::array<double, 4>> reference_mps;  // the setpoints at t
+  std::vector<std::array<double, 4>> measured_mps;   // the loops' encoder speeds at t
+};
+struct PaperBench {
+  std::vector<PaperBenchRow> rows;
+  std::vector<PaperBenchTrace> traces;
+};
+[[nodiscard]] PaperBench paper_bench(const VehicleProfile& profile, std::uint64_t seed = 1);
 
 }  // namespace rowpilot::tracker
