@@ -43,7 +43,7 @@ rowpilot_add_test(planner_tests planner/trajectory_test.cpp planner/motion_model
 target_compile_options(planner_tests PRIVATE -Wno-maybe-uninitialized)
 
 set(ROWPILOT_TEST_LIBS rowpilot::tracker)
-rowpilot_add_test(tracker_tests tracker/tracker_test.cpp)
+rowpilot_add_test(tracker_tests tracker/tracker_test.cpp tracker/setpoints_test.cpp)
 target_compile_options(tracker_tests PRIVATE -Wno-maybe-uninitialized)
 
 set(ROWPILOT_TEST_LIBS rowpilot::firmware_core)

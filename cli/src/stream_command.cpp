@@ -116,12 +116,12 @@ int run_stream(const StreamCliOptions& o) {
     const auto c = parse_paper_case(o.profile_name);
     if (!c) throw_bad_input("--profile: '" + o.profile_name + "' is not one of paper-case1, paper-case2, paper-case3");
     if (o.model != "exact" && o.model != "paper") throw_bad_input("--model must be exact or paper");
-    schedule = paper_profile_schedule(*c, o.model == "paper" ? EdsModel::paper : EdsModel::exact, o.speed_mps, o.rate_hz,
-                                      vehicle);
+    const auto mapping = o.model == "paper" ? tracker::EdsMapping::paper : tracker::EdsMapping::exact;
+    schedule = wire_schedule(tracker::paper_profile_setpoints(*c, mapping, o.speed_mps, o.rate_hz, vehicle), vehicle, std::string(to_string(*c)));
     what = std::string(to_string(*c)) + " (" + o.model + " EDS, " + fixed(o.speed_mps, 3) + " m/s)";
   } else {
     const Trajectory plan = load_trajectory(o.plan_path);
-    schedule = trajectory_schedule(plan, vehicle, o.plan_path);
+    schedule = wire_schedule(tracker::trajectory_setpoints(plan, vehicle, o.plan_path), vehicle, o.plan_path);
     what = o.plan_path + " (" + std::to_string(plan.samples.size()) + " samples, " + fixed(plan.duration_s(), 1) + " s)";
   }
   if (o.duration_s < 0.0 || !std::isfinite(o.duration_s)) throw_bad_input("--duration must be a positive number of seconds");

@@ -8,7 +8,6 @@
 #include "rowpilot/planner/smoother.hpp"
 #include "rowpilot/planner/transition.hpp"
 #include "rowpilot/vehicle_model/kinematics.hpp"
-#include "rowpilot/vehicle_model/paper_eds.hpp"
 
 namespace rowpilot::tracker {
 
@@ -102,16 +101,7 @@ PaperBench paper_bench(const VehicleProfile& profile, std::uint64_t seed) {
       so.seed = seed;
       Simulator sim(profile, so, {});
       const auto setpoint_at = [&](double t, WheelAngles& current) {
-        const double delta = paper_bench_delta_front_rad(c, t);
-        WheelStates w{};
-        if (mapping == EdsMapping::paper) {
-          if (const auto p = paper_eds(profile.geometry, kPaperBenchSpeedMps, delta, delta)) w = p->wheels;
-        } else if (const auto tw = to_twist(CounterPhase{kPaperBenchSpeedMps, delta}, profile.geometry)) {
-          const IkResult r = ik.solve(*tw, current);
-          if (r.ok()) w = r.wheels;
-        }
-        for (std::size_t i = 0; i < 4; ++i) current[i] = w[i].angle_rad;
-        return w;
+        return paper_bench_wheels(c, mapping, kPaperBenchSpeedMps, t, ik, profile, current);
       };
       WheelAngles current{};
       const auto table = paper_table2(c);

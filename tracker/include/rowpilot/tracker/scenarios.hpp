@@ -6,6 +6,7 @@
 
 #include "rowpilot/planner/trajectory.hpp"
 #include "rowpilot/tracker/run.hpp"
+#include "rowpilot/tracker/setpoints.hpp"
 #include "rowpilot/vehicle_model/paper_profiles.hpp"
 #include "rowpilot/vehicle_model/profile.hpp"
 
@@ -28,7 +29,6 @@ struct Scenario {
 // encoder). For each Table 2 sample: the reference and the simulated wheel
 // speeds, and the loops' tracking error against their reference; and for
 // each case and mapping the whole run over time (the paper's Fig. 8-10).
-enum class EdsMapping { exact, paper };
 struct PaperBenchRow {
   PaperCase c;
   double t_s;
