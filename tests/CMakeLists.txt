@@ -61,6 +61,6 @@ rowpilot_add_test(link_tests link/protocol_test.cpp link/emulator_test.cpp link/
   link/streamer_test.cpp link/wire_units_test.cpp)
 
 set(ROWPILOT_TEST_LIBS rowpilot_cli_lib)
-rowpilot_add_test(cli_tests cli/cli_test.cpp cli/atomic_write_test.cpp)
+rowpilot_add_test(cli_tests cli/cli_test.cpp cli/atomic_write_test.cpp cli/live_tracking_test.cpp)
 target_link_libraries(cli_tests PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(cli_tests rowpilot)

@@ -23,6 +23,7 @@
 #include "rowpilot/vehicle_model/paper_eds.hpp"
 #include "rowpilot/vehicle_model/paper_profiles.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
+#include "live_tracking.hpp"
 #include "stream_schedule.hpp"
 
 namespace rowpilot::cli {
@@ -48,6 +49,8 @@ struct StreamCliOptions {
   double duration_s = 0.0;
   std::string log_path;
   bool quiet = false;
+  bool closed_loop = false;
+  std::string controller = "4ws";
 };
 
 // Progress on stderr: one updating line on a terminal, a line every 5 s otherwise.
@@ -91,6 +94,21 @@ class Progress final : public link::StreamObserver {
   double next_line_s_ = 0.0;
 };
 
+// A source cut at limit_s (0: not cut): --duration for a closed loop.
+class CutSource final : public link::SetpointSource {
+ public:
+  CutSource(link::SetpointSource& inner, double limit_s) : inner_(inner), limit_s_(limit_s) {}
+  link::SourceStep next(double t_s) override {
+    if (limit_s_ > 0.0 && t_s > limit_s_) return {link::SourceStep::Kind::finished, {}};
+    return inner_.next(t_s);
+  }
+  [[nodiscard]] double duration_s() const noexcept override { return limit_s_ > 0.0 ? limit_s_ : inner_.duration_s(); }
+
+ private:
+  link::SetpointSource& inner_;
+  double limit_s_;
+};
+
 std::string describe_faults(std::uint16_t f) {
   using namespace link::protocol;
   std::string s;
@@ -110,7 +128,10 @@ int run_stream(const StreamCliOptions& o) {
   const VehicleProfile vehicle = load_vehicle_profile(o.vehicle_path);
   const FirmwareUnits units(vehicle);
 
+  if (o.closed_loop && o.plan_path.empty()) throw_bad_input("--closed-loop follows a --plan");
+  if (o.duration_s < 0.0 || !std::isfinite(o.duration_s)) throw_bad_input("--duration must be a positive number of seconds");
   std::vector<link::TimedSetpoint> schedule;
+  std::optional<TrackingSource> tracking;
   std::string what;
   if (!o.profile_name.empty()) {
     const auto c = parse_paper_case(o.profile_name);
@@ -121,12 +142,20 @@ int run_stream(const StreamCliOptions& o) {
     what = std::string(to_string(*c)) + " (" + o.model + " EDS, " + fixed(o.speed_mps, 3) + " m/s)";
   } else {
     const Trajectory plan = load_trajectory(o.plan_path);
+    // Every sample must be realisable before anything moves, closed loop or not.
     schedule = wire_schedule(tracker::trajectory_setpoints(plan, vehicle, o.plan_path), vehicle, o.plan_path);
     what = o.plan_path + " (" + std::to_string(plan.samples.size()) + " samples, " + fixed(plan.duration_s(), 1) + " s)";
+    if (o.closed_loop) {
+      const auto kind = tracker::parse_controller(o.controller);
+      if (!kind) throw_bad_input("--controller: '" + o.controller + "' is not 4ws, pure-pursuit or stanley");
+      tracking.emplace(plan, vehicle, *kind);
+      what += ", closed loop on wheel odometry (" + o.controller + ")";
+    }
   }
-  if (o.duration_s < 0.0 || !std::isfinite(o.duration_s)) throw_bad_input("--duration must be a positive number of seconds");
   if (o.duration_s > 0.0) std::erase_if(schedule, [&](const link::TimedSetpoint& s) { return s.t_s > o.duration_s; });
-  link::ReplaySource source(std::move(schedule));
+  std::optional<link::ReplaySource> replay;
+  if (!tracking) replay.emplace(std::move(schedule));
+  CutSource source(tracking ? static_cast<link::SetpointSource&>(*tracking) : *replay, tracking ? o.duration_s : 0.0);
 
   link::StreamOptions so;
   so.baud = o.baud;
@@ -144,7 +173,8 @@ int run_stream(const StreamCliOptions& o) {
   }
   link::StreamObserver no_log;
   Progress progress(o.quiet);
-  link::TeeObserver observer(log ? static_cast<link::StreamObserver&>(*log) : no_log, progress);
+  link::TeeObserver log_and_progress(log ? static_cast<link::StreamObserver&>(*log) : no_log, progress);
+  link::TeeObserver observer(log_and_progress, tracking ? static_cast<link::StreamObserver&>(*tracking) : no_log);
 
   if (!o.quiet) std::cerr << "streaming " << what << " to " << o.port << " at " << fixed(o.rate_hz, 0) << " Hz; Ctrl-C stops\n";
   g_stop = false;
@@ -181,6 +211,14 @@ int run_stream(const StreamCliOptions& o) {
   if (s.config_round_trip_ms >= 0) std::cout << "  CONFIG round trip " << fixed(s.config_round_trip_ms, 2) << " ms\n";
   if (s.reconnects) std::cout << "  reconnected " << s.reconnects << " time(s)\n";
   if (s.late_ticks) std::cout << "  " << s.late_ticks << " send periods missed (host too slow)\n";
+  if (tracking) {
+    const LiveTrackingSummary t = tracking->summary();
+    std::cout << "  closed loop: " << t.segments_done << " of " << t.segments_total << " segments, " << fixed(t.distance_m, 1)
+              << " m on odometry, cross-track RMS " << fixed(100.0 * t.cross_track_rms_m, 1) << " cm (max "
+              << fixed(100.0 * t.cross_track_max_m, 1) << "), " << fixed(100.0 * t.end_error_m, 1) << " cm from the plan's end, "
+              << t.telemetry << " TELEMETRY used\n";
+    if (t.stopped > 0) std::cout << "  the tracker stopped the robot in " << t.stopped << " steps: " << t.last_stop_reason << "\n";
+  }
   if (!o.log_path.empty()) std::cout << "  log: " << o.log_path << "\n";
 
   switch (r.end) {
@@ -200,7 +238,7 @@ Run add_stream_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("stream", "Stream setpoints to the firmware over serial (docs/protocol.md)");
   cmd->add_option("--port", o->port, "Serial device of the Mega (or the emulator's pty)")->required();
   cmd->add_option("--baud", o->baud, "Baud rate, 8N1")->capture_default_str();
-  auto* plan = cmd->add_option("--plan", o->plan_path, "Trajectory JSON to replay open-loop (docs/formats.md)");
+  auto* plan = cmd->add_option("--plan", o->plan_path, "Trajectory JSON to replay open-loop or follow with --closed-loop (docs/formats.md)");
   auto* profile = cmd->add_option("--profile", o->profile_name, "A bench profile of the paper: paper-case1, paper-case2, paper-case3");
   plan->excludes(profile);
   cmd->add_option("--vehicle", o->vehicle_path, "Vehicle profile YAML (geometry, firmware units, PID gains)")->required();
@@ -215,6 +253,9 @@ Run add_stream_command(CLI::App& app) {
   cmd->add_option("--duration", o->duration_s, "Stream only the first this many seconds");
   cmd->add_option("--log", o->log_path, "CSV of every frame and event with host timestamps (docs/formats.md)");
   cmd->add_flag("--quiet", o->quiet, "No progress on stderr");
+  cmd->add_flag("--closed-loop", o->closed_loop,
+                "Follow the --plan with the tracker on the firmware's wheel odometry (TELEMETRY) instead of replaying it");
+  cmd->add_option("--controller", o->controller, "Tracker for --closed-loop: 4ws, pure-pursuit or stanley")->capture_default_str();
   cmd->footer("Exit codes: 0 end of plan, 2 bad input, 3 the plan exceeds the vehicle's limits,\n"
               "4 link error (no firmware, port lost; STOP was attempted and the log is kept), 130 stopped by Ctrl-C.");
   return [o] { return run_stream(*o); };

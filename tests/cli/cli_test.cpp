@@ -367,6 +367,24 @@ TEST(CliStream, ReplaysAPlanFileThroughTheExactKinematics) {
   std::filesystem::remove(log);
 }
 
+// The same plan followed by the tracker on the emulated firmware's odometry
+// (one segment: the plan never stops, so the switch to crab is driven through;
+// tests/cli/live_tracking_test.cpp drives real plans in simulated time).
+TEST(CliStream, FollowsAPlanClosedLoopOnTheFirmwaresOdometry) {
+  const auto port = start_emulator("rowpilot_cli_stream_closed", 12);
+  ASSERT_TRUE(std::filesystem::exists(port));
+  const auto plan = std::filesystem::temp_directory_path() / ("rowpilot_closed_" + std::to_string(::getpid()) + ".json");
+  std::ofstream(plan) << rowpilot::trajectory_to_json(short_plan(1.0));
+  const Invocation r = rowpilot("stream --port " + port.string() + " --vehicle " + kVehicle + " --plan " + plan.string() +
+                                " --closed-loop --quiet");
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("end of plan"));
+  EXPECT_THAT(r.out, HasSubstr("closed loop: 1 of 1 segments"));
+  EXPECT_THAT(r.out, testing::ContainsRegex("cross-track RMS [0-4]\\.[0-9] cm"));
+  EXPECT_EQ(rowpilot("stream --port " + port.string() + " --vehicle " + kVehicle + " --profile paper-case1 --closed-loop").exit_code, 2);
+  std::filesystem::remove(plan);
+}
+
 TEST(CliStream, APlanBeyondTheSteeringRangeIsExitThreeNamingTheSample) {
   const auto plan = std::filesystem::temp_directory_path() / ("rowpilot_tight_" + std::to_string(::getpid()) + ".json");
   std::ofstream(plan) << rowpilot::trajectory_to_json(short_plan(8.0));  // r = 0.125 m: no counter-phase reaches it

@@ -93,11 +93,7 @@ void Simulator::step(double dt) {
     Twist2 tw = fk.twist;
     tw.vx_mps *= 1.0 - o_.slip_longitudinal;
     tw.vy_mps = tw.vy_mps * (1.0 - o_.slip_longitudinal) + o_.slip_lateral * tw.vx_mps;
-    // Midpoint integration of the body twist over dt.
-    const double hm = pose_.yaw_rad + 0.5 * tw.omega_radps * dt;
-    pose_.x_m += (tw.vx_mps * std::cos(hm) - tw.vy_mps * std::sin(hm)) * dt;
-    pose_.y_m += (tw.vx_mps * std::sin(hm) + tw.vy_mps * std::cos(hm)) * dt;
-    pose_.yaw_rad = wrap_to_pi(pose_.yaw_rad + tw.omega_radps * dt);
+    pose_ = integrate(pose_, tw, dt);
   }
   t_ += dt;
 }

@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include "rowpilot/core/angles.hpp"
+
 namespace rowpilot {
 
 struct Vec2 {
@@ -43,5 +45,14 @@ struct Twist2 {
     return {vx_mps - omega_radps * r_m.y, vy_mps + omega_radps * r_m.x};
   }
 };
+
+// The pose after moving with body twist `t` for dt seconds (midpoint rule:
+// the body-frame velocity turned by the heading halfway through).
+[[nodiscard]] inline Pose2 integrate(const Pose2& p, const Twist2& t, double dt) noexcept {
+  const double mid = p.yaw_rad + 0.5 * t.omega_radps * dt;
+  const double c = std::cos(mid), s = std::sin(mid);
+  return {p.x_m + (t.vx_mps * c - t.vy_mps * s) * dt, p.y_m + (t.vx_mps * s + t.vy_mps * c) * dt,
+          wrap_to_pi(p.yaw_rad + t.omega_radps * dt)};
+}
 
 }  // namespace rowpilot

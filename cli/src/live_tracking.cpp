@@ -1,0 +1,63 @@
+#include "live_tracking.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "rowpilot/link/wire_units.hpp"
+
+namespace rowpilot::cli {
+
+TrackingSource::TrackingSource(const Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind)
+    : path_(plan),
+      units_(vehicle),
+      tracker_(path_, vehicle, kind),
+      odometry_(vehicle.geometry, plan.samples.front().pose()),
+      duration_s_(plan.duration_s()) {
+  s_.segments_total = path_.segments().size();
+}
+
+void TrackingSource::on_frame(double, link::Direction direction, const link::protocol::Frame& frame, double) {
+  link::protocol::Telemetry t;
+  if (direction != link::Direction::firmware_to_host || !link::protocol::parse(frame, t)) return;
+  const WheelStates measured = link::wheels_of(t, units_);
+  odometry_.update(measured, static_cast<double>(t.time_ms) / 1000.0);
+  for (std::size_t i = 0; i < 4; ++i) wheel_angles_[i] = measured[i].angle_rad;
+  ++s_.telemetry;
+}
+
+link::SourceStep TrackingSource::next(double) {
+  if (tracker_.finished()) {
+    s_.finished = true;
+    return {link::SourceStep::Kind::finished, {}};
+  }
+  const tracker::StepResult r = tracker_.step(odometry_.pose(), wheel_angles_);
+  ++s_.steps;
+  s_.segments_done = tracker_.finished() ? path_.segments().size() : tracker_.segment();
+  if (r.feedback_reduced) ++s_.feedback_reduced;
+  if (r.stop_reason != nullptr) ++s_.stopped, s_.last_stop_reason = r.stop_reason;
+  if (r.phase == tracker::TrackerPhase::drive) {
+    const double e = std::abs(r.reference.cross_track_m);
+    xt_sq_ += e * e;
+    ++xt_n_;
+    s_.cross_track_max_m = std::max(s_.cross_track_max_m, e);
+  }
+  const SteeringMode mode = r.segment < path_.segments().size() ? path_.segments()[r.segment].mode : SteeringMode::counter_phase;
+  const auto wire = link::to_wire_setpoint(mode, r.setpoints, units_, 0);
+  if (!wire) {
+    // Cannot happen within the profile's limits, which the tracker keeps; stop rather than send nonsense.
+    s_.last_stop_reason = "a setpoint does not fit the protocol's fields";
+    return {link::SourceStep::Kind::finished, {}};
+  }
+  return {link::SourceStep::Kind::setpoint, *wire};
+}
+
+LiveTrackingSummary TrackingSource::summary() const {
+  LiveTrackingSummary s = s_;
+  s.cross_track_rms_m = xt_n_ > 0 ? std::sqrt(xt_sq_ / static_cast<double>(xt_n_)) : 0.0;
+  const TrajectorySample& end = path_.trajectory().samples.back();
+  s.end_error_m = std::hypot(odometry_.pose().x_m - end.x_m, odometry_.pose().y_m - end.y_m);
+  s.distance_m = odometry_.distance_m();
+  return s;
+}
+
+}  // namespace rowpilot::cli
