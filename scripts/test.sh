@@ -36,5 +36,5 @@ build/ci/bin/bench_smoother --benchmark_min_time=0.2
 build/ci/bin/bench_tracker --benchmark_min_time=0.2
 # The firmware's edge budget in simavr (when the firmware-in-the-loop harness is built).
 if [[ -x build/ci/bin/bench_firmware ]]; then
-  build/ci/bin/bench_firmware --benchmark_filter='steering:1' 2>/dev/null
+  build/ci/bin/bench_firmware --benchmark_filter='steering:1'
 fi

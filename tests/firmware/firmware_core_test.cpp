@@ -122,7 +122,7 @@ TEST(FirmwareCore, TelemetryKeepsItsRateWhenPolledLate) {
   for (int k = 0; t < 10000; ++k) {
     c.poll(t);
     for (const Frame& f : drain(c)) telemetry += f.type == FrameType::telemetry;
-    t += (k % 2 == 0) ? 3 : 7;
+    t += (k % 2 == 0) ? 3u : 7u;
   }
   EXPECT_NEAR(telemetry, 500, 1);
   c.poll(10500);  // half a second stalled

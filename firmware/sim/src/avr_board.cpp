@@ -1,6 +1,8 @@
 #include "rowpilot/firmware_sim/avr_board.hpp"
 
 #include <cmath>
+#include <cstdarg>
+#include <cstdio>
 #include <cstdlib>
 #include <deque>
 
@@ -44,9 +46,16 @@ void on_uart_out(avr_irq_t*, std::uint32_t value, void* param) {
 void on_xon(avr_irq_t*, std::uint32_t, void* param) { static_cast<AvrBoard::State*>(param)->xon = true; }
 void on_xoff(avr_irq_t*, std::uint32_t, void* param) { static_cast<AvrBoard::State*>(param)->xon = false; }
 
+// simavr's messages: errors to stderr; its progress notes ("Loaded 11006
+// .text ...") would land in the output of every program that runs a board.
+void errors_only(avr_t*, const int level, const char* format, va_list ap) {
+  if (level <= LOG_ERROR) std::vfprintf(stderr, format, ap);
+}
+
 }  // namespace
 
 AvrBoard::AvrBoard(const std::string& elf_path, const VehicleProfile& profile) : s_(std::make_unique<State>()), p_(profile) {
+  avr_global_logger_set(errors_only);
   elf_firmware_t& fw = s_->fw;
   if (elf_read_firmware(elf_path.c_str(), &fw) != 0) throw Error(ErrorKind::bad_input, elf_path + ": cannot read the firmware ELF");
   s_->avr = avr_make_mcu_by_name("atmega2560");
