@@ -1,5 +1,7 @@
 #include "field_plot.hpp"
 
+#include <algorithm>
+
 namespace rowpilot::cli {
 
 using namespace maps;
@@ -37,6 +39,30 @@ void draw_field(Canvas& c, const Field& field, const FieldLayout* layout) {
   }
   for (const Obstacle& ob : field.obstacles) c.polygon(rings_of(ob.shape), {0.35, 0.35, 0.35}, {0.1, 0.1, 0.1}, 1.0);
   for (const Vec2& e : field.entrances) c.circle(e, 5.0, {0.9, 0.4, 0.0});
+}
+
+void draw_driven_paths(const std::string& path, const Trajectory& plan,
+                       const std::vector<std::pair<std::string, std::vector<Vec2>>>& driven, const std::string& title) {
+  Vec2 lo{1e300, 1e300}, hi{-1e300, -1e300};
+  const auto grow = [&](Vec2 p) { lo = {std::min(lo.x, p.x), std::min(lo.y, p.y)}, hi = {std::max(hi.x, p.x), std::max(hi.y, p.y)}; };
+  std::vector<Vec2> planned;
+  for (const TrajectorySample& s : plan.samples) planned.push_back({s.x_m, s.y_m}), grow(planned.back());
+  for (const auto& [name, points] : driven) {
+    for (Vec2 p : points) grow(p);
+  }
+  Canvas c(path, lo - Vec2{1.0, 1.0}, hi + Vec2{1.0, 1.0}, 1000);
+  c.polyline(planned, {0.6, 0.6, 0.6}, 4.0);
+  const Colour colours[] = {{0.1, 0.35, 0.85}, {0.85, 0.25, 0.2}, {0.1, 0.6, 0.2}};
+  std::size_t k = 0;
+  for (const auto& [name, points] : driven) {
+    const Colour col = colours[k % 3];
+    c.polyline(points, col, 1.5);
+    c.text_px(40, 40 + 16.0 * static_cast<double>(k), name, 12, col);
+    ++k;
+  }
+  c.text_px(40, 24, title, 13, {0, 0, 0});
+  c.decorations();
+  c.finish();
 }
 
 }  // namespace rowpilot::cli

@@ -23,6 +23,8 @@ void TrackingSource::on_frame(double, link::Direction direction, const link::pro
   odometry_.update(measured, static_cast<double>(t.time_ms) / 1000.0);
   for (std::size_t i = 0; i < 4; ++i) wheel_angles_[i] = measured[i].angle_rad;
   ++s_.telemetry;
+  const Vec2 at{odometry_.pose().x_m, odometry_.pose().y_m};
+  if (path_points_.empty() || (at - path_points_.back()).norm() >= 0.05) path_points_.push_back(at);
 }
 
 link::SourceStep TrackingSource::next(double) {

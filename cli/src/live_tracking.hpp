@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "rowpilot/link/streamer.hpp"
 #include "rowpilot/planner/trajectory.hpp"
@@ -44,6 +45,8 @@ class TrackingSource final : public link::SetpointSource, public link::StreamObs
 
   [[nodiscard]] LiveTrackingSummary summary() const;
   [[nodiscard]] const Pose2& pose() const noexcept { return odometry_.pose(); }
+  // The odometry's path, a point every 5 cm.
+  [[nodiscard]] const std::vector<Vec2>& path() const noexcept { return path_points_; }
 
  private:
   tracker::PathReference path_;
@@ -53,6 +56,7 @@ class TrackingSource final : public link::SetpointSource, public link::StreamObs
   WheelAngles wheel_angles_{};
   double duration_s_;
   LiveTrackingSummary s_;
+  std::vector<Vec2> path_points_;
   double xt_sq_ = 0.0;
   std::size_t xt_n_ = 0;
 };

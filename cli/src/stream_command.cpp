@@ -23,6 +23,7 @@
 #include "rowpilot/vehicle_model/paper_eds.hpp"
 #include "rowpilot/vehicle_model/paper_profiles.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
+#include "field_plot.hpp"
 #include "live_tracking.hpp"
 #include "stream_schedule.hpp"
 
@@ -50,6 +51,7 @@ struct StreamCliOptions {
   std::string log_path;
   bool quiet = false;
   bool closed_loop = false;
+  std::string svg_path;
   std::string controller = "4ws";
 };
 
@@ -129,9 +131,11 @@ int run_stream(const StreamCliOptions& o) {
   const FirmwareUnits units(vehicle);
 
   if (o.closed_loop && o.plan_path.empty()) throw_bad_input("--closed-loop follows a --plan");
+  if (!o.svg_path.empty() && !o.closed_loop) throw_bad_input("--svg draws the odometry of a --closed-loop run");
   if (o.duration_s < 0.0 || !std::isfinite(o.duration_s)) throw_bad_input("--duration must be a positive number of seconds");
   std::vector<link::TimedSetpoint> schedule;
   std::optional<TrackingSource> tracking;
+  std::optional<Trajectory> followed;
   std::string what;
   if (!o.profile_name.empty()) {
     const auto c = parse_paper_case(o.profile_name);
@@ -149,6 +153,7 @@ int run_stream(const StreamCliOptions& o) {
       const auto kind = tracker::parse_controller(o.controller);
       if (!kind) throw_bad_input("--controller: '" + o.controller + "' is not 4ws, pure-pursuit or stanley");
       tracking.emplace(plan, vehicle, *kind);
+      followed = plan;
       what += ", closed loop on wheel odometry (" + o.controller + ")";
     }
   }
@@ -218,6 +223,11 @@ int run_stream(const StreamCliOptions& o) {
               << fixed(100.0 * t.cross_track_max_m, 1) << "), " << fixed(100.0 * t.end_error_m, 1) << " cm from the plan's end, "
               << t.telemetry << " TELEMETRY used\n";
     if (t.stopped > 0) std::cout << "  the tracker stopped the robot in " << t.stopped << " steps: " << t.last_stop_reason << "\n";
+    if (!o.svg_path.empty()) {
+      draw_driven_paths(o.svg_path, *followed, {{"odometry (" + o.controller + ")", tracking->path()}},
+                        "planned (grey) and driven on wheel odometry");
+      std::cout << "  drawing: " << o.svg_path << "\n";
+    }
   }
   if (!o.log_path.empty()) std::cout << "  log: " << o.log_path << "\n";
 
@@ -256,6 +266,7 @@ Run add_stream_command(CLI::App& app) {
   cmd->add_flag("--closed-loop", o->closed_loop,
                 "Follow the --plan with the tracker on the firmware's wheel odometry (TELEMETRY) instead of replaying it");
   cmd->add_option("--controller", o->controller, "Tracker for --closed-loop: 4ws, pure-pursuit or stanley")->capture_default_str();
+  cmd->add_option("--svg", o->svg_path, "With --closed-loop: the plan and the path driven on odometry, .svg or .png");
   cmd->footer("Exit codes: 0 end of plan, 2 bad input, 3 the plan exceeds the vehicle's limits,\n"
               "4 link error (no firmware, port lost; STOP was attempted and the log is kept), 130 stopped by Ctrl-C.");
   return [o] { return run_stream(*o); };

@@ -114,27 +114,13 @@ const std::string kMetricsHeader = pad("scenario", 16) + pad("controller", 13) +
 
 // The planned path and each run's actual path.
 void draw_runs(const std::string& path, const Trajectory& plan, const std::vector<std::pair<std::string, const RunResult*>>& runs) {
-  Vec2 lo{1e300, 1e300}, hi{-1e300, -1e300};
-  for (const TrajectorySample& s : plan.samples) lo = {std::min(lo.x, s.x_m), std::min(lo.y, s.y_m)}, hi = {std::max(hi.x, s.x_m), std::max(hi.y, s.y_m)};
-  lo = lo - Vec2{1.0, 1.0};
-  hi = hi + Vec2{1.0, 1.0};
-  Canvas c(path, lo, hi, 1000);
-  std::vector<Vec2> planned;
-  for (const TrajectorySample& s : plan.samples) planned.push_back({s.x_m, s.y_m});
-  c.polyline(planned, {0.6, 0.6, 0.6}, 4.0);
-  const Colour colours[] = {{0.1, 0.35, 0.85}, {0.85, 0.25, 0.2}, {0.1, 0.6, 0.2}};
-  std::size_t k = 0;
+  std::vector<std::pair<std::string, std::vector<Vec2>>> driven;
   for (const auto& [name, run] : runs) {
     std::vector<Vec2> actual;
     for (const RunLogRow& r : run->log) actual.push_back({r.pose.x_m, r.pose.y_m});
-    const Colour col = colours[k % 3];
-    c.polyline(actual, col, 1.5);
-    c.text_px(40, 40 + 16.0 * static_cast<double>(k), name, 12, col);
-    ++k;
+    driven.emplace_back(name, std::move(actual));
   }
-  c.text_px(40, 24, "planned (grey) and driven paths", 13, {0, 0, 0});
-  c.decorations();
-  c.finish();
+  draw_driven_paths(path, plan, driven, "planned (grey) and driven paths");
 }
 
 // One scenario's runs in OMPL's benchmark log format (ompl::tools::Benchmark::

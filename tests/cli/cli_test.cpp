@@ -375,9 +375,13 @@ TEST(CliStream, FollowsAPlanClosedLoopOnTheFirmwaresOdometry) {
   ASSERT_TRUE(std::filesystem::exists(port));
   const auto plan = std::filesystem::temp_directory_path() / ("rowpilot_closed_" + std::to_string(::getpid()) + ".json");
   std::ofstream(plan) << rowpilot::trajectory_to_json(short_plan(1.0));
+  const auto svg = std::filesystem::temp_directory_path() / ("rowpilot_closed_" + std::to_string(::getpid()) + ".svg");
   const Invocation r = rowpilot("stream --port " + port.string() + " --vehicle " + kVehicle + " --plan " + plan.string() +
-                                " --closed-loop --quiet");
+                                " --closed-loop --quiet --svg " + svg.string());
   EXPECT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_THAT(read_text(svg), HasSubstr("<svg"));
+  std::filesystem::remove(svg);
+  EXPECT_EQ(rowpilot("stream --port /dev/null --vehicle " + kVehicle + " --plan " + plan.string() + " --svg x.svg").exit_code, 2);
   EXPECT_THAT(r.out, HasSubstr("end of plan"));
   EXPECT_THAT(r.out, HasSubstr("closed loop: 1 of 1 segments"));
   EXPECT_THAT(r.out, testing::ContainsRegex("cross-track RMS [0-4]\\.[0-9] cm"));
