@@ -14,6 +14,7 @@ add_library(rowpilot_cli_lib STATIC
   src/stream_command.cpp
   src/stream_schedule.cpp
   src/live_tracking.cpp
+  src/pose_input.cpp
   src/track_command.cpp)
 target_include_directories(rowpilot_cli_lib PUBLIC src)
 target_link_libraries(rowpilot_cli_lib

@@ -7,11 +7,12 @@
 
 namespace rowpilot::cli {
 
-TrackingSource::TrackingSource(const Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind)
+TrackingSource::TrackingSource(const Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind, PoseInput* poses)
     : path_(plan),
       units_(vehicle),
       tracker_(path_, vehicle, kind),
       odometry_(vehicle.geometry, plan.samples.front().pose()),
+      poses_(poses),
       duration_s_(plan.duration_s()) {
   s_.segments_total = path_.segments().size();
 }
@@ -27,7 +28,15 @@ void TrackingSource::on_frame(double, link::Direction direction, const link::pro
   if (path_points_.empty() || (at - path_points_.back()).norm() >= 0.05) path_points_.push_back(at);
 }
 
-link::SourceStep TrackingSource::next(double) {
+link::SourceStep TrackingSource::next(double t_s) {
+  if (poses_ != nullptr) {
+    if (const auto fix = poses_->poll()) {
+      odometry_.reset(*fix);
+      ++s_.fixes;
+      last_fix_s_ = t_s;
+    }
+    if (last_fix_s_) s_.max_fix_gap_s = std::max(s_.max_fix_gap_s, t_s - *last_fix_s_);
+  }
   if (tracker_.finished()) {
     s_.finished = true;
     return {link::SourceStep::Kind::finished, {}};

@@ -1,8 +1,8 @@
 #pragma once
 // Closed-loop streaming: the tracker follows a plan on the robot's wheel
 // odometry (the firmware's TELEMETRY: measured wheel angles and speeds,
-// through forward kinematics) and its setpoints go to the firmware, one per
-// send period. It is the streamer's setpoint source and, for the telemetry,
+// through forward kinematics), reset to each external pose when a pose input
+// gives them, and its setpoints go to the firmware, one per send period. It is the streamer's setpoint source and, for the telemetry,
 // one of its observers; the streamer calls both from its one thread.
 
 #include <cstddef>
@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "pose_input.hpp"
 #include "rowpilot/link/streamer.hpp"
 #include "rowpilot/planner/trajectory.hpp"
 #include "rowpilot/tracker/odometry.hpp"
@@ -31,13 +32,16 @@ struct LiveTrackingSummary {
   std::size_t stopped = 0;
   std::string last_stop_reason;
   bool finished = false;
+  std::size_t fixes = 0;      // external poses used
+  double max_fix_gap_s = 0.0;  // longest time without one, once the first came
 };
 
 class TrackingSource final : public link::SetpointSource, public link::StreamObserver {
  public:
   // The robot starts at the plan's first pose with its wheels straight.
   // Throws rowpilot::Error (bad_input) for a plan that does not validate.
-  TrackingSource(const Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind);
+  // `poses` (optional, outlives the source) gives external poses.
+  TrackingSource(const Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind, PoseInput* poses = nullptr);
 
   link::SourceStep next(double t_s) override;
   [[nodiscard]] double duration_s() const noexcept override { return duration_s_; }
@@ -53,6 +57,8 @@ class TrackingSource final : public link::SetpointSource, public link::StreamObs
   FirmwareUnits units_;
   tracker::PathTracker tracker_;
   tracker::WheelOdometry odometry_;
+  PoseInput* poses_;
+  std::optional<double> last_fix_s_;
   WheelAngles wheel_angles_{};
   double duration_s_;
   LiveTrackingSummary s_;

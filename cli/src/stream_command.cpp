@@ -52,6 +52,7 @@ struct StreamCliOptions {
   bool quiet = false;
   bool closed_loop = false;
   std::string svg_path;
+  std::string pose_udp;
   std::string controller = "4ws";
 };
 
@@ -132,8 +133,10 @@ int run_stream(const StreamCliOptions& o) {
 
   if (o.closed_loop && o.plan_path.empty()) throw_bad_input("--closed-loop follows a --plan");
   if (!o.svg_path.empty() && !o.closed_loop) throw_bad_input("--svg draws the odometry of a --closed-loop run");
+  if (!o.pose_udp.empty() && !o.closed_loop) throw_bad_input("--pose-udp feeds the tracker of a --closed-loop run");
   if (o.duration_s < 0.0 || !std::isfinite(o.duration_s)) throw_bad_input("--duration must be a positive number of seconds");
   std::vector<link::TimedSetpoint> schedule;
+  std::optional<UdpPoseInput> poses;
   std::optional<TrackingSource> tracking;
   std::optional<Trajectory> followed;
   std::string what;
@@ -152,7 +155,23 @@ int run_stream(const StreamCliOptions& o) {
     if (o.closed_loop) {
       const auto kind = tracker::parse_controller(o.controller);
       if (!kind) throw_bad_input("--controller: '" + o.controller + "' is not 4ws, pure-pursuit or stanley");
-      tracking.emplace(plan, vehicle, *kind);
+      if (!o.pose_udp.empty()) {
+        const auto colon = o.pose_udp.rfind(':');
+        const std::string host = colon == std::string::npos ? "127.0.0.1" : o.pose_udp.substr(0, colon);
+        const std::string port = colon == std::string::npos ? o.pose_udp : o.pose_udp.substr(colon + 1);
+        int port_number = 0;
+        try {
+          std::size_t used = 0;
+          port_number = std::stoi(port, &used);
+          if (used != port.size()) port_number = 0;
+        } catch (const std::exception&) {
+          port_number = 0;
+        }
+        if (port_number == 0) throw_bad_input("--pose-udp: '" + port + "' is not a port number");
+        poses.emplace(host, port_number);
+        what += ", poses from UDP " + host + ":" + port;
+      }
+      tracking.emplace(plan, vehicle, *kind, poses ? &*poses : nullptr);
       followed = plan;
       what += ", closed loop on wheel odometry (" + o.controller + ")";
     }
@@ -222,6 +241,10 @@ int run_stream(const StreamCliOptions& o) {
               << " m on odometry, cross-track RMS " << fixed(100.0 * t.cross_track_rms_m, 1) << " cm (max "
               << fixed(100.0 * t.cross_track_max_m, 1) << "), " << fixed(100.0 * t.end_error_m, 1) << " cm from the plan's end, "
               << t.telemetry << " TELEMETRY used\n";
+    if (poses) {
+      std::cout << "  external poses: " << t.fixes << " used of " << poses->received() << " received (" << poses->rejected()
+                << " malformed), longest gap " << fixed(t.max_fix_gap_s, 2) << " s\n";
+    }
     if (t.stopped > 0) std::cout << "  the tracker stopped the robot in " << t.stopped << " steps: " << t.last_stop_reason << "\n";
     if (!o.svg_path.empty()) {
       draw_driven_paths(o.svg_path, *followed, {{"odometry (" + o.controller + ")", tracking->path()}},
@@ -266,6 +289,9 @@ Run add_stream_command(CLI::App& app) {
   cmd->add_flag("--closed-loop", o->closed_loop,
                 "Follow the --plan with the tracker on the firmware's wheel odometry (TELEMETRY) instead of replaying it");
   cmd->add_option("--controller", o->controller, "Tracker for --closed-loop: 4ws, pure-pursuit or stanley")->capture_default_str();
+  cmd->add_option("--pose-udp", o->pose_udp,
+                  "With --closed-loop: [HOST:]PORT receiving UDP poses 'x_m y_m yaw_rad' in the plan's frame (docs/formats.md); "
+                  "odometry is reset to each");
   cmd->add_option("--svg", o->svg_path, "With --closed-loop: the plan and the path driven on odometry, .svg or .png");
   cmd->footer("Exit codes: 0 end of plan, 2 bad input, 3 the plan exceeds the vehicle's limits,\n"
               "4 link error (no firmware, port lost; STOP was attempted and the log is kept), 130 stopped by Ctrl-C.");

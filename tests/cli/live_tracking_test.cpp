@@ -7,7 +7,16 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
+#include <functional>
 #include <vector>
+
+#include <sys/socket.h>
+#include <netinet/in.h>
+#include <arpa/inet.h>
+#include <unistd.h>
+
+#include "rowpilot/core/error.hpp"
 
 #include "rowpilot/link/emulator.hpp"
 #include "rowpilot/link/wire_units.hpp"
@@ -19,8 +28,10 @@ namespace {
 
 using namespace link::protocol;
 
-// Streams `source` to `fw` at 50 Hz in simulated time, as the streamer would.
-LiveTrackingSummary drive(TrackingSource& source, link::FirmwareEmulator& fw, const VehicleProfile& p, double limit_s) {
+// Streams `source` to `fw` at 50 Hz in simulated time, as the streamer would;
+// `after` runs after each period.
+LiveTrackingSummary drive(TrackingSource& source, link::FirmwareEmulator& fw, const VehicleProfile& p, double limit_s,
+                          const std::function<void(std::uint32_t)>& after = {}) {
   Decoder decoder;
   std::uint16_t seq = 0;
   const auto send = [&](const Frame& f, std::uint32_t t_ms) {
@@ -42,6 +53,7 @@ LiveTrackingSummary drive(TrackingSource& source, link::FirmwareEmulator& fw, co
     send(to_frame(sp, seq++), t_ms);
     fw.advance(t_ms + 20);
     deliver();
+    if (after) after(t_ms + 20);
   }
   return source.summary();
 }
@@ -61,6 +73,95 @@ TEST(LiveTracking, TheTrackerDrivesPlansOnTheFirmwaresOdometry) {
     EXPECT_GT(s.telemetry, s.steps / 2) << sc.name;  // the loop was closed on telemetry
     EXPECT_NEAR(s.distance_m, sc.plan.length_m(), 0.05 * sc.plan.length_m()) << sc.name;
   }
+}
+
+// Where the emulated wheels really took the robot (their true speeds and
+// angles, integrated from the true start), served as a 10 Hz pose input.
+struct TruthPoses final : PoseInput {
+  TruthPoses(const VehicleProfile& p, const Pose2& start) : units(p), truth(p.geometry, start) {}
+  void update(const link::FirmwareEmulator& fw, std::uint32_t t_ms) {
+    WheelStates w{};
+    for (std::size_t i = 0; i < 4; ++i) {
+      w[i].speed_mps = units.counts_per_tick_to_speed_mps(fw.wheel_speed_counts_x16()[i] / 16.0);
+      w[i].angle_rad = units.steps_to_angle_rad(static_cast<std::int32_t>(fw.steering_steps()[i]));
+    }
+    truth.update(w, t_ms / 1000.0);
+    due = t_ms % 100 == 0;
+  }
+  std::optional<Pose2> poll() override { return due && serve ? std::optional<Pose2>(truth.pose()) : std::nullopt; }
+  FirmwareUnits units;
+  tracker::WheelOdometry truth;
+  bool due = false;
+  bool serve = true;
+};
+
+// The robot placed 15 cm left of the plan's start: on odometry alone the
+// tracker cannot know and drives the whole row 15 cm off; with the external
+// poses it is back on the row and ends on the plan's end.
+TEST(LiveTracking, ExternalPosesCorrectWhatOdometryCannotSee) {
+  const VehicleProfile p = test::paper_prototype();
+  const tracker::Scenario* row = nullptr;
+  const auto scenarios = tracker::default_scenarios(p);
+  for (const auto& sc : scenarios) {
+    if (sc.name == "straight lane") row = &sc;
+  }
+  ASSERT_NE(row, nullptr);
+  Pose2 start = row->plan.samples.front().pose();
+  start.x_m -= 0.15 * std::sin(start.yaw_rad);
+  start.y_m += 0.15 * std::cos(start.yaw_rad);
+  const TrajectorySample& end = row->plan.samples.back();
+  for (const bool with_poses : {false, true}) {
+    link::FirmwareEmulator fw(p, {}, 0);
+    TruthPoses truth(p, start);
+    truth.serve = with_poses;
+    TrackingSource source(row->plan, p, tracker::ControllerKind::four_ws, &truth);
+    const LiveTrackingSummary s = drive(source, fw, p, 3.0 * row->plan.duration_s(), [&](std::uint32_t t) { truth.update(fw, t); });
+    EXPECT_TRUE(s.finished);
+    const double off = std::hypot(truth.truth.pose().x_m - end.x_m, truth.truth.pose().y_m - end.y_m);
+    if (with_poses) {
+      EXPECT_GT(s.fixes, 100u);
+      EXPECT_LE(s.max_fix_gap_s, 0.1 + 1e-9);
+      EXPECT_LT(off, 0.03);
+    } else {
+      EXPECT_EQ(s.fixes, 0u);
+      EXPECT_NEAR(off, 0.15, 0.02);
+    }
+  }
+}
+
+// Datagrams: the newest good pose wins, bad ones are counted and ignored,
+// and a port already bound is a link error naming it.
+TEST(PoseInput, TakesTheNewestGoodDatagramAndCountsBadOnes) {
+  const int port = 40000 + static_cast<int>(::getpid() % 20000);
+  UdpPoseInput in("127.0.0.1", port);
+  EXPECT_FALSE(in.poll().has_value());
+  const int out = ::socket(AF_INET, SOCK_DGRAM, 0);
+  ASSERT_GE(out, 0);
+  sockaddr_in to{};
+  to.sin_family = AF_INET;
+  to.sin_port = htons(static_cast<std::uint16_t>(port));
+  ::inet_pton(AF_INET, "127.0.0.1", &to.sin_addr);
+  for (const char* d : {"1.0 2.0 0.5", "garbage", "1 2 nan", "3.0 4.0 -0.25\n", "1 2 3 4"}) {
+    ASSERT_GT(::sendto(out, d, std::strlen(d), 0, reinterpret_cast<const sockaddr*>(&to), sizeof to), 0);
+  }
+  ::close(out);
+  const auto p = in.poll();
+  ASSERT_TRUE(p.has_value());
+  EXPECT_EQ(p->x_m, 3.0);
+  EXPECT_EQ(p->y_m, 4.0);
+  EXPECT_EQ(p->yaw_rad, -0.25);
+  EXPECT_EQ(in.received(), 5u);
+  EXPECT_EQ(in.rejected(), 3u);
+  EXPECT_FALSE(in.poll().has_value());
+  try {
+    UdpPoseInput again("127.0.0.1", port);
+    FAIL() << "bound twice";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::link);
+    EXPECT_NE(std::string(e.what()).find(std::to_string(port)), std::string::npos);
+  }
+  EXPECT_THROW(UdpPoseInput("not-an-address", port + 1), Error);
+  EXPECT_FALSE(parse_pose_datagram("1 2 7").has_value());  // yaw beyond 2 pi
 }
 
 }  // namespace

@@ -31,6 +31,9 @@ class WheelOdometry {
     twist_ = fk.twist;
   }
 
+  // An external fix (GNSS): the pose continues from here.
+  void reset(const Pose2& pose) noexcept { pose_ = pose; }
+
   [[nodiscard]] const Pose2& pose() const noexcept { return pose_; }
   [[nodiscard]] const Twist2& twist() const noexcept { return twist_; }
   [[nodiscard]] double distance_m() const noexcept { return distance_m_; }
