@@ -5,7 +5,7 @@
 // setpoints, the steppers must reach the commanded angles, the watchdog must
 // stop the motors when the stream stops, and garbage must be survived. Slow
 // wheels are measured by edge timing, and at the top speed the firmware still
-// keeps up with every edge and every frame.
+// keeps up with every edge and every frame. Homing finds every axis's switch.
 
 #include "rowpilot/firmware_sim/avr_board.hpp"
 #include "rowpilot/firmware_sim/frame_host.hpp"
@@ -152,6 +152,49 @@ TEST(FirmwareInTheLoop, SlowWheelsAreTimedAndTheTopSpeedIsKeptUpWith) {
   ASSERT_TRUE(last.has_value());
   EXPECT_GE(last->last_seq + 2, host.next_seq() - 1);  // every frame received at the top speed
   check(cruise(host, units, 0.1, 2.0, 0.5), 0.1, 0.03, 24);
+}
+
+// Homing with the PL7 jumper closed: every axis steps toward negative until
+// its switch closes (here 300, 150 and 500 steps away, one already there),
+// that position is step 0, and the "not homed" fault is gone; a SETPOINT's
+// angles are then counted from home. Without the jumper nothing moves and
+// the fault stays.
+TEST(FirmwareInTheLoop, HomesEveryAxisOnItsSwitch) {
+  const VehicleProfile p = test::paper_prototype();
+  AvrBoardOptions o;
+  o.homing_jumper = true;
+  o.home_offset_steps = {300, 150, 500, 0};
+  AvrBoard board(ROWPILOT_FIRMWARE_ELF, p, o);
+  FrameHost host(board);
+  host.run(1.2);  // 500 steps at 500 steps/s, then the boot HEARTBEAT
+  ASSERT_TRUE(host.last<Heartbeat>().has_value()) << "no HEARTBEAT after homing";
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(board.steps(i), -o.home_offset_steps[static_cast<std::size_t>(i)]) << "axis " << i;
+  auto t = host.last<Telemetry>();
+  ASSERT_TRUE(t.has_value());
+  EXPECT_EQ(t->faults & kFaultNotHomed, 0);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(t->angle_steps[i], 0) << "axis " << i;
+  host.send(link::to_wire_config(p, 200));
+  Setpoint sp;
+  for (auto& a : sp.angle_steps) a = 400;
+  sp.valid_ms = 0;
+  for (int k = 0; k < 25; ++k) {
+    host.send(sp);
+    host.run(0.02);
+  }
+  t = host.last<Telemetry>();
+  ASSERT_TRUE(t.has_value());
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(t->angle_steps[i], 400) << "axis " << i;
+    EXPECT_EQ(board.steps(i), 400 - o.home_offset_steps[static_cast<std::size_t>(i)]) << "axis " << i;
+  }
+
+  AvrBoard unhomed(ROWPILOT_FIRMWARE_ELF, p, {false, {300, 150, 500, 0}});
+  FrameHost host2(unhomed);
+  host2.run(0.1);
+  const auto t2 = host2.last<Telemetry>();
+  ASSERT_TRUE(t2.has_value());
+  EXPECT_NE(t2->faults & kFaultNotHomed, 0);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(unhomed.steps(i), 0) << "axis " << i;
 }
 
 }  // namespace

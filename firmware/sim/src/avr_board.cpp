@@ -36,6 +36,22 @@ struct AvrBoard::State {
   AvrBoard* board = nullptr;
   std::uint8_t last_port_a = 0;
   avr_cycle_count_t next_byte = 0;  // when the line can carry the next byte to the AVR
+  // What the models drive on the input ports: simavr keeps these as the pins'
+  // "external" levels, so that the firmware's pull-up writes do not override them.
+  std::uint8_t port_b = 0x00, port_l = 0xFF;
+
+  void drive(char port, int pin, bool high) {
+    std::uint8_t& levels = port == 'B' ? port_b : port_l;
+    const auto bit = static_cast<std::uint8_t>(1u << pin);
+    levels = static_cast<std::uint8_t>(high ? (levels | bit) : (levels & ~bit));
+    avr_ioport_external_t e{};
+    e.name = static_cast<unsigned char>(port) & 0x7F;
+    e.mask = port == 'B' ? 0xFF : (0x80 | 0x0F);  // port L: the jumper and the four switches
+    e.value = levels;
+    const bool b = port == 'B';
+    avr_ioctl(avr, b ? AVR_IOCTL_IOPORT_SET_EXTERNAL('B') : AVR_IOCTL_IOPORT_SET_EXTERNAL('L'), &e);
+    avr_raise_irq(avr_io_getirq(avr, b ? AVR_IOCTL_IOPORT_GETIRQ('B') : AVR_IOCTL_IOPORT_GETIRQ('L'), pin), high ? 1 : 0);
+  }
 };
 
 namespace {
@@ -54,7 +70,8 @@ void errors_only(avr_t*, const int level, const char* format, va_list ap) {
 
 }  // namespace
 
-AvrBoard::AvrBoard(const std::string& elf_path, const VehicleProfile& profile) : s_(std::make_unique<State>()), p_(profile) {
+AvrBoard::AvrBoard(const std::string& elf_path, const VehicleProfile& profile, const AvrBoardOptions& options)
+    : s_(std::make_unique<State>()), p_(profile), options_(options) {
   avr_global_logger_set(errors_only);
   elf_firmware_t& fw = s_->fw;
   if (elf_read_firmware(elf_path.c_str(), &fw) != 0) throw Error(ErrorKind::bad_input, elf_path + ": cannot read the firmware ELF");
@@ -73,7 +90,20 @@ AvrBoard::AvrBoard(const std::string& elf_path, const VehicleProfile& profile) :
   avr_irq_register_notify(avr_io_getirq(s_->avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XON), on_xon, s_.get());
   avr_irq_register_notify(avr_io_getirq(s_->avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XOFF), on_xoff, s_.get());
   // Encoders idle at state 0 on both lines.
-  for (int pin = 0; pin < 8; ++pin) avr_raise_irq(avr_io_getirq(s_->avr, AVR_IOCTL_IOPORT_GETIRQ('B'), pin), 0);
+  for (int pin = 0; pin < 8; ++pin) s_->drive('B', pin, false);
+  // The homing jumper and the home switches (all to ground when closed).
+  s_->drive('L', 7, !options_.homing_jumper);
+  update_home_switches(true);
+}
+
+void AvrBoard::update_home_switches(bool force) {
+  for (std::size_t i = 0; i < 4; ++i) {
+    const auto bit = static_cast<std::uint8_t>(1u << i);
+    const bool closed = steps_[i] <= -options_.home_offset_steps[i];
+    if (!force && ((home_closed_ & bit) != 0) == closed) continue;
+    home_closed_ = static_cast<std::uint8_t>(closed ? (home_closed_ | bit) : (home_closed_ & ~bit));
+    s_->drive('L', static_cast<int>(i), !closed);
+  }
 }
 
 AvrBoard::~AvrBoard() {
@@ -131,6 +161,7 @@ void AvrBoard::run_for(double seconds) {
         for (int i = 0; i < 4; ++i) {
           if ((rising >> (2 * i)) & 1) steps_[static_cast<std::size_t>(i)] += ((a >> (2 * i + 1)) & 1) ? 1 : -1;
         }
+        update_home_switches(false);
       }
       s_->last_port_a = a;
     }
@@ -153,8 +184,8 @@ void AvrBoard::run_for(double seconds) {
         const std::uint8_t g = kGray[static_cast<std::size_t>(((edges_[k] % 4) + 4) % 4)];
         const std::uint8_t changed = static_cast<std::uint8_t>(g ^ lines_[k]);
         lines_[k] = g;
-        if (changed & 1) avr_raise_irq(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('B'), 2 * i), g & 1);
-        if (changed & 2) avr_raise_irq(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('B'), 2 * i + 1), (g >> 1) & 1);
+        if (changed & 1) s_->drive('B', 2 * i, (g & 1) != 0);
+        if (changed & 2) s_->drive('B', 2 * i + 1, ((g >> 1) & 1) != 0);
       }
     }
   }

@@ -5,7 +5,9 @@
 // duty = the drive's speed limit) turn the encoders, whose quadrature edges
 // go back to its port B; the steppers' STEP and DIR pins are counted. Its
 // UART0 is a byte stream in both directions. Time is simulated: run_for()
-// executes that many seconds of the AVR's 16 MHz cycles.
+// executes that many seconds of the AVR's 16 MHz cycles. The steering home
+// switches (PL0..PL3) close where each axis's home is, and the homing
+// jumper (PL7) is set as the options say.
 
 #include <array>
 #include <cstdint>
@@ -17,10 +19,17 @@
 
 namespace rowpilot::firmware_sim {
 
+struct AvrBoardOptions {
+  bool homing_jumper = false;  // PL7 grounded: the firmware homes at power-up
+  // Where each axis's home switch closes: this many steps on the negative
+  // side of its power-up position (0: it is at home already).
+  std::array<std::int32_t, 4> home_offset_steps{};
+};
+
 class AvrBoard {
  public:
   // Throws rowpilot::Error (bad_input) naming the file when the ELF cannot be loaded.
-  AvrBoard(const std::string& elf_path, const VehicleProfile& profile);
+  AvrBoard(const std::string& elf_path, const VehicleProfile& profile, const AvrBoardOptions& options = {});
   ~AvrBoard();
   AvrBoard(const AvrBoard&) = delete;
   AvrBoard& operator=(const AvrBoard&) = delete;
@@ -36,6 +45,7 @@ class AvrBoard {
   [[nodiscard]] double time_s() const noexcept;
   [[nodiscard]] double wheel_speed_mps(int wheel) const noexcept { return speed_[static_cast<std::size_t>(wheel)]; }
   [[nodiscard]] double duty(int wheel) const noexcept;
+  // STEP pulses counted (signed by DIR) since power-up.
   [[nodiscard]] std::int32_t steps(int axis) const noexcept { return steps_[static_cast<std::size_t>(axis)]; }
 
   struct State;  // simavr's side, for its callbacks
@@ -48,6 +58,9 @@ class AvrBoard {
   std::array<std::int64_t, 4> edges_{};  // counts already signalled
   std::array<std::uint8_t, 4> lines_{};  // the A (bit 0) and B (bit 1) levels
   std::array<std::int32_t, 4> steps_{};
+  AvrBoardOptions options_;
+  std::uint8_t home_closed_ = 0;  // switch i closed: bit i
+  void update_home_switches(bool force);
 };
 
 }  // namespace rowpilot::firmware_sim
