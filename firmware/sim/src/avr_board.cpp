@@ -107,7 +107,10 @@ void AvrBoard::update_home_switches(bool force) {
 }
 
 AvrBoard::~AvrBoard() {
-  if (s_->avr != nullptr) avr_terminate(s_->avr);
+  if (s_->avr != nullptr) {
+    avr_terminate(s_->avr);
+    std::free(s_->avr);  // avr_core_allocate's malloc; avr_terminate frees only what it points to
+  }
   // What elf_read_firmware allocated (the core may point into the symbols until terminated).
   elf_firmware_t& fw = s_->fw;
   std::free(fw.flash);
