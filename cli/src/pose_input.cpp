@@ -6,16 +6,18 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <sstream>
+#include <vector>
 
 #include "rowpilot/core/error.hpp"
 
 namespace rowpilot::cli {
 
-std::optional<Pose2> parse_pose_datagram(const std::string& text) {
-  std::istringstream in(text);
+std::optional<Pose2> parse_pose_datagram(std::string_view text) {
+  std::istringstream in{std::string(text)};
   Pose2 p;
   std::string rest;
   if (!(in >> p.x_m >> p.y_m >> p.yaw_rad) || (in >> rest)) return std::nullopt;
@@ -24,7 +26,108 @@ std::optional<Pose2> parse_pose_datagram(const std::string& text) {
   return p;
 }
 
-UdpPoseInput::UdpPoseInput(const std::string& host, int port) : port_(port) {
+std::optional<Pose2> TextPoseDecoder::feed(std::string_view datagram) {
+  const auto p = datagram.size() <= 255 ? parse_pose_datagram(datagram) : std::nullopt;
+  if (!p) ++rejected_;
+  return p;
+}
+
+std::uint8_t nmea_checksum(std::string_view body) noexcept {
+  std::uint8_t x = 0;
+  for (char c : body) x = static_cast<std::uint8_t>(x ^ static_cast<std::uint8_t>(c));
+  return x;
+}
+
+namespace {
+
+std::vector<std::string_view> split(std::string_view s, char sep) {
+  std::vector<std::string_view> out;
+  for (std::size_t at = 0;;) {
+    const std::size_t next = s.find(sep, at);
+    out.push_back(s.substr(at, next == std::string_view::npos ? std::string_view::npos : next - at));
+    if (next == std::string_view::npos) return out;
+    at = next + 1;
+  }
+}
+
+std::optional<double> number(std::string_view s) {
+  double v = 0.0;
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (r.ec != std::errc{} || r.ptr != s.data() + s.size() || !std::isfinite(v)) return std::nullopt;
+  return v;
+}
+
+// ddmm.mmmm (or dddmm.mmmm) and a hemisphere letter -> signed degrees.
+std::optional<double> coordinate(std::string_view value, std::string_view hemisphere, char positive, char negative, double limit) {
+  const auto v = number(value);
+  if (!v || *v < 0.0 || hemisphere.size() != 1) return std::nullopt;
+  const double degrees = std::floor(*v / 100.0);
+  const double minutes = *v - 100.0 * degrees;
+  if (minutes >= 60.0) return std::nullopt;
+  const double d = degrees + minutes / 60.0;
+  if (d > limit) return std::nullopt;
+  if (hemisphere[0] == positive) return d;
+  if (hemisphere[0] == negative) return -d;
+  return std::nullopt;
+}
+
+}  // namespace
+
+std::optional<Pose2> NmeaPoseDecoder::feed(std::string_view datagram) {
+  std::optional<Pose2> newest;
+  for (std::string_view line : split(datagram, '\n')) {
+    while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.remove_suffix(1);
+    if (line.empty()) continue;
+    if (const auto p = sentence(line)) newest = p;
+  }
+  return newest;
+}
+
+std::optional<Pose2> NmeaPoseDecoder::sentence(std::string_view s) {
+  const std::size_t star = s.rfind('*');
+  if (s.size() < 7 || s[0] != '$' || star == std::string_view::npos || star + 3 != s.size()) {
+    ++rejected_;
+    return std::nullopt;
+  }
+  unsigned given = 0;
+  const auto r = std::from_chars(s.data() + star + 1, s.data() + s.size(), given, 16);
+  if (r.ec != std::errc{} || r.ptr != s.data() + s.size() || given != nmea_checksum(s.substr(1, star - 1))) {
+    ++rejected_;
+    return std::nullopt;
+  }
+  const std::vector<std::string_view> f = split(s.substr(1, star - 1), ',');
+  const std::string_view type = f[0].size() == 5 ? f[0].substr(2) : std::string_view{};  // talker (GP, GN, ...) + type
+  if (type == "HDT") {
+    const auto heading = f.size() >= 2 ? number(f[1]) : std::nullopt;
+    if (!heading || *heading < 0.0 || *heading >= 360.0) {
+      ++rejected_;
+      return std::nullopt;
+    }
+    heading_yaw_rad_ = wrap_to_pi(kPi / 2.0 - deg_to_rad(*heading));
+    return std::nullopt;
+  }
+  if (type != "GGA") return std::nullopt;  // other sentences: not ours
+  if (f.size() < 7) {
+    ++rejected_;
+    return std::nullopt;
+  }
+  const auto quality = number(f[6]);
+  const auto lat = coordinate(f[2], f[3], 'N', 'S', 90.0);
+  const auto lon = coordinate(f[4], f[5], 'E', 'W', 180.0);
+  if (!quality || *quality < 1.0 || !lat || !lon) {
+    ++rejected_;
+    return std::nullopt;
+  }
+  last_quality_ = static_cast<int>(*quality);
+  if (!heading_yaw_rad_) return std::nullopt;  // a position without a heading is not a pose
+  const Vec2 at = projection_.to_local(*lat, *lon);
+  const Pose2 pose{at.x, at.y, *heading_yaw_rad_};
+  heading_yaw_rad_.reset();
+  return pose;
+}
+
+UdpPoseInput::UdpPoseInput(const std::string& host, int port, std::unique_ptr<PoseDecoder> decoder)
+    : port_(port), decoder_(std::move(decoder)) {
   if (port < 1 || port > 65535) throw_bad_input("--pose-udp: port " + std::to_string(port) + " is not in [1, 65535]");
   sockaddr_in addr{};
   addr.sin_family = AF_INET;
@@ -46,14 +149,12 @@ UdpPoseInput::~UdpPoseInput() {
 
 std::optional<Pose2> UdpPoseInput::poll() {
   std::optional<Pose2> newest;
-  char buf[256];
+  char buf[2048];
   for (;;) {
     const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
     if (n < 0) break;  // EAGAIN: drained (any other error: nothing to read either)
     ++received_;
-    const auto p = static_cast<std::size_t>(n) < sizeof buf ? parse_pose_datagram(std::string(buf, static_cast<std::size_t>(n))) : std::nullopt;
-    if (p) newest = p;
-    else ++rejected_;
+    if (const auto p = decoder_->feed(std::string_view(buf, static_cast<std::size_t>(n)))) newest = p;
   }
   return newest;
 }

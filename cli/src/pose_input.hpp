@@ -1,15 +1,21 @@
 #pragma once
 // External poses for closed-loop streaming (an RTK GNSS receiver's or a
-// localisation node's): UDP datagrams "x_m y_m yaw_rad" in the plan's field
-// frame (local east-north-up metres, yaw CCW from east), one pose each, read
-// without blocking whenever the tracker steps. docs/formats.md, "Pose input".
+// localisation node's), from UDP datagrams read without blocking whenever
+// the tracker steps, in one of two forms (docs/formats.md, "Pose input"):
+//  - text: "x_m y_m yaw_rad" in the plan's field frame, one pose per datagram;
+//  - nmea: NMEA 0183 sentences, GGA (position, fix quality) and HDT (true
+//    heading, from a dual-antenna receiver), checksums checked, projected
+//    into the plan's frame through its WGS84 origin.
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "rowpilot/core/geometry.hpp"
+#include "rowpilot/maps/projection.hpp"
 
 namespace rowpilot::cli {
 
@@ -20,28 +26,67 @@ class PoseInput {
   virtual std::optional<Pose2> poll() = 0;
 };
 
+// Turns datagrams into poses; counts what it could not use.
+class PoseDecoder {
+ public:
+  virtual ~PoseDecoder() = default;
+  // The pose a datagram completes, if any.
+  virtual std::optional<Pose2> feed(std::string_view datagram) = 0;
+  [[nodiscard]] std::size_t rejected() const noexcept { return rejected_; }
+
+ protected:
+  std::size_t rejected_ = 0;
+};
+
+// "x_m y_m yaw_rad": three finite numbers, yaw within ±2π.
+class TextPoseDecoder final : public PoseDecoder {
+ public:
+  std::optional<Pose2> feed(std::string_view datagram) override;
+};
+
+// GGA with a fix (quality >= 1) gives the position, the latest HDT the
+// heading (clockwise from true north, turned into yaw counter-clockwise from
+// east); a pose is complete at each GGA that follows an HDT. The antenna
+// reference point is taken to be the body origin. Sentences with a wrong
+// checksum, no fix or unparsable fields are rejected; others are ignored.
+class NmeaPoseDecoder final : public PoseDecoder {
+ public:
+  explicit NmeaPoseDecoder(const maps::GeoOrigin& origin) : projection_(origin) {}
+  std::optional<Pose2> feed(std::string_view datagram) override;
+  [[nodiscard]] int last_fix_quality() const noexcept { return last_quality_; }
+
+ private:
+  std::optional<Pose2> sentence(std::string_view s);
+  maps::LocalProjection projection_;
+  std::optional<double> heading_yaw_rad_;
+  int last_quality_ = 0;
+};
+
 class UdpPoseInput final : public PoseInput {
  public:
-  // Binds `host` (an IPv4 address) at `port`. Throws rowpilot::Error (bad_input)
-  // for an address or port that is not one, (link) when it cannot be bound.
-  UdpPoseInput(const std::string& host, int port);
+  // Binds `host` (an IPv4 address) at `port`. Throws rowpilot::Error
+  // (bad_input) for an address or port that is not one, (link) when it
+  // cannot be bound.
+  UdpPoseInput(const std::string& host, int port, std::unique_ptr<PoseDecoder> decoder);
   ~UdpPoseInput() override;
   UdpPoseInput(const UdpPoseInput&) = delete;
   UdpPoseInput& operator=(const UdpPoseInput&) = delete;
 
   std::optional<Pose2> poll() override;
-  // Datagrams that were not three finite numbers (yaw within ±2π), ignored.
-  [[nodiscard]] std::size_t rejected() const noexcept { return rejected_; }
   [[nodiscard]] std::size_t received() const noexcept { return received_; }
+  [[nodiscard]] std::size_t rejected() const noexcept { return decoder_->rejected(); }
   [[nodiscard]] int port() const noexcept { return port_; }
 
  private:
   int fd_ = -1;
   int port_ = 0;
-  std::size_t rejected_ = 0, received_ = 0;
+  std::unique_ptr<PoseDecoder> decoder_;
+  std::size_t received_ = 0;
 };
 
 // "x y yaw" -> a pose, or nullopt.
-[[nodiscard]] std::optional<Pose2> parse_pose_datagram(const std::string& text);
+[[nodiscard]] std::optional<Pose2> parse_pose_datagram(std::string_view text);
+// The NMEA 0183 checksum of a sentence's body (between '$' and '*').
+[[nodiscard]] std::uint8_t nmea_checksum(std::string_view body) noexcept;
 
 }  // namespace rowpilot::cli

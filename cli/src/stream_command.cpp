@@ -53,6 +53,7 @@ struct StreamCliOptions {
   bool closed_loop = false;
   std::string svg_path;
   std::string pose_udp;
+  std::string pose_format = "text";
   std::string controller = "4ws";
 };
 
@@ -168,8 +169,19 @@ int run_stream(const StreamCliOptions& o) {
           port_number = 0;
         }
         if (port_number == 0) throw_bad_input("--pose-udp: '" + port + "' is not a port number");
-        poses.emplace(host, port_number);
-        what += ", poses from UDP " + host + ":" + port;
+        std::unique_ptr<PoseDecoder> decoder;
+        if (o.pose_format == "text") {
+          decoder = std::make_unique<TextPoseDecoder>();
+        } else if (o.pose_format == "nmea") {
+          if (!plan.origin_lat_deg || !plan.origin_lon_deg) {
+            throw_bad_input(o.plan_path + ": --pose-format nmea needs the plan's WGS84 origin (plan a field given in WGS84)");
+          }
+          decoder = std::make_unique<NmeaPoseDecoder>(maps::GeoOrigin{*plan.origin_lat_deg, *plan.origin_lon_deg, 0.0});
+        } else {
+          throw_bad_input("--pose-format: '" + o.pose_format + "' is not text or nmea");
+        }
+        poses.emplace(host, port_number, std::move(decoder));
+        what += ", " + o.pose_format + " poses from UDP " + host + ":" + port;
       }
       tracking.emplace(plan, vehicle, *kind, poses ? &*poses : nullptr);
       followed = plan;
@@ -243,7 +255,7 @@ int run_stream(const StreamCliOptions& o) {
               << t.telemetry << " TELEMETRY used\n";
     if (poses) {
       std::cout << "  external poses: " << t.fixes << " used of " << poses->received() << " received (" << poses->rejected()
-                << " malformed), longest gap " << fixed(t.max_fix_gap_s, 2) << " s\n";
+                << " rejected), longest gap " << fixed(t.max_fix_gap_s, 2) << " s\n";
     }
     if (t.stopped > 0) std::cout << "  the tracker stopped the robot in " << t.stopped << " steps: " << t.last_stop_reason << "\n";
     if (!o.svg_path.empty()) {
@@ -292,6 +304,9 @@ Run add_stream_command(CLI::App& app) {
   cmd->add_option("--pose-udp", o->pose_udp,
                   "With --closed-loop: [HOST:]PORT receiving UDP poses 'x_m y_m yaw_rad' in the plan's frame (docs/formats.md); "
                   "odometry is reset to each");
+  cmd->add_option("--pose-format", o->pose_format,
+                  "For --pose-udp: text ('x_m y_m yaw_rad' in the plan's frame) or nmea (GGA + HDT, needs a WGS84 plan)")
+      ->capture_default_str();
   cmd->add_option("--svg", o->svg_path, "With --closed-loop: the plan and the path driven on odometry, .svg or .png");
   cmd->footer("Exit codes: 0 end of plan, 2 bad input, 3 the plan exceeds the vehicle's limits,\n"
               "4 link error (no firmware, port lost; STOP was attempted and the log is kept), 130 stopped by Ctrl-C.");

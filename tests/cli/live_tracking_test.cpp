@@ -7,7 +7,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
 #include <cstring>
+#include <memory>
 #include <functional>
 #include <vector>
 
@@ -16,6 +19,7 @@
 #include <arpa/inet.h>
 #include <unistd.h>
 
+#include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/error.hpp"
 
 #include "rowpilot/link/emulator.hpp"
@@ -133,7 +137,7 @@ TEST(LiveTracking, ExternalPosesCorrectWhatOdometryCannotSee) {
 // and a port already bound is a link error naming it.
 TEST(PoseInput, TakesTheNewestGoodDatagramAndCountsBadOnes) {
   const int port = 40000 + static_cast<int>(::getpid() % 20000);
-  UdpPoseInput in("127.0.0.1", port);
+  UdpPoseInput in("127.0.0.1", port, std::make_unique<TextPoseDecoder>());
   EXPECT_FALSE(in.poll().has_value());
   const int out = ::socket(AF_INET, SOCK_DGRAM, 0);
   ASSERT_GE(out, 0);
@@ -154,14 +158,61 @@ TEST(PoseInput, TakesTheNewestGoodDatagramAndCountsBadOnes) {
   EXPECT_EQ(in.rejected(), 3u);
   EXPECT_FALSE(in.poll().has_value());
   try {
-    UdpPoseInput again("127.0.0.1", port);
+    UdpPoseInput again("127.0.0.1", port, std::make_unique<TextPoseDecoder>());
     FAIL() << "bound twice";
   } catch (const Error& e) {
     EXPECT_EQ(e.kind(), ErrorKind::link);
     EXPECT_NE(std::string(e.what()).find(std::to_string(port)), std::string::npos);
   }
-  EXPECT_THROW(UdpPoseInput("not-an-address", port + 1), Error);
+  EXPECT_THROW(UdpPoseInput("not-an-address", port + 1, std::make_unique<TextPoseDecoder>()), Error);
   EXPECT_FALSE(parse_pose_datagram("1 2 7").has_value());  // yaw beyond 2 pi
+}
+
+// NMEA: a sentence with its checksum.
+std::string nmea(const std::string& body) {
+  char cs[4];
+  std::snprintf(cs, sizeof cs, "%02X", nmea_checksum(body));
+  return "$" + body + "*" + cs + "\r\n";
+}
+
+// ddmm.mmmmmmm / dddmm.mmmmmmm of a signed angle.
+std::string dm(double deg, int degree_digits) {
+  const double a = std::abs(deg);
+  const double d = std::floor(a);
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%0*d%011.8f", degree_digits, static_cast<int>(d), (a - d) * 60.0);
+  return buf;
+}
+
+// A receiver's GGA and HDT 12 m east and 5 m north of the plan's origin,
+// heading 30 deg (clockwise from north): the pose (12, 5) with yaw 60 deg,
+// to the millimetre; a bad checksum, a position without a fix, or one
+// without a heading gives none.
+TEST(PoseInput, NmeaGgaAndHdtBecomeAPoseInThePlansFrame) {
+  const maps::GeoOrigin origin{-33.8688, 151.2093, 0.0};
+  const maps::LocalProjection proj(origin);
+  const maps::GeoOrigin at = proj.to_wgs84({12.0, 5.0});
+  const std::string gga = "GNGGA,123519.00," + dm(at.lat_deg, 2) + "," + (at.lat_deg < 0 ? "S" : "N") + "," + dm(at.lon_deg, 3) + "," +
+                          (at.lon_deg < 0 ? "W" : "E") + ",4,14,0.7,45.0,M,20.0,M,1.0,0001";
+  NmeaPoseDecoder d(origin);
+  EXPECT_FALSE(d.feed(nmea(gga)).has_value());  // no heading yet
+  const auto p = d.feed(nmea("GNHDT,30.000,T") + nmea("GNVTG,30.0,T,,M,0.5,N,0.9,K,A") + nmea(gga));
+  ASSERT_TRUE(p.has_value());
+  EXPECT_NEAR(p->x_m, 12.0, 1e-3);
+  EXPECT_NEAR(p->y_m, 5.0, 1e-3);
+  EXPECT_NEAR(p->yaw_rad, deg_to_rad(60.0), 1e-9);
+  EXPECT_EQ(d.last_fix_quality(), 4);
+  EXPECT_EQ(d.rejected(), 0u);
+  std::string bad = nmea("GNHDT,30.000,T");
+  bad[bad.size() - 3] = bad[bad.size() - 3] == '0' ? '1' : '0';  // a checksum digit off
+  EXPECT_FALSE(d.feed(bad + nmea(gga)).has_value());
+  EXPECT_EQ(d.rejected(), 1u);
+  std::string no_fix = gga;
+  no_fix.replace(no_fix.find(",4,14,"), 6, ",0,14,");
+  EXPECT_FALSE(d.feed(nmea("GNHDT,30.000,T") + nmea(no_fix)).has_value());
+  EXPECT_EQ(d.rejected(), 2u);
+  EXPECT_FALSE(d.feed("$GNGGA,garbage*00").has_value());
+  EXPECT_EQ(d.rejected(), 3u);
 }
 
 }  // namespace
