@@ -14,7 +14,7 @@ function(rowpilot_add_test name)
 endfunction()
 
 set(ROWPILOT_TEST_LIBS rowpilot::core)
-rowpilot_add_test(core_tests core/angles_test.cpp)
+rowpilot_add_test(core_tests core/angles_test.cpp core/geometry_test.cpp)
 
 set(ROWPILOT_TEST_LIBS rowpilot::vehicle)
 rowpilot_add_test(vehicle_model_tests
@@ -43,7 +43,7 @@ rowpilot_add_test(planner_tests planner/trajectory_test.cpp planner/motion_model
 target_compile_options(planner_tests PRIVATE -Wno-maybe-uninitialized)
 
 set(ROWPILOT_TEST_LIBS rowpilot::tracker)
-rowpilot_add_test(tracker_tests tracker/tracker_test.cpp tracker/setpoints_test.cpp)
+rowpilot_add_test(tracker_tests tracker/tracker_test.cpp tracker/setpoints_test.cpp tracker/odometry_test.cpp)
 target_compile_options(tracker_tests PRIVATE -Wno-maybe-uninitialized)
 
 set(ROWPILOT_TEST_LIBS rowpilot::firmware_core)

@@ -46,13 +46,18 @@ struct Twist2 {
   }
 };
 
-// The pose after moving with body twist `t` for dt seconds (midpoint rule:
-// the body-frame velocity turned by the heading halfway through).
+// The pose after moving with body twist `t` for dt seconds, exactly: the
+// SE(2) exponential of a constant twist, an arc (a straight line as omega
+// goes to 0, where the series of sin(th)/th and (1 - cos(th))/th take over).
 [[nodiscard]] inline Pose2 integrate(const Pose2& p, const Twist2& t, double dt) noexcept {
-  const double mid = p.yaw_rad + 0.5 * t.omega_radps * dt;
-  const double c = std::cos(mid), s = std::sin(mid);
-  return {p.x_m + (t.vx_mps * c - t.vy_mps * s) * dt, p.y_m + (t.vx_mps * s + t.vy_mps * c) * dt,
-          wrap_to_pi(p.yaw_rad + t.omega_radps * dt)};
+  const double th = t.omega_radps * dt;
+  const double s = std::abs(th) < 1e-6 ? 1.0 - th * th / 6.0 : std::sin(th) / th;
+  const double half = std::sin(0.5 * th);  // 1 - cos(th) = 2 sin^2(th / 2), without the cancellation
+  const double c = std::abs(th) < 1e-6 ? th / 2.0 - th * th * th / 24.0 : 2.0 * half * half / th;
+  const double dx = (t.vx_mps * s - t.vy_mps * c) * dt;  // body frame at the start
+  const double dy = (t.vx_mps * c + t.vy_mps * s) * dt;
+  const double cy = std::cos(p.yaw_rad), sy = std::sin(p.yaw_rad);
+  return {p.x_m + cy * dx - sy * dy, p.y_m + sy * dx + cy * dy, wrap_to_pi(p.yaw_rad + th)};
 }
 
 }  // namespace rowpilot
