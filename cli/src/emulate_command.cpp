@@ -3,14 +3,18 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <array>
 #include <atomic>
-#include <thread>
 #include <chrono>
 #include <csignal>
+#include <cstdint>
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "commands.hpp"
 #include "rowpilot/core/error.hpp"
@@ -36,14 +40,32 @@ struct EmulateOptions {
   int watchdog_ms = 200;
   double telemetry_hz = 50.0;
   double duration_s = 0.0;
+  std::vector<int> home_switch_steps;  // empty: no homing
 };
+
+std::optional<std::array<std::int32_t, 4>> home_switches(const EmulateOptions& o) {
+  if (o.home_switch_steps.empty()) return std::nullopt;
+  std::array<std::int32_t, 4> out{};
+  for (std::size_t i = 0; i < 4; ++i) {
+    const int v = o.home_switch_steps[i];
+    if (v < 0 || v > 24000) {
+      throw_bad_input("--home-switches: axis " + std::to_string(i) + ": " + std::to_string(v) +
+                      " steps is outside [0, 24000] (one module turn)");
+    }
+    out[i] = v;
+  }
+  return out;
+}
 
 // The real firmware binary on simavr, its UART bridged to the pty, paced to
 // real time (simavr runs faster than the 16 MHz chip; the host should see a
 // board, not a burst).
-void serve_avr(const EmulateOptions& o, const VehicleProfile& vehicle, link::PseudoTerminal& pty) {
+void serve_avr(const EmulateOptions& o, const std::optional<std::array<std::int32_t, 4>>& home, const VehicleProfile& vehicle,
+               link::PseudoTerminal& pty) {
 #ifdef ROWPILOT_HAVE_FIRMWARE_SIM
-  firmware_sim::AvrBoard board(o.avr_elf, vehicle);
+  firmware_sim::AvrBoardOptions bo;
+  if (home) bo.homing_jumper = true, bo.home_offset_steps = *home;
+  firmware_sim::AvrBoard board(o.avr_elf, vehicle, bo);
   const int fd = pty.master_fd();
   ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK);
   const auto t0 = std::chrono::steady_clock::now();
@@ -59,7 +81,7 @@ void serve_avr(const EmulateOptions& o, const VehicleProfile& vehicle, link::Pse
   }
   std::cerr << "simulated firmware: " << fixed(board.time_s(), 1) << " s\n";
 #else
-  (void)o, (void)vehicle, (void)pty;
+  (void)o, (void)home, (void)vehicle, (void)pty;
   throw_bad_input("--avr: this rowpilot was built without simavr (libsimavr-dev) or avr-gcc");
 #endif
 }
@@ -68,6 +90,7 @@ int run_emulate(const EmulateOptions& o) {
   if (!o.pty) throw_bad_input("--pty is required (the emulator serves a pseudo-terminal)");
   if (o.watchdog_ms < 1 || o.watchdog_ms > 65535) throw_bad_input("--watchdog-ms must be in [1, 65535]");
   if (!(o.telemetry_hz > 0.0 && o.telemetry_hz <= 1000.0)) throw_bad_input("--telemetry-hz must be in (0, 1000]");
+  const std::optional<std::array<std::int32_t, 4>> home = home_switches(o);
   const VehicleProfile vehicle = load_vehicle_profile(o.vehicle_path);
   link::PseudoTerminal pty = link::PseudoTerminal::open();
   if (!o.link_path.empty()) {
@@ -83,13 +106,14 @@ int run_emulate(const EmulateOptions& o) {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   if (!o.avr_elf.empty()) {
-    serve_avr(o, vehicle, pty);
+    serve_avr(o, home, vehicle, pty);
     if (!o.link_path.empty()) std::filesystem::remove(o.link_path);
     return 0;
   }
   link::EmulatorOptions eo;
   eo.watchdog_ms = static_cast<std::uint16_t>(o.watchdog_ms);
   eo.telemetry_hz = o.telemetry_hz;
+  eo.home_switch_steps = home;
   link::FirmwareEmulator emulator(vehicle, eo, 0);
   link::serve(emulator, pty, std::chrono::steady_clock::now(), g_stop, o.duration_s);
   if (!o.link_path.empty()) std::filesystem::remove(o.link_path);
@@ -110,6 +134,10 @@ Run add_emulate_command(CLI::App& app) {
   cmd->add_option("--watchdog-ms", o->watchdog_ms, "Motors stop without a valid SETPOINT or HEARTBEAT for this long")->capture_default_str();
   cmd->add_option("--telemetry-hz", o->telemetry_hz, "TELEMETRY rate")->capture_default_str();
   cmd->add_option("--duration", o->duration_s, "Stop after this many seconds (default: until Ctrl-C)");
+  cmd->add_option("--home-switches", o->home_switch_steps,
+                  "Model steering home switches FL,FR,RL,RR steps below each axis's power-up position; the firmware homes at power-up")
+      ->expected(4)
+      ->delimiter(',');
   cmd->footer("Exit codes: 0 ok, 2 bad input, 4 the pseudo-terminal could not be made.");
   return [o] { return run_emulate(*o); };
 }

@@ -47,6 +47,7 @@ struct StreamCliOptions {
   bool no_config = false;
   int boot_timeout_ms = 5000;
   int reconnect_timeout_ms = 5000;
+  int homing_timeout_ms = 30000;
   double duration_s = 0.0;
   std::string log_path;
   bool quiet = false;
@@ -118,7 +119,8 @@ std::string describe_faults(std::uint16_t f) {
   std::string s;
   const std::pair<std::uint16_t, const char*> bits[] = {
       {kFaultWatchdog, "watchdog"}, {kFaultNotHomed, "not homed"}, {kFaultStall, "stall"},     {kFaultEncoder, "encoder"},
-      {kFaultConfig, "no config"},  {kFaultExpired, "expired"},    {kFaultStopped, "stopped"}};
+      {kFaultConfig, "no config"},  {kFaultExpired, "expired"},    {kFaultStopped, "stopped"},
+      {kFaultHoming, "homing"}};
   for (const auto& [bit, name] : bits) {
     if ((f & bit) != 0) s += (s.empty() ? "" : ", ") + std::string(name);
   }
@@ -199,6 +201,7 @@ int run_stream(const StreamCliOptions& o) {
   so.valid_ms = static_cast<std::uint16_t>(o.valid_ms);
   so.boot_timeout_ms = o.boot_timeout_ms;
   so.reconnect_timeout_ms = o.reconnect_timeout_ms;
+  so.homing_timeout_ms = o.homing_timeout_ms;
   if (!o.no_config) so.config = link::to_wire_config(vehicle, static_cast<std::uint16_t>(o.watchdog_ms));
 
   std::optional<AtomicFileWriter> log_file;
@@ -271,7 +274,8 @@ int run_stream(const StreamCliOptions& o) {
     case link::StreamEnd::user_stop: return 130;
     case link::StreamEnd::link_lost:
     case link::StreamEnd::no_heartbeat:
-    case link::StreamEnd::config_refused: throw Error(ErrorKind::link, r.message);
+    case link::StreamEnd::config_refused:
+    case link::StreamEnd::homing_timeout: throw Error(ErrorKind::link, r.message);
   }
   return 1;
 }
@@ -295,6 +299,8 @@ Run add_stream_command(CLI::App& app) {
   cmd->add_flag("--no-config", o->no_config, "Do not send CONFIG (PID gains and limits from the profile)");
   cmd->add_option("--boot-timeout-ms", o->boot_timeout_ms, "Wait this long for the firmware's first HEARTBEAT")->capture_default_str();
   cmd->add_option("--reconnect-timeout-ms", o->reconnect_timeout_ms, "Retry a vanished port this long")->capture_default_str();
+  cmd->add_option("--homing-timeout-ms", o->homing_timeout_ms, "Wait this long while the firmware homes its steering")
+      ->capture_default_str();
   cmd->add_option("--duration", o->duration_s, "Stream only the first this many seconds");
   cmd->add_option("--log", o->log_path, "CSV of every frame and event with host timestamps (docs/formats.md)");
   cmd->add_flag("--quiet", o->quiet, "No progress on stderr");

@@ -135,30 +135,6 @@ void set_motor(int i, float duty) {
   }
 }
 
-// Homing, when enabled by grounding PL7 (D42): every axis steps toward
-// negative at 500 steps/s until its switch closes, for at most one wheel-
-// module turn; then that is step 0. Not enabled (PL7 open), or a switch that
-// never closes: the power-up position is step 0 and TELEMETRY keeps the
-// "not homed" fault.
-void home() {
-  if ((PINL & pins::kHomeEnableMask) != 0) return;  // jumper open: no homing
-  const uint32_t max_steps = 200UL * 8UL * 15UL;  // one turn of the module through 1:15 at 1/8 microstepping
-  uint8_t homed = 0;
-  PORTA &= static_cast<uint8_t>(~(_BV(1) | _BV(3) | _BV(5) | _BV(7)));  // DIR low: negative
-  for (uint32_t n = 0; n < max_steps && homed != 0x0F; ++n) {
-    homed |= static_cast<uint8_t>(~PINL & pins::kHomeMask);
-    uint8_t pulse = 0;
-    for (int i = 0; i < 4; ++i) {
-      if ((homed & (1u << i)) == 0) pulse |= static_cast<uint8_t>(1u << pins::kStepBit[i]);
-    }
-    PORTA |= pulse;
-    __builtin_avr_delay_cycles(80);  // 5 us STEP pulse
-    PORTA &= static_cast<uint8_t>(~pulse);
-    __builtin_avr_delay_cycles(32000 - 80);  // 2 ms: 500 steps/s
-  }
-  core.set_fault(rowpilot::link::protocol::kFaultNotHomed, homed != 0x0F);
-}
-
 }  // namespace
 
 // One wheel's millisecond of edges into the control tick's counts, with
@@ -292,7 +268,10 @@ int main() {
   uart_init();
   timers_init();
   sei();
-  home();
+  // Homing, when enabled by grounding PL7 (D42): the core's HomingAxis runs
+  // in the step planning below while frames go on. Jumper open: the power-up
+  // position is step 0 and TELEMETRY keeps the "not homed" fault.
+  if ((PINL & pins::kHomeEnableMask) == 0) core.begin_homing();
   uint8_t last_tick = g_ticks;
   for (;;) {
     uint8_t b;
@@ -307,11 +286,15 @@ int main() {
       }
       // Soft floating point on the AVR: planning costs about 2,000 cycles per
       // moving axis, so it runs at 250 Hz (a few per cent of the CPU).
-      core.plan_steppers(pos, 4e-3f, 20000.0f, inc);
+      const uint8_t home_closed = static_cast<uint8_t>(~PINL & pins::kHomeMask);
+      const uint8_t zeroed = core.plan_steppers(pos, home_closed, 4e-3f, 20000.0f, inc);
       uint8_t run = 0, dir = 0;
+      int16_t shift[4];
       uint16_t mag[4];
       int16_t target[4];
       for (int i = 0; i < 4; ++i) {
+        shift[i] = (zeroed & (1u << i)) ? static_cast<int16_t>(pos[i]) : 0;
+        pos[i] -= shift[i];
         const int32_t t = core.steer_target(i);
         target[i] = static_cast<int16_t>(t > 32767 ? 32767 : (t < -32767 ? -32767 : t));
         const int32_t v = inc[i] < 0 ? -inc[i] : inc[i];
@@ -320,7 +303,10 @@ int main() {
         if (inc[i] > 0) dir |= static_cast<uint8_t>(1u << pins::kDirBit[i]);
       }
       ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-        for (int i = 0; i < 4; ++i) g_step_inc[i] = mag[i], g_step_target[i] = target[i];
+        for (int i = 0; i < 4; ++i) {
+          g_step_pos[i] = static_cast<int16_t>(g_step_pos[i] - shift[i]);
+          g_step_inc[i] = mag[i], g_step_target[i] = target[i];
+        }
         g_step_dir = dir;
         g_step_run = run;
         if (run != 0) TIMSK1 |= _BV(OCIE1A);

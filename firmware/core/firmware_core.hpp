@@ -86,8 +86,12 @@ class StepPlanner {
     return velocity_;
   }
   void set_target(int32_t t) { target_ = t; }
+  // Stops at once where the axis is (at a homing speed, under a stepper's
+  // start-stop speed).
+  void halt(int32_t position) { target_ = position, velocity_ = 0.0f; }
   int32_t target() const { return target_; }
   float velocity() const { return velocity_; }
+  bool arrived(int32_t position) const { return position == target_ && velocity_ == 0.0f; }
 
  private:
   int32_t target_ = 0;
@@ -194,6 +198,91 @@ struct CoreDefaults {
   uint16_t telemetry_period_ms = 20;
   uint16_t heartbeat_period_ms = 1000;
   float tick_hz = 100.0f;
+  // Homing (HomingAxis): seek fast, pull off, locate the switch's edge slowly.
+  float home_seek_steps_s = 3000.0f;    // 45 deg/s at the module
+  float home_locate_steps_s = 250.0f;   // about one step per 250 Hz planning period
+  int32_t home_span_steps = 24000;      // one module turn: 200 steps x 1/8 microstepping x 1:15
+  int32_t home_pull_off_steps = 200;    // past the switch's opening: more than the seek's braking distance (188 steps)
+};
+
+// Homing of one steering axis, as the main loop's step planning runs it (no
+// blocking: frames and heartbeats go on meanwhile). The switch closes on the
+// negative side of home (a flag over the negative half, or a lever there).
+//  1. seek: toward negative at the seek rate until the switch closes, for at
+//     most one module turn;
+//  2. pull off: brake, then move toward positive until the switch opens
+//     (for at most one module turn) and on by the pull-off distance;
+//  3. locate: toward negative at the locate rate (a stepper starts and stops
+//     there at once) until the switch closes: that position is step 0.
+// The switch is read at the planning rate, so the edge is known to within
+// the steps of one period (one at 250 steps/s and 250 Hz).
+// A switch that never closes (or never opens) fails the axis: it stops where
+// it is (after a whole turn, its power-up angle) and counts from there.
+class HomingAxis {
+ public:
+  enum class State : uint8_t { off, seek, pull_off, locate, homed, failed };
+  struct Step {
+    float rate = 0.0f;   // the planner's speed limit for this period
+    bool zero = false;   // the axis is at home (or gave up) now: this position becomes step 0
+  };
+
+  void begin() { state_ = State::seek, started_ = false; }
+  State state() const { return state_; }
+  bool busy() const { return state_ == State::seek || state_ == State::pull_off || state_ == State::locate; }
+
+  // One planning period: the axis's position, whether its switch is closed,
+  // the planner to steer; returns the rate to plan at and whether to zero.
+  Step plan(int32_t position, bool closed, StepPlanner& planner, const CoreDefaults& d) {
+    Step out;
+    switch (state_) {
+      case State::seek:
+        if (!started_) started_ = true, planner.set_target(position - d.home_span_steps);
+        if (closed) {
+          state_ = State::pull_off, opened_ = false;
+          planner.set_target(position + d.home_span_steps);
+        } else if (planner.arrived(position)) {
+          return fail(planner);
+        }
+        out.rate = d.home_seek_steps_s;
+        return out;
+      case State::pull_off:
+        if (!opened_ && !closed) opened_ = true, planner.set_target(position + d.home_pull_off_steps);
+        if (planner.arrived(position)) {
+          if (!opened_ || closed) return fail(planner);  // never opened within a turn, or closed again
+          state_ = State::locate;
+          planner.set_target(position - 4 * d.home_pull_off_steps);
+        }
+        out.rate = d.home_seek_steps_s;
+        return out;
+      case State::locate:
+        if (closed) {
+          state_ = State::homed;
+          planner.halt(0);
+          out.zero = true;
+          return out;
+        }
+        if (planner.arrived(position)) return fail(planner);
+        out.rate = d.home_locate_steps_s;
+        return out;
+      case State::off:
+      case State::homed:
+      case State::failed: return out;
+    }
+    return out;
+  }
+
+ private:
+  Step fail(StepPlanner& planner) {
+    state_ = State::failed;
+    planner.halt(0);
+    Step out;
+    out.zero = true;
+    return out;
+  }
+
+  State state_ = State::off;
+  bool started_ = false;
+  bool opened_ = false;
 };
 
 class Core {
@@ -261,15 +350,44 @@ class Core {
     }
   }
 
+  // Starts homing every steering axis (HomingAxis); until every axis is
+  // homed or has failed, TELEMETRY carries the homing fault and SETPOINTs
+  // are refused (NACK not_now).
+  void begin_homing() {
+    for (int i = 0; i < 4; ++i) homing_[i].begin();
+    faults_ = static_cast<uint16_t>(faults_ | p::kFaultHoming | p::kFaultNotHomed);
+  }
+  bool homing() const { return (faults_ & p::kFaultHoming) != 0; }
+
   // The steering axes' speeds for the next dt from their positions (the
-  // step ISR's counters): phase increments for an ISR at isr_hz.
-  void plan_steppers(const int32_t positions[4], float dt, float isr_hz, int32_t increments[4]) {
+  // step ISR's counters) and their home switches (bit i: axis i's is
+  // closed): phase increments for an ISR at isr_hz. Returns the axes (bit i)
+  // that homing has just put at step 0: the caller subtracts the position it
+  // passed from the axis's counter (so steps taken since it read the counter
+  // are kept), and the next call's positions count from there.
+  uint8_t plan_steppers(const int32_t positions[4], uint8_t home_closed, float dt, float isr_hz, int32_t increments[4]) {
+    uint8_t zeroed = 0;
     for (int i = 0; i < 4; ++i) {
-      positions_[i] = positions[i];
-      const float v = steppers_[i].plan(positions[i], dt, steer_rate_, steer_accel_);
+      int32_t position = positions[i];
+      float rate = steer_rate_;
+      if (homing()) {
+        const HomingAxis::Step h = homing_[i].plan(position, ((home_closed >> i) & 1u) != 0, steppers_[i], d_);
+        if (h.zero) zeroed = static_cast<uint8_t>(zeroed | (1u << i)), position = 0;
+        rate = h.rate < steer_rate_ ? h.rate : steer_rate_;
+      }
+      positions_[i] = position;
+      const float v = steppers_[i].plan(position, dt, rate, steer_accel_);
       increments[i] = v == 0.0f ? 0 : phase_increment(v, isr_hz);
     }
+    if (homing() && !homing_[0].busy() && !homing_[1].busy() && !homing_[2].busy() && !homing_[3].busy()) {
+      bool all = true;
+      for (int i = 0; i < 4; ++i) all = all && homing_[i].state() == HomingAxis::State::homed;
+      faults_ = static_cast<uint16_t>(faults_ & ~p::kFaultHoming);
+      set_fault(p::kFaultNotHomed, !all);
+    }
+    return zeroed;
   }
+  HomingAxis::State homing_state(int i) const { return homing_[i].state(); }
   int32_t steer_target(int i) const { return steppers_[i].target(); }
 
   bool take_output(uint8_t& b) { return tx_.pop(b); }
@@ -281,7 +399,9 @@ class Core {
   uint16_t watchdog_ms() const { return watchdog_ms_; }
   uint32_t frames_received() const { return frames_received_; }
   uint32_t decode_errors() const { return decode_errors_; }
-  bool stopped() const { return (faults_ & (p::kFaultWatchdog | p::kFaultExpired | p::kFaultStopped)) != 0; }
+  bool stopped() const {
+    return (faults_ & (p::kFaultWatchdog | p::kFaultExpired | p::kFaultStopped | p::kFaultHoming)) != 0;
+  }
 
  private:
   // Periodic frames keep their rate when the main loop comes late (they stay
@@ -314,6 +434,10 @@ class Core {
         p::Setpoint s;
         if (!p::parse(f, s)) {
           send(p::to_frame(p::Nack{f.type, f.seq, p::NackReason::out_of_range}, seq_++));
+          return;
+        }
+        if (homing()) {  // the steering is moving on its own
+          send(p::to_frame(p::Nack{f.type, f.seq, p::NackReason::not_now}, seq_++));
           return;
         }
         last_valid_rx_ms_ = now_ms;
@@ -366,6 +490,7 @@ class Core {
   float duty_[4] = {};
   Pid pid_[4];
   StepPlanner steppers_[4];
+  HomingAxis homing_[4];
   int32_t positions_[4] = {};
   uint16_t error_counts_[6] = {};
   uint32_t frames_received_ = 0, decode_errors_ = 0;

@@ -73,10 +73,12 @@ struct Encoder {
 
 struct FirmwareEmulator::State {
   State(const VehicleProfile& p, const EmulatorOptions& o)
-      : core(defaults_of(p, o)), units(p), max_speed_mps(p.drive.max_speed_mps), tau_s(p.drive.motor_time_constant_s),
+      : core(defaults_of(p, o)), home_switch_steps(o.home_switch_steps), units(p), max_speed_mps(p.drive.max_speed_mps), tau_s(p.drive.motor_time_constant_s),
         tick_ms(static_cast<int>(std::lround(1000.0 / p.control.tick_hz))) {}
 
   fw::Core core;
+  std::optional<std::array<std::int32_t, 4>> home_switch_steps;
+  std::array<std::int32_t, 4> power_up{};  // each axis's counter position at power-up, moved by homing's zeroing
   FirmwareUnits units;
   double max_speed_mps, tau_s;
   int tick_ms;
@@ -114,8 +116,16 @@ struct FirmwareEmulator::State {
     core.poll(t);
     if (t % kPlanMs == 0) {
       std::int32_t inc[4];
-      core.plan_steppers(steps.data(), static_cast<float>(kPlanMs) * 1e-3f, 1000.0f, inc);
-      for (std::size_t i = 0; i < 4; ++i) step_inc[i] = inc[i];
+      std::uint8_t closed = 0;
+      for (std::size_t i = 0; i < 4 && home_switch_steps; ++i) {
+        if (steps[i] - power_up[i] <= -(*home_switch_steps)[i]) closed = static_cast<std::uint8_t>(closed | (1u << i));
+      }
+      const std::array<std::int32_t, 4> sampled = steps;
+      const std::uint8_t zeroed = core.plan_steppers(sampled.data(), closed, static_cast<float>(kPlanMs) * 1e-3f, 1000.0f, inc);
+      for (std::size_t i = 0; i < 4; ++i) {
+        step_inc[i] = inc[i];
+        if ((zeroed & (1u << i)) != 0) steps[i] -= sampled[i], power_up[i] -= sampled[i];
+      }
     }
     if (static_cast<int>(t % static_cast<std::uint32_t>(tick_ms)) == 0) {
       float counts[4];
@@ -129,8 +139,11 @@ struct FirmwareEmulator::State {
 FirmwareEmulator::FirmwareEmulator(const VehicleProfile& p, const EmulatorOptions& o, std::uint32_t now_ms)
     : s_(std::make_unique<State>(p, o)) {
   s_->now_ms = s_->boot_ms = now_ms;
-  // The emulated steering knows where it is: homed.
-  s_->core.set_fault(protocol::kFaultNotHomed, false);
+  if (o.home_switch_steps) {
+    s_->core.begin_homing();
+  } else {  // the emulated steering knows where it is: homed
+    s_->core.set_fault(protocol::kFaultNotHomed, false);
+  }
   s_->core.poll(0);  // the boot HEARTBEAT
   s_->drain();
 }

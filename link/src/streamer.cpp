@@ -19,6 +19,7 @@ std::string_view to_string(StreamEnd end) noexcept {
     case StreamEnd::link_lost: return "link lost";
     case StreamEnd::no_heartbeat: return "no heartbeat from the firmware";
     case StreamEnd::config_refused: return "configuration refused";
+    case StreamEnd::homing_timeout: return "steering homing did not finish";
   }
   return "?";
 }
@@ -58,6 +59,8 @@ class Session {
       // A stop request cuts the waits short: it is not the firmware's failure.
       if (stop_.load()) return finish(StreamEnd::user_stop, true, StopReason::user);
       if (!configured) return finish(StreamEnd::config_refused, true);
+      if (!homed()) return finish(stop_.load() ? StreamEnd::user_stop : StreamEnd::homing_timeout, true,
+                                  stop_.load() ? StopReason::user : StopReason::error);
     } catch (const Error& e) {
       if (e.kind() != ErrorKind::link) throw;
       if (!reconnect(e.what())) return lost(e.what());
@@ -220,6 +223,29 @@ class Session {
     return false;
   }
 
+  // Waits while the firmware homes its steering (TELEMETRY's homing bit): it
+  // refuses SETPOINTs meanwhile. A firmware that sends no TELEMETRY within
+  // the ACK timeout is not waited for.
+  bool homed() {
+    const std::uint32_t before = stats_.telemetry_received;
+    const auto first = Clock::now() + std::chrono::milliseconds(o_.ack_timeout_ms);
+    if (!receive_until(first, [&] { return stats_.telemetry_received != before; })) return !stop_.load();
+    if ((stats_.firmware_faults & kFaultHoming) == 0) return true;
+    event("the firmware is homing its steering; waiting up to " + std::to_string(o_.homing_timeout_ms) + " ms");
+    const auto deadline = Clock::now() + std::chrono::milliseconds(o_.homing_timeout_ms);
+    if (receive_until(deadline, [&] { return (stats_.firmware_faults & kFaultHoming) == 0; })) {
+      event((stats_.firmware_faults & kFaultNotHomed) != 0
+                ? "homing ended without every switch: the steering counts from where it stopped (fault 'not homed')"
+                : "steering homed");
+      return true;
+    }
+    if (!stop_.load()) {
+      message_ = path_ + ": the firmware was still homing its steering after " + std::to_string(o_.homing_timeout_ms) +
+                 " ms (a home switch that does not switch?)";
+    }
+    return false;
+  }
+
   bool reconnect(const std::string& why) {
     event(std::string("link lost: ") + why);
     try_stop(StopReason::link_lost);
@@ -235,7 +261,7 @@ class Session {
           port_.reset();
           continue;
         }
-        if (o_.config && !configure()) {
+        if ((o_.config && !configure()) || !homed()) {
           port_.reset();
           continue;
         }
@@ -312,6 +338,7 @@ StreamResult stream_setpoints(const std::string& port_path, SetpointSource& sour
                               StreamObserver& observer, const std::atomic<bool>& stop_requested) {
   if (!(options.rate_hz > 0.0 && options.rate_hz <= 1000.0)) throw_bad_input("stream rate must be in (0, 1000] Hz");
   if (options.boot_timeout_ms < 0 || options.reconnect_timeout_ms < 0 || options.ack_timeout_ms < 0 ||
+      options.homing_timeout_ms < 0 ||
       !(options.linger_s >= 0.0) || !(options.progress_period_s > 0.0)) {
     throw_bad_input("stream timeouts must not be negative");
   }

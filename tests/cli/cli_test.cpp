@@ -242,11 +242,11 @@ TEST(CliEmulate, AnswersConfigOverItsPseudoTerminal) {
 
 
 // `rowpilot emulate` in the background on a symlinked pty; waits until it is up.
-std::filesystem::path start_emulator(const std::string& name, double duration_s) {
+std::filesystem::path start_emulator(const std::string& name, double duration_s, const std::string& extra = "") {
   const auto link = std::filesystem::temp_directory_path() / (name + "_" + std::to_string(::getpid()));
   std::filesystem::remove(link);
   const std::string cmd = std::string(ROWPILOT_BIN) + " emulate --pty --vehicle " + kVehicle + " --link " + link.string() +
-                          " --duration " + std::to_string(duration_s) + " > /dev/null 2>&1 &";
+                          " --duration " + std::to_string(duration_s) + " " + extra + " > /dev/null 2>&1 &";
   if (std::system(cmd.c_str()) != 0) return {};
   for (int i = 0; i < 100 && !std::filesystem::exists(link); ++i) ::usleep(50'000);
   return link;
@@ -281,6 +281,29 @@ TEST(CliStream, StreamsABenchProfileToTheEmulatorLosingNothing) {
   EXPECT_GE(count(csv, ",rx,TELEMETRY,"), 70u);
   EXPECT_EQ(count(csv, ",tx,STOP,"), 1u);
   std::filesystem::remove(log);
+}
+
+// An emulated board that homes its steering at power-up: stream waits for
+// it (the log says so), then streams without a refused setpoint.
+TEST(CliStream, WaitsForTheSteeringToHome) {
+  const auto port = start_emulator("rowpilot_cli_stream_home", 8, "--home-switches 300,150,500,0");
+  ASSERT_TRUE(std::filesystem::exists(port));
+  const auto log = std::filesystem::temp_directory_path() / ("rowpilot_home_" + std::to_string(::getpid()) + ".csv");
+  const Invocation r = rowpilot("stream --port " + port.string() + " --vehicle " + kVehicle +
+                                " --profile paper-case1 --duration 0.5 --quiet --log " + log.string());
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("nothing lost"));
+  const std::string csv = read_text(log);
+  EXPECT_THAT(csv, HasSubstr("homing its steering"));
+  EXPECT_THAT(csv, HasSubstr("steering homed"));
+  EXPECT_EQ(count(csv, ",rx,NACK,"), 0u);
+  std::filesystem::remove(log);
+}
+
+TEST(CliEmulate, RefusesHomeSwitchesOutsideATurn) {
+  const Invocation r = rowpilot("emulate --pty --vehicle " + kVehicle + " --home-switches 0,0,-5,0 --duration 1");
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("--home-switches: axis 2"));
 }
 
 TEST(CliStream, ALostPortIsExitFourAndTheLogIsKept) {

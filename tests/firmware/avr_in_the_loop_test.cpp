@@ -154,11 +154,13 @@ TEST(FirmwareInTheLoop, SlowWheelsAreTimedAndTheTopSpeedIsKeptUpWith) {
   check(cruise(host, units, 0.1, 2.0, 0.5), 0.1, 0.03, 24);
 }
 
-// Homing with the PL7 jumper closed: every axis steps toward negative until
-// its switch closes (here 300, 150 and 500 steps away, one already there),
-// that position is step 0, and the "not homed" fault is gone; a SETPOINT's
-// angles are then counted from home. Without the jumper nothing moves and
-// the fault stays.
+// Homing with the PL7 jumper closed: every axis seeks its switch (here 300,
+// 150 and 500 steps below, one already on it), pulls off and creeps back
+// onto the switch's edge, which becomes step 0 (to the step the 250 Hz
+// reading allows); the "not homed" fault is gone and a SETPOINT's angles are
+// then counted from home. The UART is served throughout: HEARTBEAT and
+// TELEMETRY (with the homing bit) come, a SETPOINT is refused with NACK
+// not_now. Without the jumper nothing moves and the fault stays.
 TEST(FirmwareInTheLoop, HomesEveryAxisOnItsSwitch) {
   const VehicleProfile p = test::paper_prototype();
   AvrBoardOptions o;
@@ -166,13 +168,31 @@ TEST(FirmwareInTheLoop, HomesEveryAxisOnItsSwitch) {
   o.home_offset_steps = {300, 150, 500, 0};
   AvrBoard board(ROWPILOT_FIRMWARE_ELF, p, o);
   FrameHost host(board);
-  host.run(1.2);  // 500 steps at 500 steps/s, then the boot HEARTBEAT
-  ASSERT_TRUE(host.last<Heartbeat>().has_value()) << "no HEARTBEAT after homing";
-  for (int i = 0; i < 4; ++i) EXPECT_EQ(board.steps(i), -o.home_offset_steps[static_cast<std::size_t>(i)]) << "axis " << i;
+  host.run(0.3);
+  ASSERT_TRUE(host.last<Heartbeat>().has_value()) << "no HEARTBEAT while homing";
   auto t = host.last<Telemetry>();
+  ASSERT_TRUE(t.has_value()) << "no TELEMETRY while homing";
+  EXPECT_NE(t->faults & kFaultHoming, 0);
+  Setpoint early;
+  const std::uint16_t early_seq = host.next_seq();
+  host.send(early);
+  host.run(0.05);
+  const auto nack = host.last<Nack>();
+  ASSERT_TRUE(nack.has_value());
+  EXPECT_EQ(nack->seq, early_seq);
+  EXPECT_EQ(nack->reason, NackReason::not_now);
+  for (int k = 0; k < 40 && (host.last<Telemetry>()->faults & kFaultHoming) != 0; ++k) host.run(0.1);
+  host.run(0.1);
+  t = host.last<Telemetry>();
   ASSERT_TRUE(t.has_value());
-  EXPECT_EQ(t->faults & kFaultNotHomed, 0);
-  for (int i = 0; i < 4; ++i) EXPECT_EQ(t->angle_steps[i], 0) << "axis " << i;
+  EXPECT_EQ(t->faults & (kFaultHoming | kFaultNotHomed), 0) << "homing did not finish in " << board.time_s() << " s";
+  std::array<std::int32_t, 4> home_at{};
+  for (std::size_t i = 0; i < 4; ++i) {
+    home_at[i] = board.steps(static_cast<int>(i));
+    EXPECT_LE(home_at[i], -o.home_offset_steps[i]) << "axis " << i << ": not on its switch";
+    EXPECT_GE(home_at[i], -o.home_offset_steps[i] - 1) << "axis " << i << ": past the switch's edge";
+    EXPECT_EQ(t->angle_steps[i], 0) << "axis " << i;
+  }
   host.send(link::to_wire_config(p, 200));
   Setpoint sp;
   for (auto& a : sp.angle_steps) a = 400;
@@ -185,7 +205,7 @@ TEST(FirmwareInTheLoop, HomesEveryAxisOnItsSwitch) {
   ASSERT_TRUE(t.has_value());
   for (int i = 0; i < 4; ++i) {
     EXPECT_EQ(t->angle_steps[i], 400) << "axis " << i;
-    EXPECT_EQ(board.steps(i), 400 - o.home_offset_steps[static_cast<std::size_t>(i)]) << "axis " << i;
+    EXPECT_EQ(board.steps(i), 400 + home_at[static_cast<std::size_t>(i)]) << "axis " << i;
   }
 
   AvrBoard unhomed(ROWPILOT_FIRMWARE_ELF, p, {false, {300, 150, 500, 0}});

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -328,6 +330,140 @@ TEST(EdgeSpeed, AMissedTickDoesNotCorruptTheEstimate) {
   rig.tick(300.0, true);
   for (int t = 0; t < 5; ++t) EXPECT_NEAR(rig.tick(300.0), 6.0f, 1.01f);
   EXPECT_NEAR(rig.tick(300.0), 6.0f, 0.03f);
+}
+
+// The steering as main.cpp drives it: the core plans at 250 Hz from the step
+// counters and the home switches, a 20 kHz phase-accumulator ISR steps each
+// axis toward its target, and homing's zeroing shifts a counter by the
+// position the core was given. Axis i's switch closes where the axis is
+// home[i] steps or more below its power-up position (`physical`).
+struct SteeringRig {
+  Core core;
+  std::array<int32_t, 4> physical{}, counter{}, acc{}, inc{}, home{};
+  std::array<bool, 4> never{}, stuck{};  // a switch that never closes, one that never opens
+  uint32_t ms = 0;
+  float peak_rate = 0.0f;
+  std::vector<Frame> frames;
+
+  bool closed(std::size_t i) const { return stuck[i] || (!never[i] && physical[i] <= -home[i]); }
+  void run_ms(int n) {
+    for (int k = 0; k < n; ++k) {
+      ++ms;
+      core.poll(ms);
+      if (ms % 4 == 0) {
+        uint8_t mask = 0;
+        for (std::size_t i = 0; i < 4; ++i) mask = static_cast<uint8_t>(mask | (closed(i) ? 1u << i : 0u));
+        const std::array<int32_t, 4> sampled = counter;
+        int32_t out[4];
+        const uint8_t zeroed = core.plan_steppers(sampled.data(), mask, 4e-3f, 20000.0f, out);
+        for (std::size_t i = 0; i < 4; ++i) {
+          inc[i] = out[i];
+          peak_rate = std::max(peak_rate, std::abs(static_cast<float>(out[i])) * 20000.0f / 65536.0f);
+          if ((zeroed & (1u << i)) != 0) counter[i] -= sampled[i];
+        }
+      }
+      for (int t = 0; t < 20; ++t) {
+        for (std::size_t i = 0; i < 4; ++i) {
+          if (counter[i] == core.steer_target(static_cast<int>(i))) continue;
+          acc[i] += inc[i];
+          const int d = acc[i] >= 65536 ? 1 : (acc[i] <= -65536 ? -1 : 0);
+          acc[i] -= d * 65536, counter[i] += d, physical[i] += d;
+        }
+      }
+      if (ms % 10 == 0) {
+        const float zero[4] = {};
+        core.control_tick(zero);
+      }
+      for (const Frame& f : drain(core)) frames.push_back(f);
+    }
+  }
+  void run_until_homed(int max_ms) {
+    for (int k = 0; k < max_ms && core.homing(); k += 10) run_ms(10);
+  }
+  template <typename M>
+  std::vector<M> all() const {
+    std::vector<M> out;
+    for (const Frame& f : frames) {
+      M m;
+      if (parse(f, m)) out.push_back(m);
+    }
+    return out;
+  }
+};
+
+// Homing runs in the step planning while frames go on: TELEMETRY says it is
+// homing, a SETPOINT is refused and the wheels stay stopped, HEARTBEATs keep
+// their period. Every axis ends on its switch's edge (to the step the 250 Hz
+// reading allows) at step 0, one of them starting on its switch; the seek
+// never exceeds its rate; SETPOINT angles then count from home.
+TEST(Homing, FindsEverySwitchEdgeWhileFramesGoOn) {
+  SteeringRig r;
+  r.home = {300, 150, 500, 0};
+  r.core.begin_homing();
+  r.run_ms(300);
+  feed(r.core, to_frame(cruise(800, 400), 7), r.ms);
+  r.run_ms(20);
+  const auto nacks = r.all<Nack>();
+  ASSERT_EQ(nacks.size(), 1u);
+  EXPECT_EQ(nacks[0].seq, 7);
+  EXPECT_EQ(nacks[0].reason, NackReason::not_now);
+  ASSERT_FALSE(r.all<Telemetry>().empty());
+  EXPECT_NE(r.all<Telemetry>().back().faults & kFaultHoming, 0);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(r.core.duty(i), 0.0f);
+  r.run_until_homed(20000);
+  EXPECT_FALSE(r.core.homing());
+  EXPECT_LT(r.ms, 3000u) << "homing took too long";
+  EXPECT_GE(r.all<Heartbeat>().size(), r.ms / 1000);  // one per second throughout
+  r.run_ms(100);  // back from the steps taken after the switch was read
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(r.core.homing_state(static_cast<int>(i)), HomingAxis::State::homed) << "axis " << i;
+    EXPECT_EQ(r.counter[i], 0) << "axis " << i;
+    EXPECT_LE(r.physical[i], -r.home[i]) << "axis " << i << ": not on its switch";
+    EXPECT_GE(r.physical[i], -r.home[i] - 1) << "axis " << i << ": past the switch's edge";
+  }
+  EXPECT_EQ(r.core.faults() & (kFaultHoming | kFaultNotHomed), 0);
+  EXPECT_LE(r.peak_rate, CoreDefaults{}.home_seek_steps_s * 1.001f);
+  const std::array<int32_t, 4> home_at = r.physical;
+  feed(r.core, to_frame(cruise(0, 400), 8), r.ms);
+  r.run_ms(500);
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_EQ(r.physical[i], home_at[i] + 400) << "axis " << i;
+}
+
+// A switch that never closes: after one module turn (its power-up angle
+// again) the axis stops and counts from there; one that never opens stops
+// after a turn the other way. The others home, and TELEMETRY keeps "not
+// homed" without "homing".
+TEST(Homing, ASwitchThatNeverSwitchesFailsItsAxisAfterOneTurn) {
+  SteeringRig r;
+  r.home = {300, 0, 0, 200};
+  r.never[2] = true;
+  r.stuck[1] = true;
+  r.core.begin_homing();
+  r.run_until_homed(30000);
+  ASSERT_FALSE(r.core.homing());
+  EXPECT_LT(r.ms, 12000u);
+  const int32_t turn = CoreDefaults{}.home_span_steps;
+  EXPECT_EQ(r.core.homing_state(2), HomingAxis::State::failed);
+  EXPECT_EQ(r.physical[2], -turn);
+  EXPECT_EQ(r.core.homing_state(1), HomingAxis::State::failed);
+  EXPECT_EQ(r.physical[1], turn);
+  EXPECT_EQ(r.core.homing_state(0), HomingAxis::State::homed);
+  EXPECT_EQ(r.core.homing_state(3), HomingAxis::State::homed);
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_EQ(r.counter[i], 0) << "axis " << i;
+  EXPECT_NE(r.core.faults() & kFaultNotHomed, 0);
+  EXPECT_EQ(r.core.faults() & kFaultHoming, 0);
+  r.run_ms(100);
+  EXPECT_NE(r.all<Telemetry>().back().faults & kFaultNotHomed, 0);
+}
+
+// Without homing the switches are only pins: nothing moves or is zeroed.
+TEST(Homing, SwitchesDoNothingUnlessHomingWasStarted) {
+  SteeringRig r;
+  r.stuck = {true, true, true, true};
+  r.run_ms(500);
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_EQ(r.physical[i], 0);
+  EXPECT_NE(r.core.faults() & kFaultNotHomed, 0);
+  EXPECT_EQ(r.core.faults() & kFaultHoming, 0);
 }
 
 }  // namespace

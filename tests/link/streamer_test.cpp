@@ -9,7 +9,9 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <array>
 #include <filesystem>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -41,9 +43,10 @@ std::vector<TimedSetpoint> constant_schedule(double duration_s, double rate_hz, 
 // The firmware, emulated on its own thread on a fresh pty.
 class EmulatedFirmware {
  public:
-  explicit EmulatedFirmware(std::uint16_t watchdog_ms = 200)
+  explicit EmulatedFirmware(std::uint16_t watchdog_ms = 200,
+                            std::optional<std::array<std::int32_t, 4>> home_switch_steps = std::nullopt)
       : pty_(PseudoTerminal::open()),
-        emulator_(test::paper_prototype(), options(watchdog_ms), 0),
+        emulator_(test::paper_prototype(), options(watchdog_ms, home_switch_steps), 0),
         thread_([this] { serve(emulator_, pty_, std::chrono::steady_clock::now(), stop_); }) {}
   ~EmulatedFirmware() { halt(); }
   void halt() {
@@ -59,9 +62,10 @@ class EmulatedFirmware {
   const FirmwareEmulator& emulator() const { return emulator_; }  // after halt()
 
  private:
-  static EmulatorOptions options(std::uint16_t watchdog_ms) {
+  static EmulatorOptions options(std::uint16_t watchdog_ms, std::optional<std::array<std::int32_t, 4>> home) {
     EmulatorOptions o;
     o.watchdog_ms = watchdog_ms;
+    o.home_switch_steps = home;
     o.heartbeat_period_ms = 200;  // a short boot wait in tests
     return o;
   }
@@ -236,6 +240,43 @@ TEST(Streamer, ARefusedConfigEndsTheStreamBeforeAnySetpoint) {
   EXPECT_EQ(r.stats.setpoints_sent, 0u);
   EXPECT_TRUE(r.stop_sent);
   EXPECT_THAT(r.message, HasSubstr("NACK"));
+}
+
+// A firmware that homes its steering at power-up refuses SETPOINTs until it
+// is done: the streamer waits for TELEMETRY's homing bit to clear, then
+// streams without a single NACK.
+TEST(Streamer, WaitsWhileTheFirmwareHomesItsSteeringThenStreams) {
+  EmulatedFirmware fw(200, std::array<std::int32_t, 4>{300, 150, 500, 0});
+  ReplaySource source(constant_schedule(0.5, 50.0, 4000));
+  Recorder rec;
+  std::atomic<bool> stop{false};
+  const StreamResult r = stream_setpoints(fw.port(), source, fast_options(), rec, stop);
+  fw.halt();
+  EXPECT_EQ(r.end, StreamEnd::end_of_plan) << r.message;
+  EXPECT_EQ(r.stats.nacks_received, 0u);
+  EXPECT_EQ(r.stats.setpoints_sent, 26u);
+  EXPECT_THAT(rec.events, testing::Contains(HasSubstr("homing its steering")));
+  EXPECT_THAT(rec.events, testing::Contains(std::string("steering homed")));
+  ASSERT_FALSE(rec.telemetry.empty());
+  EXPECT_NE(rec.telemetry.front().faults & kFaultHoming, 0);
+  EXPECT_EQ(rec.telemetry.back().faults & (kFaultHoming | kFaultNotHomed), 0);
+  EXPECT_EQ(fw.emulator().faults() & kFaultNotHomed, 0);
+}
+
+TEST(Streamer, GivesUpOnHomingThatDoesNotFinishAndSendsStop) {
+  EmulatedFirmware fw(200, std::array<std::int32_t, 4>{0, 0, 20000, 0});
+  ReplaySource source(constant_schedule(0.5, 50.0, 4000));
+  Recorder rec;
+  std::atomic<bool> stop{false};
+  StreamOptions o = fast_options();
+  o.homing_timeout_ms = 300;
+  const StreamResult r = stream_setpoints(fw.port(), source, o, rec, stop);
+  fw.halt();
+  EXPECT_EQ(r.end, StreamEnd::homing_timeout);
+  EXPECT_TRUE(r.stop_sent);
+  EXPECT_EQ(r.stats.setpoints_sent, 0u);
+  EXPECT_THAT(r.message, HasSubstr("still homing"));
+  EXPECT_THAT(r.message, HasSubstr(fw.port()));
 }
 
 TEST(Streamer, AStopRequestSendsStop) {

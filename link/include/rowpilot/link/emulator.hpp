@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "rowpilot/link/protocol/messages.hpp"
@@ -27,6 +28,11 @@ struct EmulatorOptions {
   std::uint16_t watchdog_ms = 200;  // until a CONFIG changes it
   double telemetry_hz = 50.0;
   std::uint32_t heartbeat_period_ms = 1000;
+  // Steering home switches: each closes this many steps on the negative side
+  // of its axis's power-up position, and the firmware homes at power-up (as
+  // the Mega does with its homing jumper closed). Unset: the emulated
+  // steering starts homed at step 0.
+  std::optional<std::array<std::int32_t, 4>> home_switch_steps;
 };
 
 class FirmwareEmulator {

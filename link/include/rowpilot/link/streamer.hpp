@@ -1,7 +1,8 @@
 #pragma once
 // The setpoint streamer: opens the firmware's serial port, waits for the
 // firmware's first HEARTBEAT (opening a Mega's port resets it through DTR),
-// sends CONFIG and waits for its ACK, then sends a source's SETPOINTs at a
+// sends CONFIG and waits for its ACK, waits while the firmware homes its
+// steering (TELEMETRY's homing bit), then sends a source's SETPOINTs at a
 // fixed rate while it reads TELEMETRY, HEARTBEAT, ACK/NACK and ERROR frames
 // between sends. On the end of the source, a stop request (Ctrl-C) or any
 // error it sends STOP. A port that vanishes is reopened for a while (the
@@ -70,6 +71,7 @@ struct StreamOptions {
   int boot_timeout_ms = 5000;          // for the first HEARTBEAT after (re)opening the port
   int reconnect_timeout_ms = 5000;     // how long a vanished port is retried
   int ack_timeout_ms = 500;            // for the ACK of CONFIG
+  int homing_timeout_ms = 30000;       // for the firmware's steering homing (a whole turn takes 8 s)
   std::optional<protocol::Config> config;  // sent after each boot when set
   double linger_s = 0.5;               // telemetry still logged after STOP
   double progress_period_s = 0.5;
@@ -81,6 +83,7 @@ enum class StreamEnd {
   link_lost,         // the port vanished and did not come back; STOP attempted
   no_heartbeat,      // the firmware never announced itself after opening
   config_refused,    // the firmware answered CONFIG with NACK, or not at all
+  homing_timeout,    // the firmware was still homing its steering at the homing timeout; STOP sent
 };
 [[nodiscard]] std::string_view to_string(StreamEnd end) noexcept;
 

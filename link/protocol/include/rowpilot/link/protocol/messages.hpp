@@ -23,6 +23,7 @@ enum FaultBit : std::uint16_t {
   kFaultConfig = 1u << 4,        // running on defaults: no CONFIG accepted yet
   kFaultExpired = 1u << 5,       // the last SETPOINT's validity ran out: motors stopped
   kFaultStopped = 1u << 6,       // a STOP was received; the next SETPOINT clears it
+  kFaultHoming = 1u << 7,        // the steering is homing: motors stopped, SETPOINTs refused (NACK not_now)
 };
 
 struct Setpoint {
