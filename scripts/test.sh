@@ -10,16 +10,20 @@ cd "$(dirname "$0")/.."
 
 bash scripts/setup.sh
 
+# One compiler cache for every checkout of the project, wherever it is.
+export CCACHE_BASEDIR="$PWD" CCACHE_NOHASHDIR=1
+stage() { echo "== [$((SECONDS / 60))m$((SECONDS % 60))s] $*"; }
+
 jobs=$(nproc)
 for preset in ci $([[ ${ROWPILOT_SKIP_ASAN:-0} == 1 ]] || echo asan); do
-  echo "== configure + build: $preset"
+  stage "configure + build: $preset"
   cmake --preset "$preset" >/dev/null
   cmake --build --preset "$preset" -j "$jobs"
-  echo "== test: $preset"
+  stage "test: $preset"
   ctest --preset "$preset" -j "$jobs"
 done
 
-echo "== fuzz: the wire-protocol decoder, libFuzzer + ASan + UBSan, ${ROWPILOT_FUZZ_SECONDS:-30} s"
+stage "fuzz: the wire-protocol decoder, libFuzzer + ASan + UBSan, ${ROWPILOT_FUZZ_SECONDS:-30} s"
 mkdir -p build/fuzz/corpus
 clang++-14 -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
   -I link/protocol/include tests/link/protocol_fuzz.cpp -o build/fuzz/protocol_fuzz
@@ -27,7 +31,7 @@ clang++-14 -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-r
 build/fuzz/protocol_fuzz -max_total_time="${ROWPILOT_FUZZ_SECONDS:-30}" -max_len=512 -print_final_stats=1 \
   build/fuzz/corpus tests/link/fuzz_corpus 2>&1 | tail -n 5
 
-echo "== benchmarks (build/ci, short run; targets in bench/README.md)"
+stage "benchmarks (build/ci, short run; targets in bench/README.md)"
 build/ci/bin/bench_kinematics --benchmark_min_time=0.2
 build/ci/bin/bench_maps --benchmark_min_time=0.2
 build/ci/bin/bench_link --benchmark_min_time=0.2
@@ -38,3 +42,4 @@ build/ci/bin/bench_tracker --benchmark_min_time=0.2
 if [[ -x build/ci/bin/bench_firmware ]]; then
   build/ci/bin/bench_firmware --benchmark_filter='steering:1'
 fi
+stage "done"
