@@ -39,6 +39,16 @@ add_subdirectory(link)
 add_subdirectory(firmware)
 add_subdirectory(cli)
 
+# Under the sanitizers the libraries the tests spend their time in (Ceres
+# autodiff, distance fields, footprint sweeps, the simulator) build at -O1,
+# the level ASan recommends: at -O0 a smoother test ran a minute. The rest
+# stays at -O0, which compiles much faster.
+if(ROWPILOT_SANITIZE)
+  foreach(target rowpilot_vehicle rowpilot_maps rowpilot_planner rowpilot_tracker)
+    target_compile_options(${target} PRIVATE -O1)
+  endforeach()
+endif()
+
 if(ROWPILOT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -198,6 +198,10 @@ struct CoreDefaults {
   uint16_t telemetry_period_ms = 20;
   uint16_t heartbeat_period_ms = 1000;
   float tick_hz = 100.0f;
+  // Stall: the PID's output at its limit while the wheel turns slower than
+  // this for this long stops every motor (fault bit 2) until a STOP.
+  float stall_counts_per_tick = 2.0f;  // 0.017 m/s on the prototype
+  uint16_t stall_ms = 500;
   // Homing (HomingAxis): seek fast, pull off, locate the switch's edge slowly.
   float home_seek_steps_s = 3000.0f;    // 45 deg/s at the module
   float home_locate_steps_s = 250.0f;   // about one step per 250 Hz planning period
@@ -289,7 +293,8 @@ class Core {
  public:
   explicit Core(const CoreDefaults& d = CoreDefaults{})
       : d_(d), watchdog_ms_(d.watchdog_ms), kp_(d.kp), ki_(d.ki), kd_(d.kd), limit_(d.output_limit),
-        steer_rate_(d.steer_rate_steps_s), steer_accel_(d.steer_accel_steps_s2) {}
+        steer_rate_(d.steer_rate_steps_s), steer_accel_(d.steer_accel_steps_s2),
+        stall_ticks_limit_(static_cast<uint16_t>(static_cast<float>(d.stall_ms) * d.tick_hz / 1000.0f + 0.5f)) {}
 
   // One byte from the UART at now_ms.
   void receive(uint8_t byte, uint32_t now_ms) {
@@ -337,6 +342,7 @@ class Core {
   // profile's counts per tick, fractional from edge timing), duties out.
   void control_tick(const float counts_this_tick[4]) {
     const float dt = 1.0f / d_.tick_hz;
+    bool stalled = false;
     for (int i = 0; i < 4; ++i) {
       measured_counts_[i] = counts_this_tick[i];
       if (stopped()) {
@@ -347,6 +353,19 @@ class Core {
       // Error in counts per tick: the setpoint's x16 fixed point over 16.
       const float error = static_cast<float>(speed_x16_[i]) / 16.0f - counts_this_tick[i];
       duty_[i] = pid_[i].step(error, dt, kp_, ki_, kd_, limit_);
+      // A blocked wheel (a stone, a rut, a seized gearbox) pins the output at
+      // its limit: a hub motor held there heats up.
+      const float drive = duty_[i] < 0.0f ? -duty_[i] : duty_[i];
+      const float turning = counts_this_tick[i] < 0.0f ? -counts_this_tick[i] : counts_this_tick[i];
+      if (drive > 0.0f && drive >= 0.95f * limit_ && turning < d_.stall_counts_per_tick) {
+        if (++stall_ticks_[i] >= stall_ticks_limit_) stalled = true;
+      } else {
+        stall_ticks_[i] = 0;
+      }
+    }
+    if (stalled) {
+      stop_motors(p::kFaultStall);
+      for (int i = 0; i < 4; ++i) pid_[i].reset(), duty_[i] = 0.0f, stall_ticks_[i] = 0;
     }
   }
 
@@ -400,7 +419,7 @@ class Core {
   uint32_t frames_received() const { return frames_received_; }
   uint32_t decode_errors() const { return decode_errors_; }
   bool stopped() const {
-    return (faults_ & (p::kFaultWatchdog | p::kFaultExpired | p::kFaultStopped | p::kFaultHoming)) != 0;
+    return (faults_ & (p::kFaultWatchdog | p::kFaultExpired | p::kFaultStopped | p::kFaultHoming | p::kFaultStall)) != 0;
   }
 
  private:
@@ -436,7 +455,9 @@ class Core {
           send(p::to_frame(p::Nack{f.type, f.seq, p::NackReason::out_of_range}, seq_++));
           return;
         }
-        if (homing()) {  // the steering is moving on its own
+        // Not while the steering homes (it moves on its own), nor after a
+        // stall until a STOP has acknowledged it.
+        if ((faults_ & (p::kFaultHoming | p::kFaultStall)) != 0) {
           send(p::to_frame(p::Nack{f.type, f.seq, p::NackReason::not_now}, seq_++));
           return;
         }
@@ -451,7 +472,10 @@ class Core {
         return;
       }
       case p::FrameType::heartbeat: last_valid_rx_ms_ = now_ms; return;
-      case p::FrameType::stop: stop_motors(p::kFaultStopped); return;
+      case p::FrameType::stop:
+        stop_motors(p::kFaultStopped);
+        faults_ = static_cast<uint16_t>(faults_ & ~p::kFaultStall);  // acknowledged: the next SETPOINT drives again
+        return;
       case p::FrameType::config: {
         p::Config c;
         if (!p::parse(f, c)) {
@@ -489,6 +513,8 @@ class Core {
   float measured_counts_[4] = {};
   float duty_[4] = {};
   Pid pid_[4];
+  uint16_t stall_ticks_[4] = {};
+  uint16_t stall_ticks_limit_;
   StepPlanner steppers_[4];
   HomingAxis homing_[4];
   int32_t positions_[4] = {};

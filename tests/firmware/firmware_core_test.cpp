@@ -162,6 +162,62 @@ TEST(FirmwareCore, ThePidBringsAWheelToItsSetpointWithinTwoPercent) {
   EXPECT_LE(std::abs(c.duty(0)), 1.0f);
 }
 
+// A blocked wheel: its PID output sits at the limit while it does not turn.
+// After 0.5 s every motor stops (stall, bit 2) and SETPOINTs are refused
+// until a STOP acknowledges it; then the wheels drive again. The free wheels,
+// accelerating from rest at full duty, never trip it.
+TEST(FirmwareCore, ABlockedWheelStopsEveryMotorUntilAStop) {
+  Core c;
+  std::array<double, 4> speed{}, turned{}, last{};
+  uint16_t seq = 1;
+  int stalled_at = -1;
+  const auto run_ticks = [&](int from, int n, bool blocked) {
+    for (int tick = from; tick < from + n; ++tick) {
+      const auto now = static_cast<uint32_t>(tick * 10);
+      c.poll(now);
+      if (tick % 10 == 0) feed(c, to_frame(Heartbeat{0}, seq++), now);
+      float counts[4];
+      for (std::size_t i = 0; i < 4; ++i) {
+        counts[i] = static_cast<float>(std::floor(turned[i]) - last[i]);
+        last[i] = std::floor(turned[i]);
+      }
+      c.control_tick(counts);
+      if (stalled_at < 0 && (c.faults() & kFaultStall) != 0) stalled_at = tick - from;
+      for (std::size_t i = 0; i < 4; ++i) {
+        if (blocked && i == 2) continue;  // held: it does not turn at all
+        for (int k = 0; k < 10; ++k) {
+          speed[i] += (static_cast<double>(c.duty(static_cast<int>(i))) * 587.6 - speed[i]) * (1.0 - std::exp(-0.001 / 0.15));
+          turned[i] += speed[i] * 0.1;
+        }
+      }
+    }
+  };
+  feed(c, to_frame(cruise(static_cast<int16_t>(326.5 * 16), 0), seq++), 0);
+  run_ticks(0, 100, true);
+  ASSERT_GE(stalled_at, 0) << "a wheel held at full duty was not noticed";
+  EXPECT_GE(stalled_at, 49);  // 0.5 s at the limit, which the PI reaches within 0.1 s
+  EXPECT_LE(stalled_at, 60);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(c.duty(i), 0.0f) << "wheel " << i;
+  drain(c);
+  feed(c, to_frame(cruise(static_cast<int16_t>(326.5 * 16), 0), seq), 1000);
+  const std::uint16_t refused = seq++;
+  const auto out = drain(c);
+  ASSERT_EQ(out.size(), 1u);
+  Nack n;
+  ASSERT_TRUE(parse(out[0], n));
+  EXPECT_EQ(n.seq, refused);
+  EXPECT_EQ(n.reason, NackReason::not_now);
+  run_ticks(100, 10, false);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(c.duty(i), 0.0f) << "wheel " << i;
+  feed(c, to_frame(Stop{}, seq++), 1100);
+  EXPECT_EQ(c.faults() & kFaultStall, 0);
+  feed(c, to_frame(cruise(static_cast<int16_t>(326.5 * 16), 0), seq++), 1100);
+  stalled_at = -1;
+  run_ticks(110, 300, false);
+  EXPECT_EQ(stalled_at, -1);
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_NEAR(speed[i], 326.5, 0.02 * 326.5) << "wheel " << i;
+}
+
 // The planner at 1 kHz and a 10 kHz pulse ISR (a phase accumulator), as on the Mega.
 struct Axis {
   StepPlanner planner;
