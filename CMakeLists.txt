@@ -40,11 +40,11 @@ add_subdirectory(firmware)
 add_subdirectory(cli)
 
 # Under the sanitizers the libraries the tests spend their time in (Ceres
-# autodiff, distance fields, footprint sweeps, the simulator) build at -O1,
-# the level ASan recommends: at -O0 a smoother test ran a minute. The rest
-# stays at -O0, which compiles much faster.
+# autodiff, footprint sweeps, the simulator) build at -O1, the level ASan
+# recommends: at -O0 a smoother test ran a minute. The rest stays at -O0:
+# Boost.Geometry code (maps/) takes three times as long to compile at -O1.
 if(ROWPILOT_SANITIZE)
-  foreach(target rowpilot_vehicle rowpilot_maps rowpilot_planner rowpilot_tracker)
+  foreach(target rowpilot_planner rowpilot_tracker)
     target_compile_options(${target} PRIVATE -O1)
   endforeach()
 endif()

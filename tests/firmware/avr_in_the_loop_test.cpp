@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <random>
@@ -152,6 +153,41 @@ TEST(FirmwareInTheLoop, SlowWheelsAreTimedAndTheTopSpeedIsKeptUpWith) {
   ASSERT_TRUE(last.has_value());
   EXPECT_GE(last->last_seq + 2, host.next_seq() - 1);  // every frame received at the top speed
   check(cruise(host, units, 0.1, 2.0, 0.5), 0.1, 0.03, 24);
+}
+
+// A wheel blocked at 1 m/s: its PID output climbs to the limit and 0.5 s
+// later every motor stops with the stall fault; SETPOINTs are refused until
+// a STOP; freed, the wheels drive again.
+TEST(FirmwareInTheLoop, ABlockedWheelStopsEveryMotorUntilAStop) {
+  const VehicleProfile p = test::paper_prototype();
+  AvrBoard board(ROWPILOT_FIRMWARE_ELF, p);
+  FrameHost host(board);
+  host.run(0.05);
+  host.send(link::to_wire_config(p, 200));
+  host.run(0.05);
+  const FirmwareUnits units(p);
+  (void)cruise(host, units, 1.0, 1.0, 0.2);
+  for (int i = 0; i < 4; ++i) ASSERT_NEAR(board.wheel_speed_mps(i), 1.0, 0.05) << "wheel " << i;
+  board.set_wheel_blocked(1, true);
+  const std::size_t from = host.received().size();
+  (void)cruise(host, units, 1.0, 1.5, 0.2);
+  const std::vector<Telemetry> after = host.all_since<Telemetry>(from);
+  const auto first = std::find_if(after.begin(), after.end(), [](const Telemetry& t) { return (t.faults & kFaultStall) != 0; });
+  ASSERT_NE(first, after.end()) << "no stall fault with a wheel held";
+  const double stalled_after_s = (first->time_ms - after.front().time_ms) * 1e-3;
+  // The PI takes about 0.35 s from the 1 m/s duty to the limit, then 0.5 s.
+  EXPECT_GT(stalled_after_s, 0.5);
+  EXPECT_LT(stalled_after_s, 1.2);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(board.duty(i), 0.0) << "wheel " << i;
+  const auto nack = host.last<Nack>();
+  ASSERT_TRUE(nack.has_value()) << "SETPOINTs after the stall were not refused";
+  EXPECT_EQ(nack->reason, NackReason::not_now);
+  board.set_wheel_blocked(1, false);
+  host.send(Stop{});
+  host.run(0.02);
+  (void)cruise(host, units, 1.0, 1.5, 0.2);
+  EXPECT_EQ(host.last<Telemetry>()->faults & kFaultStall, 0);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(board.wheel_speed_mps(i), 1.0, 0.05) << "wheel " << i;
 }
 
 // Homing with the PL7 jumper closed: every axis seeks its switch (here 300,

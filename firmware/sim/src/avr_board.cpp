@@ -178,7 +178,7 @@ void AvrBoard::run_for(double seconds) {
     const double alpha = dt / p_.drive.motor_time_constant_s;  // first order, dt << tau
     for (int i = 0; i < 4; ++i) {
       const std::size_t k = static_cast<std::size_t>(i);
-      speed_[k] += (duty(i) * p_.drive.max_speed_mps - speed_[k]) * alpha;
+      speed_[k] = blocked_[k] ? 0.0 : speed_[k] + (duty(i) * p_.drive.max_speed_mps - speed_[k]) * alpha;
       turn_counts_[k] += speed_[k] * dt * counts_per_m;
       const auto target = static_cast<std::int64_t>(std::floor(turn_counts_[k]));
       while (edges_[k] != target) {

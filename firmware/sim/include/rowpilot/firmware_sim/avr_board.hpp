@@ -45,6 +45,8 @@ class AvrBoard {
   [[nodiscard]] double time_s() const noexcept;
   [[nodiscard]] double wheel_speed_mps(int wheel) const noexcept { return speed_[static_cast<std::size_t>(wheel)]; }
   [[nodiscard]] double duty(int wheel) const noexcept;
+  // A wheel held (a stone, a rut): it does not turn whatever its duty.
+  void set_wheel_blocked(int wheel, bool blocked) noexcept { blocked_[static_cast<std::size_t>(wheel)] = blocked; }
   // STEP pulses counted (signed by DIR) since power-up.
   [[nodiscard]] std::int32_t steps(int axis) const noexcept { return steps_[static_cast<std::size_t>(axis)]; }
 
@@ -58,6 +60,7 @@ class AvrBoard {
   std::array<std::int64_t, 4> edges_{};  // counts already signalled
   std::array<std::uint8_t, 4> lines_{};  // the A (bit 0) and B (bit 1) levels
   std::array<std::int32_t, 4> steps_{};
+  std::array<bool, 4> blocked_{};
   AvrBoardOptions options_;
   std::uint8_t home_closed_ = 0;  // switch i closed: bit i
   void update_home_switches(bool force);
