@@ -108,6 +108,14 @@ TEST(FirmwareInTheLoop, StreamsCase2TracksWithinFivePercentAndStopsOnTheWatchdog
   EXPECT_EQ(ack2->seq, config_seq);
 }
 
+// Past the boot HEARTBEAT, the profile's CONFIG sent; whether it was acknowledged.
+bool configure(FrameHost& host, const VehicleProfile& p) {
+  host.run(0.05);
+  host.send(link::to_wire_config(p, 200));
+  host.run(0.05);
+  return host.last<Ack>().has_value();
+}
+
 // Straight ahead at v on all four wheels for `seconds`, SETPOINTs at 50 Hz;
 // returns the TELEMETRY of the last `window_s`.
 std::vector<Telemetry> cruise(FrameHost& host, const FirmwareUnits& units, double v, double seconds, double window_s) {
@@ -133,10 +141,7 @@ TEST(FirmwareInTheLoop, SlowWheelsAreTimedAndTheTopSpeedIsKeptUpWith) {
   const VehicleProfile p = test::paper_prototype();
   AvrBoard board(ROWPILOT_FIRMWARE_ELF, p);
   FrameHost host(board);
-  host.run(0.05);
-  host.send(link::to_wire_config(p, 200));
-  host.run(0.05);
-  ASSERT_TRUE(host.last<Ack>().has_value());
+  ASSERT_TRUE(configure(host, p));
   const FirmwareUnits units(p);
   const auto check = [&](const std::vector<Telemetry>& tel, double v, double tol, std::size_t want_n) {
     EXPECT_GE(tel.size(), want_n) << v << " m/s";
@@ -162,9 +167,7 @@ TEST(FirmwareInTheLoop, ABlockedWheelStopsEveryMotorUntilAStop) {
   const VehicleProfile p = test::paper_prototype();
   AvrBoard board(ROWPILOT_FIRMWARE_ELF, p);
   FrameHost host(board);
-  host.run(0.05);
-  host.send(link::to_wire_config(p, 200));
-  host.run(0.05);
+  ASSERT_TRUE(configure(host, p));
   const FirmwareUnits units(p);
   (void)cruise(host, units, 1.0, 1.0, 0.2);
   for (int i = 0; i < 4; ++i) ASSERT_NEAR(board.wheel_speed_mps(i), 1.0, 0.05) << "wheel " << i;
