@@ -303,13 +303,18 @@ int main() {
         if (inc[i] > 0) dir |= static_cast<uint8_t>(1u << pins::kDirBit[i]);
       }
       ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-        for (int i = 0; i < 4; ++i) {
-          g_step_pos[i] = static_cast<int16_t>(g_step_pos[i] - shift[i]);
-          g_step_inc[i] = mag[i], g_step_target[i] = target[i];
-        }
+        for (int i = 0; i < 4; ++i) g_step_inc[i] = mag[i], g_step_target[i] = target[i];
         g_step_dir = dir;
         g_step_run = run;
         if (run != 0) TIMSK1 |= _BV(OCIE1A);
+      }
+      // Homing put these axes at step 0 (they are out of the run mask now).
+      // Apart, and only then: every cycle with interrupts off delays the
+      // encoder ISR, which must read B within 17 us at 5 m/s.
+      if (zeroed != 0) {
+        ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
+          for (int i = 0; i < 4; ++i) g_step_pos[i] = static_cast<int16_t>(g_step_pos[i] - shift[i]);
+        }
       }
     }
     const uint8_t ticks_now = g_ticks;
