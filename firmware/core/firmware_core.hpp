@@ -202,6 +202,13 @@ struct CoreDefaults {
   // this for this long stops every motor (fault bit 2) until a STOP.
   float stall_counts_per_tick = 2.0f;  // 0.017 m/s on the prototype
   uint16_t stall_ms = 500;
+  // Encoder fault (bit 3), also until a STOP: a count rate no wheel reaches
+  // (noise on the lines; the prototype's 5 m/s is 588 counts per tick), or a
+  // wheel driven against its motion by a quarter of the output limit or more
+  // that does not slow down for this long (A and B swapped: the loop's
+  // feedback is positive and the wheel runs away).
+  float encoder_max_counts_per_tick = 1000.0f;
+  uint16_t encoder_against_ms = 300;
   // Homing (HomingAxis): seek fast, pull off, locate the switch's edge slowly.
   float home_seek_steps_s = 3000.0f;    // 45 deg/s at the module
   float home_locate_steps_s = 250.0f;   // about one step per 250 Hz planning period
@@ -294,7 +301,7 @@ class Core {
   explicit Core(const CoreDefaults& d = CoreDefaults{})
       : d_(d), watchdog_ms_(d.watchdog_ms), kp_(d.kp), ki_(d.ki), kd_(d.kd), limit_(d.output_limit),
         steer_rate_(d.steer_rate_steps_s), steer_accel_(d.steer_accel_steps_s2),
-        stall_ticks_limit_(static_cast<uint16_t>(static_cast<float>(d.stall_ms) * d.tick_hz / 1000.0f + 0.5f)) {}
+        stall_ticks_limit_(ticks_of(d.stall_ms, d.tick_hz)), against_ticks_limit_(ticks_of(d.encoder_against_ms, d.tick_hz)) {}
 
   // One byte from the UART at now_ms.
   void receive(uint8_t byte, uint32_t now_ms) {
@@ -342,7 +349,7 @@ class Core {
   // profile's counts per tick, fractional from edge timing), duties out.
   void control_tick(const float counts_this_tick[4]) {
     const float dt = 1.0f / d_.tick_hz;
-    bool stalled = false;
+    bool stalled = false, encoder_fault = false;
     for (int i = 0; i < 4; ++i) {
       measured_counts_[i] = counts_this_tick[i];
       if (stopped()) {
@@ -362,10 +369,17 @@ class Core {
       } else {
         stall_ticks_[i] = 0;
       }
+      // Driven against its motion and not slowing down (braking would).
+      const bool against = duty_[i] * counts_this_tick[i] < 0.0f && drive >= 0.25f * limit_ &&
+                           turning >= d_.stall_counts_per_tick && turning + 1.0f >= last_turning_[i];
+      against_ticks_[i] = against ? static_cast<uint16_t>(against_ticks_[i] + 1) : 0;
+      if (against_ticks_[i] >= against_ticks_limit_ || turning > d_.encoder_max_counts_per_tick) encoder_fault = true;
+      last_turning_[i] = turning;
     }
-    if (stalled) {
-      stop_motors(p::kFaultStall);
-      for (int i = 0; i < 4; ++i) pid_[i].reset(), duty_[i] = 0.0f, stall_ticks_[i] = 0;
+    if (stalled || encoder_fault) {
+      if (stalled) stop_motors(p::kFaultStall);
+      if (encoder_fault) stop_motors(p::kFaultEncoder);
+      for (int i = 0; i < 4; ++i) pid_[i].reset(), duty_[i] = 0.0f, stall_ticks_[i] = 0, against_ticks_[i] = 0;
     }
   }
 
@@ -419,7 +433,7 @@ class Core {
   uint32_t frames_received() const { return frames_received_; }
   uint32_t decode_errors() const { return decode_errors_; }
   bool stopped() const {
-    return (faults_ & (p::kFaultWatchdog | p::kFaultExpired | p::kFaultStopped | p::kFaultHoming | p::kFaultStall)) != 0;
+    return (faults_ & (p::kFaultWatchdog | p::kFaultExpired | p::kFaultStopped | p::kFaultHoming | kLatched)) != 0;
   }
 
  private:
@@ -429,6 +443,11 @@ class Core {
   static uint32_t next_on_grid(uint32_t due_ms, uint16_t period_ms, uint32_t now_ms) {
     const uint32_t next = due_ms + period_ms;
     return static_cast<int32_t>(now_ms - next) >= 0 ? now_ms + period_ms : next;
+  }
+  // Faults that hold the motors until a STOP acknowledges them.
+  static constexpr uint16_t kLatched = p::kFaultStall | p::kFaultEncoder;
+  static uint16_t ticks_of(uint16_t ms, float tick_hz) {
+    return static_cast<uint16_t>(static_cast<float>(ms) * tick_hz / 1000.0f + 0.5f);
   }
   static int16_t x16_of(float counts) {
     const float v = counts * 16.0f;
@@ -456,8 +475,8 @@ class Core {
           return;
         }
         // Not while the steering homes (it moves on its own), nor after a
-        // stall until a STOP has acknowledged it.
-        if ((faults_ & (p::kFaultHoming | p::kFaultStall)) != 0) {
+        // stall or an encoder fault until a STOP has acknowledged it.
+        if ((faults_ & (p::kFaultHoming | kLatched)) != 0) {
           send(p::to_frame(p::Nack{f.type, f.seq, p::NackReason::not_now}, seq_++));
           return;
         }
@@ -474,7 +493,7 @@ class Core {
       case p::FrameType::heartbeat: last_valid_rx_ms_ = now_ms; return;
       case p::FrameType::stop:
         stop_motors(p::kFaultStopped);
-        faults_ = static_cast<uint16_t>(faults_ & ~p::kFaultStall);  // acknowledged: the next SETPOINT drives again
+        faults_ = static_cast<uint16_t>(faults_ & ~kLatched);  // acknowledged: the next SETPOINT drives again
         return;
       case p::FrameType::config: {
         p::Config c;
@@ -513,8 +532,9 @@ class Core {
   float measured_counts_[4] = {};
   float duty_[4] = {};
   Pid pid_[4];
-  uint16_t stall_ticks_[4] = {};
-  uint16_t stall_ticks_limit_;
+  uint16_t stall_ticks_[4] = {}, against_ticks_[4] = {};
+  float last_turning_[4] = {};
+  uint16_t stall_ticks_limit_, against_ticks_limit_;
   StepPlanner steppers_[4];
   HomingAxis homing_[4];
   int32_t positions_[4] = {};

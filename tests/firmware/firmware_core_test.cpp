@@ -162,60 +162,111 @@ TEST(FirmwareCore, ThePidBringsAWheelToItsSetpointWithinTwoPercent) {
   EXPECT_LE(std::abs(c.duty(0)), 1.0f);
 }
 
-// A blocked wheel: its PID output sits at the limit while it does not turn.
-// After 0.5 s every motor stops (stall, bit 2) and SETPOINTs are refused
-// until a STOP acknowledges it; then the wheels drive again. The free wheels,
-// accelerating from rest at full duty, never trip it.
-TEST(FirmwareCore, ABlockedWheelStopsEveryMotorUntilAStop) {
+// Four first-order wheels (tau 0.15 s, full duty = 587.6 counts per tick)
+// under the core's 100 Hz loops, with a HEARTBEAT every 100 ms. A held wheel
+// does not turn; a wheel whose encoder is wired backwards (A and B swapped)
+// reports the opposite of its motion.
+struct WheelRig {
   Core c;
   std::array<double, 4> speed{}, turned{}, last{};
+  std::array<bool, 4> held{}, backwards{};
   uint16_t seq = 1;
-  int stalled_at = -1;
-  const auto run_ticks = [&](int from, int n, bool blocked) {
-    for (int tick = from; tick < from + n; ++tick) {
-      const auto now = static_cast<uint32_t>(tick * 10);
-      c.poll(now);
-      if (tick % 10 == 0) feed(c, to_frame(Heartbeat{0}, seq++), now);
+  uint32_t tick = 0;
+
+  void send(const Frame& f) { feed(c, f, tick * 10); }
+  template <typename M>
+  void send(const M& m) { send(to_frame(m, seq++)); }
+  // Runs n ticks; returns after how many `fault` was first set (-1: never).
+  int run(int n, uint16_t fault) {
+    int first = -1;
+    for (int k = 0; k < n; ++k, ++tick) {
+      c.poll(tick * 10);
+      if (tick % 10 == 0) send(Heartbeat{0});
       float counts[4];
       for (std::size_t i = 0; i < 4; ++i) {
-        counts[i] = static_cast<float>(std::floor(turned[i]) - last[i]);
-        last[i] = std::floor(turned[i]);
+        const double now = std::floor(turned[i]);
+        counts[i] = static_cast<float>((now - last[i]) * (backwards[i] ? -1.0 : 1.0));
+        last[i] = now;
       }
       c.control_tick(counts);
-      if (stalled_at < 0 && (c.faults() & kFaultStall) != 0) stalled_at = tick - from;
+      if (first < 0 && (c.faults() & fault) != 0) first = k;
       for (std::size_t i = 0; i < 4; ++i) {
-        if (blocked && i == 2) continue;  // held: it does not turn at all
-        for (int k = 0; k < 10; ++k) {
+        if (held[i]) continue;
+        for (int ms = 0; ms < 10; ++ms) {
           speed[i] += (static_cast<double>(c.duty(static_cast<int>(i))) * 587.6 - speed[i]) * (1.0 - std::exp(-0.001 / 0.15));
           turned[i] += speed[i] * 0.1;
         }
       }
     }
-  };
-  feed(c, to_frame(cruise(static_cast<int16_t>(326.5 * 16), 0), seq++), 0);
-  run_ticks(0, 100, true);
+    return first;
+  }
+};
+
+// A blocked wheel: its PID output sits at the limit while it does not turn.
+// After 0.5 s every motor stops (stall, bit 2) and SETPOINTs are refused
+// until a STOP acknowledges it; then the wheels drive again. The free wheels,
+// accelerating from rest at full duty, never trip it.
+TEST(FirmwareCore, ABlockedWheelStopsEveryMotorUntilAStop) {
+  WheelRig r;
+  r.held[2] = true;
+  r.send(cruise(static_cast<int16_t>(326.5 * 16), 0));
+  const int stalled_at = r.run(100, kFaultStall);
   ASSERT_GE(stalled_at, 0) << "a wheel held at full duty was not noticed";
   EXPECT_GE(stalled_at, 49);  // 0.5 s at the limit, which the PI reaches within 0.1 s
   EXPECT_LE(stalled_at, 60);
-  for (int i = 0; i < 4; ++i) EXPECT_EQ(c.duty(i), 0.0f) << "wheel " << i;
-  drain(c);
-  feed(c, to_frame(cruise(static_cast<int16_t>(326.5 * 16), 0), seq), 1000);
-  const std::uint16_t refused = seq++;
-  const auto out = drain(c);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(r.c.duty(i), 0.0f) << "wheel " << i;
+  drain(r.c);
+  const std::uint16_t refused = r.seq;
+  r.send(cruise(static_cast<int16_t>(326.5 * 16), 0));
+  const auto out = drain(r.c);
   ASSERT_EQ(out.size(), 1u);
   Nack n;
   ASSERT_TRUE(parse(out[0], n));
   EXPECT_EQ(n.seq, refused);
   EXPECT_EQ(n.reason, NackReason::not_now);
-  run_ticks(100, 10, false);
-  for (int i = 0; i < 4; ++i) EXPECT_EQ(c.duty(i), 0.0f) << "wheel " << i;
-  feed(c, to_frame(Stop{}, seq++), 1100);
-  EXPECT_EQ(c.faults() & kFaultStall, 0);
-  feed(c, to_frame(cruise(static_cast<int16_t>(326.5 * 16), 0), seq++), 1100);
-  stalled_at = -1;
-  run_ticks(110, 300, false);
-  EXPECT_EQ(stalled_at, -1);
-  for (std::size_t i = 0; i < 4; ++i) EXPECT_NEAR(speed[i], 326.5, 0.02 * 326.5) << "wheel " << i;
+  r.held[2] = false;
+  r.run(10, 0);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(r.c.duty(i), 0.0f) << "wheel " << i;
+  r.send(Stop{});
+  EXPECT_EQ(r.c.faults() & kFaultStall, 0);
+  r.send(cruise(static_cast<int16_t>(326.5 * 16), 0));
+  EXPECT_EQ(r.run(300, kFaultStall), -1);
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_NEAR(r.speed[i], 326.5, 0.02 * 326.5) << "wheel " << i;
+}
+
+// An encoder wired backwards turns the PID's feedback positive: the wheel
+// runs away against its duty. Within 0.3 s of its duty reaching a quarter of
+// the limit every motor stops with the encoder fault (bit 3), held until a
+// STOP. Reversing at speed and coasting to a stop brake the wheels against
+// their duty too, but they slow down: no fault. A count rate no wheel
+// reaches is a fault at once.
+TEST(FirmwareCore, AnEncoderWiredBackwardsIsCaughtBeforeTheWheelRunsAway) {
+  WheelRig r;
+  r.backwards[1] = true;
+  r.send(cruise(static_cast<int16_t>(100 * 16), 0));
+  const int caught = r.run(100, kFaultEncoder);
+  ASSERT_GE(caught, 0) << "a wheel running away against its duty was not noticed";
+  EXPECT_LE(caught, 45);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(r.c.duty(i), 0.0f) << "wheel " << i;
+  EXPECT_LT(std::abs(r.speed[1]), 0.5 * 587.6) << "it ran away before it was caught";
+
+  WheelRig good;
+  good.send(cruise(static_cast<int16_t>(326.5 * 16), 0));
+  EXPECT_EQ(good.run(200, kFaultEncoder | kFaultStall), -1);
+  good.send(cruise(static_cast<int16_t>(-326.5 * 16), 0));  // full reverse at speed
+  EXPECT_EQ(good.run(300, kFaultEncoder | kFaultStall), -1);
+  EXPECT_NEAR(good.speed[0], -326.5, 0.02 * 326.5);
+  good.send(cruise(static_cast<int16_t>(20 * 16), 0));
+  EXPECT_EQ(good.run(200, kFaultEncoder | kFaultStall), -1);
+  good.send(cruise(0, 0));  // and coast to a stop from a crawl
+  EXPECT_EQ(good.run(200, kFaultEncoder | kFaultStall), -1);
+
+  Core noisy;
+  feed(noisy, to_frame(cruise(100, 0), 1), 0);
+  const float spike[4] = {0.0f, 1500.0f, 0.0f, 0.0f};
+  noisy.control_tick(spike);
+  EXPECT_NE(noisy.faults() & kFaultEncoder, 0);
+  EXPECT_EQ(noisy.duty(0), 0.0f);
 }
 
 // The planner at 1 kHz and a 10 kHz pulse ISR (a phase accumulator), as on the Mega.

@@ -18,8 +18,8 @@ enum class WireMode : std::uint8_t { counter_phase = 0, crab = 1, general = 2, p
 enum FaultBit : std::uint16_t {
   kFaultWatchdog = 1u << 0,      // no valid SETPOINT or HEARTBEAT within the watchdog time: motors stopped
   kFaultNotHomed = 1u << 1,      // steering not homed since power-up
-  kFaultStall = 1u << 2,         // a wheel does not turn under full duty
-  kFaultEncoder = 1u << 3,       // implausible encoder edge rate
+  kFaultStall = 1u << 2,         // a wheel does not turn under full duty: motors stopped until a STOP
+  kFaultEncoder = 1u << 3,       // implausible encoder: a rate no wheel reaches, or a wheel running away against its duty
   kFaultConfig = 1u << 4,        // running on defaults: no CONFIG accepted yet
   kFaultExpired = 1u << 5,       // the last SETPOINT's validity ran out: motors stopped
   kFaultStopped = 1u << 6,       // a STOP was received; the next SETPOINT clears it
