@@ -48,9 +48,9 @@ std::optional<std::array<std::int32_t, 4>> home_switches(const EmulateOptions& o
   std::array<std::int32_t, 4> out{};
   for (std::size_t i = 0; i < 4; ++i) {
     const int v = o.home_switch_steps[i];
-    if (v < 0 || v > 24000) {
+    if (v < 0 || v > 32767) {  // the firmware counts steps in 16 bits; beyond a turn homing never finds it
       throw_bad_input("--home-switches: axis " + std::to_string(i) + ": " + std::to_string(v) +
-                      " steps is outside [0, 24000] (one module turn)");
+                      " steps is outside [0, 32767]");
     }
     out[i] = v;
   }

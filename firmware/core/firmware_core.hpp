@@ -412,11 +412,16 @@ class Core {
       const float v = steppers_[i].plan(position, dt, rate, steer_accel_);
       increments[i] = v == 0.0f ? 0 : phase_increment(v, isr_hz);
     }
-    if (homing() && !homing_[0].busy() && !homing_[1].busy() && !homing_[2].busy() && !homing_[3].busy()) {
-      bool all = true;
-      for (int i = 0; i < 4; ++i) all = all && homing_[i].state() == HomingAxis::State::homed;
-      faults_ = static_cast<uint16_t>(faults_ & ~p::kFaultHoming);
-      set_fault(p::kFaultNotHomed, !all);
+    if (homing()) {
+      bool busy = false, all_homed = true;
+      for (int i = 0; i < 4; ++i) {
+        busy = busy || homing_[i].busy();
+        all_homed = all_homed && homing_[i].state() == HomingAxis::State::homed;
+      }
+      if (!busy) {
+        set_fault(p::kFaultHoming, false);
+        set_fault(p::kFaultNotHomed, !all_homed);
+      }
     }
     return zeroed;
   }

@@ -120,11 +120,11 @@ struct FirmwareEmulator::State {
       for (std::size_t i = 0; i < 4 && home_switch_steps; ++i) {
         if (steps[i] - power_up[i] <= -(*home_switch_steps)[i]) closed = static_cast<std::uint8_t>(closed | (1u << i));
       }
-      const std::array<std::int32_t, 4> sampled = steps;
-      const std::uint8_t zeroed = core.plan_steppers(sampled.data(), closed, static_cast<float>(kPlanMs) * 1e-3f, 1000.0f, inc);
+      const std::uint8_t zeroed = core.plan_steppers(steps.data(), closed, static_cast<float>(kPlanMs) * 1e-3f, 1000.0f, inc);
       for (std::size_t i = 0; i < 4; ++i) {
         step_inc[i] = inc[i];
-        if ((zeroed & (1u << i)) != 0) steps[i] -= sampled[i], power_up[i] -= sampled[i];
+        // No step since the counter was read (the ISR here runs in step()): zero it.
+        if ((zeroed & (1u << i)) != 0) power_up[i] -= steps[i], steps[i] = 0;
       }
     }
     if (static_cast<int>(t % static_cast<std::uint32_t>(tick_ms)) == 0) {

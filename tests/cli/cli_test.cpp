@@ -300,7 +300,7 @@ TEST(CliStream, WaitsForTheSteeringToHome) {
   std::filesystem::remove(log);
 }
 
-TEST(CliEmulate, RefusesHomeSwitchesOutsideATurn) {
+TEST(CliEmulate, RefusesNegativeHomeSwitches) {
   const Invocation r = rowpilot("emulate --pty --vehicle " + kVehicle + " --home-switches 0,0,-5,0 --duration 1");
   EXPECT_EQ(r.exit_code, 2) << r.out;
   EXPECT_THAT(r.out, HasSubstr("--home-switches: axis 2"));

@@ -139,29 +139,6 @@ TEST(FirmwareCore, TelemetryKeepsItsRateWhenPolledLate) {
   }
 }
 
-// The PID at 100 Hz against a first-order motor (tau 0.15 s, full duty =
-// 5 m/s = 587.6 counts per tick), measured in whole counts per tick.
-TEST(FirmwareCore, ThePidBringsAWheelToItsSetpointWithinTwoPercent) {
-  Core c;
-  feed(c, to_frame(cruise(static_cast<int16_t>(326.5 * 16), 0), 1), 0);
-  double speed = 0.0, turned = 0.0, last_counts = 0.0;
-  for (int tick = 0; tick < 300; ++tick) {
-    c.poll(static_cast<uint32_t>(tick * 10));
-    if (tick % 10 == 0) feed(c, to_frame(Heartbeat{0}, static_cast<uint16_t>(2 + tick)), static_cast<uint32_t>(tick * 10));
-    const double counts_now = std::floor(turned);
-    const auto measured = static_cast<float>(counts_now - last_counts);
-    last_counts = counts_now;
-    const float counts[4] = {measured, measured, measured, measured};
-    c.control_tick(counts);
-    for (int k = 0; k < 10; ++k) {  // 1 ms motor steps
-      speed += (static_cast<double>(c.duty(0)) * 587.6 - speed) * (1.0 - std::exp(-0.001 / 0.15));
-      turned += speed * 0.1;  // counts per tick at 100 Hz = counts per 10 ms
-    }
-  }
-  EXPECT_NEAR(speed, 326.5, 0.02 * 326.5);
-  EXPECT_LE(std::abs(c.duty(0)), 1.0f);
-}
-
 // Four first-order wheels (tau 0.15 s, full duty = 587.6 counts per tick)
 // under the core's 100 Hz loops, with a HEARTBEAT every 100 ms. A held wheel
 // does not turn; a wheel whose encoder is wired backwards (A and B swapped)
@@ -201,6 +178,16 @@ struct WheelRig {
     return first;
   }
 };
+
+// The PID at 100 Hz against a first-order motor (tau 0.15 s, full duty =
+// 5 m/s = 587.6 counts per tick), measured in whole counts per tick.
+TEST(FirmwareCore, ThePidBringsAWheelToItsSetpointWithinTwoPercent) {
+  WheelRig r;
+  r.send(cruise(static_cast<int16_t>(326.5 * 16), 0));
+  r.run(300, 0);
+  EXPECT_NEAR(r.speed[0], 326.5, 0.02 * 326.5);
+  EXPECT_LE(std::abs(r.c.duty(0)), 1.0f);
+}
 
 // A blocked wheel: its PID output sits at the limit while it does not turn.
 // After 0.5 s every motor stops (stall, bit 2) and SETPOINTs are refused
