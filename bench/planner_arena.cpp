@@ -55,6 +55,7 @@ int main(int argc, char** argv) {
     b.addPlanner(std::make_shared<og::PRMstar>(si));
     ompl::tools::Benchmark::Request req(0.5, 1024.0, runs);
     req.displayProgress = false;
+    req.saveConsoleOutput = false;  // OMPL would write ompl_<host>_<date>.console into the working directory
     b.benchmark(req);
     const std::filesystem::path log = out / (std::string("transition_") + name + ".log");
     b.saveResultsToFile(log.c_str());
