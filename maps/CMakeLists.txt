@@ -7,7 +7,8 @@ add_library(rowpilot_maps
   src/grid.cpp
   src/generator.cpp
   src/field_io.cpp
-  src/octomap_grid.cpp)
+  src/octomap_grid.cpp
+  src/footprint.cpp)
 add_library(rowpilot::maps ALIAS rowpilot_maps)
 target_include_directories(rowpilot_maps PUBLIC include)
 # Boost 1.74's own headers include a header it has deprecated, which prints a

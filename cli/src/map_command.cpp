@@ -318,7 +318,11 @@ Run add_map_command(CLI::App& app) {
   gcmd->add_option("--curvature", gen->synthetic.curvature_per_m, "Synthetic: curvature of the first row, 1/m (left is +)")->capture_default_str();
   gen->headland = gcmd->add_option("--headland", gen->synthetic.headland_m, "Headland depth, m")->capture_default_str();
   gcmd->add_option("--gaps", gen->synthetic.gap_fraction, "Synthetic: share of each row with missing plants, 0..0.9")->capture_default_str();
-  gcmd->add_option("--obstacles", gen->synthetic.obstacles, "Synthetic: obstacles, alternately in rows and headlands")->capture_default_str();
+  gcmd->add_option("--obstacles", gen->synthetic.obstacles, "Synthetic: obstacles, in turn on rows, in lanes and in headlands")->capture_default_str();
+  gcmd->add_option("--holes", gen->synthetic.holes, "Synthetic: holes in the boundary inside the planted area, rows cut around them")
+      ->capture_default_str();
+  gcmd->add_option("--stagger", gen->synthetic.stagger_m, "Synthetic: move each row end inwards by a random amount up to this, m")
+      ->capture_default_str();
   gcmd->add_option("--seed", gen->synthetic.seed, "Synthetic: random seed")->capture_default_str();
   gcmd->add_option("--row-width", gen->synthetic.row_width_m, "Canopy width of the rows, m")->capture_default_str();
   gcmd->add_option("--wgs84", gen->wgs84, "Synthetic: anchor at LAT,LON and write WGS84");
@@ -332,7 +336,10 @@ Run add_map_command(CLI::App& app) {
   gcmd->add_option("--out", gen->out_path, "Write the field (GeoJSON) here, atomically")->required();
   gcmd->footer(
       "Synthetic rows run east, row k at k * spacing to the north; curved rows are concentric arcs.\n"
-      "Deterministic per --seed. Examples:\n"
+      "Bounds: --rows [1, 500], --spacing (0.3, 20] m, --length [2, 1000] m, --headland [0, 50] m, --gaps [0, 0.9),\n"
+      "--obstacles [0, 200], --holes [0, 10], --stagger [0, 0.45 * length] m, --row-width [0, spacing) and at most 20 m,\n"
+      "|--curvature| * ((rows - 0.5) * spacing + headland) < 0.9 and the rows turning through less than 160 degrees,\n"
+      "and at most 1 km2 in all. Deterministic per --seed. Examples:\n"
       "  rowpilot map generate --rows 20 --spacing 2.5 --length 80 --curvature 0.005 --obstacles 4 --out field.geojson\n"
       "  rowpilot map generate --boundary boundary.geojson --spacing 3 --heading auto --headland 10 --out field.geojson");
 

@@ -22,6 +22,20 @@ void check_polygon(const Polygon& poly, const std::string& what) {
 
 }  // namespace
 
+MultiPolygon canopy(const Row& row) {
+  if (row.width_m <= 0.0 || row.line.empty()) return {};
+  // Simplified to 1 mm first (buffers cost per vertex), and that 1 mm added.
+  constexpr double kSimplifyM = 0.001;
+  Polyline line;
+  bg::simplify(row.line, line, kSimplifyM);
+  if (line.size() < 2) line = row.line;
+  return disc_band(line, 0.5 * row.width_m + kSimplifyM);
+}
+
+double canopy_distance_m(const Row& row, Vec2 p) {
+  return static_cast<double>(bg::distance(to_point(p), row.line)) - 0.5 * row.width_m;
+}
+
 void validate(const Field& field) {
   check_polygon(field.boundary, "boundary");
   for (const Obstacle& o : field.obstacles) check_polygon(o.shape, "obstacle '" + o.id + "'");

@@ -37,15 +37,29 @@ Polyline extend(const Polyline& line, double by_m) {
   return out;
 }
 
+// The stretch of a polyline between arc lengths s0 < s1.
+Polyline sub_line(const Polyline& line, double s0, double s1) {
+  Polyline out{to_point(sample_at(line, s0).point)};
+  double s = 0.0;
+  for (std::size_t i = 0; i + 1 < line.size(); ++i) {
+    s += (to_vec(line[i + 1]) - to_vec(line[i])).norm();
+    if (s > s0 && s < s1) out.push_back(line[i + 1]);
+  }
+  out.push_back(to_point(sample_at(line, s1).point));
+  return out;
+}
+
 }  // namespace
 
 Field generate_field(const SyntheticFieldSpec& s) {
-  if (s.rows < 1 || s.rows > 10000) throw_bad_input("--rows must be in [1, 10000]");
-  if (!(s.spacing_m > 0.1 && s.spacing_m <= 50.0)) throw_bad_input("--spacing must be in (0.1, 50] m");
-  if (!(s.length_m >= 1.0 && s.length_m <= 10000.0)) throw_bad_input("--length must be in [1, 10000] m");
-  if (!(s.headland_m >= 0.0 && s.headland_m <= 1000.0)) throw_bad_input("--headland must be in [0, 1000] m");
+  if (s.rows < 1 || s.rows > 500) throw_bad_input("--rows must be in [1, 500]");
+  if (!(s.spacing_m > 0.3 && s.spacing_m <= 20.0)) throw_bad_input("--spacing must be in (0.3, 20] m");
+  if (!(s.length_m >= 2.0 && s.length_m <= 1000.0)) throw_bad_input("--length must be in [2, 1000] m");
+  if (!(s.headland_m >= 0.0 && s.headland_m <= 50.0)) throw_bad_input("--headland must be in [0, 50] m");
   if (!(s.gap_fraction >= 0.0 && s.gap_fraction < 0.9)) throw_bad_input("--gaps must be in [0, 0.9)");
-  if (s.obstacles < 0 || s.obstacles > 1000) throw_bad_input("--obstacles must be in [0, 1000]");
+  if (s.obstacles < 0 || s.obstacles > 200) throw_bad_input("--obstacles must be in [0, 200]");
+  if (s.holes < 0 || s.holes > 10) throw_bad_input("--holes must be in [0, 10]");
+  if (!(s.stagger_m >= 0.0 && s.stagger_m <= 0.45 * s.length_m)) throw_bad_input("--stagger must be in [0, 0.45 * length] m");
   if (!(s.row_width_m >= 0.0 && s.row_width_m < s.spacing_m && s.row_width_m <= kMaxRowWidthM)) {
     throw_bad_input("the row width must be below the spacing and at most " + fixed(kMaxRowWidthM, 0) + " m");
   }
@@ -59,18 +73,16 @@ Field generate_field(const SyntheticFieldSpec& s) {
   if (std::abs(s.curvature_per_m) * (s.length_m + 2.0 * s.headland_m) >= 0.9 * kPi) {
     throw_bad_input("--curvature: the rows would turn through more than 160 degrees; shorten --length or reduce --curvature");
   }
+  const double width = s.rows * s.spacing_m + 2.0 * s.headland_m, depth = s.length_m + 2.0 * s.headland_m;
+  if (width * depth > kMaxGeneratedAreaM2) {
+    throw_bad_input("the field would cover " + fixed(width, 0) + " x " + fixed(depth, 0) + " m; at most 1 km2 (the planner's 0.1 m grid " +
+                    "of it holds 10^8 cells): fewer or shorter rows, or a smaller headland");
+  }
   std::mt19937_64 rng(s.seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
   Field f;
   f.name = "generated";
   const Polyline ref = reference_row(s.length_m, s.curvature_per_m);
-  for (int k = 0; k < s.rows; ++k) {
-    Row r;
-    r.id = "row-" + std::to_string(k + 1);
-    r.line = offset_polyline(ref, k * s.spacing_m);
-    r.width_m = s.row_width_m;
-    r.height_m = s.row_height_m;
-    f.rows.push_back(std::move(r));
-  }
   // Boundary: the outer rows pushed out by the headland, extended beyond the row ends.
   const double side = 0.5 * s.spacing_m + s.headland_m;
   const Polyline right = extend(offset_polyline(ref, -side), s.headland_m);
@@ -80,33 +92,107 @@ Field generate_field(const SyntheticFieldSpec& s) {
   for (auto it = left.rbegin(); it != left.rend(); ++it) boundary.outer().push_back(*it);
   boundary.outer().push_back(boundary.outer().front());
   bg::correct(boundary);
+
+  // Holes inside the planted area, each clear of the outer edge and of the
+  // others by more than two headlands, so the headland rings around them and
+  // along the boundary do not merge.
+  std::vector<Polygon> holes;
+  const double planted_width = (s.rows - 1) * s.spacing_m;
+  const double max_radius = std::max(1.0, std::min(6.0, 0.15 * std::min(s.length_m, planted_width + s.spacing_m)));
+  for (int h = 0; h < s.holes; ++h) {
+    for (int attempt = 0; attempt < 50; ++attempt) {
+      const double lateral = (0.1 + 0.8 * unit(rng)) * planted_width;
+      const double along = (0.2 + 0.6 * unit(rng)) * s.length_m;
+      const double radius = 1.0 + (max_radius - 1.0) * unit(rng);
+      const Polygon hole = circle(sample_at(offset_polyline(ref, lateral), along).point, radius, 20);
+      const bool inside = bg::within(buffer(hole, s.headland_m + 1.0), boundary);
+      const bool apart = std::all_of(holes.begin(), holes.end(), [&](const Polygon& o) {
+        return bg::distance(hole, o) > 2.0 * s.headland_m + 1.0;
+      });
+      if (inside && apart) {
+        holes.push_back(hole);
+        break;
+      }
+    }
+  }
+  for (const Polygon& hole : holes) {
+    Polygon::ring_type ring = hole.outer();
+    std::reverse(ring.begin(), ring.end());  // holes run clockwise
+    boundary.inners().push_back(ring);
+  }
+  bg::correct(boundary);
   f.boundary = boundary;
-  f.entrances.push_back(to_vec(right.front()) + vertex_tangent(right, 0) * 1.0 + Vec2{0.0, 0.0});
+  f.entrances.push_back(to_vec(right.front()) + vertex_tangent(right, 0) * 1.0);
+  MultiPolygon hole_headlands;
+  for (const Polygon& hole : holes) {
+    MultiPolygon grown = buffer(hole, s.headland_m), merged;
+    bg::union_(hole_headlands, grown, merged);
+    hole_headlands = std::move(merged);
+  }
+
+  for (int k = 0; k < s.rows; ++k) {
+    Polyline line = offset_polyline(ref, k * s.spacing_m);
+    if (s.stagger_m > 0.0) {
+      // Staggered ends: each end moved inwards by up to stagger_m.
+      const double len = length_m(line);
+      const double a = unit(rng) * s.stagger_m, b = unit(rng) * s.stagger_m;
+      line = sub_line(line, a, len - b);
+    }
+    MultiPolyline pieces;
+    if (hole_headlands.empty()) {
+      pieces.push_back(line);
+    } else {
+      bg::difference(line, hole_headlands, pieces);
+    }
+    std::vector<Polyline> kept;
+    for (Polyline& piece : pieces) {
+      if (piece.size() >= 2 && length_m(piece) >= 1.0) kept.push_back(std::move(piece));
+    }
+    for (std::size_t p = 0; p < kept.size(); ++p) {
+      Row r;
+      r.id = "row-" + std::to_string(k + 1) + (kept.size() > 1 ? "." + std::to_string(p + 1) : "");
+      r.line = std::move(kept[p]);
+      r.width_m = s.row_width_m;
+      r.height_m = s.row_height_m;
+      f.rows.push_back(std::move(r));
+    }
+  }
 
   // Missing plants: one gap per row of the requested share, at a random place.
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
   for (Row& r : f.rows) {
     if (s.gap_fraction <= 0.0) break;
     const double len = length_m(r.line), gap = s.gap_fraction * len;
     const double start = unit(rng) * (len - gap);
     r.missing.push_back({start, start + gap});
   }
-  // Obstacles: alternately on a row (blocking the lanes beside it) and in the headland beyond the row ends.
-  for (int k = 0; k < s.obstacles; ++k) {
+  // Obstacles in turn on a row (blocking the lanes beside it where they are
+  // narrow), in the middle of a lane (cutting it) and in the headland beyond
+  // the row ends.
+  for (int k = 0; k < s.obstacles && !f.rows.empty(); ++k) {
     Obstacle o;
     o.id = "obstacle-" + std::to_string(k + 1);
     o.height_m = 1.0 + unit(rng);
     const double radius = 0.3 + 0.4 * unit(rng);
     Vec2 centre;
-    if (k % 2 == 0) {
-      const Row& r = f.rows[static_cast<std::size_t>(rng() % static_cast<std::uint64_t>(s.rows))];
-      centre = sample_at(r.line, (0.2 + 0.6 * unit(rng)) * length_m(r.line)).point;
-    } else {
-      const bool far_end = unit(rng) < 0.5;
-      const double lateral = unit(rng) * (s.rows - 1) * s.spacing_m;
-      const Polyline across = offset_polyline(ref, lateral);
-      const PolylineSample end = sample_at(across, far_end ? s.length_m : 0.0);
-      centre = end.point + end.tangent * ((far_end ? 1.0 : -1.0) * 0.5 * s.headland_m);
+    switch (k % 3) {
+      case 0: {
+        const Row& r = f.rows[static_cast<std::size_t>(rng() % f.rows.size())];
+        centre = sample_at(r.line, (0.2 + 0.6 * unit(rng)) * length_m(r.line)).point;
+        break;
+      }
+      case 1: {
+        const double lateral = (std::floor(unit(rng) * s.rows) - 0.5) * s.spacing_m;
+        centre = sample_at(offset_polyline(ref, lateral), (0.2 + 0.6 * unit(rng)) * s.length_m).point;
+        break;
+      }
+      default: {
+        const bool far_end = unit(rng) < 0.5;
+        const double lateral = unit(rng) * (s.rows - 1) * s.spacing_m;
+        const Polyline across = offset_polyline(ref, lateral);
+        const PolylineSample end = sample_at(across, far_end ? s.length_m : 0.0);
+        centre = end.point + end.tangent * ((far_end ? 1.0 : -1.0) * 0.5 * s.headland_m);
+        break;
+      }
     }
     o.shape = circle(centre, radius);
     f.obstacles.push_back(std::move(o));

@@ -96,7 +96,7 @@ Polyline offset_polyline(const Polyline& line, double d_m) {
 namespace {
 
 template <typename Geometry>
-MultiPolygon buffer_impl(const Geometry& g, double distance_m, bool flat_ends) {
+MultiPolygon buffer_impl(const Geometry& g, double distance_m) {
   namespace strategy = bg::strategy::buffer;
   MultiPolygon out;
   const strategy::distance_symmetric<double> distance(distance_m);
@@ -104,16 +104,32 @@ MultiPolygon buffer_impl(const Geometry& g, double distance_m, bool flat_ends) {
   const strategy::end_flat end_flat;
   const strategy::point_circle point(16);
   const strategy::side_straight side;
-  (void)flat_ends;
   bg::buffer(g, out, distance, side, join, end_flat, point);
   return out;
 }
 
 }  // namespace
 
-MultiPolygon buffer(const MultiPolygon& area, double distance_m) { return buffer_impl(area, distance_m, false); }
-MultiPolygon buffer(const Polygon& area, double distance_m) { return buffer_impl(MultiPolygon{area}, distance_m, false); }
-MultiPolygon band(const Polyline& line, double half_width_m) { return buffer_impl(line, half_width_m, true); }
+MultiPolygon buffer(const MultiPolygon& area, double distance_m) { return buffer_impl(area, distance_m); }
+MultiPolygon buffer(const Polygon& area, double distance_m) { return buffer_impl(MultiPolygon{area}, distance_m); }
+MultiPolygon band(const Polyline& line, double half_width_m) { return buffer_impl(line, half_width_m); }
+
+MultiPolygon disc_band(const Polyline& line, double radius_m) {
+  namespace strategy = bg::strategy::buffer;
+  // Boost places the arcs' vertices on the circle, so the polygon lies inside
+  // the true band by up to r (1 - cos(pi / n)): buffer by r / cos(pi / n) so
+  // that it contains it.
+  constexpr int kPointsPerCircle = 36;
+  const double r = radius_m / std::cos(kPi / kPointsPerCircle);
+  MultiPolygon out;
+  if (line.size() == 1 || (line.size() >= 2 && !(length_m(line) > 0.0))) {
+    out.push_back(circle(to_vec(line.front()), radius_m, kPointsPerCircle));
+    return out;
+  }
+  bg::buffer(line, out, strategy::distance_symmetric<double>(r), strategy::side_straight(), strategy::join_round(kPointsPerCircle),
+             strategy::end_round(kPointsPerCircle), strategy::point_circle(kPointsPerCircle));
+  return out;
+}
 
 Polygon circle(Vec2 centre, double radius_m, int segments) {
   Polygon out;

@@ -175,12 +175,7 @@ OccupancyGrid rasterize(const Field& field, const RasterOptions& o) {
   for (const NoGoZone& z : field.no_go) grid.fill(z.shape, true);
   if (o.rows_block) {
     for (const Row& r : field.rows) {
-      if (r.width_m <= 0.0) continue;
-      // Simplified to a tenth of a cell first: buffering costs per vertex.
-      Polyline line;
-      bg::simplify(r.line, line, std::min(0.005, 0.1 * o.resolution_m));
-      if (line.size() < 2) line = r.line;
-      for (const Polygon& p : band(line, 0.5 * r.width_m)) grid.fill(p, true);
+      for (const Polygon& p : canopy(r)) grid.fill(p, true);
     }
   }
   if (field.octomap_path && o.octomap_clearance_m) {

@@ -87,6 +87,9 @@ bool beside_at(const Polyline& b, double b_length, const Projection& q, Vec2 p) 
   return std::abs(t.dot(p - q.point)) / q.distance_m < 1e-3;
 }
 
+// How far a family's reference row is extended beyond its ends, m.
+constexpr double kReferenceExtensionM = 1e4;
+
 class LayoutBuilder {
  public:
   LayoutBuilder(const Field& f, const VehicleProfile& v, const LaneOptions& o) : field_(f), vehicle_(v), opt_(o) {}
@@ -96,16 +99,30 @@ class LayoutBuilder {
     find_neighbours();
     FieldLayout out;
     out.median_spacing_m = median(all_spacings_);
+    if (field_.rows.empty()) {
+      throw_infeasible("the field has no rows, so no lanes: fill its boundary with rows first (rowpilot map generate --boundary)");
+    }
     const bool straddle = use_straddle();
     if (straddle) add_straddle_lanes();
     else add_between_lanes();
-    out.lanes = clip_and_finish();
+    // The one collision model: the lanes, the planner and the smoother check
+    // the footprint on this grid. Straddled rows do not block the body.
+    RasterOptions ro;
+    ro.resolution_m = opt_.grid_resolution_m;
+    ro.rows_block = !straddle;
+    ro.octomap_clearance_m = vehicle_.geometry.ground_clearance_m;
+    out.distance = std::make_shared<const DistanceField>(rasterize(field_, ro));
+    out.clearance_margin_m = opt_.clearance_margin_m;
+    out.lanes = cut_and_finish(out.checker(vehicle_.geometry));
     out.cropped = cropped_area();
     out.headland = headland(out.cropped);
-    if (out.lanes.empty() && !field_.rows.empty()) {
-      throw_infeasible("no lane is wide enough for the vehicle (footprint " + fixed(vehicle_.geometry.footprint_width_m, 2) +
-                       " m wide) and long enough (" + fixed(opt_.min_lane_length_m, 1) + " m)" +
-                       (skipped_.empty() ? "" : "; " + skipped_.front()));
+    out.notes = std::move(notes_);
+    if (out.lanes.empty()) {
+      const double need = 2.0 * lateral_reach_m(vehicle_.geometry, opt_.clearance_margin_m, opt_.grid_resolution_m);
+      throw_infeasible("no lane is wide enough for the vehicle and long enough (" + fixed(opt_.min_lane_length_m, 1) +
+                       " m): the footprint (" + fixed(vehicle_.geometry.footprint_width_m, 2) + " m wide) needs " + fixed(need, 2) +
+                       " m clear between canopies on a " + fixed(opt_.grid_resolution_m, 2) + " m grid" +
+                       (out.notes.empty() ? "" : "; " + out.notes.front()));
     }
     return out;
   }
@@ -125,7 +142,8 @@ class LayoutBuilder {
       for (std::size_t f = 0; f < family_dirs_.size() && r.family < 0; ++f) {
         if (std::abs(r.dir.cross(family_dirs_[f])) < std::sin(kParallelTolRad)) r.family = static_cast<int>(f);
       }
-      if (r.family < 0) {
+      const bool first_of_family = r.family < 0;
+      if (first_of_family) {
         r.family = static_cast<int>(family_dirs_.size());
         family_dirs_.push_back(r.dir);
       }
@@ -141,6 +159,15 @@ class LayoutBuilder {
       r.line = resample(line, opt_.sample_step_m);
       r.length = length_m(r.coarse);  // arc lengths of projections are along coarse
       r.box = bg::return_envelope<Box>(r.line);
+      if (first_of_family) {
+        // The family's reference for lateral offsets and stations: its longest
+        // row, extended far along its end tangents so that every lane projects inside it.
+        Polyline ref = r.coarse;
+        const Vec2 t0 = vertex_tangent(ref, 0), t1 = vertex_tangent(ref, ref.size() - 1);
+        ref.insert(ref.begin(), to_point(to_vec(ref.front()) - t0 * kReferenceExtensionM));
+        ref.push_back(to_point(to_vec(ref.back()) + t1 * kReferenceExtensionM));
+        family_refs_.push_back(std::move(ref));
+      }
     }
     // Median nearest-row distance per family: the row spacing.
     family_spacing_.assign(family_dirs_.size(), 0.0);
@@ -168,41 +195,38 @@ class LayoutBuilder {
     return s > 0.0 ? s : std::max(1.0, 2.0 * vehicle_.geometry.footprint_width_m);
   }
 
-  // The left neighbour of each row: the nearest row of its family that lies to
-  // its left, beside it, within the gap limit, over at least 20% of its length.
+  // Whether sample k of row a has row b beside it on its left within the gap limit.
+  std::optional<double> left_gap(const RowInfo& a, std::size_t k, const RowInfo& b, double max_gap, Vec2* mid) const {
+    const Vec2 p = to_vec(a.line[k]);
+    const Projection q = project(b.coarse, p);
+    const Vec2 t = vertex_tangent(a.line, k);
+    if (!beside_at(b.coarse, b.length, q, p) || q.distance_m > max_gap || t.cross(q.point - p) <= 0.0) return std::nullopt;
+    if (mid != nullptr) *mid = (p + q.point) * 0.5;
+    return q.distance_m;
+  }
+
+  // The left neighbours of each row: rows of its family that lie to its left,
+  // beside it, within the gap limit, over at least 20 % of its length or half
+  // of theirs (a full row beside a row that a hole splits has two).
   void find_neighbours() {
-    left_.assign(rows_.size(), -1);
-    has_right_.assign(rows_.size(), false);
+    left_.assign(rows_.size(), {});
+    right_.assign(rows_.size(), {});
     for (std::size_t i = 0; i < rows_.size(); ++i) {
       const RowInfo& a = rows_[i];
       const double max_gap = kMaxGapFactor * spacing_of(a);
       Box search = a.box;
       bg::expand(search, Point{a.box.min_corner().x() - max_gap, a.box.min_corner().y() - max_gap});
       bg::expand(search, Point{a.box.max_corner().x() + max_gap, a.box.max_corner().y() + max_gap});
-      double best = INFINITY;
       for (std::size_t j = 0; j < rows_.size(); ++j) {
         const RowInfo& b = rows_[j];
         if (j == i || b.family != a.family || !bg::intersects(search, b.box)) continue;
-        // Cheap rejection: a row whose nearest point to a's middle is far away is no neighbour.
-        if (project(b.coarse, sample_at(a.line, 0.5 * a.length).point).distance_m > 3.0 * max_gap) continue;
         std::size_t beside = 0;
-        double sum = 0.0;
-        for (std::size_t k = 0; k < a.line.size(); ++k) {
-          const Vec2 p = to_vec(a.line[k]);
-          const Projection q = project(b.coarse, p);
-          const Vec2 t = vertex_tangent(a.line, k);
-          if (!beside_at(b.coarse, b.length, q, p) || q.distance_m > max_gap || t.cross(q.point - p) <= 0.0) continue;
-          ++beside;
-          sum += q.distance_m;
-        }
-        if (beside < std::max<std::size_t>(2, a.line.size() / 5)) continue;
-        const double mean = sum / static_cast<double>(beside);
-        if (mean < best) {
-          best = mean;
-          left_[i] = static_cast<int>(j);
-        }
+        for (std::size_t k = 0; k < a.line.size(); ++k) beside += left_gap(a, k, b, max_gap, nullptr).has_value();
+        const auto b_samples = static_cast<std::size_t>(b.length / opt_.sample_step_m);
+        if (beside < 2 || (beside < a.line.size() / 5 && beside < b_samples / 2)) continue;
+        left_[i].push_back(static_cast<int>(j));
+        right_[j].push_back(static_cast<int>(i));
       }
-      if (left_[i] >= 0) has_right_[static_cast<std::size_t>(left_[i])] = true;
     }
   }
 
@@ -253,61 +277,141 @@ class LayoutBuilder {
     }
   }
 
+  // Lateral offset of an edge lane from its row's plant line: half a
+  // spacing, or as much further out as the footprint needs beside the canopy.
+  double edge_offset(const RowInfo& a) const {
+    return std::max(0.5 * spacing_of(a),
+                    0.5 * a.row->width_m + 0.01 + lateral_reach_m(vehicle_.geometry, opt_.clearance_margin_m, opt_.grid_resolution_m));
+  }
+
+  // Whether sample k of row i has a row beside it on its right, within the gap limit.
+  bool has_right_at(std::size_t i, std::size_t k) const {
+    const RowInfo& a = rows_[i];
+    const double max_gap = kMaxGapFactor * spacing_of(a);
+    const Vec2 p = to_vec(a.line[k]);
+    const Vec2 t = vertex_tangent(a.line, k);
+    for (const int j : right_[i]) {
+      const RowInfo& c = rows_[static_cast<std::size_t>(j)];
+      const Projection q = project(c.coarse, p);
+      if (beside_at(c.coarse, c.length, q, p) && q.distance_m <= max_gap && t.cross(q.point - p) < 0.0) return true;
+    }
+    return false;
+  }
+
+  // One lane being traced along a row: its points, the rows beside it, and
+  // the narrowest clear gap (from the row's side lane to the canopy beside).
+  struct Trace {
+    Polyline centre;
+    std::vector<double> spacings;
+    double corridor = INFINITY;
+    std::string other_row;  // the first neighbour met (empty: none, an edge lane)
+    double last_offset = 0.0;
+  };
+
+  void flush(Trace& tr, const RowInfo& a, bool on_left) {
+    if (tr.centre.size() >= 2) {
+      Lane lane;
+      lane.kind = tr.other_row.empty() ? LaneKind::edge : LaneKind::between_rows;
+      lane.centre = tr.centre;
+      lane.spacing_m = median(tr.spacings);
+      lane.corridor_half_width_m = tr.corridor;
+      (on_left ? lane.right_row : lane.left_row) = a.row->id;
+      if (on_left) lane.left_row = tr.other_row;
+      if (lane.corridor_half_width_m > 0.0) {
+        push(std::move(lane), a.family);
+      } else {
+        notes_.push_back("the gap between rows '" + a.row->id + "' and '" + tr.other_row + "' is too narrow for the footprint (" +
+                         fixed(2.0 * (tr.corridor + 0.5 * vehicle_.geometry.footprint_width_m), 2) + " m clear between the canopies)");
+      }
+    }
+    tr = Trace{};
+  }
+
+  // Lanes along each row's sides. On its left: midway to the nearest left
+  // neighbour at each sample, and where it has none (an outermost row, a
+  // staggered end, a hole's headland) at the edge offset, one lane while its
+  // offset stays the same. On its right: at the edge offset wherever no row
+  // lies beside it (the other lanes come from the rows on the right).
   void add_between_lanes() {
     const double half_body = 0.5 * vehicle_.geometry.footprint_width_m;
+    constexpr double kSameOffsetM = 0.05;
     for (std::size_t i = 0; i < rows_.size(); ++i) {
       const RowInfo& a = rows_[i];
-      if (left_[i] >= 0) {
-        const RowInfo& b = rows_[static_cast<std::size_t>(left_[i])];
-        const double max_gap = kMaxGapFactor * spacing_of(a);
-        // Midpoints of the stretches where b runs beside a; a break starts a new lane.
-        Polyline current;
-        std::vector<double> gaps;
-        const auto flush = [&] {
-          if (current.size() >= 2) {
-            Lane lane;
-            lane.kind = LaneKind::between_rows;
-            lane.centre = current;
-            lane.spacing_m = median(gaps);
-            const double clear = *std::min_element(gaps.begin(), gaps.end()) - 0.5 * (a.row->width_m + b.row->width_m);
-            lane.corridor_half_width_m = 0.5 * clear - half_body;
-            lane.right_row = a.row->id;
-            lane.left_row = b.row->id;
-            if (lane.corridor_half_width_m > 0.0) push(std::move(lane), a.family);
-            else skipped_.push_back("the gap between rows '" + a.row->id + "' and '" + b.row->id + "' is too narrow");
-          }
-          current.clear();
-          gaps.clear();
-        };
-        for (std::size_t k = 0; k < a.line.size(); ++k) {
-          const Vec2 p = to_vec(a.line[k]);
-          const Projection q = project(b.coarse, p);
-          const Vec2 t = vertex_tangent(a.line, k);
-          const bool beside = beside_at(b.coarse, b.length, q, p) && q.distance_m <= max_gap && t.cross(q.point - p) > 0.0;
-          if (!beside) {
-            flush();
-            continue;
-          }
-          current.push_back(to_point((p + q.point) * 0.5));
-          gaps.push_back(q.distance_m);
+      const double max_gap = kMaxGapFactor * spacing_of(a), offset = edge_offset(a);
+      Trace tr;
+      for (std::size_t k = 0; k < a.line.size(); ++k) {
+        int nearest = -1;
+        double gap = INFINITY;
+        Vec2 mid;
+        for (const int j : left_[i]) {
+          Vec2 m;
+          const auto g = left_gap(a, k, rows_[static_cast<std::size_t>(j)], max_gap, &m);
+          if (g && *g < gap) gap = *g, nearest = j, mid = m;
         }
-        flush();
+        if (nearest < 0 && !opt_.edge_lanes) {
+          flush(tr, a, true);
+          continue;
+        }
+        const Vec2 t = vertex_tangent(a.line, k);
+        const double lateral = nearest >= 0 ? 0.5 * gap : offset;
+        const Vec2 point = nearest >= 0 ? mid : to_vec(a.line[k]) + Vec2{-t.y, t.x} * offset;
+        if (!tr.centre.empty() && std::abs(lateral - tr.last_offset) > kSameOffsetM) flush(tr, a, true);
+        tr.centre.push_back(to_point(point));
+        tr.last_offset = lateral;
+        if (nearest >= 0) {
+          const RowInfo& b = rows_[static_cast<std::size_t>(nearest)];
+          if (tr.other_row.empty()) tr.other_row = b.row->id;
+          tr.spacings.push_back(gap);
+          tr.corridor = std::min(tr.corridor, 0.5 * (gap - 0.5 * (a.row->width_m + b.row->width_m)) - half_body);
+        } else {
+          tr.spacings.push_back(spacing_of(a));
+          tr.corridor = std::min(tr.corridor, offset - 0.5 * a.row->width_m - half_body);
+        }
       }
+      flush(tr, a, true);
       if (!opt_.edge_lanes) continue;
-      // Outermost rows: a lane half a spacing outside, on each free side.
-      const double s = spacing_of(a);
-      const double corridor = 0.5 * (s - a.row->width_m) - half_body;
-      if (corridor <= 0.0) continue;
-      for (const double side : {+1.0, -1.0}) {
-        const bool free_side = side > 0 ? left_[i] < 0 : !has_right_[i];
-        if (!free_side) continue;
-        Lane lane;
-        lane.kind = LaneKind::edge;
-        lane.centre = offset_polyline(a.line, side * 0.5 * s);
-        lane.spacing_m = s;
-        lane.corridor_half_width_m = corridor;
-        (side > 0 ? lane.right_row : lane.left_row) = a.row->id;
-        push(std::move(lane), a.family);
+      for (std::size_t k = 0; k < a.line.size(); ++k) {
+        if (has_right_at(i, k)) {
+          flush(tr, a, false);
+          continue;
+        }
+        const Vec2 t = vertex_tangent(a.line, k);
+        tr.centre.push_back(to_point(to_vec(a.line[k]) + Vec2{-t.y, t.x} * -offset));
+        tr.spacings.push_back(spacing_of(a));
+        tr.corridor = std::min(tr.corridor, offset - 0.5 * a.row->width_m - half_body);
+      }
+      flush(tr, a, false);
+    }
+    join_end_to_end();
+  }
+
+  // Joins lanes of one family that continue each other: one ends where the
+  // next begins (within a sample step and a few centimetres across), as the
+  // lane between two rows does where the longer row's side goes on alone
+  // past the shorter one's end.
+  void join_end_to_end() {
+    const double reach = 1.5 * opt_.sample_step_m;
+    bool joined = true;
+    while (joined) {
+      joined = false;
+      for (std::size_t m = 0; m < lanes_.size() && !joined; ++m) {
+        for (std::size_t n = 0; n < lanes_.size() && !joined; ++n) {
+          if (m == n || lane_family_[m] != lane_family_[n]) continue;
+          Lane& a = lanes_[m];
+          const Lane& b = lanes_[n];
+          const Vec2 end = to_vec(a.centre.back()), start = to_vec(b.centre.front());
+          const Vec2 t = vertex_tangent(a.centre, a.centre.size() - 1);
+          const Vec2 d = start - end;
+          if (d.norm() > reach || std::abs(t.cross(d)) > 0.05 || t.dot(d) < -0.05) continue;
+          a.centre.insert(a.centre.end(), b.centre.begin() + (d.norm() < 1e-9 ? 1 : 0), b.centre.end());
+          a.corridor_half_width_m = std::min(a.corridor_half_width_m, b.corridor_half_width_m);
+          if (a.kind == LaneKind::edge && b.kind == LaneKind::between_rows) a.kind = b.kind;
+          if (a.left_row.empty()) a.left_row = b.left_row;
+          if (a.right_row.empty()) a.right_row = b.right_row;
+          lanes_.erase(lanes_.begin() + static_cast<std::ptrdiff_t>(n));
+          lane_family_.erase(lane_family_.begin() + static_cast<std::ptrdiff_t>(n));
+          joined = true;
+        }
       }
     }
   }
@@ -322,51 +426,77 @@ class LayoutBuilder {
     lane_family_.push_back(family);
   }
 
-  // Where the body centre may be: inside the boundary (less the margin), clear
-  // of obstacles and no-go zones by half the footprint's larger side.
-  MultiPolygon drivable() const {
-    MultiPolygon area = opt_.boundary_margin_m > 0.0 ? buffer(field_.boundary, -opt_.boundary_margin_m) : MultiPolygon{field_.boundary};
-    const double clearance = 0.5 * std::max(vehicle_.geometry.footprint_length_m, vehicle_.geometry.footprint_width_m);
-    std::vector<MultiPolygon> blocked;
-    for (const Obstacle& o : field_.obstacles) blocked.push_back(buffer(o.shape, clearance));
-    for (const NoGoZone& z : field_.no_go) blocked.push_back(buffer(z.shape, clearance));
-    if (blocked.empty()) return area;
-    MultiPolygon out;
-    bg::difference(area, union_all(std::move(blocked)), out);
-    return out;
+  std::string lane_name(const Lane& lane) const {
+    if (lane.kind == LaneKind::straddle) return "the lane over row '" + lane.left_row + "'";
+    if (lane.kind == LaneKind::edge) return "the edge lane beside row '" + (lane.left_row.empty() ? lane.right_row : lane.left_row) + "'";
+    return "the lane between rows '" + lane.right_row + "' and '" + lane.left_row + "'";
   }
 
-  std::vector<Lane> clip_and_finish() {
-    const MultiPolygon area = drivable();
+  // Cuts every lane to the stretches where the footprint, on the centre line
+  // and heading along it, is free: samples half a cell apart (as close as the
+  // planner's sweeps), each piece's ends at its last free samples.
+  std::vector<Lane> cut_and_finish(const FootprintChecker& checker) {
     struct Keyed {
       int family;
-      double lateral, along;
+      std::size_t slot;
+      double along;
       Lane lane;
     };
+    const double step = std::min(0.5 * opt_.grid_resolution_m, opt_.sample_step_m);
+    const std::vector<std::size_t> slot = slots();
     std::vector<Keyed> pieces;
     for (std::size_t n = 0; n < lanes_.size(); ++n) {
       const Lane& lane = lanes_[n];
-      MultiPolyline cut;
-      bg::intersection(lane.centre, area, cut);
-      const Vec2 dir = chord_direction(lane.centre);
-      for (Polyline& piece : cut) {
-        if (piece.size() < 2 || length_m(piece) < opt_.min_lane_length_m) continue;
-        if (chord_direction(piece).dot(dir) < 0.0) std::reverse(piece.begin(), piece.end());
-        Lane p = lane;
-        p.centre = std::move(piece);
-        const auto family = static_cast<std::size_t>(lane_family_[n]);
-        const Vec2 fdir = family_dirs_.empty() ? Vec2{1, 0} : family_dirs_[family];
-        const Vec2 mid = sample_at(p.centre, 0.5 * length_m(p.centre)).point;
-        pieces.push_back({lane_family_[n], fdir.cross(mid), fdir.dot(mid), std::move(p)});
+      Polyline fine = resample(lane.centre, step);
+      std::vector<bool> free(fine.size());
+      for (std::size_t k = 0; k < fine.size(); ++k) {
+        const Vec2 t = vertex_tangent(fine, k);
+        free[k] = checker.free({fine[k].x(), fine[k].y(), direction_of(t.y, t.x)});
+      }
+      bridge_blocked_stretches(lane, fine, free, checker);
+      std::size_t kept = 0;
+      for (std::size_t k = 0; k < fine.size();) {
+        if (!free[k]) {
+          ++k;
+          continue;
+        }
+        std::size_t j = k;
+        while (j + 1 < fine.size() && free[j + 1]) ++j;
+        Polyline run(fine.begin() + static_cast<std::ptrdiff_t>(k), fine.begin() + static_cast<std::ptrdiff_t>(j) + 1);
+        const double len = run.size() >= 2 ? length_m(run) : 0.0;
+        if (len < opt_.min_lane_length_m) {
+          const bool whole = k == 0 && j + 1 == fine.size();
+          notes_.push_back((whole ? lane_name(lane) + " is " + fixed(len, 1) + " m long" : "a " + fixed(len, 1) + " m piece of " + lane_name(lane)) +
+                           " at (" + fixed(run.front().x(), 1) + ", " + fixed(run.front().y(), 1) + "), shorter than " +
+                           fixed(opt_.min_lane_length_m, 1) + " m: dropped");
+        } else {
+          Lane p = lane;
+          Polyline simple;
+          bg::simplify(run, simple, 0.005);
+          p.centre = simple.size() >= 2 ? std::move(simple) : std::move(run);
+          p.start = k == 0 ? LaneEnd::rows_end : LaneEnd::blocked;
+          p.end = j + 1 == fine.size() ? LaneEnd::rows_end : LaneEnd::blocked;
+          p.slot = slot[n];
+          p.family = lane_family_[n];
+          p.station_start_m = station_of(p.family, to_vec(p.centre.front())).station_m;
+          p.station_end_m = station_of(p.family, to_vec(p.centre.back())).station_m;
+          const auto family = static_cast<std::size_t>(lane_family_[n]);
+          const Vec2 fdir = family_dirs_.empty() ? Vec2{1, 0} : family_dirs_[family];
+          const Vec2 mid = sample_at(p.centre, 0.5 * length_m(p.centre)).point;
+          pieces.push_back({lane_family_[n], slot[n], fdir.dot(mid), std::move(p)});
+          ++kept;
+        }
+        k = j + 1;
+      }
+      if (kept == 0 && std::none_of(free.begin(), free.end(), [](bool f) { return f; })) {
+        notes_.push_back(lane_name(lane) + " is not free for the footprint anywhere along it (corridor half-width " +
+                         fixed(lane.corridor_half_width_m, 2) + " m before the cover's " + fixed(checker.side_overhang_m(), 2) +
+                         " m and the margin's " + fixed(checker.margin_m(), 2) + " m): dropped");
       }
     }
     // Ordered right to left across each family, then along it.
-    // Lateral positions in 5 cm bins, so pieces of one lane sort along it (a
-    // tolerance compare would not be a strict weak ordering).
-    std::sort(pieces.begin(), pieces.end(), [](const Keyed& a, const Keyed& b) {
-      const long la = std::lround(a.lateral / 0.05), lb = std::lround(b.lateral / 0.05);
-      return std::tie(a.family, la, a.along) < std::tie(b.family, lb, b.along);
-    });
+    std::sort(pieces.begin(), pieces.end(),
+              [](const Keyed& a, const Keyed& b) { return std::tie(a.family, a.slot, a.along) < std::tie(b.family, b.slot, b.along); });
     std::vector<Lane> out;
     for (Keyed& k : pieces) {
       Lane& lane = k.lane;
@@ -380,6 +510,96 @@ class LayoutBuilder {
       out.push_back(std::move(lane));
     }
     return out;
+  }
+
+  // Signed offset to the left of a family's reference row, and station (arc
+  // length along it from the row's first point), m.
+  struct Station {
+    double lateral_m, station_m;
+  };
+  Station station_of(int family, Vec2 p) const {
+    const Polyline& ref = family_refs_[static_cast<std::size_t>(family)];
+    const Projection q = project(ref, p);
+    const Vec2 t = sample_at(ref, q.s_m).tangent;
+    return {t.cross(p - q.point) >= 0.0 ? q.distance_m : -q.distance_m, q.s_m - kReferenceExtensionM};
+  }
+
+  // Where something (a post, a tree) blocks a lane's centre line for a short
+  // stretch but leaves room beside it in the corridor, the lane swerves
+  // round it: the centre moves sideways by d and back in a cosine S-curve
+  // (ramps of max(2 m, 3 |d|), curvature at most pi^2 |d| / 2 ramp^2, well
+  // inside the counter-phase limit), the smallest |d| in 2 cm steps up to
+  // the corridor half-width, left first, whose every pose is free.
+  void bridge_blocked_stretches(const Lane& lane, Polyline& fine, std::vector<bool>& free, const FootprintChecker& checker) {
+    constexpr double kLongestBridgeM = 5.0;  // longer blocked stretches are cuts
+    const std::size_t n = fine.size();
+    std::vector<double> s(n, 0.0);
+    for (std::size_t k = 1; k < n; ++k) s[k] = s[k - 1] + (to_vec(fine[k]) - to_vec(fine[k - 1])).norm();
+    for (std::size_t k0 = 1; k0 < n; ++k0) {
+      if (free[k0] || !free[k0 - 1]) continue;
+      std::size_t k1 = k0;
+      while (k1 + 1 < n && !free[k1 + 1]) ++k1;
+      if (k1 + 1 >= n || s[k1] - s[k0] > kLongestBridgeM) {
+        k0 = k1;
+        continue;
+      }
+      bool bridged = false;
+      for (double d = 0.02; d <= lane.corridor_half_width_m + 1e-9 && !bridged; d += 0.02) {
+        for (const double side : {1.0, -1.0}) {
+          const double ramp = std::max(2.0, 3.0 * d);
+          const double a = s[k0] - ramp, b = s[k1] + ramp;
+          if (a < 0.0 || b > s[n - 1]) continue;
+          Polyline moved = fine;
+          std::vector<std::size_t> changed;
+          for (std::size_t k = 0; k < n; ++k) {
+            if (s[k] <= a || s[k] >= b) continue;
+            const double u = s[k] < s[k0] ? (s[k] - a) / ramp : s[k] > s[k1] ? (b - s[k]) / ramp : 1.0;
+            const double offset = side * d * 0.5 * (1.0 - std::cos(kPi * u));
+            const Vec2 t = vertex_tangent(fine, k);
+            moved[k] = to_point(to_vec(fine[k]) + Vec2{-t.y, t.x} * offset);
+            changed.push_back(k);
+          }
+          bool ok = !changed.empty();
+          for (std::size_t k = changed.empty() ? 0 : changed.front() - 1; ok && k <= changed.back() + 1 && k < n; ++k) {
+            const Vec2 t = vertex_tangent(moved, k);
+            ok = checker.free({moved[k].x(), moved[k].y(), direction_of(t.y, t.x)});
+          }
+          if (!ok) continue;
+          fine = std::move(moved);
+          for (std::size_t k = k0; k <= k1; ++k) free[k] = true;
+          notes_.push_back(lane_name(lane) + " swerves " + fixed(d, 2) + " m to the " + (side > 0 ? "left" : "right") + " round what blocks it at (" +
+                           fixed(fine[k0].x(), 1) + ", " + fixed(fine[k0].y(), 1) + ")");
+          bridged = true;
+          break;
+        }
+      }
+      k0 = k1;
+    }
+  }
+
+  // Slot of each uncut lane: lanes at one lateral offset (within a quarter
+  // of the spacing) share a column; columns are numbered right to left
+  // across their family, families one after another.
+  std::vector<std::size_t> slots() const {
+    std::vector<double> lateral(lanes_.size());
+    for (std::size_t n = 0; n < lanes_.size(); ++n) {
+      lateral[n] = station_of(lane_family_[n], sample_at(lanes_[n].centre, 0.5 * length_m(lanes_[n].centre)).point).lateral_m;
+    }
+    std::vector<std::size_t> order(lanes_.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      return std::make_tuple(lane_family_[a], lateral[a], a) < std::make_tuple(lane_family_[b], lateral[b], b);
+    });
+    std::vector<std::size_t> slot(lanes_.size());
+    std::size_t next = 0;
+    for (std::size_t k = 0; k < order.size(); ++k) {
+      const std::size_t n = order[k];
+      const bool same_column = k > 0 && lane_family_[order[k - 1]] == lane_family_[n] &&
+                               lateral[n] - lateral[order[k - 1]] <= 0.25 * lanes_[n].spacing_m;
+      if (k > 0 && !same_column) ++next;
+      slot[n] = next;
+    }
+    return slot;
   }
 
   MultiPolygon cropped_area() const {
@@ -406,16 +626,24 @@ class LayoutBuilder {
   LaneOptions opt_;
   std::vector<RowInfo> rows_;
   std::vector<Vec2> family_dirs_;
+  std::vector<Polyline> family_refs_;
   std::vector<double> family_spacing_;
   std::vector<double> all_spacings_;
-  std::vector<int> left_;
-  std::vector<bool> has_right_;
+  std::vector<std::vector<int>> left_, right_;  // neighbours on each side
   std::vector<Lane> lanes_;
   std::vector<int> lane_family_;
-  std::vector<std::string> skipped_;
+  std::vector<std::string> notes_;
 };
 
 }  // namespace
+
+const char* to_string(LaneEnd end) noexcept {
+  switch (end) {
+    case LaneEnd::rows_end: return "rows_end";
+    case LaneEnd::blocked: return "blocked";
+  }
+  return "?";
+}
 
 const char* to_string(LaneKind kind) noexcept {
   switch (kind) {
@@ -427,8 +655,10 @@ const char* to_string(LaneKind kind) noexcept {
 }
 
 FieldLayout derive_layout(const Field& field, const VehicleProfile& vehicle, const LaneOptions& options) {
-  if (!(options.sample_step_m > 0.0) || !(options.min_lane_length_m >= 0.0) || !(options.boundary_margin_m >= 0.0)) {
-    throw_bad_input("lane options must be positive");
+  if (!(options.sample_step_m > 0.0) || !(options.min_lane_length_m >= 0.0) || !(options.boundary_margin_m >= 0.0) ||
+      !(options.grid_resolution_m > 0.0 && options.grid_resolution_m <= 2.0) ||
+      !(options.clearance_margin_m >= 0.0 && options.clearance_margin_m <= 1.0)) {
+    throw_bad_input("lane options out of range: sample step and grid resolution (at most 2 m) must be positive, lengths and margins >= 0");
   }
   return LayoutBuilder(field, vehicle, options).build();
 }

@@ -35,13 +35,13 @@ TEST(Grid, CellsInsideTheBoundaryAreFreeUnlessBlocked) {
       const Point c = to_point(g.spec().centre(ix, iy));
       bool blocked = !bg::within(c, f.boundary);
       for (const Obstacle& ob : f.obstacles) blocked = blocked || bg::within(c, ob.shape);
-      // Canopies are bands with flat ends (maps::band), the shapes the fill must reproduce.
+      // A canopy is every point within half the row width of its plant line
+      // (round past the last plant); its polygons are exact to 5 mm.
       double edge = bg::distance(c, ring_line(f.boundary.outer()));
       for (const Row& r : f.rows) {
-        for (const Polygon& b : band(r.line, 0.5 * r.width_m)) {
-          blocked = blocked || bg::within(c, b);
-          edge = std::min(edge, bg::distance(c, ring_line(b.outer())));
-        }
+        const double d = bg::distance(c, r.line) - 0.5 * r.width_m;
+        blocked = blocked || d <= 0.0;
+        edge = std::min(edge, std::abs(d) - 0.005);
       }
       for (const Obstacle& ob : f.obstacles) edge = std::min(edge, bg::distance(c, ring_line(ob.shape.outer())));
       if (edge < 1e-6) continue;  // a centre on an edge may fall either way

@@ -6,6 +6,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <set>
 
 #include "map_test_support.hpp"
@@ -15,24 +16,35 @@
 namespace rowpilot::maps {
 namespace {
 
-const Row* row_named(const Field& f, const std::string& id) {
-  for (const Row& r : f.rows) {
-    if (r.id == id) return &r;
-  }
-  return nullptr;
-}
-
+// Every point of a lane lies inside the boundary and either midway between
+// the rows either side of it (the nearest on each side, beside it within 1.6
+// spacings) or half a spacing from the row it follows (an edge lane, or the
+// side of a row past its neighbour's end), or further out where the
+// footprint needs the room (by at most the corridor the lane reports).
+// Points at the lane's ends, where rows end, are not checked.
 testing::AssertionResult midway_and_inside(const Field& f, const Lane& lane, double tol_m) {
   if (!bg::within(lane.centre, f.boundary)) return testing::AssertionFailure() << lane.id << " leaves the boundary";
-  if (lane.kind != LaneKind::between_rows) return testing::AssertionSuccess();
-  const Row* left = row_named(f, lane.left_row);
-  const Row* right = row_named(f, lane.right_row);
-  if (left == nullptr || right == nullptr) return testing::AssertionFailure() << lane.id << " names unknown rows";
-  for (const Point& p : lane.centre) {
-    const double dl = project(left->line, to_vec(p)).distance_m, dr = project(right->line, to_vec(p)).distance_m;
-    if (std::abs(dl - dr) > tol_m) {
-      return testing::AssertionFailure() << lane.id << " at (" << p.x() << ", " << p.y() << "): " << dl << " m to "
-                                         << lane.left_row << " but " << dr << " m to " << lane.right_row;
+  if (lane.kind == LaneKind::straddle) return testing::AssertionSuccess();
+  const Polyline points = resample(lane.centre, 0.5);
+  for (std::size_t k = 1; k + 1 < points.size(); ++k) {
+    const Vec2 q = to_vec(points[k]);
+    const Vec2 t = vertex_tangent(points, k);
+    double left = INFINITY, right = INFINITY;
+    for (const Row& r : f.rows) {
+      const Projection pr = project(r.line, q);
+      // Beside: square to the row where the lane point projects onto it.
+      const Vec2 rt = sample_at(r.line, std::clamp(pr.s_m, 1e-6, length_m(r.line) - 1e-6)).tangent;
+      const bool beside = pr.distance_m > 0.0 && std::abs(rt.dot(q - pr.point)) < 0.02 * pr.distance_m + 1e-6;
+      if (!beside || pr.distance_m > 1.6 * lane.spacing_m) continue;
+      double& side = t.cross(pr.point - q) > 0.0 ? left : right;
+      side = std::min(side, pr.distance_m);
+    }
+    const bool midway = std::isfinite(left) && std::isfinite(right) && std::abs(left - right) <= tol_m;
+    const double d = std::min(left, right);
+    const bool follows = d >= 0.5 * lane.spacing_m - tol_m && d <= 0.5 * lane.spacing_m + std::max(lane.corridor_half_width_m, 0.5) + tol_m;
+    if (!midway && !follows) {
+      return testing::AssertionFailure() << lane.id << " at (" << q.x << ", " << q.y << "): " << left << " m to the row on its left and "
+                                         << right << " m to the one on its right";
     }
   }
   return testing::AssertionSuccess();
@@ -138,6 +150,7 @@ TEST(Lanes, TooNarrowForTheVehicleIsInfeasible) {
   spec.spacing_m = 0.8;
   spec.row_width_m = 0.5;
   spec.row_height_m = 1.5;
+  spec.headland_m = 0.2;  // no room for edge lanes outside the outer rows either
   const Field f = generate_field(spec);
   EXPECT_THAT(test::error_of([&] { (void)derive_layout(f, test::paper_prototype()); }, ErrorKind::infeasible),
               testing::HasSubstr("no lane is wide enough"));

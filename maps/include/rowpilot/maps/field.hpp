@@ -33,6 +33,16 @@ struct Row {
   std::vector<std::pair<double, double>> missing;
 };
 
+// The canopy of a row: every point within width_m / 2 of its plant line, so
+// that it reaches half its width past the first and last plant (round ends,
+// as a plant's canopy is round). Stretches with missing plants are part of
+// it: the row still blocks there (posts and wires stay where plants are
+// missing). As polygons that contain the true shape to within 1 mm.
+[[nodiscard]] MultiPolygon canopy(const Row& row);
+// Distance from p to a row's canopy: to its plant line less half the width
+// (negative inside), m.
+[[nodiscard]] double canopy_distance_m(const Row& row, Vec2 p);
+
 struct Obstacle {
   std::string id;
   Polygon shape;

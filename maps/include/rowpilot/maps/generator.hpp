@@ -10,22 +10,33 @@
 namespace rowpilot::maps {
 
 struct SyntheticFieldSpec {
-  int rows = 10;
-  double spacing_m = 2.5;
-  double length_m = 50.0;
+  int rows = 10;                 // [1, 500]
+  double spacing_m = 2.5;        // (0.3, 20]
+  double length_m = 50.0;        // [2, 1000]
   double curvature_per_m = 0.0;  // of the first row; the others are concentric (left is +)
-  double headland_m = 8.0;       // boundary distance beyond the row ends and beside the outer rows
-  double gap_fraction = 0.0;     // share of each row with missing plants (row property missing_m)
-  int obstacles = 0;             // circles, half in rows (cutting lanes), half in the headland
+  double headland_m = 8.0;       // [0, 50]: boundary distance beyond the row ends, beside the outer rows and around holes
+  double gap_fraction = 0.0;     // [0, 0.9): share of each row with missing plants (row property missing_m)
+  // [0, 200]: posts and trees (circles of radius 0.3-0.7 m) in turn on a
+  // row, in the middle of a lane (cutting it) and in a headland.
+  int obstacles = 0;
+  // [0, 10]: holes in the boundary (ponds, power pylons) inside the planted
+  // area, rows cut around each at the headland distance.
+  int holes = 0;
+  // [0, 0.45 * length]: each row end is moved inwards by a random amount up to this.
+  double stagger_m = 0.0;
   std::uint64_t seed = 1;
-  double row_width_m = 0.5;
+  double row_width_m = 0.5;      // [0, spacing), at most 20 m
   double row_height_m = 1.2;
   std::optional<GeoOrigin> wgs84_origin;  // anchor the field here (written as WGS84)
 };
 
+// Largest area a generated field may cover, m^2 (1 km^2: the planner's 0.1 m
+// grid of it holds 10^8 cells, its limit).
+inline constexpr double kMaxGeneratedAreaM2 = 1e6;
+
 // Rows run east from the origin, row k at k * spacing to the north (curving
 // left for positive curvature). Deterministic per seed. Throws rowpilot::Error
-// (bad_input) for an impossible spec.
+// (bad_input) for a spec outside the bounds above.
 [[nodiscard]] Field generate_field(const SyntheticFieldSpec& spec);
 
 enum class RowHeading {

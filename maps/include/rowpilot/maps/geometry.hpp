@@ -70,6 +70,9 @@ struct Projection {
 [[nodiscard]] MultiPolygon buffer(const Polygon& area, double distance_m);
 // A polyline widened to a band of half-width half_width_m with flat ends.
 [[nodiscard]] MultiPolygon band(const Polyline& line, double half_width_m);
+// Every point within radius_m of a polyline (round ends and joins: the
+// line's Minkowski sum with a disc), as polygons that contain it.
+[[nodiscard]] MultiPolygon disc_band(const Polyline& line, double radius_m);
 // A circle as a polygon with `segments` sides circumscribing the true circle.
 [[nodiscard]] Polygon circle(Vec2 centre, double radius_m, int segments = 32);
 

@@ -2,12 +2,15 @@
 // What a robot drives in a field: lanes between (or over) crop rows, their
 // ends, and the headland where it turns. Derived from a Field for a vehicle.
 
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "rowpilot/maps/field.hpp"
+#include "rowpilot/maps/footprint.hpp"
+#include "rowpilot/maps/grid.hpp"
 #include "rowpilot/vehicle_model/profile.hpp"
 
 namespace rowpilot::maps {
@@ -19,6 +22,12 @@ enum class LaneKind {
 };
 
 [[nodiscard]] const char* to_string(LaneKind kind) noexcept;
+
+// How a lane piece ends: where its rows end (the headland lies ahead), or
+// where the footprint check stopped it (an obstacle, no-go zone, hole, the
+// boundary or a canopy ahead: the robot cannot drive on, only back).
+enum class LaneEnd { rows_end, blocked };
+[[nodiscard]] const char* to_string(LaneEnd end) noexcept;
 
 struct Lane {
   std::string id;
@@ -33,6 +42,18 @@ struct Lane {
   // Distance from each end along the lane's direction to the boundary, m.
   double headland_depth_start_m = 0.0;
   double headland_depth_end_m = 0.0;
+  LaneEnd start = LaneEnd::rows_end;  // how the piece ends at its first and last point
+  LaneEnd end = LaneEnd::rows_end;
+  // Lanes at one lateral position across their family of parallel rows
+  // (the pieces of a lane cut by an obstacle, hole or no-go zone, or the
+  // lanes either side of a hole) share a slot; slots are numbered right to
+  // left across the family.
+  std::size_t slot = 0;
+  int family = 0;  // the family of parallel rows the lane runs along
+  // Where the piece's ends lie along the family (arc length along its
+  // longest row, extended), m: for comparing pieces of neighbouring slots.
+  double station_start_m = 0.0;
+  double station_end_m = 0.0;
 };
 
 enum class LanePlacement { between, straddle, automatic };
@@ -44,7 +65,10 @@ struct LaneOptions {
   bool edge_lanes = true;           // also drive outside the outermost rows
   double sample_step_m = 0.5;       // resolution of the lane centre lines
   double min_lane_length_m = 2.0;   // shorter pieces (after cuts) are dropped
-  double boundary_margin_m = 0.0;   // the headland keeps this far from the boundary
+  double boundary_margin_m = 0.0;   // the headland polygon keeps this far from the boundary
+  // The collision model (footprint.hpp) every user of the layout shares.
+  double grid_resolution_m = 0.1;   // of the occupancy grid and distance field
+  double clearance_margin_m = 0.02; // kept between the footprint and anything it must not touch
 };
 
 struct FieldLayout {
@@ -52,9 +76,25 @@ struct FieldLayout {
   MultiPolygon cropped;   // the area taken by the rows (each row +- 0.525 of its spacing)
   MultiPolygon headland;  // boundary shrunk by the margin, minus cropped, obstacles and no-go zones
   double median_spacing_m = 0.0;
+  // Lanes dropped or cut, and why (for map info and the plan's report).
+  std::vector<std::string> notes;
+  // The distance field every collision check of this layout uses: outside
+  // the boundary, holes, obstacles, no-go zones, OctoMap voxels above the
+  // vehicle's ground clearance and (unless the lanes straddle them) row
+  // canopies are occupied.
+  std::shared_ptr<const DistanceField> distance;
+  double clearance_margin_m = 0.02;
+
+  // The footprint checker lanes were cut with; `distance` must outlive it.
+  [[nodiscard]] FootprintChecker checker(const Geometry& geometry) const { return {*distance, geometry, clearance_margin_m}; }
 };
 
-// Throws rowpilot::Error (infeasible) when the vehicle fits no lane.
+// The lanes of a field for a vehicle: each lane is kept where the footprint,
+// on its centre line and heading along it, is free (footprint.hpp), and cut
+// into pieces where it is not; pieces shorter than min_lane_length_m are
+// dropped with a note. Throws rowpilot::Error (infeasible) when the field has
+// no lane the vehicle can drive (no rows, or none wide enough), bad_input for
+// bad options or a grid too large.
 [[nodiscard]] FieldLayout derive_layout(const Field& field, const VehicleProfile& vehicle, const LaneOptions& options = {});
 
 }  // namespace rowpilot::maps
