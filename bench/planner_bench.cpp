@@ -149,12 +149,9 @@ void BM_PlanField(benchmark::State& state) {
   maps::LaneOptions lo;
   lo.edge_lanes = false;
   const maps::FieldLayout layout = maps::derive_layout(field, vehicle(), lo);
-  maps::RasterOptions ro;
-  ro.resolution_m = 0.1;
-  const maps::DistanceField distance(maps::rasterize(field, ro));
   PlanOptions o;
   o.start = Pose2{-3.0, -3.0, 0.0};
-  for (auto _ : state) benchmark::DoNotOptimize(plan_field(field, layout, distance, vehicle(), o));
+  for (auto _ : state) benchmark::DoNotOptimize(plan_field(field, layout, vehicle(), o));
   state.counters["lanes"] = static_cast<double>(layout.lanes.size());
 }
 BENCHMARK(BM_PlanField)->Arg(20)->Arg(100)->Arg(400)->Unit(benchmark::kMillisecond);

@@ -61,11 +61,11 @@ struct FieldMotionOptions {
   }
 };
 
-// The field, its lanes for the vehicle, and its distance field.
+// The field and its lanes for the vehicle (with the distance field every
+// collision check uses).
 struct LoadedField {
   maps::Field field;
   maps::FieldLayout layout;
-  std::unique_ptr<maps::DistanceField> distance;
 };
 
 LoadedField load(const FieldMotionOptions& o, const VehicleProfile& vehicle) {
@@ -73,11 +73,8 @@ LoadedField load(const FieldMotionOptions& o, const VehicleProfile& vehicle) {
   f.field = maps::load_field(o.field_path);
   maps::LaneOptions lo;
   lo.placement = maps::parse_lane_placement(o.lanes).value_or(maps::LanePlacement::automatic);
+  lo.grid_resolution_m = o.grid_resolution_m;
   f.layout = maps::derive_layout(f.field, vehicle, lo);
-  maps::RasterOptions ro;
-  ro.resolution_m = o.grid_resolution_m;
-  ro.rows_block = true;
-  f.distance = std::make_unique<maps::DistanceField>(maps::rasterize(f.field, ro));
   return f;
 }
 
@@ -87,8 +84,11 @@ struct PlanCliOptions {
   std::string headland_mode = "auto";
   std::string start, end;
   double spacing_m = 0.1;
-  double ompl_time_s = 0.5;
-  unsigned seed = 1;
+  std::size_t ompl_budget = planner::TransitionOptions{}.ompl_collision_checks;
+  std::size_t ompl_retry_budget = planner::PlanOptions{}.ompl_retry_collision_checks;
+  double time_limit_s = planner::PlanOptions{}.time_limit_s;
+  std::uint64_t seed = 1;
+  bool allow_partial = false;
   std::string out_path, csv_path, geojson_path, svg_path;
   bool explain = false;
   bool quiet = false;
@@ -118,10 +118,16 @@ int run_plan(const PlanCliOptions& o) {
   po.transition.mode = *mode;
   po.limits = o.common.limits();
   FieldMotionOptions::positive(o.spacing_m, "--spacing", 5.0);
-  FieldMotionOptions::positive(o.ompl_time_s, "--ompl-time", 600.0);
+  if (o.ompl_budget < 1 || o.ompl_budget > 100000000 || o.ompl_retry_budget < 1 || o.ompl_retry_budget > 100000000) {
+    throw_bad_input("--ompl-budget and --ompl-retry-budget must be in [1, 100000000] collision checks");
+  }
+  if (!(o.time_limit_s >= 0.0 && o.time_limit_s <= 1e6)) throw_bad_input("--time-limit must be in [0, 1000000] s (0: none)");
   po.sample_spacing_m = o.spacing_m;
   po.lane_speed_mps = o.common.lane_speed_mps;
-  po.transition.ompl_time_limit_s = o.ompl_time_s;
+  po.transition.ompl_collision_checks = o.ompl_budget;
+  po.ompl_retry_collision_checks = o.ompl_retry_budget;
+  po.time_limit_s = o.time_limit_s;
+  po.allow_partial = o.allow_partial;
   po.seed = o.seed;
   if (!o.start.empty()) po.start = parse_pose(o.start, "--start");
   if (!o.end.empty()) po.end = parse_pose(o.end, "--end");
@@ -130,7 +136,6 @@ int run_plan(const PlanCliOptions& o) {
   const LoadedField loaded = load(o.common, vehicle);
   const maps::Field& field = loaded.field;
   const maps::FieldLayout& layout = loaded.layout;
-  const maps::DistanceField& distance = *loaded.distance;
 
   const bool tty = ::isatty(STDERR_FILENO) != 0;
   if (!o.quiet) {
@@ -138,19 +143,19 @@ int run_plan(const PlanCliOptions& o) {
               << ", headland " << o.headland_mode << ")\n";
     po.progress = [tty, last = std::size_t{0}](std::size_t done, std::size_t total) mutable {
       if (tty) {
-        std::cerr << "\r  transition " << done << " / " << total << std::flush;
+        std::cerr << "\r  lane " << done << " / " << total << std::flush;
         if (done == total) std::cerr << "\n";
       } else if (done == total || done >= last + 100) {
-        std::cerr << "  transition " << done << " / " << total << "\n";
+        std::cerr << "  lane " << done << " / " << total << "\n";
         last = done;
       }
     };
   }
-  planner::Plan plan = planner::plan_field(field, layout, distance, vehicle, po);
+  planner::Plan plan = planner::plan_field(field, layout, vehicle, po);
   std::string smoothing;
   if (!o.no_smooth) {
     const planner::MotionModel model(vehicle, po.limits);
-    const planner::FootprintChecker checker(distance, vehicle.geometry, po.clearance_margin_m);
+    const planner::FootprintChecker checker = layout.checker(vehicle.geometry);
     planner::SmootherOptions so;
     so.lane_speed_mps = po.lane_speed_mps;
     so.lanes = &layout.lanes;
@@ -180,8 +185,16 @@ Run add_plan_command(CLI::App& app) {
   cmd->add_option("--start", o->start, "Start pose X,Y,YAW (m, m, deg CCW from east); default: the field's entrance");
   cmd->add_option("--end", o->end, "End pose X,Y,YAW; default: the start");
   cmd->add_option("--spacing", o->spacing_m, "Trajectory sample spacing, m")->capture_default_str();
-  cmd->add_option("--ompl-time", o->ompl_time_s, "OMPL time limit per transition, s")->capture_default_str();
-  cmd->add_option("--seed", o->seed, "OMPL random seed (plans are reproducible)")->capture_default_str();
+  cmd->add_option("--ompl-budget", o->ompl_budget, "OMPL search budget per transition, in collision checks (not time: plans are the same on any machine)")
+      ->capture_default_str();
+  cmd->add_option("--ompl-retry-budget", o->ompl_retry_budget,
+                  "Budget of the second search, through the whole field, for a lane the first cannot reach, in collision checks")
+      ->capture_default_str();
+  cmd->add_option("--seed", o->seed, "Seed of every OMPL search (the same inputs and seed give the same plan)")->capture_default_str();
+  cmd->add_option("--time-limit", o->time_limit_s, "Outer safety limit, s of wall-clock time: beyond it planning fails (exit 3); 0: none")
+      ->capture_default_str();
+  cmd->add_flag("--allow-partial", o->allow_partial,
+                "Plan every lane that can be reached, list the others in the report and the trajectory file, exit 0");
   cmd->add_option("--out", o->out_path, "Trajectory JSON (docs/formats.md)")->required();
   cmd->add_option("--csv", o->csv_path, "Also the trajectory as CSV");
   cmd->add_option("--geojson", o->geojson_path, "Also the path as GeoJSON (WGS84 when the field is)");
@@ -189,8 +202,9 @@ Run add_plan_command(CLI::App& app) {
   cmd->add_flag("--no-smooth", o->no_smooth, "Keep the planned path: stop to re-steer at every joint (no Ceres smoothing)");
   cmd->add_flag("--explain", o->explain, "Print every transition's candidates and why the winner won");
   cmd->add_flag("--quiet", o->quiet, "No progress on stderr");
-  cmd->footer("Exit codes: 0 ok, 2 bad input, 3 a transition or the start cannot be planned (the message names the lanes,\n"
-              "the candidates tried and why).");
+  cmd->footer("Exit codes: 0 ok, 2 bad input, 3 infeasible: a lane cannot be reached (the message names each such lane,\n"
+              "the candidates tried and why; --allow-partial plans the others), the start is not free, no lane fits the\n"
+              "vehicle, or the --time-limit ran out.");
   return [o] { return run_plan(*o); };
 }
 
@@ -208,8 +222,7 @@ int run_smooth(const SmoothCliOptions& o) {
   const LoadedField loaded = load(o.common, vehicle);
   const maps::Field& field = loaded.field;
   const maps::FieldLayout& layout = loaded.layout;
-  const maps::DistanceField& distance = *loaded.distance;
-  const planner::FootprintChecker checker(distance, vehicle.geometry, planner::PlanOptions{}.clearance_margin_m);
+  const planner::FootprintChecker checker = layout.checker(vehicle.geometry);
   planner::SmootherOptions so;
   so.lane_speed_mps = o.common.lane_speed_mps;
   so.lanes = &layout.lanes;

@@ -144,6 +144,18 @@ std::string smoothing_report(const planner::SmoothResult& r) {
   return out;
 }
 
+namespace {
+
+// Where the plan left the route's order, and the lanes it skipped.
+std::string notes(const Plan& plan) {
+  std::string out;
+  for (const std::string& n : plan.notes) out += "  note: " + n + "\n";
+  for (const SkippedLane& k : plan.trajectory.skipped_lanes) out += "  skipped " + k.lane + ": " + k.reason + "\n";
+  return out;
+}
+
+}  // namespace
+
 std::string summary(const Plan& plan, const maps::FieldLayout& layout, double planning_s) {
   const Trajectory& t = plan.trajectory;
   std::map<std::string, int> families;
@@ -165,7 +177,7 @@ std::string summary(const Plan& plan, const maps::FieldLayout& layout, double pl
          std::to_string(plan.transitions.size()) + " transitions (" + fam + ")\n" +
          "  length " + fixed(t.length_m(), 1) + " m (" + fixed(lane_m, 1) + " m in lanes), time " + fixed(t.duration_s(), 1) +
          " s (" + fixed(lane_s, 1) + " s in lanes), " + std::to_string(t.samples.size()) + " samples\n" +
-         "  OMPL searched " + std::to_string(ompl) + " transitions; planned in " + fixed(planning_s, 2) + " s\n";
+         "  OMPL searched " + std::to_string(ompl) + " transitions; planned in " + fixed(planning_s, 2) + " s\n" + notes(plan);
 }
 
 }  // namespace rowpilot::cli

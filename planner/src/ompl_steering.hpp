@@ -2,10 +2,13 @@
 // OMPL behind a plain interface (OMPL's headers stay out of the public ones):
 // Dubins and Reeds-Shepp curves as maneuvers, and a sampling-based search.
 
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include "rowpilot/planner/footprint.hpp"
 #include "rowpilot/planner/motion_model.hpp"
+#include "rowpilot/planner/transition.hpp"
 
 namespace rowpilot::planner {
 
@@ -14,21 +17,32 @@ namespace rowpilot::planner {
 [[nodiscard]] Maneuver dubins_maneuver(const Pose2& from, const Pose2& to, double radius_m);
 [[nodiscard]] Maneuver reeds_shepp_maneuver(const Pose2& from, const Pose2& to, double radius_m);
 
+struct OmplSearch {
+  std::size_t collision_checks = 20000;  // the search's work budget (its shortcutting gets as many again)
+  std::uint64_t seed = 1;                // this search's own random sequence
+  // Half-size margin of the sampling box around start and goal, m; the whole grid when <= 0.
+  double box_margin_m = 0.0;
+  const Deadline* deadline = nullptr;    // the outer wall-clock safety limit, if any
+};
+
 struct OmplResult {
-  bool exact = false;  // an exact solution: the maneuver ends at the goal
+  bool exact = false;  // an exact solution: the maneuver ends at a goal
+  std::size_t goal = 0;  // which of the goals it ends at
+  bool timed_out = false;  // stopped by the deadline (the caller fails loudly)
   Maneuver maneuver;
   std::string message;  // why not, when not exact
+  std::size_t collision_checks = 0;  // the work it took
 };
 
 // RRTConnect in SE(2) with counter-phase Reeds-Shepp steering at the motion
-// model's radius, the footprint checker as validity checker, then OMPL's
-// path simplification. Deterministic for a given ompl::RNG seed.
-[[nodiscard]] OmplResult plan_with_ompl(const Pose2& from, const Pose2& to, const MotionModel& model,
-                                        const FootprintChecker& checker, double time_limit_s);
+// model's radius and the footprint checker as validity checker, then a
+// greedy shortcut of the path through the same steering. Deterministic: the
+// budget counts collision checks, the sampler draws from a generator seeded
+// by `search.seed` alone, nearest neighbours are exact with ties to the
+// older state, and the shortcut takes no random choices.
+// With several goals (a lane entered forwards or in reverse), one search
+// grows a tree from each goal and ends at whichever it reaches.
+[[nodiscard]] OmplResult plan_with_ompl(const Pose2& from, const std::vector<Pose2>& goals, const MotionModel& model,
+                                        const FootprintChecker& checker, const OmplSearch& search);
 
-}  // namespace rowpilot::planner
-
-namespace rowpilot::planner {
-// Seeds OMPL's random number generator once per process (later calls are ignored).
-void seed_ompl(unsigned seed);
 }  // namespace rowpilot::planner

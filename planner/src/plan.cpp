@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 #include <limits>
+#include <map>
+#include <tuple>
 
 #include "ompl_steering.hpp"
 #include "rowpilot/core/angles.hpp"
@@ -48,26 +51,45 @@ std::string blocker_near(const maps::Field& field, Vec2 p) {
     if (d < best) best = d, what = "no-go zone '" + z.id + "'";
   }
   for (const maps::Row& r : field.rows) {
-    const double d = bg::distance(q, r.line) - 0.5 * r.width_m;
+    const double d = maps::canopy_distance_m(r, p);
     if (d < best) best = d, what = "row '" + r.id + "'";
   }
   return what;
 }
 
-// The pose nearest `p` (along the line to `towards`) where the footprint is free.
-std::optional<Pose2> free_pose_near(const Pose2& p, Vec2 towards, const FootprintChecker& checker) {
-  const Vec2 d = towards - Vec2{p.x_m, p.y_m};
-  const double len = d.norm();
-  if (len < 1e-9) return checker.free(p) ? std::optional<Pose2>(p) : std::nullopt;
-  for (double u = 0.0; u <= std::min(len, 30.0); u += 0.1) {
-    const Pose2 q{p.x_m + d.x / len * u, p.y_m + d.y / len * u, p.yaw_rad};
-    if (checker.free(q)) return q;
+// The free pose nearest `p` (within 30 m): the centres of the grid's cells
+// in order of their distance from p, each facing along `lane_heading`, then
+// against it, then at every eighth of a turn from `p`'s own heading.
+std::optional<Pose2> free_pose_near(const Pose2& p, double lane_heading_rad, const FootprintChecker& checker) {
+  constexpr double kReachM = 30.0;
+  std::vector<double> headings{lane_heading_rad, wrap_to_pi(lane_heading_rad + kPi)};
+  for (int k = 0; k < 8; ++k) headings.push_back(wrap_to_pi(p.yaw_rad + k * kPi / 4.0));
+  for (const double h : headings) {
+    if (checker.free({p.x_m, p.y_m, h})) return Pose2{p.x_m, p.y_m, h};
+  }
+  const maps::DistanceField& df = checker.distance_field();
+  const maps::GridSpec& g = df.spec();
+  std::vector<std::pair<double, std::size_t>> cells;
+  for (int iy = 0; iy < g.height; ++iy) {
+    for (int ix = 0; ix < g.width; ++ix) {
+      const Vec2 c = g.centre(ix, iy);
+      const double d = std::hypot(c.x - p.x_m, c.y - p.y_m);
+      // A free footprint has at least half its width of room at its centre.
+      if (d <= kReachM && df.at(ix, iy) >= checker.half_width_m()) cells.push_back({d, g.index(ix, iy)});
+    }
+  }
+  std::sort(cells.begin(), cells.end());
+  for (const auto& [d, i] : cells) {
+    const Vec2 c = g.centre(static_cast<int>(i % static_cast<std::size_t>(g.width)), static_cast<int>(i / static_cast<std::size_t>(g.width)));
+    for (const double h : headings) {
+      if (checker.free({c.x, c.y, h})) return Pose2{c.x, c.y, h};
+    }
   }
   return std::nullopt;
 }
 
 void append_lane(Trajectory& t, const maps::Lane& lane, bool along, bool flipped, const MotionModel& model, double spacing,
-                 double lane_speed, int lane_id) {
+                 double lane_speed, int lane_id, SegmentKind kind = SegmentKind::lane) {
   maps::Polyline line = maps::resample(lane.centre, spacing);
   if (!along) std::reverse(line.begin(), line.end());
   const std::size_t n = line.size();
@@ -100,13 +122,16 @@ void append_lane(Trajectory& t, const maps::Lane& lane, bool along, bool flipped
     q.yaw_rate_radps = q.speed_mps * q.curvature_1pm;
     q.direction = flipped ? DrivingDirection::reverse : DrivingDirection::forward;
     q.mode = SteeringMode::counter_phase;
-    q.kind = SegmentKind::lane;
+    q.kind = kind;
     q.lane_id = lane_id;
     t.samples.push_back(q);
   }
 }
 
-std::string failure_message(const PlannedTransition& pt, double available_depth_m) {
+// `clear_depth_m`: the headland a transition needs to leave the rows at
+// all (the body clear of the canopies' ends before it turns or shifts, and
+// its length again to do so), for saying how much is missing.
+std::string failure_message(const PlannedTransition& pt, double available_depth_m, double clear_depth_m) {
   std::string m = pt.from + " -> " + pt.to + ": no transition fits";
   if (pt.plan.candidates.empty()) return m + ": " + pt.plan.reason;
   std::string tried;
@@ -116,9 +141,11 @@ std::string failure_message(const PlannedTransition& pt, double available_depth_
     if (c.family != TransitionFamily::ompl) shallowest = std::min(shallowest, c.depth_m);
   }
   m += "; tried:" + tried;
-  if (std::isfinite(available_depth_m) && std::isfinite(shallowest) && shallowest > available_depth_m) {
-    m += "\n  the headland at " + pt.from + "'s end is " + fixed(available_depth_m, 2) + " m deep; the shallowest candidate needs " +
-         fixed(shallowest, 2) + " m (" + fixed(shallowest - available_depth_m, 2) + " m too narrow)";
+  const double needed = std::max(shallowest, clear_depth_m);
+  if (std::isfinite(available_depth_m) && std::isfinite(needed) && needed > available_depth_m) {
+    m += "\n  the headland at " + pt.from + "'s end is " + fixed(available_depth_m, 2) + " m deep; " +
+         (shallowest >= clear_depth_m ? "the shallowest candidate needs " : "leaving the rows to turn or shift needs about ") +
+         fixed(needed, 2) + " m (" + fixed(needed - available_depth_m, 2) + " m too narrow)";
   }
   return m;
 }
@@ -179,111 +206,506 @@ void append_maneuver(Trajectory& t, const Pose2& from, const Maneuver& m, bool f
   pause(t, model.resteer_time_s(wheels, WheelAngles{}), nullptr);
 }
 
-Plan plan_field(const maps::Field& field, const maps::FieldLayout& layout, const maps::DistanceField& distance,
-                const VehicleProfile& vehicle, const PlanOptions& o) {
-  if (layout.lanes.empty()) throw_infeasible("the field has no lanes to drive");
-  if (!(o.sample_spacing_m > 0.0 && o.sample_spacing_m <= 5.0)) throw_bad_input("sample spacing must be in (0, 5] m");
-  if (!(o.lane_speed_mps > 0.0)) throw_bad_input("lane speed must be positive");
-  seed_ompl(o.seed);
-  const MotionModel model(vehicle, o.limits);
-  const FootprintChecker checker(distance, vehicle.geometry, o.clearance_margin_m);
-  TransitionOptions topt = o.transition;
-  if (!topt.describe_blocker) topt.describe_blocker = [&field](Vec2 p) { return blocker_near(field, p); };
+namespace {
 
-  Plan plan;
-  // Start and end: given, or the first entrance moved inwards until the footprint is free.
-  const Vec2 centre = [&] {
-    maps::Point c{0.0, 0.0};
-    boost::geometry::centroid(field.boundary, c);
-    return maps::to_vec(c);
-  }();
-  std::optional<Pose2> start = o.start;
-  if (!start && !field.entrances.empty()) {
-    const Vec2 e = field.entrances.front();
-    const Vec2 in = centre - e;
-    start = free_pose_near({e.x, e.y, direction_of(in.y, in.x)}, centre, checker);
-  }
-  if (start && !checker.free(*start)) {
-    throw_infeasible("the start pose (" + fixed(start->x_m, 2) + ", " + fixed(start->y_m, 2) + ") is not free: the footprint touches " +
-                     blocker_near(field, {start->x_m, start->y_m}));
-  }
-  const std::vector<std::vector<std::size_t>> blocks = lane_blocks(field, layout);
-  const Pose2 route_from = start ? *start : lane_ends(layout.lanes[blocks.front().front()], true).entry;
-  const HeadlandMode mode = o.transition.mode;
-  plan.route = order_lanes(layout, blocks, route_from, o.pattern, [&](const Pose2& exit, const Pose2& entry) {
-    TransitionRequest r{exit, {entry.x_m, entry.y_m}, entry.yaw_rad, true, ""};
-    return estimate_transition_time(r, model, mode);
-  });
+// SplitMix64 (Steele, Lea and Flood 2014): a well-mixed seed for each OMPL
+// search from the plan's seed and the search's place in the plan.
+std::uint64_t mix_seed(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
 
-  // The transitions in order: start -> first lane, lane -> lane, last lane -> end.
-  std::vector<PlannedTransition> todo;
-  const auto lane_name = [&](std::size_t i) { return layout.lanes[plan.route[i].lane].id; };
-  if (start) {
-    const LaneEnds first = lane_ends(layout.lanes[plan.route.front().lane], plan.route.front().along);
-    todo.push_back({"start", lane_name(0), {*start, {first.entry.x_m, first.entry.y_m}, first.entry.yaw_rad, true, "start -> " + lane_name(0)}, {}});
+// Where the footprint's centre may go, as connected components of the grid.
+// A free footprint contains the disc of half its width around its centre,
+// so along any collision-free motion the centre stays where the distance
+// field is at least that (less the field's accuracy): two poses in
+// different components can never be joined, and the search is not tried.
+class Reachability {
+ public:
+  Reachability(const maps::DistanceField& df, double threshold_m) : spec_(df.spec()), label_(spec_.size(), -1) {
+    std::vector<std::size_t> stack;
+    int next = 0;
+    for (int iy = 0; iy < spec_.height; ++iy) {
+      for (int ix = 0; ix < spec_.width; ++ix) {
+        const std::size_t i = spec_.index(ix, iy);
+        if (label_[i] >= 0 || df.at(ix, iy) < threshold_m) continue;
+        label_[i] = next;
+        stack.push_back(i);
+        while (!stack.empty()) {
+          const std::size_t c = stack.back();
+          stack.pop_back();
+          const int cx = static_cast<int>(c % static_cast<std::size_t>(spec_.width));
+          const int cy = static_cast<int>(c / static_cast<std::size_t>(spec_.width));
+          for (int dy = -1; dy <= 1; ++dy) {
+            for (int dx = -1; dx <= 1; ++dx) {
+              const int nx = cx + dx, ny = cy + dy;
+              if (!spec_.contains(nx, ny)) continue;
+              const std::size_t n = spec_.index(nx, ny);
+              if (label_[n] >= 0 || df.at(nx, ny) < threshold_m) continue;
+              label_[n] = next;
+              stack.push_back(n);
+            }
+          }
+        }
+        ++next;
+      }
+    }
   }
-  for (std::size_t i = 0; i + 1 < plan.route.size(); ++i) {
-    const LaneEnds a = lane_ends(layout.lanes[plan.route[i].lane], plan.route[i].along);
-    const LaneEnds b = lane_ends(layout.lanes[plan.route[i + 1].lane], plan.route[i + 1].along);
-    todo.push_back({lane_name(i), lane_name(i + 1), {a.exit, {b.entry.x_m, b.entry.y_m}, b.entry.yaw_rad, true, lane_name(i) + " -> " + lane_name(i + 1)}, {}});
+  // False only when both points lie in components and they differ.
+  [[nodiscard]] bool may_connect(Vec2 a, Vec2 b) const noexcept {
+    const int la = label_at(a), lb = label_at(b);
+    return la < 0 || lb < 0 || la == lb;
   }
-  // Run-outs: how far out of the lanes the robot must drive before it can cross between them.
-  for (PlannedTransition& pt : todo) {
-    if (pt.from == "start") {
-      const Pose2 out{pt.request.to_point.x, pt.request.to_point.y, wrap_to_pi(pt.request.to_heading_rad + kPi)};
+
+ private:
+  int label_at(Vec2 p) const noexcept {
+    const int ix = static_cast<int>(std::floor((p.x - spec_.origin_m.x) / spec_.resolution_m));
+    const int iy = static_cast<int>(std::floor((p.y - spec_.origin_m.y) / spec_.resolution_m));
+    return spec_.contains(ix, iy) ? label_[spec_.index(ix, iy)] : -1;
+  }
+  maps::GridSpec spec_;
+  std::vector<int> label_;
+};
+
+// Where the robot is between lanes: the pose it leaves from (travel frame),
+// whether its back leads, and what it just drove.
+struct Cursor {
+  Pose2 exit{};
+  bool flipped = false;
+  std::string name = "start";
+  std::optional<LaneVisit> visit;  // the lane just driven
+  std::size_t moves = 0;           // transitions committed when the robot got here
+};
+
+class FieldPlanner {
+ public:
+  FieldPlanner(const maps::Field& field, const maps::FieldLayout& layout, const VehicleProfile& vehicle, const PlanOptions& o)
+      : field_(field),
+        layout_(layout),
+        vehicle_(vehicle),
+        o_(o),
+        model_(vehicle, o.limits),
+        checker_(layout.checker(vehicle.geometry)),
+        deadline_(o.time_limit_s > 0.0 ? Deadline(o.time_limit_s) : Deadline()),
+        reach_(*layout.distance, 0.5 * vehicle.geometry.footprint_width_m - 1.5 * layout.distance->spec().resolution_m) {
+    topt_ = o.transition;
+    topt_.deadline = &deadline_;
+    if (!topt_.describe_blocker) topt_.describe_blocker = [this](Vec2 p) { return blocker_near(field_, p); };
+  }
+
+  Plan run() {
+    plan_.regions = lane_regions(field_, layout_);
+    for (std::size_t r = 0; r < plan_.regions.size(); ++r) {
+      for (std::size_t lane : plan_.regions[r].lanes) region_of_[lane] = r;
+    }
+    const std::optional<Pose2> start = start_pose();
+    const Pose2 route_from = start ? *start : lane_ends(layout_.lanes[plan_.regions.front().lanes.front()], true).entry;
+    const HeadlandMode mode = o_.transition.mode;
+    const std::vector<LaneVisit> route =
+        order_lanes(layout_, plan_.regions, route_from, o_.pattern, [&](const Pose2& exit, const Pose2& entry) {
+          TransitionRequest r{exit, {entry.x_m, entry.y_m}, entry.yaw_rad, true, ""};
+          return estimate_transition_time(r, model_, mode);
+        });
+    end_ = o_.end ? o_.end : start;
+    total_ = route.size();
+    Trajectory& traj = plan_.trajectory;
+    traj.vehicle = vehicle_.name;
+    if (field_.origin) traj.origin_lat_deg = field_.origin->lat_deg, traj.origin_lon_deg = field_.origin->lon_deg;
+
+    std::deque<LaneVisit> queue(route.begin(), route.end());
+    Cursor at;
+    if (start) {
+      at.exit = *start;
+    } else {
+      // No start: the plan begins at the first lane's entry.
+      const LaneVisit first = queue.front();
+      queue.pop_front();
+      drive_lane(at, first);
+    }
+    bool on_route = true;
+    drive_queue(at, queue, on_route);
+    retry_deferred(at);
+    if (plan_.route.empty()) {
+      throw_infeasible("no lane can be reached from the start (" + fixed(route_from.x_m, 2) + ", " + fixed(route_from.y_m, 2) +
+                       "):\n  " + deferred_.front().reason);
+    }
+    for (const Deferred& d : deferred_) plan_.skipped.push_back({d.visit.lane, d.reason});
+    if (!plan_.skipped.empty() && !o_.allow_partial) throw_infeasible(unreachable_message());
+    if (end_) drive_to_end(at);
+    for (const SkippedLaneReport& s : plan_.skipped) traj.skipped_lanes.push_back({layout_.lanes[s.lane].id, s.reason});
+    plan_.start = start.value_or(route_from);
+    plan_.end = end_.value_or(traj.samples.back().pose());
+    validate(traj);
+    return std::move(plan_);
+  }
+
+ private:
+  struct Attempt {
+    PlannedTransition pt;
+    bool ok = false;
+    bool pruned = false;  // no gap as wide as the footprint joins the two ends: not searched
+    // A transit through another lane: the transition into it (pt), the lane
+    // driven through, and the transition out of it to the target.
+    std::optional<LaneVisit> via;
+    std::optional<PlannedTransition> after;
+  };
+  struct Deferred {
+    LaneVisit visit;
+    std::string reason;
+    std::size_t moves = 0;  // where the robot was when it was left
+  };
+
+  std::optional<Pose2> start_pose() {
+    const Vec2 centre = [&] {
+      maps::Point c{0.0, 0.0};
+      boost::geometry::centroid(field_.boundary, c);
+      return maps::to_vec(c);
+    }();
+    std::optional<Pose2> start = o_.start;
+    if (!start && !field_.entrances.empty()) {
+      const Vec2 e = field_.entrances.front();
+      const Vec2 in = centre - e;
+      start = free_pose_near({e.x, e.y, direction_of(in.y, in.x)}, lane_ends(layout_.lanes.front(), true).entry.yaw_rad, checker_);
+      if (!start) {
+        throw_infeasible("no free pose within 30 m of the entrance (" + fixed(e.x, 2) + ", " + fixed(e.y, 2) +
+                         "): the footprint touches " + blocker_near(field_, e));
+      }
+    }
+    if (start && !checker_.free(*start)) {
+      throw_infeasible("the start pose (" + fixed(start->x_m, 2) + ", " + fixed(start->y_m, 2) + ") is not free: the footprint touches " +
+                       blocker_near(field_, {start->x_m, start->y_m}));
+    }
+    return start;
+  }
+
+  std::string lane_label(std::size_t lane) const {
+    const maps::Lane& l = layout_.lanes[lane];
+    std::string rows = l.kind == maps::LaneKind::straddle ? "over row '" + l.left_row + "'"
+                       : l.kind == maps::LaneKind::edge  ? "beside row '" + (l.left_row.empty() ? l.right_row : l.left_row) + "'"
+                                                         : "between rows '" + l.right_row + "' and '" + l.left_row + "'";
+    return l.id + " (" + rows + ")";
+  }
+
+  // A transition from `at` into a lane visit (or, without one, to the end
+  // pose). A failure is remembered: the same attempt from the same place
+  // (nothing committed since) is not searched again.
+  Attempt attempt(const Cursor& at, const std::optional<LaneVisit>& to, std::size_t checks, double box_margin) {
+    const auto key = std::make_tuple(at.moves, at.name, to ? to->lane : layout_.lanes.size(), to && to->along, checks, box_margin);
+    if (const auto it = failed_.find(key); it != failed_.end()) return it->second;
+    Attempt a = search(at, to, checks, box_margin);
+    if (!a.ok) failed_.emplace(key, a);
+    return a;
+  }
+
+  Attempt search(const Cursor& at, const std::optional<LaneVisit>& to, std::size_t checks, double box_margin) {
+    Attempt a;
+    PlannedTransition& pt = a.pt;
+    pt.from = at.name;
+    const bool to_end = !to;
+    Pose2 entry{};
+    if (to) {
+      const maps::Lane& lane = layout_.lanes[to->lane];
+      pt.to = lane.id;
+      entry = lane_ends(lane, *to).entry;
+    } else {
+      pt.to = "end";
+      entry = *end_;
+    }
+    pt.request = {at.exit, {entry.x_m, entry.y_m}, entry.yaw_rad, true, pt.from + " -> " + pt.to};
+    if (at.visit && at.visit->out_and_back) pt.retrace_lane = at.visit->lane;
+    // Run-outs: how far out of the lanes the robot must drive before it can cross between them.
+    if (!at.visit) {
+      const Pose2 out{entry.x_m, entry.y_m, wrap_to_pi(entry.yaw_rad + kPi)};
       pt.request.exit_clear_m = 0.0;
-      const double e = turn_clear_depth_m(checker, out);
+      const double e = turn_clear_depth_m(checker_, out);
       pt.request.entry_clear_m = e < 10.0 ? e : 0.0;
+    } else if (to_end) {
+      const double e = turn_clear_depth_m(checker_, at.exit);
+      pt.request.exit_clear_m = e < 10.0 ? e : 0.0;
+      pt.request.entry_clear_m = 0.0;
     } else {
       // No free crossing within 10 m: no run-out variants (the candidates without one still say why they fail).
-      const double e = runout_depth_m(checker, pt.request);
+      const double e = runout_depth_m(checker_, pt.request);
       pt.request.exit_clear_m = pt.request.entry_clear_m = e < 10.0 ? e : 0.0;
     }
-  }
-  std::optional<Pose2> end = o.end ? o.end : start;
-  if (end) {
-    const LaneEnds last = lane_ends(layout.lanes[plan.route.back().lane], plan.route.back().along);
-    todo.push_back({lane_name(plan.route.size() - 1), "end", {last.exit, {end->x_m, end->y_m}, end->yaw_rad, true, lane_name(plan.route.size() - 1) + " -> end"}, {}});
-    const double e = turn_clear_depth_m(checker, last.exit);
-    todo.back().request.exit_clear_m = e < 10.0 ? e : 0.0;
-    todo.back().request.entry_clear_m = 0.0;
+    TransitionOptions topt = topt_;
+    // The headland mode restricts the transitions between lanes of one region.
+    const bool between_lanes = at.visit && to && region_of_.at(at.visit->lane) == region_of_.at(to->lane);
+    if (!between_lanes) topt.mode = HeadlandMode::automatic;
+    topt.ompl_collision_checks = checks;
+    topt.ompl_box_margin_m = box_margin;
+    topt.seed = mix_seed(o_.seed ^ mix_seed(++searches_));
+    a.pruned = !reach_.may_connect({at.exit.x_m, at.exit.y_m}, {entry.x_m, entry.y_m});
+    if (a.pruned) topt.use_ompl = false;
+    pt.plan = plan_transition(pt.request, model_, &checker_, topt);
+    plan_.ompl_collision_checks += pt.plan.ompl_collision_checks;
+    if (pt.plan.timed_out || deadline_.expired()) {
+      throw_infeasible("time limit: planning took longer than " + fixed(deadline_.seconds(), 1) + " s (--time-limit), at " +
+                       pt.request.label);
+    }
+    a.ok = pt.plan.chosen.has_value();
+    return a;
   }
 
-  Trajectory& traj = plan.trajectory;
-  traj.vehicle = vehicle.name;
-  if (field.origin) traj.origin_lat_deg = field.origin->lat_deg, traj.origin_lon_deg = field.origin->lon_deg;
-  bool flipped = false;
-  std::size_t ti = 0;
-  const auto run_transition = [&](PlannedTransition& pt, bool travel_flipped, int lane_id, double available_depth) {
-    // A transit from the start leaves in the robot's own frame; one from a lane, in its travel frame.
-    pt.plan = plan_transition(pt.request, model, &checker, topt);
-    if (o.progress) o.progress(++ti, todo.size());
-    if (!pt.plan.chosen) throw_infeasible(failure_message(pt, available_depth));
-    const Candidate& c = pt.plan.candidates[*pt.plan.chosen];
-    append_maneuver(traj, pt.request.from, c.maneuver, travel_flipped, model, o.sample_spacing_m, lane_id);
-    return c.enters_reversed;
-  };
-  std::size_t next = 0;
-  if (start) {
-    flipped = run_transition(todo[next], false, static_cast<int>(plan.route.front().lane), std::numeric_limits<double>::infinity());
-    ++next;
+  std::string failure(const Attempt& a, const Cursor& at) const {
+    double depth = std::numeric_limits<double>::infinity();
+    if (at.visit) {
+      const maps::Lane& l = layout_.lanes[at.visit->lane];
+      const bool exits_at_end = at.visit->along != at.visit->out_and_back;
+      depth = exits_at_end ? l.headland_depth_end_m : l.headland_depth_start_m;
+    }
+    // The body clear of the row ends (their canopies reach half a width
+    // past the last plant) and its length again, each with the cover and margin.
+    double half_canopy = 0.0;
+    for (const maps::Row& r : field_.rows) half_canopy = std::max(half_canopy, 0.5 * r.width_m);
+    const double clear = half_canopy + 2.0 * (checker_.half_length_m() + checker_.end_overhang_m() + checker_.margin_m());
+    std::string m = failure_message(a.pt, depth, clear);
+    if (a.pruned) m += "\n  no gap as wide as the footprint joins the two: not searched with OMPL";
+    return m;
   }
-  for (std::size_t i = 0; i < plan.route.size(); ++i) {
-    const LaneVisit& v = plan.route[i];
-    const maps::Lane& lane = layout.lanes[v.lane];
-    append_lane(traj, lane, v.along, flipped, model, o.sample_spacing_m, o.lane_speed_mps, static_cast<int>(v.lane));
-    if (next < todo.size()) {
-      const int to_lane = i + 1 < plan.route.size() ? static_cast<int>(plan.route[i + 1].lane) : -1;
-      const double depth = v.along ? lane.headland_depth_end_m : lane.headland_depth_start_m;
-      flipped = flipped != run_transition(todo[next], flipped, to_lane, depth);
-      ++next;
+
+  // A transit through another lane, as a corridor between headlands that
+  // cannot be joined directly (an obstacle across the headland): the lanes
+  // whose ends make the shortest detour, tried in that order.
+  Attempt attempt_via(const Cursor& at, const std::optional<LaneVisit>& to) {
+    constexpr std::size_t kCorridors = 4;
+    const Pose2 target = to ? lane_ends(layout_.lanes[to->lane], *to).entry : *end_;
+    std::vector<std::pair<double, LaneVisit>> corridors;
+    for (std::size_t l = 0; l < layout_.lanes.size(); ++l) {
+      if ((to && l == to->lane) || (at.visit && l == at.visit->lane)) continue;
+      for (const LaneVisit& v : visit_options(layout_, l)) {
+        if (v.out_and_back || layout_.lanes[l].start == maps::LaneEnd::blocked) continue;
+        const LaneEnds e = lane_ends(layout_.lanes[l], v);
+        const double detour = std::hypot(e.entry.x_m - at.exit.x_m, e.entry.y_m - at.exit.y_m) + maps::length_m(layout_.lanes[l].centre) +
+                              std::hypot(target.x_m - e.exit.x_m, target.y_m - e.exit.y_m);
+        corridors.push_back({detour, v});
+      }
+    }
+    std::stable_sort(corridors.begin(), corridors.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    Attempt none;
+    for (std::size_t k = 0; k < std::min(kCorridors, corridors.size()); ++k) {
+      const LaneVisit& via = corridors[k].second;
+      Attempt in = attempt(at, via, o_.transition.ompl_collision_checks, o_.transition.ompl_box_margin_m);
+      if (!in.ok) continue;
+      Cursor inside = at;
+      inside.exit = lane_ends(layout_.lanes[via.lane], via).exit;
+      inside.flipped = at.flipped != in.pt.plan.candidates[*in.pt.plan.chosen].enters_reversed;
+      inside.name = layout_.lanes[via.lane].id;
+      inside.visit = via;
+      Attempt out = attempt(inside, to, o_.transition.ompl_collision_checks, o_.transition.ompl_box_margin_m);
+      if (!out.ok) continue;
+      in.via = via;
+      in.after = std::move(out.pt);
+      return in;
+    }
+    return none;
+  }
+
+  // The visits of a lane, the preferred one first.
+  std::vector<LaneVisit> visits(const Cursor& at, const LaneVisit& planned, bool on_route) {
+    std::vector<LaneVisit> v = visit_options(layout_, planned.lane);
+    if (v.size() == 2) {
+      bool along_first = planned.along;
+      if (!on_route) {
+        // Off the route's order: enter at the end the estimate prefers from here.
+        const auto cost = [&](const LaneVisit& x) {
+          const Pose2 e = lane_ends(layout_.lanes[x.lane], x).entry;
+          return estimate_transition_time({at.exit, {e.x_m, e.y_m}, e.yaw_rad, true, ""}, model_, HeadlandMode::automatic);
+        };
+        along_first = cost(v[0]) <= cost(v[1]);
+      }
+      if (v[0].along != along_first) std::swap(v[0], v[1]);
+    }
+    return v;
+  }
+
+  void drive_queue(Cursor& at, std::deque<LaneVisit>& queue, bool& on_route) {
+    constexpr std::size_t kLookahead = 3;  // the next lane, and the two after it (a swap)
+    while (!queue.empty()) {
+      std::optional<Attempt> done;
+      LaneVisit done_visit{};
+      std::size_t taken = 0;
+      std::optional<std::string> first_failure;
+      // 1. the next lane from either end; 2. one of the two after it first.
+      for (std::size_t k = 0; k < std::min(kLookahead, queue.size()) && !done; ++k) {
+        for (const LaneVisit& v : visits(at, queue[k], on_route)) {
+          Attempt a = attempt(at, v, o_.transition.ompl_collision_checks, o_.transition.ompl_box_margin_m);
+          if (a.ok) {
+            if (k > 0 || v.along != queue[k].along) {
+              plan_.notes.push_back(k > 0 ? lane_label(v.lane) + " driven before " + layout_.lanes[queue.front().lane].id +
+                                                ", which cannot be reached from " + at.name + " here"
+                                          : lane_label(v.lane) + " entered from its other end: the planned entry cannot be reached from " +
+                                                at.name);
+            }
+            done = std::move(a);
+            done_visit = v;
+            taken = k;
+            break;
+          }
+          if (!first_failure) first_failure = failure(a, at);
+        }
+      }
+      // 3. the next lane again, searched through the whole field with the larger budget.
+      if (!done) {
+        for (const LaneVisit& v : visits(at, queue.front(), on_route)) {
+          Attempt a = attempt(at, v, o_.ompl_retry_collision_checks, 0.0);
+          if (a.pruned) continue;
+          if (a.ok) {
+            plan_.notes.push_back(lane_label(v.lane) + " reached by a search through the whole field from " + at.name);
+            done = std::move(a);
+            done_visit = v;
+            break;
+          }
+        }
+      }
+      // 4. the next lane through another lane, as a corridor.
+      if (!done) {
+        for (const LaneVisit& v : visits(at, queue.front(), on_route)) {
+          Attempt a = attempt_via(at, v);
+          if (a.ok) {
+            plan_.notes.push_back(lane_label(v.lane) + " reached from " + at.name + " through " + layout_.lanes[a.via->lane].id);
+            done = std::move(a);
+            done_visit = v;
+            break;
+          }
+        }
+      }
+      if (!done) {
+        // 5. left for later.
+        plan_.notes.push_back(lane_label(queue.front().lane) + " cannot be reached from " + at.name + " now: left for later");
+        deferred_.push_back({queue.front(), *first_failure, at.moves});
+        queue.pop_front();
+        on_route = false;
+        continue;
+      }
+      if (taken > 0 || done_visit.along != queue[taken].along) on_route = false;
+      queue.erase(queue.begin() + static_cast<std::ptrdiff_t>(taken));
+      commit(at, std::move(*done), done_visit);
     }
   }
-  plan.transitions = std::move(todo);
-  plan.start = start.value_or(route_from);
-  plan.end = end.value_or(traj.samples.back().pose());
-  validate(traj);
-  return plan;
+
+  // Lanes left for later, tried again from wherever the robot has got to
+  // since (both ends, the larger search), until a pass reaches none.
+  void retry_deferred(Cursor& at) {
+    bool progress = true;
+    while (progress && !deferred_.empty()) {
+      progress = false;
+      for (std::size_t d = 0; d < deferred_.size(); ++d) {
+        if (deferred_[d].moves == at.moves) continue;  // tried from here already
+        for (const LaneVisit& v : visits(at, deferred_[d].visit, false)) {
+          Attempt a = attempt(at, v, o_.transition.ompl_collision_checks, o_.transition.ompl_box_margin_m);
+          if (!a.ok && !a.pruned) a = attempt(at, v, o_.ompl_retry_collision_checks, 0.0);
+          if (!a.ok) a = attempt_via(at, v);
+          if (a.ok) {
+            plan_.notes.push_back(lane_label(v.lane) + " reached later, from " + at.name);
+            deferred_.erase(deferred_.begin() + static_cast<std::ptrdiff_t>(d));
+            commit(at, std::move(a), v);
+            progress = true;
+            break;
+          }
+        }
+        if (progress) break;
+        deferred_[d].moves = at.moves;
+      }
+    }
+  }
+
+  void drive_to_end(Cursor& at) {
+    Attempt a = attempt(at, std::nullopt, o_.transition.ompl_collision_checks, o_.transition.ompl_box_margin_m);
+    const std::string why = failure(a, at);
+    if (!a.ok && !a.pruned) a = attempt(at, std::nullopt, o_.ompl_retry_collision_checks, 0.0);
+    if (!a.ok) a = attempt_via(at, std::nullopt);
+    if (!a.ok) {
+      if (!o_.allow_partial) throw_infeasible(why);
+      plan_.notes.push_back("the plan ends after " + at.name + ": the end pose cannot be reached from there");
+      return;
+    }
+    commit_attempt(at, std::move(a), -1);
+  }
+
+  // A transition, or a transit through a corridor lane and out of it.
+  void commit_attempt(Cursor& at, Attempt&& a, int to_lane) {
+    commit_transition(at, std::move(a.pt), to_lane);
+    if (!a.via) return;
+    const LaneVisit& via = *a.via;
+    append_lane(plan_.trajectory, layout_.lanes[via.lane], via.along, at.flipped, model_, o_.sample_spacing_m, o_.lane_speed_mps, to_lane,
+                SegmentKind::transition);
+    at.exit = lane_ends(layout_.lanes[via.lane], via).exit;
+    at.name = layout_.lanes[via.lane].id;
+    at.visit = via;
+    --at.moves;  // one move for the whole transit
+    commit_transition(at, std::move(*a.after), to_lane);
+  }
+
+  // Appends a transition's samples (after the retrace of an out-and-back lane).
+  void commit_transition(Cursor& at, PlannedTransition&& pt, int to_lane) {
+    Trajectory& traj = plan_.trajectory;
+    if (pt.retrace_lane) {
+      const LaneVisit& v = *at.visit;
+      append_lane(traj, layout_.lanes[v.lane], !v.along, at.flipped, model_, o_.sample_spacing_m, o_.lane_speed_mps, to_lane,
+                  SegmentKind::transition);
+    }
+    const Candidate& c = pt.plan.candidates[*pt.plan.chosen];
+    append_maneuver(traj, pt.request.from, c.maneuver, at.flipped, model_, o_.sample_spacing_m, to_lane);
+    at.flipped = at.flipped != c.enters_reversed;
+    plan_.transitions.push_back(std::move(pt));
+    ++at.moves;
+  }
+
+  void commit(Cursor& at, Attempt&& a, const LaneVisit& v) {
+    commit_attempt(at, std::move(a), static_cast<int>(v.lane));
+    drive_lane(at, v);
+  }
+
+  void drive_lane(Cursor& at, const LaneVisit& v) {
+    const maps::Lane& lane = layout_.lanes[v.lane];
+    append_lane(plan_.trajectory, lane, v.along, at.flipped, model_, o_.sample_spacing_m, o_.lane_speed_mps, static_cast<int>(v.lane));
+    plan_.route.push_back(v);
+    if (o_.progress) o_.progress(plan_.route.size(), total_);
+    // An out-and-back lane is left in reverse, from where it was entered: the back leads.
+    if (v.out_and_back) at.flipped = !at.flipped;
+    at.exit = lane_ends(lane, v).exit;
+    at.name = lane.id;
+    at.visit = v;
+  }
+
+  std::string unreachable_message() const {
+    std::string m = std::to_string(plan_.skipped.size()) + " of " + std::to_string(layout_.lanes.size()) +
+                    " lanes cannot be reached (--allow-partial plans the others):";
+    for (const SkippedLaneReport& s : plan_.skipped) m += "\n" + lane_label(s.lane) + ": " + s.reason;
+    return m;
+  }
+
+  const maps::Field& field_;
+  const maps::FieldLayout& layout_;
+  const VehicleProfile& vehicle_;
+  const PlanOptions& o_;
+  MotionModel model_;
+  FootprintChecker checker_;
+  Deadline deadline_;
+  Reachability reach_;
+  TransitionOptions topt_;
+  std::map<std::size_t, std::size_t> region_of_;
+  std::optional<Pose2> end_;
+  std::size_t total_ = 0;
+  std::uint64_t searches_ = 0;
+  std::vector<Deferred> deferred_;
+  std::map<std::tuple<std::size_t, std::string, std::size_t, bool, std::size_t, double>, Attempt> failed_;
+  Plan plan_;
+};
+
+}  // namespace
+
+Plan plan_field(const maps::Field& field, const maps::FieldLayout& layout, const VehicleProfile& vehicle, const PlanOptions& o) {
+  if (layout.lanes.empty() || !layout.distance) throw_infeasible("the field has no lanes to drive");
+  if (!(o.sample_spacing_m > 0.0 && o.sample_spacing_m <= 5.0)) throw_bad_input("sample spacing must be in (0, 5] m");
+  if (!(o.lane_speed_mps > 0.0)) throw_bad_input("lane speed must be positive");
+  if (o.transition.ompl_collision_checks == 0 || o.ompl_retry_collision_checks == 0) {
+    throw_bad_input("OMPL budgets must be at least one collision check");
+  }
+  return FieldPlanner(field, layout, vehicle, o).run();
 }
 
 }  // namespace rowpilot::planner

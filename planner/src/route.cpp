@@ -1,10 +1,13 @@
 #include "rowpilot/planner/route.hpp"
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <limits>
 #include <map>
+#include <optional>
+#include <tuple>
 
 #include "rowpilot/core/angles.hpp"
 
@@ -41,50 +44,95 @@ LaneEnds lane_ends(const maps::Lane& lane, bool along) {
   return {{last.x, last.y, wrap_to_pi(h1 + kPi)}, {first.x, first.y, wrap_to_pi(h0 + kPi)}};
 }
 
-std::vector<std::vector<std::size_t>> lane_blocks(const maps::Field& field, const maps::FieldLayout& layout) {
-  std::map<std::string, std::string> block_of_row;
-  for (const maps::Row& r : field.rows) block_of_row[r.id] = r.block;
-  std::vector<std::string> names;
-  std::vector<std::vector<std::size_t>> blocks;
-  for (std::size_t i = 0; i < layout.lanes.size(); ++i) {
-    const maps::Lane& l = layout.lanes[i];
-    std::string b = block_of_row[l.left_row];
-    if (b.empty()) b = block_of_row[l.right_row];
-    const auto at = std::find(names.begin(), names.end(), b);
-    if (at == names.end()) {
-      names.push_back(b);
-      blocks.push_back({i});
-    } else {
-      blocks[static_cast<std::size_t>(at - names.begin())].push_back(i);
-    }
-  }
-  return blocks;
+LaneEnds lane_ends(const maps::Lane& lane, const LaneVisit& visit) {
+  LaneEnds e = lane_ends(lane, visit.along);
+  if (visit.out_and_back) e.exit = {e.entry.x_m, e.entry.y_m, wrap_to_pi(e.entry.yaw_rad + kPi)};
+  return e;
+}
+
+std::vector<LaneVisit> visit_options(const maps::FieldLayout& layout, std::size_t lane) {
+  const maps::Lane& l = layout.lanes[lane];
+  const bool start_blocked = l.start == maps::LaneEnd::blocked, end_blocked = l.end == maps::LaneEnd::blocked;
+  if (start_blocked == end_blocked) return {{lane, true, false}, {lane, false, false}};
+  // Into the blocked end and back out.
+  return {{lane, end_blocked, true}};
 }
 
 namespace {
 
 double distance(const Pose2& a, const Pose2& b) { return std::hypot(a.x_m - b.x_m, a.y_m - b.y_m); }
 
-// Lanes of a block sorted across the block (by offset along the normal of the mean direction).
-std::vector<std::size_t> sorted_across(const maps::FieldLayout& layout, std::vector<std::size_t> lanes) {
-  double sx = 0, sy = 0;
-  for (std::size_t i : lanes) {
-    const Pose2 e = lane_ends(layout.lanes[i], true).entry;
-    // Mean of doubled angles: directions are lines, not vectors.
-    sx += std::cos(2 * e.yaw_rad), sy += std::sin(2 * e.yaw_rad);
+// Lanes grouped by the rows' block, in first-seen order, then by family.
+std::vector<std::pair<std::string, std::vector<std::size_t>>> blocks_of(const maps::Field& field, const maps::FieldLayout& layout) {
+  std::map<std::string, std::string> block_of_row;
+  for (const maps::Row& r : field.rows) block_of_row[r.id] = r.block;
+  std::vector<std::pair<std::string, int>> keys;
+  std::vector<std::pair<std::string, std::vector<std::size_t>>> blocks;
+  for (std::size_t i = 0; i < layout.lanes.size(); ++i) {
+    const maps::Lane& l = layout.lanes[i];
+    std::string b = block_of_row[l.left_row];
+    if (b.empty()) b = block_of_row[l.right_row];
+    const std::pair<std::string, int> key{b, l.family};
+    const auto at = std::find(keys.begin(), keys.end(), key);
+    if (at == keys.end()) {
+      keys.push_back(key);
+      blocks.push_back({b, {i}});
+    } else {
+      blocks[static_cast<std::size_t>(at - keys.begin())].second.push_back(i);
+    }
   }
-  const double h = 0.5 * std::atan2(sy, sx);
-  const Vec2 normal{-std::sin(h), std::cos(h)};
-  const auto offset = [&](std::size_t i) {
-    const maps::Polyline& c = layout.lanes[i].centre;
-    const Vec2 mid = (maps::to_vec(c.front()) + maps::to_vec(c.back())) * 0.5;
-    return mid.dot(normal);
-  };
-  std::sort(lanes.begin(), lanes.end(), [&](std::size_t a, std::size_t b) { return offset(a) < offset(b); });
-  return lanes;
+  return blocks;
 }
 
-// Pattern orders over positions 0..n-1 across the block.
+bool overlap_along(const maps::Lane& a, const maps::Lane& b) {
+  const double a_lo = std::min(a.station_start_m, a.station_end_m), a_hi = std::max(a.station_start_m, a.station_end_m);
+  const double b_lo = std::min(b.station_start_m, b.station_end_m), b_hi = std::max(b.station_start_m, b.station_end_m);
+  return std::min(a_hi, b_hi) - std::max(a_lo, b_lo) > 0.0;
+}
+
+}  // namespace
+
+std::vector<Region> lane_regions(const maps::Field& field, const maps::FieldLayout& layout) {
+  std::vector<Region> regions;
+  for (const auto& [block, lanes] : blocks_of(field, layout)) {
+    // Columns: the pieces of each slot, in slot order (lanes are sorted by slot, then along).
+    std::map<std::size_t, std::vector<std::size_t>> columns;
+    for (std::size_t i : lanes) columns[layout.lanes[i].slot].push_back(i);
+    std::map<std::size_t, std::size_t> region_of;  // lane -> index into regions
+    const std::vector<std::size_t>* previous = nullptr;
+    std::size_t previous_slot = 0;
+    for (const auto& [slot, pieces] : columns) {
+      const bool adjacent = previous != nullptr && slot == previous_slot + 1;
+      for (std::size_t p : pieces) {
+        std::optional<std::size_t> continues;
+        if (adjacent) {
+          std::vector<std::size_t> back;
+          for (std::size_t q : *previous) {
+            if (overlap_along(layout.lanes[p], layout.lanes[q])) back.push_back(q);
+          }
+          if (back.size() == 1) {
+            std::size_t forward = 0;
+            for (std::size_t p2 : pieces) forward += overlap_along(layout.lanes[p2], layout.lanes[back.front()]);
+            if (forward == 1) continues = region_of.at(back.front());
+          }
+        }
+        if (!continues) {
+          continues = regions.size();
+          regions.push_back({block, {}});
+        }
+        regions[*continues].lanes.push_back(p);
+        region_of[p] = *continues;
+      }
+      previous = &pieces;
+      previous_slot = slot;
+    }
+  }
+  return regions;
+}
+
+namespace {
+
+// Pattern orders over positions 0..n-1 across the region.
 std::vector<std::size_t> skip_positions(std::size_t n, int k) {
   std::vector<std::size_t> out;
   const std::size_t step = static_cast<std::size_t>(k) + 1;
@@ -101,26 +149,48 @@ struct Evaluator {
   const maps::FieldLayout& layout;
   const TransitionCost& cost;
   std::map<std::tuple<std::size_t, bool, std::size_t, bool>, double> memo;
+  std::map<std::size_t, std::vector<LaneVisit>> options_memo;
 
-  double between(std::size_t a, bool a_along, std::size_t b, bool b_along) {
-    const auto key = std::make_tuple(a, a_along, b, b_along);
+  const std::vector<LaneVisit>& options(std::size_t lane) {
+    auto it = options_memo.find(lane);
+    if (it == options_memo.end()) it = options_memo.emplace(lane, visit_options(layout, lane)).first;
+    return it->second;
+  }
+  // The visit of `lane` in direction `along`, when it may be driven so.
+  std::optional<LaneVisit> visit(std::size_t lane, bool along) {
+    for (const LaneVisit& v : options(lane)) {
+      if (v.along == along) return v;
+    }
+    return std::nullopt;
+  }
+  double between(const LaneVisit& a, const LaneVisit& b) {
+    const auto key = std::make_tuple(a.lane, a.along, b.lane, b.along);
     if (const auto it = memo.find(key); it != memo.end()) return it->second;
-    const double c = cost(lane_ends(layout.lanes[a], a_along).exit, lane_ends(layout.lanes[b], b_along).entry);
+    const double c = cost(lane_ends(layout.lanes[a.lane], a).exit, lane_ends(layout.lanes[b.lane], b).entry);
     memo.emplace(key, c);
     return c;
   }
-  // Directions that minimise the total for a fixed order (DP over two states per lane),
-  // the first lane entered from `start` (by straight-line distance).
-  double best_directions(const std::vector<std::size_t>& order, const Pose2& start, std::vector<bool>& along) {
+  double from_start(const Pose2& start, const LaneVisit& v) { return distance(start, lane_ends(layout.lanes[v.lane], v).entry); }
+
+  // Directions that minimise the total for a fixed order (DP over two states
+  // per lane; a direction a lane cannot be driven in costs infinity), the
+  // first lane entered from `start` (by straight-line distance).
+  double best_directions(const std::vector<std::size_t>& order, const Pose2& start, std::vector<LaneVisit>& out) {
+    constexpr double kInf = std::numeric_limits<double>::infinity();
     const std::size_t n = order.size();
-    std::vector<std::array<double, 2>> best(n);
-    std::vector<std::array<int, 2>> from(n);
-    for (int d = 0; d < 2; ++d) best[0][static_cast<std::size_t>(d)] = distance(start, lane_ends(layout.lanes[order[0]], d == 1).entry);
+    std::vector<std::array<double, 2>> best(n, {kInf, kInf});
+    std::vector<std::array<int, 2>> from(n, {0, 0});
+    for (int d = 0; d < 2; ++d) {
+      if (const auto v = visit(order[0], d == 1)) best[0][static_cast<std::size_t>(d)] = from_start(start, *v);
+    }
     for (std::size_t i = 1; i < n; ++i) {
       for (int d = 0; d < 2; ++d) {
-        best[i][static_cast<std::size_t>(d)] = std::numeric_limits<double>::infinity();
+        const auto v = visit(order[i], d == 1);
+        if (!v) continue;
         for (int p = 0; p < 2; ++p) {
-          const double c = best[i - 1][static_cast<std::size_t>(p)] + between(order[i - 1], p == 1, order[i], d == 1);
+          const auto u = visit(order[i - 1], p == 1);
+          if (!u || !std::isfinite(best[i - 1][static_cast<std::size_t>(p)])) continue;
+          const double c = best[i - 1][static_cast<std::size_t>(p)] + between(*u, *v);
           if (c < best[i][static_cast<std::size_t>(d)]) {
             best[i][static_cast<std::size_t>(d)] = c;
             from[i][static_cast<std::size_t>(d)] = p;
@@ -130,9 +200,9 @@ struct Evaluator {
     }
     int d = best[n - 1][0] <= best[n - 1][1] ? 0 : 1;
     const double total = best[n - 1][static_cast<std::size_t>(d)];
-    along.assign(n, false);
+    out.assign(n, {});
     for (std::size_t i = n; i-- > 0;) {
-      along[i] = d == 1;
+      out[i] = *visit(order[i], d == 1);
       if (i > 0) d = from[i][static_cast<std::size_t>(d)];
     }
     return total;
@@ -147,7 +217,9 @@ std::vector<LaneVisit> held_karp(const std::vector<std::size_t>& lanes, const Po
   std::vector<std::uint32_t> parent(states, 0);
   const auto at = [n](std::size_t mask, std::size_t last, int dir) { return (mask * n + last) * 2 + static_cast<std::size_t>(dir); };
   for (std::size_t i = 0; i < n; ++i) {
-    for (int d = 0; d < 2; ++d) best[at(std::size_t{1} << i, i, d)] = distance(start, lane_ends(ev.layout.lanes[lanes[i]], d == 1).entry);
+    for (int d = 0; d < 2; ++d) {
+      if (const auto v = ev.visit(lanes[i], d == 1)) best[at(std::size_t{1} << i, i, d)] = ev.from_start(start, *v);
+    }
   }
   for (std::size_t mask = 1; mask < (std::size_t{1} << n); ++mask) {
     for (std::size_t last = 0; last < n; ++last) {
@@ -155,11 +227,14 @@ std::vector<LaneVisit> held_karp(const std::vector<std::size_t>& lanes, const Po
       for (int d = 0; d < 2; ++d) {
         const double here = best[at(mask, last, d)];
         if (!std::isfinite(here)) continue;
+        const LaneVisit from = *ev.visit(lanes[last], d == 1);
         for (std::size_t next = 0; next < n; ++next) {
           if ((mask & (std::size_t{1} << next)) != 0) continue;
           for (int e = 0; e < 2; ++e) {
+            const auto to = ev.visit(lanes[next], e == 1);
+            if (!to) continue;
             const std::size_t m2 = mask | (std::size_t{1} << next);
-            const double c = here + ev.between(lanes[last], d == 1, lanes[next], e == 1);
+            const double c = here + ev.between(from, *to);
             if (c < best[at(m2, next, e)]) {
               best[at(m2, next, e)] = c;
               parent[at(m2, next, e)] = static_cast<std::uint32_t>(at(mask, last, d));
@@ -179,7 +254,7 @@ std::vector<LaneVisit> held_karp(const std::vector<std::size_t>& lanes, const Po
   std::vector<LaneVisit> out;
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t dir = s % 2, last = (s / 2) % n, mask = s / 2 / n;
-    out.push_back({lanes[last], dir == 1});
+    out.push_back(*ev.visit(lanes[last], dir == 1));
     if (mask == (std::size_t{1} << last)) break;
     s = parent[s];
   }
@@ -187,53 +262,55 @@ std::vector<LaneVisit> held_karp(const std::vector<std::size_t>& lanes, const Po
   return out;
 }
 
-std::vector<LaneVisit> with_directions(const std::vector<std::size_t>& order, const Pose2& start, Evaluator& ev, double* total) {
-  std::vector<bool> along;
-  const double t = ev.best_directions(order, start, along);
-  if (total != nullptr) *total = t;
-  std::vector<LaneVisit> out;
-  for (std::size_t i = 0; i < order.size(); ++i) out.push_back({order[i], along[i]});
-  return out;
+// The nearest entry of a lane to `p` (straight-line).
+double nearest_entry(Evaluator& ev, std::size_t lane, const Pose2& p) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const LaneVisit& v : ev.options(lane)) best = std::min(best, ev.from_start(p, v));
+  return best;
 }
 
-std::vector<std::size_t> pattern_order(std::vector<std::size_t> across, const Pattern& p, const Pose2& start,
-                                       const maps::FieldLayout& layout) {
-  // Start from the side of the block nearer the robot.
-  const auto near = [&](std::size_t lane) {
-    return std::min(distance(start, lane_ends(layout.lanes[lane], true).entry), distance(start, lane_ends(layout.lanes[lane], false).entry));
-  };
-  if (across.size() > 1 && near(across.back()) < near(across.front())) std::reverse(across.begin(), across.end());
+std::vector<std::size_t> pattern_order(std::vector<std::size_t> across, const Pattern& p, const Pose2& start, Evaluator& ev) {
+  // Start from the side of the region nearer the robot.
+  if (across.size() > 1 && nearest_entry(ev, across.back(), start) < nearest_entry(ev, across.front(), start)) {
+    std::reverse(across.begin(), across.end());
+  }
   if (p.kind != PatternKind::skip) return across;
   std::vector<std::size_t> order;
   for (std::size_t i : skip_positions(across.size(), p.skip)) order.push_back(across[i]);
   return order;
 }
 
-std::vector<LaneVisit> order_block(const maps::FieldLayout& layout, const std::vector<std::size_t>& lanes, const Pose2& start,
-                                   const Pattern& pattern, Evaluator& ev) {
-  const std::vector<std::size_t> across = sorted_across(layout, lanes);
-  if (pattern.kind != PatternKind::optimal) {
-    const std::vector<std::size_t> order = pattern_order(across, pattern, start, layout);
-    if (pattern.kind == PatternKind::snake) {
-      // Alternate directions, the first lane entered at its end nearer the robot.
-      const bool first_along = distance(start, lane_ends(layout.lanes[order[0]], true).entry) <=
-                               distance(start, lane_ends(layout.lanes[order[0]], false).entry);
-      std::vector<LaneVisit> out;
-      for (std::size_t i = 0; i < order.size(); ++i) out.push_back({order[i], (i % 2 == 0) == first_along});
-      return out;
+std::vector<LaneVisit> order_region(const std::vector<std::size_t>& across, const Pose2& start, const Pattern& pattern, Evaluator& ev) {
+  if (pattern.kind == PatternKind::snake) {
+    // Neighbour after neighbour, each entered at its end nearer where the
+    // robot is (so directions alternate, except around out-and-back lanes).
+    std::vector<LaneVisit> out;
+    Pose2 at = start;
+    for (std::size_t lane : pattern_order(across, pattern, start, ev)) {
+      const std::vector<LaneVisit>& options = ev.options(lane);
+      const LaneVisit* best = &options.front();
+      for (const LaneVisit& v : options) {
+        if (ev.from_start(at, v) < ev.from_start(at, *best) - 1e-9) best = &v;
+      }
+      out.push_back(*best);
+      at = lane_ends(ev.layout.lanes[lane], *best).exit;
     }
-    return with_directions(order, start, ev, nullptr);
+    return out;
+  }
+  std::vector<LaneVisit> out;
+  if (pattern.kind == PatternKind::skip) {
+    (void)ev.best_directions(pattern_order(across, pattern, start, ev), start, out);
+    return out;
   }
   if (across.size() <= 12) return held_karp(across, start, ev);
   // Best of the patterns, then 2-opt: reverse a stretch of the order when that
   // lowers the total (directions re-chosen for each try). Moves are tried only
-  // within a window of neighbours across the block: far swaps never pay.
+  // within a window of neighbours across the region: far swaps never pay.
   std::vector<std::size_t> best_order;
   double best_total = std::numeric_limits<double>::infinity();
   for (const Pattern p : {Pattern{PatternKind::snake, 0}, Pattern{PatternKind::skip, 1}, Pattern{PatternKind::skip, 2}}) {
-    const std::vector<std::size_t> order = pattern_order(across, p, start, layout);
-    double total = 0;
-    (void)with_directions(order, start, ev, &total);
+    const std::vector<std::size_t> order = pattern_order(across, p, start, ev);
+    const double total = ev.best_directions(order, start, out);
     if (total < best_total) best_total = total, best_order = order;
   }
   const std::size_t n = best_order.size(), window = 8;
@@ -243,41 +320,40 @@ std::vector<LaneVisit> order_block(const maps::FieldLayout& layout, const std::v
       for (std::size_t j = i + 1; j < std::min(n, i + window); ++j) {
         std::vector<std::size_t> tried = best_order;
         std::reverse(tried.begin() + static_cast<std::ptrdiff_t>(i), tried.begin() + static_cast<std::ptrdiff_t>(j) + 1);
-        double total = 0;
-        (void)with_directions(tried, start, ev, &total);
+        const double total = ev.best_directions(tried, start, out);
         if (total < best_total - 1e-9) best_total = total, best_order = std::move(tried), improved = true;
       }
     }
     if (!improved) break;
   }
-  return with_directions(best_order, start, ev, nullptr);
+  (void)ev.best_directions(best_order, start, out);
+  return out;
 }
 
 }  // namespace
 
-std::vector<LaneVisit> order_lanes(const maps::FieldLayout& layout, const std::vector<std::vector<std::size_t>>& blocks,
-                                   const Pose2& start, const Pattern& pattern, const TransitionCost& cost) {
-  Evaluator ev{layout, cost, {}};
-  std::vector<bool> done(blocks.size(), false);
+std::vector<LaneVisit> order_lanes(const maps::FieldLayout& layout, const std::vector<Region>& regions, const Pose2& start,
+                                   const Pattern& pattern, const TransitionCost& cost) {
+  Evaluator ev{layout, cost, {}, {}};
+  std::vector<bool> done(regions.size(), false);
   std::vector<LaneVisit> route;
   Pose2 at = start;
-  for (std::size_t visited = 0; visited < blocks.size(); ++visited) {
-    // The nearest block next, by its nearest lane end.
+  for (std::size_t visited = 0; visited < regions.size(); ++visited) {
+    // The nearest region next, by its nearest lane entry.
     std::size_t next = 0;
     double nearest = std::numeric_limits<double>::infinity();
-    for (std::size_t b = 0; b < blocks.size(); ++b) {
-      if (done[b]) continue;
-      for (std::size_t lane : blocks[b]) {
-        for (const bool along : {true, false}) {
-          const double d = distance(at, lane_ends(layout.lanes[lane], along).entry);
-          if (d < nearest) nearest = d, next = b;
-        }
+    for (std::size_t r = 0; r < regions.size(); ++r) {
+      if (done[r]) continue;
+      for (std::size_t lane : regions[r].lanes) {
+        const double d = nearest_entry(ev, lane, at);
+        if (d < nearest) nearest = d, next = r;
       }
     }
     done[next] = true;
-    const std::vector<LaneVisit> part = order_block(layout, blocks[next], at, pattern, ev);
+    if (regions[next].lanes.empty()) continue;
+    const std::vector<LaneVisit> part = order_region(regions[next].lanes, at, pattern, ev);
     route.insert(route.end(), part.begin(), part.end());
-    at = lane_ends(layout.lanes[part.back().lane], part.back().along).exit;
+    at = lane_ends(layout.lanes[part.back().lane], part.back()).exit;
   }
   return route;
 }

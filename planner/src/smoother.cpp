@@ -225,6 +225,7 @@ Trajectory assemble(const Trajectory& like, const std::vector<Piece>& pieces, co
   Trajectory out;
   out.vehicle = like.vehicle;
   out.origin_lat_deg = like.origin_lat_deg;
+  out.skipped_lanes = like.skipped_lanes;
   out.origin_lon_deg = like.origin_lon_deg;
   WheelAngles wheels{};
   double t0 = like.samples.empty() ? 0.0 : like.samples.front().t_s;
@@ -652,6 +653,8 @@ SmoothResult smooth(const Trajectory& planned, const MotionModel& model, const F
       if (i > 0 && std::abs(angle_diff(candidate.poses[i].yaw_rad, candidate.poses[i - 1].yaw_rad)) > k_max * (s[i] - s[i - 1]) * 1.05 + 1e-9) {
         ok = false, why = "would kink (a heading step beyond the tightest turn)";
       }
+      // Points stay about evenly spaced: a trajectory's samples are at most 1.5 spacings apart.
+      if (i > 0 && s[i] - s[i - 1] > 1.4 * o.spacing_m) ok = false, why = "would spread its points unevenly";
       if (candidate.kind == SegmentKind::lane && o.lanes && candidate.lane_id >= 0 &&
           std::hypot(candidate.poses[i].x_m - smoothed_pieces[pi].poses[i].x_m, candidate.poses[i].y_m - smoothed_pieces[pi].poses[i].y_m) >
               (*o.lanes)[static_cast<std::size_t>(candidate.lane_id)].corridor_half_width_m) {

@@ -57,6 +57,11 @@ std::string trajectory_to_json(const Trajectory& t) {
     rows.push_back(std::move(row));
   }
   j["samples"] = std::move(rows);
+  if (!t.skipped_lanes.empty()) {
+    json skipped = json::array();
+    for (const SkippedLane& k : t.skipped_lanes) skipped.push_back({{"lane", k.lane}, {"reason", k.reason}});
+    j["skipped_lanes"] = std::move(skipped);
+  }
   return j.dump() + "\n";
 }
 
@@ -116,6 +121,17 @@ Trajectory trajectory_from_json(const std::string& text, const std::string& sour
       s.kind = *kind;
       s.lane_id = row[12].get<int>();
       t.samples.push_back(s);
+    }
+    if (j.contains("skipped_lanes")) {
+      const json& skipped = j["skipped_lanes"];
+      if (!skipped.is_array()) throw fail("\"skipped_lanes\" must be an array");
+      for (std::size_t k = 0; k < skipped.size(); ++k) {
+        const json& e = skipped[k];
+        if (!e.is_object() || !e.contains("lane") || !e["lane"].is_string() || !e.contains("reason") || !e["reason"].is_string()) {
+          throw fail("skipped_lanes[" + std::to_string(k) + "] must be {\"lane\": string, \"reason\": string}");
+        }
+        t.skipped_lanes.push_back({e["lane"].get<std::string>(), e["reason"].get<std::string>()});
+      }
     }
     validate(t);
   } catch (const Error& e) {

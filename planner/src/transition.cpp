@@ -217,7 +217,7 @@ Candidate evaluate(const TransitionRequest& r, Draft&& draft, const MotionModel&
   c.resteer_s = cost->resteer_s;
   c.stops = cost->stops;
   if (checker != nullptr) {
-    const FootprintChecker::Sweep s = checker->sweep(r.from, c.maneuver);
+    const Sweep s = sweep(*checker, r.from, c.maneuver);
     if (!s.free) {
       c.why_not = "collides at (" + fixed(s.worst.x_m, 2) + ", " + fixed(s.worst.y_m, 2) + ") by " +
                   fixed(-s.min_clearance_m, 2) + " m";
@@ -286,19 +286,26 @@ TransitionPlan plan_transition(const TransitionRequest& r, const MotionModel& mo
   const bool any = !plan.candidates.empty() && plan.candidates.front().feasible;
   if (!any && checker != nullptr && o.use_ompl && allowed(TransitionFamily::ompl, o.mode)) {
     plan.used_ompl = true;
-    for (const bool reversed : {false, true}) {
-      if (reversed && !r.allow_reverse_entry) continue;
-      const Pose2 goal{r.to_point.x, r.to_point.y, reversed ? wrap_to_pi(r.to_heading_rad + kPi) : r.to_heading_rad};
-      const OmplResult found = plan_with_ompl(r.from, goal, model, *checker, o.ompl_time_limit_s);
-      Draft d{TransitionFamily::ompl, std::string("RRTConnect, ") + (reversed ? "enter reversed" : "enter forwards"),
-              found.maneuver, reversed};
-      Candidate c = evaluate(r, std::move(d), model, checker, o);
-      if (!found.exact) {
-        c.feasible = false;
-        c.why_not = found.message;
-      }
-      plan.candidates.push_back(std::move(c));
+    // One search towards both ways of entering the next lane.
+    std::vector<Pose2> goals{{r.to_point.x, r.to_point.y, r.to_heading_rad}};
+    if (r.allow_reverse_entry) goals.push_back({r.to_point.x, r.to_point.y, wrap_to_pi(r.to_heading_rad + kPi)});
+    const OmplSearch search{o.ompl_collision_checks, o.seed, o.ompl_box_margin_m, o.deadline};
+    const OmplResult found = plan_with_ompl(r.from, goals, model, *checker, search);
+    plan.ompl_collision_checks += found.collision_checks;
+    if (found.timed_out) {
+      plan.timed_out = true;
+      plan.reason = found.message;
+      return plan;
     }
+    const bool reversed = found.exact && found.goal == 1;
+    Draft d{TransitionFamily::ompl, std::string("RRTConnect, ") + (found.exact ? (reversed ? "enter reversed" : "enter forwards") : "either entry"),
+            found.maneuver, reversed};
+    Candidate c = evaluate(r, std::move(d), model, checker, o);
+    if (!found.exact) {
+      c.feasible = false;
+      c.why_not = found.message;
+    }
+    plan.candidates.push_back(std::move(c));
     rank(plan.candidates);
   }
   if (plan.candidates.empty()) {

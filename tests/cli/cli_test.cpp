@@ -483,7 +483,7 @@ TEST(CliPlan, BadOptionsAreExitTwoAndAnImpossibleHeadlandIsExitThree) {
   const auto narrow = std::filesystem::temp_directory_path() / ("rowpilot_narrow_" + std::to_string(::getpid()) + ".geojson");
   ASSERT_EQ(rowpilot("map generate --rows 4 --spacing 1.5 --length 10 --headland 0.45 --out " + narrow.string()).exit_code, 0);
   const Invocation tight = rowpilot("plan --field " + narrow.string() + " --vehicle " + kVehicle +
-                                    " --out /tmp/rowpilot_never.json --ompl-time 0.1 --quiet");
+                                    " --out /tmp/rowpilot_never.json --ompl-budget 5000 --quiet");
   EXPECT_EQ(tight.exit_code, 3) << tight.out;
   EXPECT_THAT(tight.out, HasSubstr("no transition fits"));
   EXPECT_THAT(tight.out, HasSubstr("too narrow"));

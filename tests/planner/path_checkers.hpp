@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include "rowpilot/core/angles.hpp"
@@ -26,8 +27,10 @@ inline std::string at(const Trajectory& t, std::size_t i) {
 }
 
 // Every lane of the layout is driven exactly once, as one run of lane samples
-// covering its whole centre line.
+// covering its whole centre line (lanes the trajectory lists as skipped: never).
 inline testing::AssertionResult EveryLaneCoveredOnce(const Trajectory& t, const maps::FieldLayout& layout, double tolerance_m) {
+  std::set<std::string> skipped;
+  for (const SkippedLane& k : t.skipped_lanes) skipped.insert(k.lane);
   std::map<int, int> runs;
   std::map<int, double> length;
   for (std::size_t i = 0; i < t.samples.size(); ++i) {
@@ -37,15 +40,22 @@ inline testing::AssertionResult EveryLaneCoveredOnce(const Trajectory& t, const 
     if (starts) ++runs[s.lane_id];
     if (i > 0) length[s.lane_id] += s.s_m - t.samples[i - 1].s_m;
   }
+  std::size_t driven = 0;
   for (std::size_t l = 0; l < layout.lanes.size(); ++l) {
     const int id = static_cast<int>(l);
+    if (skipped.contains(layout.lanes[l].id)) {
+      if (runs.contains(id)) return testing::AssertionFailure() << layout.lanes[l].id << " is listed as skipped but driven";
+      continue;
+    }
+    ++driven;
     if (runs[id] != 1) return testing::AssertionFailure() << layout.lanes[l].id << " is driven " << runs[id] << " times";
     const double want = maps::length_m(layout.lanes[l].centre);
-    if (std::abs(length[id] - want) > tolerance_m) {
+    // A smoothed curved lane may be a little shorter or longer than its polyline.
+    if (std::abs(length[id] - want) > tolerance_m + 1e-3 * want) {
       return testing::AssertionFailure() << layout.lanes[l].id << ": " << length[id] << " m driven of " << want << " m";
     }
   }
-  if (runs.size() != layout.lanes.size()) return testing::AssertionFailure() << "samples name lanes the layout does not have";
+  if (runs.size() != driven) return testing::AssertionFailure() << "samples name lanes the layout does not have";
   return testing::AssertionSuccess();
 }
 
@@ -125,6 +135,18 @@ inline testing::AssertionResult DirectionChangesOnlyAtStops(const Trajectory& t)
     const TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
     if (a.direction != b.direction && a.speed_mps != 0.0) {
       return testing::AssertionFailure() << at(t, i) << ": direction changes at " << a.speed_mps << " m/s";
+    }
+  }
+  return testing::AssertionSuccess();
+}
+
+// The steering mode changes only where the robot is at rest (worm gears
+// re-steer standing still).
+inline testing::AssertionResult ModeChangesOnlyAtRest(const Trajectory& t) {
+  for (std::size_t i = 1; i < t.samples.size(); ++i) {
+    const TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
+    if (a.mode != b.mode && (a.speed_mps != 0.0 || a.yaw_rate_radps != 0.0)) {
+      return testing::AssertionFailure() << at(t, i) << ": mode changes from " << to_string(a.mode) << " in motion";
     }
   }
   return testing::AssertionSuccess();

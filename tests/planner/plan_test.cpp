@@ -23,7 +23,6 @@ using testing::HasSubstr;
 struct Planned {
   maps::Field field;
   maps::FieldLayout layout;
-  std::unique_ptr<maps::DistanceField> distance;
   Plan plan;
 };
 
@@ -32,10 +31,7 @@ Planned plan_of(maps::Field field, const PlanOptions& o = {}) {
   p.field = std::move(field);
   const VehicleProfile v = test::paper_prototype();
   p.layout = maps::derive_layout(p.field, v);
-  maps::RasterOptions ro;
-  ro.resolution_m = 0.1;
-  p.distance = std::make_unique<maps::DistanceField>(maps::rasterize(p.field, ro));
-  p.plan = plan_field(p.field, p.layout, *p.distance, v, o);
+  p.plan = plan_field(p.field, p.layout, v, o);
   return p;
 }
 
@@ -43,7 +39,7 @@ void check_all(const Planned& p, const PlanOptions& o = {}) {
   const VehicleProfile v = test::paper_prototype();
   const MotionModel model(v, o.limits);
   // The same clearance the planner kept, less a hair for the sampling of sweeps.
-  const FootprintChecker checker(*p.distance, v.geometry, o.clearance_margin_m - 0.01);
+  const FootprintChecker checker(*p.layout.distance, v.geometry, p.layout.clearance_margin_m - 0.01);
   const Trajectory& t = p.plan.trajectory;
   EXPECT_TRUE(test::EveryLaneCoveredOnce(t, p.layout, 0.05));
   EXPECT_TRUE(test::EverySampleCollisionFree(t, checker));
@@ -118,7 +114,7 @@ TEST(Plan, AHeadlandTooNarrowIsInfeasibleNamingTheLanesAndTheShortfall) {
   spec.length_m = 10.0;
   spec.headland_m = 0.45;
   PlanOptions o;
-  o.transition.ompl_time_limit_s = 0.1;
+  o.transition.ompl_collision_checks = 5000;
   const maps::Field f = maps::generate_field(spec);
   try {
     (void)plan_of(f, o);
@@ -141,7 +137,7 @@ TEST(Route, PatternsVisitEveryLaneOnceAndSkipSpansKPlusOne) {
   spec.spacing_m = 1.5;
   const maps::Field f = maps::generate_field(spec);
   const maps::FieldLayout layout = maps::derive_layout(f, test::paper_prototype());
-  const auto blocks = lane_blocks(f, layout);
+  const auto blocks = lane_regions(f, layout);
   const TransitionCost cost = [](const Pose2& a, const Pose2& b) { return std::hypot(a.x_m - b.x_m, a.y_m - b.y_m); };
   for (const char* name : {"snake", "skip:2", "optimal"}) {
     const std::vector<LaneVisit> route = order_lanes(layout, blocks, {-5, -5, 0}, *parse_pattern(name), cost);

@@ -23,7 +23,6 @@ namespace {
 struct Planned {
   maps::Field field;
   maps::FieldLayout layout;
-  std::unique_ptr<maps::DistanceField> distance;
   std::unique_ptr<FootprintChecker> checker;
   std::unique_ptr<MotionModel> model;
   Trajectory planned;
@@ -34,12 +33,9 @@ Planned plan(maps::Field field, const PlanOptions& o = {}) {
   s.field = std::move(field);
   const VehicleProfile v = test::paper_prototype();
   s.layout = maps::derive_layout(s.field, v);
-  maps::RasterOptions ro;
-  ro.resolution_m = 0.1;
-  s.distance = std::make_unique<maps::DistanceField>(maps::rasterize(s.field, ro));
-  s.checker = std::make_unique<FootprintChecker>(*s.distance, v.geometry, o.clearance_margin_m);
+  s.checker = std::make_unique<FootprintChecker>(s.layout.checker(v.geometry));
   s.model = std::make_unique<MotionModel>(v, o.limits);
-  s.planned = plan_field(s.field, s.layout, *s.distance, v, o).trajectory;
+  s.planned = plan_field(s.field, s.layout, v, o).trajectory;
   return s;
 }
 
@@ -52,7 +48,7 @@ SmoothResult smoothed(const Planned& s) {
 void check_smoothed(const Planned& s, const SmoothResult& r) {
   const Trajectory& t = r.trajectory;
   const VehicleProfile v = test::paper_prototype();
-  const FootprintChecker loose(*s.distance, v.geometry, 0.01);
+  const FootprintChecker loose(*s.layout.distance, v.geometry, s.layout.clearance_margin_m - 0.01);
   EXPECT_TRUE(test::EveryLaneCoveredOnce(t, s.layout, 0.05));
   EXPECT_TRUE(test::EverySampleCollisionFree(t, loose));
   EXPECT_TRUE(test::WithinModeLimits(t, *s.model));

@@ -70,7 +70,7 @@ TEST(Transition, TheFastestFreeCandidateWinsAndEachFamilyIsTried) {
   for (const Candidate& c : plan.candidates) {
     if (!c.feasible) continue;
     EXPECT_LE(best.time_s, c.time_s);
-    EXPECT_TRUE(checker.sweep(r.from, c.maneuver).free);  // the sweep of a feasible candidate is free
+    EXPECT_TRUE(sweep(checker, r.from, c.maneuver).free);  // the sweep of a feasible candidate is free
   }
   bool families[4] = {};
   for (const Candidate& c : plan.candidates) families[static_cast<int>(c.family)] = true;
@@ -111,11 +111,11 @@ TEST(Transition, ABlockedHeadlandFallsBackToOmplAndStaysFree) {
   TransitionRequest r = adjacent(2.4);
   r.exit_clear_m = r.entry_clear_m = runout_depth_m(checker, r);
   TransitionOptions o;
-  o.ompl_time_limit_s = 2.0;
+  o.ompl_collision_checks = 200000;
   const TransitionPlan plan = plan_transition(r, model, &checker, o);
   ASSERT_TRUE(plan.chosen.has_value()) << plan.reason;
   const Candidate& best = plan.candidates[*plan.chosen];
-  EXPECT_TRUE(checker.sweep(r.from, best.maneuver).free);
+  EXPECT_TRUE(sweep(checker, r.from, best.maneuver).free);
   const Pose2 end = end_pose(r.from, best.maneuver);
   EXPECT_NEAR(end.x_m, 0.0, 1e-6);
   EXPECT_NEAR(end.y_m, 2.4, 1e-6);
@@ -127,7 +127,7 @@ TEST(Transition, AHeadlandTooShallowForEveryFamilyGivesTheReasons) {
   const FootprintChecker checker(df, model.profile().geometry, 0.0);
   TransitionRequest r = adjacent(2.4);
   TransitionOptions o;
-  o.ompl_time_limit_s = 0.2;
+  o.ompl_collision_checks = 20000;
   const TransitionPlan plan = plan_transition(r, model, &checker, o);
   EXPECT_FALSE(plan.chosen.has_value());
   EXPECT_TRUE(plan.used_ompl);

@@ -1,9 +1,23 @@
 #pragma once
 // A whole-field plan: lanes ordered by the route, every headland transition
-// planned (transition.hpp), transits from the start, between blocks and to
+// planned (transition.hpp), transits from the start, between regions and to
 // the end planned the same way through the free space, and the result time-
 // parametrised and sampled into a Trajectory.
+//
+// One failing transition does not sink the field: when the next lane cannot
+// be reached, the planner enters it from its other end, visits the lane after
+// it first (a swap), searches again with a larger budget through the whole
+// field, and only then leaves the lane for later, retrying it from where the
+// robot ends up. Lanes that stay unreachable are named with the reason; with
+// allow_partial the plan drives every other lane and lists them.
+//
+// Deterministic: the same field, layout, vehicle, options and seed give the
+// same plan on any machine under any load. Every budget counts collision
+// checks; each OMPL search is seeded from `seed` and the order of the
+// searches alone. `time_limit_s` is only an outer safety limit: when it runs
+// out, planning fails (rowpilot::Error, infeasible, "time limit").
 
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <string>
@@ -20,15 +34,22 @@ namespace rowpilot::planner {
 
 struct PlanOptions {
   Pattern pattern;
+  // Transitions between lanes of one region (`mode` restricts their families;
+  // transits from the start, to the end and between regions use any family)
+  // and the OMPL search's first budget.
   TransitionOptions transition;
+  // The budget of the second search for a lane the first could not reach,
+  // through the whole field, in collision checks.
+  std::size_t ompl_retry_collision_checks = 200000;
   MotionLimits limits;
   double lane_speed_mps = 1.0;      // cruise speed in the lanes (capped by the counter-phase limit)
   double sample_spacing_m = 0.1;    // trajectory samples at most this far apart
-  double clearance_margin_m = 0.02; // footprint margin for collision checks
   std::optional<Pose2> start;       // default: the field's first entrance (or the first lane's entry)
   std::optional<Pose2> end;         // default: the start
-  unsigned seed = 1;                // OMPL's random seed: plans are reproducible
-  // Called after each transition with (done, total).
+  std::uint64_t seed = 1;           // seeds every OMPL search: plans are reproducible
+  bool allow_partial = false;       // plan the reachable lanes and list the others instead of failing
+  double time_limit_s = 600.0;      // outer wall-clock safety limit (<= 0: none)
+  // Called after each lane with (lanes driven, lanes in the layout).
   std::function<void(std::size_t, std::size_t)> progress;
 };
 
@@ -37,21 +58,36 @@ struct PlannedTransition {
   std::string to;    // lane id, or "end"
   TransitionRequest request;
   TransitionPlan plan;
+  // Set when the transition begins by driving the lane just visited back
+  // out in reverse (an out-and-back lane): that lane's index.
+  std::optional<std::size_t> retrace_lane;
+};
+
+struct SkippedLaneReport {
+  std::size_t lane = 0;  // index into FieldLayout::lanes
+  std::string reason;
 };
 
 struct Plan {
   Trajectory trajectory;
-  std::vector<LaneVisit> route;
+  std::vector<LaneVisit> route;  // as driven
   std::vector<PlannedTransition> transitions;
+  std::vector<Region> regions;
+  std::vector<SkippedLaneReport> skipped;  // unreachable lanes (only with allow_partial)
+  std::vector<std::string> notes;          // where the plan left the route's order, and why
+  std::size_t ompl_collision_checks = 0;   // the work every OMPL search took
   Pose2 start{};
   Pose2 end{};
 };
 
-// Throws rowpilot::Error (infeasible, exit 3) when a transition cannot be
-// made, naming the lanes, the families tried and why (how much deeper the
-// headland must be, what blocks the way).
-[[nodiscard]] Plan plan_field(const maps::Field& field, const maps::FieldLayout& layout, const maps::DistanceField& distance,
-                              const VehicleProfile& vehicle, const PlanOptions& options);
+// Plans on the layout's own distance field and footprint model. Throws
+// rowpilot::Error (infeasible, exit 3) when a lane cannot be reached
+// (naming each such lane and why: the candidates tried, how much deeper the
+// headland must be, what blocks the way) unless allow_partial, when the
+// start pose is not free, when no lane at all can be reached, and when the
+// time limit runs out; bad_input for bad options.
+[[nodiscard]] Plan plan_field(const maps::Field& field, const maps::FieldLayout& layout, const VehicleProfile& vehicle,
+                              const PlanOptions& options);
 
 // Samples a maneuver from `from` (travel frame) into trajectory samples,
 // re-steering pauses included; `flipped` when the robot's back leads.

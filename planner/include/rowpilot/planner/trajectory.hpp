@@ -47,12 +47,19 @@ struct TrajectorySample {
   [[nodiscard]] Twist2 body_twist() const noexcept;
 };
 
+// A lane a partial plan (plan --allow-partial) does not drive, and why.
+struct SkippedLane {
+  std::string lane;  // its id (maps::Lane::id)
+  std::string reason;
+};
+
 struct Trajectory {
   std::string vehicle;  // the profile's name it was planned for
   // Set when the field came in WGS84: the local frame's origin, so outputs can go back.
   std::optional<double> origin_lat_deg;
   std::optional<double> origin_lon_deg;
   std::vector<TrajectorySample> samples;
+  std::vector<SkippedLane> skipped_lanes;  // empty for a plan that drives every lane
 
   [[nodiscard]] double duration_s() const noexcept { return samples.empty() ? 0.0 : samples.back().t_s - samples.front().t_s; }
   [[nodiscard]] double length_m() const noexcept { return samples.empty() ? 0.0 : samples.back().s_m - samples.front().s_m; }

@@ -18,12 +18,14 @@
 // "forwards" along `from.yaw_rad`. The plan assembler flips the frame for a
 // robot that drives a lane in reverse (the 4WIS body is symmetric).
 
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "rowpilot/planner/deadline.hpp"
 #include "rowpilot/planner/footprint.hpp"
 #include "rowpilot/planner/motion_model.hpp"
 
@@ -62,8 +64,16 @@ struct TransitionRequest {
 
 struct TransitionOptions {
   HeadlandMode mode = HeadlandMode::automatic;
-  double ompl_time_limit_s = 0.5;  // per transition, when the analytic candidates all collide
   bool use_ompl = true;
+  // The OMPL search, when the analytic candidates all collide: its work
+  // budget per entry orientation in collision checks (never wall-clock
+  // time: plans are the same on any machine under any load), its random
+  // seed, and the margin of its sampling box around the two lane ends (the
+  // whole grid when <= 0).
+  std::size_t ompl_collision_checks = 20000;
+  std::uint64_t seed = 1;
+  double ompl_box_margin_m = 8.0;
+  const Deadline* deadline = nullptr;  // the plan's outer wall-clock limit, if any
   double clear_margin_m = 0.1;  // extra depth when a candidate first drives out of the rows
   // Names what blocks a pose (an obstacle, a row, the boundary), for messages.
   std::function<std::string(Vec2)> describe_blocker;
@@ -88,6 +98,8 @@ struct TransitionPlan {
   std::optional<std::size_t> chosen;  // index into candidates
   std::string reason;                 // why the winner won, or why nothing works
   bool used_ompl = false;
+  std::size_t ompl_collision_checks = 0;  // the work OMPL's searches took
+  bool timed_out = false;  // the deadline ran out during the OMPL search (the plan fails loudly)
 };
 
 // Plans one transition. `checker` may be null (no collision checking: used
