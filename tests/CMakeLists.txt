@@ -39,7 +39,7 @@ target_compile_options(maps_tests PRIVATE -Wno-maybe-uninitialized)
 
 set(ROWPILOT_TEST_LIBS rowpilot::planner)
 rowpilot_add_test(planner_tests planner/trajectory_test.cpp planner/motion_model_test.cpp planner/transition_test.cpp
-  planner/plan_test.cpp planner/smoother_test.cpp)
+  planner/plan_test.cpp planner/smoother_test.cpp planner/plan_sweep_test.cpp)
 target_compile_options(planner_tests PRIVATE -Wno-maybe-uninitialized)
 
 set(ROWPILOT_TEST_LIBS rowpilot::tracker)

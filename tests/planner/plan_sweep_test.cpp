@@ -1,0 +1,280 @@
+// Plan every field: a property sweep over generated fields across the
+// generator's options (rows, spacing down to the narrowest lane the
+// footprint fits, length, curvature, gaps, obstacles on rows, in lanes and in
+// headlands, staggered row ends, holes). Each field is either planned, and
+// the smoothed plan passes every path checker and the independent checks of
+// field_checkers.hpp, or refused where an independent check shows that no
+// plan exists. Nothing else.
+//
+// The sweep leaves out two bands where the outcome depends on the grid the
+// collision model runs on rather than on the field: clear gaps between
+// canopies from the footprint's width (no lane can exist below it) to the
+// width the checker needs with its cover, margin and grid (a lane always
+// fits above it), and headlands from where the footprint's inscribed disc
+// cannot pass to where the body clears the row ends with room to shift
+// across. bench_planner's sweep covers more fields and larger ones.
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <cstdio>
+#include <optional>
+#include <random>
+#include <set>
+#include <sstream>
+
+#include "field_checkers.hpp"
+#include "path_checkers.hpp"
+#include "rowpilot/core/error.hpp"
+#include "rowpilot/maps/generator.hpp"
+#include "rowpilot/planner/plan.hpp"
+#include "rowpilot/planner/smoother.hpp"
+#include "support/test_data.hpp"
+
+namespace rowpilot::planner {
+namespace {
+
+#if defined(__SANITIZE_ADDRESS__)
+constexpr int kFields = 40;  // AddressSanitizer runs the planner several times slower
+#else
+constexpr int kFields = 200;
+#endif
+
+double uniform(std::mt19937_64& rng, double lo, double hi) {
+  return lo + (hi - lo) * static_cast<double>(rng() >> 11) * 0x1.0p-53;
+}
+bool chance(std::mt19937_64& rng, double p) { return uniform(rng, 0.0, 1.0) < p; }
+
+maps::SyntheticFieldSpec sample_spec(std::mt19937_64& rng, int index, double fit_gap_m, double no_fit_gap_m) {
+  maps::SyntheticFieldSpec s;
+  s.seed = static_cast<std::uint64_t>(index) + 1;
+  s.rows = static_cast<int>(std::lround(std::exp(uniform(rng, 0.0, std::log(40.0)))));
+  s.row_width_m = uniform(rng, 0.1, 0.8);
+  const double gap = chance(rng, 0.08) ? uniform(rng, 0.25, no_fit_gap_m) : uniform(rng, fit_gap_m, 3.5);
+  s.spacing_m = s.row_width_m + gap;
+  s.length_m = std::exp(uniform(rng, std::log(4.0), std::log(80.0)));
+  // No headland to turn in (the inscribed disc cannot pass between the row
+  // ends and the boundary), or one the body clears the rows in.
+  const bool no_headland = chance(rng, 0.06);
+  s.headland_m = no_headland ? uniform(rng, 0.0, 0.3) : uniform(rng, 2.0, 10.0);
+  if (chance(rng, 0.4)) {
+    const double span = (s.rows - 0.5) * s.spacing_m + s.headland_m;
+    const double k_max = 0.95 * std::min(0.9 / span, 0.9 * 3.14159 / (s.length_m + 2.0 * s.headland_m));
+    s.curvature_per_m = uniform(rng, -k_max, k_max);
+  }
+  if (chance(rng, 0.3)) s.gap_fraction = uniform(rng, 0.05, 0.5);
+  if (chance(rng, 0.5)) s.obstacles = static_cast<int>(rng() % 8) + 1;
+  // Without a headland, holes and staggered ends would leave pockets as
+  // narrow as the band the sweep leaves out.
+  if (chance(rng, 0.3) && !no_headland) s.holes = static_cast<int>(rng() % 3) + 1;
+  if (chance(rng, 0.3) && !no_headland) s.stagger_m = uniform(rng, 0.0, 0.25 * s.length_m);
+  return s;
+}
+
+std::string describe(const maps::SyntheticFieldSpec& s) {
+  std::ostringstream o;
+  o << "map generate --rows " << s.rows << " --spacing " << s.spacing_m << " --row-width " << s.row_width_m << " --length " << s.length_m
+    << " --headland " << s.headland_m << " --curvature " << s.curvature_per_m << " --gaps " << s.gap_fraction << " --obstacles "
+    << s.obstacles << " --holes " << s.holes << " --stagger " << s.stagger_m << " --seed " << s.seed;
+  return o.str();
+}
+
+// The start a refusal names: "no lane can be reached from the start (x, y)".
+std::optional<Vec2> start_named(const std::string& message) {
+  const auto at = message.find("from the start (");
+  double x = 0, y = 0;
+  if (at == std::string::npos || std::sscanf(message.c_str() + at, "from the start (%lf, %lf)", &x, &y) != 2) return std::nullopt;
+  return Vec2{x, y};
+}
+
+// The largest disc around the body origin that the footprint's circle cover
+// (docs/planner.md, "Footprint"), each circle grown by `margin_m`, contains.
+double inscribed_radius(const Geometry& g, double margin_m) {
+  const maps::FootprintCover cover = maps::FootprintCover::of(g);
+  double radius = INFINITY;
+  for (int deg = 0; deg < 360; ++deg) {
+    const Vec2 u{std::cos(deg * 3.14159265358979 / 180.0), std::sin(deg * 3.14159265358979 / 180.0)};
+    double t = 0.0;
+    const auto covered = [&](double at) {
+      for (const Vec2& c : cover.centres) {
+        if ((u * at - c).norm() <= cover.radius_m + margin_m) return true;
+      }
+      return false;
+    };
+    while (covered(t + 0.001)) t += 0.001;
+    radius = std::min(radius, t);
+  }
+  return radius;
+}
+
+// Why a lane a plan refuses cannot be reached, checked independently with
+// two discs: the largest the footprint's cover grown by the clearance margin
+// contains (a footprint the planner accepts always contains it, so a lane it
+// cannot reach is unreachable for any plan), and one as wide as the room the
+// documented footprint model needs across (maps::lateral_reach_m: half the
+// body, the cover's overhang, the margin and the grid's accuracy on each
+// side): a lane that one cannot reach lies beyond a gap narrower than the
+// planner's model needs, which the planner may refuse.
+enum class Refusal { proven, narrower_than_the_model, unfounded };
+
+struct RefusalCheck {
+  RefusalCheck(const maps::Field& f, const test::FieldGeometry& geometry, const Geometry& g, Vec2 start)
+      : sound(f, geometry, inscribed_radius(g, maps::LaneOptions{}.clearance_margin_m), 0.05, start),
+        model(f, geometry, maps::lateral_reach_m(g, maps::LaneOptions{}.clearance_margin_m, 0.1), 0.05, start) {}
+  Refusal of(const maps::Lane& lane, std::string* way = nullptr) const {
+    bool sound_reaches = false, model_reaches = false;
+    for (const maps::Point& p : maps::resample(lane.centre, 0.1)) {
+      sound_reaches = sound_reaches || sound.reaches(maps::to_vec(p));
+      if (!model_reaches && model.reaches(maps::to_vec(p)) && way != nullptr) *way = model.way_to(maps::to_vec(p));
+      model_reaches = model_reaches || model.reaches(maps::to_vec(p));
+    }
+    return !sound_reaches ? Refusal::proven : !model_reaches ? Refusal::narrower_than_the_model : Refusal::unfounded;
+  }
+  test::DiscReach sound, model;
+};
+
+// Independent proof that no lane can exist: nowhere beside a row does the
+// footprint rectangle fit (exactly, without margins) over the shortest lane
+// kept (2 m), at any offset where a lane may run (docs/formats.md): from
+// touching the canopy out to half a spacing, or, beside a field's only row
+// (which has no spacing), out to where the checker first accepts it.
+testing::AssertionResult NoLaneFits(const maps::Field& f, const test::FieldGeometry& geometry, const Geometry& g, double spacing,
+                                    double min_length_m) {
+  const double reach = maps::lateral_reach_m(g, maps::LaneOptions{}.clearance_margin_m, 0.1);
+  for (const maps::Row& r : f.rows) {
+    const double len = maps::length_m(r.line);
+    const double furthest = f.rows.size() == 1 ? 0.5 * r.width_m + reach + 0.05 : std::max(0.5 * spacing, 0.5 * r.width_m + reach + 0.05);
+    for (double s = 0.0; s + min_length_m <= len; s += 0.5) {
+      for (const double side : {1.0, -1.0}) {
+        for (double d = 0.5 * r.width_m + 0.5 * g.footprint_width_m; d <= furthest; d += 0.05) {
+          bool fits = true;
+          for (const double ds : {0.0, 0.5 * min_length_m, min_length_m}) {
+            const maps::PolylineSample p = maps::sample_at(r.line, s + ds);
+            const Vec2 q = p.point + Vec2{-p.tangent.y, p.tangent.x} * (side * d);
+            const Pose2 pose{q.x, q.y, std::atan2(p.tangent.y, p.tangent.x)};
+            fits = fits && geometry.clearance(test::FieldGeometry::rectangle(pose, g.footprint_length_m, g.footprint_width_m), 0.1) >= 0.0;
+          }
+          if (fits) {
+            return testing::AssertionFailure() << "the layout found no lane, but the footprint fits beside row '" << r.id << "' from "
+                                               << s << " m, " << d << " m to its " << (side > 0 ? "left" : "right");
+          }
+        }
+      }
+    }
+  }
+  return testing::AssertionSuccess();
+}
+
+struct Outcomes {
+  int planned = 0, partial = 0, no_lane = 0, unreachable = 0;
+  int narrow = 0;  // lanes refused beyond a gap narrower than the footprint model needs
+};
+
+void expect_founded(const RefusalCheck& check, const maps::Lane& lane, const std::string& reason, Outcomes& out) {
+  std::string way;
+  const Refusal r = check.of(lane, &way);
+  EXPECT_NE(r, Refusal::unfounded) << lane.id << " was refused, but a disc as wide as the footprint needs reaches it, back to the start by"
+                                   << way << "; the reason given:\n" << reason;
+  if (r == Refusal::narrower_than_the_model) ++out.narrow;
+}
+
+// `smooth`: also smooth the plan (Ceres) and check the result.
+void check_field(const maps::SyntheticFieldSpec& spec, bool smooth_too, Outcomes& out) {
+  SCOPED_TRACE(describe(spec));
+  const VehicleProfile v = test::paper_prototype();
+  const Geometry& g = v.geometry;
+  const maps::Field field = maps::generate_field(spec);
+  const test::FieldGeometry geometry(field, true);
+  maps::FieldLayout layout;
+  try {
+    layout = maps::derive_layout(field, v);
+  } catch (const Error& e) {
+    ASSERT_EQ(e.kind(), ErrorKind::infeasible) << e.what();
+    EXPECT_TRUE(NoLaneFits(field, geometry, g, spec.spacing_m, maps::LaneOptions{}.min_lane_length_m));
+    ++out.no_lane;
+    return;
+  }
+  PlanOptions o;
+  o.allow_partial = true;
+  Plan plan;
+  try {
+    plan = plan_field(field, layout, v, o);
+  } catch (const Error& e) {
+    ASSERT_EQ(e.kind(), ErrorKind::infeasible) << e.what();
+    const std::optional<Vec2> start = start_named(e.what());
+    ASSERT_TRUE(start.has_value()) << e.what();
+    const RefusalCheck check(field, geometry, g, *start);
+    for (const maps::Lane& l : layout.lanes) expect_founded(check, l, e.what(), out);
+    ++out.unreachable;
+    return;
+  }
+  if (!plan.skipped.empty()) {
+    const RefusalCheck check(field, geometry, g, {plan.start.x_m, plan.start.y_m});
+    for (const SkippedLaneReport& s : plan.skipped) expect_founded(check, layout.lanes[s.lane], s.reason, out);
+    ++out.partial;
+  } else {
+    ++out.planned;
+  }
+  const MotionModel model(v, o.limits);
+  const FootprintChecker checker = layout.checker(g);
+  std::vector<const Trajectory*> trajectories{&plan.trajectory};
+  SmoothResult smoothed;
+  if (smooth_too) {
+    SmootherOptions so;
+    so.lanes = &layout.lanes;
+    smoothed = smooth(plan.trajectory, model, checker, so);
+    trajectories.push_back(&smoothed.trajectory);
+    EXPECT_TRUE(test::SteeringRateWithinLimit(smoothed.trajectory, v));
+  }
+  for (const Trajectory* t : trajectories) {
+    SCOPED_TRACE(t == &plan.trajectory ? "as planned" : "smoothed");
+    EXPECT_TRUE(test::EveryLaneCoveredOnce(*t, layout, 0.05));
+    EXPECT_TRUE(test::FootprintClearOfField(*t, geometry, g));
+    EXPECT_TRUE(test::WithinModeLimits(*t, model));
+    EXPECT_TRUE(test::CrabKeepsHeading(*t));
+    EXPECT_TRUE(test::PoseContinuous(*t, o.sample_spacing_m, o.sample_spacing_m / 0.5 + 1e-9));
+    EXPECT_TRUE(test::DirectionChangesOnlyAtStops(*t));
+    EXPECT_TRUE(test::ModeChangesOnlyAtRest(*t));
+    EXPECT_TRUE(test::TimingConsistent(*t, 0.02));
+    // The plan returns to where it started.
+    EXPECT_LT(std::hypot(t->samples.back().x_m - plan.start.x_m, t->samples.back().y_m - plan.start.y_m), 1e-6);
+  }
+  if (plan.skipped.empty()) {
+    EXPECT_TRUE(test::CoverableStretchesDriven(plan.trajectory, field, geometry, g, spec.spacing_m, 0.25));
+  }
+}
+
+TEST(PlanSweep, EveryGeneratedFieldIsPlannedOrProvablyImpossible) {
+  const VehicleProfile v = test::paper_prototype();
+  // Below the footprint's width no lane can exist; from the checker's need
+  // (cover, margin and grid on both sides) one always fits.
+  const double no_fit_gap = v.geometry.footprint_width_m - 0.02;
+  const double fit_gap = 2.0 * maps::lateral_reach_m(v.geometry, maps::LaneOptions{}.clearance_margin_m, 0.1) + 0.02;
+  std::mt19937_64 rng(20261215);
+  Outcomes out;
+  // ROWPILOT_SWEEP_FROM=N starts at field N (the same fields: the draws before it are made).
+  const int from = std::getenv("ROWPILOT_SWEEP_FROM") != nullptr ? std::atoi(std::getenv("ROWPILOT_SWEEP_FROM")) : 0;
+  for (int i = 0; i < kFields; ++i) {
+    const maps::SyntheticFieldSpec spec = sample_spec(rng, i, fit_gap, no_fit_gap);
+    if (i < from) continue;
+    const auto t0 = std::chrono::steady_clock::now();
+    // Ceres takes most of a field's time: every fourth plan is smoothed too.
+    check_field(spec, i % 4 == 0, out);
+    if (std::getenv("ROWPILOT_SWEEP_VERBOSE") != nullptr) {
+      std::cout << i << " " << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s: " << describe(spec) << "\n";
+    }
+    if (HasFailure()) break;  // one field's report is enough to work on
+  }
+  RecordProperty("planned", out.planned);
+  std::cout << "fields: " << out.planned << " planned whole, " << out.partial << " with unreachable lanes proven so, " << out.no_lane
+            << " without a lane that fits, " << out.unreachable << " with no lane reachable; " << out.narrow
+            << " lanes refused beyond a gap narrower than the footprint model\n";
+  EXPECT_GT(out.planned, kFields * 3 / 4);
+  // Gaps in the band between the two discs are rare in the sweep.
+  EXPECT_LE(out.narrow, kFields / 20);
+}
+
+}  // namespace
+}  // namespace rowpilot::planner
