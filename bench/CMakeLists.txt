@@ -15,6 +15,8 @@ add_executable(bench_planner planner_bench.cpp)
 target_link_libraries(bench_planner PRIVATE rowpilot::planner rowpilot_ompl benchmark::benchmark benchmark::benchmark_main rowpilot_warnings)
 target_compile_definitions(bench_planner PRIVATE ROWPILOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(bench_planner PRIVATE -Wno-maybe-uninitialized)
+# The sweep's field specs are shared with the planner's property test.
+target_include_directories(bench_planner PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 
 add_executable(bench_planner_arena planner_arena.cpp)
 target_link_libraries(bench_planner_arena PRIVATE rowpilot::planner rowpilot_ompl rowpilot_warnings)

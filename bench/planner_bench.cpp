@@ -5,7 +5,8 @@
 //    (its analytic curve, and RRTConnect within the same time budget when that
 //    collides), reporting planning time, path length, time to drive and the
 //    headland depth each needs;
-//  - whole fields of 20, 100 and 400 lanes, route and every transition.
+//  - whole fields of 20, 100 and 400 lanes, route and every transition;
+//  - a sweep of generated fields: success rate, median and worst plan time.
 
 #include <benchmark/benchmark.h>
 
@@ -16,15 +17,22 @@
 #include <ompl/geometric/planners/rrt/RRTConnect.h>
 #include <ompl/util/Console.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstdlib>
+#include <string>
+#include <vector>
 
 #include "rowpilot/core/angles.hpp"
+#include "rowpilot/core/error.hpp"
 #include "rowpilot/maps/generator.hpp"
 #include "rowpilot/maps/grid.hpp"
 #include "rowpilot/maps/lanes.hpp"
 #include "rowpilot/planner/plan.hpp"
 #include "rowpilot/planner/transition.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
+#include "support/field_sweep.hpp"
 #include "transition_problem.hpp"
 
 namespace {
@@ -155,5 +163,49 @@ void BM_PlanField(benchmark::State& state) {
   state.counters["lanes"] = static_cast<double>(layout.lanes.size());
 }
 BENCHMARK(BM_PlanField)->Arg(20)->Arg(100)->Arg(400)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+namespace {
+
+// The planner over a sweep of generated fields (tests/support/field_sweep.hpp,
+// up to 120 rows of up to 300 m): the share planned whole, with unreachable
+// lanes, without a lane or with none reachable, and the median and worst
+// time from field to plan (lanes, grid, route, every transition; smoothing
+// is bench_smoother's). ROWPILOT_SWEEP_FIELDS sets the number of fields (60).
+void BM_PlanSweep(benchmark::State& state) {
+  const char* env = std::getenv("ROWPILOT_SWEEP_FIELDS");
+  const int fields = env != nullptr ? std::max(1, std::atoi(env)) : 60;
+  std::vector<double> seconds;
+  int whole = 0, partial = 0, no_lane = 0, unreachable = 0;
+  for (auto _ : state) {
+    test::FieldSweep sweep(vehicle().geometry, 20261216, {120, 300.0});
+    seconds.clear();
+    whole = partial = no_lane = unreachable = 0;
+    for (int i = 0; i < fields; ++i) {
+      const maps::Field field = maps::generate_field(sweep.next(i));
+      const auto t0 = std::chrono::steady_clock::now();
+      try {
+        const maps::FieldLayout layout = maps::derive_layout(field, vehicle());
+        PlanOptions o;
+        o.allow_partial = true;
+        const Plan plan = plan_field(field, layout, vehicle(), o);
+        (plan.skipped.empty() ? whole : partial) += 1;
+      } catch (const Error& e) {
+        (std::string(e.what()).find("no lane is wide enough") != std::string::npos ? no_lane : unreachable) += 1;
+      }
+      seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
+  }
+  std::sort(seconds.begin(), seconds.end());
+  state.counters["fields"] = fields;
+  state.counters["whole_pct"] = 100.0 * whole / fields;
+  state.counters["partial_pct"] = 100.0 * partial / fields;
+  state.counters["no_lane_pct"] = 100.0 * no_lane / fields;
+  state.counters["unreachable_pct"] = 100.0 * unreachable / fields;
+  state.counters["median_s"] = seconds[seconds.size() / 2];
+  state.counters["worst_s"] = seconds.back();
+}
+BENCHMARK(BM_PlanSweep)->Iterations(1)->Unit(benchmark::kSecond);
 
 }  // namespace

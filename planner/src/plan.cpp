@@ -530,13 +530,14 @@ class FieldPlanner {
       std::optional<std::string> first_failure;
       // 1. the next lane from either end; 2. one of the two after it first.
       for (std::size_t k = 0; k < std::min(kLookahead, queue.size()) && !done; ++k) {
-        for (const LaneVisit& v : visits(at, queue[k], on_route)) {
+        const std::vector<LaneVisit> options = visits(at, queue[k], on_route);
+        for (const LaneVisit& v : options) {
           Attempt a = attempt(at, v, o_.transition.ompl_collision_checks, o_.transition.ompl_box_margin_m);
           if (a.ok) {
-            if (k > 0 || v.along != queue[k].along) {
+            if (k > 0 || v.along != options.front().along) {
               plan_.notes.push_back(k > 0 ? lane_label(v.lane) + " driven before " + layout_.lanes[queue.front().lane].id +
                                                 ", which cannot be reached from " + at.name + " here"
-                                          : lane_label(v.lane) + " entered from its other end: the planned entry cannot be reached from " +
+                                          : lane_label(v.lane) + " entered from its other end: the nearer entry cannot be reached from " +
                                                 at.name);
             }
             done = std::move(a);

@@ -9,11 +9,13 @@
 #include <cstdlib>
 
 #include <array>
+#include <atomic>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <thread>
 
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/link/protocol/messages.hpp"
@@ -150,6 +152,10 @@ TEST(CliMap, InfoOnEveryRealFieldAndTheVineyardLanes) {
     const Invocation r = rowpilot("map info " + kFields + f);
     EXPECT_EQ(r.exit_code, 0) << f << "\n" << r.out;
   }
+  // A boundary without rows has no lane for any vehicle: exit 3, saying how to get rows.
+  const Invocation bare = rowpilot("map info " + kFields + "fields2cover_test.json --vehicle " + kVehicle);
+  EXPECT_EQ(bare.exit_code, 3) << bare.out;
+  EXPECT_THAT(bare.out, HasSubstr("map generate --boundary"));
   const Invocation v = rowpilot("map info " + kFields + "jojos_vineyard.geojson --vehicle " + kVehicle + " --format json");
   ASSERT_EQ(v.exit_code, 0) << v.out;
   const auto j = nlohmann::json::parse(v.out);
@@ -463,6 +469,76 @@ TEST(CliPlan, AWgs84FieldGivesWgs84GeoJson) {
   const auto& c = gj["features"][0]["geometry"]["coordinates"][0];
   EXPECT_NEAR(c[0].get<double>(), -0.977, 0.01);  // lon, near Jojo's vineyard
   EXPECT_NEAR(c[1].get<double>(), 51.597, 0.01);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CliPlan, EveryHeadlandModeOfTheReadmePlansTheExampleField) {
+  for (const char* mode : {"auto", "uturn", "crab", "pivot"}) {
+    const Invocation r = rowpilot("plan --field " + kExampleField + " --vehicle " + kVehicle + " --headland-mode " + mode +
+                                  " --start 5,5,0 --out /tmp/rowpilot_modes_" + std::to_string(::getpid()) + ".json --quiet --no-smooth");
+    EXPECT_EQ(r.exit_code, 0) << mode << ": " << r.out;
+    EXPECT_THAT(r.out, HasSubstr("plan: 3 of 3 lanes")) << mode;
+  }
+  std::filesystem::remove("/tmp/rowpilot_modes_" + std::to_string(::getpid()) + ".json");
+}
+
+TEST(CliPlan, TheSameFieldAndSeedGiveTheSameFileWithEveryCoreBusy) {
+  const auto dir = std::filesystem::temp_directory_path() / ("rowpilot_same_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string field = (dir / "field.geojson").string();
+  // Obstacles in a narrow headland: OMPL searches some transitions.
+  ASSERT_EQ(rowpilot("map generate --rows 6 --spacing 2.5 --length 30 --headland 2.6 --obstacles 6 --seed 3 --out " + field).exit_code, 0);
+  const std::string plan = "plan --field " + field + " --vehicle " + kVehicle + " --quiet --seed 7 --out ";
+  const Invocation idle = rowpilot(plan + (dir / "idle.json").string());
+  ASSERT_EQ(idle.exit_code, 0) << idle.out;
+  EXPECT_THAT(idle.out, HasSubstr("ompl"));
+  Invocation busy;
+  {
+    std::atomic<bool> stop{false};
+    std::vector<std::thread> load;
+    for (unsigned k = 0; k < std::max(2u, std::thread::hardware_concurrency()); ++k) {
+      load.emplace_back([&stop] {
+        volatile double x = 1.0;
+        while (!stop.load(std::memory_order_relaxed)) x = x * 1.0000001 + 1e-9;
+      });
+    }
+    busy = rowpilot(plan + (dir / "busy.json").string());
+    stop = true;
+    for (std::thread& t : load) t.join();
+  }
+  ASSERT_EQ(busy.exit_code, 0) << busy.out;
+  EXPECT_EQ(read_text(dir / "idle.json"), read_text(dir / "busy.json"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CliPlan, AnUnreachableLaneIsExitThreeAndAllowPartialPlansTheOthers) {
+  const auto dir = std::filesystem::temp_directory_path() / ("rowpilot_partial_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string field = (dir / "field.geojson").string();
+  ASSERT_EQ(rowpilot("map generate --rows 4 --spacing 1.5 --length 30 --headland 5 --out " + field).exit_code, 0);
+  // Two posts 10 m apart in the middle of the lane between rows 2 and 3
+  // (y = 2.25), too wide to pass beside: the stretch between them is shut in.
+  nlohmann::json j = nlohmann::json::parse(read_text(field));
+  for (const double x : {10.0, 20.0}) {
+    j["features"].push_back({{"type", "Feature"},
+                             {"properties", {{"role", "obstacle"}, {"id", "post-" + std::to_string(static_cast<int>(x))}, {"radius_m", 0.45}}},
+                             {"geometry", {{"type", "Point"}, {"coordinates", {x, 2.25}}}}});
+  }
+  std::ofstream(field) << j.dump();
+  const std::string plan = "plan --field " + field + " --vehicle " + kVehicle + " --quiet --no-smooth --out ";
+  const Invocation whole = rowpilot(plan + (dir / "whole.json").string());
+  EXPECT_EQ(whole.exit_code, 3) << whole.out;
+  EXPECT_THAT(whole.out, HasSubstr("cannot be reached"));
+  EXPECT_THAT(whole.out, HasSubstr("between rows 'row-2' and 'row-3'"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "whole.json"));
+  const Invocation partial = rowpilot(plan + (dir / "partial.json").string() + " --allow-partial");
+  ASSERT_EQ(partial.exit_code, 0) << partial.out;
+  EXPECT_THAT(partial.out, HasSubstr("skipped lane-"));
+  const nlohmann::json t = nlohmann::json::parse(read_text(dir / "partial.json"));
+  ASSERT_EQ(t["skipped_lanes"].size(), 1u);
+  EXPECT_THAT(t["skipped_lanes"][0]["reason"].get<std::string>(), HasSubstr("no transition fits"));
+  const rowpilot::Trajectory back = rowpilot::load_trajectory(dir / "partial.json");
+  ASSERT_EQ(back.skipped_lanes.size(), 1u);
   std::filesystem::remove_all(dir);
 }
 

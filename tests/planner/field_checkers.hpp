@@ -176,19 +176,22 @@ class DiscReach {
     origin_ = maps::to_vec(box.min_corner());
     nx_ = static_cast<int>(std::ceil((box.max_corner().x() - origin_.x) / cell_m));
     ny_ = static_cast<int>(std::ceil((box.max_corner().y() - origin_.y) / cell_m));
-    free_.assign(static_cast<std::size_t>(nx_) * static_cast<std::size_t>(ny_), 0);
-    for (int iy = 0; iy < ny_; ++iy) {
-      for (int ix = 0; ix < nx_; ++ix) free_[index(ix, iy)] = geometry.point_clearance(centre(ix, iy), radius_m + 1.0) >= radius_m - 0.75 * cell_m ? 1 : 0;
-    }
-    reached_.assign(free_.size(), 0);
-    parent_.assign(free_.size(), SIZE_MAX);
-    // Seed at the free cell nearest `from` (within a cell diagonal of it).
+    // Cells are tested as the fill reaches them: 0 untested, 1 free, 2 blocked.
+    state_.assign(static_cast<std::size_t>(nx_) * static_cast<std::size_t>(ny_), 0);
+    reached_.assign(state_.size(), 0);
+    parent_.assign(state_.size(), SIZE_MAX);
+    const auto free = [&](int ix, int iy) {
+      std::uint8_t& st = state_[index(ix, iy)];
+      if (st == 0) st = geometry.point_clearance(centre(ix, iy), radius_m + 1.0) >= radius_m - 0.75 * cell_m ? 1 : 2;
+      return st == 1;
+    };
+    // Seed at the free cells within a cell of `from`.
     std::deque<std::size_t> todo;
     const auto [sx, sy] = cell_of(from);
     for (int dy = -1; dy <= 1; ++dy) {
       for (int dx = -1; dx <= 1; ++dx) {
         const int x = sx + dx, y = sy + dy;
-        if (inside(x, y) && free_[index(x, y)] && !reached_[index(x, y)]) reached_[index(x, y)] = 1, todo.push_back(index(x, y));
+        if (inside(x, y) && free(x, y) && !reached_[index(x, y)]) reached_[index(x, y)] = 1, todo.push_back(index(x, y));
       }
     }
     while (!todo.empty()) {
@@ -198,7 +201,7 @@ class DiscReach {
       for (int dy = -1; dy <= 1; ++dy) {
         for (int dx = -1; dx <= 1; ++dx) {
           const int x = cx + dx, y = cy + dy;
-          if (inside(x, y) && free_[index(x, y)] && !reached_[index(x, y)]) {
+          if (inside(x, y) && !reached_[index(x, y)] && free(x, y)) {
             reached_[index(x, y)] = 1, parent_[index(x, y)] = c, todo.push_back(index(x, y));
           }
         }
@@ -244,7 +247,7 @@ class DiscReach {
   double cell_;
   Vec2 origin_;
   int nx_ = 0, ny_ = 0;
-  std::vector<std::uint8_t> free_, reached_;
+  std::vector<std::uint8_t> state_, reached_;
   std::vector<std::size_t> parent_;
 };
 

@@ -7,15 +7,13 @@
 // plan exists. Nothing else.
 //
 // The sweep leaves out two bands where the outcome depends on the grid the
-// collision model runs on rather than on the field: clear gaps between
-// canopies from the footprint's width (no lane can exist below it) to the
-// width the checker needs with its cover, margin and grid (a lane always
-// fits above it), and headlands from where the footprint's inscribed disc
-// cannot pass to where the body clears the row ends with room to shift
-// across. bench_planner's sweep covers more fields and larger ones.
+// collision model runs on rather than on the field (support/field_sweep.hpp).
+// bench_planner's sweep covers more fields and larger ones.
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -24,13 +22,16 @@
 #include <random>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 #include "field_checkers.hpp"
 #include "path_checkers.hpp"
 #include "rowpilot/core/error.hpp"
+#include "rowpilot/maps/field_io.hpp"
 #include "rowpilot/maps/generator.hpp"
 #include "rowpilot/planner/plan.hpp"
 #include "rowpilot/planner/smoother.hpp"
+#include "support/field_sweep.hpp"
 #include "support/test_data.hpp"
 
 namespace rowpilot::planner {
@@ -41,45 +42,6 @@ constexpr int kFields = 40;  // AddressSanitizer runs the planner several times 
 #else
 constexpr int kFields = 200;
 #endif
-
-double uniform(std::mt19937_64& rng, double lo, double hi) {
-  return lo + (hi - lo) * static_cast<double>(rng() >> 11) * 0x1.0p-53;
-}
-bool chance(std::mt19937_64& rng, double p) { return uniform(rng, 0.0, 1.0) < p; }
-
-maps::SyntheticFieldSpec sample_spec(std::mt19937_64& rng, int index, double fit_gap_m, double no_fit_gap_m) {
-  maps::SyntheticFieldSpec s;
-  s.seed = static_cast<std::uint64_t>(index) + 1;
-  s.rows = static_cast<int>(std::lround(std::exp(uniform(rng, 0.0, std::log(40.0)))));
-  s.row_width_m = uniform(rng, 0.1, 0.8);
-  const double gap = chance(rng, 0.08) ? uniform(rng, 0.25, no_fit_gap_m) : uniform(rng, fit_gap_m, 3.5);
-  s.spacing_m = s.row_width_m + gap;
-  s.length_m = std::exp(uniform(rng, std::log(4.0), std::log(80.0)));
-  // No headland to turn in (the inscribed disc cannot pass between the row
-  // ends and the boundary), or one the body clears the rows in.
-  const bool no_headland = chance(rng, 0.06);
-  s.headland_m = no_headland ? uniform(rng, 0.0, 0.3) : uniform(rng, 2.0, 10.0);
-  if (chance(rng, 0.4)) {
-    const double span = (s.rows - 0.5) * s.spacing_m + s.headland_m;
-    const double k_max = 0.95 * std::min(0.9 / span, 0.9 * 3.14159 / (s.length_m + 2.0 * s.headland_m));
-    s.curvature_per_m = uniform(rng, -k_max, k_max);
-  }
-  if (chance(rng, 0.3)) s.gap_fraction = uniform(rng, 0.05, 0.5);
-  if (chance(rng, 0.5)) s.obstacles = static_cast<int>(rng() % 8) + 1;
-  // Without a headland, holes and staggered ends would leave pockets as
-  // narrow as the band the sweep leaves out.
-  if (chance(rng, 0.3) && !no_headland) s.holes = static_cast<int>(rng() % 3) + 1;
-  if (chance(rng, 0.3) && !no_headland) s.stagger_m = uniform(rng, 0.0, 0.25 * s.length_m);
-  return s;
-}
-
-std::string describe(const maps::SyntheticFieldSpec& s) {
-  std::ostringstream o;
-  o << "map generate --rows " << s.rows << " --spacing " << s.spacing_m << " --row-width " << s.row_width_m << " --length " << s.length_m
-    << " --headland " << s.headland_m << " --curvature " << s.curvature_per_m << " --gaps " << s.gap_fraction << " --obstacles "
-    << s.obstacles << " --holes " << s.holes << " --stagger " << s.stagger_m << " --seed " << s.seed;
-  return o.str();
-}
 
 // The start a refusal names: "no lane can be reached from the start (x, y)".
 std::optional<Vec2> start_named(const std::string& message) {
@@ -180,9 +142,49 @@ void expect_founded(const RefusalCheck& check, const maps::Lane& lane, const std
   if (r == Refusal::narrower_than_the_model) ++out.narrow;
 }
 
+// Every check of a plan: the path checkers (on the smoothed plan too, when
+// `smooth_too`), the footprint clear of the field in exact geometry, the
+// plan back at its start, and (when no lane was skipped) every stretch the
+// footprint fits beside driven.
+void check_plan(const maps::Field& field, const maps::FieldLayout& layout, const Plan& plan, const test::FieldGeometry& geometry,
+                double spacing_m, bool smooth_too) {
+  const VehicleProfile v = test::paper_prototype();
+  const Geometry& g = v.geometry;
+  const PlanOptions o;
+  const MotionModel model(v, o.limits);
+  const FootprintChecker checker = layout.checker(g);
+  std::vector<const Trajectory*> trajectories{&plan.trajectory};
+  SmoothResult smoothed;
+  if (smooth_too) {
+    SmootherOptions so;
+    so.lanes = &layout.lanes;
+    smoothed = smooth(plan.trajectory, model, checker, so);
+    trajectories.push_back(&smoothed.trajectory);
+    EXPECT_TRUE(test::SteeringRateWithinLimit(smoothed.trajectory, v));
+  }
+  for (const Trajectory* t : trajectories) {
+    SCOPED_TRACE(t == &plan.trajectory ? "as planned" : "smoothed");
+    EXPECT_TRUE(test::EveryLaneCoveredOnce(*t, layout, 0.05));
+    EXPECT_TRUE(test::FootprintClearOfField(*t, geometry, g));
+    EXPECT_TRUE(test::WithinModeLimits(*t, model));
+    EXPECT_TRUE(test::CrabKeepsHeading(*t));
+    EXPECT_TRUE(test::PoseContinuous(*t, o.sample_spacing_m, o.sample_spacing_m / 0.5 + 1e-9));
+    EXPECT_TRUE(test::DirectionChangesOnlyAtStops(*t));
+    EXPECT_TRUE(test::ModeChangesOnlyAtRest(*t));
+    EXPECT_TRUE(test::TimingConsistent(*t, 0.02));
+    // A plan from a start returns to it.
+    if (!field.entrances.empty()) {
+      EXPECT_LT(std::hypot(t->samples.back().x_m - plan.start.x_m, t->samples.back().y_m - plan.start.y_m), 1e-6);
+    }
+  }
+  if (plan.skipped.empty()) {
+    EXPECT_TRUE(test::CoverableStretchesDriven(plan.trajectory, field, geometry, g, spacing_m, 0.25));
+  }
+}
+
 // `smooth`: also smooth the plan (Ceres) and check the result.
 void check_field(const maps::SyntheticFieldSpec& spec, bool smooth_too, Outcomes& out) {
-  SCOPED_TRACE(describe(spec));
+  SCOPED_TRACE(test::describe(spec));
   const VehicleProfile v = test::paper_prototype();
   const Geometry& g = v.geometry;
   const maps::Field field = maps::generate_field(spec);
@@ -217,53 +219,22 @@ void check_field(const maps::SyntheticFieldSpec& spec, bool smooth_too, Outcomes
   } else {
     ++out.planned;
   }
-  const MotionModel model(v, o.limits);
-  const FootprintChecker checker = layout.checker(g);
-  std::vector<const Trajectory*> trajectories{&plan.trajectory};
-  SmoothResult smoothed;
-  if (smooth_too) {
-    SmootherOptions so;
-    so.lanes = &layout.lanes;
-    smoothed = smooth(plan.trajectory, model, checker, so);
-    trajectories.push_back(&smoothed.trajectory);
-    EXPECT_TRUE(test::SteeringRateWithinLimit(smoothed.trajectory, v));
-  }
-  for (const Trajectory* t : trajectories) {
-    SCOPED_TRACE(t == &plan.trajectory ? "as planned" : "smoothed");
-    EXPECT_TRUE(test::EveryLaneCoveredOnce(*t, layout, 0.05));
-    EXPECT_TRUE(test::FootprintClearOfField(*t, geometry, g));
-    EXPECT_TRUE(test::WithinModeLimits(*t, model));
-    EXPECT_TRUE(test::CrabKeepsHeading(*t));
-    EXPECT_TRUE(test::PoseContinuous(*t, o.sample_spacing_m, o.sample_spacing_m / 0.5 + 1e-9));
-    EXPECT_TRUE(test::DirectionChangesOnlyAtStops(*t));
-    EXPECT_TRUE(test::ModeChangesOnlyAtRest(*t));
-    EXPECT_TRUE(test::TimingConsistent(*t, 0.02));
-    // The plan returns to where it started.
-    EXPECT_LT(std::hypot(t->samples.back().x_m - plan.start.x_m, t->samples.back().y_m - plan.start.y_m), 1e-6);
-  }
-  if (plan.skipped.empty()) {
-    EXPECT_TRUE(test::CoverableStretchesDriven(plan.trajectory, field, geometry, g, spec.spacing_m, 0.25));
-  }
+  check_plan(field, layout, plan, geometry, spec.spacing_m, smooth_too);
 }
 
 TEST(PlanSweep, EveryGeneratedFieldIsPlannedOrProvablyImpossible) {
-  const VehicleProfile v = test::paper_prototype();
-  // Below the footprint's width no lane can exist; from the checker's need
-  // (cover, margin and grid on both sides) one always fits.
-  const double no_fit_gap = v.geometry.footprint_width_m - 0.02;
-  const double fit_gap = 2.0 * maps::lateral_reach_m(v.geometry, maps::LaneOptions{}.clearance_margin_m, 0.1) + 0.02;
-  std::mt19937_64 rng(20261215);
+  test::FieldSweep sweep(test::paper_prototype().geometry, 20261215);
   Outcomes out;
   // ROWPILOT_SWEEP_FROM=N starts at field N (the same fields: the draws before it are made).
   const int from = std::getenv("ROWPILOT_SWEEP_FROM") != nullptr ? std::atoi(std::getenv("ROWPILOT_SWEEP_FROM")) : 0;
   for (int i = 0; i < kFields; ++i) {
-    const maps::SyntheticFieldSpec spec = sample_spec(rng, i, fit_gap, no_fit_gap);
+    const maps::SyntheticFieldSpec spec = sweep.next(i);
     if (i < from) continue;
     const auto t0 = std::chrono::steady_clock::now();
     // Ceres takes most of a field's time: every fourth plan is smoothed too.
     check_field(spec, i % 4 == 0, out);
     if (std::getenv("ROWPILOT_SWEEP_VERBOSE") != nullptr) {
-      std::cout << i << " " << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s: " << describe(spec) << "\n";
+      std::cout << i << " " << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s: " << test::describe(spec) << "\n";
     }
     if (HasFailure()) break;  // one field's report is enough to work on
   }
@@ -274,6 +245,71 @@ TEST(PlanSweep, EveryGeneratedFieldIsPlannedOrProvablyImpossible) {
   EXPECT_GT(out.planned, kFields * 3 / 4);
   // Gaps in the band between the two discs are rare in the sweep.
   EXPECT_LE(out.narrow, kFields / 20);
+}
+
+}  // namespace
+}  // namespace rowpilot::planner
+
+namespace rowpilot::planner {
+namespace {
+
+// The real fields of examples/, exactly as their tools export them; those
+// with only a boundary first filled with rows as `map generate --boundary`
+// does (2.5 m apart, 6 m headland).
+class RealFields : public testing::TestWithParam<std::string> {};
+
+TEST_P(RealFields, PlanAndPassEveryCheck) {
+  const std::string file = GetParam();
+  maps::Field field = maps::load_field(test::source_path("examples/fields/" + file));
+  double spacing = 2.5;
+  if (field.rows.empty()) {
+    maps::FillSpec fill;
+    fill.spacing_m = spacing;
+    fill.headland_m = 6.0;
+    field = maps::fill_with_rows(field, fill);
+  } else {
+    spacing = maps::derive_layout(field, test::paper_prototype()).median_spacing_m;
+  }
+  const VehicleProfile v = test::paper_prototype();
+  const maps::FieldLayout layout = maps::derive_layout(field, v);
+  const Plan plan = plan_field(field, layout, v, {});
+  EXPECT_TRUE(plan.skipped.empty());
+  check_plan(field, layout, plan, test::FieldGeometry(field, true), spacing, true);
+}
+
+INSTANTIATE_TEST_SUITE_P(Examples, RealFields,
+                         testing::Values("example_local.geojson", "jojos_vineyard.geojson", "fields2cover_test.json", "ee_field_103.wkt",
+                                         "example_de_nrw.json", "TASKDATA.XML"),
+                         [](const testing::TestParamInfo<std::string>& i) {
+                           std::string name = i.param.substr(0, i.param.find('.'));
+                           for (char& c : name) c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+                           return name;
+                         });
+
+// A real boundary (Fields2Cover's test field) with three holes in it, a pond
+// and two pylons, filled with rows: the lanes either side of each hole are
+// regions of their own, and every one is planned.
+TEST(RealFields, ABoundaryWithThreeHolesFilledWithRows) {
+  maps::Field field = maps::load_field(test::source_path("examples/fields/fields2cover_test.json"));
+  maps::Point c;
+  boost::geometry::centroid(field.boundary, c);
+  for (const auto& [dx, dy, r] : {std::tuple{-30.0, 10.0, 8.0}, std::tuple{25.0, -20.0, 3.0}, std::tuple{20.0, 45.0, 2.0}}) {
+    maps::Polygon::ring_type ring = maps::circle({c.x() + dx, c.y() + dy}, r, 24).outer();
+    std::reverse(ring.begin(), ring.end());
+    field.boundary.inners().push_back(ring);
+  }
+  boost::geometry::correct(field.boundary);
+  maps::validate(field);
+  maps::FillSpec fill;
+  fill.spacing_m = 2.5;
+  fill.headland_m = 6.0;
+  field = maps::fill_with_rows(field, fill);
+  const VehicleProfile v = test::paper_prototype();
+  const maps::FieldLayout layout = maps::derive_layout(field, v);
+  const Plan plan = plan_field(field, layout, v, {});
+  EXPECT_TRUE(plan.skipped.empty());
+  EXPECT_GT(plan.regions.size(), 4u);  // cut around three holes
+  check_plan(field, layout, plan, test::FieldGeometry(field, true), 2.5, false);
 }
 
 }  // namespace

@@ -7,12 +7,15 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <set>
+#include <thread>
 
 #include "path_checkers.hpp"
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/maps/field_io.hpp"
 #include "rowpilot/maps/generator.hpp"
+#include "rowpilot/planner/trajectory_io.hpp"
 #include "support/test_data.hpp"
 
 namespace rowpilot::planner {
@@ -154,6 +157,77 @@ TEST(Route, PatternsVisitEveryLaneOnceAndSkipSpansKPlusOne) {
     if (std::abs(std::abs(y_of(route[i].lane) - y_of(route[i - 1].lane)) - 3 * 1.5) < 0.2) ++spans;
   }
   EXPECT_GE(spans, static_cast<int>(route.size()) - 3);
+}
+
+
+// Obstacles in a narrow headland: some transitions need OMPL's search.
+maps::Field searched_field() {
+  maps::SyntheticFieldSpec spec;
+  spec.rows = 6;
+  spec.spacing_m = 2.5;
+  spec.length_m = 30.0;
+  spec.headland_m = 2.6;
+  spec.obstacles = 6;
+  spec.seed = 3;
+  return maps::generate_field(spec);
+}
+
+// Keeps every core busy while it lives.
+class BusyCores {
+ public:
+  BusyCores() {
+    for (unsigned k = 0; k < std::max(2u, std::thread::hardware_concurrency()); ++k) {
+      threads_.emplace_back([this] {
+        volatile double x = 1.0;
+        while (!stop_.load(std::memory_order_relaxed)) x = x * 1.0000001 + 1e-9;
+      });
+    }
+  }
+  ~BusyCores() {
+    stop_ = true;
+    for (std::thread& t : threads_) t.join();
+  }
+
+ private:
+  std::atomic<bool> stop_{false};
+  std::vector<std::thread> threads_;
+};
+
+TEST(PlanDeterminism, TheSameSeedGivesTheSameFileAfterOtherPlansAndWithEveryCoreBusy) {
+  const maps::Field field = searched_field();
+  const VehicleProfile v = test::paper_prototype();
+  const maps::FieldLayout layout = maps::derive_layout(field, v);
+  PlanOptions one, two;
+  one.seed = 1;
+  two.seed = 2;
+  const Plan first = plan_field(field, layout, v, one);
+  ASSERT_GT(first.ompl_collision_checks, 0u);  // the search ran, so its seed matters
+  const std::string a = trajectory_to_json(first.trajectory);
+  const std::string b = trajectory_to_json(plan_field(field, layout, v, two).trajectory);
+  const std::string c = trajectory_to_json(plan_field(field, layout, v, one).trajectory);
+  EXPECT_NE(a, b) << "the seed changes nothing";
+  EXPECT_EQ(a, c) << "a second plan in the same process with the same seed differs";
+  std::string d;
+  {
+    const BusyCores load;
+    d = trajectory_to_json(plan_field(field, layout, v, one).trajectory);
+  }
+  EXPECT_EQ(a, d) << "the plan differs with every core busy";
+}
+
+TEST(PlanDeterminism, TheTimeLimitFailsLoudlyInsteadOfChangingThePlan) {
+  const maps::Field field = searched_field();
+  const VehicleProfile v = test::paper_prototype();
+  const maps::FieldLayout layout = maps::derive_layout(field, v);
+  PlanOptions o;
+  o.time_limit_s = 1e-9;
+  try {
+    (void)plan_field(field, layout, v, o);
+    FAIL() << "planned within a nanosecond";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::infeasible);
+    EXPECT_THAT(e.what(), HasSubstr("time limit"));
+  }
 }
 
 }  // namespace
