@@ -47,6 +47,9 @@ if(ROWPILOT_SANITIZE)
   foreach(target rowpilot_planner rowpilot_tracker)
     target_compile_options(${target} PRIVATE -O1)
   endforeach()
+  # Every collision check runs through these two: the footprint on the
+  # distance field. They instantiate little of Boost.Geometry.
+  set_source_files_properties(maps/src/footprint.cpp maps/src/grid.cpp TARGET_DIRECTORY rowpilot_maps PROPERTIES COMPILE_OPTIONS -O1)
 endif()
 
 if(ROWPILOT_BUILD_TESTS)

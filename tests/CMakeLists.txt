@@ -41,6 +41,11 @@ set(ROWPILOT_TEST_LIBS rowpilot::planner)
 rowpilot_add_test(planner_tests planner/trajectory_test.cpp planner/motion_model_test.cpp planner/transition_test.cpp
   planner/plan_test.cpp planner/smoother_test.cpp planner/plan_sweep_test.cpp)
 target_compile_options(planner_tests PRIVATE -Wno-maybe-uninitialized)
+if(ROWPILOT_SANITIZE)
+  # The sweep's independent checks are Boost.Geometry in the test itself: at
+  # -O0 they took a real field minutes under the sanitizers.
+  set_source_files_properties(planner/plan_sweep_test.cpp PROPERTIES COMPILE_OPTIONS -O1)
+endif()
 
 set(ROWPILOT_TEST_LIBS rowpilot::tracker)
 rowpilot_add_test(tracker_tests tracker/tracker_test.cpp tracker/setpoints_test.cpp tracker/odometry_test.cpp)

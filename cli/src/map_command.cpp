@@ -73,7 +73,9 @@ int run_info(const InfoOptions& o) {
   j["obstacles"] = field.obstacles.size();
   j["no_go_zones"] = field.no_go.size();
   j["entrances"] = field.entrances.size();
-  j["notes"] = field.notes;
+  std::vector<std::string> notes = field.notes;
+  if (layout) notes.insert(notes.end(), layout->notes.begin(), layout->notes.end());
+  j["notes"] = notes;
   if (layout) {
     j["median_row_spacing_m"] = layout->median_spacing_m;
     j["headland_area_m2"] = bg::area(layout->headland);
@@ -87,7 +89,10 @@ int run_info(const InfoOptions& o) {
                        {"left_row", l.left_row},
                        {"right_row", l.right_row},
                        {"headland_depth_start_m", l.headland_depth_start_m},
-                       {"headland_depth_end_m", l.headland_depth_end_m}});
+                       {"headland_depth_end_m", l.headland_depth_end_m},
+                       {"start", to_string(l.start)},
+                       {"end", to_string(l.end)},
+                       {"slot", l.slot}});
     }
     j["lanes"] = lanes;
   }
@@ -121,11 +126,13 @@ int run_info(const InfoOptions& o) {
     out += "  lanes           " + std::to_string(layout->lanes.size()) + " (" + std::to_string(between) + " between rows, " +
            std::to_string(edge) + " edge, " + std::to_string(straddle) + " straddling)\n";
     out += "  headland        " + fixed(bg::area(layout->headland), 0) + " m2\n";
-    out += "\n  lane       kind      length_m  corridor_m  spacing_m  headland_start_m  headland_end_m\n";
+    out += "\n  lane       kind      length_m  corridor_m  spacing_m  headland_start_m  headland_end_m  ends\n";
     for (const Lane& l : layout->lanes) {
+      const auto end = [](LaneEnd e) { return e == LaneEnd::blocked ? std::string("blocked") : std::string("rows"); };
       out += "  " + l.id + pad(to_string(l.kind), 10) + pad(fixed(length_m(l.centre), 1), 10) +
              pad(fixed(l.corridor_half_width_m, 2), 12) + pad(fixed(l.spacing_m, 2), 11) +
-             pad(fixed(l.headland_depth_start_m, 1), 18) + pad(fixed(l.headland_depth_end_m, 1), 16) + "\n";
+             pad(fixed(l.headland_depth_start_m, 1), 18) + pad(fixed(l.headland_depth_end_m, 1), 16) + "  " + end(l.start) + "/" +
+             end(l.end) + "\n";
     }
   } else {
     out += "  (give --vehicle to derive the lanes and the headland)\n";
@@ -139,7 +146,7 @@ int run_info(const InfoOptions& o) {
     }
     out += "\n";
   }
-  for (const std::string& n : field.notes) out += "  note: " + n + "\n";
+  for (const std::string& n : notes) out += "  note: " + n + "\n";
   emit(o.out_path, out);
   return 0;
 }

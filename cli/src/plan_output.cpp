@@ -107,7 +107,9 @@ std::string explain(const Plan& plan) {
   std::string out;
   for (std::size_t i = 0; i < plan.transitions.size(); ++i) {
     const planner::PlannedTransition& pt = plan.transitions[i];
-    out += "transition " + std::to_string(i + 1) + ": " + pt.from + " -> " + pt.to + "\n";
+    out += "transition " + std::to_string(i + 1) + ": " + pt.from + " -> " + pt.to +
+           (pt.into_corridor ? " (driven through as a corridor)" : "") + "\n";
+    if (pt.retrace_lane) out += "    first back out of " + pt.from + " in reverse: it ends blocked\n";
     for (std::size_t k = 0; k < pt.plan.candidates.size(); ++k) {
       const planner::Candidate& c = pt.plan.candidates[k];
       const bool won = pt.plan.chosen && *pt.plan.chosen == k;

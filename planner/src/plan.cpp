@@ -628,6 +628,7 @@ class FieldPlanner {
 
   // A transition, or a transit through a corridor lane and out of it.
   void commit_attempt(Cursor& at, Attempt&& a, int to_lane) {
+    a.pt.into_corridor = a.via.has_value();
     commit_transition(at, std::move(a.pt), to_lane);
     if (!a.via) return;
     const LaneVisit& via = *a.via;

@@ -38,9 +38,13 @@ namespace rowpilot::planner {
 namespace {
 
 #if defined(__SANITIZE_ADDRESS__)
-constexpr int kFields = 40;  // AddressSanitizer runs the planner several times slower
+// Under the sanitizers the sweep looks for memory errors on the same code
+// paths; the ci preset checks the properties over all 200 fields.
+constexpr int kFields = 16;
+constexpr bool kSanitized = true;
 #else
 constexpr int kFields = 200;
+constexpr bool kSanitized = false;
 #endif
 
 // The start a refusal names: "no lane can be reached from the start (x, y)".
@@ -244,7 +248,7 @@ TEST(PlanSweep, EveryGeneratedFieldIsPlannedOrProvablyImpossible) {
             << " lanes refused beyond a gap narrower than the footprint model\n";
   EXPECT_GT(out.planned, kFields * 3 / 4);
   // Gaps in the band between the two discs are rare in the sweep.
-  EXPECT_LE(out.narrow, kFields / 20);
+  EXPECT_LE(out.narrow, std::max(1, kFields / 20));
 }
 
 }  // namespace
@@ -260,6 +264,9 @@ class RealFields : public testing::TestWithParam<std::string> {};
 
 TEST_P(RealFields, PlanAndPassEveryCheck) {
   const std::string file = GetParam();
+  if (kSanitized && (file == "jojos_vineyard.geojson" || file == "fields2cover_test.json")) {
+    GTEST_SKIP() << "the largest fields run in the ci preset only";
+  }
   maps::Field field = maps::load_field(test::source_path("examples/fields/" + file));
   double spacing = 2.5;
   if (field.rows.empty()) {
@@ -290,6 +297,7 @@ INSTANTIATE_TEST_SUITE_P(Examples, RealFields,
 // and two pylons, filled with rows: the lanes either side of each hole are
 // regions of their own, and every one is planned.
 TEST(RealFields, ABoundaryWithThreeHolesFilledWithRows) {
+  if (kSanitized) GTEST_SKIP() << "a 3.6 ha field: the ci preset runs it";
   maps::Field field = maps::load_field(test::source_path("examples/fields/fields2cover_test.json"));
   maps::Point c;
   boost::geometry::centroid(field.boundary, c);

@@ -61,6 +61,9 @@ struct PlannedTransition {
   // Set when the transition begins by driving the lane just visited back
   // out in reverse (an out-and-back lane): that lane's index.
   std::optional<std::size_t> retrace_lane;
+  // True when `to` is a lane driven through as a corridor (a transit, not
+  // its visit): the next transition leaves it towards the lane sought.
+  bool into_corridor = false;
 };
 
 struct SkippedLaneReport {
