@@ -52,7 +52,11 @@ struct Headland {
       : spacing_m(spacing), distance(bench::headland_grid(spacing)), checker(distance, vehicle().geometry, 0.02) {}
   TransitionRequest request() const {
     TransitionRequest r{{0.0, 0.0, 0.0}, {0.0, spacing_m}, kPi, true, "a -> b"};
-    r.exit_clear_m = r.entry_clear_m = runout_depth_m(checker, r);
+    {
+    const RunOuts e = runout_depths(checker, r);
+    r.exit_clear_m = e.exit_m;
+    r.entry_clear_m = e.entry_m;
+  }
     return r;
   }
   double spacing_m;
@@ -86,8 +90,8 @@ void BM_Transition4wis(benchmark::State& state) {
 BENCHMARK(BM_Transition4wis)->Arg(50)->Arg(75)->Arg(100)->Unit(benchmark::kMillisecond);
 
 // Baseline: the stock Reeds-Shepp space at the front-only Ackermann radius.
-// Its analytic curve first (as a car planner would); RRTConnect with the same
-// 0.5 s budget as rowpilot's fallback when that curve collides.
+// Its analytic curve first (as a car planner would); stock RRTConnect with a
+// 0.5 s budget (stock OMPL counts time) when that curve collides.
 void BM_TransitionReedsSheppFrontOnly(benchmark::State& state) {
   ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
   const Headland h(static_cast<double>(state.range(0)) / 100.0);

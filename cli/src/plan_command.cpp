@@ -181,8 +181,8 @@ Run add_plan_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("plan", "Plan every lane of a field and its headland transitions (docs/planner.md)");
   o->common.add_to(cmd, "Field file (GeoJSON, WKT, fiboa, ISO 11783 TASKDATA.XML)");
   cmd->add_option("--pattern", o->pattern, "Lane order: snake, skip:K or optimal")->capture_default_str();
-  cmd->add_option("--headland-mode", o->headland_mode, "Transitions allowed: auto (all), uturn, crab or pivot")->capture_default_str();
-  cmd->add_option("--start", o->start, "Start pose X,Y,YAW (m, m, deg CCW from east); default: the field's entrance");
+  cmd->add_option("--headland-mode", o->headland_mode, "Transitions allowed between lanes of one region: auto (all), uturn, crab or pivot (transits use any)")->capture_default_str();
+  cmd->add_option("--start", o->start, "Start pose X,Y,YAW (m, m, deg CCW from east); default: the free pose nearest the field's entrance");
   cmd->add_option("--end", o->end, "End pose X,Y,YAW; default: the start");
   cmd->add_option("--spacing", o->spacing_m, "Trajectory sample spacing, m")->capture_default_str();
   cmd->add_option("--ompl-budget", o->ompl_budget, "OMPL search budget per transition, in collision checks (not time: plans are the same on any machine)")

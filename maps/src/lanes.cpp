@@ -474,8 +474,8 @@ class LayoutBuilder {
           Polyline simple;
           bg::simplify(run, simple, 0.005);
           p.centre = simple.size() >= 2 ? std::move(simple) : std::move(run);
-          p.start = k == 0 ? LaneEnd::rows_end : LaneEnd::blocked;
-          p.end = j + 1 == fine.size() ? LaneEnd::rows_end : LaneEnd::blocked;
+          p.start = k == 0 && can_leave(lane, fine, 0, checker) ? LaneEnd::rows_end : LaneEnd::blocked;
+          p.end = j + 1 == fine.size() && can_leave(lane, fine, fine.size() - 1, checker) ? LaneEnd::rows_end : LaneEnd::blocked;
           p.slot = slot[n];
           p.family = lane_family_[n];
           p.station_start_m = station_of(p.family, to_vec(p.centre.front())).station_m;
@@ -524,14 +524,36 @@ class LayoutBuilder {
     return {t.cross(p - q.point) >= 0.0 ? q.distance_m : -q.distance_m, q.s_m - kReferenceExtensionM};
   }
 
+  // Whether the footprint can drive straight out of the lane at its end
+  // point `k` (the first or last of `fine`) until its back is clear of the
+  // rows' ends (their canopies reach half a width past the last plant): with
+  // something in the way sooner (a post just beyond, the boundary) the end
+  // is a dead end, whatever the rows do.
+  bool can_leave(const Lane& lane, const Polyline& fine, std::size_t k, const FootprintChecker& checker) const {
+    double half_canopy = 0.0;
+    for (const RowInfo& r : rows_) {
+      if (r.row->id == lane.left_row || r.row->id == lane.right_row) half_canopy = std::max(half_canopy, 0.5 * r.row->width_m);
+    }
+    const double clear = half_canopy + checker.half_length_m() + checker.end_overhang_m() + checker.margin_m();
+    const Vec2 t = vertex_tangent(fine, k) * (k == 0 ? -1.0 : 1.0);
+    const Vec2 p = to_vec(fine[k]);
+    const double heading = direction_of(t.y, t.x);
+    for (double d = 0.05; d <= clear + 1e-9; d += 0.05) {
+      if (!checker.free({p.x + t.x * d, p.y + t.y * d, heading})) return false;
+    }
+    return true;
+  }
+
   // Where something (a post, a tree) blocks a lane's centre line for a short
   // stretch but leaves room beside it in the corridor, the lane swerves
   // round it: the centre moves sideways by d and back in a cosine S-curve
   // (ramps of max(2 m, 3 |d|), curvature at most pi^2 |d| / 2 ramp^2, well
   // inside the counter-phase limit), the smallest |d| in 2 cm steps up to
-  // the corridor half-width, left first, whose every pose is free.
+  // the corridor half-width or half a spacing (at most 1.5 m), left first,
+  // whose every pose is free.
   void bridge_blocked_stretches(const Lane& lane, Polyline& fine, std::vector<bool>& free, const FootprintChecker& checker) {
     constexpr double kLongestBridgeM = 5.0;  // longer blocked stretches are cuts
+    constexpr double kLongestSwerveM = 1.5;
     const std::size_t n = fine.size();
     std::vector<double> s(n, 0.0);
     for (std::size_t k = 1; k < n; ++k) s[k] = s[k - 1] + (to_vec(fine[k]) - to_vec(fine[k - 1])).norm();
@@ -544,7 +566,11 @@ class LayoutBuilder {
         continue;
       }
       bool bridged = false;
-      for (double d = 0.02; d <= lane.corridor_half_width_m + 1e-9 && !bridged; d += 0.02) {
+      // Between rows the footprint check bounds it by the corridor; beside an
+      // outer row the headland may leave more room: up to half a spacing,
+      // and 1.5 m at most (further, a cut loses less of the row).
+      const double most = std::min(kLongestSwerveM, std::max(lane.corridor_half_width_m, 0.5 * lane.spacing_m));
+      for (double d = 0.02; d <= most + 1e-9 && !bridged; d += 0.02) {
         for (const double side : {1.0, -1.0}) {
           const double ramp = std::max(2.0, 3.0 * d);
           const double a = s[k0] - ramp, b = s[k1] + ramp;

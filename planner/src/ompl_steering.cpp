@@ -11,6 +11,7 @@
 #include <ompl/util/Console.h>
 
 #include <algorithm>
+#include <queue>
 #include <cmath>
 #include <random>
 
@@ -371,6 +372,240 @@ OmplResult plan_with_ompl(const Pose2& from, const std::vector<Pose2>& all_goals
     if (d < nearest) nearest = d, result.goal = k;
   }
   result.exact = true;
+  return result;
+}
+
+namespace {
+
+// Consecutive primitives that are one: straights, or arcs of one curvature,
+// in one direction.
+Maneuver merged(const Maneuver& m) {
+  Maneuver out;
+  for (const Primitive& p : m.primitives) {
+    if (!out.primitives.empty()) {
+      Primitive& last = out.primitives.back();
+      const bool same = last.kind == p.kind && last.direction == p.direction &&
+                        (p.kind == PrimitiveKind::straight || (p.kind == PrimitiveKind::arc && last.curvature_1pm == p.curvature_1pm));
+      if (same) {
+        last.length_m += p.length_m;
+        continue;
+      }
+    }
+    out.primitives.push_back(p);
+  }
+  return out;
+}
+
+// The grid cells of the cheapest 8-connected path from a to b over cells at
+// least `room_m` from anything, or, within `near_ends_m` of a or b, at least
+// `end_room_m` (the ends themselves may be tight: a lane's end, a start
+// against the boundary), a step costing its length times 1 + 4 (1 - d /
+// keep_m) where the distance d is less than keep_m: the path keeps to the
+// middle of a headland rather than hugging the row ends.
+std::vector<std::size_t> grid_path(const maps::DistanceField& df, Vec2 a, Vec2 b, double room_m, double end_room_m, double near_ends_m,
+                                   double keep_m, const std::vector<std::uint8_t>& blocked) {
+  const maps::GridSpec& g = df.spec();
+  const auto cell = [&](Vec2 p) -> std::optional<std::size_t> {
+    const int ix = static_cast<int>(std::floor((p.x - g.origin_m.x) / g.resolution_m));
+    const int iy = static_cast<int>(std::floor((p.y - g.origin_m.y) / g.resolution_m));
+    if (!g.contains(ix, iy)) return std::nullopt;
+    return g.index(ix, iy);
+  };
+  const auto from = cell(a), to = cell(b);
+  if (!from || !to) return {};
+  const std::vector<double>& d = df.values();
+  std::vector<double> cost(g.size(), INFINITY);
+  std::vector<std::size_t> came(g.size(), SIZE_MAX);
+  using Entry = std::pair<double, std::size_t>;  // (estimate, cell): ties go to the lower cell
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open;
+  const Vec2 goal = g.centre(static_cast<int>(*to % static_cast<std::size_t>(g.width)), static_cast<int>(*to / static_cast<std::size_t>(g.width)));
+  const auto estimate = [&](std::size_t c) {
+    return (g.centre(static_cast<int>(c % static_cast<std::size_t>(g.width)), static_cast<int>(c / static_cast<std::size_t>(g.width))) - goal).norm();
+  };
+  cost[*from] = 0.0;
+  open.push({estimate(*from), *from});
+  while (!open.empty()) {
+    const auto [f, c] = open.top();
+    open.pop();
+    if (c == *to) break;
+    if (f > cost[c] + estimate(c) + 1e-9) continue;  // a stale entry
+    const int cx = static_cast<int>(c % static_cast<std::size_t>(g.width)), cy = static_cast<int>(c / static_cast<std::size_t>(g.width));
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        if ((dx == 0 && dy == 0) || !g.contains(cx + dx, cy + dy)) continue;
+        const std::size_t n = g.index(cx + dx, cy + dy);
+        if (!blocked.empty() && blocked[n] != 0 && n != *to) continue;
+        if (d[n] < room_m && n != *to) {
+          const Vec2 at = g.centre(cx + dx, cy + dy);
+          const bool near_end = (at - a).norm() <= near_ends_m || (at - b).norm() <= near_ends_m;
+          if (!near_end || d[n] < end_room_m) continue;
+        }
+        const double near = d[n] < keep_m ? 4.0 * (1.0 - std::max(0.0, d[n]) / keep_m) : 0.0;
+        const double step = g.resolution_m * ((dx != 0 && dy != 0) ? std::sqrt(2.0) : 1.0) * (1.0 + near);
+        if (cost[c] + step < cost[n]) {
+          cost[n] = cost[c] + step;
+          came[n] = c;
+          open.push({cost[n] + estimate(n), n});
+        }
+      }
+    }
+  }
+  if (!std::isfinite(cost[*to])) return {};
+  std::vector<std::size_t> path;
+  for (std::size_t c = *to; c != SIZE_MAX; c = came[c]) path.push_back(c);
+  std::reverse(path.begin(), path.end());
+  return path;
+}
+
+}  // namespace
+
+namespace {
+
+// The guided transit over the cells with `room_m` (see guided_maneuver).
+// The pose up to 2 m from p along `travel` (keeping p's heading) to which
+// the footprint moves straight and free (p itself when none is).
+Pose2 straight_run(const FootprintChecker& checker, const Pose2& p, double travel_rad) {
+  const Vec2 u{std::cos(travel_rad), std::sin(travel_rad)};
+  for (const double d : {2.0, 1.0, 0.5}) {
+    bool free = true;
+    for (double t = 0.0; t <= d + 1e-9 && free; t += 0.05) free = checker.free({p.x_m + u.x * t, p.y_m + u.y * t, p.yaw_rad});
+    if (free) return {p.x_m + u.x * d, p.y_m + u.y * d, p.yaw_rad};
+  }
+  return p;
+}
+
+// `blocked`: cells the path may not use (where an earlier try failed); on a
+// failed segment, `failed_at` is its midpoint and `failed_radius` half its length.
+GuidedResult guided_over(const Pose2& from_pose, const Pose2& to_pose, double to_travel_rad, const MotionModel& model,
+                         const FootprintChecker& checker, double room_m, double end_room_m, std::size_t segment_checks,
+                         std::size_t total_checks, std::uint64_t seed, const Deadline* deadline, const std::vector<std::uint8_t>& blocked,
+                         std::optional<Vec2>& failed_at, double& failed_radius) {
+  constexpr double kWaypointSpacingM = 3.0;
+  GuidedResult result;
+  // Straight into where it ends (a lane's end, entered along
+  // `to_travel_rad`): the way there is found to the start of that run. (Out
+  // of where it starts the path itself leads: a run-out there could end in
+  // a pocket.)
+  const Pose2& from = from_pose;
+  const Pose2 to = straight_run(checker, to_pose, wrap_to_pi(to_travel_rad + kPi));
+  const maps::DistanceField& df = checker.distance_field();
+  const maps::GridSpec& g = df.spec();
+  // Kept clear where there is room for the footprint to turn on the spot.
+  const double keep = checker.half_diagonal_m() + checker.end_overhang_m() + checker.margin_m() + 0.3;
+  // Within 1 m of either end the way may be as tight as the footprint across.
+  const std::vector<std::size_t> cells = grid_path(df, {from.x_m, from.y_m}, {to.x_m, to.y_m}, room_m, end_room_m, 1.0, keep, blocked);
+  if (cells.empty()) {
+    result.message = "no way " + fixed(2.0 * room_m, 2) + " m wide on the grid";
+    return result;
+  }
+  // Waypoints every 3 m along the path, facing along it; the last is `to`.
+  std::vector<Vec2> points;
+  for (std::size_t c : cells) points.push_back(g.centre(static_cast<int>(c % static_cast<std::size_t>(g.width)), static_cast<int>(c / static_cast<std::size_t>(g.width))));
+  std::vector<std::size_t> picks;
+  double run = 0.0;
+  for (std::size_t i = 1; i + 1 < points.size(); ++i) {
+    run += (points[i] - points[i - 1]).norm();
+    if (run >= kWaypointSpacingM) picks.push_back(i), run = 0.0;
+  }
+  // The last pick too near the goal is dropped: the goal is the last waypoint.
+  while (!picks.empty() && (points.back() - points[picks.back()]).norm() < 0.5 * kWaypointSpacingM) picks.pop_back();
+  std::vector<Pose2> poses{from};
+  for (std::size_t k = 0; k < picks.size(); ++k) {
+    const Vec2 prev = k == 0 ? Vec2{from.x_m, from.y_m} : points[picks[k - 1]];
+    const Vec2 next = k + 1 < picks.size() ? points[picks[k + 1]] : Vec2{to.x_m, to.y_m};
+    const Vec2 dir = next - prev;
+    const double along = direction_of(dir.y, dir.x);
+    // Facing along the path, or as near it as the footprint is free.
+    for (const double turn : {0.0, 0.26, -0.26, 0.52, -0.52, 0.79, -0.79, 1.05, -1.05, 1.57}) {
+      const Pose2 p{points[picks[k]].x, points[picks[k]].y, wrap_to_pi(along + turn)};
+      if (checker.free(p)) {
+        poses.push_back(p);
+        break;
+      }
+    }
+  }
+  poses.push_back(to);
+  if (to.x_m != to_pose.x_m || to.y_m != to_pose.y_m) poses.push_back(to_pose);
+  result.waypoints = poses.size() - 2;
+  const double radius = model.min_turning_radius_m();
+  Maneuver all;
+  for (std::size_t k = 0; k + 1 < poses.size(); ++k) {
+    const Maneuver curve = reeds_shepp_maneuver(poses[k], poses[k + 1], radius);
+    Maneuver leg = curve;
+    if (!sweep(checker, poses[k], curve).free) {
+      if (result.collision_checks >= total_checks) {
+        result.message = "its searches used up " + std::to_string(total_checks) + " collision checks";
+        return result;
+      }
+      const OmplSearch search{std::min(segment_checks, total_checks - result.collision_checks), seed + k, 4.0, deadline};
+      const OmplResult found = plan_with_ompl(poses[k], {poses[k + 1]}, model, checker, search);
+      result.collision_checks += found.collision_checks;
+      if (found.timed_out) {
+        result.timed_out = true;
+        result.message = found.message;
+        return result;
+      }
+      if (!found.exact) {
+        result.message = "no way from waypoint " + std::to_string(k) + " at (" + fixed(poses[k].x_m, 2) + ", " + fixed(poses[k].y_m, 2) +
+                         ") to the next: " + found.message;
+        failed_at = Vec2{0.5 * (poses[k].x_m + poses[k + 1].x_m), 0.5 * (poses[k].y_m + poses[k + 1].y_m)};
+        failed_radius = 0.5 * std::hypot(poses[k + 1].x_m - poses[k].x_m, poses[k + 1].y_m - poses[k].y_m);
+        return result;
+      }
+      leg = found.maneuver;
+    }
+    all.primitives.insert(all.primitives.end(), leg.primitives.begin(), leg.primitives.end());
+  }
+  result.maneuver = merged(all);
+  result.ok = true;
+  return result;
+}
+
+}  // namespace
+
+GuidedResult guided_maneuver(const Pose2& from, const Pose2& to, double to_travel_rad, const MotionModel& model, const FootprintChecker& checker,
+                             std::size_t segment_checks, std::size_t total_checks, std::uint64_t seed, const Deadline* deadline) {
+  const double res = checker.distance_field().spec().resolution_m;
+  // First where the footprint can turn on the spot anywhere along the way,
+  // then where it only fits across it (a narrow gap may let it through).
+  const double turning = checker.half_diagonal_m() + checker.end_overhang_m() + checker.margin_m();
+  // A cell less than the footprint needs across: the grid's distances are
+  // to cell centres, and a lane just wide enough is free along its centre
+  // line while its best cells may fall that much short.
+  const double across = checker.half_width_m() + checker.side_overhang_m() + checker.margin_m() - res;
+  // A segment that fails closes the grid around it (a gap the disc passes
+  // but the body cannot), and the way is sought again: three times at most.
+  constexpr int kRepairs = 3;
+  const maps::GridSpec& g = checker.distance_field().spec();
+  GuidedResult result;
+  std::size_t used = 0;
+  std::string why;
+  for (const double room : {turning, across}) {
+    std::vector<std::uint8_t> blocked;
+    for (int round = 0; round <= kRepairs; ++round) {
+      std::optional<Vec2> failed_at;
+      double failed_radius = 0.0;
+      result = guided_over(from, to, to_travel_rad, model, checker, room, across, segment_checks, total_checks > used ? total_checks - used : 0,
+                           seed + static_cast<std::uint64_t>(round) * 1000, deadline, blocked, failed_at, failed_radius);
+      used += result.collision_checks;
+      result.collision_checks = used;
+      if (result.ok || result.timed_out || !failed_at || used >= total_checks) break;
+      if (blocked.empty()) blocked.assign(g.size(), 0);
+      const double r = std::max(1.0, failed_radius);
+      const int x0 = std::max(0, static_cast<int>(std::floor((failed_at->x - r - g.origin_m.x) / g.resolution_m)));
+      const int x1 = std::min(g.width - 1, static_cast<int>(std::ceil((failed_at->x + r - g.origin_m.x) / g.resolution_m)));
+      const int y0 = std::max(0, static_cast<int>(std::floor((failed_at->y - r - g.origin_m.y) / g.resolution_m)));
+      const int y1 = std::min(g.height - 1, static_cast<int>(std::ceil((failed_at->y + r - g.origin_m.y) / g.resolution_m)));
+      for (int iy = y0; iy <= y1; ++iy) {
+        for (int ix = x0; ix <= x1; ++ix) {
+          if ((g.centre(ix, iy) - *failed_at).norm() <= r) blocked[g.index(ix, iy)] = 1;
+        }
+      }
+    }
+    if (result.ok || result.timed_out) break;
+    why += (why.empty() ? "" : "; ") + std::string(room == turning ? "with room to turn: " : "with room across: ") + result.message;
+  }
+  if (!result.ok && !result.timed_out) result.message = why;
   return result;
 }
 

@@ -45,4 +45,31 @@ struct OmplResult {
 [[nodiscard]] OmplResult plan_with_ompl(const Pose2& from, const std::vector<Pose2>& goals, const MotionModel& model,
                                         const FootprintChecker& checker, const OmplSearch& search);
 
+// A transit along the shortest path on the grid (A* over the cells whose
+// distance is at least the room the footprint needs to turn on the spot,
+// then, when there is no such way, the room it needs across it; 8-connected,
+// ties to the lower cell index, steps dearer near obstacles so that it keeps
+// to the middle of a headland): waypoints every 3 m
+// along it, facing along it, joined by Reeds-Shepp curves at the model's
+// radius where their sweep is free and by OMPL searches in a box 4 m round
+// the two waypoints where not, each of at most `segment_checks`, all of them
+// together at most `total_checks` collision checks. A segment that fails
+// closes the grid round it (a gap the disc passes but the body cannot) and
+// the way is sought again, three times at most. For long transits
+// through narrow headlands, where one search through the whole field seldom
+// finds the way. The maneuver ends at `to`.
+struct GuidedResult {
+  bool ok = false;
+  bool timed_out = false;
+  Maneuver maneuver;
+  std::size_t waypoints = 0;
+  std::size_t collision_checks = 0;
+  std::string message;  // why not, when not ok
+};
+// The way ends straight along `to_travel_rad` (the travel into a lane), up
+// to 2 m where the footprint is free.
+[[nodiscard]] GuidedResult guided_maneuver(const Pose2& from, const Pose2& to, double to_travel_rad, const MotionModel& model,
+                                           const FootprintChecker& checker, std::size_t segment_checks, std::size_t total_checks,
+                                           std::uint64_t seed, const Deadline* deadline);
+
 }  // namespace rowpilot::planner

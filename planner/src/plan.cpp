@@ -138,7 +138,7 @@ std::string failure_message(const PlannedTransition& pt, double available_depth_
   double shallowest = std::numeric_limits<double>::infinity();
   for (const Candidate& c : pt.plan.candidates) {
     tried += "\n  " + std::string(to_string(c.family)) + " (" + c.variant + "): " + c.why_not;
-    if (c.family != TransitionFamily::ompl) shallowest = std::min(shallowest, c.depth_m);
+    if (c.family != TransitionFamily::ompl && c.family != TransitionFamily::guided) shallowest = std::min(shallowest, c.depth_m);
   }
   m += "; tried:" + tried;
   const double needed = std::max(shallowest, clear_depth_m);
@@ -225,32 +225,28 @@ std::uint64_t mix_seed(std::uint64_t x) {
 class Reachability {
  public:
   Reachability(const maps::DistanceField& df, double threshold_m) : spec_(df.spec()), label_(spec_.size(), -1) {
+    const std::vector<double>& d = df.values();
+    const int w = spec_.width, h = spec_.height;
     std::vector<std::size_t> stack;
     int next = 0;
-    for (int iy = 0; iy < spec_.height; ++iy) {
-      for (int ix = 0; ix < spec_.width; ++ix) {
-        const std::size_t i = spec_.index(ix, iy);
-        if (label_[i] >= 0 || df.at(ix, iy) < threshold_m) continue;
-        label_[i] = next;
-        stack.push_back(i);
-        while (!stack.empty()) {
-          const std::size_t c = stack.back();
-          stack.pop_back();
-          const int cx = static_cast<int>(c % static_cast<std::size_t>(spec_.width));
-          const int cy = static_cast<int>(c / static_cast<std::size_t>(spec_.width));
-          for (int dy = -1; dy <= 1; ++dy) {
-            for (int dx = -1; dx <= 1; ++dx) {
-              const int nx = cx + dx, ny = cy + dy;
-              if (!spec_.contains(nx, ny)) continue;
-              const std::size_t n = spec_.index(nx, ny);
-              if (label_[n] >= 0 || df.at(nx, ny) < threshold_m) continue;
-              label_[n] = next;
-              stack.push_back(n);
-            }
+    for (std::size_t start = 0; start < d.size(); ++start) {
+      if (label_[start] >= 0 || d[start] < threshold_m) continue;
+      label_[start] = next;
+      stack.push_back(start);
+      while (!stack.empty()) {
+        const std::size_t c = stack.back();
+        stack.pop_back();
+        const int cx = static_cast<int>(c % static_cast<std::size_t>(w)), cy = static_cast<int>(c / static_cast<std::size_t>(w));
+        for (int ny = std::max(0, cy - 1); ny <= std::min(h - 1, cy + 1); ++ny) {
+          for (int nx = std::max(0, cx - 1); nx <= std::min(w - 1, cx + 1); ++nx) {
+            const std::size_t n = spec_.index(nx, ny);
+            if (label_[n] >= 0 || d[n] < threshold_m) continue;
+            label_[n] = next;
+            stack.push_back(n);
           }
         }
-        ++next;
       }
+      ++next;
     }
   }
   // False only when both points lie in components and they differ.
@@ -288,8 +284,7 @@ class FieldPlanner {
         o_(o),
         model_(vehicle, o.limits),
         checker_(layout.checker(vehicle.geometry)),
-        deadline_(o.time_limit_s > 0.0 ? Deadline(o.time_limit_s) : Deadline()),
-        reach_(*layout.distance, 0.5 * vehicle.geometry.footprint_width_m - 1.5 * layout.distance->spec().resolution_m) {
+        deadline_(o.time_limit_s > 0.0 ? Deadline(o.time_limit_s) : Deadline()) {
     topt_ = o.transition;
     topt_.deadline = &deadline_;
     if (!topt_.describe_blocker) topt_.describe_blocker = [this](Vec2 p) { return blocker_near(field_, p); };
@@ -427,8 +422,9 @@ class FieldPlanner {
       pt.request.entry_clear_m = 0.0;
     } else {
       // No free crossing within 10 m: no run-out variants (the candidates without one still say why they fail).
-      const double e = runout_depth_m(checker_, pt.request);
-      pt.request.exit_clear_m = pt.request.entry_clear_m = e < 10.0 ? e : 0.0;
+      const RunOuts e = runout_depths(checker_, pt.request);
+      pt.request.exit_clear_m = e.exit_m;
+      pt.request.entry_clear_m = e.entry_m;
     }
     TransitionOptions topt = topt_;
     // The headland mode restricts the transitions between lanes of one region.
@@ -436,9 +432,17 @@ class FieldPlanner {
     if (!between_lanes) topt.mode = HeadlandMode::automatic;
     topt.ompl_collision_checks = checks;
     topt.ompl_box_margin_m = box_margin;
+    // The searches through the whole field (box_margin <= 0) also try the
+    // guided transit along the grid's shortest path.
+    topt.guided = box_margin <= 0.0;
     topt.seed = mix_seed(o_.seed ^ mix_seed(++searches_));
-    a.pruned = !reach_.may_connect({at.exit.x_m, at.exit.y_m}, {entry.x_m, entry.y_m});
-    if (a.pruned) topt.use_ompl = false;
+    // The components are labelled when a search is first considered (when
+    // an analytic candidate fits, none is).
+    topt.may_search = [&] {
+      if (!reach_) reach_.emplace(*layout_.distance, 0.5 * vehicle_.geometry.footprint_width_m - 1.5 * layout_.distance->spec().resolution_m);
+      a.pruned = !reach_->may_connect({at.exit.x_m, at.exit.y_m}, {entry.x_m, entry.y_m});
+      return !a.pruned;
+    };
     pt.plan = plan_transition(pt.request, model_, &checker_, topt);
     plan_.ompl_collision_checks += pt.plan.ompl_collision_checks;
     if (pt.plan.timed_out || deadline_.expired()) {
@@ -466,15 +470,24 @@ class FieldPlanner {
     return m;
   }
 
+  // One leg of a transit through a corridor lane: the first search, and the
+  // second (the whole field, the guided transit) when that fails.
+  Attempt leg(const Cursor& at, const std::optional<LaneVisit>& to) {
+    Attempt a = attempt(at, to, o_.transition.ompl_collision_checks, o_.transition.ompl_box_margin_m);
+    if (!a.ok && !a.pruned) a = attempt(at, to, o_.ompl_retry_collision_checks, 0.0);
+    return a;
+  }
+
   // A transit through another lane, as a corridor between headlands that
-  // cannot be joined directly (an obstacle across the headland): the lanes
-  // whose ends make the shortest detour, tried in that order.
+  // cannot be joined directly (an obstacle across the headland): the six
+  // lanes whose ends make the shortest detour, tried in that order.
   Attempt attempt_via(const Cursor& at, const std::optional<LaneVisit>& to) {
-    constexpr std::size_t kCorridors = 4;
+    constexpr std::size_t kCorridors = 6;
     const Pose2 target = to ? lane_ends(layout_.lanes[to->lane], *to).entry : *end_;
     std::vector<std::pair<double, LaneVisit>> corridors;
     for (std::size_t l = 0; l < layout_.lanes.size(); ++l) {
-      if ((to && l == to->lane) || (at.visit && l == at.visit->lane)) continue;
+      // The lane just driven may be the way back, too.
+      if (to && l == to->lane) continue;
       for (const LaneVisit& v : visit_options(layout_, l)) {
         if (v.out_and_back || layout_.lanes[l].start == maps::LaneEnd::blocked) continue;
         const LaneEnds e = lane_ends(layout_.lanes[l], v);
@@ -487,14 +500,14 @@ class FieldPlanner {
     Attempt none;
     for (std::size_t k = 0; k < std::min(kCorridors, corridors.size()); ++k) {
       const LaneVisit& via = corridors[k].second;
-      Attempt in = attempt(at, via, o_.transition.ompl_collision_checks, o_.transition.ompl_box_margin_m);
+      Attempt in = leg(at, via);
       if (!in.ok) continue;
       Cursor inside = at;
       inside.exit = lane_ends(layout_.lanes[via.lane], via).exit;
       inside.flipped = at.flipped != in.pt.plan.candidates[*in.pt.plan.chosen].enters_reversed;
       inside.name = layout_.lanes[via.lane].id;
       inside.visit = via;
-      Attempt out = attempt(inside, to, o_.transition.ompl_collision_checks, o_.transition.ompl_box_margin_m);
+      Attempt out = leg(inside, to);
       if (!out.ok) continue;
       in.via = via;
       in.after = std::move(out.pt);
@@ -687,7 +700,7 @@ class FieldPlanner {
   MotionModel model_;
   FootprintChecker checker_;
   Deadline deadline_;
-  Reachability reach_;
+  std::optional<Reachability> reach_;  // built when a search is first considered
   TransitionOptions topt_;
   std::map<std::size_t, std::size_t> region_of_;
   std::optional<Pose2> end_;

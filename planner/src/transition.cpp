@@ -16,6 +16,7 @@ std::string_view to_string(TransitionFamily f) noexcept {
     case TransitionFamily::crab: return "crab";
     case TransitionFamily::pivot: return "pivot";
     case TransitionFamily::ompl: return "ompl";
+    case TransitionFamily::guided: return "guided";
   }
   return "?";
 }
@@ -43,7 +44,8 @@ namespace {
 bool allowed(TransitionFamily f, HeadlandMode m) {
   switch (m) {
     case HeadlandMode::automatic: return true;
-    case HeadlandMode::uturn: return f == TransitionFamily::uturn || f == TransitionFamily::fishtail || f == TransitionFamily::ompl;
+    case HeadlandMode::uturn:
+      return f == TransitionFamily::uturn || f == TransitionFamily::fishtail || f == TransitionFamily::ompl || f == TransitionFamily::guided;
     case HeadlandMode::crab: return f == TransitionFamily::crab;
     case HeadlandMode::pivot: return f == TransitionFamily::pivot;
   }
@@ -105,9 +107,38 @@ std::string runout_text(const std::pair<double, double>& e) {
   return "run-out " + fixed(e.first, 2) + "/" + fixed(e.second, 2) + " m";
 }
 
+// Round something straight ahead (a post between two pieces of one lane):
+// crab out sideways at the crab limit, drive past, crab back in, heading
+// kept, all forwards, the next lane entered forwards. The detour's width is
+// tried from 0.5 m to 3 m either side of the entry's line.
+void dodge_drafts(const TransitionRequest& r, const MotionModel& model, std::vector<Draft>& out) {
+  const double h = r.from.yaw_rad;
+  const double cmax = 0.97 * model.max_crab_rad();
+  if (cmax < deg_to_rad(5.0) || std::abs(angle_diff(r.to_heading_rad, h)) > deg_to_rad(1.0)) return;
+  const Vec2 fwd = dir(h), left = dir(h + kPi / 2);
+  const Vec2 ab = r.to_point - xy(r.from);
+  const double lat = ab.dot(left), lon = ab.dot(fwd);
+  if (lon <= 0.0) return;
+  for (const double width : {0.5, 1.0, 1.5, 2.0, 3.0}) {
+    for (const double side : {1.0, -1.0}) {
+      const double out_lat = lat + side * width;  // the detour's line, relative to the exit
+      const double leg1_lon = std::abs(out_lat) / std::tan(cmax), leg2_lon = std::abs(out_lat - lat) / std::tan(cmax);
+      const double past = lon - leg1_lon - leg2_lon;
+      if (past < 0.0) continue;
+      Maneuver m;
+      push_nonzero(m, crab(std::hypot(leg1_lon, out_lat), wrap_to_pi(direction_of(out_lat, leg1_lon)), DrivingDirection::forward));
+      push_nonzero(m, straight(past, DrivingDirection::forward));
+      push_nonzero(m, crab(std::hypot(leg2_lon, lat - out_lat), wrap_to_pi(direction_of(lat - out_lat, leg2_lon)), DrivingDirection::forward));
+      out.push_back({TransitionFamily::crab, "dodge " + fixed(width, 1) + " m to the " + (side > 0 ? "left" : "right") + ", enter forwards", m,
+                     false});
+    }
+  }
+}
+
 void crab_drafts(const TransitionRequest& r, const MotionModel& model, double margin, std::vector<Draft>& out) {
-  // The heading is kept: the next lane is entered in reverse, so its travel
-  // direction must be opposite to the exit's (parallel lanes).
+  dodge_drafts(r, model, out);
+  // The V-shift keeps the heading: the next lane is entered in reverse, so
+  // its travel direction must be opposite to the exit's (parallel lanes).
   if (!r.allow_reverse_entry) return;
   if (std::abs(angle_diff(r.to_heading_rad + kPi, r.from.yaw_rad)) > deg_to_rad(1.0)) return;
   const double h = r.from.yaw_rad;
@@ -238,11 +269,19 @@ void rank(std::vector<Candidate>& cs) {
 
 }  // namespace
 
-double runout_depth_m(const FootprintChecker& checker, const TransitionRequest& r, double max_m) {
+RunOuts runout_depths(const FootprintChecker& checker, const TransitionRequest& r, double max_m) {
   const double step = 0.5 * checker.distance_field().spec().resolution_m;
   const Vec2 out_a = dir(r.from.yaw_rad), out_b = dir(r.to_heading_rad) * -1.0;
+  // Lanes side by side (their ends may be staggered): both run out to one
+  // line across them, beyond the further end; otherwise both by as much.
+  const bool side_by_side = out_a.dot(out_b) > std::cos(deg_to_rad(10.0));
+  const double sa = xy(r.from).dot(out_a), sb = r.to_point.dot(out_a);
+  const double base = side_by_side ? std::max(sa, sb) : 0.0;
   for (double e = 0.0; e <= max_m; e += step) {
-    const Vec2 a = xy(r.from) + out_a * e, b = r.to_point + out_b * e;
+    const double ea = side_by_side ? base + e - sa : e;
+    const double eb = side_by_side ? (base + e - sb) / out_b.dot(out_a) : e;
+    if (ea > max_m || eb > max_m) break;
+    const Vec2 a = xy(r.from) + out_a * ea, b = r.to_point + out_b * eb;
     const Vec2 ab = b - a;
     const int n = std::max(1, static_cast<int>(std::ceil(ab.norm() / step)));
     bool free = true;
@@ -250,9 +289,9 @@ double runout_depth_m(const FootprintChecker& checker, const TransitionRequest& 
       const Vec2 p = a + ab * (static_cast<double>(k) / n);
       free = checker.free({p.x, p.y, r.from.yaw_rad});
     }
-    if (free) return e;
+    if (free) return {ea, eb, true};
   }
-  return max_m;
+  return {0.0, 0.0, false};
 }
 
 double turn_clear_depth_m(const FootprintChecker& checker, const Pose2& pose, double max_m) {
@@ -278,36 +317,77 @@ double headland_depth_m(const Pose2& from, const Maneuver& m, const Geometry& g)
   return depth;
 }
 
+namespace {
+
+// A search's outcome as a candidate: evaluated like the others when the
+// search found a way, infeasible with its message when not. False when the
+// deadline ran out (the plan fails loudly).
+bool add_searched(TransitionPlan& plan, const TransitionRequest& r, Draft&& d, bool found, const std::string& message, std::size_t checks,
+                  bool timed_out, const MotionModel& model, const FootprintChecker& checker, const TransitionOptions& o) {
+  plan.ompl_collision_checks += checks;
+  if (timed_out) {
+    plan.timed_out = true;
+    plan.reason = message;
+    return false;
+  }
+  Candidate c = evaluate(r, std::move(d), model, &checker, o);
+  if (!found) {
+    c.feasible = false;
+    c.why_not = message;
+  }
+  plan.candidates.push_back(std::move(c));
+  return true;
+}
+
+// One RRTConnect search towards both ways of entering the next lane.
+bool search_with_ompl(TransitionPlan& plan, const TransitionRequest& r, const MotionModel& model, const FootprintChecker& checker,
+                      const TransitionOptions& o) {
+  std::vector<Pose2> goals{{r.to_point.x, r.to_point.y, r.to_heading_rad}};
+  if (r.allow_reverse_entry) goals.push_back({r.to_point.x, r.to_point.y, wrap_to_pi(r.to_heading_rad + kPi)});
+  const OmplResult found = plan_with_ompl(r.from, goals, model, checker, {o.ompl_collision_checks, o.seed, o.ompl_box_margin_m, o.deadline});
+  const bool reversed = found.exact && found.goal == 1;
+  Draft d{TransitionFamily::ompl, std::string("RRTConnect, ") + (found.exact ? (reversed ? "enter reversed" : "enter forwards") : "either entry"),
+          found.maneuver, reversed};
+  return add_searched(plan, r, std::move(d), found.exact, found.message, found.collision_checks, found.timed_out, model, checker, o);
+}
+
+// The guided transit, entering forwards, then in reverse, with a budget as
+// large as the search's for all its segment searches together.
+bool search_guided(TransitionPlan& plan, const TransitionRequest& r, const MotionModel& model, const FootprintChecker& checker,
+                   const TransitionOptions& o) {
+  for (const bool reversed : {false, true}) {
+    if (reversed && !r.allow_reverse_entry) continue;
+    const Pose2 goal{r.to_point.x, r.to_point.y, reversed ? wrap_to_pi(r.to_heading_rad + kPi) : r.to_heading_rad};
+    const std::size_t budget = o.ompl_collision_checks;
+    const GuidedResult g = guided_maneuver(r.from, goal, r.to_heading_rad, model, checker, std::min<std::size_t>(20000, budget), budget,
+                                           o.seed * 4 + (reversed ? 3 : 2), o.deadline);
+    Draft d{TransitionFamily::guided,
+            "along the grid's shortest path, " + std::to_string(g.waypoints) + " waypoints, " + (reversed ? "enter reversed" : "enter forwards"),
+            g.maneuver, reversed};
+    if (!add_searched(plan, r, std::move(d), g.ok, g.message, g.collision_checks, g.timed_out, model, checker, o)) return false;
+    if (plan.candidates.back().feasible) return true;
+  }
+  return true;
+}
+
+bool any_feasible(const TransitionPlan& plan) {
+  return std::any_of(plan.candidates.begin(), plan.candidates.end(), [](const Candidate& c) { return c.feasible; });
+}
+
+}  // namespace
+
 TransitionPlan plan_transition(const TransitionRequest& r, const MotionModel& model, const FootprintChecker* checker,
                                const TransitionOptions& o) {
   TransitionPlan plan;
   for (Draft& d : drafts(r, model, o)) plan.candidates.push_back(evaluate(r, std::move(d), model, checker, o));
-  rank(plan.candidates);
-  const bool any = !plan.candidates.empty() && plan.candidates.front().feasible;
-  if (!any && checker != nullptr && o.use_ompl && allowed(TransitionFamily::ompl, o.mode)) {
+  const bool search = !any_feasible(plan) && checker != nullptr && o.use_ompl && allowed(TransitionFamily::ompl, o.mode) &&
+                      (!o.may_search || o.may_search());
+  if (search) {
     plan.used_ompl = true;
-    // One search towards both ways of entering the next lane.
-    std::vector<Pose2> goals{{r.to_point.x, r.to_point.y, r.to_heading_rad}};
-    if (r.allow_reverse_entry) goals.push_back({r.to_point.x, r.to_point.y, wrap_to_pi(r.to_heading_rad + kPi)});
-    const OmplSearch search{o.ompl_collision_checks, o.seed, o.ompl_box_margin_m, o.deadline};
-    const OmplResult found = plan_with_ompl(r.from, goals, model, *checker, search);
-    plan.ompl_collision_checks += found.collision_checks;
-    if (found.timed_out) {
-      plan.timed_out = true;
-      plan.reason = found.message;
-      return plan;
-    }
-    const bool reversed = found.exact && found.goal == 1;
-    Draft d{TransitionFamily::ompl, std::string("RRTConnect, ") + (found.exact ? (reversed ? "enter reversed" : "enter forwards") : "either entry"),
-            found.maneuver, reversed};
-    Candidate c = evaluate(r, std::move(d), model, checker, o);
-    if (!found.exact) {
-      c.feasible = false;
-      c.why_not = found.message;
-    }
-    plan.candidates.push_back(std::move(c));
-    rank(plan.candidates);
+    if (!search_with_ompl(plan, r, model, *checker, o)) return plan;
+    if (!any_feasible(plan) && o.guided && !search_guided(plan, r, model, *checker, o)) return plan;
   }
+  rank(plan.candidates);
   if (plan.candidates.empty()) {
     plan.reason = "no family is allowed by --headland-mode " + std::string(to_string(o.mode)) + " for this pair of lanes";
     return plan;

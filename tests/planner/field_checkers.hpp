@@ -116,18 +116,23 @@ inline testing::AssertionResult FootprintClearOfField(const Trajectory& t, const
 // Every stretch beside a row where the footprint fits with room to spare,
 // wherever between the row and half a spacing away a lane might run (clear
 // by `room_m` both as close to the canopy as it could be and at half a
-// spacing, over 3 m along the row), is driven: a lane sample passes on that
-// side, no further out than that, within a metre along.
+// spacing, every 0.5 m over 1.5 m either side along the row), is driven: a
+// lane sample passes on that side within a metre along, no further out than
+// that, or, where something stands within `swerve_window_m` along (a lane
+// may swerve round it and ramp back), than `swerve_m` further.
 inline testing::AssertionResult CoverableStretchesDriven(const Trajectory& t, const maps::Field& field, const FieldGeometry& geometry,
-                                                         const Geometry& g, double spacing_m, double room_m) {
+                                                         const Geometry& g, double spacing_m, double room_m, double swerve_m,
+                                                         double swerve_window_m) {
   using Item = std::pair<maps::Point, std::size_t>;
   std::vector<Item> lane_points;
   for (std::size_t i = 0; i < t.samples.size(); ++i) {
     if (t.samples[i].kind == SegmentKind::lane) lane_points.push_back({{t.samples[i].x_m, t.samples[i].y_m}, i});
   }
   const bgi::rtree<Item, bgi::quadratic<16>> driven(lane_points.begin(), lane_points.end());
-  const auto fits = [&](const maps::Row& r, double s, double side, double offset) {
-    for (const double ds : {-1.5, 0.0, 1.5}) {
+  const auto fits = [&](const maps::Row& r, double s, double side, double offset, double window) {
+    const double len = maps::length_m(r.line);
+    for (double ds = -window; ds <= window + 1e-9; ds += 0.5) {
+      if (s + ds < 0.0 || s + ds > len) continue;
       const maps::PolylineSample p = maps::sample_at(r.line, s + ds);
       const Vec2 q = p.point + Vec2{-p.tangent.y, p.tangent.x} * (side * offset);
       const Pose2 pose{q.x, q.y, std::atan2(p.tangent.y, p.tangent.x)};
@@ -138,10 +143,11 @@ inline testing::AssertionResult CoverableStretchesDriven(const Trajectory& t, co
   for (const maps::Row& r : field.rows) {
     const double len = maps::length_m(r.line);
     const double closest = 0.5 * r.width_m + 0.5 * g.footprint_width_m + room_m, half = 0.5 * spacing_m;
-    const double reach = std::max(closest, half) + 0.1;
     for (const double side : {1.0, -1.0}) {
       for (double s = 1.5; s + 1.5 <= len; s += 1.0) {
-        if (!fits(r, s, side, closest) || !fits(r, s, side, half)) continue;
+        if (!fits(r, s, side, closest, 1.5) || !fits(r, s, side, half, 1.5)) continue;
+        const bool open = fits(r, s, side, closest, swerve_window_m) && fits(r, s, side, half, swerve_window_m);
+        const double reach = std::max(closest, half) + 0.1 + (open ? 0.0 : swerve_m);
         const maps::PolylineSample p = maps::sample_at(r.line, s);
         const Vec2 n{-p.tangent.y, p.tangent.x};
         const maps::Box box(maps::Point{p.point.x - reach - 1.0, p.point.y - reach - 1.0}, maps::Point{p.point.x + reach + 1.0, p.point.y + reach + 1.0});
@@ -170,7 +176,10 @@ inline testing::AssertionResult CoverableStretchesDriven(const Trajectory& t, co
 // points the fill reaches cannot be reached by any plan.
 class DiscReach {
  public:
-  DiscReach(const maps::Field& field, const FieldGeometry& geometry, double radius_m, double cell_m, Vec2 from)
+  // `lenient`: cells count as free down to 0.75 of a cell less room, so that
+  // the fill never misses a passage as wide as the disc (for proofs); without
+  // it a passage that wide may be missed by the cells' alignment.
+  DiscReach(const maps::Field& field, const FieldGeometry& geometry, double radius_m, double cell_m, Vec2 from, bool lenient = true)
       : cell_(cell_m) {
     const maps::Box box = bg::return_envelope<maps::Box>(field.boundary);
     origin_ = maps::to_vec(box.min_corner());
@@ -182,7 +191,7 @@ class DiscReach {
     parent_.assign(state_.size(), SIZE_MAX);
     const auto free = [&](int ix, int iy) {
       std::uint8_t& st = state_[index(ix, iy)];
-      if (st == 0) st = geometry.point_clearance(centre(ix, iy), radius_m + 1.0) >= radius_m - 0.75 * cell_m ? 1 : 2;
+      if (st == 0) st = geometry.point_clearance(centre(ix, iy), radius_m + 1.0) >= radius_m - (lenient ? 0.75 * cell_m : 0.0) ? 1 : 2;
       return st == 1;
     };
     // Seed at the free cells within a cell of `from`.

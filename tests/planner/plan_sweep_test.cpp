@@ -81,14 +81,15 @@ double inscribed_radius(const Geometry& g, double margin_m) {
 // cannot reach is unreachable for any plan), and one as wide as the room the
 // documented footprint model needs across (maps::lateral_reach_m: half the
 // body, the cover's overhang, the margin and the grid's accuracy on each
-// side): a lane that one cannot reach lies beyond a gap narrower than the
-// planner's model needs, which the planner may refuse.
+// side; to within the fill's 5 cm cells): a lane that one cannot reach lies
+// beyond a gap narrower than the planner's model needs, which the planner
+// may refuse.
 enum class Refusal { proven, narrower_than_the_model, unfounded };
 
 struct RefusalCheck {
   RefusalCheck(const maps::Field& f, const test::FieldGeometry& geometry, const Geometry& g, Vec2 start)
       : sound(f, geometry, inscribed_radius(g, maps::LaneOptions{}.clearance_margin_m), 0.05, start),
-        model(f, geometry, maps::lateral_reach_m(g, maps::LaneOptions{}.clearance_margin_m, 0.1), 0.05, start) {}
+        model(f, geometry, maps::lateral_reach_m(g, maps::LaneOptions{}.clearance_margin_m, 0.1), 0.05, start, /*lenient=*/false) {}
   Refusal of(const maps::Lane& lane, std::string* way = nullptr) const {
     bool sound_reaches = false, model_reaches = false;
     for (const maps::Point& p : maps::resample(lane.centre, 0.1)) {
@@ -182,7 +183,8 @@ void check_plan(const maps::Field& field, const maps::FieldLayout& layout, const
     }
   }
   if (plan.skipped.empty()) {
-    EXPECT_TRUE(test::CoverableStretchesDriven(plan.trajectory, field, geometry, g, spacing_m, 0.25));
+    // A lane swerves round a post by up to 1.5 m, with ramps up to 4.5 m long before and after it.
+    EXPECT_TRUE(test::CoverableStretchesDriven(plan.trajectory, field, geometry, g, spacing_m, 0.25, 1.5, 6.0));
   }
 }
 
@@ -229,9 +231,11 @@ void check_field(const maps::SyntheticFieldSpec& spec, bool smooth_too, Outcomes
 TEST(PlanSweep, EveryGeneratedFieldIsPlannedOrProvablyImpossible) {
   test::FieldSweep sweep(test::paper_prototype().geometry, 20261215);
   Outcomes out;
-  // ROWPILOT_SWEEP_FROM=N starts at field N (the same fields: the draws before it are made).
+  // ROWPILOT_SWEEP_FROM=N starts at field N (the same fields: the draws before
+  // it are made); ROWPILOT_SWEEP_FIELDS=N checks N fields instead.
   const int from = std::getenv("ROWPILOT_SWEEP_FROM") != nullptr ? std::atoi(std::getenv("ROWPILOT_SWEEP_FROM")) : 0;
-  for (int i = 0; i < kFields; ++i) {
+  const int fields = std::getenv("ROWPILOT_SWEEP_FIELDS") != nullptr ? std::max(1, std::atoi(std::getenv("ROWPILOT_SWEEP_FIELDS"))) : kFields;
+  for (int i = 0; i < fields; ++i) {
     const maps::SyntheticFieldSpec spec = sweep.next(i);
     if (i < from) continue;
     const auto t0 = std::chrono::steady_clock::now();
@@ -246,9 +250,9 @@ TEST(PlanSweep, EveryGeneratedFieldIsPlannedOrProvablyImpossible) {
   std::cout << "fields: " << out.planned << " planned whole, " << out.partial << " with unreachable lanes proven so, " << out.no_lane
             << " without a lane that fits, " << out.unreachable << " with no lane reachable; " << out.narrow
             << " lanes refused beyond a gap narrower than the footprint model\n";
-  EXPECT_GT(out.planned, kFields * 3 / 4);
+  EXPECT_GT(out.planned, (fields - from) * 3 / 4);
   // Gaps in the band between the two discs are rare in the sweep.
-  EXPECT_LE(out.narrow, std::max(1, kFields / 20));
+  EXPECT_LE(out.narrow, std::max(1, (fields - from) / 20));
 }
 
 }  // namespace

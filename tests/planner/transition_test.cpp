@@ -63,7 +63,11 @@ TEST(Transition, TheFastestFreeCandidateWinsAndEachFamilyIsTried) {
   const maps::DistanceField df(headland(3.0, 1.0, 0.42));
   const FootprintChecker checker(df, model.profile().geometry, 0.0);
   TransitionRequest r = adjacent(1.0);
-  r.exit_clear_m = r.entry_clear_m = runout_depth_m(checker, r);
+  {
+    const RunOuts e = runout_depths(checker, r);
+    r.exit_clear_m = e.exit_m;
+    r.entry_clear_m = e.entry_m;
+  }
   const TransitionPlan plan = plan_transition(r, model, &checker, {});
   ASSERT_TRUE(plan.chosen.has_value()) << plan.reason;
   const Candidate& best = plan.candidates[*plan.chosen];
@@ -86,7 +90,11 @@ TEST(Transition, CrabAndPivotTurnWithinLittleMoreThanTheBodyLength) {
   const maps::DistanceField df(headland(5.0, 1.0, 0.42));
   const FootprintChecker checker(df, model.profile().geometry, 0.0);
   TransitionRequest r = adjacent(1.0);
-  r.exit_clear_m = r.entry_clear_m = runout_depth_m(checker, r);
+  {
+    const RunOuts e = runout_depths(checker, r);
+    r.exit_clear_m = e.exit_m;
+    r.entry_clear_m = e.entry_m;
+  }
   const TransitionPlan plan = plan_transition(r, model, &checker, {});
   double best_depth = 1e9;
   for (const Candidate& c : plan.candidates) {
@@ -109,7 +117,11 @@ TEST(Transition, ABlockedHeadlandFallsBackToOmplAndStaysFree) {
   const maps::DistanceField df(grid);
   const FootprintChecker checker(df, model.profile().geometry, 0.0);
   TransitionRequest r = adjacent(2.4);
-  r.exit_clear_m = r.entry_clear_m = runout_depth_m(checker, r);
+  {
+    const RunOuts e = runout_depths(checker, r);
+    r.exit_clear_m = e.exit_m;
+    r.entry_clear_m = e.entry_m;
+  }
   TransitionOptions o;
   o.ompl_collision_checks = 200000;
   const TransitionPlan plan = plan_transition(r, model, &checker, o);

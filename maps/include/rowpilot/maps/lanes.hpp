@@ -23,9 +23,11 @@ enum class LaneKind {
 
 [[nodiscard]] const char* to_string(LaneKind kind) noexcept;
 
-// How a lane piece ends: where its rows end (the headland lies ahead), or
-// where the footprint check stopped it (an obstacle, no-go zone, hole, the
-// boundary or a canopy ahead: the robot cannot drive on, only back).
+// How a lane piece ends: where its rows end and the footprint can drive
+// straight on until it is clear of them (the headland lies ahead), or where
+// the footprint check stopped it or something stands just beyond (an
+// obstacle, no-go zone, hole, the boundary or a canopy ahead: the robot
+// cannot drive on, only back).
 enum class LaneEnd { rows_end, blocked };
 [[nodiscard]] const char* to_string(LaneEnd end) noexcept;
 

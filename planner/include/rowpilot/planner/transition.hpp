@@ -9,10 +9,16 @@
 //   fishtail  arcs and straights with reversing (Reeds-Shepp curves), e.g. the
 //             three-point or omega turns when the lanes are too close for a U
 //   crab      out of the lane, a crab shift in a V (forwards out, reversing
-//             in), the next lane entered in reverse: heading unchanged
+//             in), the next lane entered in reverse: heading unchanged; or,
+//             round something straight ahead, a dodge (crab out, past, crab
+//             back in, all forwards)
 //   pivot     out of the lane, pivot, straight, pivot, into the next lane
 //   ompl      when no analytic candidate is free: OMPL's RRTConnect on the
 //             counter-phase Reeds-Shepp steering, through the free space
+//   guided    when asked for and the search fails too: along the shortest
+//             path on the grid, Reeds-Shepp curves between waypoints (and
+//             OMPL between those a curve cannot join), for long transits
+//             through narrow headlands
 //
 // Poses here are in the travel frame: the robot leaves the lane moving
 // "forwards" along `from.yaw_rad`. The plan assembler flips the frame for a
@@ -31,10 +37,10 @@
 
 namespace rowpilot::planner {
 
-enum class TransitionFamily { uturn, fishtail, crab, pivot, ompl };
+enum class TransitionFamily { uturn, fishtail, crab, pivot, ompl, guided };
 [[nodiscard]] std::string_view to_string(TransitionFamily f) noexcept;
 
-// Which families a plan may use: auto = all; uturn = uturn, fishtail (and OMPL); crab; pivot.
+// Which families a plan may use: auto = all; uturn = uturn, fishtail (and the searches); crab; pivot.
 enum class HeadlandMode { automatic, uturn, crab, pivot };
 [[nodiscard]] std::optional<HeadlandMode> parse_headland_mode(std::string_view name) noexcept;
 [[nodiscard]] std::string_view to_string(HeadlandMode m) noexcept;
@@ -52,11 +58,18 @@ struct TransitionRequest {
   double entry_clear_m = -1.0;
 };
 
-// The shortest run-out e (the same out of both lanes) after which the robot
-// can move straight across from one lane's end to the other's, keeping the
-// exit heading, without touching anything: it is then past the rows' ends.
-// Searched in half-cell steps up to max_m; max_m when nothing is free.
-[[nodiscard]] double runout_depth_m(const FootprintChecker& checker, const TransitionRequest& request, double max_m = 10.0);
+// The shortest run-outs out of the two lanes after which the robot can move
+// straight across from one to the other, keeping the exit heading, without
+// touching anything: it is then past the rows' ends. Lanes side by side
+// (within 10 degrees) run out to one line across both, beyond the further
+// end, so staggered ends get run-outs of their own; others by as much each.
+// Searched in half-cell steps up to max_m; `found` false when nothing is free.
+struct RunOuts {
+  double exit_m = 0.0;
+  double entry_m = 0.0;
+  bool found = false;
+};
+[[nodiscard]] RunOuts runout_depths(const FootprintChecker& checker, const TransitionRequest& request, double max_m = 10.0);
 // The shortest run-out straight ahead of `pose` after which the robot could
 // turn on the spot (its circumscribed circle is free): for transits from the
 // start or to the end, which have no second lane.
@@ -74,6 +87,12 @@ struct TransitionOptions {
   std::uint64_t seed = 1;
   double ompl_box_margin_m = 8.0;
   const Deadline* deadline = nullptr;  // the plan's outer wall-clock limit, if any
+  // Asked once the analytic candidates have all failed: whether a search can
+  // succeed at all (the plan answers from the grid's connected components).
+  std::function<bool()> may_search;
+  // Also try the guided transit when the search fails (its segment searches
+  // together get a budget as large as the search's).
+  bool guided = false;
   double clear_margin_m = 0.1;  // extra depth when a candidate first drives out of the rows
   // Names what blocks a pose (an obstacle, a row, the boundary), for messages.
   std::function<std::string(Vec2)> describe_blocker;
