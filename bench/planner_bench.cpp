@@ -52,11 +52,9 @@ struct Headland {
       : spacing_m(spacing), distance(bench::headland_grid(spacing)), checker(distance, vehicle().geometry, 0.02) {}
   TransitionRequest request() const {
     TransitionRequest r{{0.0, 0.0, 0.0}, {0.0, spacing_m}, kPi, true, "a -> b"};
-    {
     const RunOuts e = runout_depths(checker, r);
     r.exit_clear_m = e.exit_m;
     r.entry_clear_m = e.entry_m;
-  }
     return r;
   }
   double spacing_m;

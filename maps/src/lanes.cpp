@@ -8,6 +8,7 @@
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/core/format.hpp"
+#include "rowpilot/vehicle_model/capabilities.hpp"
 
 namespace rowpilot::maps {
 
@@ -277,11 +278,24 @@ class LayoutBuilder {
     }
   }
 
-  // Lateral offset of an edge lane from its row's plant line: half a
-  // spacing, or as much further out as the footprint needs beside the canopy.
-  double edge_offset(const RowInfo& a) const {
-    return std::max(0.5 * spacing_of(a),
-                    0.5 * a.row->width_m + 0.01 + lateral_reach_m(vehicle_.geometry, opt_.clearance_margin_m, opt_.grid_resolution_m));
+  // Lateral offset of an edge lane from its row's plant line on one side
+  // (+1 left, -1 right): half a spacing, or as much further out as the
+  // footprint needs beside the canopy; where the boundary runs closer than
+  // that leaves room for (the median over the row of the distance to it),
+  // midway between the canopy's edge and the boundary.
+  double edge_offset(const RowInfo& a, double side) const {
+    const double reach = lateral_reach_m(vehicle_.geometry, opt_.clearance_margin_m, opt_.grid_resolution_m);
+    const double nearest = 0.5 * a.row->width_m + 0.01 + reach;
+    const double preferred = std::max(0.5 * spacing_of(a), nearest);
+    constexpr std::size_t kProbes = 21;
+    std::vector<double> room;
+    for (std::size_t n = 0; n < kProbes; ++n) {
+      const PolylineSample q = sample_at(a.line, a.length * static_cast<double>(n) / (kProbes - 1));
+      room.push_back(ray_to_boundary(field_.boundary, q.point, Vec2{-q.tangent.y, q.tangent.x} * side));
+    }
+    const double r = median(room);
+    if (!(r > 0.0) || preferred + reach <= r) return preferred;
+    return std::max(nearest, std::min(preferred, 0.5 * (0.5 * a.row->width_m + r)));
   }
 
   // Whether sample k of row i has a row beside it on its right, within the gap limit.
@@ -337,7 +351,7 @@ class LayoutBuilder {
     constexpr double kSameOffsetM = 0.05;
     for (std::size_t i = 0; i < rows_.size(); ++i) {
       const RowInfo& a = rows_[i];
-      const double max_gap = kMaxGapFactor * spacing_of(a), offset = edge_offset(a);
+      const double max_gap = kMaxGapFactor * spacing_of(a), offset = edge_offset(a, 1.0);
       Trace tr;
       for (std::size_t k = 0; k < a.line.size(); ++k) {
         int nearest = -1;
@@ -370,15 +384,16 @@ class LayoutBuilder {
       }
       flush(tr, a, true);
       if (!opt_.edge_lanes) continue;
+      const double right_offset = edge_offset(a, -1.0);
       for (std::size_t k = 0; k < a.line.size(); ++k) {
         if (has_right_at(i, k)) {
           flush(tr, a, false);
           continue;
         }
         const Vec2 t = vertex_tangent(a.line, k);
-        tr.centre.push_back(to_point(to_vec(a.line[k]) + Vec2{-t.y, t.x} * -offset));
+        tr.centre.push_back(to_point(to_vec(a.line[k]) + Vec2{-t.y, t.x} * -right_offset));
         tr.spacings.push_back(spacing_of(a));
-        tr.corridor = std::min(tr.corridor, offset - 0.5 * a.row->width_m - half_body);
+        tr.corridor = std::min(tr.corridor, right_offset - 0.5 * a.row->width_m - half_body);
       }
       flush(tr, a, false);
     }
@@ -547,16 +562,19 @@ class LayoutBuilder {
   // Where something (a post, a tree) blocks a lane's centre line for a short
   // stretch but leaves room beside it in the corridor, the lane swerves
   // round it: the centre moves sideways by d and back in a cosine S-curve
-  // (ramps of max(2 m, 3 |d|), curvature at most pi^2 |d| / 2 ramp^2, well
-  // inside the counter-phase limit), the smallest |d| in 2 cm steps up to
-  // the corridor half-width or half a spacing (at most 1.5 m), left first,
-  // whose every pose is free.
+  // (ramps of max(2 m, 3 |d|), shorter where the free stretch before or
+  // after is shorter, but never so short that the curvature, at most
+  // pi^2 |d| / 2 ramp^2, passes half the tightest counter-phase turn's), the
+  // smallest |d| in 2 cm steps up to the corridor half-width or half a
+  // spacing (at most 1.5 m), left first, whose every pose is free.
   void bridge_blocked_stretches(const Lane& lane, Polyline& fine, std::vector<bool>& free, const FootprintChecker& checker) {
     constexpr double kLongestBridgeM = 5.0;  // longer blocked stretches are cuts
     constexpr double kLongestSwerveM = 1.5;
     const std::size_t n = fine.size();
     std::vector<double> s(n, 0.0);
     for (std::size_t k = 1; k < n; ++k) s[k] = s[k - 1] + (to_vec(fine[k]) - to_vec(fine[k - 1])).norm();
+    const double r_min = capabilities(vehicle_).min_radius_counter_phase_m;
+    const double kappa = r_min > 0.0 ? 0.5 / r_min : 0.5;  // the sharpest a ramp may bend
     for (std::size_t k0 = 1; k0 < n; ++k0) {
       if (free[k0] || !free[k0 - 1]) continue;
       std::size_t k1 = k0;
@@ -565,6 +583,10 @@ class LayoutBuilder {
         k0 = k1;
         continue;
       }
+      // The free stretches before and after, which the ramps stay within.
+      std::size_t kf = k0 - 1, kl = k1 + 1;
+      while (kf > 0 && free[kf - 1]) --kf;
+      while (kl + 1 < n && free[kl + 1]) ++kl;
       bool bridged = false;
       // Between rows the footprint check bounds it by the corridor; beside an
       // outer row the headland may leave more room: up to half a spacing,
@@ -572,14 +594,16 @@ class LayoutBuilder {
       const double most = std::min(kLongestSwerveM, std::max(lane.corridor_half_width_m, 0.5 * lane.spacing_m));
       for (double d = 0.02; d <= most + 1e-9 && !bridged; d += 0.02) {
         for (const double side : {1.0, -1.0}) {
-          const double ramp = std::max(2.0, 3.0 * d);
-          const double a = s[k0] - ramp, b = s[k1] + ramp;
-          if (a < 0.0 || b > s[n - 1]) continue;
+          const double preferred = std::max(2.0, 3.0 * d);
+          const double shortest = std::max(3.0 * d, kPi * std::sqrt(d / (2.0 * kappa)));
+          const double ramp_in = std::min(preferred, s[k0] - s[kf]), ramp_out = std::min(preferred, s[kl] - s[k1]);
+          if (ramp_in < shortest || ramp_out < shortest) continue;
+          const double a = s[k0] - ramp_in, b = s[k1] + ramp_out;
           Polyline moved = fine;
           std::vector<std::size_t> changed;
           for (std::size_t k = 0; k < n; ++k) {
             if (s[k] <= a || s[k] >= b) continue;
-            const double u = s[k] < s[k0] ? (s[k] - a) / ramp : s[k] > s[k1] ? (b - s[k]) / ramp : 1.0;
+            const double u = s[k] < s[k0] ? (s[k] - a) / ramp_in : s[k] > s[k1] ? (b - s[k]) / ramp_out : 1.0;
             const double offset = side * d * 0.5 * (1.0 - std::cos(kPi * u));
             const Vec2 t = vertex_tangent(fine, k);
             moved[k] = to_point(to_vec(fine[k]) + Vec2{-t.y, t.x} * offset);

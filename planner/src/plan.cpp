@@ -345,6 +345,9 @@ class FieldPlanner {
     // driven through, and the transition out of it to the target.
     std::optional<LaneVisit> via;
     std::optional<PlannedTransition> after;
+    // The robot first reverses through the lane just driven, to where it
+    // entered it (back_cursor), and the transition starts there.
+    bool backed = false;
   };
   struct Deferred {
     LaneVisit visit;
@@ -516,6 +519,27 @@ class FieldPlanner {
     return none;
   }
 
+  // Where the robot is once it has reversed along the lane just driven to
+  // where it entered it: the way it came is free, whatever blocks the exit.
+  Cursor back_cursor(const Cursor& at) const {
+    Cursor back = at;
+    back.visit = LaneVisit{at.visit->lane, at.visit->along, true};
+    back.exit = lane_ends(layout_.lanes[at.visit->lane], *back.visit).exit;
+    back.flipped = !at.flipped;
+    back.name = at.name + " (backed out)";
+    return back;
+  }
+
+  // The detours when no transition fits: through another lane, or back
+  // along the lane just driven.
+  Attempt attempt_detour(const Cursor& at, const std::optional<LaneVisit>& to) {
+    Attempt a = attempt_via(at, to);
+    if (a.ok || !at.visit || at.visit->out_and_back) return a;
+    Attempt back = leg(back_cursor(at), to);
+    back.backed = back.ok;
+    return back.ok ? std::move(back) : std::move(a);
+  }
+
   // The visits of a lane, the preferred one first.
   std::vector<LaneVisit> visits(const Cursor& at, const LaneVisit& planned, bool on_route) {
     std::vector<LaneVisit> v = visit_options(layout_, planned.lane);
@@ -577,9 +601,10 @@ class FieldPlanner {
       // 4. the next lane through another lane, as a corridor.
       if (!done) {
         for (const LaneVisit& v : visits(at, queue.front(), on_route)) {
-          Attempt a = attempt_via(at, v);
+          Attempt a = attempt_detour(at, v);
           if (a.ok) {
-            plan_.notes.push_back(lane_label(v.lane) + " reached from " + at.name + " through " + layout_.lanes[a.via->lane].id);
+            plan_.notes.push_back(lane_label(v.lane) + " reached from " + at.name +
+                                  (a.backed ? " by reversing back along it" : " through " + layout_.lanes[a.via->lane].id));
             done = std::move(a);
             done_visit = v;
             break;
@@ -611,7 +636,7 @@ class FieldPlanner {
         for (const LaneVisit& v : visits(at, deferred_[d].visit, false)) {
           Attempt a = attempt(at, v, o_.transition.ompl_collision_checks, o_.transition.ompl_box_margin_m);
           if (!a.ok && !a.pruned) a = attempt(at, v, o_.ompl_retry_collision_checks, 0.0);
-          if (!a.ok) a = attempt_via(at, v);
+          if (!a.ok) a = attempt_detour(at, v);
           if (a.ok) {
             plan_.notes.push_back(lane_label(v.lane) + " reached later, from " + at.name);
             deferred_.erase(deferred_.begin() + static_cast<std::ptrdiff_t>(d));
@@ -630,17 +655,19 @@ class FieldPlanner {
     Attempt a = attempt(at, std::nullopt, o_.transition.ompl_collision_checks, o_.transition.ompl_box_margin_m);
     const std::string why = failure(a, at);
     if (!a.ok && !a.pruned) a = attempt(at, std::nullopt, o_.ompl_retry_collision_checks, 0.0);
-    if (!a.ok) a = attempt_via(at, std::nullopt);
+    if (!a.ok) a = attempt_detour(at, std::nullopt);
     if (!a.ok) {
       if (!o_.allow_partial) throw_infeasible(why);
       plan_.notes.push_back("the plan ends after " + at.name + ": the end pose cannot be reached from there");
       return;
     }
+    if (a.backed) plan_.notes.push_back("the end reached from " + at.name + " by reversing back along it");
     commit_attempt(at, std::move(a), -1);
   }
 
   // A transition, or a transit through a corridor lane and out of it.
   void commit_attempt(Cursor& at, Attempt&& a, int to_lane) {
+    if (a.backed) at = back_cursor(at);
     a.pt.into_corridor = a.via.has_value();
     commit_transition(at, std::move(a.pt), to_lane);
     if (!a.via) return;

@@ -50,8 +50,9 @@ inline testing::AssertionResult EveryLaneCoveredOnce(const Trajectory& t, const 
     ++driven;
     if (runs[id] != 1) return testing::AssertionFailure() << layout.lanes[l].id << " is driven " << runs[id] << " times";
     const double want = maps::length_m(layout.lanes[l].centre);
-    // A smoothed curved lane may be a little shorter or longer than its polyline.
-    if (std::abs(length[id] - want) > tolerance_m + 1e-3 * want) {
+    // A smoothed curved lane may be a little shorter than its polyline, and
+    // longer where it eases a swerve round a post (but not by more than 1 %).
+    if (length[id] < want - tolerance_m - 1e-3 * want || length[id] > want + tolerance_m + 1e-2 * want) {
       return testing::AssertionFailure() << layout.lanes[l].id << ": " << length[id] << " m driven of " << want << " m";
     }
   }

@@ -107,8 +107,13 @@ struct RefusalCheck {
 // kept (2 m), at any offset where a lane may run (docs/formats.md): from
 // touching the canopy out to half a spacing, or, beside a field's only row
 // (which has no spacing), out to where the checker first accepts it.
+//
+// With `room_m` > 0 the rectangle must keep that much clearance: the room the
+// footprint model needs beside the body (the cover's overhang, the margin and
+// the grid's accuracy). A field where the rectangle fits only with less is
+// refused beyond a gap narrower than the model needs, as the planner may.
 testing::AssertionResult NoLaneFits(const maps::Field& f, const test::FieldGeometry& geometry, const Geometry& g, double spacing,
-                                    double min_length_m) {
+                                    double min_length_m, double room_m = 0.0) {
   const double reach = maps::lateral_reach_m(g, maps::LaneOptions{}.clearance_margin_m, 0.1);
   for (const maps::Row& r : f.rows) {
     const double len = maps::length_m(r.line);
@@ -121,7 +126,8 @@ testing::AssertionResult NoLaneFits(const maps::Field& f, const test::FieldGeome
             const maps::PolylineSample p = maps::sample_at(r.line, s + ds);
             const Vec2 q = p.point + Vec2{-p.tangent.y, p.tangent.x} * (side * d);
             const Pose2 pose{q.x, q.y, std::atan2(p.tangent.y, p.tangent.x)};
-            fits = fits && geometry.clearance(test::FieldGeometry::rectangle(pose, g.footprint_length_m, g.footprint_width_m), 0.1) >= 0.0;
+            fits = fits &&
+                   geometry.clearance(test::FieldGeometry::rectangle(pose, g.footprint_length_m, g.footprint_width_m), room_m + 0.1) >= room_m;
           }
           if (fits) {
             return testing::AssertionFailure() << "the layout found no lane, but the footprint fits beside row '" << r.id << "' from "
@@ -136,7 +142,7 @@ testing::AssertionResult NoLaneFits(const maps::Field& f, const test::FieldGeome
 
 struct Outcomes {
   int planned = 0, partial = 0, no_lane = 0, unreachable = 0;
-  int narrow = 0;  // lanes refused beyond a gap narrower than the footprint model needs
+  int narrow = 0;  // lanes (or fields without a lane) refused beyond a gap narrower than the footprint model needs
 };
 
 void expect_founded(const RefusalCheck& check, const maps::Lane& lane, const std::string& reason, Outcomes& out) {
@@ -200,7 +206,10 @@ void check_field(const maps::SyntheticFieldSpec& spec, bool smooth_too, Outcomes
     layout = maps::derive_layout(field, v);
   } catch (const Error& e) {
     ASSERT_EQ(e.kind(), ErrorKind::infeasible) << e.what();
-    EXPECT_TRUE(NoLaneFits(field, geometry, g, spec.spacing_m, maps::LaneOptions{}.min_lane_length_m));
+    const double min_length = maps::LaneOptions{}.min_lane_length_m;
+    const double model_room = maps::lateral_reach_m(g, maps::LaneOptions{}.clearance_margin_m, 0.1) - 0.5 * g.footprint_width_m;
+    EXPECT_TRUE(NoLaneFits(field, geometry, g, spec.spacing_m, min_length, model_room));
+    if (!NoLaneFits(field, geometry, g, spec.spacing_m, min_length)) ++out.narrow;
     ++out.no_lane;
     return;
   }
@@ -249,7 +258,7 @@ TEST(PlanSweep, EveryGeneratedFieldIsPlannedOrProvablyImpossible) {
   RecordProperty("planned", out.planned);
   std::cout << "fields: " << out.planned << " planned whole, " << out.partial << " with unreachable lanes proven so, " << out.no_lane
             << " without a lane that fits, " << out.unreachable << " with no lane reachable; " << out.narrow
-            << " lanes refused beyond a gap narrower than the footprint model\n";
+            << " refusals beyond a gap narrower than the footprint model\n";
   EXPECT_GT(out.planned, (fields - from) * 3 / 4);
   // Gaps in the band between the two discs are rare in the sweep.
   EXPECT_LE(out.narrow, std::max(1, (fields - from) / 20));
