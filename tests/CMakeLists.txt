@@ -33,7 +33,8 @@ rowpilot_add_test(maps_tests
   maps/grid_test.cpp
   maps/octomap_test.cpp
   maps/formats_test.cpp
-  maps/generator_test.cpp)
+  maps/generator_test.cpp
+  maps/agrids_test.cpp)
 target_include_directories(maps_tests SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_compile_options(maps_tests PRIVATE -Wno-maybe-uninitialized)
 
@@ -41,6 +42,9 @@ set(ROWPILOT_TEST_LIBS rowpilot::planner)
 rowpilot_add_test(planner_tests planner/trajectory_test.cpp planner/motion_model_test.cpp planner/transition_test.cpp
   planner/plan_test.cpp planner/smoother_test.cpp planner/plan_sweep_test.cpp)
 target_compile_options(planner_tests PRIVATE -Wno-maybe-uninitialized)
+# The OctoMap test writes its own .bt files.
+target_include_directories(planner_tests SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+target_link_libraries(planner_tests PRIVATE ${OCTOMAP_LIBRARIES})
 if(ROWPILOT_SANITIZE)
   # The sweep's independent checks are Boost.Geometry in the test itself: at
   # -O0 they took a real field minutes under the sanitizers.

@@ -95,6 +95,17 @@ int run_info(const InfoOptions& o) {
                        {"slot", l.slot}});
     }
     j["lanes"] = lanes;
+    nlohmann::json mid = nlohmann::json::array();
+    for (const MidRowCheck& m : check_mid_row_lines(field, *layout)) {
+      mid.push_back({{"id", m.id},
+                     {"lanes", m.lanes},
+                     {"length_m", m.length_m},
+                     {"covered_m", m.covered_m},
+                     {"deviation_m", m.deviation_m},
+                     {"nearest_lane", m.nearest_lane},
+                     {"nearest_m", m.nearest_m}});
+    }
+    if (!field.mid_row_lines.empty()) j["mid_row_lines"] = mid;
   }
   if (o.format == "json") {
     emit(o.out_path, j.dump(2) + "\n");
@@ -126,6 +137,25 @@ int run_info(const InfoOptions& o) {
     out += "  lanes           " + std::to_string(layout->lanes.size()) + " (" + std::to_string(between) + " between rows, " +
            std::to_string(edge) + " edge, " + std::to_string(straddle) + " straddling)\n";
     out += "  headland        " + fixed(bg::area(layout->headland), 0) + " m2\n";
+    if (!field.mid_row_lines.empty()) {
+      // How the lanes follow the mapping tool's own mid-row lines.
+      const std::vector<MidRowCheck> mid = check_mid_row_lines(field, *layout);
+      double worst = 0.0, length = 0.0, covered = 0.0;
+      std::string worst_id;
+      for (const MidRowCheck& m : mid) {
+        length += m.length_m;
+        covered += m.covered_m;
+        if (m.deviation_m >= worst) worst = m.deviation_m, worst_id = m.id;
+        if (m.covered_m < 0.9 * m.length_m) {
+          notes.push_back("mid-row line '" + m.id + "': a lane runs beside " + fixed(m.covered_m, 1) + " m of its " + fixed(m.length_m, 1) +
+                          " m; the lane nearest its middle, " + m.nearest_lane + ", is " + fixed(m.nearest_m, 2) +
+                          " m from it (rows more than 1.6 spacings apart get an edge lane each instead of one between them; lanes "
+                          "end where the footprint is not free, as the notes above say)");
+        }
+      }
+      out += "  mid-row lines   " + std::to_string(mid.size()) + ": lanes beside " + fixed(length > 0.0 ? 100.0 * covered / length : 0.0, 0) +
+             " % of their length, at most " + fixed(worst, 3) + " m from them ('" + worst_id + "')\n";
+    }
     out += "\n  lane       kind      length_m  corridor_m  spacing_m  headland_start_m  headland_end_m  ends\n";
     for (const Lane& l : layout->lanes) {
       const auto end = [](LaneEnd e) { return e == LaneEnd::blocked ? std::string("blocked") : std::string("rows"); };

@@ -23,6 +23,7 @@ void check_polygon(const Polygon& poly, const std::string& what) {
 }  // namespace
 
 MultiPolygon canopy(const Row& row) {
+  if (row.outline) return MultiPolygon{*row.outline};
   if (row.width_m <= 0.0 || row.line.empty()) return {};
   // Simplified to 1 mm first (buffers cost per vertex), and that 1 mm added.
   constexpr double kSimplifyM = 0.001;
@@ -33,6 +34,18 @@ MultiPolygon canopy(const Row& row) {
 }
 
 double canopy_distance_m(const Row& row, Vec2 p) {
+  if (row.outline) {
+    const double d = static_cast<double>(bg::distance(to_point(p), *row.outline));
+    if (d > 0.0) return d;
+    double inside = INFINITY;
+    const auto ring_distance = [&](const auto& ring) {
+      Polyline l(ring.begin(), ring.end());
+      inside = std::min(inside, static_cast<double>(bg::distance(to_point(p), l)));
+    };
+    ring_distance(row.outline->outer());
+    for (const auto& hole : row.outline->inners()) ring_distance(hole);
+    return -inside;
+  }
   return static_cast<double>(bg::distance(to_point(p), row.line)) - 0.5 * row.width_m;
 }
 
@@ -48,6 +61,7 @@ void validate(const Field& field) {
     if (r.line.size() < 2) throw_bad_input(what + ": needs at least two points");
     if (!all_finite(r.line)) throw_bad_input(what + ": a coordinate is not finite");
     if (!bg::intersects(r.line, field.boundary)) throw_bad_input(what + ": lies entirely outside the boundary");
+    if (r.outline) check_polygon(*r.outline, what + ": canopy outline");
     boxes.push_back(bg::return_envelope<Box>(r.line));
   }
   // Rows may not cross or touch: sweep over the boxes sorted by min x.

@@ -2,7 +2,9 @@
 
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
 #include "rowpilot/core/error.hpp"
@@ -47,6 +49,8 @@ struct RawFeature {
   std::size_t index = 0;
   std::string role;
   std::string id;
+  std::string row;      // a canopy's row
+  std::string ignored;  // why a feature without a role is not read
   json geometry;
   json properties;
   std::string where;
@@ -78,19 +82,68 @@ std::string string_property(const json& properties, const char* key) {
   return v.is_string() ? v.get<std::string>() : v.dump();
 }
 
-// The role of a feature: "role" as rowpilot writes it, else the convention of
-// AGRIDS-style vineyard maps (properties.type / properties.class), else none.
-std::string role_of(const json& properties) {
-  const std::string role = string_property(properties, "role");
-  if (!role.empty()) return role;
-  const std::string type = string_property(properties, "type");
-  const std::string cls = string_property(properties, "class");
-  if (type == "row" || cls == "row") return "row";
-  if (type == "block" || cls == "block") return "block";
-  if (cls == "building") return "obstacle";
-  if (cls == "conservation") return "no_go";
-  if (cls == "entrance_exit") return "entrance";
-  return "";
+// Sizes given to what AGRIDS maps as points or lines (docs/formats.md).
+constexpr double kAnchorPostRadiusM = 0.10;   // an end or anchor post, with its placement error
+constexpr double kAnchorWireHalfWidthM = 0.10;  // an anchor wire, from the end post down to its ground anchor
+constexpr double kFacilityRadiusM = 1.0;      // a toilet, tank or store mapped as a point
+
+// How a feature is read: its role (empty: ignored, for `ignored`), its id,
+// and for canopies the row they belong to.
+struct Reading {
+  std::string role;
+  std::string id;
+  std::string row;  // canopy: the row's id (rowpilot) or vine_row_id (AGRIDS)
+  std::string ignored;
+};
+
+bool has(const json& p, const char* key) { return p.is_object() && p.contains(key); }
+
+// The role of a feature: "role" as rowpilot writes it; else the AGRIDS
+// export's own keys (vine_row_id, under_vine_id, mid_row_line_id, anchor
+// posts and lines, blocks, class_string); else the simplified AGRIDS
+// convention (properties.type / properties.class); else none.
+Reading classify(const json& p, const std::string& geometry) {
+  Reading r;
+  r.role = string_property(p, "role");
+  if (!r.role.empty()) {
+    r.id = string_property(p, "id");
+    r.row = string_property(p, "row");
+    return r;
+  }
+  const std::string user_id = string_property(p, "user_defined_id");
+  if (has(p, "vine_row_id")) return {"row", user_id.empty() ? string_property(p, "vine_row_id") : user_id, "", ""};
+  if (has(p, "under_vine_id")) {
+    std::string row = string_property(p, "under_vine_id");
+    if (const auto at = row.rfind("_under_vine"); at != std::string::npos) row.erase(at);
+    return {"canopy", string_property(p, "under_vine_id"), row, ""};
+  }
+  if (has(p, "mid_row_line_id")) return {"mid_row_line", string_property(p, "mid_row_line_id"), "", ""};
+  if (has(p, "mid_row_area_id")) return {"", "", "", "AGRIDS mid-row areas (the aisles: lanes are derived from the rows)"};
+  if (has(p, "anchor_post_point_id")) return {"anchor_post", string_property(p, "anchor_post_point_id"), "", ""};
+  if (has(p, "anchor_post_line_id")) return {"anchor_line", string_property(p, "anchor_post_line_id"), "", ""};
+  if (has(p, "total_rows") || (has(p, "block_id") && has(p, "name") && !user_id.empty())) {
+    return {"block", user_id.empty() ? string_property(p, "block_id") : user_id, "", ""};
+  }
+  const std::string type = string_property(p, "type");
+  const std::string cls = has(p, "class_string") ? string_property(p, "class_string") : string_property(p, "class");
+  const std::string category = string_property(p, "category");
+  if (type == "row" || cls == "row") return {"row", "", "", ""};
+  if (type == "block" || cls == "block") return {"block", "", "", ""};
+  if (cls == "building") return {"obstacle", "", "", ""};
+  if (cls == "conservation") return {"no_go", "", "", ""};
+  if (cls == "entrance_exit") return {"entrance", "", "", ""};
+  if (cls == "drainage_line") return {"", "", "", "drainage lines (taken as passable: buried or flush with the ground)"};
+  if (!cls.empty() && (category == "fixed_structure" || category == "hazardous_material")) {
+    return {geometry == "Point" ? "facility" : geometry == "Polygon" || geometry == "MultiPolygon" ? "obstacle" : "", "", "",
+            "class '" + cls + "' (" + category + ") as a " + geometry};
+  }
+  if (!cls.empty()) return {"", "", "", "class '" + cls + "'" + (category.empty() ? "" : " (" + category + ")")};
+  std::string keys;
+  if (p.is_object()) {
+    for (auto it = p.begin(); it != p.end(); ++it) keys += (keys.empty() ? "" : ", ") + it.key();
+  }
+  r.ignored = keys.empty() ? "no properties" : "no role (properties: " + keys + ")";
+  return r;
 }
 
 class Loader {
@@ -121,7 +174,8 @@ class Loader {
     for (std::size_t i = 0; i < doc["features"].size(); ++i) raw.push_back(read_feature(doc["features"][i], i));
     choose_origin(raw);
 
-    std::vector<const RawFeature*> unassigned_polygons;
+    std::vector<const RawFeature*> unassigned_polygons, canopies;
+    std::map<std::string, std::size_t> ignored;  // why -> how many
     for (const RawFeature& f : raw) {
       if (f.role == "boundary") add_boundary(f);
       else if (f.role == "row") add_row(f);
@@ -131,23 +185,45 @@ class Loader {
       else if (f.role == "entrance") add_entrance(f);
       else if (f.role == "block") add_block(f);
       else if (f.role == "guidance") add_guidance(f);
+      else if (f.role == "canopy") canopies.push_back(&f);
+      else if (f.role == "mid_row_line") field_.mid_row_lines.push_back({f.id, line_feature(f, "a mid-row line")});
+      else if (f.role == "anchor_post") add_point_obstacle(f, kAnchorPostRadiusM);
+      else if (f.role == "facility") add_point_obstacle(f, kFacilityRadiusM);
+      else if (f.role == "anchor_line") add_wire(f);
       else if (f.role.empty()) {
         const std::string type = text_value(f.geometry, "type", "", f.where);
         if (type == "Polygon" || type == "MultiPolygon") unassigned_polygons.push_back(&f);
-        else notes_.push_back(f.where + ": no role, ignored");
+        else ++ignored[f.ignored];
       } else {
         throw_bad_input(f.where + ": unknown role '" + f.role +
-                        "' (boundary, row, row_block, obstacle, no_go, entrance, guidance, block)");
+                        "' (boundary, row, row_block, obstacle, no_go, entrance, guidance, block, canopy, mid_row_line)");
       }
     }
-    // A field-boundary file (fiboa, Fields2Cover) has polygons and no roles:
-    // the first polygon is the boundary.
-    if (!has_boundary_ && !unassigned_polygons.empty()) {
+    for (const RawFeature* f : canopies) add_canopy(*f);
+    // A field-boundary file (fiboa, Fields2Cover) has polygons and nothing
+    // else: the first polygon is the boundary.
+    const bool boundary_only = !raw.empty() && unassigned_polygons.size() == raw.size();
+    if (!has_boundary_ && field_.rows.empty() && !boundary_only) {
+      // Nothing a field is made of was understood: refuse rather than read an empty field.
+      for (const RawFeature* f : unassigned_polygons) ++ignored[f->ignored];
+      throw_bad_input("no rows and no boundary recognised in " + std::to_string(raw.size()) + " features (not a rowpilot or AGRIDS field?): " +
+                      summary(ignored));
+    }
+    if (!has_boundary_ && !unassigned_polygons.empty() && boundary_only) {
       add_boundary(*unassigned_polygons.front());
-      for (std::size_t k = 1; k < unassigned_polygons.size(); ++k) {
-        notes_.push_back(unassigned_polygons[k]->where + ": a further polygon without a role, ignored");
+      if (unassigned_polygons.size() > 1) {
+        notes_.push_back(std::to_string(unassigned_polygons.size() - 1) + " further polygons without a role ignored (the first is the boundary)");
       }
+    } else {
+      for (const RawFeature* f : unassigned_polygons) ++ignored[f->ignored];
     }
+    std::size_t ignored_total = 0;
+    for (const auto& [why, n] : ignored) ignored_total += n;
+    if (2 * ignored_total > raw.size()) {
+      throw_bad_input(std::to_string(ignored_total) + " of " + std::to_string(raw.size()) +
+                      " features not understood (a field file in another schema?): " + summary(ignored));
+    }
+    if (ignored_total > 0) notes_.push_back("ignored: " + summary(ignored));
     if (!has_boundary_) derive_boundary();
     if (field_.name.empty()) field_.name = std::filesystem::path(source_).stem().string();
     validate(field_);
@@ -157,6 +233,12 @@ class Loader {
   const std::vector<std::string>& notes() const { return notes_; }
 
  private:
+  static std::string summary(const std::map<std::string, std::size_t>& counts) {
+    std::string out;
+    for (const auto& [why, n] : counts) out += (out.empty() ? "" : "; ") + std::to_string(n) + " x " + why;
+    return out;
+  }
+
   void read_header(const json& doc) {
     if (!doc.contains("rowpilot")) return;
     const json& h = doc["rowpilot"];
@@ -190,11 +272,16 @@ class Loader {
     const std::string base = "feature " + std::to_string(i);
     if (!f.is_object() || text_value(f, "type", "", base) != "Feature") throw_bad_input(base + ": not a GeoJSON Feature");
     r.properties = f.contains("properties") && f["properties"].is_object() ? f["properties"] : json::object();
-    r.role = role_of(r.properties);
-    r.id = string_property(r.properties, "id");
+    const std::string geometry_type =
+        f.contains("geometry") && f["geometry"].is_object() ? text_value(f["geometry"], "type", "", base) : "";
+    Reading reading = classify(r.properties, geometry_type);
+    r.role = std::move(reading.role);
+    r.row = std::move(reading.row);
+    r.ignored = std::move(reading.ignored);
+    r.id = reading.id.empty() ? string_property(r.properties, "id") : reading.id;
     if (r.id.empty() && f.contains("id")) r.id = f["id"].is_string() ? f["id"].get<std::string>() : f["id"].dump();
     const std::string short_code = string_property(r.properties, "shortCode");
-    if (!short_code.empty()) r.id = short_code;
+    if (!short_code.empty() && reading.id.empty()) r.id = short_code;
     r.where = base + (r.role.empty() ? "" : " (" + r.role + (r.id.empty() ? "" : " '" + r.id + "'") + ")");
     if (!f.contains("geometry") || !f["geometry"].is_object()) throw_bad_input(r.where + ": no geometry");
     r.geometry = f["geometry"];
@@ -283,15 +370,23 @@ class Loader {
     if (field_.name.empty()) field_.name = string_property(f.properties, "name");
   }
 
+  Polyline line_feature(const RawFeature& f, const char* what) const {
+    if (text_value(f.geometry, "type", "", f.where) != "LineString") throw_bad_input(f.where + ": " + what + " must be a LineString");
+    return line_of(f.geometry["coordinates"], f.where);
+  }
+
   void add_row(const RawFeature& f) {
-    if (text_value(f.geometry, "type", "", f.where) != "LineString") throw_bad_input(f.where + ": a row must be a LineString");
     Row row;
     row.id = f.id.empty() ? "row" + std::to_string(field_.rows.size()) : f.id;
-    row.line = line_of(f.geometry["coordinates"], f.where);
+    row.line = line_feature(f, "a row");
+    // A canopy names its row by id, or (AGRIDS) by the row's vine_row_id.
+    row_index_[row.id] = field_.rows.size();
+    if (const std::string native = string_property(f.properties, "vine_row_id"); !native.empty()) row_index_[native] = field_.rows.size();
+    if (f.properties.contains("row_width_m")) width_given_.insert(field_.rows.size());
     if (length_m(row.line) <= 0.0) throw_bad_input(f.where + ": row has zero length");
     row.width_m = number_property(f, "row_width_m", options_.default_row_width_m, 0.0, kMaxRowWidthM);
     row.height_m = number_property(f, "height_m", 0.0, 0.0, 50.0);
-    row.block = string_property(f.properties, "block");
+    row.block = string_property(f.properties, has(f.properties, "block") ? "block" : "block_id");
     if (f.properties.contains("missing_m")) {
       const json& m = f.properties["missing_m"];
       const auto bad = [&] { throw_bad_input(f.where + ": missing_m must be a list of [from_m, to_m] pairs along the row"); };
@@ -332,6 +427,36 @@ class Loader {
     }
   }
 
+  // A canopy outline: the row's canopy from now on, its mean width the
+  // row's width unless the row gives row_width_m.
+  void add_canopy(const RawFeature& f) {
+    const auto it = row_index_.find(f.row);
+    if (f.row.empty() || it == row_index_.end()) {
+      throw_bad_input(f.where + ": a canopy outline for " + (f.row.empty() ? "no row (give properties.row)" : "row '" + f.row + "', which the file does not have"));
+    }
+    Row& row = field_.rows[it->second];
+    if (row.outline) throw_bad_input(f.where + ": row '" + row.id + "' has a canopy outline already");
+    row.outline = polygon_of(f);
+    if (!width_given_.contains(it->second)) {
+      row.width_m = std::clamp(static_cast<double>(bg::area(*row.outline)) / std::max(length_m(row.line), 1e-9), 0.0, kMaxRowWidthM);
+    }
+  }
+
+  void add_point_obstacle(const RawFeature& f, double radius_m) {
+    if (text_value(f.geometry, "type", "", f.where) != "Point") {
+      add_obstacle(f);
+      return;
+    }
+    field_.obstacles.push_back({f.id, circle(position(f.geometry["coordinates"], f.where), radius_m), 0.0});
+  }
+
+  // A wire: the line grown by its half width, with round ends.
+  void add_wire(const RawFeature& f) {
+    const MultiPolygon band = disc_band(line_feature(f, "an anchor line"), kAnchorWireHalfWidthM);
+    if (band.size() != 1) throw_bad_input(f.where + ": an anchor line must be one connected line");
+    field_.obstacles.push_back({f.id, band.front(), 0.0});
+  }
+
   void add_obstacle(const RawFeature& f) {
     Obstacle o;
     o.id = f.id;
@@ -351,7 +476,7 @@ class Loader {
     field_.entrances.push_back(position(f.geometry["coordinates"], f.where));
   }
 
-  void add_block(const RawFeature& f) { blocks_.push_back(polygon_of(f)); }
+  void add_block(const RawFeature& f) { field_.blocks.push_back({f.id, string_property(f.properties, "name"), polygon_of(f)}); }
 
   void add_guidance(const RawFeature& f) {
     if (text_value(f.geometry, "type", "", f.where) != "LineString") throw_bad_input(f.where + ": a guidance line must be a LineString");
@@ -363,13 +488,13 @@ class Loader {
   }
 
   void derive_boundary() {
-    if (field_.rows.empty() && blocks_.empty()) throw_bad_input("the file has no boundary and no rows to derive one from");
+    if (field_.rows.empty() && field_.blocks.empty()) throw_bad_input("the file has no boundary and no rows to derive one from");
     bg::model::multi_point<Point> points;
     for (const Row& r : field_.rows) {
       for (const Point& p : r.line) points.push_back(p);
     }
-    for (const Polygon& b : blocks_) {
-      for (const Point& p : b.outer()) points.push_back(p);
+    for (const Block& b : field_.blocks) {
+      for (const Point& p : b.shape.outer()) points.push_back(p);
     }
     // Buildings, protected areas and entrances of the farm belong inside too.
     for (const Obstacle& o : field_.obstacles) {
@@ -406,7 +531,8 @@ class Loader {
   std::optional<LocalProjection> projection_;
   Field field_;
   bool has_boundary_ = false;
-  std::vector<Polygon> blocks_;
+  std::map<std::string, std::size_t> row_index_;  // a row's id (and vine_row_id) -> its index
+  std::set<std::size_t> width_given_;              // rows whose file gives row_width_m
   std::vector<std::string> notes_;
 };
 
@@ -480,6 +606,19 @@ class Writer {
         f["properties"]["missing_m"] = m;
       }
       features.push_back(f);
+      if (r.outline) {
+        nlohmann::json c = feature("canopy", r.id + "-canopy", polygon(*r.outline));
+        c["properties"]["row"] = r.id;
+        features.push_back(c);
+      }
+    }
+    for (const Block& b : field_.blocks) {
+      nlohmann::json f = feature("block", b.id, polygon(b.shape));
+      if (!b.name.empty()) f["properties"]["name"] = b.name;
+      features.push_back(f);
+    }
+    for (const MidRowLine& m : field_.mid_row_lines) {
+      features.push_back(feature("mid_row_line", m.id, {{"type", "LineString"}, {"coordinates", positions(m.line)}}));
     }
     for (const Obstacle& o : field_.obstacles) {
       nlohmann::json f = feature("obstacle", o.id, polygon(o.shape));

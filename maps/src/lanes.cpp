@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <set>
 #include <tuple>
 
 #include "rowpilot/core/angles.hpp"
@@ -711,6 +712,45 @@ FieldLayout derive_layout(const Field& field, const VehicleProfile& vehicle, con
     throw_bad_input("lane options out of range: sample step and grid resolution (at most 2 m) must be positive, lengths and margins >= 0");
   }
   return LayoutBuilder(field, vehicle, options).build();
+}
+
+std::vector<MidRowCheck> check_mid_row_lines(const Field& field, const FieldLayout& layout) {
+  constexpr double kStepM = 0.25, kNearM = 1.0;
+  std::vector<MidRowCheck> out;
+  std::vector<double> lengths;
+  for (const Lane& l : layout.lanes) lengths.push_back(length_m(l.centre));
+  for (const MidRowLine& m : field.mid_row_lines) {
+    MidRowCheck c;
+    c.id = m.id;
+    c.length_m = length_m(m.line);
+    std::set<std::string> lanes;
+    const Polyline samples = resample(m.line, kStepM);
+    for (const Point& q : samples) {
+      const Vec2 p = to_vec(q);
+      double best = kNearM;
+      const Lane* along = nullptr;
+      for (std::size_t n = 0; n < layout.lanes.size(); ++n) {
+        const Projection r = project(layout.lanes[n].centre, p);
+        if (r.distance_m >= best || r.s_m <= 1e-6 || r.s_m >= lengths[n] - 1e-6) continue;
+        best = r.distance_m;
+        along = &layout.lanes[n];
+      }
+      if (along == nullptr) continue;
+      lanes.insert(along->id);
+      c.deviation_m = std::max(c.deviation_m, best);
+      c.covered_m += kStepM;
+    }
+    c.covered_m = std::min(c.covered_m, c.length_m);
+    const Vec2 middle = sample_at(m.line, 0.5 * c.length_m).point;
+    c.nearest_m = INFINITY;
+    for (const Lane& l : layout.lanes) {
+      const double d = project(l.centre, middle).distance_m;
+      if (d < c.nearest_m) c.nearest_m = d, c.nearest_lane = l.id;
+    }
+    c.lanes.assign(lanes.begin(), lanes.end());
+    out.push_back(std::move(c));
+  }
+  return out;
 }
 
 }  // namespace rowpilot::maps

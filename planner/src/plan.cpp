@@ -37,7 +37,10 @@ void pause(Trajectory& t, double pause_s, const Primitive* next) {
   t.samples.push_back(s);
 }
 
-std::string blocker_near(const maps::Field& field, Vec2 p) {
+// What blocks a footprint centred at p: the nearest of the field's
+// features, or, when none is within `reach_m` (the footprint's half
+// diagonal and its margins) and the field has an OctoMap, its voxels.
+std::string blocker_near(const maps::Field& field, Vec2 p, double reach_m = INFINITY) {
   namespace bg = boost::geometry;
   const maps::Point q = maps::to_point(p);
   double best = bg::distance(q, maps::ring_line(field.boundary.outer()));
@@ -54,6 +57,7 @@ std::string blocker_near(const maps::Field& field, Vec2 p) {
     const double d = maps::canopy_distance_m(r, p);
     if (d < best) best = d, what = "row '" + r.id + "'";
   }
+  if (field.octomap_path && best > reach_m) return "the OctoMap's voxels above the ground clearance (" + *field.octomap_path + ")";
   return what;
 }
 
@@ -287,7 +291,11 @@ class FieldPlanner {
         deadline_(o.time_limit_s > 0.0 ? Deadline(o.time_limit_s) : Deadline()) {
     topt_ = o.transition;
     topt_.deadline = &deadline_;
-    if (!topt_.describe_blocker) topt_.describe_blocker = [this](Vec2 p) { return blocker_near(field_, p); };
+    if (!topt_.describe_blocker) {
+      const double reach = std::hypot(checker_.half_length_m() + checker_.end_overhang_m(), checker_.half_width_m() + checker_.side_overhang_m()) +
+                           checker_.margin_m() + 0.05;
+      topt_.describe_blocker = [this, reach](Vec2 p) { return blocker_near(field_, p, reach); };
+    }
   }
 
   Plan run() {

@@ -148,7 +148,7 @@ TEST(Cli, VehicleCheckPrintsDerivedCapabilities) {
 const std::string kFields = std::string(ROWPILOT_SOURCE_DIR) + "/examples/fields/";
 
 TEST(CliMap, InfoOnEveryRealFieldAndTheVineyardLanes) {
-  for (const char* f : {"jojos_vineyard.geojson", "fields2cover_test.json", "ee_field_103.wkt", "example_de_nrw.json", "TASKDATA.XML"}) {
+  for (const char* f : {"jojos_vineyard.geojson", "jojo_agrids.geojson", "fields2cover_test.json", "ee_field_103.wkt", "example_de_nrw.json", "TASKDATA.XML"}) {
     const Invocation r = rowpilot("map info " + kFields + f);
     EXPECT_EQ(r.exit_code, 0) << f << "\n" << r.out;
   }

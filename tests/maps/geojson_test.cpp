@@ -109,7 +109,7 @@ TEST(GeoJson, BadInputNamesFileFeatureAndProblem) {
               HasSubstr("property row_width_m = -1.000000 is outside"));
   EXPECT_THAT(err(local_field(kSquare + R"(,{"type":"Feature","properties":{"role":"obstacle"},"geometry":{"type":"Point","coordinates":[1,2]}})")),
               HasSubstr("a Point obstacle needs radius_m"));
-  EXPECT_THAT(err(local_field("")), HasSubstr("no boundary and no rows"));
+  EXPECT_THAT(err(local_field("")), HasSubstr("no rows and no boundary recognised in 0 features"));
   EXPECT_THAT(err(local_field(kSquare + "," + kSquare)), HasSubstr("feature 1 (boundary): a second boundary"));
   EXPECT_THAT(err(R"({"type":"FeatureCollection","rowpilot":{"frame":"utm"},"features":[]})"), HasSubstr("rowpilot.frame"));
   // Deep nesting is refused while parsing, before anything recurses over it.

@@ -28,8 +28,8 @@ namespace bg = boost::geometry;
 namespace bgi = boost::geometry::index;
 
 // The field's geometry in an R-tree: every segment of the plant lines (with
-// their row's half width), of the boundary's rings and of obstacle and no-go
-// rings (half width 0).
+// their row's half width), of the boundary's rings and of obstacle, no-go and
+// measured canopy rings (half width 0).
 class FieldGeometry {
  public:
   using Segment = bg::model::segment<maps::Point>;
@@ -40,7 +40,10 @@ class FieldGeometry {
       for (std::size_t i = 0; i + 1 < points.size(); ++i) items.push_back({Segment(points[i], points[i + 1]), half_width});
     };
     for (const maps::Row& r : field.rows) {
-      if (rows_block) add_line(r.line, 0.5 * r.width_m);
+      // A measured canopy outline is the canopy; otherwise the band of the row's width.
+      if (rows_block && r.outline) solids_.push_back(*r.outline);
+      else if (rows_block) add_line(r.line, 0.5 * r.width_m);
+      if (rows_block && !r.outline) widest_half_ = std::max(widest_half_, 0.5 * r.width_m);
     }
     add_line(field.boundary.outer(), 0.0);
     for (const auto& hole : field.boundary.inners()) add_line(hole, 0.0);
@@ -48,6 +51,9 @@ class FieldGeometry {
     for (const maps::NoGoZone& z : field.no_go) solids_.push_back(z.shape);
     for (const maps::Polygon& p : solids_) add_line(p.outer(), 0.0);
     tree_ = Tree(items.begin(), items.end());
+    std::vector<std::pair<maps::Box, std::size_t>> boxes;
+    for (std::size_t k = 0; k < solids_.size(); ++k) boxes.push_back({bg::return_envelope<maps::Box>(solids_[k]), k});
+    solid_boxes_ = SolidTree(boxes.begin(), boxes.end());
   }
 
   static maps::Polygon rectangle(const Pose2& p, double length_m, double width_m) {
@@ -68,11 +74,11 @@ class FieldGeometry {
   double clearance_of(const Shape& shape, Vec2 centre, double cap) const {
     const maps::Point c = maps::to_point(centre);
     if (!bg::covered_by(c, field_.boundary)) return -1.0;
-    for (const maps::Polygon& s : solids_) {
-      if (bg::covered_by(c, s)) return -1.0;
+    for (auto it = solid_boxes_.qbegin(bgi::intersects(c)); it != solid_boxes_.qend(); ++it) {
+      if (bg::covered_by(c, solids_[it->second])) return -1.0;
     }
     const maps::Box box = bg::return_envelope<maps::Box>(shape);
-    const double grow = cap + 0.5 * maps::kMaxRowWidthM;
+    const double grow = cap + widest_half_;
     const maps::Box query(maps::Point{box.min_corner().x() - grow, box.min_corner().y() - grow},
                           maps::Point{box.max_corner().x() + grow, box.max_corner().y() + grow});
     double best = cap;
@@ -93,9 +99,12 @@ class FieldGeometry {
 
  private:
   using Tree = bgi::rtree<std::pair<Segment, double>, bgi::quadratic<16>>;
+  using SolidTree = bgi::rtree<std::pair<maps::Box, std::size_t>, bgi::quadratic<16>>;
   const maps::Field& field_;
   Tree tree_;
   std::vector<maps::Polygon> solids_;
+  SolidTree solid_boxes_;
+  double widest_half_ = 0.0;  // the widest row's half width: how far beyond a shape a plant line may matter
 };
 
 // Every sample's footprint rectangle is clear of the field in exact geometry.

@@ -277,7 +277,7 @@ class RealFields : public testing::TestWithParam<std::string> {};
 
 TEST_P(RealFields, PlanAndPassEveryCheck) {
   const std::string file = GetParam();
-  if (kSanitized && (file == "jojos_vineyard.geojson" || file == "fields2cover_test.json")) {
+  if (kSanitized && (file == "jojos_vineyard.geojson" || file == "jojo_agrids.geojson" || file == "fields2cover_test.json")) {
     GTEST_SKIP() << "the largest fields run in the ci preset only";
   }
   maps::Field field = maps::load_field(test::source_path("examples/fields/" + file));
@@ -298,7 +298,7 @@ TEST_P(RealFields, PlanAndPassEveryCheck) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Examples, RealFields,
-                         testing::Values("example_local.geojson", "jojos_vineyard.geojson", "fields2cover_test.json", "ee_field_103.wkt",
+                         testing::Values("example_local.geojson", "jojos_vineyard.geojson", "jojo_agrids.geojson", "fields2cover_test.json", "ee_field_103.wkt",
                                          "example_de_nrw.json", "TASKDATA.XML"),
                          [](const testing::TestParamInfo<std::string>& i) {
                            std::string name = i.param.substr(0, i.param.find('.'));

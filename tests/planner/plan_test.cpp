@@ -1,13 +1,15 @@
 // Whole-field plans run through the path checkers: the bundled example, a
 // synthetic field per pattern, the real 92-row vineyard, and a headland too
-// narrow to turn in.
+// narrow to turn in; an OctoMap wall across a headland.
 
 #include "rowpilot/planner/plan.hpp"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <octomap/OcTree.h>
 
 #include <atomic>
+#include <filesystem>
 #include <set>
 #include <thread>
 
@@ -227,6 +229,77 @@ TEST(PlanDeterminism, TheTimeLimitFailsLoudlyInsteadOfChangingThePlan) {
   } catch (const Error& e) {
     EXPECT_EQ(e.kind(), ErrorKind::infeasible);
     EXPECT_THAT(e.what(), HasSubstr("time limit"));
+  }
+}
+
+}  // namespace
+}  // namespace rowpilot::planner
+
+namespace rowpilot::planner {
+namespace {
+
+// An OctoMap the field names: walls of voxels 1.5 m tall and 0.3 m thick
+// across the field at each of `walls_x_m` (and a floor of ground voxels
+// under the field), written as a .bt.
+std::filesystem::path wall_octomap(const maps::Field& f, const std::vector<double>& walls_x_m, const std::string& name) {
+  constexpr double kRes = 0.1;
+  octomap::OcTree tree(kRes);
+  const maps::Box box = boost::geometry::return_envelope<maps::Box>(f.boundary);
+  for (double x = box.min_corner().x(); x < box.max_corner().x(); x += kRes) {
+    for (double y = box.min_corner().y(); y < box.max_corner().y(); y += kRes) tree.updateNode(octomap::point3d(float(x), float(y), 0.05f), true);
+  }
+  for (const double x_m : walls_x_m) {
+    for (double x = x_m + 0.05; x < x_m + 0.3; x += kRes) {
+      for (double y = box.min_corner().y(); y < box.max_corner().y(); y += kRes) {
+        for (double z = 0.15; z < 1.5; z += kRes) tree.updateNode(octomap::point3d(float(x), float(y), float(z)), true);
+      }
+    }
+  }
+  const auto path = std::filesystem::temp_directory_path() / "rowpilot_plan_tests" / name;
+  std::filesystem::create_directories(path.parent_path());
+  tree.writeBinary(path.string());
+  return path;
+}
+
+double furthest_east(const Trajectory& t, const Geometry& g) {
+  double x = -INFINITY;
+  for (const TrajectorySample& s : t.samples) {
+    // The footprint's furthest corner.
+    x = std::max(x, s.x_m + 0.5 * g.footprint_length_m * std::abs(std::cos(s.heading_rad)) + 0.5 * g.footprint_width_m * std::abs(std::sin(s.heading_rad)));
+  }
+  return x;
+}
+
+TEST(PlanOctomap, AVoxelWallAcrossTheHeadlandIsPlannedAroundOrNamed) {
+  maps::SyntheticFieldSpec spec;
+  spec.rows = 6;
+  spec.spacing_m = 2.5;
+  spec.length_m = 20.0;
+  spec.headland_m = 8.0;
+  const maps::Field open = maps::generate_field(spec);
+  const VehicleProfile v = test::paper_prototype();
+  const Planned free_plan = plan_of(open);
+  const double reach = furthest_east(free_plan.plan.trajectory, v.geometry);
+  ASSERT_GT(reach, spec.length_m + 1.0);  // the turns use the east headland
+
+  // A wall just inside where the turns reached: they must keep short of it.
+  maps::Field walled = open;
+  const double wall = reach - 0.6;
+  walled.octomap_path = wall_octomap(open, {wall}, "wall.bt").string();
+  const Planned p = plan_of(walled);
+  EXPECT_LT(furthest_east(p.plan.trajectory, v.geometry), wall);
+  check_all(p);
+
+  // Walls just beyond both ends of the rows leave no way from one lane to
+  // the next, nor from the entrance into any: refused, naming the voxels.
+  maps::Field shut = open;
+  shut.octomap_path = wall_octomap(open, {-0.9, spec.length_m + 0.6}, "shut.bt").string();
+  try {
+    (void)plan_of(shut);
+    ADD_FAILURE() << "a plan through a wall at the row ends";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::infeasible);
+    EXPECT_THAT(e.what(), HasSubstr("the OctoMap's voxels"));
   }
 }
 

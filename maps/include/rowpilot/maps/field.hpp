@@ -31,17 +31,35 @@ struct Row {
   // Stretches with missing plants, as [from, to] arc lengths along the line, m.
   // The row still bounds its lanes there.
   std::vector<std::pair<double, double>> missing;
+  // The canopy's measured outline (an AGRIDS under-vine polygon, a "canopy"
+  // feature), when the file gives one; width_m is then its mean width.
+  std::optional<Polygon> outline;
 };
 
-// The canopy of a row: every point within width_m / 2 of its plant line, so
-// that it reaches half its width past the first and last plant (round ends,
-// as a plant's canopy is round). Stretches with missing plants are part of
-// it: the row still blocks there (posts and wires stay where plants are
-// missing). As polygons that contain the true shape to within 1 mm.
+// The canopy of a row: its outline when it has one; otherwise every point
+// within width_m / 2 of its plant line, so that it reaches half its width
+// past the first and last plant (round ends, as a plant's canopy is round).
+// Stretches with missing plants are part of it: the row still blocks there
+// (posts and wires stay where plants are missing). As polygons that contain
+// the true shape to within 1 mm.
 [[nodiscard]] MultiPolygon canopy(const Row& row);
-// Distance from p to a row's canopy: to its plant line less half the width
-// (negative inside), m.
+// Distance from p to a row's canopy (negative inside), m.
 [[nodiscard]] double canopy_distance_m(const Row& row, Vec2 p);
+
+// A block of rows as a mapping tool draws it (AGRIDS blocks): its outline and name.
+struct Block {
+  std::string id;
+  std::string name;
+  Polygon shape;
+};
+
+// A line a mapping tool gives along the middle of an aisle between two rows
+// (AGRIDS mid-row lines): not driven as such, but the lanes rowpilot derives
+// are checked against it (maps::check_mid_row_lines).
+struct MidRowLine {
+  std::string id;
+  Polyline line;
+};
 
 struct Obstacle {
   std::string id;
@@ -73,6 +91,8 @@ struct Field {
   std::vector<NoGoZone> no_go;
   std::vector<Vec2> entrances;
   std::vector<GuidanceLine> guidance;
+  std::vector<Block> blocks;
+  std::vector<MidRowLine> mid_row_lines;
   std::optional<GeoOrigin> origin;          // set for fields read from WGS84
   std::optional<std::string> octomap_path;  // 3-D canopy, relative to the field file
   // What the loader assumed or ignored, for the user to read (map info prints it).

@@ -99,4 +99,20 @@ struct FieldLayout {
 // bad options or a grid too large.
 [[nodiscard]] FieldLayout derive_layout(const Field& field, const VehicleProfile& vehicle, const LaneOptions& options = {});
 
+// How the derived lanes run along the mid-row lines a mapping tool gives
+// (Field::mid_row_lines): each line sampled every 0.25 m, each sample matched
+// to the nearest lane within 1 m that it lies beside (its projection inside
+// the lane, not beyond an end).
+struct MidRowCheck {
+  std::string id;
+  std::vector<std::string> lanes;  // the lanes along it
+  double length_m = 0.0;
+  double covered_m = 0.0;    // of its length, how much has a lane beside it
+  double deviation_m = 0.0;  // the largest distance of a lane from it there
+  // The lane nearest the line's middle (whether beside it or not) and how far, m.
+  std::string nearest_lane;
+  double nearest_m = 0.0;
+};
+[[nodiscard]] std::vector<MidRowCheck> check_mid_row_lines(const Field& field, const FieldLayout& layout);
+
 }  // namespace rowpilot::maps
