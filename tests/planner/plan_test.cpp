@@ -40,6 +40,20 @@ Planned plan_of(maps::Field field, const PlanOptions& o = {}) {
   return p;
 }
 
+// The message of the infeasible error `f` throws (a test failure when it
+// throws none or another kind).
+template <typename F>
+std::string infeasible_message(F f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::infeasible) << e.what();
+    return e.what();
+  }
+  ADD_FAILURE() << "planned, where no plan was expected";
+  return "";
+}
+
 void check_all(const Planned& p, const PlanOptions& o = {}) {
   const VehicleProfile v = test::paper_prototype();
   const MotionModel model(v, o.limits);
@@ -121,16 +135,8 @@ TEST(Plan, AHeadlandTooNarrowIsInfeasibleNamingTheLanesAndTheShortfall) {
   PlanOptions o;
   o.transition.ompl_collision_checks = 5000;
   const maps::Field f = maps::generate_field(spec);
-  try {
-    (void)plan_of(f, o);
-    FAIL() << "planned through a 0.45 m headland";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), ErrorKind::infeasible);
-    EXPECT_THAT(e.what(), HasSubstr("lane-00"));
-    EXPECT_THAT(e.what(), HasSubstr("no transition fits"));
-    EXPECT_THAT(e.what(), HasSubstr("crab"));
-    EXPECT_THAT(e.what(), HasSubstr("too narrow"));
-  }
+  EXPECT_THAT(infeasible_message([&] { (void)plan_of(f, o); }),
+              testing::AllOf(HasSubstr("lane-00"), HasSubstr("no transition fits"), HasSubstr("crab"), HasSubstr("too narrow")));
 }
 
 TEST(Route, PatternsVisitEveryLaneOnceAndSkipSpansKPlusOne) {
@@ -223,13 +229,7 @@ TEST(PlanDeterminism, TheTimeLimitFailsLoudlyInsteadOfChangingThePlan) {
   const maps::FieldLayout layout = maps::derive_layout(field, v);
   PlanOptions o;
   o.time_limit_s = 1e-9;
-  try {
-    (void)plan_field(field, layout, v, o);
-    FAIL() << "planned within a nanosecond";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), ErrorKind::infeasible);
-    EXPECT_THAT(e.what(), HasSubstr("time limit"));
-  }
+  EXPECT_THAT(infeasible_message([&] { (void)plan_field(field, layout, v, o); }), HasSubstr("time limit"));
 }
 
 }  // namespace
@@ -294,13 +294,7 @@ TEST(PlanOctomap, AVoxelWallAcrossTheHeadlandIsPlannedAroundOrNamed) {
   // the next, nor from the entrance into any: refused, naming the voxels.
   maps::Field shut = open;
   shut.octomap_path = wall_octomap(open, {-0.9, spec.length_m + 0.6}, "shut.bt").string();
-  try {
-    (void)plan_of(shut);
-    ADD_FAILURE() << "a plan through a wall at the row ends";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), ErrorKind::infeasible);
-    EXPECT_THAT(e.what(), HasSubstr("the OctoMap's voxels"));
-  }
+  EXPECT_THAT(infeasible_message([&] { (void)plan_of(shut); }), HasSubstr("the OctoMap's voxels"));
 }
 
 }  // namespace
