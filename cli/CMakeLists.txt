@@ -25,7 +25,7 @@ add_executable(rowpilot src/main.cpp)
 string(JOIN ", " ROWPILOT_DEPENDENCIES
   "Eigen ${Eigen3_VERSION}" "Ceres ${Ceres_VERSION}" "OMPL ${OMPL_VERSION}" "OctoMap ${octomap_VERSION}"
   "Boost ${Boost_VERSION}" "yaml-cpp ${yaml-cpp_VERSION}"
-  "CLI11 ${CLI11_VERSION}" "nlohmann-json ${nlohmann_json_VERSION}")
+  "CLI11 ${CLI11_VERSION}" "nlohmann-json ${nlohmann_json_VERSION}" "GDAL ${GDAL_VERSION}")
 target_compile_definitions(rowpilot PRIVATE
   ROWPILOT_VERSION="${PROJECT_VERSION}" ROWPILOT_DEPENDENCIES="${ROWPILOT_DEPENDENCIES}")
 target_link_libraries(rowpilot PRIVATE rowpilot_cli_lib rowpilot_warnings)

@@ -52,6 +52,13 @@ add_library(rowpilot_geographiclib INTERFACE)
 target_include_directories(rowpilot_geographiclib SYSTEM INTERFACE ${GeographicLib_INCLUDE_DIRS})
 target_link_libraries(rowpilot_geographiclib INTERFACE ${GeographicLib_LIBRARIES})
 
+# GDAL/OGR reads Shapefile, KML/KMZ, GeoPackage and GML boundaries (CMake's
+# FindGDAL gives GDAL::GDAL).
+find_package(GDAL QUIET)
+if(NOT GDAL_FOUND)
+  rowpilot_missing("GDAL (Shapefile, KML, GeoPackage, GML fields)" libgdal-dev)
+endif()
+
 find_package(PkgConfig QUIET)
 if(NOT PkgConfig_FOUND)
   rowpilot_missing(pkg-config pkg-config)
@@ -73,4 +80,4 @@ endif()
 
 message(STATUS "rowpilot: Eigen ${Eigen3_VERSION}, Ceres ${Ceres_VERSION}, OMPL ${OMPL_VERSION}, "
   "OctoMap ${octomap_VERSION}, yaml-cpp ${yaml-cpp_VERSION}, CLI11 ${CLI11_VERSION}, "
-  "Boost ${Boost_VERSION}")
+  "Boost ${Boost_VERSION}, GDAL ${GDAL_VERSION}")

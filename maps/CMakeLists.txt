@@ -7,6 +7,7 @@ add_library(rowpilot_maps
   src/grid.cpp
   src/generator.cpp
   src/field_io.cpp
+  src/ogr.cpp
   src/octomap_grid.cpp
   src/footprint.cpp)
 add_library(rowpilot::maps ALIAS rowpilot_maps)
@@ -18,7 +19,7 @@ target_include_directories(rowpilot_maps SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 # Ceres is private and header-only here: grid.cpp uses its BiCubicInterpolator.
 target_link_libraries(rowpilot_maps
   PUBLIC rowpilot::core rowpilot::vehicle Boost::headers Threads::Threads
-  PRIVATE ${OCTOMAP_LIBRARIES} rowpilot_geographiclib nlohmann_json::nlohmann_json tinyxml2::tinyxml2 Ceres::ceres rowpilot_warnings)
+  PRIVATE ${OCTOMAP_LIBRARIES} rowpilot_geographiclib nlohmann_json::nlohmann_json tinyxml2::tinyxml2 Ceres::ceres GDAL::GDAL rowpilot_warnings)
 # GCC 12 reports maybe-uninitialized inside Boost.Geometry's envelope code
 # (a known false positive of its inlined templates); keep -Werror for the rest.
 target_compile_options(rowpilot_maps PRIVATE -Wno-maybe-uninitialized)

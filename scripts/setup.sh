@@ -20,6 +20,8 @@ PACKAGES=(
   libyaml-cpp-dev
   nlohmann-json3-dev
   libtinyxml2-dev
+  # Shapefile, KML/KMZ, GeoPackage and GML fields
+  libgdal-dev
   # drawing fields and runs (SVG and PNG) and the font for their labels
   libcairo2-dev fonts-dejavu-core
   # the Mega firmware (avr-gcc, avr-libc), its simulator (simavr) and avrdude to flash a board

@@ -34,8 +34,11 @@ rowpilot_add_test(maps_tests
   maps/octomap_test.cpp
   maps/formats_test.cpp
   maps/generator_test.cpp
-  maps/agrids_test.cpp)
+  maps/agrids_test.cpp
+  maps/ogr_test.cpp)
 target_include_directories(maps_tests SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+# The OGR test writes its own Shapefiles, KML and GeoPackages.
+target_link_libraries(maps_tests PRIVATE GDAL::GDAL)
 target_compile_options(maps_tests PRIVATE -Wno-maybe-uninitialized)
 
 set(ROWPILOT_TEST_LIBS rowpilot::planner)

@@ -6,9 +6,23 @@
 #include <CLI/CLI.hpp>
 #include <functional>
 
+#include "rowpilot/maps/field_io.hpp"
+
 namespace rowpilot::cli {
 
 using Run = std::function<int()>;
+
+// How every command reads field files (the top-level --role-attribute and
+// --role-map options).
+maps::FieldLoadOptions& field_load_options();
+// Registers those options on the top-level app; call before parsing, and
+// `apply` after.
+struct FieldLoadFlags {
+  std::string role_attribute = "role";
+  std::string role_map;
+  void add(CLI::App& app);
+  void apply() const;
+};
 
 Run add_eds_command(CLI::App& app);
 Run add_vehicle_command(CLI::App& app);

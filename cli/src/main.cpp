@@ -16,8 +16,11 @@ int main(int argc, char** argv) {
   CLI::App app{"rowpilot: trajectory planning and tracking for 4WIS/4WID crop-row robots"};
   app.set_version_flag("--version", std::string("rowpilot ") + ROWPILOT_VERSION + "\nbuilt with " + ROWPILOT_DEPENDENCIES);
   app.require_subcommand(1);
+  rowpilot::cli::FieldLoadFlags field_flags;
+  field_flags.add(app);
   app.footer("Exit codes: 0 ok, 2 bad input, 3 infeasible or planning failed, 4 link or device error.\n"
-             "Run 'rowpilot SUBCOMMAND --help' for the options of each subcommand.");
+             "Run 'rowpilot SUBCOMMAND --help' for the options of each subcommand. --role-attribute and --role-map\n"
+             "go before the subcommand: rowpilot --role-map Parcel=boundary map info parcels.shp");
 
   const rowpilot::cli::Run eds = rowpilot::cli::add_eds_command(app);
   const rowpilot::cli::Run vehicle_check = rowpilot::cli::add_vehicle_command(app);
@@ -38,6 +41,7 @@ int main(int argc, char** argv) {
   }
 
   try {
+    field_flags.apply();
     if (app.got_subcommand("eds")) return eds();
     if (app.got_subcommand("vehicle")) return vehicle_check();
     if (app.got_subcommand("map")) return map();

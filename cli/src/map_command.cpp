@@ -25,6 +25,24 @@
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
 
 namespace rowpilot::cli {
+
+maps::FieldLoadOptions& field_load_options() {
+  static maps::FieldLoadOptions options;
+  return options;
+}
+
+void FieldLoadFlags::add(CLI::App& app) {
+  app.add_option("--role-attribute", role_attribute,
+                 "Shapefile, KML, GeoPackage, GML: the attribute that gives each feature's role (docs/formats.md)")
+      ->capture_default_str();
+  app.add_option("--role-map", role_map, "VALUE=ROLE,...: role attribute values that mean rowpilot roles, e.g. Parcel=boundary,Vine=row");
+}
+
+void FieldLoadFlags::apply() const {
+  field_load_options().role_attribute = role_attribute;
+  field_load_options().role_map = maps::parse_role_map(role_map);
+}
+
 namespace {
 
 using namespace rowpilot::maps;
@@ -44,7 +62,7 @@ double median_of(std::vector<double> v) {
 }
 
 int run_info(const InfoOptions& o) {
-  const Field field = load_field(o.field_path);
+  const Field field = load_field(o.field_path, field_load_options());
   const Box box = bg::return_envelope<Box>(field.boundary);
   std::vector<double> row_lengths;
   for (const Row& r : field.rows) row_lengths.push_back(length_m(r.line));
@@ -190,7 +208,7 @@ struct RenderOptions {
 };
 
 int run_render(const RenderOptions& o) {
-  const Field field = load_field(o.field_path);
+  const Field field = load_field(o.field_path, field_load_options());
   std::optional<FieldLayout> layout;
   if (!o.vehicle_path.empty()) {
     LaneOptions lo;
@@ -253,7 +271,7 @@ int run_generate(const GenerateOptions& o) {
   if (!o.wgs84.empty() && !o.boundary_path.empty()) throw_bad_input("--wgs84: a --boundary file already has its position");
   Field field;
   if (!o.boundary_path.empty()) {
-    const Field input = load_field(o.boundary_path);
+    const Field input = load_field(o.boundary_path, field_load_options());
     FillSpec fill;
     fill.spacing_m = o.synthetic.spacing_m;
     fill.headland_m = o.synthetic.headland_m;

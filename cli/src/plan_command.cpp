@@ -70,7 +70,7 @@ struct LoadedField {
 
 LoadedField load(const FieldMotionOptions& o, const VehicleProfile& vehicle) {
   LoadedField f;
-  f.field = maps::load_field(o.field_path);
+  f.field = maps::load_field(o.field_path, field_load_options());
   maps::LaneOptions lo;
   lo.placement = maps::parse_lane_placement(o.lanes).value_or(maps::LanePlacement::automatic);
   lo.grid_resolution_m = o.grid_resolution_m;

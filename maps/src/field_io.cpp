@@ -251,11 +251,20 @@ Field parse_field_isoxml(const std::string& text, const std::string& source_name
   }
 }
 
-Field load_field(const std::filesystem::path& path) {
+Field load_field(const std::filesystem::path& path, const FieldLoadOptions& options) {
   const std::string text = read_text_file(path, "field file");
+  // Binary vector formats, by their magic numbers: Shapefile (file code 9994,
+  // big-endian), GeoPackage (SQLite), KMZ or a zipped Shapefile (zip).
+  const bool shapefile = text.size() >= 4 && text.compare(0, 4, std::string("\x00\x00\x27\x0a", 4)) == 0;
+  const bool sqlite = text.rfind("SQLite format 3", 0) == 0;
+  const bool zip = text.rfind("PK\x03\x04", 0) == 0;
+  if (shapefile || sqlite || zip) return load_field_ogr(path, options);
   const std::string head = trimmed_start(text);
   if (head.empty()) throw Error(ErrorKind::bad_input, path.string() + ": the file is empty");
-  if (head.front() == '<') return parse_field_isoxml(text, path.string());
+  if (head.front() == '<') {
+    if (text.find("ISO11783_TaskData") != std::string::npos) return parse_field_isoxml(text, path.string());
+    return load_field_ogr(path, options);  // KML, GML
+  }
   if (head.rfind("POLYGON", 0) == 0 || head.rfind("MULTIPOLYGON", 0) == 0) return parse_field_wkt(text, path.string());
   return load_field_geojson(path);  // resolves an OctoMap named relative to the file
 }

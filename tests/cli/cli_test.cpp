@@ -148,10 +148,16 @@ TEST(Cli, VehicleCheckPrintsDerivedCapabilities) {
 const std::string kFields = std::string(ROWPILOT_SOURCE_DIR) + "/examples/fields/";
 
 TEST(CliMap, InfoOnEveryRealFieldAndTheVineyardLanes) {
-  for (const char* f : {"jojos_vineyard.geojson", "jojo_agrids.geojson", "fields2cover_test.json", "ee_field_103.wkt", "example_de_nrw.json", "TASKDATA.XML"}) {
+  for (const char* f : {"jojos_vineyard.geojson", "jojo_agrids.geojson", "fields2cover_test.json", "fields2cover_test.kml", "ee_field_103.wkt",
+                        "example_de_nrw.json", "TASKDATA.XML"}) {
     const Invocation r = rowpilot("map info " + kFields + f);
     EXPECT_EQ(r.exit_code, 0) << f << "\n" << r.out;
   }
+  // The role options go before the subcommand; a malformed map is bad input.
+  EXPECT_EQ(rowpilot("--role-attribute kind --role-map Parcel=boundary map info " + kFields + "fields2cover_test.kml").exit_code, 0);
+  const Invocation bad_map = rowpilot("--role-map Parcel map info " + kFields + "fields2cover_test.kml");
+  EXPECT_EQ(bad_map.exit_code, 2);
+  EXPECT_THAT(bad_map.out, HasSubstr("'Parcel' is not VALUE=ROLE"));
   // A boundary without rows has no lane for any vehicle: exit 3, saying how to get rows.
   const Invocation bare = rowpilot("map info " + kFields + "fields2cover_test.json --vehicle " + kVehicle);
   EXPECT_EQ(bare.exit_code, 3) << bare.out;

@@ -20,6 +20,7 @@ TEST(Formats, EveryRealFieldLoads) {
     double tol;
   };
   for (const Case& c : {Case{"jojos_vineyard.geojson", 36548.0, 100.0}, Case{"fields2cover_test.json", 35955.0, 100.0},
+                        Case{"fields2cover_test.kml", 35955.0, 100.0},
                         Case{"ee_field_103.wkt", 6800.0, 200.0},  // "about 0.68 ha"
                         Case{"example_de_nrw.json", 16300.0, 100.0},  // fiboa metrics:area 1.63 ha
                         Case{"TASKDATA.XML", 3629.0, 30.0}}) {      // PFD D = 3629 m2
