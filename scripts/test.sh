@@ -2,7 +2,8 @@
 # Sets up (Debian packages), builds and runs the whole test suite:
 #   1. the "ci" preset: optimised with assertions, warnings as errors, every test;
 #   2. the "asan" preset: the same tests under AddressSanitizer + UBSan;
-#   3. a bounded libFuzzer run of the wire-protocol decoder (fails on any crash);
+#   3. bounded libFuzzer runs of the wire-protocol decoder and of the field
+#      and vehicle loaders (fails on any crash);
 #   4. a short run of the Google Benchmarks (reported, never a pass/fail gate).
 # ccache and Ninja keep repeated runs fast. ROWPILOT_SKIP_ASAN=1 skips step 2.
 set -euo pipefail
@@ -30,6 +31,20 @@ clang++-14 -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-r
 # Seeded with the documented test vectors; new inputs go to build/fuzz/corpus.
 build/fuzz/protocol_fuzz -max_total_time="${ROWPILOT_FUZZ_SECONDS:-30}" -max_len=512 -print_final_stats=1 \
   build/fuzz/corpus tests/link/fuzz_corpus 2>&1 | tail -n 5
+
+stage "fuzz: the field and vehicle loaders, libFuzzer + ASan + UBSan, ${ROWPILOT_FUZZ_SECONDS:-30} s each"
+cmake --preset fuzz >/dev/null
+cmake --build --preset fuzz -j "$jobs"
+# Seeded with the real files of examples/ (the small ones: libFuzzer's input
+# length follows its largest seed); new inputs go to build/fuzz/<target>.
+mkdir -p build/fuzz/fields build/fuzz/vehicles
+cp examples/fields/example_local.geojson examples/fields/fields2cover_test.json examples/fields/example_de_nrw.json \
+  examples/fields/ee_field_103.wkt examples/fields/TASKDATA.XML build/fuzz/fields/
+cp examples/vehicles/*.yaml build/fuzz/vehicles/
+build/fuzz/bin/field_fuzz -max_total_time="${ROWPILOT_FUZZ_SECONDS:-30}" -max_len=20000 -print_final_stats=1 \
+  build/fuzz/fields 2>&1 | tail -n 5
+build/fuzz/bin/vehicle_fuzz -max_total_time="${ROWPILOT_FUZZ_SECONDS:-30}" -max_len=8192 -print_final_stats=1 \
+  build/fuzz/vehicles 2>&1 | tail -n 5
 
 stage "benchmarks (build/ci, short run; targets in bench/README.md)"
 build/ci/bin/bench_kinematics --benchmark_min_time=0.2

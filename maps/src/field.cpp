@@ -16,6 +16,9 @@ bool all_finite(const Range& points) {
 void check_polygon(const Polygon& poly, const std::string& what) {
   if (!all_finite(poly.outer())) throw_bad_input(what + ": a coordinate is not finite");
   if (poly.outer().size() < 4) throw_bad_input(what + ": needs at least three distinct vertices");
+  // The GeoJSON loader's test too, so that every loader refuses what a
+  // written field would be refused for when read back.
+  if (bg::intersects(poly)) throw_bad_input(what + ": the polygon crosses itself");
   std::string reason;
   if (!bg::is_valid(poly, reason)) throw_bad_input(what + ": invalid polygon: " + reason);
 }

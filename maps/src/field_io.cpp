@@ -2,6 +2,8 @@
 
 #include <tinyxml2.h>
 
+#include <boost/numeric/conversion/converter_policies.hpp>
+
 #include <cmath>
 #include <cstring>
 
@@ -204,13 +206,23 @@ Field parse_field_wkt(const std::string& text, const std::string& source_name) {
       }
     } catch (const bg::read_wkt_exception& e) {
       throw_bad_input(std::string("not a WKT POLYGON or MULTIPOLYGON: ") + e.what());
+    } catch (const boost::numeric::bad_numeric_cast& e) {
+      // A number beyond double's range ("1e999"): Boost's conversion throws this, not a WKT error.
+      throw_bad_input(std::string("a WKT coordinate is out of range: ") + e.what());
     }
     if (mp.empty() || mp.front().outer().size() < 4) throw_bad_input("the WKT polygon has fewer than three vertices");
     if (mp.size() > 1) f.notes.push_back("MULTIPOLYGON: the first of " + std::to_string(mp.size()) + " polygons is the boundary");
     Polygon p = mp.front();
-    for (const Point& q : p.outer()) {
-      if (!std::isfinite(q.x()) || !std::isfinite(q.y())) throw_bad_input("a coordinate is not finite");
-    }
+    const auto check_ring = [](const auto& ring) {
+      for (const Point& q : ring) {
+        if (!std::isfinite(q.x()) || !std::isfinite(q.y())) throw_bad_input("a coordinate is not finite");
+        if (std::abs(q.x()) > kMaxCoordinateM || std::abs(q.y()) > kMaxCoordinateM) {
+          throw_bad_input("a coordinate is beyond " + fixed(kMaxCoordinateM, 0) + " (neither longitude/latitude nor local metres)");
+        }
+      }
+    };
+    check_ring(p.outer());
+    for (const auto& hole : p.inners()) check_ring(hole);
     if (!bg::equals(p.outer().front(), p.outer().back())) throw_bad_input("ring is not closed (its last point must repeat the first)");
     if (all_lon_lat(p)) {
       f.origin = GeoOrigin{p.outer().front().y(), p.outer().front().x(), 0.0};
@@ -221,6 +233,7 @@ Field parse_field_wkt(const std::string& text, const std::string& source_name) {
     } else {
       f.notes.push_back("WKT coordinates read as local metres");
     }
+    if (bg::intersects(p)) throw_bad_input("boundary: the polygon crosses itself");
     bg::correct(p);
     std::string reason;
     if (!bg::is_valid(p, reason)) throw_bad_input("invalid polygon: " + reason);
@@ -229,6 +242,8 @@ Field parse_field_wkt(const std::string& text, const std::string& source_name) {
     return f;
   } catch (const Error& e) {
     throw e.with_context(source_name);
+  } catch (const boost::numeric::bad_numeric_cast& e) {
+    throw Error(ErrorKind::bad_input, source_name + ": coordinates out of range for the geometry: " + e.what());
   }
 }
 

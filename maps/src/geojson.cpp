@@ -3,6 +3,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <boost/numeric/conversion/converter_policies.hpp>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -31,6 +32,9 @@ class Coordinates {
     }
     const double x = c[0].get<double>(), y = c[1].get<double>();
     if (!std::isfinite(x) || !std::isfinite(y)) fail("a coordinate is not finite");
+    if (frame_ == Frame::local && (std::abs(x) > kMaxCoordinateM || std::abs(y) > kMaxCoordinateM)) {
+      fail("a local coordinate is beyond " + fixed(kMaxCoordinateM, 0) + " m");
+    }
     if (frame_ == Frame::wgs84) {
       if (y < -90.0 || y > 90.0) fail("latitude " + fixed(y, 6) + " is outside [-90, 90]");
       if (x < -180.0 || x > 180.0) fail("longitude " + fixed(x, 6) + " is outside [-180, 180]");
@@ -566,6 +570,8 @@ Field parse_field_geojson(const std::string& text, const std::string& source_nam
     throw Error(ErrorKind::bad_input, source_name + ": " + e.what());
   } catch (const bg::exception& e) {
     throw Error(ErrorKind::bad_input, source_name + ": geometry error: " + e.what());
+  } catch (const boost::numeric::bad_numeric_cast& e) {
+    throw Error(ErrorKind::bad_input, source_name + ": coordinates out of range for the geometry: " + e.what());
   }
 }
 

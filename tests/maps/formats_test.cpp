@@ -7,6 +7,7 @@
 
 #include "map_test_support.hpp"
 #include "rowpilot/maps/generator.hpp"
+#include "rowpilot/maps/geojson.hpp"
 
 namespace rowpilot::maps {
 namespace {
@@ -82,6 +83,14 @@ TEST(Formats, MalformedFilesNameTheProblem) {
   EXPECT_THAT(test::error_of([] { (void)parse_field_wkt("POLYGON ((0 0, 1 0, 1 1", "f.wkt"); }), HasSubstr("f.wkt: not a WKT"));
   EXPECT_THAT(test::error_of([] { (void)parse_field_wkt("POLYGON ((0 0, 100 0, 100 100, 0 100))", "f.wkt"); }),
               HasSubstr("ring is not closed"));
+  // Found by the field fuzzer: a coordinate beyond double's range, and a
+  // self-crossing ring that every loader now refuses as GeoJSON does.
+  EXPECT_THAT(test::error_of([] { (void)parse_field_wkt("POLYGON ((0 0, 1e300 0, 1 1, 0 0))", "f.wkt"); }),
+              HasSubstr("f.wkt: a coordinate is beyond 10000000"));
+  EXPECT_THAT(test::error_of([] { (void)parse_field_geojson(R"({"type":"FeatureCollection","rowpilot":{"frame":"local"},"features":[{"type":"Feature","properties":{"role":"boundary"},"geometry":{"type":"Polygon","coordinates":[[[0,0],[1e300,0],[1,1],[0,0]]]}}]})", "f.geojson"); }),
+              HasSubstr("a local coordinate is beyond 10000000 m"));
+  EXPECT_THAT(test::error_of([] { (void)parse_field_wkt("POLYGON ((0 0, 10 10, 10 0, 0 10, 0 0))", "f.wkt"); }),
+              HasSubstr("f.wkt: boundary: the polygon crosses itself"));
   const Field local = parse_field_wkt("POLYGON ((0 0, 100 0, 100 100, 0 100, 0 0))\n", "f.wkt");
   EXPECT_NEAR(bg::area(local.boundary), 1e4, 1e-9);
   EXPECT_FALSE(local.origin);

@@ -21,6 +21,9 @@ struct GeoOrigin {
 
 // Widest canopy a row may have, m (loaders and generators share it).
 inline constexpr double kMaxRowWidthM = 20.0;
+// Largest local coordinate a loader accepts, m: about the Earth's quadrant.
+// Beyond it Boost.Geometry's integer rescaling overflows.
+inline constexpr double kMaxCoordinateM = 1e7;
 
 struct Row {
   std::string id;
