@@ -74,6 +74,8 @@ int run_info(const InfoOptions& o) {
     lo.placement = parse_lane_placement(o.placement).value_or(LanePlacement::automatic);
     layout = derive_layout(field, *vehicle, lo);
   }
+  // How the lanes follow the file's mid-row lines: for the JSON and the table alike.
+  const std::vector<MidRowCheck> mid_checks = layout ? check_mid_row_lines(field, *layout) : std::vector<MidRowCheck>{};
 
   nlohmann::json j;
   j["file"] = o.field_path;
@@ -114,7 +116,7 @@ int run_info(const InfoOptions& o) {
     }
     j["lanes"] = lanes;
     nlohmann::json mid = nlohmann::json::array();
-    for (const MidRowCheck& m : check_mid_row_lines(field, *layout)) {
+    for (const MidRowCheck& m : mid_checks) {
       mid.push_back({{"id", m.id},
                      {"lanes", m.lanes},
                      {"length_m", m.length_m},
@@ -157,7 +159,7 @@ int run_info(const InfoOptions& o) {
     out += "  headland        " + fixed(bg::area(layout->headland), 0) + " m2\n";
     if (!field.mid_row_lines.empty()) {
       // How the lanes follow the mapping tool's own mid-row lines.
-      const std::vector<MidRowCheck> mid = check_mid_row_lines(field, *layout);
+      const std::vector<MidRowCheck>& mid = mid_checks;
       double worst = 0.0, length = 0.0, covered = 0.0;
       std::string worst_id;
       for (const MidRowCheck& m : mid) {

@@ -11,6 +11,7 @@
 
 #include <memory>
 #include <mutex>
+#include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "rowpilot/core/error.hpp"
@@ -77,17 +78,17 @@ nlohmann::json attributes(OGRFeature& f) {
 
 std::map<std::string, std::string> parse_role_map(const std::string& text) {
   std::map<std::string, std::string> out;
-  std::size_t at = 0;
-  while (at <= text.size() && !text.empty()) {
-    const std::size_t comma = std::min(text.find(',', at), text.size());
-    const std::string pair = text.substr(at, comma - at);
+  if (text.empty()) return out;
+  std::stringstream pairs(text);
+  std::string pair;
+  while (std::getline(pairs, pair, ',')) {
     const std::size_t eq = pair.find('=');
     if (eq == std::string::npos || eq == 0 || eq + 1 == pair.size()) {
       throw_bad_input("--role-map: '" + pair + "' is not VALUE=ROLE");
     }
     out[pair.substr(0, eq)] = pair.substr(eq + 1);
-    at = comma + 1;
   }
+  if (text.back() == ',') throw_bad_input("--role-map: '' is not VALUE=ROLE");
   return out;
 }
 
