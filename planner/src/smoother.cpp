@@ -667,7 +667,11 @@ SmoothResult smooth(const Trajectory& planned, const MotionModel& model, const F
       ++result.runs_smoothed;
     } else {
       ++result.runs_kept;
-      result.notes.push_back("a " + std::string(to_string(pieces[pi].kind)) + " run of lane " + std::to_string(pieces[pi].lane_id) + " kept as planned: smoothing " + why);
+      const Piece& kept = pieces[pi];
+      // A transition carries the lane it leads to; the last leads to none.
+      const std::string which = kept.lane_id >= 0 ? (kept.kind == SegmentKind::lane ? " of lane " : " into lane ") + std::to_string(kept.lane_id)
+                                                  : " to the end";
+      result.notes.push_back("a " + std::string(to_string(kept.kind)) + " run" + which + " kept as planned: smoothing " + why);
     }
   }
   // Runs not smoothed keep their planned stops.
