@@ -9,7 +9,8 @@ add_library(rowpilot_maps
   src/field_io.cpp
   src/ogr.cpp
   src/octomap_grid.cpp
-  src/footprint.cpp)
+  src/footprint.cpp
+  src/low_crop.cpp)
 add_library(rowpilot::maps ALIAS rowpilot_maps)
 target_include_directories(rowpilot_maps PUBLIC include)
 # Boost 1.74's own headers include a header it has deprecated, which prints a

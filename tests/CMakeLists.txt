@@ -35,7 +35,8 @@ rowpilot_add_test(maps_tests
   maps/formats_test.cpp
   maps/generator_test.cpp
   maps/agrids_test.cpp
-  maps/ogr_test.cpp)
+  maps/ogr_test.cpp
+  maps/low_crop_test.cpp)
 target_include_directories(maps_tests SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 # The OGR test writes its own Shapefiles, KML and GeoPackages.
 target_link_libraries(maps_tests PRIVATE GDAL::GDAL)

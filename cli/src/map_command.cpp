@@ -278,6 +278,7 @@ int run_generate(const GenerateOptions& o) {
     fill.spacing_m = o.synthetic.spacing_m;
     fill.headland_m = o.synthetic.headland_m;
     fill.row_width_m = o.synthetic.row_width_m;
+    fill.row_height_m = o.synthetic.row_height_m;
     if (!o.ab_line.empty()) {
       if (o.ab_line.size() != 4) throw_bad_input("--ab-line: give X1,Y1,X2,Y2 (local metres) or LAT1,LON1,LAT2,LON2 for a WGS84 field");
       fill.heading = RowHeading::reference;
@@ -382,6 +383,9 @@ Run add_map_command(CLI::App& app) {
       ->capture_default_str();
   gcmd->add_option("--seed", gen->synthetic.seed, "Synthetic: random seed")->capture_default_str();
   gcmd->add_option("--row-width", gen->synthetic.row_width_m, "Canopy width of the rows, m")->capture_default_str();
+  gcmd->add_option("--row-height", gen->synthetic.row_height_m,
+                   "Canopy height of the rows, m (0: unknown); rows lower than the vehicle's ground clearance are straddled")
+      ->capture_default_str();
   gcmd->add_option("--wgs84", gen->wgs84, "Synthetic: anchor at LAT,LON and write WGS84");
   gcmd->add_option("--boundary", gen->boundary_path, "Fill this field's boundary with rows instead");
   gcmd->add_option("--heading", gen->heading, "With --boundary: row direction in degrees counter-clockwise from east, auto (fewest rows) or longest-edge")
@@ -394,7 +398,7 @@ Run add_map_command(CLI::App& app) {
   gcmd->footer(
       "Synthetic rows run east, row k at k * spacing to the north; curved rows are concentric arcs.\n"
       "Bounds: --rows [1, 500], --spacing (0.3, 20] m, --length [2, 1000] m, --headland [0, 50] m, --gaps [0, 0.9),\n"
-      "--obstacles [0, 200], --holes [0, 10], --stagger [0, 0.45 * length] m, --row-width [0, spacing) and at most 20 m,\n"
+      "--obstacles [0, 200], --holes [0, 10], --stagger [0, 0.45 * length] m, --row-width [0, spacing) and at most 20 m, --row-height [0, 100] m,\n"
       "|--curvature| * ((rows - 0.5) * spacing + headland) < 0.9 and the rows turning through less than 160 degrees,\n"
       "and at most 1 km2 in all. Deterministic per --seed. Examples:\n"
       "  rowpilot map generate --rows 20 --spacing 2.5 --length 80 --curvature 0.005 --obstacles 4 --out field.geojson\n"

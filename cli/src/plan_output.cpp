@@ -1,5 +1,7 @@
 #include "plan_output.hpp"
 
+#include <algorithm>
+
 #include <map>
 #include <nlohmann/json.hpp>
 
@@ -119,6 +121,13 @@ std::string explain(const Plan& plan) {
              std::to_string(c.stops) + " stops  " + c.variant + (c.feasible ? "" : "  -- " + c.why_not) + "\n";
     }
     out += "    " + pt.plan.reason + "\n";
+    // Row-end hazards that ruled candidates out decided the choice.
+    const auto by_anchors = std::count_if(pt.plan.candidates.begin(), pt.plan.candidates.end(),
+                                          [](const planner::Candidate& c) { return !c.feasible && c.blocker.rfind("anchor ", 0) == 0; });
+    if (by_anchors > 0) {
+      out += "    the anchors decided it: " + std::to_string(by_anchors) + (by_anchors == 1 ? " candidate" : " candidates") +
+             " would touch an anchor post or wire (named above)\n";
+    }
   }
   return out;
 }

@@ -36,6 +36,12 @@ MultiPolygon canopy(const Row& row) {
   return disc_band(line, 0.5 * row.width_m + kSimplifyM);
 }
 
+std::string describe(const Obstacle& o) {
+  const std::string kind = o.kind.empty() ? "obstacle" : o.kind;
+  if (o.row.empty()) return kind + " '" + o.id + "'";
+  return kind + " of row '" + o.row + "' ('" + o.id + "')";
+}
+
 double canopy_distance_m(const Row& row, Vec2 p) {
   if (row.outline) {
     const double d = static_cast<double>(bg::distance(to_point(p), *row.outline));

@@ -89,7 +89,7 @@ class IsoXmlReader {
         f.boundary = polygon(pln, where);
         have_boundary = true;
       } else if (type == "6" || type == "4") {
-        f.obstacles.push_back({where, polygon(pln, where), 0.0});
+        f.obstacles.push_back({where, polygon(pln, where), 0.0, type == "4" ? "building" : "", ""});
       } else if (type == "3") {
         f.no_go.push_back({where, polygon(pln, where)});
       }

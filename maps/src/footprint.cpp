@@ -31,7 +31,8 @@ double lateral_reach_m(const Geometry& g, double margin_m, double resolution_m) 
   return 0.5 * g.footprint_width_m + FootprintCover::of(g).side_overhang_m + margin_m + 0.71 * resolution_m;
 }
 
-FootprintChecker::FootprintChecker(const DistanceField& distance, const Geometry& g, double margin_m)
+FootprintChecker::FootprintChecker(const DistanceField& distance, const Geometry& g, double margin_m,
+                                   std::shared_ptr<const LowCrop> low_crop)
     : distance_(distance),
       cover_(FootprintCover::of(g)),
       // The field holds distances to occupied cell centres: the occupied
@@ -39,7 +40,25 @@ FootprintChecker::FootprintChecker(const DistanceField& distance, const Geometry
       margin_(margin_m + 0.71 * distance.spec().resolution_m),
       half_length_(0.5 * g.footprint_length_m),
       half_width_(0.5 * g.footprint_width_m),
-      half_diagonal_(std::hypot(half_length_, half_width_)) {}
+      half_diagonal_(std::hypot(half_length_, half_width_)),
+      low_(low_crop && !low_crop->empty() ? std::move(low_crop) : nullptr),
+      low_margin_(margin_m),
+      wheels_{g.wheel_position(Wheel::fl), g.wheel_position(Wheel::fr), g.wheel_position(Wheel::rl), g.wheel_position(Wheel::rr)},
+      wheel_radius_(std::hypot(g.wheel_radius_m, 0.5 * g.wheel_width_m)) {}
+
+double FootprintChecker::wheel_clearance(const Pose2& pose) const noexcept {
+  // Clearances beyond this are not told apart.
+  constexpr double kReachM = 1.0;
+  const double reach = kReachM + wheel_radius_ + low_margin_;
+  if (!low_) return kReachM;
+  const double c = std::cos(pose.yaw_rad), s = std::sin(pose.yaw_rad);
+  double worst = kReachM;
+  for (const Vec2& o : wheels_) {
+    const Vec2 centre{pose.x_m + c * o.x - s * o.y, pose.y_m + s * o.x + c * o.y};
+    worst = std::min(worst, low_->distance_m(centre, reach) - wheel_radius_ - low_margin_);
+  }
+  return worst;
+}
 
 double FootprintChecker::clearance(const Pose2& pose) const noexcept {
   const double c = std::cos(pose.yaw_rad), s = std::sin(pose.yaw_rad);
@@ -48,6 +67,8 @@ double FootprintChecker::clearance(const Pose2& pose) const noexcept {
     const Vec2 centre{pose.x_m + c * o.x - s * o.y, pose.y_m + s * o.x + c * o.y};
     worst = std::min(worst, distance_.bilinear(centre) - cover_.radius_m - margin_);
   }
+  // The wheels only where the body is free: a colliding pose needs no more.
+  if (low_ && worst >= 0.0) worst = std::min(worst, wheel_clearance(pose));
   return worst;
 }
 

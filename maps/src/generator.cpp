@@ -63,6 +63,7 @@ Field generate_field(const SyntheticFieldSpec& s) {
   if (!(s.row_width_m >= 0.0 && s.row_width_m < s.spacing_m && s.row_width_m <= kMaxRowWidthM)) {
     throw_bad_input("the row width must be below the spacing and at most " + fixed(kMaxRowWidthM, 0) + " m");
   }
+  if (!(s.row_height_m >= 0.0 && s.row_height_m <= 100.0)) throw_bad_input("the row height must be in [0, 100] m");
   // The boundary's inner edge lies (rows - 1 + 0.5) spacings and a headland to
   // the left of the first row: its radius must stay positive, and the arc may
   // not turn past a half circle.
@@ -274,6 +275,7 @@ Field fill_with_rows(const Field& input, const FillSpec& s) {
   if (!(s.row_width_m >= 0.0 && s.row_width_m < s.spacing_m && s.row_width_m <= kMaxRowWidthM)) {
     throw_bad_input("the row width must be below the spacing and at most " + fixed(kMaxRowWidthM, 0) + " m");
   }
+  if (!(s.row_height_m >= 0.0 && s.row_height_m <= 100.0)) throw_bad_input("the row height must be in [0, 100] m");
   MultiPolygon area = s.headland_m > 0.0 ? buffer(input.boundary, -s.headland_m) : MultiPolygon{input.boundary};
   for (const Obstacle& o : input.obstacles) {
     MultiPolygon cut;
@@ -347,6 +349,7 @@ Field fill_with_rows(const Field& input, const FillSpec& s) {
     r.id = "row-" + std::to_string(k + 1);
     r.line = rows[k];
     r.width_m = s.row_width_m;
+    r.height_m = s.row_height_m;
     f.rows.push_back(std::move(r));
   }
   f.notes.push_back("rows generated at heading " + fixed(rad_to_deg(heading), 1) + " deg (counter-clockwise from east), " +

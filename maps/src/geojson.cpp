@@ -191,8 +191,8 @@ class Loader {
       else if (f.role == "guidance") add_guidance(f);
       else if (f.role == "canopy") canopies.push_back(&f);
       else if (f.role == "mid_row_line") field_.mid_row_lines.push_back({f.id, line_feature(f, "a mid-row line")});
-      else if (f.role == "anchor_post") add_point_obstacle(f, kAnchorPostRadiusM);
-      else if (f.role == "facility") add_point_obstacle(f, kFacilityRadiusM);
+      else if (f.role == "anchor_post") add_point_obstacle(f, kAnchorPostRadiusM, "anchor post");
+      else if (f.role == "facility") add_point_obstacle(f, kFacilityRadiusM, "facility");
       else if (f.role == "anchor_line") add_wire(f);
       else if (f.role.empty()) {
         const std::string type = text_value(f.geometry, "type", "", f.where);
@@ -204,6 +204,7 @@ class Loader {
       }
     }
     for (const RawFeature* f : canopies) add_canopy(*f);
+    attach_anchors_to_rows();
     // A field-boundary file (fiboa, Fields2Cover) has polygons and nothing
     // else: the first polygon is the boundary.
     const bool boundary_only = !raw.empty() && unassigned_polygons.size() == raw.size();
@@ -446,25 +447,39 @@ class Loader {
     }
   }
 
-  void add_point_obstacle(const RawFeature& f, double radius_m) {
+  void add_point_obstacle(const RawFeature& f, double radius_m, const std::string& kind) {
     if (text_value(f.geometry, "type", "", f.where) != "Point") {
       add_obstacle(f);
+      field_.obstacles.back().kind = kind;
       return;
     }
-    field_.obstacles.push_back({f.id, circle(position(f.geometry["coordinates"], f.where), radius_m), 0.0});
+    field_.obstacles.push_back({f.id, circle(position(f.geometry["coordinates"], f.where), radius_m), 0.0, kind, ""});
   }
 
   // A wire: the line grown by its half width, with round ends.
   void add_wire(const RawFeature& f) {
     const MultiPolygon band = disc_band(line_feature(f, "an anchor line"), kAnchorWireHalfWidthM);
     if (band.size() != 1) throw_bad_input(f.where + ": an anchor line must be one connected line");
-    field_.obstacles.push_back({f.id, band.front(), 0.0});
+    field_.obstacles.push_back({f.id, band.front(), 0.0, "anchor wire", ""});
+  }
+
+  // AGRIDS names an anchor after its row: the row's vine_row_id, then
+  // "anchor_post_a" or "_b" (a post) or "anchor_line_..." (a wire).
+  void attach_anchors_to_rows() {
+    for (Obstacle& o : field_.obstacles) {
+      if (o.kind.rfind("anchor", 0) != 0 || !o.row.empty()) continue;
+      const std::size_t at = o.id.find("anchor_");
+      if (at == std::string::npos || at == 0) continue;
+      if (const auto it = row_index_.find(o.id.substr(0, at)); it != row_index_.end()) o.row = field_.rows[it->second].id;
+    }
   }
 
   void add_obstacle(const RawFeature& f) {
     Obstacle o;
     o.id = f.id;
     o.height_m = number_property(f, "height_m", 0.0, 0.0, 1000.0);
+    o.kind = string_property(f.properties, "kind");
+    o.row = string_property(f.properties, "row");
     if (text_value(f.geometry, "type", "", f.where) == "Point") {
       const double r = number_property(f, "radius_m", NAN, 0.01, 1000.0);
       if (std::isnan(r)) throw_bad_input(f.where + ": a Point obstacle needs radius_m");
@@ -629,6 +644,8 @@ class Writer {
     for (const Obstacle& o : field_.obstacles) {
       nlohmann::json f = feature("obstacle", o.id, polygon(o.shape));
       if (o.height_m > 0.0) f["properties"]["height_m"] = o.height_m;
+      if (!o.kind.empty()) f["properties"]["kind"] = o.kind;
+      if (!o.row.empty()) f["properties"]["row"] = o.row;
       features.push_back(f);
     }
     for (const NoGoZone& z : field_.no_go) features.push_back(feature("no_go", z.id, polygon(z.shape)));

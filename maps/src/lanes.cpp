@@ -109,11 +109,24 @@ class LayoutBuilder {
     else add_between_lanes();
     // The one collision model: the lanes, the planner and the smoother check
     // the footprint on this grid. Straddled rows do not block the body.
+    // Straddled rows do not block the body but do the wheels, as do OctoMap
+    // voxels of low crop.
     RasterOptions ro;
     ro.resolution_m = opt_.grid_resolution_m;
     ro.rows_block = !straddle;
-    ro.octomap_clearance_m = vehicle_.geometry.ground_clearance_m;
-    out.distance = std::make_shared<const DistanceField>(rasterize(field_, ro));
+    OccupancyGrid grid = rasterize(field_, ro);
+    std::optional<OctomapProjection> octomap;
+    if (field_.octomap_path) {
+      octomap = project_octomap(*field_.octomap_path, vehicle_.geometry.ground_clearance_m, opt_.grid_resolution_m);
+      block_tall_cells(grid, *octomap);
+    }
+    out.distance = std::make_shared<const DistanceField>(grid);
+    std::vector<const Row*> low_rows;
+    if (straddle) {
+      for (const Row& r : field_.rows) low_rows.push_back(&r);
+    }
+    auto low = std::make_shared<const LowCrop>(low_rows, octomap ? &*octomap : nullptr);
+    if (!low->empty()) out.low_crop = std::move(low);
     out.clearance_margin_m = opt_.clearance_margin_m;
     out.lanes = cut_and_finish(out.checker(vehicle_.geometry));
     out.cropped = cropped_area();

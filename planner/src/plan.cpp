@@ -47,7 +47,7 @@ std::string blocker_near(const maps::Field& field, Vec2 p, double reach_m = INFI
   std::string what = "the field boundary";
   for (const maps::Obstacle& o : field.obstacles) {
     const double d = bg::distance(q, o.shape);
-    if (d < best) best = d, what = "obstacle '" + o.id + "'";
+    if (d < best) best = d, what = maps::describe(o);
   }
   for (const maps::NoGoZone& z : field.no_go) {
     const double d = bg::distance(q, z.shape);

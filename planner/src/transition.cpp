@@ -252,7 +252,11 @@ Candidate evaluate(const TransitionRequest& r, Draft&& draft, const MotionModel&
     if (!s.free) {
       c.why_not = "collides at (" + fixed(s.worst.x_m, 2) + ", " + fixed(s.worst.y_m, 2) + ") by " +
                   fixed(-s.min_clearance_m, 2) + " m";
-      if (o.describe_blocker) c.why_not += " with " + o.describe_blocker({s.worst.x_m, s.worst.y_m});
+      if (o.describe_blocker) {
+        c.blocker = o.describe_blocker({s.worst.x_m, s.worst.y_m});
+        c.why_not += " with " + c.blocker;
+      }
+      if (checker->wheel_clearance(s.worst) < 0.0) c.why_not += " (a wheel on low crop: a straddled canopy or low OctoMap voxels)";
       return c;
     }
   }
@@ -298,8 +302,18 @@ double turn_clear_depth_m(const FootprintChecker& checker, const Pose2& pose, do
   const maps::DistanceField& df = checker.distance_field();
   const double need = checker.half_diagonal_m() + checker.margin_m();
   const Vec2 out = dir(pose.yaw_rad);
+  // Over low crop the wheels, too, must stay clear all round the turn.
+  const auto wheels_clear = [&](Vec2 at) {
+    if (!checker.low_crop()) return true;
+    constexpr int kYaws = 24;  // over half a turn: the wheels stand symmetric
+    for (int k = 0; k < kYaws; ++k) {
+      if (checker.wheel_clearance({at.x, at.y, pose.yaw_rad + k * kPi / kYaws}) < 0.0) return false;
+    }
+    return true;
+  };
   for (double e = 0.0; e <= max_m; e += 0.5 * df.spec().resolution_m) {
-    if (df.bilinear(xy(pose) + out * e) >= need) return e;
+    const Vec2 at = xy(pose) + out * e;
+    if (df.bilinear(at) >= need && wheels_clear(at)) return e;
   }
   return max_m;
 }

@@ -462,6 +462,20 @@ TEST(CliPlan, PlansTheExampleFieldAndWritesEveryOutput) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(CliPlan, ExplainSaysWhereTheVineyardsAnchorsDecided) {
+  const auto dir = std::filesystem::temp_directory_path() / ("rowpilot_plan_anchors_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string field = std::string(ROWPILOT_SOURCE_DIR) + "/examples/fields/jojo_agrids.geojson";
+  const Invocation r = rowpilot("plan --field " + field + " --vehicle " + kVehicle + " --out " + (dir / "p.json").string() +
+                                " --explain --quiet --no-smooth");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  // Candidates refused at a row end name the anchor and its row, and the
+  // transition says the anchors decided its choice.
+  EXPECT_THAT(r.out, testing::ContainsRegex("with anchor (post|wire) of row '[a-z0-9-]+' \\('[0-9a-f-]+anchor_"));
+  EXPECT_THAT(r.out, testing::ContainsRegex("the anchors decided it: [0-9]+ candidates? would touch an anchor post or wire"));
+  std::filesystem::remove_all(dir);
+}
+
 TEST(CliPlan, AWgs84FieldGivesWgs84GeoJson) {
   const auto dir = std::filesystem::temp_directory_path() / ("rowpilot_plan_wgs_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);

@@ -59,13 +59,21 @@ TEST(Agrids, TheNativeExportLoadsEveryRowBlockAnchorAndEntrance) {
   // Anchors sit at the row ends: posts about 2 m beyond one, wires reaching back to it.
   std::size_t posts = 0, wires = 0;
   for (const Obstacle& o : f.obstacles) {
+    if (o.kind.rfind("anchor", 0) == 0) {
+      // Each anchor knows its row, which the file names by its vine_row_id.
+      const bool known = std::any_of(f.rows.begin(), f.rows.end(), [&](const Row& r) { return r.id == o.row; });
+      EXPECT_TRUE(known) << o.id << " of row '" << o.row << "'";
+      EXPECT_EQ(describe(o), o.kind + " of row '" + o.row + "' ('" + o.id + "')");
+    }
     if (o.id.find("anchor_post_") != std::string::npos) {
+      EXPECT_EQ(o.kind, "anchor post");
       ++posts;
       Point c;
       bg::centroid(o.shape, c);
       EXPECT_NEAR(distance_to_row_end(f, to_vec(c)), 2.0, 0.3) << o.id;
       EXPECT_NEAR(bg::area(o.shape), 3.14159 * 0.1 * 0.1, 0.005) << o.id;
     } else if (o.id.find("anchor_line_") != std::string::npos) {
+      EXPECT_EQ(o.kind, "anchor wire");
       ++wires;
       double touches = INFINITY;
       for (const Row& r : f.rows) touches = std::min(touches, static_cast<double>(bg::distance(o.shape, r.line)));
@@ -126,7 +134,11 @@ TEST(Agrids, CanopyOutlinesRoundTrip) {
   }
   EXPECT_EQ(back.blocks.size(), f.blocks.size());
   EXPECT_EQ(back.mid_row_lines.size(), f.mid_row_lines.size());
-  EXPECT_EQ(back.obstacles.size(), f.obstacles.size());
+  ASSERT_EQ(back.obstacles.size(), f.obstacles.size());
+  for (std::size_t k = 0; k < f.obstacles.size(); ++k) {
+    EXPECT_EQ(back.obstacles[k].kind, f.obstacles[k].kind);
+    EXPECT_EQ(back.obstacles[k].row, f.obstacles[k].row);
+  }
 }
 
 std::string wgs84_collection(const std::string& features) { return R"({"type":"FeatureCollection","features":[)" + features + "]}"; }

@@ -91,7 +91,7 @@ TEST(Lanes, ObstacleInALaneSplitsIt) {
   Field f = generate_field(spec);
   const std::size_t before = derive_layout(f, test::paper_prototype()).lanes.size();
   // A 0.5 m post midway between rows 1 and 2, halfway along.
-  f.obstacles.push_back({"post", circle({25.0, 1.25}, 0.5), 1.5});
+  f.obstacles.push_back({"post", circle({25.0, 1.25}, 0.5), 1.5, "", ""});
   const FieldLayout layout = derive_layout(f, test::paper_prototype());
   EXPECT_EQ(layout.lanes.size(), before + 1);
   for (const Lane& l : layout.lanes) {

@@ -122,6 +122,31 @@ inline testing::AssertionResult FootprintClearOfField(const Trajectory& t, const
   return testing::AssertionSuccess();
 }
 
+// Where each sample's wheel `w` stands.
+inline Vec2 wheel_at(const TrajectorySample& s, const Geometry& g, Wheel w) {
+  const Vec2 o = g.wheel_position(w);
+  const double c = std::cos(s.heading_rad), sn = std::sin(s.heading_rad);
+  return {s.x_m + c * o.x - sn * o.y, s.y_m + sn * o.x + c * o.y};
+}
+
+// No wheel's contact patch (half the tyre's width round its contact point)
+// on any row's canopy, by the canopies themselves.
+inline testing::AssertionResult WheelsOffEveryCanopy(const Trajectory& t, const maps::Field& f, const Geometry& g) {
+  for (std::size_t i = 0; i < t.samples.size(); ++i) {
+    for (const Wheel w : kWheels) {
+      const Vec2 p = wheel_at(t.samples[i], g, w);
+      for (const maps::Row& r : f.rows) {
+        const double d = maps::canopy_distance_m(r, p);
+        if (d < 0.5 * g.wheel_width_m) {
+          return testing::AssertionFailure() << "sample " << i << ": wheel " << static_cast<int>(w) << " at (" << p.x << ", " << p.y
+                                             << ") is " << d << " m from row '" << r.id << "''s canopy";
+        }
+      }
+    }
+  }
+  return testing::AssertionSuccess();
+}
+
 // Every stretch beside a row where the footprint fits with room to spare,
 // wherever between the row and half a spacing away a lane might run (clear
 // by `room_m` both as close to the canopy as it could be and at half a

@@ -159,6 +159,10 @@ void expect_founded(const RefusalCheck& check, const maps::Lane& lane, const std
 // footprint fits beside driven.
 void check_plan(const maps::Field& field, const maps::FieldLayout& layout, const Plan& plan, const test::FieldGeometry& geometry,
                 double spacing_m, bool smooth_too) {
+  // Over straddled rows the body passes above the canopies and the wheels
+  // beside them: the body is checked against the rest, the wheels against the canopies.
+  const bool straddled = std::any_of(layout.lanes.begin(), layout.lanes.end(), [](const maps::Lane& l) { return l.kind == maps::LaneKind::straddle; });
+  const test::FieldGeometry body_geometry(field, !straddled);
   const VehicleProfile v = test::paper_prototype();
   const Geometry& g = v.geometry;
   const PlanOptions o;
@@ -176,7 +180,10 @@ void check_plan(const maps::Field& field, const maps::FieldLayout& layout, const
   for (const Trajectory* t : trajectories) {
     SCOPED_TRACE(t == &plan.trajectory ? "as planned" : "smoothed");
     EXPECT_TRUE(test::EveryLaneCoveredOnce(*t, layout, 0.05));
-    EXPECT_TRUE(test::FootprintClearOfField(*t, geometry, g));
+    EXPECT_TRUE(test::FootprintClearOfField(*t, body_geometry, g));
+    if (straddled) {
+      EXPECT_TRUE(test::WheelsOffEveryCanopy(*t, field, g));
+    }
     EXPECT_TRUE(test::WithinModeLimits(*t, model));
     EXPECT_TRUE(test::CrabKeepsHeading(*t));
     EXPECT_TRUE(test::PoseContinuous(*t, o.sample_spacing_m, o.sample_spacing_m / 0.5 + 1e-9));
@@ -188,7 +195,7 @@ void check_plan(const maps::Field& field, const maps::FieldLayout& layout, const
       EXPECT_LT(std::hypot(t->samples.back().x_m - plan.start.x_m, t->samples.back().y_m - plan.start.y_m), 1e-6);
     }
   }
-  if (plan.skipped.empty()) {
+  if (plan.skipped.empty() && !straddled) {
     // A lane swerves round a post by up to 1.5 m, with ramps up to 4.5 m long before and after it.
     EXPECT_TRUE(test::CoverableStretchesDriven(plan.trajectory, field, geometry, g, spacing_m, 0.25, 1.5, 6.0));
   }

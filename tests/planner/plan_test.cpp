@@ -13,6 +13,7 @@
 #include <set>
 #include <thread>
 
+#include "field_checkers.hpp"
 #include "path_checkers.hpp"
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/maps/field_io.hpp"
@@ -58,7 +59,7 @@ void check_all(const Planned& p, const PlanOptions& o = {}) {
   const VehicleProfile v = test::paper_prototype();
   const MotionModel model(v, o.limits);
   // The same clearance the planner kept, less a hair for the sampling of sweeps.
-  const FootprintChecker checker(*p.layout.distance, v.geometry, p.layout.clearance_margin_m - 0.01);
+  const FootprintChecker checker(*p.layout.distance, v.geometry, p.layout.clearance_margin_m - 0.01, p.layout.low_crop);
   const Trajectory& t = p.plan.trajectory;
   EXPECT_TRUE(test::EveryLaneCoveredOnce(t, p.layout, 0.05));
   EXPECT_TRUE(test::EverySampleCollisionFree(t, checker));
@@ -295,6 +296,83 @@ TEST(PlanOctomap, AVoxelWallAcrossTheHeadlandIsPlannedAroundOrNamed) {
   maps::Field shut = open;
   shut.octomap_path = wall_octomap(open, {-0.9, spec.length_m + 0.6}, "shut.bt").string();
   EXPECT_THAT(infeasible_message([&] { (void)plan_of(shut); }), HasSubstr("the OctoMap's voxels"));
+}
+
+}  // namespace
+}  // namespace rowpilot::planner
+
+namespace rowpilot::planner {
+namespace {
+
+TEST(PlanLowCrop, StraddledRowsAreDrivenOverButNeverUnderAWheel) {
+  maps::SyntheticFieldSpec spec;
+  spec.rows = 6;
+  spec.spacing_m = 1.0;
+  spec.length_m = 15.0;
+  spec.headland_m = 4.0;
+  spec.row_width_m = 0.2;
+  spec.row_height_m = 0.15;  // below the prototype's 0.25 m clearance
+  const Planned p = plan_of(maps::generate_field(spec));
+  ASSERT_TRUE(p.layout.low_crop);
+  for (const maps::Lane& l : p.layout.lanes) ASSERT_EQ(l.kind, maps::LaneKind::straddle);
+  check_all(p);
+  const Geometry& g = test::paper_prototype().geometry;
+  EXPECT_TRUE(test::WheelsOffEveryCanopy(p.plan.trajectory, p.field, g));
+  // The body does pass over the canopies: the lanes run along the plant lines.
+  std::size_t over = 0;
+  for (const TrajectorySample& s : p.plan.trajectory.samples) {
+    for (const maps::Row& r : p.field.rows) over += maps::canopy_distance_m(r, {s.x_m, s.y_m}) < 0.0;
+  }
+  EXPECT_GT(over, p.plan.trajectory.samples.size() / 2);
+}
+
+// A band of voxels `top_m` tall and 0.3 m wide across the field at x_m.
+std::filesystem::path band_octomap(const maps::Field& f, double x_m, double top_m, const std::string& name) {
+  constexpr double kRes = 0.1;
+  octomap::OcTree tree(kRes);
+  const maps::Box box = boost::geometry::return_envelope<maps::Box>(f.boundary);
+  for (double x = box.min_corner().x(); x < box.max_corner().x(); x += kRes) {
+    for (double y = box.min_corner().y(); y < box.max_corner().y(); y += kRes) tree.updateNode(octomap::point3d(float(x), float(y), 0.05f), true);
+  }
+  for (double x = x_m + 0.05; x < x_m + 0.3; x += kRes) {
+    for (double y = box.min_corner().y(); y < box.max_corner().y(); y += kRes) {
+      for (double z = 0.15; z < top_m; z += kRes) tree.updateNode(octomap::point3d(float(x), float(y), float(z)), true);
+    }
+  }
+  const auto path = std::filesystem::temp_directory_path() / "rowpilot_plan_tests" / name;
+  std::filesystem::create_directories(path.parent_path());
+  tree.writeBinary(path.string());
+  return path;
+}
+
+TEST(PlanLowCrop, LowVoxelsStopTheWheelsNotTheBody) {
+  maps::SyntheticFieldSpec spec;
+  spec.rows = 6;
+  spec.spacing_m = 2.5;
+  spec.length_m = 20.0;
+  spec.headland_m = 8.0;
+  const maps::Field open = maps::generate_field(spec);
+  const Geometry& g = test::paper_prototype().geometry;
+  const double reach = furthest_east(plan_of(open).plan.trajectory, g);
+  // Low crop (0.2 m, under the 0.25 m clearance) across the east headland
+  // where the turns reached: no wheel crosses onto it.
+  const double band = reach - 0.3;
+  maps::Field low = open;
+  low.octomap_path = band_octomap(open, band, 0.2, "low_band.bt").string();
+  const Planned p = plan_of(low);
+  ASSERT_TRUE(p.layout.low_crop);
+  check_all(p);
+  double wheels_east = -INFINITY;
+  for (const TrajectorySample& s : p.plan.trajectory.samples) {
+    for (const Wheel w : kWheels) wheels_east = std::max(wheels_east, test::wheel_at(s, g, w).x);
+  }
+  EXPECT_LT(wheels_east + std::hypot(g.wheel_radius_m, 0.5 * g.wheel_width_m), band);
+  // The same band 1 m tall keeps the whole body short of it.
+  maps::Field tall = open;
+  tall.octomap_path = band_octomap(open, band, 1.0, "tall_band.bt").string();
+  const Planned q = plan_of(tall);
+  EXPECT_FALSE(q.layout.low_crop);
+  EXPECT_LT(furthest_east(q.plan.trajectory, g), band);
 }
 
 }  // namespace

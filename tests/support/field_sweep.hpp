@@ -58,6 +58,15 @@ class FieldSweep {
     if (chance(0.5)) s.obstacles = static_cast<int>(rng_() % 8) + 1;
     if (chance(0.3) && !no_headland) s.holes = static_cast<int>(rng_() % 3) + 1;
     if (chance(0.3) && !no_headland) s.stagger_m = uniform(0.0, 0.25 * s.length_m);
+    // Every eighth field is of low crop the lanes straddle: narrow canopies
+    // under the ground clearance (drawn apart from the rest, so that the
+    // other fields stay as they were).
+    if (index % 8 == 7) {
+      std::mt19937_64 low(s.seed * 0x9E3779B97F4A7C15ULL);
+      const double u = static_cast<double>(low() >> 11) * 0x1.0p-53;
+      s.row_width_m = 0.05 + 0.2 * u;
+      s.row_height_m = 0.05 + 0.15 * u;
+    }
     return s;
   }
 
@@ -72,7 +81,7 @@ class FieldSweep {
 // The spec as the command line that makes the same field.
 inline std::string describe(const maps::SyntheticFieldSpec& s) {
   std::ostringstream o;
-  o << "map generate --rows " << s.rows << " --spacing " << s.spacing_m << " --row-width " << s.row_width_m << " --length " << s.length_m
+  o << "map generate --rows " << s.rows << " --spacing " << s.spacing_m << " --row-width " << s.row_width_m << " --row-height " << s.row_height_m << " --length " << s.length_m
     << " --headland " << s.headland_m << " --curvature " << s.curvature_per_m << " --gaps " << s.gap_fraction << " --obstacles "
     << s.obstacles << " --holes " << s.holes << " --stagger " << s.stagger_m << " --seed " << s.seed;
   return o.str();

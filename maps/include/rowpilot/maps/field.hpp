@@ -68,7 +68,15 @@ struct Obstacle {
   std::string id;
   Polygon shape;
   double height_m = 0.0;  // 0 = unknown, treated as blocking at any clearance
+  // What it is, where the file says: "anchor post", "anchor wire",
+  // "facility", or empty for an obstacle of no stated kind.
+  std::string kind;
+  std::string row;  // the row it belongs to (an anchor's), if the file says
 };
+
+// An obstacle as messages name it: "obstacle 'post-3'", "anchor wire of row
+// 'pn-v1' ('<id>')".
+[[nodiscard]] std::string describe(const Obstacle& obstacle);
 
 struct NoGoZone {
   std::string id;

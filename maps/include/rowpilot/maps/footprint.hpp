@@ -14,10 +14,12 @@
 // to the margin: the field holds distances to occupied cell centres).
 
 #include <array>
+#include <memory>
 #include <vector>
 
 #include "rowpilot/core/geometry.hpp"
 #include "rowpilot/maps/grid.hpp"
+#include "rowpilot/maps/low_crop.hpp"
 #include "rowpilot/vehicle_model/profile.hpp"
 
 namespace rowpilot::maps {
@@ -40,11 +42,17 @@ struct FootprintCover {
 
 class FootprintChecker {
  public:
-  // `distance` must outlive the checker.
-  FootprintChecker(const DistanceField& distance, const Geometry& geometry, double margin_m);
+  // `distance` must outlive the checker. Without `low_crop` (or with an
+  // empty one) only the body is checked.
+  FootprintChecker(const DistanceField& distance, const Geometry& geometry, double margin_m,
+                   std::shared_ptr<const LowCrop> low_crop = {});
 
-  // Smallest clearance of the footprint at `pose`: >= 0 free, < 0 by how much it overlaps.
+  // Smallest clearance of the footprint at `pose`: >= 0 free, < 0 by how
+  // much it overlaps. The body's and, over low crop, the wheels' (which is
+  // exact only up to 1 m: a wheel's clearance reads at most about 1 m).
   [[nodiscard]] double clearance(const Pose2& pose) const noexcept;
+  // The wheels' clearance from low crop alone (about 1 m where there is none).
+  [[nodiscard]] double wheel_clearance(const Pose2& pose) const noexcept;
   [[nodiscard]] bool free(const Pose2& pose) const noexcept { return clearance(pose) >= 0.0; }
 
   // The four corners of the footprint at a pose (fl, fr, rr, rl).
@@ -62,12 +70,20 @@ class FootprintChecker {
   // The covering circles: centres in the body frame, and their common radius.
   [[nodiscard]] const std::vector<Vec2>& circle_centres() const noexcept { return cover_.centres; }
   [[nodiscard]] double circle_radius_m() const noexcept { return cover_.radius_m; }
+  // The low crop the wheels keep clear of; null when there is none.
+  [[nodiscard]] const std::shared_ptr<const LowCrop>& low_crop() const noexcept { return low_; }
+  // Radius of the disc a wheel sweeps as it steers.
+  [[nodiscard]] double wheel_disc_radius_m() const noexcept { return wheel_radius_; }
 
  private:
   const DistanceField& distance_;
   FootprintCover cover_;
   double margin_ = 0.0;
   double half_length_, half_width_, half_diagonal_;
+  std::shared_ptr<const LowCrop> low_;
+  double low_margin_ = 0.0;  // the margin alone: low crop is checked exactly
+  std::array<Vec2, 4> wheels_{};
+  double wheel_radius_ = 0.0;
 };
 
 }  // namespace rowpilot::maps

@@ -26,7 +26,7 @@ struct SyntheticFieldSpec {
   double stagger_m = 0.0;
   std::uint64_t seed = 1;
   double row_width_m = 0.5;      // [0, spacing), at most 20 m
-  double row_height_m = 1.2;
+  double row_height_m = 1.2;     // [0, 100]; 0 = unknown
   std::optional<GeoOrigin> wgs84_origin;  // anchor the field here (written as WGS84)
 };
 
@@ -53,6 +53,7 @@ struct FillSpec {
   double heading_rad = 0.0;  // row direction, counter-clockwise from east
   Polyline reference_line;   // field frame, for RowHeading::reference (2 points: an AB line)
   double row_width_m = 0.5;
+  double row_height_m = 0.0;  // [0, 100]; 0 = unknown
   double min_row_length_m = 2.0;
 };
 

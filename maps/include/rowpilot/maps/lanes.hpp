@@ -85,10 +85,16 @@ struct FieldLayout {
   // vehicle's ground clearance and (unless the lanes straddle them) row
   // canopies are occupied.
   std::shared_ptr<const DistanceField> distance;
+  // What the wheels keep clear of while the body passes over it: the
+  // canopies of straddled rows, OctoMap voxels no taller than the ground
+  // clearance. Null when the field has none.
+  std::shared_ptr<const LowCrop> low_crop;
   double clearance_margin_m = 0.02;
 
   // The footprint checker lanes were cut with; `distance` must outlive it.
-  [[nodiscard]] FootprintChecker checker(const Geometry& geometry) const { return {*distance, geometry, clearance_margin_m}; }
+  [[nodiscard]] FootprintChecker checker(const Geometry& geometry) const {
+    return {*distance, geometry, clearance_margin_m, low_crop};
+  }
 };
 
 // The lanes of a field for a vehicle: each lane is kept where the footprint,

@@ -71,7 +71,8 @@ struct RunOuts {
 };
 [[nodiscard]] RunOuts runout_depths(const FootprintChecker& checker, const TransitionRequest& request, double max_m = 10.0);
 // The shortest run-out straight ahead of `pose` after which the robot could
-// turn on the spot (its circumscribed circle is free): for transits from the
+// turn on the spot (its circumscribed circle is free, and over low crop its
+// wheels all round the turn): for transits from the
 // start or to the end, which have no second lane.
 [[nodiscard]] double turn_clear_depth_m(const FootprintChecker& checker, const Pose2& pose, double max_m = 10.0);
 
@@ -110,6 +111,7 @@ struct Candidate {
   double depth_m = 0.0;  // headland needed beyond the exit lane's end line, footprint included
   bool feasible = false;  // kinematically (every primitive has a wheel setting) and collision-free
   std::string why_not;    // when not feasible
+  std::string blocker;    // what it collides with, when the request can tell (describe_blocker)
 };
 
 struct TransitionPlan {
