@@ -52,14 +52,14 @@ Polyline sub_line(const Polyline& line, double s0, double s1) {
 }  // namespace
 
 Field generate_field(const SyntheticFieldSpec& s) {
-  if (s.rows < 1 || s.rows > 500) throw_bad_input("--rows must be in [1, 500]");
-  if (!(s.spacing_m > 0.3 && s.spacing_m <= 20.0)) throw_bad_input("--spacing must be in (0.3, 20] m");
-  if (!(s.length_m >= 2.0 && s.length_m <= 1000.0)) throw_bad_input("--length must be in [2, 1000] m");
-  if (!(s.headland_m >= 0.0 && s.headland_m <= 50.0)) throw_bad_input("--headland must be in [0, 50] m");
-  if (!(s.gap_fraction >= 0.0 && s.gap_fraction < 0.9)) throw_bad_input("--gaps must be in [0, 0.9)");
-  if (s.obstacles < 0 || s.obstacles > 200) throw_bad_input("--obstacles must be in [0, 200]");
-  if (s.holes < 0 || s.holes > 10) throw_bad_input("--holes must be in [0, 10]");
-  if (!(s.stagger_m >= 0.0 && s.stagger_m <= 0.45 * s.length_m)) throw_bad_input("--stagger must be in [0, 0.45 * length] m");
+  if (s.rows < 1 || s.rows > 500) throw_bad_input("rows must be in [1, 500]");
+  if (!(s.spacing_m > 0.3 && s.spacing_m <= 20.0)) throw_bad_input("the row spacing must be in (0.3, 20] m");
+  if (!(s.length_m >= 2.0 && s.length_m <= 1000.0)) throw_bad_input("the row length must be in [2, 1000] m");
+  if (!(s.headland_m >= 0.0 && s.headland_m <= 50.0)) throw_bad_input("the headland must be in [0, 50] m");
+  if (!(s.gap_fraction >= 0.0 && s.gap_fraction < 0.9)) throw_bad_input("the gap fraction must be in [0, 0.9)");
+  if (s.obstacles < 0 || s.obstacles > 200) throw_bad_input("obstacles must be in [0, 200]");
+  if (s.holes < 0 || s.holes > 10) throw_bad_input("holes must be in [0, 10]");
+  if (!(s.stagger_m >= 0.0 && s.stagger_m <= 0.45 * s.length_m)) throw_bad_input("the stagger must be in [0, 0.45 * length] m");
   if (!(s.row_width_m >= 0.0 && s.row_width_m < s.spacing_m && s.row_width_m <= kMaxRowWidthM)) {
     throw_bad_input("the row width must be below the spacing and at most " + fixed(kMaxRowWidthM, 0) + " m");
   }
@@ -69,10 +69,10 @@ Field generate_field(const SyntheticFieldSpec& s) {
   // not turn past a half circle.
   const double span = (s.rows - 0.5) * s.spacing_m + s.headland_m;
   if (!std::isfinite(s.curvature_per_m) || std::abs(s.curvature_per_m) * span >= 0.9) {
-    throw_bad_input("--curvature: |K| * ((rows - 0.5) * spacing + headland) must stay below 0.9 so the inner edge keeps a radius");
+    throw_bad_input("curvature: |K| * ((rows - 0.5) * spacing + headland) must stay below 0.9 so the inner edge keeps a radius");
   }
   if (std::abs(s.curvature_per_m) * (s.length_m + 2.0 * s.headland_m) >= 0.9 * kPi) {
-    throw_bad_input("--curvature: the rows would turn through more than 160 degrees; shorten --length or reduce --curvature");
+    throw_bad_input("curvature: the rows would turn through more than 160 degrees; shorten the rows or reduce the curvature");
   }
   const double width = s.rows * s.spacing_m + 2.0 * s.headland_m, depth = s.length_m + 2.0 * s.headland_m;
   if (width * depth > kMaxGeneratedAreaM2) {
@@ -270,8 +270,8 @@ std::vector<Polyline> offsets_of(const MultiPolygon& area, const Polyline& refer
 }  // namespace
 
 Field fill_with_rows(const Field& input, const FillSpec& s) {
-  if (!(s.spacing_m > 0.1 && s.spacing_m <= 50.0)) throw_bad_input("--spacing must be in (0.1, 50] m");
-  if (!(s.headland_m >= 0.0 && s.headland_m <= 1000.0)) throw_bad_input("--headland must be in [0, 1000] m");
+  if (!(s.spacing_m > 0.1 && s.spacing_m <= 50.0)) throw_bad_input("the row spacing must be in (0.1, 50] m");
+  if (!(s.headland_m >= 0.0 && s.headland_m <= 1000.0)) throw_bad_input("the headland must be in [0, 1000] m");
   if (!(s.row_width_m >= 0.0 && s.row_width_m < s.spacing_m && s.row_width_m <= kMaxRowWidthM)) {
     throw_bad_input("the row width must be below the spacing and at most " + fixed(kMaxRowWidthM, 0) + " m");
   }

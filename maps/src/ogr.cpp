@@ -84,11 +84,11 @@ std::map<std::string, std::string> parse_role_map(const std::string& text) {
   while (std::getline(pairs, pair, ',')) {
     const std::size_t eq = pair.find('=');
     if (eq == std::string::npos || eq == 0 || eq + 1 == pair.size()) {
-      throw_bad_input("--role-map: '" + pair + "' is not VALUE=ROLE");
+      throw_bad_input("role map: '" + pair + "' is not VALUE=ROLE");
     }
     out[pair.substr(0, eq)] = pair.substr(eq + 1);
   }
-  if (text.back() == ',') throw_bad_input("--role-map: '' is not VALUE=ROLE");
+  if (text.back() == ',') throw_bad_input("role map: '' is not VALUE=ROLE");
   return out;
 }
 

@@ -403,7 +403,7 @@ TransitionPlan plan_transition(const TransitionRequest& r, const MotionModel& mo
   }
   rank(plan.candidates);
   if (plan.candidates.empty()) {
-    plan.reason = "no family is allowed by --headland-mode " + std::string(to_string(o.mode)) + " for this pair of lanes";
+    plan.reason = "no family is allowed by the headland mode " + std::string(to_string(o.mode)) + " for this pair of lanes";
     return plan;
   }
   const Candidate& best = plan.candidates.front();

@@ -36,10 +36,10 @@ TEST(Generator, RowsAreSpacedAndInsideTheBoundary) {
 TEST(Generator, ImpossibleSpecsAreRefused) {
   SyntheticFieldSpec spec;
   spec.rows = 0;
-  EXPECT_THAT(test::error_of([&] { (void)generate_field(spec); }), testing::HasSubstr("--rows"));
+  EXPECT_THAT(test::error_of([&] { (void)generate_field(spec); }), testing::HasSubstr("rows must be in [1, 500]"));
   spec = {};
   spec.curvature_per_m = 0.5;
-  EXPECT_THAT(test::error_of([&] { (void)generate_field(spec); }), testing::HasSubstr("--curvature"));
+  EXPECT_THAT(test::error_of([&] { (void)generate_field(spec); }), testing::HasSubstr("curvature: "));
   spec = {};
   spec.row_width_m = 3.0;
   EXPECT_THAT(test::error_of([&] { (void)generate_field(spec); }), testing::HasSubstr("row width"));
@@ -97,7 +97,7 @@ TEST(Generator, ReviewedLimits) {
   spec.headland_m = 0.0;
   spec.spacing_m = 10.0;
   spec.curvature_per_m = 0.25;
-  EXPECT_THAT(test::error_of([&] { (void)generate_field(spec); }), testing::HasSubstr("--curvature"));
+  EXPECT_THAT(test::error_of([&] { (void)generate_field(spec); }), testing::HasSubstr("curvature: "));
   spec = {};
   spec.length_m = 1000.0;
   spec.curvature_per_m = 0.02;

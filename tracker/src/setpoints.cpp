@@ -38,9 +38,9 @@ WheelStates paper_bench_wheels(PaperCase c, EdsMapping mapping, double speed_mps
 std::vector<TimedWheels> paper_profile_setpoints(PaperCase c, EdsMapping mapping, double speed_mps, double rate_hz,
                                                  const VehicleProfile& vehicle) {
   if (!(std::isfinite(speed_mps) && std::abs(speed_mps) <= vehicle.drive.max_speed_mps)) {
-    throw_bad_input("--speed must be finite and within drive.max_speed (" + fixed(vehicle.drive.max_speed_mps, 2) + " m/s)");
+    throw_bad_input("the speed must be finite and within drive.max_speed (" + fixed(vehicle.drive.max_speed_mps, 2) + " m/s)");
   }
-  if (!(rate_hz > 0.0 && rate_hz <= 1000.0)) throw_bad_input("--rate must be in (0, 1000] Hz");
+  if (!(rate_hz > 0.0 && rate_hz <= 1000.0)) throw_bad_input("the setpoint rate must be in (0, 1000] Hz");
   const InverseKinematics ik(vehicle);
   std::vector<TimedWheels> out;
   WheelAngles current{};
