@@ -42,7 +42,9 @@ add_subdirectory(planner)
 add_subdirectory(tracker)
 add_subdirectory(link)
 add_subdirectory(firmware)
+add_subdirectory(pipeline)
 add_subdirectory(cli)
+include(RowpilotInstall)
 
 # Under the sanitizers the libraries the tests spend their time in (Ceres
 # autodiff, footprint sweeps, the simulator) build at -O1, the level ASan

@@ -8,7 +8,7 @@ target_compile_definitions(bench_maps PRIVATE ROWPILOT_SOURCE_DIR="${PROJECT_SOU
 target_compile_options(bench_maps PRIVATE -Wno-maybe-uninitialized)
 
 add_executable(bench_link link_bench.cpp)
-target_link_libraries(bench_link PRIVATE rowpilot::link benchmark::benchmark benchmark::benchmark_main rowpilot_warnings)
+target_link_libraries(bench_link PRIVATE rowpilot::firmware_host benchmark::benchmark benchmark::benchmark_main rowpilot_warnings)
 target_compile_definitions(bench_link PRIVATE ROWPILOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(bench_planner planner_bench.cpp)

@@ -10,7 +10,7 @@
 #include <chrono>
 #include <thread>
 
-#include "rowpilot/link/emulator.hpp"
+#include "rowpilot/firmware/emulator.hpp"
 #include "rowpilot/link/serial_port.hpp"
 #include "rowpilot/link/wire_units.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
@@ -18,6 +18,9 @@
 namespace {
 
 using namespace rowpilot::link;
+using rowpilot::firmware::EmulatorOptions;
+using rowpilot::firmware::FirmwareEmulator;
+using rowpilot::firmware::serve;
 using namespace rowpilot::link::protocol;
 
 void BM_PtyConfigRoundTrip(benchmark::State& state) {

@@ -12,13 +12,10 @@ add_library(rowpilot_cli_lib STATIC
   src/plan_output.cpp
   src/emulate_command.cpp
   src/stream_command.cpp
-  src/stream_schedule.cpp
-  src/live_tracking.cpp
-  src/pose_input.cpp
   src/track_command.cpp)
 target_include_directories(rowpilot_cli_lib PUBLIC src)
 target_link_libraries(rowpilot_cli_lib
-  PUBLIC rowpilot::vehicle rowpilot::maps rowpilot::planner rowpilot::tracker rowpilot::link CLI11::CLI11
+  PUBLIC rowpilot::pipeline rowpilot::firmware_host CLI11::CLI11
   PRIVATE nlohmann_json::nlohmann_json PkgConfig::CAIRO rowpilot_warnings)
 
 add_executable(rowpilot src/main.cpp)

@@ -53,3 +53,10 @@ if(SIMAVR_FOUND AND TARGET firmware)
   add_dependencies(rowpilot_firmware_sim firmware)
   set(ROWPILOT_HAVE_FIRMWARE_SIM ON PARENT_SCOPE)
 endif()
+
+# The firmware on the host: its core in simulated time with modelled
+# actuators (the emulator), and the emulator served on a pseudo-terminal.
+add_library(rowpilot_firmware_host host/src/emulator.cpp host/src/emulator_pty.cpp)
+add_library(rowpilot::firmware_host ALIAS rowpilot_firmware_host)
+target_include_directories(rowpilot_firmware_host PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/host/include>)
+target_link_libraries(rowpilot_firmware_host PUBLIC rowpilot::link rowpilot::vehicle PRIVATE $<BUILD_INTERFACE:rowpilot::firmware_core> $<BUILD_INTERFACE:rowpilot_warnings>)

@@ -2,7 +2,7 @@
 # the host side of link/ (serial port, streamer, emulator) comes next.
 add_library(rowpilot_link_protocol INTERFACE)
 add_library(rowpilot::link_protocol ALIAS rowpilot_link_protocol)
-target_include_directories(rowpilot_link_protocol INTERFACE protocol/include)
+target_include_directories(rowpilot_link_protocol INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/protocol/include>)
 
 # Proof that the protocol needs no hosted library: compile it freestanding,
 # without exceptions or RTTI, as the AVR build will.
@@ -11,8 +11,8 @@ target_link_libraries(rowpilot_link_protocol_freestanding PRIVATE rowpilot_link_
 target_compile_options(rowpilot_link_protocol_freestanding PRIVATE -ffreestanding -fno-exceptions -fno-rtti)
 
 # Host side: serial port (termios), pseudo-terminals, firmware emulator.
-add_library(rowpilot_link src/serial_port.cpp src/emulator.cpp src/wire_units.cpp src/streamer.cpp src/emulator_pty.cpp src/stream_log.cpp)
+add_library(rowpilot_link src/serial_port.cpp src/wire_units.cpp src/streamer.cpp src/stream_log.cpp)
 add_library(rowpilot::link ALIAS rowpilot_link)
-target_include_directories(rowpilot_link PUBLIC include)
+target_include_directories(rowpilot_link PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 # The emulator runs the firmware's own core (firmware/core/, header-only).
-target_link_libraries(rowpilot_link PUBLIC rowpilot::link_protocol rowpilot::vehicle PRIVATE rowpilot::firmware_core rowpilot_warnings)
+target_link_libraries(rowpilot_link PUBLIC rowpilot::link_protocol rowpilot::vehicle PRIVATE $<BUILD_INTERFACE:rowpilot_warnings>)

@@ -12,8 +12,8 @@ add_library(rowpilot_planner
   src/plan.cpp
   src/smoother.cpp)
 add_library(rowpilot::planner ALIAS rowpilot_planner)
-target_include_directories(rowpilot_planner PUBLIC include)
+target_include_directories(rowpilot_planner PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 # OMPL is private: only ompl_steering.cpp includes it (it costs ~15 s per file to compile).
 target_link_libraries(rowpilot_planner
   PUBLIC rowpilot::vehicle rowpilot::maps
-  PRIVATE rowpilot_ompl Ceres::ceres nlohmann_json::nlohmann_json rowpilot_warnings)
+  PRIVATE rowpilot_ompl Ceres::ceres nlohmann_json::nlohmann_json $<BUILD_INTERFACE:rowpilot_warnings>)

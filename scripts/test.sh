@@ -5,6 +5,8 @@
 #   3. bounded libFuzzer runs of the wire-protocol decoder and of the field
 #      and vehicle loaders (fails on any crash);
 #   4. a short run of the Google Benchmarks (reported, never a pass/fail gate).
+# Before them, the layering check; after the ci tests, `cmake --install` into
+# build/install and examples/cpp built and run against the installed package.
 # ccache and Ninja keep repeated runs fast. ROWPILOT_SKIP_ASAN=1 skips step 2.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -15,6 +17,9 @@ bash scripts/setup.sh
 export CCACHE_BASEDIR="$PWD" CCACHE_NOHASHDIR=1
 stage() { echo "== [$((SECONDS / 60))m$((SECONDS % 60))s] $*"; }
 
+stage "layers: every #include follows ARCHITECTURE.md"
+bash scripts/check_layers.sh
+
 jobs=$(nproc)
 for preset in ci $([[ ${ROWPILOT_SKIP_ASAN:-0} == 1 ]] || echo asan); do
   stage "configure + build: $preset"
@@ -22,6 +27,20 @@ for preset in ci $([[ ${ROWPILOT_SKIP_ASAN:-0} == 1 ]] || echo asan); do
   cmake --build --preset "$preset" -j "$jobs"
   stage "test: $preset"
   ctest --preset "$preset" -j "$jobs"
+  if [[ $preset == ci ]]; then
+    # The package as another project uses it: installed into a prefix,
+    # examples/cpp built against it with find_package(rowpilot), and run.
+    stage "install + examples/cpp against the installed package"
+    rm -rf build/install build/examples
+    cmake --install build/ci --prefix "$PWD/build/install" >/dev/null
+    cmake -S examples/cpp -B build/examples -G Ninja -DCMAKE_PREFIX_PATH="$PWD/build/install" \
+      -DCMAKE_CXX_COMPILER_LAUNCHER=ccache >/dev/null
+    cmake --build build/examples -j "$jobs"
+    build/examples/plan_field examples/fields/example_local.geojson examples/vehicles/paper_prototype.yaml build/examples/plan.json
+    build/examples/follow_plan build/examples/plan.json examples/vehicles/paper_prototype.yaml
+    build/examples/stream_plan build/examples/plan.json examples/vehicles/paper_prototype.yaml --emulate 3
+    build/install/bin/rowpilot --version
+  fi
 done
 
 stage "fuzz: the wire-protocol decoder, libFuzzer + ASan + UBSan, ${ROWPILOT_FUZZ_SECONDS:-30} s"

@@ -42,13 +42,15 @@ target_include_directories(maps_tests SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_link_libraries(maps_tests PRIVATE GDAL::GDAL)
 target_compile_options(maps_tests PRIVATE -Wno-maybe-uninitialized)
 
-set(ROWPILOT_TEST_LIBS rowpilot::planner)
+set(ROWPILOT_TEST_LIBS rowpilot::planner rowpilot::pipeline)
 rowpilot_add_test(planner_tests planner/trajectory_test.cpp planner/motion_model_test.cpp planner/transition_test.cpp
   planner/plan_test.cpp planner/smoother_test.cpp planner/plan_sweep_test.cpp)
 target_compile_options(planner_tests PRIVATE -Wno-maybe-uninitialized)
 # The OctoMap test writes its own .bt files.
 target_include_directories(planner_tests SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_link_libraries(planner_tests PRIVATE ${OCTOMAP_LIBRARIES})
+# One test sets OMPL's log level around a plan (the planner must put it back).
+target_link_libraries(planner_tests PRIVATE rowpilot_ompl)
 if(ROWPILOT_SANITIZE)
   # The sweep's independent checks are Boost.Geometry in the test itself: at
   # -O0 they took a real field minutes under the sanitizers.
@@ -70,10 +72,18 @@ if(ROWPILOT_HAVE_FIRMWARE_SIM)
 endif()
 
 set(ROWPILOT_TEST_LIBS rowpilot::link)
-rowpilot_add_test(link_tests link/protocol_test.cpp link/emulator_test.cpp link/serial_test.cpp
-  link/streamer_test.cpp link/wire_units_test.cpp)
+rowpilot_add_test(link_tests link/protocol_test.cpp link/serial_test.cpp link/wire_units_test.cpp)
+
+# The streamer against the emulated firmware on a pty, and the emulator itself.
+set(ROWPILOT_TEST_LIBS rowpilot::firmware_host)
+rowpilot_add_test(firmware_host_tests firmware/emulator_test.cpp link/streamer_test.cpp)
+
+set(ROWPILOT_TEST_LIBS rowpilot::pipeline rowpilot::firmware_host ${OCTOMAP_LIBRARIES})
+rowpilot_add_test(pipeline_tests pipeline/live_tracking_test.cpp pipeline/field_plan_test.cpp)
+target_include_directories(pipeline_tests SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+target_compile_options(pipeline_tests PRIVATE -Wno-maybe-uninitialized)
 
 set(ROWPILOT_TEST_LIBS rowpilot_cli_lib)
-rowpilot_add_test(cli_tests cli/cli_test.cpp cli/atomic_write_test.cpp cli/live_tracking_test.cpp)
+rowpilot_add_test(cli_tests cli/cli_test.cpp cli/atomic_write_test.cpp)
 target_link_libraries(cli_tests PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(cli_tests rowpilot)

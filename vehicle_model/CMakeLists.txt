@@ -8,6 +8,6 @@ add_library(rowpilot_vehicle
   src/capabilities.cpp
   src/paper_profiles.cpp)
 add_library(rowpilot::vehicle ALIAS rowpilot_vehicle)
-target_include_directories(rowpilot_vehicle PUBLIC include)
+target_include_directories(rowpilot_vehicle PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 # yaml-cpp is private: only profile_yaml.cpp reads files; the kinematics do no I/O.
-target_link_libraries(rowpilot_vehicle PUBLIC rowpilot::core PRIVATE yaml-cpp rowpilot_warnings)
+target_link_libraries(rowpilot_vehicle PUBLIC rowpilot::core PRIVATE yaml-cpp $<BUILD_INTERFACE:rowpilot_warnings>)

@@ -18,7 +18,7 @@
 
 #include "commands.hpp"
 #include "rowpilot/core/error.hpp"
-#include "rowpilot/link/emulator.hpp"
+#include "rowpilot/firmware/emulator.hpp"
 #include "rowpilot/link/serial_port.hpp"
 #include "rowpilot/core/format.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
@@ -110,12 +110,12 @@ int run_emulate(const EmulateOptions& o) {
     if (!o.link_path.empty()) std::filesystem::remove(o.link_path);
     return 0;
   }
-  link::EmulatorOptions eo;
+  firmware::EmulatorOptions eo;
   eo.watchdog_ms = static_cast<std::uint16_t>(o.watchdog_ms);
   eo.telemetry_hz = o.telemetry_hz;
   eo.home_switch_steps = home;
-  link::FirmwareEmulator emulator(vehicle, eo, 0);
-  link::serve(emulator, pty, std::chrono::steady_clock::now(), g_stop, o.duration_s);
+  firmware::FirmwareEmulator emulator(vehicle, eo, 0);
+  firmware::serve(emulator, pty, std::chrono::steady_clock::now(), g_stop, o.duration_s);
   if (!o.link_path.empty()) std::filesystem::remove(o.link_path);
   std::cerr << "emulator: " << emulator.frames_received() << " frames received, " << emulator.decode_errors()
             << " rejected\n";

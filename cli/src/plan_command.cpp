@@ -15,11 +15,7 @@
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/core/format.hpp"
-#include "rowpilot/maps/field_io.hpp"
-#include "rowpilot/maps/grid.hpp"
-#include "rowpilot/maps/lanes.hpp"
-#include "rowpilot/planner/plan.hpp"
-#include "rowpilot/planner/smoother.hpp"
+#include "rowpilot/pipeline/field_plan.hpp"
 #include "rowpilot/planner/trajectory_io.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
 
@@ -61,21 +57,11 @@ struct FieldMotionOptions {
   }
 };
 
-// The field and its lanes for the vehicle (with the distance field every
-// collision check uses).
-struct LoadedField {
-  maps::Field field;
-  maps::FieldLayout layout;
-};
-
-LoadedField load(const FieldMotionOptions& o, const VehicleProfile& vehicle) {
-  LoadedField f;
-  f.field = maps::load_field(o.field_path, field_load_options());
+pipeline::PreparedField load(const FieldMotionOptions& o, const VehicleProfile& vehicle) {
   maps::LaneOptions lo;
   lo.placement = maps::parse_lane_placement(o.lanes).value_or(maps::LanePlacement::automatic);
   lo.grid_resolution_m = o.grid_resolution_m;
-  f.layout = maps::derive_layout(f.field, vehicle, lo);
-  return f;
+  return pipeline::prepare_field(o.field_path, vehicle, lo, field_load_options());
 }
 
 struct PlanCliOptions {
@@ -133,7 +119,7 @@ int run_plan(const PlanCliOptions& o) {
   if (!o.end.empty()) po.end = parse_pose(o.end, "--end");
 
   const VehicleProfile vehicle = load_vehicle_profile(o.common.vehicle_path);
-  const LoadedField loaded = load(o.common, vehicle);
+  const pipeline::PreparedField loaded = load(o.common, vehicle);
   const maps::Field& field = loaded.field;
   const maps::FieldLayout& layout = loaded.layout;
 
@@ -151,18 +137,12 @@ int run_plan(const PlanCliOptions& o) {
       }
     };
   }
-  planner::Plan plan = planner::plan_field(field, layout, vehicle, po);
-  std::string smoothing;
-  if (!o.no_smooth) {
-    const planner::MotionModel model(vehicle, po.limits);
-    const planner::FootprintChecker checker = layout.checker(vehicle.geometry);
-    planner::SmootherOptions so;
-    so.lane_speed_mps = po.lane_speed_mps;
-    so.lanes = &layout.lanes;
-    planner::SmoothResult smoothed = planner::smooth(plan.trajectory, model, checker, so);
-    smoothing = smoothing_report(smoothed);
-    plan.trajectory = std::move(smoothed.trajectory);
-  }
+  pipeline::PlanJob job;
+  job.plan = std::move(po);
+  if (o.no_smooth) job.smooth.reset();
+  const pipeline::FieldPlan result = pipeline::plan_field(loaded, job);
+  const planner::Plan& plan = result.plan;
+  const std::string smoothing = result.smoothing ? smoothing_report(*result.smoothing) : "";
   const double planning_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   write_file_atomically(o.out_path, trajectory_to_json(plan.trajectory));
@@ -218,15 +198,13 @@ struct SmoothCliOptions {
 int run_smooth(const SmoothCliOptions& o) {
   const Trajectory planned = load_trajectory(o.plan_path);
   const VehicleProfile vehicle = load_vehicle_profile(o.common.vehicle_path);
-  const planner::MotionModel model(vehicle, o.common.limits());
-  const LoadedField loaded = load(o.common, vehicle);
+  const planner::MotionLimits limits = o.common.limits();
+  const pipeline::PreparedField loaded = load(o.common, vehicle);
   const maps::Field& field = loaded.field;
   const maps::FieldLayout& layout = loaded.layout;
-  const planner::FootprintChecker checker = layout.checker(vehicle.geometry);
   planner::SmootherOptions so;
   so.lane_speed_mps = o.common.lane_speed_mps;
-  so.lanes = &layout.lanes;
-  const planner::SmoothResult r = planner::smooth(planned, model, checker, so);
+  const planner::SmoothResult r = pipeline::smooth(loaded, planned, limits, so);
   write_file_atomically(o.out_path, trajectory_to_json(r.trajectory));
   if (!o.csv_path.empty()) write_file_atomically(o.csv_path, trajectory_to_csv(r.trajectory));
   if (!o.svg_path.empty()) {

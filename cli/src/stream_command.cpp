@@ -24,10 +24,18 @@
 #include "rowpilot/vehicle_model/paper_profiles.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
 #include "field_plot.hpp"
-#include "live_tracking.hpp"
-#include "stream_schedule.hpp"
+#include "rowpilot/pipeline/live_tracking.hpp"
+#include "rowpilot/pipeline/stream_schedule.hpp"
 
 namespace rowpilot::cli {
+
+using pipeline::LiveTrackingSummary;
+using pipeline::NmeaPoseDecoder;
+using pipeline::PoseDecoder;
+using pipeline::TextPoseDecoder;
+using pipeline::TrackingSource;
+using pipeline::UdpPoseInput;
+using pipeline::wire_schedule;
 namespace {
 
 std::atomic<bool> g_stop{false};

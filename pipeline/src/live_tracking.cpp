@@ -1,11 +1,11 @@
-#include "live_tracking.hpp"
+#include "rowpilot/pipeline/live_tracking.hpp"
 
 #include <algorithm>
 #include <cmath>
 
 #include "rowpilot/link/wire_units.hpp"
 
-namespace rowpilot::cli {
+namespace rowpilot::pipeline {
 
 TrackingSource::TrackingSource(const Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind, PoseInput* poses)
     : path_(plan),
@@ -71,4 +71,4 @@ LiveTrackingSummary TrackingSource::summary() const {
   return s;
 }
 
-}  // namespace rowpilot::cli
+}  // namespace rowpilot::pipeline

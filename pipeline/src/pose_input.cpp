@@ -1,4 +1,4 @@
-#include "pose_input.hpp"
+#include "rowpilot/pipeline/pose_input.hpp"
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -14,7 +14,7 @@
 
 #include "rowpilot/core/error.hpp"
 
-namespace rowpilot::cli {
+namespace rowpilot::pipeline {
 
 std::optional<Pose2> parse_pose_datagram(std::string_view text) {
   std::istringstream in{std::string(text)};
@@ -128,11 +128,11 @@ std::optional<Pose2> NmeaPoseDecoder::sentence(std::string_view s) {
 
 UdpPoseInput::UdpPoseInput(const std::string& host, int port, std::unique_ptr<PoseDecoder> decoder)
     : port_(port), decoder_(std::move(decoder)) {
-  if (port < 1 || port > 65535) throw_bad_input("--pose-udp: port " + std::to_string(port) + " is not in [1, 65535]");
+  if (port < 1 || port > 65535) throw_bad_input("pose input: port " + std::to_string(port) + " is not in [1, 65535]");
   sockaddr_in addr{};
   addr.sin_family = AF_INET;
   addr.sin_port = htons(static_cast<std::uint16_t>(port));
-  if (::inet_pton(AF_INET, host.c_str(), &addr.sin_addr) != 1) throw_bad_input("--pose-udp: '" + host + "' is not an IPv4 address");
+  if (::inet_pton(AF_INET, host.c_str(), &addr.sin_addr) != 1) throw_bad_input("pose input: '" + host + "' is not an IPv4 address");
   fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   if (fd_ < 0) throw Error(ErrorKind::link, std::string("pose input: socket: ") + std::strerror(errno));
   if (::bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
@@ -159,4 +159,4 @@ std::optional<Pose2> UdpPoseInput::poll() {
   return newest;
 }
 
-}  // namespace rowpilot::cli
+}  // namespace rowpilot::pipeline

@@ -1,10 +1,10 @@
-#include "stream_schedule.hpp"
+#include "rowpilot/pipeline/stream_schedule.hpp"
 
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/core/format.hpp"
 #include "rowpilot/link/wire_units.hpp"
 
-namespace rowpilot::cli {
+namespace rowpilot::pipeline {
 
 std::vector<link::TimedSetpoint> wire_schedule(const std::vector<tracker::TimedWheels>& setpoints, const VehicleProfile& vehicle,
                                                const std::string& source) {
@@ -19,4 +19,4 @@ std::vector<link::TimedSetpoint> wire_schedule(const std::vector<tracker::TimedW
   return out;
 }
 
-}  // namespace rowpilot::cli
+}  // namespace rowpilot::pipeline

@@ -11,6 +11,7 @@
 #include <ompl/util/Console.h>
 
 #include <algorithm>
+#include <mutex>
 #include <queue>
 #include <cmath>
 #include <random>
@@ -246,9 +247,47 @@ Maneuver reeds_shepp_maneuver(const Pose2& from, const Pose2& to, double radius)
   return m;
 }
 
+namespace {
+
+// OMPL's log level is the process's: silenced while any search runs (a
+// failed search is reported through OmplResult), and put back as the host
+// program had it when the last one ends.
+class QuietOmpl {
+ public:
+  QuietOmpl() {
+    const std::lock_guard<std::mutex> lock(mutex());
+    if (active()++ == 0) {
+      saved() = ompl::msg::getLogLevel();
+      ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
+    }
+  }
+  ~QuietOmpl() {
+    const std::lock_guard<std::mutex> lock(mutex());
+    if (--active() == 0) ompl::msg::setLogLevel(saved());
+  }
+  QuietOmpl(const QuietOmpl&) = delete;
+  QuietOmpl& operator=(const QuietOmpl&) = delete;
+
+ private:
+  static std::mutex& mutex() {
+    static std::mutex m;
+    return m;
+  }
+  static int& active() {
+    static int n = 0;
+    return n;
+  }
+  static ompl::msg::LogLevel& saved() {
+    static ompl::msg::LogLevel level = ompl::msg::LOG_INFO;
+    return level;
+  }
+};
+
+}  // namespace
+
 OmplResult plan_with_ompl(const Pose2& from, const std::vector<Pose2>& all_goals, const MotionModel& model,
                           const FootprintChecker& checker, const OmplSearch& search) {
-  ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
+  const QuietOmpl quiet;
   OmplResult result;
   std::vector<std::size_t> goals;  // the free ones
   for (std::size_t g = 0; g < all_goals.size(); ++g) {

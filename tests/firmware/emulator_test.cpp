@@ -2,7 +2,7 @@
 // their setpoints, steering within its rate and acceleration, the watchdog,
 // STOP, validity, garbage. The emulator runs the firmware's own core.
 
-#include "rowpilot/link/emulator.hpp"
+#include "rowpilot/firmware/emulator.hpp"
 
 #include <gtest/gtest.h>
 
@@ -13,6 +13,10 @@
 
 namespace rowpilot::link {
 namespace {
+
+using firmware::EmulatorOptions;
+using firmware::FirmwareEmulator;
+using firmware::serve;
 
 using namespace protocol;
 

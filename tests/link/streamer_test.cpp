@@ -16,13 +16,17 @@
 #include <thread>
 
 #include "rowpilot/core/error.hpp"
-#include "rowpilot/link/emulator.hpp"
+#include "rowpilot/firmware/emulator.hpp"
 #include "rowpilot/link/stream_log.hpp"
 #include "rowpilot/link/wire_units.hpp"
 #include "support/test_data.hpp"
 
 namespace rowpilot::link {
 namespace {
+
+using firmware::EmulatorOptions;
+using firmware::FirmwareEmulator;
+using firmware::serve;
 
 using namespace protocol;
 using testing::HasSubstr;

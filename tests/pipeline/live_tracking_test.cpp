@@ -3,7 +3,7 @@
 // and steppers), its TELEMETRY comes back as wheel odometry, and the tracker
 // must drive the whole plan on it: every segment, on the path, to its end.
 
-#include "live_tracking.hpp"
+#include "rowpilot/pipeline/live_tracking.hpp"
 
 #include <gtest/gtest.h>
 
@@ -22,19 +22,19 @@
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/error.hpp"
 
-#include "rowpilot/link/emulator.hpp"
+#include "rowpilot/firmware/emulator.hpp"
 #include "rowpilot/link/wire_units.hpp"
 #include "rowpilot/tracker/scenarios.hpp"
 #include "support/test_data.hpp"
 
-namespace rowpilot::cli {
+namespace rowpilot::pipeline {
 namespace {
 
 using namespace link::protocol;
 
 // Streams `source` to `fw` at 50 Hz in simulated time, as the streamer would;
 // `after` runs after each period.
-LiveTrackingSummary drive(TrackingSource& source, link::FirmwareEmulator& fw, const VehicleProfile& p, double limit_s,
+LiveTrackingSummary drive(TrackingSource& source, firmware::FirmwareEmulator& fw, const VehicleProfile& p, double limit_s,
                           const std::function<void(std::uint32_t)>& after = {}) {
   Decoder decoder;
   std::uint16_t seq = 0;
@@ -66,7 +66,7 @@ TEST(LiveTracking, TheTrackerDrivesPlansOnTheFirmwaresOdometry) {
   const VehicleProfile p = test::paper_prototype();
   for (const tracker::Scenario& sc : tracker::default_scenarios(p)) {
     if (sc.name != "headland U-turn" && sc.name != "crab shift" && sc.name != "curved row") continue;
-    link::FirmwareEmulator fw(p, {}, 0);
+    firmware::FirmwareEmulator fw(p, {}, 0);
     TrackingSource source(sc.plan, p, tracker::ControllerKind::four_ws);
     const LiveTrackingSummary s = drive(source, fw, p, 3.0 * sc.plan.duration_s() + 10.0);
     EXPECT_TRUE(s.finished) << sc.name;
@@ -83,7 +83,7 @@ TEST(LiveTracking, TheTrackerDrivesPlansOnTheFirmwaresOdometry) {
 // angles, integrated from the true start), served as a 10 Hz pose input.
 struct TruthPoses final : PoseInput {
   TruthPoses(const VehicleProfile& p, const Pose2& start) : units(p), truth(p.geometry, start) {}
-  void update(const link::FirmwareEmulator& fw, std::uint32_t t_ms) {
+  void update(const firmware::FirmwareEmulator& fw, std::uint32_t t_ms) {
     WheelStates w{};
     for (std::size_t i = 0; i < 4; ++i) {
       w[i].speed_mps = units.counts_per_tick_to_speed_mps(fw.wheel_speed_counts_x16()[i] / 16.0);
@@ -115,7 +115,7 @@ TEST(LiveTracking, ExternalPosesCorrectWhatOdometryCannotSee) {
   start.y_m += 0.15 * std::cos(start.yaw_rad);
   const TrajectorySample& end = row->plan.samples.back();
   for (const bool with_poses : {false, true}) {
-    link::FirmwareEmulator fw(p, {}, 0);
+    firmware::FirmwareEmulator fw(p, {}, 0);
     TruthPoses truth(p, start);
     truth.serve = with_poses;
     TrackingSource source(row->plan, p, tracker::ControllerKind::four_ws, &truth);
@@ -216,4 +216,4 @@ TEST(PoseInput, NmeaGgaAndHdtBecomeAPoseInThePlansFrame) {
 }
 
 }  // namespace
-}  // namespace rowpilot::cli
+}  // namespace rowpilot::pipeline

@@ -6,7 +6,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <octomap/OcTree.h>
+#include <ompl/util/Console.h>
 
 #include <atomic>
 #include <filesystem>
@@ -18,8 +18,10 @@
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/maps/field_io.hpp"
 #include "rowpilot/maps/generator.hpp"
+#include "rowpilot/pipeline/field_plan.hpp"
 #include "rowpilot/planner/trajectory_io.hpp"
 #include "support/test_data.hpp"
+#include "support/voxel_bands.hpp"
 
 namespace rowpilot::planner {
 namespace {
@@ -32,12 +34,16 @@ struct Planned {
   Plan plan;
 };
 
+// Through the pipeline a program uses (unsmoothed: the planner's own plan).
 Planned plan_of(maps::Field field, const PlanOptions& o = {}) {
+  pipeline::PreparedField f = pipeline::prepare_field(std::move(field), test::paper_prototype());
+  pipeline::PlanJob job;
+  job.plan = o;
+  job.smooth.reset();
   Planned p;
-  p.field = std::move(field);
-  const VehicleProfile v = test::paper_prototype();
-  p.layout = maps::derive_layout(p.field, v);
-  p.plan = plan_field(p.field, p.layout, v, o);
+  p.plan = pipeline::plan_field(f, job).plan;
+  p.field = std::move(f.field);
+  p.layout = std::move(f.layout);
   return p;
 }
 
@@ -224,6 +230,17 @@ TEST(PlanDeterminism, TheSameSeedGivesTheSameFileAfterOtherPlansAndWithEveryCore
   EXPECT_EQ(a, d) << "the plan differs with every core busy";
 }
 
+TEST(PlanDeterminism, OmplsLogLevelIsPutBackAsTheProgramHadIt) {
+  // A host program's OMPL logging is its own: silenced only while a search runs.
+  ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
+  const Planned p = plan_of(searched_field());
+  std::size_t searched = 0;
+  for (const PlannedTransition& t : p.plan.transitions) searched += t.plan.used_ompl;
+  ASSERT_GT(searched, 0u);
+  EXPECT_EQ(ompl::msg::getLogLevel(), ompl::msg::LOG_WARN);
+  ompl::msg::setLogLevel(ompl::msg::LOG_INFO);
+}
+
 TEST(PlanDeterminism, TheTimeLimitFailsLoudlyInsteadOfChangingThePlan) {
   const maps::Field field = searched_field();
   const VehicleProfile v = test::paper_prototype();
@@ -239,36 +256,9 @@ TEST(PlanDeterminism, TheTimeLimitFailsLoudlyInsteadOfChangingThePlan) {
 namespace rowpilot::planner {
 namespace {
 
-// An OctoMap the field names: walls of voxels 1.5 m tall and 0.3 m thick
-// across the field at each of `walls_x_m` (and a floor of ground voxels
-// under the field), written as a .bt.
+// Walls of voxels 1.5 m tall across the field at each of `walls_x_m`.
 std::filesystem::path wall_octomap(const maps::Field& f, const std::vector<double>& walls_x_m, const std::string& name) {
-  constexpr double kRes = 0.1;
-  octomap::OcTree tree(kRes);
-  const maps::Box box = boost::geometry::return_envelope<maps::Box>(f.boundary);
-  for (double x = box.min_corner().x(); x < box.max_corner().x(); x += kRes) {
-    for (double y = box.min_corner().y(); y < box.max_corner().y(); y += kRes) tree.updateNode(octomap::point3d(float(x), float(y), 0.05f), true);
-  }
-  for (const double x_m : walls_x_m) {
-    for (double x = x_m + 0.05; x < x_m + 0.3; x += kRes) {
-      for (double y = box.min_corner().y(); y < box.max_corner().y(); y += kRes) {
-        for (double z = 0.15; z < 1.5; z += kRes) tree.updateNode(octomap::point3d(float(x), float(y), float(z)), true);
-      }
-    }
-  }
-  const auto path = std::filesystem::temp_directory_path() / "rowpilot_plan_tests" / name;
-  std::filesystem::create_directories(path.parent_path());
-  tree.writeBinary(path.string());
-  return path;
-}
-
-double furthest_east(const Trajectory& t, const Geometry& g) {
-  double x = -INFINITY;
-  for (const TrajectorySample& s : t.samples) {
-    // The footprint's furthest corner.
-    x = std::max(x, s.x_m + 0.5 * g.footprint_length_m * std::abs(std::cos(s.heading_rad)) + 0.5 * g.footprint_width_m * std::abs(std::sin(s.heading_rad)));
-  }
-  return x;
+  return test::write_voxel_bands(f, walls_x_m, 1.5, std::filesystem::temp_directory_path() / "rowpilot_plan_tests" / name);
 }
 
 TEST(PlanOctomap, AVoxelWallAcrossTheHeadlandIsPlannedAroundOrNamed) {
@@ -280,7 +270,7 @@ TEST(PlanOctomap, AVoxelWallAcrossTheHeadlandIsPlannedAroundOrNamed) {
   const maps::Field open = maps::generate_field(spec);
   const VehicleProfile v = test::paper_prototype();
   const Planned free_plan = plan_of(open);
-  const double reach = furthest_east(free_plan.plan.trajectory, v.geometry);
+  const double reach = test::furthest_east(free_plan.plan.trajectory, v.geometry);
   ASSERT_GT(reach, spec.length_m + 1.0);  // the turns use the east headland
 
   // A wall just inside where the turns reached: they must keep short of it.
@@ -288,7 +278,7 @@ TEST(PlanOctomap, AVoxelWallAcrossTheHeadlandIsPlannedAroundOrNamed) {
   const double wall = reach - 0.6;
   walled.octomap_path = wall_octomap(open, {wall}, "wall.bt").string();
   const Planned p = plan_of(walled);
-  EXPECT_LT(furthest_east(p.plan.trajectory, v.geometry), wall);
+  EXPECT_LT(test::furthest_east(p.plan.trajectory, v.geometry), wall);
   check_all(p);
 
   // Walls just beyond both ends of the rows leave no way from one lane to
@@ -328,21 +318,7 @@ TEST(PlanLowCrop, StraddledRowsAreDrivenOverButNeverUnderAWheel) {
 
 // A band of voxels `top_m` tall and 0.3 m wide across the field at x_m.
 std::filesystem::path band_octomap(const maps::Field& f, double x_m, double top_m, const std::string& name) {
-  constexpr double kRes = 0.1;
-  octomap::OcTree tree(kRes);
-  const maps::Box box = boost::geometry::return_envelope<maps::Box>(f.boundary);
-  for (double x = box.min_corner().x(); x < box.max_corner().x(); x += kRes) {
-    for (double y = box.min_corner().y(); y < box.max_corner().y(); y += kRes) tree.updateNode(octomap::point3d(float(x), float(y), 0.05f), true);
-  }
-  for (double x = x_m + 0.05; x < x_m + 0.3; x += kRes) {
-    for (double y = box.min_corner().y(); y < box.max_corner().y(); y += kRes) {
-      for (double z = 0.15; z < top_m; z += kRes) tree.updateNode(octomap::point3d(float(x), float(y), float(z)), true);
-    }
-  }
-  const auto path = std::filesystem::temp_directory_path() / "rowpilot_plan_tests" / name;
-  std::filesystem::create_directories(path.parent_path());
-  tree.writeBinary(path.string());
-  return path;
+  return test::write_voxel_bands(f, {x_m}, top_m, std::filesystem::temp_directory_path() / "rowpilot_plan_tests" / name);
 }
 
 TEST(PlanLowCrop, LowVoxelsStopTheWheelsNotTheBody) {
@@ -353,7 +329,7 @@ TEST(PlanLowCrop, LowVoxelsStopTheWheelsNotTheBody) {
   spec.headland_m = 8.0;
   const maps::Field open = maps::generate_field(spec);
   const Geometry& g = test::paper_prototype().geometry;
-  const double reach = furthest_east(plan_of(open).plan.trajectory, g);
+  const double reach = test::furthest_east(plan_of(open).plan.trajectory, g);
   // Low crop (0.2 m, under the 0.25 m clearance) across the east headland
   // where the turns reached: no wheel crosses onto it.
   const double band = reach - 0.3;
@@ -372,7 +348,7 @@ TEST(PlanLowCrop, LowVoxelsStopTheWheelsNotTheBody) {
   tall.octomap_path = band_octomap(open, band, 1.0, "tall_band.bt").string();
   const Planned q = plan_of(tall);
   EXPECT_FALSE(q.layout.low_crop);
-  EXPECT_LT(furthest_east(q.plan.trajectory, g), band);
+  EXPECT_LT(test::furthest_east(q.plan.trajectory, g), band);
 }
 
 }  // namespace

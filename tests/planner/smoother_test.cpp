@@ -14,6 +14,7 @@
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/maps/field_io.hpp"
 #include "rowpilot/maps/generator.hpp"
+#include "rowpilot/pipeline/field_plan.hpp"
 #include "rowpilot/planner/plan.hpp"
 #include "support/test_data.hpp"
 
@@ -30,9 +31,10 @@ struct Planned {
 
 Planned plan(maps::Field field, const PlanOptions& o = {}) {
   Planned s;
-  s.field = std::move(field);
   const VehicleProfile v = test::paper_prototype();
-  s.layout = maps::derive_layout(s.field, v);
+  pipeline::PreparedField prepared = pipeline::prepare_field(std::move(field), v);
+  s.field = std::move(prepared.field);
+  s.layout = std::move(prepared.layout);
   s.checker = std::make_unique<FootprintChecker>(s.layout.checker(v.geometry));
   s.model = std::make_unique<MotionModel>(v, o.limits);
   s.planned = plan_field(s.field, s.layout, v, o).trajectory;

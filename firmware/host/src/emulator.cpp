@@ -1,4 +1,4 @@
-#include "rowpilot/link/emulator.hpp"
+#include "rowpilot/firmware/emulator.hpp"
 
 #include <cmath>
 
@@ -6,7 +6,7 @@
 #include "rowpilot/link/wire_units.hpp"
 #include "rowpilot/vehicle_model/firmware_units.hpp"
 
-namespace rowpilot::link {
+namespace rowpilot::firmware {
 
 namespace {
 
@@ -14,7 +14,7 @@ namespace fw = rowpilot::firmware;
 
 // The firmware's defaults from a profile: what its CONFIG would carry.
 fw::CoreDefaults defaults_of(const VehicleProfile& p, const EmulatorOptions& o) {
-  const protocol::Config c = to_wire_config(p, o.watchdog_ms);
+  const link::protocol::Config c = link::to_wire_config(p, o.watchdog_ms);
   fw::CoreDefaults d;
   d.watchdog_ms = o.watchdog_ms;
   d.kp = static_cast<float>(c.kp_q16) / 65536.0f;
@@ -142,7 +142,7 @@ FirmwareEmulator::FirmwareEmulator(const VehicleProfile& p, const EmulatorOption
   if (o.home_switch_steps) {
     s_->core.begin_homing();
   } else {  // the emulated steering knows where it is: homed
-    s_->core.set_fault(protocol::kFaultNotHomed, false);
+    s_->core.set_fault(link::protocol::kFaultNotHomed, false);
   }
   s_->core.poll(0);  // the boot HEARTBEAT
   s_->drain();
@@ -185,4 +185,4 @@ std::uint16_t FirmwareEmulator::watchdog_ms() const noexcept { return s_->core.w
 std::uint32_t FirmwareEmulator::frames_received() const noexcept { return s_->core.frames_received(); }
 std::uint32_t FirmwareEmulator::decode_errors() const noexcept { return s_->core.decode_errors(); }
 
-}  // namespace rowpilot::link
+}  // namespace rowpilot::firmware

@@ -2,11 +2,11 @@
 #include <poll.h>
 #include <unistd.h>
 
-#include "rowpilot/link/emulator.hpp"
+#include "rowpilot/firmware/emulator.hpp"
 
-namespace rowpilot::link {
+namespace rowpilot::firmware {
 
-void serve(FirmwareEmulator& emulator, PseudoTerminal& pty, std::chrono::steady_clock::time_point origin,
+void serve(FirmwareEmulator& emulator, link::PseudoTerminal& pty, std::chrono::steady_clock::time_point origin,
            const std::atomic<bool>& stop, double duration_s) {
   const int fd = pty.master_fd();
   ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) | O_NONBLOCK);
@@ -33,4 +33,4 @@ void serve(FirmwareEmulator& emulator, PseudoTerminal& pty, std::chrono::steady_
   }
 }
 
-}  // namespace rowpilot::link
+}  // namespace rowpilot::firmware

@@ -10,14 +10,14 @@
 #include <string>
 #include <vector>
 
-#include "pose_input.hpp"
+#include "rowpilot/pipeline/pose_input.hpp"
 #include "rowpilot/link/streamer.hpp"
 #include "rowpilot/planner/trajectory.hpp"
 #include "rowpilot/tracker/odometry.hpp"
 #include "rowpilot/tracker/tracker.hpp"
 #include "rowpilot/vehicle_model/firmware_units.hpp"
 
-namespace rowpilot::cli {
+namespace rowpilot::pipeline {
 
 struct LiveTrackingSummary {
   std::size_t steps = 0;
@@ -67,4 +67,4 @@ class TrackingSource final : public link::SetpointSource, public link::StreamObs
   std::size_t xt_n_ = 0;
 };
 
-}  // namespace rowpilot::cli
+}  // namespace rowpilot::pipeline

@@ -17,7 +17,7 @@
 #include "rowpilot/core/geometry.hpp"
 #include "rowpilot/maps/projection.hpp"
 
-namespace rowpilot::cli {
+namespace rowpilot::pipeline {
 
 class PoseInput {
  public:
@@ -89,4 +89,4 @@ class UdpPoseInput final : public PoseInput {
 // The NMEA 0183 checksum of a sentence's body (between '$' and '*').
 [[nodiscard]] std::uint8_t nmea_checksum(std::string_view body) noexcept;
 
-}  // namespace rowpilot::cli
+}  // namespace rowpilot::pipeline

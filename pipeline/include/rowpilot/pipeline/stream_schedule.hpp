@@ -10,11 +10,11 @@
 #include "rowpilot/tracker/setpoints.hpp"
 #include "rowpilot/vehicle_model/profile.hpp"
 
-namespace rowpilot::cli {
+namespace rowpilot::pipeline {
 
 // Throws rowpilot::Error (infeasible) naming `source` and the time of a
 // setpoint whose angle or speed does not fit the protocol's int16 fields.
 [[nodiscard]] std::vector<link::TimedSetpoint> wire_schedule(const std::vector<tracker::TimedWheels>& setpoints,
                                                              const VehicleProfile& vehicle, const std::string& source);
 
-}  // namespace rowpilot::cli
+}  // namespace rowpilot::pipeline

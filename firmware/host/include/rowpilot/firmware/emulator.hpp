@@ -22,7 +22,7 @@
 #include "rowpilot/link/serial_port.hpp"
 #include "rowpilot/vehicle_model/profile.hpp"
 
-namespace rowpilot::link {
+namespace rowpilot::firmware {
 
 struct EmulatorOptions {
   std::uint16_t watchdog_ms = 200;  // until a CONFIG changes it
@@ -68,7 +68,7 @@ class FirmwareEmulator {
 // milliseconds since `origin`, until `stop` is set or `duration_s` (when > 0)
 // has passed. Output the host does not read is dropped once the pty's buffer
 // is full, as the Mega's UART would drop it.
-void serve(FirmwareEmulator& emulator, PseudoTerminal& pty, std::chrono::steady_clock::time_point origin,
+void serve(FirmwareEmulator& emulator, link::PseudoTerminal& pty, std::chrono::steady_clock::time_point origin,
            const std::atomic<bool>& stop, double duration_s = 0.0);
 
-}  // namespace rowpilot::link
+}  // namespace rowpilot::firmware

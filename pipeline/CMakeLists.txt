@@ -1,0 +1,13 @@
+# The pipelines a program runs: a field planned end to end, the closed loop
+# on a live link with its pose inputs, the stream's schedule. Above every
+# other library; the CLI is option parsing and printing on top of it.
+add_library(rowpilot_pipeline
+  src/field_plan.cpp
+  src/live_tracking.cpp
+  src/pose_input.cpp
+  src/stream_schedule.cpp)
+add_library(rowpilot::pipeline ALIAS rowpilot_pipeline)
+target_include_directories(rowpilot_pipeline PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(rowpilot_pipeline
+  PUBLIC rowpilot::vehicle rowpilot::maps rowpilot::planner rowpilot::tracker rowpilot::link
+  PRIVATE $<BUILD_INTERFACE:rowpilot_warnings>)

@@ -1,0 +1,43 @@
+#include "rowpilot/pipeline/field_plan.hpp"
+
+#include <utility>
+
+#include "rowpilot/planner/motion_model.hpp"
+
+namespace rowpilot::pipeline {
+
+PreparedField prepare_field(const std::filesystem::path& field_path, const VehicleProfile& vehicle, const maps::LaneOptions& lanes,
+                            const maps::FieldLoadOptions& load) {
+  return prepare_field(maps::load_field(field_path, load), vehicle, lanes);
+}
+
+PreparedField prepare_field(maps::Field field, const VehicleProfile& vehicle, const maps::LaneOptions& lanes) {
+  PreparedField p;
+  p.field = std::move(field);
+  p.vehicle = vehicle;
+  p.layout = maps::derive_layout(p.field, p.vehicle, lanes);
+  return p;
+}
+
+planner::SmoothResult smooth(const PreparedField& field, const Trajectory& planned, const planner::MotionLimits& limits,
+                             planner::SmootherOptions options) {
+  const planner::MotionModel model(field.vehicle, limits);
+  const planner::FootprintChecker checker = field.layout.checker(field.vehicle.geometry);
+  options.lanes = &field.layout.lanes;
+  return planner::smooth(planned, model, checker, options);
+}
+
+FieldPlan plan_field(const PreparedField& field, const PlanJob& job) {
+  FieldPlan out;
+  out.plan = planner::plan_field(field.field, field.layout, field.vehicle, job.plan);
+  if (job.smooth) {
+    planner::SmootherOptions so = *job.smooth;
+    so.lane_speed_mps = job.plan.lane_speed_mps;
+    out.smoothing = smooth(field, out.plan.trajectory, job.plan.limits, so);
+    out.plan.trajectory = std::move(out.smoothing->trajectory);
+    out.smoothing->trajectory = {};
+  }
+  return out;
+}
+
+}  // namespace rowpilot::pipeline
