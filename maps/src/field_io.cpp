@@ -5,7 +5,9 @@
 #include <boost/numeric/conversion/converter_policies.hpp>
 
 #include <cmath>
+#include <cstdint>
 #include <cstring>
+#include <string_view>
 
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/error.hpp"
@@ -38,9 +40,52 @@ void project_ring(Ring& ring, const LocalProjection& proj) {
 
 // --- ISO 11783-10 -----------------------------------------------------------
 
-const char* attr(const tinyxml2::XMLElement* e, const char* name) {
+// Whether `s` is well-formed UTF-8 (no overlong forms, surrogates or code
+// points beyond U+10FFFF).
+bool valid_utf8(std::string_view s) {
+  for (std::size_t i = 0; i < s.size();) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    std::size_t n = 0;
+    std::uint32_t cp = 0;
+    if (c < 0x80) {
+      ++i;
+      continue;
+    }
+    if (c >= 0xC2 && c <= 0xDF) n = 1, cp = c & 0x1Fu;
+    else if (c >= 0xE0 && c <= 0xEF) n = 2, cp = c & 0x0Fu;
+    else if (c >= 0xF0 && c <= 0xF4) n = 3, cp = c & 0x07u;
+    else return false;
+    for (std::size_t k = 1; k <= n; ++k) {
+      if (i + k >= s.size()) return false;
+      const auto d = static_cast<unsigned char>(s[i + k]);
+      if ((d & 0xC0u) != 0x80u) return false;
+      cp = (cp << 6) | (d & 0x3Fu);
+    }
+    if ((n == 2 && (cp < 0x800 || (cp >= 0xD800 && cp <= 0xDFFF))) || (n == 3 && (cp < 0x10000 || cp > 0x10FFFF))) return false;
+    i += n + 1;
+  }
+  return true;
+}
+
+// An attribute's text, in UTF-8. The files declare UTF-8, but farm software
+// writes some in ISO 8859-1 ("Bl\xe9" for "Blé"): text that is not valid
+// UTF-8 is read as ISO 8859-1.
+std::string attr(const tinyxml2::XMLElement* e, const char* name) {
   const char* v = e->Attribute(name);
-  return v == nullptr ? "" : v;
+  if (v == nullptr) return "";
+  const std::string text(v);
+  if (valid_utf8(text)) return text;
+  std::string out;
+  for (const char ch : text) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c < 0x80) {
+      out += ch;
+    } else {
+      out += static_cast<char>(0xC0 | (c >> 6));
+      out += static_cast<char>(0x80 | (c & 0x3F));
+    }
+  }
+  return out;
 }
 
 double number_attr(const tinyxml2::XMLElement* e, const char* name, const std::string& where) {
@@ -60,10 +105,10 @@ class IsoXmlReader {
     f.name = attr(pfd_, "C");
     // The projection origin: the first point of the first boundary.
     for (const auto* pln = pfd_->FirstChildElement("PLN"); pln != nullptr; pln = pln->NextSiblingElement("PLN")) {
-      if (std::strcmp(attr(pln, "A"), "1") != 0) continue;
+      if (attr(pln, "A") != "1") continue;
       if (const auto* lsg = pln->FirstChildElement("LSG")) {
         if (const auto* pnt = lsg->FirstChildElement("PNT")) {
-          const std::string where = "boundary PLN '" + std::string(attr(pln, "B")) + "', first PNT";
+          const std::string where = "boundary PLN '" + attr(pln, "B") + "', first PNT";
           origin_ = GeoOrigin{number_attr(pnt, "C", where), number_attr(pnt, "D", where), 0.0};
           if (std::abs(origin_->lat_deg) > 90.0 || std::abs(origin_->lon_deg) > 180.0) {
             throw_bad_input(where + ": latitude/longitude out of range");
@@ -80,7 +125,7 @@ class IsoXmlReader {
     int index = 0;
     for (const auto* pln = pfd_->FirstChildElement("PLN"); pln != nullptr; pln = pln->NextSiblingElement("PLN"), ++index) {
       const std::string type = attr(pln, "A");
-      const std::string where = "PLN " + std::to_string(index) + " ('" + std::string(attr(pln, "B")) + "')";
+      const std::string where = "PLN " + std::to_string(index) + " ('" + attr(pln, "B") + "')";
       if (type == "1") {
         if (have_boundary) {
           f.notes.push_back(where + ": a further boundary polygon, ignored");

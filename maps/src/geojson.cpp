@@ -659,8 +659,11 @@ class Writer {
                                  {{"type", "Point"}, {"coordinates", position(field_.entrances[i])}}));
     }
     // One feature per line: readable, and diffs of field files stay small.
-    std::string out = "{\"type\":\"FeatureCollection\",\"rowpilot\":" + header.dump() + ",\"features\":[\n";
-    for (std::size_t i = 0; i < features.size(); ++i) out += features[i].dump() + (i + 1 < features.size() ? ",\n" : "\n");
+    // Text that is not UTF-8 (every loader should have made it so) is
+    // written with U+FFFD in its place rather than not at all.
+    const auto dump = [](const nlohmann::json& j) { return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace); };
+    std::string out = "{\"type\":\"FeatureCollection\",\"rowpilot\":" + dump(header) + ",\"features\":[\n";
+    for (std::size_t i = 0; i < features.size(); ++i) out += dump(features[i]) + (i + 1 < features.size() ? ",\n" : "\n");
     return out + "]}\n";
   }
 

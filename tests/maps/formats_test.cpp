@@ -79,6 +79,23 @@ TEST(Formats, IsoXmlGuidanceBecomesRows) {
   }
 }
 
+TEST(Formats, IsoXmlTextInLatin1IsReadAsUtf8AndWrittenBack) {
+  // Found by the field fuzzer: a name in ISO 8859-1 in a file that declares
+  // UTF-8 made the GeoJSON writer throw. "Bl\xe9" is "Blé" in ISO 8859-1.
+  const std::string xml =
+      "<?xml version=\"1.0\" encoding=\"UTF-8\"?><ISO11783_TaskData><PFD A=\"PFD1\" C=\"Bl\xe9 Nord\">"
+      "<PLN A=\"1\"><LSG A=\"1\"><PNT A=\"2\" C=\"51.0\" D=\"7.0\"/><PNT A=\"2\" C=\"51.0\" D=\"7.001\"/>"
+      "<PNT A=\"2\" C=\"51.001\" D=\"7.001\"/><PNT A=\"2\" C=\"51.001\" D=\"7.0\"/><PNT A=\"2\" C=\"51.0\" D=\"7.0\"/>"
+      "</LSG></PLN></PFD></ISO11783_TaskData>";
+  const Field f = parse_field_isoxml(xml, "latin1.xml");
+  EXPECT_EQ(f.name, "Bl\u00e9 Nord");
+  EXPECT_EQ(parse_field_geojson(to_geojson(f), "written.geojson").name, f.name);
+  // Valid UTF-8 is kept as it is.
+  std::string utf8 = xml;
+  utf8.replace(utf8.find("Bl\xe9"), 3, "Bl\u00e9");
+  EXPECT_EQ(parse_field_isoxml(utf8, "utf8.xml").name, "Bl\u00e9 Nord");
+}
+
 TEST(Formats, MalformedFilesNameTheProblem) {
   EXPECT_THAT(test::error_of([] { (void)parse_field_wkt("POLYGON ((0 0, 1 0, 1 1", "f.wkt"); }), HasSubstr("f.wkt: not a WKT"));
   EXPECT_THAT(test::error_of([] { (void)parse_field_wkt("POLYGON ((0 0, 100 0, 100 100, 0 100))", "f.wkt"); }),
