@@ -11,7 +11,7 @@ target_link_libraries(rowpilot_link_protocol_freestanding PRIVATE rowpilot_link_
 target_compile_options(rowpilot_link_protocol_freestanding PRIVATE -ffreestanding -fno-exceptions -fno-rtti)
 
 # Host side: serial port (termios), pseudo-terminals, firmware emulator.
-add_library(rowpilot_link src/serial_port.cpp src/wire_units.cpp src/streamer.cpp src/stream_log.cpp)
+add_library(rowpilot_link src/serial_port.cpp src/wire_units.cpp src/stream_session.cpp src/streamer.cpp src/stream_log.cpp)
 add_library(rowpilot::link ALIAS rowpilot_link)
 target_include_directories(rowpilot_link PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 # The emulator runs the firmware's own core (firmware/core/, header-only).

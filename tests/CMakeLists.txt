@@ -76,7 +76,7 @@ rowpilot_add_test(link_tests link/protocol_test.cpp link/serial_test.cpp link/wi
 
 # The streamer against the emulated firmware on a pty, and the emulator itself.
 set(ROWPILOT_TEST_LIBS rowpilot::firmware_host)
-rowpilot_add_test(firmware_host_tests firmware/emulator_test.cpp link/streamer_test.cpp)
+rowpilot_add_test(firmware_host_tests firmware/emulator_test.cpp link/streamer_test.cpp link/stream_session_test.cpp)
 
 set(ROWPILOT_TEST_LIBS rowpilot::pipeline rowpilot::firmware_host ${OCTOMAP_LIBRARIES})
 rowpilot_add_test(pipeline_tests pipeline/live_tracking_test.cpp pipeline/field_plan_test.cpp)

@@ -7,12 +7,14 @@
 // between sends. On the end of the source, a stop request (Ctrl-C) or any
 // error it sends STOP. A port that vanishes is reopened for a while (the
 // firmware reboots on reopen: the streamer waits for its HEARTBEAT again and
-// resumes at the current time); if it does not come back, STOP is attempted
-// and the result says link_lost.
+// resumes at the current time); if it does not come back the result says
+// link_lost (STOP could not be sent).
 //
-// One thread does everything: poll() on the port with the time to the next
-// send as timeout, so telemetry is read while the stream waits, and a
-// reconnection never races a reader thread for the descriptor.
+// Every decision is link::StreamSession's (stream_session.hpp), which does
+// no I/O; stream_setpoints is its driver. One thread does everything: poll()
+// on the port with the time to the session's next wake-up as timeout, so
+// telemetry is read while the stream waits, and a reconnection never races
+// a reader thread for the descriptor.
 
 #include <atomic>
 #include <cstdint>
