@@ -255,7 +255,7 @@ int run_stream(const StreamCliOptions& o) {
   if (s.decode_errors || s.received_seq_gaps) {
     std::cout << "  from the firmware: " << s.decode_errors << " corrupt, " << s.received_seq_gaps << " missing frames\n";
   }
-  if (s.config_round_trip_ms >= 0) std::cout << "  CONFIG round trip " << fixed(s.config_round_trip_ms, 2) << " ms\n";
+  if (s.config_round_trip_ms) std::cout << "  CONFIG round trip " << fixed(*s.config_round_trip_ms, 2) << " ms\n";
   if (s.reconnects) std::cout << "  reconnected " << s.reconnects << " time(s)\n";
   if (s.late_ticks) std::cout << "  " << s.late_ticks << " send periods missed (host too slow)\n";
   if (tracking) {

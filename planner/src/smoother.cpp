@@ -520,9 +520,9 @@ std::vector<Piece> as_planned(const std::vector<Piece>& pieces) {
   return out;
 }
 
-void time_parametrize(Trajectory& t, const MotionModel& model, double lane_speed_mps) {
+Trajectory time_parametrize(const Trajectory& t, const MotionModel& model, double lane_speed_mps) {
   validate(t);
-  t = assemble(t, as_planned(pieces_of(t)), model, lane_speed_mps);
+  return assemble(t, as_planned(pieces_of(t)), model, lane_speed_mps);
 }
 
 SmoothResult smooth(const Trajectory& planned, const MotionModel& model, const FootprintChecker& checker, const SmootherOptions& o) {

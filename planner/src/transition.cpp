@@ -96,8 +96,8 @@ struct Draft {
 std::vector<std::pair<double, double>> runouts(const TransitionRequest& r, const MotionModel& model, double margin) {
   const Geometry& g = model.profile().geometry;
   const double fallback = std::hypot(0.5 * g.footprint_length_m, 0.5 * g.footprint_width_m) + margin;
-  const double a = r.exit_clear_m >= 0.0 ? r.exit_clear_m : fallback;
-  const double b = r.entry_clear_m >= 0.0 ? r.entry_clear_m : fallback;
+  const double a = r.exit_clear_m.value_or(fallback);
+  const double b = r.entry_clear_m.value_or(fallback);
   if (a < 1e-9 && b < 1e-9) return {{0.0, 0.0}};
   return {{0.0, 0.0}, {a, b}};
 }

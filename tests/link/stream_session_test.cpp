@@ -110,7 +110,8 @@ TEST(StreamSession, StreamsEverySetpointAndStopsAtTheEnd) {
   EXPECT_EQ(link.firmware.frames_received(), r.stats.frames_sent);  // nothing lost
   EXPECT_EQ(link.firmware.decode_errors(), 0u);
   ASSERT_TRUE(r.stats.firmware_last_seq.has_value());
-  EXPECT_GE(r.stats.config_round_trip_ms, 0.0);
+  ASSERT_TRUE(r.stats.config_round_trip_ms.has_value());
+  EXPECT_GE(*r.stats.config_round_trip_ms, 0.0);
   EXPECT_NEAR(r.stats.stream_time_s, 2.0 + link.options.linger_s, 0.05);
   EXPECT_GT(r.stats.telemetry_received, 100u);
   EXPECT_TRUE(link.events.saw("firmware is up"));

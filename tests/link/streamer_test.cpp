@@ -143,7 +143,8 @@ TEST(Streamer, EndToEndOverAPtyLosesNothingLogsTelemetryAndStops) {
   ASSERT_TRUE(r.stats.firmware_last_seq.has_value());
   EXPECT_EQ(*r.stats.firmware_last_seq, r.stats.last_seq_sent);
   EXPECT_EQ(r.stats.firmware_errors, 0u);
-  EXPECT_GE(r.stats.config_round_trip_ms, 0.0);
+  ASSERT_TRUE(r.stats.config_round_trip_ms.has_value());
+  EXPECT_GE(*r.stats.config_round_trip_ms, 0.0);
   // 50 Hz telemetry over 1 s of streaming and the linger.
   EXPECT_GE(r.stats.telemetry_received, 50u);
   // The wheels followed the setpoint, then STOP stopped them.

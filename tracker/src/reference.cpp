@@ -60,7 +60,7 @@ PathPoint PathReference::at(std::size_t k, std::size_t i, double f) const noexce
   return p;
 }
 
-PathPoint PathReference::nearest(std::size_t k, Vec2 q, std::size_t& hint) const noexcept {
+PathPoint PathReference::nearest(std::size_t k, Vec2 q, std::size_t hint) const noexcept {
   const auto& s = trajectory_.samples;
   const Segment& g = segments_[k];
   hint = std::clamp(hint, g.first, g.last);
@@ -80,8 +80,8 @@ PathPoint PathReference::nearest(std::size_t k, Vec2 q, std::size_t& hint) const
     if (d < best) best = d, best_i = i, best_f = f;
   }
   if (g.first == g.last) best_i = g.first, best_f = 0.0;
-  hint = best_i;
   PathPoint p = at(k, best_i, best_f);
+  p.sample = best_i;
   const Vec2 n{-std::sin(p.travel_rad), std::cos(p.travel_rad)};
   p.cross_track_m = (q - p.point).dot(n);
   return p;

@@ -64,6 +64,7 @@ RunResult run_closed_loop(const Trajectory& plan, const VehicleProfile& profile,
     if (r.phase == TrackerPhase::drive && r.segment < path.segments().size()) {
       hint = std::max(hint, path.segments()[r.segment].first);
       const PathPoint at = path.nearest(r.segment, {row.pose.x_m, row.pose.y_m}, hint);
+      hint = at.sample;
       row.cross_track_m = at.cross_track_m;
       row.heading_error_rad = angle_diff(row.pose.yaw_rad, at.heading_rad);
       errors.push_back(std::abs(at.cross_track_m));

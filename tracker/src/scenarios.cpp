@@ -29,8 +29,7 @@ Trajectory build(const Maneuver& m, const MotionModel& model, SegmentKind kind, 
   t.vehicle = model.profile().name;
   append_maneuver(t, {0.0, 0.0, 0.0}, m, false, model, 0.1, lane);
   for (TrajectorySample& s : t.samples) s.kind = kind;
-  time_parametrize(t, model, 1.0);
-  return t;
+  return time_parametrize(t, model, 1.0);
 }
 
 // A sampled curve: curvature as a function of s, driven forwards.
@@ -53,8 +52,7 @@ Trajectory curve(double length, double (*kappa)(double), const MotionModel& mode
     x += 0.1 * std::cos(hm), y += 0.1 * std::sin(hm);
     h += 0.1 * 0.5 * (kappa(s) + kappa(s + 0.1));
   }
-  time_parametrize(t, model, 1.0);
-  return t;
+  return time_parametrize(t, model, 1.0);
 }
 
 double row_curvature(double) { return 0.1; }
@@ -100,8 +98,8 @@ PaperBench paper_bench(const VehicleProfile& profile, std::uint64_t seed) {
       so.wheels_off_ground = true;
       so.seed = seed;
       Simulator sim(profile, so, {});
-      const auto setpoint_at = [&](double t, WheelAngles& current) {
-        return paper_bench_wheels(c, mapping, kPaperBenchSpeedMps, t, ik, profile, current);
+      const auto setpoint_at = [&](double t, const WheelAngles& previous) {
+        return paper_bench_wheels(c, mapping, kPaperBenchSpeedMps, t, ik, profile, previous);
       };
       WheelAngles current{};
       const auto table = paper_table2(c);
@@ -112,6 +110,7 @@ PaperBench paper_bench(const VehicleProfile& profile, std::uint64_t seed) {
       const double dt = 0.02;
       for (double t = 0.0; t <= paper_bench_duration_s(c) + 1e-9; t += dt) {
         const WheelStates w = setpoint_at(t, current);
+        current = angles_of(w);
         sim.command(w);
         sim.advance(t + dt);
         trace.t_s.push_back(t + dt);
@@ -127,8 +126,7 @@ PaperBench paper_bench(const VehicleProfile& profile, std::uint64_t seed) {
         }
         if (t + dt >= t_row - 1e-9) {
           PaperBenchRow row{c, t_row, table[next_row].delta_deg, mapping, {}, {}, 0.0};
-          WheelAngles probe = current;
-          const WheelStates ref = setpoint_at(t_row, probe);
+          const WheelStates ref = setpoint_at(t_row, current);
           for (std::size_t i = 0; i < 4; ++i) {
             row.reference_mps[i] = ref[i].speed_mps;
             row.simulated_mps[i] = n > 0 ? sum[i] / n : 0.0;

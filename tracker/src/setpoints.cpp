@@ -10,12 +10,11 @@ namespace rowpilot::tracker {
 
 namespace {
 
-WheelAngles angles_of(const WheelStates& w) { return {w[0].angle_rad, w[1].angle_rad, w[2].angle_rad, w[3].angle_rad}; }
 
 }  // namespace
 
 WheelStates paper_bench_wheels(PaperCase c, EdsMapping mapping, double speed_mps, double t_s, const InverseKinematics& ik,
-                               const VehicleProfile& vehicle, WheelAngles& current) {
+                               const VehicleProfile& vehicle, const WheelAngles& previous) {
   const double delta = paper_bench_delta_front_rad(c, t_s);
   const auto where = [&] { return std::string(to_string(c)) + " at t = " + fixed(t_s, 2) + " s"; };
   WheelStates wheels{};
@@ -26,12 +25,11 @@ WheelStates paper_bench_wheels(PaperCase c, EdsMapping mapping, double speed_mps
     wheels = p->wheels;
   } else {
     const auto twist = to_twist(CounterPhase{speed_mps, delta}, vehicle.geometry);
-    const IkResult r = twist ? ik.solve(*twist, current) : IkResult{IkStatus::non_finite_input};
+    const IkResult r = twist ? ik.solve(*twist, previous) : IkResult{IkStatus::non_finite_input};
     if (!r.ok()) throw_infeasible(where() + ": " + describe_failure(r, vehicle.steering));
     if (r.speed_scale < 1.0) throw_infeasible(where() + ": a wheel would exceed drive.max_speed");
     wheels = r.wheels;
   }
-  current = angles_of(wheels);
   return wheels;
 }
 
@@ -48,6 +46,7 @@ std::vector<TimedWheels> paper_profile_setpoints(PaperCase c, EdsMapping mapping
   for (std::size_t k = 0; k <= n; ++k) {
     const double t = static_cast<double>(k) / rate_hz;
     out.push_back({t, SteeringMode::counter_phase, paper_bench_wheels(c, mapping, speed_mps, t, ik, vehicle, current)});
+    current = angles_of(out.back().wheels);
   }
   return out;
 }

@@ -87,8 +87,7 @@ Twist2 PathTracker::drive_twist(const Pose2& pose, const PathPoint& ref, double 
     case ControllerKind::stanley: {
       const double h = d > 0 ? pose.yaw_rad : wrap_to_pi(pose.yaw_rad + kPi);
       const Vec2 front{pose.x_m + 0.5 * L * std::cos(h), pose.y_m + 0.5 * L * std::sin(h)};
-      std::size_t hint = hint_;
-      const PathPoint at_front = path_.nearest(k_, front, hint);
+      const PathPoint at_front = path_.nearest(k_, front, hint_);
       const double travel_heading = at_front.travel_rad;
       double delta = angle_diff(travel_heading, h) - std::atan2(g_.k_stanley * at_front.cross_track_m, v + 0.1);
       delta = std::clamp(delta, -caps_.max_delta_front_ackermann_rad, caps_.max_delta_front_ackermann_rad);
@@ -117,6 +116,7 @@ StepResult PathTracker::step(const Pose2& measured, const WheelAngles& wheels) n
   }
   const Segment& seg = path_.segments()[k_];
   r.reference = path_.nearest(k_, {measured.x_m, measured.y_m}, hint_);
+  hint_ = r.reference.sample;
   r.heading_error_rad = angle_diff(measured.yaw_rad, r.reference.heading_rad);
 
   if (phase_ == TrackerPhase::resteer) {

@@ -104,7 +104,7 @@ struct StreamStats {
   std::uint16_t last_seq_sent = 0;
   std::optional<std::uint16_t> firmware_last_seq;  // what the latest TELEMETRY says it last received
   std::uint16_t firmware_faults = 0;               // latest TELEMETRY
-  double config_round_trip_ms = -1.0;              // CONFIG sent to ACK received; -1 when none
+  std::optional<double> config_round_trip_ms;      // CONFIG sent to ACK received, when it was
   double stream_time_s = 0.0;                      // time since streaming began
 };
 

@@ -73,8 +73,8 @@ struct SmoothResult {
 [[nodiscard]] SmoothResult smooth(const Trajectory& planned, const MotionModel& model, const FootprintChecker& checker,
                                   const SmootherOptions& options);
 
-// Re-times a trajectory as described above (the smoother's last step; also
+// The trajectory re-timed as described above (the smoother's last step; also
 // usable on its own). Geometry, modes and stops are kept.
-void time_parametrize(Trajectory& t, const MotionModel& model, double lane_speed_mps);
+[[nodiscard]] Trajectory time_parametrize(const Trajectory& t, const MotionModel& model, double lane_speed_mps);
 
 }  // namespace rowpilot::planner

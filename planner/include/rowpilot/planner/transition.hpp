@@ -52,10 +52,10 @@ struct TransitionRequest {
   bool allow_reverse_entry = true;
   std::string label;          // for messages, e.g. "lane-003 -> lane-004"
   // How far the robot must drive out of each lane before it may turn on the
-  // spot or shift sideways (clear of the rows, see clear_depth_m); negative:
-  // the footprint's half diagonal plus the margin.
-  double exit_clear_m = -1.0;
-  double entry_clear_m = -1.0;
+  // spot or shift sideways (clear of the rows, see clear_depth_m); without a
+  // value, the footprint's half diagonal plus the margin.
+  std::optional<double> exit_clear_m = std::nullopt;
+  std::optional<double> entry_clear_m = std::nullopt;
 };
 
 // The shortest run-outs out of the two lanes after which the robot can move

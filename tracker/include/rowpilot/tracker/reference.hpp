@@ -35,6 +35,7 @@ struct PathPoint {
   SegmentKind kind = SegmentKind::lane;
   double cross_track_m = 0.0;  // signed: + when the pose is left of the travel direction
   double remaining_m = 0.0;    // to the segment's end
+  std::size_t sample = 0;      // the sample whose span holds it: the next search's hint
 };
 
 class PathReference {
@@ -45,9 +46,10 @@ class PathReference {
   [[nodiscard]] const Trajectory& trajectory() const noexcept { return trajectory_; }
   [[nodiscard]] const std::vector<Segment>& segments() const noexcept { return segments_; }
 
-  // Nearest point of segment `k` to `p`, searching from `hint_sample` (a sample
-  // index inside it) over a window; pass the previous result's sample.
-  [[nodiscard]] PathPoint nearest(std::size_t k, Vec2 p, std::size_t& hint_sample) const noexcept;
+  // Nearest point of segment `k` to `p`, searching over a window around
+  // `hint_sample` (a sample index, clamped into the segment): pass the
+  // previous result's `sample`.
+  [[nodiscard]] PathPoint nearest(std::size_t k, Vec2 p, std::size_t hint_sample) const noexcept;
   // The point `ahead_m` further along segment k from `from` (clamped at its end).
   [[nodiscard]] PathPoint ahead(const PathPoint& from, double ahead_m) const noexcept;
 

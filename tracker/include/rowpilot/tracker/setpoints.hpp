@@ -25,12 +25,12 @@ struct TimedWheels {
 };
 
 // The paper's bench command at t: Case c's front steering angle in
-// counter-phase at speed_mps, through the exact kinematics (from `current`,
-// which is updated to the new wheel angles) or through eq. (4). Throws
+// counter-phase at speed_mps, through the exact kinematics (the wheels
+// turning from `previous`, the angles they had) or through eq. (4). Throws
 // rowpilot::Error (infeasible) naming the case and time when no wheel
 // setting realises it or a wheel would exceed the drive's speed limit.
 [[nodiscard]] WheelStates paper_bench_wheels(PaperCase c, EdsMapping mapping, double speed_mps, double t_s,
-                                             const InverseKinematics& ik, const VehicleProfile& vehicle, WheelAngles& current);
+                                             const InverseKinematics& ik, const VehicleProfile& vehicle, const WheelAngles& previous);
 
 // One setpoint per 1/rate_hz over the case. Throws rowpilot::Error
 // (bad_input) for a speed beyond the drive's limit or a rate outside

@@ -24,6 +24,11 @@ struct WheelState {
 using WheelStates = WheelArray<WheelState>;
 using WheelAngles = WheelArray<double>;
 
+// The steering angles of a set of wheel states.
+[[nodiscard]] constexpr WheelAngles angles_of(const WheelStates& w) noexcept {
+  return {w[0].angle_rad, w[1].angle_rad, w[2].angle_rad, w[3].angle_rad};
+}
+
 enum class IkStatus {
   ok,
   angle_out_of_range,  // a wheel's direction, flipped or not, lies outside the steering range
