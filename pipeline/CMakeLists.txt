@@ -1,8 +1,10 @@
 # The pipelines a program runs: a field planned end to end, the closed loop
-# on a live link with its pose inputs, the stream's schedule. Above every
+# on a live link with its pose inputs, the stream's schedule, the
+# path-following benchmark suite. Above every
 # other library; the CLI is option parsing and printing on top of it.
 add_library(rowpilot_pipeline
   src/field_plan.cpp
+  src/bench_suite.cpp
   src/live_tracking.cpp
   src/pose_input.cpp
   src/stream_schedule.cpp)

@@ -19,6 +19,7 @@
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/core/format.hpp"
+#include "rowpilot/pipeline/bench_suite.hpp"
 #include "rowpilot/planner/trajectory_io.hpp"
 #include "rowpilot/tracker/run.hpp"
 #include "rowpilot/tracker/scenarios.hpp"
@@ -127,20 +128,18 @@ void draw_runs(const std::string& path, const Trajectory& plan, const std::vecto
 // saveResultsToStream), the controllers as its "planners" and the seeds as its
 // runs, so that ompl_benchmark_statistics.py and Planner Arena compare them.
 std::string ompl_log(const Scenario& sc, const VehicleProfile& vehicle, const SimOptions& base, int seeds) {
+  const std::vector<pipeline::SeededRuns> controllers = pipeline::run_seeds(sc, vehicle, base, seeds);
   std::ostringstream o;
   o << "OMPL version 1.5\nExperiment rowpilot tracking: " << sc.name << "\n0 experiment properties\nRunning on rowpilot\n"
     << "Starting at 1970-01-01 00:00:00\n<<<|\nrowpilot closed-loop simulator: pose noise " << base.pose_noise_m << " m, latency "
     << base.latency_s << " s, slip " << base.slip_longitudinal << "\n|>>>\n<<<|\n|>>>\n"
     << base.seed << " is the random seed\n" << 3.0 * sc.plan.duration_s() + 30.0 << " seconds per run\n0 MB per run\n"
     << seeds << " runs per planner\n0 seconds spent to collect the data\n0 enum types\n3 planners\n";
-  for (ControllerKind k : {ControllerKind::four_ws, ControllerKind::pure_pursuit, ControllerKind::stanley}) {
-    o << "tracker_" << to_string(k) << "\n0 common properties\n8 properties for each run\n"
+  for (const pipeline::SeededRuns& runs : controllers) {
+    o << "tracker_" << to_string(runs.controller) << "\n0 common properties\n8 properties for each run\n"
       << "time REAL\nsolved BOOLEAN\ncross track rms REAL\ncross track max REAL\nheading rms REAL\n"
       << "peak steering rate REAL\nsaturation count INTEGER\ndistance REAL\n" << seeds << " runs\n";
-    for (int i = 0; i < seeds; ++i) {
-      SimOptions so = base;
-      so.seed = base.seed + static_cast<std::uint64_t>(i);
-      const RunMetrics m = run_closed_loop(sc.plan, vehicle, k, so).metrics;
+    for (const RunMetrics& m : runs.metrics) {
       o << m.time_s << "; " << (m.finished ? 1 : 0) << "; " << m.cross_track_rms_m << "; " << m.cross_track_max_m << "; "
         << m.heading_rms_rad << "; " << m.peak_steer_rate_radps << "; " << m.feedback_reduced_steps + m.stopped_steps << "; "
         << m.distance_m << "; \n";
@@ -303,34 +302,26 @@ int run_bench(const BenchCli& o) {
       }
     }
   } else if (o.suite == "default") {
-    SimOptions so;
-    if (o.sim_given) {
-      so = o.sim.options();
-    } else {
-      // The suite's conditions: RTK-grade pose noise, 50 ms latency, 5 % slip.
-      so.pose_noise_m = 0.02;
-      so.latency_s = 0.05;
-      so.slip_longitudinal = 0.05;
-      so.seed = o.sim.seed;
-    }
+    const SimOptions so = o.sim_given ? o.sim.options() : pipeline::default_bench_conditions(o.sim.seed);
     report["suite"] = "default";
     report["conditions"] = {{"pose_noise_m", so.pose_noise_m}, {"latency_s", so.latency_s}, {"slip", so.slip_longitudinal}, {"seed", so.seed}};
-    const std::vector<Scenario> scenarios = default_scenarios(vehicle);
     std::cout << "path following: pose noise " << fixed(100 * so.pose_noise_m, 1) << " cm, latency " << fixed(1000 * so.latency_s, 0)
               << " ms, slip " << fixed(100 * so.slip_longitudinal, 0) << " %, 1 m/s\n"
               << kMetricsHeader;
     const bool tty = ::isatty(STDERR_FILENO) != 0;
-    std::size_t done = 0;
-    const std::size_t total = scenarios.size() * 3;
-    for (const Scenario& sc : scenarios) {
-      std::vector<RunResult> runs;
-      for (ControllerKind k : {ControllerKind::four_ws, ControllerKind::pure_pursuit, ControllerKind::stanley}) {
-        runs.push_back(run_closed_loop(sc.plan, vehicle, k, so));
-        ++done;
-        if (tty) std::cerr << "\r  [" << std::string(done * 30 / total, '#') << std::string(30 - done * 30 / total, '.') << "] " << done << "/" << total << std::flush;
-        const RunMetrics& m = runs.back().metrics;
-        std::cout << (tty ? "\r" : "") << metrics_line(sc.name, std::string(to_string(k)), m);
-        report["runs"].push_back({{"scenario", sc.name}, {"controller", to_string(k)}, {"metrics", metrics_json(m)}});
+    const pipeline::BenchSuite suite = pipeline::run_bench_suite(
+        vehicle, so, [&](const pipeline::BenchSuite& s, const pipeline::BenchRun& run, std::size_t done, std::size_t total) {
+          if (tty) std::cerr << "\r  [" << std::string(done * 30 / total, '#') << std::string(30 - done * 30 / total, '.') << "] " << done << "/" << total << std::flush;
+          const std::string& name = s.scenarios[run.scenario].name;
+          const RunMetrics& m = run.result.metrics;
+          std::cout << (tty ? "\r" : "") << metrics_line(name, std::string(to_string(run.controller)), m);
+          report["runs"].push_back({{"scenario", name}, {"controller", to_string(run.controller)}, {"metrics", metrics_json(m)}});
+        });
+    for (std::size_t i = 0; i < suite.scenarios.size(); ++i) {
+      const Scenario& sc = suite.scenarios[i];
+      std::vector<const RunResult*> runs;
+      for (const pipeline::BenchRun& r : suite.runs) {
+        if (r.scenario == i) runs.push_back(&r.result);
       }
       if (!o.ompl_logs_dir.empty()) {
         std::filesystem::create_directories(o.ompl_logs_dir);
@@ -342,7 +333,7 @@ int run_bench(const BenchCli& o) {
         std::filesystem::create_directories(o.plots_dir);
         std::string file = sc.name;
         for (char& ch : file) ch = std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
-        const std::vector<std::pair<std::string, const RunResult*>> named{{"4ws", &runs[0]}, {"pure-pursuit", &runs[1]}, {"stanley", &runs[2]}};
+        const std::vector<std::pair<std::string, const RunResult*>> named{{"4ws", runs[0]}, {"pure-pursuit", runs[1]}, {"stanley", runs[2]}};
         draw_runs((std::filesystem::path(o.plots_dir) / (file + ".svg")).string(), sc.plan, named);
         draw_errors((std::filesystem::path(o.plots_dir) / (file + "_cross_track.svg")).string(), named);
       }
