@@ -1,6 +1,5 @@
 #include "rowpilot/maps/grid.hpp"
 
-#include "rowpilot/maps/octomap_grid.hpp"
 
 #include <ceres/cubic_interpolation.h>
 
@@ -177,9 +176,6 @@ OccupancyGrid rasterize(const Field& field, const RasterOptions& o) {
     for (const Row& r : field.rows) {
       for (const Polygon& p : canopy(r)) grid.fill(p, true);
     }
-  }
-  if (field.octomap_path && o.octomap_clearance_m) {
-    block_tall_cells(grid, project_octomap(*field.octomap_path, *o.octomap_clearance_m, o.resolution_m));
   }
   return grid;
 }

@@ -96,9 +96,10 @@ TEST(Octomap, AFieldThatNamesAnOctomapRasterizesItsTallCells) {
   RasterOptions o;
   o.resolution_m = 0.05;
   o.padding_m = 0.0;
-  const std::size_t without = rasterize(f, o).count_occupied();
-  o.octomap_clearance_m = 0.25;
-  EXPECT_EQ(rasterize(f, o).count_occupied(), without + 4);
+  OccupancyGrid grid = rasterize(f, o);
+  const std::size_t without = grid.count_occupied();
+  block_tall_cells(grid, project_octomap(*f.octomap_path, 0.25, o.resolution_m));
+  EXPECT_EQ(grid.count_occupied(), without + 4);
 }
 
 }  // namespace

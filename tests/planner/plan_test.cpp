@@ -256,17 +256,23 @@ TEST(PlanDeterminism, TheTimeLimitFailsLoudlyInsteadOfChangingThePlan) {
 namespace rowpilot::planner {
 namespace {
 
-// Walls of voxels 1.5 m tall across the field at each of `walls_x_m`.
-std::filesystem::path wall_octomap(const maps::Field& f, const std::vector<double>& walls_x_m, const std::string& name) {
-  return test::write_voxel_bands(f, walls_x_m, 1.5, std::filesystem::temp_directory_path() / "rowpilot_plan_tests" / name);
+// Bands of voxels `top_m` tall and 0.3 m wide across the field at each of `xs_m`.
+std::filesystem::path voxel_bands(const maps::Field& f, const std::vector<double>& xs_m, double top_m, const std::string& name) {
+  return test::write_voxel_bands(f, xs_m, top_m, std::filesystem::temp_directory_path() / "rowpilot_plan_tests" / name);
 }
 
-TEST(PlanOctomap, AVoxelWallAcrossTheHeadlandIsPlannedAroundOrNamed) {
+// Six 20 m rows with an 8 m headland, whose turns reach into the east headland.
+maps::SyntheticFieldSpec headland_spec() {
   maps::SyntheticFieldSpec spec;
   spec.rows = 6;
   spec.spacing_m = 2.5;
   spec.length_m = 20.0;
   spec.headland_m = 8.0;
+  return spec;
+}
+
+TEST(PlanOctomap, AVoxelWallAcrossTheHeadlandIsPlannedAroundOrNamed) {
+  const maps::SyntheticFieldSpec spec = headland_spec();
   const maps::Field open = maps::generate_field(spec);
   const VehicleProfile v = test::paper_prototype();
   const Planned free_plan = plan_of(open);
@@ -276,7 +282,7 @@ TEST(PlanOctomap, AVoxelWallAcrossTheHeadlandIsPlannedAroundOrNamed) {
   // A wall just inside where the turns reached: they must keep short of it.
   maps::Field walled = open;
   const double wall = reach - 0.6;
-  walled.octomap_path = wall_octomap(open, {wall}, "wall.bt").string();
+  walled.octomap_path = voxel_bands(open, {wall}, 1.5, "wall.bt").string();
   const Planned p = plan_of(walled);
   EXPECT_LT(test::furthest_east(p.plan.trajectory, v.geometry), wall);
   check_all(p);
@@ -284,7 +290,7 @@ TEST(PlanOctomap, AVoxelWallAcrossTheHeadlandIsPlannedAroundOrNamed) {
   // Walls just beyond both ends of the rows leave no way from one lane to
   // the next, nor from the entrance into any: refused, naming the voxels.
   maps::Field shut = open;
-  shut.octomap_path = wall_octomap(open, {-0.9, spec.length_m + 0.6}, "shut.bt").string();
+  shut.octomap_path = voxel_bands(open, {-0.9, spec.length_m + 0.6}, 1.5, "shut.bt").string();
   EXPECT_THAT(infeasible_message([&] { (void)plan_of(shut); }), HasSubstr("the OctoMap's voxels"));
 }
 
@@ -316,25 +322,15 @@ TEST(PlanLowCrop, StraddledRowsAreDrivenOverButNeverUnderAWheel) {
   EXPECT_GT(over, p.plan.trajectory.samples.size() / 2);
 }
 
-// A band of voxels `top_m` tall and 0.3 m wide across the field at x_m.
-std::filesystem::path band_octomap(const maps::Field& f, double x_m, double top_m, const std::string& name) {
-  return test::write_voxel_bands(f, {x_m}, top_m, std::filesystem::temp_directory_path() / "rowpilot_plan_tests" / name);
-}
-
 TEST(PlanLowCrop, LowVoxelsStopTheWheelsNotTheBody) {
-  maps::SyntheticFieldSpec spec;
-  spec.rows = 6;
-  spec.spacing_m = 2.5;
-  spec.length_m = 20.0;
-  spec.headland_m = 8.0;
-  const maps::Field open = maps::generate_field(spec);
+  const maps::Field open = maps::generate_field(headland_spec());
   const Geometry& g = test::paper_prototype().geometry;
   const double reach = test::furthest_east(plan_of(open).plan.trajectory, g);
   // Low crop (0.2 m, under the 0.25 m clearance) across the east headland
   // where the turns reached: no wheel crosses onto it.
   const double band = reach - 0.3;
   maps::Field low = open;
-  low.octomap_path = band_octomap(open, band, 0.2, "low_band.bt").string();
+  low.octomap_path = voxel_bands(open, {band}, 0.2, "low_band.bt").string();
   const Planned p = plan_of(low);
   ASSERT_TRUE(p.layout.low_crop);
   check_all(p);
@@ -345,7 +341,7 @@ TEST(PlanLowCrop, LowVoxelsStopTheWheelsNotTheBody) {
   EXPECT_LT(wheels_east + std::hypot(g.wheel_radius_m, 0.5 * g.wheel_width_m), band);
   // The same band 1 m tall keeps the whole body short of it.
   maps::Field tall = open;
-  tall.octomap_path = band_octomap(open, band, 1.0, "tall_band.bt").string();
+  tall.octomap_path = voxel_bands(open, {band}, 1.0, "tall_band.bt").string();
   const Planned q = plan_of(tall);
   EXPECT_FALSE(q.layout.low_crop);
   EXPECT_LT(test::furthest_east(q.plan.trajectory, g), band);

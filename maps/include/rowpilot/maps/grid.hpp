@@ -54,11 +54,10 @@ struct RasterOptions {
   double resolution_m = 0.1;
   double padding_m = 1.0;       // grid margin around the boundary (occupied)
   bool rows_block = true;       // row canopies (row_width_m bands) are occupied
-  // With a value, a field that names an OctoMap also has every cell blocked
-  // where its voxels rise above this clearance (the vehicle's ground_clearance_m).
-  std::optional<double> octomap_clearance_m;
 };
 
+// The field's OctoMap is not read here: derive_layout (lanes.hpp) projects it
+// once for the vehicle and blocks its tall cells (block_tall_cells).
 // Outside the boundary, its holes, obstacles, no-go zones and (optionally)
 // row canopies are occupied. Throws rowpilot::Error (bad_input) for a grid of
 // more than 100 million cells.
