@@ -10,7 +10,8 @@ add_library(rowpilot_maps
   src/ogr.cpp
   src/octomap_grid.cpp
   src/footprint.cpp
-  src/low_crop.cpp)
+  src/low_crop.cpp
+  src/field_summary.cpp)
 add_library(rowpilot::maps ALIAS rowpilot_maps)
 target_include_directories(rowpilot_maps PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 # Boost 1.74's own headers include a header it has deprecated, which prints a

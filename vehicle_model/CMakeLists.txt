@@ -4,6 +4,7 @@ add_library(rowpilot_vehicle
   src/steering_mode.cpp
   src/kinematics.cpp
   src/paper_eds.cpp
+  src/eds_evaluation.cpp
   src/firmware_units.cpp
   src/capabilities.cpp
   src/paper_profiles.cpp)

@@ -12,25 +12,23 @@ namespace rowpilot::cli {
 
 using Run = std::function<int()>;
 
-// How every command reads field files (the top-level --role-attribute and
-// --role-map options).
-maps::FieldLoadOptions& field_load_options();
-// Registers those options on the top-level app; call before parsing, and
-// `apply` after.
+// How the commands that read field files read them: the top-level
+// --role-attribute and --role-map options. `add` registers them before
+// parsing; `options` gives what they say after (bad_input for a bad map).
 struct FieldLoadFlags {
   std::string role_attribute = "role";
   std::string role_map;
   void add(CLI::App& app);
-  void apply() const;
+  [[nodiscard]] maps::FieldLoadOptions options() const;
 };
 
 Run add_eds_command(CLI::App& app);
 Run add_vehicle_command(CLI::App& app);
-Run add_map_command(CLI::App& app);
+Run add_map_command(CLI::App& app, const FieldLoadFlags& load);
 Run add_emulate_command(CLI::App& app);
 Run add_stream_command(CLI::App& app);
-Run add_plan_command(CLI::App& app);
-Run add_smooth_command(CLI::App& app);
+Run add_plan_command(CLI::App& app, const FieldLoadFlags& load);
+Run add_smooth_command(CLI::App& app, const FieldLoadFlags& load);
 Run add_track_command(CLI::App& app);
 Run add_bench_command(CLI::App& app);
 

@@ -13,16 +13,14 @@
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/core/format.hpp"
+#include "rowpilot/vehicle_model/eds_evaluation.hpp"
 #include "rowpilot/vehicle_model/firmware_units.hpp"
 #include "rowpilot/vehicle_model/kinematics.hpp"
-#include "rowpilot/vehicle_model/paper_eds.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
 #include "rowpilot/vehicle_model/steering_mode.hpp"
 
 namespace rowpilot::cli {
 namespace {
-
-enum class Model { exact, paper };
 
 struct EdsOptions {
   std::string vehicle_path;
@@ -50,23 +48,10 @@ struct EdsOptions {
   CLI::Option* sweep_opt = nullptr;
 };
 
-// What one model makes of one command.
-struct Evaluation {
-  Model model = Model::exact;
-  std::optional<std::string> error;  // set when infeasible
-  WheelStates wheels{};
-  Twist2 twist{};            // exact: the realised twist; paper: least-squares fit of its setpoints
-  double speed_scale = 1.0;  // exact only
-  double fk_residual_rms_mps = 0.0;
-  std::optional<WheelArray<double>> slip_vs_exact_pct;  // paper only
-};
-
 struct Row {
   double swept_deg = 0.0;  // the --steer or --crab value of this row
-  std::vector<Evaluation> evaluations;
+  std::vector<EdsEvaluation> evaluations;
 };
-
-const char* model_name(Model m) { return m == Model::exact ? "exact" : "paper"; }
 
 // How a mode treats each option. "swept" is required unless --sweep varies it.
 enum class Use { refused, optional, required, swept };
@@ -141,98 +126,7 @@ ModeCommand make_command(SteeringMode mode, const EdsOptions& o, double swept_de
   return BodyTwist{};
 }
 
-// The paper's mapping takes (V, delta_front, delta_rear); counter-phase means delta_rear = delta_front.
-std::optional<std::string> paper_inputs(const ModeCommand& command, double& V, double& df, double& dr) {
-  if (const auto* c = std::get_if<CounterPhase>(&command)) {
-    V = c->speed_mps, df = c->delta_front_rad, dr = c->delta_front_rad;
-    return std::nullopt;
-  }
-  if (const auto* g = std::get_if<General4ws>(&command)) {
-    V = g->speed_mps, df = g->delta_front_rad, dr = g->delta_rear_rad;
-    return std::nullopt;
-  }
-  return "the paper's mapping (eq. 1-4) covers --mode counter-phase and general only";
-}
-
-Evaluation evaluate_exact(const ModeCommand& command, const VehicleProfile& profile, const InverseKinematics& ik,
-                          const ForwardKinematics& fk, const WheelAngles& current) {
-  Evaluation e;
-  e.model = Model::exact;
-  const auto twist = to_twist(command, profile.geometry);
-  if (!twist) {
-    e.error = "the command has no body twist (axle angle at 90 deg or a non-finite value)";
-    return e;
-  }
-  const IkResult r = ik.solve(*twist, current);
-  if (!r.ok()) {
-    e.error = describe_failure(r, profile.steering);
-    return e;
-  }
-  e.wheels = r.wheels;
-  e.twist = r.twist;
-  e.speed_scale = r.speed_scale;
-  e.fk_residual_rms_mps = fk.solve(r.wheels).residual_rms_mps;
-  return e;
-}
-
-Evaluation evaluate_paper(const ModeCommand& command, const VehicleProfile& profile, const ForwardKinematics& fk) {
-  Evaluation e;
-  e.model = Model::paper;
-  double V = 0, df = 0, dr = 0;
-  if (auto why = paper_inputs(command, V, df, dr)) {
-    e.error = *why;
-    return e;
-  }
-  const auto p = paper_eds(profile.geometry, V, df, dr);
-  if (!p) {
-    e.error = "eq. (1) is undefined for this command (delta_rear = 0, delta_front = 0 with delta_rear != 0, or c = -1)";
-    return e;
-  }
-  e.wheels = p->wheels;
-  const FkResult fit = fk.solve(p->wheels);
-  e.twist = fit.twist;
-  e.fk_residual_rms_mps = fit.residual_rms_mps;
-  // Slip against the exact rigid-body speed of the same command, before any
-  // wheel-speed limit: (paper - exact) / exact.
-  if (const auto exact_twist = to_twist(command, profile.geometry)) {
-    WheelArray<double> slip{};
-    for (Wheel w : kWheels) {
-      const double exact = exact_twist->velocity_at(profile.geometry.wheel_position(w)).norm();
-      slip[index(w)] = exact > kWheelAtRestMps ? 100.0 * (std::abs(p->wheels[index(w)].speed_mps) - exact) / exact : 0.0;
-    }
-    e.slip_vs_exact_pct = slip;
-  }
-  return e;
-}
-
-std::string describe_command(SteeringMode mode, const ModeCommand& command) {
-  std::string s(to_string(mode));
-  std::visit(
-      [&](const auto& c) {
-        using T = std::decay_t<decltype(c)>;
-        if constexpr (requires { c.speed_mps; }) s += ", speed " + fixed(c.speed_mps, 3) + " m/s";
-        if constexpr (std::is_same_v<T, CounterPhase>) {
-          s += ", delta_front " + fixed(rad_to_deg(c.delta_front_rad), 3) + " deg, delta_rear " +
-               fixed(rad_to_deg(c.delta_front_rad), 3) + " deg";
-        } else if constexpr (std::is_same_v<T, General4ws>) {
-          s += ", delta_front " + fixed(rad_to_deg(c.delta_front_rad), 3) + " deg, delta_rear " +
-               fixed(rad_to_deg(c.delta_rear_rad), 3) + " deg";
-        } else if constexpr (std::is_same_v<T, FrontAckermann>) {
-          s += ", delta_front " + fixed(rad_to_deg(c.delta_front_rad), 3) + " deg, rear straight";
-        } else if constexpr (std::is_same_v<T, Crab>) {
-          s += ", crab " + fixed(rad_to_deg(c.crab_rad), 3) + " deg";
-        } else if constexpr (std::is_same_v<T, Pivot>) {
-          s += ", yaw rate " + fixed(c.yaw_rate_radps, 4) + " rad/s";
-        } else if constexpr (std::is_same_v<T, BodyTwist>) {
-          s += ", vx " + fixed(c.twist.vx_mps, 3) + " m/s, vy " + fixed(c.twist.vy_mps, 3) + " m/s, omega " +
-               fixed(c.twist.omega_radps, 4) + " rad/s";
-        }
-      },
-      command);
-  return s;
-}
-
-nlohmann::json wheels_json(const Evaluation& e, const VehicleProfile& profile, const FirmwareUnits& units) {
+nlohmann::json wheels_json(const EdsEvaluation& e, const VehicleProfile& profile, const FirmwareUnits& units) {
   nlohmann::json wheels = nlohmann::json::object();
   for (Wheel w : kWheels) {
     const WheelState& s = e.wheels[index(w)];
@@ -252,16 +146,16 @@ std::string render_json(const std::vector<Row>& rows, SteeringMode mode, bool sw
                         const FirmwareUnits& units) {
   std::string out;
   for (std::size_t i = 0; i < rows.size(); ++i) {
-    for (const Evaluation& e : rows[i].evaluations) {
-      nlohmann::json j{{"model", model_name(e.model)}, {"mode", std::string(to_string(mode))},
-                       {"vehicle", profile.name}, {"command", describe_command(mode, commands[i])}};
+    for (const EdsEvaluation& e : rows[i].evaluations) {
+      nlohmann::json j{{"model", to_string(e.model)}, {"mode", std::string(to_string(mode))},
+                       {"vehicle", profile.name}, {"command", describe(mode, commands[i])}};
       if (sweep) j[swept_key] = rows[i].swept_deg;
       j["feasible"] = !e.error.has_value();
       if (e.error) {
         j["error"] = *e.error;
       } else {
         j["twist"] = {{"vx_mps", e.twist.vx_mps}, {"vy_mps", e.twist.vy_mps}, {"omega_radps", e.twist.omega_radps}};
-        if (e.model == Model::exact) j["speed_scale"] = e.speed_scale;
+        if (e.model == EdsModel::exact) j["speed_scale"] = e.speed_scale;
         j["fk_residual_rms_mps"] = e.fk_residual_rms_mps;
         j["wheels"] = wheels_json(e, profile, units);
       }
@@ -275,16 +169,16 @@ std::string render_single_table(const Row& row, const ModeCommand& command, Stee
                                 const VehicleProfile& profile, const std::string& vehicle_path,
                                 const FirmwareUnits& units) {
   std::string out = "vehicle  " + profile.name + " (" + vehicle_path + ")\n";
-  out += "command  " + describe_command(mode, command) + "\n";
-  for (const Evaluation& e : row.evaluations) {
+  out += "command  " + describe(mode, command) + "\n";
+  for (const EdsEvaluation& e : row.evaluations) {
     out += "\n";
-    out += e.model == Model::exact ? "exact rigid-body kinematics (v_i = v + omega x r_i)\n"
+    out += e.model == EdsModel::exact ? "exact rigid-body kinematics (v_i = v + omega x r_i)\n"
                                    : "paper's mapping, eq. (1)-(4) verbatim\n";
     if (e.error) {
       out += "  infeasible: " + *e.error + "\n";
       continue;
     }
-    out += std::string(e.model == Model::exact ? "  twist  " : "  least-squares twist  ") + "vx " +
+    out += std::string(e.model == EdsModel::exact ? "  twist  " : "  least-squares twist  ") + "vx " +
            fixed(e.twist.vx_mps, 4) + " m/s, vy " + fixed(e.twist.vy_mps, 4) + " m/s, omega " +
            fixed(e.twist.omega_radps, 4) + " rad/s";
     if (const auto c = icr(e.twist)) out += "; ICR at (" + fixed(c->x, 3) + ", " + fixed(c->y, 3) + ") m";
@@ -293,7 +187,7 @@ std::string render_single_table(const Row& row, const ModeCommand& command, Stee
       out += "  desaturated: the fastest wheel is held to drive.max_speed_mps = " + fixed(profile.drive.max_speed_mps, 3) +
              " m/s, twist scaled by " + fixed(e.speed_scale, 4) + "\n";
     }
-    if (e.model == Model::paper) {
+    if (e.model == EdsModel::paper) {
       out += "  rigid-body residual of these setpoints: " + fixed(e.fk_residual_rms_mps, 4) + " m/s rms (0 = no scrub)\n";
     }
     out += "  wheel  angle_deg  speed_mps  omega_radps   steps  counts_per_tick";
@@ -320,14 +214,14 @@ std::string render_sweep_tables(const std::vector<Row>& rows, SteeringMode mode,
   out += "\nangles in deg (left is +), rim speeds in m/s\n";
   const std::size_t n_models = rows.empty() ? 0 : rows.front().evaluations.size();
   for (std::size_t m = 0; m < n_models; ++m) {
-    const Model model = rows.front().evaluations[m].model;
-    out += "\n" + std::string(model == Model::exact ? "exact rigid-body kinematics" : "paper's mapping, eq. (1)-(4)") + "\n";
+    const EdsModel model = rows.front().evaluations[m].model;
+    out += "\n" + std::string(model == EdsModel::exact ? "exact rigid-body kinematics" : "paper's mapping, eq. (1)-(4)") + "\n";
     out += pad(swept_key, 10);
     for (const char* h : {"fl_deg", "fr_deg", "rl_deg", "rr_deg", "fl_mps", "fr_mps", "rl_mps", "rr_mps"}) out += pad(h, 9);
-    out += model == Model::exact ? "    scale" : "  resid_mps";
+    out += model == EdsModel::exact ? "    scale" : "  resid_mps";
     out += "\n";
     for (const Row& row : rows) {
-      const Evaluation& e = row.evaluations[m];
+      const EdsEvaluation& e = row.evaluations[m];
       out += pad(fixed(row.swept_deg, 2), 10);
       if (e.error) {
         out += "  infeasible: " + *e.error + "\n";
@@ -335,16 +229,16 @@ std::string render_sweep_tables(const std::vector<Row>& rows, SteeringMode mode,
       }
       for (const WheelState& s : e.wheels) out += pad(fixed(rad_to_deg(s.angle_rad), 3), 9);
       for (const WheelState& s : e.wheels) out += pad(fixed(s.speed_mps, 4), 9);
-      out += model == Model::exact ? pad(fixed(e.speed_scale, 4), 9) : pad(fixed(e.fk_residual_rms_mps, 4), 11);
+      out += model == EdsModel::exact ? pad(fixed(e.speed_scale, 4), 9) : pad(fixed(e.fk_residual_rms_mps, 4), 11);
       out += "\n";
     }
-    if (model == Model::paper) {
+    if (model == EdsModel::paper) {
       out += "\nslip the paper's mapping implies: (paper - exact) / exact rim speed, %\n";
       out += pad(swept_key, 10);
       for (const char* h : {"fl_%", "fr_%", "rl_%", "rr_%"}) out += pad(h, 9);
       out += "\n";
       for (const Row& row : rows) {
-        const Evaluation& e = row.evaluations[m];
+        const EdsEvaluation& e = row.evaluations[m];
         if (!e.slip_vs_exact_pct) continue;
         out += pad(fixed(row.swept_deg, 2), 10);
         for (double s : *e.slip_vs_exact_pct) out += pad(fixed(s, 2), 9);
@@ -355,15 +249,9 @@ std::string render_sweep_tables(const std::vector<Row>& rows, SteeringMode mode,
   return out;
 }
 
-int run_eds(const EdsOptions& o) {
-  const VehicleProfile profile = load_vehicle_profile(o.vehicle_path);
-  const auto mode_opt = parse_steering_mode(o.mode_name);
-  if (!mode_opt) throw_bad_input("--mode: unknown mode '" + o.mode_name + "'");
-  const SteeringMode mode = *mode_opt;
-  const ModeOptions takes = options_for(mode);
-
-  // Every option the mode needs is required, and every other one is refused:
-  // a silently ignored --crab would make the printed table lie.
+// Every option the mode needs is required, and every other one is refused:
+// a silently ignored --crab would make the printed table lie.
+void check_options(const EdsOptions& o, const ModeOptions& takes) {
   const bool sweep = o.sweep_opt->count() > 0;
   const auto check_use = [&](Use use, const CLI::Option* opt, const char* name) {
     const bool given = opt->count() > 0;
@@ -387,16 +275,41 @@ int run_eds(const EdsOptions& o) {
   }
   if (o.steer->count() > 0) check_axle_angle(o.steer_deg, "--steer");
   if (o.rear_steer->count() > 0) check_axle_angle(o.rear_steer_deg, "--rear-steer");
+}
 
+WheelAngles current_angles(const EdsOptions& o) {
   WheelAngles current{};
-  if (!o.current_deg.empty()) {
-    if (o.current_deg.size() != 4) throw_bad_input("--current: give four angles in degrees, fl,fr,rl,rr");
-    for (std::size_t i = 0; i < 4; ++i) {
-      check_finite(o.current_deg[i], "--current");
-      current[i] = deg_to_rad(o.current_deg[i]);
-    }
+  if (o.current_deg.empty()) return current;
+  if (o.current_deg.size() != 4) throw_bad_input("--current: give four angles in degrees, fl,fr,rl,rr");
+  for (std::size_t i = 0; i < 4; ++i) {
+    check_finite(o.current_deg[i], "--current");
+    current[i] = deg_to_rad(o.current_deg[i]);
   }
+  return current;
+}
 
+std::vector<EdsModel> models_of(const EdsOptions& o, SteeringMode mode) {
+  std::vector<EdsModel> models;
+  if (o.model == "exact" || o.model == "both") models.push_back(EdsModel::exact);
+  if (o.model == "paper" || o.model == "both") {
+    if (!paper_command(make_command(mode, o, 0.0))) {
+      throw_bad_input("--model " + o.model + ": the paper's mapping (eq. 1-4) covers --mode counter-phase and general only");
+    }
+    models.push_back(EdsModel::paper);
+  }
+  return models;
+}
+
+int run_eds(const EdsOptions& o) {
+  const VehicleProfile profile = load_vehicle_profile(o.vehicle_path);
+  const auto mode_opt = parse_steering_mode(o.mode_name);
+  if (!mode_opt) throw_bad_input("--mode: unknown mode '" + o.mode_name + "'");
+  const SteeringMode mode = *mode_opt;
+  const ModeOptions takes = options_for(mode);
+  check_options(o, takes);
+  const WheelAngles current = current_angles(o);
+
+  const bool sweep = o.sweep_opt->count() > 0;
   const bool sweeps_crab = takes.crab == Use::swept;
   if (sweep && takes.steer != Use::swept && !sweeps_crab) throw_bad_input("--sweep: --mode " + o.mode_name + " has no angle to sweep");
   const char* swept_key = sweeps_crab ? "crab_deg" : "steer_deg";
@@ -404,33 +317,21 @@ int run_eds(const EdsOptions& o) {
   if (sweep && !sweeps_crab) {
     for (double d : swept) check_axle_angle(d, "--sweep");
   }
+  const std::vector<EdsModel> models = models_of(o, mode);
 
-  std::vector<Model> models;
-  if (o.model == "exact" || o.model == "both") models.push_back(Model::exact);
-  if (o.model == "paper" || o.model == "both") models.push_back(Model::paper);
-  if (o.model == "paper" || o.model == "both") {
-    double V = 0, df = 0, dr = 0;
-    if (auto why = paper_inputs(make_command(mode, o, 0.0), V, df, dr)) throw_bad_input("--model " + o.model + ": " + *why);
-  }
-
-  const InverseKinematics ik(profile);
-  const ForwardKinematics fk(profile.geometry);
-  const FirmwareUnits units(profile);
   std::vector<Row> rows;
   std::vector<ModeCommand> commands;
-  bool any_infeasible = false;
   for (double value : swept) {
     const ModeCommand command = make_command(mode, o, value);
     Row row{value, {}};
-    for (Model m : models) {
-      row.evaluations.push_back(m == Model::exact ? evaluate_exact(command, profile, ik, fk, current)
-                                                  : evaluate_paper(command, profile, fk));
-      any_infeasible = any_infeasible || row.evaluations.back().error.has_value();
+    for (EdsModel m : models) {
+      row.evaluations.push_back(m == EdsModel::exact ? evaluate_exact(command, profile, current) : evaluate_paper(command, profile));
     }
     rows.push_back(std::move(row));
     commands.push_back(command);
   }
 
+  const FirmwareUnits units(profile);
   std::string text;
   if (o.format == "json") {
     text = render_json(rows, mode, sweep, swept_key, commands, profile, units);
@@ -440,11 +341,9 @@ int run_eds(const EdsOptions& o) {
     text = render_single_table(rows.front(), commands.front(), mode, profile, o.vehicle_path, units);
   }
   emit(o.out_path, text);
-  if (any_infeasible) {
-    for (const Row& row : rows) {
-      for (const Evaluation& e : row.evaluations) {
-        if (e.error) throw Error(ErrorKind::infeasible, std::string(model_name(e.model)) + " model: " + *e.error);
-      }
+  for (const Row& row : rows) {
+    for (const EdsEvaluation& e : row.evaluations) {
+      if (e.error) throw Error(ErrorKind::infeasible, std::string(to_string(e.model)) + " model: " + *e.error);
     }
   }
   return 0;

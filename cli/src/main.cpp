@@ -24,11 +24,11 @@ int main(int argc, char** argv) {
 
   const rowpilot::cli::Run eds = rowpilot::cli::add_eds_command(app);
   const rowpilot::cli::Run vehicle_check = rowpilot::cli::add_vehicle_command(app);
-  const rowpilot::cli::Run map = rowpilot::cli::add_map_command(app);
+  const rowpilot::cli::Run map = rowpilot::cli::add_map_command(app, field_flags);
   const rowpilot::cli::Run emulate = rowpilot::cli::add_emulate_command(app);
   const rowpilot::cli::Run stream = rowpilot::cli::add_stream_command(app);
-  const rowpilot::cli::Run plan = rowpilot::cli::add_plan_command(app);
-  const rowpilot::cli::Run smooth = rowpilot::cli::add_smooth_command(app);
+  const rowpilot::cli::Run plan = rowpilot::cli::add_plan_command(app, field_flags);
+  const rowpilot::cli::Run smooth = rowpilot::cli::add_smooth_command(app, field_flags);
   const rowpilot::cli::Run track = rowpilot::cli::add_track_command(app);
   const rowpilot::cli::Run bench = rowpilot::cli::add_bench_command(app);
 
@@ -41,7 +41,6 @@ int main(int argc, char** argv) {
   }
 
   try {
-    field_flags.apply();
     if (app.got_subcommand("eds")) return eds();
     if (app.got_subcommand("vehicle")) return vehicle_check();
     if (app.got_subcommand("map")) return map();

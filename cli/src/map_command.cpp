@@ -17,6 +17,7 @@
 #include "field_plot.hpp"
 #include "plot.hpp"
 #include "rowpilot/maps/field_io.hpp"
+#include "rowpilot/maps/field_summary.hpp"
 #include "rowpilot/maps/generator.hpp"
 #include "rowpilot/maps/geojson.hpp"
 #include "rowpilot/maps/lanes.hpp"
@@ -26,11 +27,6 @@
 
 namespace rowpilot::cli {
 
-maps::FieldLoadOptions& field_load_options() {
-  static maps::FieldLoadOptions options;
-  return options;
-}
-
 void FieldLoadFlags::add(CLI::App& app) {
   app.add_option("--role-attribute", role_attribute,
                  "Shapefile, KML, GeoPackage, GML: the attribute that gives each feature's role (docs/formats.md)")
@@ -38,9 +34,11 @@ void FieldLoadFlags::add(CLI::App& app) {
   app.add_option("--role-map", role_map, "VALUE=ROLE,...: role attribute values that mean rowpilot roles, e.g. Parcel=boundary,Vine=row");
 }
 
-void FieldLoadFlags::apply() const {
-  field_load_options().role_attribute = role_attribute;
-  field_load_options().role_map = maps::parse_role_map(role_map);
+maps::FieldLoadOptions FieldLoadFlags::options() const {
+  maps::FieldLoadOptions o;
+  o.role_attribute = role_attribute;
+  o.role_map = maps::parse_role_map(role_map);
+  return o;
 }
 
 namespace {
@@ -48,6 +46,7 @@ namespace {
 using namespace rowpilot::maps;
 
 struct InfoOptions {
+  maps::FieldLoadOptions load;
   std::string field_path;
   std::string vehicle_path;
   std::string format = "table";
@@ -55,68 +54,44 @@ struct InfoOptions {
   std::string out_path;
 };
 
-double median_of(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
-int run_info(const InfoOptions& o) {
-  const Field field = load_field(o.field_path, field_load_options());
-  const Box box = bg::return_envelope<Box>(field.boundary);
-  std::vector<double> row_lengths;
-  for (const Row& r : field.rows) row_lengths.push_back(length_m(r.line));
-  std::optional<VehicleProfile> vehicle;
-  std::optional<FieldLayout> layout;
-  if (!o.vehicle_path.empty()) {
-    vehicle = load_vehicle_profile(o.vehicle_path);
-    LaneOptions lo;
-    lo.placement = parse_lane_placement(o.placement).value_or(LanePlacement::automatic);
-    layout = derive_layout(field, *vehicle, lo);
-  }
-  // How the lanes follow the file's mid-row lines: for the JSON and the table alike.
-  const std::vector<MidRowCheck> mid_checks = layout ? check_mid_row_lines(field, *layout) : std::vector<MidRowCheck>{};
-
+nlohmann::json info_json(const InfoOptions& o, const Field& field, const FieldLayout* layout, const FieldSummary& sum) {
   nlohmann::json j;
   j["file"] = o.field_path;
   j["name"] = field.name;
-  j["area_m2"] = bg::area(field.boundary);
-  j["boundary_vertices"] = field.boundary.outer().size() - 1;
-  j["boundary_holes"] = field.boundary.inners().size();
+  j["area_m2"] = sum.area_m2;
+  j["boundary_vertices"] = sum.boundary_vertices;
+  j["boundary_holes"] = sum.boundary_holes;
   j["boundary_derived"] = field.boundary_derived;
-  j["bbox_m"] = {box.min_corner().x(), box.min_corner().y(), box.max_corner().x(), box.max_corner().y()};
+  j["bbox_m"] = {sum.bbox.min_corner().x(), sum.bbox.min_corner().y(), sum.bbox.max_corner().x(), sum.bbox.max_corner().y()};
   if (field.origin) j["origin"] = {{"lat", field.origin->lat_deg}, {"lon", field.origin->lon_deg}};
-  j["rows"] = field.rows.size();
-  j["row_length_m"] = {{"min", row_lengths.empty() ? 0.0 : *std::min_element(row_lengths.begin(), row_lengths.end())},
-                       {"median", median_of(row_lengths)},
-                       {"max", row_lengths.empty() ? 0.0 : *std::max_element(row_lengths.begin(), row_lengths.end())}};
-  j["obstacles"] = field.obstacles.size();
-  j["no_go_zones"] = field.no_go.size();
-  j["entrances"] = field.entrances.size();
-  std::vector<std::string> notes = field.notes;
-  if (layout) notes.insert(notes.end(), layout->notes.begin(), layout->notes.end());
-  j["notes"] = notes;
-  if (layout) {
-    j["median_row_spacing_m"] = layout->median_spacing_m;
-    j["headland_area_m2"] = bg::area(layout->headland);
-    nlohmann::json lanes = nlohmann::json::array();
-    for (const Lane& l : layout->lanes) {
-      lanes.push_back({{"id", l.id},
-                       {"kind", to_string(l.kind)},
-                       {"length_m", length_m(l.centre)},
-                       {"corridor_half_width_m", l.corridor_half_width_m},
-                       {"spacing_m", l.spacing_m},
-                       {"left_row", l.left_row},
-                       {"right_row", l.right_row},
-                       {"headland_depth_start_m", l.headland_depth_start_m},
-                       {"headland_depth_end_m", l.headland_depth_end_m},
-                       {"start", to_string(l.start)},
-                       {"end", to_string(l.end)},
-                       {"slot", l.slot}});
-    }
-    j["lanes"] = lanes;
+  j["rows"] = sum.rows;
+  j["row_length_m"] = {{"min", sum.row_length_m.min}, {"median", sum.row_length_m.median}, {"max", sum.row_length_m.max}};
+  j["obstacles"] = sum.obstacles;
+  j["no_go_zones"] = sum.no_go_zones;
+  j["entrances"] = sum.entrances;
+  j["notes"] = sum.notes;
+  if (layout == nullptr) return j;
+  j["median_row_spacing_m"] = sum.layout->median_row_spacing_m;
+  j["headland_area_m2"] = sum.layout->headland_area_m2;
+  nlohmann::json lanes = nlohmann::json::array();
+  for (const Lane& l : layout->lanes) {
+    lanes.push_back({{"id", l.id},
+                     {"kind", to_string(l.kind)},
+                     {"length_m", length_m(l.centre)},
+                     {"corridor_half_width_m", l.corridor_half_width_m},
+                     {"spacing_m", l.spacing_m},
+                     {"left_row", l.left_row},
+                     {"right_row", l.right_row},
+                     {"headland_depth_start_m", l.headland_depth_start_m},
+                     {"headland_depth_end_m", l.headland_depth_end_m},
+                     {"start", to_string(l.start)},
+                     {"end", to_string(l.end)},
+                     {"slot", l.slot}});
+  }
+  j["lanes"] = lanes;
+  if (sum.layout->mid_row) {
     nlohmann::json mid = nlohmann::json::array();
-    for (const MidRowCheck& m : mid_checks) {
+    for (const MidRowCheck& m : sum.layout->mid_row->lines) {
       mid.push_back({{"id", m.id},
                      {"lanes", m.lanes},
                      {"length_m", m.length_m},
@@ -125,83 +100,84 @@ int run_info(const InfoOptions& o) {
                      {"nearest_lane", m.nearest_lane},
                      {"nearest_m", m.nearest_m}});
     }
-    if (!field.mid_row_lines.empty()) j["mid_row_lines"] = mid;
+    j["mid_row_lines"] = mid;
   }
-  if (o.format == "json") {
-    emit(o.out_path, j.dump(2) + "\n");
-    return 0;
+  if (layout->octomap) {
+    j["octomap"] = {{"path", *field.octomap_path},
+                    {"occupied_voxels", layout->octomap->occupied_voxels},
+                    {"blocked_cells", layout->octomap->tall_cells},
+                    {"low_crop_cells", layout->octomap->low_cells},
+                    {"cell_m", layout->octomap->cell_m}};
   }
+  return j;
+}
 
+std::string layout_table(const Field& field, const FieldLayout& layout, const LayoutSummary& sum) {
+  std::string out = "  row spacing     " + fixed(sum.median_row_spacing_m, 2) + " m (median)\n";
+  out += "  lanes           " + std::to_string(layout.lanes.size()) + " (" + std::to_string(sum.between_lanes) + " between rows, " +
+         std::to_string(sum.edge_lanes) + " edge, " + std::to_string(sum.straddle_lanes) + " straddling)\n";
+  out += "  headland        " + fixed(sum.headland_area_m2, 0) + " m2\n";
+  if (sum.mid_row) {
+    out += "  mid-row lines   " + std::to_string(sum.mid_row->lines.size()) + ": lanes beside " + fixed(sum.mid_row->covered_pct, 0) +
+           " % of their length, at most " + fixed(sum.mid_row->worst_m, 3) + " m from them ('" + sum.mid_row->worst_id + "')\n";
+  }
+  out += "\n  lane       kind      length_m  corridor_m  spacing_m  headland_start_m  headland_end_m  ends\n";
+  for (const Lane& l : layout.lanes) {
+    const auto end = [](LaneEnd e) { return e == LaneEnd::blocked ? std::string("blocked") : std::string("rows"); };
+    out += "  " + l.id + pad(to_string(l.kind), 10) + pad(fixed(length_m(l.centre), 1), 10) + pad(fixed(l.corridor_half_width_m, 2), 12) +
+           pad(fixed(l.spacing_m, 2), 11) + pad(fixed(l.headland_depth_start_m, 1), 18) + pad(fixed(l.headland_depth_end_m, 1), 16) + "  " +
+           end(l.start) + "/" + end(l.end) + "\n";
+  }
+  if (layout.octomap) {
+    out += "  octomap         " + *field.octomap_path + ": " + std::to_string(layout.octomap->occupied_voxels) + " occupied voxels, " +
+           std::to_string(layout.octomap->tall_cells) + " cells of " + fixed(layout.octomap->cell_m, 1) +
+           " m blocked above the clearance\n";
+  }
+  return out;
+}
+
+std::string info_table(const InfoOptions& o, const Field& field, const FieldLayout* layout, const FieldSummary& sum) {
   std::string out = o.field_path + ": field '" + field.name + "'\n";
-  out += "  area            " + fixed(bg::area(field.boundary) / 1e4, 4) + " ha, boundary of " +
-         std::to_string(field.boundary.outer().size() - 1) + " vertices" +
-         (field.boundary.inners().empty() ? "" : ", " + std::to_string(field.boundary.inners().size()) + " holes") +
-         (field.boundary_derived ? " (derived)" : "") + "\n";
-  out += "  extent          " + fixed(box.max_corner().x() - box.min_corner().x(), 1) + " m east x " +
-         fixed(box.max_corner().y() - box.min_corner().y(), 1) + " m north";
+  out += "  area            " + fixed(sum.area_m2 / 1e4, 4) + " ha, boundary of " + std::to_string(sum.boundary_vertices) + " vertices" +
+         (sum.boundary_holes == 0 ? "" : ", " + std::to_string(sum.boundary_holes) + " holes") + (field.boundary_derived ? " (derived)" : "") +
+         "\n";
+  out += "  extent          " + fixed(sum.bbox.max_corner().x() - sum.bbox.min_corner().x(), 1) + " m east x " +
+         fixed(sum.bbox.max_corner().y() - sum.bbox.min_corner().y(), 1) + " m north";
   if (field.origin) out += ", origin " + fixed(field.origin->lat_deg, 7) + " N, " + fixed(field.origin->lon_deg, 7) + " E";
   out += "\n";
-  out += "  rows            " + std::to_string(field.rows.size());
-  if (!row_lengths.empty()) {
-    out += ", length " + fixed(j["row_length_m"]["min"].get<double>(), 1) + " / " + fixed(median_of(row_lengths), 1) +
-           " / " + fixed(j["row_length_m"]["max"].get<double>(), 1) + " m (min / median / max)";
+  out += "  rows            " + std::to_string(sum.rows);
+  if (sum.rows > 0) {
+    out += ", length " + fixed(sum.row_length_m.min, 1) + " / " + fixed(sum.row_length_m.median, 1) + " / " + fixed(sum.row_length_m.max, 1) +
+           " m (min / median / max)";
   }
-  out += "\n  obstacles       " + std::to_string(field.obstacles.size()) + ", no-go zones " + std::to_string(field.no_go.size()) +
-         ", entrances " + std::to_string(field.entrances.size()) + "\n";
-  if (layout) {
-    std::size_t between = 0, edge = 0, straddle = 0;
-    for (const Lane& l : layout->lanes) {
-      (l.kind == LaneKind::between_rows ? between : l.kind == LaneKind::edge ? edge : straddle) += 1;
-    }
-    out += "  row spacing     " + fixed(layout->median_spacing_m, 2) + " m (median)\n";
-    out += "  lanes           " + std::to_string(layout->lanes.size()) + " (" + std::to_string(between) + " between rows, " +
-           std::to_string(edge) + " edge, " + std::to_string(straddle) + " straddling)\n";
-    out += "  headland        " + fixed(bg::area(layout->headland), 0) + " m2\n";
-    if (!field.mid_row_lines.empty()) {
-      // How the lanes follow the mapping tool's own mid-row lines.
-      const std::vector<MidRowCheck>& mid = mid_checks;
-      double worst = 0.0, length = 0.0, covered = 0.0;
-      std::string worst_id;
-      for (const MidRowCheck& m : mid) {
-        length += m.length_m;
-        covered += m.covered_m;
-        if (m.deviation_m >= worst) worst = m.deviation_m, worst_id = m.id;
-        if (m.covered_m < 0.9 * m.length_m) {
-          notes.push_back("mid-row line '" + m.id + "': a lane runs beside " + fixed(m.covered_m, 1) + " m of its " + fixed(m.length_m, 1) +
-                          " m; the lane nearest its middle, " + m.nearest_lane + ", is " + fixed(m.nearest_m, 2) +
-                          " m from it (rows more than 1.6 spacings apart get an edge lane each instead of one between them; lanes "
-                          "end where the footprint is not free, as the notes above say)");
-        }
-      }
-      out += "  mid-row lines   " + std::to_string(mid.size()) + ": lanes beside " + fixed(length > 0.0 ? 100.0 * covered / length : 0.0, 0) +
-             " % of their length, at most " + fixed(worst, 3) + " m from them ('" + worst_id + "')\n";
-    }
-    out += "\n  lane       kind      length_m  corridor_m  spacing_m  headland_start_m  headland_end_m  ends\n";
-    for (const Lane& l : layout->lanes) {
-      const auto end = [](LaneEnd e) { return e == LaneEnd::blocked ? std::string("blocked") : std::string("rows"); };
-      out += "  " + l.id + pad(to_string(l.kind), 10) + pad(fixed(length_m(l.centre), 1), 10) +
-             pad(fixed(l.corridor_half_width_m, 2), 12) + pad(fixed(l.spacing_m, 2), 11) +
-             pad(fixed(l.headland_depth_start_m, 1), 18) + pad(fixed(l.headland_depth_end_m, 1), 16) + "  " + end(l.start) + "/" +
-             end(l.end) + "\n";
-    }
+  out += "\n  obstacles       " + std::to_string(sum.obstacles) + ", no-go zones " + std::to_string(sum.no_go_zones) + ", entrances " +
+         std::to_string(sum.entrances) + "\n";
+  if (layout != nullptr) {
+    out += layout_table(field, *layout, *sum.layout);
   } else {
     out += "  (give --vehicle to derive the lanes and the headland)\n";
+    if (field.octomap_path) out += "  octomap         " + *field.octomap_path + "\n";
   }
-  if (field.octomap_path) {
-    out += "  octomap         " + *field.octomap_path;
-    if (vehicle) {
-      const OctomapProjection p = project_octomap(*field.octomap_path, vehicle->geometry.ground_clearance_m, 0.1);
-      out += ": " + std::to_string(p.occupied_leaves) + " occupied voxels, " +
-             std::to_string(std::count(p.tall.begin(), p.tall.end(), 1)) + " cells of 0.1 m blocked above the clearance";
-    }
-    out += "\n";
+  for (const std::string& n : sum.notes) out += "  note: " + n + "\n";
+  return out;
+}
+
+int run_info(const InfoOptions& o) {
+  const Field field = load_field(o.field_path, o.load);
+  std::optional<FieldLayout> layout;
+  if (!o.vehicle_path.empty()) {
+    LaneOptions lo;
+    lo.placement = parse_lane_placement(o.placement).value_or(LanePlacement::automatic);
+    layout = derive_layout(field, load_vehicle_profile(o.vehicle_path), lo);
   }
-  for (const std::string& n : notes) out += "  note: " + n + "\n";
-  emit(o.out_path, out);
+  const FieldLayout* l = layout ? &*layout : nullptr;
+  const FieldSummary sum = summarize(field, l);
+  emit(o.out_path, o.format == "json" ? info_json(o, field, l, sum).dump(2) + "\n" : info_table(o, field, l, sum));
   return 0;
 }
 
 struct RenderOptions {
+  maps::FieldLoadOptions load;
   std::string field_path;
   std::string vehicle_path;
   std::string placement = "auto";
@@ -210,7 +186,7 @@ struct RenderOptions {
 };
 
 int run_render(const RenderOptions& o) {
-  const Field field = load_field(o.field_path, field_load_options());
+  const Field field = load_field(o.field_path, o.load);
   std::optional<FieldLayout> layout;
   if (!o.vehicle_path.empty()) {
     LaneOptions lo;
@@ -258,6 +234,7 @@ int run_from_octomap(const FromOctomapOptions& o) {
 }
 
 struct GenerateOptions {
+  maps::FieldLoadOptions load;
   maps::SyntheticFieldSpec synthetic;
   std::string wgs84;
   std::string boundary_path;
@@ -273,7 +250,7 @@ int run_generate(const GenerateOptions& o) {
   if (!o.wgs84.empty() && !o.boundary_path.empty()) throw_bad_input("--wgs84: a --boundary file already has its position");
   Field field;
   if (!o.boundary_path.empty()) {
-    const Field input = load_field(o.boundary_path, field_load_options());
+    const Field input = load_field(o.boundary_path, o.load);
     FillSpec fill;
     fill.spacing_m = o.synthetic.spacing_m;
     fill.headland_m = o.synthetic.headland_m;
@@ -347,7 +324,7 @@ int run_generate(const GenerateOptions& o) {
 
 }  // namespace
 
-Run add_map_command(CLI::App& app) {
+Run add_map_command(CLI::App& app, const FieldLoadFlags& load) {
   CLI::App* map = app.add_subcommand("map", "Field maps: inspect, generate and draw fields");
   map->require_subcommand(1);
 
@@ -414,7 +391,8 @@ Run add_map_command(CLI::App& app) {
   ocmd->footer("The field's boundary is the octree's occupied xy extent; its rowpilot.octomap names the file, so\n"
                "distance fields built from the field block every cell whose voxels rise above the clearance.");
 
-  return [cmd, info, rcmd, render, gcmd, gen, ocmd, oct] {
+  return [&load, cmd, info, rcmd, render, gcmd, gen, ocmd, oct] {
+    info->load = render->load = gen->load = load.options();
     if (ocmd->parsed()) return run_from_octomap(*oct);
     if (cmd->parsed()) return run_info(*info);
     if (rcmd->parsed()) return run_render(*render);

@@ -30,6 +30,7 @@ struct FieldMotionOptions {
   double transition_speed_mps = 1.0;
   double lateral_accel_mps2 = 1.0;
   double grid_resolution_m = 0.1;
+  maps::FieldLoadOptions load;  // the top-level --role-attribute and --role-map
 
   void add_to(CLI::App* cmd, const char* field_help) {
     cmd->add_option("--field", field_path, field_help)->required();
@@ -61,7 +62,7 @@ pipeline::PreparedField load(const FieldMotionOptions& o, const VehicleProfile& 
   maps::LaneOptions lo;
   lo.placement = maps::parse_lane_placement(o.lanes).value_or(maps::LanePlacement::automatic);
   lo.grid_resolution_m = o.grid_resolution_m;
-  return pipeline::prepare_field(o.field_path, vehicle, lo, field_load_options());
+  return pipeline::prepare_field(o.field_path, vehicle, lo, o.load);
 }
 
 struct PlanCliOptions {
@@ -156,7 +157,7 @@ int run_plan(const PlanCliOptions& o) {
 
 }  // namespace
 
-Run add_plan_command(CLI::App& app) {
+Run add_plan_command(CLI::App& app, const FieldLoadFlags& load) {
   auto o = std::make_shared<PlanCliOptions>();
   CLI::App* cmd = app.add_subcommand("plan", "Plan every lane of a field and its headland transitions (docs/planner.md)");
   o->common.add_to(cmd, "Field file (GeoJSON, WKT, fiboa, ISO 11783 TASKDATA.XML)");
@@ -185,7 +186,10 @@ Run add_plan_command(CLI::App& app) {
   cmd->footer("Exit codes: 0 ok, 2 bad input, 3 infeasible: a lane cannot be reached (the message names each such lane,\n"
               "the candidates tried and why; --allow-partial plans the others), the start is not free, no lane fits the\n"
               "vehicle, or the --time-limit ran out.");
-  return [o] { return run_plan(*o); };
+  return [o, &load] {
+    o->common.load = load.options();
+    return run_plan(*o);
+  };
 }
 
 namespace {
@@ -219,7 +223,7 @@ int run_smooth(const SmoothCliOptions& o) {
 
 }  // namespace
 
-Run add_smooth_command(CLI::App& app) {
+Run add_smooth_command(CLI::App& app, const FieldLoadFlags& load) {
   auto o = std::make_shared<SmoothCliOptions>();
   CLI::App* cmd = app.add_subcommand("smooth", "Smooth a planned trajectory with Ceres and re-time it (docs/smoother.md)");
   cmd->add_option("--plan", o->plan_path, "Trajectory JSON from rowpilot plan --no-smooth (or any trajectory)")->required();
@@ -228,7 +232,10 @@ Run add_smooth_command(CLI::App& app) {
   cmd->add_option("--csv", o->csv_path, "Also as CSV");
   cmd->add_option("--svg", o->svg_path, "Also a drawing: .svg or .png");
   cmd->footer("Exit codes: 0 ok, 2 bad input (the plan, field or profile).");
-  return [o] { return run_smooth(*o); };
+  return [o, &load] {
+    o->common.load = load.options();
+    return run_smooth(*o);
+  };
 }
 
 }  // namespace rowpilot::cli

@@ -119,6 +119,8 @@ class LayoutBuilder {
     if (field_.octomap_path) {
       octomap = project_octomap(*field_.octomap_path, vehicle_.geometry.ground_clearance_m, opt_.grid_resolution_m);
       block_tall_cells(grid, *octomap);
+      out.octomap = OctomapUse{octomap->occupied_leaves, static_cast<std::size_t>(std::count(octomap->tall.begin(), octomap->tall.end(), 1)),
+                               static_cast<std::size_t>(std::count(octomap->low.begin(), octomap->low.end(), 1)), opt_.grid_resolution_m};
     }
     out.distance = std::make_shared<const DistanceField>(grid);
     std::vector<const Row*> low_rows;

@@ -9,6 +9,7 @@
 
 #include "map_test_support.hpp"
 #include "rowpilot/maps/field_io.hpp"
+#include "rowpilot/maps/field_summary.hpp"
 #include "rowpilot/maps/geojson.hpp"
 #include "rowpilot/maps/lanes.hpp"
 #include "support/test_data.hpp"
@@ -120,6 +121,38 @@ TEST(Agrids, LanesRunAlongTheMidRowLines) {
     }
   }
   EXPECT_GE(along, 85u);
+}
+
+// map info's figures: the summary adds up what the layout and the checks say.
+TEST(Agrids, SummaryAddsUpTheLayout) {
+  const FieldLayout layout = derive_layout(native(), test::paper_prototype());
+  const FieldSummary alone = summarize(native());
+  EXPECT_FALSE(alone.layout);
+  EXPECT_EQ(alone.notes, native().notes);
+  const FieldSummary s = summarize(native(), &layout);
+  EXPECT_EQ(s.rows, native().rows.size());
+  EXPECT_LE(s.row_length_m.min, s.row_length_m.median);
+  EXPECT_LE(s.row_length_m.median, s.row_length_m.max);
+  EXPECT_GT(s.row_length_m.min, 0.0);
+  EXPECT_NEAR(s.area_m2, bg::area(native().boundary), 1e-6);
+  ASSERT_TRUE(s.layout);
+  EXPECT_EQ(s.layout->between_lanes + s.layout->edge_lanes + s.layout->straddle_lanes, layout.lanes.size());
+  EXPECT_EQ(s.layout->straddle_lanes, 0u);
+  ASSERT_TRUE(s.layout->mid_row);
+  const MidRowCoverage& mid = *s.layout->mid_row;
+  ASSERT_EQ(mid.lines.size(), 91u);
+  double length = 0.0, covered = 0.0, worst = 0.0;
+  std::size_t short_lines = 0;
+  for (const MidRowCheck& c : mid.lines) {
+    length += c.length_m, covered += c.covered_m, worst = std::max(worst, c.deviation_m);
+    if (c.covered_m < 0.9 * c.length_m) ++short_lines;
+  }
+  EXPECT_NEAR(mid.covered_pct, 100.0 * covered / length, 1e-9);
+  EXPECT_DOUBLE_EQ(mid.worst_m, worst);
+  // The loader's notes, the layout's, then one per line covered for less than 90 %.
+  ASSERT_EQ(s.notes.size(), native().notes.size() + layout.notes.size() + short_lines);
+  EXPECT_EQ(s.notes.front(), native().notes.front());
+  for (std::size_t k = s.notes.size() - short_lines; k < s.notes.size(); ++k) EXPECT_THAT(s.notes[k], HasSubstr("mid-row line '"));
 }
 
 TEST(Agrids, CanopyOutlinesRoundTrip) {

@@ -3,6 +3,8 @@
 
 #include "rowpilot/vehicle_model/paper_eds.hpp"
 
+#include "rowpilot/vehicle_model/eds_evaluation.hpp"
+
 #include <gtest/gtest.h>
 
 #include "rowpilot/core/angles.hpp"
@@ -86,6 +88,49 @@ TEST_F(PaperEds, UndefinedCasesAreRefused) {
   EXPECT_FALSE(paper_eds(p.geometry, kV, deg_to_rad(10.0), deg_to_rad(-10.0)));  // crab: 1 + c = 0
   EXPECT_FALSE(paper_eds(p.geometry, NAN, 0.1, 0.1));
   EXPECT_FALSE(paper_eds(p.geometry, kV, deg_to_rad(90.0), 0.1));
+}
+
+// The slip `rowpilot eds --model both` prints: the paper's rim speed against
+// the exact model's for the same command, wheel by wheel. Slowly, so that no
+// wheel reaches the drive limit and the exact speeds are the rigid-body ones.
+TEST_F(PaperEds, SlipIsThePaperSpeedAgainstTheExactOne) {
+  for (double deg = 2.0; deg <= 30.0; deg += 4.0) {
+    const ModeCommand command = CounterPhase{0.5, deg_to_rad(deg)};
+    const EdsEvaluation exact = evaluate_exact(command, p);
+    const EdsEvaluation paper = evaluate_paper(command, p);
+    ASSERT_FALSE(exact.error) << *exact.error;
+    ASSERT_FALSE(paper.error) << *paper.error;
+    ASSERT_DOUBLE_EQ(exact.speed_scale, 1.0);
+    ASSERT_TRUE(paper.slip_vs_exact_pct);
+    EXPECT_FALSE(exact.slip_vs_exact_pct);
+    EXPECT_LT(exact.fk_residual_rms_mps, 1e-9);
+    EXPECT_GT(paper.fk_residual_rms_mps, 0.0);
+    for (Wheel w : kWheels) {
+      const double e = exact.wheels[index(w)].speed_mps, q = paper.wheels[index(w)].speed_mps;
+      EXPECT_NEAR(std::abs(q), e * (1.0 + (*paper.slip_vs_exact_pct)[index(w)] / 100.0), 1e-9) << wheel_name(w) << " at " << deg;
+      // Both mappings steer the wheels alike (eq. 2 is the exact angle).
+      EXPECT_NEAR(exact.wheels[index(w)].angle_rad, paper.wheels[index(w)].angle_rad, 1e-9) << wheel_name(w);
+    }
+    // Eq. (4) drives the inner (left) wheels too fast and the outer ones too slow.
+    EXPECT_GT((*paper.slip_vs_exact_pct)[index(Wheel::fl)], 0.0) << deg;
+    EXPECT_LT((*paper.slip_vs_exact_pct)[index(Wheel::fr)], 0.0) << deg;
+  }
+}
+
+TEST_F(PaperEds, EvaluationsSayWhatTheyCannotDo) {
+  const EdsEvaluation crab = evaluate_paper(Crab{1.0, deg_to_rad(30.0)}, p);
+  ASSERT_TRUE(crab.error);
+  EXPECT_NE(crab.error->find("counter-phase and general"), std::string::npos);
+  EXPECT_FALSE(evaluate_exact(Crab{1.0, deg_to_rad(30.0)}, p).error);
+  const EdsEvaluation out_of_range = evaluate_exact(Crab{1.0, deg_to_rad(70.0)}, p);
+  ASSERT_TRUE(out_of_range.error);
+  EXPECT_NE(out_of_range.error->find("steering range"), std::string::npos);
+  EXPECT_FALSE(paper_command(Pivot{0.5}));
+  const auto general = paper_command(General4ws{1.0, 0.2, 0.1});
+  ASSERT_TRUE(general);
+  EXPECT_DOUBLE_EQ(general->delta_rear_rad, 0.1);
+  EXPECT_EQ(describe(SteeringMode::counter_phase, CounterPhase{2.778, deg_to_rad(15.0)}),
+            "counter-phase, speed 2.778 m/s, delta_front 15.000 deg, delta_rear 15.000 deg");
 }
 
 }  // namespace

@@ -73,6 +73,14 @@ struct LaneOptions {
   double clearance_margin_m = 0.02; // kept between the footprint and anything it must not touch
 };
 
+// What the layout took from the field's OctoMap (Field::octomap_path).
+struct OctomapUse {
+  std::size_t occupied_voxels = 0;
+  std::size_t tall_cells = 0;  // grid cells blocked: a voxel rises above the ground clearance
+  std::size_t low_cells = 0;   // cells with low crop only (the wheels keep off them)
+  double cell_m = 0.0;         // the grid's resolution
+};
+
 struct FieldLayout {
   std::vector<Lane> lanes;
   MultiPolygon cropped;   // the area taken by the rows (each row +- 0.525 of its spacing)
@@ -89,6 +97,7 @@ struct FieldLayout {
   // canopies of straddled rows, OctoMap voxels no taller than the ground
   // clearance. Null when the field has none.
   std::shared_ptr<const LowCrop> low_crop;
+  std::optional<OctomapUse> octomap;  // set when the field names an OctoMap
   double clearance_margin_m = 0.02;
 
   // The footprint checker lanes were cut with; `distance` must outlive it.
