@@ -107,102 +107,71 @@ class Progress final : public link::StreamObserver {
   double next_line_s_ = 0.0;
 };
 
-// A source cut at limit_s (0: not cut): --duration for a closed loop.
-class CutSource final : public link::SetpointSource {
- public:
-  CutSource(link::SetpointSource& inner, double limit_s) : inner_(inner), limit_s_(limit_s) {}
-  link::SourceStep next(double t_s) override {
-    if (limit_s_ > 0.0 && t_s > limit_s_) return {link::SourceStep::Kind::finished, {}};
-    return inner_.next(t_s);
-  }
-  [[nodiscard]] double duration_s() const noexcept override { return limit_s_ > 0.0 ? limit_s_ : inner_.duration_s(); }
-
- private:
-  link::SetpointSource& inner_;
-  double limit_s_;
-};
-
-std::string describe_faults(std::uint16_t f) {
-  using namespace link::protocol;
-  std::string s;
-  const std::pair<std::uint16_t, const char*> bits[] = {
-      {kFaultWatchdog, "watchdog"}, {kFaultNotHomed, "not homed"}, {kFaultStall, "stall"},     {kFaultEncoder, "encoder"},
-      {kFaultConfig, "no config"},  {kFaultExpired, "expired"},    {kFaultStopped, "stopped"},
-      {kFaultHoming, "homing"}};
-  for (const auto& [bit, name] : bits) {
-    if ((f & bit) != 0) s += (s.empty() ? "" : ", ") + std::string(name);
-  }
-  return s.empty() ? "none" : s;
-}
-
-int run_stream(const StreamCliOptions& o) {
+void check_options(const StreamCliOptions& o) {
   if (o.plan_path.empty() == o.profile_name.empty()) throw_bad_input("give exactly one of --plan FILE and --profile NAME");
   if (o.valid_ms < 0 || o.valid_ms > 65535) throw_bad_input("--valid-ms must be in [0, 65535]");
   if (o.watchdog_ms < 1 || o.watchdog_ms > 65535) throw_bad_input("--watchdog-ms must be in [1, 65535]");
-  const VehicleProfile vehicle = load_vehicle_profile(o.vehicle_path);
-  const FirmwareUnits units(vehicle);
-
   if (o.closed_loop && o.plan_path.empty()) throw_bad_input("--closed-loop follows a --plan");
   if (!o.svg_path.empty() && !o.closed_loop) throw_bad_input("--svg draws the odometry of a --closed-loop run");
   if (!o.pose_udp.empty() && !o.closed_loop) throw_bad_input("--pose-udp feeds the tracker of a --closed-loop run");
   if (o.duration_s < 0.0 || !std::isfinite(o.duration_s)) throw_bad_input("--duration must be a positive number of seconds");
-  std::vector<link::TimedSetpoint> schedule;
-  std::optional<UdpPoseInput> poses;
-  std::optional<TrackingSource> tracking;
-  std::optional<Trajectory> followed;
-  std::string what;
-  if (!o.profile_name.empty()) {
-    const auto c = parse_paper_case(o.profile_name);
-    if (!c) throw_bad_input("--profile: '" + o.profile_name + "' is not one of paper-case1, paper-case2, paper-case3");
-    if (o.model != "exact" && o.model != "paper") throw_bad_input("--model must be exact or paper");
-    const auto mapping = o.model == "paper" ? tracker::EdsMapping::paper : tracker::EdsMapping::exact;
-    schedule = wire_schedule(tracker::paper_profile_setpoints(*c, mapping, o.speed_mps, o.rate_hz, vehicle), vehicle, std::string(to_string(*c)));
-    what = std::string(to_string(*c)) + " (" + o.model + " EDS, " + fixed(o.speed_mps, 3) + " m/s)";
-  } else {
-    const Trajectory plan = load_trajectory(o.plan_path);
-    // Every sample must be realisable before anything moves, closed loop or not.
-    schedule = wire_schedule(tracker::trajectory_setpoints(plan, vehicle, o.plan_path), vehicle, o.plan_path);
-    what = o.plan_path + " (" + std::to_string(plan.samples.size()) + " samples, " + fixed(plan.duration_s(), 1) + " s)";
-    if (o.closed_loop) {
-      const auto kind = tracker::parse_controller(o.controller);
-      if (!kind) throw_bad_input("--controller: '" + o.controller + "' is not 4ws, pure-pursuit or stanley");
-      if (!o.pose_udp.empty()) {
-        const auto colon = o.pose_udp.rfind(':');
-        const std::string host = colon == std::string::npos ? "127.0.0.1" : o.pose_udp.substr(0, colon);
-        const std::string port = colon == std::string::npos ? o.pose_udp : o.pose_udp.substr(colon + 1);
-        int port_number = 0;
-        try {
-          std::size_t used = 0;
-          port_number = std::stoi(port, &used);
-          if (used != port.size()) port_number = 0;
-        } catch (const std::exception&) {
-          port_number = 0;
-        }
-        if (port_number == 0) throw_bad_input("--pose-udp: '" + port + "' is not a port number");
-        std::unique_ptr<PoseDecoder> decoder;
-        if (o.pose_format == "text") {
-          decoder = std::make_unique<TextPoseDecoder>();
-        } else if (o.pose_format == "nmea") {
-          if (!plan.origin_lat_deg || !plan.origin_lon_deg) {
-            throw_bad_input(o.plan_path + ": --pose-format nmea needs the plan's WGS84 origin (plan a field given in WGS84)");
-          }
-          decoder = std::make_unique<NmeaPoseDecoder>(maps::GeoOrigin{*plan.origin_lat_deg, *plan.origin_lon_deg, 0.0});
-        } else {
-          throw_bad_input("--pose-format: '" + o.pose_format + "' is not text or nmea");
-        }
-        poses.emplace(host, port_number, std::move(decoder));
-        what += ", " + o.pose_format + " poses from UDP " + host + ":" + port;
-      }
-      tracking.emplace(plan, vehicle, *kind, poses ? &*poses : nullptr);
-      followed = plan;
-      what += ", closed loop on wheel odometry (" + o.controller + ")";
-    }
-  }
-  if (o.duration_s > 0.0) std::erase_if(schedule, [&](const link::TimedSetpoint& s) { return s.t_s > o.duration_s; });
-  std::optional<link::ReplaySource> replay;
-  if (!tracking) replay.emplace(std::move(schedule));
-  CutSource source(tracking ? static_cast<link::SetpointSource&>(*tracking) : *replay, tracking ? o.duration_s : 0.0);
+}
 
+// What is streamed: a replayed schedule, or a tracker closing the loop.
+struct StreamJob {
+  std::vector<link::TimedSetpoint> schedule;  // open loop (the closed loop checks the plan with it too)
+  std::optional<Trajectory> plan;             // the plan followed, closed loop
+  std::unique_ptr<UdpPoseInput> poses;        // external poses, closed loop
+  std::unique_ptr<TrackingSource> tracking;   // closed loop
+  std::string what;
+};
+
+StreamJob bench_profile_job(const StreamCliOptions& o, const VehicleProfile& vehicle) {
+  const auto c = parse_paper_case(o.profile_name);
+  if (!c) throw_bad_input("--profile: '" + o.profile_name + "' is not one of paper-case1, paper-case2, paper-case3");
+  if (o.model != "exact" && o.model != "paper") throw_bad_input("--model must be exact or paper");
+  const auto mapping = o.model == "paper" ? tracker::EdsMapping::paper : tracker::EdsMapping::exact;
+  StreamJob job;
+  job.schedule = wire_schedule(tracker::paper_profile_setpoints(*c, mapping, o.speed_mps, o.rate_hz, vehicle), vehicle, std::string(to_string(*c)));
+  job.what = std::string(to_string(*c)) + " (" + o.model + " EDS, " + fixed(o.speed_mps, 3) + " m/s)";
+  return job;
+}
+
+StreamJob plan_job(const StreamCliOptions& o, const VehicleProfile& vehicle) {
+  StreamJob job;
+  const Trajectory plan = load_trajectory(o.plan_path);
+  // Every sample must be realisable before anything moves, closed loop or not.
+  job.schedule = wire_schedule(tracker::trajectory_setpoints(plan, vehicle, o.plan_path), vehicle, o.plan_path);
+  job.what = o.plan_path + " (" + std::to_string(plan.samples.size()) + " samples, " + fixed(plan.duration_s(), 1) + " s)";
+  if (!o.closed_loop) return job;
+  const auto kind = tracker::parse_controller(o.controller);
+  if (!kind) throw_bad_input("--controller: '" + o.controller + "' is not 4ws, pure-pursuit or stanley");
+  job.plan = plan;
+  if (!o.pose_udp.empty()) {
+    const auto format = pipeline::parse_pose_format(o.pose_format);
+    if (!format) throw_bad_input("--pose-format: '" + o.pose_format + "' is not text or nmea");
+    std::optional<maps::GeoOrigin> origin;
+    if (plan.origin_lat_deg && plan.origin_lon_deg) origin = maps::GeoOrigin{*plan.origin_lat_deg, *plan.origin_lon_deg, 0.0};
+    if (*format == pipeline::PoseFormat::nmea && !origin) {
+      throw_bad_input(o.plan_path + ": --pose-format nmea needs the plan's WGS84 origin (plan a field given in WGS84)");
+    }
+    pipeline::UdpEndpoint at;
+    try {
+      at = pipeline::parse_udp_endpoint(o.pose_udp);
+    } catch (const Error& e) {
+      throw Error(e.kind(), std::string("--pose-udp: ") + e.what());
+    }
+    job.poses = std::make_unique<UdpPoseInput>(at.host, at.port, pipeline::make_pose_decoder(*format, origin));
+    job.what += ", " + o.pose_format + " poses from UDP " + at.host + ":" + std::to_string(at.port);
+    job.tracking = std::make_unique<TrackingSource>(plan, vehicle, *kind, *job.poses);
+  } else {
+    job.tracking = std::make_unique<TrackingSource>(plan, vehicle, *kind);
+  }
+  job.what += ", closed loop on wheel odometry (" + o.controller + ")";
+  return job;
+}
+
+link::StreamOptions stream_options(const StreamCliOptions& o, const VehicleProfile& vehicle) {
   link::StreamOptions so;
   so.baud = o.baud;
   so.rate_hz = o.rate_hz;
@@ -211,19 +180,12 @@ int run_stream(const StreamCliOptions& o) {
   so.reconnect_timeout_ms = o.reconnect_timeout_ms;
   so.homing_timeout_ms = o.homing_timeout_ms;
   if (!o.no_config) so.config = link::to_wire_config(vehicle, static_cast<std::uint16_t>(o.watchdog_ms));
+  return so;
+}
 
-  std::optional<AtomicFileWriter> log_file;
-  std::optional<link::CsvStreamLog> log;
-  if (!o.log_path.empty()) {
-    log_file.emplace(o.log_path);
-    log.emplace(log_file->stream(), units);
-  }
-  link::StreamObserver no_log;
-  Progress progress(o.quiet);
-  link::TeeObserver log_and_progress(log ? static_cast<link::StreamObserver&>(*log) : no_log, progress);
-  link::TeeObserver observer(log_and_progress, tracking ? static_cast<link::StreamObserver&>(*tracking) : no_log);
-
-  if (!o.quiet) std::cerr << "streaming " << what << " to " << o.port << " at " << fixed(o.rate_hz, 0) << " Hz; Ctrl-C stops\n";
+// Streams with Ctrl-C and SIGTERM asking for a stop; the log so far is kept whatever happens.
+link::StreamResult stream_with_signals(const StreamCliOptions& o, link::SetpointSource& source, const link::StreamOptions& so,
+                                       link::StreamObserver& observer, std::optional<AtomicFileWriter>& log_file) {
   g_stop = false;
   std::signal(SIGINT, on_stop_signal);
   std::signal(SIGTERM, on_stop_signal);
@@ -233,14 +195,16 @@ int run_stream(const StreamCliOptions& o) {
   } catch (...) {
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
-    if (log_file) log_file->commit();  // the log so far is kept
+    if (log_file) log_file->commit();
     throw;
   }
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
-  progress.end_line();
   if (log_file) log_file->commit();
+  return r;
+}
 
+void print_link_report(const link::StreamResult& r) {
   const link::StreamStats& s = r.stats;
   std::cout << "stream: " << to_string(r.end) << " after " << fixed(s.stream_time_s, 2) << " s"
             << (r.stop_sent ? ", STOP sent" : ", STOP could not be sent") << "\n"
@@ -251,30 +215,61 @@ int run_stream(const StreamCliOptions& o) {
     std::cout << "  firmware received up to seq " << *s.firmware_last_seq << " of " << s.last_seq_sent << " sent, "
               << s.firmware_errors << " rejected" << (all ? ": nothing lost" : "") << "\n";
   }
-  std::cout << "  firmware faults at the end: " << describe_faults(s.firmware_faults) << "\n";
+  std::cout << "  firmware faults at the end: " << link::describe_faults(s.firmware_faults) << "\n";
   if (s.decode_errors || s.received_seq_gaps) {
     std::cout << "  from the firmware: " << s.decode_errors << " corrupt, " << s.received_seq_gaps << " missing frames\n";
   }
   if (s.config_round_trip_ms) std::cout << "  CONFIG round trip " << fixed(*s.config_round_trip_ms, 2) << " ms\n";
   if (s.reconnects) std::cout << "  reconnected " << s.reconnects << " time(s)\n";
   if (s.late_ticks) std::cout << "  " << s.late_ticks << " send periods missed (host too slow)\n";
-  if (tracking) {
-    const LiveTrackingSummary t = tracking->summary();
-    std::cout << "  closed loop: " << t.segments_done << " of " << t.segments_total << " segments, " << fixed(t.distance_m, 1)
-              << " m on odometry, cross-track RMS " << fixed(100.0 * t.cross_track_rms_m, 1) << " cm (max "
-              << fixed(100.0 * t.cross_track_max_m, 1) << "), " << fixed(100.0 * t.end_error_m, 1) << " cm from the plan's end, "
-              << t.telemetry << " TELEMETRY used\n";
-    if (poses) {
-      std::cout << "  external poses: " << t.fixes << " used of " << poses->received() << " received (" << poses->rejected()
-                << " rejected), longest gap " << fixed(t.max_fix_gap_s, 2) << " s\n";
-    }
-    if (t.stopped > 0) std::cout << "  the tracker stopped the robot in " << t.stopped << " steps: " << t.last_stop_reason << "\n";
-    if (!o.svg_path.empty()) {
-      draw_driven_paths(o.svg_path, *followed, {{"odometry (" + o.controller + ")", tracking->path()}},
-                        "planned (grey) and driven on wheel odometry");
-      std::cout << "  drawing: " << o.svg_path << "\n";
-    }
+}
+
+void print_tracking_report(const StreamCliOptions& o, const StreamJob& job) {
+  const LiveTrackingSummary t = job.tracking->summary();
+  std::cout << "  closed loop: " << t.segments_done << " of " << t.segments_total << " segments, " << fixed(t.distance_m, 1)
+            << " m on odometry, cross-track RMS " << fixed(100.0 * t.cross_track_rms_m, 1) << " cm (max "
+            << fixed(100.0 * t.cross_track_max_m, 1) << "), " << fixed(100.0 * t.end_error_m, 1) << " cm from the plan's end, "
+            << t.telemetry << " TELEMETRY used\n";
+  if (job.poses) {
+    std::cout << "  external poses: " << t.fixes << " used of " << job.poses->received() << " received (" << job.poses->rejected()
+              << " rejected), longest gap " << fixed(t.max_fix_gap_s, 2) << " s\n";
   }
+  if (t.stopped > 0) std::cout << "  the tracker stopped the robot in " << t.stopped << " steps: " << t.last_stop_reason << "\n";
+  if (!o.svg_path.empty()) {
+    draw_driven_paths(o.svg_path, *job.plan, {{"odometry (" + o.controller + ")", job.tracking->path()}},
+                      "planned (grey) and driven on wheel odometry");
+    std::cout << "  drawing: " << o.svg_path << "\n";
+  }
+}
+
+int run_stream(const StreamCliOptions& o) {
+  check_options(o);
+  const VehicleProfile vehicle = load_vehicle_profile(o.vehicle_path);
+  const FirmwareUnits units = link::wire_units(vehicle);
+  StreamJob job = o.profile_name.empty() ? plan_job(o, vehicle) : bench_profile_job(o, vehicle);
+  if (o.duration_s > 0.0) std::erase_if(job.schedule, [&](const link::TimedSetpoint& s) { return s.t_s > o.duration_s; });
+  std::optional<link::ReplaySource> replay;
+  if (!job.tracking) replay.emplace(std::move(job.schedule));
+  link::TimeLimitedSource source(job.tracking ? static_cast<link::SetpointSource&>(*job.tracking) : *replay,
+                                 job.tracking ? o.duration_s : 0.0);
+  const link::StreamOptions so = stream_options(o, vehicle);
+
+  std::optional<AtomicFileWriter> log_file;
+  std::optional<link::CsvStreamLog> log;
+  if (!o.log_path.empty()) {
+    log_file.emplace(o.log_path);
+    log.emplace(log_file->stream(), units);
+  }
+  link::StreamObserver no_log;
+  Progress progress(o.quiet);
+  link::TeeObserver log_and_progress(log ? static_cast<link::StreamObserver&>(*log) : no_log, progress);
+  link::TeeObserver observer(log_and_progress, job.tracking ? static_cast<link::StreamObserver&>(*job.tracking) : no_log);
+
+  if (!o.quiet) std::cerr << "streaming " << job.what << " to " << o.port << " at " << fixed(o.rate_hz, 0) << " Hz; Ctrl-C stops\n";
+  const link::StreamResult r = stream_with_signals(o, source, so, observer, log_file);
+  progress.end_line();
+  print_link_report(r);
+  if (job.tracking) print_tracking_report(o, job);
   if (!o.log_path.empty()) std::cout << "  log: " << o.log_path << "\n";
 
   switch (r.end) {

@@ -197,7 +197,7 @@ struct CoreDefaults {
   float steer_accel_steps_s2 = 24000.0f;
   uint16_t telemetry_period_ms = 20;
   uint16_t heartbeat_period_ms = 1000;
-  float tick_hz = 100.0f;
+  float tick_hz = static_cast<float>(link::protocol::kControlTickHz);
   // Stall: the PID's output at its limit while the wheel turns slower than
   // this for this long stops every motor (fault bit 2) until a STOP.
   float stall_counts_per_tick = 2.0f;  // 0.017 m/s on the prototype
@@ -506,9 +506,9 @@ class Core {
           send(p::to_frame(p::Nack{f.type, f.seq, p::NackReason::out_of_range}, seq_++));
           return;
         }
-        kp_ = static_cast<float>(c.kp_q16) / 65536.0f;
-        ki_ = static_cast<float>(c.ki_q16) / 65536.0f;
-        kd_ = static_cast<float>(c.kd_q16) / 65536.0f;
+        kp_ = p::gain_of_q16(c.kp_q16);
+        ki_ = p::gain_of_q16(c.ki_q16);
+        kd_ = p::gain_of_q16(c.kd_q16);
         limit_ = static_cast<float>(c.output_limit_pct) / 100.0f;
         watchdog_ms_ = c.watchdog_ms;
         if (c.steer_rate_steps_s > 0) steer_rate_ = c.steer_rate_steps_s;

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <thread>
+#include <utility>
 
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/link/serial_port.hpp"
@@ -41,6 +42,23 @@ SourceStep ReplaySource::next(double t_s) {
   if (t_s > schedule_.back().t_s) return {SourceStep::Kind::finished, {}};
   while (at_ + 1 < schedule_.size() && schedule_[at_ + 1].t_s <= t_s) ++at_;
   return {SourceStep::Kind::setpoint, schedule_[at_].setpoint};
+}
+
+SourceStep TimeLimitedSource::next(double t_s) {
+  if (limit_s_ > 0.0 && t_s > limit_s_) return {SourceStep::Kind::finished, {}};
+  return inner_.next(t_s);
+}
+
+std::string describe_faults(std::uint16_t faults) {
+  using namespace protocol;
+  static constexpr std::pair<std::uint16_t, const char*> kBits[] = {
+      {kFaultWatchdog, "watchdog"}, {kFaultNotHomed, "not homed"}, {kFaultStall, "stall"},     {kFaultEncoder, "encoder"},
+      {kFaultConfig, "no config"},  {kFaultExpired, "expired"},    {kFaultStopped, "stopped"}, {kFaultHoming, "homing"}};
+  std::string s;
+  for (const auto& [bit, name] : kBits) {
+    if ((faults & bit) != 0) s += (s.empty() ? "" : ", ") + std::string(name);
+  }
+  return s.empty() ? "none" : s;
 }
 
 namespace {

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "rowpilot/core/error.hpp"
+#include "rowpilot/core/format.hpp"
 
 namespace rowpilot::link {
 namespace {
@@ -24,6 +25,15 @@ std::uint16_t to_u16(double value, const std::string& field) {
 }
 
 }  // namespace
+
+FirmwareUnits wire_units(const VehicleProfile& p) {
+  if (p.control.tick_hz != protocol::kControlTickHz) {
+    throw_bad_input("control.tick_hz: " + fixed(p.control.tick_hz, 1) + " Hz, but the firmware of protocol version " +
+                    std::to_string(protocol::kVersion) + " runs its wheel loop at " + std::to_string(protocol::kControlTickHz) +
+                    " Hz and wheel speeds on the wire are counts per its tick (docs/protocol.md)");
+  }
+  return FirmwareUnits(p);
+}
 
 protocol::WireMode to_wire(SteeringMode mode) noexcept {
   switch (mode) {
@@ -69,12 +79,12 @@ WheelStates wheels_of(const protocol::Setpoint& s, const FirmwareUnits& units) n
 WheelStates wheels_of(const protocol::Telemetry& t, const FirmwareUnits& units) noexcept { return wheels_from(t, units); }
 
 protocol::Config to_wire_config(const VehicleProfile& p, std::uint16_t watchdog_ms) {
-  const FirmwareUnits units(p);
+  const FirmwareUnits units = wire_units(p);
   const double per_count = units.speed_per_count_per_tick_mps();  // m/s of one count per tick
   protocol::Config c;
-  c.kp_q16 = to_u16(p.control.pid.kp * per_count * 65536.0, "control.pid_kp");
-  c.ki_q16 = to_u16(p.control.pid.ki * per_count * 65536.0, "control.pid_ki");
-  c.kd_q16 = to_u16(p.control.pid.kd * per_count * 65536.0, "control.pid_kd");
+  c.kp_q16 = to_u16(p.control.pid.kp * per_count * protocol::kGainQ16Scale, "control.pid_kp");
+  c.ki_q16 = to_u16(p.control.pid.ki * per_count * protocol::kGainQ16Scale, "control.pid_ki");
+  c.kd_q16 = to_u16(p.control.pid.kd * per_count * protocol::kGainQ16Scale, "control.pid_kd");
   c.output_limit_pct = static_cast<std::uint8_t>(std::lround(std::clamp(p.control.pid.output_limit, 0.0, 1.0) * 100.0));
   c.watchdog_ms = watchdog_ms;
   c.steer_rate_steps_s = to_u16(p.steering.rate_max_radps * units.steps_per_rad(), "steering.rate_max_deg_s");

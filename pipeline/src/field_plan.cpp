@@ -23,7 +23,7 @@ planner::SmoothResult smooth(const PreparedField& field, const Trajectory& plann
                              planner::SmootherOptions options) {
   const planner::MotionModel model(field.vehicle, limits);
   const planner::FootprintChecker checker = field.layout.checker(field.vehicle.geometry);
-  options.lanes = &field.layout.lanes;
+  options.corridor_half_width_m = planner::corridor_half_widths(field.layout.lanes);
   return planner::smooth(planned, model, checker, options);
 }
 

@@ -7,14 +7,18 @@
 
 namespace rowpilot::pipeline {
 
-TrackingSource::TrackingSource(const Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind, PoseInput* poses)
+TrackingSource::TrackingSource(const Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind)
     : path_(plan),
-      units_(vehicle),
+      units_(link::wire_units(vehicle)),
       tracker_(path_, vehicle, kind),
       odometry_(vehicle.geometry, plan.samples.front().pose()),
-      poses_(poses),
       duration_s_(plan.duration_s()) {
   s_.segments_total = path_.segments().size();
+}
+
+TrackingSource::TrackingSource(const Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind, PoseInput& poses)
+    : TrackingSource(plan, vehicle, kind) {
+  poses_ = &poses;
 }
 
 void TrackingSource::on_frame(double, link::Direction direction, const link::protocol::Frame& frame, double) {
@@ -45,12 +49,9 @@ link::SourceStep TrackingSource::next(double t_s) {
   ++s_.steps;
   s_.segments_done = tracker_.finished() ? path_.segments().size() : tracker_.segment();
   if (r.feedback_reduced) ++s_.feedback_reduced;
-  if (r.stop_reason != nullptr) ++s_.stopped, s_.last_stop_reason = r.stop_reason;
+  if (r.stop_reason) ++s_.stopped, s_.last_stop_reason = *r.stop_reason;
   if (r.phase == tracker::TrackerPhase::drive) {
-    const double e = std::abs(r.reference.cross_track_m);
-    xt_sq_ += e * e;
-    ++xt_n_;
-    s_.cross_track_max_m = std::max(s_.cross_track_max_m, e);
+    cross_track_.add(r.reference.cross_track_m);
   }
   const SteeringMode mode = r.segment < path_.segments().size() ? path_.segments()[r.segment].mode : SteeringMode::counter_phase;
   const auto wire = link::to_wire_setpoint(mode, r.setpoints, units_, 0);
@@ -64,7 +65,8 @@ link::SourceStep TrackingSource::next(double t_s) {
 
 LiveTrackingSummary TrackingSource::summary() const {
   LiveTrackingSummary s = s_;
-  s.cross_track_rms_m = xt_n_ > 0 ? std::sqrt(xt_sq_ / static_cast<double>(xt_n_)) : 0.0;
+  s.cross_track_rms_m = cross_track_.rms_m();
+  s.cross_track_max_m = cross_track_.max_m();
   const TrajectorySample& end = path_.trajectory().samples.back();
   s.end_error_m = std::hypot(odometry_.pose().x_m - end.x_m, odometry_.pose().y_m - end.y_m);
   s.distance_m = odometry_.distance_m();

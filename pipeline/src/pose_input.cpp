@@ -159,4 +159,32 @@ std::optional<Pose2> UdpPoseInput::poll() {
   return newest;
 }
 
+std::optional<PoseFormat> parse_pose_format(std::string_view name) noexcept {
+  if (name == "text") return PoseFormat::text;
+  if (name == "nmea") return PoseFormat::nmea;
+  return std::nullopt;
+}
+
+std::unique_ptr<PoseDecoder> make_pose_decoder(PoseFormat format, const std::optional<maps::GeoOrigin>& origin) {
+  if (format == PoseFormat::text) return std::make_unique<TextPoseDecoder>();
+  if (!origin) throw_bad_input("NMEA poses need the WGS84 origin of the plan's frame (plan a field given in WGS84)");
+  return std::make_unique<NmeaPoseDecoder>(*origin);
+}
+
+UdpEndpoint parse_udp_endpoint(std::string_view text) {
+  UdpEndpoint e;
+  const auto colon = text.rfind(':');
+  if (colon != std::string_view::npos) e.host = std::string(text.substr(0, colon));
+  const std::string port(colon == std::string_view::npos ? text : text.substr(colon + 1));
+  try {
+    std::size_t used = 0;
+    e.port = std::stoi(port, &used);
+    if (used != port.size()) e.port = 0;
+  } catch (const std::exception&) {
+    e.port = 0;
+  }
+  if (e.port < 1 || e.port > 65535) throw_bad_input("'" + port + "' is not a UDP port number (1 to 65535)");
+  return e;
+}
+
 }  // namespace rowpilot::pipeline

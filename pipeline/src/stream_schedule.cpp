@@ -8,7 +8,7 @@ namespace rowpilot::pipeline {
 
 std::vector<link::TimedSetpoint> wire_schedule(const std::vector<tracker::TimedWheels>& setpoints, const VehicleProfile& vehicle,
                                                const std::string& source) {
-  const FirmwareUnits units(vehicle);
+  const FirmwareUnits units = link::wire_units(vehicle);
   std::vector<link::TimedSetpoint> out;
   out.reserve(setpoints.size());
   for (const tracker::TimedWheels& s : setpoints) {

@@ -53,6 +53,22 @@ Pose2 end_pose(const Pose2& from, const Maneuver& m) noexcept {
 MotionModel::MotionModel(const VehicleProfile& profile, const MotionLimits& limits)
     : profile_(profile), caps_(rowpilot::capabilities(profile)), limits_(limits), ik_(profile) {}
 
+Primitive setting_primitive(SteeringMode mode, DrivingDirection direction, double curvature_1pm, double crab_rad) noexcept {
+  Primitive q;
+  q.direction = direction;
+  if (mode == SteeringMode::pivot) {
+    q.kind = PrimitiveKind::pivot;
+    q.turn_rad = 1.0;
+  } else if (mode == SteeringMode::crab) {
+    q.kind = PrimitiveKind::crab;
+    q.crab_rad = crab_rad;
+  } else {
+    q.kind = std::abs(curvature_1pm) > 1e-9 ? PrimitiveKind::arc : PrimitiveKind::straight;
+    q.curvature_1pm = curvature_1pm;
+  }
+  return q;
+}
+
 Twist2 MotionModel::unit_twist(const Primitive& p) noexcept {
   const double d = p.direction == DrivingDirection::forward ? 1.0 : -1.0;
   switch (p.kind) {
@@ -89,9 +105,8 @@ double MotionModel::drive_time_s(const Primitive& p) const noexcept {
   const double distance = p.kind == PrimitiveKind::pivot ? std::abs(p.turn_rad) : p.length_m;
   if (distance <= 0.0) return 0.0;
   const double v = top_speed(p);
-  // Angular acceleration of a pivot: the wheels' linear limit at their radius.
-  const double radius = p.kind == PrimitiveKind::pivot ? profile_.geometry.wheel_position(Wheel::fl).norm() : 1.0;
-  return RestToRest{distance, v, profile_.drive.max_accel_mps2 / radius}.duration();
+  const double accel = p.kind == PrimitiveKind::pivot ? pivot_yaw_accel_radps2(profile_) : profile_.drive.max_accel_mps2;
+  return RestToRest{distance, v, accel}.duration();
 }
 
 std::optional<WheelAngles> MotionModel::wheel_angles(const Primitive& p, const WheelAngles& current) const noexcept {

@@ -178,7 +178,7 @@ void append_maneuver(Trajectory& t, const Pose2& from, const Maneuver& m, bool f
     const double reach = std::hypot(0.5 * prof.geometry.footprint_length_m, 0.5 * prof.geometry.footprint_width_m);
     // At least two steps, so the middle sample carries the peak speed.
     const int n = std::max(2, static_cast<int>(std::ceil(is_pivot ? total * reach / spacing : total / spacing)));
-    const double a = is_pivot ? prof.drive.max_accel_mps2 / prof.geometry.wheel_position(Wheel::fl).norm() : prof.drive.max_accel_mps2;
+    const double a = is_pivot ? pivot_yaw_accel_radps2(prof) : prof.drive.max_accel_mps2;
     const RestToRest tz{total, model.top_speed(p), a};
     const double t0 = t.samples.back().t_s, s0 = t.samples.back().s_m;
     for (int k = 1; k <= n; ++k) {
@@ -409,6 +409,8 @@ class FieldPlanner {
     Attempt a;
     PlannedTransition& pt = a.pt;
     pt.from = at.name;
+    if (at.visit) pt.from_lane = at.visit->lane;
+    if (to) pt.to_lane = to->lane;
     const bool to_end = !to;
     Pose2 entry{};
     if (to) {

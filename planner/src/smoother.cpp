@@ -138,19 +138,7 @@ std::vector<double> curvatures(const Piece& p, const std::vector<double>& s) {
 }
 
 Primitive primitive_at(const Piece& p, double curvature, double crab) {
-  Primitive q;
-  q.direction = p.direction;
-  if (p.pivot) {
-    q.kind = PrimitiveKind::pivot;
-    q.turn_rad = 1.0;
-  } else if (p.mode == SteeringMode::crab) {
-    q.kind = PrimitiveKind::crab;
-    q.crab_rad = crab;
-  } else {
-    q.kind = std::abs(curvature) > 1e-9 ? PrimitiveKind::arc : PrimitiveKind::straight;
-    q.curvature_1pm = curvature;
-  }
-  return q;
+  return setting_primitive(p.pivot ? SteeringMode::pivot : p.mode, p.direction, curvature, crab);
 }
 
 // The wheel setting of a primitive; a curvature a hair beyond the limit (from
@@ -259,7 +247,7 @@ Trajectory assemble(const Trajectory& like, const std::vector<Piece>& pieces, co
       for (std::size_t i = 1; i < p.poses.size(); ++i) ang[i] = ang[i - 1] + std::abs(angle_diff(p.poses[i].yaw_rad, p.poses[i - 1].yaw_rad));
       turned = ang.back();
       const double w = model.profile().mode_limits.pivot_yaw_rate_radps;
-      const double acc = model.profile().drive.max_accel_mps2 / model.profile().geometry.wheel_position(Wheel::fl).norm();
+      const double acc = pivot_yaw_accel_radps2(model.profile());
       const double sign = angle_diff(p.poses.back().yaw_rad, p.poses.front().yaw_rad) >= 0 ? 1.0 : -1.0;
       const RestToRest profile{turned, w, acc};
       for (std::size_t i = 1; i < p.poses.size(); ++i) {
@@ -463,7 +451,22 @@ bool straight(const Piece& p) {
   return true;
 }
 
+// The corridor a lane piece keeps within, if the options give its lane's.
+std::optional<double> corridor_of(const SmootherOptions& o, const Piece& p) {
+  if (p.kind != SegmentKind::lane || p.lane_id < 0 || static_cast<std::size_t>(p.lane_id) >= o.corridor_half_width_m.size()) {
+    return std::nullopt;
+  }
+  return o.corridor_half_width_m[static_cast<std::size_t>(p.lane_id)];
+}
+
 }  // namespace
+
+std::vector<double> corridor_half_widths(const std::vector<maps::Lane>& lanes) {
+  std::vector<double> out;
+  out.reserve(lanes.size());
+  for (const maps::Lane& l : lanes) out.push_back(l.corridor_half_width_m);
+  return out;
+}
 
 PathStats path_stats(const Trajectory& t, const MotionModel& model, const FootprintChecker& checker) {
   PathStats st;
@@ -492,12 +495,7 @@ PathStats path_stats(const Trajectory& t, const MotionModel& model, const Footpr
       }
     }
     // The wheels' setting for the sample's geometry (what they must hold or be turning to).
-    Primitive q;
-    q.direction = s.direction;
-    if (s.mode == SteeringMode::pivot) q.kind = PrimitiveKind::pivot, q.turn_rad = 1.0;
-    else if (s.mode == SteeringMode::crab) q.kind = PrimitiveKind::crab, q.crab_rad = s.crab_rad;
-    else q.kind = PrimitiveKind::arc, q.curvature_1pm = s.curvature_1pm;
-    const auto a = model.wheel_angles(q, wheels);
+    const auto a = model.wheel_angles(setting_primitive(s), wheels);
     if (a) {
       if (prev && i > 0) {
         const double dt = s.t_s - t.samples[i - 1].t_s;
@@ -583,9 +581,8 @@ SmoothResult smooth(const Trajectory& planned, const MotionModel& model, const F
       problem.AddParameterBlock(pts[i].data(), 2);
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<Deviation, 2, 2>(new Deviation{w.deviation, pts[i][0], pts[i][1]}),
                                nullptr, pts[i].data());
-      if (p.kind == SegmentKind::lane && o.lanes && p.lane_id >= 0 && static_cast<std::size_t>(p.lane_id) < o.lanes->size()) {
-        const double half = (*o.lanes)[static_cast<std::size_t>(p.lane_id)].corridor_half_width_m;
-        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<Corridor, 1, 2>(new Corridor{w.corridor, pts[i][0], pts[i][1], half}),
+      if (const auto half = corridor_of(o, p)) {
+        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<Corridor, 1, 2>(new Corridor{w.corridor, pts[i][0], pts[i][1], *half}),
                                  nullptr, pts[i].data());
       }
     }
@@ -655,9 +652,9 @@ SmoothResult smooth(const Trajectory& planned, const MotionModel& model, const F
       }
       // Points stay about evenly spaced: a trajectory's samples are at most 1.5 spacings apart.
       if (i > 0 && s[i] - s[i - 1] > 1.4 * o.spacing_m) ok = false, why = "would spread its points unevenly";
-      if (candidate.kind == SegmentKind::lane && o.lanes && candidate.lane_id >= 0 &&
-          std::hypot(candidate.poses[i].x_m - smoothed_pieces[pi].poses[i].x_m, candidate.poses[i].y_m - smoothed_pieces[pi].poses[i].y_m) >
-              (*o.lanes)[static_cast<std::size_t>(candidate.lane_id)].corridor_half_width_m) {
+      const auto corridor = corridor_of(o, candidate);
+      if (corridor && std::hypot(candidate.poses[i].x_m - smoothed_pieces[pi].poses[i].x_m,
+                                 candidate.poses[i].y_m - smoothed_pieces[pi].poses[i].y_m) > *corridor) {
         ok = false, why = "would leave the lane corridor";
       }
     }

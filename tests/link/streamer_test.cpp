@@ -114,6 +114,29 @@ TEST(ReplaySource, HoldsEachSetpointUntilTheNextAndThenFinishes) {
   EXPECT_DOUBLE_EQ(r.duration_s(), 1.0);
 }
 
+TEST(TimeLimitedSource, FinishesAtItsLimitOrPassesEverythingThrough) {
+  ReplaySource r({{0.0, cruise(1)}, {2.0, cruise(2)}, {4.0, cruise(3)}});
+  TimeLimitedSource cut(r, 2.5);
+  EXPECT_DOUBLE_EQ(cut.duration_s(), 2.5);
+  EXPECT_EQ(cut.next(2.0).setpoint.speed_counts_x16[0], 2);
+  EXPECT_EQ(cut.next(2.5).kind, SourceStep::Kind::setpoint);
+  EXPECT_EQ(cut.next(2.51).kind, SourceStep::Kind::finished);
+  ReplaySource again({{0.0, cruise(1)}, {4.0, cruise(3)}});
+  TimeLimitedSource whole(again, 0.0);
+  EXPECT_DOUBLE_EQ(whole.duration_s(), 4.0);
+  EXPECT_EQ(whole.next(4.0).setpoint.speed_counts_x16[0], 3);
+  EXPECT_EQ(whole.next(4.01).kind, SourceStep::Kind::finished);
+}
+
+TEST(DescribeFaults, NamesEveryBitInOrder) {
+  EXPECT_EQ(describe_faults(0), "none");
+  EXPECT_EQ(describe_faults(protocol::kFaultWatchdog | protocol::kFaultHoming), "watchdog, homing");
+  const std::string all = describe_faults(0xFFFF);
+  for (const char* name : {"watchdog", "not homed", "stall", "encoder", "no config", "expired", "stopped", "homing"}) {
+    EXPECT_NE(all.find(name), std::string::npos) << name;
+  }
+}
+
 TEST(ReplaySource, RejectsSchedulesOutOfOrderEmptyOrNotFinite) {
   EXPECT_THROW(ReplaySource(std::vector<TimedSetpoint>{}), Error);
   EXPECT_THROW(ReplaySource(std::vector<TimedSetpoint>{{0.5, {}}, {0.2, {}}}), Error);

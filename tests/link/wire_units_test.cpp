@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+
 #include <cmath>
 #include <random>
 
@@ -68,6 +70,35 @@ TEST(WireUnits, AGainTooLargeForTheFieldNamesTheProfileField) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("control.pid_ki"), std::string::npos) << e.what();
   }
+}
+
+// Speeds go out in counts per control tick: a profile that assumes another
+// tick than the firmware's would drive every wheel at the wrong speed.
+TEST(WireUnits, AProfileWithAnotherControlTickIsRefused) {
+  VehicleProfile p = test::paper_prototype();
+  ASSERT_EQ(p.control.tick_hz, protocol::kControlTickHz);
+  EXPECT_NO_THROW((void)wire_units(p));
+  p.control.tick_hz = 50.0;
+  for (const auto& f : {std::function<void()>([&] { (void)wire_units(p); }), std::function<void()>([&] { (void)to_wire_config(p, 200); })}) {
+    try {
+      f();
+      ADD_FAILURE() << "a 50 Hz profile was accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.kind(), ErrorKind::bad_input);
+      EXPECT_NE(std::string(e.what()).find("control.tick_hz: 50.0 Hz"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("100 Hz"), std::string::npos) << e.what();
+    }
+  }
+}
+
+// The gains CONFIG carries come back to within one Q0.16 step on the firmware side.
+TEST(WireUnits, TheFirmwareDecodesTheGainsTheHostEncodes) {
+  const VehicleProfile p = test::paper_prototype();
+  const protocol::Config c = to_wire_config(p, 200);
+  const double per_count = FirmwareUnits(p).speed_per_count_per_tick_mps();
+  EXPECT_NEAR(protocol::gain_of_q16(c.kp_q16), p.control.pid.kp * per_count, 0.5 / protocol::kGainQ16Scale);
+  EXPECT_NEAR(protocol::gain_of_q16(c.ki_q16), p.control.pid.ki * per_count, 0.5 / protocol::kGainQ16Scale);
+  EXPECT_EQ(protocol::gain_of_q16(65535), 65535.0f / 65536.0f);
 }
 
 }  // namespace

@@ -118,7 +118,7 @@ TEST(LiveTracking, ExternalPosesCorrectWhatOdometryCannotSee) {
     firmware::FirmwareEmulator fw(p, {}, 0);
     TruthPoses truth(p, start);
     truth.serve = with_poses;
-    TrackingSource source(row->plan, p, tracker::ControllerKind::four_ws, &truth);
+    TrackingSource source(row->plan, p, tracker::ControllerKind::four_ws, truth);
     const LiveTrackingSummary s = drive(source, fw, p, 3.0 * row->plan.duration_s(), [&](std::uint32_t t) { truth.update(fw, t); });
     EXPECT_TRUE(s.finished);
     const double off = std::hypot(truth.truth.pose().x_m - end.x_m, truth.truth.pose().y_m - end.y_m);
@@ -188,6 +188,22 @@ std::string dm(double deg, int degree_digits) {
 // heading 30 deg (clockwise from north): the pose (12, 5) with yaw 60 deg,
 // to the millimetre; a bad checksum, a position without a fix, or one
 // without a heading gives none.
+TEST(PoseInput, EndpointsAndFormatsFromText) {
+  const UdpEndpoint local = parse_udp_endpoint("5600");
+  EXPECT_EQ(local.host, "127.0.0.1");
+  EXPECT_EQ(local.port, 5600);
+  const UdpEndpoint any = parse_udp_endpoint("0.0.0.0:5601");
+  EXPECT_EQ(any.host, "0.0.0.0");
+  EXPECT_EQ(any.port, 5601);
+  for (const char* bad : {"", "x", "56o0", "0", "65536", "host:", "-1"}) EXPECT_THROW((void)parse_udp_endpoint(bad), Error) << bad;
+  EXPECT_EQ(parse_pose_format("text"), PoseFormat::text);
+  EXPECT_EQ(parse_pose_format("nmea"), PoseFormat::nmea);
+  EXPECT_FALSE(parse_pose_format("NMEA"));
+  EXPECT_THROW((void)make_pose_decoder(PoseFormat::nmea, std::nullopt), Error);
+  EXPECT_TRUE(make_pose_decoder(PoseFormat::nmea, maps::GeoOrigin{51.0, 7.0, 0.0}));
+  EXPECT_TRUE(make_pose_decoder(PoseFormat::text, std::nullopt)->feed("1 2 0.5"));
+}
+
 TEST(PoseInput, NmeaGgaAndHdtBecomeAPoseInThePlansFrame) {
   const maps::GeoOrigin origin{-33.8688, 151.2093, 0.0};
   const maps::LocalProjection proj(origin);

@@ -172,7 +172,7 @@ void check_plan(const maps::Field& field, const maps::FieldLayout& layout, const
   SmoothResult smoothed;
   if (smooth_too) {
     SmootherOptions so;
-    so.lanes = &layout.lanes;
+    so.corridor_half_width_m = corridor_half_widths(layout.lanes);
     smoothed = smooth(plan.trajectory, model, checker, so);
     trajectories.push_back(&smoothed.trajectory);
     EXPECT_TRUE(test::SteeringRateWithinLimit(smoothed.trajectory, v));

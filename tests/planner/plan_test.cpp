@@ -84,7 +84,17 @@ TEST(Plan, TheBundledExampleFieldPassesEveryChecker) {
   EXPECT_EQ(p.plan.route.size(), p.layout.lanes.size());
   EXPECT_EQ(p.plan.transitions.size(), p.layout.lanes.size() + 1);  // from the entrance, between lanes, back
   EXPECT_EQ(p.plan.transitions.front().from, "start");
+  EXPECT_FALSE(p.plan.transitions.front().from_lane);
   EXPECT_EQ(p.plan.transitions.back().to, "end");
+  EXPECT_FALSE(p.plan.transitions.back().to_lane);
+  for (std::size_t k = 1; k < p.plan.transitions.size(); ++k) {
+    const planner::PlannedTransition& t = p.plan.transitions[k];
+    ASSERT_TRUE(t.from_lane);
+    EXPECT_EQ(t.from.substr(0, p.layout.lanes[*t.from_lane].id.size()), p.layout.lanes[*t.from_lane].id);
+    if (t.to_lane) {
+      EXPECT_EQ(t.to, p.layout.lanes[*t.to_lane].id);
+    }
+  }
 }
 
 class PlanPatterns : public testing::TestWithParam<std::string> {};

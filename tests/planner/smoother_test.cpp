@@ -43,7 +43,7 @@ Planned plan(maps::Field field, const PlanOptions& o = {}) {
 
 SmoothResult smoothed(const Planned& s) {
   SmootherOptions so;
-  so.lanes = &s.layout.lanes;
+  so.corridor_half_width_m = corridor_half_widths(s.layout.lanes);
   return smooth(s.planned, *s.model, *s.checker, so);
 }
 

@@ -101,7 +101,7 @@ TEST(Tracker, ANonFinitePoseIsASafeStopWithAReason) {
   const PathReference path(scenario("straight lane").plan);
   PathTracker t(path, p, ControllerKind::four_ws);
   const StepResult r = t.step({std::nan(""), 0.0, 0.0}, WheelAngles{});
-  ASSERT_NE(r.stop_reason, nullptr);
+  ASSERT_TRUE(r.stop_reason);
   for (const WheelState& w : r.setpoints) EXPECT_EQ(w.speed_mps, 0.0);
 }
 
@@ -161,6 +161,22 @@ TEST(PaperBench, TracesCoverEveryCaseAndTheLoopsFollowTheirReferences) {
     }
     EXPECT_LT(err / n, 0.03) << to_string(tr.c);
   }
+}
+
+TEST(CrossTrackStats, RmsPercentileAndMaxOfTheMagnitudes) {
+  CrossTrackStats none;
+  EXPECT_EQ(none.count(), 0u);
+  EXPECT_EQ(none.rms_m(), 0.0);
+  EXPECT_EQ(none.p95_m(), 0.0);
+  EXPECT_EQ(none.max_m(), 0.0);
+  CrossTrackStats s;
+  for (int k = 100; k >= 1; --k) s.add((k % 2 == 0 ? -0.01 : 0.01) * k);  // 1..100 cm, both sides, out of order
+  EXPECT_EQ(s.count(), 100u);
+  EXPECT_DOUBLE_EQ(s.max_m(), 1.0);
+  EXPECT_DOUBLE_EQ(s.p95_m(), 0.95);  // index floor(0.95 * 99) = 94 of the sorted magnitudes
+  double sq = 0.0;
+  for (int k = 1; k <= 100; ++k) sq += 1e-4 * k * k;
+  EXPECT_NEAR(s.rms_m(), std::sqrt(sq / 100.0), 1e-12);
 }
 
 }  // namespace

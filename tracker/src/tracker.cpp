@@ -101,13 +101,15 @@ StepResult PathTracker::step(const Pose2& measured, const WheelAngles& wheels) n
   StepResult r;
   r.phase = phase_;
   r.segment = k_;
-  const auto stop_here = [&](const char* why) {
+  // Wheels held where they are at zero speed: a stop when the step had to
+  // (`why` says why), or the plan's own end or a pivot's settling (no reason).
+  const auto stop_here = [&](std::optional<std::string_view> why) {
     for (std::size_t i = 0; i < 4; ++i) r.setpoints[i] = {wheels[i], 0.0};
     r.twist = {};
     r.stop_reason = why;
   };
   if (phase_ == TrackerPhase::done) {
-    stop_here(nullptr);
+    stop_here(std::nullopt);
     return r;
   }
   if (!std::isfinite(measured.x_m) || !std::isfinite(measured.y_m) || !std::isfinite(measured.yaw_rad)) {
@@ -135,13 +137,13 @@ StepResult PathTracker::step(const Pose2& measured, const WheelAngles& wheels) n
     if (std::abs(err) < g_.pivot_tolerance_rad) {
       if (k_ + 1 < path_.segments().size()) start_segment(k_ + 1);
       else phase_ = TrackerPhase::done;
-      stop_here(nullptr);
+      stop_here(std::nullopt);
       r.phase = phase_;
       return r;
     }
     const double w_max = profile_.mode_limits.pivot_yaw_rate_radps;
     // Brake in time: the yaw rate the remaining angle allows at the wheels' acceleration.
-    const double acc = profile_.drive.max_accel_mps2 / profile_.geometry.wheel_position(Wheel::fl).norm();
+    const double acc = pivot_yaw_accel_radps2(profile_);
     const double w = std::min({w_max, std::sqrt(2.0 * acc * std::abs(err)), 0.05 + 2.0 * std::abs(err)});
     r.twist = {0.0, 0.0, err > 0 ? w : -w};
     const IkResult ik = ik_.solve(r.twist, wheels);
@@ -159,7 +161,7 @@ StepResult PathTracker::step(const Pose2& measured, const WheelAngles& wheels) n
   if (remaining < g_.end_tolerance_m) {
     if (k_ + 1 < path_.segments().size()) start_segment(k_ + 1);
     else phase_ = TrackerPhase::done;
-    stop_here(nullptr);
+    stop_here(std::nullopt);
     r.phase = phase_;
     return r;
   }

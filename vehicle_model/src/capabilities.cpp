@@ -1,5 +1,6 @@
 #include "rowpilot/vehicle_model/capabilities.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "rowpilot/core/angles.hpp"
@@ -74,6 +75,12 @@ double steering_move_time_s(const SteeringLimits& limits, double delta_rad) noex
   // Accelerating to the rate limit and back takes r^2 / a of angle.
   if (d >= r * r / a) return d / r + r / a;
   return 2.0 * std::sqrt(d / a);
+}
+
+double pivot_yaw_accel_radps2(const VehicleProfile& profile) noexcept {
+  double reach = 0.0;
+  for (Wheel w : kWheels) reach = std::max(reach, profile.geometry.wheel_position(w).norm());
+  return profile.drive.max_accel_mps2 / reach;
 }
 
 }  // namespace rowpilot

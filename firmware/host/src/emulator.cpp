@@ -17,15 +17,15 @@ fw::CoreDefaults defaults_of(const VehicleProfile& p, const EmulatorOptions& o) 
   const link::protocol::Config c = link::to_wire_config(p, o.watchdog_ms);
   fw::CoreDefaults d;
   d.watchdog_ms = o.watchdog_ms;
-  d.kp = static_cast<float>(c.kp_q16) / 65536.0f;
-  d.ki = static_cast<float>(c.ki_q16) / 65536.0f;
-  d.kd = static_cast<float>(c.kd_q16) / 65536.0f;
+  d.kp = link::protocol::gain_of_q16(c.kp_q16);
+  d.ki = link::protocol::gain_of_q16(c.ki_q16);
+  d.kd = link::protocol::gain_of_q16(c.kd_q16);
   d.output_limit = static_cast<float>(c.output_limit_pct) / 100.0f;
   d.steer_rate_steps_s = c.steer_rate_steps_s;
   d.steer_accel_steps_s2 = c.steer_accel_steps_s2;
   d.telemetry_period_ms = static_cast<std::uint16_t>(std::lround(1000.0 / o.telemetry_hz));
   d.heartbeat_period_ms = static_cast<std::uint16_t>(o.heartbeat_period_ms);
-  d.tick_hz = static_cast<float>(p.control.tick_hz);
+  d.tick_hz = static_cast<float>(link::protocol::kControlTickHz);  // to_wire_config checked the profile says the same
   return d;
 }
 
@@ -73,8 +73,8 @@ struct Encoder {
 
 struct FirmwareEmulator::State {
   State(const VehicleProfile& p, const EmulatorOptions& o)
-      : core(defaults_of(p, o)), home_switch_steps(o.home_switch_steps), units(p), max_speed_mps(p.drive.max_speed_mps), tau_s(p.drive.motor_time_constant_s),
-        tick_ms(static_cast<int>(std::lround(1000.0 / p.control.tick_hz))) {}
+      : core(defaults_of(p, o)), home_switch_steps(o.home_switch_steps), units(link::wire_units(p)), max_speed_mps(p.drive.max_speed_mps), tau_s(p.drive.motor_time_constant_s),
+        tick_ms(link::protocol::kControlTickMs) {}
 
   fw::Core core;
   std::optional<std::array<std::int32_t, 4>> home_switch_steps;

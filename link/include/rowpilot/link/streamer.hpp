@@ -66,6 +66,19 @@ class ReplaySource final : public SetpointSource {
   std::size_t at_ = 0;
 };
 
+// Another source cut at limit_s (0: not cut): finished once t passes the
+// limit, and the limit is its duration. `inner` must outlive it.
+class TimeLimitedSource final : public SetpointSource {
+ public:
+  TimeLimitedSource(SetpointSource& inner, double limit_s) : inner_(inner), limit_s_(limit_s) {}
+  SourceStep next(double t_s) override;
+  [[nodiscard]] double duration_s() const noexcept override { return limit_s_ > 0.0 ? limit_s_ : inner_.duration_s(); }
+
+ private:
+  SetpointSource& inner_;
+  double limit_s_;
+};
+
 struct StreamOptions {
   int baud = 115200;
   double rate_hz = 50.0;               // SETPOINTs per second
@@ -88,6 +101,9 @@ enum class StreamEnd {
   homing_timeout,    // the firmware was still homing its steering at the homing timeout; STOP sent
 };
 [[nodiscard]] std::string_view to_string(StreamEnd end) noexcept;
+
+// TELEMETRY's fault bits by name ("watchdog, not homed"), "none" without one.
+[[nodiscard]] std::string describe_faults(std::uint16_t faults);
 
 struct StreamStats {
   std::uint32_t frames_sent = 0;

@@ -24,6 +24,11 @@ namespace rowpilot::link {
 [[nodiscard]] WheelStates wheels_of(const protocol::Setpoint& s, const FirmwareUnits& units) noexcept;
 [[nodiscard]] WheelStates wheels_of(const protocol::Telemetry& t, const FirmwareUnits& units) noexcept;
 
+// The profile's firmware units as the wire uses them. Throws rowpilot::Error
+// (bad_input) when its control.tick_hz is not the firmware's fixed tick
+// (protocol::kControlTickHz): speeds would go out in counts per another tick.
+[[nodiscard]] FirmwareUnits wire_units(const VehicleProfile& profile);
+
 // The CONFIG that carries a profile's PID gains, output limit and steering
 // limits in firmware units. The gains become duty per (count per tick) of
 // speed error in Q0.16: kp_wire = kp [duty per m/s] * (m/s of one count per tick) * 65536.

@@ -14,6 +14,7 @@
 #include "rowpilot/link/streamer.hpp"
 #include "rowpilot/planner/trajectory.hpp"
 #include "rowpilot/tracker/odometry.hpp"
+#include "rowpilot/tracker/run.hpp"
 #include "rowpilot/tracker/tracker.hpp"
 #include "rowpilot/vehicle_model/firmware_units.hpp"
 
@@ -40,8 +41,10 @@ class TrackingSource final : public link::SetpointSource, public link::StreamObs
  public:
   // The robot starts at the plan's first pose with its wheels straight.
   // Throws rowpilot::Error (bad_input) for a plan that does not validate.
-  // `poses` (optional, outlives the source) gives external poses.
-  TrackingSource(const Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind, PoseInput* poses = nullptr);
+  // On wheel odometry alone:
+  TrackingSource(const Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind);
+  // With external poses too (`poses` outlives the source), which reset the odometry:
+  TrackingSource(const Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind, PoseInput& poses);
 
   link::SourceStep next(double t_s) override;
   [[nodiscard]] double duration_s() const noexcept override { return duration_s_; }
@@ -57,14 +60,13 @@ class TrackingSource final : public link::SetpointSource, public link::StreamObs
   FirmwareUnits units_;
   tracker::PathTracker tracker_;
   tracker::WheelOdometry odometry_;
-  PoseInput* poses_;
+  PoseInput* poses_ = nullptr;  // none: odometry only
   std::optional<double> last_fix_s_;
   WheelAngles wheel_angles_{};
   double duration_s_;
   LiveTrackingSummary s_;
   std::vector<Vec2> path_points_;
-  double xt_sq_ = 0.0;
-  std::size_t xt_n_ = 0;
+  tracker::CrossTrackStats cross_track_;  // against odometry, while driving
 };
 
 }  // namespace rowpilot::pipeline

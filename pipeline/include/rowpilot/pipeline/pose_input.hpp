@@ -84,6 +84,21 @@ class UdpPoseInput final : public PoseInput {
   std::size_t received_ = 0;
 };
 
+enum class PoseFormat { text, nmea };
+[[nodiscard]] std::optional<PoseFormat> parse_pose_format(std::string_view name) noexcept;  // "text", "nmea"
+
+// The decoder of a format. NMEA needs the WGS84 origin of the plan's frame:
+// throws rowpilot::Error (bad_input) without one.
+[[nodiscard]] std::unique_ptr<PoseDecoder> make_pose_decoder(PoseFormat format, const std::optional<maps::GeoOrigin>& origin);
+
+struct UdpEndpoint {
+  std::string host = "127.0.0.1";
+  int port = 0;
+};
+// "PORT" (on the loopback address) or "HOST:PORT". Throws rowpilot::Error
+// (bad_input) for a port that is not a number in [1, 65535].
+[[nodiscard]] UdpEndpoint parse_udp_endpoint(std::string_view text);
+
 // "x y yaw" -> a pose, or nullopt.
 [[nodiscard]] std::optional<Pose2> parse_pose_datagram(std::string_view text);
 // The NMEA 0183 checksum of a sentence's body (between '$' and '*').

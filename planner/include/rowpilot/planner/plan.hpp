@@ -54,8 +54,10 @@ struct PlanOptions {
 };
 
 struct PlannedTransition {
-  std::string from;  // lane id, or "start"
-  std::string to;    // lane id, or "end"
+  std::optional<std::size_t> from_lane;  // index into FieldLayout::lanes; none: from the start pose
+  std::optional<std::size_t> to_lane;    // none: to the end pose
+  std::string from;  // for messages: the lane's id, "start", or "<id> (backed out)"
+  std::string to;    // for messages: the lane's id or "end"
   TransitionRequest request;
   TransitionPlan plan;
   // Set when the transition begins by driving the lane just visited back

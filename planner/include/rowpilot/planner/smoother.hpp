@@ -44,9 +44,13 @@ struct SmootherOptions {
   double lane_speed_mps = 1.0;       // as planned (PlanOptions::lane_speed_mps)
   double spacing_m = 0.1;            // runs are resampled at this spacing before smoothing
   int max_iterations = 100;
-  // Lanes by trajectory lane id, for their corridors (may be empty: no corridor term).
-  const std::vector<maps::Lane>* lanes = nullptr;
+  // The lanes' corridor half-widths by trajectory lane id (corridor_half_widths
+  // of the layout's lanes): smoothed lanes keep within them. Empty: no corridor term.
+  std::vector<double> corridor_half_width_m;
 };
+
+// Each lane's corridor half-width, by its index (= the trajectory's lane id).
+[[nodiscard]] std::vector<double> corridor_half_widths(const std::vector<maps::Lane>& lanes);
 
 // What a trajectory demands, for the before/after report.
 struct PathStats {

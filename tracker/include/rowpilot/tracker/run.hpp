@@ -2,6 +2,7 @@
 // A closed-loop run: a tracker following a trajectory on the simulator, with
 // the metrics of the run and its log at the control rate.
 
+#include <cmath>
 #include <functional>
 #include <optional>
 #include <vector>
@@ -28,6 +29,22 @@ struct RunLogRow {
   WheelStates actual{};
   TrackerPhase phase = TrackerPhase::drive;
   std::size_t segment = 0;
+};
+
+// The cross-track error over the steps that drive: what both the simulated
+// runs (against the true pose) and the live closed loop (against odometry)
+// report.
+class CrossTrackStats {
+ public:
+  void add(double cross_track_m) { abs_m_.push_back(std::abs(cross_track_m)); }
+  [[nodiscard]] std::size_t count() const noexcept { return abs_m_.size(); }
+  // Each 0 without a step.
+  [[nodiscard]] double rms_m() const noexcept;
+  [[nodiscard]] double p95_m() const;  // the 95th percentile (nearest rank below)
+  [[nodiscard]] double max_m() const noexcept;
+
+ private:
+  std::vector<double> abs_m_;
 };
 
 struct RunMetrics {

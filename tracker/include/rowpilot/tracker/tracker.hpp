@@ -56,7 +56,7 @@ struct StepResult {
   PathPoint reference{};    // the path at the robot
   double heading_error_rad = 0.0;
   bool feedback_reduced = false;  // the full correction had no wheel setting
-  const char* stop_reason = nullptr;  // set when the step had to stop the robot
+  std::optional<std::string_view> stop_reason;  // set when the step had to stop the robot (a static text)
 };
 
 class PathTracker {

@@ -22,6 +22,12 @@ struct Capabilities {
 // Shortest time to turn a wheel by |delta_rad| from rest to rest under the
 // steering rate and acceleration limits (trapezoidal or triangular profile).
 // Backlash is not included.
+// The yaw acceleration of a pivot: the drive's acceleration limit at the
+// wheel farthest from the body origin, rad/s^2. Planner, smoother and tracker
+// time every turn on the spot with it.
+[[nodiscard]] double pivot_yaw_accel_radps2(const VehicleProfile& profile) noexcept;
+
+
 [[nodiscard]] double steering_move_time_s(const SteeringLimits& limits, double delta_rad) noexcept;
 
 }  // namespace rowpilot

@@ -12,6 +12,17 @@ namespace rowpilot {
 namespace link {
 namespace protocol {
 
+// The firmware of protocol version 1 runs its wheel-speed loop at this fixed
+// rate, and wheel speeds on the wire are counts per one of its ticks. CONFIG
+// does not carry the rate: a host must convert with the same one
+// (link::to_wire_config refuses a profile whose control.tick_hz differs).
+constexpr std::uint16_t kControlTickHz = 100;
+constexpr std::uint16_t kControlTickMs = 1000 / kControlTickHz;
+
+// CONFIG's gains are unsigned Q0.16: the gain times 65536.
+constexpr double kGainQ16Scale = 65536.0;
+constexpr float gain_of_q16(std::uint16_t q) { return static_cast<float>(q) / static_cast<float>(kGainQ16Scale); }
+
 enum class WireMode : std::uint8_t { counter_phase = 0, crab = 1, general = 2, pivot = 3, ackermann = 4, twist = 5 };
 
 // Fault bits of TELEMETRY.
