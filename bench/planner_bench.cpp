@@ -129,7 +129,7 @@ void BM_TransitionReedsSheppFrontOnly(benchmark::State& state) {
     for (int k = 0; k < 5; ++k) {
       if (rs.type_[k] == ob::ReedsSheppStateSpace::RS_NOP || std::abs(rs.length_[k]) < 1e-12) continue;
       Primitive p;
-      p.direction = rs.length_[k] > 0 ? DrivingDirection::forward : DrivingDirection::reverse;
+      p.direction = rs.length_[k] > 0 ? planner::DrivingDirection::forward : planner::DrivingDirection::reverse;
       p.length_m = std::abs(rs.length_[k]) * radius;
       const double sign = rs.length_[k] > 0 ? 1.0 : -1.0;
       if (rs.type_[k] == ob::ReedsSheppStateSpace::RS_STRAIGHT) {

@@ -46,7 +46,7 @@ void BM_Smooth(benchmark::State& state) {
   const auto points = static_cast<double>(state.range(0));
   const MotionModel model(vehicle(), {});
   const Maneuver m = serpentine(0.1 * points);
-  Trajectory t;
+  planner::Trajectory t;
   append_maneuver(t, {0.0, 0.0, 0.0}, m, false, model, 0.1, 0);
   maps::GridSpec g;
   g.origin_m = {-6.0, -6.0};

@@ -18,12 +18,12 @@ const VehicleProfile& vehicle() {
   return v;
 }
 
-const Trajectory& weave() {
-  static const Trajectory t = [] {
+const planner::Trajectory& weave() {
+  static const planner::Trajectory t = [] {
     for (Scenario& s : default_scenarios(vehicle())) {
       if (s.name == "S-curve weave") return s.plan;
     }
-    return Trajectory{};
+    return planner::Trajectory{};
   }();
   return t;
 }

@@ -41,12 +41,12 @@ void draw_field(Canvas& c, const Field& field, const FieldLayout* layout) {
   for (const Vec2& e : field.entrances) c.circle(e, 5.0, {0.9, 0.4, 0.0});
 }
 
-void draw_driven_paths(const std::string& path, const Trajectory& plan,
+void draw_driven_paths(const std::string& path, const planner::Trajectory& plan,
                        const std::vector<std::pair<std::string, std::vector<Vec2>>>& driven, const std::string& title) {
   Vec2 lo{1e300, 1e300}, hi{-1e300, -1e300};
   const auto grow = [&](Vec2 p) { lo = {std::min(lo.x, p.x), std::min(lo.y, p.y)}, hi = {std::max(hi.x, p.x), std::max(hi.y, p.y)}; };
   std::vector<Vec2> planned;
-  for (const TrajectorySample& s : plan.samples) planned.push_back({s.x_m, s.y_m}), grow(planned.back());
+  for (const planner::TrajectorySample& s : plan.samples) planned.push_back({s.x_m, s.y_m}), grow(planned.back());
   for (const auto& [name, points] : driven) {
     for (Vec2 p : points) grow(p);
   }

@@ -20,7 +20,7 @@ namespace rowpilot::cli {
 void draw_field(Canvas& canvas, const maps::Field& field, const maps::FieldLayout* layout);
 
 // A plan (grey) with named driven paths over it, each in its own colour.
-void draw_driven_paths(const std::string& path, const Trajectory& plan,
+void draw_driven_paths(const std::string& path, const planner::Trajectory& plan,
                        const std::vector<std::pair<std::string, std::vector<Vec2>>>& driven, const std::string& title);
 
 }  // namespace rowpilot::cli

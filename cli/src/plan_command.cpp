@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -94,6 +95,19 @@ Pose2 parse_pose(const std::string& text, const char* option) {
 }
 
 
+// The planner's messages name its options; a user of this command sets them by flag.
+pipeline::FieldPlan plan_with_flag_hints(const pipeline::PreparedField& field, const pipeline::PlanJob& job) {
+  try {
+    return pipeline::plan_field(field, job);
+  } catch (const Error& e) {
+    std::string m = e.what();
+    for (const auto& [option, flag] : {std::pair{"PlanOptions::time_limit_s", "--time-limit"}, {"PlanOptions::allow_partial", "--allow-partial"}}) {
+      for (auto at = m.find(option); at != std::string::npos; at = m.find(option, at)) m.replace(at, std::strlen(option), flag);
+    }
+    throw Error(e.kind(), m);
+  }
+}
+
 int run_plan(const PlanCliOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   planner::PlanOptions po;
@@ -141,13 +155,13 @@ int run_plan(const PlanCliOptions& o) {
   pipeline::PlanJob job;
   job.plan = std::move(po);
   if (o.no_smooth) job.smooth.reset();
-  const pipeline::FieldPlan result = pipeline::plan_field(loaded, job);
+  const pipeline::FieldPlan result = plan_with_flag_hints(loaded, job);
   const planner::Plan& plan = result.plan;
   const std::string smoothing = result.smoothing ? smoothing_report(*result.smoothing) : "";
   const double planning_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-  write_file_atomically(o.out_path, trajectory_to_json(plan.trajectory));
-  if (!o.csv_path.empty()) write_file_atomically(o.csv_path, trajectory_to_csv(plan.trajectory));
+  write_file_atomically(o.out_path, planner::trajectory_to_json(plan.trajectory));
+  if (!o.csv_path.empty()) write_file_atomically(o.csv_path, planner::trajectory_to_csv(plan.trajectory));
   if (!o.geojson_path.empty()) write_file_atomically(o.geojson_path, plan_to_geojson(plan, field));
   if (!o.svg_path.empty()) draw_plan(o.svg_path, plan, field, layout);
   if (o.explain) std::cout << explain(plan);
@@ -200,7 +214,7 @@ struct SmoothCliOptions {
 };
 
 int run_smooth(const SmoothCliOptions& o) {
-  const Trajectory planned = load_trajectory(o.plan_path);
+  const planner::Trajectory planned = planner::load_trajectory(o.plan_path);
   const VehicleProfile vehicle = load_vehicle_profile(o.common.vehicle_path);
   const planner::MotionLimits limits = o.common.limits();
   const pipeline::PreparedField loaded = load(o.common, vehicle);
@@ -209,8 +223,8 @@ int run_smooth(const SmoothCliOptions& o) {
   planner::SmootherOptions so;
   so.lane_speed_mps = o.common.lane_speed_mps;
   const planner::SmoothResult r = pipeline::smooth(loaded, planned, limits, so);
-  write_file_atomically(o.out_path, trajectory_to_json(r.trajectory));
-  if (!o.csv_path.empty()) write_file_atomically(o.csv_path, trajectory_to_csv(r.trajectory));
+  write_file_atomically(o.out_path, planner::trajectory_to_json(r.trajectory));
+  if (!o.csv_path.empty()) write_file_atomically(o.csv_path, planner::trajectory_to_csv(r.trajectory));
   if (!o.svg_path.empty()) {
     planner::Plan shown;
     shown.trajectory = r.trajectory;

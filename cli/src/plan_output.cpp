@@ -18,7 +18,7 @@ using planner::Plan;
 
 namespace {
 
-bool same_run(const TrajectorySample& a, const TrajectorySample& b) {
+bool same_run(const planner::TrajectorySample& a, const planner::TrajectorySample& b) {
   return a.kind == b.kind && a.mode == b.mode && a.direction == b.direction && a.lane_id == b.lane_id;
 }
 
@@ -36,7 +36,7 @@ Colour mode_colour(SteeringMode m) {
 
 // Runs of consecutive samples [first, last] with the same kind, mode, direction and lane.
 template <typename F>
-void for_each_run(const Trajectory& t, F f) {
+void for_each_run(const planner::Trajectory& t, F f) {
   std::size_t first = 0;
   for (std::size_t i = 1; i <= t.samples.size(); ++i) {
     if (i == t.samples.size() || !same_run(t.samples[i], t.samples[first])) {
@@ -53,12 +53,12 @@ std::string plan_to_geojson(const Plan& plan, const maps::Field& field) {
   using nlohmann::json;
   std::unique_ptr<maps::LocalProjection> proj;
   if (field.origin) proj = std::make_unique<maps::LocalProjection>(*field.origin);
-  const Trajectory& t = plan.trajectory;
+  const planner::Trajectory& t = plan.trajectory;
   json features = json::array();
   for_each_run(t, [&](std::size_t a, std::size_t b) {
     json coords = json::array();
     for (std::size_t i = a; i <= b; ++i) {
-      const TrajectorySample& s = t.samples[i];
+      const planner::TrajectorySample& s = t.samples[i];
       if (proj) {
         const maps::GeoOrigin g = proj->to_wgs84({s.x_m, s.y_m});
         coords.push_back({g.lon_deg, g.lat_deg});
@@ -67,7 +67,7 @@ std::string plan_to_geojson(const Plan& plan, const maps::Field& field) {
       }
     }
     if (coords.size() < 2) coords.push_back(coords.front());
-    const TrajectorySample& s = t.samples[a];
+    const planner::TrajectorySample& s = t.samples[a];
     features.push_back({{"type", "Feature"},
                         {"geometry", {{"type", "LineString"}, {"coordinates", coords}}},
                         {"properties",
@@ -87,12 +87,12 @@ void draw_plan(const std::string& path, const Plan& plan, const maps::Field& fie
   const maps::Box box = boost::geometry::return_envelope<maps::Box>(field.boundary);
   Canvas c(path, maps::to_vec(box.min_corner()), maps::to_vec(box.max_corner()), 1400);
   draw_field(c, field, &layout);
-  const Trajectory& t = plan.trajectory;
+  const planner::Trajectory& t = plan.trajectory;
   for_each_run(t, [&](std::size_t a, std::size_t b) {
     std::vector<Vec2> pts;
     for (std::size_t i = a; i <= b; ++i) pts.push_back({t.samples[i].x_m, t.samples[i].y_m});
-    const TrajectorySample& s = t.samples[a];
-    c.polyline(pts, mode_colour(s.mode), s.kind == SegmentKind::lane ? 1.5 : 2.5, s.direction == DrivingDirection::reverse);
+    const planner::TrajectorySample& s = t.samples[a];
+    c.polyline(pts, mode_colour(s.mode), s.kind == planner::SegmentKind::lane ? 1.5 : 2.5, s.direction == planner::DrivingDirection::reverse);
     if (s.mode == SteeringMode::pivot) c.circle(pts.front(), 3.0, mode_colour(s.mode));
   });
   c.circle({plan.start.x_m, plan.start.y_m}, 6.0, {0.1, 0.7, 0.1});
@@ -161,14 +161,14 @@ namespace {
 std::string notes(const Plan& plan) {
   std::string out;
   for (const std::string& n : plan.notes) out += "  note: " + n + "\n";
-  for (const SkippedLane& k : plan.trajectory.skipped_lanes) out += "  skipped " + k.lane + ": " + k.reason + "\n";
+  for (const planner::SkippedLane& k : plan.trajectory.skipped_lanes) out += "  skipped " + k.lane + ": " + k.reason + "\n";
   return out;
 }
 
 }  // namespace
 
 std::string summary(const Plan& plan, const maps::FieldLayout& layout, double planning_s) {
-  const Trajectory& t = plan.trajectory;
+  const planner::Trajectory& t = plan.trajectory;
   std::map<std::string, int> families;
   int ompl = 0;
   for (const planner::PlannedTransition& pt : plan.transitions) {
@@ -177,7 +177,7 @@ std::string summary(const Plan& plan, const maps::FieldLayout& layout, double pl
   }
   double lane_m = 0.0, lane_s = 0.0;
   for (std::size_t i = 1; i < t.samples.size(); ++i) {
-    if (t.samples[i].kind == SegmentKind::lane) {
+    if (t.samples[i].kind == planner::SegmentKind::lane) {
       lane_m += t.samples[i].s_m - t.samples[i - 1].s_m;
       lane_s += t.samples[i].t_s - t.samples[i - 1].t_s;
     }

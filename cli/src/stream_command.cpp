@@ -120,7 +120,7 @@ void check_options(const StreamCliOptions& o) {
 // What is streamed: a replayed schedule, or a tracker closing the loop.
 struct StreamJob {
   std::vector<link::TimedSetpoint> schedule;  // open loop (the closed loop checks the plan with it too)
-  std::optional<Trajectory> plan;             // the plan followed, closed loop
+  std::optional<planner::Trajectory> plan;             // the plan followed, closed loop
   std::unique_ptr<UdpPoseInput> poses;        // external poses, closed loop
   std::unique_ptr<TrackingSource> tracking;   // closed loop
   std::string what;
@@ -139,7 +139,7 @@ StreamJob bench_profile_job(const StreamCliOptions& o, const VehicleProfile& veh
 
 StreamJob plan_job(const StreamCliOptions& o, const VehicleProfile& vehicle) {
   StreamJob job;
-  const Trajectory plan = load_trajectory(o.plan_path);
+  const planner::Trajectory plan = planner::load_trajectory(o.plan_path);
   // Every sample must be realisable before anything moves, closed loop or not.
   job.schedule = wire_schedule(tracker::trajectory_setpoints(plan, vehicle, o.plan_path), vehicle, o.plan_path);
   job.what = o.plan_path + " (" + std::to_string(plan.samples.size()) + " samples, " + fixed(plan.duration_s(), 1) + " s)";

@@ -114,7 +114,7 @@ const std::string kMetricsHeader = pad("scenario", 16) + pad("controller", 13) +
                                    pad("", 16) + pad("", 13) + pad("cm", 9) + pad("cm", 9) + pad("cm", 9) + "\n";
 
 // The planned path and each run's actual path.
-void draw_runs(const std::string& path, const Trajectory& plan, const std::vector<std::pair<std::string, const RunResult*>>& runs) {
+void draw_runs(const std::string& path, const planner::Trajectory& plan, const std::vector<std::pair<std::string, const RunResult*>>& runs) {
   std::vector<std::pair<std::string, std::vector<Vec2>>> driven;
   for (const auto& [name, run] : runs) {
     std::vector<Vec2> actual;
@@ -232,7 +232,7 @@ int run_track(const TrackCli& o) {
   const auto kind = parse_controller(o.controller);
   if (!kind) throw_bad_input("--controller: '" + o.controller + "' is not 4ws, pure-pursuit or stanley");
   const SimOptions so = o.sim.options();
-  const Trajectory plan = load_trajectory(o.plan_path);
+  const planner::Trajectory plan = planner::load_trajectory(o.plan_path);
   const VehicleProfile vehicle = load_vehicle_profile(o.vehicle_path);
   RunOptions ro;
   ro.control_hz = o.sim.rate_hz;
@@ -260,85 +260,99 @@ struct BenchCli {
   bool sim_given = false;
 };
 
+// A scenario's name as a file name: letters and digits, '_' for the rest.
+std::string file_stem(const std::string& name) {
+  std::string file = name;
+  for (char& ch : file) ch = std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
+  return file;
+}
+
+void run_paper_suite(const BenchCli& o, const VehicleProfile& vehicle, nlohmann::json& report) {
+  const PaperBench bench = paper_bench(vehicle, o.sim.seed);
+  std::cout << "the paper's bench (wheels off the ground, V = 2.778 m/s, counter-phase), simulated wheel loops\n"
+            << pad("case", 12) << pad("t_s", 6) << pad("delta", 7) << "  " << pad("source", 16) << pad("V_fl", 8) << pad("V_fr", 8)
+            << pad("V_rl", 8) << pad("V_rr", 8) << pad("err_%", 8) << "\n";
+  report["suite"] = "paper";
+  for (const PaperBenchRow& r : bench.rows) {
+    const std::string mapping = r.mapping == EdsMapping::exact ? "exact" : "paper eq. 4";
+    const auto line = [&](const std::string& source, const std::array<double, 4>& v, const std::string& err) {
+      std::cout << pad(std::string(to_string(r.c)), 12) << pad(fixed(r.t_s, 0), 6) << pad(fixed(r.delta_deg, 0), 7) << "  " << pad(source, 16);
+      for (double x : v) std::cout << pad(fixed(x, 3), 8);
+      std::cout << pad(err, 8) << "\n";
+    };
+    line(mapping + " ref", r.reference_mps, "");
+    line(mapping + " sim", r.simulated_mps, fixed(r.max_error_pct, 2));
+    if (r.mapping == EdsMapping::paper) {
+      for (const PaperTableRow& t : paper_table2(r.c)) {
+        if (t.t_s != r.t_s) continue;
+        line("Table 2 sim", {t.sim_mps[0], t.sim_mps[1], t.sim_mps[2], t.sim_mps[3]}, "");
+        line("Table 2 exp", {t.exp_mps[0], t.exp_mps[1], t.exp_mps[2], t.exp_mps[3]}, "");
+      }
+    }
+    report["rows"].push_back({{"case", to_string(r.c)}, {"t_s", r.t_s}, {"delta_deg", r.delta_deg}, {"mapping", mapping},
+                              {"reference_mps", r.reference_mps}, {"simulated_mps", r.simulated_mps}, {"max_error_pct", r.max_error_pct}});
+  }
+  if (o.plots_dir.empty()) return;
+  std::filesystem::create_directories(o.plots_dir);
+  for (const PaperBenchTrace& exact : bench.traces) {
+    if (exact.mapping != EdsMapping::exact) continue;
+    for (const PaperBenchTrace& paper : bench.traces) {
+      if (paper.c != exact.c || paper.mapping != EdsMapping::paper) continue;
+      const auto file = std::filesystem::path(o.plots_dir) / (std::string(to_string(exact.c)) + "_wheel_speeds.svg");
+      draw_wheel_speeds(file.string(), exact, paper);
+      std::cerr << "wrote " << file.string() << "\n";
+    }
+  }
+}
+
+// Each scenario's OMPL benchmark log and drawings, as asked for.
+void write_scenario_files(const BenchCli& o, const VehicleProfile& vehicle, const SimOptions& so, const pipeline::BenchSuite& suite) {
+  for (std::size_t i = 0; i < suite.scenarios.size(); ++i) {
+    const Scenario& sc = suite.scenarios[i];
+    const std::string file = file_stem(sc.name);
+    if (!o.ompl_logs_dir.empty()) {
+      std::filesystem::create_directories(o.ompl_logs_dir);
+      write_file_atomically(std::filesystem::path(o.ompl_logs_dir) / (file + ".log"), ompl_log(sc, vehicle, so, o.ompl_runs));
+    }
+    if (!o.plots_dir.empty()) {
+      std::filesystem::create_directories(o.plots_dir);
+      std::vector<std::pair<std::string, const RunResult*>> named;
+      for (const pipeline::BenchRun& r : suite.runs) {
+        if (r.scenario == i) named.emplace_back(std::string(to_string(r.controller)), &r.result);
+      }
+      draw_runs((std::filesystem::path(o.plots_dir) / (file + ".svg")).string(), sc.plan, named);
+      draw_errors((std::filesystem::path(o.plots_dir) / (file + "_cross_track.svg")).string(), named);
+    }
+  }
+}
+
+void run_default_suite(const BenchCli& o, const VehicleProfile& vehicle, nlohmann::json& report) {
+  const SimOptions so = o.sim_given ? o.sim.options() : pipeline::default_bench_conditions(o.sim.seed);
+  report["suite"] = "default";
+  report["conditions"] = {{"pose_noise_m", so.pose_noise_m}, {"latency_s", so.latency_s}, {"slip", so.slip_longitudinal}, {"seed", so.seed}};
+  std::cout << "path following: pose noise " << fixed(100 * so.pose_noise_m, 1) << " cm, latency " << fixed(1000 * so.latency_s, 0)
+            << " ms, slip " << fixed(100 * so.slip_longitudinal, 0) << " %, 1 m/s\n"
+            << kMetricsHeader;
+  const bool tty = ::isatty(STDERR_FILENO) != 0;
+  const pipeline::BenchSuite suite =
+      pipeline::run_bench_suite(vehicle, so, [&](const pipeline::BenchSuite& s, const pipeline::BenchRun& run, std::size_t done, std::size_t total) {
+        if (tty) std::cerr << "\r  [" << std::string(done * 30 / total, '#') << std::string(30 - done * 30 / total, '.') << "] " << done << "/" << total << std::flush;
+        const std::string& name = s.scenarios[run.scenario].name;
+        const RunMetrics& m = run.result.metrics;
+        std::cout << (tty ? "\r" : "") << metrics_line(name, std::string(to_string(run.controller)), m);
+        report["runs"].push_back({{"scenario", name}, {"controller", to_string(run.controller)}, {"metrics", metrics_json(m)}});
+      });
+  write_scenario_files(o, vehicle, so, suite);
+  if (tty) std::cerr << "\n";
+}
+
 int run_bench(const BenchCli& o) {
   const VehicleProfile vehicle = load_vehicle_profile(o.vehicle_path);
   nlohmann::json report;
   if (o.suite == "paper") {
-    const PaperBench bench = paper_bench(vehicle, o.sim.seed);
-    const std::vector<PaperBenchRow>& rows = bench.rows;
-    std::cout << "the paper's bench (wheels off the ground, V = 2.778 m/s, counter-phase), simulated wheel loops\n"
-              << pad("case", 12) << pad("t_s", 6) << pad("delta", 7) << "  " << pad("source", 16) << pad("V_fl", 8) << pad("V_fr", 8)
-              << pad("V_rl", 8) << pad("V_rr", 8) << pad("err_%", 8) << "\n";
-    report["suite"] = "paper";
-    for (const PaperBenchRow& r : rows) {
-      const std::string mapping = r.mapping == EdsMapping::exact ? "exact" : "paper eq. 4";
-      const auto line = [&](const std::string& source, const std::array<double, 4>& v, const std::string& err) {
-        std::cout << pad(std::string(to_string(r.c)), 12) << pad(fixed(r.t_s, 0), 6) << pad(fixed(r.delta_deg, 0), 7) << "  " << pad(source, 16);
-        for (double x : v) std::cout << pad(fixed(x, 3), 8);
-        std::cout << pad(err, 8) << "\n";
-      };
-      line(mapping + " ref", r.reference_mps, "");
-      line(mapping + " sim", r.simulated_mps, fixed(r.max_error_pct, 2));
-      if (r.mapping == EdsMapping::paper) {
-        for (const PaperTableRow& t : paper_table2(r.c)) {
-          if (t.t_s != r.t_s) continue;
-          line("Table 2 sim", {t.sim_mps[0], t.sim_mps[1], t.sim_mps[2], t.sim_mps[3]}, "");
-          line("Table 2 exp", {t.exp_mps[0], t.exp_mps[1], t.exp_mps[2], t.exp_mps[3]}, "");
-        }
-      }
-      report["rows"].push_back({{"case", to_string(r.c)}, {"t_s", r.t_s}, {"delta_deg", r.delta_deg}, {"mapping", mapping},
-                                {"reference_mps", r.reference_mps}, {"simulated_mps", r.simulated_mps}, {"max_error_pct", r.max_error_pct}});
-    }
-    if (!o.plots_dir.empty()) {
-      std::filesystem::create_directories(o.plots_dir);
-      for (const PaperBenchTrace& exact : bench.traces) {
-        if (exact.mapping != EdsMapping::exact) continue;
-        for (const PaperBenchTrace& paper : bench.traces) {
-          if (paper.c != exact.c || paper.mapping != EdsMapping::paper) continue;
-          const auto file = std::filesystem::path(o.plots_dir) / (std::string(to_string(exact.c)) + "_wheel_speeds.svg");
-          draw_wheel_speeds(file.string(), exact, paper);
-          std::cerr << "wrote " << file.string() << "\n";
-        }
-      }
-    }
+    run_paper_suite(o, vehicle, report);
   } else if (o.suite == "default") {
-    const SimOptions so = o.sim_given ? o.sim.options() : pipeline::default_bench_conditions(o.sim.seed);
-    report["suite"] = "default";
-    report["conditions"] = {{"pose_noise_m", so.pose_noise_m}, {"latency_s", so.latency_s}, {"slip", so.slip_longitudinal}, {"seed", so.seed}};
-    std::cout << "path following: pose noise " << fixed(100 * so.pose_noise_m, 1) << " cm, latency " << fixed(1000 * so.latency_s, 0)
-              << " ms, slip " << fixed(100 * so.slip_longitudinal, 0) << " %, 1 m/s\n"
-              << kMetricsHeader;
-    const bool tty = ::isatty(STDERR_FILENO) != 0;
-    const pipeline::BenchSuite suite = pipeline::run_bench_suite(
-        vehicle, so, [&](const pipeline::BenchSuite& s, const pipeline::BenchRun& run, std::size_t done, std::size_t total) {
-          if (tty) std::cerr << "\r  [" << std::string(done * 30 / total, '#') << std::string(30 - done * 30 / total, '.') << "] " << done << "/" << total << std::flush;
-          const std::string& name = s.scenarios[run.scenario].name;
-          const RunMetrics& m = run.result.metrics;
-          std::cout << (tty ? "\r" : "") << metrics_line(name, std::string(to_string(run.controller)), m);
-          report["runs"].push_back({{"scenario", name}, {"controller", to_string(run.controller)}, {"metrics", metrics_json(m)}});
-        });
-    for (std::size_t i = 0; i < suite.scenarios.size(); ++i) {
-      const Scenario& sc = suite.scenarios[i];
-      std::vector<const RunResult*> runs;
-      for (const pipeline::BenchRun& r : suite.runs) {
-        if (r.scenario == i) runs.push_back(&r.result);
-      }
-      if (!o.ompl_logs_dir.empty()) {
-        std::filesystem::create_directories(o.ompl_logs_dir);
-        std::string file = sc.name;
-        for (char& ch : file) ch = std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
-        write_file_atomically(std::filesystem::path(o.ompl_logs_dir) / (file + ".log"), ompl_log(sc, vehicle, so, o.ompl_runs));
-      }
-      if (!o.plots_dir.empty()) {
-        std::filesystem::create_directories(o.plots_dir);
-        std::string file = sc.name;
-        for (char& ch : file) ch = std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';
-        const std::vector<std::pair<std::string, const RunResult*>> named{{"4ws", runs[0]}, {"pure-pursuit", runs[1]}, {"stanley", runs[2]}};
-        draw_runs((std::filesystem::path(o.plots_dir) / (file + ".svg")).string(), sc.plan, named);
-        draw_errors((std::filesystem::path(o.plots_dir) / (file + "_cross_track.svg")).string(), named);
-      }
-    }
-    if (tty) std::cerr << "\n";
+    run_default_suite(o, vehicle, report);
   } else {
     throw_bad_input("--suite: '" + o.suite + "' is not default or paper");
   }

@@ -16,7 +16,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    const rowpilot::Trajectory plan = rowpilot::load_trajectory(argv[1]);
+    const rowpilot::planner::Trajectory plan = rowpilot::planner::load_trajectory(argv[1]);
     const rowpilot::VehicleProfile vehicle = rowpilot::load_vehicle_profile(argv[2]);
     rowpilot::tracker::SimOptions sim;
     sim.latency_s = 0.02;

@@ -25,7 +25,7 @@ int main(int argc, char** argv) {
     const rowpilot::pipeline::FieldPlan result = rowpilot::pipeline::plan_field(field, job);
     // Written beside its name, then renamed: a reader never sees half a file.
     const std::string out = argv[3], tmp = out + ".tmp";
-    std::ofstream(tmp) << rowpilot::trajectory_to_json(result.plan.trajectory);
+    std::ofstream(tmp) << rowpilot::planner::trajectory_to_json(result.plan.trajectory);
     if (std::rename(tmp.c_str(), out.c_str()) != 0) throw rowpilot::Error(rowpilot::ErrorKind::bad_input, out + ": cannot be written");
     std::cout << field.field.name << ": " << result.plan.route.size() << " of " << field.layout.lanes.size() << " lanes, "
               << result.plan.transitions.size() << " transitions, " << result.plan.trajectory.length_m() << " m, "

@@ -28,7 +28,7 @@ int main(int argc, char** argv) {
   }
   try {
     const std::string plan_path = argv[1];
-    const rowpilot::Trajectory plan = rowpilot::load_trajectory(plan_path);
+    const rowpilot::planner::Trajectory plan = rowpilot::planner::load_trajectory(plan_path);
     const rowpilot::VehicleProfile vehicle = rowpilot::load_vehicle_profile(argv[2]);
     rowpilot::link::ReplaySource source(
         rowpilot::pipeline::wire_schedule(rowpilot::tracker::trajectory_setpoints(plan, vehicle, plan_path), vehicle, plan_path));

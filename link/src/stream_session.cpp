@@ -170,92 +170,110 @@ void StreamSession::setup_failed(double now_s, StreamEnd end, SessionOutput& out
 }
 
 bool StreamSession::advance_setup(double now_s, SessionOutput& out) {
-  const bool stop = stop_requested_;
   switch (state_) {
-    case State::booting:
-      if (stats_.heartbeats_received != heartbeats_before_) {
-        event(now_s, "firmware is up");
-        if (o_.config) {
-          const std::uint16_t seq = seq_++;
-          pending_config_.emplace(seq, now_s);
-          config_acked_ = config_nacked_ = false;
-          send(to_frame(*o_.config, seq), now_s, out);
-          state_ = State::configuring;
-          deadline_ = now_s + ms(o_.ack_timeout_ms);
-        } else {
-          state_ = State::first_telemetry;
-          telemetry_before_ = stats_.telemetry_received;
-          deadline_ = now_s + ms(o_.ack_timeout_ms);
-        }
-        return true;
-      }
-      if (stop || now_s >= deadline_) {
-        if (!stop) {
-          message_ = port_ + ": no HEARTBEAT from the firmware within " + std::to_string(o_.boot_timeout_ms) +
-                     " ms (is the rowpilot firmware running, at " + std::to_string(o_.baud) + " baud?)";
-        }
-        setup_failed(now_s, StreamEnd::no_heartbeat, out);
-        return true;
-      }
-      return false;
-    case State::configuring:
-      if (config_acked_) {
-        pending_config_.reset();
-        event(now_s, "CONFIG acknowledged");
-        state_ = State::first_telemetry;
-        telemetry_before_ = stats_.telemetry_received;
-        deadline_ = now_s + ms(o_.ack_timeout_ms);
-        return true;
-      }
-      if (config_nacked_ || stop || now_s >= deadline_) {
-        pending_config_.reset();
-        if (!stop) {
-          message_ = port_ + (config_nacked_ ? ": the firmware refused CONFIG (NACK): a value is out of its range"
-                                             : ": no ACK for CONFIG within " + std::to_string(o_.ack_timeout_ms) + " ms");
-        }
-        setup_failed(now_s, StreamEnd::config_refused, out);
-        return true;
-      }
-      return false;
-    case State::first_telemetry:
-      if (stats_.telemetry_received != telemetry_before_) {
-        if ((stats_.firmware_faults & kFaultHoming) == 0) {
-          ready(now_s);
-        } else {
-          event(now_s, "the firmware is homing its steering; waiting up to " + std::to_string(o_.homing_timeout_ms) + " ms");
-          state_ = State::homing;
-          deadline_ = now_s + ms(o_.homing_timeout_ms);
-        }
-        return true;
-      }
-      if (stop) {
-        setup_failed(now_s, StreamEnd::user_stop, out);
-        return true;
-      }
-      if (now_s >= deadline_) {  // a firmware that sends no TELEMETRY is not waited for
-        ready(now_s);
-        return true;
-      }
-      return false;
-    case State::homing:
-      if ((stats_.firmware_faults & kFaultHoming) == 0) {
-        event(now_s, (stats_.firmware_faults & kFaultNotHomed) != 0
-                         ? "homing ended without every switch: the steering counts from where it stopped (fault 'not homed')"
-                         : "steering homed");
-        ready(now_s);
-        return true;
-      }
-      if (stop || now_s >= deadline_) {
-        if (!stop) {
-          message_ = port_ + ": the firmware was still homing its steering after " + std::to_string(o_.homing_timeout_ms) +
-                     " ms (a home switch that does not switch?)";
-        }
-        setup_failed(now_s, StreamEnd::homing_timeout, out);
-        return true;
-      }
-      return false;
+    case State::booting: return advance_booting(now_s, out);
+    case State::configuring: return advance_configuring(now_s, out);
+    case State::first_telemetry: return advance_first_telemetry(now_s, out);
+    case State::homing: return advance_homing(now_s, out);
     default: return false;
   }
+}
+
+// Waiting for the first HEARTBEAT after (re)opening the port.
+bool StreamSession::advance_booting(double now_s, SessionOutput& out) {
+  const bool stop = stop_requested_;
+  if (stats_.heartbeats_received != heartbeats_before_) {
+    event(now_s, "firmware is up");
+    if (o_.config) {
+      const std::uint16_t seq = seq_++;
+      pending_config_.emplace(seq, now_s);
+      config_acked_ = config_nacked_ = false;
+      send(to_frame(*o_.config, seq), now_s, out);
+      state_ = State::configuring;
+      deadline_ = now_s + ms(o_.ack_timeout_ms);
+    } else {
+      state_ = State::first_telemetry;
+      telemetry_before_ = stats_.telemetry_received;
+      deadline_ = now_s + ms(o_.ack_timeout_ms);
+    }
+    return true;
+  }
+  if (stop || now_s >= deadline_) {
+    if (!stop) {
+      message_ = port_ + ": no HEARTBEAT from the firmware within " + std::to_string(o_.boot_timeout_ms) +
+                 " ms (is the rowpilot firmware running, at " + std::to_string(o_.baud) + " baud?)";
+    }
+    setup_failed(now_s, StreamEnd::no_heartbeat, out);
+    return true;
+  }
+  return false;
+}
+
+// CONFIG sent, waiting for its ACK.
+bool StreamSession::advance_configuring(double now_s, SessionOutput& out) {
+  const bool stop = stop_requested_;
+  if (config_acked_) {
+    pending_config_.reset();
+    event(now_s, "CONFIG acknowledged");
+    state_ = State::first_telemetry;
+    telemetry_before_ = stats_.telemetry_received;
+    deadline_ = now_s + ms(o_.ack_timeout_ms);
+    return true;
+  }
+  if (config_nacked_ || stop || now_s >= deadline_) {
+    pending_config_.reset();
+    if (!stop) {
+      message_ = port_ + (config_nacked_ ? ": the firmware refused CONFIG (NACK): a value is out of its range"
+                                         : ": no ACK for CONFIG within " + std::to_string(o_.ack_timeout_ms) + " ms");
+    }
+    setup_failed(now_s, StreamEnd::config_refused, out);
+    return true;
+  }
+  return false;
+}
+
+// Waiting for the first TELEMETRY, which says whether the steering is homing.
+bool StreamSession::advance_first_telemetry(double now_s, SessionOutput& out) {
+  if (stats_.telemetry_received != telemetry_before_) {
+    if ((stats_.firmware_faults & kFaultHoming) == 0) {
+      ready(now_s);
+    } else {
+      event(now_s, "the firmware is homing its steering; waiting up to " + std::to_string(o_.homing_timeout_ms) + " ms");
+      state_ = State::homing;
+      deadline_ = now_s + ms(o_.homing_timeout_ms);
+    }
+    return true;
+  }
+  if (stop_requested_) {
+    setup_failed(now_s, StreamEnd::user_stop, out);
+    return true;
+  }
+  if (now_s >= deadline_) {  // a firmware that sends no TELEMETRY is not waited for
+    ready(now_s);
+    return true;
+  }
+  return false;
+}
+
+// Waiting for the homing to end.
+bool StreamSession::advance_homing(double now_s, SessionOutput& out) {
+  const bool stop = stop_requested_;
+  if ((stats_.firmware_faults & kFaultHoming) == 0) {
+    event(now_s, (stats_.firmware_faults & kFaultNotHomed) != 0
+                     ? "homing ended without every switch: the steering counts from where it stopped (fault 'not homed')"
+                     : "steering homed");
+    ready(now_s);
+    return true;
+  }
+  if (stop || now_s >= deadline_) {
+    if (!stop) {
+      message_ = port_ + ": the firmware was still homing its steering after " + std::to_string(o_.homing_timeout_ms) +
+                 " ms (a home switch that does not switch?)";
+    }
+    setup_failed(now_s, StreamEnd::homing_timeout, out);
+    return true;
+  }
+  return false;
 }
 
 void StreamSession::ready(double now_s) {

@@ -51,7 +51,9 @@ Polyline sub_line(const Polyline& line, double s0, double s1) {
 
 }  // namespace
 
-Field generate_field(const SyntheticFieldSpec& s) {
+namespace {
+
+void check_spec(const SyntheticFieldSpec& s) {
   if (s.rows < 1 || s.rows > 500) throw_bad_input("rows must be in [1, 500]");
   if (!(s.spacing_m > 0.3 && s.spacing_m <= 20.0)) throw_bad_input("the row spacing must be in (0.3, 20] m");
   if (!(s.length_m >= 2.0 && s.length_m <= 1000.0)) throw_bad_input("the row length must be in [2, 1000] m");
@@ -79,64 +81,72 @@ Field generate_field(const SyntheticFieldSpec& s) {
     throw_bad_input("the field would cover " + fixed(width, 0) + " x " + fixed(depth, 0) + " m; at most 1 km2 (the planner's 0.1 m grid " +
                     "of it holds 10^8 cells): fewer or shorter rows, or a smaller headland");
   }
-  std::mt19937_64 rng(s.seed);
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
-  Field f;
-  f.name = "generated";
-  const Polyline ref = reference_row(s.length_m, s.curvature_per_m);
-  // Boundary: the outer rows pushed out by the headland, extended beyond the row ends.
-  const double side = 0.5 * s.spacing_m + s.headland_m;
-  const Polyline right = extend(offset_polyline(ref, -side), s.headland_m);
-  const Polyline left = extend(offset_polyline(ref, (s.rows - 1) * s.spacing_m + side), s.headland_m);
-  Polygon boundary;
-  for (const Point& p : right) boundary.outer().push_back(p);
-  for (auto it = left.rbegin(); it != left.rend(); ++it) boundary.outer().push_back(*it);
-  boundary.outer().push_back(boundary.outer().front());
-  bg::correct(boundary);
+}
 
-  // Holes inside the planted area, each clear of the outer edge and of the
-  // others by more than two headlands, so the headland rings around them and
-  // along the boundary do not merge.
+// The seeded draws of one generated field, in the order the field takes them.
+class Draws {
+ public:
+  explicit Draws(std::uint64_t seed) : rng_(seed) {}
+  double unit() { return unit_(rng_); }
+  std::uint64_t bits() { return rng_(); }
+
+ private:
+  std::mt19937_64 rng_;
+  std::uniform_real_distribution<double> unit_{0.0, 1.0};
+};
+
+// The outer rows pushed out by the headland, extended beyond the row ends;
+// `right` is the edge beside the first row (the entrance is at its start).
+struct SyntheticBoundary {
+  Polygon boundary;
+  Polyline right;
+};
+SyntheticBoundary synthetic_boundary(const Polyline& ref, const SyntheticFieldSpec& s) {
+  const double side = 0.5 * s.spacing_m + s.headland_m;
+  SyntheticBoundary b;
+  b.right = extend(offset_polyline(ref, -side), s.headland_m);
+  const Polyline left = extend(offset_polyline(ref, (s.rows - 1) * s.spacing_m + side), s.headland_m);
+  for (const Point& p : b.right) b.boundary.outer().push_back(p);
+  for (auto it = left.rbegin(); it != left.rend(); ++it) b.boundary.outer().push_back(*it);
+  b.boundary.outer().push_back(b.boundary.outer().front());
+  bg::correct(b.boundary);
+  return b;
+}
+
+// Holes inside the planted area, each clear of the outer edge and of the
+// others by more than two headlands, so the headland rings around them and
+// along the boundary do not merge.
+std::vector<Polygon> place_holes(const Polyline& ref, const Polygon& boundary, const SyntheticFieldSpec& s, Draws& draw) {
   std::vector<Polygon> holes;
   const double planted_width = (s.rows - 1) * s.spacing_m;
   const double max_radius = std::max(1.0, std::min(6.0, 0.15 * std::min(s.length_m, planted_width + s.spacing_m)));
   for (int h = 0; h < s.holes; ++h) {
     for (int attempt = 0; attempt < 50; ++attempt) {
-      const double lateral = (0.1 + 0.8 * unit(rng)) * planted_width;
-      const double along = (0.2 + 0.6 * unit(rng)) * s.length_m;
-      const double radius = 1.0 + (max_radius - 1.0) * unit(rng);
+      const double lateral = (0.1 + 0.8 * draw.unit()) * planted_width;
+      const double along = (0.2 + 0.6 * draw.unit()) * s.length_m;
+      const double radius = 1.0 + (max_radius - 1.0) * draw.unit();
       const Polygon hole = circle(sample_at(offset_polyline(ref, lateral), along).point, radius, 20);
       const bool inside = bg::within(buffer(hole, s.headland_m + 1.0), boundary);
-      const bool apart = std::all_of(holes.begin(), holes.end(), [&](const Polygon& o) {
-        return bg::distance(hole, o) > 2.0 * s.headland_m + 1.0;
-      });
+      const bool apart = std::all_of(holes.begin(), holes.end(), [&](const Polygon& o) { return bg::distance(hole, o) > 2.0 * s.headland_m + 1.0; });
       if (inside && apart) {
         holes.push_back(hole);
         break;
       }
     }
   }
-  for (const Polygon& hole : holes) {
-    Polygon::ring_type ring = hole.outer();
-    std::reverse(ring.begin(), ring.end());  // holes run clockwise
-    boundary.inners().push_back(ring);
-  }
-  bg::correct(boundary);
-  f.boundary = boundary;
-  f.entrances.push_back(to_vec(right.front()) + vertex_tangent(right, 0) * 1.0);
-  MultiPolygon hole_headlands;
-  for (const Polygon& hole : holes) {
-    MultiPolygon grown = buffer(hole, s.headland_m), merged;
-    bg::union_(hole_headlands, grown, merged);
-    hole_headlands = std::move(merged);
-  }
+  return holes;
+}
 
+// The rows: parallel copies of the reference, staggered, cut around the
+// holes' headlands (a row split in two gets ids row-k.1, row-k.2).
+std::vector<Row> synthetic_rows(const Polyline& ref, const MultiPolygon& hole_headlands, const SyntheticFieldSpec& s, Draws& draw) {
+  std::vector<Row> rows;
   for (int k = 0; k < s.rows; ++k) {
     Polyline line = offset_polyline(ref, k * s.spacing_m);
     if (s.stagger_m > 0.0) {
       // Staggered ends: each end moved inwards by up to stagger_m.
       const double len = length_m(line);
-      const double a = unit(rng) * s.stagger_m, b = unit(rng) * s.stagger_m;
+      const double a = draw.unit() * s.stagger_m, b = draw.unit() * s.stagger_m;
       line = sub_line(line, a, len - b);
     }
     MultiPolyline pieces;
@@ -155,40 +165,37 @@ Field generate_field(const SyntheticFieldSpec& s) {
       r.line = std::move(kept[p]);
       r.width_m = s.row_width_m;
       r.height_m = s.row_height_m;
-      f.rows.push_back(std::move(r));
+      rows.push_back(std::move(r));
     }
   }
+  return rows;
+}
 
-  // Missing plants: one gap per row of the requested share, at a random place.
-  for (Row& r : f.rows) {
-    if (s.gap_fraction <= 0.0) break;
-    const double len = length_m(r.line), gap = s.gap_fraction * len;
-    const double start = unit(rng) * (len - gap);
-    r.missing.push_back({start, start + gap});
-  }
-  // Obstacles in turn on a row (blocking the lanes beside it where they are
-  // narrow), in the middle of a lane (cutting it) and in the headland beyond
-  // the row ends.
-  for (int k = 0; k < s.obstacles && !f.rows.empty(); ++k) {
+// Obstacles in turn on a row (blocking the lanes beside it where they are
+// narrow), in the middle of a lane (cutting it) and in the headland beyond
+// the row ends.
+std::vector<Obstacle> synthetic_obstacles(const Polyline& ref, const std::vector<Row>& rows, const SyntheticFieldSpec& s, Draws& draw) {
+  std::vector<Obstacle> out;
+  for (int k = 0; k < s.obstacles && !rows.empty(); ++k) {
     Obstacle o;
     o.id = "obstacle-" + std::to_string(k + 1);
-    o.height_m = 1.0 + unit(rng);
-    const double radius = 0.3 + 0.4 * unit(rng);
+    o.height_m = 1.0 + draw.unit();
+    const double radius = 0.3 + 0.4 * draw.unit();
     Vec2 centre;
     switch (k % 3) {
       case 0: {
-        const Row& r = f.rows[static_cast<std::size_t>(rng() % f.rows.size())];
-        centre = sample_at(r.line, (0.2 + 0.6 * unit(rng)) * length_m(r.line)).point;
+        const Row& r = rows[static_cast<std::size_t>(draw.bits() % rows.size())];
+        centre = sample_at(r.line, (0.2 + 0.6 * draw.unit()) * length_m(r.line)).point;
         break;
       }
       case 1: {
-        const double lateral = (std::floor(unit(rng) * s.rows) - 0.5) * s.spacing_m;
-        centre = sample_at(offset_polyline(ref, lateral), (0.2 + 0.6 * unit(rng)) * s.length_m).point;
+        const double lateral = (std::floor(draw.unit() * s.rows) - 0.5) * s.spacing_m;
+        centre = sample_at(offset_polyline(ref, lateral), (0.2 + 0.6 * draw.unit()) * s.length_m).point;
         break;
       }
       default: {
-        const bool far_end = unit(rng) < 0.5;
-        const double lateral = unit(rng) * (s.rows - 1) * s.spacing_m;
+        const bool far_end = draw.unit() < 0.5;
+        const double lateral = draw.unit() * (s.rows - 1) * s.spacing_m;
         const Polyline across = offset_polyline(ref, lateral);
         const PolylineSample end = sample_at(across, far_end ? s.length_m : 0.0);
         centre = end.point + end.tangent * ((far_end ? 1.0 : -1.0) * 0.5 * s.headland_m);
@@ -196,8 +203,44 @@ Field generate_field(const SyntheticFieldSpec& s) {
       }
     }
     o.shape = circle(centre, radius);
-    f.obstacles.push_back(std::move(o));
+    out.push_back(std::move(o));
   }
+  return out;
+}
+
+}  // namespace
+
+Field generate_field(const SyntheticFieldSpec& s) {
+  check_spec(s);
+  Draws draw(s.seed);
+  Field f;
+  f.name = "generated";
+  const Polyline ref = reference_row(s.length_m, s.curvature_per_m);
+  SyntheticBoundary outline = synthetic_boundary(ref, s);
+  const std::vector<Polygon> holes = place_holes(ref, outline.boundary, s, draw);
+  for (const Polygon& hole : holes) {
+    Polygon::ring_type ring = hole.outer();
+    std::reverse(ring.begin(), ring.end());  // holes run clockwise
+    outline.boundary.inners().push_back(ring);
+  }
+  bg::correct(outline.boundary);
+  f.boundary = outline.boundary;
+  f.entrances.push_back(to_vec(outline.right.front()) + vertex_tangent(outline.right, 0) * 1.0);
+  MultiPolygon hole_headlands;
+  for (const Polygon& hole : holes) {
+    MultiPolygon grown = buffer(hole, s.headland_m), merged;
+    bg::union_(hole_headlands, grown, merged);
+    hole_headlands = std::move(merged);
+  }
+  f.rows = synthetic_rows(ref, hole_headlands, s, draw);
+  // Missing plants: one gap per row of the requested share, at a random place.
+  for (Row& r : f.rows) {
+    if (s.gap_fraction <= 0.0) break;
+    const double len = length_m(r.line), gap = s.gap_fraction * len;
+    const double start = draw.unit() * (len - gap);
+    r.missing.push_back({start, start + gap});
+  }
+  f.obstacles = synthetic_obstacles(ref, f.rows, s, draw);
   if (s.wgs84_origin) f.origin = s.wgs84_origin;
   validate(f);
   return f;
@@ -269,38 +312,52 @@ std::vector<Polyline> offsets_of(const MultiPolygon& area, const Polyline& refer
 
 }  // namespace
 
-Field fill_with_rows(const Field& input, const FillSpec& s) {
+namespace {
+
+void check_fill(const FillSpec& s) {
   if (!(s.spacing_m > 0.1 && s.spacing_m <= 50.0)) throw_bad_input("the row spacing must be in (0.1, 50] m");
   if (!(s.headland_m >= 0.0 && s.headland_m <= 1000.0)) throw_bad_input("the headland must be in [0, 1000] m");
   if (!(s.row_width_m >= 0.0 && s.row_width_m < s.spacing_m && s.row_width_m <= kMaxRowWidthM)) {
     throw_bad_input("the row width must be below the spacing and at most " + fixed(kMaxRowWidthM, 0) + " m");
   }
   if (!(s.row_height_m >= 0.0 && s.row_height_m <= 100.0)) throw_bad_input("the row height must be in [0, 100] m");
-  MultiPolygon area = s.headland_m > 0.0 ? buffer(input.boundary, -s.headland_m) : MultiPolygon{input.boundary};
-  for (const Obstacle& o : input.obstacles) {
-    MultiPolygon cut;
-    bg::difference(area, buffer(o.shape, 0.5 * s.spacing_m), cut);
-    area = std::move(cut);
+  if (s.heading == RowHeading::reference) {
+    for (const Point& p : s.reference_line) {
+      if (!std::isfinite(p.x()) || !std::isfinite(p.y())) throw_bad_input("the reference line has a non-finite point");
+    }
+    if (s.reference_line.size() < 2 || !(length_m(s.reference_line) > 0.0)) throw_bad_input("the reference line needs two distinct points");
   }
-  for (const NoGoZone& z : input.no_go) {
-    MultiPolygon cut;
-    bg::difference(area, buffer(z.shape, 0.5 * s.spacing_m), cut);
-    area = std::move(cut);
-  }
-  if (area.empty()) throw_infeasible("the headland of " + fixed(s.headland_m, 1) + " m leaves no room for rows");
+}
 
-  double heading = s.heading_rad;
+// Where rows may go: the boundary shrunk by the headland, less obstacles and
+// no-go zones with half a spacing around them.
+MultiPolygon plantable_area(const Field& input, const FillSpec& s) {
+  MultiPolygon area = s.headland_m > 0.0 ? buffer(input.boundary, -s.headland_m) : MultiPolygon{input.boundary};
+  const auto cut_out = [&](const Polygon& shape) {
+    MultiPolygon cut;
+    bg::difference(area, buffer(shape, 0.5 * s.spacing_m), cut);
+    area = std::move(cut);
+  };
+  for (const Obstacle& o : input.obstacles) cut_out(o.shape);
+  for (const NoGoZone& z : input.no_go) cut_out(z.shape);
+  if (area.empty()) throw_infeasible("the headland of " + fixed(s.headland_m, 1) + " m leaves no room for rows");
+  return area;
+}
+
+struct ChosenHeading {
+  double heading_rad = 0.0;
   std::string why;
+};
+
+// The row direction the spec asks for (a reference line's rows follow the line instead).
+ChosenHeading row_heading(const Field& input, const MultiPolygon& area, const FillSpec& s) {
+  ChosenHeading c{s.heading_rad, ""};
   switch (s.heading) {
-    case RowHeading::given: why = "given"; break;
+    case RowHeading::given: c.why = "given"; break;
     case RowHeading::reference: {
-      for (const Point& p : s.reference_line) {
-        if (!std::isfinite(p.x()) || !std::isfinite(p.y())) throw_bad_input("the reference line has a non-finite point");
-      }
-      if (s.reference_line.size() < 2 || !(length_m(s.reference_line) > 0.0)) {
-        throw_bad_input("the reference line needs two distinct points");
-      }
-      why = "parallel to the reference line";
+      const Vec2 ab = to_vec(s.reference_line.back()) - to_vec(s.reference_line.front());
+      c.heading_rad = direction_of(ab.y, ab.x);
+      c.why = "parallel to the reference line";
       break;
     }
     case RowHeading::longest_edge: {
@@ -310,10 +367,10 @@ Field fill_with_rows(const Field& input, const FillSpec& s) {
         const Vec2 e = to_vec(ring[i + 1]) - to_vec(ring[i]);
         if (e.norm() > best) {
           best = e.norm();
-          heading = direction_of(e.y, e.x);
+          c.heading_rad = direction_of(e.y, e.x);
         }
       }
-      why = "along the longest boundary edge (" + fixed(best, 1) + " m)";
+      c.why = "along the longest boundary edge (" + fixed(best, 1) + " m)";
       break;
     }
     case RowHeading::min_rows: {
@@ -328,22 +385,29 @@ Field fill_with_rows(const Field& input, const FillSpec& s) {
         if (!rows.empty() && (rows.size() < best || (rows.size() == best && len > best_len))) {
           best = rows.size();
           best_len = len;
-          heading = h;
+          c.heading_rad = h;
         }
       }
-      why = "that needs the fewest rows";
+      c.why = "that needs the fewest rows";
       break;
     }
   }
-  heading = wrap_to_pi(heading);
-  Field f = input;
-  f.rows.clear();
+  c.heading_rad = wrap_to_pi(c.heading_rad);
+  return c;
+}
+
+}  // namespace
+
+Field fill_with_rows(const Field& input, const FillSpec& s) {
+  check_fill(s);
+  const MultiPolygon area = plantable_area(input, s);
+  const ChosenHeading heading = row_heading(input, area, s);
   const auto rows = s.heading == RowHeading::reference
                         ? offsets_of(area, s.reference_line, s.spacing_m, s.min_row_length_m)
-                        : sweep(area, {std::cos(heading), std::sin(heading)}, s.spacing_m, s.min_row_length_m);
-  if (s.heading == RowHeading::reference) heading = direction_of((to_vec(s.reference_line.back()) - to_vec(s.reference_line.front())).y,
-                                                                 (to_vec(s.reference_line.back()) - to_vec(s.reference_line.front())).x);
+                        : sweep(area, {std::cos(heading.heading_rad), std::sin(heading.heading_rad)}, s.spacing_m, s.min_row_length_m);
   if (rows.empty()) throw_infeasible("no row of at least " + fixed(s.min_row_length_m, 1) + " m fits the boundary");
+  Field f = input;
+  f.rows.clear();
   for (std::size_t k = 0; k < rows.size(); ++k) {
     Row r;
     r.id = "row-" + std::to_string(k + 1);
@@ -352,8 +416,8 @@ Field fill_with_rows(const Field& input, const FillSpec& s) {
     r.height_m = s.row_height_m;
     f.rows.push_back(std::move(r));
   }
-  f.notes.push_back("rows generated at heading " + fixed(rad_to_deg(heading), 1) + " deg (counter-clockwise from east), " +
-                    why + ": " + std::to_string(rows.size()) + " rows, spacing " + fixed(s.spacing_m, 2) + " m, headland " +
+  f.notes.push_back("rows generated at heading " + fixed(rad_to_deg(heading.heading_rad), 1) + " deg (counter-clockwise from east), " +
+                    heading.why + ": " + std::to_string(rows.size()) + " rows, spacing " + fixed(s.spacing_m, 2) + " m, headland " +
                     fixed(s.headland_m, 1) + " m");
   validate(f);
   return f;

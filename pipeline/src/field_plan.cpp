@@ -19,7 +19,7 @@ PreparedField prepare_field(maps::Field field, const VehicleProfile& vehicle, co
   return p;
 }
 
-planner::SmoothResult smooth(const PreparedField& field, const Trajectory& planned, const planner::MotionLimits& limits,
+planner::SmoothResult smooth(const PreparedField& field, const planner::Trajectory& planned, const planner::MotionLimits& limits,
                              planner::SmootherOptions options) {
   const planner::MotionModel model(field.vehicle, limits);
   const planner::FootprintChecker checker = field.layout.checker(field.vehicle.geometry);

@@ -7,7 +7,7 @@
 
 namespace rowpilot::pipeline {
 
-TrackingSource::TrackingSource(const Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind)
+TrackingSource::TrackingSource(const planner::Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind)
     : path_(plan),
       units_(link::wire_units(vehicle)),
       tracker_(path_, vehicle, kind),
@@ -16,7 +16,7 @@ TrackingSource::TrackingSource(const Trajectory& plan, const VehicleProfile& veh
   s_.segments_total = path_.segments().size();
 }
 
-TrackingSource::TrackingSource(const Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind, PoseInput& poses)
+TrackingSource::TrackingSource(const planner::Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind, PoseInput& poses)
     : TrackingSource(plan, vehicle, kind) {
   poses_ = &poses;
 }
@@ -67,7 +67,7 @@ LiveTrackingSummary TrackingSource::summary() const {
   LiveTrackingSummary s = s_;
   s.cross_track_rms_m = cross_track_.rms_m();
   s.cross_track_max_m = cross_track_.max_m();
-  const TrajectorySample& end = path_.trajectory().samples.back();
+  const planner::TrajectorySample& end = path_.trajectory().samples.back();
   s.end_error_m = std::hypot(odometry_.pose().x_m - end.x_m, odometry_.pose().y_m - end.y_m);
   s.distance_m = odometry_.distance_m();
   return s;

@@ -459,7 +459,7 @@ class FieldPlanner {
     pt.plan = plan_transition(pt.request, model_, &checker_, topt);
     plan_.ompl_collision_checks += pt.plan.ompl_collision_checks;
     if (pt.plan.timed_out || deadline_.expired()) {
-      throw_infeasible("time limit: planning took longer than " + fixed(deadline_.seconds(), 1) + " s (--time-limit), at " +
+      throw_infeasible("time limit: planning took longer than " + fixed(deadline_.seconds(), 1) + " s (PlanOptions::time_limit_s), at " +
                        pt.request.label);
     }
     a.ok = pt.plan.chosen.has_value();
@@ -725,7 +725,7 @@ class FieldPlanner {
 
   std::string unreachable_message() const {
     std::string m = std::to_string(plan_.skipped.size()) + " of " + std::to_string(layout_.lanes.size()) +
-                    " lanes cannot be reached (--allow-partial plans the others):";
+                    " lanes cannot be reached (PlanOptions::allow_partial plans the others):";
     for (const SkippedLaneReport& s : plan_.skipped) m += "\n" + lane_label(s.lane) + ": " + s.reason;
     return m;
   }

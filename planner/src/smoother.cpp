@@ -207,6 +207,46 @@ Timing time_run(const Piece& p, const MotionModel& model, double lane_speed, Whe
   return tm;
 }
 
+// A pivot's samples after `start`: rest to rest in angle at the pivot rate
+// and the wheels' acceleration, from time t0.
+void append_pivot(Trajectory& out, const Piece& p, const TrajectorySample& start, double t0, const MotionModel& model) {
+  std::vector<double> ang(p.poses.size(), 0.0);
+  for (std::size_t i = 1; i < p.poses.size(); ++i) ang[i] = ang[i - 1] + std::abs(angle_diff(p.poses[i].yaw_rad, p.poses[i - 1].yaw_rad));
+  const double turned = ang.back();
+  const double w = model.profile().mode_limits.pivot_yaw_rate_radps;
+  const double acc = pivot_yaw_accel_radps2(model.profile());
+  const double sign = angle_diff(p.poses.back().yaw_rad, p.poses.front().yaw_rad) >= 0 ? 1.0 : -1.0;
+  const RestToRest profile{turned, w, acc};
+  for (std::size_t i = 1; i < p.poses.size(); ++i) {
+    const double tt = profile.time_at(ang[i]), vv = profile.speed_at(ang[i]);
+    TrajectorySample r = start;
+    r.x_m = p.poses[i].x_m, r.y_m = p.poses[i].y_m, r.heading_rad = p.poses[i].yaw_rad;
+    r.t_s = t0 + tt;
+    r.speed_mps = 0.0;
+    r.yaw_rate_radps = i + 1 == p.poses.size() ? 0.0 : sign * vv;
+    out.samples.push_back(r);
+  }
+}
+
+// A run's samples after `start` (at its s and t), timed by its speed
+// profile; `wheels` goes from the wheels before the run to those at its end.
+void append_run(Trajectory& out, const Piece& p, const TrajectorySample& start, const std::vector<double>& s, const std::vector<double>& k,
+                const MotionModel& model, double lane_speed, WheelAngles& wheels) {
+  std::vector<WheelAngles> angles;
+  const Timing tm = time_run(p, model, lane_speed, wheels, angles);
+  for (std::size_t i = 1; i < p.poses.size(); ++i) {
+    TrajectorySample r = start;
+    r.x_m = p.poses[i].x_m, r.y_m = p.poses[i].y_m, r.heading_rad = p.poses[i].yaw_rad;
+    r.s_m = start.s_m + s[i];
+    r.t_s = start.t_s + tm.t[i];
+    r.speed_mps = tm.v[i];
+    r.curvature_1pm = k[i];
+    r.crab_rad = p.crab[i];
+    r.yaw_rate_radps = r.speed_mps * r.curvature_1pm;
+    out.samples.push_back(r);
+  }
+}
+
 // Builds the trajectory from pieces: times from the speed profiles, a stop
 // sample wherever the wheels must re-steer between pieces.
 Trajectory assemble(const Trajectory& like, const std::vector<Piece>& pieces, const MotionModel& model, double lane_speed) {
@@ -241,42 +281,13 @@ Trajectory assemble(const Trajectory& like, const std::vector<Piece>& pieces, co
       push(q);
     }
     if (p.pivot) {
-      // Rest to rest in angle at the pivot rate and the wheels' acceleration.
-      double turned = 0.0;
-      std::vector<double> ang(p.poses.size(), 0.0);
-      for (std::size_t i = 1; i < p.poses.size(); ++i) ang[i] = ang[i - 1] + std::abs(angle_diff(p.poses[i].yaw_rad, p.poses[i - 1].yaw_rad));
-      turned = ang.back();
-      const double w = model.profile().mode_limits.pivot_yaw_rate_radps;
-      const double acc = pivot_yaw_accel_radps2(model.profile());
-      const double sign = angle_diff(p.poses.back().yaw_rad, p.poses.front().yaw_rad) >= 0 ? 1.0 : -1.0;
-      const RestToRest profile{turned, w, acc};
-      for (std::size_t i = 1; i < p.poses.size(); ++i) {
-        const double tt = profile.time_at(ang[i]), vv = profile.speed_at(ang[i]);
-        TrajectorySample r = q;
-        r.x_m = p.poses[i].x_m, r.y_m = p.poses[i].y_m, r.heading_rad = p.poses[i].yaw_rad;
-        r.t_s = t0 + tt;
-        r.speed_mps = 0.0;
-        r.yaw_rate_radps = i + 1 == p.poses.size() ? 0.0 : sign * vv;
-        push(r);
-      }
+      append_pivot(out, p, q, t0, model);
       t0 = out.samples.back().t_s;
       wheels = target;
       continue;
     }
-    std::vector<WheelAngles> angles;
     WheelAngles w = wheels;
-    const Timing tm = time_run(p, model, lane_speed, w, angles);
-    for (std::size_t i = 1; i < p.poses.size(); ++i) {
-      TrajectorySample r = q;
-      r.x_m = p.poses[i].x_m, r.y_m = p.poses[i].y_m, r.heading_rad = p.poses[i].yaw_rad;
-      r.s_m = s0 + s[i];
-      r.t_s = t0 + tm.t[i];
-      r.speed_mps = tm.v[i];
-      r.curvature_1pm = k[i];
-      r.crab_rad = p.crab[i];
-      r.yaw_rate_radps = r.speed_mps * r.curvature_1pm;
-      push(r);
-    }
+    append_run(out, p, q, s, k, model, lane_speed, w);
     t0 = out.samples.back().t_s;
     s0 = out.samples.back().s_m;
     wheels = w;
@@ -523,164 +534,216 @@ Trajectory time_parametrize(const Trajectory& t, const MotionModel& model, doubl
   return assemble(t, as_planned(pieces_of(t)), model, lane_speed_mps);
 }
 
-SmoothResult smooth(const Trajectory& planned, const MotionModel& model, const FootprintChecker& checker, const SmootherOptions& o) {
-  validate(planned);
-  SmoothResult result;
-  result.before = path_stats(planned, model, checker);
-  std::vector<Piece> pieces = pieces_of(planned);
-  const maps::DistanceField& df = checker.distance_field();
-  const maps::GridSpec& spec = df.spec();
-  const ceres::Grid2D<double, 1> grid(df.values().data(), 0, spec.height, 0, spec.width);
-  const Interpolator field(grid);
-  const VehicleProfile& prof = model.profile();
-  // The feasibility limit (the tightest radius through the exact kinematics);
-  // the cost aims 3 % inside it so that the result lands within it.
-  const double k_max = 1.0 / model.capabilities().min_radius_counter_phase_m;
-  const double k_target = 0.97 * k_max;
-  // Curvature rate the steering follows at the planned speed: the fastest
-  // wheel angle's sensitivity to curvature, through the exact kinematics, at
-  // the tightest turn (where it is largest), times the speed.
-  const auto rate_limit = [&](double speed) {
+namespace {
+
+// The curvature the smoother aims for and the limits it checks against.
+struct CurvatureBounds {
+  double k_max = 0.0;     // the tightest radius through the exact kinematics
+  double k_target = 0.0;  // 3 % inside it, so that the result lands within it
+  double rate_max_radps = 0.0;  // the steering's
+  double sensitivity = 1e-3;    // of the fastest wheel angle to curvature, rad per 1/m
+
+  explicit CurvatureBounds(const MotionModel& model) {
+    k_max = 1.0 / model.capabilities().min_radius_counter_phase_m;
+    k_target = 0.97 * k_max;
+    // The fastest wheel angle's sensitivity to curvature, through the exact
+    // kinematics, at the tightest turn (where it is largest).
     Primitive a, b;
     a.kind = b.kind = PrimitiveKind::arc;
     a.curvature_1pm = 0.95 * k_max;
     b.curvature_1pm = 0.95 * k_max - 0.01;
     const auto wa = model.wheel_angles(a, {}), wb = model.wheel_angles(b, {});
-    double sens = 1e-3;
     if (wa && wb) {
-      for (std::size_t w = 0; w < 4; ++w) sens = std::max(sens, std::abs((*wa)[w] - (*wb)[w]) / 0.01);
+      for (std::size_t w = 0; w < 4; ++w) sensitivity = std::max(sensitivity, std::abs((*wa)[w] - (*wb)[w]) / 0.01);
     }
-    return prof.steering.rate_max_radps / (sens * std::max(speed, 0.05));
-  };
+    rate_max_radps = model.profile().steering.rate_max_radps;
+  }
+  // The curvature rate (1/m per m) the steering follows at this speed.
+  [[nodiscard]] double rate_limit(double speed_mps) const { return rate_max_radps / (sensitivity * std::max(speed_mps, 0.05)); }
+};
 
-  ceres::Problem problem;
-  std::vector<std::vector<std::array<double, 2>>> points(pieces.size());
-  std::vector<Piece> smoothed_pieces(pieces.size());
-  std::vector<bool> optimised(pieces.size(), false);
-  for (std::size_t pi = 0; pi < pieces.size(); ++pi) {
-    const Piece& p = pieces[pi];
-    if (p.pivot || p.mode != SteeringMode::counter_phase || p.poses.size() < 6 || straight(p)) {
-      ++result.runs_kept;
-      continue;
-    }
-    if (arc_lengths(p).back() < 0.5) {  // too short to bend smoothly: kept
-      ++result.runs_kept;
-      continue;
-    }
-    optimised[pi] = true;
-    smoothed_pieces[pi] = resampled(p, o.spacing_m);
-    const Piece& r = smoothed_pieces[pi];
+// Counter-phase runs with a bend, long enough to bend smoothly; the rest stay as planned.
+bool worth_smoothing(const Piece& p) {
+  return !p.pivot && p.mode == SteeringMode::counter_phase && p.poses.size() >= 6 && !straight(p) && arc_lengths(p).back() >= 0.5;
+}
+
+// One Ceres problem over every run worth smoothing: each run's points are
+// parameter blocks, its ends held.
+class SmoothingProblem {
+ public:
+  SmoothingProblem(const MotionModel& model, const FootprintChecker& checker, const SmootherOptions& o)
+      : model_(model), checker_(checker), o_(o), bounds_(model),
+        grid_(checker.distance_field().values().data(), 0, checker.distance_field().spec().height, 0, checker.distance_field().spec().width),
+        field_(grid_) {}
+
+  [[nodiscard]] const CurvatureBounds& bounds() const noexcept { return bounds_; }
+
+  // Adds the residuals of a resampled run; returns its points' storage.
+  void add_run(const Piece& r, std::vector<std::array<double, 2>>& pts) {
     const std::size_t n = r.poses.size();
-    auto& pts = points[pi];
     pts.resize(n);
     for (std::size_t i = 0; i < n; ++i) pts[i] = {r.poses[i].x_m, r.poses[i].y_m};
     const double ds = std::max(1e-3, arc_lengths(r).back() / static_cast<double>(n - 1));
-    const double speed = p.kind == SegmentKind::lane ? o.lane_speed_mps : model.limits().transition_speed_mps;
-    const SmootherWeights& w = o.weights;
+    const double speed = r.kind == SegmentKind::lane ? o_.lane_speed_mps : model_.limits().transition_speed_mps;
+    const SmootherWeights& w = o_.weights;
     for (std::size_t i = 0; i < n; ++i) {
-      problem.AddParameterBlock(pts[i].data(), 2);
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<Deviation, 2, 2>(new Deviation{w.deviation, pts[i][0], pts[i][1]}),
-                               nullptr, pts[i].data());
-      if (const auto half = corridor_of(o, p)) {
-        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<Corridor, 1, 2>(new Corridor{w.corridor, pts[i][0], pts[i][1], *half}),
-                                 nullptr, pts[i].data());
+      problem_.AddParameterBlock(pts[i].data(), 2);
+      problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<Deviation, 2, 2>(new Deviation{w.deviation, pts[i][0], pts[i][1]}), nullptr,
+                                pts[i].data());
+      if (const auto half = corridor_of(o_, r)) {
+        problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<Corridor, 1, 2>(new Corridor{w.corridor, pts[i][0], pts[i][1], *half}),
+                                  nullptr, pts[i].data());
       }
     }
     for (std::size_t i = 1; i + 1 < n; ++i) {
       double* a = pts[i - 1].data();
       double* b = pts[i].data();
       double* c = pts[i + 1].data();
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<Spacing, 1, 2, 2>(new Spacing{w.spacing, ds}), nullptr, a, b);
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<CurvatureLimit, 1, 2, 2, 2>(new CurvatureLimit{w.curvature, k_target}), nullptr, a, b, c);
+      problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<Spacing, 1, 2, 2>(new Spacing{w.spacing, ds}), nullptr, a, b);
+      problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<CurvatureLimit, 1, 2, 2, 2>(new CurvatureLimit{w.curvature, bounds_.k_target}),
+                                nullptr, a, b, c);
       // Clearance terms only where an obstacle is near enough to matter: the
       // deviation term keeps points within a few decimetres of the plan.
-      if (checker.clearance(r.poses[i]) <= 0.5) {
-        const int nc = static_cast<int>(checker.circle_centres().size());
-        auto* clear = new ceres::DynamicAutoDiffCostFunction<Clearance>(
-            new Clearance{&field, &spec, &checker.circle_centres(), w.clearance, checker.circle_radius_m(), checker.margin_m() + o.target_clearance_m,
-                          std::numeric_limits<double>::quiet_NaN()});
-        clear->AddParameterBlock(2);
-        clear->AddParameterBlock(2);
-        clear->AddParameterBlock(2);
-        clear->SetNumResiduals(nc);
-        problem.AddResidualBlock(clear, nullptr, a, b, c);
-      }
+      if (checker_.clearance(r.poses[i]) <= 0.5) add_clearance(a, b, c);
       if (i + 2 < n) {
         double* d = pts[i + 2].data();
-        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<CurvatureChange, 1, 2, 2, 2, 2>(new CurvatureChange{w.smoothness}), nullptr, a, b, c, d);
-        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<CurvatureRate, 1, 2, 2, 2, 2>(new CurvatureRate{w.curvature_rate, 1.0 / ds, rate_limit(speed)}),
-                                 nullptr, a, b, c, d);
+        problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<CurvatureChange, 1, 2, 2, 2, 2>(new CurvatureChange{w.smoothness}), nullptr,
+                                  a, b, c, d);
+        problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<CurvatureRate, 1, 2, 2, 2, 2>(
+                                      new CurvatureRate{w.curvature_rate, 1.0 / ds, bounds_.rate_limit(speed)}),
+                                  nullptr, a, b, c, d);
       }
     }
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<Spacing, 1, 2, 2>(new Spacing{w.spacing, ds}), nullptr, pts[n - 2].data(), pts[n - 1].data());
+    problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<Spacing, 1, 2, 2>(new Spacing{w.spacing, ds}), nullptr, pts[n - 2].data(),
+                              pts[n - 1].data());
     // The ends and their headings are kept: the first two and last two points.
-    for (const std::size_t i : {std::size_t{0}, std::size_t{1}, n - 2, n - 1}) problem.SetParameterBlockConstant(pts[i].data());
+    for (const std::size_t i : {std::size_t{0}, std::size_t{1}, n - 2, n - 1}) problem_.SetParameterBlockConstant(pts[i].data());
   }
-  if (problem.NumResidualBlocks() > 0) {
+
+  // Solves (single-threaded: the same result on any machine); false when
+  // Ceres' solution is not usable. `notes` gets the solver's summary.
+  bool solve(std::vector<std::string>& notes) {
+    if (problem_.NumResidualBlocks() == 0) return true;
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-    so.max_num_iterations = o.max_iterations;
+    so.max_num_iterations = o_.max_iterations;
     so.function_tolerance = 1e-8;
     so.num_threads = 1;
     so.logging_type = ceres::SILENT;
     ceres::Solver::Summary summary;
-    ceres::Solve(so, &problem, &summary);
-    result.notes.push_back("Ceres: " + std::to_string(summary.iterations.size()) + " iterations, cost " + fixed(summary.initial_cost, 3) +
-                           " -> " + fixed(summary.final_cost, 3) + (summary.IsSolutionUsable() ? "" : " (not usable: kept as planned)"));
-    if (!summary.IsSolutionUsable()) std::fill(optimised.begin(), optimised.end(), false);
+    ceres::Solve(so, &problem_, &summary);
+    notes.push_back("Ceres: " + std::to_string(summary.iterations.size()) + " iterations, cost " + fixed(summary.initial_cost, 3) + " -> " +
+                    fixed(summary.final_cost, 3) + (summary.IsSolutionUsable() ? "" : " (not usable: kept as planned)"));
+    return summary.IsSolutionUsable();
   }
-  // Take each smoothed run only if it is free, inside its corridor and within the curvature limit.
-  for (std::size_t pi = 0; pi < pieces.size(); ++pi) {
-    if (!optimised[pi]) continue;
-    Piece candidate = smoothed_pieces[pi];
-    for (std::size_t i = 0; i < candidate.poses.size(); ++i) candidate.poses[i].x_m = points[pi][i][0], candidate.poses[i].y_m = points[pi][i][1];
-    derive_headings(candidate);
+
+  // Why a smoothed run cannot be taken (collision, a wheel beyond its range,
+  // a kink, uneven points, leaving the corridor), or nothing when it can.
+  // `before`: the run as resampled before smoothing.
+  [[nodiscard]] std::optional<std::string> refusal(const Piece& candidate, const Piece& before) const {
     const std::vector<double> s = arc_lengths(candidate);
     const std::vector<double> k = curvatures(candidate, s);
-    bool ok = true;
-    std::string why;
-    for (std::size_t i = 0; i < candidate.poses.size() && ok; ++i) {
-      if (checker.clearance(candidate.poses[i]) < 0.0) ok = false, why = "would collide";
+    const auto corridor = corridor_of(o_, candidate);
+    for (std::size_t i = 0; i < candidate.poses.size(); ++i) {
+      if (checker_.clearance(candidate.poses[i]) < 0.0) return "would collide";
       Primitive arc;
       arc.kind = PrimitiveKind::arc;
       arc.direction = candidate.direction;
       arc.curvature_1pm = k[i];
-      if (!model.wheel_angles(arc, {})) ok = false, why = "would need a wheel beyond its angle limit";
+      if (!model_.wheel_angles(arc, {})) return "would need a wheel beyond its angle limit";
       // The headings must agree: no interval may turn faster than the tightest radius allows.
-      if (i > 0 && std::abs(angle_diff(candidate.poses[i].yaw_rad, candidate.poses[i - 1].yaw_rad)) > k_max * (s[i] - s[i - 1]) * 1.05 + 1e-9) {
-        ok = false, why = "would kink (a heading step beyond the tightest turn)";
+      if (i > 0 && std::abs(angle_diff(candidate.poses[i].yaw_rad, candidate.poses[i - 1].yaw_rad)) > bounds_.k_max * (s[i] - s[i - 1]) * 1.05 + 1e-9) {
+        return "would kink (a heading step beyond the tightest turn)";
       }
       // Points stay about evenly spaced: a trajectory's samples are at most 1.5 spacings apart.
-      if (i > 0 && s[i] - s[i - 1] > 1.4 * o.spacing_m) ok = false, why = "would spread its points unevenly";
-      const auto corridor = corridor_of(o, candidate);
-      if (corridor && std::hypot(candidate.poses[i].x_m - smoothed_pieces[pi].poses[i].x_m,
-                                 candidate.poses[i].y_m - smoothed_pieces[pi].poses[i].y_m) > *corridor) {
-        ok = false, why = "would leave the lane corridor";
+      if (i > 0 && s[i] - s[i - 1] > 1.4 * o_.spacing_m) return "would spread its points unevenly";
+      if (corridor && std::hypot(candidate.poses[i].x_m - before.poses[i].x_m, candidate.poses[i].y_m - before.poses[i].y_m) > *corridor) {
+        return "would leave the lane corridor";
       }
     }
-    if (ok) {
+    return std::nullopt;
+  }
+
+ private:
+  void add_clearance(double* a, double* b, double* c) {
+    const int nc = static_cast<int>(checker_.circle_centres().size());
+    auto* clear = new ceres::DynamicAutoDiffCostFunction<Clearance>(
+        new Clearance{&field_, &checker_.distance_field().spec(), &checker_.circle_centres(), o_.weights.clearance, checker_.circle_radius_m(),
+                      checker_.margin_m() + o_.target_clearance_m, std::numeric_limits<double>::quiet_NaN()});
+    clear->AddParameterBlock(2);
+    clear->AddParameterBlock(2);
+    clear->AddParameterBlock(2);
+    clear->SetNumResiduals(nc);
+    problem_.AddResidualBlock(clear, nullptr, a, b, c);
+  }
+
+  const MotionModel& model_;
+  const FootprintChecker& checker_;
+  const SmootherOptions& o_;
+  CurvatureBounds bounds_;
+  ceres::Grid2D<double, 1> grid_;
+  Interpolator field_;
+  ceres::Problem problem_;
+};
+
+// The note for a run kept as planned. A transition carries the lane it leads
+// to; the last leads to none.
+std::string kept_note(const Piece& kept, const std::string& why) {
+  const std::string which =
+      kept.lane_id >= 0 ? (kept.kind == SegmentKind::lane ? " of lane " : " into lane ") + std::to_string(kept.lane_id) : " to the end";
+  return "a " + std::string(to_string(kept.kind)) + " run" + which + " kept as planned: smoothing " + why;
+}
+
+// Runs not smoothed keep their planned stops.
+std::vector<Piece> with_planned_stops(std::vector<Piece> pieces) {
+  std::vector<Piece> out;
+  for (Piece& p : pieces) {
+    if (p.stops.empty()) {
+      out.push_back(std::move(p));
+    } else {
+      for (Piece& q : split_at_stops(p)) out.push_back(std::move(q));
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+SmoothResult smooth(const Trajectory& planned, const MotionModel& model, const FootprintChecker& checker, const SmootherOptions& o) {
+  validate(planned);
+  SmoothResult result;
+  result.before = path_stats(planned, model, checker);
+  std::vector<Piece> pieces = pieces_of(planned);
+  SmoothingProblem problem(model, checker, o);
+  std::vector<std::vector<std::array<double, 2>>> points(pieces.size());
+  std::vector<Piece> resampled_pieces(pieces.size());
+  std::vector<bool> optimised(pieces.size(), false);
+  for (std::size_t pi = 0; pi < pieces.size(); ++pi) {
+    if (!worth_smoothing(pieces[pi])) {
+      ++result.runs_kept;
+      continue;
+    }
+    optimised[pi] = true;
+    resampled_pieces[pi] = resampled(pieces[pi], o.spacing_m);
+    problem.add_run(resampled_pieces[pi], points[pi]);
+  }
+  if (!problem.solve(result.notes)) std::fill(optimised.begin(), optimised.end(), false);
+  // Take each smoothed run only if the checks pass.
+  for (std::size_t pi = 0; pi < pieces.size(); ++pi) {
+    if (!optimised[pi]) continue;
+    Piece candidate = resampled_pieces[pi];
+    for (std::size_t i = 0; i < candidate.poses.size(); ++i) candidate.poses[i].x_m = points[pi][i][0], candidate.poses[i].y_m = points[pi][i][1];
+    derive_headings(candidate);
+    if (const auto why = problem.refusal(candidate, resampled_pieces[pi])) {
+      ++result.runs_kept;
+      result.notes.push_back(kept_note(pieces[pi], *why));
+    } else {
       candidate.stops.clear();  // driven through without stopping
       pieces[pi] = std::move(candidate);
       ++result.runs_smoothed;
-    } else {
-      ++result.runs_kept;
-      const Piece& kept = pieces[pi];
-      // A transition carries the lane it leads to; the last leads to none.
-      const std::string which = kept.lane_id >= 0 ? (kept.kind == SegmentKind::lane ? " of lane " : " into lane ") + std::to_string(kept.lane_id)
-                                                  : " to the end";
-      result.notes.push_back("a " + std::string(to_string(kept.kind)) + " run" + which + " kept as planned: smoothing " + why);
     }
   }
-  // Runs not smoothed keep their planned stops.
-  std::vector<Piece> final_pieces;
-  for (std::size_t pi = 0; pi < pieces.size(); ++pi) {
-    if (pieces[pi].stops.empty()) {
-      final_pieces.push_back(std::move(pieces[pi]));
-    } else {
-      for (Piece& q : split_at_stops(pieces[pi])) final_pieces.push_back(std::move(q));
-    }
-  }
-  result.trajectory = assemble(planned, final_pieces, model, o.lane_speed_mps);
+  result.trajectory = assemble(planned, with_planned_stops(std::move(pieces)), model, o.lane_speed_mps);
   validate(result.trajectory);
   result.after = path_stats(result.trajectory, model, checker);
   return result;

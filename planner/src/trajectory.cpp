@@ -6,7 +6,7 @@
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/core/format.hpp"
 
-namespace rowpilot {
+namespace rowpilot::planner {
 
 std::string_view to_string(SegmentKind kind) noexcept {
   switch (kind) {
@@ -54,4 +54,4 @@ void validate(const Trajectory& t) {
   }
 }
 
-}  // namespace rowpilot
+}  // namespace rowpilot::planner

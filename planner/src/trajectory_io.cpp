@@ -7,7 +7,7 @@
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/core/format.hpp"
 
-namespace rowpilot {
+namespace rowpilot::planner {
 namespace {
 
 using nlohmann::json;
@@ -164,4 +164,4 @@ std::string trajectory_to_csv(const Trajectory& t) {
   return out;
 }
 
-}  // namespace rowpilot
+}  // namespace rowpilot::planner

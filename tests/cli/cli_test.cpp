@@ -353,12 +353,12 @@ TEST(CliStream, BadRequestsAreExitTwoAndAMissingPortIsExitFour) {
 
 
 // A short plan: 1 s straight at 0.5 m/s, a counter-phase arc, then a crab shift.
-rowpilot::Trajectory short_plan(double arc_curvature) {
-  rowpilot::Trajectory t;
+rowpilot::planner::Trajectory short_plan(double arc_curvature) {
+  rowpilot::planner::Trajectory t;
   t.vehicle = "paper_prototype";
   double s = 0.0, x = 0.0, y = 0.0, heading = 0.0;
   for (int i = 0; i <= 60; ++i) {
-    rowpilot::TrajectorySample p;
+    rowpilot::planner::TrajectorySample p;
     p.t_s = 0.05 * i;
     p.s_m = s;
     p.x_m = x;
@@ -369,7 +369,7 @@ rowpilot::Trajectory short_plan(double arc_curvature) {
     if (i >= 20 && i < 40) {
       p.curvature_1pm = arc_curvature;
       p.yaw_rate_radps = 0.5 * arc_curvature;
-      p.kind = rowpilot::SegmentKind::transition;
+      p.kind = rowpilot::planner::SegmentKind::transition;
     } else if (i >= 40) {
       p.mode = rowpilot::SteeringMode::crab;
       p.crab_rad = 0.5;
@@ -388,7 +388,7 @@ TEST(CliStream, ReplaysAPlanFileThroughTheExactKinematics) {
   const auto port = start_emulator("rowpilot_cli_stream_plan", 10);
   ASSERT_TRUE(std::filesystem::exists(port));
   const auto plan = std::filesystem::temp_directory_path() / ("rowpilot_plan_" + std::to_string(::getpid()) + ".json");
-  std::ofstream(plan) << rowpilot::trajectory_to_json(short_plan(1.0));
+  std::ofstream(plan) << rowpilot::planner::trajectory_to_json(short_plan(1.0));
   const auto log = std::filesystem::temp_directory_path() / ("rowpilot_plan_" + std::to_string(::getpid()) + ".csv");
   const Invocation r = rowpilot("stream --port " + port.string() + " --vehicle " + kVehicle + " --plan " + plan.string() +
                                 " --quiet --log " + log.string());
@@ -409,7 +409,7 @@ TEST(CliStream, FollowsAPlanClosedLoopOnTheFirmwaresOdometry) {
   const auto port = start_emulator("rowpilot_cli_stream_closed", 12);
   ASSERT_TRUE(std::filesystem::exists(port));
   const auto plan = std::filesystem::temp_directory_path() / ("rowpilot_closed_" + std::to_string(::getpid()) + ".json");
-  std::ofstream(plan) << rowpilot::trajectory_to_json(short_plan(1.0));
+  std::ofstream(plan) << rowpilot::planner::trajectory_to_json(short_plan(1.0));
   const auto svg = std::filesystem::temp_directory_path() / ("rowpilot_closed_" + std::to_string(::getpid()) + ".svg");
   const Invocation r = rowpilot("stream --port " + port.string() + " --vehicle " + kVehicle + " --plan " + plan.string() +
                                 " --closed-loop --quiet --svg " + svg.string());
@@ -426,7 +426,7 @@ TEST(CliStream, FollowsAPlanClosedLoopOnTheFirmwaresOdometry) {
 
 TEST(CliStream, APlanBeyondTheSteeringRangeIsExitThreeNamingTheSample) {
   const auto plan = std::filesystem::temp_directory_path() / ("rowpilot_tight_" + std::to_string(::getpid()) + ".json");
-  std::ofstream(plan) << rowpilot::trajectory_to_json(short_plan(8.0));  // r = 0.125 m: no counter-phase reaches it
+  std::ofstream(plan) << rowpilot::planner::trajectory_to_json(short_plan(8.0));  // r = 0.125 m: no counter-phase reaches it
   const Invocation r = rowpilot("stream --port /dev/null --vehicle " + kVehicle + " --plan " + plan.string());
   EXPECT_EQ(r.exit_code, 3) << r.out;
   EXPECT_THAT(r.out, HasSubstr(plan.string() + ": sample 20"));
@@ -450,7 +450,7 @@ TEST(CliPlan, PlansTheExampleFieldAndWritesEveryOutput) {
   EXPECT_THAT(r.out, HasSubstr("transition 1: start -> lane-"));
   EXPECT_THAT(r.out, HasSubstr("fastest free candidate"));
   EXPECT_THAT(r.out, HasSubstr("plan: 3 of 3 lanes"));
-  const rowpilot::Trajectory t = rowpilot::load_trajectory(out);
+  const rowpilot::planner::Trajectory t = rowpilot::planner::load_trajectory(out);
   EXPECT_GT(t.samples.size(), 100u);
   EXPECT_EQ(t.vehicle, "paper_prototype");
   const nlohmann::json gj = nlohmann::json::parse(read_text(dir / "plan.geojson"));
@@ -557,7 +557,7 @@ TEST(CliPlan, AnUnreachableLaneIsExitThreeAndAllowPartialPlansTheOthers) {
   const nlohmann::json t = nlohmann::json::parse(read_text(dir / "partial.json"));
   ASSERT_EQ(t["skipped_lanes"].size(), 1u);
   EXPECT_THAT(t["skipped_lanes"][0]["reason"].get<std::string>(), HasSubstr("no transition fits"));
-  const rowpilot::Trajectory back = rowpilot::load_trajectory(dir / "partial.json");
+  const rowpilot::planner::Trajectory back = rowpilot::planner::load_trajectory(dir / "partial.json");
   ASSERT_EQ(back.skipped_lanes.size(), 1u);
   std::filesystem::remove_all(dir);
 }
@@ -602,7 +602,7 @@ TEST(CliSmooth, SmoothsAPlanMadeWithoutSmoothing) {
   ASSERT_EQ(s.exit_code, 0) << s.out;
   EXPECT_THAT(s.out, HasSubstr("runs smoothed"));
   EXPECT_THAT(s.out, HasSubstr("peak steering rate"));
-  const rowpilot::Trajectory a = rowpilot::load_trajectory(raw), b = rowpilot::load_trajectory(out);
+  const rowpilot::planner::Trajectory a = rowpilot::planner::load_trajectory(raw), b = rowpilot::planner::load_trajectory(out);
   EXPECT_LT(b.duration_s(), a.duration_s());
   EXPECT_DOUBLE_EQ(a.samples.back().x_m, b.samples.back().x_m);
   const Invocation bad = rowpilot("smooth --plan " + field + " --field " + field + " --vehicle " + kVehicle + " --out " + out);

@@ -113,7 +113,7 @@ TEST(LiveTracking, ExternalPosesCorrectWhatOdometryCannotSee) {
   Pose2 start = row->plan.samples.front().pose();
   start.x_m -= 0.15 * std::sin(start.yaw_rad);
   start.y_m += 0.15 * std::cos(start.yaw_rad);
-  const TrajectorySample& end = row->plan.samples.back();
+  const planner::TrajectorySample& end = row->plan.samples.back();
   for (const bool with_poses : {false, true}) {
     firmware::FirmwareEmulator fw(p, {}, 0);
     TruthPoses truth(p, start);

@@ -108,10 +108,10 @@ class FieldGeometry {
 };
 
 // Every sample's footprint rectangle is clear of the field in exact geometry.
-inline testing::AssertionResult FootprintClearOfField(const Trajectory& t, const FieldGeometry& field, const Geometry& g,
+inline testing::AssertionResult FootprintClearOfField(const planner::Trajectory& t, const FieldGeometry& field, const Geometry& g,
                                                       double tolerance_m = 1e-3) {
   for (std::size_t i = 0; i < t.samples.size(); ++i) {
-    const TrajectorySample& s = t.samples[i];
+    const planner::TrajectorySample& s = t.samples[i];
     const double c = field.clearance(FieldGeometry::rectangle(s.pose(), g.footprint_length_m, g.footprint_width_m), 0.5);
     if (c < -tolerance_m) {
       return testing::AssertionFailure() << "sample " << i << " at (" << s.x_m << ", " << s.y_m << ", " << s.heading_rad
@@ -123,7 +123,7 @@ inline testing::AssertionResult FootprintClearOfField(const Trajectory& t, const
 }
 
 // Where each sample's wheel `w` stands.
-inline Vec2 wheel_at(const TrajectorySample& s, const Geometry& g, Wheel w) {
+inline Vec2 wheel_at(const planner::TrajectorySample& s, const Geometry& g, Wheel w) {
   const Vec2 o = g.wheel_position(w);
   const double c = std::cos(s.heading_rad), sn = std::sin(s.heading_rad);
   return {s.x_m + c * o.x - sn * o.y, s.y_m + sn * o.x + c * o.y};
@@ -131,7 +131,7 @@ inline Vec2 wheel_at(const TrajectorySample& s, const Geometry& g, Wheel w) {
 
 // No wheel's contact patch (half the tyre's width round its contact point)
 // on any row's canopy, by the canopies themselves.
-inline testing::AssertionResult WheelsOffEveryCanopy(const Trajectory& t, const maps::Field& f, const Geometry& g) {
+inline testing::AssertionResult WheelsOffEveryCanopy(const planner::Trajectory& t, const maps::Field& f, const Geometry& g) {
   for (std::size_t i = 0; i < t.samples.size(); ++i) {
     for (const Wheel w : kWheels) {
       const Vec2 p = wheel_at(t.samples[i], g, w);
@@ -154,13 +154,13 @@ inline testing::AssertionResult WheelsOffEveryCanopy(const Trajectory& t, const 
 // lane sample passes on that side within a metre along, no further out than
 // that, or, where something stands within `swerve_window_m` along (a lane
 // may swerve round it and ramp back), than `swerve_m` further.
-inline testing::AssertionResult CoverableStretchesDriven(const Trajectory& t, const maps::Field& field, const FieldGeometry& geometry,
+inline testing::AssertionResult CoverableStretchesDriven(const planner::Trajectory& t, const maps::Field& field, const FieldGeometry& geometry,
                                                          const Geometry& g, double spacing_m, double room_m, double swerve_m,
                                                          double swerve_window_m) {
   using Item = std::pair<maps::Point, std::size_t>;
   std::vector<Item> lane_points;
   for (std::size_t i = 0; i < t.samples.size(); ++i) {
-    if (t.samples[i].kind == SegmentKind::lane) lane_points.push_back({{t.samples[i].x_m, t.samples[i].y_m}, i});
+    if (t.samples[i].kind == planner::SegmentKind::lane) lane_points.push_back({{t.samples[i].x_m, t.samples[i].y_m}, i});
   }
   const bgi::rtree<Item, bgi::quadratic<16>> driven(lane_points.begin(), lane_points.end());
   const auto fits = [&](const maps::Row& r, double s, double side, double offset, double window) {

@@ -18,8 +18,8 @@
 
 namespace rowpilot::test {
 
-inline std::string at(const Trajectory& t, std::size_t i) {
-  const TrajectorySample& s = t.samples[i];
+inline std::string at(const planner::Trajectory& t, std::size_t i) {
+  const planner::TrajectorySample& s = t.samples[i];
   std::ostringstream o;
   o << "sample " << i << " (t " << s.t_s << " s, at " << s.x_m << ", " << s.y_m << ", " << to_string(s.mode) << ", "
     << to_string(s.kind) << " lane " << s.lane_id << ")";
@@ -28,15 +28,15 @@ inline std::string at(const Trajectory& t, std::size_t i) {
 
 // Every lane of the layout is driven exactly once, as one run of lane samples
 // covering its whole centre line (lanes the trajectory lists as skipped: never).
-inline testing::AssertionResult EveryLaneCoveredOnce(const Trajectory& t, const maps::FieldLayout& layout, double tolerance_m) {
+inline testing::AssertionResult EveryLaneCoveredOnce(const planner::Trajectory& t, const maps::FieldLayout& layout, double tolerance_m) {
   std::set<std::string> skipped;
-  for (const SkippedLane& k : t.skipped_lanes) skipped.insert(k.lane);
+  for (const planner::SkippedLane& k : t.skipped_lanes) skipped.insert(k.lane);
   std::map<int, int> runs;
   std::map<int, double> length;
   for (std::size_t i = 0; i < t.samples.size(); ++i) {
-    const TrajectorySample& s = t.samples[i];
-    if (s.kind != SegmentKind::lane) continue;
-    const bool starts = i == 0 || t.samples[i - 1].kind != SegmentKind::lane || t.samples[i - 1].lane_id != s.lane_id;
+    const planner::TrajectorySample& s = t.samples[i];
+    if (s.kind != planner::SegmentKind::lane) continue;
+    const bool starts = i == 0 || t.samples[i - 1].kind != planner::SegmentKind::lane || t.samples[i - 1].lane_id != s.lane_id;
     if (starts) ++runs[s.lane_id];
     if (i > 0) length[s.lane_id] += s.s_m - t.samples[i - 1].s_m;
   }
@@ -60,7 +60,7 @@ inline testing::AssertionResult EveryLaneCoveredOnce(const Trajectory& t, const 
   return testing::AssertionSuccess();
 }
 
-inline testing::AssertionResult EverySampleCollisionFree(const Trajectory& t, const planner::FootprintChecker& checker) {
+inline testing::AssertionResult EverySampleCollisionFree(const planner::Trajectory& t, const planner::FootprintChecker& checker) {
   for (std::size_t i = 0; i < t.samples.size(); ++i) {
     const double c = checker.clearance(t.samples[i].pose());
     if (c < 0.0) return testing::AssertionFailure() << at(t, i) << " overlaps by " << -c << " m";
@@ -70,12 +70,12 @@ inline testing::AssertionResult EverySampleCollisionFree(const Trajectory& t, co
 
 // Each sample's twist is one the wheels can realise (the exact IK finds a
 // setting in range), within the limits of its mode.
-inline testing::AssertionResult WithinModeLimits(const Trajectory& t, const planner::MotionModel& model) {
+inline testing::AssertionResult WithinModeLimits(const planner::Trajectory& t, const planner::MotionModel& model) {
   const InverseKinematics ik(model.profile());
   const double k_max = 1.0 / model.capabilities().min_radius_counter_phase_m;
   WheelAngles current{};
   for (std::size_t i = 0; i < t.samples.size(); ++i) {
-    const TrajectorySample& s = t.samples[i];
+    const planner::TrajectorySample& s = t.samples[i];
     switch (s.mode) {
       case SteeringMode::counter_phase:
         if (std::abs(s.curvature_1pm) > k_max * (1 + 1e-6)) return testing::AssertionFailure() << at(t, i) << ": curvature " << s.curvature_1pm << " beyond " << k_max;
@@ -102,9 +102,9 @@ inline testing::AssertionResult WithinModeLimits(const Trajectory& t, const plan
 }
 
 // Consecutive crab samples of one run keep the heading.
-inline testing::AssertionResult CrabKeepsHeading(const Trajectory& t) {
+inline testing::AssertionResult CrabKeepsHeading(const planner::Trajectory& t) {
   for (std::size_t i = 1; i < t.samples.size(); ++i) {
-    const TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
+    const planner::TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
     if (a.mode == SteeringMode::crab && b.mode == SteeringMode::crab && std::abs(angle_diff(a.heading_rad, b.heading_rad)) > 1e-9) {
       return testing::AssertionFailure() << at(t, i) << ": heading changed while crabbing";
     }
@@ -115,9 +115,9 @@ inline testing::AssertionResult CrabKeepsHeading(const Trajectory& t) {
 // No jumps: consecutive samples are at most `spacing` apart (with the slack of
 // a chord), the heading turns by what the curvature (or the pivot) explains,
 // and the path length grows by the distance moved.
-inline testing::AssertionResult PoseContinuous(const Trajectory& t, double spacing_m, double max_pivot_step_rad) {
+inline testing::AssertionResult PoseContinuous(const planner::Trajectory& t, double spacing_m, double max_pivot_step_rad) {
   for (std::size_t i = 1; i < t.samples.size(); ++i) {
-    const TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
+    const planner::TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
     const double d = std::hypot(b.x_m - a.x_m, b.y_m - a.y_m);
     if (d > 1.5 * spacing_m + 1e-6) return testing::AssertionFailure() << at(t, i) << ": jumps " << d << " m";
     if (d > (b.s_m - a.s_m) + 1e-6) return testing::AssertionFailure() << at(t, i) << ": moved " << d << " m but s grew by " << b.s_m - a.s_m;
@@ -131,9 +131,9 @@ inline testing::AssertionResult PoseContinuous(const Trajectory& t, double spaci
 }
 
 // The driving direction changes only where the robot is at rest.
-inline testing::AssertionResult DirectionChangesOnlyAtStops(const Trajectory& t) {
+inline testing::AssertionResult DirectionChangesOnlyAtStops(const planner::Trajectory& t) {
   for (std::size_t i = 1; i < t.samples.size(); ++i) {
-    const TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
+    const planner::TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
     if (a.direction != b.direction && a.speed_mps != 0.0) {
       return testing::AssertionFailure() << at(t, i) << ": direction changes at " << a.speed_mps << " m/s";
     }
@@ -143,9 +143,9 @@ inline testing::AssertionResult DirectionChangesOnlyAtStops(const Trajectory& t)
 
 // The steering mode changes only where the robot is at rest (worm gears
 // re-steer standing still).
-inline testing::AssertionResult ModeChangesOnlyAtRest(const Trajectory& t) {
+inline testing::AssertionResult ModeChangesOnlyAtRest(const planner::Trajectory& t) {
   for (std::size_t i = 1; i < t.samples.size(); ++i) {
-    const TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
+    const planner::TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
     if (a.mode != b.mode && (a.speed_mps != 0.0 || a.yaw_rate_radps != 0.0)) {
       return testing::AssertionFailure() << at(t, i) << ": mode changes from " << to_string(a.mode) << " in motion";
     }
@@ -155,9 +155,9 @@ inline testing::AssertionResult ModeChangesOnlyAtRest(const Trajectory& t) {
 
 // Time runs forward and agrees with speed: the distance between samples is
 // the mean speed times the time between them.
-inline testing::AssertionResult TimingConsistent(const Trajectory& t, double tolerance_m) {
+inline testing::AssertionResult TimingConsistent(const planner::Trajectory& t, double tolerance_m) {
   for (std::size_t i = 1; i < t.samples.size(); ++i) {
-    const TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
+    const planner::TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
     if (b.t_s < a.t_s) return testing::AssertionFailure() << at(t, i) << ": time runs back";
     const double ds = b.s_m - a.s_m, dt = b.t_s - a.t_s;
     // Trapezoid ramps make the mean-speed rule exact at constant acceleration.
@@ -177,13 +177,13 @@ namespace rowpilot::test {
 // mode, curvature, crab angle, direction; through the exact IK) over the
 // time between them stays within the rate limit. `slack` covers the
 // rounding of sample times.
-inline testing::AssertionResult SteeringRateWithinLimit(const Trajectory& t, const VehicleProfile& p, double slack = 1.02) {
+inline testing::AssertionResult SteeringRateWithinLimit(const planner::Trajectory& t, const VehicleProfile& p, double slack = 1.02) {
   const InverseKinematics ik(p);
   WheelAngles current{};
   std::optional<WheelAngles> prev;
   for (std::size_t i = 0; i < t.samples.size(); ++i) {
-    const TrajectorySample& s = t.samples[i];
-    const double d = s.direction == DrivingDirection::forward ? 1.0 : -1.0;
+    const planner::TrajectorySample& s = t.samples[i];
+    const double d = s.direction == planner::DrivingDirection::forward ? 1.0 : -1.0;
     Twist2 unit;
     switch (s.mode) {
       case SteeringMode::pivot: unit = {0.0, 0.0, 1.0}; break;

@@ -12,7 +12,7 @@
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/planner/trajectory_io.hpp"
 
-namespace rowpilot {
+namespace rowpilot::planner {
 namespace {
 
 using testing::HasSubstr;
@@ -126,4 +126,4 @@ TEST(Trajectory, NonFiniteValuesAreRefused) {
 }
 
 }  // namespace
-}  // namespace rowpilot
+}  // namespace rowpilot::planner

@@ -40,9 +40,9 @@ inline std::filesystem::path write_voxel_bands(const maps::Field& f, const std::
 }
 
 // The furthest east any corner of the footprint reaches over a trajectory.
-inline double furthest_east(const Trajectory& t, const Geometry& g) {
+inline double furthest_east(const planner::Trajectory& t, const Geometry& g) {
   double x = -INFINITY;
-  for (const TrajectorySample& s : t.samples) {
+  for (const planner::TrajectorySample& s : t.samples) {
     x = std::max(x, s.x_m + 0.5 * g.footprint_length_m * std::abs(std::cos(s.heading_rad)) +
                         0.5 * g.footprint_width_m * std::abs(std::sin(s.heading_rad)));
   }

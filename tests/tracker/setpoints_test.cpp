@@ -25,7 +25,7 @@ TEST(Setpoints, APlansSetpointsRealiseEverySamplesTwist) {
     ASSERT_EQ(sp.size(), sc.plan.samples.size()) << sc.name;
     EXPECT_EQ(sp.front().t_s, 0.0);
     for (std::size_t i = 0; i < sp.size(); ++i) {
-      const TrajectorySample& s = sc.plan.samples[i];
+      const planner::TrajectorySample& s = sc.plan.samples[i];
       EXPECT_NEAR(sp[i].t_s, s.t_s - sc.plan.samples.front().t_s, 1e-12);
       EXPECT_EQ(sp[i].mode, s.mode);
       const FkResult back = fk.solve(sp[i].wheels);
@@ -41,7 +41,7 @@ TEST(Setpoints, APlansSetpointsRealiseEverySamplesTwist) {
 
 TEST(Setpoints, AnInfeasibleSampleIsNamed) {
   const VehicleProfile p = test::paper_prototype();
-  Trajectory t = default_scenarios(p).front().plan;
+  planner::Trajectory t = default_scenarios(p).front().plan;
   // A 2 cm radius at speed: beyond any wheel setting.
   t.samples[7].curvature_1pm = 50.0;
   t.samples[7].yaw_rate_radps = 50.0 * t.samples[7].speed_mps;

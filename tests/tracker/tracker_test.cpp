@@ -48,7 +48,7 @@ TEST(Tracker, PerfectActuatorsWithoutNoiseDriveEveryScenarioOnThePath) {
     EXPECT_LT(r.metrics.heading_rms_rad, deg_to_rad(1.0)) << name;
     EXPECT_TRUE(WithinLimits(r, p)) << name;
     // It ends where the plan ends.
-    const TrajectorySample& end = scenario(name).plan.samples.back();
+    const planner::TrajectorySample& end = scenario(name).plan.samples.back();
     EXPECT_NEAR(r.log.back().pose.x_m, end.x_m, 0.02) << name;
     EXPECT_NEAR(r.log.back().pose.y_m, end.y_m, 0.02) << name;
   }
@@ -57,7 +57,7 @@ TEST(Tracker, PerfectActuatorsWithoutNoiseDriveEveryScenarioOnThePath) {
 TEST(Tracker, AllControllersConvergeFromAnOffsetOnStraightAndCurvedPaths) {
   const VehicleProfile p = test::paper_prototype();
   for (const char* name : {"straight lane", "curved row"}) {
-    Trajectory plan = scenario(name).plan;
+    planner::Trajectory plan = scenario(name).plan;
     for (ControllerKind k : {ControllerKind::four_ws, ControllerKind::pure_pursuit, ControllerKind::stanley}) {
       // Start 0.2 m to the left of the path.
       RunOptions ro;

@@ -8,13 +8,13 @@
 namespace rowpilot::tracker {
 
 namespace {
-bool at_rest(const TrajectorySample& s) { return s.speed_mps == 0.0 && s.yaw_rate_radps == 0.0; }
-bool same_place(const TrajectorySample& a, const TrajectorySample& b) {
+bool at_rest(const planner::TrajectorySample& s) { return s.speed_mps == 0.0 && s.yaw_rate_radps == 0.0; }
+bool same_place(const planner::TrajectorySample& a, const planner::TrajectorySample& b) {
   return std::hypot(a.x_m - b.x_m, a.y_m - b.y_m) < 1e-9 && std::abs(angle_diff(a.heading_rad, b.heading_rad)) < 1e-9;
 }
 }  // namespace
 
-PathReference::PathReference(Trajectory t) : trajectory_(std::move(t)) {
+PathReference::PathReference(planner::Trajectory t) : trajectory_(std::move(t)) {
   validate(trajectory_);
   const auto& s = trajectory_.samples;
   // Distance along the samples from the first: a sample that ends one
@@ -44,7 +44,7 @@ PathPoint PathReference::at(std::size_t k, std::size_t i, double f) const noexce
   const auto& s = trajectory_.samples;
   const Segment& g = segments_[k];
   const std::size_t j = std::min(i + 1, g.last);
-  const TrajectorySample &a = s[i], &b = s[j];
+  const planner::TrajectorySample &a = s[i], &b = s[j];
   PathPoint p;
   p.segment = k;
   p.point = {a.x_m + f * (b.x_m - a.x_m), a.y_m + f * (b.y_m - a.y_m)};
@@ -56,7 +56,7 @@ PathPoint PathReference::at(std::size_t k, std::size_t i, double f) const noexce
   p.kind = b.kind;
   p.s_m = seg_s_[i] + f * (seg_s_[j] - seg_s_[i]) - seg_s_[g.first];
   p.remaining_m = g.length_m - p.s_m;
-  p.travel_rad = wrap_to_pi(p.heading_rad + p.crab_rad + (g.direction == DrivingDirection::reverse ? kPi : 0.0));
+  p.travel_rad = wrap_to_pi(p.heading_rad + p.crab_rad + (g.direction == planner::DrivingDirection::reverse ? kPi : 0.0));
   return p;
 }
 

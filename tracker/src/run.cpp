@@ -32,16 +32,16 @@ class RunRecorder {
  public:
   RunRecorder(const PathReference& path, double dt) : path_(path), dt_(dt) {
     for (const Segment& g : path.segments()) {
-      const TrajectorySample& s = path.trajectory().samples[g.last];
-      if (s.kind == SegmentKind::lane) lanes_all_.insert(s.lane_id);
+      const planner::TrajectorySample& s = path.trajectory().samples[g.last];
+      if (s.kind == planner::SegmentKind::lane) lanes_all_.insert(s.lane_id);
     }
   }
 
   // One control step: the tracker's answer and the simulator right after the command.
   RunLogRow step(const StepResult& r, std::size_t segment_before, bool segment_done, const Pose2& seen, const Simulator& sim) {
     if (segment_done) {
-      const TrajectorySample& s = path_.trajectory().samples[path_.segments()[segment_before].last];
-      if (s.kind == SegmentKind::lane) lanes_done_.insert(s.lane_id);
+      const planner::TrajectorySample& s = path_.trajectory().samples[path_.segments()[segment_before].last];
+      if (s.kind == planner::SegmentKind::lane) lanes_done_.insert(s.lane_id);
     }
     if (r.feedback_reduced) ++m_.feedback_reduced_steps;
     if (r.stop_reason) ++m_.stopped_steps;
@@ -122,7 +122,7 @@ class RunRecorder {
 
 }  // namespace
 
-RunResult run_closed_loop(const Trajectory& plan, const VehicleProfile& profile, ControllerKind controller, const SimOptions& sim_options,
+RunResult run_closed_loop(const planner::Trajectory& plan, const VehicleProfile& profile, ControllerKind controller, const SimOptions& sim_options,
                           const RunOptions& options, const TrackerGains& gains) {
   const PathReference path(plan);
   PathTracker tracker(path, profile, controller, gains);

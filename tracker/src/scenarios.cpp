@@ -15,7 +15,7 @@ using namespace planner;
 
 namespace {
 
-Primitive straight(double length, DrivingDirection d = DrivingDirection::forward) {
+Primitive straight(double length, planner::DrivingDirection d = planner::DrivingDirection::forward) {
   Primitive p;
   p.kind = PrimitiveKind::straight;
   p.length_m = length;
@@ -24,27 +24,27 @@ Primitive straight(double length, DrivingDirection d = DrivingDirection::forward
 }
 
 // Samples of a maneuver, re-timed; `lane` marks lane samples.
-Trajectory build(const Maneuver& m, const MotionModel& model, SegmentKind kind, int lane) {
-  Trajectory t;
+planner::Trajectory build(const Maneuver& m, const MotionModel& model, planner::SegmentKind kind, int lane) {
+  planner::Trajectory t;
   t.vehicle = model.profile().name;
   append_maneuver(t, {0.0, 0.0, 0.0}, m, false, model, 0.1, lane);
-  for (TrajectorySample& s : t.samples) s.kind = kind;
+  for (planner::TrajectorySample& s : t.samples) s.kind = kind;
   return time_parametrize(t, model, 1.0);
 }
 
 // A sampled curve: curvature as a function of s, driven forwards.
-Trajectory curve(double length, double (*kappa)(double), const MotionModel& model) {
-  Trajectory t;
+planner::Trajectory curve(double length, double (*kappa)(double), const MotionModel& model) {
+  planner::Trajectory t;
   t.vehicle = model.profile().name;
   double x = 0, y = 0, h = 0;
   const int n = static_cast<int>(length / 0.1);
   for (int i = 0; i <= n; ++i) {
     const double s = 0.1 * i;
-    TrajectorySample q;
+    planner::TrajectorySample q;
     q.s_m = s, q.x_m = x, q.y_m = y, q.heading_rad = wrap_to_pi(h), q.curvature_1pm = kappa(s);
     q.t_s = s;  // re-timed below
     q.speed_mps = (i == 0 || i == n) ? 0.0 : 1.0;
-    q.kind = SegmentKind::lane;
+    q.kind = planner::SegmentKind::lane;
     q.lane_id = 0;
     t.samples.push_back(q);
     // Midpoint integration of the heading over the step.
@@ -59,7 +59,7 @@ double row_curvature(double) { return 0.1; }
 // Growing weave: amplitude 0 -> 1.2 1/m over 40 m, period 8 m.
 double weave_curvature(double s) { return 1.2 * std::min(1.0, s / 40.0) * std::sin(2.0 * kPi * s / 8.0); }
 
-Trajectory transition_scenario(const MotionModel& model, HeadlandMode mode) {
+planner::Trajectory transition_scenario(const MotionModel& model, HeadlandMode mode) {
   // Lane out (5 m east), the transition to the lane 2.4 m north, lane back (5 m).
   TransitionRequest r{{5.0, 0.0, 0.0}, {5.0, 2.4}, kPi, true, "scenario"};
   r.exit_clear_m = r.entry_clear_m = 0.0;
@@ -71,8 +71,8 @@ Trajectory transition_scenario(const MotionModel& model, HeadlandMode mode) {
   Maneuver m;
   m.primitives.push_back(straight(5.0));
   m.primitives.insert(m.primitives.end(), c.maneuver.primitives.begin(), c.maneuver.primitives.end());
-  m.primitives.push_back(straight(5.0, c.enters_reversed ? DrivingDirection::reverse : DrivingDirection::forward));
-  return build(m, model, SegmentKind::transition, 1);
+  m.primitives.push_back(straight(5.0, c.enters_reversed ? planner::DrivingDirection::reverse : planner::DrivingDirection::forward));
+  return build(m, model, planner::SegmentKind::transition, 1);
 }
 
 }  // namespace
@@ -80,7 +80,7 @@ Trajectory transition_scenario(const MotionModel& model, HeadlandMode mode) {
 std::vector<Scenario> default_scenarios(const VehicleProfile& profile) {
   const MotionModel model(profile, {});
   std::vector<Scenario> out;
-  out.push_back({"straight lane", build(Maneuver{{straight(20.0)}}, model, SegmentKind::lane, 0)});
+  out.push_back({"straight lane", build(Maneuver{{straight(20.0)}}, model, planner::SegmentKind::lane, 0)});
   out.push_back({"curved row", curve(20.0, row_curvature, model)});
   out.push_back({"headland U-turn", transition_scenario(model, HeadlandMode::uturn)});
   out.push_back({"crab shift", transition_scenario(model, HeadlandMode::crab)});

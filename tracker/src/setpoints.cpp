@@ -51,7 +51,7 @@ std::vector<TimedWheels> paper_profile_setpoints(PaperCase c, EdsMapping mapping
   return out;
 }
 
-std::vector<TimedWheels> trajectory_setpoints(const Trajectory& trajectory, const VehicleProfile& vehicle, const std::string& source) {
+std::vector<TimedWheels> trajectory_setpoints(const planner::Trajectory& trajectory, const VehicleProfile& vehicle, const std::string& source) {
   validate(trajectory);
   const InverseKinematics ik(vehicle);
   std::vector<TimedWheels> out;
@@ -59,7 +59,7 @@ std::vector<TimedWheels> trajectory_setpoints(const Trajectory& trajectory, cons
   WheelAngles current{};
   const double t0 = trajectory.samples.front().t_s;
   for (std::size_t i = 0; i < trajectory.samples.size(); ++i) {
-    const TrajectorySample& s = trajectory.samples[i];
+    const planner::TrajectorySample& s = trajectory.samples[i];
     const auto where = [&] { return source + ": sample " + std::to_string(i) + " (t = " + fixed(s.t_s, 2) + " s)"; };
     const IkResult r = ik.solve(s.body_twist(), current);
     if (!r.ok()) throw_infeasible(where() + ": " + describe_failure(r, vehicle.steering));

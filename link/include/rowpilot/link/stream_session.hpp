@@ -80,6 +80,10 @@ class StreamSession {
   // The session's waits before streaming, each either done, still waiting,
   // or failed (the stream cannot start: finished or retried).
   bool advance_setup(double now_s, SessionOutput& out);
+  bool advance_booting(double now_s, SessionOutput& out);
+  bool advance_configuring(double now_s, SessionOutput& out);
+  bool advance_first_telemetry(double now_s, SessionOutput& out);
+  bool advance_homing(double now_s, SessionOutput& out);
   void setup_failed(double now_s, StreamEnd end, SessionOutput& out);
   void ready(double now_s);
   void stream(double now_s, SessionOutput& out);

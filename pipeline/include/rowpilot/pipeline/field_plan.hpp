@@ -51,7 +51,7 @@ struct FieldPlan {
 
 // Smooths a trajectory planned on `field` (rowpilot plan --no-smooth, or
 // any trajectory) within `limits`, lanes driven at `options.lane_speed_mps`.
-[[nodiscard]] planner::SmoothResult smooth(const PreparedField& field, const Trajectory& planned, const planner::MotionLimits& limits,
+[[nodiscard]] planner::SmoothResult smooth(const PreparedField& field, const planner::Trajectory& planned, const planner::MotionLimits& limits,
                                            planner::SmootherOptions options = {});
 
 }  // namespace rowpilot::pipeline

@@ -42,9 +42,9 @@ class TrackingSource final : public link::SetpointSource, public link::StreamObs
   // The robot starts at the plan's first pose with its wheels straight.
   // Throws rowpilot::Error (bad_input) for a plan that does not validate.
   // On wheel odometry alone:
-  TrackingSource(const Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind);
+  TrackingSource(const planner::Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind);
   // With external poses too (`poses` outlives the source), which reset the odometry:
-  TrackingSource(const Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind, PoseInput& poses);
+  TrackingSource(const planner::Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind, PoseInput& poses);
 
   link::SourceStep next(double t_s) override;
   [[nodiscard]] double duration_s() const noexcept override { return duration_s_; }

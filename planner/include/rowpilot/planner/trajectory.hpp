@@ -19,7 +19,7 @@
 #include "rowpilot/core/geometry.hpp"
 #include "rowpilot/vehicle_model/steering_mode.hpp"
 
-namespace rowpilot {
+namespace rowpilot::planner {
 
 enum class SegmentKind { lane, transition };
 enum class DrivingDirection { forward, reverse };
@@ -70,4 +70,4 @@ struct Trajectory {
 // (-pi, pi]. Throws rowpilot::Error (bad_input) naming the sample and field.
 void validate(const Trajectory& trajectory);
 
-}  // namespace rowpilot
+}  // namespace rowpilot::planner

@@ -8,7 +8,7 @@
 
 #include "rowpilot/planner/trajectory.hpp"
 
-namespace rowpilot {
+namespace rowpilot::planner {
 
 [[nodiscard]] std::string trajectory_to_json(const Trajectory& trajectory);
 // Throws rowpilot::Error (bad_input) naming `source` (the file) and what is wrong.
@@ -17,4 +17,4 @@ namespace rowpilot {
 
 [[nodiscard]] std::string trajectory_to_csv(const Trajectory& trajectory);
 
-}  // namespace rowpilot
+}  // namespace rowpilot::planner

@@ -16,7 +16,7 @@ struct Segment {
   std::size_t first = 0;  // sample indices, inclusive
   std::size_t last = 0;
   bool pivot = false;
-  DrivingDirection direction = DrivingDirection::forward;
+  planner::DrivingDirection direction = planner::DrivingDirection::forward;
   SteeringMode mode = SteeringMode::counter_phase;
   double length_m = 0.0;
 };
@@ -32,7 +32,7 @@ struct PathPoint {
   double crab_rad = 0.0;
   double speed_mps = 0.0;
   int lane_id = -1;
-  SegmentKind kind = SegmentKind::lane;
+  planner::SegmentKind kind = planner::SegmentKind::lane;
   double cross_track_m = 0.0;  // signed: + when the pose is left of the travel direction
   double remaining_m = 0.0;    // to the segment's end
   std::size_t sample = 0;      // the sample whose span holds it: the next search's hint
@@ -41,9 +41,9 @@ struct PathPoint {
 class PathReference {
  public:
   // Throws rowpilot::Error (bad_input) for a trajectory that does not validate.
-  explicit PathReference(Trajectory trajectory);
+  explicit PathReference(planner::Trajectory trajectory);
 
-  [[nodiscard]] const Trajectory& trajectory() const noexcept { return trajectory_; }
+  [[nodiscard]] const planner::Trajectory& trajectory() const noexcept { return trajectory_; }
   [[nodiscard]] const std::vector<Segment>& segments() const noexcept { return segments_; }
 
   // Nearest point of segment `k` to `p`, searching over a window around
@@ -55,7 +55,7 @@ class PathReference {
 
  private:
   [[nodiscard]] PathPoint at(std::size_t k, std::size_t i, double f) const noexcept;
-  Trajectory trajectory_;
+  planner::Trajectory trajectory_;
   std::vector<Segment> segments_;
   std::vector<double> seg_s_;  // per sample: distance along the samples from the first
 };

@@ -67,7 +67,7 @@ struct RunResult {
   std::vector<RunLogRow> log;
 };
 
-[[nodiscard]] RunResult run_closed_loop(const Trajectory& plan, const VehicleProfile& profile, ControllerKind controller,
+[[nodiscard]] RunResult run_closed_loop(const planner::Trajectory& plan, const VehicleProfile& profile, ControllerKind controller,
                                         const SimOptions& sim, const RunOptions& options = {}, const TrackerGains& gains = {});
 
 }  // namespace rowpilot::tracker

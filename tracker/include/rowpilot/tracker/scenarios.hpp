@@ -14,7 +14,7 @@ namespace rowpilot::tracker {
 
 struct Scenario {
   std::string name;
-  Trajectory plan;
+  planner::Trajectory plan;
 };
 
 // straight lane (20 m), curved row (R = 10 m, 20 m), headland U-turn between

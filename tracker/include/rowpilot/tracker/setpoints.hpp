@@ -42,7 +42,7 @@ struct TimedWheels {
 // the sample's steering mode. Throws rowpilot::Error (infeasible) naming
 // `source` and the sample whose twist no wheel setting realises or that needs
 // a wheel above its speed limit.
-[[nodiscard]] std::vector<TimedWheels> trajectory_setpoints(const Trajectory& trajectory, const VehicleProfile& vehicle,
+[[nodiscard]] std::vector<TimedWheels> trajectory_setpoints(const planner::Trajectory& trajectory, const VehicleProfile& vehicle,
                                                             const std::string& source);
 
 }  // namespace rowpilot::tracker

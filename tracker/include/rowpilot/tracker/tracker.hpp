@@ -72,6 +72,11 @@ class PathTracker {
   [[nodiscard]] Twist2 drive_twist(const Pose2& pose, const PathPoint& ref, double speed, double feedback) const noexcept;
   [[nodiscard]] WheelStates setting_for_segment(std::size_t k, const WheelAngles& current) const noexcept;
   void start_segment(std::size_t k) noexcept;
+  void finish_segment() noexcept;
+  // The three phases of a step; each fills in the result.
+  void resteer_step(const WheelAngles& wheels, StepResult& r) noexcept;
+  void pivot_step(const Pose2& measured, const WheelAngles& wheels, StepResult& r) noexcept;
+  void drive_step(const Pose2& measured, const WheelAngles& wheels, StepResult& r) noexcept;
 
   const PathReference& path_;
   VehicleProfile profile_;
