@@ -123,7 +123,7 @@ std::string explain(const Plan& plan) {
     out += "    " + pt.plan.reason + "\n";
     // Row-end hazards that ruled candidates out decided the choice.
     const auto by_anchors = std::count_if(pt.plan.candidates.begin(), pt.plan.candidates.end(),
-                                          [](const planner::Candidate& c) { return !c.feasible && c.blocker.rfind("anchor ", 0) == 0; });
+                                          [](const planner::Candidate& c) { return !c.feasible && c.blocker && c.blocker->kind == planner::Blocker::Kind::anchor; });
     if (by_anchors > 0) {
       out += "    the anchors decided it: " + std::to_string(by_anchors) + (by_anchors == 1 ? " candidate" : " candidates") +
              " would touch an anchor post or wire (named above)\n";

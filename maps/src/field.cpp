@@ -36,6 +36,8 @@ MultiPolygon canopy(const Row& row) {
   return disc_band(line, 0.5 * row.width_m + kSimplifyM);
 }
 
+bool is_anchor(const Obstacle& o) noexcept { return o.kind == "anchor post" || o.kind == "anchor wire"; }
+
 std::string describe(const Obstacle& o) {
   const std::string kind = o.kind.empty() ? "obstacle" : o.kind;
   if (o.row.empty()) return kind + " '" + o.id + "'";

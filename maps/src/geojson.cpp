@@ -467,7 +467,7 @@ class Loader {
   // "anchor_post_a" or "_b" (a post) or "anchor_line_..." (a wire).
   void attach_anchors_to_rows() {
     for (Obstacle& o : field_.obstacles) {
-      if (o.kind.rfind("anchor", 0) != 0 || !o.row.empty()) continue;
+      if (!is_anchor(o) || !o.row.empty()) continue;
       const std::size_t at = o.id.find("anchor_");
       if (at == std::string::npos || at == 0) continue;
       if (const auto it = row_index_.find(o.id.substr(0, at)); it != row_index_.end()) o.row = field_.rows[it->second].id;

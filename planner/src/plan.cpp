@@ -40,25 +40,26 @@ void pause(Trajectory& t, double pause_s, const Primitive* next) {
 // What blocks a footprint centred at p: the nearest of the field's
 // features, or, when none is within `reach_m` (the footprint's half
 // diagonal and its margins) and the field has an OctoMap, its voxels.
-std::string blocker_near(const maps::Field& field, Vec2 p, double reach_m = INFINITY) {
+Blocker blocker_near(const maps::Field& field, Vec2 p, double reach_m = INFINITY) {
   namespace bg = boost::geometry;
+  using Kind = Blocker::Kind;
   const maps::Point q = maps::to_point(p);
   double best = bg::distance(q, maps::ring_line(field.boundary.outer()));
-  std::string what = "the field boundary";
+  Blocker b{Kind::boundary, "the field boundary"};
   for (const maps::Obstacle& o : field.obstacles) {
     const double d = bg::distance(q, o.shape);
-    if (d < best) best = d, what = maps::describe(o);
+    if (d < best) best = d, b = {maps::is_anchor(o) ? Kind::anchor : Kind::obstacle, maps::describe(o)};
   }
   for (const maps::NoGoZone& z : field.no_go) {
     const double d = bg::distance(q, z.shape);
-    if (d < best) best = d, what = "no-go zone '" + z.id + "'";
+    if (d < best) best = d, b = {Kind::no_go_zone, "no-go zone '" + z.id + "'"};
   }
   for (const maps::Row& r : field.rows) {
     const double d = maps::canopy_distance_m(r, p);
-    if (d < best) best = d, what = "row '" + r.id + "'";
+    if (d < best) best = d, b = {Kind::row, "row '" + r.id + "'"};
   }
-  if (field.octomap_path && best > reach_m) return "the OctoMap's voxels above the ground clearance (" + *field.octomap_path + ")";
-  return what;
+  if (field.octomap_path && best > reach_m) return {Kind::octomap, "the OctoMap's voxels above the ground clearance (" + *field.octomap_path + ")"};
+  return b;
 }
 
 // The free pose nearest `p` (within 30 m): the centres of the grid's cells
@@ -376,12 +377,12 @@ class FieldPlanner {
       start = free_pose_near({e.x, e.y, direction_of(in.y, in.x)}, lane_ends(layout_.lanes.front(), true).entry.yaw_rad, checker_);
       if (!start) {
         throw_infeasible("no free pose within 30 m of the entrance (" + fixed(e.x, 2) + ", " + fixed(e.y, 2) +
-                         "): the footprint touches " + blocker_near(field_, e));
+                         "): the footprint touches " + blocker_near(field_, e).what);
       }
     }
     if (start && !checker_.free(*start)) {
       throw_infeasible("the start pose (" + fixed(start->x_m, 2) + ", " + fixed(start->y_m, 2) + ") is not free: the footprint touches " +
-                       blocker_near(field_, {start->x_m, start->y_m}));
+                       blocker_near(field_, {start->x_m, start->y_m}).what);
     }
     return start;
   }

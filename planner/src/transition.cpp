@@ -254,7 +254,7 @@ Candidate evaluate(const TransitionRequest& r, Draft&& draft, const MotionModel&
                   fixed(-s.min_clearance_m, 2) + " m";
       if (o.describe_blocker) {
         c.blocker = o.describe_blocker({s.worst.x_m, s.worst.y_m});
-        c.why_not += " with " + c.blocker;
+        c.why_not += " with " + c.blocker->what;
       }
       if (checker->wheel_clearance(s.worst) < 0.0) c.why_not += " (a wheel on low crop: a straddled canopy or low OctoMap voxels)";
       return c;

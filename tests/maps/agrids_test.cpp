@@ -58,9 +58,10 @@ TEST(Agrids, TheNativeExportLoadsEveryRowBlockAnchorAndEntrance) {
   }
   EXPECT_EQ(rows_per_block["2019-a-3"], 23);
   // Anchors sit at the row ends: posts about 2 m beyond one, wires reaching back to it.
-  std::size_t posts = 0, wires = 0;
+  std::size_t posts = 0, wires = 0, anchors = 0;
   for (const Obstacle& o : f.obstacles) {
-    if (o.kind.rfind("anchor", 0) == 0) {
+    if (is_anchor(o)) {
+      ++anchors;
       // Each anchor knows its row, which the file names by its vine_row_id.
       const bool known = std::any_of(f.rows.begin(), f.rows.end(), [&](const Row& r) { return r.id == o.row; });
       EXPECT_TRUE(known) << o.id << " of row '" << o.row << "'";
@@ -83,6 +84,7 @@ TEST(Agrids, TheNativeExportLoadsEveryRowBlockAnchorAndEntrance) {
   }
   EXPECT_EQ(posts, 184u);
   EXPECT_EQ(wires, 184u);
+  EXPECT_EQ(anchors, posts + wires);  // and not the building or the facilities
   // What is not read is counted, not listed feature by feature.
   EXPECT_LE(f.notes.size(), 3u);
   bool summarised = false;

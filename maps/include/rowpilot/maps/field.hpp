@@ -74,6 +74,9 @@ struct Obstacle {
   std::string row;  // the row it belongs to (an anchor's), if the file says
 };
 
+// An anchor post or anchor wire (kind "anchor post" or "anchor wire").
+[[nodiscard]] bool is_anchor(const Obstacle& obstacle) noexcept;
+
 // An obstacle as messages name it: "obstacle 'post-3'", "anchor wire of row
 // 'pn-v1' ('<id>')".
 [[nodiscard]] std::string describe(const Obstacle& obstacle);

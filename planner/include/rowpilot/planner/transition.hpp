@@ -76,6 +76,13 @@ struct RunOuts {
 // start or to the end, which have no second lane.
 [[nodiscard]] double turn_clear_depth_m(const FootprintChecker& checker, const Pose2& pose, double max_m = 10.0);
 
+// What a footprint collides with.
+struct Blocker {
+  enum class Kind { boundary, obstacle, anchor, no_go_zone, row, octomap };
+  Kind kind = Kind::boundary;
+  std::string what;  // "anchor wire of row 'sb46' ('...')", "row 'row-3'", ...
+};
+
 struct TransitionOptions {
   HeadlandMode mode = HeadlandMode::automatic;
   bool use_ompl = true;
@@ -96,7 +103,7 @@ struct TransitionOptions {
   bool guided = false;
   double clear_margin_m = 0.1;  // extra depth when a candidate first drives out of the rows
   // Names what blocks a pose (an obstacle, a row, the boundary), for messages.
-  std::function<std::string(Vec2)> describe_blocker;
+  std::function<Blocker(Vec2)> describe_blocker;
 };
 
 struct Candidate {
@@ -111,7 +118,7 @@ struct Candidate {
   double depth_m = 0.0;  // headland needed beyond the exit lane's end line, footprint included
   bool feasible = false;  // kinematically (every primitive has a wheel setting) and collision-free
   std::string why_not;    // when not feasible
-  std::string blocker;    // what it collides with, when the request can tell (describe_blocker)
+  std::optional<Blocker> blocker;  // what it collides with, when the request can tell (describe_blocker)
 };
 
 struct TransitionPlan {
