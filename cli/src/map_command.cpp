@@ -162,14 +162,17 @@ std::string info_table(const InfoOptions& o, const Field& field, const FieldLayo
   return out;
 }
 
+// The field's layout for the vehicle, when a profile is given (map info, map render).
+std::optional<FieldLayout> layout_for(const Field& field, const std::string& vehicle_path, const std::string& placement) {
+  if (vehicle_path.empty()) return std::nullopt;
+  LaneOptions lo;
+  lo.placement = parse_lane_placement(placement).value_or(LanePlacement::automatic);
+  return derive_layout(field, load_vehicle_profile(vehicle_path), lo);
+}
+
 int run_info(const InfoOptions& o) {
   const Field field = load_field(o.field_path, o.load);
-  std::optional<FieldLayout> layout;
-  if (!o.vehicle_path.empty()) {
-    LaneOptions lo;
-    lo.placement = parse_lane_placement(o.placement).value_or(LanePlacement::automatic);
-    layout = derive_layout(field, load_vehicle_profile(o.vehicle_path), lo);
-  }
+  const std::optional<FieldLayout> layout = layout_for(field, o.vehicle_path, o.placement);
   const FieldLayout* l = layout ? &*layout : nullptr;
   const FieldSummary sum = summarize(field, l);
   emit(o.out_path, o.format == "json" ? info_json(o, field, l, sum).dump(2) + "\n" : info_table(o, field, l, sum));
@@ -187,12 +190,7 @@ struct RenderOptions {
 
 int run_render(const RenderOptions& o) {
   const Field field = load_field(o.field_path, o.load);
-  std::optional<FieldLayout> layout;
-  if (!o.vehicle_path.empty()) {
-    LaneOptions lo;
-    lo.placement = parse_lane_placement(o.placement).value_or(LanePlacement::automatic);
-    layout = derive_layout(field, load_vehicle_profile(o.vehicle_path), lo);
-  }
+  const std::optional<FieldLayout> layout = layout_for(field, o.vehicle_path, o.placement);
   const Box box = bg::return_envelope<Box>(field.boundary);
   if (!(o.width_px >= 100 && o.width_px <= 10000)) throw_bad_input("--width must be in [100, 10000] px");
   Canvas c(o.out_path, to_vec(box.min_corner()), to_vec(box.max_corner()), o.width_px);
