@@ -51,6 +51,13 @@ clang++-14 -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-r
 build/fuzz/protocol_fuzz -max_total_time="${ROWPILOT_FUZZ_SECONDS:-30}" -max_len=512 -print_final_stats=1 \
   build/fuzz/corpus tests/link/fuzz_corpus 2>&1 | tail -n 5
 
+stage "fuzz: the firmware core (frames, time, encoders, E-stop; its safety invariants), libFuzzer + ASan + UBSan, ${ROWPILOT_FUZZ_SECONDS:-30} s"
+mkdir -p build/fuzz/core_corpus
+clang++-14 -std=c++14 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
+  -I link/protocol/include -I firmware/core tests/firmware/firmware_core_fuzz.cpp -o build/fuzz/firmware_core_fuzz
+build/fuzz/firmware_core_fuzz -max_total_time="${ROWPILOT_FUZZ_SECONDS:-30}" -max_len=2048 -print_final_stats=1 \
+  build/fuzz/core_corpus 2>&1 | tail -n 5
+
 stage "fuzz: the field and vehicle loaders, libFuzzer + ASan + UBSan, ${ROWPILOT_FUZZ_SECONDS:-30} s each"
 cmake --preset fuzz >/dev/null
 cmake --build --preset fuzz -j "$jobs"

@@ -6,6 +6,7 @@
 #include <array>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdint>
 #include <filesystem>
@@ -41,6 +42,7 @@ struct EmulateOptions {
   double telemetry_hz = 50.0;
   double duration_s = 0.0;
   std::vector<int> home_switch_steps;  // empty: no homing
+  std::optional<double> estop_at_s;
 };
 
 std::optional<std::array<std::int32_t, 4>> home_switches(const EmulateOptions& o) {
@@ -91,6 +93,10 @@ int run_emulate(const EmulateOptions& o) {
   if (o.watchdog_ms < 1 || o.watchdog_ms > 65535) throw_bad_input("--watchdog-ms must be in [1, 65535]");
   if (!(o.telemetry_hz > 0.0 && o.telemetry_hz <= 1000.0)) throw_bad_input("--telemetry-hz must be in (0, 1000]");
   const std::optional<std::array<std::int32_t, 4>> home = home_switches(o);
+  if (o.estop_at_s && !(*o.estop_at_s >= 0.0 && *o.estop_at_s <= 86400.0)) throw_bad_input("--estop-at must be in [0, 86400] s");
+  if (o.estop_at_s && !o.avr_elf.empty()) {
+    throw_bad_input("--estop-at: the simulated board (--avr) does not model the E-stop pin yet; use the emulator without --avr");
+  }
   const VehicleProfile vehicle = load_vehicle_profile(o.vehicle_path);
   link::PseudoTerminal pty = link::PseudoTerminal::open();
   if (!o.link_path.empty()) {
@@ -114,6 +120,7 @@ int run_emulate(const EmulateOptions& o) {
   eo.watchdog_ms = static_cast<std::uint16_t>(o.watchdog_ms);
   eo.telemetry_hz = o.telemetry_hz;
   eo.home_switch_steps = home;
+  if (o.estop_at_s) eo.estop_at_ms = static_cast<std::uint32_t>(std::lround(*o.estop_at_s * 1000.0));
   firmware::FirmwareEmulator emulator(vehicle, eo, 0);
   firmware::serve(emulator, pty, std::chrono::steady_clock::now(), g_stop, o.duration_s);
   if (!o.link_path.empty()) std::filesystem::remove(o.link_path);
@@ -135,10 +142,12 @@ Run add_emulate_command(CLI::App& app) {
   cmd->add_option("--telemetry-hz", o->telemetry_hz, "TELEMETRY rate")->capture_default_str();
   cmd->add_option("--duration", o->duration_s, "Stop after this many seconds (default: until Ctrl-C)");
   cmd->add_option("--home-switches", o->home_switch_steps,
-                  "Model steering home switches FL,FR,RL,RR steps below each axis's power-up position; the firmware homes at power-up")
+                  "Model steering home switches FL,FR,RL,RR steps below each axis's power-up position; the firmware homes after the first CONFIG")
       ->expected(4)
       ->delimiter(',');
-  cmd->footer("Exit codes: 0 ok, 2 bad input, 4 the pseudo-terminal could not be made.");
+  cmd->add_option("--estop-at", o->estop_at_s, "Press the emergency stop this many seconds after power-up, and hold it");
+  cmd->footer("Nothing moves until the host's CONFIG is accepted (docs/protocol.md).\n"
+              "Exit codes: 0 ok, 2 bad input, 4 the pseudo-terminal could not be made.");
   return [o] { return run_emulate(*o); };
 }
 

@@ -52,7 +52,6 @@ struct StreamCliOptions {
   double rate_hz = 50.0;
   int valid_ms = 100;
   int watchdog_ms = 200;
-  bool no_config = false;
   int boot_timeout_ms = 5000;
   int reconnect_timeout_ms = 5000;
   int homing_timeout_ms = 30000;
@@ -110,7 +109,10 @@ class Progress final : public link::StreamObserver {
 void check_options(const StreamCliOptions& o) {
   if (o.plan_path.empty() == o.profile_name.empty()) throw_bad_input("give exactly one of --plan FILE and --profile NAME");
   if (o.valid_ms < 0 || o.valid_ms > 65535) throw_bad_input("--valid-ms must be in [0, 65535]");
-  if (o.watchdog_ms < 1 || o.watchdog_ms > 65535) throw_bad_input("--watchdog-ms must be in [1, 65535]");
+  if (o.watchdog_ms < link::protocol::kMinWatchdogMs || o.watchdog_ms > link::protocol::kMaxWatchdogMs) {
+    throw_bad_input("--watchdog-ms must be in [" + std::to_string(link::protocol::kMinWatchdogMs) + ", " +
+                    std::to_string(link::protocol::kMaxWatchdogMs) + "]");
+  }
   if (o.closed_loop && o.plan_path.empty()) throw_bad_input("--closed-loop follows a --plan");
   if (!o.svg_path.empty() && !o.closed_loop) throw_bad_input("--svg draws the odometry of a --closed-loop run");
   if (!o.pose_udp.empty() && !o.closed_loop) throw_bad_input("--pose-udp feeds the tracker of a --closed-loop run");
@@ -179,7 +181,7 @@ link::StreamOptions stream_options(const StreamCliOptions& o, const VehicleProfi
   so.boot_timeout_ms = o.boot_timeout_ms;
   so.reconnect_timeout_ms = o.reconnect_timeout_ms;
   so.homing_timeout_ms = o.homing_timeout_ms;
-  if (!o.no_config) so.config = link::to_wire_config(vehicle, static_cast<std::uint16_t>(o.watchdog_ms));
+  so.config = link::to_wire_config(vehicle, static_cast<std::uint16_t>(o.watchdog_ms));
   return so;
 }
 
@@ -214,6 +216,9 @@ void print_link_report(const link::StreamResult& r) {
     const bool all = *s.firmware_last_seq == s.last_seq_sent && s.firmware_errors == 0;
     std::cout << "  firmware received up to seq " << *s.firmware_last_seq << " of " << s.last_seq_sent << " sent, "
               << s.firmware_errors << " rejected" << (all ? ": nothing lost" : "") << "\n";
+  }
+  if (s.firmware_stale_setpoints) {
+    std::cout << "  firmware dropped " << s.firmware_stale_setpoints << " SETPOINT(s) as older than one it had applied\n";
   }
   std::cout << "  firmware faults at the end: " << link::describe_faults(s.firmware_faults) << "\n";
   if (s.decode_errors || s.received_seq_gaps) {
@@ -278,7 +283,8 @@ int run_stream(const StreamCliOptions& o) {
     case link::StreamEnd::link_lost:
     case link::StreamEnd::no_heartbeat:
     case link::StreamEnd::config_refused:
-    case link::StreamEnd::homing_timeout: throw Error(ErrorKind::link, r.message);
+    case link::StreamEnd::homing_timeout:
+    case link::StreamEnd::estop: throw Error(ErrorKind::link, r.message);
   }
   return 1;
 }
@@ -298,8 +304,7 @@ Run add_stream_command(CLI::App& app) {
   cmd->add_option("--speed", o->speed_mps, "Body speed for --profile, m/s")->capture_default_str();
   cmd->add_option("--rate", o->rate_hz, "SETPOINTs per second")->capture_default_str();
   cmd->add_option("--valid-ms", o->valid_ms, "Validity of each SETPOINT; the firmware stops when it runs out (0: off)")->capture_default_str();
-  cmd->add_option("--watchdog-ms", o->watchdog_ms, "Watchdog sent in CONFIG")->capture_default_str();
-  cmd->add_flag("--no-config", o->no_config, "Do not send CONFIG (PID gains and limits from the profile)");
+  cmd->add_option("--watchdog-ms", o->watchdog_ms, "Watchdog sent in CONFIG, 20 to 2000 ms")->capture_default_str();
   cmd->add_option("--boot-timeout-ms", o->boot_timeout_ms, "Wait this long for the firmware's first HEARTBEAT")->capture_default_str();
   cmd->add_option("--reconnect-timeout-ms", o->reconnect_timeout_ms, "Retry a vanished port this long")->capture_default_str();
   cmd->add_option("--homing-timeout-ms", o->homing_timeout_ms, "Wait this long while the firmware homes its steering")

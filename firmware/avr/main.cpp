@@ -114,8 +114,13 @@ void io_init() {
   DDRA = 0xFF;  // STEP and DIR
   DDRB = 0x00;
   PORTB = 0xFF;  // encoder inputs with pull-ups
-  DDRL &= static_cast<uint8_t>(~(pins::kHomeMask | pins::kHomeEnableMask));
-  PORTL |= pins::kHomeMask | pins::kHomeEnableMask;  // home switches and the homing jumper, pulled up
+  DDRL &= static_cast<uint8_t>(~(pins::kHomeMask | pins::kHomeEnableMask | pins::kEStopMask));
+  // Home switches, the homing jumper and the E-stop input, pulled up: an
+  // E-stop wire that breaks reads as pressed only with a normally-closed
+  // contact to ground, which docs/firmware.md asks for.
+  PORTL |= pins::kHomeMask | pins::kHomeEnableMask | pins::kEStopMask;
+  DDRL |= pins::kBrakeMask;
+  PORTL &= static_cast<uint8_t>(~pins::kBrakeMask);
   g_last_b = PINB;
   PCMSK0 = 0x55;  // the A lines: PB0, PB2, PB4, PB6
   PCICR = _BV(PCIE0);
@@ -268,10 +273,11 @@ int main() {
   uart_init();
   timers_init();
   sei();
-  // Homing, when enabled by grounding PL7 (D42): the core's HomingAxis runs
-  // in the step planning below while frames go on. Jumper open: the power-up
-  // position is step 0 and TELEMETRY keeps the "not homed" fault.
-  if ((PINL & pins::kHomeEnableMask) == 0) core.begin_homing();
+  // Homing, when enabled by grounding PL7 (D42): after the first valid
+  // CONFIG the core's HomingAxis runs in the step planning below while
+  // frames go on. Jumper open: the power-up position is step 0 and
+  // TELEMETRY keeps the "not homed" fault.
+  core.set_home_switches((PINL & pins::kHomeEnableMask) == 0);
   uint8_t last_tick = g_ticks;
   for (;;) {
     uint8_t b;
@@ -293,7 +299,7 @@ int main() {
       uint16_t mag[4];
       int16_t target[4];
       for (int i = 0; i < 4; ++i) {
-        shift[i] = (zeroed & (1u << i)) ? static_cast<int16_t>(pos[i]) : 0;
+        shift[i] = (zeroed & (1u << i)) ? static_cast<int16_t>(core.zero_shift(i)) : 0;
         pos[i] -= shift[i];
         const int32_t t = core.steer_target(i);
         target[i] = static_cast<int16_t>(t > 32767 ? 32767 : (t < -32767 ? -32767 : t));
@@ -308,7 +314,7 @@ int main() {
         g_step_run = run;
         if (run != 0) TIMSK1 |= _BV(OCIE1A);
       }
-      // Homing put these axes at step 0 (they are out of the run mask now).
+      // Homing re-based these axes (they are out of the run mask now).
       // Apart, and only then: every cycle with interrupts off delays the
       // encoder ISR, which must read B within 17 us at 5 m/s.
       if (zeroed != 0) {
@@ -344,8 +350,17 @@ int main() {
         if (g_speed[i].timing()) mask |= a_bit;
       }
       g_time_mask = mask;
+      // The E-stop is read at every tick, before the duties: pressed, the
+      // drive is cut at this tick.
+      int32_t held[4];
+      ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
+        for (int i = 0; i < 4; ++i) held[i] = g_step_pos[i];
+      }
+      core.set_estop((PINL & pins::kEStopMask) == 0, held);
       core.control_tick(per_tick);
       for (int i = 0; i < 4; ++i) set_motor(i, core.duty(i));
+      if (core.brake()) PORTL |= pins::kBrakeMask;
+      else PORTL &= static_cast<uint8_t>(~pins::kBrakeMask);
     }
     // Output waiting: let the UDRE interrupt send it.
     if (core.has_output() && (UCSR0B & _BV(UDRIE0)) == 0) {

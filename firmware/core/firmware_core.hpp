@@ -187,14 +187,13 @@ class EdgeSpeed {
   float estimate_ = 0.0f;
 };
 
+// What the firmware knows before any CONFIG: its periods and fault
+// thresholds, and whether home switches are fitted. Everything that moves the
+// robot (gains, limits, rates, the steering range) comes only from CONFIG:
+// until one is accepted, nothing moves.
 struct CoreDefaults {
-  uint16_t watchdog_ms = 200;
-  float kp = 139.0f / 65536.0f;  // the prototype's CONFIG (docs/protocol.md), until one arrives
-  float ki = 836.0f / 65536.0f;
-  float kd = 0.0f;
-  float output_limit = 1.0f;
-  float steer_rate_steps_s = 6000.0f;
-  float steer_accel_steps_s2 = 24000.0f;
+  uint16_t watchdog_ms = 200;  // until CONFIG: keeps the "watchdog" fault meaningful
+  bool home_switches = false;  // home the steering after the first valid CONFIG
   uint16_t telemetry_period_ms = 20;
   uint16_t heartbeat_period_ms = 1000;
   float tick_hz = static_cast<float>(link::protocol::kControlTickHz);
@@ -238,6 +237,10 @@ class HomingAxis {
   };
 
   void begin() { state_ = State::seek, started_ = false; }
+  // Gives up where it is (an E-stop): the axis counts from its power-up position.
+  void abort() {
+    if (busy()) state_ = State::failed;
+  }
   State state() const { return state_; }
   bool busy() const { return state_ == State::seek || state_ == State::pull_off || state_ == State::locate; }
 
@@ -299,8 +302,7 @@ class HomingAxis {
 class Core {
  public:
   explicit Core(const CoreDefaults& d = CoreDefaults{})
-      : d_(d), watchdog_ms_(d.watchdog_ms), kp_(d.kp), ki_(d.ki), kd_(d.kd), limit_(d.output_limit),
-        steer_rate_(d.steer_rate_steps_s), steer_accel_(d.steer_accel_steps_s2),
+      : d_(d), watchdog_ms_(d.watchdog_ms),
         stall_ticks_limit_(ticks_of(d.stall_ms, d.tick_hz)), against_ticks_limit_(ticks_of(d.encoder_against_ms, d.tick_hz)) {}
 
   // One byte from the UART at now_ms.
@@ -340,6 +342,9 @@ class Core {
       t.faults = faults_;
       t.last_seq = last_rx_seq_;
       t.time_ms = now_ms;
+      t.status = static_cast<uint8_t>((received_ ? p::kStatusReceived : 0) | (estop_input_ ? p::kStatusEStopInput : 0) |
+                                      (brake_ ? p::kStatusBrake : 0));
+      t.stale_setpoints = stale_setpoints_;
       send(p::to_frame(t, seq_++));
       next_telemetry_ms_ = next_on_grid(next_telemetry_ms_, d_.telemetry_period_ms, now_ms);
     }
@@ -347,23 +352,47 @@ class Core {
 
   // The 100 Hz control tick: the speeds measured over the last tick in (the
   // profile's counts per tick, fractional from edge timing), duties out.
+  // Stopped, the wheels brake: each wheel's speed setpoint falls from what
+  // it measured at the stop to zero by CONFIG's deceleration per tick, the PID
+  // following it, until the wheel is at rest. The drive is cut at once
+  // instead (duty 0, and the drivers' brake input asserted where CONFIG says
+  // they have one) for an encoder fault (the feedback cannot be trusted to
+  // brake), an E-stop, before any CONFIG, and with a driver brake.
   void control_tick(const float counts_this_tick[4]) {
     const float dt = 1.0f / d_.tick_hz;
     bool stalled = false, encoder_fault = false;
+    const bool stop = stopped();
+    const bool cut = stop && (!configured_ || (faults_ & (p::kFaultEncoder | p::kFaultEStop)) != 0 || (flags_ & p::kConfigDriverBrake) != 0);
+    brake_ = cut && (flags_ & p::kConfigDriverBrake) != 0;
     for (int i = 0; i < 4; ++i) {
       measured_counts_[i] = counts_this_tick[i];
-      if (stopped()) {
-        pid_[i].reset();
-        duty_[i] = 0.0f;
-        continue;
+      const float turning = counts_this_tick[i] < 0.0f ? -counts_this_tick[i] : counts_this_tick[i];
+      float reference = static_cast<float>(speed_x16_[i]) / 16.0f;
+      if (stop) {
+        if (cut || !braking_[i]) {
+          pid_[i].reset();
+          duty_[i] = 0.0f;
+          braking_[i] = false;
+          continue;
+        }
+        // Braking: the ramp falls toward zero; at zero with the wheel at rest, it ends.
+        const float step = static_cast<float>(brake_decel_x16_) / 16.0f;
+        float& r = brake_ref_[i];
+        r = r > step ? r - step : (r < -step ? r + step : 0.0f);
+        if (r == 0.0f && turning < d_.stall_counts_per_tick) {
+          pid_[i].reset();
+          duty_[i] = 0.0f;
+          braking_[i] = false;
+          continue;
+        }
+        reference = r;
       }
-      // Error in counts per tick: the setpoint's x16 fixed point over 16.
-      const float error = static_cast<float>(speed_x16_[i]) / 16.0f - counts_this_tick[i];
+      // Error in counts per tick.
+      const float error = reference - counts_this_tick[i];
       duty_[i] = pid_[i].step(error, dt, kp_, ki_, kd_, limit_);
       // A blocked wheel (a stone, a rut, a seized gearbox) pins the output at
       // its limit: a hub motor held there heats up.
       const float drive = duty_[i] < 0.0f ? -duty_[i] : duty_[i];
-      const float turning = counts_this_tick[i] < 0.0f ? -counts_this_tick[i] : counts_this_tick[i];
       if (drive > 0.0f && drive >= 0.95f * limit_ && turning < d_.stall_counts_per_tick) {
         if (++stall_ticks_[i] >= stall_ticks_limit_) stalled = true;
       } else {
@@ -379,9 +408,26 @@ class Core {
     if (stalled || encoder_fault) {
       if (stalled) stop_motors(p::kFaultStall);
       if (encoder_fault) stop_motors(p::kFaultEncoder);
+      // Off at this tick; from the next the wheels brake from where they are
+      // (an encoder fault cuts them, above).
       for (int i = 0; i < 4; ++i) pid_[i].reset(), duty_[i] = 0.0f, stall_ticks_[i] = 0, against_ticks_[i] = 0;
     }
   }
+
+  // The emergency-stop input (active low on the board: pressed = true), read
+  // before every control tick. Pressing it cuts the drive at that tick and
+  // holds the steering where it is; the fault stays until the input is
+  // released and a STOP acknowledges it.
+  void set_estop(bool pressed, const int32_t positions[4]) {
+    estop_input_ = pressed;
+    if (!pressed || (faults_ & p::kFaultEStop) != 0) return;
+    stop_motors(p::kFaultEStop);
+    // Homing gives up: the steering does not move again on its own.
+    for (int i = 0; i < 4; ++i) steppers_[i].halt(positions[i]), braking_[i] = false, homing_[i].abort();
+  }
+  bool estop_input() const { return estop_input_; }
+  // Whether the drivers' brake input is to be asserted now.
+  bool brake() const { return brake_; }
 
   // Starts homing every steering axis (HomingAxis); until every axis is
   // homed or has failed, TELEMETRY carries the homing fault and SETPOINTs
@@ -391,21 +437,39 @@ class Core {
     faults_ = static_cast<uint16_t>(faults_ | p::kFaultHoming | p::kFaultNotHomed);
   }
   bool homing() const { return (faults_ & p::kFaultHoming) != 0; }
+  // Whether home switches are fitted (read by the board at power-up).
+  void set_home_switches(bool fitted) { d_.home_switches = fitted; }
 
   // The steering axes' speeds for the next dt from their positions (the
   // step ISR's counters) and their home switches (bit i: axis i's is
   // closed): phase increments for an ISR at isr_hz. Returns the axes (bit i)
-  // that homing has just put at step 0: the caller subtracts the position it
-  // passed from the axis's counter (so steps taken since it read the counter
-  // are kept), and the next call's positions count from there.
+  // that homing has just re-based: the caller subtracts zero_shift(i) from
+  // the axis's counter (so steps taken since it read the counter are kept),
+  // and the next call's positions count from there.
   uint8_t plan_steppers(const int32_t positions[4], uint8_t home_closed, float dt, float isr_hz, int32_t increments[4]) {
     uint8_t zeroed = 0;
+    const bool hold = (faults_ & p::kFaultEStop) != 0;  // the steering stays where the E-stop found it
     for (int i = 0; i < 4; ++i) {
       int32_t position = positions[i];
+      if (hold) {
+        positions_[i] = position;
+        steppers_[i].halt(position);
+        increments[i] = 0;
+        continue;
+      }
       float rate = steer_rate_;
       if (homing()) {
         const HomingAxis::Step h = homing_[i].plan(position, ((home_closed >> i) & 1u) != 0, steppers_[i], d_);
-        if (h.zero) zeroed = static_cast<uint8_t>(zeroed | (1u << i)), position = 0;
+        if (h.zero) {
+          // The switch's edge is at the axis's home offset: count from there,
+          // and turn straight. An axis that failed is back at its power-up
+          // angle, taken as straight.
+          const bool homed = homing_[i].state() == HomingAxis::State::homed;
+          zeroed = static_cast<uint8_t>(zeroed | (1u << i)), position = homed ? home_offset_[i] : 0;
+          zero_shift_[i] = positions[i] - position;
+          steppers_[i].halt(position);
+          steppers_[i].set_target(0);
+        }
         rate = h.rate < steer_rate_ ? h.rate : steer_rate_;
       }
       positions_[i] = position;
@@ -426,6 +490,11 @@ class Core {
     return zeroed;
   }
   HomingAxis::State homing_state(int i) const { return homing_[i].state(); }
+  int32_t zero_shift(int i) const { return zero_shift_[i]; }
+  int32_t angle_min(int i) const { return angle_min_[i]; }
+  int32_t angle_max(int i) const { return angle_max_[i]; }
+  bool configured() const { return configured_; }
+  uint16_t stale_setpoints() const { return stale_setpoints_; }
   int32_t steer_target(int i) const { return steppers_[i].target(); }
 
   bool take_output(uint8_t& b) { return tx_.pop(b); }
@@ -438,7 +507,8 @@ class Core {
   uint32_t frames_received() const { return frames_received_; }
   uint32_t decode_errors() const { return decode_errors_; }
   bool stopped() const {
-    return (faults_ & (p::kFaultWatchdog | p::kFaultExpired | p::kFaultStopped | p::kFaultHoming | kLatched)) != 0;
+    return !configured_ ||
+           (faults_ & (p::kFaultWatchdog | p::kFaultExpired | p::kFaultStopped | p::kFaultHoming | kLatched)) != 0;
   }
 
  private:
@@ -449,8 +519,9 @@ class Core {
     const uint32_t next = due_ms + period_ms;
     return static_cast<int32_t>(now_ms - next) >= 0 ? now_ms + period_ms : next;
   }
-  // Faults that hold the motors until a STOP acknowledges them.
-  static constexpr uint16_t kLatched = p::kFaultStall | p::kFaultEncoder;
+  // Faults that hold the motors until a STOP acknowledges them (the E-stop
+  // also until its input is released).
+  static constexpr uint16_t kLatched = p::kFaultStall | p::kFaultEncoder | p::kFaultEStop;
   static uint16_t ticks_of(uint16_t ms, float tick_hz) {
     return static_cast<uint16_t>(static_cast<float>(ms) * tick_hz / 1000.0f + 0.5f);
   }
@@ -465,30 +536,70 @@ class Core {
     const size_t n = p::encode(f, wire, sizeof wire);
     for (size_t i = 0; i < n; ++i) tx_.push(wire[i]);
   }
+  // Every wheel to stop: braking from where it is now (control_tick).
   void stop_motors(uint16_t bit) {
+    if (!stopped()) {
+      for (int i = 0; i < 4; ++i) brake_ref_[i] = measured_counts_[i], braking_[i] = true;
+    }
     for (int i = 0; i < 4; ++i) speed_x16_[i] = 0;
     faults_ = static_cast<uint16_t>(faults_ | bit);
     expiry_ = false;
   }
+  void nack(const p::Frame& f, p::NackReason why) { send(p::to_frame(p::Nack{f.type, f.seq, why}, seq_++)); }
+  // A SETPOINT older than (or the same as) the last applied one, within half
+  // the sequence space: a replay or a duplicate.
+  bool stale(uint16_t seq) const {
+    const uint16_t ahead = static_cast<uint16_t>(seq - last_applied_seq_);  // modulo 65536
+    return have_applied_ && (ahead == 0 || ahead >= 0x8000u);
+  }
+  void apply(const p::Config& c) {
+    kp_ = p::gain_of_q16(c.kp_q16);
+    ki_ = p::gain_of_q16(c.ki_q16);
+    kd_ = p::gain_of_q16(c.kd_q16);
+    limit_ = static_cast<float>(c.output_limit_pct) / 100.0f;
+    watchdog_ms_ = c.watchdog_ms;
+    steer_rate_ = c.steer_rate_steps_s;
+    steer_accel_ = c.steer_accel_steps_s2;
+    for (int i = 0; i < 4; ++i) {
+      angle_min_[i] = c.angle_min_steps[i], angle_max_[i] = c.angle_max_steps[i], home_offset_[i] = c.home_offset_steps[i];
+      // The step planner never aims past the range, whatever was accepted before.
+      const int32_t t = steppers_[i].target();
+      if (!homing()) steppers_[i].set_target(t < angle_min_[i] ? angle_min_[i] : (t > angle_max_[i] ? angle_max_[i] : t));
+    }
+    brake_decel_x16_ = c.brake_decel_x16;
+    flags_ = c.flags;
+    // A CONFIG starts a session: the next SETPOINT is taken whatever its seq.
+    have_applied_ = false;
+    const bool first = !configured_;
+    configured_ = true;
+    faults_ = static_cast<uint16_t>(faults_ & ~p::kFaultConfig);
+    if (first && d_.home_switches) begin_homing();
+  }
   void handle(const p::Frame& f, uint32_t now_ms) {
     last_rx_seq_ = f.seq;
+    received_ = true;
     switch (f.type) {
       case p::FrameType::setpoint: {
         p::Setpoint s;
-        if (!p::parse(f, s)) {
-          send(p::to_frame(p::Nack{f.type, f.seq, p::NackReason::out_of_range}, seq_++));
+        if (!p::parse(f, s)) return nack(f, p::NackReason::out_of_range);
+        // Not before a CONFIG, nor while the steering homes (it moves on its
+        // own), nor after a stall, an encoder fault or an E-stop until a STOP
+        // has acknowledged it.
+        if (!configured_ || (faults_ & (p::kFaultHoming | kLatched)) != 0) return nack(f, p::NackReason::not_now);
+        if (stale(f.seq)) {
+          if (stale_setpoints_ < 0xFFFF) ++stale_setpoints_;
           return;
         }
-        // Not while the steering homes (it moves on its own), nor after a
-        // stall or an encoder fault until a STOP has acknowledged it.
-        if ((faults_ & (p::kFaultHoming | kLatched)) != 0) {
-          send(p::to_frame(p::Nack{f.type, f.seq, p::NackReason::not_now}, seq_++));
-          return;
+        for (int i = 0; i < 4; ++i) {
+          if (s.angle_steps[i] < angle_min_[i] || s.angle_steps[i] > angle_max_[i]) return nack(f, p::NackReason::out_of_range);
         }
+        have_applied_ = true;
+        last_applied_seq_ = f.seq;
         last_valid_rx_ms_ = now_ms;
         for (int i = 0; i < 4; ++i) {
           speed_x16_[i] = s.speed_counts_x16[i];
           steppers_[i].set_target(s.angle_steps[i]);
+          braking_[i] = false;
         }
         expiry_ = s.valid_ms != 0;
         expires_ms_ = now_ms + s.valid_ms;
@@ -496,31 +607,30 @@ class Core {
         return;
       }
       case p::FrameType::heartbeat: last_valid_rx_ms_ = now_ms; return;
-      case p::FrameType::stop:
+      case p::FrameType::stop: {
+        // A STOP is always carried out; one whose reason is not a known one
+        // is answered NACK out_of_range so that the host learns of its bug.
+        p::Stop st;
+        const bool known = p::parse(f, st);
         stop_motors(p::kFaultStopped);
-        faults_ = static_cast<uint16_t>(faults_ & ~kLatched);  // acknowledged: the next SETPOINT drives again
+        // Acknowledged: the next SETPOINT drives again (an E-stop only once its input is released).
+        uint16_t cleared = kLatched;
+        if (estop_input_) cleared = static_cast<uint16_t>(cleared & ~p::kFaultEStop);
+        faults_ = static_cast<uint16_t>(faults_ & ~cleared);
+        if (!known) nack(f, p::NackReason::out_of_range);
         return;
+      }
       case p::FrameType::config: {
         p::Config c;
-        if (!p::parse(f, c)) {
-          send(p::to_frame(p::Nack{f.type, f.seq, p::NackReason::out_of_range}, seq_++));
-          return;
-        }
-        kp_ = p::gain_of_q16(c.kp_q16);
-        ki_ = p::gain_of_q16(c.ki_q16);
-        kd_ = p::gain_of_q16(c.kd_q16);
-        limit_ = static_cast<float>(c.output_limit_pct) / 100.0f;
-        watchdog_ms_ = c.watchdog_ms;
-        if (c.steer_rate_steps_s > 0) steer_rate_ = c.steer_rate_steps_s;
-        if (c.steer_accel_steps_s2 > 0) steer_accel_ = c.steer_accel_steps_s2;
-        faults_ = static_cast<uint16_t>(faults_ & ~p::kFaultConfig);
+        if (!p::parse(f, c)) return nack(f, p::NackReason::out_of_range);
+        apply(c);
         send(p::to_frame(p::Ack{f.type, f.seq}, seq_++));
         return;
       }
       case p::FrameType::telemetry:
       case p::FrameType::ack:
       case p::FrameType::nack:
-      case p::FrameType::error: send(p::to_frame(p::Nack{f.type, f.seq, p::NackReason::unsupported}, seq_++)); return;
+      case p::FrameType::error: return nack(f, p::NackReason::unsupported);
     }
   }
 
@@ -532,7 +642,20 @@ class Core {
   bool expiry_ = false;
   uint16_t faults_ = p::kFaultConfig | p::kFaultNotHomed | p::kFaultWatchdog;
   uint16_t watchdog_ms_;
-  float kp_, ki_, kd_, limit_, steer_rate_, steer_accel_;
+  // From CONFIG (nothing moves before one).
+  bool configured_ = false;
+  float kp_ = 0.0f, ki_ = 0.0f, kd_ = 0.0f, limit_ = 0.0f, steer_rate_ = 1.0f, steer_accel_ = 1.0f;
+  int32_t angle_min_[4] = {}, angle_max_[4] = {}, home_offset_[4] = {};
+  int32_t zero_shift_[4] = {};  // what the last re-base took off each axis's counter
+  uint16_t brake_decel_x16_ = 1;
+  uint8_t flags_ = 0;
+  // Sequence: the last SETPOINT applied, and what was dropped as stale.
+  bool received_ = false, have_applied_ = false;
+  uint16_t last_applied_seq_ = 0, stale_setpoints_ = 0;
+  // Braking and the E-stop.
+  float brake_ref_[4] = {};
+  bool braking_[4] = {};
+  bool estop_input_ = false, brake_ = false;
   int16_t speed_x16_[4] = {};
   float measured_counts_[4] = {};
   float duty_[4] = {};

@@ -118,8 +118,14 @@ void StreamSession::handle(const Frame& f, double now_s) {
       Telemetry t;
       if (parse(f, t)) {
         ++stats_.telemetry_received;
-        stats_.firmware_last_seq = t.last_seq;
+        if ((t.status & kStatusReceived) != 0) stats_.firmware_last_seq = t.last_seq;
         stats_.firmware_faults = t.faults;
+        stats_.firmware_stale_setpoints = t.stale_setpoints;
+        if ((t.faults & kFaultEStop) != 0 && !estop_) {
+          estop_ = true;
+          message_ = port_ + ": the firmware's emergency stop was pressed: the drive is cut and the steering held; release it, "
+                             "and a STOP (the next stream sends one) clears the fault";
+        }
       }
       return;
     }
@@ -155,7 +161,7 @@ void StreamSession::handle(const Frame& f, double now_s) {
 // A wait before streaming that cannot be met: the stream ends, or, during
 // a reconnection, this attempt does (a stop request ends the reconnection).
 void StreamSession::setup_failed(double now_s, StreamEnd end, SessionOutput& out) {
-  if (reconnecting_) {
+  if (reconnecting_ && end != StreamEnd::estop) {
     out.close_port = true;
     state_ = State::reconnect_wait;
     retry_at_ = now_s + kRetryPeriodS;
@@ -184,18 +190,12 @@ bool StreamSession::advance_booting(double now_s, SessionOutput& out) {
   const bool stop = stop_requested_;
   if (stats_.heartbeats_received != heartbeats_before_) {
     event(now_s, "firmware is up");
-    if (o_.config) {
-      const std::uint16_t seq = seq_++;
-      pending_config_.emplace(seq, now_s);
-      config_acked_ = config_nacked_ = false;
-      send(to_frame(*o_.config, seq), now_s, out);
-      state_ = State::configuring;
-      deadline_ = now_s + ms(o_.ack_timeout_ms);
-    } else {
-      state_ = State::first_telemetry;
-      telemetry_before_ = stats_.telemetry_received;
-      deadline_ = now_s + ms(o_.ack_timeout_ms);
-    }
+    const std::uint16_t seq = seq_++;
+    pending_config_.emplace(seq, now_s);
+    config_acked_ = config_nacked_ = false;
+    send(to_frame(o_.config, seq), now_s, out);
+    state_ = State::configuring;
+    deadline_ = now_s + ms(o_.ack_timeout_ms);
     return true;
   }
   if (stop || now_s >= deadline_) {
@@ -234,6 +234,10 @@ bool StreamSession::advance_configuring(double now_s, SessionOutput& out) {
 
 // Waiting for the first TELEMETRY, which says whether the steering is homing.
 bool StreamSession::advance_first_telemetry(double now_s, SessionOutput& out) {
+  if (estop_) {
+    setup_failed(now_s, StreamEnd::estop, out);
+    return true;
+  }
   if (stats_.telemetry_received != telemetry_before_) {
     if ((stats_.firmware_faults & kFaultHoming) == 0) {
       ready(now_s);
@@ -291,6 +295,11 @@ void StreamSession::ready(double now_s) {
 }
 
 void StreamSession::stream(double now_s, SessionOutput& out) {
+  if (estop_) {
+    event(now_s, "emergency stop pressed");
+    finish(now_s, StreamEnd::estop, true, StopReason::error, out);
+    return;
+  }
   if (stop_requested_) {
     finish(now_s, StreamEnd::user_stop, true, StopReason::user, out);
     return;

@@ -23,6 +23,7 @@ std::string_view to_string(StreamEnd end) noexcept {
     case StreamEnd::no_heartbeat: return "no heartbeat from the firmware";
     case StreamEnd::config_refused: return "configuration refused";
     case StreamEnd::homing_timeout: return "steering homing did not finish";
+    case StreamEnd::estop: return "emergency stop";
   }
   return "?";
 }
@@ -53,7 +54,8 @@ std::string describe_faults(std::uint16_t faults) {
   using namespace protocol;
   static constexpr std::pair<std::uint16_t, const char*> kBits[] = {
       {kFaultWatchdog, "watchdog"}, {kFaultNotHomed, "not homed"}, {kFaultStall, "stall"},     {kFaultEncoder, "encoder"},
-      {kFaultConfig, "no config"},  {kFaultExpired, "expired"},    {kFaultStopped, "stopped"}, {kFaultHoming, "homing"}};
+      {kFaultConfig, "no config"},  {kFaultExpired, "expired"},    {kFaultStopped, "stopped"}, {kFaultHoming, "homing"},
+      {kFaultEStop, "E-stop"}};
   std::string s;
   for (const auto& [bit, name] : kBits) {
     if ((faults & bit) != 0) s += (s.empty() ? "" : ", ") + std::string(name);

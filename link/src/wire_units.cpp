@@ -86,9 +86,33 @@ protocol::Config to_wire_config(const VehicleProfile& p, std::uint16_t watchdog_
   c.ki_q16 = to_u16(p.control.pid.ki * per_count * protocol::kGainQ16Scale, "control.pid_ki");
   c.kd_q16 = to_u16(p.control.pid.kd * per_count * protocol::kGainQ16Scale, "control.pid_kd");
   c.output_limit_pct = static_cast<std::uint8_t>(std::lround(std::clamp(p.control.pid.output_limit, 0.0, 1.0) * 100.0));
+  if (c.output_limit_pct < 1) throw_bad_input("control.pid_output_limit: under the firmware's 1 %");
   c.watchdog_ms = watchdog_ms;
   c.steer_rate_steps_s = to_u16(p.steering.rate_max_radps * units.steps_per_rad(), "steering.rate_max_deg_s");
   c.steer_accel_steps_s2 = to_u16(p.steering.accel_max_radps2 * units.steps_per_rad(), "steering.accel_max_deg_s2");
+  if (c.steer_rate_steps_s < 1 || c.steer_rate_steps_s > protocol::kMaxSteerRateStepsS) {
+    throw_bad_input("steering.rate_max_deg_s: " + std::to_string(c.steer_rate_steps_s) + " steps/s is outside what the firmware generates (1 .. " +
+                    std::to_string(protocol::kMaxSteerRateStepsS) + ")");
+  }
+  if (c.steer_accel_steps_s2 < 1) throw_bad_input("steering.accel_max_deg_s2: under one step/s^2");
+  if (watchdog_ms < protocol::kMinWatchdogMs || watchdog_ms > protocol::kMaxWatchdogMs) {
+    throw_bad_input("the watchdog time " + std::to_string(watchdog_ms) + " ms is outside " + std::to_string(protocol::kMinWatchdogMs) + " .. " +
+                    std::to_string(protocol::kMaxWatchdogMs) + " ms");
+  }
+  c.control_tick_hz = protocol::kControlTickHz;
+  for (std::size_t i = 0; i < 4; ++i) {
+    const std::int32_t lo = units.angle_to_steps(p.steering.angle_min_rad), hi = units.angle_to_steps(p.steering.angle_max_rad);
+    const std::int32_t home = units.angle_to_steps(p.steering.home_offset_rad[i]);
+    if (!fits_i16(lo) || !fits_i16(hi) || lo >= hi) throw_bad_input("steering.angle_min_deg, angle_max_deg: the range does not fit the wire's steps");
+    if (!fits_i16(home)) throw_bad_input("steering.home_offset_deg[" + std::to_string(i) + "]: does not fit the wire's steps");
+    c.angle_min_steps[i] = static_cast<std::int16_t>(lo);
+    c.angle_max_steps[i] = static_cast<std::int16_t>(hi);
+    c.home_offset_steps[i] = static_cast<std::int16_t>(home);
+  }
+  // The deceleration per control tick, in counts per tick x 16.
+  const double decel = p.drive.brake_decel_mps2 / units.tick_hz() / per_count * kFixed;
+  c.brake_decel_x16 = to_u16(std::max(1.0, decel), "drive.brake_decel_mps2");
+  c.flags = p.drive.driver_brake ? protocol::kConfigDriverBrake : 0;
   return c;
 }
 

@@ -20,6 +20,8 @@
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/link/protocol/messages.hpp"
 #include "rowpilot/link/serial_port.hpp"
+#include "rowpilot/link/wire_units.hpp"
+#include "rowpilot/vehicle_model/profile_yaml.hpp"
 #include "rowpilot/planner/trajectory_io.hpp"
 
 namespace {
@@ -230,8 +232,7 @@ TEST(CliEmulate, AnswersConfigOverItsPseudoTerminal) {
   for (int i = 0; i < 100 && !std::filesystem::exists(link); ++i) ::usleep(50'000);
   ASSERT_TRUE(std::filesystem::exists(link));
   rowpilot::link::SerialPort port = rowpilot::link::SerialPort::open(link.string());
-  lp::Config config;
-  config.watchdog_ms = 250;
+  const lp::Config config = rowpilot::link::to_wire_config(rowpilot::load_vehicle_profile(kVehicle), 250);
   std::uint8_t w[lp::kMaxEncoded];
   const std::size_t n = lp::encode(lp::to_frame(config, 77), w, sizeof w);
   port.write(w, n);

@@ -81,15 +81,34 @@ TEST(FirmwareInTheLoop, StreamsCase2TracksWithinFivePercentAndStopsOnTheWatchdog
   EXPECT_EQ(telemetry->faults & (kFaultWatchdog | kFaultExpired | kFaultStopped | kFaultConfig), 0);
   EXPECT_GE(telemetry->last_seq + 2, host.next_seq() - 1);  // it received every frame (telemetry lags a frame or two)
 
-  // The stream stops: 0.2 s later the watchdog (or the validity) has stopped the motors.
-  host.run(0.6);
+  // The stream stops: the validity (then the watchdog) stops the wheels, and
+  // the firmware brakes them to rest at the profile's 2 m/s^2 instead of
+  // letting them coast: the speed falls steadily, never faster than the ramp
+  // (with the motor's lag), and the outer wheels' 3.5 m/s are gone within
+  // 1.75 s of ramp plus the motor's 0.15 s and the PID's settling.
+  std::array<double, 4> before{};
+  for (int i = 0; i < 4; ++i) before[static_cast<std::size_t>(i)] = board.wheel_speed_mps(i);
+  double rest_at = -1.0;
+  for (int k = 1; k <= 60; ++k) {
+    host.run(0.05);
+    bool all_at_rest = true;
+    for (int i = 0; i < 4; ++i) {
+      const double v = board.wheel_speed_mps(i);
+      EXPECT_LE(v, before[static_cast<std::size_t>(i)] + 0.02) << "wheel " << i << " sped up while braking, at " << 0.05 * k << " s";
+      if (k > 6) {
+        EXPECT_GE(v, before[static_cast<std::size_t>(i)] - 2.0 * 1.3 * 0.05) << "wheel " << i << " braked harder than 2 m/s^2";
+      }
+      before[static_cast<std::size_t>(i)] = v;
+      all_at_rest = all_at_rest && std::abs(v) < 0.05 && board.duty(i) == 0.0;
+    }
+    if (all_at_rest && rest_at < 0.0) rest_at = 0.05 * k;
+  }
+  EXPECT_GT(rest_at, 1.2) << "stopped faster than the ramp: coasting or cut";
+  EXPECT_LT(rest_at, 2.5) << "not at rest within the ramp and the motor's time";
   const auto stopped = host.last<Telemetry>();
   ASSERT_TRUE(stopped.has_value());
   EXPECT_NE(stopped->faults & (kFaultWatchdog | kFaultExpired), 0);
-  for (int i = 0; i < 4; ++i) {
-    EXPECT_EQ(board.duty(i), 0.0) << i;
-    EXPECT_LT(std::abs(board.wheel_speed_mps(i)), 0.2) << i;
-  }
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(board.duty(i), 0.0) << i;
 
   // Garbage on the line: ERROR frames, then the next good frame is answered.
   std::mt19937 rng(5);
@@ -181,8 +200,13 @@ TEST(FirmwareInTheLoop, ABlockedWheelStopsEveryMotorUntilAStop) {
   // The PI takes about 0.35 s from the 1 m/s duty to the limit, then 0.5 s.
   EXPECT_GT(stalled_after_s, 0.5);
   EXPECT_LT(stalled_after_s, 1.2);
-  for (int i = 0; i < 4; ++i) EXPECT_EQ(board.duty(i), 0.0) << "wheel " << i;
+  // The free wheels brake to rest from 1 m/s (0.5 s at 2 m/s^2); nothing drives on.
   const auto nack = host.last<Nack>();
+  host.run(0.5);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(board.duty(i), 0.0) << "wheel " << i;
+    EXPECT_LT(std::abs(board.wheel_speed_mps(i)), 0.05) << "wheel " << i;
+  }
   ASSERT_TRUE(nack.has_value()) << "SETPOINTs after the stall were not refused";
   EXPECT_EQ(nack->reason, NackReason::not_now);
   board.set_wheel_blocked(1, false);
@@ -191,6 +215,66 @@ TEST(FirmwareInTheLoop, ABlockedWheelStopsEveryMotorUntilAStop) {
   (void)cruise(host, units, 1.0, 1.5, 0.2);
   EXPECT_EQ(host.last<Telemetry>()->faults & kFaultStall, 0);
   for (int i = 0; i < 4; ++i) EXPECT_NEAR(board.wheel_speed_mps(i), 1.0, 0.05) << "wheel " << i;
+}
+
+// The E-stop pressed while the robot drives at 1 m/s with the steering on
+// its way: the firmware cuts every duty within one 10 ms control tick
+// (measured in simulated time), the steppers stop within one more planning
+// period, TELEMETRY says so, SETPOINTs are refused, a STOP while it is held
+// does not clear it, and releasing it and a STOP do.
+TEST(FirmwareInTheLoop, TheEStopCutsWithinOneTickAndLatches) {
+  const VehicleProfile p = test::paper_prototype();
+  AvrBoard board(ROWPILOT_FIRMWARE_ELF, p);
+  FrameHost host(board);
+  ASSERT_TRUE(configure(host, p));
+  const FirmwareUnits units(p);
+  (void)cruise(host, units, 1.0, 1.0, 0.2);
+  Setpoint turn = *link::to_wire_setpoint(SteeringMode::crab, WheelStates{{{0.5, 1.0}, {0.5, 1.0}, {0.5, 1.0}, {0.5, 1.0}}}, units, 100);
+  host.send(turn);
+  host.run(0.03);  // the steppers are moving toward 0.5 rad
+  const int32_t moving = board.steps(0);
+  ASSERT_GT(moving, 0);
+  ASSERT_LT(moving, units.angle_to_steps(0.5));
+  const double pressed_at = board.time_s();
+  board.set_estop(true);
+  double cut_at = -1.0;
+  for (int k = 0; k < 400 && cut_at < 0.0; ++k) {
+    host.run(50e-6);
+    bool all_cut = true;
+    for (int i = 0; i < 4; ++i) all_cut = all_cut && board.duty(i) == 0.0;
+    if (all_cut) cut_at = board.time_s();
+  }
+  ASSERT_GE(cut_at, 0.0) << "the drive was not cut within 20 ms";
+  const double latency_us = (cut_at - pressed_at) * 1e6;
+  RecordProperty("estop_cut_latency_us", static_cast<int>(latency_us));
+  EXPECT_LE(latency_us, 10050.0) << "more than one control tick";
+  host.run(0.01);
+  const int32_t held = board.steps(0);
+  for (int k = 0; k < 20; ++k) {
+    host.send(turn);  // the host keeps asking: refused
+    host.run(0.02);
+  }
+  EXPECT_EQ(board.steps(0), held) << "the steering moved after the E-stop";
+  EXPECT_LT(held, units.angle_to_steps(0.5));
+  const auto t = host.last<Telemetry>();
+  ASSERT_TRUE(t.has_value());
+  EXPECT_NE(t->faults & kFaultEStop, 0);
+  EXPECT_NE(t->status & kStatusEStopInput, 0);
+  const auto nack = host.last<Nack>();
+  ASSERT_TRUE(nack.has_value());
+  EXPECT_EQ(nack->reason, NackReason::not_now);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(board.duty(i), 0.0) << i;
+  host.send(Stop{});
+  host.run(0.05);
+  EXPECT_NE(host.last<Telemetry>()->faults & kFaultEStop, 0) << "cleared while still pressed";
+  board.set_estop(false);
+  host.run(0.05);
+  EXPECT_NE(host.last<Telemetry>()->faults & kFaultEStop, 0) << "cleared by the release alone";
+  host.send(Stop{});
+  host.run(0.05);
+  EXPECT_EQ(host.last<Telemetry>()->faults & kFaultEStop, 0);
+  (void)cruise(host, units, 0.5, 1.0, 0.2);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(board.wheel_speed_mps(i), 0.5, 0.05) << "wheel " << i << " after the E-stop was cleared";
 }
 
 // Homing with the PL7 jumper closed: every axis seeks its switch (here 300,
@@ -207,7 +291,10 @@ TEST(FirmwareInTheLoop, HomesEveryAxisOnItsSwitch) {
   o.home_offset_steps = {300, 150, 500, 0};
   AvrBoard board(ROWPILOT_FIRMWARE_ELF, p, o);
   FrameHost host(board);
-  host.run(0.3);
+  host.run(0.2);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(board.steps(i), 0) << "axis " << i << " moved before any CONFIG";
+  ASSERT_TRUE(configure(host, p));  // homing begins with the first CONFIG
+  host.run(0.25);
   ASSERT_TRUE(host.last<Heartbeat>().has_value()) << "no HEARTBEAT while homing";
   auto t = host.last<Telemetry>();
   ASSERT_TRUE(t.has_value()) << "no TELEMETRY while homing";
@@ -232,7 +319,9 @@ TEST(FirmwareInTheLoop, HomesEveryAxisOnItsSwitch) {
     EXPECT_GE(home_at[i], -o.home_offset_steps[i] - 1) << "axis " << i << ": past the switch's edge";
     EXPECT_EQ(t->angle_steps[i], 0) << "axis " << i;
   }
-  host.send(link::to_wire_config(p, 200));
+  host.send(link::to_wire_config(p, 200));  // a second CONFIG does not home again
+  host.run(0.05);
+  EXPECT_EQ(host.last<Telemetry>()->faults & kFaultHoming, 0);
   Setpoint sp;
   for (auto& a : sp.angle_steps) a = 400;
   sp.valid_ms = 0;
@@ -249,6 +338,7 @@ TEST(FirmwareInTheLoop, HomesEveryAxisOnItsSwitch) {
 
   AvrBoard unhomed(ROWPILOT_FIRMWARE_ELF, p, {false, {300, 150, 500, 0}});
   FrameHost host2(unhomed);
+  ASSERT_TRUE(configure(host2, p));
   host2.run(0.1);
   const auto t2 = host2.last<Telemetry>();
   ASSERT_TRUE(t2.has_value());

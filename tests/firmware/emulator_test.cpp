@@ -7,8 +7,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <vector>
 
+#include "rowpilot/link/wire_units.hpp"
 #include "support/test_data.hpp"
 
 namespace rowpilot::link {
@@ -35,6 +38,15 @@ std::vector<Frame> frames_in(const std::vector<std::uint8_t>& bytes) {
   return out;
 }
 
+// An emulator that has accepted the profile's CONFIG (nothing moves before one).
+FirmwareEmulator configured(const VehicleProfile& p, const EmulatorOptions& o = {}) {
+  FirmwareEmulator e(p, o, 0);
+  const auto w = wire(to_frame(to_wire_config(p, o.watchdog_ms), 60000));
+  e.receive(w.data(), w.size(), 0);
+  (void)e.take_output();
+  return e;
+}
+
 Setpoint case2_setpoint(std::uint16_t valid_ms = 0) {
   Setpoint s;
   const std::int16_t steps[4] = {1288, 816, -1288, -816}, speeds[4] = {4230, 6606, 4230, 6606};
@@ -48,8 +60,7 @@ Setpoint case2_setpoint(std::uint16_t valid_ms = 0) {
 
 TEST(Emulator, ConfigIsAnsweredAndApplied) {
   FirmwareEmulator e(test::paper_prototype(), {}, 0);
-  Config c;
-  c.watchdog_ms = 300;
+  const Config c = to_wire_config(test::paper_prototype(), 300);
   auto w = wire(to_frame(c, 11));
   e.receive(w.data(), w.size(), 5);
   auto out = frames_in(e.take_output());
@@ -74,7 +85,7 @@ TEST(Emulator, ConfigIsAnsweredAndApplied) {
 
 TEST(Emulator, WheelsReachTheirSetpointsAndTheWatchdogStopsThem) {
   const VehicleProfile p = test::paper_prototype();
-  FirmwareEmulator e(p, {}, 0);
+  FirmwareEmulator e = configured(p);
   const Setpoint s = case2_setpoint();
   std::uint32_t t = 0;
   std::uint16_t seq = 0;
@@ -96,7 +107,8 @@ TEST(Emulator, WheelsReachTheirSetpointsAndTheWatchdogStopsThem) {
   EXPECT_EQ(e.faults() & kFaultWatchdog, 0);
   e.advance(t + 260);
   EXPECT_NE(e.faults() & kFaultWatchdog, 0);
-  e.advance(t + 2000);
+  // Braked from 3.5 m/s at 2 m/s^2 (1.75 s), then the last 2 counts per tick coast out.
+  e.advance(t + 3500);
   for (double v : e.wheel_speed_counts_x16()) EXPECT_NEAR(v, 0.0, 1.0);
   // The last telemetry says so.
   Telemetry last;
@@ -111,7 +123,7 @@ TEST(Emulator, WheelsReachTheirSetpointsAndTheWatchdogStopsThem) {
 // steps/s), onto the target without overshoot.
 TEST(Emulator, SteeringMovesWithinItsRateAndAcceleration) {
   const VehicleProfile p = test::paper_prototype();
-  FirmwareEmulator e(p, {}, 0);
+  FirmwareEmulator e = configured(p);
   Setpoint s;
   s.angle_steps[0] = 4000;  // 60 degrees at 66.7 steps/deg
   const auto w = wire(to_frame(s, 0));
@@ -139,7 +151,7 @@ TEST(Emulator, SteeringMovesWithinItsRateAndAcceleration) {
 // by up to 17 % (0.1 m/s is 11.75 counts per tick, 5.9 A edges).
 TEST(Emulator, SlowWheelsAreMeasuredByEdgeTiming) {
   const VehicleProfile p = test::paper_prototype();
-  FirmwareEmulator e(p, {}, 0);
+  FirmwareEmulator e = configured(p);
   Setpoint s;
   for (auto& v : s.speed_counts_x16) v = 188;  // 11.75 counts per tick: 0.1 m/s
   std::uint16_t seq = 0;
@@ -160,7 +172,7 @@ TEST(Emulator, SlowWheelsAreMeasuredByEdgeTiming) {
 }
 
 TEST(Emulator, StopAndValidityStopTheWheels) {
-  FirmwareEmulator e(test::paper_prototype(), {}, 0);
+  FirmwareEmulator e = configured(test::paper_prototype());
   auto w = wire(to_frame(case2_setpoint(100), 0));
   e.receive(w.data(), w.size(), 0);
   e.advance(50);
@@ -173,12 +185,12 @@ TEST(Emulator, StopAndValidityStopTheWheels) {
   w = wire(to_frame(Stop{StopReason::user}, 2));
   e.receive(w.data(), w.size(), 140);
   EXPECT_NE(e.faults() & kFaultStopped, 0);
-  e.advance(1500);
+  e.advance(3500);  // braking from 3.5 m/s at 2 m/s^2, then the last counts coast out
   for (double v : e.wheel_speed_counts_x16()) EXPECT_NEAR(v, 0.0, 1.0);
 }
 
 TEST(Emulator, GarbageIsReportedAndSurvived) {
-  FirmwareEmulator e(test::paper_prototype(), {}, 0);
+  FirmwareEmulator e = configured(test::paper_prototype());
   std::vector<std::uint8_t> junk = {0x13, 0x37, 0x00, 0x04, 0x01, 0x01, 0x00};
   e.receive(junk.data(), junk.size(), 1);
   const auto out = frames_in(e.take_output());
@@ -188,7 +200,51 @@ TEST(Emulator, GarbageIsReportedAndSurvived) {
   EXPECT_EQ(e.decode_errors(), 2u);
   const auto w = wire(to_frame(case2_setpoint(), 5));
   e.receive(w.data(), w.size(), 2);
-  EXPECT_EQ(e.frames_received(), 1u);
+  EXPECT_EQ(e.frames_received(), 2u);  // the CONFIG and this SETPOINT
+}
+
+TEST(Emulator, NothingMovesBeforeConfig) {
+  FirmwareEmulator e(test::paper_prototype(), {}, 0);
+  const auto w = wire(to_frame(case2_setpoint(), 0));
+  e.receive(w.data(), w.size(), 0);
+  e.advance(500);
+  for (double v : e.wheel_speed_counts_x16()) EXPECT_EQ(v, 0.0);
+  for (double a : e.steering_steps()) EXPECT_EQ(a, 0.0);
+  EXPECT_NE(e.faults() & kFaultConfig, 0);
+}
+
+// The E-stop cuts the drive: the wheels coast down on their own from the
+// next tick, the steering stops where it is, and TELEMETRY says so.
+TEST(Emulator, TheEStopCutsTheDriveAndHoldsTheSteering) {
+  FirmwareEmulator e = configured(test::paper_prototype());
+  Setpoint s = case2_setpoint();
+  std::uint16_t seq = 0;
+  std::uint32_t t = 0;
+  for (; t < 150; t += 20) {
+    const auto w = wire(to_frame(s, seq++));
+    e.receive(w.data(), w.size(), t);
+  }
+  const std::array<double, 4> steering_at = e.steering_steps();
+  ASSERT_LT(std::abs(steering_at[0]), 1288.0) << "the steering should still be moving";
+  e.set_estop(true);
+  for (; t < 1200; t += 20) {  // the host goes on sending: refused
+    const auto w = wire(to_frame(s, seq++));
+    e.receive(w.data(), w.size(), t);
+  }
+  EXPECT_NE(e.faults() & kFaultEStop, 0);
+  // Held within one planning period of where the E-stop found it (a 10 ms tick at 6000 steps/s at most).
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_NEAR(e.steering_steps()[i], steering_at[i], 60.0) << i;
+  std::size_t nacks = 0;
+  Telemetry last;
+  for (const Frame& f : frames_in(e.take_output())) {
+    Nack n;
+    if (parse(f, n) && n.reason == NackReason::not_now) ++nacks;
+    parse(f, last);
+  }
+  EXPECT_GT(nacks, 40u);
+  EXPECT_NE(last.status & kStatusEStopInput, 0);
+  e.advance(3000);
+  for (double v : e.wheel_speed_counts_x16()) EXPECT_NEAR(v, 0.0, 2.0);
 }
 
 }  // namespace

@@ -32,6 +32,27 @@ std::vector<Frame> drain(Core& c) {
   return out;
 }
 
+// A CONFIG like the prototype's (docs/protocol.md's vector) with a wider
+// steering range, so that the tests' angles fit.
+Config test_config() {
+  Config c;
+  c.kp_q16 = 139;
+  c.ki_q16 = 836;
+  c.output_limit_pct = 100;
+  c.watchdog_ms = 200;
+  c.steer_rate_steps_s = 6000;
+  c.steer_accel_steps_s2 = 24000;
+  for (int i = 0; i < 4; ++i) c.angle_min_steps[i] = -8000, c.angle_max_steps[i] = 8000;
+  c.brake_decel_x16 = 38;
+  return c;
+}
+
+// Nothing moves before a CONFIG: most tests start with one.
+void configure(Core& c, uint32_t now = 0, const Config& cfg = test_config()) {
+  feed(c, to_frame(cfg, 60000), now);
+  (void)drain(c);
+}
+
 Setpoint cruise(int16_t speed_x16, int16_t steps, uint16_t valid_ms = 0) {
   Setpoint s;
   for (int i = 0; i < 4; ++i) s.speed_counts_x16[i] = speed_x16, s.angle_steps[i] = steps;
@@ -41,6 +62,7 @@ Setpoint cruise(int16_t speed_x16, int16_t steps, uint16_t valid_ms = 0) {
 
 TEST(FirmwareCore, ASetpointDrivesTheLoopsAndTheWatchdogStopsThem) {
   Core c;
+  configure(c);
   c.poll(0);
   EXPECT_TRUE(c.stopped());  // no setpoint yet: held by the watchdog
   feed(c, to_frame(cruise(4000, 500), 1), 10);
@@ -53,13 +75,15 @@ TEST(FirmwareCore, ASetpointDrivesTheLoopsAndTheWatchdogStopsThem) {
   EXPECT_TRUE(c.stopped());
   EXPECT_NE(c.faults() & kFaultWatchdog, 0);
   EXPECT_EQ(c.speed_setpoint_x16(0), 0);
+  // Wheels still turning brake against their motion, never drive on.
   const float counts[4] = {100, 100, 100, 100};
   c.control_tick(counts);
-  EXPECT_EQ(c.duty(0), 0.0f);
+  EXPECT_LT(c.duty(0), 0.0f);
 }
 
 TEST(FirmwareCore, ValidityStopAndConfigAreHandled) {
   Core c;
+  configure(c);
   feed(c, to_frame(cruise(1000, 0, 50), 1), 0);
   c.poll(40);
   EXPECT_FALSE(c.stopped());
@@ -68,9 +92,7 @@ TEST(FirmwareCore, ValidityStopAndConfigAreHandled) {
   feed(c, to_frame(cruise(1000, 0), 2), 60);
   feed(c, to_frame(Stop{StopReason::user}, 3), 61);
   EXPECT_NE(c.faults() & kFaultStopped, 0);
-  Config cfg;
-  cfg.kp_q16 = 139;
-  cfg.ki_q16 = 836;
+  Config cfg = test_config();
   cfg.output_limit_pct = 80;
   cfg.watchdog_ms = 300;
   (void)drain(c);
@@ -92,6 +114,7 @@ TEST(FirmwareCore, ValidityStopAndConfigAreHandled) {
 
 TEST(FirmwareCore, GarbageIsAnsweredWithErrorAndTheNextFrameWorks) {
   Core c;
+  configure(c);
   for (const uint8_t b : {uint8_t{0x13}, uint8_t{0x37}, uint8_t{0x42}, uint8_t{0x00}}) c.receive(b, 0);
   const std::vector<Frame> out = drain(c);
   ASSERT_FALSE(out.empty());
@@ -103,6 +126,7 @@ TEST(FirmwareCore, GarbageIsAnsweredWithErrorAndTheNextFrameWorks) {
 
 TEST(FirmwareCore, TelemetryAndHeartbeatArePeriodic) {
   Core c;
+  configure(c);
   int telemetry = 0, heartbeat = 0;
   for (uint32_t t = 0; t <= 1000; ++t) {
     c.poll(t);
@@ -119,6 +143,7 @@ TEST(FirmwareCore, TelemetryAndHeartbeatArePeriodic) {
 // keeps its 50 per second; after a stall it resumes with one frame, not a burst.
 TEST(FirmwareCore, TelemetryKeepsItsRateWhenPolledLate) {
   Core c;
+  configure(c);
   int telemetry = 0;
   uint32_t t = 0;
   for (int k = 0; t < 10000; ++k) {
@@ -144,6 +169,7 @@ TEST(FirmwareCore, TelemetryKeepsItsRateWhenPolledLate) {
 // does not turn; a wheel whose encoder is wired backwards (A and B swapped)
 // reports the opposite of its motion.
 struct WheelRig {
+  WheelRig() { configure(c); }
   Core c;
   std::array<double, 4> speed{}, turned{}, last{};
   std::array<bool, 4> held{}, backwards{};
@@ -201,7 +227,15 @@ TEST(FirmwareCore, ABlockedWheelStopsEveryMotorUntilAStop) {
   ASSERT_GE(stalled_at, 0) << "a wheel held at full duty was not noticed";
   EXPECT_GE(stalled_at, 49);  // 0.5 s at the limit, which the PI reaches within 0.1 s
   EXPECT_LE(stalled_at, 60);
-  for (int i = 0; i < 4; ++i) EXPECT_EQ(r.c.duty(i), 0.0f) << "wheel " << i;
+  // The free wheels brake to rest from 1 m/s along the ramp (326.5 counts
+  // per tick at 2.4 per tick: 1.4 s), the PID holding them to it (a positive
+  // duty where the motor alone would slow down faster).
+  for (std::size_t i : {0u, 1u, 3u}) EXPECT_LT(r.speed[i], 326.5 - 2.375 * (99 - stalled_at) + 20.0) << "wheel " << i;
+  r.run(200, 0);
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(r.c.duty(static_cast<int>(i)), 0.0f) << "wheel " << i;
+    EXPECT_LT(std::abs(r.speed[i]), 3.0) << "wheel " << i;
+  }
   drain(r.c);
   const std::uint16_t refused = r.seq;
   r.send(cruise(static_cast<int16_t>(326.5 * 16), 0));
@@ -249,6 +283,7 @@ TEST(FirmwareCore, AnEncoderWiredBackwardsIsCaughtBeforeTheWheelRunsAway) {
   EXPECT_EQ(good.run(200, kFaultEncoder | kFaultStall), -1);
 
   Core noisy;
+  configure(noisy);
   feed(noisy, to_frame(cruise(100, 0), 1), 0);
   const float spike[4] = {0.0f, 1500.0f, 0.0f, 0.0f};
   noisy.control_tick(spike);
@@ -432,6 +467,7 @@ TEST(EdgeSpeed, AMissedTickDoesNotCorruptTheEstimate) {
 // position the core was given. Axis i's switch closes where the axis is
 // home[i] steps or more below its power-up position (`physical`).
 struct SteeringRig {
+  SteeringRig() { configure(core); }
   Core core;
   std::array<int32_t, 4> physical{}, counter{}, acc{}, inc{}, home{};
   std::array<bool, 4> never{}, stuck{};  // a switch that never closes, one that never opens
@@ -453,7 +489,7 @@ struct SteeringRig {
         for (std::size_t i = 0; i < 4; ++i) {
           inc[i] = out[i];
           peak_rate = std::max(peak_rate, std::abs(static_cast<float>(out[i])) * 20000.0f / 65536.0f);
-          if ((zeroed & (1u << i)) != 0) counter[i] -= sampled[i];
+          if ((zeroed & (1u << i)) != 0) counter[i] -= core.zero_shift(static_cast<int>(i));
         }
       }
       for (int t = 0; t < 20; ++t) {
@@ -558,6 +594,310 @@ TEST(Homing, SwitchesDoNothingUnlessHomingWasStarted) {
   for (std::size_t i = 0; i < 4; ++i) EXPECT_EQ(r.physical[i], 0);
   EXPECT_NE(r.core.faults() & kFaultNotHomed, 0);
   EXPECT_EQ(r.core.faults() & kFaultHoming, 0);
+}
+
+// ---------------------------------------------------------------- limits the firmware owns
+
+template <typename M>
+std::vector<M> frames_of(Core& c) {
+  std::vector<M> out;
+  for (const Frame& f : drain(c)) {
+    M m;
+    if (parse(f, m)) out.push_back(m);
+  }
+  return out;
+}
+
+Telemetry last_telemetry(Core& c, uint32_t& now) {
+  for (int k = 0; k < 30; ++k) {
+    c.poll(++now);
+    const std::vector<Telemetry> t = frames_of<Telemetry>(c);
+    if (!t.empty()) return t.back();
+  }
+  ADD_FAILURE() << "no TELEMETRY";
+  return {};
+}
+
+TEST(FirmwareLimits, NothingMovesBeforeAValidConfig) {
+  Core c;
+  feed(c, to_frame(cruise(4000, 500), 1), 0);
+  const std::vector<Nack> n = frames_of<Nack>(c);
+  ASSERT_EQ(n.size(), 1u);
+  EXPECT_EQ(n[0].reason, NackReason::not_now);
+  EXPECT_EQ(c.speed_setpoint_x16(0), 0);
+  EXPECT_EQ(c.steer_target(0), 0);
+  const float counts[4] = {};
+  c.control_tick(counts);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(c.duty(i), 0.0f);
+  int32_t inc[4];
+  const int32_t pos[4] = {};
+  c.plan_steppers(pos, 0, 4e-3f, 20000.0f, inc);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(inc[i], 0);
+  EXPECT_NE(c.faults() & kFaultConfig, 0);
+  // A refused CONFIG changes nothing either.
+  Config bad = test_config();
+  bad.steer_rate_steps_s = 0;
+  feed(c, to_frame(bad, 2), 1);
+  ASSERT_EQ(frames_of<Nack>(c).size(), 1u);
+  EXPECT_FALSE(c.configured());
+  configure(c, 2);
+  EXPECT_TRUE(c.configured());
+  EXPECT_EQ(c.faults() & kFaultConfig, 0);
+  feed(c, to_frame(cruise(4000, 500), 3), 3);
+  EXPECT_EQ(c.speed_setpoint_x16(0), 4000);
+  EXPECT_EQ(c.steer_target(1), 500);
+}
+
+// The issue's own frame: 5000 steps (75 deg) against a +-60 deg range.
+TEST(FirmwareLimits, ASetpointBeyondTheSteeringRangeIsRefusedAndNothingChanges) {
+  Core c;
+  Config cfg = test_config();
+  for (int i = 0; i < 4; ++i) cfg.angle_min_steps[i] = -4000, cfg.angle_max_steps[i] = 4000;
+  cfg.angle_max_steps[3] = 3000;  // one axis narrower
+  configure(c, 0, cfg);
+  feed(c, to_frame(cruise(800, 1200), 1), 1);
+  ASSERT_EQ(c.steer_target(2), 1200);
+  uint16_t seq = 2;
+  for (const int16_t angle : {int16_t{5000}, int16_t{-4001}, int16_t{3001}}) {
+    Setpoint s = cruise(2000, 0);
+    s.angle_steps[3] = angle;
+    feed(c, to_frame(s, seq++), 2);
+    const std::vector<Nack> n = frames_of<Nack>(c);
+    ASSERT_EQ(n.size(), 1u) << angle;
+    EXPECT_EQ(n[0].reason, NackReason::out_of_range) << angle;
+    EXPECT_EQ(c.speed_setpoint_x16(0), 800) << "the refused frame's speed was applied";
+    for (int i = 0; i < 4; ++i) EXPECT_EQ(c.steer_target(i), 1200) << angle;
+  }
+  // A later CONFIG with a narrower range pulls the target inside it at once.
+  cfg.angle_max_steps[2] = 1000;
+  configure(c, 3, cfg);
+  EXPECT_EQ(c.steer_target(2), 1000);
+  EXPECT_EQ(c.steer_target(1), 1200);
+}
+
+// No sequence of accepted frames moves a yoke past its range: random
+// SETPOINTs and CONFIGs, the step planner run after each, the axis never
+// aimed or driven beyond the range in force.
+TEST(FirmwareLimits, NoSequenceOfFramesDrivesAnAxisPastItsRange) {
+  Core c;
+  configure(c);
+  uint32_t now = 1, seed = 7;
+  const auto next = [&] { return seed = seed * 1103515245u + 12345u, (seed >> 8) & 0xFFFF; };
+  int32_t pos[4] = {}, lo[4], hi[4];
+  for (int i = 0; i < 4; ++i) lo[i] = -8000, hi[i] = 8000;
+  for (int k = 0; k < 3000; ++k) {
+    if (k % 97 == 0) {
+      Config cfg = test_config();
+      for (int i = 0; i < 4; ++i) {
+        cfg.angle_min_steps[i] = static_cast<int16_t>(-static_cast<int>(next() % 6000) - 1);
+        cfg.angle_max_steps[i] = static_cast<int16_t>(next() % 6000 + 1);
+      }
+      feed(c, to_frame(cfg, static_cast<uint16_t>(next())), now);
+      for (int i = 0; i < 4; ++i) lo[i] = cfg.angle_min_steps[i], hi[i] = cfg.angle_max_steps[i];
+    }
+    Setpoint s = cruise(0, 0);
+    for (int i = 0; i < 4; ++i) s.angle_steps[i] = static_cast<int16_t>(next() - 32768);
+    feed(c, to_frame(s, static_cast<uint16_t>(next())), now);
+    (void)drain(c);
+    for (int t = 0; t < 10; ++t, ++now) {
+      int32_t inc[4];
+      c.plan_steppers(pos, 0, 4e-3f, 20000.0f, inc);
+      for (int i = 0; i < 4; ++i) {
+        ASSERT_GE(c.steer_target(i), lo[i]) << k;
+        ASSERT_LE(c.steer_target(i), hi[i]) << k;
+        // 4 ms of the step ISR at the planned rate, toward the target.
+        const int32_t steps = static_cast<int32_t>(std::abs(static_cast<float>(inc[i])) * 20000.0f / 65536.0f * 4e-3f + 0.5f);
+        const int32_t to_go = c.steer_target(i) - pos[i];
+        pos[i] += to_go > 0 ? std::min(steps, to_go) : -std::min(steps, -to_go);
+        // Within the range, or still coming back into a range narrowed by a CONFIG.
+        if (pos[i] > hi[i]) {
+          ASSERT_LE(c.steer_target(i), hi[i]);
+        }
+        if (pos[i] < lo[i]) {
+          ASSERT_GE(c.steer_target(i), lo[i]);
+        }
+      }
+    }
+  }
+}
+
+// A replayed or duplicated SETPOINT never moves the robot; TELEMETRY counts it
+// and says whether anything has been received at all.
+TEST(FirmwareLimits, StaleSetpointsAreDroppedAndCounted) {
+  Core c;
+  uint32_t now = 0;
+  Telemetry t = last_telemetry(c, now);
+  EXPECT_EQ(t.status & kStatusReceived, 0) << "nothing received yet";
+  EXPECT_EQ(t.last_seq, 0);
+  configure(c, now);
+  feed(c, to_frame(cruise(1000, 100), 0), now);  // seq 0 right after CONFIG: taken
+  EXPECT_EQ(c.speed_setpoint_x16(0), 1000);
+  t = last_telemetry(c, now);
+  EXPECT_NE(t.status & kStatusReceived, 0) << "a seq 0 was received";
+  EXPECT_EQ(t.last_seq, 0);
+  feed(c, to_frame(cruise(2000, 200), 10), now);
+  feed(c, to_frame(cruise(3000, 300), 10), now);    // duplicate
+  feed(c, to_frame(cruise(3000, 300), 9), now);     // older
+  feed(c, to_frame(cruise(3000, 300), 40000), now); // more than half the sequence space ahead: behind
+  EXPECT_EQ(c.speed_setpoint_x16(0), 2000);
+  EXPECT_EQ(c.steer_target(0), 200);
+  EXPECT_EQ(c.stale_setpoints(), 3);
+  EXPECT_TRUE(frames_of<Nack>(c).empty()) << "dropped silently, counted in TELEMETRY";
+  t = last_telemetry(c, now);
+  EXPECT_EQ(t.stale_setpoints, 3);
+  // The window wraps: 65535 -> 0 is forward.
+  feed(c, to_frame(cruise(4000, 0), 65535), now);
+  EXPECT_EQ(c.speed_setpoint_x16(0), 2000) << "65535 is behind 10";
+  feed(c, to_frame(cruise(4000, 0), 30000), now);
+  feed(c, to_frame(cruise(4100, 0), 62000), now);
+  feed(c, to_frame(cruise(4200, 0), 1), now);  // 62000 -> 1 wraps forward
+  EXPECT_EQ(c.speed_setpoint_x16(0), 4200);
+  // A CONFIG starts a new session: a host counting from 0 again is taken.
+  configure(c, now);
+  feed(c, to_frame(cruise(500, 0), 0), now);
+  EXPECT_EQ(c.speed_setpoint_x16(0), 500);
+}
+
+TEST(FirmwareLimits, AStopWithAnUnknownReasonStillStopsAndIsAnswered) {
+  Core c;
+  configure(c);
+  feed(c, to_frame(cruise(1000, 0), 1), 1);
+  Frame stop = to_frame(Stop{StopReason::user}, 2);
+  stop.payload[0] = 4;  // no such reason
+  feed(c, stop, 2);
+  EXPECT_TRUE(c.stopped());
+  EXPECT_NE(c.faults() & kFaultStopped, 0);
+  EXPECT_EQ(c.speed_setpoint_x16(0), 0);
+  const std::vector<Nack> n = frames_of<Nack>(c);
+  ASSERT_EQ(n.size(), 1u);
+  EXPECT_EQ(n[0].type, FrameType::stop);
+  EXPECT_EQ(n[0].seq, 2);
+  EXPECT_EQ(n[0].reason, NackReason::out_of_range);
+}
+
+// ---------------------------------------------------------------- braking and the E-stop
+
+// After a STOP the wheels brake along the configured ramp: the speed never
+// falls faster than the ramp allows once the motor follows it, it never
+// rises, and the wheels are at rest within the ramp's time plus the motor's.
+TEST(FirmwareBraking, AStopBrakesEachWheelToRestUnderTheDeceleration) {
+  WheelRig r;
+  r.send(cruise(static_cast<int16_t>(326.5 * 16), 0));
+  r.run(300, 0);
+  ASSERT_NEAR(r.speed[0], 326.5, 0.02 * 326.5);
+  r.send(Stop{});
+  const double per_tick = 38.0 / 16.0;  // the CONFIG's ramp: 2.4 counts per tick per tick (2 m/s^2)
+  double last = r.speed[0];
+  int at_rest = -1;
+  for (int k = 0; k < 400; ++k) {
+    r.run(1, 0);
+    EXPECT_LE(r.speed[0], last + 0.5) << "tick " << k << ": braking sped the wheel up";
+    EXPECT_GE(r.speed[0], -3.0) << "tick " << k << ": braked into reverse";
+    last = r.speed[0];
+    if (at_rest < 0 && std::abs(r.speed[0]) < 2.0 && r.c.duty(0) == 0.0f) at_rest = k;
+  }
+  ASSERT_GE(at_rest, 0) << "never came to rest";
+  const double ramp_ticks = 326.5 / per_tick;  // 137
+  EXPECT_GE(at_rest, 0.8 * ramp_ticks) << "stopped faster than the deceleration allows";
+  EXPECT_LE(at_rest, ramp_ticks + 60) << "the ramp plus the motor's 0.15 s and the PID";
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(r.c.duty(i), 0.0f);
+}
+
+TEST(FirmwareBraking, WithADriverBrakeTheDriveIsCutAndTheBrakeAsserted) {
+  WheelRig r;
+  Config cfg = test_config();
+  cfg.flags = kConfigDriverBrake;
+  configure(r.c, 0, cfg);
+  r.send(cruise(static_cast<int16_t>(200 * 16), 0));
+  r.run(100, 0);
+  EXPECT_FALSE(r.c.brake());
+  r.send(Stop{});
+  r.run(1, 0);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(r.c.duty(i), 0.0f);
+  EXPECT_TRUE(r.c.brake());
+  r.send(cruise(static_cast<int16_t>(200 * 16), 0));
+  r.run(1, 0);
+  EXPECT_FALSE(r.c.brake()) << "released by the next SETPOINT";
+}
+
+// The E-stop cuts the drive at the tick it is seen and holds the steering;
+// it stays latched while pressed (a STOP does not clear it then), refuses
+// SETPOINTs, and clears on a STOP once released.
+TEST(FirmwareEStop, CutsWithinOneTickHoldsTheSteeringAndLatches) {
+  Core c;
+  configure(c);
+  feed(c, to_frame(cruise(3000, 2000), 1), 0);
+  const float turning[4] = {150, 150, 150, 150};
+  c.control_tick(turning);
+  ASSERT_GT(c.duty(0), 0.0f);
+  const int32_t at[4] = {700, -300, 700, -300};  // the steering on its way to 2000
+  c.set_estop(true, at);
+  c.control_tick(turning);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(c.duty(i), 0.0f) << "not cut at the first tick";
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(c.steer_target(i), at[i]) << "the steering kept moving";
+  int32_t inc[4];
+  c.plan_steppers(at, 0, 4e-3f, 20000.0f, inc);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(inc[i], 0);
+  EXPECT_NE(c.faults() & kFaultEStop, 0);
+  (void)drain(c);
+  feed(c, to_frame(cruise(3000, 2000), 2), 10);
+  std::vector<Nack> n = frames_of<Nack>(c);
+  ASSERT_EQ(n.size(), 1u);
+  EXPECT_EQ(n[0].reason, NackReason::not_now);
+  feed(c, to_frame(Stop{}, 3), 20);  // pressed still: stays latched
+  EXPECT_NE(c.faults() & kFaultEStop, 0);
+  c.set_estop(false, at);
+  c.control_tick(turning);
+  EXPECT_NE(c.faults() & kFaultEStop, 0) << "released alone does not clear it";
+  feed(c, to_frame(Stop{}, 4), 30);
+  EXPECT_EQ(c.faults() & kFaultEStop, 0);
+  feed(c, to_frame(cruise(3000, 2000), 5), 40);
+  EXPECT_EQ(c.speed_setpoint_x16(0), 3000);
+}
+
+TEST(FirmwareEStop, AbortsHoming) {
+  SteeringRig r;
+  r.home = {3000, 3000, 3000, 3000};
+  r.core.begin_homing();
+  r.run_ms(100);
+  ASSERT_TRUE(r.core.homing());
+  int32_t at[4];
+  for (std::size_t i = 0; i < 4; ++i) at[i] = r.counter[i];
+  r.core.set_estop(true, at);
+  r.run_ms(200);
+  EXPECT_FALSE(r.core.homing());
+  EXPECT_NE(r.core.faults() & kFaultNotHomed, 0);
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_NEAR(r.counter[i], at[i], 2) << "axis " << i << " moved after the E-stop";
+}
+
+// With home switches fitted the first CONFIG starts homing, and each axis
+// then counts from its home offset.
+TEST(Homing, StartsWithTheFirstConfigAndCountsFromTheHomeOffset) {
+  SteeringRig r;  // configured without switches: no homing
+  EXPECT_FALSE(r.core.homing());
+  SteeringRig h;
+  h.core = Core{};
+  h.core.set_home_switches(true);
+  h.home = {300, 150, 500, 0};
+  h.run_ms(100);
+  EXPECT_FALSE(h.core.homing()) << "homing before a CONFIG";
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_EQ(h.counter[i], 0);
+  Config cfg = test_config();
+  const int16_t offsets[4] = {-1200, -900, -1500, -10};
+  for (int i = 0; i < 4; ++i) cfg.home_offset_steps[i] = offsets[i];
+  configure(h.core, h.ms, cfg);
+  EXPECT_TRUE(h.core.homing());
+  h.run_until_homed(20000);
+  ASSERT_FALSE(h.core.homing());
+  EXPECT_EQ(h.core.faults() & kFaultNotHomed, 0);
+  h.run_ms(2000);  // then to straight ahead
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(h.counter[i], 0) << "axis " << i;
+    // Straight ahead lies |offset| steps above the switch's edge, which is home[i] below power-up.
+    EXPECT_NEAR(h.physical[i], -h.home[i] - offsets[i], 2) << "axis " << i;
+  }
+  configure(h.core, h.ms, cfg);
+  EXPECT_FALSE(h.core.homing()) << "a later CONFIG homes again";
 }
 
 }  // namespace

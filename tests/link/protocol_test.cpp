@@ -1,4 +1,4 @@
-// Wire protocol v1: the test vectors of docs/protocol.md (computed by an
+// Wire protocol v2: the test vectors of docs/protocol.md (computed by an
 // independent implementation), round trips, and a decoder that survives
 // garbage, truncation, bit flips and oversized input.
 
@@ -67,21 +67,31 @@ TEST(Protocol, DocumentedTestVectors) {
   }
   t.last_seq = 1;
   t.time_ms = 123456;
+  t.status = kStatusReceived;
+  Telemetry estop;
+  estop.faults = kFaultEStop | kFaultStopped;
+  estop.status = kStatusReceived | kStatusEStopInput;
+  estop.last_seq = 812;
+  estop.time_ms = 60000;
+  estop.stale_setpoints = 2;
   Config c;
   c.kp_q16 = 139;
   c.ki_q16 = 836;
   c.watchdog_ms = 200;
   c.steer_rate_steps_s = 6000;
   c.steer_accel_steps_s2 = 24000;
+  for (int i = 0; i < 4; ++i) c.angle_min_steps[i] = -4000, c.angle_max_steps[i] = 4000;
+  c.brake_decel_x16 = 38;
   const std::pair<Frame, const char*> vectors[] = {
-      {to_frame(example_setpoint(), 1), "04 01 01 01 02 13 12 08 05 30 03 f8 fa d0 fc 86 10 ce 19 86 10 ce 19 64 03 fb c2 00"},
-      {to_frame(t, 1), "04 01 02 01 12 18 82 10 c9 19 85 10 d2 19 08 05 30 03 f8 fa d0 fc 01 02 01 04 40 e2 01 03 da 0b 00"},
-      {to_frame(Heartbeat{1000}, 2), "04 01 03 02 04 04 e8 03 01 03 b8 8a 00"},
-      {to_frame(Stop{StopReason::end_of_plan}, 3), "04 01 04 03 05 01 01 7a 7a 00"},
-      {to_frame(c, 4), "04 01 05 04 03 0d 8b 03 44 03 01 03 64 c8 07 70 17 c0 5d ab 06 00"},
-      {to_frame(Ack{FrameType::config, 4}, 5), "04 01 06 05 04 03 05 04 03 21 28 00"},
-      {to_frame(Nack{FrameType::config, 4, NackReason::out_of_range}, 6), "04 01 07 06 04 04 05 04 01 03 ef 7c 00"},
-      {to_frame(ErrorReport{ErrorCode::crc, 3}, 7), "04 01 08 07 02 03 02 03 03 8e e3 00"},
+      {to_frame(example_setpoint(), 1), "04 02 01 01 02 13 12 08 05 30 03 f8 fa d0 fc 86 10 ce 19 86 10 ce 19 64 03 fe 9b 00"},
+      {to_frame(t, 1), "04 02 02 01 12 1b 82 10 c9 19 85 10 d2 19 08 05 30 03 f8 fa d0 fc 01 02 01 04 40 e2 01 02 01 01 03 5b bb 00"},
+      {to_frame(estop, 900), "06 02 02 84 03 1b 01 01 01 01 01 01 01 01 01 01 01 01 01 01 01 07 40 01 2c 03 60 ea 01 03 03 02 03 e4 e5 00"},
+      {to_frame(Heartbeat{1000}, 2), "04 02 03 02 04 04 e8 03 01 03 fc a7 00"},
+      {to_frame(Stop{StopReason::end_of_plan}, 3), "04 02 04 03 05 01 01 9a b4 00"},
+      {to_frame(c, 4), "04 02 05 04 03 2a 8b 03 44 03 01 03 64 c8 06 70 17 c0 5d 64 11 60 f0 60 f0 60 f0 60 f0 a0 0f a0 0f a0 0f a0 0f 01 01 01 01 01 01 01 02 26 01 03 92 2e 00"},
+      {to_frame(Ack{FrameType::config, 4}, 5), "04 02 06 05 04 03 05 04 03 54 e0 00"},
+      {to_frame(Nack{FrameType::config, 4, NackReason::out_of_range}, 6), "04 02 07 06 04 04 05 04 01 03 ab 51 00"},
+      {to_frame(ErrorReport{ErrorCode::crc, 3}, 7), "04 02 08 07 02 03 02 03 03 fb 2b 00"},
   };
   for (const auto& [frame, expected] : vectors) {
     EXPECT_EQ(wire_of(frame), hex(expected)) << "type " << int(frame.type);
@@ -133,10 +143,40 @@ TEST(Protocol, EveryMessageRoundTrips) {
   // A frame of another type does not parse as this one.
   Setpoint wrong;
   EXPECT_FALSE(parse(to_frame(Heartbeat{5}, 0), wrong));
-  Config bad;
-  Frame cf = to_frame(Config{}, 0);
-  cf.payload[6] = 101;  // output limit over 100 %
-  EXPECT_FALSE(parse(cf, bad));
+}
+
+// CONFIG's documented ranges: one field out of range and the frame is refused.
+TEST(Protocol, ConfigOutsideItsRangesIsRefused) {
+  Config good;
+  good.kp_q16 = 139, good.watchdog_ms = 200, good.steer_rate_steps_s = 6000, good.steer_accel_steps_s2 = 24000, good.brake_decel_x16 = 38;
+  for (int i = 0; i < 4; ++i) good.angle_min_steps[i] = -4000, good.angle_max_steps[i] = 4000, good.home_offset_steps[i] = -1000;
+  Config back;
+  ASSERT_TRUE(parse(to_frame(good, 0), back));
+  EXPECT_EQ(back.angle_max_steps[3], 4000);
+  EXPECT_EQ(back.home_offset_steps[2], -1000);
+  EXPECT_EQ(back.brake_decel_x16, 38);
+  const auto refused = [&](auto change, const char* what) {
+    Config c = good;
+    change(c);
+    Config out;
+    out.kp_q16 = 7;
+    EXPECT_FALSE(parse(to_frame(c, 0), out)) << what;
+    EXPECT_EQ(out.kp_q16, 7) << what << ": a refused CONFIG leaves the output alone";
+  };
+  refused([](Config& c) { c.output_limit_pct = 0; }, "output limit 0");
+  refused([](Config& c) { c.output_limit_pct = 101; }, "output limit over 100 %");
+  refused([](Config& c) { c.watchdog_ms = 0; }, "watchdog 0");
+  refused([](Config& c) { c.watchdog_ms = kMinWatchdogMs - 1; }, "watchdog under the minimum");
+  refused([](Config& c) { c.watchdog_ms = kMaxWatchdogMs + 1; }, "watchdog over the maximum");
+  refused([](Config& c) { c.steer_rate_steps_s = 0; }, "steering rate 0");
+  refused([](Config& c) { c.steer_rate_steps_s = kMaxSteerRateStepsS + 1; }, "steering rate beyond the step ISR");
+  refused([](Config& c) { c.steer_accel_steps_s2 = 0; }, "steering acceleration 0");
+  refused([](Config& c) { c.control_tick_hz = 50; }, "another control tick");
+  refused([](Config& c) { c.angle_min_steps[1] = 10; }, "a range that excludes straight ahead");
+  refused([](Config& c) { c.angle_max_steps[2] = -1; }, "a range that excludes straight ahead");
+  refused([](Config& c) { c.angle_min_steps[0] = c.angle_max_steps[0] = 0; }, "an empty range");
+  refused([](Config& c) { c.brake_decel_x16 = 0; }, "no braking deceleration");
+  refused([](Config& c) { c.flags = 0x80; }, "an undefined flag");
 }
 
 TEST(Protocol, CrcRejectsEverySingleAndDoubleBitError) {
@@ -220,7 +260,7 @@ TEST(Protocol, HeaderFieldsAreChecked) {
   };
   std::uint8_t v[kMaxFrame];
   std::copy(raw, raw + m, v);
-  v[0] = 2;
+  v[0] = 1;  // a version 1 frame
   EXPECT_EQ(status_of(v, m), DecodeStatus::bad_version);
   std::copy(raw, raw + m, v);
   v[1] = 0x7F;
@@ -240,9 +280,10 @@ TEST(Protocol, LinkBudgetAt115200Baud) {
   const std::size_t setpoint = wire_of(to_frame(example_setpoint(), 0)).size();
   const std::size_t telemetry = wire_of(to_frame(Telemetry{}, 0)).size();
   EXPECT_EQ(setpoint, 28u);
-  EXPECT_EQ(telemetry, 33u);
+  EXPECT_EQ(telemetry, 36u);
+  EXPECT_EQ(wire_of(to_frame(Config{}, 0)).size(), kMaxEncoded);  // the largest frame: 50 bytes and the delimiter
   const double share = 50.0 * static_cast<double>(setpoint + telemetry) / bytes_per_s;
-  EXPECT_LT(share, 0.30);  // 50 Hz each way: 26.5 % of the link
+  EXPECT_LT(share, 0.30);  // 50 Hz each way: 27.8 % of the link
 }
 
 TEST(Cobs, RoundTripsAndNeverEmitsZero) {

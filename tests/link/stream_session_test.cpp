@@ -181,6 +181,22 @@ TEST(StreamSession, HomingIsWaitedForBeforeTheFirstSetpoint) {
   EXPECT_EQ(r.stats.setpoints_sent, 50u);
 }
 
+// The firmware's E-stop mid-stream: the session sends STOP and ends with the
+// E-stop, naming it; the firmware refused what came after the press.
+TEST(StreamSession, AnEStopOnTheBoardEndsTheStream) {
+  SimulatedLink link(5.0);
+  link.firmware_options.estop_at_ms = 1500;
+  const StreamResult r = link.run(30.0);
+  EXPECT_EQ(r.end, StreamEnd::estop);
+  EXPECT_TRUE(r.stop_sent);
+  EXPECT_THAT(r.message, HasSubstr("emergency stop was pressed"));
+  EXPECT_NE(r.stats.firmware_faults & protocol::kFaultEStop, 0);
+  EXPECT_LT(r.stats.setpoints_sent, 100u) << "streamed on for long after the press";
+  EXPECT_GT(r.stats.setpoints_sent, 20u);
+  EXPECT_TRUE(link.events.saw("emergency stop pressed"));
+  EXPECT_EQ(r.stats.firmware_stale_setpoints, 0u);
+}
+
 TEST(StreamSession, AStopRequestSendsStopAndEnds) {
   SimulatedLink link(10.0);
   const StreamResult r = link.run(60.0, [](SimulatedLink&, StreamSession& s) {

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <filesystem>
 #include <optional>
@@ -224,8 +225,11 @@ TEST(Streamer, TheWatchdogStopsTheMotorsWhenTheStreamStops) {
   ASSERT_FALSE(late.empty());
   for (const Telemetry& t : late) EXPECT_NE(t.faults & kFaultWatchdog, 0);
   EXPECT_EQ(late.back().faults & kFaultExpired, 0);
-  // The motors coast down: a first-order decay of tau 0.15 s from about 4000.
-  EXPECT_LT(late.back().speed_counts_x16[0], 1000);
+  // The wheels brake along the ramp from about 4000 (250 counts per tick, at
+  // 2.4 per tick): slowing all along, not yet at rest 0.3 s later.
+  EXPECT_LT(late.back().speed_counts_x16[0], late.front().speed_counts_x16[0]);
+  EXPECT_LT(late.back().speed_counts_x16[0], 3700);
+  EXPECT_GT(late.back().speed_counts_x16[0], 0);
 }
 
 TEST(Streamer, ASetpointsValidityRunsOutBeforeTheWatchdog) {
@@ -260,7 +264,7 @@ TEST(Streamer, ARefusedConfigEndsTheStreamBeforeAnySetpoint) {
   EmulatedFirmware fw;
   ReplaySource source(constant_schedule(0.2, 50.0, 100));
   StreamOptions o = fast_options();
-  o.config->output_limit_pct = 150;  // out of range: NACK
+  o.config.output_limit_pct = 150;  // out of range: NACK
   Recorder rec;
   std::atomic<bool> stop{false};
   const StreamResult r = stream_setpoints(fw.port(), source, o, rec, stop);
@@ -286,7 +290,8 @@ TEST(Streamer, WaitsWhileTheFirmwareHomesItsSteeringThenStreams) {
   EXPECT_THAT(rec.events, testing::Contains(HasSubstr("homing its steering")));
   EXPECT_THAT(rec.events, testing::Contains(std::string("steering homed")));
   ASSERT_FALSE(rec.telemetry.empty());
-  EXPECT_NE(rec.telemetry.front().faults & kFaultHoming, 0);
+  // Homing begins with the CONFIG: the TELEMETRY after it says so.
+  EXPECT_TRUE(std::any_of(rec.telemetry.begin(), rec.telemetry.end(), [](const Telemetry& t) { return (t.faults & kFaultHoming) != 0; }));
   EXPECT_EQ(rec.telemetry.back().faults & (kFaultHoming | kFaultNotHomed), 0);
   EXPECT_EQ(fw.emulator().faults() & kFaultNotHomed, 0);
 }

@@ -54,6 +54,52 @@ class Section {
     return x;
   }
 
+  // A field that may be left out: `fallback` then.
+  double optional_number(const std::string& key, Range range, double fallback) {
+    if (!node_[key]) {
+      seen_.insert(key);
+      return fallback;
+    }
+    return number(key, range);
+  }
+
+  bool optional_flag(const std::string& key, bool fallback) {
+    const std::string field = name_ + "." + key;
+    const YAML::Node value = node_[key];
+    seen_.insert(key);
+    if (!value) return fallback;
+    if (!value.IsScalar()) throw_bad_input(field + ": must be true or false");
+    try {
+      return value.as<bool>();
+    } catch (const YAML::Exception&) {
+      throw_bad_input(field + ": '" + value.Scalar() + "' is not true or false");
+    }
+  }
+
+  // Four numbers, one per wheel fl, fr, rl, rr, each in range; `fallback` when left out.
+  WheelArray<double> optional_per_wheel(const std::string& key, Range range, double fallback) {
+    const std::string field = name_ + "." + key;
+    const YAML::Node value = node_[key];
+    seen_.insert(key);
+    WheelArray<double> out{fallback, fallback, fallback, fallback};
+    if (!value) return out;
+    if (!value.IsSequence() || value.size() != 4) throw_bad_input(field + ": must be a list of four numbers, fl, fr, rl, rr");
+    for (std::size_t i = 0; i < 4; ++i) {
+      double x = 0.0;
+      try {
+        x = value[i].as<double>();
+      } catch (const YAML::Exception&) {
+        throw_bad_input(field + "[" + std::to_string(i) + "]: is not a number");
+      }
+      const bool below = range.min_bound == Bound::inclusive ? x < range.min : x <= range.min;
+      if (!std::isfinite(x) || below || x > range.max) {
+        throw_bad_input(field + "[" + std::to_string(i) + "]: " + fixed(x, 6) + " is outside " + describe(range));
+      }
+      out[i] = x;
+    }
+    return out;
+  }
+
   int integer(const std::string& key, Range range) {
     const double x = number(key, range);
     if (x != std::floor(x)) throw_bad_input(name_ + "." + key + ": must be a whole number, got " + fixed(x, 6));
@@ -106,6 +152,8 @@ VehicleProfile parse_root(const YAML::Node& root) {
   p.steering.rate_max_radps = deg_to_rad(s.number("rate_max_deg_s", {0.0, 7200.0, Bound::exclusive}));
   p.steering.accel_max_radps2 = deg_to_rad(s.number("accel_max_deg_s2", {0.0, 1.0e6, Bound::exclusive}));
   p.steering.backlash_rad = deg_to_rad(s.number("backlash_deg", {0.0, 20.0}));
+  const WheelArray<double> home_deg = s.optional_per_wheel("home_offset_deg", {-360.0, 360.0}, 0.0);
+  for (std::size_t i = 0; i < 4; ++i) p.steering.home_offset_rad[i] = deg_to_rad(home_deg[i]);
   s.reject_unknown_keys();
 
   Section st(root, "stepper");
@@ -119,6 +167,8 @@ VehicleProfile parse_root(const YAML::Node& root) {
   p.drive.max_speed_mps = d.number("max_speed_mps", {0.0, 50.0, Bound::exclusive});
   p.drive.max_accel_mps2 = d.number("max_accel_mps2", {0.0, 100.0, Bound::exclusive});
   p.drive.motor_time_constant_s = d.number("motor_time_constant_s", {0.0, 10.0, Bound::exclusive});
+  p.drive.brake_decel_mps2 = d.optional_number("brake_decel_mps2", {0.0, 100.0, Bound::exclusive}, p.drive.max_accel_mps2);
+  p.drive.driver_brake = d.optional_flag("driver_brake", false);
   d.reject_unknown_keys();
 
   Section e(root, "encoder");

@@ -12,25 +12,20 @@ namespace {
 
 namespace fw = rowpilot::firmware;
 
-// The firmware's defaults from a profile: what its CONFIG would carry.
-fw::CoreDefaults defaults_of(const VehicleProfile& p, const EmulatorOptions& o) {
-  const link::protocol::Config c = link::to_wire_config(p, o.watchdog_ms);
+// What the firmware knows before any CONFIG.
+fw::CoreDefaults defaults_of(const EmulatorOptions& o) {
   fw::CoreDefaults d;
   d.watchdog_ms = o.watchdog_ms;
-  d.kp = link::protocol::gain_of_q16(c.kp_q16);
-  d.ki = link::protocol::gain_of_q16(c.ki_q16);
-  d.kd = link::protocol::gain_of_q16(c.kd_q16);
-  d.output_limit = static_cast<float>(c.output_limit_pct) / 100.0f;
-  d.steer_rate_steps_s = c.steer_rate_steps_s;
-  d.steer_accel_steps_s2 = c.steer_accel_steps_s2;
+  d.home_switches = o.home_switch_steps.has_value();
   d.telemetry_period_ms = static_cast<std::uint16_t>(std::lround(1000.0 / o.telemetry_hz));
   d.heartbeat_period_ms = static_cast<std::uint16_t>(o.heartbeat_period_ms);
-  d.tick_hz = static_cast<float>(link::protocol::kControlTickHz);  // to_wire_config checked the profile says the same
+  d.tick_hz = static_cast<float>(link::protocol::kControlTickHz);  // wire_units checks the profile says the same
   return d;
 }
 
 constexpr double kTimerUs = 4.0;  // Timer5: 4 us per count
 constexpr int kPlanMs = 4;        // step planning at 250 Hz, as on the Mega
+constexpr double kBrakeTauS = 0.03;  // a driver's brake input: the wheel stops within about 0.1 s
 
 }  // namespace
 
@@ -73,11 +68,12 @@ struct Encoder {
 
 struct FirmwareEmulator::State {
   State(const VehicleProfile& p, const EmulatorOptions& o)
-      : core(defaults_of(p, o)), home_switch_steps(o.home_switch_steps), units(link::wire_units(p)), max_speed_mps(p.drive.max_speed_mps), tau_s(p.drive.motor_time_constant_s),
+      : core(defaults_of(o)), home_switch_steps(o.home_switch_steps), estop_at_ms(o.estop_at_ms), units(link::wire_units(p)), max_speed_mps(p.drive.max_speed_mps), tau_s(p.drive.motor_time_constant_s),
         tick_ms(link::protocol::kControlTickMs) {}
 
   fw::Core core;
   std::optional<std::array<std::int32_t, 4>> home_switch_steps;
+  std::optional<std::uint32_t> estop_at_ms;
   std::array<std::int32_t, 4> power_up{};  // each axis's counter position at power-up, moved by homing's zeroing
   FirmwareUnits units;
   double max_speed_mps, tau_s;
@@ -87,6 +83,7 @@ struct FirmwareEmulator::State {
   std::array<Encoder, 4> encoders{};
   std::array<std::int32_t, 4> steps{}, step_inc{};
   std::array<std::int32_t, 4> step_acc{};
+  bool estop = false;
   std::vector<std::uint8_t> out;
 
   std::uint32_t since_boot() const { return now_ms - boot_ms; }
@@ -100,8 +97,10 @@ struct FirmwareEmulator::State {
   void step() {
     ++now_ms;
     const std::uint32_t t = since_boot();
+    if (estop_at_ms && t >= *estop_at_ms) estop = true;
     const double t0_us = (static_cast<double>(t) - 1.0) * 1000.0;
-    const double alpha = 1.0 - std::exp(-1e-3 / tau_s);
+    // A braked wheel stops on the driver's brake, faster than the motor's own response.
+    const double alpha = 1.0 - std::exp(-1e-3 / (core.brake() ? kBrakeTauS : tau_s));
     const double a_edges_per_m = units.speed_to_counts_per_tick(1.0) * units.tick_hz() / 2.0;  // 2x of the 4x counts
     for (std::size_t i = 0; i < 4; ++i) {
       speed_mps[i] += (static_cast<double>(core.duty(static_cast<int>(i))) * max_speed_mps - speed_mps[i]) * alpha;
@@ -124,12 +123,16 @@ struct FirmwareEmulator::State {
       for (std::size_t i = 0; i < 4; ++i) {
         step_inc[i] = inc[i];
         // No step since the counter was read (the ISR here runs in step()): zero it.
-        if ((zeroed & (1u << i)) != 0) power_up[i] -= steps[i], steps[i] = 0;
+        if ((zeroed & (1u << i)) != 0) {
+          const std::int32_t shift = core.zero_shift(static_cast<int>(i));
+          power_up[i] -= shift, steps[i] -= shift;
+        }
       }
     }
     if (static_cast<int>(t % static_cast<std::uint32_t>(tick_ms)) == 0) {
       float counts[4];
       for (std::size_t i = 0; i < 4; ++i) counts[i] = 2.0f * encoders[i].tick(static_cast<double>(t) * 1000.0);
+      core.set_estop(estop, steps.data());
       core.control_tick(counts);
     }
     drain();
@@ -139,11 +142,8 @@ struct FirmwareEmulator::State {
 FirmwareEmulator::FirmwareEmulator(const VehicleProfile& p, const EmulatorOptions& o, std::uint32_t now_ms)
     : s_(std::make_unique<State>(p, o)) {
   s_->now_ms = s_->boot_ms = now_ms;
-  if (o.home_switch_steps) {
-    s_->core.begin_homing();
-  } else {  // the emulated steering knows where it is: homed
-    s_->core.set_fault(link::protocol::kFaultNotHomed, false);
-  }
+  // Without home switches the emulated steering knows where it is: homed.
+  if (!o.home_switch_steps) s_->core.set_fault(link::protocol::kFaultNotHomed, false);
   s_->core.poll(0);  // the boot HEARTBEAT
   s_->drain();
 }
@@ -181,6 +181,8 @@ std::array<double, 4> FirmwareEmulator::steering_steps() const noexcept {
 }
 
 std::uint16_t FirmwareEmulator::faults() const noexcept { return s_->core.faults(); }
+void FirmwareEmulator::set_estop(bool pressed) noexcept { s_->estop = pressed; }
+bool FirmwareEmulator::brake() const noexcept { return s_->core.brake(); }
 std::uint16_t FirmwareEmulator::watchdog_ms() const noexcept { return s_->core.watchdog_ms(); }
 std::uint32_t FirmwareEmulator::frames_received() const noexcept { return s_->core.frames_received(); }
 std::uint32_t FirmwareEmulator::decode_errors() const noexcept { return s_->core.decode_errors(); }

@@ -20,7 +20,7 @@ namespace rowpilot::firmware_sim {
 
 namespace {
 // ATmega2560 data-space addresses (datasheet, register summary).
-constexpr int kPortA = 0x22, kPortC = 0x28;
+constexpr int kPortA = 0x22, kPortC = 0x28, kPortL = 0x10B;
 constexpr int kOcr3a = 0x98, kOcr3b = 0x9A, kOcr3c = 0x9C, kOcr4a = 0xA8;
 constexpr double kPwmTop = 799.0;
 // Gray code of a quadrature encoder: A in bit 0, B in bit 1.
@@ -46,7 +46,7 @@ struct AvrBoard::State {
     levels = static_cast<std::uint8_t>(high ? (levels | bit) : (levels & ~bit));
     avr_ioport_external_t e{};
     e.name = static_cast<unsigned char>(port) & 0x7F;
-    e.mask = port == 'B' ? 0xFF : (0x80 | 0x0F);  // port L: the jumper and the four switches
+    e.mask = port == 'B' ? 0xFF : (0x80 | 0x40 | 0x0F);  // port L: the jumper, the E-stop and the four switches
     e.value = levels;
     const bool b = port == 'B';
     avr_ioctl(avr, b ? AVR_IOCTL_IOPORT_SET_EXTERNAL('B') : AVR_IOCTL_IOPORT_SET_EXTERNAL('L'), &e);
@@ -93,8 +93,13 @@ AvrBoard::AvrBoard(const std::string& elf_path, const VehicleProfile& profile, c
   for (int pin = 0; pin < 8; ++pin) s_->drive('B', pin, false);
   // The homing jumper and the home switches (all to ground when closed).
   s_->drive('L', 7, !options_.homing_jumper);
+  s_->drive('L', 6, true);  // the E-stop released
   update_home_switches(true);
 }
+
+void AvrBoard::set_estop(bool pressed) { s_->drive('L', 6, !pressed); }
+
+bool AvrBoard::brake() const noexcept { return (s_->avr->data[kPortL] & 0x20) != 0; }
 
 void AvrBoard::update_home_switches(bool force) {
   for (std::size_t i = 0; i < 4; ++i) {

@@ -97,6 +97,7 @@ class StreamSession {
   StreamObserver& observer_;
   State state_ = State::opening;
   bool stop_requested_ = false;
+  bool estop_ = false;  // a TELEMETRY said the emergency stop was pressed
   bool opened_once_ = false;
   bool reconnecting_ = false;    // the waits belong to a reconnection
   double deadline_ = 0.0;        // of the current wait

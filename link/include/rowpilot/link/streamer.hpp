@@ -87,7 +87,9 @@ struct StreamOptions {
   int reconnect_timeout_ms = 5000;     // how long a vanished port is retried
   int ack_timeout_ms = 500;            // for the ACK of CONFIG
   int homing_timeout_ms = 30000;       // for the firmware's steering homing (a whole turn takes 8 s)
-  std::optional<protocol::Config> config;  // sent after each boot when set
+  // Sent after each boot, before anything else (to_wire_config of the
+  // profile): the firmware moves nothing until it has accepted one.
+  protocol::Config config;
   double linger_s = 0.5;               // telemetry still logged after STOP
   double progress_period_s = 0.5;
 };
@@ -99,6 +101,7 @@ enum class StreamEnd {
   no_heartbeat,      // the firmware never announced itself after opening
   config_refused,    // the firmware answered CONFIG with NACK, or not at all
   homing_timeout,    // the firmware was still homing its steering at the homing timeout; STOP sent
+  estop,             // the firmware reported its emergency stop pressed; STOP sent
 };
 [[nodiscard]] std::string_view to_string(StreamEnd end) noexcept;
 
@@ -120,6 +123,7 @@ struct StreamStats {
   std::uint16_t last_seq_sent = 0;
   std::optional<std::uint16_t> firmware_last_seq;  // what the latest TELEMETRY says it last received
   std::uint16_t firmware_faults = 0;               // latest TELEMETRY
+  std::uint16_t firmware_stale_setpoints = 0;      // SETPOINTs it dropped as replays or duplicates (latest TELEMETRY)
   std::optional<double> config_round_trip_ms;      // CONFIG sent to ACK received, when it was
   double stream_time_s = 0.0;                      // time since streaming began
 };

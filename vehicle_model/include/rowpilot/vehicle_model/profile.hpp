@@ -44,6 +44,9 @@ struct SteeringLimits {
   double rate_max_radps = 0.0;     // at the wheel, after the worm gear
   double accel_max_radps2 = 0.0;
   double backlash_rad = 0.0;       // dead band of the worm gear and linkage
+  // Per wheel: the angle at which its home switch's edge lies (where homing
+  // puts the axis), left is +. Only used when the board has home switches.
+  std::array<double, 4> home_offset_rad{};
 };
 
 struct Stepper {
@@ -57,6 +60,11 @@ struct Drive {
   double max_speed_mps = 0.0;  // wheel rim speed limit
   double max_accel_mps2 = 0.0;
   double motor_time_constant_s = 0.0;  // first-order hub motor + driver response
+  // How the firmware stops the wheels: braking under this deceleration (the
+  // PID following a falling setpoint), or, when the drivers have a brake
+  // input, cutting the drive and asserting it.
+  double brake_decel_mps2 = 0.0;
+  bool driver_brake = false;
 };
 
 struct Encoder {

@@ -29,16 +29,20 @@ struct EmulatorOptions {
   double telemetry_hz = 50.0;
   std::uint32_t heartbeat_period_ms = 1000;
   // Steering home switches: each closes this many steps on the negative side
-  // of its axis's power-up position, and the firmware homes at power-up (as
-  // the Mega does with its homing jumper closed). Unset: the emulated
-  // steering starts homed at step 0.
+  // of its axis's power-up position, and the firmware homes after its first
+  // valid CONFIG (as the Mega does with its homing jumper closed). Unset: the
+  // emulated steering starts homed at step 0.
   std::optional<std::array<std::int32_t, 4>> home_switch_steps;
+  // The emergency stop pressed at this time (ms since power-up) and held: the
+  // firmware's E-stop input (docs/firmware.md). Unset: never pressed.
+  std::optional<std::uint32_t> estop_at_ms;
 };
 
 class FirmwareEmulator {
  public:
-  // Throws rowpilot::Error (bad_input) when the profile's gains or steering
-  // limits do not fit the firmware's fields (as its CONFIG would not).
+  // Nothing moves until a valid CONFIG arrives, as on the Mega. Throws
+  // rowpilot::Error (bad_input) for a profile whose units the wire cannot
+  // carry (link::wire_units).
   FirmwareEmulator(const VehicleProfile& profile, const EmulatorOptions& options, std::uint32_t now_ms);
   ~FirmwareEmulator();
   FirmwareEmulator(FirmwareEmulator&&) noexcept;
@@ -55,6 +59,10 @@ class FirmwareEmulator {
   [[nodiscard]] std::array<double, 4> wheel_speed_counts_x16() const noexcept;
   [[nodiscard]] std::array<double, 4> steering_steps() const noexcept;
   [[nodiscard]] std::uint16_t faults() const noexcept;
+  // The emergency-stop input, pressed or released from now on (read at every control tick).
+  void set_estop(bool pressed) noexcept;
+  // Whether the firmware asserts the drivers' brake input.
+  [[nodiscard]] bool brake() const noexcept;
   [[nodiscard]] std::uint16_t watchdog_ms() const noexcept;
   [[nodiscard]] std::uint32_t frames_received() const noexcept;
   [[nodiscard]] std::uint32_t decode_errors() const noexcept;

@@ -20,7 +20,7 @@
 namespace rowpilot::firmware_sim {
 
 struct AvrBoardOptions {
-  bool homing_jumper = false;  // PL7 grounded: the firmware homes at power-up
+  bool homing_jumper = false;  // PL7 grounded: home switches fitted, the firmware homes after the first CONFIG
   // Where each axis's home switch closes: this many steps on the negative
   // side of its power-up position (0: it is at home already).
   std::array<std::int32_t, 4> home_offset_steps{};
@@ -47,6 +47,10 @@ class AvrBoard {
   [[nodiscard]] double duty(int wheel) const noexcept;
   // A wheel held (a stone, a rut): it does not turn whatever its duty.
   void set_wheel_blocked(int wheel, bool blocked) noexcept { blocked_[static_cast<std::size_t>(wheel)] = blocked; }
+  // The emergency stop (PL6, to ground when pressed) from now on.
+  void set_estop(bool pressed);
+  // Whether the firmware drives the drivers' brake output (PL5) high.
+  [[nodiscard]] bool brake() const noexcept;
   // STEP pulses counted (signed by DIR) since power-up.
   [[nodiscard]] std::int32_t steps(int axis) const noexcept { return steps_[static_cast<std::size_t>(axis)]; }
 

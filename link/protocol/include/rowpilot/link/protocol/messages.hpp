@@ -1,5 +1,5 @@
 #pragma once
-// The payloads of protocol version 1 (docs/protocol.md gives every field's
+// The payloads of protocol version 2 (docs/protocol.md gives every field's
 // offset, type, unit and range). Units are the firmware's
 // (vehicle_model/firmware_units.hpp): steering in stepper steps from straight
 // ahead (left is +), wheel speed in encoder counts per control tick times 16
@@ -12,9 +12,9 @@ namespace rowpilot {
 namespace link {
 namespace protocol {
 
-// The firmware of protocol version 1 runs its wheel-speed loop at this fixed
-// rate, and wheel speeds on the wire are counts per one of its ticks. CONFIG
-// does not carry the rate: a host must convert with the same one
+// The firmware runs its wheel-speed loop at this fixed rate, and wheel speeds
+// on the wire are counts per one of its ticks. CONFIG carries the rate the
+// host converts with, and the firmware refuses any other
 // (link::to_wire_config refuses a profile whose control.tick_hz differs).
 constexpr std::uint16_t kControlTickHz = 100;
 constexpr std::uint16_t kControlTickMs = 1000 / kControlTickHz;
@@ -35,6 +35,24 @@ enum FaultBit : std::uint16_t {
   kFaultExpired = 1u << 5,       // the last SETPOINT's validity ran out: motors stopped
   kFaultStopped = 1u << 6,       // a STOP was received; the next SETPOINT clears it
   kFaultHoming = 1u << 7,        // the steering is homing: motors stopped, SETPOINTs refused (NACK not_now)
+  kFaultEStop = 1u << 8,         // the emergency-stop input was pressed: drive cut, steering held, until released and a STOP
+};
+
+// TELEMETRY's status bits.
+enum StatusBit : std::uint8_t {
+  kStatusReceived = 1u << 0,  // a valid frame has come from the host since power-up (last_seq is its seq)
+  kStatusEStopInput = 1u << 1,  // the emergency-stop input is pressed now
+  kStatusBrake = 1u << 2,       // the motor drivers' brake input is asserted now
+};
+
+// CONFIG's ranges (docs/protocol.md); the firmware answers NACK out_of_range
+// to a CONFIG outside them.
+constexpr std::uint16_t kMinWatchdogMs = 20;
+constexpr std::uint16_t kMaxWatchdogMs = 2000;
+constexpr std::uint16_t kMaxSteerRateStepsS = 10000;  // what the step ISR can generate
+// CONFIG flags.
+enum ConfigFlag : std::uint8_t {
+  kConfigDriverBrake = 1u << 0,  // the motor drivers have a brake input: cut the drive and assert it whenever the wheels must stop
 };
 
 struct Setpoint {
@@ -48,8 +66,10 @@ struct Telemetry {
   std::int16_t speed_counts_x16[4] = {};  // measured by the encoders
   std::int16_t angle_steps[4] = {};       // stepper positions
   std::uint16_t faults = 0;
-  std::uint16_t last_seq = 0;  // sequence number of the last valid frame received
+  std::uint16_t last_seq = 0;  // sequence number of the last valid frame received (see kStatusReceived)
   std::uint32_t time_ms = 0;   // firmware clock since power-up
+  std::uint8_t status = 0;     // StatusBit
+  std::uint16_t stale_setpoints = 0;  // SETPOINTs dropped as older than the last applied one (saturating)
 };
 
 struct Heartbeat {
@@ -65,10 +85,16 @@ struct Config {
   std::uint16_t kp_q16 = 0;  // PWM duty (1 = full) per (count/tick) of speed error, times 65536
   std::uint16_t ki_q16 = 0;  // the same per (count/tick x s) of integrated error
   std::uint16_t kd_q16 = 0;  // the same per (count/tick / s) of error change
-  std::uint8_t output_limit_pct = 100;
-  std::uint16_t watchdog_ms = 200;
-  std::uint16_t steer_rate_steps_s = 0;
-  std::uint16_t steer_accel_steps_s2 = 0;
+  std::uint8_t output_limit_pct = 100;    // 1 .. 100
+  std::uint16_t watchdog_ms = 200;        // kMinWatchdogMs .. kMaxWatchdogMs
+  std::uint16_t steer_rate_steps_s = 0;   // 1 .. kMaxSteerRateStepsS
+  std::uint16_t steer_accel_steps_s2 = 0; // >= 1
+  std::uint16_t control_tick_hz = kControlTickHz;  // must be the firmware's
+  std::int16_t angle_min_steps[4] = {};   // each axis's steering range: min <= 0 <= max, min < max
+  std::int16_t angle_max_steps[4] = {};
+  std::int16_t home_offset_steps[4] = {}; // where each axis is at its home switch's edge, steps from straight ahead
+  std::uint16_t brake_decel_x16 = 0;      // braking: counts per tick x 16 by which the speed setpoint falls per tick, >= 1
+  std::uint8_t flags = 0;                 // ConfigFlag
 };
 
 struct Ack {
@@ -124,6 +150,8 @@ constexpr Frame to_frame(const Telemetry& m, std::uint16_t seq) {
   put_u16(f.payload + 16, m.faults);
   put_u16(f.payload + 18, m.last_seq);
   put_u32(f.payload + 20, m.time_ms);
+  f.payload[24] = m.status;
+  put_u16(f.payload + 25, m.stale_setpoints);
   return f;
 }
 constexpr Frame to_frame(const Heartbeat& m, std::uint16_t seq) {
@@ -145,6 +173,12 @@ constexpr Frame to_frame(const Config& m, std::uint16_t seq) {
   put_u16(f.payload + 7, m.watchdog_ms);
   put_u16(f.payload + 9, m.steer_rate_steps_s);
   put_u16(f.payload + 11, m.steer_accel_steps_s2);
+  put_u16(f.payload + 13, m.control_tick_hz);
+  for (int i = 0; i < 4; ++i) put_i16(f.payload + 15 + 2 * i, m.angle_min_steps[i]);
+  for (int i = 0; i < 4; ++i) put_i16(f.payload + 23 + 2 * i, m.angle_max_steps[i]);
+  for (int i = 0; i < 4; ++i) put_i16(f.payload + 31 + 2 * i, m.home_offset_steps[i]);
+  put_u16(f.payload + 39, m.brake_decel_x16);
+  f.payload[41] = m.flags;
   return f;
 }
 constexpr Frame to_frame(const Ack& m, std::uint16_t seq) {
@@ -184,6 +218,8 @@ constexpr bool parse(const Frame& f, Telemetry& out) {
   out.faults = get_u16(f.payload + 16);
   out.last_seq = get_u16(f.payload + 18);
   out.time_ms = get_u32(f.payload + 20);
+  out.status = f.payload[24];
+  out.stale_setpoints = get_u16(f.payload + 25);
   return true;
 }
 constexpr bool parse(const Frame& f, Heartbeat& out) {
@@ -196,15 +232,32 @@ constexpr bool parse(const Frame& f, Stop& out) {
   out.reason = static_cast<StopReason>(f.payload[0]);
   return true;
 }
+// A CONFIG within every documented range (see Config); `out` unchanged otherwise.
 constexpr bool parse(const Frame& f, Config& out) {
-  if (f.type != FrameType::config || f.payload[6] > 100 || get_u16(f.payload + 7) == 0) return false;
-  out.kp_q16 = get_u16(f.payload + 0);
-  out.ki_q16 = get_u16(f.payload + 2);
-  out.kd_q16 = get_u16(f.payload + 4);
-  out.output_limit_pct = f.payload[6];
-  out.watchdog_ms = get_u16(f.payload + 7);
-  out.steer_rate_steps_s = get_u16(f.payload + 9);
-  out.steer_accel_steps_s2 = get_u16(f.payload + 11);
+  if (f.type != FrameType::config) return false;
+  Config c;
+  c.kp_q16 = get_u16(f.payload + 0);
+  c.ki_q16 = get_u16(f.payload + 2);
+  c.kd_q16 = get_u16(f.payload + 4);
+  c.output_limit_pct = f.payload[6];
+  c.watchdog_ms = get_u16(f.payload + 7);
+  c.steer_rate_steps_s = get_u16(f.payload + 9);
+  c.steer_accel_steps_s2 = get_u16(f.payload + 11);
+  c.control_tick_hz = get_u16(f.payload + 13);
+  for (int i = 0; i < 4; ++i) {
+    c.angle_min_steps[i] = get_i16(f.payload + 15 + 2 * i);
+    c.angle_max_steps[i] = get_i16(f.payload + 23 + 2 * i);
+    c.home_offset_steps[i] = get_i16(f.payload + 31 + 2 * i);
+    if (!(c.angle_min_steps[i] <= 0 && c.angle_max_steps[i] >= 0 && c.angle_min_steps[i] < c.angle_max_steps[i])) return false;
+  }
+  c.brake_decel_x16 = get_u16(f.payload + 39);
+  c.flags = f.payload[41];
+  if (c.output_limit_pct < 1 || c.output_limit_pct > 100) return false;
+  if (c.watchdog_ms < kMinWatchdogMs || c.watchdog_ms > kMaxWatchdogMs) return false;
+  if (c.steer_rate_steps_s < 1 || c.steer_rate_steps_s > kMaxSteerRateStepsS || c.steer_accel_steps_s2 < 1) return false;
+  if (c.control_tick_hz != kControlTickHz || c.brake_decel_x16 < 1) return false;
+  if ((c.flags & ~kConfigDriverBrake) != 0) return false;
+  out = c;
   return true;
 }
 constexpr bool parse(const Frame& f, Ack& out) {

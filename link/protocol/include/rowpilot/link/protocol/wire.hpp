@@ -1,5 +1,5 @@
 #pragma once
-// rowpilot wire protocol, version 1 (docs/protocol.md): the frames between the
+// rowpilot wire protocol, version 2 (docs/protocol.md): the frames between the
 // host and the Arduino Mega firmware. Freestanding C++: no heap, no
 // exceptions, nothing beyond <cstdint> and <cstddef>, so the same header
 // compiles for the host and for avr-gcc.
@@ -37,10 +37,10 @@ namespace rowpilot {
 namespace link {
 namespace protocol {
 
-constexpr std::uint8_t kVersion = 1;
+constexpr std::uint8_t kVersion = 2;
 constexpr std::size_t kHeaderSize = 5;
 constexpr std::size_t kCrcSize = 2;
-constexpr std::size_t kMaxPayload = 32;
+constexpr std::size_t kMaxPayload = 42;  // the largest payload, CONFIG's
 constexpr std::size_t kMaxFrame = kHeaderSize + kMaxPayload + kCrcSize;
 // COBS adds one byte per 254 and the delimiter follows.
 constexpr std::size_t kMaxEncoded = kMaxFrame + kMaxFrame / 254 + 2;
@@ -60,10 +60,10 @@ enum class FrameType : std::uint8_t {
 constexpr std::size_t payload_size(FrameType t) {
   switch (t) {
     case FrameType::setpoint: return 19;
-    case FrameType::telemetry: return 24;
+    case FrameType::telemetry: return 27;
     case FrameType::heartbeat: return 4;
     case FrameType::stop: return 1;
-    case FrameType::config: return 13;
+    case FrameType::config: return 42;
     case FrameType::ack: return 3;
     case FrameType::nack: return 4;
     case FrameType::error: return 3;
