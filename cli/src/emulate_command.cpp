@@ -73,6 +73,7 @@ void serve_avr(const EmulateOptions& o, const std::optional<std::array<std::int3
   const auto t0 = std::chrono::steady_clock::now();
   std::uint8_t buffer[256];
   while (!g_stop && (o.duration_s <= 0.0 || board.time_s() < o.duration_s)) {
+    if (o.estop_at_s && board.time_s() >= *o.estop_at_s) board.set_estop(true);  // PL6 pulled low, and held
     const ssize_t n = ::read(fd, buffer, sizeof buffer);
     if (n > 0) board.write_uart(buffer, static_cast<std::size_t>(n));
     board.run_for(0.001);
@@ -83,7 +84,7 @@ void serve_avr(const EmulateOptions& o, const std::optional<std::array<std::int3
   }
   std::cerr << "simulated firmware: " << fixed(board.time_s(), 1) << " s\n";
 #else
-  (void)o, (void)home, (void)vehicle, (void)pty;
+  (void)o, (void)home, (void)vehicle, (void)pty;  // --estop-at too: there is no board
   throw_bad_input("--avr: this rowpilot was built without simavr (libsimavr-dev) or avr-gcc");
 #endif
 }
@@ -94,9 +95,6 @@ int run_emulate(const EmulateOptions& o) {
   if (!(o.telemetry_hz > 0.0 && o.telemetry_hz <= 1000.0)) throw_bad_input("--telemetry-hz must be in (0, 1000]");
   const std::optional<std::array<std::int32_t, 4>> home = home_switches(o);
   if (o.estop_at_s && !(*o.estop_at_s >= 0.0 && *o.estop_at_s <= 86400.0)) throw_bad_input("--estop-at must be in [0, 86400] s");
-  if (o.estop_at_s && !o.avr_elf.empty()) {
-    throw_bad_input("--estop-at: the simulated board (--avr) does not model the E-stop pin yet; use the emulator without --avr");
-  }
   const VehicleProfile vehicle = load_vehicle_profile(o.vehicle_path);
   link::PseudoTerminal pty = link::PseudoTerminal::open();
   if (!o.link_path.empty()) {

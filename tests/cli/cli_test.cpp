@@ -296,6 +296,18 @@ TEST(CliStream, StreamsABenchProfileToTheEmulatorLosingNothing) {
   std::filesystem::remove(log);
 }
 
+// The board's emergency stop pressed mid-stream: stream sends STOP, says so
+// and exits 4; the firmware's TELEMETRY carries the latched fault.
+TEST(CliStream, AnEStopEndsTheStreamWithExitFour) {
+  const auto port = start_emulator("rowpilot_cli_stream_estop", 8, "--estop-at 1.5");
+  ASSERT_TRUE(std::filesystem::exists(port));
+  const Invocation r = rowpilot("stream --port " + port.string() + " --vehicle " + kVehicle + " --profile paper-case2 --duration 5 --quiet");
+  EXPECT_EQ(r.exit_code, 4) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("emergency stop"));
+  EXPECT_THAT(r.out, HasSubstr("E-stop"));  // the faults at the end
+  EXPECT_THAT(r.out, HasSubstr("STOP sent"));
+}
+
 // An emulated board that homes its steering at power-up: stream waits for
 // it (the log says so), then streams without a refused setpoint.
 TEST(CliStream, WaitsForTheSteeringToHome) {
