@@ -4,6 +4,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "rowpilot/link/wire_units.hpp"
 #include "output.hpp"
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/format.hpp"
@@ -49,6 +50,13 @@ int run_check(const VehicleOptions& o) {
                                fixed(u.speed_to_counts_per_tick(p.drive.max_speed_mps), 1) + " counts per tick, " +
                                fixed(u.speed_to_counts_per_tick(p.drive.max_speed_mps) * u.tick_hz() / 1000.0, 1) +
                                " k edges/s per wheel");
+  // What the firmware will be told, and that it fits (exit 2 naming the field if not).
+  const link::protocol::Config cfg = link::to_wire_config(p, 200);
+  out += line("CONFIG", "steering " + std::to_string(cfg.angle_min_steps[0]) + " .. " + std::to_string(cfg.angle_max_steps[0]) +
+                            " steps at up to " + std::to_string(cfg.steer_rate_steps_s) + " steps/s, braking " +
+                            std::to_string(cfg.brake_decel_x16) + "/16 counts per tick per tick (" + fixed(p.drive.brake_decel_mps2, 2) +
+                            " m/s^2)" + (p.drive.driver_brake ? ", driver brake" : "") + "; top speed below the firmware's " +
+                            std::to_string(link::protocol::kMaxPlausibleCountsPerTick) + " counts per tick");
   emit(o.out_path, out);
   return 0;
 }

@@ -206,7 +206,7 @@ struct CoreDefaults {
   // wheel driven against its motion by a quarter of the output limit or more
   // that does not slow down for this long (A and B swapped: the loop's
   // feedback is positive and the wheel runs away).
-  float encoder_max_counts_per_tick = 1000.0f;
+  float encoder_max_counts_per_tick = static_cast<float>(link::protocol::kMaxPlausibleCountsPerTick);
   uint16_t encoder_against_ms = 300;
   // Homing (HomingAxis): seek fast, pull off, locate the switch's edge slowly.
   float home_seek_steps_s = 3000.0f;    // 45 deg/s at the module

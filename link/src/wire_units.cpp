@@ -32,7 +32,14 @@ FirmwareUnits wire_units(const VehicleProfile& p) {
                     std::to_string(protocol::kVersion) + " runs its wheel loop at " + std::to_string(protocol::kControlTickHz) +
                     " Hz and wheel speeds on the wire are counts per its tick (docs/protocol.md)");
   }
-  return FirmwareUnits(p);
+  const FirmwareUnits units(p);
+  const double top = units.speed_to_counts_per_tick(p.drive.max_speed_mps);
+  if (top >= protocol::kMaxPlausibleCountsPerTick) {
+    throw_bad_input("drive.max_speed_mps: " + fixed(p.drive.max_speed_mps, 2) + " m/s is " + fixed(top, 0) +
+                    " encoder counts per tick, and the firmware takes a rate over " + std::to_string(protocol::kMaxPlausibleCountsPerTick) +
+                    " for an encoder fault (docs/protocol.md, Units)");
+  }
+  return units;
 }
 
 protocol::WireMode to_wire(SteeringMode mode) noexcept {

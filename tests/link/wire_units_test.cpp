@@ -101,5 +101,20 @@ TEST(WireUnits, TheFirmwareDecodesTheGainsTheHostEncodes) {
   EXPECT_EQ(protocol::gain_of_q16(65535), 65535.0f / 65536.0f);
 }
 
+// A top speed the firmware would read as an encoder fault is refused before anything is sent.
+TEST(WireUnits, ATopSpeedThatReadsAsAnEncoderFaultIsRefused) {
+  VehicleProfile p = test::paper_prototype();
+  p.drive.max_speed_mps = 8.0;  // 940 counts per tick: fine
+  EXPECT_NO_THROW((void)wire_units(p));
+  p.drive.max_speed_mps = 9.0;  // 1058
+  try {
+    (void)wire_units(p);
+    ADD_FAILURE() << "9 m/s was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("drive.max_speed_mps"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("encoder fault"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace rowpilot::link

@@ -26,7 +26,9 @@ namespace rowpilot::link {
 
 // The profile's firmware units as the wire uses them. Throws rowpilot::Error
 // (bad_input) when its control.tick_hz is not the firmware's fixed tick
-// (protocol::kControlTickHz): speeds would go out in counts per another tick.
+// (protocol::kControlTickHz): speeds would go out in counts per another tick;
+// or when its top speed reaches the rate the firmware takes for an encoder
+// fault (protocol::kMaxPlausibleCountsPerTick).
 [[nodiscard]] FirmwareUnits wire_units(const VehicleProfile& profile);
 
 // The CONFIG that carries a profile's PID gains, output limit and steering

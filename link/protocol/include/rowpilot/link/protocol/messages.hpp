@@ -19,6 +19,11 @@ namespace protocol {
 constexpr std::uint16_t kControlTickHz = 100;
 constexpr std::uint16_t kControlTickMs = 1000 / kControlTickHz;
 
+// A measured wheel rate above this many counts per tick (not x 16) is no
+// wheel's: the firmware takes it for an encoder fault (TELEMETRY bit 3), so
+// a vehicle's top speed must stay below it.
+constexpr std::uint16_t kMaxPlausibleCountsPerTick = 1000;
+
 // CONFIG's gains are unsigned Q0.16: the gain times 65536.
 constexpr double kGainQ16Scale = 65536.0;
 constexpr float gain_of_q16(std::uint16_t q) { return static_cast<float>(q) / static_cast<float>(kGainQ16Scale); }
