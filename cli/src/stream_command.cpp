@@ -61,6 +61,7 @@ struct StreamCliOptions {
   bool closed_loop = false;
   std::string svg_path;
   std::string pose_udp;
+  bool pose_bind_nonlocal = false;
   std::string pose_format = "text";
   std::string controller = "4ws";
 };
@@ -116,6 +117,7 @@ void check_options(const StreamCliOptions& o) {
   if (o.closed_loop && o.plan_path.empty()) throw_bad_input("--closed-loop follows a --plan");
   if (!o.svg_path.empty() && !o.closed_loop) throw_bad_input("--svg draws the odometry of a --closed-loop run");
   if (!o.pose_udp.empty() && !o.closed_loop) throw_bad_input("--pose-udp feeds the tracker of a --closed-loop run");
+  if (o.pose_bind_nonlocal && o.pose_udp.empty()) throw_bad_input("--pose-bind-nonlocal goes with --pose-udp HOST:PORT");
   if (o.duration_s < 0.0 || !std::isfinite(o.duration_s)) throw_bad_input("--duration must be a positive number of seconds");
 }
 
@@ -162,6 +164,16 @@ StreamJob plan_job(const StreamCliOptions& o, const VehicleProfile& vehicle) {
       at = pipeline::parse_udp_endpoint(o.pose_udp);
     } catch (const Error& e) {
       throw Error(e.kind(), std::string("--pose-udp: ") + e.what());
+    }
+    // Poses steer the robot and are not authenticated: anything off this
+    // machine must be asked for, and is warned about.
+    if (!at.loopback()) {
+      if (!o.pose_bind_nonlocal) {
+        throw_bad_input("--pose-udp: " + at.host + " is not a loopback address: any machine that can reach it could steer the robot with "
+                        "unauthenticated poses; give --pose-bind-nonlocal to bind it anyway");
+      }
+      std::cerr << "rowpilot: warning: poses from UDP " << at.host << ":" << at.port
+                << " are not authenticated: anything that can send to it steers the robot\n";
     }
     job.poses = std::make_unique<UdpPoseInput>(at.host, at.port, pipeline::make_pose_decoder(*format, origin));
     job.what += ", " + o.pose_format + " poses from UDP " + at.host + ":" + std::to_string(at.port);
@@ -318,6 +330,8 @@ Run add_stream_command(CLI::App& app) {
   cmd->add_option("--pose-udp", o->pose_udp,
                   "With --closed-loop: [HOST:]PORT receiving UDP poses 'x_m y_m yaw_rad' in the plan's frame (docs/formats.md); "
                   "odometry is reset to each");
+  cmd->add_flag("--pose-bind-nonlocal", o->pose_bind_nonlocal,
+                "With --pose-udp HOST:PORT: allow a HOST other than loopback (unauthenticated poses from the network; a warning is printed)");
   cmd->add_option("--pose-format", o->pose_format,
                   "For --pose-udp: text ('x_m y_m yaw_rad' in the plan's frame) or nmea (GGA + HDT, needs a WGS84 plan)")
       ->capture_default_str();

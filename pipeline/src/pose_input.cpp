@@ -171,6 +171,11 @@ std::unique_ptr<PoseDecoder> make_pose_decoder(PoseFormat format, const std::opt
   return std::make_unique<NmeaPoseDecoder>(*origin);
 }
 
+bool UdpEndpoint::loopback() const noexcept {
+  in_addr a{};
+  return ::inet_pton(AF_INET, host.c_str(), &a) == 1 && (ntohl(a.s_addr) >> 24) == 127;
+}
+
 UdpEndpoint parse_udp_endpoint(std::string_view text) {
   UdpEndpoint e;
   const auto colon = text.rfind(':');

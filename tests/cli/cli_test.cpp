@@ -434,6 +434,12 @@ TEST(CliStream, FollowsAPlanClosedLoopOnTheFirmwaresOdometry) {
   EXPECT_THAT(r.out, HasSubstr("closed loop: 1 of 1 segments"));
   EXPECT_THAT(r.out, testing::ContainsRegex("cross-track RMS [0-4]\\.[0-9] cm"));
   EXPECT_EQ(rowpilot("stream --port " + port.string() + " --vehicle " + kVehicle + " --profile paper-case1 --closed-loop").exit_code, 2);
+  // Unauthenticated poses from off this machine only when asked for.
+  const Invocation open = rowpilot("stream --port /dev/null --vehicle " + kVehicle + " --plan " + plan.string() +
+                                   " --closed-loop --pose-udp 0.0.0.0:5601");
+  EXPECT_EQ(open.exit_code, 2) << open.out;
+  EXPECT_THAT(open.out, HasSubstr("--pose-bind-nonlocal"));
+  EXPECT_EQ(rowpilot("stream --port /dev/null --vehicle " + kVehicle + " --profile paper-case1 --pose-bind-nonlocal").exit_code, 2);
   std::filesystem::remove(plan);
 }
 

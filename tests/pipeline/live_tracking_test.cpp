@@ -195,6 +195,11 @@ TEST(PoseInput, EndpointsAndFormatsFromText) {
   const UdpEndpoint any = parse_udp_endpoint("0.0.0.0:5601");
   EXPECT_EQ(any.host, "0.0.0.0");
   EXPECT_EQ(any.port, 5601);
+  EXPECT_TRUE(local.loopback());
+  EXPECT_FALSE(any.loopback());
+  EXPECT_TRUE(parse_udp_endpoint("127.3.2.1:9").loopback());
+  EXPECT_FALSE(parse_udp_endpoint("192.168.1.20:9").loopback());
+  EXPECT_FALSE(parse_udp_endpoint("localhost:9").loopback()) << "names are not resolved: only addresses";
   for (const char* bad : {"", "x", "56o0", "0", "65536", "host:", "-1"}) EXPECT_THROW((void)parse_udp_endpoint(bad), Error) << bad;
   EXPECT_EQ(parse_pose_format("text"), PoseFormat::text);
   EXPECT_EQ(parse_pose_format("nmea"), PoseFormat::nmea);

@@ -94,6 +94,9 @@ enum class PoseFormat { text, nmea };
 struct UdpEndpoint {
   std::string host = "127.0.0.1";
   int port = 0;
+  // Whether the host is an IPv4 loopback address (127.0.0.0/8): only this
+  // machine can send to it.
+  [[nodiscard]] bool loopback() const noexcept;
 };
 // "PORT" (on the loopback address) or "HOST:PORT". Throws rowpilot::Error
 // (bad_input) for a port that is not a number in [1, 65535].
