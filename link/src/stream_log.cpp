@@ -40,7 +40,7 @@ std::string csv_text(std::string_view text) {
   return q + "\"";
 }
 
-constexpr int kColumns = 27;  // as in header()
+constexpr int kColumns = 29;  // as in header()
 
 }  // namespace
 
@@ -50,7 +50,7 @@ std::string_view CsvStreamLog::header() noexcept {
          "speed_x16_fl,speed_x16_fr,speed_x16_rl,speed_x16_rr,"
          "valid_ms,faults,last_seq,firmware_time_ms,"
          "angle_deg_fl,angle_deg_fr,angle_deg_rl,angle_deg_rr,"
-         "speed_mps_fl,speed_mps_fr,speed_mps_rl,speed_mps_rr,note";
+         "speed_mps_fl,speed_mps_fr,speed_mps_rl,speed_mps_rr,status,stale_setpoints,note";
 }
 
 CsvStreamLog::CsvStreamLog(std::ostream& out, const FirmwareUnits& units) : out_(out), units_(units) {
@@ -60,7 +60,7 @@ CsvStreamLog::CsvStreamLog(std::ostream& out, const FirmwareUnits& units) : out_
 void CsvStreamLog::on_frame(double host_time_s, Direction direction, const Frame& f, double stream_time_s) {
   std::string row = num(host_time_s, "%.4f") + (direction == Direction::host_to_firmware ? ",tx," : ",rx,") +
                     std::string(type_name(f.type)) + "," + std::to_string(f.seq) + "," + num(stream_time_s, "%.4f") + ",";
-  std::string fields[kColumns - 6];  // mode .. speed_mps_rr: empty unless the frame has them
+  std::string fields[kColumns - 6];  // mode .. stale_setpoints: empty unless the frame has them
   std::string note;
   const auto put_wheels = [&](const auto& m) {
     const WheelStates w = wheels_of(m, units_);
@@ -80,6 +80,8 @@ void CsvStreamLog::on_frame(double host_time_s, Direction direction, const Frame
     fields[10] = std::to_string(t.faults);
     fields[11] = std::to_string(t.last_seq);
     fields[12] = std::to_string(t.time_ms);
+    fields[21] = std::to_string(t.status);
+    fields[22] = std::to_string(t.stale_setpoints);
   } else if (Heartbeat h; parse(f, h)) {
     fields[12] = std::to_string(h.time_ms);
   } else if (Stop st; parse(f, st)) {

@@ -188,6 +188,38 @@ TEST(Streamer, EndToEndOverAPtyLosesNothingLogsTelemetryAndStops) {
   EXPECT_EQ(rows(",tx,"), r.stats.frames_sent);
   EXPECT_EQ(rows(",rx,TELEMETRY,"), r.stats.telemetry_received);
   EXPECT_EQ(rows(",tx,STOP,"), 1u);
+  // TELEMETRY rows carry the status bits and the stale count, where the header says.
+  const auto cells = [](const std::string& line) {
+    std::vector<std::string> out(1);
+    for (char c : line) {
+      if (c == ',') {
+        out.emplace_back();
+      } else {
+        out.back().push_back(c);
+      }
+    }
+    return out;
+  };
+  std::istringstream lines(text);
+  std::string line;
+  std::getline(lines, line);
+  const std::vector<std::string> header = cells(line);
+  ASSERT_EQ(header.size(), 29u);
+  const auto column = [&](const std::string& name) { return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin()); };
+  std::size_t telemetry_rows = 0;
+  bool received = false;  // TELEMETRY flows from power-up: "received" is set from CONFIG on, and stays
+  while (std::getline(lines, line)) {
+    const std::vector<std::string> row = cells(line);
+    if (row.size() < 3 || row[2] != "TELEMETRY") continue;
+    ASSERT_EQ(row.size(), header.size()) << line;
+    const bool now = (std::stoi(row[column("status")]) & kStatusReceived) != 0;
+    EXPECT_TRUE(now || !received) << line;
+    received = now;
+    EXPECT_EQ(row[column("stale_setpoints")], "0") << line;
+    ++telemetry_rows;
+  }
+  EXPECT_TRUE(received);
+  EXPECT_EQ(telemetry_rows, r.stats.telemetry_received);
 }
 
 // A live source that produces for a while, then hangs, then ends.
