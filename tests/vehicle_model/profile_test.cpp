@@ -119,6 +119,15 @@ TEST(VehicleProfile, OutOfRangeUnknownAndMalformedAreRefused) {
   EXPECT_THAT(error_of("geometry: {wheelbase_m: 0.5"), HasSubstr("not valid YAML"));
   EXPECT_THAT(error_of("- a\n- list\n"), HasSubstr("must be a mapping"));
   EXPECT_THAT(error_of(""), HasSubstr("must be a mapping"));
+  // Per-wheel lists: four numbers, each checked as a single number would be and named by its index.
+  const std::string offsets = "angle_max_deg: 60\n  home_offset_deg: ";
+  EXPECT_THAT(error_of(replace("angle_max_deg: 60", offsets + "[1, 2, 3]")),
+              HasSubstr("steering.home_offset_deg: must be a list of four numbers, fl, fr, rl, rr"));
+  EXPECT_THAT(error_of(replace("angle_max_deg: 60", offsets + "[1, 2, 400, 4]")),
+              HasSubstr("steering.home_offset_deg[2]: 400 is outside [-360.000000, 360.000000]"));
+  EXPECT_THAT(error_of(replace("angle_max_deg: 60", offsets + "[1, .nan, 3, 4]")), HasSubstr("steering.home_offset_deg[1]: must be finite"));
+  EXPECT_THAT(error_of(replace("angle_max_deg: 60", offsets + "[x, 2, 3, 4]")), HasSubstr("steering.home_offset_deg[0]: 'x' is not a number"));
+  EXPECT_THAT(error_of(replace("angle_max_deg: 60", offsets + "[[1], 2, 3, 4]")), HasSubstr("steering.home_offset_deg[0]: must be a number"));
 }
 
 TEST(VehicleProfile, CrossFieldChecksNameTheFields) {

@@ -36,11 +36,8 @@ class Section {
     if (!node_.IsMap()) throw_bad_input(name_ + ": must be a mapping of fields");
   }
 
-  double number(const std::string& key, Range range) {
-    const std::string field = name_ + "." + key;
-    const YAML::Node value = node_[key];
-    seen_.insert(key);
-    if (!value) throw_bad_input(field + ": missing");
+  // A present value: a finite number within `range`, or an error naming `field`.
+  static double checked_number(const YAML::Node& value, const std::string& field, Range range) {
     if (!value.IsScalar()) throw_bad_input(field + ": must be a number");
     double x = 0.0;
     try {
@@ -52,6 +49,14 @@ class Section {
     const bool below = range.min_bound == Bound::inclusive ? x < range.min : x <= range.min;
     if (below || x > range.max) throw_bad_input(field + ": " + value.Scalar() + " is outside " + describe(range));
     return x;
+  }
+
+  double number(const std::string& key, Range range) {
+    const std::string field = name_ + "." + key;
+    const YAML::Node value = node_[key];
+    seen_.insert(key);
+    if (!value) throw_bad_input(field + ": missing");
+    return checked_number(value, field, range);
   }
 
   // A field that may be left out: `fallback` then.
@@ -84,19 +89,7 @@ class Section {
     WheelArray<double> out{fallback, fallback, fallback, fallback};
     if (!value) return out;
     if (!value.IsSequence() || value.size() != 4) throw_bad_input(field + ": must be a list of four numbers, fl, fr, rl, rr");
-    for (std::size_t i = 0; i < 4; ++i) {
-      double x = 0.0;
-      try {
-        x = value[i].as<double>();
-      } catch (const YAML::Exception&) {
-        throw_bad_input(field + "[" + std::to_string(i) + "]: is not a number");
-      }
-      const bool below = range.min_bound == Bound::inclusive ? x < range.min : x <= range.min;
-      if (!std::isfinite(x) || below || x > range.max) {
-        throw_bad_input(field + "[" + std::to_string(i) + "]: " + fixed(x, 6) + " is outside " + describe(range));
-      }
-      out[i] = x;
-    }
+    for (std::size_t i = 0; i < 4; ++i) out[i] = checked_number(value[i], field + "[" + std::to_string(i) + "]", range);
     return out;
   }
 
