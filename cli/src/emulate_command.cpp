@@ -20,6 +20,7 @@
 #include "commands.hpp"
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/firmware/emulator.hpp"
+#include "rowpilot/link/protocol/messages.hpp"
 #include "rowpilot/link/serial_port.hpp"
 #include "rowpilot/core/format.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
@@ -91,7 +92,10 @@ void serve_avr(const EmulateOptions& o, const std::optional<std::array<std::int3
 
 int run_emulate(const EmulateOptions& o) {
   if (!o.pty) throw_bad_input("--pty is required (the emulator serves a pseudo-terminal)");
-  if (o.watchdog_ms < 1 || o.watchdog_ms > 65535) throw_bad_input("--watchdog-ms must be in [1, 65535]");
+  if (o.watchdog_ms < link::protocol::kMinWatchdogMs || o.watchdog_ms > link::protocol::kMaxWatchdogMs) {
+    throw_bad_input("--watchdog-ms must be in [" + std::to_string(link::protocol::kMinWatchdogMs) + ", " +
+                    std::to_string(link::protocol::kMaxWatchdogMs) + "], the range CONFIG allows");
+  }
   if (!(o.telemetry_hz > 0.0 && o.telemetry_hz <= 1000.0)) throw_bad_input("--telemetry-hz must be in (0, 1000]");
   const std::optional<std::array<std::int32_t, 4>> home = home_switches(o);
   if (o.estop_at_s && !(*o.estop_at_s >= 0.0 && *o.estop_at_s <= 86400.0)) throw_bad_input("--estop-at must be in [0, 86400] s");
@@ -136,7 +140,7 @@ Run add_emulate_command(CLI::App& app) {
   cmd->add_option("--link", o->link_path, "Also make this path a symlink to the pseudo-terminal");
   cmd->add_option("--avr", o->avr_elf, "Run this firmware ELF (build/<preset>/firmware/rowpilot_mega.elf) on a simulated ATmega2560 instead");
   cmd->add_option("--vehicle", o->vehicle_path, "Vehicle profile (PID gains, motor time constant, encoder, steering rate and acceleration)")->required();
-  cmd->add_option("--watchdog-ms", o->watchdog_ms, "Motors stop without a valid SETPOINT or HEARTBEAT for this long")->capture_default_str();
+  cmd->add_option("--watchdog-ms", o->watchdog_ms, "Watchdog until the first CONFIG sets the host's (20 to 2000 ms; nothing moves before a CONFIG)")->capture_default_str();
   cmd->add_option("--telemetry-hz", o->telemetry_hz, "TELEMETRY rate")->capture_default_str();
   cmd->add_option("--duration", o->duration_s, "Stop after this many seconds (default: until Ctrl-C)");
   cmd->add_option("--home-switches", o->home_switch_steps,

@@ -107,10 +107,10 @@ protocol::Config to_wire_config(const VehicleProfile& p, std::uint16_t watchdog_
                     std::to_string(protocol::kMaxWatchdogMs) + " ms");
   }
   c.control_tick_hz = protocol::kControlTickHz;
+  const std::int32_t lo = units.angle_to_steps(p.steering.angle_min_rad), hi = units.angle_to_steps(p.steering.angle_max_rad);
+  if (!fits_i16(lo) || !fits_i16(hi) || lo >= hi) throw_bad_input("steering.angle_min_deg, angle_max_deg: the range does not fit the wire's steps");
   for (std::size_t i = 0; i < 4; ++i) {
-    const std::int32_t lo = units.angle_to_steps(p.steering.angle_min_rad), hi = units.angle_to_steps(p.steering.angle_max_rad);
     const std::int32_t home = units.angle_to_steps(p.steering.home_offset_rad[i]);
-    if (!fits_i16(lo) || !fits_i16(hi) || lo >= hi) throw_bad_input("steering.angle_min_deg, angle_max_deg: the range does not fit the wire's steps");
     if (!fits_i16(home)) throw_bad_input("steering.home_offset_deg[" + std::to_string(i) + "]: does not fit the wire's steps");
     c.angle_min_steps[i] = static_cast<std::int16_t>(lo);
     c.angle_max_steps[i] = static_cast<std::int16_t>(hi);

@@ -150,18 +150,23 @@ std::vector<Telemetry> cruise(FrameHost& host, const FirmwareUnits& units, doubl
   return host.all_since<Telemetry>(window_from);
 }
 
+// A board running the firmware, configured from the paper's prototype.
+class ConfiguredBoard : public ::testing::Test {
+ protected:
+  void SetUp() override { ASSERT_TRUE(configure(host, p)); }
+  const VehicleProfile p = test::paper_prototype();
+  AvrBoard board{ROWPILOT_FIRMWARE_ELF, p};
+  FrameHost host{board};
+  const FirmwareUnits units{p};
+};
+
 // At 0.1 m/s a wheel gives under six A edges per 10 ms tick: counted, every
 // TELEMETRY speed would be off by up to 17 %. Timed, each one is within 3 %
 // and so is the wheel the PID drives. Then 3.5 m/s on all four wheels, the
 // edge rate the pin-change interrupt must keep up with (82,000 edges/s), with
 // timing switched off: every frame is answered, TELEMETRY comes every 20 ms,
 // the speeds are within 5 %; and back to slow, timed again.
-TEST(FirmwareInTheLoop, SlowWheelsAreTimedAndTheTopSpeedIsKeptUpWith) {
-  const VehicleProfile p = test::paper_prototype();
-  AvrBoard board(ROWPILOT_FIRMWARE_ELF, p);
-  FrameHost host(board);
-  ASSERT_TRUE(configure(host, p));
-  const FirmwareUnits units(p);
+TEST_F(ConfiguredBoard, SlowWheelsAreTimedAndTheTopSpeedIsKeptUpWith) {
   const auto check = [&](const std::vector<Telemetry>& tel, double v, double tol, std::size_t want_n) {
     EXPECT_GE(tel.size(), want_n) << v << " m/s";
     for (const Telemetry& t : tel) {
@@ -182,12 +187,7 @@ TEST(FirmwareInTheLoop, SlowWheelsAreTimedAndTheTopSpeedIsKeptUpWith) {
 // A wheel blocked at 1 m/s: its PID output climbs to the limit and 0.5 s
 // later every motor stops with the stall fault; SETPOINTs are refused until
 // a STOP; freed, the wheels drive again.
-TEST(FirmwareInTheLoop, ABlockedWheelStopsEveryMotorUntilAStop) {
-  const VehicleProfile p = test::paper_prototype();
-  AvrBoard board(ROWPILOT_FIRMWARE_ELF, p);
-  FrameHost host(board);
-  ASSERT_TRUE(configure(host, p));
-  const FirmwareUnits units(p);
+TEST_F(ConfiguredBoard, ABlockedWheelStopsEveryMotorUntilAStop) {
   (void)cruise(host, units, 1.0, 1.0, 0.2);
   for (int i = 0; i < 4; ++i) ASSERT_NEAR(board.wheel_speed_mps(i), 1.0, 0.05) << "wheel " << i;
   board.set_wheel_blocked(1, true);
@@ -222,12 +222,7 @@ TEST(FirmwareInTheLoop, ABlockedWheelStopsEveryMotorUntilAStop) {
 // (measured in simulated time), the steppers stop within one more planning
 // period, TELEMETRY says so, SETPOINTs are refused, a STOP while it is held
 // does not clear it, and releasing it and a STOP do.
-TEST(FirmwareInTheLoop, TheEStopCutsWithinOneTickAndLatches) {
-  const VehicleProfile p = test::paper_prototype();
-  AvrBoard board(ROWPILOT_FIRMWARE_ELF, p);
-  FrameHost host(board);
-  ASSERT_TRUE(configure(host, p));
-  const FirmwareUnits units(p);
+TEST_F(ConfiguredBoard, TheEStopCutsWithinOneTickAndLatches) {
   (void)cruise(host, units, 1.0, 1.0, 0.2);
   Setpoint turn = *link::to_wire_setpoint(SteeringMode::crab, WheelStates{{{0.5, 1.0}, {0.5, 1.0}, {0.5, 1.0}, {0.5, 1.0}}}, units, 100);
   host.send(turn);
