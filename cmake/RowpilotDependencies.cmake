@@ -59,6 +59,12 @@ if(NOT GDAL_FOUND)
   rowpilot_missing("GDAL (Shapefile, KML, GeoPackage, GML fields)" libgdal-dev)
 endif()
 
+# libcrypto's HMAC-SHA256 authenticates pose datagrams (OpenSSL::Crypto).
+find_package(OpenSSL QUIET COMPONENTS Crypto)
+if(NOT OpenSSL_FOUND)
+  rowpilot_missing("OpenSSL libcrypto (authenticated poses)" libssl-dev)
+endif()
+
 find_package(PkgConfig QUIET)
 if(NOT PkgConfig_FOUND)
   rowpilot_missing(pkg-config pkg-config)

@@ -6,10 +6,11 @@ add_library(rowpilot_pipeline
   src/field_plan.cpp
   src/bench_suite.cpp
   src/live_tracking.cpp
+  src/pose_auth.cpp
   src/pose_input.cpp
   src/stream_schedule.cpp)
 add_library(rowpilot::pipeline ALIAS rowpilot_pipeline)
 target_include_directories(rowpilot_pipeline PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(rowpilot_pipeline
   PUBLIC rowpilot::vehicle rowpilot::maps rowpilot::planner rowpilot::tracker rowpilot::link
-  PRIVATE $<BUILD_INTERFACE:rowpilot_warnings>)
+  PRIVATE OpenSSL::Crypto $<BUILD_INTERFACE:rowpilot_warnings>)

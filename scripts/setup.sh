@@ -22,6 +22,8 @@ PACKAGES=(
   libtinyxml2-dev
   # Shapefile, KML/KMZ, GeoPackage and GML fields
   libgdal-dev
+  # HMAC-SHA256 of authenticated pose datagrams (libcrypto)
+  libssl-dev
   # drawing fields and runs (SVG and PNG) and the font for their labels
   libcairo2-dev fonts-dejavu-core
   # the Mega firmware (avr-gcc, avr-libc), its simulator (simavr) and avrdude to flash a board

@@ -58,12 +58,12 @@ clang++-14 -std=c++14 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-r
 build/fuzz/firmware_core_fuzz -max_total_time="${ROWPILOT_FUZZ_SECONDS:-30}" -max_len=2048 -print_final_stats=1 \
   build/fuzz/core_corpus 2>&1 | tail -n 5
 
-stage "fuzz: the field and vehicle loaders, libFuzzer + ASan + UBSan, ${ROWPILOT_FUZZ_SECONDS:-30} s each"
+stage "fuzz: the field and vehicle loaders and the pose datagrams, libFuzzer + ASan + UBSan, ${ROWPILOT_FUZZ_SECONDS:-30} s each"
 cmake --preset fuzz >/dev/null
 cmake --build --preset fuzz -j "$jobs"
 # Seeded with the real files of examples/ (the small ones: libFuzzer's input
 # length follows its largest seed); new inputs go to build/fuzz/<target>.
-mkdir -p build/fuzz/fields build/fuzz/vehicles
+mkdir -p build/fuzz/fields build/fuzz/vehicles build/fuzz/poses
 cp examples/fields/example_local.geojson examples/fields/fields2cover_test.json examples/fields/example_de_nrw.json \
   examples/fields/ee_field_103.wkt examples/fields/TASKDATA.XML build/fuzz/fields/
 cp examples/vehicles/*.yaml build/fuzz/vehicles/
@@ -71,6 +71,10 @@ build/fuzz/bin/field_fuzz -max_total_time="${ROWPILOT_FUZZ_SECONDS:-30}" -max_le
   build/fuzz/fields 2>&1 | tail -n 5
 build/fuzz/bin/vehicle_fuzz -max_total_time="${ROWPILOT_FUZZ_SECONDS:-30}" -max_len=8192 -print_final_stats=1 \
   build/fuzz/vehicles 2>&1 | tail -n 5
+printf '12.503 -3.250 1.5708' > build/fuzz/poses/text
+printf '$GNHDT,30.000,T*18\r\n$GNGGA,123519.00,5100.0000,N,00700.0000,E,4,14,0.7,45.0,M,20.0,M,1.0,0001*66\r\n' > build/fuzz/poses/nmea
+build/fuzz/bin/pose_fuzz -max_total_time="${ROWPILOT_FUZZ_SECONDS:-30}" -max_len=512 -print_final_stats=1 \
+  build/fuzz/poses 2>&1 | tail -n 5
 
 stage "benchmarks (build/ci, short run; targets in bench/README.md)"
 build/ci/bin/bench_kinematics --benchmark_min_time=0.2

@@ -25,6 +25,7 @@
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
 #include "field_plot.hpp"
 #include "rowpilot/pipeline/live_tracking.hpp"
+#include "rowpilot/pipeline/pose_auth.hpp"
 #include "rowpilot/pipeline/stream_schedule.hpp"
 
 namespace rowpilot::cli {
@@ -63,6 +64,8 @@ struct StreamCliOptions {
   std::string pose_udp;
   bool pose_bind_nonlocal = false;
   std::string pose_format = "text";
+  std::string pose_key_path;
+  int pose_auth_window_ms = 1000;
   std::string controller = "4ws";
 };
 
@@ -118,6 +121,8 @@ void check_options(const StreamCliOptions& o) {
   if (!o.svg_path.empty() && !o.closed_loop) throw_bad_input("--svg draws the odometry of a --closed-loop run");
   if (!o.pose_udp.empty() && !o.closed_loop) throw_bad_input("--pose-udp feeds the tracker of a --closed-loop run");
   if (o.pose_bind_nonlocal && o.pose_udp.empty()) throw_bad_input("--pose-bind-nonlocal goes with --pose-udp HOST:PORT");
+  if (!o.pose_key_path.empty() && o.pose_udp.empty()) throw_bad_input("--pose-key authenticates the datagrams of --pose-udp");
+  if (o.pose_auth_window_ms < 10 || o.pose_auth_window_ms > 60000) throw_bad_input("--pose-auth-window-ms must be in [10, 60000]");
   if (o.duration_s < 0.0 || !std::isfinite(o.duration_s)) throw_bad_input("--duration must be a positive number of seconds");
 }
 
@@ -126,6 +131,7 @@ struct StreamJob {
   std::vector<link::TimedSetpoint> schedule;  // open loop (the closed loop checks the plan with it too)
   std::optional<planner::Trajectory> plan;             // the plan followed, closed loop
   std::unique_ptr<UdpPoseInput> poses;        // external poses, closed loop
+  const pipeline::AuthenticatedPoseDecoder* auth = nullptr;  // their authentication, owned by `poses`
   std::unique_ptr<TrackingSource> tracking;   // closed loop
   std::string what;
 };
@@ -141,6 +147,42 @@ StreamJob bench_profile_job(const StreamCliOptions& o, const VehicleProfile& veh
   return job;
 }
 
+// The UDP pose input of a closed-loop run, authenticated with --pose-key.
+void open_pose_input(const StreamCliOptions& o, const planner::Trajectory& plan, StreamJob& job) {
+  const auto format = pipeline::parse_pose_format(o.pose_format);
+  if (!format) throw_bad_input("--pose-format: '" + o.pose_format + "' is not text or nmea");
+  std::optional<maps::GeoOrigin> origin;
+  if (plan.origin_lat_deg && plan.origin_lon_deg) origin = maps::GeoOrigin{*plan.origin_lat_deg, *plan.origin_lon_deg, 0.0};
+  if (*format == pipeline::PoseFormat::nmea && !origin) {
+    throw_bad_input(o.plan_path + ": --pose-format nmea needs the plan's WGS84 origin (plan a field given in WGS84)");
+  }
+  pipeline::UdpEndpoint at;
+  try {
+    at = pipeline::parse_udp_endpoint(o.pose_udp);
+  } catch (const Error& e) {
+    throw Error(e.kind(), std::string("--pose-udp: ") + e.what());
+  }
+  std::unique_ptr<PoseDecoder> decoder = pipeline::make_pose_decoder(*format, origin);
+  if (!o.pose_key_path.empty()) {
+    pipeline::PoseAuthOptions auth;
+    auth.window_us = static_cast<std::uint64_t>(o.pose_auth_window_ms) * 1000u;
+    auto checked = std::make_unique<pipeline::AuthenticatedPoseDecoder>(pipeline::load_pose_key(o.pose_key_path), std::move(decoder), auth);
+    job.auth = checked.get();
+    decoder = std::move(checked);
+  } else if (!at.loopback()) {
+    // Unauthenticated poses steer the robot: anything off this machine must
+    // be asked for, and is warned about.
+    if (!o.pose_bind_nonlocal) {
+      throw_bad_input("--pose-udp: " + at.host + " is not a loopback address: any machine that can reach it could steer the robot with "
+                      "unauthenticated poses; authenticate them with --pose-key FILE, or give --pose-bind-nonlocal to bind it anyway");
+    }
+    std::cerr << "rowpilot: warning: poses from UDP " << at.host << ":" << at.port
+              << " are not authenticated: anything that can send to it steers the robot\n";
+  }
+  job.poses = std::make_unique<UdpPoseInput>(at.host, at.port, std::move(decoder));
+  job.what += ", " + std::string(job.auth ? "authenticated " : "") + o.pose_format + " poses from UDP " + at.host + ":" + std::to_string(at.port);
+}
+
 StreamJob plan_job(const StreamCliOptions& o, const VehicleProfile& vehicle) {
   StreamJob job;
   const planner::Trajectory plan = planner::load_trajectory(o.plan_path);
@@ -152,31 +194,7 @@ StreamJob plan_job(const StreamCliOptions& o, const VehicleProfile& vehicle) {
   if (!kind) throw_bad_input("--controller: '" + o.controller + "' is not 4ws, pure-pursuit or stanley");
   job.plan = plan;
   if (!o.pose_udp.empty()) {
-    const auto format = pipeline::parse_pose_format(o.pose_format);
-    if (!format) throw_bad_input("--pose-format: '" + o.pose_format + "' is not text or nmea");
-    std::optional<maps::GeoOrigin> origin;
-    if (plan.origin_lat_deg && plan.origin_lon_deg) origin = maps::GeoOrigin{*plan.origin_lat_deg, *plan.origin_lon_deg, 0.0};
-    if (*format == pipeline::PoseFormat::nmea && !origin) {
-      throw_bad_input(o.plan_path + ": --pose-format nmea needs the plan's WGS84 origin (plan a field given in WGS84)");
-    }
-    pipeline::UdpEndpoint at;
-    try {
-      at = pipeline::parse_udp_endpoint(o.pose_udp);
-    } catch (const Error& e) {
-      throw Error(e.kind(), std::string("--pose-udp: ") + e.what());
-    }
-    // Poses steer the robot and are not authenticated: anything off this
-    // machine must be asked for, and is warned about.
-    if (!at.loopback()) {
-      if (!o.pose_bind_nonlocal) {
-        throw_bad_input("--pose-udp: " + at.host + " is not a loopback address: any machine that can reach it could steer the robot with "
-                        "unauthenticated poses; give --pose-bind-nonlocal to bind it anyway");
-      }
-      std::cerr << "rowpilot: warning: poses from UDP " << at.host << ":" << at.port
-                << " are not authenticated: anything that can send to it steers the robot\n";
-    }
-    job.poses = std::make_unique<UdpPoseInput>(at.host, at.port, pipeline::make_pose_decoder(*format, origin));
-    job.what += ", " + o.pose_format + " poses from UDP " + at.host + ":" + std::to_string(at.port);
+    open_pose_input(o, plan, job);
     job.tracking = std::make_unique<TrackingSource>(plan, vehicle, *kind, *job.poses);
   } else {
     job.tracking = std::make_unique<TrackingSource>(plan, vehicle, *kind);
@@ -218,9 +236,10 @@ link::StreamResult stream_with_signals(const StreamCliOptions& o, link::Setpoint
   return r;
 }
 
-void print_link_report(const link::StreamResult& r) {
+// `ended`: how the stream ended when the source ended it early, not at the end of the plan.
+void print_link_report(const link::StreamResult& r, std::string_view ended) {
   const link::StreamStats& s = r.stats;
-  std::cout << "stream: " << to_string(r.end) << " after " << fixed(s.stream_time_s, 2) << " s"
+  std::cout << "stream: " << (ended.empty() ? to_string(r.end) : ended) << " after " << fixed(s.stream_time_s, 2) << " s"
             << (r.stop_sent ? ", STOP sent" : ", STOP could not be sent") << "\n"
             << "  sent " << s.frames_sent << " frames (" << s.setpoints_sent << " SETPOINT), received " << s.frames_received
             << " (" << s.telemetry_received << " TELEMETRY, " << s.heartbeats_received << " HEARTBEAT)\n";
@@ -250,6 +269,11 @@ void print_tracking_report(const StreamCliOptions& o, const StreamJob& job) {
   if (job.poses) {
     std::cout << "  external poses: " << t.fixes << " used of " << job.poses->received() << " received (" << job.poses->rejected()
               << " rejected), longest gap " << fixed(t.max_fix_gap_s, 2) << " s\n";
+    if (job.auth) {
+      std::cout << "  authentication: " << job.auth->forged() << " forged, " << job.auth->replayed() << " replayed, " << job.auth->stale()
+                << " outside the clock window, " << job.auth->malformed() << " without the RPA1 header\n";
+    }
+    if (t.jumps_rejected) std::cout << "  " << t.jumps_rejected << " pose(s) rejected as jumps (the last " << t.last_jump << ")\n";
   }
   if (t.stopped > 0) std::cout << "  the tracker stopped the robot in " << t.stopped << " steps: " << t.last_stop_reason << "\n";
   if (!o.svg_path.empty()) {
@@ -285,9 +309,13 @@ int run_stream(const StreamCliOptions& o) {
   if (!o.quiet) std::cerr << "streaming " << job.what << " to " << o.port << " at " << fixed(o.rate_hz, 0) << " Hz; Ctrl-C stops\n";
   const link::StreamResult r = stream_with_signals(o, source, so, observer, log_file);
   progress.end_line();
-  print_link_report(r);
+  const std::string aborted = job.tracking ? job.tracking->summary().abort_reason : std::string();
+  print_link_report(r, aborted.empty() || r.end != link::StreamEnd::end_of_plan ? "" : "stopped by the closed loop");
   if (job.tracking) print_tracking_report(o, job);
   if (!o.log_path.empty()) std::cout << "  log: " << o.log_path << "\n";
+  if (!aborted.empty() && r.end == link::StreamEnd::end_of_plan) {
+    throw Error(ErrorKind::link, "closed loop stopped before the plan's end: " + aborted);
+  }
 
   switch (r.end) {
     case link::StreamEnd::end_of_plan: return 0;
@@ -331,13 +359,20 @@ Run add_stream_command(CLI::App& app) {
                   "With --closed-loop: [HOST:]PORT receiving UDP poses 'x_m y_m yaw_rad' in the plan's frame (docs/formats.md); "
                   "odometry is reset to each");
   cmd->add_flag("--pose-bind-nonlocal", o->pose_bind_nonlocal,
-                "With --pose-udp HOST:PORT: allow a HOST other than loopback (unauthenticated poses from the network; a warning is printed)");
+                "With --pose-udp HOST:PORT and no --pose-key: allow a HOST other than loopback (unauthenticated poses from the network; "
+                "a warning is printed)");
+  cmd->add_option("--pose-key", o->pose_key_path,
+                  "For --pose-udp: accept only datagrams authenticated with this HMAC-SHA256 key (a file of 64 to 128 hex digits, "
+                  "mode 600; docs/formats.md)");
+  cmd->add_option("--pose-auth-window-ms", o->pose_auth_window_ms,
+                  "With --pose-key: how far a datagram's counter (the sender's clock) may be from this machine's clock")
+      ->capture_default_str();
   cmd->add_option("--pose-format", o->pose_format,
                   "For --pose-udp: text ('x_m y_m yaw_rad' in the plan's frame) or nmea (GGA + HDT, needs a WGS84 plan)")
       ->capture_default_str();
   cmd->add_option("--svg", o->svg_path, "With --closed-loop: the plan and the path driven on odometry, .svg or .png");
   cmd->footer("Exit codes: 0 end of plan, 2 bad input, 3 the plan exceeds the vehicle's limits,\n"
-              "4 link error (no firmware, port lost; STOP was attempted and the log is kept), 130 stopped by Ctrl-C.");
+              "4 link error (no firmware, port lost, E-stop, external poses rejected as jumps; STOP was attempted and the log is kept), 130 stopped by Ctrl-C.");
   return [o] { return run_stream(*o); };
 }
 

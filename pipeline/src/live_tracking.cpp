@@ -16,9 +16,11 @@ TrackingSource::TrackingSource(const planner::Trajectory& plan, const VehiclePro
   s_.segments_total = path_.segments().size();
 }
 
-TrackingSource::TrackingSource(const planner::Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind, PoseInput& poses)
+TrackingSource::TrackingSource(const planner::Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind, PoseInput& poses,
+                               const PoseGateOptions& gate)
     : TrackingSource(plan, vehicle, kind) {
   poses_ = &poses;
+  gate_ = gate;
 }
 
 void TrackingSource::on_frame(double, link::Direction direction, const link::protocol::Frame& frame, double) {
@@ -32,14 +34,37 @@ void TrackingSource::on_frame(double, link::Direction direction, const link::pro
   if (path_points_.empty() || (at - path_points_.back()).norm() >= 0.05) path_points_.push_back(at);
 }
 
-link::SourceStep TrackingSource::next(double t_s) {
-  if (poses_ != nullptr) {
-    if (const auto fix = poses_->poll()) {
+bool TrackingSource::take_pose(double t_s) {
+  const auto fix = poses_->poll();
+  if (fix) {
+    const auto jump = pose_jump(*fix, odometry_.pose(), odometry_.distance_m() - distance_at_fix_m_,
+                                odometry_.turned_rad() - turned_at_fix_rad_, gate_);
+    if (jump) {
+      ++s_.jumps_rejected;
+      s_.last_jump = *jump;
+      if (++rejected_in_a_row_ >= gate_.max_rejected_in_a_row) {
+        s_.abort_reason = std::to_string(rejected_in_a_row_) + " external poses in a row disagree with the odometry (the last " + *jump +
+                          (last_fix_s_ ? "): the pose source is wrong, or the odometry has drifted (wheel slip)"
+                                       : "): the robot is not where the plan starts, or the pose source is wrong");
+        return false;
+      }
+    } else {
       odometry_.reset(*fix);
       ++s_.fixes;
       last_fix_s_ = t_s;
+      distance_at_fix_m_ = odometry_.distance_m();
+      turned_at_fix_rad_ = odometry_.turned_rad();
+      rejected_in_a_row_ = 0;
     }
-    if (last_fix_s_) s_.max_fix_gap_s = std::max(s_.max_fix_gap_s, t_s - *last_fix_s_);
+  }
+  if (last_fix_s_) s_.max_fix_gap_s = std::max(s_.max_fix_gap_s, t_s - *last_fix_s_);
+  return true;
+}
+
+link::SourceStep TrackingSource::next(double t_s) {
+  if (poses_ != nullptr) {
+    if (!take_pose(t_s)) return {link::SourceStep::Kind::finished, {}};
+    if (!last_fix_s_) return hold();
   }
   if (tracker_.finished()) {
     s_.finished = true;
@@ -57,9 +82,18 @@ link::SourceStep TrackingSource::next(double t_s) {
   const auto wire = link::to_wire_setpoint(mode, r.setpoints, units_, 0);
   if (!wire) {
     // Cannot happen within the profile's limits, which the tracker keeps; stop rather than send nonsense.
-    s_.last_stop_reason = "a setpoint does not fit the protocol's fields";
+    s_.abort_reason = "a setpoint does not fit the protocol's fields";
     return {link::SourceStep::Kind::finished, {}};
   }
+  return {link::SourceStep::Kind::setpoint, *wire};
+}
+
+link::SourceStep TrackingSource::hold() {
+  ++s_.steps_waiting;
+  WheelStates still{};
+  for (std::size_t i = 0; i < 4; ++i) still[i].angle_rad = wheel_angles_[i];
+  const auto wire = link::to_wire_setpoint(path_.segments().front().mode, still, units_, 0);
+  if (!wire) return {link::SourceStep::Kind::finished, {}};  // angles from TELEMETRY always fit
   return {link::SourceStep::Kind::setpoint, *wire};
 }
 

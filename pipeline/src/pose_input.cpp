@@ -7,7 +7,9 @@
 
 #include <cerrno>
 #include <charconv>
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <sstream>
 #include <vector>
@@ -169,6 +171,23 @@ std::unique_ptr<PoseDecoder> make_pose_decoder(PoseFormat format, const std::opt
   if (format == PoseFormat::text) return std::make_unique<TextPoseDecoder>();
   if (!origin) throw_bad_input("NMEA poses need the WGS84 origin of the plan's frame (plan a field given in WGS84)");
   return std::make_unique<NmeaPoseDecoder>(*origin);
+}
+
+std::optional<std::string> pose_jump(const Pose2& fix, const Pose2& odometry, double moved_m, double turned_rad, const PoseGateOptions& gate) {
+  const double off_m = std::hypot(fix.x_m - odometry.x_m, fix.y_m - odometry.y_m);
+  const double allowed_m = gate.position_m + gate.position_per_m * std::max(moved_m, 0.0);
+  const double off_rad = std::abs(wrap_to_pi(fix.yaw_rad - odometry.yaw_rad));
+  const double allowed_rad = gate.yaw_rad + gate.yaw_per_rad * std::max(turned_rad, 0.0);
+  const auto two = [](double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.2f", v);
+    return std::string(b);
+  };
+  if (!(off_m <= allowed_m)) return two(off_m) + " m from the odometry's pose, " + two(allowed_m) + " m allowed";
+  if (!(off_rad <= allowed_rad)) {
+    return two(rad_to_deg(off_rad)) + " deg from the odometry's heading, " + two(rad_to_deg(allowed_rad)) + " deg allowed";
+  }
+  return std::nullopt;
 }
 
 bool UdpEndpoint::loopback() const noexcept {

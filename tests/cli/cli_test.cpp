@@ -2,6 +2,9 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -13,6 +16,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
@@ -22,6 +26,7 @@
 #include "rowpilot/link/serial_port.hpp"
 #include "rowpilot/link/wire_units.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
+#include "rowpilot/pipeline/pose_auth.hpp"
 #include "rowpilot/planner/trajectory_io.hpp"
 
 namespace {
@@ -441,6 +446,110 @@ TEST(CliStream, FollowsAPlanClosedLoopOnTheFirmwaresOdometry) {
   EXPECT_THAT(open.out, HasSubstr("--pose-bind-nonlocal"));
   EXPECT_EQ(rowpilot("stream --port /dev/null --vehicle " + kVehicle + " --profile paper-case1 --pose-bind-nonlocal").exit_code, 2);
   std::filesystem::remove(plan);
+}
+
+// Sends UDP datagrams to 127.0.0.1:port every 10 ms from a thread until
+// stopped: what `make(seconds since start, unix time in us)` returns.
+class PoseSender {
+ public:
+  using Make = std::function<std::vector<std::string>(double, std::uint64_t)>;
+  PoseSender(int port, Make make) : thread_([this, port, make = std::move(make)] { run(port, make); }) {}
+  ~PoseSender() { stop(); }
+  void stop() {
+    done_ = true;
+    if (thread_.joinable()) thread_.join();
+  }
+
+ private:
+  void run(int port, const Make& make) {
+    const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+    sockaddr_in to{};
+    to.sin_family = AF_INET;
+    to.sin_port = htons(static_cast<std::uint16_t>(port));
+    ::inet_pton(AF_INET, "127.0.0.1", &to.sin_addr);
+    const auto start = std::chrono::steady_clock::now();
+    while (!done_) {
+      const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      for (const std::string& d : make(t, rowpilot::pipeline::unix_time_us())) {
+        ::sendto(fd, d.data(), d.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof to);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    ::close(fd);
+  }
+  std::atomic<bool> done_{false};
+  std::thread thread_;
+};
+
+// Poses at the plan's start for 1 s, then 2 m away (a spoofed datagram or a
+// receiver gone wrong): rejected as jumps, and ten in a row end the run with
+// STOP and exit 4, saying why.
+TEST(CliStream, PosesThatKeepJumpingEndTheRunWithExitFour) {
+  const auto port = start_emulator("rowpilot_cli_stream_jump", 12);
+  ASSERT_TRUE(std::filesystem::exists(port));
+  const auto plan = std::filesystem::temp_directory_path() / ("rowpilot_jump_" + std::to_string(::getpid()) + ".json");
+  const rowpilot::planner::Trajectory trajectory = short_plan(1.0);
+  std::ofstream(plan) << rowpilot::planner::trajectory_to_json(trajectory);
+  const int udp_port = 40000 + static_cast<int>(::getpid() % 10000);
+  const auto& s0 = trajectory.samples.front();
+  PoseSender sender(udp_port, [&](double t, std::uint64_t) {
+    return std::vector<std::string>{std::to_string(s0.x_m + (t < 1.0 ? 0.0 : 2.0)) + " " + std::to_string(s0.y_m) + " " +
+                                    std::to_string(s0.heading_rad)};
+  });
+  const Invocation r = rowpilot("stream --port " + port.string() + " --vehicle " + kVehicle + " --plan " + plan.string() +
+                                " --closed-loop --quiet --pose-udp " + std::to_string(udp_port));
+  sender.stop();
+  EXPECT_EQ(r.exit_code, 4) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("stream: stopped by the closed loop"));
+  EXPECT_THAT(r.out, HasSubstr("10 pose(s) rejected as jumps"));
+  EXPECT_THAT(r.out, HasSubstr("closed loop stopped before the plan's end: 10 external poses in a row disagree with the odometry"));
+  EXPECT_THAT(r.out, HasSubstr("STOP sent"));
+  std::filesystem::remove(plan);
+}
+
+// Poses authenticated with a key may come from the network (bound on every
+// address without --pose-bind-nonlocal): sealed ones are used, forged and
+// replayed ones counted and never used. A key file others may read is refused.
+TEST(CliStream, AuthenticatedPosesFromTheNetwork) {
+  const auto port = start_emulator("rowpilot_cli_stream_auth", 12);
+  ASSERT_TRUE(std::filesystem::exists(port));
+  const std::string tag = std::to_string(::getpid());
+  const auto plan = std::filesystem::temp_directory_path() / ("rowpilot_auth_" + tag + ".json");
+  const rowpilot::planner::Trajectory trajectory = short_plan(1.0);
+  std::ofstream(plan) << rowpilot::planner::trajectory_to_json(trajectory);
+  const auto key_path = std::filesystem::temp_directory_path() / ("rowpilot_auth_" + tag + ".key");
+  std::ofstream(key_path) << "000102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d1e1f\n";
+  std::filesystem::permissions(key_path, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
+  const rowpilot::pipeline::PoseKey key = rowpilot::pipeline::load_pose_key(key_path.string());
+  rowpilot::pipeline::PoseKey wrong = key;
+  wrong.bytes[5] ^= 0x40;
+  const int udp_port = 30000 + static_cast<int>(::getpid() % 10000);
+
+  // The sender: the plan's start pose, a forged copy and a replay, every 10 ms.
+  const auto& s0 = trajectory.samples.front();
+  const std::string pose = std::to_string(s0.x_m) + " " + std::to_string(s0.y_m) + " " + std::to_string(s0.heading_rad);
+  PoseSender sender(udp_port, [&](double, std::uint64_t now) {
+    const std::string good = rowpilot::pipeline::seal_pose_datagram(key, now, pose);
+    return std::vector<std::string>{good, rowpilot::pipeline::seal_pose_datagram(wrong, now + 1, pose), good};
+  });
+  const Invocation r = rowpilot("stream --port " + port.string() + " --vehicle " + kVehicle + " --plan " + plan.string() +
+                                " --closed-loop --quiet --duration 1 --pose-udp 0.0.0.0:" + std::to_string(udp_port) + " --pose-key " +
+                                key_path.string());
+  sender.stop();
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_THAT(r.out, testing::ContainsRegex("external poses: [1-9][0-9]* used of [1-9][0-9]* received"));
+  EXPECT_THAT(r.out, testing::ContainsRegex("authentication: [1-9][0-9]* forged, [1-9][0-9]* replayed, 0 outside the clock window"));
+  EXPECT_THAT(r.out, testing::Not(HasSubstr("warning")));
+
+  std::filesystem::permissions(key_path, std::filesystem::perms::group_read, std::filesystem::perm_options::add);
+  const Invocation open = rowpilot("stream --port /dev/null --vehicle " + kVehicle + " --plan " + plan.string() +
+                                   " --closed-loop --pose-udp " + std::to_string(udp_port) + " --pose-key " + key_path.string());
+  EXPECT_EQ(open.exit_code, 2) << open.out;
+  EXPECT_THAT(open.out, HasSubstr(key_path.string() + ": the pose key file may be read or written by users other than its owner"));
+  EXPECT_EQ(rowpilot("stream --port /dev/null --vehicle " + kVehicle + " --plan " + plan.string() + " --closed-loop --pose-key " +
+                     key_path.string()).exit_code, 2);
+  std::filesystem::remove(plan);
+  std::filesystem::remove(key_path);
 }
 
 TEST(CliStream, APlanBeyondTheSteeringRangeIsExitThreeNamingTheSample) {

@@ -12,6 +12,8 @@
 #include <cstring>
 #include <memory>
 #include <functional>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include <sys/socket.h>
@@ -92,24 +94,34 @@ struct TruthPoses final : PoseInput {
     truth.update(w, t_ms / 1000.0);
     due = t_ms % 100 == 0;
   }
-  std::optional<Pose2> poll() override { return due && serve ? std::optional<Pose2>(truth.pose()) : std::nullopt; }
+  std::optional<Pose2> poll() override {
+    if (!due) return std::nullopt;
+    due = false;
+    Pose2 p = truth.pose();
+    if (jump_every > 0 && ++served % jump_every == 0) p.x_m += 1.0;  // a float fix or a spoofed datagram
+    return p;
+  }
   FirmwareUnits units;
   tracker::WheelOdometry truth;
   bool due = false;
-  bool serve = true;
+  int jump_every = 0;
+  int served = 0;
 };
+
+const tracker::Scenario& scenario(const std::vector<tracker::Scenario>& all, const std::string& name) {
+  for (const auto& sc : all) {
+    if (sc.name == name) return sc;
+  }
+  throw std::runtime_error("no scenario " + name);
+}
 
 // The robot placed 15 cm left of the plan's start: on odometry alone the
 // tracker cannot know and drives the whole row 15 cm off; with the external
 // poses it is back on the row and ends on the plan's end.
 TEST(LiveTracking, ExternalPosesCorrectWhatOdometryCannotSee) {
   const VehicleProfile p = test::paper_prototype();
-  const tracker::Scenario* row = nullptr;
   const auto scenarios = tracker::default_scenarios(p);
-  for (const auto& sc : scenarios) {
-    if (sc.name == "straight lane") row = &sc;
-  }
-  ASSERT_NE(row, nullptr);
+  const tracker::Scenario* row = &scenario(scenarios, "straight lane");
   Pose2 start = row->plan.samples.front().pose();
   start.x_m -= 0.15 * std::sin(start.yaw_rad);
   start.y_m += 0.15 * std::cos(start.yaw_rad);
@@ -117,8 +129,8 @@ TEST(LiveTracking, ExternalPosesCorrectWhatOdometryCannotSee) {
   for (const bool with_poses : {false, true}) {
     firmware::FirmwareEmulator fw(p, {}, 0);
     TruthPoses truth(p, start);
-    truth.serve = with_poses;
-    TrackingSource source(row->plan, p, tracker::ControllerKind::four_ws, truth);
+    TrackingSource source = with_poses ? TrackingSource(row->plan, p, tracker::ControllerKind::four_ws, truth)
+                                       : TrackingSource(row->plan, p, tracker::ControllerKind::four_ws);
     const LiveTrackingSummary s = drive(source, fw, p, 3.0 * row->plan.duration_s(), [&](std::uint32_t t) { truth.update(fw, t); });
     EXPECT_TRUE(s.finished);
     const double off = std::hypot(truth.truth.pose().x_m - end.x_m, truth.truth.pose().y_m - end.y_m);
@@ -131,6 +143,51 @@ TEST(LiveTracking, ExternalPosesCorrectWhatOdometryCannotSee) {
       EXPECT_NEAR(off, 0.15, 0.02);
     }
   }
+}
+
+// Every fifth pose 1 m off (an RTK fix dropping to float, or a spoofed
+// datagram): each is rejected and counted, never reaches the tracker, and the
+// U-turn is driven as with good poses only.
+TEST(LiveTracking, PosesThatJumpAreRejectedAndCounted) {
+  const VehicleProfile p = test::paper_prototype();
+  const auto scenarios = tracker::default_scenarios(p);
+  const tracker::Scenario& turn = scenario(scenarios, "headland U-turn");
+  firmware::FirmwareEmulator fw(p, {}, 0);
+  TruthPoses truth(p, turn.plan.samples.front().pose());
+  truth.jump_every = 5;
+  TrackingSource source(turn.plan, p, tracker::ControllerKind::four_ws, truth);
+  const LiveTrackingSummary s = drive(source, fw, p, 3.0 * turn.plan.duration_s() + 10.0, [&](std::uint32_t t) { truth.update(fw, t); });
+  EXPECT_TRUE(s.finished);
+  EXPECT_TRUE(s.abort_reason.empty()) << s.abort_reason;
+  EXPECT_EQ(s.jumps_rejected, static_cast<std::size_t>(truth.served / 5));
+  EXPECT_EQ(s.fixes + s.jumps_rejected, static_cast<std::size_t>(truth.served));
+  EXPECT_NE(s.last_jump.find("m from the odometry's pose"), std::string::npos) << s.last_jump;
+  const planner::TrajectorySample& end = turn.plan.samples.back();
+  EXPECT_LT(std::hypot(truth.truth.pose().x_m - end.x_m, truth.truth.pose().y_m - end.y_m), 0.05);
+  EXPECT_LT(s.cross_track_max_m, 0.10);
+}
+
+// The robot 1 m from where the plan starts: its poses are right but none
+// agrees with the odometry, so after ten in a row the source ends the run,
+// saying why; it never moved, since nothing moves before a pose agrees.
+TEST(LiveTracking, PosesThatNeverAgreeEndTheRun) {
+  const VehicleProfile p = test::paper_prototype();
+  const auto scenarios = tracker::default_scenarios(p);
+  const tracker::Scenario& row = scenario(scenarios, "straight lane");
+  Pose2 start = row.plan.samples.front().pose();
+  start.x_m -= std::sin(start.yaw_rad);
+  start.y_m += std::cos(start.yaw_rad);
+  firmware::FirmwareEmulator fw(p, {}, 0);
+  TruthPoses truth(p, start);
+  TrackingSource source(row.plan, p, tracker::ControllerKind::four_ws, truth);
+  const LiveTrackingSummary s = drive(source, fw, p, row.plan.duration_s(), [&](std::uint32_t t) { truth.update(fw, t); });
+  EXPECT_FALSE(s.finished);
+  EXPECT_EQ(s.fixes, 0u);
+  EXPECT_EQ(s.jumps_rejected, 10u);
+  EXPECT_NE(s.abort_reason.find("10 external poses in a row disagree with the odometry"), std::string::npos) << s.abort_reason;
+  EXPECT_LT(s.distance_m, 1e-6);
+  EXPECT_EQ(s.steps, 0u) << "the tracker never ran";
+  EXPECT_NEAR(static_cast<double>(s.steps_waiting), 50.0, 1.0) << "held still for 1 s (10 poses at 10 Hz, 50 steps)";
 }
 
 // Datagrams: the newest good pose wins, bad ones are counted and ignored,

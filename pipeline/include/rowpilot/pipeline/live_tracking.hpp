@@ -35,6 +35,12 @@ struct LiveTrackingSummary {
   bool finished = false;
   std::size_t fixes = 0;      // external poses used
   double max_fix_gap_s = 0.0;  // longest time without one, once the first came
+  std::size_t steps_waiting = 0;   // held still, no external pose accepted yet
+  std::size_t jumps_rejected = 0;  // external poses beyond the gate (PoseGateOptions)
+  std::string last_jump;           // the last one's description
+  // Why the source ended the run before the plan's end (empty: it did not):
+  // external poses rejected too often in a row, or a setpoint the wire cannot carry.
+  std::string abort_reason;
 };
 
 class TrackingSource final : public link::SetpointSource, public link::StreamObserver {
@@ -43,8 +49,12 @@ class TrackingSource final : public link::SetpointSource, public link::StreamObs
   // Throws rowpilot::Error (bad_input) for a plan that does not validate.
   // On wheel odometry alone:
   TrackingSource(const planner::Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind);
-  // With external poses too (`poses` outlives the source), which reset the odometry:
-  TrackingSource(const planner::Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind, PoseInput& poses);
+  // With external poses too (`poses` outlives the source), which reset the
+  // odometry when they pass `gate`. Nothing moves before the first one has
+  // passed (the odometry starts at the plan's first pose, so the first must
+  // be near it).
+  TrackingSource(const planner::Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind, PoseInput& poses,
+                 const PoseGateOptions& gate = {});
 
   link::SourceStep next(double t_s) override;
   [[nodiscard]] double duration_s() const noexcept override { return duration_s_; }
@@ -56,12 +66,22 @@ class TrackingSource final : public link::SetpointSource, public link::StreamObs
   [[nodiscard]] const std::vector<Vec2>& path() const noexcept { return path_points_; }
 
  private:
+  // An external pose, if one came: used, or rejected as a jump. False when
+  // too many in a row were rejected.
+  bool take_pose(double t_s);
+  // Wheels stopped where they are: what is sent until the first external pose is accepted.
+  link::SourceStep hold();
+
   tracker::PathReference path_;
   FirmwareUnits units_;
   tracker::PathTracker tracker_;
   tracker::WheelOdometry odometry_;
   PoseInput* poses_ = nullptr;  // none: odometry only
+  PoseGateOptions gate_;
   std::optional<double> last_fix_s_;
+  double distance_at_fix_m_ = 0.0;  // the odometry's distance and turn at the last accepted pose
+  double turned_at_fix_rad_ = 0.0;
+  std::size_t rejected_in_a_row_ = 0;
   WheelAngles wheel_angles_{};
   double duration_s_;
   LiveTrackingSummary s_;

@@ -14,6 +14,7 @@
 #include <string>
 #include <string_view>
 
+#include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/geometry.hpp"
 #include "rowpilot/maps/projection.hpp"
 
@@ -32,7 +33,7 @@ class PoseDecoder {
   virtual ~PoseDecoder() = default;
   // The pose a datagram completes, if any.
   virtual std::optional<Pose2> feed(std::string_view datagram) = 0;
-  [[nodiscard]] std::size_t rejected() const noexcept { return rejected_; }
+  [[nodiscard]] virtual std::size_t rejected() const noexcept { return rejected_; }
 
  protected:
   std::size_t rejected_ = 0;
@@ -101,6 +102,27 @@ struct UdpEndpoint {
 // "PORT" (on the loopback address) or "HOST:PORT". Throws rowpilot::Error
 // (bad_input) for a port that is not a number in [1, 65535].
 [[nodiscard]] UdpEndpoint parse_udp_endpoint(std::string_view text);
+
+// How far an external pose may differ from the pose the wheel odometry
+// carried on from the last accepted one (or from the plan's start, before
+// the first): a fixed part for the pose source's own error, and a part that
+// grows with the motion since, for the odometry's drift. A pose beyond it (an
+// RTK fix dropping to float, a multipath jump, a spoofed datagram) is
+// rejected and never reaches the tracker; so many in a row that the robot
+// cannot know where it is end the run.
+struct PoseGateOptions {
+  double position_m = 0.30;
+  double position_per_m = 0.10;  // per metre driven since
+  double yaw_rad = deg_to_rad(10.0);
+  double yaw_per_rad = 0.20;  // per radian turned since
+  std::size_t max_rejected_in_a_row = 10;
+};
+
+// Why `fix` is a jump from `odometry` after `moved_m` driven and
+// `turned_rad` turned since the last accepted pose ("0.52 m from the
+// odometry's pose, 0.33 m allowed"), or nullopt when it is not.
+[[nodiscard]] std::optional<std::string> pose_jump(const Pose2& fix, const Pose2& odometry, double moved_m, double turned_rad,
+                                                   const PoseGateOptions& gate = {});
 
 // "x y yaw" -> a pose, or nullopt.
 [[nodiscard]] std::optional<Pose2> parse_pose_datagram(std::string_view text);

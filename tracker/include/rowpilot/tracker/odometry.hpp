@@ -25,6 +25,7 @@ class WheelOdometry {
     if (started_ && t_s > last_t_s_ && t_s - last_t_s_ <= max_gap_s && fk.twist.is_finite()) {
       pose_ = integrate(pose_, fk.twist, t_s - last_t_s_);
       distance_m_ += std::hypot(fk.twist.vx_mps, fk.twist.vy_mps) * (t_s - last_t_s_);
+      turned_rad_ += std::abs(fk.twist.omega_radps) * (t_s - last_t_s_);
     }
     started_ = true;
     last_t_s_ = t_s;
@@ -37,6 +38,8 @@ class WheelOdometry {
   [[nodiscard]] const Pose2& pose() const noexcept { return pose_; }
   [[nodiscard]] const Twist2& twist() const noexcept { return twist_; }
   [[nodiscard]] double distance_m() const noexcept { return distance_m_; }
+  // How far the body has turned, either way, since the start (rad).
+  [[nodiscard]] double turned_rad() const noexcept { return turned_rad_; }
   // How far the four wheels disagree with any rigid-body motion (scrub), RMS m/s.
   [[nodiscard]] double scrub_rms_mps() const noexcept { return scrub_mps_; }
 
@@ -47,6 +50,7 @@ class WheelOdometry {
   bool started_ = false;
   double last_t_s_ = 0.0;
   double distance_m_ = 0.0;
+  double turned_rad_ = 0.0;
   double scrub_mps_ = 0.0;
 };
 
