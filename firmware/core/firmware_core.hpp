@@ -459,7 +459,7 @@ class Core {
       }
       float rate = steer_rate_;
       if (homing()) {
-        const HomingAxis::Step h = homing_[i].plan(position, ((home_closed >> i) & 1u) != 0, steppers_[i], d_);
+        const HomingAxis::Step h = homing_[i].plan(position, ((static_cast<unsigned>(home_closed) >> i) & 1u) != 0, steppers_[i], d_);
         if (h.zero) {
           // The switch's edge is at the axis's home offset: count from there,
           // and turn straight. An axis that failed is back at its power-up
