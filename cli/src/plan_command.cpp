@@ -157,7 +157,7 @@ int run_plan(const PlanCliOptions& o) {
   if (o.no_smooth) job.smooth.reset();
   const pipeline::FieldPlan result = plan_with_flag_hints(loaded, job);
   const planner::Plan& plan = result.plan;
-  const std::string smoothing = result.smoothing ? smoothing_report(*result.smoothing) : "";
+  const std::string smoothing = result.smoothing ? smoothing_report(*result.smoothing, o.explain) : "";
   const double planning_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   write_file_atomically(o.out_path, planner::trajectory_to_json(plan.trajectory));
@@ -231,7 +231,7 @@ int run_smooth(const SmoothCliOptions& o) {
     shown.start = r.trajectory.samples.front().pose();
     draw_plan(o.svg_path, shown, field, layout);
   }
-  std::cout << smoothing_report(r);
+  std::cout << smoothing_report(r, true);
   return 0;
 }
 

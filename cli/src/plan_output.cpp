@@ -1,8 +1,9 @@
 #include "plan_output.hpp"
 
 #include <algorithm>
-
 #include <map>
+#include <utility>
+#include <vector>
 #include <nlohmann/json.hpp>
 
 #include "field_plot.hpp"
@@ -132,7 +133,7 @@ std::string explain(const Plan& plan) {
   return out;
 }
 
-std::string smoothing_report(const planner::SmoothResult& r) {
+std::string smoothing_report(const planner::SmoothResult& r, bool every_run) {
   const auto row = [](const std::string& name, double a, double b, int decimals, const std::string& unit) {
     return "  " + name + std::string(22 - name.size(), ' ') + pad(fixed(a, decimals), 10) + pad(fixed(b, decimals), 10) + "  " + unit + "\n";
   };
@@ -141,7 +142,15 @@ std::string smoothing_report(const planner::SmoothResult& r) {
     for (double v : s.peak_steer_rate_radps) o += (o.empty() ? "" : "/") + fixed(rad_to_deg(v), 0);
     return o;
   };
-  std::string out = "smoothing: " + std::to_string(r.runs_smoothed) + " runs smoothed, " + std::to_string(r.runs_kept) + " kept as planned\n";
+  std::string out = "smoothing: " + std::to_string(r.runs_smoothed) + " runs smoothed, " + std::to_string(r.runs_needing_none) +
+                    " needed none (straight, short, crab or pivot), " + std::to_string(r.runs_refused) + " refused (kept as planned)\n";
+  // The refusals by reason, the most frequent first.
+  std::vector<std::pair<int, std::string>> reasons;
+  for (const auto& [reason, n] : r.refused_because) reasons.emplace_back(-n, reason);
+  std::sort(reasons.begin(), reasons.end());
+  std::string why;
+  for (const auto& [n, reason] : reasons) why += (why.empty() ? "  refused: " : ", ") + std::to_string(-n) + " " + reason;
+  if (!why.empty()) out += why + "\n";
   out += "                            before     after\n";
   out += row("max |curvature|", r.before.max_curvature_1pm, r.after.max_curvature_1pm, 3, "1/m");
   out += row("max |dcurvature/ds|", r.before.max_curvature_rate_1pm2, r.after.max_curvature_rate_1pm2, 2, "1/m^2 (in motion)");
@@ -151,7 +160,10 @@ std::string smoothing_report(const planner::SmoothResult& r) {
   out += row("stops", r.before.stops, r.after.stops, 0, "");
   out += "  peak steering rate    " + rates(r.before) + " -> " + rates(r.after) + " deg/s (fl/fr/rl/rr; limit " +
          fixed(rad_to_deg(r.after.steer_rate_limit_radps), 0) + ")\n";
-  for (const std::string& n : r.notes) out += "  " + n + "\n";
+  if (!r.solver.empty()) out += "  " + r.solver + "\n";
+  if (every_run) {
+    for (const std::string& n : r.notes) out += "  " + n + "\n";
+  }
   return out;
 }
 

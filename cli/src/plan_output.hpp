@@ -24,7 +24,9 @@ void draw_plan(const std::string& path, const planner::Plan& plan, const maps::F
 [[nodiscard]] std::string explain(const planner::Plan& plan);
 
 // The smoother's before/after table.
-[[nodiscard]] std::string smoothing_report(const planner::SmoothResult& r);
+// The before/after table and the runs smoothed, needing none and refused
+// (with the reasons counted); `every_run` lists each refused run too.
+[[nodiscard]] std::string smoothing_report(const planner::SmoothResult& r, bool every_run);
 
 [[nodiscard]] std::string summary(const planner::Plan& plan, const maps::FieldLayout& layout, double planning_s);
 

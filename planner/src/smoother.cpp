@@ -621,8 +621,8 @@ class SmoothingProblem {
   }
 
   // Solves (single-threaded: the same result on any machine); false when
-  // Ceres' solution is not usable. `notes` gets the solver's summary.
-  bool solve(std::vector<std::string>& notes) {
+  // Ceres' solution is not usable. `summary_line` gets the solver's summary.
+  bool solve(std::string& summary_line) {
     if (problem_.NumResidualBlocks() == 0) return true;
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
@@ -632,8 +632,8 @@ class SmoothingProblem {
     so.logging_type = ceres::SILENT;
     ceres::Solver::Summary summary;
     ceres::Solve(so, &problem_, &summary);
-    notes.push_back("Ceres: " + std::to_string(summary.iterations.size()) + " iterations, cost " + fixed(summary.initial_cost, 3) + " -> " +
-                    fixed(summary.final_cost, 3) + (summary.IsSolutionUsable() ? "" : " (not usable: kept as planned)"));
+    summary_line = "Ceres: " + std::to_string(summary.iterations.size()) + " iterations, cost " + fixed(summary.initial_cost, 3) + " -> " +
+                   fixed(summary.final_cost, 3) + (summary.IsSolutionUsable() ? "" : " (not usable: kept as planned)");
     return summary.IsSolutionUsable();
   }
 
@@ -720,23 +720,31 @@ SmoothResult smooth(const Trajectory& planned, const MotionModel& model, const F
   std::vector<bool> optimised(pieces.size(), false);
   for (std::size_t pi = 0; pi < pieces.size(); ++pi) {
     if (!worth_smoothing(pieces[pi])) {
-      ++result.runs_kept;
+      ++result.runs_needing_none;
       continue;
     }
     optimised[pi] = true;
     resampled_pieces[pi] = resampled(pieces[pi], o.spacing_m);
     problem.add_run(resampled_pieces[pi], points[pi]);
   }
-  if (!problem.solve(result.notes)) std::fill(optimised.begin(), optimised.end(), false);
+  const bool usable = problem.solve(result.solver);
+  const auto refuse = [&](std::size_t pi, const std::string& why) {
+    ++result.runs_refused;
+    ++result.refused_because[why];
+    result.notes.push_back(kept_note(pieces[pi], why));
+  };
   // Take each smoothed run only if the checks pass.
   for (std::size_t pi = 0; pi < pieces.size(); ++pi) {
     if (!optimised[pi]) continue;
+    if (!usable) {
+      refuse(pi, "found no usable solution (Ceres)");
+      continue;
+    }
     Piece candidate = resampled_pieces[pi];
     for (std::size_t i = 0; i < candidate.poses.size(); ++i) candidate.poses[i].x_m = points[pi][i][0], candidate.poses[i].y_m = points[pi][i][1];
     derive_headings(candidate);
     if (const auto why = problem.refusal(candidate, resampled_pieces[pi])) {
-      ++result.runs_kept;
-      result.notes.push_back(kept_note(pieces[pi], *why));
+      refuse(pi, *why);
     } else {
       candidate.stops.clear();  // driven through without stopping
       pieces[pi] = std::move(candidate);

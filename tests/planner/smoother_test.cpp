@@ -68,6 +68,17 @@ void check_smoothed(const Planned& s, const SmoothResult& r) {
   EXPECT_LE(r.after.duration_s, r.before.duration_s + 1e-6);
   EXPECT_LE(r.after.stops, r.before.stops);
   for (double rate : r.after.peak_steer_rate_radps) EXPECT_LE(rate, v.steering.rate_max_radps * 1.02);
+  // Every refused run is counted under its reason and named once.
+  int refused = 0;
+  for (const auto& [why, n] : r.refused_because) {
+    EXPECT_FALSE(why.empty());
+    EXPECT_GT(n, 0);
+    refused += n;
+  }
+  EXPECT_EQ(refused, r.runs_refused);
+  EXPECT_EQ(r.notes.size(), static_cast<std::size_t>(r.runs_refused));
+  EXPECT_FALSE(r.solver.empty());
+  EXPECT_GT(r.runs_smoothed + r.runs_needing_none + r.runs_refused, 0);
 }
 
 TEST(Smoother, ThePlannedExampleGetsFasterAndStaysFeasible) {

@@ -18,6 +18,7 @@
 // lasts as long as the wheels need to re-steer.
 
 #include <array>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -69,8 +70,11 @@ struct SmoothResult {
   Trajectory trajectory;
   PathStats before, after;
   int runs_smoothed = 0;
-  int runs_kept = 0;  // left as planned (already straight, too short, or smoothing would collide)
-  std::vector<std::string> notes;
+  int runs_needing_none = 0;  // left as planned, nothing to smooth: straight, short, crab or pivot
+  int runs_refused = 0;       // left as planned because the smoothed run failed a check
+  std::map<std::string, int> refused_because;  // each refusal's reason ("would collide", ...) and how many
+  std::string solver;                          // Ceres' summary line, when it ran
+  std::vector<std::string> notes;              // one per refused run: which, and why
 };
 
 // Never throws for a trajectory that validates; rowpilot::Error (bad_input) otherwise.
