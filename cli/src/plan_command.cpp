@@ -77,6 +77,8 @@ struct PlanCliOptions {
   double time_limit_s = planner::PlanOptions{}.time_limit_s;
   std::uint64_t seed = 1;
   bool allow_partial = false;
+  std::string reverse;                  // empty: the vehicle profile's
+  std::optional<double> max_reverse_m;  // implies --reverse transitions when that is not given
   std::string out_path, csv_path, geojson_path, svg_path;
   bool explain = false;
   bool quiet = false;
@@ -108,6 +110,23 @@ pipeline::FieldPlan plan_with_flag_hints(const pipeline::PreparedField& field, c
   }
 }
 
+// The profile's reverse policy with --reverse and --max-reverse-m over it.
+DrivingPolicy driving_policy(const PlanCliOptions& o, const VehicleProfile& vehicle) {
+  DrivingPolicy d = vehicle.driving;
+  if (!o.reverse.empty()) {
+    const auto use = parse_reverse_use(o.reverse);
+    if (!use) throw_bad_input("--reverse: '" + o.reverse + "' is not anywhere, transitions or never");
+    d.reverse = *use;
+  }
+  if (o.max_reverse_m) {
+    if (!(*o.max_reverse_m >= 0.0 && *o.max_reverse_m <= 1000.0)) throw_bad_input("--max-reverse-m must be in [0, 1000] m");
+    if (o.reverse.empty()) d.reverse = ReverseUse::transitions;
+    if (d.reverse != ReverseUse::transitions) throw_bad_input("--max-reverse-m goes with --reverse transitions");
+    d.max_reverse_m = *o.max_reverse_m;
+  }
+  return d;
+}
+
 int run_plan(const PlanCliOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   planner::PlanOptions po;
@@ -134,6 +153,7 @@ int run_plan(const PlanCliOptions& o) {
   if (!o.end.empty()) po.end = parse_pose(o.end, "--end");
 
   const VehicleProfile vehicle = load_vehicle_profile(o.common.vehicle_path);
+  po.driving = driving_policy(o, vehicle);
   const pipeline::PreparedField loaded = load(o.common, vehicle);
   const maps::Field& field = loaded.field;
   const maps::FieldLayout& layout = loaded.layout;
@@ -141,7 +161,7 @@ int run_plan(const PlanCliOptions& o) {
   const bool tty = ::isatty(STDERR_FILENO) != 0;
   if (!o.quiet) {
     std::cerr << "planning " << layout.lanes.size() << " lanes of '" << field.name << "' (" << planner::to_string(po.pattern)
-              << ", headland " << o.headland_mode << ")\n";
+              << ", headland " << o.headland_mode << ", reversing " << describe(*po.driving) << ")\n";
     po.progress = [tty, last = std::size_t{0}](std::size_t done, std::size_t total) mutable {
       if (tty) {
         std::cerr << "\r  lane " << done << " / " << total << std::flush;
@@ -190,6 +210,12 @@ Run add_plan_command(CLI::App& app, const FieldLoadFlags& load) {
       ->capture_default_str();
   cmd->add_flag("--allow-partial", o->allow_partial,
                 "Plan every lane that can be reached, list the others in the report and the trajectory file, exit 0");
+  cmd->add_option("--reverse", o->reverse,
+                  "Where the robot may drive backwards: anywhere, transitions (lanes forwards, at most --max-reverse-m at a time) or "
+                  "never; default: the vehicle profile's driving.reverse (anywhere when it has none)");
+  cmd->add_option("--max-reverse-m", o->max_reverse_m,
+                  "Longest stretch a transition may reverse in one go, m (implies --reverse transitions); default: the profile's "
+                  "driving.max_reverse_m, 3");
   cmd->add_option("--out", o->out_path, "Trajectory JSON (docs/formats.md)")->required();
   cmd->add_option("--csv", o->csv_path, "Also the trajectory as CSV");
   cmd->add_option("--geojson", o->geojson_path, "Also the path as GeoJSON (WGS84 when the field is)");

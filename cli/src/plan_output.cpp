@@ -125,6 +125,11 @@ std::string explain(const Plan& plan) {
     // Row-end hazards that ruled candidates out decided the choice.
     const auto by_anchors = std::count_if(pt.plan.candidates.begin(), pt.plan.candidates.end(),
                                           [](const planner::Candidate& c) { return !c.feasible && c.blocker && c.blocker->kind == planner::Blocker::Kind::anchor; });
+    const auto by_policy = std::count_if(pt.plan.candidates.begin(), pt.plan.candidates.end(),
+                                         [](const planner::Candidate& c) { return c.breaks_reverse_policy; });
+    if (by_policy > 0) {
+      out += "    the reverse policy ruled out " + std::to_string(by_policy) + (by_policy == 1 ? " candidate" : " candidates") + "\n";
+    }
     if (by_anchors > 0) {
       out += "    the anchors decided it: " + std::to_string(by_anchors) + (by_anchors == 1 ? " candidate" : " candidates") +
              " would touch an anchor post or wire (named above)\n";
@@ -196,10 +201,14 @@ std::string summary(const Plan& plan, const maps::FieldLayout& layout, double pl
   }
   std::string fam;
   for (const auto& [name, n] : families) fam += (fam.empty() ? "" : ", ") + std::to_string(n) + " " + name;
+  const planner::ReverseStats back = planner::reverse_stats(t);
+  const std::string reversing = "  reversing: " + fixed(back.lanes_m, 1) + " m in lanes, " + fixed(back.transitions_m, 1) +
+                                " m in transitions, longest stretch " + fixed(back.longest_m, 1) + " m (from t = " +
+                                fixed(back.longest_from_s, 1) + " s); allowed " + describe(plan.driving) + "\n";
   return "plan: " + std::to_string(plan.route.size()) + " of " + std::to_string(layout.lanes.size()) + " lanes, " +
          std::to_string(plan.transitions.size()) + " transitions (" + fam + ")\n" +
          "  length " + fixed(t.length_m(), 1) + " m (" + fixed(lane_m, 1) + " m in lanes), time " + fixed(t.duration_s(), 1) +
-         " s (" + fixed(lane_s, 1) + " s in lanes), " + std::to_string(t.samples.size()) + " samples\n" +
+         " s (" + fixed(lane_s, 1) + " s in lanes), " + std::to_string(t.samples.size()) + " samples\n" + reversing +
          "  OMPL searched " + std::to_string(ompl) + " transitions; planned in " + fixed(planning_s, 2) + " s\n" + notes(plan);
 }
 

@@ -51,3 +51,9 @@ mode_speed_limits:
   general_4ws_mps: 2.8
   front_ackermann_mps: 3.5
   pivot_yaw_rate_radps: 1.0
+
+# Optional: where the robot may drive backwards (its sensors decide); left out,
+# anywhere. A robot with a forward-looking camera or LiDAR would say:
+# driving:
+#   reverse: transitions      # anywhere | transitions (lanes forwards) | never
+#   max_reverse_m: 3.0        # with transitions: the longest reverse stretch

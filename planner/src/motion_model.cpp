@@ -141,4 +141,13 @@ std::optional<MotionModel::Cost> MotionModel::cost(const Maneuver& m) const noex
   return c;
 }
 
+double longest_reverse_m(const Maneuver& m) noexcept {
+  double longest = 0.0, run = 0.0;
+  for (const Primitive& p : m.primitives) {
+    run = p.kind != PrimitiveKind::pivot && p.direction == DrivingDirection::reverse ? run + p.length_m : 0.0;
+    longest = std::max(longest, run);
+  }
+  return longest;
+}
+
 }  // namespace rowpilot::planner

@@ -57,6 +57,21 @@ void append_rs(Maneuver& m, const ob::ReedsSheppStateSpace::ReedsSheppPath& path
   }
 }
 
+// Dubins lengths are in units of the radius, all forwards.
+void append_dubins(Maneuver& m, const ob::DubinsStateSpace::DubinsPath& path, double radius) {
+  for (int i = 0; i < 3; ++i) {
+    if (path.length_[i] < 1e-12) continue;
+    Primitive p;
+    p.length_m = path.length_[i] * radius;
+    switch (path.type_[i]) {
+      case ob::DubinsStateSpace::DUBINS_LEFT: p.kind = PrimitiveKind::arc, p.curvature_1pm = 1.0 / radius; break;
+      case ob::DubinsStateSpace::DUBINS_RIGHT: p.kind = PrimitiveKind::arc, p.curvature_1pm = -1.0 / radius; break;
+      case ob::DubinsStateSpace::DUBINS_STRAIGHT: p.kind = PrimitiveKind::straight; break;
+    }
+    m.primitives.push_back(p);
+  }
+}
+
 // The search's state space: Reeds-Shepp steering at the 4WIS counter-phase
 // radius, with a distance that costs each cusp (a stop and re-steer) as the
 // metres the robot would drive meanwhile, so nearest neighbours are nearest
@@ -221,19 +236,8 @@ Maneuver dubins_maneuver(const Pose2& from, const Pose2& to, double radius) {
   ob::ScopedState<> a(space), b(space);
   set(a.get(), from);
   set(b.get(), to);
-  const ob::DubinsStateSpace::DubinsPath path = space->dubins(a.get(), b.get());
   Maneuver m;
-  for (int i = 0; i < 3; ++i) {
-    if (path.length_[i] < 1e-12) continue;
-    Primitive p;
-    p.length_m = path.length_[i] * radius;
-    switch (path.type_[i]) {
-      case ob::DubinsStateSpace::DUBINS_LEFT: p.kind = PrimitiveKind::arc, p.curvature_1pm = 1.0 / radius; break;
-      case ob::DubinsStateSpace::DUBINS_RIGHT: p.kind = PrimitiveKind::arc, p.curvature_1pm = -1.0 / radius; break;
-      case ob::DubinsStateSpace::DUBINS_STRAIGHT: p.kind = PrimitiveKind::straight; break;
-    }
-    m.primitives.push_back(p);
-  }
+  append_dubins(m, space->dubins(a.get(), b.get()), radius);
   return m;
 }
 
@@ -304,7 +308,16 @@ OmplResult plan_with_ompl(const Pose2& from, const std::vector<Pose2>& all_goals
   arc.curvature_1pm = 1.0 / radius;
   const double arc_speed = model.top_speed(arc);
   const double cusp_cost_m = 2.0 * model.resteer_time_s(WheelAngles{}, model.wheel_angles(arc, {}).value_or(WheelAngles{})) * arc_speed;
-  auto space = std::make_shared<FourWisStateSpace>(radius, cusp_cost_m);
+  // Forwards only: Dubins steering (its distance, too, is never below the
+  // straight-line distance).
+  std::shared_ptr<ob::DubinsStateSpace> dubins;
+  std::shared_ptr<FourWisStateSpace> reeds_shepp;
+  std::shared_ptr<ob::SE2StateSpace> space;
+  if (search.forward_only) {
+    space = dubins = std::make_shared<ob::DubinsStateSpace>(radius, false);
+  } else {
+    space = reeds_shepp = std::make_shared<FourWisStateSpace>(radius, cusp_cost_m);
+  }
   // The sampling box: the grid, or a box around start and goal within it.
   const maps::GridSpec& g = checker.distance_field().spec();
   double lo_x = g.origin_m.x, lo_y = g.origin_m.y;
@@ -336,7 +349,11 @@ OmplResult plan_with_ompl(const Pose2& from, const std::vector<Pose2>& all_goals
     return checker.free(get(s));
   });
   const ob::SpaceInformationPtr& si = ss.getSpaceInformation();
-  si->setMotionValidator(std::make_shared<ob::ReedsSheppMotionValidator>(si));
+  if (search.forward_only) {
+    si->setMotionValidator(std::make_shared<ob::DubinsMotionValidator>(si));
+  } else {
+    si->setMotionValidator(std::make_shared<ob::ReedsSheppMotionValidator>(si));
+  }
   // Check motions so that no footprint corner moves more than half a cell
   // between checks: on the tightest arc a corner half a diagonal from the
   // centre moves (1 + reach / radius) times as far as the centre.
@@ -400,7 +417,11 @@ OmplResult plan_with_ompl(const Pose2& from, const std::vector<Pose2>& all_goals
   }
   result.collision_checks = checks;
   for (std::size_t k = 0; k + 1 < kept.size(); ++k) {
-    append_rs(result.maneuver, space->reedsShepp(state(kept[k]), state(kept[k + 1])), radius);
+    if (search.forward_only) {
+      append_dubins(result.maneuver, dubins->dubins(state(kept[k]), state(kept[k + 1])), radius);
+    } else {
+      append_rs(result.maneuver, reeds_shepp->reedsShepp(state(kept[k]), state(kept[k + 1])), radius);
+    }
   }
   // Which goal the path ends at.
   const Pose2 reached = get(state(n - 1));

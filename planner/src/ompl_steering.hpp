@@ -23,6 +23,7 @@ struct OmplSearch {
   // Half-size margin of the sampling box around start and goal, m; the whole grid when <= 0.
   double box_margin_m = 0.0;
   const Deadline* deadline = nullptr;    // the outer wall-clock safety limit, if any
+  bool forward_only = false;             // Dubins steering instead of Reeds-Shepp: never reverses
 };
 
 struct OmplResult {

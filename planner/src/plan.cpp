@@ -288,10 +288,12 @@ class FieldPlanner {
         vehicle_(vehicle),
         o_(o),
         model_(vehicle, o.limits),
+        policy_(o.driving.value_or(vehicle.driving)),
         checker_(layout.checker(vehicle.geometry)),
         deadline_(o.time_limit_s > 0.0 ? Deadline(o.time_limit_s) : Deadline()) {
     topt_ = o.transition;
     topt_.deadline = &deadline_;
+    topt_.max_reverse_m = policy_.reverse_limit_m();
     if (!topt_.describe_blocker) {
       const double reach = std::hypot(checker_.half_length_m() + checker_.end_overhang_m(), checker_.half_width_m() + checker_.side_overhang_m()) +
                            checker_.margin_m() + 0.05;
@@ -300,6 +302,7 @@ class FieldPlanner {
   }
 
   Plan run() {
+    plan_.driving = policy_;
     plan_.regions = lane_regions(field_, layout_);
     for (std::size_t r = 0; r < plan_.regions.size(); ++r) {
       for (std::size_t lane : plan_.regions[r].lanes) region_of_[lane] = r;
@@ -309,7 +312,7 @@ class FieldPlanner {
     const HeadlandMode mode = o_.transition.mode;
     const std::vector<LaneVisit> route =
         order_lanes(layout_, plan_.regions, route_from, o_.pattern, [&](const Pose2& exit, const Pose2& entry) {
-          TransitionRequest r{exit, {entry.x_m, entry.y_m}, entry.yaw_rad, true, ""};
+          TransitionRequest r{exit, {entry.x_m, entry.y_m}, entry.yaw_rad, !policy_.lanes_forwards(), ""};
           return estimate_transition_time(r, model_, mode);
         });
     end_ = o_.end ? o_.end : start;
@@ -422,7 +425,13 @@ class FieldPlanner {
       pt.to = "end";
       entry = *end_;
     }
-    pt.request = {at.exit, {entry.x_m, entry.y_m}, entry.yaw_rad, true, pt.from + " -> " + pt.to};
+    pt.request = {at.exit, {entry.x_m, entry.y_m}, entry.yaw_rad, !policy_.lanes_forwards(), pt.from + " -> " + pt.to};
+    if (to && to->out_and_back && policy_.lanes_forwards()) {
+      // Into its blocked end and back out: its whole length backwards.
+      pt.plan.reason = pt.to + " is blocked at one end: it can only be left by reversing its whole length (" +
+                       fixed(maps::length_m(layout_.lanes[to->lane].centre), 1) + " m), and the reverse policy drives lanes forwards";
+      return a;
+    }
     if (at.visit && at.visit->out_and_back) pt.retrace_lane = at.visit->lane;
     // Run-outs: how far out of the lanes the robot must drive before it can cross between them.
     if (!at.visit) {
@@ -545,7 +554,8 @@ class FieldPlanner {
   // along the lane just driven.
   Attempt attempt_detour(const Cursor& at, const std::optional<LaneVisit>& to) {
     Attempt a = attempt_via(at, to);
-    if (a.ok || !at.visit || at.visit->out_and_back) return a;
+    // Back along the lane just driven: reversing the lane, unless the policy forbids it.
+    if (a.ok || !at.visit || at.visit->out_and_back || policy_.lanes_forwards()) return a;
     Attempt back = leg(back_cursor(at), to);
     back.backed = back.ok;
     return back.ok ? std::move(back) : std::move(a);
@@ -560,7 +570,7 @@ class FieldPlanner {
         // Off the route's order: enter at the end the estimate prefers from here.
         const auto cost = [&](const LaneVisit& x) {
           const Pose2 e = lane_ends(layout_.lanes[x.lane], x).entry;
-          return estimate_transition_time({at.exit, {e.x_m, e.y_m}, e.yaw_rad, true, ""}, model_, HeadlandMode::automatic);
+          return estimate_transition_time({at.exit, {e.x_m, e.y_m}, e.yaw_rad, !policy_.lanes_forwards(), ""}, model_, HeadlandMode::automatic);
         };
         along_first = cost(v[0]) <= cost(v[1]);
       }
@@ -736,6 +746,7 @@ class FieldPlanner {
   const VehicleProfile& vehicle_;
   const PlanOptions& o_;
   MotionModel model_;
+  DrivingPolicy policy_;
   FootprintChecker checker_;
   Deadline deadline_;
   std::optional<Reachability> reach_;  // built when a search is first considered

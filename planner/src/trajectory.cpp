@@ -29,6 +29,25 @@ Twist2 TrajectorySample::body_twist() const noexcept {
   return {v * std::cos(crab_rad), v * std::sin(crab_rad), yaw_rate_radps};
 }
 
+ReverseStats reverse_stats(const Trajectory& t) noexcept {
+  ReverseStats r;
+  double run = 0.0, run_from = 0.0;
+  for (std::size_t i = 1; i < t.samples.size(); ++i) {
+    const TrajectorySample& s = t.samples[i];
+    // A forward sample or a pivot ends a stretch (the robot faces another way after a pivot).
+    if (s.direction != DrivingDirection::reverse || s.mode == SteeringMode::pivot) {
+      run = 0.0;
+      continue;
+    }
+    const double ds = s.s_m - t.samples[i - 1].s_m;
+    if (run == 0.0) run_from = t.samples[i - 1].t_s;
+    run += ds;
+    (s.kind == SegmentKind::lane ? r.lanes_m : r.transitions_m) += ds;
+    if (run > r.longest_m) r.longest_m = run, r.longest_from_s = run_from;
+  }
+  return r;
+}
+
 void validate(const Trajectory& t) {
   if (t.samples.empty()) throw_bad_input("the trajectory has no samples");
   for (std::size_t i = 0; i < t.samples.size(); ++i) {

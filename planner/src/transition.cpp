@@ -247,6 +247,15 @@ Candidate evaluate(const TransitionRequest& r, Draft&& draft, const MotionModel&
   c.time_s = cost->time_s;
   c.resteer_s = cost->resteer_s;
   c.stops = cost->stops;
+  if (o.max_reverse_m) {
+    const double reverse_m = longest_reverse_m(c.maneuver);
+    if (reverse_m > *o.max_reverse_m + 1e-9) {
+      c.breaks_reverse_policy = true;
+      c.why_not = *o.max_reverse_m > 0.0 ? "reverses " + fixed(reverse_m, 2) + " m in one go; the reverse policy allows " + fixed(*o.max_reverse_m, 2) + " m"
+                                          : "reverses " + fixed(reverse_m, 2) + " m; the reverse policy allows none";
+      return c;
+    }
+  }
   if (checker != nullptr) {
     const Sweep s = sweep(*checker, r.from, c.maneuver);
     if (!s.free) {
@@ -353,16 +362,27 @@ bool add_searched(TransitionPlan& plan, const TransitionRequest& r, Draft&& d, b
   return true;
 }
 
-// One RRTConnect search towards both ways of entering the next lane.
+// One RRTConnect search towards both ways of entering the next lane: on
+// Reeds-Shepp steering, and when the reverse policy refuses its path (or
+// allows no reversing at all), on Dubins steering, forwards only.
 bool search_with_ompl(TransitionPlan& plan, const TransitionRequest& r, const MotionModel& model, const FootprintChecker& checker,
                       const TransitionOptions& o) {
   std::vector<Pose2> goals{{r.to_point.x, r.to_point.y, r.to_heading_rad}};
   if (r.allow_reverse_entry) goals.push_back({r.to_point.x, r.to_point.y, wrap_to_pi(r.to_heading_rad + kPi)});
-  const OmplResult found = plan_with_ompl(r.from, goals, model, checker, {o.ompl_collision_checks, o.seed, o.ompl_box_margin_m, o.deadline});
-  const bool reversed = found.exact && found.goal == 1;
-  Draft d{TransitionFamily::ompl, std::string("RRTConnect, ") + (found.exact ? (reversed ? "enter reversed" : "enter forwards") : "either entry"),
-          found.maneuver, reversed};
-  return add_searched(plan, r, std::move(d), found.exact, found.message, found.collision_checks, found.timed_out, model, checker, o);
+  const bool forward_first = o.max_reverse_m && *o.max_reverse_m <= 0.0;
+  for (const bool forward_only : {false, true}) {
+    if (forward_first && !forward_only) continue;
+    const OmplResult found =
+        plan_with_ompl(r.from, goals, model, checker, {o.ompl_collision_checks, o.seed, o.ompl_box_margin_m, o.deadline, forward_only});
+    const bool reversed = found.exact && found.goal == 1;
+    Draft d{TransitionFamily::ompl,
+            std::string(forward_only ? "RRTConnect forwards only, " : "RRTConnect, ") +
+                (found.exact ? (reversed ? "enter reversed" : "enter forwards") : "either entry"),
+            found.maneuver, reversed};
+    if (!add_searched(plan, r, std::move(d), found.exact, found.message, found.collision_checks, found.timed_out, model, checker, o)) return false;
+    if (!plan.candidates.back().breaks_reverse_policy) break;
+  }
+  return true;
 }
 
 // The guided transit, entering forwards, then in reverse, with a budget as

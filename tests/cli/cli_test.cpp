@@ -630,6 +630,30 @@ TEST(CliPlan, EveryHeadlandModeOfTheReadmePlansTheExampleField) {
   std::filesystem::remove("/tmp/rowpilot_modes_" + std::to_string(::getpid()) + ".json");
 }
 
+// --reverse and --max-reverse-m over the profile's policy: the summary says
+// how much was driven backwards and what was allowed; --explain counts what
+// the policy ruled out; contradictions are exit 2.
+TEST(CliPlan, TheReversePolicyFromTheCommandLine) {
+  const std::string out = "/tmp/rowpilot_reverse_" + std::to_string(::getpid()) + ".json";
+  const std::string base = "plan --field " + kExampleField + " --vehicle " + kVehicle + " --out " + out + " --quiet --no-smooth ";
+  const Invocation never = rowpilot(base + "--reverse never --explain");
+  EXPECT_EQ(never.exit_code, 0) << never.out;
+  EXPECT_THAT(never.out, HasSubstr("reversing: 0.0 m in lanes, 0.0 m in transitions, longest stretch 0.0 m"));
+  EXPECT_THAT(never.out, HasSubstr("allowed never"));
+  EXPECT_THAT(never.out, testing::ContainsRegex("the reverse policy ruled out [0-9]+ candidate"));
+  const Invocation three = rowpilot(base + "--max-reverse-m 3");
+  EXPECT_EQ(three.exit_code, 0) << three.out;
+  EXPECT_THAT(three.out, testing::ContainsRegex("reversing: 0\\.0 m in lanes, [0-9.]+ m in transitions, longest stretch [0-3]\\.[0-9] m"));
+  EXPECT_THAT(three.out, HasSubstr("allowed in transitions, at most 3.0 m at a time"));
+  EXPECT_THAT(rowpilot(base).out, HasSubstr("allowed anywhere"));
+  EXPECT_EQ(rowpilot(base + "--reverse sometimes").exit_code, 2);
+  EXPECT_EQ(rowpilot(base + "--max-reverse-m -1").exit_code, 2);
+  const Invocation both = rowpilot(base + "--reverse never --max-reverse-m 2");
+  EXPECT_EQ(both.exit_code, 2);
+  EXPECT_THAT(both.out, HasSubstr("--max-reverse-m goes with --reverse transitions"));
+  std::filesystem::remove(out);
+}
+
 TEST(CliPlan, TheSameFieldAndSeedGiveTheSameFileWithEveryCoreBusy) {
   const auto dir = std::filesystem::temp_directory_path() / ("rowpilot_same_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);

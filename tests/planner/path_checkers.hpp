@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -24,6 +25,36 @@ inline std::string at(const planner::Trajectory& t, std::size_t i) {
   o << "sample " << i << " (t " << s.t_s << " s, at " << s.x_m << ", " << s.y_m << ", " << to_string(s.mode) << ", "
     << to_string(s.kind) << " lane " << s.lane_id << ")";
   return o.str();
+}
+
+// The reverse policy holds, judged from the poses alone (not the samples'
+// direction field): a step is backwards when it moves against the heading
+// (crab angles stay within 90 degrees of it). No lane step is backwards when
+// lanes are driven forwards, and no run of backward steps is longer than the
+// limit; a pivot (turning without moving) ends a run.
+inline testing::AssertionResult KeepsTheReversePolicy(const planner::Trajectory& t, const DrivingPolicy& policy) {
+  const std::optional<double> limit = policy.reverse_limit_m();
+  if (!limit) return testing::AssertionSuccess();
+  double run = 0.0;
+  for (std::size_t i = 1; i < t.samples.size(); ++i) {
+    const planner::TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
+    const double dx = b.x_m - a.x_m, dy = b.y_m - a.y_m, step = std::hypot(dx, dy);
+    if (step < 1e-6) {
+      if (std::abs(wrap_to_pi(b.heading_rad - a.heading_rad)) > 1e-4) run = 0.0;
+      continue;
+    }
+    const double h = 0.5 * (a.heading_rad + b.heading_rad) + (std::abs(b.heading_rad - a.heading_rad) > kPi ? kPi : 0.0);
+    if (dx * std::cos(h) + dy * std::sin(h) >= 0.0) {
+      run = 0.0;
+      continue;
+    }
+    if (b.kind == planner::SegmentKind::lane) return testing::AssertionFailure() << at(t, i) << " drives a lane backwards";
+    run += step;
+    if (run > *limit + 0.02) {
+      return testing::AssertionFailure() << at(t, i) << " has reversed " << run << " m in one go; the policy allows " << *limit << " m";
+    }
+  }
+  return testing::AssertionSuccess();
 }
 
 // Every lane of the layout is driven exactly once, as one run of lane samples

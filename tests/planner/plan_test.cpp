@@ -12,6 +12,8 @@
 #include <filesystem>
 #include <set>
 #include <thread>
+#include <tuple>
+#include <algorithm>
 
 #include "field_checkers.hpp"
 #include "path_checkers.hpp"
@@ -141,6 +143,112 @@ TEST(Plan, TheRealVineyardIsPlannedLaneByLane) {
     if (t.plan.chosen && t.plan.candidates[*t.plan.chosen].family == TransitionFamily::crab) ++crab;
   }
   EXPECT_GT(crab, p.plan.transitions.size() / 2);
+}
+
+DrivingPolicy policy(ReverseUse use, double max_m = 3.0) {
+  DrivingPolicy d;
+  d.reverse = use;
+  d.max_reverse_m = max_m;
+  return d;
+}
+
+// The example field under each policy: every lane once, collision-free, and
+// the policy kept by the poses themselves; the forward-only plans reverse
+// nothing in lanes, and "never" nowhere.
+TEST(ReversePolicy, TheExampleFieldUnderEveryPolicy) {
+  const maps::Field field = maps::load_field(test::source_path("examples/fields/example_local.geojson"));
+  for (const DrivingPolicy& d : {policy(ReverseUse::anywhere), policy(ReverseUse::transitions, 3.0), policy(ReverseUse::transitions, 0.5),
+                                 policy(ReverseUse::never)}) {
+    SCOPED_TRACE(describe(d));
+    PlanOptions o;
+    o.driving = d;
+    const Planned p = plan_of(field, o);
+    check_all(p, o);
+    EXPECT_TRUE(test::KeepsTheReversePolicy(p.plan.trajectory, d));
+    const ReverseStats back = reverse_stats(p.plan.trajectory);
+    if (d.lanes_forwards()) {
+      EXPECT_EQ(back.lanes_m, 0.0);
+      EXPECT_LE(back.longest_m, *d.reverse_limit_m() + 1e-6);
+    }
+    if (d.reverse == ReverseUse::never) {
+      for (const TrajectorySample& s : p.plan.trajectory.samples) ASSERT_EQ(s.direction, DrivingDirection::forward) << s.t_s;
+    }
+    EXPECT_EQ(p.plan.driving.reverse, d.reverse);
+  }
+}
+
+// The vineyard, lanes forwards and at most 3 m of reversing at a time: every
+// lane still driven, and the policy kept (today's default drives half of it
+// backwards).
+TEST(ReversePolicy, TheVineyardLanesForwardsAtMostThreeMetres) {
+  PlanOptions o;
+  o.driving = policy(ReverseUse::transitions, 3.0);
+  const Planned p = plan_of(maps::load_field(test::source_path("examples/fields/jojos_vineyard.geojson")), o);
+  EXPECT_EQ(p.plan.route.size(), p.layout.lanes.size());
+  check_all(p, o);
+  EXPECT_TRUE(test::KeepsTheReversePolicy(p.plan.trajectory, *o.driving));
+  EXPECT_EQ(reverse_stats(p.plan.trajectory).lanes_m, 0.0);
+  const Planned any = plan_of(maps::load_field(test::source_path("examples/fields/jojos_vineyard.geojson")));
+  EXPECT_GT(reverse_stats(any.plan.trajectory).lanes_m, 1000.0) << "the policy changed nothing";
+}
+
+// Lanes cut by obstacles end blocked at one end: under a forwards policy
+// they cannot be driven (out and back is the whole lane in reverse) and are
+// named with that reason; every other lane keeps the policy.
+TEST(ReversePolicy, ALaneBlockedAtOneEndIsNotDrivenBackwards) {
+  maps::SyntheticFieldSpec spec;
+  spec.rows = 6;
+  spec.length_m = 30.0;
+  spec.obstacles = 12;
+  spec.seed = 5;
+  const maps::Field field = maps::generate_field(spec);
+  PlanOptions o;
+  o.driving = policy(ReverseUse::transitions, 3.0);
+  o.allow_partial = true;
+  const Planned p = plan_of(field, o);
+  std::set<std::size_t> one_end_blocked;
+  for (std::size_t l = 0; l < p.layout.lanes.size(); ++l) {
+    const maps::Lane& lane = p.layout.lanes[l];
+    if ((lane.start == maps::LaneEnd::blocked) != (lane.end == maps::LaneEnd::blocked)) one_end_blocked.insert(l);
+  }
+  ASSERT_FALSE(one_end_blocked.empty()) << "the field has no lane blocked at one end: change the seed";
+  for (const SkippedLaneReport& k : p.plan.skipped) {
+    if (one_end_blocked.contains(k.lane)) {
+      EXPECT_THAT(k.reason, HasSubstr("the reverse policy drives lanes forwards")) << k.reason;
+    }
+  }
+  for (std::size_t l : one_end_blocked) {
+    EXPECT_TRUE(std::any_of(p.plan.skipped.begin(), p.plan.skipped.end(), [&](const SkippedLaneReport& k) { return k.lane == l; }))
+        << p.layout.lanes[l].id << " was driven";
+  }
+  check_all(p, o);
+  EXPECT_TRUE(test::KeepsTheReversePolicy(p.plan.trajectory, *o.driving));
+}
+
+// Generated fields across the generator's options under "never": each is
+// planned forwards only (or lanes are named), and no sample reverses.
+TEST(ReversePolicy, GeneratedFieldsNeverReverse) {
+  int planned = 0;
+  for (const auto& [rows, curvature, headland, stagger, seed] :
+       std::vector<std::tuple<int, double, double, double, std::uint64_t>>{{4, 0.0, 8.0, 0.0, 1}, {8, 0.01, 6.0, 0.0, 2}, {5, 0.0, 5.0, 6.0, 3}, {6, -0.015, 7.0, 3.0, 4}}) {
+    maps::SyntheticFieldSpec spec;
+    spec.rows = rows;
+    spec.length_m = 40.0;
+    spec.curvature_per_m = curvature;
+    spec.headland_m = headland;
+    spec.stagger_m = stagger;
+    spec.seed = seed;
+    PlanOptions o;
+    o.driving = policy(ReverseUse::never);
+    o.allow_partial = true;
+    const Planned p = plan_of(maps::generate_field(spec), o);
+    SCOPED_TRACE("rows " + std::to_string(rows) + ", seed " + std::to_string(seed));
+    check_all(p, o);
+    EXPECT_TRUE(test::KeepsTheReversePolicy(p.plan.trajectory, *o.driving));
+    for (const TrajectorySample& s : p.plan.trajectory.samples) ASSERT_EQ(s.direction, DrivingDirection::forward) << s.t_s;
+    if (p.plan.skipped.empty()) ++planned;
+  }
+  EXPECT_GE(planned, 3);
 }
 
 TEST(Plan, AHeadlandTooNarrowIsInfeasibleNamingTheLanesAndTheShortfall) {

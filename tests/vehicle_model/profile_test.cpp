@@ -130,6 +130,25 @@ TEST(VehicleProfile, OutOfRangeUnknownAndMalformedAreRefused) {
   EXPECT_THAT(error_of(replace("angle_max_deg: 60", offsets + "[[1], 2, 3, 4]")), HasSubstr("steering.home_offset_deg[0]: must be a number"));
 }
 
+// The optional driving section: where the robot may reverse.
+TEST(VehicleProfile, TheDrivingSectionSetsTheReversePolicy) {
+  const std::string text = example_text();
+  const VehicleProfile none = parse_vehicle_profile(text, "vehicle.yaml");
+  EXPECT_EQ(none.driving.reverse, ReverseUse::anywhere);
+  EXPECT_FALSE(none.driving.reverse_limit_m());
+  const VehicleProfile some = parse_vehicle_profile(text + "\ndriving:\n  reverse: transitions\n  max_reverse_m: 2.5\n", "vehicle.yaml");
+  EXPECT_EQ(some.driving.reverse, ReverseUse::transitions);
+  EXPECT_EQ(some.driving.reverse_limit_m(), 2.5);
+  EXPECT_TRUE(some.driving.lanes_forwards());
+  EXPECT_EQ(describe(some.driving), "in transitions, at most 2.5 m at a time");
+  const VehicleProfile never = parse_vehicle_profile(text + "\ndriving:\n  reverse: never\n", "vehicle.yaml");
+  EXPECT_EQ(never.driving.reverse_limit_m(), 0.0);
+  EXPECT_THAT(error_of(text + "\ndriving:\n  reverse: sometimes\n"), HasSubstr("driving.reverse: 'sometimes' is not anywhere, transitions or never"));
+  EXPECT_THAT(error_of(text + "\ndriving:\n  reverse: transitions\n  max_reverse_m: -1\n"), HasSubstr("driving.max_reverse_m: -1 is outside"));
+  EXPECT_THAT(error_of(text + "\ndriving:\n  backwards: no\n"), HasSubstr("driving.backwards: unknown field"));
+  EXPECT_THAT(error_of(text + "\ndriving: fast\n"), HasSubstr("driving: must be a mapping"));
+}
+
 TEST(VehicleProfile, CrossFieldChecksNameTheFields) {
   const std::string text = example_text();
   const auto replace = [&](const std::string& from, const std::string& to) {

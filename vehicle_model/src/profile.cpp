@@ -19,6 +19,27 @@ const char* wheel_name(Wheel w) noexcept {
   return "?";
 }
 
+const char* to_string(ReverseUse use) noexcept {
+  switch (use) {
+    case ReverseUse::anywhere: return "anywhere";
+    case ReverseUse::transitions: return "transitions";
+    case ReverseUse::never: return "never";
+  }
+  return "?";
+}
+
+std::optional<ReverseUse> parse_reverse_use(std::string_view name) noexcept {
+  for (const ReverseUse u : {ReverseUse::anywhere, ReverseUse::transitions, ReverseUse::never}) {
+    if (name == to_string(u)) return u;
+  }
+  return std::nullopt;
+}
+
+std::string describe(const DrivingPolicy& d) {
+  if (d.reverse == ReverseUse::transitions) return "in transitions, at most " + fixed(d.max_reverse_m, 1) + " m at a time";
+  return to_string(d.reverse);
+}
+
 void validate(const VehicleProfile& p) {
   const Geometry& g = p.geometry;
   if (g.footprint_length_m < g.wheelbase_m + 2.0 * g.wheel_radius_m) {

@@ -68,6 +68,15 @@ class Section {
     return number(key, range);
   }
 
+  std::string optional_text(const std::string& key, const std::string& fallback) {
+    const std::string field = name_ + "." + key;
+    const YAML::Node value = node_[key];
+    seen_.insert(key);
+    if (!value) return fallback;
+    if (!value.IsScalar()) throw_bad_input(field + ": must be a word");
+    return value.Scalar();
+  }
+
   bool optional_flag(const std::string& key, bool fallback) {
     const std::string field = name_ + "." + key;
     const YAML::Node value = node_[key];
@@ -116,8 +125,8 @@ constexpr Range kPositiveLength{0.0, 20.0, Bound::exclusive};
 
 VehicleProfile parse_root(const YAML::Node& root) {
   if (!root.IsMap()) throw_bad_input("the document must be a mapping with the sections of a vehicle profile");
-  static const std::set<std::string> kSections{"name",    "geometry", "steering", "stepper",
-                                               "drive",   "encoder",  "control",  "mode_speed_limits"};
+  static const std::set<std::string> kSections{"name",    "geometry", "steering", "stepper",          "drive",
+                                               "encoder", "control",  "mode_speed_limits", "driving"};
   for (const auto& item : root) {
     const auto key = item.first.as<std::string>();
     if (!kSections.contains(key)) throw_bad_input(key + ": unknown section");
@@ -186,6 +195,16 @@ VehicleProfile parse_root(const YAML::Node& root) {
   p.mode_limits.front_ackermann_mps = m.number("front_ackermann_mps", kSpeed);
   p.mode_limits.pivot_yaw_rate_radps = m.number("pivot_yaw_rate_radps", {0.0, 100.0, Bound::exclusive});
   m.reject_unknown_keys();
+
+  if (root["driving"]) {
+    Section dr(root, "driving");
+    const std::string use = dr.optional_text("reverse", "anywhere");
+    const auto reverse = parse_reverse_use(use);
+    if (!reverse) throw_bad_input("driving.reverse: '" + use + "' is not anywhere, transitions or never");
+    p.driving.reverse = *reverse;
+    p.driving.max_reverse_m = dr.optional_number("max_reverse_m", {0.0, 1000.0}, p.driving.max_reverse_m);
+    dr.reject_unknown_keys();
+  }
 
   validate(p);
   return p;

@@ -57,6 +57,10 @@ struct Maneuver {
   [[nodiscard]] bool empty() const noexcept { return primitives.empty(); }
 };
 
+// The longest run of consecutive primitives driven in reverse, m (a pivot
+// ends a run: the robot then faces another way).
+[[nodiscard]] double longest_reverse_m(const Maneuver& m) noexcept;
+
 // The pose after driving `u_m` along a primitive (for a pivot, u is the
 // fraction of the turn in [0, 1]).
 [[nodiscard]] Pose2 advance(const Pose2& from, const Primitive& p, double u) noexcept;

@@ -42,6 +42,11 @@ struct PlanOptions {
   // through the whole field, in collision checks.
   std::size_t ompl_retry_collision_checks = 200000;
   MotionLimits limits;
+  // Which way the robot may drive; nullopt: the vehicle profile's
+  // (`driving`). Unless it reverses anywhere, lanes are driven forwards, a
+  // lane blocked at one end cannot be driven, and no transition reverses
+  // further in one go than it allows.
+  std::optional<DrivingPolicy> driving;
   double lane_speed_mps = 1.0;      // cruise speed in the lanes (capped by the counter-phase limit)
   double sample_spacing_m = 0.1;    // trajectory samples at most this far apart
   std::optional<Pose2> start;       // default: the field's first entrance (or the first lane's entry)
@@ -81,6 +86,7 @@ struct Plan {
   std::vector<SkippedLaneReport> skipped;  // unreachable lanes (only with allow_partial)
   std::vector<std::string> notes;          // where the plan left the route's order, and why
   std::size_t ompl_collision_checks = 0;   // the work every OMPL search took
+  DrivingPolicy driving;                   // the reverse policy planned under
   Pose2 start{};
   Pose2 end{};
 };

@@ -47,11 +47,24 @@ struct TrajectorySample {
   [[nodiscard]] Twist2 body_twist() const noexcept;
 };
 
+// How much of a trajectory is driven backwards: in lanes, in transitions,
+// and the longest stretch without a forward sample between (m, by the
+// samples' path length), with the time it starts.
+struct ReverseStats {
+  double lanes_m = 0.0;
+  double transitions_m = 0.0;
+  double longest_m = 0.0;
+  double longest_from_s = 0.0;
+};
+
 // A lane a partial plan (plan --allow-partial) does not drive, and why.
 struct SkippedLane {
   std::string lane;  // its id (maps::Lane::id)
   std::string reason;
 };
+
+struct Trajectory;
+[[nodiscard]] ReverseStats reverse_stats(const Trajectory& t) noexcept;
 
 struct Trajectory {
   std::string vehicle;  // the profile's name it was planned for

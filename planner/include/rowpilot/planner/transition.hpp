@@ -102,6 +102,11 @@ struct TransitionOptions {
   // together get a budget as large as the search's).
   bool guided = false;
   double clear_margin_m = 0.1;  // extra depth when a candidate first drives out of the rows
+  // The reverse policy (DrivingPolicy::reverse_limit_m): the longest stretch
+  // a candidate may drive backwards in one go (0: never), nullopt for any.
+  // Candidates beyond it are infeasible, and the search then steers
+  // forwards only.
+  std::optional<double> max_reverse_m;
   // Names what blocks a pose (an obstacle, a row, the boundary), for messages.
   std::function<Blocker(Vec2)> describe_blocker;
 };
@@ -119,6 +124,7 @@ struct Candidate {
   bool feasible = false;  // kinematically (every primitive has a wheel setting) and collision-free
   std::string why_not;    // when not feasible
   std::optional<Blocker> blocker;  // what it collides with, when the request can tell (describe_blocker)
+  bool breaks_reverse_policy = false;  // infeasible because it reverses further than max_reverse_m
 };
 
 struct TransitionPlan {

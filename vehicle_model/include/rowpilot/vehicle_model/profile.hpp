@@ -5,7 +5,9 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <string_view>
 
 #include "rowpilot/core/geometry.hpp"
 
@@ -94,6 +96,30 @@ struct ModeSpeedLimits {
   double pivot_yaw_rate_radps = 0.0;
 };
 
+// Which way the robot may drive, as its sensors decide: a camera or LiDAR
+// that looks forwards wants the lanes driven forwards and little reversing.
+enum class ReverseUse {
+  anywhere,     // lanes and transitions may be driven backwards
+  transitions,  // lanes forwards; a transition may reverse up to max_reverse_m at a time
+  never,        // no reversing at all
+};
+[[nodiscard]] const char* to_string(ReverseUse use) noexcept;
+[[nodiscard]] std::optional<ReverseUse> parse_reverse_use(std::string_view name) noexcept;  // "anywhere", "transitions", "never"
+
+struct DrivingPolicy {
+  ReverseUse reverse = ReverseUse::anywhere;
+  double max_reverse_m = 3.0;  // with `transitions`: the longest stretch driven backwards in one go
+
+  // The longest reverse stretch allowed, nullopt for any (0 for never).
+  [[nodiscard]] std::optional<double> reverse_limit_m() const noexcept {
+    if (reverse == ReverseUse::anywhere) return std::nullopt;
+    return reverse == ReverseUse::never ? 0.0 : max_reverse_m;
+  }
+  [[nodiscard]] bool lanes_forwards() const noexcept { return reverse != ReverseUse::anywhere; }
+};
+// "anywhere", "in transitions, at most 3.0 m at a time", "never".
+[[nodiscard]] std::string describe(const DrivingPolicy& d);
+
 struct VehicleProfile {
   std::string name;
   Geometry geometry;
@@ -103,6 +129,7 @@ struct VehicleProfile {
   Encoder encoder;
   Control control;
   ModeSpeedLimits mode_limits;
+  DrivingPolicy driving;  // optional section; anywhere when left out
 };
 
 // Cross-field checks that a field-by-field range check cannot make (angle range
