@@ -1,7 +1,7 @@
 // The smoother on one serpentine run of N points (straights and counter-phase
 // U-turns at 2 m radius, planned with a stop at every joint), 0.1 m apart, in
-// open space: Ceres problem, solve and re-timing. Target: 1,000 points under
-// 50 ms.
+// open space and between posts: Ceres problem, solve and re-timing. Target:
+// 1,000 points under 50 ms in open space.
 
 #include <benchmark/benchmark.h>
 
@@ -66,5 +66,56 @@ void BM_Smooth(benchmark::State& state) {
   state.counters["stops_after"] = r.after.stops;
 }
 BENCHMARK(BM_Smooth)->Arg(100)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
+
+// The same serpentine between posts: a post (0.15 m radius) 0.75 m to the
+// left of every metre of its straights, from 1.5 m after their start to 1.5 m
+// before their end (clear of the turning body), so every
+// point near one carries the clearance residuals too.
+void BM_SmoothNearObstacles(benchmark::State& state) {
+  const auto points = static_cast<double>(state.range(0));
+  const MotionModel model(vehicle(), {});
+  const Maneuver m = serpentine(0.1 * points);
+  planner::Trajectory t;
+  append_maneuver(t, {0.0, 0.0, 0.0}, m, false, model, 0.1, 0);
+  maps::GridSpec g;
+  g.origin_m = {-6.0, -6.0};
+  g.resolution_m = 0.1;
+  g.width = 140;
+  g.height = static_cast<int>((0.1 * points / 10.0 * 4.0 + 20.0) / 0.1);
+  maps::OccupancyGrid grid(g, false);
+  int posts = 0;
+  Pose2 at{0.0, 0.0, 0.0};
+  for (const Primitive& p : m.primitives) {
+    if (p.kind == PrimitiveKind::straight) {
+      for (double u = 1.5; u <= p.length_m - 1.5 + 1e-9; u += 1.0) {
+        const Pose2 q = advance(at, p, u);
+        const double px = q.x_m - 0.75 * std::sin(q.yaw_rad), py = q.y_m + 0.75 * std::cos(q.yaw_rad);
+        for (int iy = 0; iy < g.height; ++iy) {
+          for (int ix = 0; ix < g.width; ++ix) {
+            const double cx = g.origin_m.x + (ix + 0.5) * g.resolution_m, cy = g.origin_m.y + (iy + 0.5) * g.resolution_m;
+            if (std::hypot(cx - px, cy - py) <= 0.15) grid.set(ix, iy, true);
+          }
+        }
+        ++posts;
+      }
+    }
+    at = advance(at, p, p.kind == PrimitiveKind::pivot ? 1.0 : p.length_m);
+  }
+  const maps::DistanceField distance{grid};
+  const FootprintChecker checker(distance, vehicle().geometry, 0.02);
+  SmoothResult r;
+  for (auto _ : state) {
+    r = smooth(t, model, checker, {});
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["points"] = static_cast<double>(t.samples.size());
+  state.counters["posts"] = posts;
+  state.counters["min_clearance_before_m"] = r.before.min_clearance_m;
+  state.counters["min_clearance_after_m"] = r.after.min_clearance_m;
+  state.counters["time_before_s"] = r.before.duration_s;
+  state.counters["time_after_s"] = r.after.duration_s;
+  state.counters["runs_refused"] = r.runs_refused;
+}
+BENCHMARK(BM_SmoothNearObstacles)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond);
 
 }  // namespace

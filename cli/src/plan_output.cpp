@@ -148,7 +148,7 @@ std::string smoothing_report(const planner::SmoothResult& r, bool every_run) {
     return o;
   };
   std::string out = "smoothing: " + std::to_string(r.runs_smoothed) + " runs smoothed, " + std::to_string(r.runs_needing_none) +
-                    " needed none (straight, short, crab or pivot), " + std::to_string(r.runs_refused) + " refused (kept as planned)\n";
+                    " needed none (straight, short, crab, pivot or followed as planned), " + std::to_string(r.runs_refused) + " refused (kept as planned)\n";
   // The refusals by reason, the most frequent first.
   std::vector<std::pair<int, std::string>> reasons;
   for (const auto& [reason, n] : r.refused_because) reasons.emplace_back(-n, reason);

@@ -567,6 +567,24 @@ bool worth_smoothing(const Piece& p) {
   return !p.pivot && p.mode == SteeringMode::counter_phase && p.poses.size() >= 6 && !straight(p) && arc_lengths(p).back() >= 0.5;
 }
 
+// A lane run the steering already follows at the lane speed, so smoothing
+// has nothing to give: no planned stop inside (it starts and ends at rest,
+// where the wheels take its end curvatures), a curvature within the
+// tightest turn's, and between its interior points no change of curvature
+// faster than the steering follows (a curved row drawn as a fine polyline
+// or an arc; a polyline's corners are not followed and are smoothed).
+bool followable_as_planned(const Piece& p, const CurvatureBounds& b, double lane_speed_mps) {
+  if (p.kind != SegmentKind::lane || !p.stops.empty()) return false;
+  const std::vector<double> s = arc_lengths(p);
+  const std::vector<double> k = curvatures(p, s);
+  const double limit = b.rate_limit(lane_speed_mps);
+  for (std::size_t i = 1; i + 1 < k.size(); ++i) {
+    if (std::abs(k[i]) > b.k_target) return false;
+    if (i >= 2 && std::abs(k[i] - k[i - 1]) > limit * (s[i] - s[i - 1])) return false;
+  }
+  return true;
+}
+
 // One Ceres problem over every run worth smoothing: each run's points are
 // parameter blocks, its ends held.
 class SmoothingProblem {
@@ -719,7 +737,7 @@ SmoothResult smooth(const Trajectory& planned, const MotionModel& model, const F
   std::vector<Piece> resampled_pieces(pieces.size());
   std::vector<bool> optimised(pieces.size(), false);
   for (std::size_t pi = 0; pi < pieces.size(); ++pi) {
-    if (!worth_smoothing(pieces[pi])) {
+    if (!worth_smoothing(pieces[pi]) || followable_as_planned(pieces[pi], problem.bounds(), o.lane_speed_mps)) {
       ++result.runs_needing_none;
       continue;
     }

@@ -70,7 +70,10 @@ struct SmoothResult {
   Trajectory trajectory;
   PathStats before, after;
   int runs_smoothed = 0;
-  int runs_needing_none = 0;  // left as planned, nothing to smooth: straight, short, crab or pivot
+  // Left as planned with nothing to smooth: straight, short, crab or pivot,
+  // or a lane the steering already follows (no stop inside, its curvature
+  // changing no faster than the steering at the lane speed).
+  int runs_needing_none = 0;
   int runs_refused = 0;       // left as planned because the smoothed run failed a check
   std::map<std::string, int> refused_because;  // each refusal's reason ("would collide", ...) and how many
   std::string solver;                          // Ceres' summary line, when it ran
