@@ -29,7 +29,9 @@ planner::SmoothResult smooth(const PreparedField& field, const planner::Trajecto
 
 FieldPlan plan_field(const PreparedField& field, const PlanJob& job) {
   FieldPlan out;
-  out.plan = planner::plan_field(field.field, field.layout, field.vehicle, job.plan);
+  planner::PlanOptions po = job.plan;
+  if (job.smooth) po.transition.curve_headroom = job.smoothing_curve_headroom;
+  out.plan = planner::plan_field(field.field, field.layout, field.vehicle, po);
   if (job.smooth) {
     planner::SmootherOptions so = *job.smooth;
     so.lane_speed_mps = job.plan.lane_speed_mps;

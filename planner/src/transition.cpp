@@ -194,8 +194,9 @@ void pivot_drafts(const TransitionRequest& r, const MotionModel& model, double m
   }
 }
 
-void curve_drafts(const TransitionRequest& r, const MotionModel& model, double margin, std::vector<Draft>& out) {
-  const double radius = model.min_turning_radius_m();
+void curve_drafts(const TransitionRequest& r, const MotionModel& model, double margin, double radius, std::vector<Draft>& out) {
+  const double tightest = model.min_turning_radius_m();
+  const std::string wider = radius > tightest * 1.001 ? " at " + fixed(radius / tightest, 2) + "x the tightest radius" : "";
   for (const auto& e : runouts(r, model, margin)) {
     const Pose2 from = advance(r.from, straight(e.first, DrivingDirection::forward), e.first);
     for (const bool reversed : {false, true}) {
@@ -213,18 +214,19 @@ void curve_drafts(const TransitionRequest& r, const MotionModel& model, double m
         return m;
       };
       // Reversed entry arrives with the robot's back first: a forward-only curve cannot end reversing.
-      if (!reversed) out.push_back({TransitionFamily::uturn, "Dubins, " + label, wrap(dubins_maneuver(from, goal, radius)), false});
+      if (!reversed) out.push_back({TransitionFamily::uturn, "Dubins" + wider + ", " + label, wrap(dubins_maneuver(from, goal, radius)), false});
       Maneuver rs = reeds_shepp_maneuver(from, goal, radius);
       const bool reverses = std::any_of(rs.primitives.begin(), rs.primitives.end(),
                                         [](const Primitive& p) { return p.direction == DrivingDirection::reverse; });
-      if (reverses || reversed) out.push_back({TransitionFamily::fishtail, "Reeds-Shepp, " + label, wrap(rs), reversed});
+      if (reverses || reversed) out.push_back({TransitionFamily::fishtail, "Reeds-Shepp" + wider + ", " + label, wrap(rs), reversed});
     }
   }
 }
 
-std::vector<Draft> drafts(const TransitionRequest& r, const MotionModel& model, const TransitionOptions& o) {
+// Every family's drafts, the curves on `curve_radius`.
+std::vector<Draft> drafts(const TransitionRequest& r, const MotionModel& model, const TransitionOptions& o, double curve_radius) {
   std::vector<Draft> d;
-  if (allowed(TransitionFamily::uturn, o.mode)) curve_drafts(r, model, o.clear_margin_m, d);
+  if (allowed(TransitionFamily::uturn, o.mode)) curve_drafts(r, model, o.clear_margin_m, curve_radius, d);
   if (allowed(TransitionFamily::crab, o.mode)) crab_drafts(r, model, o.clear_margin_m, d);
   if (allowed(TransitionFamily::pivot, o.mode)) pivot_drafts(r, model, o.clear_margin_m, d);
   return d;
@@ -413,7 +415,20 @@ bool any_feasible(const TransitionPlan& plan) {
 TransitionPlan plan_transition(const TransitionRequest& r, const MotionModel& model, const FootprintChecker* checker,
                                const TransitionOptions& o) {
   TransitionPlan plan;
-  for (Draft& d : drafts(r, model, o)) plan.candidates.push_back(evaluate(r, std::move(d), model, checker, o));
+  const double tightest = model.min_turning_radius_m();
+  const double wide = tightest * (1.0 + std::max(0.0, o.curve_headroom));
+  for (Draft& d : drafts(r, model, o, wide)) plan.candidates.push_back(evaluate(r, std::move(d), model, checker, o));
+  // The tightest curves when no wider one is free.
+  const auto free_curve = [&plan] {
+    return std::any_of(plan.candidates.begin(), plan.candidates.end(), [](const Candidate& c) {
+      return c.feasible && (c.family == TransitionFamily::uturn || c.family == TransitionFamily::fishtail);
+    });
+  };
+  if (wide > tightest && allowed(TransitionFamily::uturn, o.mode) && !free_curve()) {
+    std::vector<Draft> tight;
+    curve_drafts(r, model, o.clear_margin_m, tightest, tight);
+    for (Draft& d : tight) plan.candidates.push_back(evaluate(r, std::move(d), model, checker, o));
+  }
   const bool search = !any_feasible(plan) && checker != nullptr && o.use_ompl && allowed(TransitionFamily::ompl, o.mode) &&
                       (!o.may_search || o.may_search());
   if (search) {
@@ -453,7 +468,7 @@ double estimate_transition_time(const TransitionRequest& r, const MotionModel& m
   TransitionOptions o;
   o.mode = mode;
   double best = 1e300;
-  for (Draft& d : drafts(r, model, o)) {
+  for (Draft& d : drafts(r, model, o, model.min_turning_radius_m())) {
     if (const auto c = model.cost(d.maneuver)) best = std::min(best, c->time_s);
   }
   return best;

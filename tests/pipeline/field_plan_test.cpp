@@ -64,7 +64,7 @@ TEST(FieldPlan, TheOctomapAFieldFileNamesBlocksThePlan) {
   EXPECT_LT(test::furthest_east(p.plan.trajectory, v.geometry), wall);
 }
 
-TEST(FieldPlan, PlanThenSmoothIsThePlannersPlanSmoothed) {
+TEST(FieldPlan, PlanThenSmoothIsThePlannersPlanWithCurveHeadroomSmoothed) {
   const VehicleProfile v = test::paper_prototype();
   const PreparedField f = prepare_field(maps::generate_field(small_field()), v);
   PlanJob raw;
@@ -75,9 +75,13 @@ TEST(FieldPlan, PlanThenSmoothIsThePlannersPlanSmoothed) {
   ASSERT_EQ(planned.plan.trajectory.samples.size(), direct.trajectory.samples.size());
   EXPECT_EQ(planned.plan.trajectory.duration_s(), direct.trajectory.duration_s());
 
+  // Smoothing plans the curves with headroom for the smoother, then smooths that plan.
   const FieldPlan smoothed = plan_field(f, PlanJob{});
   ASSERT_TRUE(smoothed.smoothing.has_value());
-  const planner::SmoothResult again = smooth(f, planned.plan.trajectory, raw.plan.limits);
+  planner::PlanOptions roomy = raw.plan;
+  roomy.transition.curve_headroom = PlanJob{}.smoothing_curve_headroom;
+  const planner::Plan with_room = planner::plan_field(f.field, f.layout, v, roomy);
+  const planner::SmoothResult again = smooth(f, with_room.trajectory, raw.plan.limits);
   EXPECT_EQ(smoothed.plan.trajectory.samples.size(), again.trajectory.samples.size());
   EXPECT_EQ(smoothed.plan.trajectory.duration_s(), again.trajectory.duration_s());
   EXPECT_EQ(smoothed.smoothing->runs_smoothed, again.runs_smoothed);

@@ -82,6 +82,58 @@ TEST(Transition, TheFastestFreeCandidateWinsAndEachFamilyIsTried) {
   EXPECT_THAT(plan.reason, HasSubstr("fastest free candidate"));
 }
 
+// The largest |curvature| of a maneuver's curves.
+double sharpest_curve(const Candidate& c) {
+  double k = 0.0;
+  for (const Primitive& p : c.maneuver.primitives) {
+    if (p.kind == PrimitiveKind::arc) k = std::max(k, std::abs(p.curvature_1pm));
+  }
+  return k;
+}
+
+// With headroom for the smoother the curves are planned 25 % wider than the
+// tightest turn where they fit; in a headland too shallow for that the
+// tightest curves are still tried, and one fits.
+TEST(Transition, CurveHeadroomWidensTheCurvesWhereTheyFit) {
+  const MotionModel model(test::paper_prototype(), {});
+  const double k_tight = 1.0 / model.min_turning_radius_m();
+  TransitionOptions o;
+  o.mode = HeadlandMode::uturn;
+  o.use_ompl = false;
+  o.curve_headroom = 0.25;
+  o.max_reverse_m = 0.0;  // Dubins U-turns alone: a fishtail turns in less depth whatever its radius
+  const auto curves_only = [&](double depth_m, double spacing_m) {
+    const maps::DistanceField df(headland(depth_m, spacing_m, 0.42));
+    const FootprintChecker checker(df, model.profile().geometry, 0.0);
+    TransitionRequest r = adjacent(spacing_m);
+    const RunOuts e = runout_depths(checker, r);
+    r.exit_clear_m = e.exit_m;
+    r.entry_clear_m = e.entry_m;
+    return plan_transition(r, model, &checker, o);
+  };
+  const TransitionPlan open = curves_only(4.0, 2.4);
+  ASSERT_TRUE(open.chosen.has_value()) << open.reason;
+  const Candidate& wide = open.candidates[*open.chosen];
+  EXPECT_LE(sharpest_curve(wide), k_tight / 1.25 + 1e-9) << wide.variant;
+  EXPECT_THAT(wide.variant, HasSubstr("1.25x the tightest radius"));
+  for (const Candidate& c : open.candidates) EXPECT_LE(sharpest_curve(c), k_tight / 1.25 + 1e-9) << "the tightest were tried though a wide one fits";
+
+  // Headlands from shallow to deep: the tightest U-turns are tried exactly
+  // where no wide one is free (in shallow ones), and never otherwise.
+  int tight_tried_at = 0, wide_free_at = 0;
+  for (double depth = 0.8; depth <= 2.0; depth += 0.05) {
+    const TransitionPlan p = curves_only(depth, 0.65);
+    const bool wide_free = std::any_of(p.candidates.begin(), p.candidates.end(),
+                                       [&](const Candidate& c) { return c.feasible && sharpest_curve(c) <= k_tight / 1.25 + 1e-9; });
+    const bool tight_tried = std::any_of(p.candidates.begin(), p.candidates.end(), [&](const Candidate& c) { return sharpest_curve(c) > k_tight / 1.2; });
+    EXPECT_EQ(tight_tried, !wide_free) << "depth " << depth;
+    tight_tried_at += tight_tried ? 1 : 0;
+    wide_free_at += wide_free ? 1 : 0;
+  }
+  EXPECT_GT(tight_tried_at, 0);
+  EXPECT_GT(wide_free_at, 0);
+}
+
 TEST(Transition, CrabAndPivotTurnWithinLittleMoreThanTheBodyLength) {
   // Lanes 1 m apart (0.6 m body, 0.2 m rows): a crab shift or a pivot needs
   // the body out of the rows and a little more, far less than any U-turn of a

@@ -38,6 +38,9 @@ struct PlanJob {
   // Smoothing (Ceres); without a value the plan stays as planned, stopping
   // to re-steer at every joint. Its lane speed and lanes are the plan's.
   std::optional<planner::SmootherOptions> smooth = planner::SmootherOptions{};
+  // When smoothing: the transitions' curve headroom (TransitionOptions::
+  // curve_headroom), so that the smoother can blend their joints.
+  double smoothing_curve_headroom = 0.25;
 };
 
 struct FieldPlan {

@@ -107,6 +107,11 @@ struct TransitionOptions {
   // Candidates beyond it are infeasible, and the search then steers
   // forwards only.
   std::optional<double> max_reverse_m;
+  // Room for the smoother: the uturn and fishtail curves are planned on a
+  // radius this fraction wider than the tightest turn, and on the tightest
+  // only when none of the wider ones is free. A curve at the tightest radius
+  // leaves the smoother no curvature to blend its joints with.
+  double curve_headroom = 0.0;
   // Names what blocks a pose (an obstacle, a row, the boundary), for messages.
   std::function<Blocker(Vec2)> describe_blocker;
 };
