@@ -66,6 +66,7 @@ struct StreamCliOptions {
   std::string pose_format = "text";
   std::string pose_key_path;
   int pose_auth_window_ms = 1000;
+  double pose_timeout_s = pipeline::PoseGateOptions{}.max_silence_s;
   std::string controller = "4ws";
 };
 
@@ -123,6 +124,7 @@ void check_options(const StreamCliOptions& o) {
   if (o.pose_bind_nonlocal && o.pose_udp.empty()) throw_bad_input("--pose-bind-nonlocal goes with --pose-udp HOST:PORT");
   if (!o.pose_key_path.empty() && o.pose_udp.empty()) throw_bad_input("--pose-key authenticates the datagrams of --pose-udp");
   if (o.pose_auth_window_ms < 10 || o.pose_auth_window_ms > 60000) throw_bad_input("--pose-auth-window-ms must be in [10, 60000]");
+  if (!(o.pose_timeout_s >= 0.0 && o.pose_timeout_s <= 3600.0)) throw_bad_input("--pose-timeout must be in [0, 3600] s (0: none)");
   if (o.duration_s < 0.0 || !std::isfinite(o.duration_s)) throw_bad_input("--duration must be a positive number of seconds");
 }
 
@@ -195,7 +197,9 @@ StreamJob plan_job(const StreamCliOptions& o, const VehicleProfile& vehicle) {
   job.plan = plan;
   if (!o.pose_udp.empty()) {
     open_pose_input(o, plan, job);
-    job.tracking = std::make_unique<TrackingSource>(plan, vehicle, *kind, *job.poses);
+    pipeline::PoseGateOptions gate;
+    gate.max_silence_s = o.pose_timeout_s;
+    job.tracking = std::make_unique<TrackingSource>(plan, vehicle, *kind, *job.poses, gate);
   } else {
     job.tracking = std::make_unique<TrackingSource>(plan, vehicle, *kind);
   }
@@ -370,9 +374,14 @@ Run add_stream_command(CLI::App& app) {
   cmd->add_option("--pose-format", o->pose_format,
                   "For --pose-udp: text ('x_m y_m yaw_rad' in the plan's frame) or nmea (GGA + HDT, needs a WGS84 plan)")
       ->capture_default_str();
+  cmd->add_option("--pose-timeout", o->pose_timeout_s,
+                  "For --pose-udp: end the run (STOP, exit 4) when no pose has been accepted for this long, s, from the start or "
+                  "since the last; 0: never")
+      ->capture_default_str();
   cmd->add_option("--svg", o->svg_path, "With --closed-loop: the plan and the path driven on odometry, .svg or .png");
   cmd->footer("Exit codes: 0 end of plan, 2 bad input, 3 the plan exceeds the vehicle's limits,\n"
-              "4 link error (no firmware, port lost, E-stop, external poses rejected as jumps; STOP was attempted and the log is kept), 130 stopped by Ctrl-C.");
+              "4 link error (no firmware, port lost, E-stop, external poses rejected as jumps or silent; STOP was attempted and the log is kept),\n"
+              "130 stopped by Ctrl-C.");
   return [o] { return run_stream(*o); };
 }
 

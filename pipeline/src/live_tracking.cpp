@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "rowpilot/core/format.hpp"
 #include "rowpilot/link/wire_units.hpp"
 
 namespace rowpilot::pipeline {
@@ -58,6 +59,13 @@ bool TrackingSource::take_pose(double t_s) {
     }
   }
   if (last_fix_s_) s_.max_fix_gap_s = std::max(s_.max_fix_gap_s, t_s - *last_fix_s_);
+  if (!first_step_s_) first_step_s_ = t_s;
+  const double silent_s = t_s - last_fix_s_.value_or(*first_step_s_);
+  if (gate_.max_silence_s > 0.0 && silent_s > gate_.max_silence_s) {
+    s_.abort_reason = (last_fix_s_ ? "no external pose accepted for " : "no external pose accepted in the first ") + fixed(silent_s, 1) +
+                      " s (the limit is " + fixed(gate_.max_silence_s, 1) + " s): the pose source is silent, or all its poses are rejected";
+    return false;
+  }
   return true;
 }
 

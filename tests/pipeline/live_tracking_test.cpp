@@ -92,7 +92,7 @@ struct TruthPoses final : PoseInput {
       w[i].angle_rad = units.steps_to_angle_rad(static_cast<std::int32_t>(fw.steering_steps()[i]));
     }
     truth.update(w, t_ms / 1000.0);
-    due = t_ms % 100 == 0;
+    due = t_ms % 100 == 0 && (silent_from_ms == 0 || t_ms < silent_from_ms);
   }
   std::optional<Pose2> poll() override {
     if (!due) return std::nullopt;
@@ -106,6 +106,7 @@ struct TruthPoses final : PoseInput {
   bool due = false;
   int jump_every = 0;
   int served = 0;
+  std::uint32_t silent_from_ms = 0;  // no pose from then on (0: never silent)
 };
 
 const tracker::Scenario& scenario(const std::vector<tracker::Scenario>& all, const std::string& name) {
@@ -188,6 +189,39 @@ TEST(LiveTracking, PosesThatNeverAgreeEndTheRun) {
   EXPECT_LT(s.distance_m, 1e-6);
   EXPECT_EQ(s.steps, 0u) << "the tracker never ran";
   EXPECT_NEAR(static_cast<double>(s.steps_waiting), 50.0, 1.0) << "held still for 1 s (10 poses at 10 Hz, 50 steps)";
+}
+
+// A pose source that falls silent after 2 s (or never sends): the robot
+// drives on odometry up to the silence limit, then the run ends, saying why.
+TEST(LiveTracking, ASilentPoseSourceEndsTheRun) {
+  const VehicleProfile p = test::paper_prototype();
+  const auto scenarios = tracker::default_scenarios(p);
+  const tracker::Scenario& row = scenario(scenarios, "straight lane");
+  ASSERT_GT(row.plan.duration_s(), 8.0);
+  PoseGateOptions gate;
+  gate.max_silence_s = 3.0;
+  for (const std::uint32_t silent_from_ms : {2000u, 1u}) {
+    firmware::FirmwareEmulator fw(p, {}, 0);
+    TruthPoses truth(p, row.plan.samples.front().pose());
+    truth.silent_from_ms = silent_from_ms;
+    TrackingSource source(row.plan, p, tracker::ControllerKind::four_ws, truth, gate);
+    std::uint32_t ended_ms = 0;
+    const LiveTrackingSummary s = drive(source, fw, p, row.plan.duration_s(), [&](std::uint32_t t) {
+      truth.update(fw, t);
+      ended_ms = t;
+    });
+    EXPECT_FALSE(s.finished) << silent_from_ms;
+    if (silent_from_ms > 1) {
+      EXPECT_GT(s.fixes, 10u);
+      EXPECT_NE(s.abort_reason.find("no external pose accepted for 3.0 s"), std::string::npos) << s.abort_reason;
+      EXPECT_NEAR(ended_ms / 1000.0, 2.0 + 3.0, 0.15);  // the last pose at 1.9 s, then 3 s
+      EXPECT_GT(s.distance_m, 0.5) << "it drove on odometry meanwhile";
+    } else {
+      EXPECT_EQ(s.fixes, 0u);
+      EXPECT_NE(s.abort_reason.find("no external pose accepted in the first 3.0 s"), std::string::npos) << s.abort_reason;
+      EXPECT_LT(s.distance_m, 1e-6) << "it never moved";
+    }
+  }
 }
 
 // Datagrams: the newest good pose wins, bad ones are counted and ignored,

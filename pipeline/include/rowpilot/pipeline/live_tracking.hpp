@@ -39,7 +39,8 @@ struct LiveTrackingSummary {
   std::size_t jumps_rejected = 0;  // external poses beyond the gate (PoseGateOptions)
   std::string last_jump;           // the last one's description
   // Why the source ended the run before the plan's end (empty: it did not):
-  // external poses rejected too often in a row, or a setpoint the wire cannot carry.
+  // external poses rejected too often in a row or none accepted for too
+  // long, or a setpoint the wire cannot carry.
   std::string abort_reason;
 };
 
@@ -79,6 +80,7 @@ class TrackingSource final : public link::SetpointSource, public link::StreamObs
   PoseInput* poses_ = nullptr;  // none: odometry only
   PoseGateOptions gate_;
   std::optional<double> last_fix_s_;
+  std::optional<double> first_step_s_;  // when the source first stepped (the silence limit counts from there)
   double distance_at_fix_m_ = 0.0;  // the odometry's distance and turn at the last accepted pose
   double turned_at_fix_rad_ = 0.0;
   std::size_t rejected_in_a_row_ = 0;

@@ -108,14 +108,18 @@ struct UdpEndpoint {
 // the first): a fixed part for the pose source's own error, and a part that
 // grows with the motion since, for the odometry's drift. A pose beyond it (an
 // RTK fix dropping to float, a multipath jump, a spoofed datagram) is
-// rejected and never reaches the tracker; so many in a row that the robot
-// cannot know where it is end the run.
+// rejected and never reaches the tracker; so many in a row, or none
+// accepted for too long, that the robot cannot know where it is end the run.
 struct PoseGateOptions {
   double position_m = 0.30;
   double position_per_m = 0.10;  // per metre driven since
   double yaw_rad = deg_to_rad(10.0);
   double yaw_per_rad = 0.20;  // per radian turned since
   std::size_t max_rejected_in_a_row = 10;
+  // The longest the run goes on without an accepted pose (from the start,
+  // or since the last), s; then it ends: the pose source is silent or its
+  // poses are all rejected. 0: no limit.
+  double max_silence_s = 5.0;
 };
 
 // Why `fix` is a jump from `odometry` after `moved_m` driven and
