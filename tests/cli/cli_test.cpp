@@ -149,6 +149,18 @@ TEST(Cli, VehicleCheckPrintsDerivedCapabilities) {
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_THAT(r.out, HasSubstr("min radius 0.364 m"));
   EXPECT_THAT(r.out, HasSubstr("4800 counts per wheel turn"));
+  EXPECT_THAT(r.out, HasSubstr("reverse: anywhere; lanes either way"));
+  // A profile whose robot looks forwards.
+  const auto forwards = std::filesystem::temp_directory_path() / ("rowpilot_forwards_" + std::to_string(::getpid()) + ".yaml");
+  {
+    std::ifstream in(kVehicle);
+    std::ofstream out(forwards);
+    out << in.rdbuf() << "\ndriving:\n  reverse: transitions\n  max_reverse_m: 2\n";
+  }
+  const Invocation f = rowpilot("vehicle check --vehicle " + forwards.string());
+  EXPECT_EQ(f.exit_code, 0) << f.out;
+  EXPECT_THAT(f.out, HasSubstr("in transitions, at most 2.0 m at a time; lanes forwards"));
+  std::filesystem::remove(forwards);
 }
 
 
