@@ -5,6 +5,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "rowpilot/core/angles.hpp"
@@ -42,18 +43,27 @@ Maneuver serpentine(double length_m) {
   return m;
 }
 
+// The serpentine of about `points` samples 0.1 m apart, planned from the
+// origin heading east, and a 0.1 m grid around it.
+struct Serpentine {
+  explicit Serpentine(double points) : maneuver(serpentine(0.1 * points)) {
+    append_maneuver(trajectory, {0.0, 0.0, 0.0}, maneuver, false, model, 0.1, 0);
+    grid.origin_m = {-6.0, -6.0};
+    grid.resolution_m = 0.1;
+    grid.width = 140;
+    grid.height = static_cast<int>((0.1 * points / 10.0 * 4.0 + 20.0) / 0.1);
+  }
+  MotionModel model{vehicle(), {}};
+  Maneuver maneuver;
+  planner::Trajectory trajectory;
+  maps::GridSpec grid;
+};
+
 void BM_Smooth(benchmark::State& state) {
-  const auto points = static_cast<double>(state.range(0));
-  const MotionModel model(vehicle(), {});
-  const Maneuver m = serpentine(0.1 * points);
-  planner::Trajectory t;
-  append_maneuver(t, {0.0, 0.0, 0.0}, m, false, model, 0.1, 0);
-  maps::GridSpec g;
-  g.origin_m = {-6.0, -6.0};
-  g.resolution_m = 0.1;
-  g.width = 140;
-  g.height = static_cast<int>((0.1 * points / 10.0 * 4.0 + 20.0) / 0.1);
-  const maps::DistanceField distance{maps::OccupancyGrid(g, false)};
+  const Serpentine run(static_cast<double>(state.range(0)));
+  const MotionModel& model = run.model;
+  const planner::Trajectory& t = run.trajectory;
+  const maps::DistanceField distance{maps::OccupancyGrid(run.grid, false)};
   const FootprintChecker checker(distance, vehicle().geometry, 0.02);
   SmoothResult r;
   for (auto _ : state) {
@@ -72,16 +82,11 @@ BENCHMARK(BM_Smooth)->Arg(100)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisec
 // before their end (clear of the turning body), so every
 // point near one carries the clearance residuals too.
 void BM_SmoothNearObstacles(benchmark::State& state) {
-  const auto points = static_cast<double>(state.range(0));
-  const MotionModel model(vehicle(), {});
-  const Maneuver m = serpentine(0.1 * points);
-  planner::Trajectory t;
-  append_maneuver(t, {0.0, 0.0, 0.0}, m, false, model, 0.1, 0);
-  maps::GridSpec g;
-  g.origin_m = {-6.0, -6.0};
-  g.resolution_m = 0.1;
-  g.width = 140;
-  g.height = static_cast<int>((0.1 * points / 10.0 * 4.0 + 20.0) / 0.1);
+  const Serpentine run(static_cast<double>(state.range(0)));
+  const MotionModel& model = run.model;
+  const Maneuver& m = run.maneuver;
+  const planner::Trajectory& t = run.trajectory;
+  const maps::GridSpec& g = run.grid;
   maps::OccupancyGrid grid(g, false);
   int posts = 0;
   Pose2 at{0.0, 0.0, 0.0};
@@ -90,8 +95,12 @@ void BM_SmoothNearObstacles(benchmark::State& state) {
       for (double u = 1.5; u <= p.length_m - 1.5 + 1e-9; u += 1.0) {
         const Pose2 q = advance(at, p, u);
         const double px = q.x_m - 0.75 * std::sin(q.yaw_rad), py = q.y_m + 0.75 * std::cos(q.yaw_rad);
-        for (int iy = 0; iy < g.height; ++iy) {
-          for (int ix = 0; ix < g.width; ++ix) {
+        // The cells within the post's square.
+        const auto cell = [&](double v, double origin, int size) {
+          return std::clamp(static_cast<int>(std::floor((v - origin) / g.resolution_m)), 0, size - 1);
+        };
+        for (int iy = cell(py - 0.2, g.origin_m.y, g.height); iy <= cell(py + 0.2, g.origin_m.y, g.height); ++iy) {
+          for (int ix = cell(px - 0.2, g.origin_m.x, g.width); ix <= cell(px + 0.2, g.origin_m.x, g.width); ++ix) {
             const double cx = g.origin_m.x + (ix + 0.5) * g.resolution_m, cy = g.origin_m.y + (iy + 0.5) * g.resolution_m;
             if (std::hypot(cx - px, cy - py) <= 0.15) grid.set(ix, iy, true);
           }

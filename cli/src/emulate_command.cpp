@@ -18,9 +18,9 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "output.hpp"
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/firmware/emulator.hpp"
-#include "rowpilot/link/protocol/messages.hpp"
 #include "rowpilot/link/serial_port.hpp"
 #include "rowpilot/core/format.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
@@ -92,10 +92,7 @@ void serve_avr(const EmulateOptions& o, const std::optional<std::array<std::int3
 
 int run_emulate(const EmulateOptions& o) {
   if (!o.pty) throw_bad_input("--pty is required (the emulator serves a pseudo-terminal)");
-  if (o.watchdog_ms < link::protocol::kMinWatchdogMs || o.watchdog_ms > link::protocol::kMaxWatchdogMs) {
-    throw_bad_input("--watchdog-ms must be in [" + std::to_string(link::protocol::kMinWatchdogMs) + ", " +
-                    std::to_string(link::protocol::kMaxWatchdogMs) + "], the range CONFIG allows");
-  }
+  check_watchdog_ms(o.watchdog_ms);
   if (!(o.telemetry_hz > 0.0 && o.telemetry_hz <= 1000.0)) throw_bad_input("--telemetry-hz must be in (0, 1000]");
   const std::optional<std::array<std::int32_t, 4>> home = home_switches(o);
   if (o.estop_at_s && !(*o.estop_at_s >= 0.0 && *o.estop_at_s <= 86400.0)) throw_bad_input("--estop-at must be in [0, 86400] s");

@@ -3,6 +3,8 @@
 #include <iostream>
 
 #include "atomic_write.hpp"
+#include "rowpilot/core/error.hpp"
+#include "rowpilot/link/protocol/messages.hpp"
 
 namespace rowpilot::cli {
 
@@ -11,6 +13,14 @@ void emit(const std::string& out_path, std::string_view text) {
     std::cout << text << std::flush;
   } else {
     write_file_atomically(out_path, text);
+  }
+}
+
+void check_watchdog_ms(int watchdog_ms) {
+  using link::protocol::kMaxWatchdogMs, link::protocol::kMinWatchdogMs;
+  if (watchdog_ms < kMinWatchdogMs || watchdog_ms > kMaxWatchdogMs) {
+    throw_bad_input("--watchdog-ms must be in [" + std::to_string(kMinWatchdogMs) + ", " + std::to_string(kMaxWatchdogMs) +
+                    "], the range CONFIG allows");
   }
 }
 

@@ -12,6 +12,7 @@
 
 #include "atomic_write.hpp"
 #include "commands.hpp"
+#include "output.hpp"
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/core/format.hpp"
@@ -114,10 +115,7 @@ class Progress final : public link::StreamObserver {
 void check_options(const StreamCliOptions& o) {
   if (o.plan_path.empty() == o.profile_name.empty()) throw_bad_input("give exactly one of --plan FILE and --profile NAME");
   if (o.valid_ms < 0 || o.valid_ms > 65535) throw_bad_input("--valid-ms must be in [0, 65535]");
-  if (o.watchdog_ms < link::protocol::kMinWatchdogMs || o.watchdog_ms > link::protocol::kMaxWatchdogMs) {
-    throw_bad_input("--watchdog-ms must be in [" + std::to_string(link::protocol::kMinWatchdogMs) + ", " +
-                    std::to_string(link::protocol::kMaxWatchdogMs) + "]");
-  }
+  check_watchdog_ms(o.watchdog_ms);
   if (o.closed_loop && o.plan_path.empty()) throw_bad_input("--closed-loop follows a --plan");
   if (!o.svg_path.empty() && !o.closed_loop) throw_bad_input("--svg draws the odometry of a --closed-loop run");
   if (!o.pose_udp.empty() && !o.closed_loop) throw_bad_input("--pose-udp feeds the tracker of a --closed-loop run");

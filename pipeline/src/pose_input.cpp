@@ -9,12 +9,12 @@
 #include <charconv>
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <cstring>
 #include <sstream>
 #include <vector>
 
 #include "rowpilot/core/error.hpp"
+#include "rowpilot/core/format.hpp"
 
 namespace rowpilot::pipeline {
 
@@ -178,14 +178,9 @@ std::optional<std::string> pose_jump(const Pose2& fix, const Pose2& odometry, do
   const double allowed_m = gate.position_m + gate.position_per_m * std::max(moved_m, 0.0);
   const double off_rad = std::abs(wrap_to_pi(fix.yaw_rad - odometry.yaw_rad));
   const double allowed_rad = gate.yaw_rad + gate.yaw_per_rad * std::max(turned_rad, 0.0);
-  const auto two = [](double v) {
-    char b[32];
-    std::snprintf(b, sizeof b, "%.2f", v);
-    return std::string(b);
-  };
-  if (!(off_m <= allowed_m)) return two(off_m) + " m from the odometry's pose, " + two(allowed_m) + " m allowed";
+  if (!(off_m <= allowed_m)) return fixed(off_m, 2) + " m from the odometry's pose, " + fixed(allowed_m, 2) + " m allowed";
   if (!(off_rad <= allowed_rad)) {
-    return two(rad_to_deg(off_rad)) + " deg from the odometry's heading, " + two(rad_to_deg(allowed_rad)) + " deg allowed";
+    return fixed(rad_to_deg(off_rad), 2) + " deg from the odometry's heading, " + fixed(rad_to_deg(allowed_rad), 2) + " deg allowed";
   }
   return std::nullopt;
 }

@@ -371,9 +371,9 @@ bool search_with_ompl(TransitionPlan& plan, const TransitionRequest& r, const Mo
                       const TransitionOptions& o) {
   std::vector<Pose2> goals{{r.to_point.x, r.to_point.y, r.to_heading_rad}};
   if (r.allow_reverse_entry) goals.push_back({r.to_point.x, r.to_point.y, wrap_to_pi(r.to_heading_rad + kPi)});
-  const bool forward_first = o.max_reverse_m && *o.max_reverse_m <= 0.0;
+  const bool never_reverse = o.max_reverse_m && *o.max_reverse_m <= 0.0;
   for (const bool forward_only : {false, true}) {
-    if (forward_first && !forward_only) continue;
+    if (never_reverse && !forward_only) continue;
     const OmplResult found =
         plan_with_ompl(r.from, goals, model, checker, {o.ompl_collision_checks, o.seed, o.ompl_box_margin_m, o.deadline, forward_only});
     const bool reversed = found.exact && found.goal == 1;

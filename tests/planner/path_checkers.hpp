@@ -43,7 +43,7 @@ inline testing::AssertionResult KeepsTheReversePolicy(const planner::Trajectory&
       if (std::abs(wrap_to_pi(b.heading_rad - a.heading_rad)) > 1e-4) run = 0.0;
       continue;
     }
-    const double h = 0.5 * (a.heading_rad + b.heading_rad) + (std::abs(b.heading_rad - a.heading_rad) > kPi ? kPi : 0.0);
+    const double h = a.heading_rad + 0.5 * angle_diff(b.heading_rad, a.heading_rad);  // the step's mean heading
     if (dx * std::cos(h) + dy * std::sin(h) >= 0.0) {
       run = 0.0;
       continue;
