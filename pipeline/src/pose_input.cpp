@@ -116,7 +116,9 @@ std::optional<Pose2> NmeaPoseDecoder::sentence(std::string_view s) {
   const auto quality = number(f[6]);
   const auto lat = coordinate(f[2], f[3], 'N', 'S', 90.0);
   const auto lon = coordinate(f[4], f[5], 'E', 'W', 180.0);
-  if (!quality || *quality < 1.0 || !lat || !lon) {
+  // Fix quality: a whole number, 1 (GPS) to 9 (simulation); 0 is no fix.
+  const bool fix = quality && *quality >= 1.0 && *quality <= 9.0 && *quality == std::floor(*quality);
+  if (!fix || !lat || !lon) {
     ++rejected_;
     return std::nullopt;
   }

@@ -325,6 +325,14 @@ TEST(PoseInput, NmeaGgaAndHdtBecomeAPoseInThePlansFrame) {
   EXPECT_EQ(d.rejected(), 2u);
   EXPECT_FALSE(d.feed("$GNGGA,garbage*00").has_value());
   EXPECT_EQ(d.rejected(), 3u);
+  // A fix quality that is not a whole number from 1 to 9 (the pose fuzzer's find: 1e36 overflowed an int).
+  for (const char* q : {",1e36,14,", ",10,14,", ",4.5,14,", ",-4,14,"}) {
+    std::string odd = gga;
+    odd.replace(odd.find(",4,14,"), 6, q);
+    EXPECT_FALSE(d.feed(nmea("GNHDT,30.000,T") + nmea(odd)).has_value()) << q;
+  }
+  EXPECT_EQ(d.rejected(), 7u);
+  EXPECT_EQ(d.last_fix_quality(), 4);
 }
 
 }  // namespace
