@@ -165,6 +165,9 @@ std::string smoothing_report(const planner::SmoothResult& r, bool every_run) {
   out += row("stops", r.before.stops, r.after.stops, 0, "");
   out += "  peak steering rate    " + rates(r.before) + " -> " + rates(r.after) + " deg/s (fl/fr/rl/rr; limit " +
          fixed(rad_to_deg(r.after.steer_rate_limit_radps), 0) + ")\n";
+  out += "  peak steering accel   " + fixed(rad_to_deg(r.before.peak_steer_accel_radps2), 0) + " -> " +
+         fixed(rad_to_deg(r.after.peak_steer_accel_radps2), 0) + " deg/s^2 (the fastest wheel, in motion; limit " +
+         fixed(rad_to_deg(r.after.steer_accel_limit_radps2), 0) + ")\n";
   if (!r.solver.empty()) out += "  " + r.solver + "\n";
   if (every_run) {
     for (const std::string& n : r.notes) out += "  " + n + "\n";

@@ -16,9 +16,12 @@ namespace {
 
 // ---------------------------------------------------------------- pieces
 //
-// A trajectory is a sequence of pieces driven without stopping: a run (one
-// mode, one direction, one kind, one lane; counter-phase or crab) or a pivot.
-// Between pieces, and wherever the samples repeat a pose, the robot stops.
+// A trajectory is a sequence of pieces: a run (one mode, one direction, one
+// kind, one lane; counter-phase or crab) or a pivot. The robot stops between
+// pieces unless the later one `rolls_in`: driven into from the earlier
+// without stopping, the wheels turning on the move (a smoothed join, or a
+// join the plan drives through). It also stops wherever the samples repeat a
+// pose inside a piece, unless that piece is smoothed.
 
 struct Piece {
   bool pivot = false;
@@ -29,7 +32,20 @@ struct Piece {
   std::vector<Pose2> poses;  // at least two
   std::vector<double> crab;  // per pose (crab runs)
   std::vector<std::size_t> stops;  // indices of poses where the planner stopped inside the piece
+  bool stop_before = false;        // the plan stops at the first pose before driving the piece
+  bool rolls_in = false;
 };
+
+// Poses [from, to] of a piece, as a piece of its own without planned stops.
+Piece sub_piece(const Piece& p, std::size_t from, std::size_t to) {
+  Piece q = p;
+  q.stops.clear();
+  q.stop_before = false;
+  q.rolls_in = false;
+  q.poses.assign(p.poses.begin() + static_cast<std::ptrdiff_t>(from), p.poses.begin() + static_cast<std::ptrdiff_t>(to) + 1);
+  q.crab.assign(p.crab.begin() + static_cast<std::ptrdiff_t>(from), p.crab.begin() + static_cast<std::ptrdiff_t>(to) + 1);
+  return q;
+}
 
 // The piece cut at its planned stops, for a run that stays as planned.
 std::vector<Piece> split_at_stops(const Piece& p) {
@@ -39,19 +55,18 @@ std::vector<Piece> split_at_stops(const Piece& p) {
   cuts.push_back(p.poses.size() - 1);
   for (const std::size_t to : cuts) {
     if (to <= from) continue;
-    Piece q = p;
-    q.stops.clear();
-    q.poses.assign(p.poses.begin() + static_cast<std::ptrdiff_t>(from), p.poses.begin() + static_cast<std::ptrdiff_t>(to) + 1);
-    q.crab.assign(p.crab.begin() + static_cast<std::ptrdiff_t>(from), p.crab.begin() + static_cast<std::ptrdiff_t>(to) + 1);
+    Piece q = sub_piece(p, from, to);
+    q.stop_before = out.empty() ? p.stop_before : true;
     out.push_back(std::move(q));
     from = to;
   }
   return out;
 }
 
-bool same_pose(const TrajectorySample& a, const TrajectorySample& b) {
-  return std::abs(a.x_m - b.x_m) < 1e-9 && std::abs(a.y_m - b.y_m) < 1e-9 && std::abs(angle_diff(a.heading_rad, b.heading_rad)) < 1e-9;
+bool same_pose(const Pose2& a, const Pose2& b) {
+  return std::abs(a.x_m - b.x_m) < 1e-9 && std::abs(a.y_m - b.y_m) < 1e-9 && std::abs(angle_diff(a.yaw_rad, b.yaw_rad)) < 1e-9;
 }
+bool same_pose(const TrajectorySample& a, const TrajectorySample& b) { return same_pose(a.pose(), b.pose()); }
 
 // A stop between two stretches of the same mode, direction, kind and lane
 // (the planner's re-steer between an arc and a straight) does not end a
@@ -65,22 +80,38 @@ std::vector<Piece> pieces_of(const Trajectory& t) {
     const bool pivot = b.mode == SteeringMode::pivot;
     const bool extends = !out.empty() && !pivot && !out.back().pivot && out.back().mode == b.mode &&
                          out.back().direction == b.direction && out.back().kind == b.kind && out.back().lane_id == b.lane_id &&
-                         same_pose(TrajectorySample{.x_m = out.back().poses.back().x_m, .y_m = out.back().poses.back().y_m,
-                                                    .heading_rad = out.back().poses.back().yaw_rad},
-                                   a);
+                         same_pose(out.back().poses.back(), a.pose());
+    const bool stopped_at_a = i >= 2 && same_pose(t.samples[i - 2], a);
     if (!extends) {
       Piece p;
       p.pivot = pivot, p.mode = b.mode, p.direction = b.direction, p.kind = b.kind, p.lane_id = b.lane_id;
+      p.stop_before = stopped_at_a;
       p.poses.push_back(a.pose());
       p.crab.push_back(b.crab_rad);
       out.push_back(std::move(p));
-    } else if (i >= 2 && same_pose(t.samples[i - 2], a)) {
+    } else if (stopped_at_a) {
       out.back().stops.push_back(out.back().poses.size() - 1);  // drove through a planned stop
     }
     out.back().poses.push_back(b.pose());
     out.back().crab.push_back(b.crab_rad);
   }
   return out;
+}
+
+// Whether the robot can drive from `a` into `b` without stopping, the
+// wheels turning as it rolls: both counter-phase runs in the same direction,
+// meeting in one pose. (A reversal, a pivot or a change of mode stops it.)
+bool linkable(const Piece& a, const Piece& b) {
+  return !a.pivot && !b.pivot && a.mode == SteeringMode::counter_phase && b.mode == SteeringMode::counter_phase &&
+         a.direction == b.direction && same_pose(a.poses.back(), b.poses.front());
+}
+
+// As planned, the robot rolls from one piece into the next where it can and
+// the plan did not stop there.
+void roll_where_planned(std::vector<Piece>& pieces) {
+  for (std::size_t i = 1; i < pieces.size(); ++i) {
+    pieces[i].rolls_in = linkable(pieces[i - 1], pieces[i]) && !pieces[i].stop_before;
+  }
 }
 
 // ---------------------------------------------------------------- geometry
@@ -156,13 +187,62 @@ WheelAngles setting(const MotionModel& model, Primitive q, const WheelAngles& cu
 
 // ---------------------------------------------------------------- time
 
-// Rest-to-rest speed profile of a run: per-point caps, then forward and
-// backward passes at the acceleration limit. Returns speeds and times.
+// The speed profile of a drive from rest to rest under per-point speed caps
+// and the acceleration limit (a forward and a backward pass), and the times.
 struct Timing {
   std::vector<double> v, t;
 };
 
-Timing time_run(const Piece& p, const MotionModel& model, double lane_speed, WheelAngles& wheels,
+Timing speed_profile(const std::vector<double>& cap, const std::vector<double>& s, double a) {
+  const std::size_t n = s.size();
+  Timing tm;
+  tm.v.assign(n, 0.0);
+  tm.t.assign(n, 0.0);
+  for (std::size_t i = 1; i + 1 < n; ++i) tm.v[i] = cap[i];
+  for (std::size_t i = 1; i < n; ++i) tm.v[i] = std::min(tm.v[i], std::sqrt(tm.v[i - 1] * tm.v[i - 1] + 2 * a * (s[i] - s[i - 1])));
+  tm.v[n - 1] = 0.0;
+  for (std::size_t i = n - 1; i-- > 0;) tm.v[i] = std::min(tm.v[i], std::sqrt(tm.v[i + 1] * tm.v[i + 1] + 2 * a * (s[i + 1] - s[i])));
+  tm.v[0] = 0.0;
+  for (std::size_t i = 1; i < n; ++i) {
+    const double ds = s[i] - s[i - 1], vm = tm.v[i - 1] + tm.v[i];
+    // Both ends at rest over a single interval (a drive of two points): a triangle at the acceleration limit.
+    tm.t[i] = tm.t[i - 1] + (vm > 1e-12 ? 2.0 * ds / vm : 2.0 * std::sqrt(ds / a));
+  }
+  return tm;
+}
+
+// The steering acceleration at each point of a timed drive, the worst wheel's
+// (rad/s^2): the change of the wheel's rate from the interval before the point
+// to the interval after it, over the mean of their durations. Each end is at
+// rest, its wheels still: a rate of 0 over no time on the outside.
+std::vector<double> steering_accels(const std::vector<WheelAngles>& angles, const std::vector<double>& t) {
+  const std::size_t n = t.size();
+  std::vector<double> acc(n, 0.0);
+  const auto rate = [&](std::size_t i, std::size_t w) {  // over interval [i, i + 1]
+    const double dt = t[i + 1] - t[i];
+    return dt > 1e-12 ? (angles[i + 1][w] - angles[i][w]) / dt : 0.0;
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    const double before = i > 0 ? t[i] - t[i - 1] : 0.0, after = i + 1 < n ? t[i + 1] - t[i] : 0.0;
+    const double h = 0.5 * (before + after);
+    if (h <= 1e-12) continue;
+    for (std::size_t w = 0; w < 4; ++w) {
+      const double r0 = i > 0 ? rate(i - 1, w) : 0.0, r1 = i + 1 < n ? rate(i, w) : 0.0;
+      acc[i] = std::max(acc[i], std::abs(r1 - r0) / h);
+    }
+  }
+  return acc;
+}
+
+// The speed profile of a drive: a run of one mode and direction from rest to
+// rest, which may join several pieces (`in_lane` per point: capped at the
+// lane speed). Per point, the mode's and the transition's (or lane's) top
+// speed, the lateral acceleration and the wheel speed limit; per interval,
+// the steering rate; then the acceleration passes; then, wherever a wheel's
+// steering would accelerate beyond its limit, the speeds around that point
+// are lowered (the steering acceleration there falls with the square of the
+// speed) and the passes run again.
+Timing time_run(const Piece& p, const std::vector<bool>& in_lane, const MotionModel& model, double lane_speed, WheelAngles& wheels,
                 std::vector<WheelAngles>& angles_out) {
   const std::size_t n = p.poses.size();
   const std::vector<double> s = arc_lengths(p);
@@ -173,7 +253,7 @@ Timing time_run(const Piece& p, const MotionModel& model, double lane_speed, Whe
   for (std::size_t i = 0; i < n; ++i) {
     const Primitive q = primitive_at(p, k[i], p.crab[i]);
     cap[i] = model.top_speed(q);
-    if (p.kind == SegmentKind::lane) cap[i] = std::min(cap[i], lane_speed);
+    if (in_lane[i]) cap[i] = std::min(cap[i], lane_speed);
     wheels = setting(model, q, wheels);
     angles_out[i] = wheels;
   }
@@ -189,20 +269,20 @@ Timing time_run(const Piece& p, const MotionModel& model, double lane_speed, Whe
       cap[i + 1] = std::min(cap[i + 1], c);
     }
   }
-  Timing tm;
-  tm.v.assign(n, 0.0);
-  tm.t.assign(n, 0.0);
   const double a = prof.drive.max_accel_mps2;
-  for (std::size_t i = 1; i + 1 < n; ++i) tm.v[i] = cap[i];
-  for (std::size_t i = 1; i < n; ++i) tm.v[i] = std::min(tm.v[i], std::sqrt(tm.v[i - 1] * tm.v[i - 1] + 2 * a * (s[i] - s[i - 1])));
-  tm.v[n - 1] = 0.0;
-  for (std::size_t i = n - 1; i-- > 0;) tm.v[i] = std::min(tm.v[i], std::sqrt(tm.v[i + 1] * tm.v[i + 1] + 2 * a * (s[i + 1] - s[i])));
-  tm.v[0] = 0.0;
-  for (std::size_t i = 1; i < n; ++i) {
-    const double ds = s[i] - s[i - 1], vm = tm.v[i - 1] + tm.v[i];
-    // Both ends at rest over a single interval (a run of two points): a triangle at the acceleration limit.
-    tm.t[i] = tm.t[i - 1] + (vm > 1e-12 ? 2.0 * ds / vm : 2.0 * std::sqrt(ds / a));
-    if (vm <= 1e-12 && n == 2) tm.v[0] = 0.0;
+  const double steer_accel = prof.steering.accel_max_radps2;
+  Timing tm = speed_profile(cap, s, a);
+  for (int round = 0; round < 100; ++round) {
+    const std::vector<double> acc = steering_accels(angles_out, tm.t);
+    bool lowered = false;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (acc[i] <= steer_accel) continue;
+      const double f = std::min(0.9, std::sqrt(steer_accel / acc[i]));
+      for (std::size_t j = i > 0 ? i - 1 : 0; j <= std::min(i + 1, n - 1); ++j) cap[j] = std::min(cap[j], tm.v[j] * f);
+      lowered = true;
+    }
+    if (!lowered) break;
+    tm = speed_profile(cap, s, a);
   }
   return tm;
 }
@@ -228,27 +308,29 @@ void append_pivot(Trajectory& out, const Piece& p, const TrajectorySample& start
   }
 }
 
-// A run's samples after `start` (at its s and t), timed by its speed
-// profile; `wheels` goes from the wheels before the run to those at its end.
-void append_run(Trajectory& out, const Piece& p, const TrajectorySample& start, const std::vector<double>& s, const std::vector<double>& k,
-                const MotionModel& model, double lane_speed, WheelAngles& wheels) {
-  std::vector<WheelAngles> angles;
-  const Timing tm = time_run(p, model, lane_speed, wheels, angles);
-  for (std::size_t i = 1; i < p.poses.size(); ++i) {
-    TrajectorySample r = start;
-    r.x_m = p.poses[i].x_m, r.y_m = p.poses[i].y_m, r.heading_rad = p.poses[i].yaw_rad;
-    r.s_m = start.s_m + s[i];
-    r.t_s = start.t_s + tm.t[i];
-    r.speed_mps = tm.v[i];
-    r.curvature_1pm = k[i];
-    r.crab_rad = p.crab[i];
-    r.yaw_rate_radps = r.speed_mps * r.curvature_1pm;
-    out.samples.push_back(r);
+// Pieces [first, last) driven as one: their poses joined (each join once),
+// and for each point the piece it belongs to (a join: the earlier).
+struct Drive {
+  Piece path;
+  std::vector<std::size_t> owner;
+};
+
+Drive join_pieces(const std::vector<Piece>& pieces, std::size_t first, std::size_t last) {
+  Drive d;
+  d.path = pieces[first];
+  d.path.stops.clear();
+  d.owner.assign(d.path.poses.size(), first);
+  for (std::size_t j = first + 1; j < last; ++j) {
+    d.path.poses.insert(d.path.poses.end(), pieces[j].poses.begin() + 1, pieces[j].poses.end());
+    d.path.crab.insert(d.path.crab.end(), pieces[j].crab.begin() + 1, pieces[j].crab.end());
+    d.owner.insert(d.owner.end(), pieces[j].poses.size() - 1, j);
   }
+  return d;
 }
 
-// Builds the trajectory from pieces: times from the speed profiles, a stop
-// sample wherever the wheels must re-steer between pieces.
+// Builds the trajectory from pieces: each drive (a piece and those that roll
+// in after it) timed from rest to rest, and a stop sample before it wherever
+// the wheels must re-steer.
 Trajectory assemble(const Trajectory& like, const std::vector<Piece>& pieces, const MotionModel& model, double lane_speed) {
   Trajectory out;
   out.vehicle = like.vehicle;
@@ -259,13 +341,16 @@ Trajectory assemble(const Trajectory& like, const std::vector<Piece>& pieces, co
   double t0 = like.samples.empty() ? 0.0 : like.samples.front().t_s;
   double s0 = like.samples.empty() ? 0.0 : like.samples.front().s_m;
   const auto push = [&](TrajectorySample q) { out.samples.push_back(q); };
-  for (std::size_t pi = 0; pi < pieces.size(); ++pi) {
-    const Piece& p = pieces[pi];
+  for (std::size_t first = 0; first < pieces.size();) {
+    std::size_t last = first + 1;
+    while (!pieces[first].pivot && last < pieces.size() && pieces[last].rolls_in && !pieces[last].pivot) ++last;
+    const Drive d = join_pieces(pieces, first, last);
+    const Piece& p = d.path;
     const std::vector<double> s = arc_lengths(p);
     const std::vector<double> k = curvatures(p, s);
-    // The re-steer stop before the piece: from the wheels as they are to the piece's first setting.
-    const Primitive first = primitive_at(p, k.front(), p.crab.front());
-    const WheelAngles target = setting(model, first, wheels);
+    // The re-steer stop before the drive: from the wheels as they are to its first setting.
+    const Primitive start_setting = primitive_at(p, k.front(), p.crab.front());
+    const WheelAngles target = setting(model, start_setting, wheels);
     const double pause = model.resteer_time_s(wheels, target);
     TrajectorySample q;
     q.x_m = p.poses[0].x_m, q.y_m = p.poses[0].y_m, q.heading_rad = p.poses[0].yaw_rad;
@@ -284,13 +369,29 @@ Trajectory assemble(const Trajectory& like, const std::vector<Piece>& pieces, co
       append_pivot(out, p, q, t0, model);
       t0 = out.samples.back().t_s;
       wheels = target;
+      first = last;
       continue;
     }
-    WheelAngles w = wheels;
-    append_run(out, p, q, s, k, model, lane_speed, w);
+    std::vector<bool> in_lane(d.owner.size());
+    for (std::size_t i = 0; i < in_lane.size(); ++i) in_lane[i] = pieces[d.owner[i]].kind == SegmentKind::lane;
+    std::vector<WheelAngles> angles;
+    const Timing tm = time_run(p, in_lane, model, lane_speed, wheels, angles);
+    for (std::size_t i = 1; i < p.poses.size(); ++i) {
+      const Piece& of = pieces[d.owner[i]];
+      TrajectorySample r = q;
+      r.mode = of.mode, r.direction = of.direction, r.kind = of.kind, r.lane_id = of.lane_id;
+      r.x_m = p.poses[i].x_m, r.y_m = p.poses[i].y_m, r.heading_rad = p.poses[i].yaw_rad;
+      r.s_m = s0 + s[i];
+      r.t_s = t0 + tm.t[i];
+      r.speed_mps = tm.v[i];
+      r.curvature_1pm = k[i];
+      r.crab_rad = p.crab[i];
+      r.yaw_rate_radps = r.speed_mps * r.curvature_1pm;
+      push(r);
+    }
     t0 = out.samples.back().t_s;
     s0 = out.samples.back().s_m;
-    wheels = w;
+    first = last;
   }
   // Back to straight wheels at the end, as the planner leaves them.
   if (!out.samples.empty()) {
@@ -420,37 +521,27 @@ struct Clearance {
   }
 };
 
-// The run resampled at a uniform spacing near `spacing`, its end poses kept
-// exactly and its second and second-to-last points placed along the end
-// headings, so that fixing two points at each end fixes position and heading.
-// Tiny planned segments (a few millimetres of Reeds-Shepp) disappear, which
-// matters because discrete curvature over them is noise.
-Piece resampled(const Piece& p, double spacing) {
+// The poses of a piece at a uniform spacing near `spacing` (at least one
+// interval), its end poses kept exactly. Tiny planned segments (a few
+// millimetres of Reeds-Shepp) disappear, which matters because discrete
+// curvature over them is noise.
+std::vector<Pose2> uniform_poses(const Piece& p, double spacing) {
   const std::vector<double> s = arc_lengths(p);
   const double length = s.back();
-  const std::size_t n = std::max<std::size_t>(5, static_cast<std::size_t>(std::ceil(length / spacing)) + 1);
+  const std::size_t n = std::max<std::size_t>(2, static_cast<std::size_t>(std::ceil(length / spacing)) + 1);
   const double ds = length / static_cast<double>(n - 1);
-  Piece q = p;
-  q.poses.assign(n, p.poses.front());
-  q.crab.assign(n, p.crab.front());
+  std::vector<Pose2> out(n, p.poses.front());
   std::size_t seg_i = 1;
   for (std::size_t i = 1; i + 1 < n; ++i) {
     const double at = ds * static_cast<double>(i);
     while (seg_i + 1 < s.size() && s[seg_i] < at) ++seg_i;
     const double span = s[seg_i] - s[seg_i - 1];
     const double f = span > 1e-12 ? (at - s[seg_i - 1]) / span : 0.0;
-    q.poses[i].x_m = p.poses[seg_i - 1].x_m + f * (p.poses[seg_i].x_m - p.poses[seg_i - 1].x_m);
-    q.poses[i].y_m = p.poses[seg_i - 1].y_m + f * (p.poses[seg_i].y_m - p.poses[seg_i - 1].y_m);
+    out[i].x_m = p.poses[seg_i - 1].x_m + f * (p.poses[seg_i].x_m - p.poses[seg_i - 1].x_m);
+    out[i].y_m = p.poses[seg_i - 1].y_m + f * (p.poses[seg_i].y_m - p.poses[seg_i - 1].y_m);
   }
-  q.poses.back() = p.poses.back();
-  const double flip = p.direction == DrivingDirection::reverse ? kPi : 0.0;
-  const Pose2 &a = p.poses.front(), &b = p.poses.back();
-  q.poses[1].x_m = a.x_m + ds * std::cos(a.yaw_rad + flip);
-  q.poses[1].y_m = a.y_m + ds * std::sin(a.yaw_rad + flip);
-  q.poses[n - 2].x_m = b.x_m - ds * std::cos(b.yaw_rad + flip);
-  q.poses[n - 2].y_m = b.y_m - ds * std::sin(b.yaw_rad + flip);
-  q.stops.clear();
-  return q;
+  out.back() = p.poses.back();
+  return out;
 }
 
 bool straight(const Piece& p) {
@@ -485,9 +576,10 @@ PathStats path_stats(const Trajectory& t, const MotionModel& model, const Footpr
   st.length_m = t.length_m();
   st.duration_s = t.duration_s();
   st.min_clearance_m = std::numeric_limits<double>::infinity();
-  const InverseKinematics ik(model.profile());
+  st.steer_accel_limit_radps2 = model.profile().steering.accel_max_radps2;
   WheelAngles wheels{};
   std::optional<WheelAngles> prev;
+  std::vector<WheelAngles> angles(t.samples.size());
   for (std::size_t i = 0; i < t.samples.size(); ++i) {
     const TrajectorySample& s = t.samples[i];
     st.min_clearance_m = std::min(st.min_clearance_m, checker.clearance(s.pose()));
@@ -517,6 +609,21 @@ PathStats path_stats(const Trajectory& t, const MotionModel& model, const Footpr
       wheels = *a;
       prev = a;
     }
+    angles[i] = wheels;
+  }
+  // The steering acceleration over each stretch driven without a stop (the
+  // wheels still at its ends, where the robot is at rest).
+  std::vector<double> times(t.samples.size());
+  for (std::size_t i = 0; i < times.size(); ++i) times[i] = t.samples[i].t_s;
+  for (std::size_t first = 0; first + 1 < t.samples.size();) {
+    std::size_t last = first;
+    while (last + 1 < t.samples.size() && !same_pose(t.samples[last], t.samples[last + 1])) ++last;
+    if (last > first) {
+      const std::vector<WheelAngles> a(angles.begin() + static_cast<std::ptrdiff_t>(first), angles.begin() + static_cast<std::ptrdiff_t>(last) + 1);
+      const std::vector<double> tt(times.begin() + static_cast<std::ptrdiff_t>(first), times.begin() + static_cast<std::ptrdiff_t>(last) + 1);
+      for (const double acc : steering_accels(a, tt)) st.peak_steer_accel_radps2 = std::max(st.peak_steer_accel_radps2, acc);
+    }
+    first = last + 1;
   }
   return st;
 }
@@ -526,6 +633,7 @@ std::vector<Piece> as_planned(const std::vector<Piece>& pieces) {
   for (const Piece& p : pieces) {
     for (Piece& q : split_at_stops(p)) out.push_back(std::move(q));
   }
+  roll_where_planned(out);
   return out;
 }
 
@@ -585,8 +693,163 @@ bool followable_as_planned(const Piece& p, const CurvatureBounds& b, double lane
   return true;
 }
 
-// One Ceres problem over every run worth smoothing: each run's points are
-// parameter blocks, its ends held.
+// ---------------------------------------------------------------- windows
+//
+// What is smoothed is a window: consecutive linkable pieces smoothed as one
+// path, so that the robot rolls from each into the next with continuous
+// curvature. A long piece with nothing to smooth (a straight or followable
+// lane) is an anchor: it stays as planned, and only its last and first
+// metre join the windows after and before it, so that a transition is
+// smoothed together with the ends of the lanes it joins and the curvature
+// ramps up as the robot leaves one row and down as it enters the next.
+
+constexpr double kAnchorMin_m = 3.0;  // an anchor is at least this long ...
+constexpr double kEdge_m = 1.0;       // ... and lends this much of each end to a window
+
+enum class Role { anchor, edge, member, solo };
+
+struct Part {
+  Piece piece;
+  Role role = Role::solo;
+};
+
+// The index of the first pose at arc length >= at.
+std::size_t index_at(const std::vector<double>& s, double at) {
+  return static_cast<std::size_t>(std::lower_bound(s.begin(), s.end(), at) - s.begin());
+}
+
+// The pieces as parts: anchors split into their edges next to a window and
+// their body; pieces a window may take are members; crab runs and pivots solo.
+std::vector<Part> parts_of(const std::vector<Piece>& pieces, const std::vector<bool>& to_smooth) {
+  const auto material = [&](std::size_t i) { return !pieces[i].pivot && pieces[i].mode == SteeringMode::counter_phase; };
+  std::vector<bool> anchor(pieces.size());
+  for (std::size_t i = 0; i < pieces.size(); ++i) {
+    anchor[i] = material(i) && !to_smooth[i] && pieces[i].stops.empty() && arc_lengths(pieces[i]).back() >= kAnchorMin_m;
+  }
+  const auto window_side = [&](std::size_t i, std::size_t j) { return material(j) && !anchor[j] && linkable(pieces[std::min(i, j)], pieces[std::max(i, j)]); };
+  std::vector<Part> out;
+  for (std::size_t i = 0; i < pieces.size(); ++i) {
+    const Piece& p = pieces[i];
+    if (!anchor[i]) {
+      out.push_back({p, material(i) ? Role::member : Role::solo});
+      continue;
+    }
+    const std::vector<double> s = arc_lengths(p);
+    const std::size_t last = p.poses.size() - 1;
+    const std::size_t head = i > 0 && window_side(i, i - 1) ? std::max<std::size_t>(1, index_at(s, kEdge_m)) : 0;
+    const std::size_t tail = i + 1 < pieces.size() && window_side(i, i + 1) ? std::min(last - 1, index_at(s, s.back() - kEdge_m)) : last;
+    if (head >= tail) {  // too coarse a polyline to cut: the whole piece stays as planned
+      out.push_back({p, Role::anchor});
+      continue;
+    }
+    if (head > 0) {
+      out.push_back({sub_piece(p, 0, head), Role::edge});
+      out.back().piece.stop_before = p.stop_before;
+    }
+    out.push_back({sub_piece(p, head, tail), Role::anchor});
+    if (head == 0) out.back().piece.stop_before = p.stop_before;
+    if (tail < last) out.push_back({sub_piece(p, tail, last), Role::edge});
+  }
+  return out;
+}
+
+struct Window {
+  std::size_t first = 0, last = 0;  // parts [first, last)
+  bool from_anchor = false, into_anchor = false;  // rolls in from / out into an anchor
+  Piece path;                                     // the parts joined and resampled
+  std::vector<std::size_t> ends;                  // the index in `path` of each part's last pose
+  std::vector<double> ds;                         // per interval: its planned length
+  std::vector<std::optional<double>> corridor;    // per pose: the lane corridor it keeps within
+  std::vector<double> speed;                      // per pose: the speed planned there
+  [[nodiscard]] std::size_t held_front() const { return from_anchor ? 3 : 2; }
+  [[nodiscard]] std::size_t held_back() const { return into_anchor ? 3 : 2; }
+};
+
+// The maximal runs of linkable edges and members.
+std::vector<Window> windows_of(const std::vector<Part>& parts) {
+  std::vector<Window> out;
+  const auto takes = [&](std::size_t i) { return parts[i].role == Role::edge || parts[i].role == Role::member; };
+  for (std::size_t i = 0; i < parts.size();) {
+    if (!takes(i)) {
+      ++i;
+      continue;
+    }
+    Window w;
+    w.first = i;
+    w.last = i + 1;
+    while (w.last < parts.size() && takes(w.last) && linkable(parts[w.last - 1].piece, parts[w.last].piece)) ++w.last;
+    // An edge is cut from its anchor, and lies on its path.
+    w.from_anchor = parts[w.first].role == Role::edge && w.first > 0 && parts[w.first - 1].role == Role::anchor;
+    w.into_anchor = parts[w.last - 1].role == Role::edge && w.last < parts.size() && parts[w.last].role == Role::anchor;
+    out.push_back(w);
+    i = w.last;
+  }
+  return out;
+}
+
+// The window's parts joined, as planned (for the worth-smoothing test and notes).
+Piece joined(const std::vector<Part>& parts, const Window& w) {
+  Piece p = parts[w.first].piece;
+  for (std::size_t j = w.first + 1; j < w.last; ++j) {
+    const Piece& q = parts[j].piece;
+    p.poses.insert(p.poses.end(), q.poses.begin() + 1, q.poses.end());
+    p.crab.insert(p.crab.end(), q.crab.begin() + 1, q.crab.end());
+  }
+  // The notes name the window by its first member: the transition, or the lane that needed smoothing.
+  for (std::size_t j = w.first; j < w.last; ++j) {
+    if (parts[j].role == Role::member) {
+      p.kind = parts[j].piece.kind, p.lane_id = parts[j].piece.lane_id;
+      break;
+    }
+  }
+  return p;
+}
+
+// Fills the window's path: each part resampled on its own (so every join is
+// a point), and where the window starts or ends at rest its second and
+// second-to-last points placed along the end headings, so that holding two
+// points there holds position and heading. Next to an anchor three points
+// are held, all on the anchor's path: curvature continues from it.
+void resample(Window& w, const std::vector<Part>& parts, const SmootherOptions& o, double transition_speed) {
+  Piece& path = w.path;
+  path = parts[w.first].piece;
+  path.stops.clear();
+  path.poses.clear();
+  path.crab.clear();
+  w.ends.clear();
+  w.ds.clear();
+  w.corridor.clear();
+  w.speed.clear();
+  for (std::size_t j = w.first; j < w.last; ++j) {
+    const Piece& q = parts[j].piece;
+    const std::vector<Pose2> u = uniform_poses(q, o.spacing_m);
+    const std::optional<double> corridor = corridor_of(o, q);
+    const double speed = q.kind == SegmentKind::lane ? o.lane_speed_mps : transition_speed;
+    for (std::size_t i = path.poses.empty() ? 0 : 1; i < u.size(); ++i) {
+      if (!path.poses.empty()) w.ds.push_back(std::max(1e-3, seg(path.poses.back(), u[i])));
+      path.poses.push_back(u[i]);
+      path.crab.push_back(q.crab.front());
+      w.corridor.push_back(corridor);
+      w.speed.push_back(speed);
+    }
+    w.ends.push_back(path.poses.size() - 1);
+  }
+  const std::size_t n = path.poses.size();
+  if (n < 5) return;
+  const double flip = path.direction == DrivingDirection::reverse ? kPi : 0.0;
+  const Pose2 a = path.poses.front(), b = path.poses.back();
+  if (!w.from_anchor) {
+    path.poses[1].x_m = a.x_m + w.ds.front() * std::cos(a.yaw_rad + flip);
+    path.poses[1].y_m = a.y_m + w.ds.front() * std::sin(a.yaw_rad + flip);
+  }
+  if (!w.into_anchor) {
+    path.poses[n - 2].x_m = b.x_m - w.ds.back() * std::cos(b.yaw_rad + flip);
+    path.poses[n - 2].y_m = b.y_m - w.ds.back() * std::sin(b.yaw_rad + flip);
+  }
+}
+
+// One Ceres problem over every window worth smoothing: each window's points
+// are parameter blocks, its ends held.
 class SmoothingProblem {
  public:
   SmoothingProblem(const MotionModel& model, const FootprintChecker& checker, const SmootherOptions& o)
@@ -596,28 +859,30 @@ class SmoothingProblem {
 
   [[nodiscard]] const CurvatureBounds& bounds() const noexcept { return bounds_; }
 
-  // Adds the residuals of a resampled run; returns its points' storage.
-  void add_run(const Piece& r, std::vector<std::array<double, 2>>& pts) {
+  // Adds the residuals of a resampled window; `pts` is its points' storage.
+  void add_window(const Window& win, std::vector<std::array<double, 2>>& pts) {
+    const Piece& r = win.path;
     const std::size_t n = r.poses.size();
     pts.resize(n);
     for (std::size_t i = 0; i < n; ++i) pts[i] = {r.poses[i].x_m, r.poses[i].y_m};
-    const double ds = std::max(1e-3, arc_lengths(r).back() / static_cast<double>(n - 1));
-    const double speed = r.kind == SegmentKind::lane ? o_.lane_speed_mps : model_.limits().transition_speed_mps;
     const SmootherWeights& w = o_.weights;
     for (std::size_t i = 0; i < n; ++i) {
       problem_.AddParameterBlock(pts[i].data(), 2);
       problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<Deviation, 2, 2>(new Deviation{w.deviation, pts[i][0], pts[i][1]}), nullptr,
                                 pts[i].data());
-      if (const auto half = corridor_of(o_, r)) {
+      if (const auto half = win.corridor[i]) {
         problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<Corridor, 1, 2>(new Corridor{w.corridor, pts[i][0], pts[i][1], *half}),
                                   nullptr, pts[i].data());
       }
+    }
+    for (std::size_t i = 0; i + 1 < n; ++i) {
+      problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<Spacing, 1, 2, 2>(new Spacing{w.spacing, win.ds[i]}), nullptr, pts[i].data(),
+                                pts[i + 1].data());
     }
     for (std::size_t i = 1; i + 1 < n; ++i) {
       double* a = pts[i - 1].data();
       double* b = pts[i].data();
       double* c = pts[i + 1].data();
-      problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<Spacing, 1, 2, 2>(new Spacing{w.spacing, ds}), nullptr, a, b);
       problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<CurvatureLimit, 1, 2, 2, 2>(new CurvatureLimit{w.curvature, bounds_.k_target}),
                                 nullptr, a, b, c);
       // Clearance terms only where an obstacle is near enough to matter: the
@@ -625,17 +890,17 @@ class SmoothingProblem {
       if (checker_.clearance(r.poses[i]) <= 0.5) add_clearance(a, b, c);
       if (i + 2 < n) {
         double* d = pts[i + 2].data();
+        const double ds = 0.5 * (win.ds[i - 1] + win.ds[i + 1]);
         problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<CurvatureChange, 1, 2, 2, 2, 2>(new CurvatureChange{w.smoothness}), nullptr,
                                   a, b, c, d);
         problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<CurvatureRate, 1, 2, 2, 2, 2>(
-                                      new CurvatureRate{w.curvature_rate, 1.0 / ds, bounds_.rate_limit(speed)}),
+                                      new CurvatureRate{w.curvature_rate, 1.0 / ds, bounds_.rate_limit(win.speed[i])}),
                                   nullptr, a, b, c, d);
       }
     }
-    problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<Spacing, 1, 2, 2>(new Spacing{w.spacing, ds}), nullptr, pts[n - 2].data(),
-                              pts[n - 1].data());
-    // The ends and their headings are kept: the first two and last two points.
-    for (const std::size_t i : {std::size_t{0}, std::size_t{1}, n - 2, n - 1}) problem_.SetParameterBlockConstant(pts[i].data());
+    // The ends are held: their positions and headings, and next to an anchor its curvature.
+    for (std::size_t i = 0; i < win.held_front(); ++i) problem_.SetParameterBlockConstant(pts[i].data());
+    for (std::size_t i = 0; i < win.held_back(); ++i) problem_.SetParameterBlockConstant(pts[n - 1 - i].data());
   }
 
   // Solves (single-threaded: the same result on any machine); false when
@@ -658,10 +923,9 @@ class SmoothingProblem {
   // Why a smoothed run cannot be taken (collision, a wheel beyond its range,
   // a kink, uneven points, leaving the corridor), or nothing when it can.
   // `before`: the run as resampled before smoothing.
-  [[nodiscard]] std::optional<std::string> refusal(const Piece& candidate, const Piece& before) const {
+  [[nodiscard]] std::optional<std::string> refusal(const Piece& candidate, const Window& before) const {
     const std::vector<double> s = arc_lengths(candidate);
     const std::vector<double> k = curvatures(candidate, s);
-    const auto corridor = corridor_of(o_, candidate);
     for (std::size_t i = 0; i < candidate.poses.size(); ++i) {
       if (checker_.clearance(candidate.poses[i]) < 0.0) return "would collide";
       Primitive arc;
@@ -675,7 +939,8 @@ class SmoothingProblem {
       }
       // Points stay about evenly spaced: a trajectory's samples are at most 1.5 spacings apart.
       if (i > 0 && s[i] - s[i - 1] > 1.4 * o_.spacing_m) return "would spread its points unevenly";
-      if (corridor && std::hypot(candidate.poses[i].x_m - before.poses[i].x_m, candidate.poses[i].y_m - before.poses[i].y_m) > *corridor) {
+      const Pose2& planned = before.path.poses[i];
+      if (before.corridor[i] && std::hypot(candidate.poses[i].x_m - planned.x_m, candidate.poses[i].y_m - planned.y_m) > *before.corridor[i]) {
         return "would leave the lane corridor";
       }
     }
@@ -704,24 +969,66 @@ class SmoothingProblem {
   ceres::Problem problem_;
 };
 
-// The note for a run kept as planned. A transition carries the lane it leads
-// to; the last leads to none.
+// The note for a window kept as planned. A transition carries the lane it
+// leads to; the last leads to none.
 std::string kept_note(const Piece& kept, const std::string& why) {
   const std::string which =
       kept.lane_id >= 0 ? (kept.kind == SegmentKind::lane ? " of lane " : " into lane ") + std::to_string(kept.lane_id) : " to the end";
   return "a " + std::string(to_string(kept.kind)) + " run" + which + " kept as planned: smoothing " + why;
 }
 
-// Runs not smoothed keep their planned stops.
-std::vector<Piece> with_planned_stops(std::vector<Piece> pieces) {
+// The windows' pieces as smoothed (or, refused or not smoothed, as planned
+// with their stops) and the anchors between, in order, each marked where the
+// robot rolls into it.
+std::vector<Piece> assemble_parts(const std::vector<Part>& parts, const std::vector<Window>& windows, const std::vector<std::optional<Piece>>& smoothed) {
   std::vector<Piece> out;
-  for (Piece& p : pieces) {
-    if (p.stops.empty()) {
-      out.push_back(std::move(p));
-    } else {
-      for (Piece& q : split_at_stops(p)) out.push_back(std::move(q));
+  std::vector<bool> rolled;  // set by a smoothed window, per output piece
+  std::size_t wi = 0;
+  for (std::size_t i = 0; i < parts.size();) {
+    if (wi < windows.size() && windows[wi].first == i) {
+      const Window& w = windows[wi];
+      if (const auto& path = smoothed[wi]) {
+        std::size_t from = 0;
+        for (std::size_t j = w.first; j < w.last; ++j) {
+          Piece q = parts[j].piece;
+          const std::size_t to = w.ends[j - w.first];
+          q.poses.assign(path->poses.begin() + static_cast<std::ptrdiff_t>(from), path->poses.begin() + static_cast<std::ptrdiff_t>(to) + 1);
+          q.crab.assign(q.poses.size(), parts[j].piece.crab.front());
+          q.stops.clear();
+          out.push_back(std::move(q));
+          rolled.push_back(j > w.first || w.from_anchor);
+          from = to;
+        }
+      } else {
+        for (std::size_t j = w.first; j < w.last; ++j) {
+          for (Piece& q : split_at_stops(parts[j].piece)) {
+            out.push_back(std::move(q));
+            rolled.push_back(false);
+          }
+        }
+      }
+      i = w.last;
+      // The anchor a smoothed window ends in is rolled into.
+      if (smoothed[wi] && w.into_anchor && i < parts.size()) {
+        const std::size_t at = out.size();
+        for (Piece& q : split_at_stops(parts[i].piece)) {
+          out.push_back(std::move(q));
+          rolled.push_back(false);
+        }
+        rolled[at] = true;
+        ++i;
+      }
+      ++wi;
+      continue;
     }
+    for (Piece& q : split_at_stops(parts[i].piece)) {
+      out.push_back(std::move(q));
+      rolled.push_back(false);
+    }
+    ++i;
   }
+  roll_where_planned(out);
+  for (std::size_t i = 0; i < out.size(); ++i) out[i].rolls_in = out[i].rolls_in || rolled[i];
   return out;
 }
 
@@ -731,45 +1038,56 @@ SmoothResult smooth(const Trajectory& planned, const MotionModel& model, const F
   validate(planned);
   SmoothResult result;
   result.before = path_stats(planned, model, checker);
-  std::vector<Piece> pieces = pieces_of(planned);
+  const std::vector<Piece> pieces = pieces_of(planned);
   SmoothingProblem problem(model, checker, o);
-  std::vector<std::vector<std::array<double, 2>>> points(pieces.size());
-  std::vector<Piece> resampled_pieces(pieces.size());
-  std::vector<bool> optimised(pieces.size(), false);
-  for (std::size_t pi = 0; pi < pieces.size(); ++pi) {
-    if (!worth_smoothing(pieces[pi]) || followable_as_planned(pieces[pi], problem.bounds(), o.lane_speed_mps)) {
+  std::vector<bool> to_smooth(pieces.size());
+  for (std::size_t i = 0; i < pieces.size(); ++i) {
+    to_smooth[i] = worth_smoothing(pieces[i]) && !followable_as_planned(pieces[i], problem.bounds(), o.lane_speed_mps);
+  }
+  const std::vector<Part> parts = parts_of(pieces, to_smooth);
+  std::vector<Window> windows = windows_of(parts);
+  result.runs_needing_none = static_cast<int>(std::count_if(parts.begin(), parts.end(), [](const Part& p) { return p.role == Role::anchor || p.role == Role::solo; }));
+  std::vector<std::vector<std::array<double, 2>>> points(windows.size());
+  std::vector<bool> optimised(windows.size(), false);
+  for (std::size_t wi = 0; wi < windows.size(); ++wi) {
+    Window& w = windows[wi];
+    if (!worth_smoothing(joined(parts, w))) {
       ++result.runs_needing_none;
       continue;
     }
-    optimised[pi] = true;
-    resampled_pieces[pi] = resampled(pieces[pi], o.spacing_m);
-    problem.add_run(resampled_pieces[pi], points[pi]);
-  }
-  const bool usable = problem.solve(result.solver);
-  const auto refuse = [&](std::size_t pi, const std::string& why) {
-    ++result.runs_refused;
-    ++result.refused_because[why];
-    result.notes.push_back(kept_note(pieces[pi], why));
-  };
-  // Take each smoothed run only if the checks pass.
-  for (std::size_t pi = 0; pi < pieces.size(); ++pi) {
-    if (!optimised[pi]) continue;
-    if (!usable) {
-      refuse(pi, "found no usable solution (Ceres)");
+    resample(w, parts, o, model.limits().transition_speed_mps);
+    if (w.path.poses.size() < w.held_front() + w.held_back() + 1) {
+      ++result.runs_needing_none;
       continue;
     }
-    Piece candidate = resampled_pieces[pi];
-    for (std::size_t i = 0; i < candidate.poses.size(); ++i) candidate.poses[i].x_m = points[pi][i][0], candidate.poses[i].y_m = points[pi][i][1];
+    optimised[wi] = true;
+    problem.add_window(w, points[wi]);
+  }
+  const bool usable = problem.solve(result.solver);
+  std::vector<std::optional<Piece>> smoothed(windows.size());
+  const auto refuse = [&](std::size_t wi, const std::string& why) {
+    ++result.runs_refused;
+    ++result.refused_because[why];
+    result.notes.push_back(kept_note(joined(parts, windows[wi]), why));
+  };
+  // Take each smoothed window only if the checks pass.
+  for (std::size_t wi = 0; wi < windows.size(); ++wi) {
+    if (!optimised[wi]) continue;
+    if (!usable) {
+      refuse(wi, "found no usable solution (Ceres)");
+      continue;
+    }
+    Piece candidate = windows[wi].path;
+    for (std::size_t i = 0; i < candidate.poses.size(); ++i) candidate.poses[i].x_m = points[wi][i][0], candidate.poses[i].y_m = points[wi][i][1];
     derive_headings(candidate);
-    if (const auto why = problem.refusal(candidate, resampled_pieces[pi])) {
-      refuse(pi, *why);
+    if (const auto why = problem.refusal(candidate, windows[wi])) {
+      refuse(wi, *why);
     } else {
-      candidate.stops.clear();  // driven through without stopping
-      pieces[pi] = std::move(candidate);
+      smoothed[wi] = std::move(candidate);
       ++result.runs_smoothed;
     }
   }
-  result.trajectory = assemble(planned, with_planned_stops(std::move(pieces)), model, o.lane_speed_mps);
+  result.trajectory = assemble(planned, assemble_parts(parts, windows, smoothed), model, o.lane_speed_mps);
   validate(result.trajectory);
   result.after = path_stats(result.trajectory, model, checker);
   return result;

@@ -240,4 +240,66 @@ inline testing::AssertionResult SteeringRateWithinLimit(const planner::Trajector
   return testing::AssertionSuccess();
 }
 
+// The wheels' steering acceleration, through the exact IK at every sample
+// (independently of the planner's timing): in motion, a wheel's rate over one
+// interval differs from its rate over the next by at most the acceleration
+// limit times the mean of their durations; where the robot is at rest the
+// wheels' rate is 0, so an interval next to it turns a wheel by at most half
+// the limit times its duration squared; and a re-steer at rest (the pose
+// held) lasts at least as long as accelerating to the rate limit, turning
+// and braking takes.
+inline testing::AssertionResult SteeringAccelWithinLimit(const planner::Trajectory& t, const VehicleProfile& p, double slack = 1.05) {
+  const InverseKinematics ik(p);
+  const double rate = p.steering.rate_max_radps, accel = p.steering.accel_max_radps2;
+  std::vector<WheelAngles> angles;
+  WheelAngles current{};
+  for (std::size_t i = 0; i < t.samples.size(); ++i) {
+    const planner::TrajectorySample& s = t.samples[i];
+    const double d = s.direction == planner::DrivingDirection::forward ? 1.0 : -1.0;
+    Twist2 unit;
+    switch (s.mode) {
+      case SteeringMode::pivot: unit = {0.0, 0.0, 1.0}; break;
+      case SteeringMode::crab: unit = {d * std::cos(s.crab_rad), d * std::sin(s.crab_rad), 0.0}; break;
+      default: unit = {d, 0.0, s.curvature_1pm}; break;
+    }
+    const IkResult r = ik.solve(unit.scaled(0.1), current);
+    if (!r.ok()) return testing::AssertionFailure() << at(t, i) << ": no wheel setting for its geometry";
+    for (std::size_t w = 0; w < 4; ++w) current[w] = r.wheels[w].angle_rad;
+    angles.push_back(current);
+  }
+  const auto at_rest = [&](std::size_t i) { return t.samples[i].speed_mps == 0.0 && t.samples[i].yaw_rate_radps == 0.0; };
+  const auto held = [&](std::size_t j) {  // interval [j, j + 1] keeps the pose
+    const planner::TrajectorySample &a = t.samples[j], &b = t.samples[j + 1];
+    return std::abs(b.x_m - a.x_m) < 1e-9 && std::abs(b.y_m - a.y_m) < 1e-9 && std::abs(angle_diff(b.heading_rad, a.heading_rad)) < 1e-9;
+  };
+  const auto dt = [&](std::size_t j) { return t.samples[j + 1].t_s - t.samples[j].t_s; };
+  const auto wheel_rate = [&](std::size_t j, std::size_t w) { return dt(j) > 1e-12 ? (angles[j + 1][w] - angles[j][w]) / dt(j) : 0.0; };
+  for (std::size_t j = 0; j + 1 < t.samples.size(); ++j) {
+    for (std::size_t w = 0; w < 4; ++w) {
+      const double turn = std::abs(angles[j + 1][w] - angles[j][w]);
+      if (held(j)) {
+        const double need = turn >= rate * rate / accel ? turn / rate + rate / accel : 2.0 * std::sqrt(turn / accel);
+        if (turn > 1e-9 && dt(j) * slack < need) {
+          return testing::AssertionFailure() << at(t, j + 1) << ": wheel " << w << " re-steers " << turn << " rad at rest in " << dt(j) << " s, needs " << need;
+        }
+        continue;
+      }
+      // Next to a sample at rest.
+      for (const std::size_t end : {j, j + 1}) {
+        if (at_rest(end) && turn > 0.5 * accel * dt(j) * dt(j) * slack + 1e-9) {
+          return testing::AssertionFailure() << at(t, j + 1) << ": wheel " << w << " turns " << turn << " rad in " << dt(j) << " s next to a stop";
+        }
+      }
+      // Between two intervals in motion.
+      if (j > 0 && !at_rest(j) && !held(j - 1)) {
+        const double change = std::abs(wheel_rate(j, w) - wheel_rate(j - 1, w)), h = 0.5 * (dt(j - 1) + dt(j));
+        if (change > accel * h * slack + 1e-9) {
+          return testing::AssertionFailure() << at(t, j) << ": wheel " << w << " steering accelerates " << change / h << " rad/s^2";
+        }
+      }
+    }
+  }
+  return testing::AssertionSuccess();
+}
+
 }  // namespace rowpilot::test

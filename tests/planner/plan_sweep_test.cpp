@@ -176,6 +176,7 @@ void check_plan(const maps::Field& field, const maps::FieldLayout& layout, const
     smoothed = smooth(plan.trajectory, model, checker, so);
     trajectories.push_back(&smoothed.trajectory);
     EXPECT_TRUE(test::SteeringRateWithinLimit(smoothed.trajectory, v));
+    EXPECT_TRUE(test::SteeringAccelWithinLimit(smoothed.trajectory, v));
   }
   for (const Trajectory* t : trajectories) {
     SCOPED_TRACE(t == &plan.trajectory ? "as planned" : "smoothed");

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <set>
+#include <utility>
+#include <vector>
 
 #include "rowpilot/core/angles.hpp"
 
@@ -30,19 +32,21 @@ namespace {
 // What a run measures, step by step; `finish` turns it into the metrics.
 class RunRecorder {
  public:
+  // A lane is done once the robot is past its last sample: a segment may
+  // drive several lanes and the transitions between them without stopping.
   RunRecorder(const PathReference& path, double dt) : path_(path), dt_(dt) {
-    for (const Segment& g : path.segments()) {
-      const planner::TrajectorySample& s = path.trajectory().samples[g.last];
-      if (s.kind == planner::SegmentKind::lane) lanes_all_.insert(s.lane_id);
+    const auto& samples = path.trajectory().samples;
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      const bool lane_ends = samples[i].kind == planner::SegmentKind::lane &&
+                             (i + 1 == samples.size() || samples[i + 1].kind != planner::SegmentKind::lane || samples[i + 1].lane_id != samples[i].lane_id);
+      if (lane_ends) lane_ends_.emplace_back(i, samples[i].lane_id);
+      if (samples[i].kind == planner::SegmentKind::lane) lanes_all_.insert(samples[i].lane_id);
     }
   }
 
   // One control step: the tracker's answer and the simulator right after the command.
   RunLogRow step(const StepResult& r, std::size_t segment_before, bool segment_done, const Pose2& seen, const Simulator& sim) {
-    if (segment_done) {
-      const planner::TrajectorySample& s = path_.trajectory().samples[path_.segments()[segment_before].last];
-      if (s.kind == planner::SegmentKind::lane) lanes_done_.insert(s.lane_id);
-    }
+    if (segment_done) passed(path_.segments()[segment_before].last);
     if (r.feedback_reduced) ++m_.feedback_reduced_steps;
     if (r.stop_reason) ++m_.stopped_steps;
     // The steering rate the controller asks for while driving (a re-steer at
@@ -86,11 +90,19 @@ class RunRecorder {
   }
 
  private:
+  // Every lane that ends at or before sample `i` is done.
+  void passed(std::size_t i) {
+    for (; next_lane_end_ < lane_ends_.size() && lane_ends_[next_lane_end_].first <= i; ++next_lane_end_) {
+      lanes_done_.insert(lane_ends_[next_lane_end_].second);
+    }
+  }
+
   // The true errors, on the segment being driven.
   void driving(const StepResult& r, const Simulator& sim, RunLogRow& row) {
     hint_ = std::max(hint_, path_.segments()[r.segment].first);
     const PathPoint at = path_.nearest(r.segment, {row.pose.x_m, row.pose.y_m}, hint_);
     hint_ = at.sample;
+    passed(at.sample);
     row.cross_track_m = at.cross_track_m;
     row.heading_error_rad = angle_diff(row.pose.yaw_rad, at.heading_rad);
     cross_track_.add(at.cross_track_m);
@@ -116,6 +128,8 @@ class RunRecorder {
   int driving_ = 0;
   std::size_t hint_ = 0;
   std::set<int> lanes_done_, lanes_all_;
+  std::vector<std::pair<std::size_t, int>> lane_ends_;  // the last sample of each lane drive, and its lane, in order
+  std::size_t next_lane_end_ = 0;
   std::optional<WheelStates> last_sp_;
   TrackerPhase last_phase_ = TrackerPhase::resteer;
 };

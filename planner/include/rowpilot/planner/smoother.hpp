@@ -63,6 +63,10 @@ struct PathStats {
   int stops = 0;                                  // samples at rest inside the trajectory
   std::array<double, 4> peak_steer_rate_radps{};  // per wheel fl, fr, rl, rr
   double steer_rate_limit_radps = 0.0;
+  // The fastest change of any wheel's steering rate while the robot drives
+  // (between the rates of consecutive intervals; next to a stop, from rest).
+  double peak_steer_accel_radps2 = 0.0;
+  double steer_accel_limit_radps2 = 0.0;
 };
 [[nodiscard]] PathStats path_stats(const Trajectory& t, const MotionModel& model, const FootprintChecker& checker);
 
