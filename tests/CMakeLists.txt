@@ -44,8 +44,10 @@ target_compile_options(maps_tests PRIVATE -Wno-maybe-uninitialized)
 
 set(ROWPILOT_TEST_LIBS rowpilot::planner rowpilot::pipeline)
 rowpilot_add_test(planner_tests planner/trajectory_test.cpp planner/motion_model_test.cpp planner/transition_test.cpp
-  planner/plan_test.cpp planner/smoother_test.cpp planner/plan_sweep_test.cpp)
+  planner/plan_test.cpp planner/smoother_test.cpp planner/plan_sweep_test.cpp planner/ompl_steering_test.cpp)
 target_compile_options(planner_tests PRIVATE -Wno-maybe-uninitialized)
+# The steering curves behind OMPL are tested through the planner's own header.
+target_include_directories(planner_tests PRIVATE ${PROJECT_SOURCE_DIR}/planner/src)
 # The OctoMap test writes its own .bt files.
 target_include_directories(planner_tests SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_link_libraries(planner_tests PRIVATE ${OCTOMAP_LIBRARIES})

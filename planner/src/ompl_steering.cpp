@@ -1,5 +1,6 @@
 #include "ompl_steering.hpp"
 
+#include <ompl/base/DiscreteMotionValidator.h>
 #include <ompl/base/ScopedState.h>
 #include <ompl/base/StateSampler.h>
 #include <ompl/base/goals/GoalStates.h>
@@ -8,6 +9,7 @@
 #include <ompl/datastructures/NearestNeighbors.h>
 #include <ompl/geometric/SimpleSetup.h>
 #include <ompl/geometric/planners/rrt/RRTConnect.h>
+#include <ompl/geometric/planners/rrt/RRTstar.h>
 #include <ompl/util/Console.h>
 
 #include <algorithm>
@@ -96,6 +98,87 @@ class FourWisStateSpace final : public ob::ReedsSheppStateSpace {
   double cusp_cost_m_;
 };
 
+// Dubins curves as OMPL's DubinsStateSpace draws them, with the shortest
+// word computed here: Debian's OMPL 1.5.2 asserts on some legitimate pairs
+// (a nearly straight word over a long distance, where its angle snapping
+// leaves an error above its assertion's 2e-6), aborting the process. The six
+// words are the textbook ones (Shkel and Lumelsky), without the assertions.
+class RobustDubinsSpace final : public ob::DubinsStateSpace {
+ public:
+  explicit RobustDubinsSpace(double radius) : DubinsStateSpace(radius, false) {}
+
+  [[nodiscard]] DubinsPath path(const ob::State* from, const ob::State* to) const {
+    const auto* a = from->as<StateType>();
+    const auto* b = to->as<StateType>();
+    const double dx = b->getX() - a->getX(), dy = b->getY() - a->getY();
+    const double d = std::sqrt(dx * dx + dy * dy) / rho_, th = std::atan2(dy, dx);
+    return shortest(d, mod2pi(a->getYaw() - th), mod2pi(b->getYaw() - th));
+  }
+  double distance(const ob::State* a, const ob::State* b) const override { return rho_ * path(a, b).length(); }
+  void interpolate(const ob::State* from, const ob::State* to, double t, ob::State* state) const override {
+    if (t >= 1.0) {
+      if (to != state) copyState(state, to);
+      return;
+    }
+    if (t <= 0.0) {
+      if (from != state) copyState(state, from);
+      return;
+    }
+    DubinsStateSpace::interpolate(from, path(from, to), t, state);
+  }
+
+ private:
+  // An angle in [0, 2 pi), values within 1e-9 of a whole turn taken as 0
+  // (else a word would add a full circle for a rounding error).
+  static double mod2pi(double x) {
+    constexpr double two_pi = 2.0 * kPi;
+    double m = x - two_pi * std::floor(x / two_pi);
+    if (m > two_pi - 1e-9 || m < 1e-9) m = 0.0;
+    return m;
+  }
+  static DubinsPath shortest(double d, double alpha, double beta) {
+    if (d < 1e-9 && std::abs(alpha - beta) < 1e-9) return {dubinsPathType[0], 0.0, d, 0.0};
+    const double ca = std::cos(alpha), sa = std::sin(alpha), cb = std::cos(beta), sb = std::sin(beta);
+    const double c = ca * cb + sa * sb;
+    DubinsPath best;
+    const auto take = [&best](int type, double t, double p, double q) {
+      const DubinsPath w(dubinsPathType[type], t, p, q);
+      if (w.length() < best.length()) best = w;
+    };
+    if (const double tmp = 2.0 + d * d - 2.0 * (c - d * (sa - sb)); tmp >= 0.0) {  // LSL
+      const double theta = std::atan2(cb - ca, d + sa - sb);
+      take(0, mod2pi(theta - alpha), std::sqrt(tmp), mod2pi(beta - theta));
+    }
+    if (const double tmp = 2.0 + d * d - 2.0 * (c - d * (sb - sa)); tmp >= 0.0) {  // RSR
+      const double theta = std::atan2(ca - cb, d - sa + sb);
+      take(1, mod2pi(alpha - theta), std::sqrt(tmp), mod2pi(theta - beta));
+    }
+    if (const double tmp = d * d - 2.0 + 2.0 * (c - d * (sa + sb)); tmp >= 0.0) {  // RSL
+      const double p = std::sqrt(tmp);
+      const double theta = std::atan2(ca + cb, d - sa - sb) - std::atan2(2.0, p);
+      take(2, mod2pi(alpha - theta), p, mod2pi(beta - theta));
+    }
+    if (const double tmp = -2.0 + d * d + 2.0 * (c + d * (sa + sb)); tmp >= 0.0) {  // LSR
+      const double p = std::sqrt(tmp);
+      const double theta = std::atan2(-ca - cb, d + sa + sb) - std::atan2(-2.0, p);
+      take(3, mod2pi(theta - alpha), p, mod2pi(theta - beta));
+    }
+    if (const double tmp = 0.125 * (6.0 - d * d + 2.0 * (c + d * (sa - sb))); std::abs(tmp) < 1.0) {  // RLR
+      const double p = 2.0 * kPi - std::acos(tmp);
+      const double theta = std::atan2(ca - cb, d - sa + sb);
+      const double t = mod2pi(alpha - theta + 0.5 * p);
+      take(4, t, p, mod2pi(alpha - beta - t + p));
+    }
+    if (const double tmp = 0.125 * (6.0 - d * d + 2.0 * (c - d * (sa - sb))); std::abs(tmp) < 1.0) {  // LRL
+      const double p = 2.0 * kPi - std::acos(tmp);
+      const double theta = std::atan2(cb - ca, d + sa - sb);
+      const double t = mod2pi(theta - alpha + 0.5 * p);
+      take(5, t, p, mod2pi(beta - alpha - t + p));
+    }
+    return best;
+  }
+};
+
 // Uniform samples in the search box from a generator of this search alone
 // (OMPL's own generators draw their seeds from one per process).
 class SeededSampler final : public ob::StateSampler {
@@ -124,6 +207,12 @@ class SeededSampler final : public ob::StateSampler {
     return lo + (hi - lo) * u;
   }
   std::mt19937_64 rng_;
+};
+
+// RRT* drawing its goal bias from a generator of this search alone.
+class SeededRRTstar final : public og::RRTstar {
+ public:
+  SeededRRTstar(const ob::SpaceInformationPtr& si, std::uint32_t seed) : RRTstar(si) { rng_.setLocalSeed(seed); }
 };
 
 // Exact nearest neighbour in the state space's distance, through a 2-d tree
@@ -193,14 +282,10 @@ class ExactNearest final : public ompl::NearestNeighbors<T> {
     return nodes_[static_cast<std::size_t>(best_i)].data;
   }
   void nearestK(const T& q, std::size_t k, std::vector<T>& out) const override {
-    out = sorted_by_distance(q);
-    if (out.size() > k) out.resize(k);
+    collect(q, k, INFINITY, out);
   }
   void nearestR(const T& q, double radius, std::vector<T>& out) const override {
-    out.clear();
-    for (const T& d : sorted_by_distance(q)) {
-      if (this->distFun_(d, q) <= radius) out.push_back(d);
-    }
+    collect(q, nodes_.size(), radius, out);
   }
   std::size_t size() const override { return nodes_.size(); }
   void list(std::vector<T>& out) const override {
@@ -218,13 +303,39 @@ class ExactNearest final : public ompl::NearestNeighbors<T> {
     const auto* s = m->state->template as<ob::SE2StateSpace::StateType>();
     return {s->getX(), s->getY()};
   }
-  std::vector<T> sorted_by_distance(const T& q) const {
-    std::vector<std::pair<double, std::size_t>> d;
-    for (std::size_t i = 0; i < nodes_.size(); ++i) d.push_back({this->distFun_(nodes_[i].data, q), i});
-    std::sort(d.begin(), d.end());
-    std::vector<T> out;
-    for (const auto& [dist, i] : d) out.push_back(nodes_[i].data);
-    return out;
+  // The (at most) k nearest within `radius`, nearest first, ties to the
+  // state added first: a branch-and-bound walk of the tree, a subtree
+  // skipped when its side of the split lies beyond the k-th best found.
+  void collect(const T& q, std::size_t k, double radius, std::vector<T>& out) const {
+    out.clear();
+    if (nodes_.empty() || k == 0) return;
+    const Vec2 p = position(q);
+    std::vector<std::pair<double, int>> best;  // sorted: (distance, node)
+    const auto bound = [&] { return best.size() < k ? radius : std::min(radius, best.back().first); };
+    struct Visit {
+      int node, depth;
+      double bound;
+    };
+    std::vector<Visit> stack{{0, 0, 0.0}};
+    while (!stack.empty()) {
+      const Visit v = stack.back();
+      stack.pop_back();
+      if (v.node < 0 || v.bound > bound()) continue;
+      const Node& n = nodes_[static_cast<std::size_t>(v.node)];
+      if ((n.p - p).norm() <= bound()) {
+        const double d = this->distFun_(n.data, q);
+        const std::pair<double, int> item{d, v.node};
+        if (d <= radius && (best.size() < k || item < best.back())) {
+          best.insert(std::upper_bound(best.begin(), best.end(), item), item);
+          if (best.size() > k) best.pop_back();
+        }
+      }
+      const double diff = v.depth % 2 == 0 ? p.x - n.p.x : p.y - n.p.y;
+      const int near = diff < 0.0 ? n.left : n.right, far = diff < 0.0 ? n.right : n.left;
+      stack.push_back({far, v.depth + 1, std::max(v.bound, std::abs(diff))});
+      stack.push_back({near, v.depth + 1, v.bound});
+    }
+    for (const auto& [d, i] : best) out.push_back(nodes_[static_cast<std::size_t>(i)].data);
   }
   std::vector<Node> nodes_;
 };
@@ -232,12 +343,12 @@ class ExactNearest final : public ompl::NearestNeighbors<T> {
 }  // namespace
 
 Maneuver dubins_maneuver(const Pose2& from, const Pose2& to, double radius) {
-  auto space = std::make_shared<ob::DubinsStateSpace>(radius);
+  auto space = std::make_shared<RobustDubinsSpace>(radius);
   ob::ScopedState<> a(space), b(space);
   set(a.get(), from);
   set(b.get(), to);
   Maneuver m;
-  append_dubins(m, space->dubins(a.get(), b.get()), radius);
+  append_dubins(m, space->path(a.get(), b.get()), radius);
   return m;
 }
 
@@ -302,7 +413,7 @@ OmplResult plan_with_ompl(const Pose2& from, const std::vector<Pose2>& all_goals
                      " itself";
     return result;
   }
-  const double radius = model.min_turning_radius_m();
+  const double radius = model.min_turning_radius_m() * std::max(1.0, search.radius_scale);
   Primitive arc;
   arc.kind = PrimitiveKind::arc;
   arc.curvature_1pm = 1.0 / radius;
@@ -310,11 +421,11 @@ OmplResult plan_with_ompl(const Pose2& from, const std::vector<Pose2>& all_goals
   const double cusp_cost_m = 2.0 * model.resteer_time_s(WheelAngles{}, model.wheel_angles(arc, {}).value_or(WheelAngles{})) * arc_speed;
   // Forwards only: Dubins steering (its distance, too, is never below the
   // straight-line distance).
-  std::shared_ptr<ob::DubinsStateSpace> dubins;
+  std::shared_ptr<RobustDubinsSpace> dubins;
   std::shared_ptr<FourWisStateSpace> reeds_shepp;
   std::shared_ptr<ob::SE2StateSpace> space;
   if (search.forward_only) {
-    space = dubins = std::make_shared<ob::DubinsStateSpace>(radius, false);
+    space = dubins = std::make_shared<RobustDubinsSpace>(radius);
   } else {
     space = reeds_shepp = std::make_shared<FourWisStateSpace>(radius, cusp_cost_m);
   }
@@ -350,7 +461,7 @@ OmplResult plan_with_ompl(const Pose2& from, const std::vector<Pose2>& all_goals
   });
   const ob::SpaceInformationPtr& si = ss.getSpaceInformation();
   if (search.forward_only) {
-    si->setMotionValidator(std::make_shared<ob::DubinsMotionValidator>(si));
+    si->setMotionValidator(std::make_shared<ob::DiscreteMotionValidator>(si));
   } else {
     si->setMotionValidator(std::make_shared<ob::ReedsSheppMotionValidator>(si));
   }
@@ -372,11 +483,19 @@ OmplResult plan_with_ompl(const Pose2& from, const std::vector<Pose2>& all_goals
   // RRTConnect: bidirectional trees meet through the exact steering function,
   // so a solution is exact, and it finds one fast in narrow headland corridors
   // where a unidirectional or asymptotically optimal planner spends its
-  // budget.
-  auto planner = std::make_shared<og::RRTConnect>(si);
-  ss.setPlanner(planner);
-  ss.setup();
-  planner->setNearestNeighbors<ExactNearest>();
+  // budget. RRT*: for transits through open headland, where the first way
+  // found wanders; its own generator (goal bias) is seeded by this search too.
+  if (search.planner == OmplPlanner::rrt_star) {
+    auto planner = std::make_shared<SeededRRTstar>(si, static_cast<std::uint32_t>(seed * 2654435761u + 97u));
+    ss.setPlanner(planner);
+    ss.setup();
+    planner->setNearestNeighbors<ExactNearest>();
+  } else {
+    auto planner = std::make_shared<og::RRTConnect>(si);
+    ss.setPlanner(planner);
+    ss.setup();
+    planner->setNearestNeighbors<ExactNearest>();
+  }
   const std::size_t budget = search.collision_checks;
   bool timed_out = false;
   const ob::PlannerTerminationCondition ptc([&] {
@@ -418,7 +537,7 @@ OmplResult plan_with_ompl(const Pose2& from, const std::vector<Pose2>& all_goals
   result.collision_checks = checks;
   for (std::size_t k = 0; k + 1 < kept.size(); ++k) {
     if (search.forward_only) {
-      append_dubins(result.maneuver, dubins->dubins(state(kept[k]), state(kept[k + 1])), radius);
+      append_dubins(result.maneuver, dubins->path(state(kept[k]), state(kept[k + 1])), radius);
     } else {
       append_rs(result.maneuver, reeds_shepp->reedsShepp(state(kept[k]), state(kept[k + 1])), radius);
     }

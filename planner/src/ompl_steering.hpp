@@ -17,6 +17,12 @@ namespace rowpilot::planner {
 [[nodiscard]] Maneuver dubins_maneuver(const Pose2& from, const Pose2& to, double radius_m);
 [[nodiscard]] Maneuver reeds_shepp_maneuver(const Pose2& from, const Pose2& to, double radius_m);
 
+// The sampling-based planner of a search: RRTConnect returns the first way
+// its two trees find; RRT* (asymptotically optimal) spends its whole budget
+// shortening the way, by drive distance (Reeds-Shepp or Dubins length, a
+// reversal costing as much as the wheels' re-steering there).
+enum class OmplPlanner { rrt_connect, rrt_star };
+
 struct OmplSearch {
   std::size_t collision_checks = 20000;  // the search's work budget (its shortcutting gets as many again)
   std::uint64_t seed = 1;                // this search's own random sequence
@@ -24,6 +30,8 @@ struct OmplSearch {
   double box_margin_m = 0.0;
   const Deadline* deadline = nullptr;    // the outer wall-clock safety limit, if any
   bool forward_only = false;             // Dubins steering instead of Reeds-Shepp: never reverses
+  OmplPlanner planner = OmplPlanner::rrt_connect;
+  double radius_scale = 1.0;  // steer on this multiple of the tightest radius (>= 1)
 };
 
 struct OmplResult {

@@ -458,6 +458,8 @@ class FieldPlanner {
     // The searches through the whole field (box_margin <= 0) also try the
     // guided transit along the grid's shortest path.
     topt.guided = box_margin <= 0.0;
+    // A transit (not from lane to lane of one block) is also optimised.
+    if (!between_lanes) topt.optimal_collision_checks = o_.transit_collision_checks;
     topt.seed = mix_seed(o_.seed ^ mix_seed(++searches_));
     // The components are labelled when a search is first considered (when
     // an analytic candidate fits, none is).

@@ -364,26 +364,57 @@ bool add_searched(TransitionPlan& plan, const TransitionRequest& r, Draft&& d, b
   return true;
 }
 
-// One RRTConnect search towards both ways of entering the next lane: on
-// Reeds-Shepp steering, and when the reverse policy refuses its path (or
-// allows no reversing at all), on Dubins steering, forwards only.
-bool search_with_ompl(TransitionPlan& plan, const TransitionRequest& r, const MotionModel& model, const FootprintChecker& checker,
-                      const TransitionOptions& o) {
+// One search towards both ways of entering the next lane: on Reeds-Shepp
+// steering, and when the reverse policy refuses its path (or allows no
+// reversing at all), on Dubins steering, forwards only. `steering` 1: only
+// Reeds-Shepp, 2: only Dubins. Returns the steering that found a way within the policy (1
+// Reeds-Shepp, 2 Dubins; 0 none), or -1 when the deadline ran out.
+int search_with(TransitionPlan& plan, const TransitionRequest& r, const MotionModel& model, const FootprintChecker& checker,
+                const TransitionOptions& o, OmplPlanner planner, std::size_t budget, int steering) {
   std::vector<Pose2> goals{{r.to_point.x, r.to_point.y, r.to_heading_rad}};
   if (r.allow_reverse_entry) goals.push_back({r.to_point.x, r.to_point.y, wrap_to_pi(r.to_heading_rad + kPi)});
   const bool never_reverse = o.max_reverse_m && *o.max_reverse_m <= 0.0;
+  const std::string name = planner == OmplPlanner::rrt_star ? "RRT*" : "RRTConnect";
   for (const bool forward_only : {false, true}) {
-    if (never_reverse && !forward_only) continue;
-    const OmplResult found =
-        plan_with_ompl(r.from, goals, model, checker, {o.ompl_collision_checks, o.seed, o.ompl_box_margin_m, o.deadline, forward_only});
+    if ((never_reverse || steering == 2) && !forward_only) continue;
+    if (steering == 1 && forward_only) break;
+    OmplSearch search{budget, o.seed, o.ompl_box_margin_m, o.deadline, forward_only, planner};
+    if (planner == OmplPlanner::rrt_star) {
+      // A transit through open headland keeps the curve headroom the smoother needs.
+      search.seed = o.seed ^ 0x5bd1e995u;
+      search.radius_scale = 1.0 + std::max(0.0, o.curve_headroom);
+    }
+    const OmplResult found = plan_with_ompl(r.from, goals, model, checker, search);
     const bool reversed = found.exact && found.goal == 1;
     Draft d{TransitionFamily::ompl,
-            std::string(forward_only ? "RRTConnect forwards only, " : "RRTConnect, ") +
-                (found.exact ? (reversed ? "enter reversed" : "enter forwards") : "either entry"),
+            name + (forward_only ? " forwards only, " : ", ") + (found.exact ? (reversed ? "enter reversed" : "enter forwards") : "either entry"),
             found.maneuver, reversed};
-    if (!add_searched(plan, r, std::move(d), found.exact, found.message, found.collision_checks, found.timed_out, model, checker, o)) return false;
-    if (!plan.candidates.back().breaks_reverse_policy) break;
+    if (!add_searched(plan, r, std::move(d), found.exact, found.message, found.collision_checks, found.timed_out, model, checker, o)) return -1;
+    if (plan.candidates.back().feasible && !plan.candidates.back().breaks_reverse_policy) return forward_only ? 2 : 1;
+    if (!plan.candidates.back().breaks_reverse_policy) return 0;
   }
+  return 0;
+}
+
+// RRTConnect, and for a transit RRT* when the way RRTConnect found is long
+// (over 10 m) and either reverses or wanders (over 1.2 times the straight
+// line plus a turn round): forwards only first, and on Reeds-Shepp steering
+// only when no forward way is found. Its budget grows with the way's length
+// (10,000 collision checks a metre) up to the option's.
+bool search_with_ompl(TransitionPlan& plan, const TransitionRequest& r, const MotionModel& model, const FootprintChecker& checker,
+                      const TransitionOptions& o) {
+  const int found = search_with(plan, r, model, checker, o, OmplPlanner::rrt_connect, o.ompl_collision_checks, 0);
+  if (found < 0) return false;
+  if (found == 0 || o.optimal_collision_checks == 0) return true;
+  const Maneuver& first = plan.candidates.back().maneuver;
+  const double way = first.length_m();
+  const double straight = std::hypot(r.to_point.x - r.from.x_m, r.to_point.y - r.from.y_m);
+  const bool wanders = way > 1.2 * straight + 2.0 * kPi * model.min_turning_radius_m();
+  if (way < 10.0 || (!wanders && longest_reverse_m(first) <= 1.0)) return true;
+  const std::size_t budget = std::min(o.optimal_collision_checks, static_cast<std::size_t>(10000.0 * way));
+  const int forwards = search_with(plan, r, model, checker, o, OmplPlanner::rrt_star, budget, 2);
+  if (forwards < 0) return false;
+  if (forwards == 0 && found == 1) return search_with(plan, r, model, checker, o, OmplPlanner::rrt_star, budget, 1) >= 0;
   return true;
 }
 

@@ -7,6 +7,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "path_checkers.hpp"
@@ -59,6 +60,7 @@ void check_smoothed(const Planned& s, const SmoothResult& r) {
   EXPECT_TRUE(test::DirectionChangesOnlyAtStops(t));
   EXPECT_TRUE(test::TimingConsistent(t, 0.02));
   EXPECT_TRUE(test::SteeringRateWithinLimit(t, v));
+  EXPECT_TRUE(test::SteeringAccelWithinLimit(t, v));
   // The ends are kept exactly.
   for (const auto& [a, b] : {std::pair{t.samples.front(), s.planned.samples.front()}, std::pair{t.samples.back(), s.planned.samples.back()}}) {
     EXPECT_DOUBLE_EQ(a.x_m, b.x_m);
@@ -68,6 +70,7 @@ void check_smoothed(const Planned& s, const SmoothResult& r) {
   EXPECT_LE(r.after.duration_s, r.before.duration_s + 1e-6);
   EXPECT_LE(r.after.stops, r.before.stops);
   for (double rate : r.after.peak_steer_rate_radps) EXPECT_LE(rate, v.steering.rate_max_radps * 1.02);
+  EXPECT_LE(r.after.peak_steer_accel_radps2, v.steering.accel_max_radps2 * 1.02);
   // Every refused run is counted under its reason and named once.
   int refused = 0;
   for (const auto& [why, n] : r.refused_because) {
@@ -104,6 +107,126 @@ TEST(Smoother, CurvedRowsWithUturnsOnlyPassEveryChecker) {
   const SmoothResult r = smoothed(s);
   EXPECT_GT(r.runs_smoothed, 0);
   check_smoothed(s, r);
+}
+
+// The independent steering checks catch what the timing must avoid: a
+// curvature stepping from straight to the tightest turn between two samples
+// in motion turns the wheels too fast, and ramped in over a few samples at
+// full speed it accelerates them too fast; re-timed, the same path passes.
+TEST(Smoother, TheSteeringChecksCatchAWheelTurnedTooFast) {
+  const VehicleProfile v = test::paper_prototype();
+  const MotionModel model(v, {});
+  const double k = 0.9 / model.capabilities().min_radius_counter_phase_m;
+  Trajectory t;
+  Pose2 p{};
+  for (int i = 0; i <= 60; ++i) {
+    TrajectorySample q;
+    const double ki = i < 30 ? 0.0 : std::min(1.0, (i - 29) / 4.0) * k;  // ramped in over 0.4 m
+    q.x_m = p.x_m, q.y_m = p.y_m, q.heading_rad = p.yaw_rad;
+    q.s_m = 0.1 * i, q.t_s = 0.1 * i, q.curvature_1pm = ki;
+    q.speed_mps = (i == 0 || i == 60) ? 0.0 : 1.0;
+    q.yaw_rate_radps = q.speed_mps * ki;
+    q.kind = SegmentKind::transition;
+    t.samples.push_back(q);
+    p = advance(p, Primitive{.kind = PrimitiveKind::arc, .length_m = 0.1, .curvature_1pm = ki}, 0.1);
+  }
+  EXPECT_FALSE(test::SteeringAccelWithinLimit(t, v));
+  Trajectory stepped = t;
+  for (std::size_t i = 30; i < stepped.samples.size(); ++i) stepped.samples[i].curvature_1pm = k;
+  EXPECT_FALSE(test::SteeringRateWithinLimit(stepped, v));
+  const Trajectory retimed = time_parametrize(t, model, 1.0);
+  EXPECT_TRUE(test::SteeringRateWithinLimit(retimed, v));
+  EXPECT_TRUE(test::SteeringAccelWithinLimit(retimed, v));
+  EXPECT_TRUE(test::TimingConsistent(retimed, 0.02));
+  // Driven through without a stop: at rest only at its ends (then the wheels turn back straight).
+  ASSERT_GE(retimed.samples.size(), t.samples.size());
+  for (std::size_t i = 1; i + 1 < t.samples.size(); ++i) EXPECT_GT(retimed.samples[i].speed_mps, 0.0) << i;
+}
+
+// The stops inside each transition of a plan and at the joins with its
+// lanes (samples at rest from the last lane sample before it to the first
+// lane sample after it), and whether it reverses, in order.
+struct TransitionStops {
+  int stops = 0;
+  bool reverses = false;
+  bool transit = false;  // from the start, to the end, or longer than 20 m
+};
+std::vector<TransitionStops> transition_stops(const Trajectory& t) {
+  std::vector<TransitionStops> out;
+  const auto& q = t.samples;
+  for (std::size_t i = 1; i < q.size(); ++i) {
+    if (q[i].kind != SegmentKind::transition || q[i - 1].kind == SegmentKind::transition) continue;
+    std::size_t j = i;
+    while (j < q.size() && q[j].kind == SegmentKind::transition) ++j;
+    TransitionStops ts;
+    ts.transit = j == q.size() || q[j].lane_id != q[j - 1].lane_id || q[j - 1].s_m - q[i - 1].s_m > 20.0;
+    for (std::size_t k = i; k < j; ++k) {
+      if (q[k].direction == DrivingDirection::reverse) ts.reverses = true;
+      const bool rest = q[k].speed_mps == 0.0 && q[k].yaw_rate_radps == 0.0, was_moving = q[k - 1].speed_mps > 0.0 || q[k - 1].yaw_rate_radps != 0.0;
+      if (rest && was_moving) ++ts.stops;
+    }
+    if (j < q.size() && q[i - 1].speed_mps == 0.0 && i >= 2 && q[i - 2].speed_mps > 0.0) ++ts.stops;  // stopped at the lane's end
+    out.push_back(ts);
+  }
+  return out;
+}
+
+// The vineyard planned as `rowpilot plan --max-reverse-m 3` plans it
+// (smoothed): the wheels turn as the robot rolls out of one row and into the
+// next, so a transition that does not reverse never stops and one that
+// reverses stops once per reversal; the steering's rate and acceleration
+// stay within the limits at every sample (an independent IK check), and
+// every lane is still driven once, clear of every row.
+TEST(Smoother, TheVineyardRollsThroughEveryLaneToLaneTransition) {
+  const VehicleProfile v = test::paper_prototype();
+  const pipeline::PreparedField field = pipeline::prepare_field(test::source_path("examples/fields/jojos_vineyard.geojson"), v);
+  pipeline::PlanJob job;
+  job.plan.driving = DrivingPolicy{ReverseUse::transitions, 3.0};
+  const pipeline::FieldPlan fp = pipeline::plan_field(field, job);
+  const Trajectory& t = fp.plan.trajectory;
+  const MotionModel model(v, job.plan.limits);
+  const FootprintChecker checker = field.layout.checker(v.geometry);
+  const FootprintChecker loose(*field.layout.distance, v.geometry, field.layout.clearance_margin_m - 0.01);
+  EXPECT_TRUE(test::EveryLaneCoveredOnce(t, field.layout, 0.05));
+  EXPECT_TRUE(test::EverySampleCollisionFree(t, loose));
+  EXPECT_TRUE(test::WithinModeLimits(t, model));
+  EXPECT_TRUE(test::TimingConsistent(t, 0.02));
+  EXPECT_TRUE(test::SteeringRateWithinLimit(t, v));
+  EXPECT_TRUE(test::SteeringAccelWithinLimit(t, v));
+  EXPECT_TRUE(test::KeepsTheReversePolicy(t, *job.plan.driving));
+  int lane_to_lane = 0;
+  for (const TransitionStops& ts : transition_stops(t)) {
+    if (ts.transit) continue;
+    ++lane_to_lane;
+    EXPECT_LE(ts.stops, ts.reverses ? 1 : 0) << "lane-to-lane transition " << lane_to_lane;
+  }
+  EXPECT_GT(lane_to_lane, 80);
+  ASSERT_TRUE(fp.smoothing.has_value());
+  EXPECT_LT(fp.smoothing->after.stops, 20);
+}
+
+// The example field's transits (from its entrance, and back to it), under a
+// policy that allows reversing anywhere: forwards, RRT* finding a way round
+// the row ends instead of the first way RRTConnect finds (reversing back
+// along the last lane).
+TEST(Smoother, TheExampleFieldsTransitsAreDrivenForwards) {
+  const VehicleProfile v = test::paper_prototype();
+  const pipeline::PreparedField field = pipeline::prepare_field(test::source_path("examples/fields/example_local.geojson"), v);
+  pipeline::PlanJob job;
+  job.plan.driving = DrivingPolicy{ReverseUse::anywhere, 3.0};
+  const pipeline::FieldPlan fp = pipeline::plan_field(field, job);
+  const auto& q = fp.plan.trajectory.samples;
+  std::size_t transits = 0;
+  for (const PlannedTransition& pt : fp.plan.transitions) transits += pt.from_lane && pt.to_lane ? 0u : 1u;
+  EXPECT_EQ(transits, 2u);
+  // From the entrance to the first lane sample, and from the last lane sample back: no reverse sample.
+  const auto lane = [](const TrajectorySample& s) { return s.kind == SegmentKind::lane; };
+  const auto first_lane = std::find_if(q.begin(), q.end(), lane);
+  const auto last_lane = std::find_if(q.rbegin(), q.rend(), lane).base();
+  ASSERT_NE(first_lane, q.end());
+  for (auto it = q.begin(); it != first_lane; ++it) EXPECT_EQ(it->direction, DrivingDirection::forward) << "at t = " << it->t_s;
+  for (auto it = last_lane; it != q.end(); ++it) EXPECT_EQ(it->direction, DrivingDirection::forward) << "at t = " << it->t_s;
+  EXPECT_GT(q.end() - last_lane, 100);  // the return is a real drive
 }
 
 TEST(Smoother, AStraightPathDoesNotMove) {

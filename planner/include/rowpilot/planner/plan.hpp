@@ -41,6 +41,9 @@ struct PlanOptions {
   // The budget of the second search for a lane the first could not reach,
   // through the whole field, in collision checks.
   std::size_t ompl_retry_collision_checks = 200000;
+  // The RRT* search that shortens each transit OMPL planned (from the start,
+  // to the end, between regions), in collision checks; 0: none.
+  std::size_t transit_collision_checks = 1000000;
   MotionLimits limits;
   // Which way the robot may drive; nullopt: the vehicle profile's
   // (`driving`). Unless it reverses anywhere, lanes are driven forwards, a

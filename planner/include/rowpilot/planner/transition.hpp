@@ -101,6 +101,11 @@ struct TransitionOptions {
   // Also try the guided transit when the search fails (its segment searches
   // together get a budget as large as the search's).
   bool guided = false;
+  // A transit (from the start, to the end, between blocks of lanes): once
+  // RRTConnect has found a way, an RRT* search of this many collision checks
+  // (0: none) looks for a shorter one, preferring forward driving; the
+  // faster of the two is taken.
+  std::size_t optimal_collision_checks = 0;
   double clear_margin_m = 0.1;  // extra depth when a candidate first drives out of the rows
   // The reverse policy (DrivingPolicy::reverse_limit_m): the longest stretch
   // a candidate may drive backwards in one go (0: never), nullopt for any.
