@@ -19,7 +19,7 @@ target_compile_options(bench_planner PRIVATE -Wno-maybe-uninitialized)
 target_include_directories(bench_planner PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 
 add_executable(bench_planner_arena planner_arena.cpp)
-target_link_libraries(bench_planner_arena PRIVATE rowpilot::planner rowpilot_ompl rowpilot_warnings)
+target_link_libraries(bench_planner_arena PRIVATE rowpilot::planner rowpilot::pipeline rowpilot_ompl rowpilot_warnings)
 target_compile_definitions(bench_planner_arena PRIVATE ROWPILOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(bench_planner_arena PRIVATE -Wno-maybe-uninitialized)
 

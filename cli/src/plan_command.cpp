@@ -74,6 +74,7 @@ struct PlanCliOptions {
   double spacing_m = 0.1;
   std::size_t ompl_budget = planner::TransitionOptions{}.ompl_collision_checks;
   std::size_t ompl_retry_budget = planner::PlanOptions{}.ompl_retry_collision_checks;
+  std::size_t transit_budget = planner::PlanOptions{}.transit_collision_checks;
   double time_limit_s = planner::PlanOptions{}.time_limit_s;
   std::uint64_t seed = 1;
   bool allow_partial = false;
@@ -141,11 +142,13 @@ int run_plan(const PlanCliOptions& o) {
   if (o.ompl_budget < 1 || o.ompl_budget > 100000000 || o.ompl_retry_budget < 1 || o.ompl_retry_budget > 100000000) {
     throw_bad_input("--ompl-budget and --ompl-retry-budget must be in [1, 100000000] collision checks");
   }
+  if (o.transit_budget > 100000000) throw_bad_input("--transit-budget must be in [0, 100000000] collision checks (0: no RRT*)");
   if (!(o.time_limit_s >= 0.0 && o.time_limit_s <= 1e6)) throw_bad_input("--time-limit must be in [0, 1000000] s (0: none)");
   po.sample_spacing_m = o.spacing_m;
   po.lane_speed_mps = o.common.lane_speed_mps;
   po.transition.ompl_collision_checks = o.ompl_budget;
   po.ompl_retry_collision_checks = o.ompl_retry_budget;
+  po.transit_collision_checks = o.transit_budget;
   po.time_limit_s = o.time_limit_s;
   po.allow_partial = o.allow_partial;
   po.seed = o.seed;
@@ -204,6 +207,10 @@ Run add_plan_command(CLI::App& app, const FieldLoadFlags& load) {
       ->capture_default_str();
   cmd->add_option("--ompl-retry-budget", o->ompl_retry_budget,
                   "Budget of the second search, through the whole field, for a lane the first cannot reach, in collision checks")
+      ->capture_default_str();
+  cmd->add_option("--transit-budget", o->transit_budget,
+                  "Budget of the RRT* search that shortens a transit (start, end, between regions) when the first way reverses or wanders, "
+                  "in collision checks; 0: none")
       ->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed of every OMPL search (the same inputs and seed give the same plan)")->capture_default_str();
   cmd->add_option("--time-limit", o->time_limit_s, "Outer safety limit, s of wall-clock time: beyond it planning fails (exit 3); 0: none")

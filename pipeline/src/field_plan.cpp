@@ -30,7 +30,10 @@ planner::SmoothResult smooth(const PreparedField& field, const planner::Trajecto
 FieldPlan plan_field(const PreparedField& field, const PlanJob& job) {
   FieldPlan out;
   planner::PlanOptions po = job.plan;
-  if (job.smooth) po.transition.curve_headroom = job.smoothing_curve_headroom;
+  if (job.smooth) {
+    po.transition.curve_headroom = job.smoothing_curve_headroom;
+    po.limits.rolling_joins = true;  // candidates are costed as the smoother will drive them
+  }
   out.plan = planner::plan_field(field.field, field.layout, field.vehicle, po);
   if (job.smooth) {
     planner::SmootherOptions so = *job.smooth;

@@ -124,6 +124,7 @@ double MotionModel::resteer_time_s(const WheelAngles& from, const WheelAngles& t
 }
 
 std::optional<MotionModel::Cost> MotionModel::cost(const Maneuver& m) const noexcept {
+  if (limits_.rolling_joins) return rolling_cost(m);
   Cost c;
   WheelAngles wheels{};  // lanes are driven with straight wheels
   for (const Primitive& p : m.primitives) {
@@ -138,6 +139,65 @@ std::optional<MotionModel::Cost> MotionModel::cost(const Maneuver& m) const noex
   const double back = resteer_time_s(wheels, WheelAngles{});
   c.resteer_s += back;
   c.time_s += back;
+  return c;
+}
+
+std::optional<MotionModel::Cost> MotionModel::rolling_cost(const Maneuver& m) const noexcept {
+  const auto rolls = [](const Primitive& p) { return p.kind == PrimitiveKind::arc || p.kind == PrimitiveKind::straight; };
+  const auto forward = [](const Primitive& p) { return p.direction == DrivingDirection::forward; };
+  const double a = profile_.drive.max_accel_mps2;
+  Cost c;
+  WheelAngles wheels{};  // lanes are driven with straight wheels
+  bool rolling = true;   // out of the lane, forwards
+  const std::size_t n = m.primitives.size();
+  for (std::size_t i = 0; i < n;) {
+    const Primitive& p = m.primitives[i];
+    const auto first = wheel_angles(p, wheels);
+    if (!first) return std::nullopt;
+    const bool from_lane = i == 0 && rolls(p) && forward(p);
+    if (!rolls(p)) {
+      const double resteer = resteer_time_s(wheels, *first);
+      c.resteer_s += resteer;
+      c.time_s += resteer + drive_time_s(p);
+      ++c.stops;
+      wheels = *first;
+      rolling = false;
+      ++i;
+      continue;
+    }
+    // A run of arcs and straights in one direction.
+    std::size_t j = i;
+    double v_first = top_speed(p), v_last = v_first;
+    for (; j < n && rolls(m.primitives[j]) && m.primitives[j].direction == p.direction; ++j) {
+      const Primitive& q = m.primitives[j];
+      const auto next = wheel_angles(q, wheels);
+      if (!next) return std::nullopt;
+      if (j == i && !from_lane) {
+        const double resteer = resteer_time_s(wheels, *next);
+        c.resteer_s += resteer;
+        c.time_s += resteer;
+        ++c.stops;
+      } else {
+        c.time_s += 0.25 * resteer_time_s(wheels, *next);
+      }
+      v_last = top_speed(q);
+      if (q.length_m > 0.0 && v_last > 0.0) c.time_s += q.length_m / v_last;
+      wheels = *next;
+    }
+    const bool into_lane = j == n && forward(m.primitives[j - 1]);
+    if (!from_lane) c.time_s += 0.5 * v_first / a;
+    if (!into_lane) c.time_s += 0.5 * v_last / a;
+    rolling = into_lane;
+    i = j;
+  }
+  // Straight wheels into the lane: on the move when rolling into it, at rest otherwise.
+  const double back = resteer_time_s(wheels, WheelAngles{});
+  if (rolling && n > 0) {
+    c.time_s += 0.25 * back;
+  } else {
+    c.resteer_s += back;
+    c.time_s += back;
+  }
   return c;
 }
 

@@ -75,11 +75,13 @@ TEST(FieldPlan, PlanThenSmoothIsThePlannersPlanWithCurveHeadroomSmoothed) {
   ASSERT_EQ(planned.plan.trajectory.samples.size(), direct.trajectory.samples.size());
   EXPECT_EQ(planned.plan.trajectory.duration_s(), direct.trajectory.duration_s());
 
-  // Smoothing plans the curves with headroom for the smoother, then smooths that plan.
+  // Smoothing plans the curves with headroom for the smoother and costs the
+  // candidates as the smoother drives them, then smooths that plan.
   const FieldPlan smoothed = plan_field(f, PlanJob{});
   ASSERT_TRUE(smoothed.smoothing.has_value());
   planner::PlanOptions roomy = raw.plan;
   roomy.transition.curve_headroom = PlanJob{}.smoothing_curve_headroom;
+  roomy.limits.rolling_joins = true;
   const planner::Plan with_room = planner::plan_field(f.field, f.layout, v, roomy);
   const planner::SmoothResult again = smooth(f, with_room.trajectory, raw.plan.limits);
   EXPECT_EQ(smoothed.plan.trajectory.samples.size(), again.trajectory.samples.size());

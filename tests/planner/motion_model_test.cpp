@@ -98,5 +98,43 @@ TEST(MotionModel, CostsCountEveryResteerAndStayWithinTheSpeedLimits) {
   EXPECT_TRUE(m.can_pivot());
 }
 
+// Costed as the smoother drives it, a forward U-turn rolls out of one lane,
+// through its joints and into the next without a stop and is faster than
+// stopping at every joint; a fishtail still stops at each reversal; a crab
+// shift still stops to change mode.
+TEST(MotionModel, RollingJoinsStopOnlyWhereTheRobotMust) {
+  const VehicleProfile prof = test::paper_prototype();
+  MotionLimits rolling;
+  rolling.rolling_joins = true;
+  const MotionModel stops(prof, {}), rolls(prof, rolling);
+  const double k = 1.0 / (1.25 * stops.min_turning_radius_m());
+  const auto arc = [](double curvature, double length, DrivingDirection d = DrivingDirection::forward) {
+    return Primitive{.kind = PrimitiveKind::arc, .direction = d, .length_m = length, .curvature_1pm = curvature};
+  };
+  const Primitive straight{.kind = PrimitiveKind::straight, .length_m = 1.0};
+  const Maneuver uturn{{arc(k, kPi / (2 * k)), straight, arc(k, kPi / (2 * k))}};
+  const auto a = stops.cost(uturn), b = rolls.cost(uturn);
+  ASSERT_TRUE(a && b);
+  EXPECT_EQ(a->stops, 3);
+  EXPECT_EQ(b->stops, 0);
+  EXPECT_LT(b->time_s, a->time_s - 2.0);
+  // Never faster than the path at each primitive's top speed.
+  double cruise = 0.0;
+  for (const Primitive& p : uturn.primitives) cruise += p.length_m / stops.top_speed(p);
+  EXPECT_GE(b->time_s, cruise);
+  const Maneuver fishtail{{arc(k, 1.0), arc(-k, 1.0, DrivingDirection::reverse), arc(k, 1.0)}};
+  const auto f = rolls.cost(fishtail);
+  ASSERT_TRUE(f);
+  EXPECT_EQ(f->stops, 2);  // at the reversal, and again where it drives forwards
+  Primitive crab;
+  crab.kind = PrimitiveKind::crab;
+  crab.crab_rad = deg_to_rad(45);
+  crab.length_m = 2.0;
+  const auto c = rolls.cost(Maneuver{{crab}}), d = stops.cost(Maneuver{{crab}});
+  ASSERT_TRUE(c && d);
+  EXPECT_EQ(c->stops, 1);
+  EXPECT_DOUBLE_EQ(c->time_s, d->time_s);
+}
+
 }  // namespace
 }  // namespace rowpilot::planner

@@ -9,11 +9,15 @@
 //    unchanged;
 //  - pivot turns on the spot, where the profile allows them.
 //
-// Every joint where the wheels must take other angles, or the driving
-// direction reverses, is a stop: the worm-gear steering is too slow to
-// re-steer on the move. Its cost is the re-steering time of the slowest wheel
-// at the profile's steering rate and acceleration; each primitive is driven
-// rest to rest with a trapezoidal speed profile.
+// As planned, every joint where the wheels must take other angles, or the
+// driving direction reverses, is a stop: the robot re-steers at rest. Its
+// cost is the re-steering time of the slowest wheel at the profile's
+// steering rate and acceleration; each primitive is driven rest to rest with
+// a trapezoidal speed profile. A plan that is to be smoothed
+// (MotionLimits::rolling_joins) is costed as the smoother drives it: arcs
+// and straights in one direction, and the lanes they leave and enter
+// forwards, are rolled through, the wheels turning on the move; only a
+// reversal, a crab segment or a pivot stops the robot.
 
 #include <algorithm>
 #include <cmath>
@@ -94,6 +98,9 @@ struct RestToRest {
 struct MotionLimits {
   double max_lateral_accel_mps2 = 1.0;  // bounds the speed on arcs: v <= sqrt(a * R)
   double transition_speed_mps = 1.0;    // top speed in headland transitions (the mode limits cap it too)
+  // The plan will be smoothed: a maneuver's cost assumes the robot rolls
+  // through the joints the smoother blends (MotionModel::cost).
+  bool rolling_joins = false;
 };
 
 class MotionModel {
@@ -119,8 +126,14 @@ class MotionModel {
   [[nodiscard]] double resteer_time_s(const WheelAngles& from, const WheelAngles& to) const noexcept;
 
   // Whole maneuver from straight wheels to straight wheels (how a lane is
-  // left and entered): drive times plus every re-steer; nullopt when a
-  // primitive has no wheel setting (beyond the limits).
+  // left and entered): drive times plus every re-steer at rest; nullopt when
+  // a primitive has no wheel setting (beyond the limits). With rolling
+  // joins, a run of arcs and straights in one direction costs its length at
+  // each primitive's top speed, plus accelerating from and braking to rest
+  // at an end that stops (one leaving or entering a lane forwards does not),
+  // plus, at each joint it rolls through, a quarter of the time the wheels
+  // need to turn to the next setting at rest (the speed the steering rate
+  // allows there).
   struct Cost {
     double time_s = 0.0;
     double resteer_s = 0.0;  // of which re-steering
@@ -132,6 +145,7 @@ class MotionModel {
   [[nodiscard]] static Twist2 unit_twist(const Primitive& p) noexcept;
 
  private:
+  [[nodiscard]] std::optional<Cost> rolling_cost(const Maneuver& m) const noexcept;
   VehicleProfile profile_;
   Capabilities caps_;
   MotionLimits limits_;
