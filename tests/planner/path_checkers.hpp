@@ -9,6 +9,7 @@
 #include <optional>
 #include <set>
 #include <sstream>
+#include <vector>
 
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/maps/lanes.hpp"
@@ -203,15 +204,17 @@ inline testing::AssertionResult TimingConsistent(const planner::Trajectory& t, d
 
 namespace rowpilot::test {
 
-// No wheel turns faster than the steering allows: between consecutive
-// samples, the change of every wheel's angle (for the sample's geometry:
-// mode, curvature, crab angle, direction; through the exact IK) over the
-// time between them stays within the rate limit. `slack` covers the
-// rounding of sample times.
-inline testing::AssertionResult SteeringRateWithinLimit(const planner::Trajectory& t, const VehicleProfile& p, double slack = 1.02) {
+// Every sample's wheel angles for its geometry (mode, curvature, crab angle,
+// direction) through the exact IK, each flipped nearest the previous; the
+// index of the first sample without a setting, if any.
+struct IkAngles {
+  std::vector<WheelAngles> angles;
+  std::optional<std::size_t> infeasible_at;
+};
+inline IkAngles wheel_angles_by_ik(const planner::Trajectory& t, const VehicleProfile& p) {
   const InverseKinematics ik(p);
+  IkAngles out;
   WheelAngles current{};
-  std::optional<WheelAngles> prev;
   for (std::size_t i = 0; i < t.samples.size(); ++i) {
     const planner::TrajectorySample& s = t.samples[i];
     const double d = s.direction == planner::DrivingDirection::forward ? 1.0 : -1.0;
@@ -222,20 +225,31 @@ inline testing::AssertionResult SteeringRateWithinLimit(const planner::Trajector
       default: unit = {d, 0.0, s.curvature_1pm}; break;
     }
     const IkResult r = ik.solve(unit.scaled(0.1), current);
-    if (!r.ok()) return testing::AssertionFailure() << at(t, i) << ": no wheel setting for its geometry";
-    WheelAngles a{};
-    for (std::size_t w = 0; w < 4; ++w) a[w] = r.wheels[w].angle_rad;
-    if (prev) {
-      const double dt = s.t_s - t.samples[i - 1].t_s;
-      for (std::size_t w = 0; w < 4; ++w) {
-        const double turn = std::abs(a[w] - (*prev)[w]);
-        if (turn > 1e-6 && turn > p.steering.rate_max_radps * slack * dt) {
-          return testing::AssertionFailure() << at(t, i) << ": wheel " << w << " turns " << turn << " rad in " << dt << " s";
-        }
+    if (!r.ok()) {
+      out.infeasible_at = i;
+      return out;
+    }
+    for (std::size_t w = 0; w < 4; ++w) current[w] = r.wheels[w].angle_rad;
+    out.angles.push_back(current);
+  }
+  return out;
+}
+
+// No wheel turns faster than the steering allows: between consecutive
+// samples, the change of every wheel's angle (wheel_angles_by_ik) over the
+// time between them stays within the rate limit. `slack` covers the
+// rounding of sample times.
+inline testing::AssertionResult SteeringRateWithinLimit(const planner::Trajectory& t, const VehicleProfile& p, double slack = 1.02) {
+  const IkAngles ik = wheel_angles_by_ik(t, p);
+  if (ik.infeasible_at) return testing::AssertionFailure() << at(t, *ik.infeasible_at) << ": no wheel setting for its geometry";
+  for (std::size_t i = 1; i < t.samples.size(); ++i) {
+    const double dt = t.samples[i].t_s - t.samples[i - 1].t_s;
+    for (std::size_t w = 0; w < 4; ++w) {
+      const double turn = std::abs(ik.angles[i][w] - ik.angles[i - 1][w]);
+      if (turn > 1e-6 && turn > p.steering.rate_max_radps * slack * dt) {
+        return testing::AssertionFailure() << at(t, i) << ": wheel " << w << " turns " << turn << " rad in " << dt << " s";
       }
     }
-    current = a;
-    prev = a;
   }
   return testing::AssertionSuccess();
 }
@@ -249,24 +263,10 @@ inline testing::AssertionResult SteeringRateWithinLimit(const planner::Trajector
 // held) lasts at least as long as accelerating to the rate limit, turning
 // and braking takes.
 inline testing::AssertionResult SteeringAccelWithinLimit(const planner::Trajectory& t, const VehicleProfile& p, double slack = 1.05) {
-  const InverseKinematics ik(p);
   const double rate = p.steering.rate_max_radps, accel = p.steering.accel_max_radps2;
-  std::vector<WheelAngles> angles;
-  WheelAngles current{};
-  for (std::size_t i = 0; i < t.samples.size(); ++i) {
-    const planner::TrajectorySample& s = t.samples[i];
-    const double d = s.direction == planner::DrivingDirection::forward ? 1.0 : -1.0;
-    Twist2 unit;
-    switch (s.mode) {
-      case SteeringMode::pivot: unit = {0.0, 0.0, 1.0}; break;
-      case SteeringMode::crab: unit = {d * std::cos(s.crab_rad), d * std::sin(s.crab_rad), 0.0}; break;
-      default: unit = {d, 0.0, s.curvature_1pm}; break;
-    }
-    const IkResult r = ik.solve(unit.scaled(0.1), current);
-    if (!r.ok()) return testing::AssertionFailure() << at(t, i) << ": no wheel setting for its geometry";
-    for (std::size_t w = 0; w < 4; ++w) current[w] = r.wheels[w].angle_rad;
-    angles.push_back(current);
-  }
+  const IkAngles ik = wheel_angles_by_ik(t, p);
+  if (ik.infeasible_at) return testing::AssertionFailure() << at(t, *ik.infeasible_at) << ": no wheel setting for its geometry";
+  const std::vector<WheelAngles>& angles = ik.angles;
   const auto at_rest = [&](std::size_t i) { return t.samples[i].speed_mps == 0.0 && t.samples[i].yaw_rate_radps == 0.0; };
   const auto held = [&](std::size_t j) {  // interval [j, j + 1] keeps the pose
     const planner::TrajectorySample &a = t.samples[j], &b = t.samples[j + 1];

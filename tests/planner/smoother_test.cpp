@@ -177,12 +177,27 @@ std::vector<TransitionStops> transition_stops(const Trajectory& t) {
 // reverses stops once per reversal; the steering's rate and acceleration
 // stay within the limits at every sample (an independent IK check), and
 // every lane is still driven once, clear of every row.
-TEST(Smoother, TheVineyardRollsThroughEveryLaneToLaneTransition) {
-  const VehicleProfile v = test::paper_prototype();
-  const pipeline::PreparedField field = pipeline::prepare_field(test::source_path("examples/fields/jojos_vineyard.geojson"), v);
+// An example field planned as `rowpilot plan` plans it (smoothed) under a reverse policy.
+struct AsPlanned {
+  VehicleProfile vehicle = test::paper_prototype();
   pipeline::PlanJob job;
-  job.plan.driving = DrivingPolicy{ReverseUse::transitions, 3.0};
-  const pipeline::FieldPlan fp = pipeline::plan_field(field, job);
+  pipeline::PreparedField field;
+  pipeline::FieldPlan plan;
+};
+AsPlanned plan_as_the_cli(const std::string& example, const DrivingPolicy& policy) {
+  AsPlanned p;
+  p.job.plan.driving = policy;
+  p.field = pipeline::prepare_field(test::source_path("examples/fields/" + example), p.vehicle);
+  p.plan = pipeline::plan_field(p.field, p.job);
+  return p;
+}
+
+TEST(Smoother, TheVineyardRollsThroughEveryLaneToLaneTransition) {
+  const AsPlanned p = plan_as_the_cli("jojos_vineyard.geojson", DrivingPolicy{ReverseUse::transitions, 3.0});
+  const VehicleProfile& v = p.vehicle;
+  const pipeline::PreparedField& field = p.field;
+  const pipeline::PlanJob& job = p.job;
+  const pipeline::FieldPlan& fp = p.plan;
   const Trajectory& t = fp.plan.trajectory;
   const MotionModel model(v, job.plan.limits);
   const FootprintChecker checker = field.layout.checker(v.geometry);
@@ -210,11 +225,8 @@ TEST(Smoother, TheVineyardRollsThroughEveryLaneToLaneTransition) {
 // the row ends instead of the first way RRTConnect finds (reversing back
 // along the last lane).
 TEST(Smoother, TheExampleFieldsTransitsAreDrivenForwards) {
-  const VehicleProfile v = test::paper_prototype();
-  const pipeline::PreparedField field = pipeline::prepare_field(test::source_path("examples/fields/example_local.geojson"), v);
-  pipeline::PlanJob job;
-  job.plan.driving = DrivingPolicy{ReverseUse::anywhere, 3.0};
-  const pipeline::FieldPlan fp = pipeline::plan_field(field, job);
+  const AsPlanned p = plan_as_the_cli("example_local.geojson", DrivingPolicy{ReverseUse::anywhere, 3.0});
+  const pipeline::FieldPlan& fp = p.plan;
   const auto& q = fp.plan.trajectory.samples;
   std::size_t transits = 0;
   for (const PlannedTransition& pt : fp.plan.transitions) transits += pt.from_lane && pt.to_lane ? 0u : 1u;
