@@ -12,7 +12,7 @@ target_link_libraries(bench_link PRIVATE rowpilot::firmware_host benchmark::benc
 target_compile_definitions(bench_link PRIVATE ROWPILOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 add_executable(bench_planner planner_bench.cpp)
-target_link_libraries(bench_planner PRIVATE rowpilot::planner rowpilot_ompl benchmark::benchmark benchmark::benchmark_main rowpilot_warnings)
+target_link_libraries(bench_planner PRIVATE rowpilot::planner rowpilot::pipeline rowpilot_ompl benchmark::benchmark benchmark::benchmark_main rowpilot_warnings)
 target_compile_definitions(bench_planner PRIVATE ROWPILOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_compile_options(bench_planner PRIVATE -Wno-maybe-uninitialized)
 # The sweep's field specs are shared with the planner's property test.

@@ -29,6 +29,7 @@
 #include "rowpilot/maps/generator.hpp"
 #include "rowpilot/maps/grid.hpp"
 #include "rowpilot/maps/lanes.hpp"
+#include "rowpilot/pipeline/field_plan.hpp"
 #include "rowpilot/planner/plan.hpp"
 #include "rowpilot/planner/transition.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
@@ -165,6 +166,35 @@ void BM_PlanField(benchmark::State& state) {
   state.counters["lanes"] = static_cast<double>(layout.lanes.size());
 }
 BENCHMARK(BM_PlanField)->Arg(20)->Arg(100)->Arg(400)->Unit(benchmark::kMillisecond);
+
+// The real vineyard from file to trajectory as `rowpilot plan --max-reverse-m
+// 3` makes it: 0 without smoothing (--no-smooth), 1 smoothed (the wheels
+// turning as the robot rolls). Counters: the drive time, the time in
+// transitions, the stops, the metres driven backwards.
+void BM_PlanVineyard(benchmark::State& state) {
+  const bool smoothed = state.range(0) != 0;
+  pipeline::PlanJob job;
+  job.plan.driving = DrivingPolicy{ReverseUse::transitions, 3.0};
+  if (!smoothed) job.smooth.reset();
+  Trajectory t;
+  for (auto _ : state) {
+    const pipeline::PreparedField field = pipeline::prepare_field(ROWPILOT_SOURCE_DIR "/examples/fields/jojos_vineyard.geojson", vehicle());
+    t = pipeline::plan_field(field, job).plan.trajectory;
+  }
+  double transitions = 0.0;
+  int stops = 0;
+  for (std::size_t i = 1; i < t.samples.size(); ++i) {
+    const TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
+    if (b.kind == SegmentKind::transition) transitions += b.t_s - a.t_s;
+    if (i + 1 < t.samples.size() && b.speed_mps == 0.0 && b.yaw_rate_radps == 0.0 && (a.speed_mps > 0.0 || a.yaw_rate_radps != 0.0)) ++stops;
+  }
+  const ReverseStats back = reverse_stats(t);
+  state.counters["drive_s"] = t.duration_s();
+  state.counters["transitions_s"] = transitions;
+  state.counters["stops"] = stops;
+  state.counters["reversed_m"] = back.lanes_m + back.transitions_m;
+}
+BENCHMARK(BM_PlanVineyard)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace
 
