@@ -12,6 +12,23 @@ option(ROWPILOT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanit
 option(ROWPILOT_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(ROWPILOT_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
 option(ROWPILOT_FUZZ "Build the libFuzzer targets of the file loaders (clang; the fuzz preset)" OFF)
+# The Python package (python/): on when Debian's pybind11 is there. Its
+# extension module links the static libraries, so they are built as
+# position-independent code.
+if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python the package is built for (Debian's)")
+endif()
+set(PYBIND11_FINDPYTHON ON)
+find_package(pybind11 CONFIG QUIET)
+if(pybind11_FOUND AND NOT ROWPILOT_FUZZ AND NOT ROWPILOT_SANITIZE)
+  set(rowpilot_python_default ON)
+else()
+  set(rowpilot_python_default OFF)
+endif()
+option(ROWPILOT_PYTHON "Build the rowpilot Python package (pybind11, numpy)" ${rowpilot_python_default})
+if(ROWPILOT_PYTHON)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -44,6 +61,9 @@ add_subdirectory(link)
 add_subdirectory(firmware)
 add_subdirectory(pipeline)
 add_subdirectory(cli)
+if(ROWPILOT_PYTHON)
+  add_subdirectory(python)
+endif()
 include(RowpilotInstall)
 
 # Under the sanitizers the libraries the tests spend their time in (Ceres

@@ -40,6 +40,11 @@ for preset in ci $([[ ${ROWPILOT_SKIP_ASAN:-0} == 1 ]] || echo asan); do
     build/examples/follow_plan build/examples/plan.json examples/vehicles/paper_prototype.yaml
     build/examples/stream_plan build/examples/plan.json examples/vehicles/paper_prototype.yaml --emulate 3
     build/install/bin/rowpilot --version
+    # The Python package: pytest against the build tree, then an import of the installed one.
+    stage "python: pytest (tests/python) with Debian's python3"
+    ROWPILOT_PYTHON_DIR="$PWD/build/ci/python" /usr/bin/python3 -m pytest -q tests/python
+    site=$(echo build/install/lib/python3.*/dist-packages)
+    PYTHONPATH="$PWD/$site" /usr/bin/python3 -c "import rowpilot; print('installed python package:', rowpilot.__file__)"
   fi
 done
 
