@@ -242,11 +242,10 @@ std::vector<double> steering_accels(const std::vector<WheelAngles>& angles, cons
 // steering would accelerate beyond its limit, the speeds around that point
 // are lowered (the steering acceleration there falls with the square of the
 // speed) and the passes run again.
-Timing time_run(const Piece& p, const std::vector<bool>& in_lane, const MotionModel& model, double lane_speed, WheelAngles& wheels,
-                std::vector<WheelAngles>& angles_out) {
+// `s` and `k`: the drive's arc lengths and curvatures (arc_lengths, curvatures).
+Timing time_run(const Piece& p, const std::vector<double>& s, const std::vector<double>& k, const std::vector<bool>& in_lane,
+                const MotionModel& model, double lane_speed, WheelAngles& wheels, std::vector<WheelAngles>& angles_out) {
   const std::size_t n = p.poses.size();
-  const std::vector<double> s = arc_lengths(p);
-  const std::vector<double> k = curvatures(p, s);
   const VehicleProfile& prof = model.profile();
   std::vector<double> cap(n);
   angles_out.assign(n, wheels);
@@ -375,7 +374,7 @@ Trajectory assemble(const Trajectory& like, const std::vector<Piece>& pieces, co
     std::vector<bool> in_lane(d.owner.size());
     for (std::size_t i = 0; i < in_lane.size(); ++i) in_lane[i] = pieces[d.owner[i]].kind == SegmentKind::lane;
     std::vector<WheelAngles> angles;
-    const Timing tm = time_run(p, in_lane, model, lane_speed, wheels, angles);
+    const Timing tm = time_run(p, s, k, in_lane, model, lane_speed, wheels, angles);
     for (std::size_t i = 1; i < p.poses.size(); ++i) {
       const Piece& of = pieces[d.owner[i]];
       TrajectorySample r = q;

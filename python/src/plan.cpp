@@ -92,8 +92,8 @@ planner::PlanOptions plan_options(const py::kwargs& kw) {
       d.reverse = *r;
       o.driving = d;
     } else if (key == "max_reverse_m") {
+      // Alone it means reversing in transitions only, as --max-reverse-m does.
       DrivingPolicy d = o.driving.value_or(DrivingPolicy{ReverseUse::transitions, 3.0});
-      if (!o.driving) d.reverse = ReverseUse::transitions;
       d.max_reverse_m = value.cast<double>();
       o.driving = d;
     } else if (key == "seed") {
