@@ -4,6 +4,7 @@
 # other library; the CLI is option parsing and printing on top of it.
 add_library(rowpilot_pipeline
   src/field_plan.cpp
+  src/plan_report.cpp
   src/bench_suite.cpp
   src/live_tracking.cpp
   src/pose_auth.cpp
@@ -12,5 +13,5 @@ add_library(rowpilot_pipeline
 add_library(rowpilot::pipeline ALIAS rowpilot_pipeline)
 target_include_directories(rowpilot_pipeline PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(rowpilot_pipeline
-  PUBLIC rowpilot::vehicle rowpilot::maps rowpilot::planner rowpilot::tracker rowpilot::link
+  PUBLIC rowpilot::vehicle rowpilot::maps rowpilot::planner rowpilot::tracker rowpilot::link nlohmann_json::nlohmann_json
   PRIVATE OpenSSL::Crypto $<BUILD_INTERFACE:rowpilot_warnings>)

@@ -24,11 +24,4 @@ void check_watchdog_ms(int watchdog_ms) {
   }
 }
 
-std::string pad(std::string_view text, std::size_t width) {
-  std::string out;
-  if (text.size() < width) out.assign(width - text.size(), ' ');
-  out.append(text);
-  return out;
-}
-
 }  // namespace rowpilot::cli

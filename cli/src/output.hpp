@@ -11,7 +11,4 @@ void emit(const std::string& out_path, std::string_view text);
 // --watchdog-ms within the range CONFIG allows; rowpilot::Error (bad_input) otherwise.
 void check_watchdog_ms(int watchdog_ms);
 
-// A right-aligned column of the given width.
-[[nodiscard]] std::string pad(std::string_view text, std::size_t width);
-
 }  // namespace rowpilot::cli

@@ -180,15 +180,15 @@ int run_plan(const PlanCliOptions& o) {
   if (o.no_smooth) job.smooth.reset();
   const pipeline::FieldPlan result = plan_with_flag_hints(loaded, job);
   const planner::Plan& plan = result.plan;
-  const std::string smoothing = result.smoothing ? smoothing_report(*result.smoothing, o.explain) : "";
+  const std::string smoothing = result.smoothing ? pipeline::smoothing_report(*result.smoothing, o.explain) : "";
   const double planning_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   write_file_atomically(o.out_path, planner::trajectory_to_json(plan.trajectory));
   if (!o.csv_path.empty()) write_file_atomically(o.csv_path, planner::trajectory_to_csv(plan.trajectory));
   if (!o.geojson_path.empty()) write_file_atomically(o.geojson_path, plan_to_geojson(plan, field));
   if (!o.svg_path.empty()) draw_plan(o.svg_path, plan, field, layout);
-  if (o.explain) std::cout << explain(plan);
-  std::cout << smoothing << summary(plan, layout, planning_s);
+  if (o.explain) std::cout << pipeline::explain(plan);
+  std::cout << smoothing << pipeline::summary(plan, layout, planning_s);
   return 0;
 }
 
@@ -264,7 +264,7 @@ int run_smooth(const SmoothCliOptions& o) {
     shown.start = r.trajectory.samples.front().pose();
     draw_plan(o.svg_path, shown, field, layout);
   }
-  std::cout << smoothing_report(r, true);
+  std::cout << pipeline::smoothing_report(r, true);
   return 0;
 }
 

@@ -67,42 +67,6 @@ struct SimCli {
   }
 };
 
-std::string run_csv(const RunResult& r) {
-  std::ostringstream o;
-  o << "t_s,x_m,y_m,heading_rad,measured_x_m,measured_y_m,ref_x_m,ref_y_m,cross_track_m,heading_error_rad,phase,segment";
-  for (const char* w : {"fl", "fr", "rl", "rr"}) o << ",sp_angle_deg_" << w << ",sp_speed_mps_" << w;
-  for (const char* w : {"fl", "fr", "rl", "rr"}) o << ",angle_deg_" << w << ",speed_mps_" << w;
-  o << "\n";
-  static constexpr const char* kPhase[] = {"resteer", "drive", "pivot", "done"};
-  for (const RunLogRow& x : r.log) {
-    o << fixed(x.t_s, 3) << "," << fixed(x.pose.x_m, 4) << "," << fixed(x.pose.y_m, 4) << "," << fixed(x.pose.yaw_rad, 5) << ","
-      << fixed(x.measured.x_m, 4) << "," << fixed(x.measured.y_m, 4) << "," << fixed(x.reference.point.x, 4) << ","
-      << fixed(x.reference.point.y, 4) << "," << fixed(x.cross_track_m, 4) << "," << fixed(x.heading_error_rad, 5) << ","
-      << kPhase[static_cast<int>(x.phase)] << "," << x.segment;
-    for (const WheelState& w : x.setpoints) o << "," << fixed(rad_to_deg(w.angle_rad), 3) << "," << fixed(w.speed_mps, 4);
-    for (const WheelState& w : x.actual) o << "," << fixed(rad_to_deg(w.angle_rad), 3) << "," << fixed(w.speed_mps, 4);
-    o << "\n";
-  }
-  return o.str();
-}
-
-nlohmann::json metrics_json(const RunMetrics& m) {
-  return {{"cross_track_rms_m", m.cross_track_rms_m},
-          {"cross_track_p95_m", m.cross_track_p95_m},
-          {"cross_track_max_m", m.cross_track_max_m},
-          {"heading_rms_deg", rad_to_deg(m.heading_rms_rad)},
-          {"wheel_speed_error_pct", m.wheel_speed_error_pct},
-          {"scrub_rms_mps", m.scrub_rms_mps},
-          {"time_s", m.time_s},
-          {"distance_m", m.distance_m},
-          {"lanes_completed", m.lanes_completed},
-          {"lanes_total", m.lanes_total},
-          {"feedback_reduced_steps", m.feedback_reduced_steps},
-          {"stopped_steps", m.stopped_steps},
-          {"peak_steer_rate_deg_s", rad_to_deg(m.peak_steer_rate_radps)},
-          {"finished", m.finished}};
-}
-
 std::string metrics_line(const std::string& name, const std::string& controller, const RunMetrics& m) {
   return pad(name, 16) + pad(controller, 13) + pad(fixed(100 * m.cross_track_rms_m, 1), 9) + pad(fixed(100 * m.cross_track_p95_m, 1), 9) +
          pad(fixed(100 * m.cross_track_max_m, 1), 9) + pad(fixed(rad_to_deg(m.heading_rms_rad), 2), 10) + pad(fixed(m.time_s, 1), 9) +
@@ -237,7 +201,7 @@ int run_track(const TrackCli& o) {
   RunOptions ro;
   ro.control_hz = o.sim.rate_hz;
   const RunResult r = run_closed_loop(plan, vehicle, *kind, so, ro);
-  if (!o.log_path.empty()) write_file_atomically(o.log_path, run_csv(r));
+  if (!o.log_path.empty()) write_file_atomically(o.log_path, pipeline::run_log_csv(r));
   if (!o.svg_path.empty()) draw_runs(o.svg_path, plan, {{o.controller, &r}});
   const RunMetrics& m = r.metrics;
   std::cout << "track: " << o.plan_path << " with " << o.controller << (m.finished ? ", finished" : ", NOT finished (time limit)") << "\n"
@@ -333,6 +297,9 @@ void run_default_suite(const BenchCli& o, const VehicleProfile& vehicle, nlohman
   std::cout << "path following: pose noise " << fixed(100 * so.pose_noise_m, 1) << " cm, latency " << fixed(1000 * so.latency_s, 0)
             << " ms, slip " << fixed(100 * so.slip_longitudinal, 0) << " %, 1 m/s\n"
             << kMetricsHeader;
+  if (!(o.sim.rate_hz >= 1.0 && o.sim.rate_hz <= 1000.0)) throw_bad_input("--rate must be in [1.00, 1000.00]");
+  pipeline::BenchSetup setup;
+  setup.run.control_hz = o.sim.rate_hz;
   const bool tty = ::isatty(STDERR_FILENO) != 0;
   const pipeline::BenchSuite suite =
       pipeline::run_bench_suite(vehicle, so, [&](const pipeline::BenchSuite& s, const pipeline::BenchRun& run, std::size_t done, std::size_t total) {
@@ -340,8 +307,8 @@ void run_default_suite(const BenchCli& o, const VehicleProfile& vehicle, nlohman
         const std::string& name = s.scenarios[run.scenario].name;
         const RunMetrics& m = run.result.metrics;
         std::cout << (tty ? "\r" : "") << metrics_line(name, std::string(to_string(run.controller)), m);
-        report["runs"].push_back({{"scenario", name}, {"controller", to_string(run.controller)}, {"metrics", metrics_json(m)}});
-      });
+        report["runs"].push_back({{"scenario", name}, {"controller", to_string(run.controller)}, {"metrics", pipeline::metrics_json(m)}});
+      }, setup);
   write_scenario_files(o, vehicle, so, suite);
   if (tty) std::cerr << "\n";
 }

@@ -17,4 +17,11 @@ std::string fixed(double value, int decimals) {
   return text;
 }
 
+std::string pad(std::string_view text, std::size_t width) {
+  std::string out;
+  if (text.size() < width) out.assign(width - text.size(), ' ');
+  out.append(text);
+  return out;
+}
+
 }  // namespace rowpilot

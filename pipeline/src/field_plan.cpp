@@ -27,6 +27,11 @@ planner::SmoothResult smooth(const PreparedField& field, const planner::Trajecto
   return planner::smooth(planned, model, checker, options);
 }
 
+planner::PathStats path_stats(const PreparedField& field, const planner::Trajectory& t, const planner::MotionLimits& limits) {
+  const planner::MotionModel model(field.vehicle, limits);
+  return planner::path_stats(t, model, field.layout.checker(field.vehicle.geometry));
+}
+
 FieldPlan plan_field(const PreparedField& field, const PlanJob& job) {
   FieldPlan out;
   planner::PlanOptions po = job.plan;

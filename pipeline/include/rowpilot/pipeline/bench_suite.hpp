@@ -7,8 +7,12 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <iterator>
 #include <string>
+#include <string_view>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "rowpilot/tracker/run.hpp"
 #include "rowpilot/tracker/scenarios.hpp"
@@ -32,13 +36,38 @@ struct BenchRun {
 
 struct BenchSuite {
   std::vector<tracker::Scenario> scenarios;
-  std::vector<BenchRun> runs;  // scenario by scenario, kBenchControllers' order within each
+  std::vector<BenchRun> runs;  // scenario by scenario, the controllers' order within each
+};
+
+// What a suite runs besides its conditions: the controllers (a gain sweep
+// may run one), their gains and the control loop's options (its rate).
+struct BenchSetup {
+  std::vector<tracker::ControllerKind> controllers{std::begin(kBenchControllers), std::end(kBenchControllers)};
+  tracker::TrackerGains gains;
+  tracker::RunOptions run;
 };
 
 // Runs the suite; `on_run` (if given) sees each run as it ends, with the
 // runs done and in all, for progress and streaming output.
 [[nodiscard]] BenchSuite run_bench_suite(const VehicleProfile& vehicle, const tracker::SimOptions& conditions,
-                                         const std::function<void(const BenchSuite&, const BenchRun&, std::size_t done, std::size_t total)>& on_run = {});
+                                         const std::function<void(const BenchSuite&, const BenchRun&, std::size_t done, std::size_t total)>& on_run = {},
+                                         const BenchSetup& setup = {});
+
+// A run's metrics as the JSON reports of `rowpilot bench --out` give them
+// (docs/tracker.md): SI, but the heading and steering rate in degrees.
+[[nodiscard]] nlohmann::json metrics_json(const tracker::RunMetrics& m);
+
+// The tracking log (docs/formats.md, "Tracking log"): its columns in order,
+// each with the decimals the CSV prints (-1: the phase, a word); a row's
+// numbers in that order without the phase; the row's phase; the CSV.
+struct RunLogColumn {
+  std::string name;
+  int decimals = 0;
+};
+[[nodiscard]] std::vector<RunLogColumn> run_log_columns();
+[[nodiscard]] std::vector<double> run_log_numbers(const tracker::RunLogRow& row);
+[[nodiscard]] std::string_view run_log_phase(const tracker::RunLogRow& row);
+[[nodiscard]] std::string run_log_csv(const tracker::RunResult& run);
 
 // One scenario followed by each controller over `seeds` seeds (conditions'
 // seed, +1, ...): per controller, the metrics of each seed's run.

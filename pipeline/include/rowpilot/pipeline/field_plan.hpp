@@ -57,4 +57,9 @@ struct FieldPlan {
 [[nodiscard]] planner::SmoothResult smooth(const PreparedField& field, const planner::Trajectory& planned, const planner::MotionLimits& limits,
                                            planner::SmootherOptions options = {});
 
+// What a trajectory on `field` demands of the vehicle within `limits`
+// (curvature, clearance, stops, steering rates): the smoothing report's
+// figures for any trajectory.
+[[nodiscard]] planner::PathStats path_stats(const PreparedField& field, const planner::Trajectory& t, const planner::MotionLimits& limits);
+
 }  // namespace rowpilot::pipeline
