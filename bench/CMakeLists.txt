@@ -38,3 +38,12 @@ if(ROWPILOT_HAVE_FIRMWARE_SIM)
   target_link_libraries(bench_firmware PRIVATE rowpilot::firmware_sim rowpilot::link benchmark::benchmark benchmark::benchmark_main rowpilot_warnings)
   target_compile_definitions(bench_firmware PRIVATE ROWPILOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
+
+# The Python package's calls from an embedded interpreter (pybind11::embed).
+if(TARGET rowpilot_python)
+  find_package(Python 3.11 REQUIRED COMPONENTS Interpreter Development.Embed)
+  add_executable(bench_python python_bench.cpp)
+  target_link_libraries(bench_python PRIVATE pybind11::embed benchmark::benchmark benchmark::benchmark_main rowpilot_warnings)
+  target_compile_definitions(bench_python PRIVATE ROWPILOT_SOURCE_DIR="${PROJECT_SOURCE_DIR}" ROWPILOT_PYTHON_DIR="${CMAKE_BINARY_DIR}/python")
+  add_dependencies(bench_python rowpilot_python)
+endif()

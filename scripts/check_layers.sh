@@ -20,7 +20,7 @@ declare -A allowed=(
   [firmware/sim]="core vehicle_model link firmware firmware_sim"
   [pipeline]="core vehicle_model maps planner tracker link pipeline"
   [cli]="core vehicle_model maps planner tracker link firmware firmware_sim pipeline"
-  [python]="core vehicle_model maps planner tracker link pipeline"
+  [python]="core vehicle_model maps planner tracker link firmware pipeline"
 )
 
 status=0

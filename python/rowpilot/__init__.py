@@ -4,27 +4,40 @@ The compiled module rowpilot._rowpilot does the work; this layer names it and
 adds what reads better in Python (docs/python.md).
 """
 
-import json
 import os
 import tempfile
 
 import numpy as np
 
+from . import _rowpilot
 from ._rowpilot import (  # noqa: F401
     BadInput,
+    Emulator,
     Error,
     Field,
     Infeasible,
     LinkError,
+    PtyEmulator,
     Trajectory,
     Vehicle,
+    emulate,
     fk,
     ik,
     paper_eds,
 )
-from ._rowpilot import _plan
+from . import protocol  # noqa: F401
 
-__all__ = ["BadInput", "Error", "Field", "Infeasible", "LinkError", "Trajectory", "Vehicle", "fk", "ik", "paper_eds", "plan"]
+# Each exception's exit code, as the CLI's (docs/cli.md): sys.exit(e.exit_code).
+Error.exit_code = 1
+BadInput.exit_code = 2
+Infeasible.exit_code = 3
+LinkError.exit_code = 4
+
+__all__ = [
+    "BadInput", "BenchResult", "Emulator", "Error", "Feature", "FeatureCollection", "Field", "Infeasible", "LinkError",
+    "PlanReport", "PtyEmulator", "TrackResult", "Trajectory", "Vehicle", "bench", "emulate", "fk", "ik", "paper_eds", "plan",
+    "protocol", "smooth", "track", "TRAJECTORY_DTYPE",
+]
 
 # The trajectory's columns (docs/formats.md, "Trajectory") as a numpy dtype.
 TRAJECTORY_DTYPE = np.dtype(
@@ -46,32 +59,176 @@ TRAJECTORY_DTYPE = np.dtype(
 )
 
 
-def plan(field, **options):
-    """Plans every lane of `field` (a Field loaded for its vehicle) as
-    `rowpilot plan` does, smoothed unless smooth=False. Options, as the CLI's:
+# --- Features: rows, lanes, headland, ... as GeoJSON for shapely and GeoPandas.
+
+
+class Feature:
+    """One GeoJSON feature of a field: `.kind`, `.id`, `.properties`,
+    `.geometry` (a GeoJSON geometry dict), `.coordinates` (numpy, n x 2 for a
+    line) and `__geo_interface__` (shapely.geometry.shape takes it)."""
+
+    def __init__(self, feature):
+        self._feature = feature
+        self.properties = feature["properties"]
+        self.geometry = feature["geometry"]
+        self.kind = self.properties["kind"]
+        self.id = self.properties["id"]
+
+    @property
+    def __geo_interface__(self):
+        return self._feature
+
+    @property
+    def coordinates(self):
+        c = self.geometry["coordinates"]
+        if self.geometry["type"] == "LineString":
+            return np.asarray(c, dtype=float).reshape(-1, 2)
+        if self.geometry["type"] == "Polygon":
+            return [np.asarray(ring, dtype=float).reshape(-1, 2) for ring in c]
+        return [[np.asarray(ring, dtype=float).reshape(-1, 2) for ring in polygon] for polygon in c]
+
+    def __getitem__(self, key):
+        return self.properties[key]
+
+    def __repr__(self):
+        return "<rowpilot.Feature %s '%s' (%s)>" % (self.kind, self.id, self.geometry["type"])
+
+
+class FeatureCollection(list):
+    """A list of Features that is a GeoJSON FeatureCollection too
+    (geopandas.GeoDataFrame.from_features takes it); `by_id` finds one."""
+
+    @property
+    def __geo_interface__(self):
+        return {"type": "FeatureCollection", "features": [f.__geo_interface__ for f in self]}
+
+    def by_id(self, feature_id):
+        for f in self:
+            if f.id == feature_id:
+                return f
+        raise KeyError(feature_id)
+
+
+def _collection(features):
+    return FeatureCollection(Feature(f) for f in features)
+
+
+_load_field = Field.load
+_for_vehicle = Field.for_vehicle
+
+
+def _field_load(path, vehicle, lanes="auto", grid_resolution_m=0.1, role_attribute="role", role_map=None):
+    """Loads a field file in any format the CLI reads (GeoJSON, WKT, KML,
+    fiboa, ISO 11783 TASKDATA.XML, AGRIDS, ...) and derives its lanes and
+    headland for `vehicle`. lanes: auto, between or straddle; role_attribute
+    and role_map as the CLI's --role-attribute and --role-map (a dict)."""
+    f = _load_field(os.fspath(path), vehicle, lanes, grid_resolution_m, role_attribute, role_map or {})
+    f._vehicle = vehicle
+    return f
+
+
+def _field_for_vehicle(self, vehicle):
+    """The same field with its lanes and headland derived for another vehicle."""
+    f = _for_vehicle(self, vehicle)
+    f._vehicle = vehicle
+    return f
+
+
+Field.load = staticmethod(_field_load)
+Field.for_vehicle = _field_for_vehicle
+Field.rows = property(lambda self: _collection(self._rows("local")), doc="The crop rows (LineStrings, local metres)")
+Field.lanes = property(lambda self: _collection(self._lanes("local")), doc="The lanes the robot drives (LineStrings, local metres)")
+Field.headland = property(lambda self: Feature(self._headland("local")), doc="The headland (a MultiPolygon, local metres)")
+Field.obstacles = property(lambda self: _collection(self._obstacles("local")), doc="Obstacles and no-go zones (Polygons, local metres)")
+Field.boundary = property(lambda self: Feature(self._boundary("local")), doc="The field boundary (a Polygon, local metres)")
+
+
+def _field_wgs84(self):
+    """Every feature as GeoJSON in WGS84 (longitude, latitude): a
+    FeatureCollection; BadInput for a field that came in local metres."""
+    return _collection(self.features("wgs84")["features"])
+
+
+Field.wgs84 = _field_wgs84
+
+
+# --- Plans.
+
+
+class PlanReport:
+    """What `rowpilot plan` prints, as values: `transitions` (each with its
+    from, to, family, modes, time_s, length_m, stops, reason and every
+    candidate), `route`, `lanes_planned`, `lanes_total`, `skipped`, `notes`,
+    `reversing`, `path` (curvature, clearance, stops, steering rates),
+    `smoothing` (before and after, when smoothed), and the CLI's texts
+    `summary` and `explanation` (str() is the summary)."""
+
+    def __init__(self, report):
+        self.__dict__.update(report)
+
+    @property
+    def stops(self):
+        """Where the robot stands still inside the trajectory (docs/smoother.md)."""
+        return self.path["stops"]
+
+    def __str__(self):
+        return self.summary
+
+    def __repr__(self):
+        return "<rowpilot.PlanReport: %d of %d lanes, %d transitions, %.1f s, %d stops>" % (
+            self.lanes_planned, self.lanes_total, len(self.transitions), self.duration_s, self.stops)
+
+
+def plan(field, vehicle=None, **options):
+    """Plans every lane of `field` as `rowpilot plan` does, smoothed unless
+    smooth=False, and returns the Trajectory with its PlanReport as `.report`.
+
+    `vehicle` defaults to the one the field was loaded for; another derives
+    the field's lanes again for it. Options, as the CLI's flags (docs/python.md):
     pattern, headland_mode, reverse, max_reverse_m, seed, lane_speed_mps,
-    transition_speed_mps, ompl_budget, transit_budget, allow_partial, smooth.
+    transition_speed_mps, lateral_accel_mps2, spacing_m, start and end
+    ((x_m, y_m, yaw_rad)), ompl_budget, ompl_retry_budget, transit_budget,
+    time_limit_s, allow_partial, smooth, and progress (called with lanes
+    done and lanes in all; an exception it raises ends the plan).
     Raises BadInput for a bad option, Infeasible when a lane cannot be reached."""
-    return _plan(field, **options)
+    if vehicle is not None and vehicle is not getattr(field, "_vehicle", None):
+        field = field.for_vehicle(vehicle)
+    trajectory, report = _rowpilot._plan(field, **options)
+    trajectory.report = PlanReport(report)
+    return trajectory
+
+
+def smooth(field, trajectory, **options):
+    """Smooths a trajectory planned on `field` (plan(..., smooth=False), or any
+    trajectory) with Ceres and times it again, as `rowpilot smooth` does.
+    Options: lane_speed_mps, transition_speed_mps, lateral_accel_mps2. The
+    result's `.report` is the smoothing report: `before` and `after` (path
+    figures), the runs smoothed and refused, and `text` as the CLI prints it."""
+    smoothed, report = _rowpilot._smooth(field, trajectory, **options)
+    smoothed.report = report
+    return smoothed
 
 
 def _to_numpy(self):
-    """The samples as a structured array with the documented column names."""
-    doc = json.loads(self.to_json())
-    columns = doc["columns"]
-    if columns != list(TRAJECTORY_DTYPE.names):
-        raise Error("trajectory columns " + str(columns) + " differ from " + str(TRAJECTORY_DTYPE.names))
-    return np.array([tuple(row) for row in doc["samples"]], dtype=TRAJECTORY_DTYPE)
+    """The samples as a structured array with the documented column names (TRAJECTORY_DTYPE)."""
+    c = self._columns()
+    a = np.empty(len(self), dtype=TRAJECTORY_DTYPE)
+    for i, name in enumerate(TRAJECTORY_DTYPE.names[:9]):
+        a[name] = c["values"][:, i]
+    for k, (name, table) in enumerate(zip(("direction", "mode", "kind"), c["tables"])):
+        a[name] = np.asarray(table, dtype=TRAJECTORY_DTYPE[name])[c["codes"][:, k]]
+    a["lane"] = c["lane"]
+    return a
 
 
-def _save(self, path):
-    """Writes the trajectory JSON atomically (a temporary file, then a rename)."""
+def _write_atomically(path, text):
+    """Writes `text` to `path` through a temporary file in its folder and a rename."""
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
     fd, tmp = tempfile.mkstemp(dir=folder, prefix=".rowpilot-", suffix=".tmp")
     try:
         with os.fdopen(fd, "w") as f:
-            f.write(self.to_json())
+            f.write(text)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -79,5 +236,102 @@ def _save(self, path):
         raise
 
 
+def _save(self, path):
+    """Writes the trajectory JSON (or CSV, for a .csv path) atomically."""
+    _write_atomically(path, self.to_csv() if os.fspath(path).endswith(".csv") else self.to_json())
+
+
 Trajectory.to_numpy = _to_numpy
 Trajectory.save = _save
+Trajectory.report = None
+
+
+# --- Path following.
+
+
+def _log_array(log):
+    names = log["columns"]
+    dtype = [(n, "U7") if n == "phase" else (n, "i8") if n == "segment" else (n, "f8") for n in names]
+    a = np.empty(len(log["phase"]), dtype=dtype)
+    numeric = [n for n in names if n != "phase"]
+    for i, n in enumerate(numeric):
+        a[n] = log["values"][:, i]
+    a["phase"] = log["phase"]
+    return a
+
+
+class TrackResult:
+    """One closed-loop run: `metrics` (a dict, the keys of `rowpilot bench
+    --out`'s metrics), `log` (a structured array with the columns of the
+    tracking log, docs/formats.md) and `finished`."""
+
+    def __init__(self, result):
+        self.metrics = result["metrics"]
+        self.log = _log_array(result["log"])
+        self.finished = self.metrics["finished"]
+
+    def __repr__(self):
+        m = self.metrics
+        return "<rowpilot.TrackResult: cross-track rms %.2f cm, max %.2f cm, %.1f s%s>" % (
+            100 * m["cross_track_rms_m"], 100 * m["cross_track_max_m"], m["time_s"], "" if self.finished else ", NOT finished")
+
+
+def track(trajectory, vehicle, controller="4ws", noise=0.0, heading_noise=0.0, latency=0.0, slip=0.0, lateral_slip=0.0,
+          perfect_actuators=False, seed=1, rate_hz=50.0, gains=None, time_limit_factor=3.0):
+    """Follows `trajectory` with `controller` (4ws, pure-pursuit, stanley) on
+    the closed-loop simulator, as `rowpilot track` does. SI throughout: noise
+    (pose sigma, m), heading_noise (rad), latency (s), slip and lateral_slip
+    (fractions); gains: a dict of the tracker's gains (docs/tracker.md).
+    Returns a TrackResult; a run that does not finish is not an error (see
+    .finished)."""
+    r = _rowpilot._track(trajectory, vehicle, controller, seed, rate_hz, gains, time_limit_factor, noise=noise,
+                         heading_noise=heading_noise, latency=latency, slip=slip, lateral_slip=lateral_slip,
+                         perfect_actuators=perfect_actuators)
+    return TrackResult(r)
+
+
+BENCH_DTYPE = np.dtype(
+    [("scenario", "U24"), ("controller", "U16"), ("cross_track_rms_m", "f8"), ("cross_track_p95_m", "f8"),
+     ("cross_track_max_m", "f8"), ("heading_rms_deg", "f8"), ("wheel_speed_error_pct", "f8", (4,)), ("scrub_rms_mps", "f8"),
+     ("time_s", "f8"), ("distance_m", "f8"), ("lanes_completed", "i4"), ("lanes_total", "i4"), ("feedback_reduced_steps", "i4"),
+     ("stopped_steps", "i4"), ("peak_steer_rate_deg_s", "f8"), ("finished", "?")]
+)
+
+
+class BenchResult:
+    """A suite's runs: `runs` (dicts of scenario, controller, metrics and,
+    with logs=True, log), `conditions`, and to_numpy() (one row per run, the
+    metrics as columns, BENCH_DTYPE). For suite='paper', `rows`: the paper's
+    Table 2 samples with both mappings, as `rowpilot bench --suite paper`."""
+
+    def __init__(self, result):
+        self.suite = result["suite"]
+        self.conditions = result.get("conditions")
+        self.runs = result.get("runs", [])
+        self.rows = result.get("rows", [])
+        for r in self.runs:
+            if "log" in r:
+                r["log"] = _log_array(r["log"])
+
+    def to_numpy(self):
+        a = np.zeros(len(self.runs), dtype=BENCH_DTYPE)
+        for i, r in enumerate(self.runs):
+            a[i]["scenario"], a[i]["controller"] = r["scenario"], r["controller"]
+            for name in BENCH_DTYPE.names[2:]:
+                a[i][name] = r["metrics"][name]
+        return a
+
+
+def bench(vehicle, suite="default", controllers=None, gains=None, seed=1, rate_hz=50.0, progress=None, logs=False, **conditions):
+    """Runs the path-following suite as `rowpilot bench` does: every scenario
+    followed by every controller (or those named in `controllers`) under the
+    suite's conditions (2 cm pose noise, 50 ms latency, 5 % slip) unless any
+    of noise, heading_noise, latency, slip, lateral_slip, perfect_actuators
+    is given (then those, the rest zero). gains: the tracker's gains, for a
+    sweep. progress(done, total) after each run. suite='paper': the paper's
+    bench experiment. Returns a BenchResult."""
+    if suite == "paper":
+        return BenchResult(_rowpilot._bench_paper(vehicle, seed))
+    if suite != "default":
+        raise BadInput("suite: '%s' is not default or paper" % suite)
+    return BenchResult(_rowpilot._bench_default(vehicle, list(controllers or []), seed, rate_hz, gains, progress, logs, **conditions))

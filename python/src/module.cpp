@@ -126,10 +126,17 @@ PYBIND11_MODULE(_rowpilot, m) {
   py::class_<VehicleProfile>(m, "Vehicle", "A vehicle profile (docs/vehicle-profile.md)")
       .def_static("load", [](const std::filesystem::path& path) { return load_vehicle_profile(path); }, py::arg("path"),
                   "Loads and validates a vehicle profile YAML file; BadInput naming the file and field otherwise")
+      .def_static("from_yaml", &parse_vehicle_profile, py::arg("text"), py::arg("source") = "<string>",
+                  "A vehicle profile from YAML text; BadInput naming `source` and the field otherwise")
       .def_property_readonly("name", [](const VehicleProfile& v) { return v.name; })
       .def_property_readonly("wheelbase_m", [](const VehicleProfile& v) { return v.geometry.wheelbase_m; })
       .def_property_readonly("track_m", [](const VehicleProfile& v) { return v.geometry.track_m; })
       .def_property_readonly("wheel_radius_m", [](const VehicleProfile& v) { return v.geometry.wheel_radius_m; })
+      .def_property_readonly("footprint_length_m", [](const VehicleProfile& v) { return v.geometry.footprint_length_m; })
+      .def_property_readonly("footprint_width_m", [](const VehicleProfile& v) { return v.geometry.footprint_width_m; })
+      .def_property_readonly("steer_angle_min_rad", [](const VehicleProfile& v) { return v.steering.angle_min_rad; })
+      .def_property_readonly("steer_angle_max_rad", [](const VehicleProfile& v) { return v.steering.angle_max_rad; })
+      .def_property_readonly("steer_rate_max_radps", [](const VehicleProfile& v) { return v.steering.rate_max_radps; })
       .def("__repr__", [](const VehicleProfile& v) { return "<rowpilot.Vehicle '" + v.name + "'>"; });
 
   m.def("ik", &ik, py::arg("vehicle"), py::arg("twists"),
@@ -140,4 +147,6 @@ PYBIND11_MODULE(_rowpilot, m) {
   m.def("paper_eds", &paper, py::arg("vehicle"), py::arg("speed_mps"), py::arg("delta_front_rad"), py::arg("delta_rear_rad"),
         "The paper's eq. (1)-(4) for one command: wheel angles and speeds, C1, C2, R1; None where eq. (1) is undefined");
   bind_plans(m);
+  bind_tracking(m);
+  bind_link(m);
 }

@@ -1,18 +1,30 @@
-"""rowpilot.Field / plan / Trajectory: the example field planned as the CLI
-plans it, saved and loaded back, as numpy and as GeoJSON; bad options."""
+"""rowpilot.Field / plan / smooth / Trajectory: fields and their features as
+GeoJSON (local and WGS84), plans equal to the CLI's (the example field, the
+vineyard's summary, smoothing), saved and loaded back, as numpy, the plan's
+report, progress, bad options."""
 
-import subprocess
+import json
+import math
 
 import numpy as np
 import pytest
 
 import rowpilot
-from conftest import ROOT
+from conftest import ROOT, run_cli
+
+EXAMPLE = ROOT / "examples/fields/example_local.geojson"
+VINEYARD = ROOT / "examples/fields/jojos_vineyard.geojson"
+PROFILE = ROOT / "examples/vehicles/paper_prototype.yaml"
 
 
 @pytest.fixture(scope="module")
 def example(prototype):
-    return rowpilot.Field.load(ROOT / "examples/fields/example_local.geojson", prototype)
+    return rowpilot.Field.load(EXAMPLE, prototype)
+
+
+@pytest.fixture(scope="module")
+def vineyard(prototype):
+    return rowpilot.Field.load(VINEYARD, prototype)
 
 
 def test_the_field_and_its_geo_interface(example):
@@ -20,7 +32,37 @@ def test_the_field_and_its_geo_interface(example):
     geo = example.__geo_interface__
     assert geo["type"] == "FeatureCollection"
     kinds = [f["properties"]["kind"] for f in geo["features"]]
-    assert kinds.count("lane") == 3 and kinds.count("boundary") == 1 and "row" in kinds
+    assert kinds.count("lane") == 3 and kinds.count("boundary") == 1 and kinds.count("headland") == 1 and "row" in kinds
+    # The same features one kind at a time, as objects.
+    assert [l.id for l in example.lanes] == example.lane_ids
+    assert [r.id for r in example.rows] == example.row_ids
+    assert example.lanes.__geo_interface__["features"] == [f for f in geo["features"] if f["properties"]["kind"] == "lane"]
+    lane = example.lanes.by_id("lane-002")
+    xy = lane.coordinates
+    assert xy.shape[1] == 2 and len(xy) >= 2
+    assert lane["length_m"] == pytest.approx(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
+    assert lane["corridor_half_width_m"] > 0 and lane["lane_kind"] in ("between", "straddle", "edge")
+    assert example.headland.geometry["type"] == "MultiPolygon" and example.headland["area_m2"] > 0
+    assert example.boundary["area_m2"] > example.headland["area_m2"]
+    assert example.origin is None
+    with pytest.raises(rowpilot.BadInput, match="no WGS84 origin"):
+        example.wgs84()
+    with pytest.raises(rowpilot.BadInput, match="frame"):
+        example.features("utm")
+
+
+def test_a_wgs84_field_gives_its_features_back_in_longitude_and_latitude(vineyard):
+    lat0, lon0, _ = vineyard.origin
+    assert len(vineyard.rows) == 92
+    local = vineyard.lanes[0].coordinates
+    geo = vineyard.wgs84().by_id(vineyard.lane_ids[0]).coordinates
+    assert geo.shape == local.shape
+    # Back to metres on the WGS84 ellipsoid's tangent plane at the origin: within a centimetre of the local frame.
+    a, e2 = 6378137.0, 6.69437999014e-3
+    w = 1.0 - e2 * math.sin(math.radians(lat0)) ** 2
+    east = np.radians(geo[:, 0] - lon0) * a / math.sqrt(w) * math.cos(math.radians(lat0))
+    north = np.radians(geo[:, 1] - lat0) * a * (1.0 - e2) / w**1.5
+    np.testing.assert_allclose(np.column_stack([east, north]), local, atol=0.01)
 
 
 def test_plan_save_load_round_trip_and_numpy(example, tmp_path):
@@ -29,21 +71,92 @@ def test_plan_save_load_round_trip_and_numpy(example, tmp_path):
     assert a.dtype == rowpilot.TRAJECTORY_DTYPE and len(a) == len(t)
     assert np.all(np.diff(a["t_s"]) >= 0) and a["t_s"][-1] == pytest.approx(t.duration_s)
     assert set(a["kind"]) == {"lane", "transition"}
+    # The array is the file's samples, column by column.
+    doc = json.loads(t.to_json())
+    assert doc["columns"] == list(rowpilot.TRAJECTORY_DTYPE.names)
+    for i, name in enumerate(doc["columns"]):
+        column = [row[i] for row in doc["samples"]]
+        if a.dtype[name].kind == "U":
+            assert list(a[name]) == column
+        else:
+            np.testing.assert_allclose(a[name], column, rtol=1e-9, atol=1e-9)
     path = tmp_path / "plan.json"
     t.save(path)
     back = rowpilot.Trajectory.load(path)
     assert back.to_json() == t.to_json()
+    t.save(tmp_path / "plan.csv")
+    assert (tmp_path / "plan.csv").read_text() == t.to_csv()
     assert not list(tmp_path.glob(".rowpilot-*"))  # no temporary left
 
 
-def test_the_plan_is_the_clis(example, prototype, tmp_path):
-    cli = ROOT / "build/ci/bin/rowpilot"
-    if not cli.exists():
-        pytest.skip("the ci build's rowpilot is not there")
+def test_the_plan_is_the_clis(example, tmp_path):
     out = tmp_path / "cli.json"
-    subprocess.run([cli, "plan", "--field", ROOT / "examples/fields/example_local.geojson", "--vehicle",
-                    ROOT / "examples/vehicles/paper_prototype.yaml", "--out", out, "--quiet"], check=True, capture_output=True)
+    run_cli("plan", "--field", EXAMPLE, "--vehicle", PROFILE, "--out", out, "--quiet")
     assert rowpilot.Trajectory.load(out).to_json() == rowpilot.plan(example).to_json()
+
+
+def without_timing(summary):
+    return [line for line in summary.splitlines() if "planned in" not in line]
+
+
+def test_the_vineyards_plan_and_summary_are_the_clis(vineyard, tmp_path):
+    out = tmp_path / "vineyard.json"
+    printed = run_cli("plan", "--field", VINEYARD, "--vehicle", PROFILE, "--max-reverse-m", "3", "--out", out, "--quiet")
+    t = rowpilot.plan(vineyard, max_reverse_m=3)
+    assert t.to_json() == out.read_text()
+    assert without_timing(t.report.summary) == without_timing(printed)
+    r = t.report
+    assert r.lanes_planned == r.lanes_total == len(r.route) == len(vineyard.lane_ids)
+    assert len(r.transitions) == r.lanes_total + 1  # from the start, lane to lane, to the end
+    assert r.reversing["lanes_m"] == 0.0 and r.reversing["longest_m"] <= 3.0
+    assert r.stops == r.smoothing["after"]["stops"] and r.stops < 10
+    assert r.path["peak_steer_accel_radps2"] <= r.path["steer_accel_limit_radps2"] * (1 + 1e-9)
+    for tr in r.transitions:
+        won = tr["candidates"][tr["chosen"]]
+        assert won["feasible"] and tr["family"] == won["family"] and tr["time_s"] == won["time_s"]
+        assert tr["modes"] and set(tr["modes"]) <= {"counter-phase", "crab", "pivot"}
+        assert all(c["why_not"] for c in tr["candidates"] if not c["feasible"])
+    assert "transition 1: start -> " in r.explanation
+
+
+def test_smooth_is_the_clis_smooth(example, tmp_path):
+    planned = tmp_path / "planned.json"
+    smoothed = tmp_path / "smoothed.json"
+    run_cli("plan", "--field", EXAMPLE, "--vehicle", PROFILE, "--out", planned, "--quiet", "--no-smooth")
+    printed = run_cli("smooth", "--plan", planned, "--field", EXAMPLE, "--vehicle", PROFILE, "--out", smoothed)
+    raw = rowpilot.plan(example, smooth=False)
+    assert raw.to_json() == planned.read_text()
+    assert raw.report.smoothing is None and raw.report.stops > 5
+    s = rowpilot.smooth(example, raw)
+    assert s.to_json() == smoothed.read_text()
+    assert s.report["text"] == printed
+    assert s.report["after"]["stops"] < s.report["before"]["stops"]
+    with pytest.raises(rowpilot.BadInput, match="unknown option 'seed'"):
+        rowpilot.smooth(example, raw, seed=2)
+
+
+def test_another_vehicle_derives_the_lanes_again(example, prototype):
+    wide = rowpilot.Vehicle.from_yaml(PROFILE.read_text().replace("footprint_width_m: 0.6", "footprint_width_m: 0.9"), "wide.yaml")
+    assert wide.footprint_width_m == pytest.approx(0.9)
+    again = example.for_vehicle(wide)
+    assert again.vehicle.footprint_width_m == pytest.approx(0.9) and example.vehicle.footprint_width_m == pytest.approx(0.6)
+    narrow_lane = min(l["corridor_half_width_m"] for l in example.lanes)
+    wide_lane = min(l["corridor_half_width_m"] for l in again.lanes)
+    assert wide_lane < narrow_lane
+    assert rowpilot.plan(example, wide).to_json() == rowpilot.plan(again).to_json()
+    assert rowpilot.plan(example, prototype).to_json() == rowpilot.plan(example).to_json()
+
+
+def test_progress_is_reported_and_an_exception_in_it_ends_the_plan(example):
+    seen = []
+    rowpilot.plan(example, progress=lambda done, total: seen.append((done, total)))
+    assert seen == [(1, 3), (2, 3), (3, 3)]
+
+    def stop(done, total):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        rowpilot.plan(example, progress=stop)
 
 
 def test_bad_options_and_files_raise_the_exit_codes_exceptions(example, prototype, tmp_path):
@@ -51,7 +164,21 @@ def test_bad_options_and_files_raise_the_exit_codes_exceptions(example, prototyp
         rowpilot.plan(example, speed=3)
     with pytest.raises(rowpilot.BadInput, match="reverse"):
         rowpilot.plan(example, reverse="sideways")
+    with pytest.raises(rowpilot.BadInput, match="max_reverse_m goes with reverse='transitions'"):
+        rowpilot.plan(example, reverse="never", max_reverse_m=3)
+    for key, value in [("lane_speed_mps", 0.0), ("lane_speed_mps", float("nan")), ("ompl_budget", 0), ("spacing_m", 9.0),
+                       ("time_limit_s", -1.0), ("start", (0.0, float("inf"), 0.0)), ("pattern", "skip:0")]:
+        with pytest.raises(rowpilot.BadInput, match=key):
+            rowpilot.plan(example, **{key: value})
+    with pytest.raises(rowpilot.Infeasible):
+        rowpilot.plan(example, start=(-1000.0, -1000.0, 0.0))
     bad = tmp_path / "field.geojson"
     bad.write_text("{not json")
     with pytest.raises(rowpilot.BadInput, match="field.geojson"):
         rowpilot.Field.load(bad, prototype)
+    with pytest.raises(rowpilot.BadInput, match="lanes"):
+        rowpilot.Field.load(EXAMPLE, prototype, lanes="diagonal")
+    broken = tmp_path / "broken.json"
+    broken.write_text('{"format": "rowpilot-trajectory"}')
+    with pytest.raises(rowpilot.BadInput, match="broken.json"):
+        rowpilot.Trajectory.load(broken)

@@ -1,0 +1,41 @@
+"""examples/python: each script runs as the README says and draws its figure."""
+
+import os
+import subprocess
+import sys
+
+from conftest import ROOT
+
+
+def run_example(name, *args, tmp_path):
+    env = dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
+    r = subprocess.run([sys.executable, ROOT / "examples/python" / name, *map(str, args)], capture_output=True, text=True, env=env,
+                       cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    return r.stdout
+
+
+def is_png(path):
+    return path.exists() and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and path.stat().st_size > 10000
+
+
+def test_plan_vineyard_draws_the_plan_and_prints_the_summary(tmp_path):
+    out = tmp_path / "vineyard.png"
+    printed = run_example("plan_vineyard.py", "--out", out, tmp_path=tmp_path)
+    assert is_png(out)
+    assert "plan: 94 of 94 lanes" in printed
+
+
+def test_gain_sweep_plots_cross_track_error_per_scenario(tmp_path):
+    out = tmp_path / "gains.png"
+    printed = run_example("gain_sweep.py", "--lateral", "1", "2", "--heading", "2", "--out", out, tmp_path=tmp_path)
+    assert is_png(out)
+    assert "best: k_heading 2.00" in printed
+
+
+def test_a_bad_file_exits_with_the_clis_code(tmp_path):
+    bad = tmp_path / "bad.geojson"
+    bad.write_text("{")
+    env = dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
+    r = subprocess.run([sys.executable, ROOT / "examples/python/plan_vineyard.py", "--field", bad], capture_output=True, text=True, env=env)
+    assert r.returncode == 2 and "bad.geojson" in r.stderr
