@@ -9,6 +9,8 @@ target_link_libraries(rowpilot_python PRIVATE rowpilot::vehicle rowpilot::pipeli
 
 # The pure-Python layer next to the module, so that PYTHONPATH=build/<preset>/python imports the package.
 file(GLOB rowpilot_python_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/rowpilot/*.py")
+# The paper's prototype, the vehicle Vehicle.paper_prototype() and Field.load use by default.
+list(APPEND rowpilot_python_sources "${PROJECT_SOURCE_DIR}/examples/vehicles/paper_prototype.yaml")
 add_custom_target(rowpilot_python_layer ALL
                   COMMAND ${CMAKE_COMMAND} -E copy_if_different ${rowpilot_python_sources} "${CMAKE_BINARY_DIR}/python/rowpilot/"
                   DEPENDS ${rowpilot_python_sources} COMMENT "The rowpilot package's Python layer")

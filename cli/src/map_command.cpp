@@ -23,6 +23,7 @@
 #include "rowpilot/maps/lanes.hpp"
 #include "rowpilot/maps/octomap_grid.hpp"
 #include "rowpilot/maps/projection.hpp"
+#include "rowpilot/pipeline/field_plan.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
 
 namespace rowpilot::cli {
@@ -75,18 +76,7 @@ nlohmann::json info_json(const InfoOptions& o, const Field& field, const FieldLa
   j["headland_area_m2"] = sum.layout->headland_area_m2;
   nlohmann::json lanes = nlohmann::json::array();
   for (const Lane& l : layout->lanes) {
-    lanes.push_back({{"id", l.id},
-                     {"kind", to_string(l.kind)},
-                     {"length_m", length_m(l.centre)},
-                     {"corridor_half_width_m", l.corridor_half_width_m},
-                     {"spacing_m", l.spacing_m},
-                     {"left_row", l.left_row},
-                     {"right_row", l.right_row},
-                     {"headland_depth_start_m", l.headland_depth_start_m},
-                     {"headland_depth_end_m", l.headland_depth_end_m},
-                     {"start", to_string(l.start)},
-                     {"end", to_string(l.end)},
-                     {"slot", l.slot}});
+    lanes.push_back(pipeline::lane_json(l));
   }
   j["lanes"] = lanes;
   if (sum.layout->mid_row) {

@@ -4,7 +4,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -98,19 +97,6 @@ Pose2 parse_pose(const std::string& text, const char* option) {
 }
 
 
-// The planner's messages name its options; a user of this command sets them by flag.
-pipeline::FieldPlan plan_with_flag_hints(const pipeline::PreparedField& field, const pipeline::PlanJob& job) {
-  try {
-    return pipeline::plan_field(field, job);
-  } catch (const Error& e) {
-    std::string m = e.what();
-    for (const auto& [option, flag] : {std::pair{"PlanOptions::time_limit_s", "--time-limit"}, {"PlanOptions::allow_partial", "--allow-partial"}}) {
-      for (auto at = m.find(option); at != std::string::npos; at = m.find(option, at)) m.replace(at, std::strlen(option), flag);
-    }
-    throw Error(e.kind(), m);
-  }
-}
-
 // The profile's reverse policy with --reverse and --max-reverse-m over it.
 DrivingPolicy driving_policy(const PlanCliOptions& o, const VehicleProfile& vehicle) {
   DrivingPolicy d = vehicle.driving;
@@ -178,7 +164,7 @@ int run_plan(const PlanCliOptions& o) {
   pipeline::PlanJob job;
   job.plan = std::move(po);
   if (o.no_smooth) job.smooth.reset();
-  const pipeline::FieldPlan result = plan_with_flag_hints(loaded, job);
+  const pipeline::FieldPlan result = pipeline::plan_field(loaded, job, {"--time-limit", "--allow-partial"});  // its errors name the flags
   const planner::Plan& plan = result.plan;
   const std::string smoothing = result.smoothing ? pipeline::smoothing_report(*result.smoothing, o.explain) : "";
   const double planning_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -2,6 +2,8 @@
 
 #include <utility>
 
+#include "rowpilot/core/error.hpp"
+#include "rowpilot/maps/geometry.hpp"
 #include "rowpilot/planner/motion_model.hpp"
 
 namespace rowpilot::pipeline {
@@ -27,6 +29,21 @@ planner::SmoothResult smooth(const PreparedField& field, const planner::Trajecto
   return planner::smooth(planned, model, checker, options);
 }
 
+nlohmann::json lane_json(const maps::Lane& l) {
+  return {{"id", l.id},
+          {"kind", maps::to_string(l.kind)},
+          {"length_m", maps::length_m(l.centre)},
+          {"corridor_half_width_m", l.corridor_half_width_m},
+          {"spacing_m", l.spacing_m},
+          {"left_row", l.left_row},
+          {"right_row", l.right_row},
+          {"headland_depth_start_m", l.headland_depth_start_m},
+          {"headland_depth_end_m", l.headland_depth_end_m},
+          {"start", maps::to_string(l.start)},
+          {"end", maps::to_string(l.end)},
+          {"slot", l.slot}};
+}
+
 planner::PathStats path_stats(const PreparedField& field, const planner::Trajectory& t, const planner::MotionLimits& limits) {
   const planner::MotionModel model(field.vehicle, limits);
   return planner::path_stats(t, model, field.layout.checker(field.vehicle.geometry));
@@ -48,6 +65,19 @@ FieldPlan plan_field(const PreparedField& field, const PlanJob& job) {
     out.smoothing->trajectory = {};
   }
   return out;
+}
+
+FieldPlan plan_field(const PreparedField& field, const PlanJob& job, const OptionNames& names) {
+  try {
+    return plan_field(field, job);
+  } catch (const Error& e) {
+    std::string m = e.what();
+    const OptionNames planner;
+    for (const auto& [option, name] : {std::pair{planner.time_limit, names.time_limit}, {planner.allow_partial, names.allow_partial}}) {
+      for (auto at = m.find(option); at != std::string::npos; at = m.find(option, at + name.size())) m.replace(at, option.size(), name);
+    }
+    throw Error(e.kind(), m);
+  }
 }
 
 }  // namespace rowpilot::pipeline

@@ -4,6 +4,7 @@ The compiled module rowpilot._rowpilot does the work; this layer names it and
 adds what reads better in Python (docs/python.md).
 """
 
+import json
 import os
 import tempfile
 
@@ -117,11 +118,22 @@ _load_field = Field.load
 _for_vehicle = Field.for_vehicle
 
 
-def _field_load(path, vehicle, lanes="auto", grid_resolution_m=0.1, role_attribute="role", role_map=None):
+def _paper_prototype():
+    """The paper's 4WIS/4WID prototype (examples/vehicles/paper_prototype.yaml, shipped with the package)."""
+    return Vehicle.load(os.path.join(os.path.dirname(os.path.abspath(__file__)), "paper_prototype.yaml"))
+
+
+Vehicle.paper_prototype = staticmethod(_paper_prototype)
+
+
+def _field_load(path, vehicle=None, lanes="auto", grid_resolution_m=0.1, role_attribute="role", role_map=None):
     """Loads a field file in any format the CLI reads (GeoJSON, WKT, KML,
     fiboa, ISO 11783 TASKDATA.XML, AGRIDS, ...) and derives its lanes and
-    headland for `vehicle`. lanes: auto, between or straddle; role_attribute
-    and role_map as the CLI's --role-attribute and --role-map (a dict)."""
+    headland for `vehicle` (default: the paper's prototype). lanes: auto,
+    between or straddle; role_attribute and role_map as the CLI's
+    --role-attribute and --role-map (a dict)."""
+    if vehicle is None:
+        vehicle = _paper_prototype()
     f = _load_field(os.fspath(path), vehicle, lanes, grid_resolution_m, role_attribute, role_map or {})
     f._vehicle = vehicle
     return f
@@ -222,14 +234,26 @@ def _to_numpy(self):
 
 
 def _write_atomically(path, text):
-    """Writes `text` to `path` through a temporary file in its folder and a rename."""
+    """Writes `text` to `path` as the CLI writes its outputs: a temporary file
+    in the same folder (mode 0666 less the umask, as open() would make it),
+    then a rename; BadInput naming `path` when it cannot be written."""
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".rowpilot-", suffix=".tmp")
     try:
+        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".rowpilot-", suffix=".tmp")
+    except OSError as e:
+        raise BadInput("%s: cannot write output (%s)" % (path, e.strerror)) from None
+    try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.fchmod(fd, 0o666 & ~umask)
         with os.fdopen(fd, "w") as f:
             f.write(text)
         os.replace(tmp, path)
+    except OSError as e:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise BadInput("%s: cannot write output (%s)" % (path, e.strerror)) from None
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
@@ -238,10 +262,28 @@ def _write_atomically(path, text):
 
 def _save(self, path):
     """Writes the trajectory JSON (or CSV, for a .csv path) atomically."""
-    _write_atomically(path, self.to_csv() if os.fspath(path).endswith(".csv") else self.to_json())
+    _write_atomically(path, self.to_csv() if os.fspath(path).lower().endswith(".csv") else self.to_json())
+
+
+def _from_numpy(samples, vehicle="", origin_wgs84=None):
+    """A Trajectory from a structured array with TRAJECTORY_DTYPE's fields
+    (a path of your own, to track or stream), checked as a trajectory file
+    is: BadInput naming the sample and column otherwise. `vehicle` is the
+    profile's name; `origin_wgs84` (lat, lon) the local frame's origin."""
+    samples = np.asarray(samples)
+    missing = [n for n in TRAJECTORY_DTYPE.names if samples.dtype.names is None or n not in samples.dtype.names]
+    if missing:
+        raise BadInput("from_numpy: the array has no column " + ", ".join(missing) + " (TRAJECTORY_DTYPE)")
+    columns = [samples[n].tolist() for n in TRAJECTORY_DTYPE.names]
+    doc = {"format": "rowpilot-trajectory", "version": 1, "vehicle": vehicle, "columns": list(TRAJECTORY_DTYPE.names),
+           "samples": [list(row) for row in zip(*columns)]}
+    if origin_wgs84 is not None:
+        doc["origin_wgs84"] = [float(origin_wgs84[0]), float(origin_wgs84[1])]
+    return Trajectory.from_json(json.dumps(doc), "<numpy array>")
 
 
 Trajectory.to_numpy = _to_numpy
+Trajectory.from_numpy = staticmethod(_from_numpy)
 Trajectory.save = _save
 Trajectory.report = None
 
@@ -334,4 +376,4 @@ def bench(vehicle, suite="default", controllers=None, gains=None, seed=1, rate_h
         return BenchResult(_rowpilot._bench_paper(vehicle, seed))
     if suite != "default":
         raise BadInput("suite: '%s' is not default or paper" % suite)
-    return BenchResult(_rowpilot._bench_default(vehicle, list(controllers or []), seed, rate_hz, gains, progress, logs, **conditions))
+    return BenchResult(_rowpilot._bench_default(vehicle, controllers, seed, rate_hz, gains, progress, logs, **conditions))

@@ -73,13 +73,7 @@ class Fields {
  private:
   template <class T>
   T fit(const py::handle& v, const char* key) const {
-    if (!py::isinstance<py::int_>(v)) throw bad(std::string(key) + " must be an integer");
-    const auto x = v.cast<long long>();
-    if (x < static_cast<long long>(std::numeric_limits<T>::min()) || x > static_cast<long long>(std::numeric_limits<T>::max())) {
-      throw bad(std::string(key) + " = " + std::to_string(x) + " does not fit its field (" + std::to_string(std::numeric_limits<T>::min()) +
-                " .. " + std::to_string(std::numeric_limits<T>::max()) + ")");
-    }
-    return static_cast<T>(x);
+    return static_cast<T>(integer_of(v, type_ + ": " + key, std::numeric_limits<T>::min(), std::numeric_limits<T>::max()));
   }
   [[nodiscard]] Error bad(const std::string& what) const { return Error(ErrorKind::bad_input, type_ + ": " + what); }
   const py::dict& d_;
@@ -93,12 +87,7 @@ Frame frame_of(const py::dict& d) {
   const auto type = type_of(name);
   if (!type) throw Error(ErrorKind::bad_input, "frame: type '" + name + "' is not setpoint, telemetry, heartbeat, stop, config, ack, nack or error");
   Fields f(d, name);
-  std::uint16_t seq = 0;
-  if (d.contains("seq")) {
-    const auto s = d["seq"].cast<long long>();
-    if (s < 0 || s > 65535) throw Error(ErrorKind::bad_input, name + ": seq = " + std::to_string(s) + " is outside 0 .. 65535");
-    seq = static_cast<std::uint16_t>(s);
-  }
+  const auto seq = static_cast<std::uint16_t>(d.contains("seq") ? integer_of(d["seq"], name + ": seq", 0, 65535) : 0);
   Frame out;
   switch (*type) {
     case FrameType::setpoint: {
@@ -230,8 +219,8 @@ std::optional<py::dict> dict_of(const Frame& f) {
   return d;
 }
 
-py::bytes encode_frame(const py::dict& d) {
-  const Frame f = frame_of(d);
+py::bytes encode_frame(const py::object& frame) {
+  const Frame f = frame_of(value_of<py::dict>(frame, "encode: frame"));
   std::uint8_t out[kMaxEncoded];
   const std::size_t n = encode(f, out, sizeof out);
   if (n == 0) throw Error(ErrorKind::bad_input, type_name(f.type) + ": the frame does not encode");
@@ -250,13 +239,22 @@ constexpr const char* status_name(DecodeStatus s) {
   }
 }
 
+// bytes, bytearray, memoryview or any other buffer as bytes; BadInput otherwise.
+std::string bytes_of(const py::handle& data, const char* what) {
+  if (!PyObject_CheckBuffer(data.ptr())) {
+    throw Error(ErrorKind::bad_input, std::string(what) + " must be bytes (or a bytearray, a memoryview), not a " +
+                                          py::str(data.get_type().attr("__name__")).cast<std::string>());
+  }
+  return py::reinterpret_steal<py::bytes>(PyBytes_FromObject(data.ptr())).cast<std::string>();
+}
+
 // The byte-at-a-time receiver, for a host reading a serial line.
 struct PyDecoder {
   Decoder decoder;
   std::map<std::string, int> errors;
-  py::list feed(const py::bytes& data) {
+  py::list feed(const py::object& data) {
     py::list out;
-    const std::string bytes = data;
+    const std::string bytes = bytes_of(data, "data");
     for (const char c : bytes) {
       const DecodeStatus s = decoder.feed(static_cast<std::uint8_t>(c));
       if (s == DecodeStatus::frame) {
@@ -276,12 +274,15 @@ std::array<double, 4> four(const std::vector<double>& v, const char* what) {
 }
 
 // A SETPOINT dict from SI wheel angles and speeds (to_wire_setpoint).
-py::dict setpoint(const VehicleProfile& v, const std::string& mode_name, const std::vector<double>& angles, const std::vector<double>& speeds,
-                  int valid_ms, int seq) {
+py::dict setpoint(const VehicleProfile& v, const py::object& mode_value, const py::object& angles, const py::object& speeds,
+                  const py::object& valid_ms_value, const py::object& seq_value) {
+  const std::string mode_name = value_of<std::string>(mode_value, "setpoint: mode");
   const auto mode = parse_steering_mode(mode_name);
-  if (!mode) throw Error(ErrorKind::bad_input, "mode: '" + mode_name + "' is not a steering mode (docs/kinematics.md)");
-  if (valid_ms < 0 || valid_ms > 65535) throw Error(ErrorKind::bad_input, "valid_ms must be in [0, 65535]");
-  const auto a = four(angles, "angles_rad"), s = four(speeds, "speeds_mps");
+  if (!mode) throw Error(ErrorKind::bad_input, "setpoint: mode: '" + mode_name + "' is not counter-phase, crab, general, pivot, ackermann or twist");
+  const auto valid_ms = integer_of(valid_ms_value, "setpoint: valid_ms", 0, 65535);
+  const auto seq = integer_of(seq_value, "setpoint: seq", 0, 65535);
+  const auto a = four(value_of<std::vector<double>>(angles, "setpoint: angles_rad"), "setpoint: angles_rad");
+  const auto s = four(value_of<std::vector<double>>(speeds, "setpoint: speeds_mps"), "setpoint: speeds_mps");
   WheelStates w{};
   for (std::size_t i = 0; i < 4; ++i) w[i] = {a[i], s[i]};
   const auto sp = link::to_wire_setpoint(*mode, w, link::wire_units(v), static_cast<std::uint16_t>(valid_ms));
@@ -291,8 +292,8 @@ py::dict setpoint(const VehicleProfile& v, const std::string& mode_name, const s
 }
 
 // A SETPOINT's or TELEMETRY's wheels in SI: (angles rad, speeds m/s).
-py::tuple wheels(const VehicleProfile& v, const py::dict& frame) {
-  const Frame f = frame_of(frame);
+py::tuple wheels(const VehicleProfile& v, const py::object& frame) {
+  const Frame f = frame_of(value_of<py::dict>(frame, "wheels: frame"));
   WheelStates w{};
   Setpoint sp;
   Telemetry t;
@@ -304,39 +305,36 @@ py::tuple wheels(const VehicleProfile& v, const py::dict& frame) {
   return py::make_tuple(angles, speeds);
 }
 
-firmware::EmulatorOptions emulator_options(int watchdog_ms, double telemetry_hz, const std::optional<std::vector<int>>& home,
-                                           const std::optional<double>& estop_at_s) {
-  if (watchdog_ms < kMinWatchdogMs || watchdog_ms > kMaxWatchdogMs) throw Error(ErrorKind::bad_input, "watchdog_ms must be in [20, 2000]");
-  if (!(telemetry_hz > 0.0 && telemetry_hz <= 1000.0)) throw Error(ErrorKind::bad_input, "telemetry_hz must be in (0, 1000]");
+firmware::EmulatorOptions emulator_options(const py::object& watchdog_ms, const py::object& telemetry_hz, const py::object& home,
+                                           const py::object& estop_at_s) {
   firmware::EmulatorOptions o;
-  o.watchdog_ms = static_cast<std::uint16_t>(watchdog_ms);
-  o.telemetry_hz = telemetry_hz;
-  if (home) {
-    if (home->size() != 4) throw Error(ErrorKind::bad_input, "home_switch_steps must be 4 step counts (fl, fr, rl, rr)");
+  o.watchdog_ms = static_cast<std::uint16_t>(integer_of(watchdog_ms, "emulator: watchdog_ms", kMinWatchdogMs, kMaxWatchdogMs));
+  o.telemetry_hz = value_of<double>(telemetry_hz, "emulator: telemetry_hz");
+  if (!(o.telemetry_hz > 0.0 && o.telemetry_hz <= 1000.0)) throw Error(ErrorKind::bad_input, "emulator: telemetry_hz must be in (0, 1000] Hz");
+  if (!home.is_none()) {
+    const auto steps = value_of<std::vector<py::object>>(home, "emulator: home_switch_steps");
+    if (steps.size() != 4) throw Error(ErrorKind::bad_input, "emulator: home_switch_steps must be 4 step counts (fl, fr, rl, rr)");
     std::array<std::int32_t, 4> h{};
     for (std::size_t i = 0; i < 4; ++i) {
-      if ((*home)[i] < 0 || (*home)[i] > 32767) throw Error(ErrorKind::bad_input, "home_switch_steps: axis " + std::to_string(i) + " is outside [0, 32767]");
-      h[i] = (*home)[i];
+      h[i] = static_cast<std::int32_t>(integer_of(steps[i], "emulator: home_switch_steps[" + std::to_string(i) + "]", 0, 32767));
     }
     o.home_switch_steps = h;
   }
-  if (estop_at_s) {
-    if (!(*estop_at_s >= 0.0 && *estop_at_s <= 86400.0)) throw Error(ErrorKind::bad_input, "estop_at_s must be in [0, 86400] s");
-    o.estop_at_ms = static_cast<std::uint32_t>(std::lround(*estop_at_s * 1000.0));
+  if (!estop_at_s.is_none()) {
+    o.estop_at_ms = static_cast<std::uint32_t>(std::lround(1000.0 * number_in(estop_at_s, "emulator: estop_at_s", 0.0, 86400.0, "s")));
   }
   return o;
 }
 
-std::uint32_t ms_of(long long now_ms) {
-  if (now_ms < 0 || now_ms > std::numeric_limits<std::uint32_t>::max()) throw Error(ErrorKind::bad_input, "now_ms must be in [0, 2^32)");
-  return static_cast<std::uint32_t>(now_ms);
+std::uint32_t ms_of(const py::handle& now_ms) {
+  return static_cast<std::uint32_t>(integer_of(now_ms, "now_ms", 0, std::numeric_limits<std::uint32_t>::max()));
 }
 
 // The emulator served on a pseudo-terminal by a thread of its own, in real time.
 class PtyEmulator {
  public:
-  PtyEmulator(const VehicleProfile& v, const firmware::EmulatorOptions& o, const std::string& link_path)
-      : pty_(link::PseudoTerminal::open()), emulator_(v, o, 0), link_(link_path) {
+  PtyEmulator(const VehicleProfile& v, const firmware::EmulatorOptions& o, std::string link_path)
+      : pty_(link::PseudoTerminal::open()), emulator_(v, o, 0), link_(std::move(link_path)) {
     if (!link_.empty()) {
       std::error_code ec;
       std::filesystem::remove(link_, ec);
@@ -349,26 +347,28 @@ class PtyEmulator {
       } catch (const std::exception& e) {
         failure_ = e.what();
       }
+      done_ = true;
     });
   }
-  ~PtyEmulator() { stop(); }
+  // The thread never takes the GIL: joining it with the GIL held is safe (it
+  // sees stop_ within a millisecond).
+  ~PtyEmulator() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+    remove_link();
+  }
   PtyEmulator(const PtyEmulator&) = delete;
   PtyEmulator& operator=(const PtyEmulator&) = delete;
 
   [[nodiscard]] std::string path() const { return link_.empty() ? pty_.slave_path() : link_; }
+  // Ends the service; LinkError if it had failed.
   void stop() {
     stop_ = true;
-    if (thread_.joinable()) {
-      py::gil_scoped_release release;
-      thread_.join();
-    }
-    if (!link_.empty()) {
-      std::error_code ec;
-      std::filesystem::remove(link_, ec);
-    }
+    if (thread_.joinable()) thread_.join();
+    remove_link();
     if (!failure_.empty()) throw Error(ErrorKind::link, "emulator: " + failure_);
   }
-  [[nodiscard]] bool running() const { return thread_.joinable() && !stop_; }
+  [[nodiscard]] bool running() const { return thread_.joinable() && !done_; }
   [[nodiscard]] std::uint32_t frames_received() const { return emulator_.frames_received(); }
   [[nodiscard]] std::uint32_t decode_errors() const { return emulator_.decode_errors(); }
 
@@ -376,7 +376,11 @@ class PtyEmulator {
   link::PseudoTerminal pty_;
   firmware::FirmwareEmulator emulator_;
   std::string link_;
-  std::atomic<bool> stop_{false};
+  void remove_link() const {
+    std::error_code ec;
+    if (!link_.empty()) std::filesystem::remove(link_, ec);
+  }
+  std::atomic<bool> stop_{false}, done_{false};
   std::string failure_;
   std::thread thread_;
 };
@@ -391,7 +395,7 @@ void bind_link(py::module_& m) {
         "The wire bytes (COBS, then 0x00) of a frame given as a dict: 'type', 'seq' and the payload's fields by their documented names");
   p.def(
       "decode",
-      [](const py::bytes& data) {
+      [](const py::object& data) {
         PyDecoder d;
         return d.feed(data);
       },
@@ -404,9 +408,9 @@ void bind_link(py::module_& m) {
         py::arg("seq") = 0, "A SETPOINT frame dict from SI wheel angles and rim speeds, in the vehicle's firmware units");
   p.def(
       "config",
-      [](const VehicleProfile& v, int watchdog_ms, int seq) {
-        if (watchdog_ms < kMinWatchdogMs || watchdog_ms > kMaxWatchdogMs) throw Error(ErrorKind::bad_input, "watchdog_ms must be in [20, 2000]");
-        return *dict_of(to_frame(link::to_wire_config(v, static_cast<std::uint16_t>(watchdog_ms)), static_cast<std::uint16_t>(seq)));
+      [](const VehicleProfile& v, const py::object& watchdog_ms, const py::object& seq) {
+        const auto w = static_cast<std::uint16_t>(integer_of(watchdog_ms, "config: watchdog_ms", kMinWatchdogMs, kMaxWatchdogMs));
+        return *dict_of(to_frame(link::to_wire_config(v, w), static_cast<std::uint16_t>(integer_of(seq, "config: seq", 0, 65535))));
       },
       py::arg("vehicle"), py::arg("watchdog_ms") = 200, py::arg("seq") = 0, "The CONFIG frame dict the host sends for this vehicle");
   p.def("wheels", &wheels, py::arg("vehicle"), py::arg("frame"), "A SETPOINT's or TELEMETRY's wheels in SI: (angles rad, speeds m/s)");
@@ -414,22 +418,22 @@ void bind_link(py::module_& m) {
   py::class_<firmware::FirmwareEmulator>(m, "Emulator",
                                          "The Mega firmware's core and the robot's actuators in simulated time (docs/firmware.md): "
                                          "receive() the host's bytes, advance() the clock, take_output() the replies")
-      .def(py::init([](const VehicleProfile& v, int watchdog_ms, double telemetry_hz, const std::optional<std::vector<int>>& home,
-                       const std::optional<double>& estop_at_s) {
+      .def(py::init([](const VehicleProfile& v, const py::object& watchdog_ms, const py::object& telemetry_hz, const py::object& home,
+                       const py::object& estop_at_s) {
              return firmware::FirmwareEmulator(v, emulator_options(watchdog_ms, telemetry_hz, home, estop_at_s), 0);
            }),
            py::arg("vehicle"), py::arg("watchdog_ms") = 200, py::arg("telemetry_hz") = 50.0, py::arg("home_switch_steps") = py::none(),
            py::arg("estop_at_s") = py::none())
       .def(
           "receive",
-          [](firmware::FirmwareEmulator& e, const py::bytes& data, long long now_ms) {
-            const std::string b = data;
+          [](firmware::FirmwareEmulator& e, const py::object& data, const py::object& now_ms) {
+            const std::string b = bytes_of(data, "data");
             e.receive(reinterpret_cast<const std::uint8_t*>(b.data()), b.size(), ms_of(now_ms));
           },
           py::arg("data"), py::arg("now_ms"))
       .def(
           "advance",
-          [](firmware::FirmwareEmulator& e, long long now_ms) {
+          [](firmware::FirmwareEmulator& e, const py::object& now_ms) {
             const std::uint32_t t = ms_of(now_ms);
             py::gil_scoped_release release;
             e.advance(t);
@@ -447,7 +451,9 @@ void bind_link(py::module_& m) {
       .def_property_readonly("watchdog_ms", &firmware::FirmwareEmulator::watchdog_ms)
       .def_property_readonly("frames_received", &firmware::FirmwareEmulator::frames_received)
       .def_property_readonly("decode_errors", &firmware::FirmwareEmulator::decode_errors)
-      .def("set_estop", &firmware::FirmwareEmulator::set_estop, py::arg("pressed"));
+      .def(
+          "set_estop", [](firmware::FirmwareEmulator& e, const py::object& pressed) { e.set_estop(value_of<bool>(pressed, "set_estop: pressed")); },
+          py::arg("pressed"));
 
   py::class_<PtyEmulator>(m, "PtyEmulator", "The emulator served on a pseudo-terminal in real time (rowpilot emulate --pty)")
       .def_property_readonly("path", &PtyEmulator::path)
@@ -459,9 +465,10 @@ void bind_link(py::module_& m) {
       .def("__exit__", [](PtyEmulator& e, const py::args&) { e.stop(); });
   m.def(
       "emulate",
-      [](const VehicleProfile& v, int watchdog_ms, double telemetry_hz, const std::optional<std::vector<int>>& home,
-         const std::optional<double>& estop_at_s, const std::string& link_path) {
-        return std::make_unique<PtyEmulator>(v, emulator_options(watchdog_ms, telemetry_hz, home, estop_at_s), link_path);
+      [](const VehicleProfile& v, const py::object& watchdog_ms, const py::object& telemetry_hz, const py::object& home,
+         const py::object& estop_at_s, const py::object& link_path) {
+        return std::make_unique<PtyEmulator>(v, emulator_options(watchdog_ms, telemetry_hz, home, estop_at_s),
+                                             link_path.is_none() ? std::string() : path_of(link_path, "emulate: link").string());
       },
       py::arg("vehicle"), py::arg("watchdog_ms") = 200, py::arg("telemetry_hz") = 50.0, py::arg("home_switch_steps") = py::none(),
       py::arg("estop_at_s") = py::none(), py::arg("link") = "",

@@ -25,9 +25,11 @@ namespace {
 
 using Doubles = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
-// An n x k array of doubles, or BadInput naming `what`.
-Doubles rows_of(const Doubles& a, py::ssize_t k, const char* what) {
-  if (a.ndim() != 2 || a.shape(1) != k) {
+// An n x k array of doubles (anything numpy converts: lists, other dtypes),
+// or BadInput naming `what`.
+Doubles rows_of(const py::object& o, py::ssize_t k, const char* what) {
+  const Doubles a = Doubles::ensure(o);
+  if (!a || a.ndim() != 2 || a.shape(1) != k) {
     throw Error(ErrorKind::bad_input, std::string(what) + " must be an n x " + std::to_string(k) + " array");
   }
   return a;
@@ -36,7 +38,7 @@ Doubles rows_of(const Doubles& a, py::ssize_t k, const char* what) {
 // rowpilot.ik: n x 3 twists (vx, vy, omega) -> n x 4 angles, n x 4 speeds,
 // n booleans (a setting within the limits), each row's wheels flipped
 // nearest the previous row's angles (a trajectory's order).
-py::tuple ik(const VehicleProfile& v, const Doubles& twists_in) {
+py::tuple ik(const VehicleProfile& v, const py::object& twists_in) {
   const Doubles twists = rows_of(twists_in, 3, "twists");
   const py::ssize_t n = twists.shape(0);
   Doubles angles({n, py::ssize_t{4}}), speeds({n, py::ssize_t{4}});
@@ -63,7 +65,7 @@ py::tuple ik(const VehicleProfile& v, const Doubles& twists_in) {
 }
 
 // rowpilot.fk: n x 4 angles and speeds -> n x 3 least-squares twists and n rms residuals.
-py::tuple fk(const VehicleProfile& v, const Doubles& angles_in, const Doubles& speeds_in) {
+py::tuple fk(const VehicleProfile& v, const py::object& angles_in, const py::object& speeds_in) {
   const Doubles angles = rows_of(angles_in, 4, "angles"), speeds = rows_of(speeds_in, 4, "speeds");
   if (angles.shape(0) != speeds.shape(0)) throw Error(ErrorKind::bad_input, "angles and speeds must have as many rows");
   const py::ssize_t n = angles.shape(0);
@@ -87,7 +89,12 @@ py::tuple fk(const VehicleProfile& v, const Doubles& angles_in, const Doubles& s
 }
 
 // rowpilot.paper_eds: the paper's eq. (1)-(4) for one command, or None where eq. (1) is undefined.
-py::object paper(const VehicleProfile& v, double speed_mps, double delta_front_rad, double delta_rear_rad) {
+py::object paper(const VehicleProfile& v, const py::object& speed, const py::object& front, const py::object& rear) {
+  const double speed_mps = value_of<double>(speed, "paper_eds: speed_mps"), delta_front_rad = value_of<double>(front, "paper_eds: delta_front_rad"),
+               delta_rear_rad = value_of<double>(rear, "paper_eds: delta_rear_rad");
+  if (!std::isfinite(speed_mps) || !std::isfinite(delta_front_rad) || !std::isfinite(delta_rear_rad)) {
+    throw Error(ErrorKind::bad_input, "paper_eds: the speed and both angles must be finite");
+  }
   const auto r = paper_eds(v.geometry, speed_mps, delta_front_rad, delta_rear_rad);
   if (!r) return py::none();
   py::dict d;
@@ -124,9 +131,14 @@ PYBIND11_MODULE(_rowpilot, m) {
   });
 
   py::class_<VehicleProfile>(m, "Vehicle", "A vehicle profile (docs/vehicle-profile.md)")
-      .def_static("load", [](const std::filesystem::path& path) { return load_vehicle_profile(path); }, py::arg("path"),
+      .def_static("load", [](const py::object& path) { return load_vehicle_profile(path_of(path, "Vehicle.load: path")); }, py::arg("path"),
                   "Loads and validates a vehicle profile YAML file; BadInput naming the file and field otherwise")
-      .def_static("from_yaml", &parse_vehicle_profile, py::arg("text"), py::arg("source") = "<string>",
+      .def_static(
+          "from_yaml",
+          [](const py::object& text, const py::object& source) {
+            return parse_vehicle_profile(value_of<std::string>(text, "Vehicle.from_yaml: text"), value_of<std::string>(source, "Vehicle.from_yaml: source"));
+          },
+          py::arg("text"), py::arg("source") = "<string>",
                   "A vehicle profile from YAML text; BadInput naming `source` and the field otherwise")
       .def_property_readonly("name", [](const VehicleProfile& v) { return v.name; })
       .def_property_readonly("wheelbase_m", [](const VehicleProfile& v) { return v.geometry.wheelbase_m; })

@@ -9,6 +9,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
@@ -105,15 +106,12 @@ py::list rows_of(const maps::Field& field, const Positions& at) {
 py::list lanes_of(const maps::FieldLayout& layout, const Positions& at) {
   py::list out;
   for (const maps::Lane& l : layout.lanes) {
-    py::dict p;
-    p["lane_kind"] = maps::to_string(l.kind);
-    p["length_m"] = maps::length_m(l.centre);
-    p["spacing_m"] = l.spacing_m;
-    p["corridor_half_width_m"] = l.corridor_half_width_m;
-    p["left_row"] = l.left_row;
-    p["right_row"] = l.right_row;
-    p["headland_depth_start_m"] = l.headland_depth_start_m;
-    p["headland_depth_end_m"] = l.headland_depth_end_m;
+    // map info's lane, its kind as lane_kind (the feature's kind is "lane").
+    nlohmann::json j = pipeline::lane_json(l);
+    j["lane_kind"] = j["kind"];
+    j.erase("kind");
+    j.erase("id");
+    const py::dict p = json_value(j);
     out.append(feature("lane", l.id, geometry("LineString", at.line(l.centre)), p));
   }
   return out;
@@ -162,59 +160,50 @@ py::dict collection(const PyField& f, const std::string& frame) {
   return out;
 }
 
-std::shared_ptr<PyField> load_field(const std::filesystem::path& path, const VehicleProfile& vehicle, const std::string& lanes,
-                                    double grid_resolution_m, const std::string& role_attribute,
-                                    const std::map<std::string, std::string>& role_map) {
+std::shared_ptr<PyField> load_field(const py::object& path, const VehicleProfile& vehicle, const py::object& lanes, const py::object& grid,
+                                    const py::object& role_attribute, const py::object& role_map) {
   auto out = std::make_shared<PyField>();
-  const auto placement = maps::parse_lane_placement(lanes);
-  if (!placement) throw Error(ErrorKind::bad_input, "lanes: '" + lanes + "' is not auto, between or straddle");
-  if (!(grid_resolution_m > 0.0 && grid_resolution_m <= 2.0)) throw Error(ErrorKind::bad_input, "grid_resolution_m must be in (0, 2.0]");
+  const std::string placement_name = value_of<std::string>(lanes, "Field.load: lanes");
+  const auto placement = maps::parse_lane_placement(placement_name);
+  if (!placement) throw Error(ErrorKind::bad_input, "Field.load: lanes: '" + placement_name + "' is not auto, between or straddle");
   out->lanes.placement = *placement;
-  out->lanes.grid_resolution_m = grid_resolution_m;
+  out->lanes.grid_resolution_m = value_of<double>(grid, "Field.load: grid_resolution_m");
+  if (!(out->lanes.grid_resolution_m > 0.0 && out->lanes.grid_resolution_m <= 2.0)) {
+    throw Error(ErrorKind::bad_input, "Field.load: grid_resolution_m must be in (0, 2] m");
+  }
   maps::FieldLoadOptions load;
-  load.role_attribute = role_attribute;
-  load.role_map = role_map;
+  load.role_attribute = value_of<std::string>(role_attribute, "Field.load: role_attribute");
+  load.role_map = value_of<std::map<std::string, std::string>>(role_map, "Field.load: role_map");
+  const std::filesystem::path file = path_of(path, "Field.load: path");
   py::gil_scoped_release release;
-  out->prepared = pipeline::prepare_field(path, vehicle, out->lanes, load);
+  out->prepared = pipeline::prepare_field(file, vehicle, out->lanes, load);
   return out;
 }
 
-void check_range(double v, double lo, double hi, const char* name) {
-  if (!(v >= lo && v <= hi)) {
-    throw Error(ErrorKind::bad_input, std::string(name) + " must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-  }
-}
-
 std::size_t budget(const py::handle& value, std::size_t lo, const char* name) {
-  const auto v = value.cast<long long>();
-  if (v < static_cast<long long>(lo) || v > 100000000) {
-    throw Error(ErrorKind::bad_input, std::string(name) + " must be in [" + std::to_string(lo) + ", 100000000] collision checks");
-  }
-  return static_cast<std::size_t>(v);
+  return static_cast<std::size_t>(integer_of(value, std::string(name) + " (collision checks)", static_cast<long long>(lo), 100000000));
 }
 
 Pose2 pose_of(const py::handle& value, const char* name) {
-  const auto v = value.cast<std::vector<double>>();
+  const auto v = value_of<std::vector<double>>(value, name);
   if (v.size() != 3 || !std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2])) {
     throw Error(ErrorKind::bad_input, std::string(name) + " must be (x_m, y_m, yaw_rad), finite, in the field frame");
   }
   return {v[0], v[1], wrap_to_pi(v[2])};
 }
 
-std::string text_of(const py::handle& value) { return value.cast<std::string>(); }
-
 // The speeds and accelerations plan and smooth share, as MotionLimits.
 bool motion_option(const std::string& key, const py::handle& value, planner::MotionLimits& limits, double& lane_speed_mps) {
   if (key == "lane_speed_mps") {
-    lane_speed_mps = value.cast<double>();
+    lane_speed_mps = value_of<double>(value, key);
     if (!(lane_speed_mps > 0.0 && lane_speed_mps <= 20.0)) throw Error(ErrorKind::bad_input, "lane_speed_mps must be in (0, 20.0]");
   } else if (key == "transition_speed_mps") {
-    limits.transition_speed_mps = value.cast<double>();
+    limits.transition_speed_mps = value_of<double>(value, key);
     if (!(limits.transition_speed_mps > 0.0 && limits.transition_speed_mps <= 20.0)) {
       throw Error(ErrorKind::bad_input, "transition_speed_mps must be in (0, 20.0]");
     }
   } else if (key == "lateral_accel_mps2") {
-    limits.max_lateral_accel_mps2 = value.cast<double>();
+    limits.max_lateral_accel_mps2 = value_of<double>(value, key);
     if (!(limits.max_lateral_accel_mps2 > 0.0 && limits.max_lateral_accel_mps2 <= 20.0)) {
       throw Error(ErrorKind::bad_input, "lateral_accel_mps2 must be in (0, 20.0]");
     }
@@ -240,21 +229,21 @@ PyPlanJob plan_job(const VehicleProfile& vehicle, const py::kwargs& kw) {
     const std::string key = py::str(key_handle);
     if (motion_option(key, value, o.limits, o.lane_speed_mps)) continue;
     if (key == "pattern") {
-      const auto p = planner::parse_pattern(text_of(value));
-      if (!p) throw Error(ErrorKind::bad_input, "pattern: '" + text_of(value) + "' is not snake, skip:K (K >= 1) or optimal");
+      const auto p = planner::parse_pattern(value_of<std::string>(value, key));
+      if (!p) throw Error(ErrorKind::bad_input, "pattern: '" + value_of<std::string>(value, key) + "' is not snake, skip:K (K >= 1) or optimal");
       o.pattern = *p;
     } else if (key == "headland_mode") {
-      const auto m = planner::parse_headland_mode(text_of(value));
-      if (!m) throw Error(ErrorKind::bad_input, "headland_mode: '" + text_of(value) + "' is not auto, uturn, crab or pivot");
+      const auto m = planner::parse_headland_mode(value_of<std::string>(value, key));
+      if (!m) throw Error(ErrorKind::bad_input, "headland_mode: '" + value_of<std::string>(value, key) + "' is not auto, uturn, crab or pivot");
       o.transition.mode = *m;
     } else if (key == "reverse") {
-      if (!value.is_none()) reverse = text_of(value);
+      if (!value.is_none()) reverse = value_of<std::string>(value, key);
     } else if (key == "max_reverse_m") {
-      if (!value.is_none()) max_reverse_m = value.cast<double>();
+      if (!value.is_none()) max_reverse_m = number_in(value, key, 0.0, 1000.0, "m");
     } else if (key == "seed") {
-      o.seed = value.cast<std::uint64_t>();
+      o.seed = static_cast<std::uint64_t>(integer_of(value, key, 0, std::numeric_limits<long long>::max()));
     } else if (key == "spacing_m") {
-      o.sample_spacing_m = value.cast<double>();
+      o.sample_spacing_m = value_of<double>(value, key);
       if (!(o.sample_spacing_m > 0.0 && o.sample_spacing_m <= 5.0)) throw Error(ErrorKind::bad_input, "spacing_m must be in (0, 5.0]");
     } else if (key == "ompl_budget") {
       o.transition.ompl_collision_checks = budget(value, 1, "ompl_budget");
@@ -263,16 +252,15 @@ PyPlanJob plan_job(const VehicleProfile& vehicle, const py::kwargs& kw) {
     } else if (key == "transit_budget") {
       o.transit_collision_checks = budget(value, 0, "transit_budget");
     } else if (key == "time_limit_s") {
-      o.time_limit_s = value.cast<double>();
-      check_range(o.time_limit_s, 0.0, 1e6, "time_limit_s");
+      o.time_limit_s = number_in(value, key, 0.0, 1e6, "s (0: none)");
     } else if (key == "allow_partial") {
-      o.allow_partial = value.cast<bool>();
+      o.allow_partial = value_of<bool>(value, key);
     } else if (key == "start") {
       if (!value.is_none()) o.start = pose_of(value, "start");
     } else if (key == "end") {
       if (!value.is_none()) o.end = pose_of(value, "end");
     } else if (key == "smooth") {
-      if (!value.cast<bool>()) out.job.smooth.reset();
+      if (!value_of<bool>(value, key)) out.job.smooth.reset();
     } else if (key == "progress") {
       if (!value.is_none() && !PyCallable_Check(value.ptr())) throw Error(ErrorKind::bad_input, "progress must be callable(done, total) or None");
       out.progress = py::reinterpret_borrow<py::object>(value);
@@ -288,7 +276,6 @@ PyPlanJob plan_job(const VehicleProfile& vehicle, const py::kwargs& kw) {
     d.reverse = *use;
   }
   if (max_reverse_m) {
-    check_range(*max_reverse_m, 0.0, 1000.0, "max_reverse_m");
     if (!reverse) d.reverse = ReverseUse::transitions;
     if (d.reverse != ReverseUse::transitions) throw Error(ErrorKind::bad_input, "max_reverse_m goes with reverse='transitions'");
     d.max_reverse_m = *max_reverse_m;
@@ -437,13 +424,15 @@ py::dict columns(const planner::Trajectory& t) {
 
 template <class F>
 auto with_progress(const py::object& progress, F run) {
-  // Called from the planning thread without the GIL: take it for the callback;
-  // an exception it raises ends the plan and reaches the caller.
+  // Called from this thread with the GIL released: the callback takes it
+  // while it runs. It holds the callable by a bare pointer (the caller's
+  // keyword arguments keep it alive), so that copying the hook needs no GIL;
+  // an exception the callable raises ends the plan and reaches the caller.
   std::function<void(std::size_t, std::size_t)> hook;
   if (!progress.is_none()) {
-    hook = [progress](std::size_t done, std::size_t total) {
+    hook = [callable = progress.ptr()](std::size_t done, std::size_t total) {
       py::gil_scoped_acquire gil;
-      progress(done, total);
+      py::handle{callable}(done, total);
     };
   }
   py::gil_scoped_release release;
@@ -535,7 +524,7 @@ void bind_plans(py::module_& m) {
         PyPlanJob job = plan_job(field.prepared.vehicle, kw);
         const pipeline::FieldPlan r = with_progress(job.progress, [&](std::function<void(std::size_t, std::size_t)> hook) {
           job.job.plan.progress = std::move(hook);
-          return pipeline::plan_field(field.prepared, job.job);
+          return pipeline::plan_field(field.prepared, job.job, {"time_limit_s", "allow_partial=True"});
         });
         const double planning_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         return py::make_tuple(r.plan.trajectory, report_dict(field.prepared, r, job.job.plan.limits, planning_s));

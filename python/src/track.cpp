@@ -8,6 +8,7 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -23,33 +24,31 @@ using namespace rowpilot;
 
 namespace {
 
-py::object json_value(const nlohmann::json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
-
-void in_range(double v, double lo, double hi, const char* name) {
-  if (!(v >= lo && v <= hi)) {
-    throw Error(ErrorKind::bad_input, std::string(name) + " must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-  }
-}
-
 // The simulated conditions from keyword arguments (SI: metres, seconds,
 // radians, fractions), with the CLI's ranges. `given`: whether any was.
-tracker::SimOptions conditions(const py::kwargs& kw, std::uint64_t seed, bool& given) {
+tracker::SimOptions conditions(const py::kwargs& kw, const char* call, std::uint64_t seed, bool& given) {
   tracker::SimOptions o;
   o.seed = seed;
   given = false;
-  const auto take = [&](const char* key, double lo, double hi, double& out) {
+  const auto take = [&](const char* key, double lo, double hi, const char* unit, double& out) {
     if (!kw.contains(key) || kw[key].is_none()) return;
-    out = kw[key].cast<double>();
-    in_range(out, lo, hi, key);
+    out = number_in(kw[key], std::string(call) + ": " + key, lo, hi, unit);
     given = true;
   };
-  take("noise", 0.0, 10.0, o.pose_noise_m);
-  take("heading_noise", 0.0, deg_to_rad(45.0), o.heading_noise_rad);
-  take("slip", 0.0, 0.9, o.slip_longitudinal);
-  take("lateral_slip", -0.5, 0.5, o.slip_lateral);
-  take("latency", 0.0, 2.0, o.latency_s);
-  if (kw.contains("perfect_actuators")) o.perfect_actuators = kw["perfect_actuators"].cast<bool>(), given = given || o.perfect_actuators;
+  take("noise", 0.0, 10.0, "m", o.pose_noise_m);
+  take("heading_noise", 0.0, deg_to_rad(45.0), "rad", o.heading_noise_rad);
+  take("slip", 0.0, 0.9, "", o.slip_longitudinal);
+  take("lateral_slip", -0.5, 0.5, "", o.slip_lateral);
+  take("latency", 0.0, 2.0, "s", o.latency_s);
+  if (kw.contains("perfect_actuators")) {
+    o.perfect_actuators = value_of<bool>(kw["perfect_actuators"], std::string(call) + ": perfect_actuators");
+    given = given || o.perfect_actuators;
+  }
   return o;
+}
+
+std::uint64_t seed_of(const py::object& seed, const char* call) {
+  return static_cast<std::uint64_t>(integer_of(seed, std::string(call) + ": seed", 0, std::numeric_limits<long long>::max()));
 }
 
 // The controllers' gains: TrackerGains' fields by name, each finite and > 0.
@@ -61,20 +60,21 @@ tracker::TrackerGains gains_of(const py::object& d) {
                                                     {"k_stanley", &g.k_stanley},               {"min_speed_mps", &g.min_speed_mps},
                                                     {"end_tolerance_m", &g.end_tolerance_m},   {"resteer_tolerance_rad", &g.resteer_tolerance_rad},
                                                     {"pivot_tolerance_rad", &g.pivot_tolerance_rad}};
-  for (const auto& [key_handle, value] : d.cast<py::dict>()) {
+  for (const auto& [key_handle, value] : value_of<py::dict>(d, "gains")) {
     const std::string key = py::str(key_handle);
     double* target = nullptr;
     for (const auto& [name, field] : fields) {
       if (key == name) target = field;
     }
     if (target == nullptr) throw Error(ErrorKind::bad_input, "gains: unknown gain '" + key + "' (docs/tracker.md, \"Gains\")");
-    *target = value.cast<double>();
+    *target = value_of<double>(value, "gains: " + key);
     if (!(std::isfinite(*target) && *target > 0.0 && *target <= 1000.0)) throw Error(ErrorKind::bad_input, "gains: " + key + " must be in (0, 1000]");
   }
   return g;
 }
 
-tracker::ControllerKind controller_of(const std::string& name) {
+tracker::ControllerKind controller_of(const py::handle& value) {
+  const std::string name = value_of<std::string>(value, "controller");
   const auto k = tracker::parse_controller(name);
   if (!k) throw Error(ErrorKind::bad_input, "controller: '" + name + "' is not 4ws, pure-pursuit or stanley");
   return *k;
@@ -115,17 +115,15 @@ py::dict log_arrays(const tracker::RunResult& r) {
   return out;
 }
 
-py::dict track(const planner::Trajectory& plan, const VehicleProfile& vehicle, const std::string& controller, std::uint64_t seed,
-               double rate_hz, const py::object& gains, double time_limit_factor, const py::kwargs& kw) {
+py::dict track(const planner::Trajectory& plan, const VehicleProfile& vehicle, const py::object& controller, const py::object& seed,
+               const py::object& rate_hz, const py::object& gains, const py::object& time_limit_factor, const py::kwargs& kw) {
   only(kw, {}, "track");
   if (plan.samples.size() < 2) throw Error(ErrorKind::bad_input, "track: the trajectory has fewer than 2 samples");
   bool given = false;
-  const tracker::SimOptions so = conditions(kw, seed, given);
-  in_range(rate_hz, 1.0, 1000.0, "rate_hz");
-  in_range(time_limit_factor, 1.0, 100.0, "time_limit_factor");
+  const tracker::SimOptions so = conditions(kw, "track", seed_of(seed, "track"), given);
   tracker::RunOptions ro;
-  ro.control_hz = rate_hz;
-  ro.time_limit_factor = time_limit_factor;
+  ro.control_hz = number_in(rate_hz, "track: rate_hz", 1.0, 1000.0, "Hz");
+  ro.time_limit_factor = number_in(time_limit_factor, "track: time_limit_factor", 1.0, 100.0);
   const tracker::TrackerGains g = gains_of(gains);
   const tracker::ControllerKind kind = controller_of(controller);
   tracker::RunResult r;
@@ -139,25 +137,30 @@ py::dict track(const planner::Trajectory& plan, const VehicleProfile& vehicle, c
   return out;
 }
 
-py::dict bench_default(const VehicleProfile& vehicle, const std::vector<std::string>& controllers, std::uint64_t seed, double rate_hz,
-                       const py::object& gains, const py::object& progress, bool logs, const py::kwargs& kw) {
+py::dict bench_default(const VehicleProfile& vehicle, const py::object& controllers, const py::object& seed_value, const py::object& rate_hz,
+                       const py::object& gains, const py::object& progress, const py::object& logs_value, const py::kwargs& kw) {
   only(kw, {}, "bench");
   bool given = false;
-  const tracker::SimOptions sim = conditions(kw, seed, given);
+  const std::uint64_t seed = seed_of(seed_value, "bench");
+  const tracker::SimOptions sim = conditions(kw, "bench", seed, given);
   const tracker::SimOptions so = given ? sim : pipeline::default_bench_conditions(seed);
-  in_range(rate_hz, 1.0, 1000.0, "rate_hz");
+  const bool logs = value_of<bool>(logs_value, "bench: logs");
   pipeline::BenchSetup setup;
-  setup.run.control_hz = rate_hz;
+  setup.run.control_hz = number_in(rate_hz, "bench: rate_hz", 1.0, 1000.0, "Hz");
   setup.gains = gains_of(gains);
-  if (!controllers.empty()) {
+  if (!controllers.is_none()) {
     setup.controllers.clear();
-    for (const std::string& c : controllers) setup.controllers.push_back(controller_of(c));
+    if (py::isinstance<py::str>(controllers)) throw Error(ErrorKind::bad_input, "bench: controllers must be a list of names, not a str");
+    for (const py::handle c : value_of<py::sequence>(controllers, "bench: controllers")) setup.controllers.push_back(controller_of(c));
+    if (setup.controllers.empty()) throw Error(ErrorKind::bad_input, "bench: controllers is empty (None: all three)");
   }
+  if (!progress.is_none() && !PyCallable_Check(progress.ptr())) throw Error(ErrorKind::bad_input, "bench: progress must be callable(done, total) or None");
   std::function<void(const pipeline::BenchSuite&, const pipeline::BenchRun&, std::size_t, std::size_t)> hook;
   if (!progress.is_none()) {
-    hook = [progress](const pipeline::BenchSuite&, const pipeline::BenchRun&, std::size_t done, std::size_t total) {
+    // A bare pointer, as plan's progress (plan.cpp): the caller's argument keeps it alive.
+    hook = [callable = progress.ptr()](const pipeline::BenchSuite&, const pipeline::BenchRun&, std::size_t done, std::size_t total) {
       py::gil_scoped_acquire gil;
-      progress(done, total);
+      py::handle{callable}(done, total);
     };
   }
   pipeline::BenchSuite suite;
@@ -185,7 +188,8 @@ py::dict bench_default(const VehicleProfile& vehicle, const std::vector<std::str
 }
 
 // The paper's bench (wheels off the ground): each Table 2 sample, both mappings.
-py::dict bench_paper(const VehicleProfile& vehicle, std::uint64_t seed) {
+py::dict bench_paper(const VehicleProfile& vehicle, const py::object& seed_value) {
+  const std::uint64_t seed = seed_of(seed_value, "bench");
   tracker::PaperBench b;
   {
     py::gil_scoped_release release;
@@ -225,7 +229,7 @@ py::dict bench_paper(const VehicleProfile& vehicle, std::uint64_t seed) {
 void bind_tracking(py::module_& m) {
   m.def("_track", &track, py::arg("trajectory"), py::arg("vehicle"), py::arg("controller") = "4ws", py::arg("seed") = 1,
         py::arg("rate_hz") = 50.0, py::arg("gains") = py::none(), py::arg("time_limit_factor") = 3.0);
-  m.def("_bench_default", &bench_default, py::arg("vehicle"), py::arg("controllers") = std::vector<std::string>{}, py::arg("seed") = 1,
+  m.def("_bench_default", &bench_default, py::arg("vehicle"), py::arg("controllers") = py::none(), py::arg("seed") = 1,
         py::arg("rate_hz") = 50.0, py::arg("gains") = py::none(), py::arg("progress") = py::none(), py::arg("logs") = false);
   m.def("_bench_paper", &bench_paper, py::arg("vehicle"), py::arg("seed") = 1);
 }

@@ -820,6 +820,7 @@ TEST(CliBench, RunsTheSuiteAndThePaperBench) {
     EXPECT_GE(paths, 12u) << c;
   }
   EXPECT_EQ(rowpilot("bench --vehicle " + kVehicle + " --suite nope").exit_code, 2);
+  EXPECT_EQ(rowpilot("bench --vehicle " + kVehicle + " --rate 0.5").exit_code, 2);
   std::filesystem::remove_all(dir);
 }
 

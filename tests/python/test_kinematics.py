@@ -6,7 +6,10 @@ import math
 import numpy as np
 import pytest
 
+import json
+
 import rowpilot
+from conftest import ROOT, run_cli
 
 
 def test_a_profile_loads_and_a_bad_one_names_the_file(prototype, tmp_path):
@@ -50,11 +53,36 @@ def test_the_eds_table_of_the_readme(prototype):
     paper = rowpilot.paper_eds(prototype, 2.778, delta, delta)
     np.testing.assert_allclose(paper["speeds_mps"], [2.7991, 2.7674, 2.7991, 2.7674], atol=5e-5)
     assert rowpilot.paper_eds(prototype, 2.778, delta, 0.0) is None  # eq. (1) is undefined
+    with pytest.raises(rowpilot.BadInput, match="finite"):
+        rowpilot.paper_eds(prototype, math.nan, delta, delta)
+    with pytest.raises(rowpilot.BadInput, match="speed_mps"):
+        rowpilot.paper_eds(prototype, "fast", delta, delta)
+
+
+def test_the_eds_table_is_the_clis(prototype):
+    # rowpilot eds --mode counter-phase --speed 2.778 --steer 15 --model both --format json: both mappings, unrounded.
+    printed = run_cli("eds", "--vehicle", ROOT / "examples/vehicles/paper_prototype.yaml", "--mode", "counter-phase", "--speed", "2.778",
+                      "--steer", "15", "--model", "both", "--format", "json")
+    exact, paper = (json.loads(line) for line in printed.splitlines())
+    wheels = ("fl", "fr", "rl", "rr")
+    t = exact["twist"]
+    angles, speeds, ok = rowpilot.ik(prototype, [[t["vx_mps"], t["vy_mps"], t["omega_radps"]]])
+    assert ok[0] and exact["feasible"]
+    np.testing.assert_allclose(np.degrees(angles[0]), [exact["wheels"][w]["angle_deg"] for w in wheels], rtol=1e-12)
+    np.testing.assert_allclose(speeds[0], [exact["wheels"][w]["speed_mps"] for w in wheels], rtol=1e-12)
+    delta = math.radians(15.0)
+    mine = rowpilot.paper_eds(prototype, 2.778, delta, delta)
+    np.testing.assert_allclose(mine["speeds_mps"], [paper["wheels"][w]["speed_mps"] for w in wheels], rtol=1e-12)
+    np.testing.assert_allclose(np.degrees(mine["angles_rad"]), [paper["wheels"][w]["angle_deg"] for w in wheels], rtol=1e-12)
 
 
 def test_arrays_of_the_wrong_shape_are_bad_input(prototype):
     with pytest.raises(rowpilot.BadInput, match="n x 3"):
         rowpilot.ik(prototype, np.zeros((5, 2)))
+    with pytest.raises(rowpilot.BadInput, match="n x 3"):
+        rowpilot.ik(prototype, [["a", "b", "c"]])
+    # Lists and other dtypes are arrays.
+    np.testing.assert_array_equal(rowpilot.ik(prototype, np.ones((2, 3), dtype=np.float32))[0], rowpilot.ik(prototype, [[1, 1, 1]] * 2)[0])
     with pytest.raises(rowpilot.BadInput, match="as many rows"):
         rowpilot.fk(prototype, np.zeros((5, 4)), np.zeros((4, 4)))
     angles, speeds, ok = rowpilot.ik(prototype, [[math.nan, 0.0, 0.0]])

@@ -5,6 +5,8 @@ report, progress, bad options."""
 
 import json
 import math
+import os
+import stat
 
 import numpy as np
 import pytest
@@ -80,6 +82,14 @@ def test_plan_save_load_round_trip_and_numpy(example, tmp_path):
             assert list(a[name]) == column
         else:
             np.testing.assert_allclose(a[name], column, rtol=1e-9, atol=1e-9)
+    # And back: the same trajectory; a broken array names what is wrong.
+    assert rowpilot.Trajectory.from_numpy(a, vehicle=t.vehicle).to_json() == t.to_json()
+    bad = a.copy()
+    bad["t_s"][5] = bad["t_s"][4] - 1.0
+    with pytest.raises(rowpilot.BadInput, match="sample 5: t = .* is earlier than the sample before"):
+        rowpilot.Trajectory.from_numpy(bad)
+    with pytest.raises(rowpilot.BadInput, match="no column"):
+        rowpilot.Trajectory.from_numpy(np.zeros(3))
     path = tmp_path / "plan.json"
     t.save(path)
     back = rowpilot.Trajectory.load(path)
@@ -87,6 +97,11 @@ def test_plan_save_load_round_trip_and_numpy(example, tmp_path):
     t.save(tmp_path / "plan.csv")
     assert (tmp_path / "plan.csv").read_text() == t.to_csv()
     assert not list(tmp_path.glob(".rowpilot-*"))  # no temporary left
+    umask = os.umask(0)
+    os.umask(umask)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~umask  # as the CLI's outputs, not mkstemp's 0600
+    with pytest.raises(rowpilot.BadInput, match="missing/plan.json: cannot write output"):
+        t.save(tmp_path / "missing/plan.json")
 
 
 def test_the_plan_is_the_clis(example, tmp_path):
@@ -135,6 +150,12 @@ def test_smooth_is_the_clis_smooth(example, tmp_path):
         rowpilot.smooth(example, raw, seed=2)
 
 
+def test_the_default_vehicle_is_the_papers_prototype(example, prototype):
+    default = rowpilot.Field.load(EXAMPLE)
+    assert default.vehicle.name == prototype.name == rowpilot.Vehicle.paper_prototype().name
+    assert rowpilot.plan(default).to_json() == rowpilot.plan(example).to_json()
+
+
 def test_another_vehicle_derives_the_lanes_again(example, prototype):
     wide = rowpilot.Vehicle.from_yaml(PROFILE.read_text().replace("footprint_width_m: 0.6", "footprint_width_m: 0.9"), "wide.yaml")
     assert wide.footprint_width_m == pytest.approx(0.9)
@@ -167,7 +188,8 @@ def test_bad_options_and_files_raise_the_exit_codes_exceptions(example, prototyp
     with pytest.raises(rowpilot.BadInput, match="max_reverse_m goes with reverse='transitions'"):
         rowpilot.plan(example, reverse="never", max_reverse_m=3)
     for key, value in [("lane_speed_mps", 0.0), ("lane_speed_mps", float("nan")), ("ompl_budget", 0), ("spacing_m", 9.0),
-                       ("time_limit_s", -1.0), ("start", (0.0, float("inf"), 0.0)), ("pattern", "skip:0")]:
+                       ("time_limit_s", -1.0), ("start", (0.0, float("inf"), 0.0)), ("pattern", "skip:0"),
+                       ("lane_speed_mps", "fast"), ("seed", "one"), ("start", (1.0, 2.0)), ("ompl_budget", 1.5e3)]:
         with pytest.raises(rowpilot.BadInput, match=key):
             rowpilot.plan(example, **{key: value})
     with pytest.raises(rowpilot.Infeasible):

@@ -91,16 +91,33 @@ def test_every_type_round_trips_and_the_decoder_resynchronises():
 def test_bad_frames_are_refused_naming_the_field(prototype):
     with pytest.raises(rowpilot.BadInput, match="type 'teleport'"):
         protocol.encode({"type": "teleport"})
-    with pytest.raises(rowpilot.BadInput, match="setpoint: angle = 40000 does not fit"):
+    with pytest.raises(rowpilot.BadInput, match="setpoint: angle = 40000 is outside -32768 .. 32767"):
         protocol.encode({"type": "setpoint", "angle": [0, 40000, 0, 0]})
     with pytest.raises(rowpilot.BadInput, match="unknown field 'speeds'"):
         protocol.encode({"type": "setpoint", "speeds": [0, 0, 0, 0]})
     with pytest.raises(rowpilot.BadInput, match="seq"):
         protocol.encode({"type": "heartbeat", "seq": 70000})
+    with pytest.raises(rowpilot.BadInput, match="heartbeat: time_ms must be an integer, not a float"):
+        protocol.encode({"type": "heartbeat", "time_ms": 1.5})
+    # numpy integers are integers.
+    assert protocol.decode(protocol.encode({"type": "setpoint", "angle": np.array([1, -2, 3, -4], dtype=np.int16)}))[0]["angle"] == [1, -2, 3, -4]
     with pytest.raises(rowpilot.BadInput, match="fit"):
         protocol.setpoint(prototype, "counter-phase", [0.0] * 4, [1000.0] * 4)
     with pytest.raises(rowpilot.BadInput, match="mode"):
         protocol.setpoint(prototype, "sideways", [0.0] * 4, [0.0] * 4)
+    with pytest.raises(rowpilot.BadInput, match="data must be bytes"):
+        protocol.decode(5)
+    with pytest.raises(rowpilot.BadInput, match="encode: frame"):
+        protocol.encode([("type", "stop")])
+    with pytest.raises(rowpilot.BadInput, match="valid_ms"):
+        protocol.setpoint(prototype, "crab", [0.0] * 4, [0.0] * 4, valid_ms=-1)
+    with pytest.raises(rowpilot.BadInput, match="watchdog_ms"):
+        rowpilot.Emulator(prototype, watchdog_ms="fast")
+    with pytest.raises(rowpilot.BadInput, match="now_ms"):
+        rowpilot.Emulator(prototype).advance(-5)
+    # Any buffer is bytes.
+    line = protocol.encode({"type": "heartbeat", "time_ms": 7})
+    assert protocol.decode(bytearray(line)) == protocol.decode(memoryview(line)) == protocol.decode(line)
     # A frame of a known type with a field out of its range decodes as a drop, not a frame.
     d = protocol.Decoder()
     assert d.feed(protocol.encode({"type": "stop", "reason": 9})) == [] and d.errors == {"bad_payload": 1}

@@ -73,6 +73,11 @@ def test_gains_change_the_run_and_bad_ones_are_refused(planned, prototype):
         rowpilot.track(t, prototype, latency=50)  # seconds, not the CLI's milliseconds
     with pytest.raises(rowpilot.BadInput, match="noise"):
         rowpilot.track(t, prototype, noise=float("nan"))
+    # Wrong types are BadInput too, naming the argument.
+    for key, value in [("seed", -1), ("controller", 3), ("perfect_actuators", "yes"), ("gains", {"k_stanley": "x"}), ("gains", [1]),
+                       ("rate_hz", "fast"), ("time_limit_factor", 0.5), ("slip", "none")]:
+        with pytest.raises(rowpilot.BadInput, match=key if key != "gains" else "gains"):
+            rowpilot.track(t, prototype, **{key: value})
 
 
 def test_the_suite_is_the_clis(prototype, tmp_path):
@@ -91,6 +96,17 @@ def test_the_suite_is_the_clis(prototype, tmp_path):
     assert b.conditions["pose_noise_m"] == 0.02 and b.conditions["latency_s"] == 0.05
 
 
+def test_the_control_rate_is_the_clis_rate(prototype, tmp_path):
+    out = tmp_path / "bench25.json"
+    run_cli("bench", "--vehicle", PROFILE, "--rate", "25", "--out", out)
+    cli = json.loads(out.read_text())["runs"]
+    slow = rowpilot.bench(prototype, rate_hz=25.0)
+    for mine, theirs in zip(slow.runs, cli):
+        assert mine["metrics"] == pytest.approx(theirs["metrics"], rel=1e-12)
+    fast = rowpilot.bench(prototype, rate_hz=50.0)
+    assert [r["metrics"] for r in slow.runs] != [r["metrics"] for r in fast.runs]
+
+
 def test_one_controller_with_its_logs(prototype):
     b = rowpilot.bench(prototype, controllers=["4ws"], logs=True, noise=0.0)
     assert {r["controller"] for r in b.runs} == {"4ws"}
@@ -101,6 +117,10 @@ def test_one_controller_with_its_logs(prototype):
         rowpilot.bench(prototype, suite="nightly")
     with pytest.raises(rowpilot.BadInput, match="unknown option"):
         rowpilot.bench(prototype, wind=3.0)
+    for key, value in [("seed", -1), ("controllers", "4ws"), ("controllers", []), ("controllers", ["mpc"]), ("progress", 3), ("logs", "all")]:
+        with pytest.raises(rowpilot.BadInput, match=key.rstrip("s") if key == "controllers" else key):
+            rowpilot.bench(prototype, **{key: value})
+    assert len(rowpilot.bench(prototype, controllers=("stanley",)).runs) == len(b.runs)
 
 
 def test_the_papers_bench_is_the_clis(prototype, tmp_path):

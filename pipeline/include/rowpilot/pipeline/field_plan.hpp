@@ -7,6 +7,9 @@
 
 #include <filesystem>
 #include <optional>
+#include <string>
+
+#include <nlohmann/json.hpp>
 
 #include "rowpilot/maps/field.hpp"
 #include "rowpilot/maps/field_io.hpp"
@@ -52,10 +55,23 @@ struct FieldPlan {
 // (infeasible) as planner::plan_field does.
 [[nodiscard]] FieldPlan plan_field(const PreparedField& field, const PlanJob& job = {});
 
+// How the caller's user sets the options planning errors name (the CLI's
+// flags, the Python package's keywords).
+struct OptionNames {
+  std::string time_limit = "PlanOptions::time_limit_s";
+  std::string allow_partial = "PlanOptions::allow_partial";
+};
+// plan_field, with the options its errors name as `names` has them.
+[[nodiscard]] FieldPlan plan_field(const PreparedField& field, const PlanJob& job, const OptionNames& names);
+
 // Smooths a trajectory planned on `field` (rowpilot plan --no-smooth, or
 // any trajectory) within `limits`, lanes driven at `options.lane_speed_mps`.
 [[nodiscard]] planner::SmoothResult smooth(const PreparedField& field, const planner::Trajectory& planned, const planner::MotionLimits& limits,
                                            planner::SmootherOptions options = {});
+
+// A lane as `rowpilot map info --format json` lists it (docs/cli.md): id,
+// kind, length, corridor, spacing, rows, headland depths, ends, slot.
+[[nodiscard]] nlohmann::json lane_json(const maps::Lane& lane);
 
 // What a trajectory on `field` demands of the vehicle within `limits`
 // (curvature, clearance, stops, steering rates): the smoothing report's
