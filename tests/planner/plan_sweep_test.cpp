@@ -245,16 +245,25 @@ void check_field(const maps::SyntheticFieldSpec& spec, bool smooth_too, Outcomes
   check_plan(field, layout, plan, geometry, spec.spacing_m, smooth_too);
 }
 
-TEST(PlanSweep, EveryGeneratedFieldIsPlannedOrProvablyImpossible) {
+// The sweep in four shards that ctest runs side by side: shard k checks the
+// fields i with (i / 4) % 4 == k, so that each has its share of the smoothed
+// ones (every fourth field).
+constexpr int kSweepShards = 4;
+class PlanSweep : public testing::TestWithParam<int> {};
+
+TEST_P(PlanSweep, EveryGeneratedFieldIsPlannedOrProvablyImpossible) {
+  const int shard = GetParam();
   test::FieldSweep sweep(test::paper_prototype().geometry, 20261215);
   Outcomes out;
   // ROWPILOT_SWEEP_FROM=N starts at field N (the same fields: the draws before
   // it are made); ROWPILOT_SWEEP_FIELDS=N checks N fields instead.
   const int from = std::getenv("ROWPILOT_SWEEP_FROM") != nullptr ? std::atoi(std::getenv("ROWPILOT_SWEEP_FROM")) : 0;
   const int fields = std::getenv("ROWPILOT_SWEEP_FIELDS") != nullptr ? std::max(1, std::atoi(std::getenv("ROWPILOT_SWEEP_FIELDS"))) : kFields;
+  int checked = 0;
   for (int i = 0; i < fields; ++i) {
     const maps::SyntheticFieldSpec spec = sweep.next(i);
-    if (i < from) continue;
+    if (i < from || (i / 4) % kSweepShards != shard) continue;
+    ++checked;
     const auto t0 = std::chrono::steady_clock::now();
     // Ceres takes most of a field's time: every fourth plan is smoothed too.
     check_field(spec, i % 4 == 0, out);
@@ -264,13 +273,15 @@ TEST(PlanSweep, EveryGeneratedFieldIsPlannedOrProvablyImpossible) {
     if (HasFailure()) break;  // one field's report is enough to work on
   }
   RecordProperty("planned", out.planned);
-  std::cout << "fields: " << out.planned << " planned whole, " << out.partial << " with unreachable lanes proven so, " << out.no_lane
-            << " without a lane that fits, " << out.unreachable << " with no lane reachable; " << out.narrow
+  std::cout << "shard " << shard << ", fields: " << out.planned << " planned whole, " << out.partial << " with unreachable lanes proven so, "
+            << out.no_lane << " without a lane that fits, " << out.unreachable << " with no lane reachable; " << out.narrow
             << " refusals beyond a gap narrower than the footprint model\n";
-  EXPECT_GT(out.planned, (fields - from) * 3 / 4);
+  EXPECT_GT(out.planned, checked * 3 / 4);
   // Gaps in the band between the two discs are rare in the sweep.
-  EXPECT_LE(out.narrow, std::max(1, (fields - from) / 20));
+  EXPECT_LE(out.narrow, std::max(1, checked / 20));
 }
+
+INSTANTIATE_TEST_SUITE_P(Shards, PlanSweep, testing::Range(0, kSweepShards));
 
 }  // namespace
 }  // namespace rowpilot::planner
