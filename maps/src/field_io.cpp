@@ -40,33 +40,6 @@ void project_ring(Ring& ring, const LocalProjection& proj) {
 
 // --- ISO 11783-10 -----------------------------------------------------------
 
-// Whether `s` is well-formed UTF-8 (no overlong forms, surrogates or code
-// points beyond U+10FFFF).
-bool valid_utf8(std::string_view s) {
-  for (std::size_t i = 0; i < s.size();) {
-    const auto c = static_cast<unsigned char>(s[i]);
-    std::size_t n = 0;
-    std::uint32_t cp = 0;
-    if (c < 0x80) {
-      ++i;
-      continue;
-    }
-    if (c >= 0xC2 && c <= 0xDF) n = 1, cp = c & 0x1Fu;
-    else if (c >= 0xE0 && c <= 0xEF) n = 2, cp = c & 0x0Fu;
-    else if (c >= 0xF0 && c <= 0xF4) n = 3, cp = c & 0x07u;
-    else return false;
-    for (std::size_t k = 1; k <= n; ++k) {
-      if (i + k >= s.size()) return false;
-      const auto d = static_cast<unsigned char>(s[i + k]);
-      if ((d & 0xC0u) != 0x80u) return false;
-      cp = (cp << 6) | (d & 0x3Fu);
-    }
-    if ((n == 2 && (cp < 0x800 || (cp >= 0xD800 && cp <= 0xDFFF))) || (n == 3 && (cp < 0x10000 || cp > 0x10FFFF))) return false;
-    i += n + 1;
-  }
-  return true;
-}
-
 // An attribute's text, in UTF-8. The files declare UTF-8, but farm software
 // writes some in ISO 8859-1 ("Bl\xe9" for "Blé"): text that is not valid
 // UTF-8 is read as ISO 8859-1.

@@ -233,36 +233,48 @@ def _to_numpy(self):
     return a
 
 
+def _umask():
+    """The process's umask, read without changing it (Linux), else by setting it back at once."""
+    try:
+        with open("/proc/self/status") as status:
+            for line in status:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except OSError:
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 def _write_atomically(path, text):
-    """Writes `text` to `path` as the CLI writes its outputs: a temporary file
-    in the same folder (mode 0666 less the umask, as open() would make it),
-    then a rename; BadInput naming `path` when it cannot be written."""
-    path = os.fspath(path)
+    """Writes `text` (UTF-8) to `path` as the CLI writes its outputs: a
+    temporary file in the same folder (mode 0666 less the umask, as open()
+    would make it), then a rename; BadInput naming `path` when it cannot be
+    written."""
+    path = os.fsdecode(os.fspath(path))
     folder = os.path.dirname(os.path.abspath(path))
     try:
         fd, tmp = tempfile.mkstemp(dir=folder, prefix=".rowpilot-", suffix=".tmp")
     except OSError as e:
         raise BadInput("%s: cannot write output (%s)" % (path, e.strerror)) from None
     try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.fchmod(fd, 0o666 & ~umask)
-        with os.fdopen(fd, "w") as f:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            os.fchmod(f.fileno(), 0o666 & ~_umask())
             f.write(text)
         os.replace(tmp, path)
-    except OSError as e:
+    except BaseException as e:
         if os.path.exists(tmp):
             os.unlink(tmp)
-        raise BadInput("%s: cannot write output (%s)" % (path, e.strerror)) from None
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+        if isinstance(e, OSError):
+            raise BadInput("%s: cannot write output (%s)" % (path, e.strerror)) from None
         raise
 
 
 def _save(self, path):
     """Writes the trajectory JSON (or CSV, for a .csv path) atomically."""
-    _write_atomically(path, self.to_csv() if os.fspath(path).lower().endswith(".csv") else self.to_json())
+    csv = os.fsdecode(os.fspath(path)).lower().endswith(".csv")
+    _write_atomically(path, self.to_csv() if csv else self.to_json())
 
 
 def _from_numpy(samples, vehicle="", origin_wgs84=None):
@@ -373,6 +385,10 @@ def bench(vehicle, suite="default", controllers=None, gains=None, seed=1, rate_h
     sweep. progress(done, total) after each run. suite='paper': the paper's
     bench experiment. Returns a BenchResult."""
     if suite == "paper":
+        extra = [name for name, value in (("controllers", controllers), ("gains", gains), ("progress", progress)) if value is not None]
+        extra += (["rate_hz"] if rate_hz != 50.0 else []) + (["logs"] if logs else []) + sorted(conditions)
+        if extra:
+            raise BadInput("bench: suite='paper' takes only the vehicle and seed, not " + ", ".join(extra))
         return BenchResult(_rowpilot._bench_paper(vehicle, seed))
     if suite != "default":
         raise BadInput("suite: '%s' is not default or paper" % suite)

@@ -6,6 +6,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <chrono>
@@ -58,10 +59,12 @@ class Fields {
   void get4(const char* key, T (&out)[4]) {
     used_.emplace(key);
     if (!d_.contains(key)) return;
-    const py::handle v = d_[key];
-    const py::sequence seq = py::reinterpret_borrow<py::sequence>(v);
-    if (!py::isinstance<py::sequence>(v) || py::len(seq) != 4) throw bad(std::string(key) + " must be 4 integers (fl, fr, rl, rr)");
-    for (std::size_t i = 0; i < 4; ++i) out[i] = fit<T>(seq[i], key);
+    const py::object v = d_[key];  // owned: a dict subclass may make the value as it is asked for
+    if (!py::isinstance<py::sequence>(v) || py::isinstance<py::str>(v) || py::len(v) != 4) {
+      throw bad(std::string(key) + " must be 4 integers (fl, fr, rl, rr)");
+    }
+    const auto items = value_of<std::vector<py::object>>(v, type_ + ": " + key);
+    for (std::size_t i = 0; i < 4; ++i) out[i] = fit<T>(items[i], key);
   }
   void finish() const {
     for (const auto& [k, v] : d_) {
@@ -245,7 +248,9 @@ std::string bytes_of(const py::handle& data, const char* what) {
     throw Error(ErrorKind::bad_input, std::string(what) + " must be bytes (or a bytearray, a memoryview), not a " +
                                           py::str(data.get_type().attr("__name__")).cast<std::string>());
   }
-  return py::reinterpret_steal<py::bytes>(PyBytes_FromObject(data.ptr())).cast<std::string>();
+  PyObject* bytes = PyBytes_FromObject(data.ptr());
+  if (bytes == nullptr) throw py::error_already_set();  // a buffer that will not export (a released memoryview)
+  return py::reinterpret_steal<py::bytes>(bytes).cast<std::string>();
 }
 
 // The byte-at-a-time receiver, for a host reading a serial line.
@@ -326,9 +331,19 @@ firmware::EmulatorOptions emulator_options(const py::object& watchdog_ms, const 
   return o;
 }
 
-std::uint32_t ms_of(const py::handle& now_ms) {
-  return static_cast<std::uint32_t>(integer_of(now_ms, "now_ms", 0, std::numeric_limits<std::uint32_t>::max()));
-}
+// The emulator in simulated time, with its clock: a call's now_ms may not go
+// back, nor forward by more than an hour (3.6 million 1 ms steps) at once.
+struct SimEmulator {
+  SimEmulator(const VehicleProfile& v, const firmware::EmulatorOptions& o) : core(v, o, 0) {}
+  std::uint32_t clock_to(const py::handle& value) {
+    const long long hi = std::min<long long>(static_cast<long long>(now_ms) + kMaxStepMs, std::numeric_limits<std::uint32_t>::max());
+    now_ms = static_cast<std::uint32_t>(integer_of(value, "now_ms", now_ms, hi));
+    return now_ms;
+  }
+  static constexpr long long kMaxStepMs = 3600000;
+  firmware::FirmwareEmulator core;
+  std::uint32_t now_ms = 0;
+};
 
 // The emulator served on a pseudo-terminal by a thread of its own, in real time.
 class PtyEmulator {
@@ -415,44 +430,41 @@ void bind_link(py::module_& m) {
       py::arg("vehicle"), py::arg("watchdog_ms") = 200, py::arg("seq") = 0, "The CONFIG frame dict the host sends for this vehicle");
   p.def("wheels", &wheels, py::arg("vehicle"), py::arg("frame"), "A SETPOINT's or TELEMETRY's wheels in SI: (angles rad, speeds m/s)");
 
-  py::class_<firmware::FirmwareEmulator>(m, "Emulator",
-                                         "The Mega firmware's core and the robot's actuators in simulated time (docs/firmware.md): "
-                                         "receive() the host's bytes, advance() the clock, take_output() the replies")
+  // Calls hold the GIL throughout (a step is tens of nanoseconds): another
+  // Python thread never sees the emulator between two of its writes.
+  py::class_<SimEmulator>(m, "Emulator",
+                          "The Mega firmware's core and the robot's actuators in simulated time (docs/firmware.md): "
+                          "receive() the host's bytes, advance() the clock, take_output() the replies")
       .def(py::init([](const VehicleProfile& v, const py::object& watchdog_ms, const py::object& telemetry_hz, const py::object& home,
                        const py::object& estop_at_s) {
-             return firmware::FirmwareEmulator(v, emulator_options(watchdog_ms, telemetry_hz, home, estop_at_s), 0);
+             return std::make_unique<SimEmulator>(v, emulator_options(watchdog_ms, telemetry_hz, home, estop_at_s));
            }),
            py::arg("vehicle"), py::arg("watchdog_ms") = 200, py::arg("telemetry_hz") = 50.0, py::arg("home_switch_steps") = py::none(),
            py::arg("estop_at_s") = py::none())
       .def(
           "receive",
-          [](firmware::FirmwareEmulator& e, const py::object& data, const py::object& now_ms) {
+          [](SimEmulator& e, const py::object& data, const py::object& now_ms) {
             const std::string b = bytes_of(data, "data");
-            e.receive(reinterpret_cast<const std::uint8_t*>(b.data()), b.size(), ms_of(now_ms));
+            const std::uint32_t t = e.clock_to(now_ms);
+            e.core.receive(reinterpret_cast<const std::uint8_t*>(b.data()), b.size(), t);
           },
           py::arg("data"), py::arg("now_ms"))
-      .def(
-          "advance",
-          [](firmware::FirmwareEmulator& e, const py::object& now_ms) {
-            const std::uint32_t t = ms_of(now_ms);
-            py::gil_scoped_release release;
-            e.advance(t);
-          },
-          py::arg("now_ms"))
+      .def("advance", [](SimEmulator& e, const py::object& now_ms) { e.core.advance(e.clock_to(now_ms)); }, py::arg("now_ms"))
       .def("take_output",
-           [](firmware::FirmwareEmulator& e) {
-             const std::vector<std::uint8_t> out = e.take_output();
+           [](SimEmulator& e) {
+             const std::vector<std::uint8_t> out = e.core.take_output();
              return py::bytes(reinterpret_cast<const char*>(out.data()), out.size());
            })
-      .def_property_readonly("wheel_speed_counts_x16", &firmware::FirmwareEmulator::wheel_speed_counts_x16)
-      .def_property_readonly("steering_steps", &firmware::FirmwareEmulator::steering_steps)
-      .def_property_readonly("faults", &firmware::FirmwareEmulator::faults)
-      .def_property_readonly("brake", &firmware::FirmwareEmulator::brake)
-      .def_property_readonly("watchdog_ms", &firmware::FirmwareEmulator::watchdog_ms)
-      .def_property_readonly("frames_received", &firmware::FirmwareEmulator::frames_received)
-      .def_property_readonly("decode_errors", &firmware::FirmwareEmulator::decode_errors)
+      .def_property_readonly("now_ms", [](const SimEmulator& e) { return e.now_ms; })
+      .def_property_readonly("wheel_speed_counts_x16", [](const SimEmulator& e) { return e.core.wheel_speed_counts_x16(); })
+      .def_property_readonly("steering_steps", [](const SimEmulator& e) { return e.core.steering_steps(); })
+      .def_property_readonly("faults", [](const SimEmulator& e) { return e.core.faults(); })
+      .def_property_readonly("brake", [](const SimEmulator& e) { return e.core.brake(); })
+      .def_property_readonly("watchdog_ms", [](const SimEmulator& e) { return e.core.watchdog_ms(); })
+      .def_property_readonly("frames_received", [](const SimEmulator& e) { return e.core.frames_received(); })
+      .def_property_readonly("decode_errors", [](const SimEmulator& e) { return e.core.decode_errors(); })
       .def(
-          "set_estop", [](firmware::FirmwareEmulator& e, const py::object& pressed) { e.set_estop(value_of<bool>(pressed, "set_estop: pressed")); },
+          "set_estop", [](SimEmulator& e, const py::object& pressed) { e.core.set_estop(flag_of(pressed, "set_estop: pressed")); },
           py::arg("pressed"));
 
   py::class_<PtyEmulator>(m, "PtyEmulator", "The emulator served on a pseudo-terminal in real time (rowpilot emulate --pty)")
@@ -468,7 +480,9 @@ void bind_link(py::module_& m) {
       [](const VehicleProfile& v, const py::object& watchdog_ms, const py::object& telemetry_hz, const py::object& home,
          const py::object& estop_at_s, const py::object& link_path) {
         return std::make_unique<PtyEmulator>(v, emulator_options(watchdog_ms, telemetry_hz, home, estop_at_s),
-                                             link_path.is_none() ? std::string() : path_of(link_path, "emulate: link").string());
+                                             link_path.is_none() || path_of(link_path, "emulate: link").empty()
+                                                 ? std::string()
+                                                 : std::filesystem::absolute(path_of(link_path, "emulate: link")).string());
       },
       py::arg("vehicle"), py::arg("watchdog_ms") = 200, py::arg("telemetry_hz") = 50.0, py::arg("home_switch_steps") = py::none(),
       py::arg("estop_at_s") = py::none(), py::arg("link") = "",

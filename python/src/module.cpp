@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <string>
+#include <string_view>
 
 #include "module.hpp"
 #include "rowpilot/core/error.hpp"
@@ -117,16 +118,19 @@ PYBIND11_MODULE(_rowpilot, m) {
   static py::exception<Error> bad_input(m, "BadInput", base.ptr());
   static py::exception<Error> infeasible(m, "Infeasible", base.ptr());
   static py::exception<Error> link(m, "LinkError", base.ptr());
+  // The message as text even where a file name in it is not UTF-8 (those bytes become U+FFFD).
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
     } catch (const Error& e) {
-      switch (e.kind()) {
-        case ErrorKind::bad_input: PyErr_SetString(bad_input.ptr(), e.what()); return;
-        case ErrorKind::infeasible: PyErr_SetString(infeasible.ptr(), e.what()); return;
-        case ErrorKind::link: PyErr_SetString(link.ptr(), e.what()); return;
-      }
-      PyErr_SetString(base.ptr(), e.what());
+      PyObject* type = e.kind() == ErrorKind::bad_input    ? bad_input.ptr()
+                       : e.kind() == ErrorKind::infeasible ? infeasible.ptr()
+                       : e.kind() == ErrorKind::link       ? link.ptr()
+                                                           : base.ptr();
+      const std::string_view what = e.what();
+      PyObject* message = PyUnicode_DecodeUTF8(what.data(), static_cast<Py_ssize_t>(what.size()), "replace");
+      PyErr_SetObject(type, message);
+      Py_XDECREF(message);
     }
   });
 

@@ -46,9 +46,12 @@ inline long long integer_of(const pybind11::handle& value, const std::string& wh
     throw rowpilot::Error(rowpilot::ErrorKind::bad_input,
                           what + " must be an integer, not a " + pybind11::str(value.get_type().attr("__name__")).cast<std::string>());
   }
-  const pybind11::object index = pybind11::reinterpret_steal<pybind11::object>(PyNumber_Index(value.ptr()));
+  PyObject* raw = PyNumber_Index(value.ptr());
+  if (raw == nullptr) throw pybind11::error_already_set();  // its __index__ raised: that exception
+  const pybind11::object index = pybind11::reinterpret_steal<pybind11::object>(raw);
   int overflow = 0;
   const long long x = PyLong_AsLongLongAndOverflow(index.ptr(), &overflow);
+  if (x == -1 && PyErr_Occurred() != nullptr) throw pybind11::error_already_set();
   if (overflow != 0 || x < lo || x > hi) {
     throw rowpilot::Error(rowpilot::ErrorKind::bad_input, what + " = " + pybind11::str(index).cast<std::string>() + " is outside " +
                                                               std::to_string(lo) + " .. " + std::to_string(hi));
@@ -60,8 +63,8 @@ inline long long integer_of(const pybind11::handle& value, const std::string& wh
 inline std::filesystem::path path_of(const pybind11::handle& value, const std::string& what) {
   const pybind11::object fspath = pybind11::module_::import("os").attr("fspath");
   try {
-    const pybind11::object p = fspath(value);
-    if (pybind11::isinstance<pybind11::bytes>(p)) return std::filesystem::path(p.cast<std::string>());
+    // bytes as they are; a str through the file system's encoding (surrogate escapes included).
+    const pybind11::object p = pybind11::module_::import("os").attr("fsencode")(fspath(value));
     return std::filesystem::path(p.cast<std::string>());
   } catch (const pybind11::error_already_set&) {
     throw rowpilot::Error(rowpilot::ErrorKind::bad_input,
@@ -85,3 +88,12 @@ inline double number_in(const pybind11::handle& value, const std::string& what, 
 
 // A JSON value as the Python value json.loads makes of it.
 inline pybind11::object json_value(const nlohmann::json& j) { return pybind11::module_::import("json").attr("loads")(j.dump()); }
+
+// A flag: True or False (a numpy bool too), nothing else; BadInput otherwise.
+inline bool flag_of(const pybind11::handle& value, const std::string& what) {
+  if (value.ptr() == Py_True) return true;
+  if (value.ptr() == Py_False) return false;
+  if (pybind11::isinstance(value, pybind11::module_::import("numpy").attr("bool_"))) return value.cast<bool>();
+  throw rowpilot::Error(rowpilot::ErrorKind::bad_input,
+                        what + " must be True or False, not a " + pybind11::str(value.get_type().attr("__name__")).cast<std::string>());
+}

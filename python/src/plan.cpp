@@ -180,32 +180,33 @@ std::shared_ptr<PyField> load_field(const py::object& path, const VehicleProfile
   return out;
 }
 
-std::size_t budget(const py::handle& value, std::size_t lo, const char* name) {
-  return static_cast<std::size_t>(integer_of(value, std::string(name) + " (collision checks)", static_cast<long long>(lo), 100000000));
+std::size_t budget(const py::handle& value, std::size_t lo, const std::string& name) {
+  return static_cast<std::size_t>(integer_of(value, name + " (collision checks)", static_cast<long long>(lo), 100000000));
 }
 
-Pose2 pose_of(const py::handle& value, const char* name) {
+Pose2 pose_of(const py::handle& value, const std::string& name) {
   const auto v = value_of<std::vector<double>>(value, name);
   if (v.size() != 3 || !std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2])) {
-    throw Error(ErrorKind::bad_input, std::string(name) + " must be (x_m, y_m, yaw_rad), finite, in the field frame");
+    throw Error(ErrorKind::bad_input, name + " must be (x_m, y_m, yaw_rad), finite, in the field frame");
   }
   return {v[0], v[1], wrap_to_pi(v[2])};
 }
 
 // The speeds and accelerations plan and smooth share, as MotionLimits.
-bool motion_option(const std::string& key, const py::handle& value, planner::MotionLimits& limits, double& lane_speed_mps) {
-  if (key == "lane_speed_mps") {
+bool motion_option(const std::string& name, const std::string& key, const py::handle& value, planner::MotionLimits& limits,
+                   double& lane_speed_mps) {
+  if (name == "lane_speed_mps") {
     lane_speed_mps = value_of<double>(value, key);
-    if (!(lane_speed_mps > 0.0 && lane_speed_mps <= 20.0)) throw Error(ErrorKind::bad_input, "lane_speed_mps must be in (0, 20.0]");
-  } else if (key == "transition_speed_mps") {
+    if (!(lane_speed_mps > 0.0 && lane_speed_mps <= 20.0)) throw Error(ErrorKind::bad_input, key + " must be in (0, 20] m/s");
+  } else if (name == "transition_speed_mps") {
     limits.transition_speed_mps = value_of<double>(value, key);
     if (!(limits.transition_speed_mps > 0.0 && limits.transition_speed_mps <= 20.0)) {
-      throw Error(ErrorKind::bad_input, "transition_speed_mps must be in (0, 20.0]");
+      throw Error(ErrorKind::bad_input, key + " must be in (0, 20] m/s");
     }
-  } else if (key == "lateral_accel_mps2") {
+  } else if (name == "lateral_accel_mps2") {
     limits.max_lateral_accel_mps2 = value_of<double>(value, key);
     if (!(limits.max_lateral_accel_mps2 > 0.0 && limits.max_lateral_accel_mps2 <= 20.0)) {
-      throw Error(ErrorKind::bad_input, "lateral_accel_mps2 must be in (0, 20.0]");
+      throw Error(ErrorKind::bad_input, key + " must be in (0, 20] m/s^2");
     }
   } else {
     return false;
@@ -226,58 +227,58 @@ PyPlanJob plan_job(const VehicleProfile& vehicle, const py::kwargs& kw) {
   std::optional<std::string> reverse;
   std::optional<double> max_reverse_m;
   for (const auto& [key_handle, value] : kw) {
-    const std::string key = py::str(key_handle);
-    if (motion_option(key, value, o.limits, o.lane_speed_mps)) continue;
-    if (key == "pattern") {
+    const std::string name = py::str(key_handle), key = "plan: " + name;  // `key` names it in messages
+    if (motion_option(name, key, value, o.limits, o.lane_speed_mps)) continue;
+    if (name == "pattern") {
       const auto p = planner::parse_pattern(value_of<std::string>(value, key));
-      if (!p) throw Error(ErrorKind::bad_input, "pattern: '" + value_of<std::string>(value, key) + "' is not snake, skip:K (K >= 1) or optimal");
+      if (!p) throw Error(ErrorKind::bad_input, key + ": '" + value_of<std::string>(value, key) + "' is not snake, skip:K (K >= 1) or optimal");
       o.pattern = *p;
-    } else if (key == "headland_mode") {
+    } else if (name == "headland_mode") {
       const auto m = planner::parse_headland_mode(value_of<std::string>(value, key));
-      if (!m) throw Error(ErrorKind::bad_input, "headland_mode: '" + value_of<std::string>(value, key) + "' is not auto, uturn, crab or pivot");
+      if (!m) throw Error(ErrorKind::bad_input, key + ": '" + value_of<std::string>(value, key) + "' is not auto, uturn, crab or pivot");
       o.transition.mode = *m;
-    } else if (key == "reverse") {
+    } else if (name == "reverse") {
       if (!value.is_none()) reverse = value_of<std::string>(value, key);
-    } else if (key == "max_reverse_m") {
+    } else if (name == "max_reverse_m") {
       if (!value.is_none()) max_reverse_m = number_in(value, key, 0.0, 1000.0, "m");
-    } else if (key == "seed") {
+    } else if (name == "seed") {
       o.seed = static_cast<std::uint64_t>(integer_of(value, key, 0, std::numeric_limits<long long>::max()));
-    } else if (key == "spacing_m") {
+    } else if (name == "spacing_m") {
       o.sample_spacing_m = value_of<double>(value, key);
-      if (!(o.sample_spacing_m > 0.0 && o.sample_spacing_m <= 5.0)) throw Error(ErrorKind::bad_input, "spacing_m must be in (0, 5.0]");
-    } else if (key == "ompl_budget") {
-      o.transition.ompl_collision_checks = budget(value, 1, "ompl_budget");
-    } else if (key == "ompl_retry_budget") {
-      o.ompl_retry_collision_checks = budget(value, 1, "ompl_retry_budget");
-    } else if (key == "transit_budget") {
-      o.transit_collision_checks = budget(value, 0, "transit_budget");
-    } else if (key == "time_limit_s") {
+      if (!(o.sample_spacing_m > 0.0 && o.sample_spacing_m <= 5.0)) throw Error(ErrorKind::bad_input, key + " must be in (0, 5] m");
+    } else if (name == "ompl_budget") {
+      o.transition.ompl_collision_checks = budget(value, 1, key);
+    } else if (name == "ompl_retry_budget") {
+      o.ompl_retry_collision_checks = budget(value, 1, key);
+    } else if (name == "transit_budget") {
+      o.transit_collision_checks = budget(value, 0, key);
+    } else if (name == "time_limit_s") {
       o.time_limit_s = number_in(value, key, 0.0, 1e6, "s (0: none)");
-    } else if (key == "allow_partial") {
-      o.allow_partial = value_of<bool>(value, key);
-    } else if (key == "start") {
-      if (!value.is_none()) o.start = pose_of(value, "start");
-    } else if (key == "end") {
-      if (!value.is_none()) o.end = pose_of(value, "end");
-    } else if (key == "smooth") {
-      if (!value_of<bool>(value, key)) out.job.smooth.reset();
-    } else if (key == "progress") {
-      if (!value.is_none() && !PyCallable_Check(value.ptr())) throw Error(ErrorKind::bad_input, "progress must be callable(done, total) or None");
+    } else if (name == "allow_partial") {
+      o.allow_partial = flag_of(value, key);
+    } else if (name == "start") {
+      if (!value.is_none()) o.start = pose_of(value, key);
+    } else if (name == "end") {
+      if (!value.is_none()) o.end = pose_of(value, key);
+    } else if (name == "smooth") {
+      if (!flag_of(value, key)) out.job.smooth.reset();
+    } else if (name == "progress") {
+      if (!value.is_none() && !PyCallable_Check(value.ptr())) throw Error(ErrorKind::bad_input, key + " must be callable(done, total) or None");
       out.progress = py::reinterpret_borrow<py::object>(value);
     } else {
-      throw Error(ErrorKind::bad_input, "plan: unknown option '" + key + "'");
+      throw Error(ErrorKind::bad_input, "plan: unknown option '" + name + "'");
     }
   }
   // The reverse policy: the profile's, with reverse and max_reverse_m over it (as --reverse and --max-reverse-m).
   DrivingPolicy d = vehicle.driving;
   if (reverse) {
     const auto use = parse_reverse_use(*reverse);
-    if (!use) throw Error(ErrorKind::bad_input, "reverse: '" + *reverse + "' is not anywhere, transitions or never");
+    if (!use) throw Error(ErrorKind::bad_input, "plan: reverse: '" + *reverse + "' is not anywhere, transitions or never");
     d.reverse = *use;
   }
   if (max_reverse_m) {
     if (!reverse) d.reverse = ReverseUse::transitions;
-    if (d.reverse != ReverseUse::transitions) throw Error(ErrorKind::bad_input, "max_reverse_m goes with reverse='transitions'");
+    if (d.reverse != ReverseUse::transitions) throw Error(ErrorKind::bad_input, "plan: max_reverse_m goes with reverse='transitions'");
     d.max_reverse_m = *max_reverse_m;
   }
   o.driving = d;
@@ -537,8 +538,10 @@ void bind_plans(py::module_& m) {
         planner::MotionLimits limits;
         planner::SmootherOptions so;
         for (const auto& [key_handle, value] : kw) {
-          const std::string key = py::str(key_handle);
-          if (!motion_option(key, value, limits, so.lane_speed_mps)) throw Error(ErrorKind::bad_input, "smooth: unknown option '" + key + "'");
+          const std::string name = py::str(key_handle);
+          if (!motion_option(name, "smooth: " + name, value, limits, so.lane_speed_mps)) {
+            throw Error(ErrorKind::bad_input, "smooth: unknown option '" + name + "'");
+          }
         }
         if (planned.samples.size() < 2) throw Error(ErrorKind::bad_input, "smooth: the trajectory has fewer than 2 samples");
         planner::SmoothResult r;

@@ -40,9 +40,9 @@ tracker::SimOptions conditions(const py::kwargs& kw, const char* call, std::uint
   take("slip", 0.0, 0.9, "", o.slip_longitudinal);
   take("lateral_slip", -0.5, 0.5, "", o.slip_lateral);
   take("latency", 0.0, 2.0, "s", o.latency_s);
-  if (kw.contains("perfect_actuators")) {
-    o.perfect_actuators = value_of<bool>(kw["perfect_actuators"], std::string(call) + ": perfect_actuators");
-    given = given || o.perfect_actuators;
+  if (kw.contains("perfect_actuators") && !kw["perfect_actuators"].is_none()) {
+    o.perfect_actuators = flag_of(kw["perfect_actuators"], std::string(call) + ": perfect_actuators");
+    given = true;
   }
   return o;
 }
@@ -144,14 +144,16 @@ py::dict bench_default(const VehicleProfile& vehicle, const py::object& controll
   const std::uint64_t seed = seed_of(seed_value, "bench");
   const tracker::SimOptions sim = conditions(kw, "bench", seed, given);
   const tracker::SimOptions so = given ? sim : pipeline::default_bench_conditions(seed);
-  const bool logs = value_of<bool>(logs_value, "bench: logs");
+  const bool logs = flag_of(logs_value, "bench: logs");
   pipeline::BenchSetup setup;
   setup.run.control_hz = number_in(rate_hz, "bench: rate_hz", 1.0, 1000.0, "Hz");
   setup.gains = gains_of(gains);
   if (!controllers.is_none()) {
     setup.controllers.clear();
     if (py::isinstance<py::str>(controllers)) throw Error(ErrorKind::bad_input, "bench: controllers must be a list of names, not a str");
-    for (const py::handle c : value_of<py::sequence>(controllers, "bench: controllers")) setup.controllers.push_back(controller_of(c));
+    for (const py::object& c : value_of<std::vector<py::object>>(value_of<py::sequence>(controllers, "bench: controllers"), "bench: controllers")) {
+      setup.controllers.push_back(controller_of(c));
+    }
     if (setup.controllers.empty()) throw Error(ErrorKind::bad_input, "bench: controllers is empty (None: all three)");
   }
   if (!progress.is_none() && !PyCallable_Check(progress.ptr())) throw Error(ErrorKind::bad_input, "bench: progress must be callable(done, total) or None");

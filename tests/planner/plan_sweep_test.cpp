@@ -39,8 +39,10 @@ namespace {
 
 #if defined(__SANITIZE_ADDRESS__)
 // Under the sanitizers the sweep looks for memory errors on the same code
-// paths; the ci preset checks the properties over all 200 fields.
-constexpr int kFields = 16;
+// paths; the ci preset checks the properties over all 200 fields. The first
+// 12 (field 15, whose lanes are all unreachable, searches every fallback to
+// its budget: 27 s in the ci preset, four minutes under ASan).
+constexpr int kFields = 12;
 constexpr bool kSanitized = true;
 #else
 constexpr int kFields = 200;
@@ -272,13 +274,18 @@ TEST_P(PlanSweep, EveryGeneratedFieldIsPlannedOrProvablyImpossible) {
     }
     if (HasFailure()) break;  // one field's report is enough to work on
   }
+  if (checked == 0) GTEST_SKIP() << "no field of this shard among the " << fields << " checked";
   RecordProperty("planned", out.planned);
   std::cout << "shard " << shard << ", fields: " << out.planned << " planned whole, " << out.partial << " with unreachable lanes proven so, "
             << out.no_lane << " without a lane that fits, " << out.unreachable << " with no lane reachable; " << out.narrow
             << " refusals beyond a gap narrower than the footprint model\n";
-  EXPECT_GT(out.planned, checked * 3 / 4);
-  // Gaps in the band between the two discs are rare in the sweep.
-  EXPECT_LE(out.narrow, std::max(1, checked / 20));
+  // The shares hold over many fields (a shard of the ci preset's 50), not
+  // over the sanitizers' few.
+  if (checked >= 20) {
+    EXPECT_GT(out.planned, checked * 3 / 4);
+    // Gaps in the band between the two discs are rare in the sweep.
+    EXPECT_LE(out.narrow, std::max(1, checked / 20));
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Shards, PlanSweep, testing::Range(0, kSweepShards));

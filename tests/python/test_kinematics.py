@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import json
+import os
 
 import rowpilot
 from conftest import ROOT, run_cli
@@ -22,6 +23,13 @@ def test_a_profile_loads_and_a_bad_one_names_the_file(prototype, tmp_path):
         rowpilot.Vehicle.load(bad)
     with pytest.raises(rowpilot.Error):
         rowpilot.Vehicle.load(tmp_path / "missing.yaml")
+    # A name that is not UTF-8 text (it goes into every trajectory file); a file name that is not either.
+    latin = tmp_path / "latin.yaml"
+    latin.write_bytes((ROOT / "examples/vehicles/paper_prototype.yaml").read_bytes().replace(b"name: paper_prototype", b"name: prototype_\xe9"))
+    with pytest.raises(rowpilot.BadInput, match="name: not UTF-8 text"):
+        rowpilot.Vehicle.load(latin)
+    with pytest.raises(rowpilot.BadInput, match="\ufffd.yaml"):
+        rowpilot.Vehicle.load(os.fsencode(tmp_path) + b"/\xff.yaml")
 
 
 def test_ik_then_fk_gives_the_twist_back_without_scrub(prototype):
@@ -87,3 +95,6 @@ def test_arrays_of_the_wrong_shape_are_bad_input(prototype):
         rowpilot.fk(prototype, np.zeros((5, 4)), np.zeros((4, 4)))
     angles, speeds, ok = rowpilot.ik(prototype, [[math.nan, 0.0, 0.0]])
     assert not ok[0]
+    # A finite twist whose squares overflow is scaled to the drive's limit, not NaN.
+    angles, speeds, ok = rowpilot.ik(prototype, [[1e308, 0.0, 0.0]])
+    assert ok[0] and np.all(np.isfinite(speeds))

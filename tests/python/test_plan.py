@@ -96,6 +96,8 @@ def test_plan_save_load_round_trip_and_numpy(example, tmp_path):
     assert back.to_json() == t.to_json()
     t.save(tmp_path / "plan.csv")
     assert (tmp_path / "plan.csv").read_text() == t.to_csv()
+    t.save(os.fsencode(tmp_path / "PLAN.CSV"))  # a bytes path; the suffix in any case
+    assert (tmp_path / "PLAN.CSV").read_text() == t.to_csv()
     assert not list(tmp_path.glob(".rowpilot-*"))  # no temporary left
     umask = os.umask(0)
     os.umask(umask)
@@ -189,8 +191,9 @@ def test_bad_options_and_files_raise_the_exit_codes_exceptions(example, prototyp
         rowpilot.plan(example, reverse="never", max_reverse_m=3)
     for key, value in [("lane_speed_mps", 0.0), ("lane_speed_mps", float("nan")), ("ompl_budget", 0), ("spacing_m", 9.0),
                        ("time_limit_s", -1.0), ("start", (0.0, float("inf"), 0.0)), ("pattern", "skip:0"),
-                       ("lane_speed_mps", "fast"), ("seed", "one"), ("start", (1.0, 2.0)), ("ompl_budget", 1.5e3)]:
-        with pytest.raises(rowpilot.BadInput, match=key):
+                       ("lane_speed_mps", "fast"), ("seed", "one"), ("start", (1.0, 2.0)), ("ompl_budget", 1.5e3),
+                       ("smooth", None), ("allow_partial", 2.5), ("seed", -1)]:
+        with pytest.raises(rowpilot.BadInput, match="plan: " + key):
             rowpilot.plan(example, **{key: value})
     with pytest.raises(rowpilot.Infeasible):
         rowpilot.plan(example, start=(-1000.0, -1000.0, 0.0))

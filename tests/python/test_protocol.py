@@ -115,9 +115,36 @@ def test_bad_frames_are_refused_naming_the_field(prototype):
         rowpilot.Emulator(prototype, watchdog_ms="fast")
     with pytest.raises(rowpilot.BadInput, match="now_ms"):
         rowpilot.Emulator(prototype).advance(-5)
+    # Its clock only goes forward, and by an hour at most in one call.
+    e = rowpilot.Emulator(prototype)
+    e.advance(1000)
+    assert e.now_ms == 1000
+    with pytest.raises(rowpilot.BadInput, match="now_ms = 999 is outside 1000 .. 3601000"):
+        e.advance(999)
+    with pytest.raises(rowpilot.BadInput, match="now_ms"):
+        e.receive(b"", 2**31 + 1000)
     # Any buffer is bytes.
     line = protocol.encode({"type": "heartbeat", "time_ms": 7})
     assert protocol.decode(bytearray(line)) == protocol.decode(memoryview(line)) == protocol.decode(line)
+    released = memoryview(line)
+    released.release()
+    with pytest.raises(ValueError):
+        protocol.decode(released)
+
+    # What a Python object makes as it is asked for is held while it is read.
+    class Fresh(dict):
+        def __getitem__(self, key):
+            return [1, 2, 3, 4] if key == "angle" else dict.__getitem__(self, key)
+
+    assert protocol.decode(protocol.encode(Fresh(type="setpoint", angle=None)))[0]["angle"] == [1, 2, 3, 4]
+
+    # An __index__ that raises: its own exception, not a wrong value.
+    class Bad:
+        def __index__(self):
+            raise OverflowError("no index")
+
+    with pytest.raises(OverflowError, match="no index"):
+        protocol.encode({"type": "setpoint", "angle": [Bad(), 0, 0, 0]})
     # A frame of a known type with a field out of its range decodes as a drop, not a frame.
     d = protocol.Decoder()
     assert d.feed(protocol.encode({"type": "stop", "reason": 9})) == [] and d.errors == {"bad_payload": 1}

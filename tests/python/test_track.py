@@ -122,6 +122,21 @@ def test_one_controller_with_its_logs(prototype):
             rowpilot.bench(prototype, **{key: value})
     assert len(rowpilot.bench(prototype, controllers=("stanley",)).runs) == len(b.runs)
 
+    class Names:  # a sequence that makes each name as it is asked for
+        def __len__(self):
+            return 1
+
+        def __getitem__(self, i):
+            if i:
+                raise IndexError
+            return "".join(["sta", "nley"])
+
+    assert {r["controller"] for r in rowpilot.bench(prototype, controllers=Names()).runs} == {"stanley"}
+    # Any condition given, False included, replaces the suite's.
+    assert rowpilot.bench(prototype, controllers=["4ws"], perfect_actuators=False).conditions["latency_s"] == 0.0
+    with pytest.raises(rowpilot.BadInput, match="suite='paper' takes only the vehicle and seed, not controllers"):
+        rowpilot.bench(prototype, suite="paper", controllers=["4ws"])
+
 
 def test_the_papers_bench_is_the_clis(prototype, tmp_path):
     out = tmp_path / "paper.json"

@@ -281,6 +281,18 @@ TEST_F(ExactKinematics, NonFiniteInputGivesASafeStop) {
   EXPECT_EQ(ik_paper.solve({1, 0, 0}, {NAN, 0, 0, 0}).status, IkStatus::non_finite_input);
 }
 
+// A finite twist whose squares overflow: scaled to the drive's limit, finite
+// speeds, the direction kept; one whose wheel speeds no double holds: a safe stop.
+TEST_F(ExactKinematics, AHugeFiniteTwistIsScaledNotNaN) {
+  const IkResult r = ik_paper.solve({1e308, 0.0, 0.0}, {});
+  ASSERT_TRUE(r.ok());
+  for (const WheelState& w : r.wheels) {
+    EXPECT_TRUE(std::isfinite(w.speed_mps));
+    EXPECT_NEAR(std::abs(w.speed_mps), paper.drive.max_speed_mps, 1e-9);
+  }
+  EXPECT_EQ(ik_paper.solve({1.7e308, 0.0, 1.7e308}, {}).status, IkStatus::non_finite_input);
+}
+
 // Each mode is the constraint on the twist the architecture table gives.
 TEST(SteeringModes, AreConstraintsOnTheTwist) {
   const VehicleProfile p = test::paper_prototype();

@@ -112,6 +112,9 @@ TEST(VehicleProfile, OutOfRangeUnknownAndMalformedAreRefused) {
   EXPECT_THAT(error_of(replace("angle_max_deg: 60", "angle_max_deg: 200")),
               HasSubstr("steering.angle_max_deg: 200 is outside [0.000000, 180.000000]"));
   EXPECT_THAT(error_of(replace("microsteps: 8", "microsteps: 2.5")), HasSubstr("stepper.microsteps: must be a whole number"));
+  // The name goes into every trajectory file: Latin-1 bytes are refused, UTF-8 is kept.
+  EXPECT_THAT(error_of(replace("name: paper_prototype", "name: prototype_\xe9")), HasSubstr("name: not UTF-8 text"));
+  EXPECT_EQ(parse_vehicle_profile(replace("name: paper_prototype", "name: prototype_\xc3\xa9"), "p.yaml").name, "prototype_\xc3\xa9");
   EXPECT_THAT(error_of(replace("wheelbase_m: 0.5", "wheelbase_m: 0.5\n  wheelbase_mm: 500")),
               HasSubstr("geometry.wheelbase_mm: unknown field"));
   EXPECT_THAT(error_of(replace("encoder:", "encoders:")), HasSubstr("encoders: unknown section"));

@@ -62,6 +62,17 @@ IkResult InverseKinematics::solve(const Twist2& twist, const WheelAngles& curren
     forward_rad[i] = direction_of(v.y, v.x);
     speed_mps[i] = std::sqrt(v.x * v.x + v.y * v.y);
   }
+  // A finite twist so large that a square overflows: its speeds again without
+  // the overflow (hypot), and one no double holds is not a command.
+  for (std::size_t i = 0; i < 4; ++i) {
+    if (std::isfinite(speed_mps[i])) continue;
+    const Vec2 v = twist.velocity_at(positions_m_[i]);
+    speed_mps[i] = std::hypot(v.x, v.y);
+    if (!std::isfinite(speed_mps[i])) {
+      result.status = IkStatus::non_finite_input;
+      return result;
+    }
+  }
 
   double fastest_mps = 0.0;
   for (Wheel w : kWheels) {

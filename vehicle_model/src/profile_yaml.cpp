@@ -137,6 +137,8 @@ VehicleProfile parse_root(const YAML::Node& root) {
     throw_bad_input("name: missing (a short name for the vehicle)");
   }
   p.name = root["name"].Scalar();
+  // It goes into every trajectory file (JSON) and message: text, not bytes.
+  if (!valid_utf8(p.name)) throw_bad_input("name: not UTF-8 text");
 
   Section g(root, "geometry");
   p.geometry.wheelbase_m = g.number("wheelbase_m", kPositiveLength);

@@ -10,6 +10,10 @@ namespace rowpilot {
 // Fixed-point with `decimals` digits; "nan"/"inf" for non-finite values.
 [[nodiscard]] std::string fixed(double value, int decimals);
 
+// Whether `s` is well-formed UTF-8 (no overlong forms, surrogates or code
+// points beyond U+10FFFF): text that JSON, YAML and Python can carry.
+[[nodiscard]] bool valid_utf8(std::string_view s);
+
 // `text` right-aligned in a column of `width` characters (never cut).
 [[nodiscard]] std::string pad(std::string_view text, std::size_t width);
 
