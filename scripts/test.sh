@@ -44,7 +44,7 @@ for preset in ci $([[ ${ROWPILOT_SKIP_ASAN:-0} == 1 ]] || echo asan); do
     stage "python: pytest (tests/python) with Debian's python3"
     ROWPILOT_PYTHON_DIR="$PWD/build/ci/python" /usr/bin/python3 -m pytest -q tests/python
     site=$(echo build/install/lib/python3.*/dist-packages)
-    PYTHONPATH="$PWD/$site" /usr/bin/python3 -c "import rowpilot; print('installed python package:', rowpilot.__file__)"
+    PYTHONPATH="$PWD/$site" /usr/bin/python3 -c "import rowpilot; print('installed python package:', rowpilot.__file__, rowpilot.Vehicle.paper_prototype())"
   fi
 done
 
