@@ -381,7 +381,8 @@ py::dict report_dict(const pipeline::PreparedField& field, const pipeline::Field
   d["ompl_collision_checks"] = plan.ompl_collision_checks;
   d["planning_s"] = planning_s;
   d["smoothing"] = r.smoothing ? py::object(smoothing_dict(*r.smoothing)) : py::object(py::none());
-  d["path"] = stats_dict(pipeline::path_stats(field, plan.trajectory, limits));
+  // What the final trajectory demands: the smoother's "after" when it ran (the same figures), else computed.
+  d["path"] = stats_dict(r.smoothing ? r.smoothing->after : pipeline::path_stats(field, plan.trajectory, limits));
   d["explanation"] = pipeline::explain(plan);
   d["summary"] = (r.smoothing ? pipeline::smoothing_report(*r.smoothing, false) : std::string()) +
                  pipeline::summary(plan, field.layout, planning_s);
