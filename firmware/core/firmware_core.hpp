@@ -68,34 +68,58 @@ struct Pid {
 // needs no floating point. At the target the axis stops at once from the
 // braking speed there (sqrt(2 a) steps/s for the last step: 220 steps/s at
 // 24,000 steps/s^2), well under a stepper's start-stop speed.
+//
+// A streamed target moves: SETPOINTs arrive every period with the angle a
+// little further on. follow() gives the target with the rate at which it
+// moves (from the last two SETPOINTs) and the period; until the next one the
+// planner follows the target moved on at that rate (for at most that
+// period), at the target's rate plus the braking speed to it. A target that
+// moves within the rate and acceleration limits is then followed a few
+// steps behind, instead of the v^2 / (2 a) a still target's braking curve
+// lags a moving one by (11 degrees at 90 deg/s and 360 deg/s^2).
 class StepPlanner {
  public:
   float plan(int32_t position, float dt, float max_rate, float max_accel) {
-    const int32_t to_go = target_ - position;
-    if (to_go == 0 && velocity_ == 0.0f) return 0.0f;  // idle: no floating point
-    const float dist = static_cast<float>(to_go < 0 ? -to_go : to_go);
-    const float dir = to_go > 0 ? 1.0f : (to_go < 0 ? -1.0f : 0.0f);
-    float v_allowed = max_rate;
-    const float v_brake = __builtin_sqrtf(2.0f * max_accel * dist);
-    if (v_brake < v_allowed) v_allowed = v_brake;
-    const float v_goal = dir * v_allowed;
+    // The target has moved as far as it will before the next: a still one there.
+    if (rate_ != 0.0f && ahead_ >= hold_) {
+      const float end = static_cast<float>(target_) + rate_ * hold_;
+      target_ = static_cast<int32_t>(end < 0.0f ? end - 0.5f : end + 0.5f);
+      rate_ = 0.0f;
+    }
+    const bool moving = rate_ != 0.0f;
+    if (!moving && position == target_ && velocity_ == 0.0f) return 0.0f;  // idle: no floating point
+    if (moving) ahead_ = ahead_ + dt < hold_ ? ahead_ + dt : hold_;
+    const float to_go = static_cast<float>(target_) + rate_ * ahead_ - static_cast<float>(position);
+    const float dist = to_go < 0.0f ? -to_go : to_go;
+    const float dir = to_go > 0.0f ? 1.0f : (to_go < 0.0f ? -1.0f : 0.0f);
+    float v_goal = rate_ + dir * __builtin_sqrtf(2.0f * max_accel * dist);
+    if (v_goal > max_rate) v_goal = max_rate;
+    if (v_goal < -max_rate) v_goal = -max_rate;
     const float dv = max_accel * dt;
     if (velocity_ < v_goal) velocity_ = velocity_ + dv > v_goal ? v_goal : velocity_ + dv;
     if (velocity_ > v_goal) velocity_ = velocity_ - dv < v_goal ? v_goal : velocity_ - dv;
-    if (to_go == 0) velocity_ = 0.0f;
+    if (!moving && position == target_) velocity_ = 0.0f;
     return velocity_;
   }
-  void set_target(int32_t t) { target_ = t; }
+  // A still target (homing, a clamped range).
+  void set_target(int32_t t) { follow(t, 0.0f, 0.0f); }
+  // A streamed target moving at rate_steps_s until the next, for at most hold_s.
+  void follow(int32_t t, float rate_steps_s, float hold_s) {
+    target_ = t, rate_ = hold_s > 0.0f ? rate_steps_s : 0.0f, hold_ = hold_s, ahead_ = 0.0f;
+  }
   // Stops at once where the axis is (at a homing speed, under a stepper's
   // start-stop speed).
-  void halt(int32_t position) { target_ = position, velocity_ = 0.0f; }
+  void halt(int32_t position) { follow(position, 0.0f, 0.0f), velocity_ = 0.0f; }
   int32_t target() const { return target_; }
   float velocity() const { return velocity_; }
-  bool arrived(int32_t position) const { return position == target_ && velocity_ == 0.0f; }
+  bool arrived(int32_t position) const { return rate_ == 0.0f && position == target_ && velocity_ == 0.0f; }
 
  private:
   int32_t target_ = 0;
   float velocity_ = 0.0f;
+  float rate_ = 0.0f;   // steps/s the target moves at
+  float hold_ = 0.0f;   // s it moves for
+  float ahead_ = 0.0f;  // s it has moved for
 };
 
 // Q16 steps per ISR tick for a speed in steps/s.
@@ -541,7 +565,8 @@ class Core {
     if (!stopped()) {
       for (int i = 0; i < 4; ++i) brake_ref_[i] = measured_counts_[i], braking_[i] = true;
     }
-    for (int i = 0; i < 4; ++i) speed_x16_[i] = 0;
+    // The steering finishes at the last target it was given: a streamed one stops moving on.
+    for (int i = 0; i < 4; ++i) speed_x16_[i] = 0, steppers_[i].set_target(steppers_[i].target());
     faults_ = static_cast<uint16_t>(faults_ | bit);
     expiry_ = false;
   }
@@ -596,11 +621,24 @@ class Core {
         have_applied_ = true;
         last_applied_seq_ = f.seq;
         last_valid_rx_ms_ = now_ms;
+        // The targets move at the rate of the last two SETPOINTs, when they
+        // came within 200 ms of each other (a stream, not a jump).
+        const uint32_t gap_ms = now_ms - last_setpoint_ms_;
+        const bool streaming = have_setpoint_ && gap_ms > 0 && gap_ms <= 200;
         for (int i = 0; i < 4; ++i) {
           speed_x16_[i] = s.speed_counts_x16[i];
-          steppers_[i].set_target(s.angle_steps[i]);
+          float rate = 0.0f;
+          if (streaming) {
+            rate = static_cast<float>(s.angle_steps[i] - last_setpoint_steps_[i]) * 1000.0f / static_cast<float>(gap_ms);
+            if (rate > steer_rate_) rate = steer_rate_;
+            if (rate < -steer_rate_) rate = -steer_rate_;
+          }
+          steppers_[i].follow(s.angle_steps[i], rate, streaming ? static_cast<float>(gap_ms) / 1000.0f : 0.0f);
+          last_setpoint_steps_[i] = s.angle_steps[i];
           braking_[i] = false;
         }
+        have_setpoint_ = true;
+        last_setpoint_ms_ = now_ms;
         expiry_ = s.valid_ms != 0;
         expires_ms_ = now_ms + s.valid_ms;
         faults_ = static_cast<uint16_t>(faults_ & ~(p::kFaultWatchdog | p::kFaultExpired | p::kFaultStopped));
@@ -650,7 +688,9 @@ class Core {
   uint16_t brake_decel_x16_ = 1;
   uint8_t flags_ = 0;
   // Sequence: the last SETPOINT applied, and what was dropped as stale.
-  bool received_ = false, have_applied_ = false;
+  bool received_ = false, have_applied_ = false, have_setpoint_ = false;
+  uint32_t last_setpoint_ms_ = 0;
+  int32_t last_setpoint_steps_[4] = {0, 0, 0, 0};
   uint16_t last_applied_seq_ = 0, stale_setpoints_ = 0;
   // Braking and the E-stop.
   float brake_ref_[4] = {};

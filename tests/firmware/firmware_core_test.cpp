@@ -328,6 +328,49 @@ TEST(FirmwareCore, StepPlanningReachesTheTargetWithinRateAndAcceleration) {
   EXPECT_EQ(a.position, -200);
 }
 
+// SETPOINTs at 50 Hz whose angle ramps at 4,000 steps/s (60 deg/s, its
+// start within the acceleration), then holds: the axis follows them about a
+// period's travel behind, where a still target's braking curve would lag
+// v^2 / (2 a) = 333 steps, and stops on the held angle; within rate and
+// acceleration all along.
+TEST(FirmwareCore, AStreamedTargetIsFollowedNotLaggedByItsBrakingCurve) {
+  Core c;
+  configure(c);
+  int32_t position = 0;
+  int32_t acc = 0;
+  float peak_v = 0.0f, peak_a = 0.0f, last_v = 0.0f, worst_lag = 0.0f;
+  uint16_t seq = 1;
+  int32_t angle = 0;
+  for (uint32_t ms = 0; ms <= 2000; ms += 4) {
+    if (ms % 20 == 0) {
+      const double t = std::min(ms, 1200u) / 1000.0;
+      // 24,000 steps/s^2 for the first 1/6 s (to 4,000 steps/s), then 4,000 steps/s.
+      angle = static_cast<int32_t>(t < 1.0 / 6.0 ? 12000.0 * t * t : 4000.0 * (t - 1.0 / 12.0));
+      feed(c, to_frame(cruise(0, static_cast<int16_t>(angle)), seq++), ms);
+    }
+    c.poll(ms);
+    const int32_t pos[4] = {position, position, position, position};
+    int32_t inc[4];
+    c.plan_steppers(pos, 0, 4e-3f, 20000.0f, inc);
+    // The step ISR at 20 kHz over the 4 ms.
+    for (int k = 0; k < 80; ++k) {
+      acc += inc[0];
+      if (acc >= 65536) acc -= 65536, ++position;
+      if (acc <= -65536) acc += 65536, --position;
+    }
+    const float v = static_cast<float>(inc[0]) * 20000.0f / 65536.0f;
+    peak_v = std::max(peak_v, std::abs(v));
+    // Above the start-stop speed (500 steps/s) the acceleration limit holds.
+    if (std::abs(v) > 500.0f && std::abs(last_v) > 500.0f) peak_a = std::max(peak_a, std::abs(v - last_v) / 4e-3f);
+    last_v = v;
+    if (ms >= 400 && ms <= 1200) worst_lag = std::max(worst_lag, static_cast<float>(std::abs(angle - position)));
+  }
+  EXPECT_LT(worst_lag, 4000.0f * 0.02f * 1.5f);  // about a SETPOINT period's travel
+  EXPECT_EQ(position, angle);                      // stopped on the last angle
+  EXPECT_LE(peak_v, 6000.0f * 1.001f);
+  EXPECT_LE(peak_a, 24000.0f * 1.01f);
+}
+
 // One wheel's A line as the AVR sees it, in 1 us steps: A is high over the
 // first `duty` of each encoder cycle (not 50 %: real encoders are not), the
 // window is built as main.cpp builds it (timing only while EdgeSpeed asks,
