@@ -29,9 +29,9 @@ const planner::Trajectory& weave() {
 }
 
 void BM_ControlStep(benchmark::State& state) {
-  const auto kind = static_cast<ControllerKind>(state.range(0));
-  const PathReference path(weave());
-  PathTracker tracker(path, vehicle(), kind);
+  const ControllerInfo& info = *controllers()[static_cast<std::size_t>(state.range(0))];
+  const auto path = std::make_shared<const PathReference>(weave());
+  PathTracker tracker = make_tracker(path, vehicle(), {std::string(info.name), {}, 0.05, 1}, 0.02);
   // Poses along the plan, slightly off it, as a run would present them.
   std::vector<Pose2> poses;
   for (std::size_t i = 0; i < weave().samples.size(); i += 5) {
@@ -39,28 +39,27 @@ void BM_ControlStep(benchmark::State& state) {
     p.y_m += 0.02;
     poses.push_back(p);
   }
-  (void)tracker.step(poses.front(), WheelAngles{});  // past the first re-steer
-  WheelAngles wheels{};
+  (void)tracker.step(poses.front(), WheelStates{});  // past the first re-steer
+  WheelStates wheels{};
   std::size_t i = 0;
   for (auto _ : state) {
     const StepResult r = tracker.step(poses[i], wheels);
     benchmark::DoNotOptimize(r);
-    for (std::size_t w = 0; w < 4; ++w) wheels[w] = r.setpoints[w].angle_rad;
+    wheels = r.setpoints;
     if (++i == poses.size()) i = 0;
   }
-  state.SetLabel(std::string(to_string(kind)));
+  state.SetLabel(std::string(info.name));
 }
-BENCHMARK(BM_ControlStep)->Arg(0)->Arg(1)->Arg(2);
+BENCHMARK(BM_ControlStep)->DenseRange(0, static_cast<int>(controllers().size()) - 1);
 
 // A whole closed-loop run of the weave (50.9 s of robot time) with the real actuators.
 void BM_ClosedLoopRun(benchmark::State& state) {
   SimOptions so;
   so.pose_noise_m = 0.02;
   so.latency_s = 0.05;
-  so.slip_longitudinal = 0.05;
   double simulated = 0.0;
   for (auto _ : state) {
-    const RunResult r = run_closed_loop(weave(), vehicle(), ControllerKind::four_ws, so);
+    const RunResult r = run_closed_loop(weave(), vehicle(), {"4ws", {}, so.latency_s, so.seed}, so);
     simulated = r.metrics.time_s;
     benchmark::DoNotOptimize(r);
   }

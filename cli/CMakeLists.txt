@@ -12,6 +12,8 @@ add_library(rowpilot_cli_lib STATIC
   src/plan_output.cpp
   src/emulate_command.cpp
   src/stream_command.cpp
+  src/track_options.cpp
+  src/chart.cpp
   src/track_command.cpp)
 target_include_directories(rowpilot_cli_lib PUBLIC src)
 target_link_libraries(rowpilot_cli_lib

@@ -1,5 +1,9 @@
-# Path trackers, the closed-loop simulator and its runs.
-add_library(rowpilot_tracker src/reference.cpp src/simulator.cpp src/tracker.cpp src/run.cpp src/scenarios.cpp src/setpoints.cpp)
+# Path trackers, the actuator envelope, the closed-loop simulator and its runs.
+# Each controller is one file in src/controllers/ (registered in controller.hpp).
+file(GLOB ROWPILOT_CONTROLLER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/controllers/*.cpp)
+add_library(rowpilot_tracker src/reference.cpp src/envelope.cpp src/controller.cpp src/pose_error.cpp src/simulator.cpp src/tracker.cpp src/run.cpp
+  src/scenarios.cpp src/setpoints.cpp ${ROWPILOT_CONTROLLER_SOURCES})
 add_library(rowpilot::tracker ALIAS rowpilot_tracker)
 target_include_directories(rowpilot_tracker PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(rowpilot_tracker PUBLIC rowpilot::vehicle rowpilot::planner PRIVATE $<BUILD_INTERFACE:rowpilot_warnings>)
+# Ceres is private: only the MPC (src/controllers/mpc.cpp) includes it.
+target_link_libraries(rowpilot_tracker PUBLIC rowpilot::vehicle rowpilot::planner PRIVATE Ceres::ceres $<BUILD_INTERFACE:rowpilot_warnings>)

@@ -31,5 +31,6 @@ Run add_plan_command(CLI::App& app, const FieldLoadFlags& load);
 Run add_smooth_command(CLI::App& app, const FieldLoadFlags& load);
 Run add_track_command(CLI::App& app);
 Run add_bench_command(CLI::App& app);
+Run add_controllers_command(CLI::App& app);
 
 }  // namespace rowpilot::cli

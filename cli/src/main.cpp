@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
   const rowpilot::cli::Run smooth = rowpilot::cli::add_smooth_command(app, field_flags);
   const rowpilot::cli::Run track = rowpilot::cli::add_track_command(app);
   const rowpilot::cli::Run bench = rowpilot::cli::add_bench_command(app);
+  const rowpilot::cli::Run controllers = rowpilot::cli::add_controllers_command(app);
 
   try {
     app.parse(argc, argv);
@@ -50,6 +51,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("smooth")) return smooth();
     if (app.got_subcommand("track")) return track();
     if (app.got_subcommand("bench")) return bench();
+    if (app.got_subcommand("controllers")) return controllers();
     std::cerr << "rowpilot: no subcommand\n";
     return 2;
   } catch (const rowpilot::Error& e) {

@@ -12,6 +12,7 @@
 
 #include "atomic_write.hpp"
 #include "commands.hpp"
+#include "track_options.hpp"
 #include "output.hpp"
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/error.hpp"
@@ -69,6 +70,7 @@ struct StreamCliOptions {
   int pose_auth_window_ms = 1000;
   double pose_timeout_s = pipeline::PoseGateOptions{}.max_silence_s;
   std::string controller = "4ws";
+  std::vector<std::string> gains;
 };
 
 // Progress on stderr: one updating line on a terminal, a line every 5 s otherwise.
@@ -190,16 +192,18 @@ StreamJob plan_job(const StreamCliOptions& o, const VehicleProfile& vehicle) {
   job.schedule = wire_schedule(tracker::trajectory_setpoints(plan, vehicle, o.plan_path), vehicle, o.plan_path);
   job.what = o.plan_path + " (" + std::to_string(plan.samples.size()) + " samples, " + fixed(plan.duration_s(), 1) + " s)";
   if (!o.closed_loop) return job;
-  const auto kind = tracker::parse_controller(o.controller);
-  if (!kind) throw_bad_input("--controller: '" + o.controller + "' is not 4ws, pure-pursuit or stanley");
+  const tracker::TrackerConfig config{o.controller, parse_gains(o.gains), 0.0, 1};
+  if (const auto why = tracker::why_not_driveable(tracker::controller_named(o.controller, "--controller"), plan, vehicle)) {
+    throw_bad_input(o.plan_path + ": " + *why);
+  }
   job.plan = plan;
   if (!o.pose_udp.empty()) {
     open_pose_input(o, plan, job);
     pipeline::PoseGateOptions gate;
     gate.max_silence_s = o.pose_timeout_s;
-    job.tracking = std::make_unique<TrackingSource>(plan, vehicle, *kind, *job.poses, gate);
+    job.tracking = std::make_unique<TrackingSource>(plan, vehicle, config, o.rate_hz, *job.poses, gate);
   } else {
-    job.tracking = std::make_unique<TrackingSource>(plan, vehicle, *kind);
+    job.tracking = std::make_unique<TrackingSource>(plan, vehicle, config, o.rate_hz);
   }
   job.what += ", closed loop on wheel odometry (" + o.controller + ")";
   return job;
@@ -356,7 +360,8 @@ Run add_stream_command(CLI::App& app) {
   cmd->add_flag("--quiet", o->quiet, "No progress on stderr");
   cmd->add_flag("--closed-loop", o->closed_loop,
                 "Follow the --plan with the tracker on the firmware's wheel odometry (TELEMETRY) instead of replaying it");
-  cmd->add_option("--controller", o->controller, "Tracker for --closed-loop: 4ws, pure-pursuit or stanley")->capture_default_str();
+  cmd->add_option("--controller", o->controller, "With --closed-loop: " + controller_help())->capture_default_str();
+  cmd->add_option("--gain", o->gains, "With --closed-loop: " + gain_help());
   cmd->add_option("--pose-udp", o->pose_udp,
                   "With --closed-loop: [HOST:]PORT receiving UDP poses 'x_m y_m yaw_rad' in the plan's frame (docs/formats.md); "
                   "odometry is reset to each");

@@ -1,5 +1,6 @@
 #include "rowpilot/core/format.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -16,6 +17,14 @@ std::string fixed(double value, int decimals) {
   std::string text(buffer, static_cast<std::size_t>(n));
   if (text.front() == '-' && text.find_first_not_of("-0.") == std::string::npos) text.erase(0, 1);
   return text;
+}
+
+std::string compact(double value) {
+  if (std::isnan(value)) return "nan";
+  if (std::isinf(value)) return value > 0 ? "inf" : "-inf";
+  char buffer[32];
+  const int n = std::snprintf(buffer, sizeof buffer, "%.10g", value);
+  return std::string(buffer, static_cast<std::size_t>(std::max(n, 0)));
 }
 
 bool valid_utf8(std::string_view s) {

@@ -1,6 +1,6 @@
-// Follows a planned trajectory on the closed-loop simulator (stepper steering
-// rate, motor lag, encoders, latency, pose noise) with the 4WS tracker and
-// prints how closely it tracked.
+// Follows a planned trajectory on the closed-loop simulator (the steering's
+// step planner, the wheel loops, tyres, latency, pose noise) with the 4WS
+// tracker and prints how closely it tracked.
 //   follow_plan PLAN.json VEHICLE.yaml
 
 #include <iostream>
@@ -21,8 +21,8 @@ int main(int argc, char** argv) {
     rowpilot::tracker::SimOptions sim;
     sim.latency_s = 0.02;
     sim.pose_noise_m = 0.01;
-    const rowpilot::tracker::RunResult run =
-        rowpilot::tracker::run_closed_loop(plan, vehicle, rowpilot::tracker::ControllerKind::four_ws, sim);
+    const rowpilot::tracker::TrackerConfig tracker{"4ws", {}, sim.latency_s, sim.seed};
+    const rowpilot::tracker::RunResult run = rowpilot::tracker::run_closed_loop(plan, vehicle, tracker, sim);
     const rowpilot::tracker::RunMetrics& m = run.metrics;
     std::cout << "lanes " << m.lanes_completed << " / " << m.lanes_total << ", cross-track rms " << m.cross_track_rms_m
               << " m, max " << m.cross_track_max_m << " m, " << m.time_s << " s, " << (m.finished ? "finished" : "not finished")

@@ -8,18 +8,19 @@
 
 namespace rowpilot::pipeline {
 
-TrackingSource::TrackingSource(const planner::Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind)
-    : path_(plan),
+TrackingSource::TrackingSource(const planner::Trajectory& plan, const VehicleProfile& vehicle, const tracker::TrackerConfig& config,
+                               double rate_hz)
+    : path_(std::make_shared<const tracker::PathReference>(plan)),
       units_(link::wire_units(vehicle)),
-      tracker_(path_, vehicle, kind),
+      tracker_(tracker::make_tracker(path_, vehicle, config, 1.0 / rate_hz)),
       odometry_(vehicle.geometry, plan.samples.front().pose()),
       duration_s_(plan.duration_s()) {
-  s_.segments_total = path_.segments().size();
+  s_.segments_total = path_->segments().size();
 }
 
-TrackingSource::TrackingSource(const planner::Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind, PoseInput& poses,
-                               const PoseGateOptions& gate)
-    : TrackingSource(plan, vehicle, kind) {
+TrackingSource::TrackingSource(const planner::Trajectory& plan, const VehicleProfile& vehicle, const tracker::TrackerConfig& config,
+                               double rate_hz, PoseInput& poses, const PoseGateOptions& gate)
+    : TrackingSource(plan, vehicle, config, rate_hz) {
   poses_ = &poses;
   gate_ = gate;
 }
@@ -29,7 +30,7 @@ void TrackingSource::on_frame(double, link::Direction direction, const link::pro
   if (direction != link::Direction::firmware_to_host || !link::protocol::parse(frame, t)) return;
   const WheelStates measured = link::wheels_of(t, units_);
   odometry_.update(measured, static_cast<double>(t.time_ms) / 1000.0);
-  for (std::size_t i = 0; i < 4; ++i) wheel_angles_[i] = measured[i].angle_rad;
+  wheels_ = measured;
   ++s_.telemetry;
   const Vec2 at{odometry_.pose().x_m, odometry_.pose().y_m};
   if (path_points_.empty() || (at - path_points_.back()).norm() >= 0.05) path_points_.push_back(at);
@@ -78,15 +79,15 @@ link::SourceStep TrackingSource::next(double t_s) {
     s_.finished = true;
     return {link::SourceStep::Kind::finished, {}};
   }
-  const tracker::StepResult r = tracker_.step(odometry_.pose(), wheel_angles_);
+  const tracker::StepResult r = tracker_.step(odometry_.pose(), wheels_);
   ++s_.steps;
-  s_.segments_done = tracker_.finished() ? path_.segments().size() : tracker_.segment();
-  if (r.feedback_reduced) ++s_.feedback_reduced;
+  s_.segments_done = tracker_.finished() ? path_->segments().size() : tracker_.segment();
+  if (r.limited) ++s_.limited;
   if (r.stop_reason) ++s_.stopped, s_.last_stop_reason = *r.stop_reason;
   if (r.phase == tracker::TrackerPhase::drive) {
     cross_track_.add(r.reference.cross_track_m);
   }
-  const SteeringMode mode = r.segment < path_.segments().size() ? path_.segments()[r.segment].mode : SteeringMode::counter_phase;
+  const SteeringMode mode = r.segment < path_->segments().size() ? path_->segments()[r.segment].mode : SteeringMode::counter_phase;
   const auto wire = link::to_wire_setpoint(mode, r.setpoints, units_, 0);
   if (!wire) {
     // Cannot happen within the profile's limits, which the tracker keeps; stop rather than send nonsense.
@@ -99,8 +100,8 @@ link::SourceStep TrackingSource::next(double t_s) {
 link::SourceStep TrackingSource::hold() {
   ++s_.steps_waiting;
   WheelStates still{};
-  for (std::size_t i = 0; i < 4; ++i) still[i].angle_rad = wheel_angles_[i];
-  const auto wire = link::to_wire_setpoint(path_.segments().front().mode, still, units_, 0);
+  for (std::size_t i = 0; i < 4; ++i) still[i].angle_rad = wheels_[i].angle_rad;
+  const auto wire = link::to_wire_setpoint(path_->segments().front().mode, still, units_, 0);
   if (!wire) return {link::SourceStep::Kind::finished, {}};  // angles from TELEMETRY always fit
   return {link::SourceStep::Kind::setpoint, *wire};
 }
@@ -109,7 +110,7 @@ LiveTrackingSummary TrackingSource::summary() const {
   LiveTrackingSummary s = s_;
   s.cross_track_rms_m = cross_track_.rms_m();
   s.cross_track_max_m = cross_track_.max_m();
-  const planner::TrajectorySample& end = path_.trajectory().samples.back();
+  const planner::TrajectorySample& end = path_->trajectory().samples.back();
   s.end_error_m = std::hypot(odometry_.pose().x_m - end.x_m, odometry_.pose().y_m - end.y_m);
   s.distance_m = odometry_.distance_m();
   return s;

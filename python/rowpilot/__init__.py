@@ -36,8 +36,8 @@ LinkError.exit_code = 4
 
 __all__ = [
     "BadInput", "BenchResult", "Emulator", "Error", "Feature", "FeatureCollection", "Field", "Infeasible", "LinkError",
-    "PlanReport", "PtyEmulator", "TrackResult", "Trajectory", "Vehicle", "bench", "emulate", "fk", "ik", "paper_eds", "plan",
-    "protocol", "smooth", "track", "TRAJECTORY_DTYPE",
+    "PlanReport", "PtyEmulator", "TrackResult", "Trajectory", "Vehicle", "bench", "controllers", "emulate", "fk", "ik", "paper_eds", "plan",
+    "protocol", "smooth", "track", "tracker_gains", "BENCH_DTYPE", "TRAJECTORY_DTYPE",
 ]
 
 # The trajectory's columns (docs/formats.md, "Trajectory") as a numpy dtype.
@@ -330,66 +330,111 @@ class TrackResult:
             100 * m["cross_track_rms_m"], 100 * m["cross_track_max_m"], m["time_s"], "" if self.finished else ", NOT finished")
 
 
-def track(trajectory, vehicle, controller="4ws", noise=0.0, heading_noise=0.0, latency=0.0, slip=0.0, lateral_slip=0.0,
-          perfect_actuators=False, seed=1, rate_hz=50.0, gains=None, time_limit_factor=3.0):
-    """Follows `trajectory` with `controller` (4ws, pure-pursuit, stanley) on
+def track(trajectory, vehicle, controller="4ws", noise=0.0, heading_noise=0.0, latency=0.0, mu=0.8, side_slope=0.0, grade=0.0,
+          pose_error="white", fix_losses_per_hour=None, body="tyres", perfect_actuators=False, seed=1, rate_hz=50.0, gains=None,
+          time_limit_factor=3.0):
+    """Follows `trajectory` with `controller` (controllers() lists them) on
     the closed-loop simulator, as `rowpilot track` does. SI throughout: noise
-    (pose sigma, m), heading_noise (rad), latency (s), slip and lateral_slip
-    (fractions); gains: a dict of the tracker's gains (docs/tracker.md).
-    Returns a TrackResult; a run that does not finish is not an error (see
-    .finished)."""
+    (white pose sigma, m), heading_noise (rad), latency (s, the controller is
+    told it), mu (ground friction), side_slope and grade (rad), pose_error
+    ('white' or 'rtk': the profile's Gauss-Markov RTK model),
+    fix_losses_per_hour (rtk only), body ('tyres' or 'kinematic'); gains: a
+    dict of the controller's and the tracker's gains by name
+    (docs/tracker.md). Returns a TrackResult; a run that does not finish is
+    not an error (see .finished)."""
     r = _rowpilot._track(trajectory, vehicle, controller, seed, rate_hz, gains, time_limit_factor, noise=noise,
-                         heading_noise=heading_noise, latency=latency, slip=slip, lateral_slip=lateral_slip,
+                         heading_noise=heading_noise, latency=latency, mu=mu, side_slope=side_slope, grade=grade,
+                         pose_error=pose_error, fix_losses_per_hour=fix_losses_per_hour, body=body,
                          perfect_actuators=perfect_actuators)
     return TrackResult(r)
 
 
+def controllers():
+    """The controller table: a list of dicts (name, label, summary,
+    steers_rear, gains: name, default, min, max, help), as `rowpilot
+    controllers --format json` gives it. The tracker's own gains, which every
+    controller takes, are tracker_gains()."""
+    return _rowpilot._controllers()["controllers"]
+
+
+def tracker_gains():
+    """The gains every controller takes (the tracker's own), as controllers() gives each controller's."""
+    return _rowpilot._controllers()["tracker_gains"]
+
+
 BENCH_DTYPE = np.dtype(
-    [("scenario", "U24"), ("controller", "U16"), ("cross_track_rms_m", "f8"), ("cross_track_p95_m", "f8"),
-     ("cross_track_max_m", "f8"), ("heading_rms_deg", "f8"), ("wheel_speed_error_pct", "f8", (4,)), ("scrub_rms_mps", "f8"),
-     ("time_s", "f8"), ("distance_m", "f8"), ("lanes_completed", "i4"), ("lanes_total", "i4"), ("feedback_reduced_steps", "i4"),
-     ("stopped_steps", "i4"), ("peak_steer_rate_deg_s", "f8"), ("finished", "?")]
+    [("condition", "U32"), ("scenario", "U32"), ("controller", "U20"), ("seed_index", "i4"), ("cross_track_rms_m", "f8"),
+     ("cross_track_p95_m", "f8"), ("cross_track_max_m", "f8"), ("heading_rms_deg", "f8"), ("wheel_speed_error_pct", "f8", (4,)),
+     ("scrub_rms_mps", "f8"), ("time_s", "f8"), ("distance_m", "f8"), ("lanes_completed", "i4"), ("lanes_total", "i4"),
+     ("limited_steps", "i4"), ("non_rigid_steps", "i4"), ("stopped_steps", "i4"), ("peak_steer_rate_deg_s", "f8"),
+     ("peak_steer_accel_deg_s2", "f8"), ("peak_wheel_accel_mps2", "f8"), ("steer_travel_deg", "f8"), ("finished", "?")]
 )
 
 
 class BenchResult:
-    """A suite's runs: `runs` (dicts of scenario, controller, metrics and,
-    with logs=True, log), `conditions`, and to_numpy() (one row per run, the
-    metrics as columns, BENCH_DTYPE). For suite='paper', `rows`: the paper's
-    Table 2 samples with both mappings, as `rowpilot bench --suite paper`."""
+    """A suite's cells: `cells` (dicts of condition, scenario, controller,
+    not_driveable (None or why), and for a driven cell the statistics over
+    the seeds of cross_track_rms_m / _p95_m / _max_m (median, ci95, p95,
+    max), finished, peak_steer_rate_deg_s, peak_steer_accel_deg_s2, runs
+    (each seed's metrics) and, with logs=True, log (the first seed's)),
+    `conditions`, `seeds`, `noise_floor` (with noise_floor=True) and
+    to_numpy() (one row per run, BENCH_DTYPE). For suite='paper', `rows`:
+    the paper's Table 2 samples with both mappings, as `rowpilot bench
+    --suite paper`."""
 
     def __init__(self, result):
         self.suite = result["suite"]
         self.conditions = result.get("conditions")
-        self.runs = result.get("runs", [])
+        self.seeds = result.get("seeds")
+        self.cells = result.get("cells", [])
+        self.noise_floor = result.get("noise_floor")
         self.rows = result.get("rows", [])
-        for r in self.runs:
-            if "log" in r:
-                r["log"] = _log_array(r["log"])
+        for c in self.cells:
+            if "log" in c:
+                c["log"] = _log_array(c["log"])
+
+    def cell(self, scenario, controller, condition=None):
+        """The cell of a scenario and controller (in `condition`, by default the first)."""
+        condition = condition if condition is not None else self.conditions[0]["name"]
+        for c in self.cells:
+            if (c["condition"], c["scenario"], c["controller"]) == (condition, scenario, controller):
+                return c
+        raise KeyError((condition, scenario, controller))
 
     def to_numpy(self):
-        a = np.zeros(len(self.runs), dtype=BENCH_DTYPE)
-        for i, r in enumerate(self.runs):
-            a[i]["scenario"], a[i]["controller"] = r["scenario"], r["controller"]
-            for name in BENCH_DTYPE.names[2:]:
-                a[i][name] = r["metrics"][name]
+        runs = [(c, k, m) for c in self.cells if c["not_driveable"] is None for k, m in enumerate(c["runs"])]
+        a = np.zeros(len(runs), dtype=BENCH_DTYPE)
+        for i, (c, k, m) in enumerate(runs):
+            a[i]["condition"], a[i]["scenario"], a[i]["controller"], a[i]["seed_index"] = c["condition"], c["scenario"], c["controller"], k
+            for name in BENCH_DTYPE.names[4:]:
+                a[i][name] = m[name]
         return a
 
 
-def bench(vehicle, suite="default", controllers=None, gains=None, seed=1, rate_hz=50.0, progress=None, logs=False, **conditions):
-    """Runs the path-following suite as `rowpilot bench` does: every scenario
-    followed by every controller (or those named in `controllers`) under the
-    suite's conditions (2 cm pose noise, 50 ms latency, 5 % slip) unless any
-    of noise, heading_noise, latency, slip, lateral_slip, perfect_actuators
-    is given (then those, the rest zero). gains: the tracker's gains, for a
-    sweep. progress(done, total) after each run. suite='paper': the paper's
+def bench(vehicle, suite="default", controllers=None, gains=None, seed=1, seeds=20, conditions="base", speed=None, plans=None,
+          rate_hz=50.0, jobs=1, progress=None, logs=False, noise_floor=False, **condition):
+    """Runs the path-following benchmark as `rowpilot bench` does: every
+    scenario (and each (name, Trajectory) of `plans`) followed by every
+    controller (or those named in `controllers`) that can drive it, over
+    `seeds` seeds, under each condition of the set `conditions` ('base' or
+    'sweep', docs/tracker.md). Any of noise, heading_noise, latency, mu,
+    side_slope, grade, pose_error, fix_losses_per_hour, body,
+    perfect_actuators, or speed (m/s), replaces the base condition (the
+    rest as track() defaults them). gains: by name, each taken by the
+    controllers that have it. jobs: threads (results do not depend on it).
+    progress(done, total) after runs. noise_floor=True also measures how
+    much of the pose error reaches the path. suite='paper': the paper's
     bench experiment. Returns a BenchResult."""
     if suite == "paper":
-        extra = [name for name, value in (("controllers", controllers), ("gains", gains), ("progress", progress)) if value is not None]
-        extra += (["rate_hz"] if rate_hz != 50.0 else []) + (["logs"] if logs else []) + sorted(conditions)
+        given = (("controllers", controllers), ("gains", gains), ("progress", progress), ("speed", speed), ("plans", plans))
+        extra = [name for name, value in given if value is not None]
+        extra += (["rate_hz"] if rate_hz != 50.0 else []) + (["logs"] if logs else []) + (["noise_floor"] if noise_floor else [])
+        extra += (["seeds"] if seeds != 20 else []) + (["conditions"] if conditions != "base" else []) + (["jobs"] if jobs != 1 else [])
+        extra += sorted(condition)
         if extra:
             raise BadInput("bench: suite='paper' takes only the vehicle and seed, not " + ", ".join(extra))
         return BenchResult(_rowpilot._bench_paper(vehicle, seed))
     if suite != "default":
         raise BadInput("suite: '%s' is not default or paper" % suite)
-    return BenchResult(_rowpilot._bench_default(vehicle, controllers, seed, rate_hz, gains, progress, logs, **conditions))
+    return BenchResult(_rowpilot._bench_default(vehicle, controllers, seed, rate_hz, gains, progress, logs, seeds, conditions, speed, plans,
+                                                jobs, noise_floor, **condition))

@@ -8,6 +8,7 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
+#include <span>
 #include <limits>
 #include <string>
 #include <vector>
@@ -16,6 +17,7 @@
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/pipeline/bench_suite.hpp"
+#include "rowpilot/tracker/controller.hpp"
 #include "rowpilot/tracker/run.hpp"
 #include "rowpilot/tracker/scenarios.hpp"
 
@@ -25,22 +27,43 @@ using namespace rowpilot;
 namespace {
 
 // The simulated conditions from keyword arguments (SI: metres, seconds,
-// radians, fractions), with the CLI's ranges. `given`: whether any was.
+// radians), with the CLI's ranges. `given`: whether any was.
 tracker::SimOptions conditions(const py::kwargs& kw, const char* call, std::uint64_t seed, bool& given) {
   tracker::SimOptions o;
   o.seed = seed;
   given = false;
+  const auto has = [&](const char* key) { return kw.contains(key) && !kw[key].is_none(); };
   const auto take = [&](const char* key, double lo, double hi, const char* unit, double& out) {
-    if (!kw.contains(key) || kw[key].is_none()) return;
+    if (!has(key)) return;
     out = number_in(kw[key], std::string(call) + ": " + key, lo, hi, unit);
     given = true;
   };
   take("noise", 0.0, 10.0, "m", o.pose_noise_m);
   take("heading_noise", 0.0, deg_to_rad(45.0), "rad", o.heading_noise_rad);
-  take("slip", 0.0, 0.9, "", o.slip_longitudinal);
-  take("lateral_slip", -0.5, 0.5, "", o.slip_lateral);
   take("latency", 0.0, 2.0, "s", o.latency_s);
-  if (kw.contains("perfect_actuators") && !kw["perfect_actuators"].is_none()) {
+  take("mu", 0.05, 2.0, "", o.mu);
+  take("side_slope", -deg_to_rad(30.0), deg_to_rad(30.0), "rad", o.side_slope_rad);
+  take("grade", -deg_to_rad(30.0), deg_to_rad(30.0), "rad", o.grade_rad);
+  if (has("pose_error")) {
+    const std::string e = value_of<std::string>(kw["pose_error"], std::string(call) + ": pose_error");
+    if (e == "white") o.pose_error = tracker::PoseErrorKind::white;
+    else if (e == "rtk") o.pose_error = tracker::PoseErrorKind::rtk;
+    else throw Error(ErrorKind::bad_input, std::string(call) + ": pose_error: '" + e + "' is not white or rtk");
+    given = true;
+  }
+  if (has("fix_losses_per_hour")) {
+    if (o.pose_error != tracker::PoseErrorKind::rtk) throw Error(ErrorKind::bad_input, std::string(call) + ": fix_losses_per_hour applies to pose_error='rtk'");
+    o.fix_losses_per_hour = number_in(kw["fix_losses_per_hour"], std::string(call) + ": fix_losses_per_hour", 0.0, 3600.0, "per hour");
+    given = true;
+  }
+  if (has("body")) {
+    const std::string b = value_of<std::string>(kw["body"], std::string(call) + ": body");
+    if (b == "tyres") o.body = tracker::BodyModel::tyres;
+    else if (b == "kinematic") o.body = tracker::BodyModel::kinematic;
+    else throw Error(ErrorKind::bad_input, std::string(call) + ": body: '" + b + "' is not tyres or kinematic");
+    given = true;
+  }
+  if (has("perfect_actuators")) {
     o.perfect_actuators = flag_of(kw["perfect_actuators"], std::string(call) + ": perfect_actuators");
     given = true;
   }
@@ -51,36 +74,24 @@ std::uint64_t seed_of(const py::object& seed, const char* call) {
   return static_cast<std::uint64_t>(integer_of(seed, std::string(call) + ": seed", 0, std::numeric_limits<long long>::max()));
 }
 
-// The controllers' gains: TrackerGains' fields by name, each finite and > 0.
-tracker::TrackerGains gains_of(const py::object& d) {
-  tracker::TrackerGains g;
+// Gains by name (the controller table checks names and ranges).
+tracker::Gains gains_of(const py::object& d) {
+  tracker::Gains g;
   if (d.is_none()) return g;
-  const std::pair<const char*, double*> fields[] = {{"k_lateral_1pm", &g.k_lateral_1pm},       {"k_heading_1pm", &g.k_heading_1pm},
-                                                    {"lookahead_s", &g.lookahead_s},           {"lookahead_min_m", &g.lookahead_min_m},
-                                                    {"k_stanley", &g.k_stanley},               {"min_speed_mps", &g.min_speed_mps},
-                                                    {"end_tolerance_m", &g.end_tolerance_m},   {"resteer_tolerance_rad", &g.resteer_tolerance_rad},
-                                                    {"pivot_tolerance_rad", &g.pivot_tolerance_rad}};
   for (const auto& [key_handle, value] : value_of<py::dict>(d, "gains")) {
-    const std::string key = py::str(key_handle);
-    double* target = nullptr;
-    for (const auto& [name, field] : fields) {
-      if (key == name) target = field;
-    }
-    if (target == nullptr) throw Error(ErrorKind::bad_input, "gains: unknown gain '" + key + "' (docs/tracker.md, \"Gains\")");
-    *target = value_of<double>(value, "gains: " + key);
-    if (!(std::isfinite(*target) && *target > 0.0 && *target <= 1000.0)) throw Error(ErrorKind::bad_input, "gains: " + key + " must be in (0, 1000]");
+    const std::string key = value_of<std::string>(key_handle, "gains: a name");
+    g[key] = value_of<double>(value, "gains: " + key);
   }
   return g;
 }
 
-tracker::ControllerKind controller_of(const py::handle& value) {
+std::string controller_of(const py::handle& value) {
   const std::string name = value_of<std::string>(value, "controller");
-  const auto k = tracker::parse_controller(name);
-  if (!k) throw Error(ErrorKind::bad_input, "controller: '" + name + "' is not 4ws, pure-pursuit or stanley");
-  return *k;
+  return std::string(tracker::controller_named(name, "controller").name);
 }
 
-constexpr const char* kSimKeys[] = {"noise", "heading_noise", "slip", "lateral_slip", "latency", "perfect_actuators"};
+constexpr const char* kSimKeys[] = {"noise", "heading_noise", "latency", "mu", "side_slope", "grade", "pose_error",
+                                    "fix_losses_per_hour", "body", "perfect_actuators"};
 
 void only(const py::kwargs& kw, std::initializer_list<const char*> also, const char* call) {
   for (const auto& [k, v] : kw) {
@@ -124,12 +135,11 @@ py::dict track(const planner::Trajectory& plan, const VehicleProfile& vehicle, c
   tracker::RunOptions ro;
   ro.control_hz = number_in(rate_hz, "track: rate_hz", 1.0, 1000.0, "Hz");
   ro.time_limit_factor = number_in(time_limit_factor, "track: time_limit_factor", 1.0, 100.0);
-  const tracker::TrackerGains g = gains_of(gains);
-  const tracker::ControllerKind kind = controller_of(controller);
+  const tracker::TrackerConfig config{controller_of(controller), gains_of(gains), so.latency_s, so.seed};
   tracker::RunResult r;
   {
     py::gil_scoped_release release;
-    r = tracker::run_closed_loop(plan, vehicle, kind, so, ro, g);
+    r = tracker::run_closed_loop(plan, vehicle, config, so, ro);
   }
   py::dict out;
   out["metrics"] = json_value(pipeline::metrics_json(r.metrics));
@@ -138,54 +148,122 @@ py::dict track(const planner::Trajectory& plan, const VehicleProfile& vehicle, c
 }
 
 py::dict bench_default(const VehicleProfile& vehicle, const py::object& controllers, const py::object& seed_value, const py::object& rate_hz,
-                       const py::object& gains, const py::object& progress, const py::object& logs_value, const py::kwargs& kw) {
+                       const py::object& gains, const py::object& progress, const py::object& logs_value, const py::object& seeds,
+                       const py::object& condition_set, const py::object& speed, const py::object& plans, const py::object& jobs,
+                       const py::object& noise_floor_value, const py::kwargs& kw) {
   only(kw, {}, "bench");
   bool given = false;
   const std::uint64_t seed = seed_of(seed_value, "bench");
   const tracker::SimOptions sim = conditions(kw, "bench", seed, given);
-  const tracker::SimOptions so = given ? sim : pipeline::default_bench_conditions(seed);
+  std::vector<pipeline::BenchCondition> set = pipeline::bench_conditions(value_of<std::string>(condition_set, "bench: conditions"));
+  if (given || !speed.is_none()) {
+    if (set.size() != 1) throw Error(ErrorKind::bad_input, "bench: conditions given as keywords replace the base condition: use them with conditions='base'");
+    set.front().name = "given";
+    if (given) set.front().sim = sim;
+    if (!speed.is_none()) set.front().speed_mps = number_in(speed, "bench: speed", 1e-3, vehicle.drive.max_speed_mps, "m/s");
+  }
   const bool logs = flag_of(logs_value, "bench: logs");
+  const bool floor = flag_of(noise_floor_value, "bench: noise_floor");
   pipeline::BenchSetup setup;
   setup.run.control_hz = number_in(rate_hz, "bench: rate_hz", 1.0, 1000.0, "Hz");
   setup.gains = gains_of(gains);
+  setup.seeds = static_cast<int>(integer_of(seeds, "bench: seeds", 1, 10000));
+  setup.seed = seed;
+  setup.jobs = static_cast<int>(integer_of(jobs, "bench: jobs", 1, 256));
+  setup.keep_logs = logs;
   if (!controllers.is_none()) {
-    setup.controllers.clear();
     if (py::isinstance<py::str>(controllers)) throw Error(ErrorKind::bad_input, "bench: controllers must be a list of names, not a str");
     for (const py::object& c : value_of<std::vector<py::object>>(value_of<py::sequence>(controllers, "bench: controllers"), "bench: controllers")) {
       setup.controllers.push_back(controller_of(c));
     }
-    if (setup.controllers.empty()) throw Error(ErrorKind::bad_input, "bench: controllers is empty (None: all three)");
+    if (setup.controllers.empty()) throw Error(ErrorKind::bad_input, "bench: controllers is empty (None: all of them)");
+  }
+  if (!plans.is_none()) {
+    if (py::isinstance<py::str>(plans)) throw Error(ErrorKind::bad_input, "bench: plans must be a list of (name, Trajectory) pairs, not a str");
+    for (const py::object& item : value_of<std::vector<py::object>>(value_of<py::sequence>(plans, "bench: plans"), "bench: plans")) {
+      const auto pair = value_of<py::tuple>(item, "bench: plans: an item");
+      if (pair.size() != 2) throw Error(ErrorKind::bad_input, "bench: plans: an item must be a (name, Trajectory) pair");
+      setup.extra.push_back({value_of<std::string>(pair[0], "bench: plans: a name"), value_of<planner::Trajectory>(pair[1], "bench: plans: a trajectory"), true});
+    }
   }
   if (!progress.is_none() && !PyCallable_Check(progress.ptr())) throw Error(ErrorKind::bad_input, "bench: progress must be callable(done, total) or None");
-  std::function<void(const pipeline::BenchSuite&, const pipeline::BenchRun&, std::size_t, std::size_t)> hook;
+  std::function<void(std::size_t, std::size_t)> hook;
   if (!progress.is_none()) {
-    // A bare pointer, as plan's progress (plan.cpp): the caller's argument keeps it alive.
-    hook = [callable = progress.ptr()](const pipeline::BenchSuite&, const pipeline::BenchRun&, std::size_t done, std::size_t total) {
+    // Called on this thread (run_bench_suite reports there): the GIL taken back for it.
+    hook = [callable = progress.ptr()](std::size_t done, std::size_t total) {
       py::gil_scoped_acquire gil;
       py::handle{callable}(done, total);
     };
   }
   pipeline::BenchSuite suite;
+  std::vector<pipeline::NoiseFloor> noise;
   {
     py::gil_scoped_release release;
-    suite = pipeline::run_bench_suite(vehicle, so, hook, setup);
+    suite = pipeline::run_bench_suite(vehicle, set, setup, hook);
+    if (floor) noise = pipeline::noise_floor(vehicle, setup);
   }
-  py::list runs;
-  for (const pipeline::BenchRun& r : suite.runs) {
+  py::list cells;
+  for (pipeline::BenchCell& c : suite.cells) {
     py::dict d;
-    d["scenario"] = suite.scenarios[r.scenario].name;
-    d["controller"] = std::string(to_string(r.controller));
-    d["metrics"] = json_value(pipeline::metrics_json(r.result.metrics));
-    if (logs) d["log"] = log_arrays(r.result);
-    runs.append(d);
+    d["condition"] = suite.conditions[c.condition].name;
+    d["scenario"] = suite.scenarios[c.condition][c.scenario].name;
+    d["controller"] = c.controller;
+    d["not_driveable"] = c.not_driveable.empty() ? py::object(py::none()) : py::object(py::str(c.not_driveable));
+    if (c.not_driveable.empty()) {
+      d["cross_track_rms_m"] = json_value(pipeline::seed_stats_json(c.rms));
+      d["cross_track_p95_m"] = json_value(pipeline::seed_stats_json(c.p95));
+      d["cross_track_max_m"] = json_value(pipeline::seed_stats_json(c.max));
+      d["finished"] = c.finished;
+      d["peak_steer_rate_deg_s"] = rad_to_deg(c.peak_steer_rate_radps);
+      d["peak_steer_accel_deg_s2"] = rad_to_deg(c.peak_steer_accel_radps2);
+      py::list runs;
+      for (const tracker::RunMetrics& m : c.runs) runs.append(json_value(pipeline::metrics_json(m)));
+      d["runs"] = runs;
+      if (logs && c.first) d["log"] = log_arrays(*c.first);
+    }
+    cells.append(d);
   }
-  py::dict c;
-  c["pose_noise_m"] = so.pose_noise_m, c["heading_noise_rad"] = so.heading_noise_rad, c["latency_s"] = so.latency_s;
-  c["slip"] = so.slip_longitudinal, c["lateral_slip"] = so.slip_lateral, c["perfect_actuators"] = so.perfect_actuators, c["seed"] = so.seed;
+  py::list conds;
+  for (const pipeline::BenchCondition& c : suite.conditions) conds.append(json_value(pipeline::condition_json(c)));
   py::dict out;
   out["suite"] = "default";
-  out["conditions"] = c;
-  out["runs"] = runs;
+  out["seeds"] = suite.seeds;
+  out["conditions"] = conds;
+  out["cells"] = cells;
+  if (floor) {
+    py::list f;
+    for (const pipeline::NoiseFloor& n : noise) {
+      py::dict d;
+      d["controller"] = n.controller, d["pose_error"] = n.pose_error, d["seen_rms_m"] = n.seen_rms_m, d["with_rms_m"] = n.with_rms_m;
+      d["without_rms_m"] = n.without_rms_m, d["passed"] = n.passed;
+      f.append(d);
+    }
+    out["noise_floor"] = f;
+  }
+  return out;
+}
+
+// The controller table: names, labels, what they drive, gains with ranges.
+py::dict controller_table() {
+  const auto gains = [](std::span<const tracker::GainSpec> specs) {
+    py::list l;
+    for (const tracker::GainSpec& g : specs) {
+      py::dict d;
+      d["name"] = std::string(g.name), d["default"] = g.default_value, d["min"] = g.min, d["max"] = g.max, d["help"] = std::string(g.help);
+      l.append(d);
+    }
+    return l;
+  };
+  py::dict out;
+  py::list all;
+  for (const tracker::ControllerInfo* c : tracker::controllers()) {
+    py::dict d;
+    d["name"] = std::string(c->name), d["label"] = std::string(c->label), d["summary"] = std::string(c->summary);
+    d["steers_rear"] = c->can.steers_rear, d["gains"] = gains(c->gains);
+    all.append(d);
+  }
+  out["controllers"] = all;
+  out["tracker_gains"] = gains(tracker::tracker_gain_specs());
   return out;
 }
 
@@ -232,6 +310,9 @@ void bind_tracking(py::module_& m) {
   m.def("_track", &track, py::arg("trajectory"), py::arg("vehicle"), py::arg("controller") = "4ws", py::arg("seed") = 1,
         py::arg("rate_hz") = 50.0, py::arg("gains") = py::none(), py::arg("time_limit_factor") = 3.0);
   m.def("_bench_default", &bench_default, py::arg("vehicle"), py::arg("controllers") = py::none(), py::arg("seed") = 1,
-        py::arg("rate_hz") = 50.0, py::arg("gains") = py::none(), py::arg("progress") = py::none(), py::arg("logs") = false);
+        py::arg("rate_hz") = 50.0, py::arg("gains") = py::none(), py::arg("progress") = py::none(), py::arg("logs") = false,
+        py::arg("seeds") = 20, py::arg("conditions") = "base", py::arg("speed") = py::none(), py::arg("plans") = py::none(),
+        py::arg("jobs") = 1, py::arg("noise_floor") = false);
+  m.def("_controllers", &controller_table);
   m.def("_bench_paper", &bench_paper, py::arg("vehicle"), py::arg("seed") = 1);
 }

@@ -2,6 +2,8 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include "rowpilot/tracker/controller.hpp"
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
@@ -785,29 +787,57 @@ TEST(CliTrack, TracksAPlanAndLogsEveryStep) {
   const std::string field = std::string(ROWPILOT_SOURCE_DIR) + "/examples/fields/example_local.geojson";
   const std::string plan = (dir / "plan.json").string(), log = (dir / "run.csv").string();
   ASSERT_EQ(rowpilot("plan --field " + field + " --vehicle " + kVehicle + " --quiet --out " + plan).exit_code, 0);
-  const Invocation t = rowpilot("track --plan " + plan + " --vehicle " + kVehicle + " --noise 0.02 --latency 50 --slip 0.05 --log " + log +
+  const Invocation t = rowpilot("track --plan " + plan + " --vehicle " + kVehicle + " --noise 0.02 --latency 50 --mu 0.6 --log " + log +
                                 " --svg " + (dir / "run.svg").string());
   ASSERT_EQ(t.exit_code, 0) << t.out;
   EXPECT_THAT(t.out, HasSubstr("finished"));
   EXPECT_THAT(t.out, HasSubstr("lanes 3 of 3"));
+  EXPECT_THAT(t.out, HasSubstr("(limit 90.0)"));
   const std::string csv = read_text(log);
   EXPECT_EQ(csv.rfind("t_s,x_m,y_m,heading_rad", 0), 0u);
   EXPECT_GT(count(csv, ",drive,"), 1000u);
-  EXPECT_EQ(rowpilot("track --plan " + plan + " --vehicle " + kVehicle + " --controller fly").exit_code, 2);
-  EXPECT_EQ(rowpilot("track --plan " + plan + " --vehicle " + kVehicle + " --slip 2").exit_code, 2);
+  // The MPC drives it too, under RTK pose error.
+  const Invocation mpc = rowpilot("track --plan " + plan + " --vehicle " + kVehicle + " --controller mpc --gain horizon_s=1.0 --pose-error rtk");
+  EXPECT_EQ(mpc.exit_code, 0) << mpc.out;
+  for (const std::string bad : {"--controller fly", "--mu 5", "--side-slope 40", "--pose-error foggy", "--body rubber", "--gain kp=1",
+                                "--gain k_lateral_1pm=-1", "--gain k_lateral_1pm", "--gain k_lateral_1pm=x", "--fix-losses-per-hour 3"}) {
+    const Invocation b = rowpilot("track --plan " + plan + " --vehicle " + kVehicle + " " + bad);
+    EXPECT_EQ(b.exit_code, 2) << bad;
+    EXPECT_THAT(b.out, HasSubstr("rowpilot: ")) << bad;
+  }
   std::filesystem::remove_all(dir);
 }
 
 TEST(CliBench, RunsTheSuiteAndThePaperBench) {
   const auto dir = std::filesystem::temp_directory_path() / ("rowpilot_bench_cli_" + std::to_string(::getpid()));
-  const Invocation b = rowpilot("bench --vehicle " + kVehicle + " --out " + (dir / "r.json").string() + " --plots " + (dir / "plots").string() +
-                                " --ompl-logs " + (dir / "logs").string() + " --ompl-runs 1");
+  const Invocation b = rowpilot("bench --vehicle " + kVehicle + " --seeds 2 --controllers 4ws,pure-pursuit --out " + (dir / "r.json").string() +
+                                " --plots " + (dir / "plots").string() + " --ompl-logs " + (dir / "logs").string());
   ASSERT_EQ(b.exit_code, 0) << b.out;
   EXPECT_THAT(b.out, HasSubstr("S-curve weave"));
+  EXPECT_THAT(b.out, HasSubstr("not driveable: pure-pursuit steers the front wheels only and cannot crab"));
   const nlohmann::json r = nlohmann::json::parse(read_text(dir / "r.json"));
-  EXPECT_EQ(r["runs"].size(), 15u);
-  EXPECT_TRUE(std::filesystem::exists(dir / "plots" / "crab_shift.svg"));
-  EXPECT_THAT(read_text(dir / "logs" / "crab_shift.log"), HasSubstr("3 planners"));
+  ASSERT_EQ(r["cells"].size(), 10u);
+  std::size_t runs = 0;
+  for (const auto& c : r["cells"]) {
+    if (c.contains("runs")) {
+      runs += c["runs"].size();
+      EXPECT_LE(c["peak_steer_rate_deg_s"].get<double>(), 90.0 + 1e-6);
+      EXPECT_LE(c["cross_track_p95_m"]["ci95"][0].get<double>(), c["cross_track_p95_m"]["median"].get<double>());
+    }
+  }
+  EXPECT_EQ(runs, 2u * 8u);  // pure pursuit drives 3 of the 5
+  for (const char* file : {"crab_shift.svg", "crab_shift_cross_track.svg", "crab_shift_steering.svg"}) {
+    EXPECT_THAT(read_text(dir / "plots" / file), HasSubstr("<svg")) << file;
+  }
+  // A line per controller, broken at the stops: more than one path for each (and the axes, ticks and legend).
+  const std::string chart = read_text(dir / "plots" / "crab_shift_cross_track.svg");
+  std::size_t lines = 0;
+  for (std::size_t at = chart.find("fill:none;stroke-width:1.4"); at != std::string::npos; at = chart.find("fill:none;stroke-width:1.4", at + 1)) ++lines;
+  EXPECT_GE(lines, 3u);
+  EXPECT_THAT(read_text(dir / "logs" / "crab_shift.log"), HasSubstr("1 planners"));
+  const Invocation list = rowpilot("controllers --format json");
+  ASSERT_EQ(list.exit_code, 0);
+  EXPECT_EQ(nlohmann::json::parse(list.out)["controllers"].size(), rowpilot::tracker::controllers().size());
   const Invocation p = rowpilot("bench --vehicle " + kVehicle + " --suite paper --plots " + (dir / "paper").string());
   ASSERT_EQ(p.exit_code, 0) << p.out;
   EXPECT_THAT(p.out, HasSubstr("Table 2 exp"));
@@ -819,8 +849,10 @@ TEST(CliBench, RunsTheSuiteAndThePaperBench) {
     for (std::size_t at = svg.find("<path"); at != std::string::npos; at = svg.find("<path", at + 1)) ++paths;
     EXPECT_GE(paths, 12u) << c;
   }
-  EXPECT_EQ(rowpilot("bench --vehicle " + kVehicle + " --suite nope").exit_code, 2);
-  EXPECT_EQ(rowpilot("bench --vehicle " + kVehicle + " --rate 0.5").exit_code, 2);
+  for (const std::string bad : {"--suite nope", "--rate 0.5", "--conditions nightly", "--controllers 4ws,fly", "--gain k_stanley=-3",
+                                "--conditions sweep --mu 0.4", "--seeds 0"}) {
+    EXPECT_EQ(rowpilot("bench --vehicle " + kVehicle + " " + bad).exit_code, 2) << bad;
+  }
   std::filesystem::remove_all(dir);
 }
 

@@ -69,7 +69,7 @@ TEST(LiveTracking, TheTrackerDrivesPlansOnTheFirmwaresOdometry) {
   for (const tracker::Scenario& sc : tracker::default_scenarios(p)) {
     if (sc.name != "headland U-turn" && sc.name != "crab shift" && sc.name != "curved row") continue;
     firmware::FirmwareEmulator fw(p, {}, 0);
-    TrackingSource source(sc.plan, p, tracker::ControllerKind::four_ws);
+    TrackingSource source(sc.plan, p, tracker::TrackerConfig{}, 50.0);
     const LiveTrackingSummary s = drive(source, fw, p, 3.0 * sc.plan.duration_s() + 10.0);
     EXPECT_TRUE(s.finished) << sc.name;
     EXPECT_EQ(s.segments_done, s.segments_total) << sc.name;
@@ -130,8 +130,8 @@ TEST(LiveTracking, ExternalPosesCorrectWhatOdometryCannotSee) {
   for (const bool with_poses : {false, true}) {
     firmware::FirmwareEmulator fw(p, {}, 0);
     TruthPoses truth(p, start);
-    TrackingSource source = with_poses ? TrackingSource(row->plan, p, tracker::ControllerKind::four_ws, truth)
-                                       : TrackingSource(row->plan, p, tracker::ControllerKind::four_ws);
+    TrackingSource source = with_poses ? TrackingSource(row->plan, p, tracker::TrackerConfig{}, 50.0, truth)
+                                       : TrackingSource(row->plan, p, tracker::TrackerConfig{}, 50.0);
     const LiveTrackingSummary s = drive(source, fw, p, 3.0 * row->plan.duration_s(), [&](std::uint32_t t) { truth.update(fw, t); });
     EXPECT_TRUE(s.finished);
     const double off = std::hypot(truth.truth.pose().x_m - end.x_m, truth.truth.pose().y_m - end.y_m);
@@ -156,7 +156,7 @@ TEST(LiveTracking, PosesThatJumpAreRejectedAndCounted) {
   firmware::FirmwareEmulator fw(p, {}, 0);
   TruthPoses truth(p, turn.plan.samples.front().pose());
   truth.jump_every = 5;
-  TrackingSource source(turn.plan, p, tracker::ControllerKind::four_ws, truth);
+  TrackingSource source(turn.plan, p, tracker::TrackerConfig{}, 50.0, truth);
   const LiveTrackingSummary s = drive(source, fw, p, 3.0 * turn.plan.duration_s() + 10.0, [&](std::uint32_t t) { truth.update(fw, t); });
   EXPECT_TRUE(s.finished);
   EXPECT_TRUE(s.abort_reason.empty()) << s.abort_reason;
@@ -180,7 +180,7 @@ TEST(LiveTracking, PosesThatNeverAgreeEndTheRun) {
   start.y_m += std::cos(start.yaw_rad);
   firmware::FirmwareEmulator fw(p, {}, 0);
   TruthPoses truth(p, start);
-  TrackingSource source(row.plan, p, tracker::ControllerKind::four_ws, truth);
+  TrackingSource source(row.plan, p, tracker::TrackerConfig{}, 50.0, truth);
   const LiveTrackingSummary s = drive(source, fw, p, row.plan.duration_s(), [&](std::uint32_t t) { truth.update(fw, t); });
   EXPECT_FALSE(s.finished);
   EXPECT_EQ(s.fixes, 0u);
@@ -204,7 +204,7 @@ TEST(LiveTracking, ASilentPoseSourceEndsTheRun) {
     firmware::FirmwareEmulator fw(p, {}, 0);
     TruthPoses truth(p, row.plan.samples.front().pose());
     truth.silent_from_ms = silent_from_ms;
-    TrackingSource source(row.plan, p, tracker::ControllerKind::four_ws, truth, gate);
+    TrackingSource source(row.plan, p, tracker::TrackerConfig{}, 50.0, truth, gate);
     std::uint32_t ended_ms = 0;
     const LiveTrackingSummary s = drive(source, fw, p, row.plan.duration_s(), [&](std::uint32_t t) {
       truth.update(fw, t);

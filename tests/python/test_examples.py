@@ -28,9 +28,9 @@ def test_plan_vineyard_draws_the_plan_and_prints_the_summary(tmp_path):
 
 def test_gain_sweep_plots_cross_track_error_per_scenario(tmp_path):
     out = tmp_path / "gains.png"
-    printed = run_example("gain_sweep.py", "--lateral", "1", "2", "--heading", "2", "--out", out, tmp_path=tmp_path)
+    printed = run_example("gain_sweep.py", "--lateral", "0.5", "1", "--heading", "0.5", "--seeds", "2", "--out", out, tmp_path=tmp_path)
     assert is_png(out)
-    assert "best: k_heading 2.00" in printed
+    assert "best: k_heading 0.50, k_lateral 0.50" in printed
 
 
 def test_a_bad_file_exits_with_the_clis_code(tmp_path):

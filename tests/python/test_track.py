@@ -25,9 +25,9 @@ def planned(prototype, tmp_path_factory):
 
 def test_a_run_and_its_log_are_the_clis(planned, prototype, tmp_path):
     log = tmp_path / "run.csv"
-    printed = run_cli("track", "--plan", planned, "--vehicle", PROFILE, "--noise", "0.02", "--latency", "50", "--slip", "0.05",
-                      "--seed", "7", "--log", log)
-    r = rowpilot.track(rowpilot.Trajectory.load(planned), prototype, noise=0.02, latency=0.05, slip=0.05, seed=7)
+    printed = run_cli("track", "--plan", planned, "--vehicle", PROFILE, "--noise", "0.02", "--latency", "50", "--mu", "0.6",
+                      "--side-slope", "5", "--seed", "7", "--log", log)
+    r = rowpilot.track(rowpilot.Trajectory.load(planned), prototype, noise=0.02, latency=0.05, mu=0.6, side_slope=math.radians(5), seed=7)
     assert r.finished and r.metrics["lanes_completed"] == r.metrics["lanes_total"] == 3
     assert "cross-track  rms %.2f cm" % (100 * r.metrics["cross_track_rms_m"]) in printed
     assert "time %.1f s" % r.metrics["time_s"] in printed
@@ -45,82 +45,127 @@ def test_a_run_and_its_log_are_the_clis(planned, prototype, tmp_path):
 
 
 def test_the_log_keeps_the_steering_limits_and_follows_the_plan(planned, prototype):
-    r = rowpilot.track(rowpilot.Trajectory.load(planned), prototype, perfect_actuators=True)
+    r = rowpilot.track(rowpilot.Trajectory.load(planned), prototype, perfect_actuators=True, body="kinematic")
     a = r.log
+    dt = np.diff(a["t_s"])
+    assert np.all(dt > 0)
     for w in ("fl", "fr", "rl", "rr"):
-        assert np.all(np.abs(a["sp_angle_deg_" + w]) <= 60.0 + 1e-6)
-        assert np.all(np.abs(a["sp_speed_mps_" + w]) <= 2.0 * 2.778)
+        angle = np.radians(a["sp_angle_deg_" + w])
+        assert np.all(np.abs(angle) <= math.radians(60.0) + 1e-6)
+        rate = np.diff(angle) / dt
+        # The log prints 3 decimals of a degree: rates to within that over a 20 ms step.
+        assert np.max(np.abs(rate)) <= prototype.steer_rate_max_radps + math.radians(0.001) / 0.02 * 2
+        assert np.all(np.abs(a["sp_speed_mps_" + w]) <= 5.0)
     assert set(np.unique(a["phase"])) <= {"resteer", "drive", "pivot", "done"}
-    assert np.all(np.diff(a["t_s"]) > 0)
     assert np.max(np.abs(a["cross_track_m"])) == pytest.approx(r.metrics["cross_track_max_m"], abs=1e-4)
     assert r.metrics["cross_track_max_m"] < 0.05
+    assert r.metrics["peak_steer_rate_deg_s"] <= 90.0 + 1e-9 and r.metrics["peak_steer_accel_deg_s2"] <= 360.0 + 1e-6
 
 
 def test_gains_change_the_run_and_bad_ones_are_refused(planned, prototype):
     t = rowpilot.Trajectory.load(planned)
     base = rowpilot.track(t, prototype, noise=0.02, latency=0.05)
-    soft = rowpilot.track(t, prototype, noise=0.02, latency=0.05, gains={"k_lateral_1pm": 0.3, "k_heading_1pm": 0.3})
+    soft = rowpilot.track(t, prototype, noise=0.02, latency=0.05, gains={"k_lateral_1pm": 0.2, "k_heading_1pm": 0.2})
     assert soft.metrics["cross_track_rms_m"] != base.metrics["cross_track_rms_m"]
     again = rowpilot.track(t, prototype, noise=0.02, latency=0.05)
     assert again.metrics == base.metrics  # deterministic per seed
     with pytest.raises(rowpilot.BadInput, match="unknown gain 'kp'"):
         rowpilot.track(t, prototype, gains={"kp": 1.0})
-    with pytest.raises(rowpilot.BadInput, match="k_stanley"):
-        rowpilot.track(t, prototype, gains={"k_stanley": -1.0})
-    with pytest.raises(rowpilot.BadInput, match="controller"):
-        rowpilot.track(t, prototype, controller="mpc")
+    with pytest.raises(rowpilot.BadInput, match="k_lateral_1pm of 4ws must be in"):
+        rowpilot.track(t, prototype, gains={"k_lateral_1pm": -1.0})
+    with pytest.raises(rowpilot.BadInput, match="unknown gain 'k_stanley'"):
+        rowpilot.track(t, prototype, gains={"k_stanley": 1.0})  # stanley's, not 4ws's
+    with pytest.raises(rowpilot.BadInput, match="controller: 'fly' is not 4ws"):
+        rowpilot.track(t, prototype, controller="fly")
     with pytest.raises(rowpilot.BadInput, match="latency"):
         rowpilot.track(t, prototype, latency=50)  # seconds, not the CLI's milliseconds
     with pytest.raises(rowpilot.BadInput, match="noise"):
         rowpilot.track(t, prototype, noise=float("nan"))
+    with pytest.raises(rowpilot.BadInput, match="fix_losses_per_hour applies to pose_error='rtk'"):
+        rowpilot.track(t, prototype, fix_losses_per_hour=3.0)
     # Wrong types are BadInput too, naming the argument.
     for key, value in [("seed", -1), ("controller", 3), ("perfect_actuators", "yes"), ("gains", {"k_stanley": "x"}), ("gains", [1]),
-                       ("rate_hz", "fast"), ("time_limit_factor", 0.5), ("slip", "none")]:
+                       ("rate_hz", "fast"), ("time_limit_factor", 0.5), ("mu", "dry"), ("pose_error", "foggy"), ("body", "rubber"),
+                       ("side_slope", 1.0)]:
         with pytest.raises(rowpilot.BadInput, match=key if key != "gains" else "gains"):
             rowpilot.track(t, prototype, **{key: value})
 
 
+def test_every_controller_of_the_table_drives_the_plan(planned, prototype):
+    table = rowpilot.controllers()
+    names = [c["name"] for c in table]
+    assert names[0] == "4ws" and "mpc" in names and len(set(names)) == len(names)
+    assert {g["name"] for g in rowpilot.tracker_gains()} >= {"min_speed_mps", "end_tolerance_m"}
+    t = rowpilot.Trajectory.load(planned)
+    for c in table:
+        for g in c["gains"]:
+            assert g["min"] <= g["default"] <= g["max"] and g["help"]
+        try:
+            r = rowpilot.track(t, prototype, controller=c["name"], noise=0.02, latency=0.05)
+        except rowpilot.BadInput as e:
+            # Only a front-steered baseline may refuse, and it says why.
+            assert not c["steers_rear"] and c["name"] + " steers the front wheels only" in str(e)
+            continue
+        assert r.finished, c["name"]
+        assert r.metrics["peak_steer_rate_deg_s"] <= 90.0 + 1e-9, c["name"]
+        assert r.metrics["peak_steer_accel_deg_s2"] <= 360.0 + 1e-6, c["name"]
+
+
 def test_the_suite_is_the_clis(prototype, tmp_path):
     out = tmp_path / "bench.json"
-    run_cli("bench", "--vehicle", PROFILE, "--out", out)
+    run_cli("bench", "--vehicle", PROFILE, "--seeds", "2", "--out", out)
     cli = json.loads(out.read_text())
     progress = []
-    b = rowpilot.bench(prototype, progress=lambda done, total: progress.append((done, total)))
-    assert [(r["scenario"], r["controller"]) for r in b.runs] == [(r["scenario"], r["controller"]) for r in cli["runs"]]
-    for mine, theirs in zip(b.runs, cli["runs"]):
-        assert mine["metrics"] == pytest.approx(theirs["metrics"], rel=1e-12)
-    assert progress[-1] == (len(b.runs), len(b.runs))
+    b = rowpilot.bench(prototype, seeds=2, jobs=2, progress=lambda done, total: progress.append((done, total)))
+    key = [(c["condition"], c["scenario"], c["controller"]) for c in b.cells]
+    assert key == [(c["condition"], c["scenario"], c["controller"]) for c in cli["cells"]]
+    for mine, theirs in zip(b.cells, cli["cells"]):
+        assert (mine["not_driveable"] is None) == ("not_driveable" not in theirs)
+        if mine["not_driveable"] is None:
+            for m, t in zip(mine["runs"], theirs["runs"]):
+                assert m == pytest.approx(t, rel=1e-12)
+            assert mine["cross_track_p95_m"]["median"] == pytest.approx(theirs["cross_track_p95_m"]["median"], rel=1e-12)
+    assert progress[-1][0] == progress[-1][1]
     a = b.to_numpy()
-    assert a.dtype == rowpilot.BENCH_DTYPE and len(a) == len(b.runs)
-    assert a["wheel_speed_error_pct"].shape == (len(b.runs), 4)
-    assert b.conditions["pose_noise_m"] == 0.02 and b.conditions["latency_s"] == 0.05
+    assert a.dtype == rowpilot.BENCH_DTYPE and len(a) == sum(len(c["runs"]) for c in b.cells if c["not_driveable"] is None)
+    assert a["wheel_speed_error_pct"].shape == (len(a), 4)
+    assert b.conditions[0]["pose_noise_m"] == 0.02 and b.conditions[0]["latency_s"] == 0.05 and b.seeds == 2
+    assert b.cell("crab shift", "pure-pursuit")["not_driveable"].startswith("pure-pursuit steers the front wheels only")
 
 
 def test_the_control_rate_is_the_clis_rate(prototype, tmp_path):
     out = tmp_path / "bench25.json"
-    run_cli("bench", "--vehicle", PROFILE, "--rate", "25", "--out", out)
-    cli = json.loads(out.read_text())["runs"]
-    slow = rowpilot.bench(prototype, rate_hz=25.0)
-    for mine, theirs in zip(slow.runs, cli):
-        assert mine["metrics"] == pytest.approx(theirs["metrics"], rel=1e-12)
-    fast = rowpilot.bench(prototype, rate_hz=50.0)
-    assert [r["metrics"] for r in slow.runs] != [r["metrics"] for r in fast.runs]
+    run_cli("bench", "--vehicle", PROFILE, "--rate", "25", "--seeds", "1", "--controllers", "4ws", "--out", out)
+    cli = [c for c in json.loads(out.read_text())["cells"]]
+    slow = rowpilot.bench(prototype, rate_hz=25.0, seeds=1, controllers=["4ws"])
+    for mine, theirs in zip(slow.cells, cli):
+        assert mine["runs"][0] == pytest.approx(theirs["runs"][0], rel=1e-12)
+    fast = rowpilot.bench(prototype, rate_hz=50.0, seeds=1, controllers=["4ws"])
+    assert [c["runs"] for c in slow.cells] != [c["runs"] for c in fast.cells]
 
 
-def test_one_controller_with_its_logs(prototype):
-    b = rowpilot.bench(prototype, controllers=["4ws"], logs=True, noise=0.0)
-    assert {r["controller"] for r in b.runs} == {"4ws"}
-    assert b.conditions["pose_noise_m"] == 0.0 and b.conditions["latency_s"] == 0.0
-    for r in b.runs:
-        assert len(r["log"]) > 10 and np.max(np.abs(r["log"]["cross_track_m"])) == pytest.approx(r["metrics"]["cross_track_max_m"], abs=1e-4)
+def test_one_controller_with_its_logs_and_given_conditions(prototype):
+    b = rowpilot.bench(prototype, controllers=["4ws"], logs=True, seeds=1, noise=0.0)
+    assert {c["controller"] for c in b.cells} == {"4ws"}
+    assert b.conditions[0]["name"] == "given" and b.conditions[0]["pose_noise_m"] == 0.0 and b.conditions[0]["latency_s"] == 0.0
+    for c in b.cells:
+        assert len(c["log"]) > 10
+        assert np.max(np.abs(c["log"]["cross_track_m"])) == pytest.approx(c["runs"][0]["cross_track_max_m"], abs=1e-4)
+    fast = rowpilot.bench(prototype, controllers=["4ws"], seeds=1, speed=2.0)
+    assert fast.conditions[0]["speed_mps"] == 2.0
+    assert fast.cell("straight lane", "4ws", "given")["runs"][0]["time_s"] < b.cell("straight lane", "4ws", "given")["runs"][0]["time_s"]
     with pytest.raises(rowpilot.BadInput, match="suite"):
         rowpilot.bench(prototype, suite="nightly")
     with pytest.raises(rowpilot.BadInput, match="unknown option"):
         rowpilot.bench(prototype, wind=3.0)
-    for key, value in [("seed", -1), ("controllers", "4ws"), ("controllers", []), ("controllers", ["mpc"]), ("progress", 3), ("logs", "all")]:
-        with pytest.raises(rowpilot.BadInput, match=key.rstrip("s") if key == "controllers" else key):
-            rowpilot.bench(prototype, **{key: value})
-    assert len(rowpilot.bench(prototype, controllers=("stanley",)).runs) == len(b.runs)
+    with pytest.raises(rowpilot.BadInput, match="conditions"):
+        rowpilot.bench(prototype, conditions="sweep", mu=0.4)
+    with pytest.raises(rowpilot.BadInput, match="speed"):
+        rowpilot.bench(prototype, speed=9.0)  # beyond the drive's 5 m/s
+    for key, value in [("seed", -1), ("controllers", "4ws"), ("controllers", []), ("controllers", ["fly"]), ("progress", 3), ("logs", "all"),
+                       ("seeds", 0), ("jobs", 0), ("conditions", "nightly")]:
+        with pytest.raises(rowpilot.BadInput, match=key.rstrip("s") if key in ("controllers", "seeds", "jobs") else key):
+            rowpilot.bench(prototype, seeds=1, **{key: value}) if key != "seeds" else rowpilot.bench(prototype, **{key: value})
 
     class Names:  # a sequence that makes each name as it is asked for
         def __len__(self):
@@ -131,11 +176,15 @@ def test_one_controller_with_its_logs(prototype):
                 raise IndexError
             return "".join(["sta", "nley"])
 
-    assert {r["controller"] for r in rowpilot.bench(prototype, controllers=Names()).runs} == {"stanley"}
-    # Any condition given, False included, replaces the suite's.
-    assert rowpilot.bench(prototype, controllers=["4ws"], perfect_actuators=False).conditions["latency_s"] == 0.0
+    assert {c["controller"] for c in rowpilot.bench(prototype, controllers=Names(), seeds=1).cells} == {"stanley"}
     with pytest.raises(rowpilot.BadInput, match="suite='paper' takes only the vehicle and seed, not controllers"):
         rowpilot.bench(prototype, suite="paper", controllers=["4ws"])
+
+
+def test_a_plan_joins_the_scenarios(planned, prototype):
+    t = rowpilot.Trajectory.load(planned)
+    b = rowpilot.bench(prototype, controllers=["4ws"], seeds=1, plans=[("example field", t)])
+    assert b.cells[-1]["scenario"] == "example field" and b.cells[-1]["finished"] == 1
 
 
 def test_the_papers_bench_is_the_clis(prototype, tmp_path):

@@ -1,14 +1,19 @@
-// Trackers on the simulator: perfect actuators reproduce the plan; the
-// controllers converge from an offset; the 4WS tracker removes a lateral
-// offset by crabbing, without turning; setpoints never exceed the limits;
-// the paper's bench rows come out of the simulated wheel loops.
+// Trackers on the simulator: with perfect actuators and no noise the plan is
+// driven exactly; every controller converges from an offset; the 4WS law
+// removes a lateral offset by crabbing, without turning; setpoints never
+// leave the actuators' limits, for every controller over the scenarios at
+// every suite speed; the controller table and its checks; the paper's
+// bench rows come out of the simulated wheel loops.
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <set>
 
+#include "actuator_checks.hpp"
 #include "rowpilot/core/angles.hpp"
+#include "rowpilot/core/error.hpp"
 #include "rowpilot/tracker/run.hpp"
 #include "rowpilot/tracker/scenarios.hpp"
 #include "support/test_data.hpp"
@@ -24,29 +29,20 @@ const Scenario& scenario(const std::string& name) {
   throw std::runtime_error("no scenario " + name);
 }
 
-// Every setpoint of the run within the profile's wheel limits.
-testing::AssertionResult WithinLimits(const RunResult& r, const VehicleProfile& p) {
-  for (std::size_t i = 0; i < r.log.size(); ++i) {
-    for (const WheelState& w : r.log[i].setpoints) {
-      if (w.angle_rad < p.steering.angle_min_rad - 1e-9 || w.angle_rad > p.steering.angle_max_rad + 1e-9 ||
-          std::abs(w.speed_mps) > p.drive.max_speed_mps + 1e-9) {
-        return testing::AssertionFailure() << "step " << i << ": angle " << w.angle_rad << ", speed " << w.speed_mps;
-      }
-    }
-  }
-  return testing::AssertionSuccess();
-}
+TrackerConfig config(const std::string& controller, const SimOptions& so = {}) { return {controller, {}, so.latency_s, so.seed}; }
 
 TEST(Tracker, PerfectActuatorsWithoutNoiseDriveEveryScenarioOnThePath) {
   const VehicleProfile p = test::paper_prototype();
   SimOptions so;
   so.perfect_actuators = true;
+  so.body = BodyModel::kinematic;
   for (const char* name : {"straight lane", "curved row", "headland U-turn", "crab shift", "S-curve weave"}) {
-    const RunResult r = run_closed_loop(scenario(name).plan, p, ControllerKind::four_ws, so);
+    const RunResult r = run_closed_loop(scenario(name).plan, p, config("4ws"), so);
     EXPECT_TRUE(r.metrics.finished) << name;
     EXPECT_LT(r.metrics.cross_track_max_m, 0.01) << name;
     EXPECT_LT(r.metrics.heading_rms_rad, deg_to_rad(1.0)) << name;
-    EXPECT_TRUE(WithinLimits(r, p)) << name;
+    EXPECT_TRUE(checks::SetpointsWithinActuators(r, p, 0.02)) << name;
+    EXPECT_EQ(r.metrics.non_rigid_steps, 0) << name;
     // It ends where the plan ends.
     const planner::TrajectorySample& end = scenario(name).plan.samples.back();
     EXPECT_NEAR(r.log.back().pose.x_m, end.x_m, 0.02) << name;
@@ -54,39 +50,40 @@ TEST(Tracker, PerfectActuatorsWithoutNoiseDriveEveryScenarioOnThePath) {
   }
 }
 
-TEST(Tracker, AllControllersConvergeFromAnOffsetOnStraightAndCurvedPaths) {
+TEST(Tracker, EveryControllerConvergesFromAnOffsetOnStraightAndCurvedPaths) {
   const VehicleProfile p = test::paper_prototype();
   for (const char* name : {"straight lane", "curved row"}) {
-    planner::Trajectory plan = scenario(name).plan;
-    for (ControllerKind k : {ControllerKind::four_ws, ControllerKind::pure_pursuit, ControllerKind::stanley}) {
-      // Start 0.2 m to the left of the path.
+    const planner::Trajectory& plan = scenario(name).plan;
+    for (const ControllerInfo* c : controllers()) {
+      // Start 0.2 m to the left of the path, on the real actuators and tyres.
       RunOptions ro;
       Pose2 start = plan.samples.front().pose();
       start.y_m += 0.2;
       ro.start = start;
-      const RunResult r = run_closed_loop(plan, p, k, SimOptions{}, ro);
-      ASSERT_TRUE(r.metrics.finished) << name << " " << to_string(k);
+      const RunResult r = run_closed_loop(plan, p, config(std::string(c->name)), SimOptions{}, ro);
+      ASSERT_TRUE(r.metrics.finished) << name << " " << c->name;
       // Last quarter of the run: within 3 cm.
       double worst = 0.0;
       for (std::size_t i = r.log.size() * 3 / 4; i < r.log.size(); ++i) {
         if (r.log[i].phase == TrackerPhase::drive) worst = std::max(worst, std::abs(r.log[i].cross_track_m));
       }
-      EXPECT_LT(worst, 0.03) << name << " " << to_string(k);
-      EXPECT_TRUE(WithinLimits(r, p));
+      EXPECT_LT(worst, 0.03) << name << " " << c->name;
+      EXPECT_TRUE(checks::SetpointsWithinActuators(r, p, 0.02)) << name << " " << c->name;
     }
   }
 }
 
 TEST(Tracker, FourWsRemovesALateralOffsetByCrabbingWithoutTurning) {
   const VehicleProfile p = test::paper_prototype();
-  const PathReference path(scenario("straight lane").plan);
-  PathTracker t(path, p, ControllerKind::four_ws);
+  const auto path = std::make_shared<const PathReference>(scenario("straight lane").plan);
+  PathTracker t = make_tracker(path, p, config("4ws"), 0.02);
   SimOptions so;
   so.perfect_actuators = true;
+  so.body = BodyModel::kinematic;
   Simulator sim(p, so, {0.0, 0.15, 0.0});  // 15 cm left of the lane, heading along it
   double max_heading = 0.0, last_offset = 0.15;
-  for (int step = 0; step < 400 && !t.finished(); ++step) {
-    const StepResult r = t.step(sim.measured_pose(), sim.wheel_angles());
+  for (int step = 0; step < 600 && !t.finished(); ++step) {
+    const StepResult r = t.step(sim.measured_pose(), sim.wheels());
     sim.command(r.setpoints);
     sim.advance(sim.time_s() + 0.02);
     max_heading = std::max(max_heading, std::abs(sim.true_pose().yaw_rad));
@@ -96,28 +93,116 @@ TEST(Tracker, FourWsRemovesALateralOffsetByCrabbingWithoutTurning) {
   EXPECT_LT(max_heading, deg_to_rad(0.5));  // the body never turned: the correction was a crab
 }
 
-TEST(Tracker, ANonFinitePoseIsASafeStopWithAReason) {
+TEST(Tracker, ANonFinitePoseBrakesWithAReasonWithinTheActuatorsLimits) {
   const VehicleProfile p = test::paper_prototype();
-  const PathReference path(scenario("straight lane").plan);
-  PathTracker t(path, p, ControllerKind::four_ws);
-  const StepResult r = t.step({std::nan(""), 0.0, 0.0}, WheelAngles{});
+  const auto path = std::make_shared<const PathReference>(scenario("straight lane").plan);
+  PathTracker t = make_tracker(path, p, config("4ws"), 0.02);
+  // Drive until at speed, then lose the pose.
+  StepResult r;
+  Pose2 pose = scenario("straight lane").plan.samples.front().pose();
+  for (int k = 0; k < 200; ++k) {
+    r = t.step(pose, r.setpoints);
+    pose.x_m += r.twist.vx_mps * 0.02;
+  }
+  ASSERT_GT(r.setpoints[0].speed_mps, 0.5);
+  const double before = r.setpoints[0].speed_mps;
+  r = t.step({std::nan(""), 0.0, 0.0}, r.setpoints);
   ASSERT_TRUE(r.stop_reason);
+  // It brakes at the drive's limit, not at once.
+  EXPECT_NEAR(r.setpoints[0].speed_mps, before - std::max(p.drive.max_accel_mps2, p.drive.brake_decel_mps2) * 0.02, 1e-9);
+  for (int k = 0; k < 100; ++k) r = t.step({std::nan(""), 0.0, 0.0}, r.setpoints);
   for (const WheelState& w : r.setpoints) EXPECT_EQ(w.speed_mps, 0.0);
 }
 
-TEST(Tracker, TheRealActuatorsStillFinishWithinCentimetres) {
+TEST(Tracker, TheRealActuatorsStillFinishWithinCentimetresAndRepeatPerSeed) {
   const VehicleProfile p = test::paper_prototype();
   SimOptions so;
   so.pose_noise_m = 0.02;
   so.latency_s = 0.05;
-  so.slip_longitudinal = 0.05;
-  const RunResult r = run_closed_loop(scenario("straight lane").plan, p, ControllerKind::four_ws, so);
+  const RunResult r = run_closed_loop(scenario("straight lane").plan, p, config("4ws", so), so);
   EXPECT_TRUE(r.metrics.finished);
-  EXPECT_LT(r.metrics.cross_track_rms_m, 0.05);
-  EXPECT_TRUE(WithinLimits(r, p));
-  // Deterministic per seed.
-  const RunResult again = run_closed_loop(scenario("straight lane").plan, p, ControllerKind::four_ws, so);
+  EXPECT_LT(r.metrics.cross_track_rms_m, 0.02);
+  EXPECT_TRUE(checks::SetpointsWithinActuators(r, p, 0.02));
+  const RunResult again = run_closed_loop(scenario("straight lane").plan, p, config("4ws", so), so);
   EXPECT_EQ(again.metrics.cross_track_rms_m, r.metrics.cross_track_rms_m);
+  so.seed = 2;
+  EXPECT_NE(run_closed_loop(scenario("straight lane").plan, p, config("4ws", so), so).metrics.cross_track_rms_m, r.metrics.cross_track_rms_m);
+}
+
+// The property behind "what the robot is sent, it can do": every controller,
+// every scenario it can drive, at every speed of the benchmark, with white
+// and RTK pose error and latency: no setpoint beyond the steering's rate,
+// acceleration or range, or the drive's speed or acceleration.
+TEST(Tracker, EverySetpointOfEveryControllerIsWithinTheActuatorsOverTheSuite) {
+  const VehicleProfile p = test::paper_prototype();
+  for (const double speed : {0.5, 1.0, 2.0, 2.778}) {
+    const std::vector<Scenario> suite = default_scenarios(p, speed);
+    for (const Scenario& sc : suite) {
+      for (const ControllerInfo* c : controllers()) {
+        if (why_not_driveable(*c, sc.plan, p)) continue;
+        for (const PoseErrorKind e : {PoseErrorKind::white, PoseErrorKind::rtk}) {
+          SimOptions so;
+          so.pose_error = e;
+          so.pose_noise_m = e == PoseErrorKind::white ? 0.02 : 0.0;
+          so.latency_s = 0.05;
+          so.seed = 3;
+          const RunResult r = run_closed_loop(sc.plan, p, config(std::string(c->name), so), so);
+          EXPECT_TRUE(checks::SetpointsWithinActuators(r, p, 0.02)) << c->name << " on " << sc.name << " at " << speed << " m/s";
+          EXPECT_EQ(r.metrics.stopped_steps, 0) << c->name << " on " << sc.name << " at " << speed << " m/s";
+          EXPECT_LE(r.metrics.peak_steer_rate_radps, p.steering.rate_max_radps * (1 + 1e-9));
+          EXPECT_LE(r.metrics.peak_steer_accel_radps2, p.steering.accel_max_radps2 * (1 + 1e-6));
+        }
+      }
+    }
+  }
+}
+
+TEST(Controllers, TheTableHasUniqueNamesAndGainsWithinTheirRanges) {
+  std::set<std::string_view> names;
+  for (const ControllerInfo* c : controllers()) {
+    EXPECT_TRUE(names.insert(c->name).second) << c->name;
+    EXPECT_EQ(find_controller(c->name), c);
+    for (const GainSpec& g : c->gains) {
+      EXPECT_LE(g.min, g.default_value) << c->name << " " << g.name;
+      EXPECT_LE(g.default_value, g.max) << c->name << " " << g.name;
+      EXPECT_FALSE(g.help.empty());
+    }
+    EXPECT_NE(controller_names().find(std::string(c->name)), std::string::npos);
+  }
+  EXPECT_EQ(find_controller("fly"), nullptr);
+  EXPECT_THAT([] { (void)controller_named("fly", "--controller"); }, testing::ThrowsMessage<Error>(testing::HasSubstr("--controller: 'fly' is not 4ws")));
+}
+
+TEST(Controllers, UnknownGainsAndGainsOutOfRangeAreRefusedNamingThem) {
+  const VehicleProfile p = test::paper_prototype();
+  const auto path = std::make_shared<const PathReference>(scenario("straight lane").plan);
+  TrackerConfig c = config("4ws");
+  c.gains = {{"kp", 1.0}};
+  EXPECT_THAT([&] { (void)make_tracker(path, p, c, 0.02); }, testing::ThrowsMessage<Error>(testing::HasSubstr("unknown gain 'kp'")));
+  c.gains = {{"k_lateral_1pm", -1.0}};
+  EXPECT_THAT([&] { (void)make_tracker(path, p, c, 0.02); }, testing::ThrowsMessage<Error>(testing::HasSubstr("k_lateral_1pm of 4ws must be in")));
+  c.gains = {{"k_stanley", 1.0}};  // another controller's
+  EXPECT_THAT([&] { (void)make_tracker(path, p, c, 0.02); }, testing::ThrowsMessage<Error>(testing::HasSubstr("unknown gain 'k_stanley'")));
+  c.gains = {{"min_speed_mps", 0.1}};  // the tracker's own: every controller takes it
+  EXPECT_NO_THROW((void)make_tracker(path, p, c, 0.02));
+}
+
+TEST(Controllers, FrontSteeredBaselinesRefuseWhatTheyCannotDrive) {
+  const VehicleProfile p = test::paper_prototype();
+  for (const char* name : {"pure-pursuit", "stanley"}) {
+    const ControllerInfo& c = controller_named(name, "controller");
+    EXPECT_FALSE(c.can.steers_rear);
+    EXPECT_THAT(why_not_driveable(c, scenario("crab shift").plan, p).value_or(""), testing::HasSubstr("cannot crab"));
+    EXPECT_THAT(why_not_driveable(c, scenario("headland U-turn").plan, p).value_or(""), testing::HasSubstr("tighter than"));
+    EXPECT_FALSE(why_not_driveable(c, scenario("straight lane").plan, p));
+    EXPECT_FALSE(why_not_driveable(c, scenario("S-curve weave").plan, p));
+    EXPECT_THROW((void)run_closed_loop(scenario("crab shift").plan, p, config(name), SimOptions{}), Error);
+  }
+  for (const ControllerInfo* c : controllers()) {
+    if (c->can.steers_rear) {
+      EXPECT_FALSE(why_not_driveable(*c, scenario("crab shift").plan, p)) << c->name;
+    }
+  }
 }
 
 TEST(PaperBench, RowsComeOutOfTheSimulatedWheelLoops) {

@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <set>
 #include <utility>
 #include <vector>
 
 #include "rowpilot/core/angles.hpp"
+#include "rowpilot/core/error.hpp"
 
 namespace rowpilot::tracker {
 
@@ -47,17 +49,20 @@ class RunRecorder {
   // One control step: the tracker's answer and the simulator right after the command.
   RunLogRow step(const StepResult& r, std::size_t segment_before, bool segment_done, const Pose2& seen, const Simulator& sim) {
     if (segment_done) passed(path_.segments()[segment_before].last);
-    if (r.feedback_reduced) ++m_.feedback_reduced_steps;
+    if (r.limited) ++m_.limited_steps;
+    if (!r.rigid) ++m_.non_rigid_steps;
     if (r.stop_reason) ++m_.stopped_steps;
-    // The steering rate the controller asks for while driving (a re-steer at
-    // rest jumps its setpoint on purpose: the actuators take their time).
-    if (last_sp_ && r.phase == TrackerPhase::drive && last_phase_ == TrackerPhase::drive) {
-      for (std::size_t i = 0; i < 4; ++i) {
-        m_.peak_steer_rate_radps = std::max(m_.peak_steer_rate_radps, std::abs(r.setpoints[i].angle_rad - (*last_sp_)[i].angle_rad) / dt_);
-      }
+    // What the setpoints ask of the actuators, from one step to the next
+    // (the tracker starts from the wheels at rest).
+    for (std::size_t i = 0; i < 4; ++i) {
+      const double rate = (r.setpoints[i].angle_rad - last_sp_[i].angle_rad) / dt_;
+      m_.peak_steer_rate_radps = std::max(m_.peak_steer_rate_radps, std::abs(rate));
+      m_.peak_steer_accel_radps2 = std::max(m_.peak_steer_accel_radps2, std::abs(rate - last_rate_[i]) / dt_);
+      m_.peak_wheel_accel_mps2 = std::max(m_.peak_wheel_accel_mps2, std::abs(r.setpoints[i].speed_mps - last_sp_[i].speed_mps) / dt_);
+      m_.steer_travel_rad += 0.25 * std::abs(rate) * dt_;
+      last_rate_[i] = rate;
     }
     last_sp_ = r.setpoints;
-    last_phase_ = r.phase;
     RunLogRow row;
     row.t_s = sim.time_s();
     row.pose = sim.true_pose();
@@ -67,6 +72,7 @@ class RunRecorder {
     row.actual = sim.wheels();
     row.phase = r.phase;
     row.segment = r.segment;
+    row.rtk_fixed = sim.rtk_fixed();
     if (r.phase == TrackerPhase::drive && r.segment < path_.segments().size()) driving(r, sim, row);
     return row;
   }
@@ -130,26 +136,29 @@ class RunRecorder {
   std::set<int> lanes_done_, lanes_all_;
   std::vector<std::pair<std::size_t, int>> lane_ends_;  // the last sample of each lane drive, and its lane, in order
   std::size_t next_lane_end_ = 0;
-  std::optional<WheelStates> last_sp_;
-  TrackerPhase last_phase_ = TrackerPhase::resteer;
+  WheelStates last_sp_{};
+  WheelArray<double> last_rate_{};
 };
 
 }  // namespace
 
-RunResult run_closed_loop(const planner::Trajectory& plan, const VehicleProfile& profile, ControllerKind controller, const SimOptions& sim_options,
-                          const RunOptions& options, const TrackerGains& gains) {
-  const PathReference path(plan);
-  PathTracker tracker(path, profile, controller, gains);
-  Simulator sim(profile, sim_options, options.start.value_or(plan.samples.front().pose()));
+RunResult run_closed_loop(const planner::Trajectory& plan, const VehicleProfile& profile, const TrackerConfig& config, const SimOptions& sim_options,
+                          const RunOptions& options) {
+  if (!(options.control_hz >= 1.0 && options.control_hz <= 1000.0)) throw_bad_input("the control rate must be in [1, 1000] Hz");
+  const auto path = std::make_shared<const PathReference>(plan);
   const double dt = 1.0 / options.control_hz;
+  PathTracker tracker = make_tracker(path, profile, config, dt);
+  Simulator sim(profile, sim_options, options.start.value_or(plan.samples.front().pose()));
   const double limit = options.time_limit_factor * plan.duration_s() + 30.0;
-  RunRecorder recorder(path, dt);
+  RunRecorder recorder(*path, dt);
   RunResult result;
   Pose2 last_pose = sim.true_pose();
   while (!tracker.finished() && sim.time_s() < limit) {
     const Pose2 seen = sim.measured_pose();
     const std::size_t seg_before = tracker.segment();
-    const StepResult r = tracker.step(seen, sim.wheel_angles());
+    WheelStates measured = sim.wheels();
+    for (std::size_t i = 0; i < 4; ++i) measured[i].speed_mps = sim.measured_speeds_mps()[i];  // the encoders' view
+    const StepResult r = tracker.step(seen, measured);
     sim.command(r.setpoints);
     result.log.push_back(recorder.step(r, seg_before, r.phase == TrackerPhase::done || tracker.segment() != seg_before, seen, sim));
     sim.advance(sim.time_s() + dt);

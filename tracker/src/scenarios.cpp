@@ -4,6 +4,7 @@
 
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/error.hpp"
+#include "rowpilot/core/format.hpp"
 #include "rowpilot/planner/plan.hpp"
 #include "rowpilot/planner/smoother.hpp"
 #include "rowpilot/planner/transition.hpp"
@@ -24,16 +25,16 @@ Primitive straight(double length, planner::DrivingDirection d = planner::Driving
 }
 
 // Samples of a maneuver, re-timed; `lane` marks lane samples.
-planner::Trajectory build(const Maneuver& m, const MotionModel& model, planner::SegmentKind kind, int lane) {
+planner::Trajectory build(const Maneuver& m, const MotionModel& model, planner::SegmentKind kind, int lane, double speed) {
   planner::Trajectory t;
   t.vehicle = model.profile().name;
   append_maneuver(t, {0.0, 0.0, 0.0}, m, false, model, 0.1, lane);
   for (planner::TrajectorySample& s : t.samples) s.kind = kind;
-  return time_parametrize(t, model, 1.0);
+  return time_parametrize(t, model, speed);
 }
 
 // A sampled curve: curvature as a function of s, driven forwards.
-planner::Trajectory curve(double length, double (*kappa)(double), const MotionModel& model) {
+planner::Trajectory curve(double length, double (*kappa)(double), const MotionModel& model, double speed) {
   planner::Trajectory t;
   t.vehicle = model.profile().name;
   double x = 0, y = 0, h = 0;
@@ -52,19 +53,22 @@ planner::Trajectory curve(double length, double (*kappa)(double), const MotionMo
     x += 0.1 * std::cos(hm), y += 0.1 * std::sin(hm);
     h += 0.1 * 0.5 * (kappa(s) + kappa(s + 0.1));
   }
-  return time_parametrize(t, model, 1.0);
+  return time_parametrize(t, model, speed);
 }
 
 double row_curvature(double) { return 0.1; }
 // Growing weave: amplitude 0 -> 1.2 1/m over 40 m, period 8 m.
 double weave_curvature(double s) { return 1.2 * std::min(1.0, s / 40.0) * std::sin(2.0 * kPi * s / 8.0); }
 
-planner::Trajectory transition_scenario(const MotionModel& model, HeadlandMode mode) {
+planner::Trajectory transition_scenario(const MotionModel& model, HeadlandMode mode, double speed) {
   // Lane out (5 m east), the transition to the lane 2.4 m north, lane back (5 m).
   TransitionRequest r{{5.0, 0.0, 0.0}, {5.0, 2.4}, kPi, true, "scenario"};
   r.exit_clear_m = r.entry_clear_m = 0.0;
   TransitionOptions o;
   o.mode = mode;
+  // As a plan that will be smoothed plans its curves: 25 % wider than the
+  // tightest turn, so that the steering has room to correct in the turn.
+  o.curve_headroom = 0.25;
   const TransitionPlan tp = plan_transition(r, model, nullptr, o);
   if (!tp.chosen) throw_infeasible("scenario transition: " + tp.reason);
   const Candidate& c = tp.candidates[*tp.chosen];
@@ -72,19 +76,25 @@ planner::Trajectory transition_scenario(const MotionModel& model, HeadlandMode m
   m.primitives.push_back(straight(5.0));
   m.primitives.insert(m.primitives.end(), c.maneuver.primitives.begin(), c.maneuver.primitives.end());
   m.primitives.push_back(straight(5.0, c.enters_reversed ? planner::DrivingDirection::reverse : planner::DrivingDirection::forward));
-  return build(m, model, planner::SegmentKind::transition, 1);
+  return build(m, model, planner::SegmentKind::transition, 1, speed);
 }
 
 }  // namespace
 
-std::vector<Scenario> default_scenarios(const VehicleProfile& profile) {
-  const MotionModel model(profile, {});
+std::vector<Scenario> default_scenarios(const VehicleProfile& profile, double speed_mps) {
+  if (!(speed_mps > 0.0 && speed_mps <= profile.drive.max_speed_mps)) {
+    throw_bad_input("the scenarios' speed must be in (0, " + fixed(profile.drive.max_speed_mps, 3) + "] m/s (the drive's limit), not " +
+                    fixed(speed_mps, 3));
+  }
+  MotionLimits limits;
+  limits.transition_speed_mps = speed_mps;
+  const MotionModel model(profile, limits);
   std::vector<Scenario> out;
-  out.push_back({"straight lane", build(Maneuver{{straight(20.0)}}, model, planner::SegmentKind::lane, 0)});
-  out.push_back({"curved row", curve(20.0, row_curvature, model)});
-  out.push_back({"headland U-turn", transition_scenario(model, HeadlandMode::uturn)});
-  out.push_back({"crab shift", transition_scenario(model, HeadlandMode::crab)});
-  out.push_back({"S-curve weave", curve(48.0, weave_curvature, model)});
+  out.push_back({"straight lane", build(Maneuver{{straight(20.0)}}, model, planner::SegmentKind::lane, 0, speed_mps), false});
+  out.push_back({"curved row", curve(20.0, row_curvature, model, speed_mps), true});
+  out.push_back({"headland U-turn", transition_scenario(model, HeadlandMode::uturn, speed_mps), true});
+  out.push_back({"crab shift", transition_scenario(model, HeadlandMode::crab, speed_mps), true});
+  out.push_back({"S-curve weave", curve(48.0, weave_curvature, model, speed_mps), true});
   return out;
 }
 

@@ -1,6 +1,7 @@
 #include "rowpilot/vehicle_model/profile.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <numbers>
 
 #include "rowpilot/core/angles.hpp"
@@ -51,6 +52,10 @@ void validate(const VehicleProfile& p) {
     throw_bad_input("geometry.footprint_width_m: " + fixed(g.footprint_width_m, 3) +
                     " m is narrower than track_m + wheel_width_m (" + fixed(g.track_m + g.wheel_width_m, 3) +
                     " m); the footprint must cover the wheels");
+  }
+  // The centre of gravity over the wheels, or the static loads are not all positive.
+  if (std::abs(p.dynamics.cog_x_m) >= 0.5 * g.wheelbase_m || std::abs(p.dynamics.cog_y_m) >= 0.5 * g.track_m) {
+    throw_bad_input("dynamics.cog_x_m/cog_y_m: the centre of gravity must lie inside the wheels' rectangle (|x| < wheelbase_m / 2, |y| < track_m / 2)");
   }
   const SteeringLimits& s = p.steering;
   if (s.angle_max_rad - s.angle_min_rad < deg_to_rad(10.0)) {

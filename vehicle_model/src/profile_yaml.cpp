@@ -126,7 +126,8 @@ constexpr Range kPositiveLength{0.0, 20.0, Bound::exclusive};
 VehicleProfile parse_root(const YAML::Node& root) {
   if (!root.IsMap()) throw_bad_input("the document must be a mapping with the sections of a vehicle profile");
   static const std::set<std::string> kSections{"name",    "geometry", "steering", "stepper",          "drive",
-                                               "encoder", "control",  "mode_speed_limits", "driving"};
+                                               "encoder", "control",  "mode_speed_limits", "driving",
+                                               "dynamics", "gnss"};
   for (const auto& item : root) {
     const auto key = item.first.as<std::string>();
     if (!kSections.contains(key)) throw_bad_input(key + ": unknown section");
@@ -206,6 +207,35 @@ VehicleProfile parse_root(const YAML::Node& root) {
     p.driving.reverse = *reverse;
     p.driving.max_reverse_m = dr.optional_number("max_reverse_m", {0.0, 1000.0}, p.driving.max_reverse_m);
     dr.reject_unknown_keys();
+  }
+
+  if (root["dynamics"]) {
+    Section dy(root, "dynamics");
+    Dynamics& q = p.dynamics;
+    q.mass_kg = dy.optional_number("mass_kg", {0.0, 100000.0, Bound::exclusive}, q.mass_kg);
+    q.yaw_inertia_kgm2 = dy.optional_number("yaw_inertia_kgm2", {0.0, 1.0e6, Bound::exclusive}, q.yaw_inertia_kgm2);
+    q.cog_height_m = dy.optional_number("cog_height_m", {0.0, 10.0}, q.cog_height_m);
+    q.cog_x_m = dy.optional_number("cog_x_m", {-10.0, 10.0}, q.cog_x_m);
+    q.cog_y_m = dy.optional_number("cog_y_m", {-10.0, 10.0}, q.cog_y_m);
+    q.cornering_stiffness_per_rad = dy.optional_number("cornering_stiffness_per_rad", {0.0, 100.0, Bound::exclusive}, q.cornering_stiffness_per_rad);
+    q.longitudinal_stiffness = dy.optional_number("longitudinal_stiffness", {0.0, 100.0, Bound::exclusive}, q.longitudinal_stiffness);
+    q.rolling_resistance = dy.optional_number("rolling_resistance", {0.0, 1.0}, q.rolling_resistance);
+    q.drive_force_max_n = dy.optional_number("drive_force_max_n", {0.0, 1.0e6, Bound::exclusive}, q.drive_force_max_n);
+    dy.reject_unknown_keys();
+  }
+
+  if (root["gnss"]) {
+    Section gn(root, "gnss");
+    GnssErrorModel& q = p.gnss;
+    q.sigma_m = gn.optional_number("sigma_m", {0.0, 100.0}, q.sigma_m);
+    q.tau_s = gn.optional_number("tau_s", {0.0, 1.0e5, Bound::exclusive}, q.tau_s);
+    q.white_sigma_m = gn.optional_number("white_sigma_m", {0.0, 100.0}, q.white_sigma_m);
+    q.heading_sigma_rad = deg_to_rad(gn.optional_number("heading_sigma_deg", {0.0, 45.0}, rad_to_deg(q.heading_sigma_rad)));
+    q.float_sigma_m = gn.optional_number("float_sigma_m", {0.0, 100.0}, q.float_sigma_m);
+    q.float_tau_s = gn.optional_number("float_tau_s", {0.0, 1.0e5, Bound::exclusive}, q.float_tau_s);
+    q.fix_losses_per_hour = gn.optional_number("fix_losses_per_hour", {0.0, 3600.0}, q.fix_losses_per_hour);
+    q.float_duration_s = gn.optional_number("float_duration_s", {0.0, 1.0e5, Bound::exclusive}, q.float_duration_s);
+    gn.reject_unknown_keys();
   }
 
   validate(p);

@@ -6,6 +6,7 @@
 // one of its observers; the streamer calls both from its one thread.
 
 #include <cstddef>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -29,7 +30,7 @@ struct LiveTrackingSummary {
   double cross_track_max_m = 0.0;
   double end_error_m = 0.0;        // the odometry's last pose to the plan's end
   double distance_m = 0.0;
-  std::size_t feedback_reduced = 0;
+  std::size_t limited = 0;  // steps whose command the actuator envelope moved
   std::size_t stopped = 0;
   std::string last_stop_reason;
   bool finished = false;
@@ -46,16 +47,17 @@ struct LiveTrackingSummary {
 
 class TrackingSource final : public link::SetpointSource, public link::StreamObserver {
  public:
-  // The robot starts at the plan's first pose with its wheels straight.
-  // Throws rowpilot::Error (bad_input) for a plan that does not validate.
+  // The robot starts at the plan's first pose with its wheels straight; the
+  // tracker steps once per send period (1 / rate_hz). Throws rowpilot::Error
+  // (bad_input) for a plan that does not validate, or as tracker::make_tracker.
   // On wheel odometry alone:
-  TrackingSource(const planner::Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind);
+  TrackingSource(const planner::Trajectory& plan, const VehicleProfile& vehicle, const tracker::TrackerConfig& config, double rate_hz);
   // With external poses too (`poses` outlives the source), which reset the
   // odometry when they pass `gate`. Nothing moves before the first one has
   // passed (the odometry starts at the plan's first pose, so the first must
   // be near it).
-  TrackingSource(const planner::Trajectory& plan, const VehicleProfile& vehicle, tracker::ControllerKind kind, PoseInput& poses,
-                 const PoseGateOptions& gate = {});
+  TrackingSource(const planner::Trajectory& plan, const VehicleProfile& vehicle, const tracker::TrackerConfig& config, double rate_hz,
+                 PoseInput& poses, const PoseGateOptions& gate = {});
 
   link::SourceStep next(double t_s) override;
   [[nodiscard]] double duration_s() const noexcept override { return duration_s_; }
@@ -73,7 +75,7 @@ class TrackingSource final : public link::SetpointSource, public link::StreamObs
   // Wheels stopped where they are: what is sent until the first external pose is accepted.
   link::SourceStep hold();
 
-  tracker::PathReference path_;
+  std::shared_ptr<const tracker::PathReference> path_;
   FirmwareUnits units_;
   tracker::PathTracker tracker_;
   tracker::WheelOdometry odometry_;
@@ -84,7 +86,7 @@ class TrackingSource final : public link::SetpointSource, public link::StreamObs
   double distance_at_fix_m_ = 0.0;  // the odometry's distance and turn at the last accepted pose
   double turned_at_fix_rad_ = 0.0;
   std::size_t rejected_in_a_row_ = 0;
-  WheelAngles wheel_angles_{};
+  WheelStates wheels_{};  // as the last TELEMETRY measured them
   double duration_s_;
   LiveTrackingSummary s_;
   std::vector<Vec2> path_points_;

@@ -29,6 +29,7 @@ struct RunLogRow {
   WheelStates actual{};
   TrackerPhase phase = TrackerPhase::drive;
   std::size_t segment = 0;
+  bool rtk_fixed = true;  // the pose error's RTK fix held (always for white noise)
 };
 
 // The cross-track error over the steps that drive: what both the simulated
@@ -56,9 +57,17 @@ struct RunMetrics {
   double distance_m = 0.0;
   int lanes_completed = 0;
   int lanes_total = 0;
-  int feedback_reduced_steps = 0;
-  int stopped_steps = 0;  // steps that returned a safe stop with a reason
-  double peak_steer_rate_radps = 0.0;  // of the setpoints while driving
+  int limited_steps = 0;    // the envelope moved the controller's command
+  int non_rigid_steps = 0;  // no rigid twist fitted the envelope: the wheels were set one by one
+  int stopped_steps = 0;    // steps that returned a safe stop with a reason
+  // Of the setpoints sent, over every step of the run (all phases): the
+  // fastest steering rate and change of rate of any wheel, the fastest
+  // change of any wheel's speed, and the steering travel (mean over the
+  // four wheels of the summed |angle change|).
+  double peak_steer_rate_radps = 0.0;
+  double peak_steer_accel_radps2 = 0.0;
+  double peak_wheel_accel_mps2 = 0.0;
+  double steer_travel_rad = 0.0;
   bool finished = false;
 };
 
@@ -67,7 +76,8 @@ struct RunResult {
   std::vector<RunLogRow> log;
 };
 
-[[nodiscard]] RunResult run_closed_loop(const planner::Trajectory& plan, const VehicleProfile& profile, ControllerKind controller,
-                                        const SimOptions& sim, const RunOptions& options = {}, const TrackerGains& gains = {});
+// Throws rowpilot::Error (bad_input) as make_tracker does.
+[[nodiscard]] RunResult run_closed_loop(const planner::Trajectory& plan, const VehicleProfile& profile, const TrackerConfig& tracker,
+                                        const SimOptions& sim, const RunOptions& options = {});
 
 }  // namespace rowpilot::tracker

@@ -15,13 +15,18 @@ namespace rowpilot::tracker {
 struct Scenario {
   std::string name;
   planner::Trajectory plan;
+  bool turning = true;  // it turns or shifts sideways (not a straight lane)
 };
 
 // straight lane (20 m), curved row (R = 10 m, 20 m), headland U-turn between
-// lanes 2.4 m apart, crab shift to the adjacent lane entered in reverse, and
-// an S-curve weave whose amplitude grows like the paper's Case 3; all at
-// 1 m/s, timed by the smoother's time parametrisation.
-[[nodiscard]] std::vector<Scenario> default_scenarios(const VehicleProfile& profile);
+// lanes 2.4 m apart (its arcs 25 % wider than the tightest turn, as plans
+// that are smoothed plan them), crab shift to the adjacent lane entered in reverse, and
+// an S-curve weave whose amplitude grows like the paper's Case 3; at up to
+// speed_mps in lanes and transitions, timed by the smoother's time
+// parametrisation (which slows the turns to their lateral-acceleration and
+// steering-rate limits). Throws rowpilot::Error (bad_input) for a speed
+// outside (0, the drive's limit].
+[[nodiscard]] std::vector<Scenario> default_scenarios(const VehicleProfile& profile, double speed_mps = 1.0);
 
 // The paper's bench: wheels off the ground, the Case's steering profile at
 // V = 2.778 m/s in counter-phase, setpoints from the exact kinematics or the

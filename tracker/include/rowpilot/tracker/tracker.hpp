@@ -1,92 +1,108 @@
 #pragma once
-// Path trackers: one control step turns the measured pose into four wheel
-// setpoints through the exact inverse kinematics, segment by segment.
-// A segment (reference.hpp) is driven from rest to rest; between segments the
-// robot stops and waits until the wheels have re-steered to the next
-// segment's setting (stop, re-steer, go); the end of the plan is a stop.
+// The path tracker: a trajectory's segments (reference.hpp) driven one at a
+// time by a controller (controller.hpp). Each segment is driven from rest to
+// rest: before it the robot stands and re-steers to the segment's first
+// setting; it then drives, braking to the segment's end; a pivot turns on the
+// spot to the plan's heading; the end of the plan is a stop. Every setpoint,
+// in every phase, comes from the actuator envelope (envelope.hpp): a stop
+// brakes the wheels and their steering as fast as the actuators allow, never
+// faster.
 //
-// Controllers:
-//  - four_ws: heading and lateral position controlled separately, as in the
-//    decoupled front/rear laws for 4WS farm robots (Lenain et al., INRAE):
-//    the yaw rate is the speed times (the path's curvature, as feedforward,
-//    minus k_heading times the heading error); the direction of travel is the
-//    path's, turned back toward it by atan(k_lateral * cross-track error).
-//    The lateral correction therefore comes from crabbing, not from turning,
-//    and crab segments keep their heading.
-//  - pure_pursuit and stanley: the classic laws, driving the same robot as a
-//    front-only Ackermann vehicle (rear wheels straight): the baselines.
-//
-// step() never throws: a command no wheel setting can realise (even with
-// the feedback reduced) returns a safe stop and says why.
+// step() never throws: a pose that is not finite, or a command the
+// controller cannot give, brakes to a stop and says why.
 
+#include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
 
+#include "rowpilot/tracker/controller.hpp"
+#include "rowpilot/tracker/envelope.hpp"
 #include "rowpilot/tracker/reference.hpp"
-#include "rowpilot/vehicle_model/capabilities.hpp"
-#include "rowpilot/vehicle_model/kinematics.hpp"
 #include "rowpilot/vehicle_model/profile.hpp"
 
 namespace rowpilot::tracker {
 
-enum class ControllerKind { four_ws, pure_pursuit, stanley };
-[[nodiscard]] std::optional<ControllerKind> parse_controller(std::string_view name) noexcept;
-[[nodiscard]] std::string_view to_string(ControllerKind k) noexcept;
+// The tracker's own gains (tracker_gain_specs() gives their ranges).
+struct TrackerOptions {
+  double dt_s = 0.02;                   // control period
+  double min_speed_mps = 0.05;          // creep speed, so that a segment's end is reached
+  double end_tolerance_m = 0.003;       // a segment ends this close to its end
+  double resteer_tolerance_rad = 0.02;  // the measured wheels have re-steered when within this
+  double pivot_tolerance_rad = 0.01;    // a pivot ends this close to its heading
+  // From a setpoint to the wheels' speed following it: the known latency
+  // and the hub motors' time constant. Braking to a segment's end starts
+  // this much earlier, so that the robot stops there rather than beyond.
+  double lag_s = 0.0;
+};
 
-struct TrackerGains {
-  double k_lateral_1pm = 2.0;      // four_ws: travel direction turned by atan(k * cross-track)
-  double k_heading_1pm = 2.0;      // four_ws: yaw rate per rad of heading error, per m/s of speed
-  double lookahead_s = 0.8;        // pure pursuit: lookahead distance = max(min, speed * this)
-  double lookahead_min_m = 0.4;
-  double k_stanley = 1.5;          // stanley: cross-track gain
-  double min_speed_mps = 0.05;     // creep speed so that a segment's end is reached
-  double end_tolerance_m = 0.01;   // a segment ends this close to its end
-  double resteer_tolerance_rad = 0.02;  // the wheels have re-steered when within this
-  double pivot_tolerance_rad = 0.01;
+// How to build a tracker by name: the controller, the gains (its own and the
+// tracker's, by name), and what a predictive or sampling controller is told.
+struct TrackerConfig {
+  std::string controller = "4ws";
+  Gains gains;
+  double latency_s = 0.0;  // the known setpoint-to-actuator latency
+  std::uint64_t seed = 1;
 };
 
 enum class TrackerPhase { resteer, drive, pivot, done };
+[[nodiscard]] std::string_view to_string(TrackerPhase phase) noexcept;
 
 struct StepResult {
-  WheelStates setpoints{};  // the four wheels' angles and rim speeds
+  WheelStates setpoints{};  // the four wheels' angles and rim speeds, inside the envelope
   Twist2 twist{};           // the body command they realise
   TrackerPhase phase = TrackerPhase::done;
   std::size_t segment = 0;
   PathPoint reference{};    // the path at the robot
   double heading_error_rad = 0.0;
-  bool feedback_reduced = false;  // the full correction had no wheel setting
+  bool limited = false;     // the envelope moved the controller's command
+  bool rigid = true;        // false: the wheels were set one by one (no rigid twist fitted)
+  std::optional<Twist2> wish;  // the twist the envelope was asked for, if it was
   std::optional<std::string_view> stop_reason;  // set when the step had to stop the robot (a static text)
 };
 
 class PathTracker {
  public:
-  PathTracker(const PathReference& path, const VehicleProfile& profile, ControllerKind kind, const TrackerGains& gains = {});
+  // Throws rowpilot::Error (bad_input) for a null path or controller or a period outside (0, 1] s.
+  PathTracker(std::shared_ptr<const PathReference> path, const VehicleProfile& profile, std::unique_ptr<Controller> controller,
+              const TrackerOptions& options);
 
-  // One control step from the measured pose and the wheels' present angles.
-  [[nodiscard]] StepResult step(const Pose2& measured, const WheelAngles& wheel_angles) noexcept;
+  // One control step from the measured pose and the wheels as measured
+  // (angles, and rim speeds from the encoders). The setpoints returned are
+  // taken as sent (the envelope's next tick starts from them).
+  [[nodiscard]] StepResult step(const Pose2& measured, const WheelStates& wheels) noexcept;
   [[nodiscard]] bool finished() const noexcept { return phase_ == TrackerPhase::done; }
   [[nodiscard]] std::size_t segment() const noexcept { return k_; }
+  [[nodiscard]] const PathReference& path() const noexcept { return *path_; }
+  [[nodiscard]] const ActuatorEnvelope& envelope() const noexcept { return envelope_; }
+  [[nodiscard]] const Controller& controller() const noexcept { return *controller_; }
 
  private:
-  [[nodiscard]] Twist2 drive_twist(const Pose2& pose, const PathPoint& ref, double speed, double feedback) const noexcept;
-  [[nodiscard]] WheelStates setting_for_segment(std::size_t k, const WheelAngles& current) const noexcept;
   void start_segment(std::size_t k) noexcept;
   void finish_segment() noexcept;
-  // The three phases of a step; each fills in the result.
-  void resteer_step(const WheelAngles& wheels, StepResult& r) noexcept;
-  void pivot_step(const Pose2& measured, const WheelAngles& wheels, StepResult& r) noexcept;
-  void drive_step(const Pose2& measured, const WheelAngles& wheels, StepResult& r) noexcept;
+  // The phases of a step; each fills in the result.
+  void resteer_step(const WheelStates& wheels, StepResult& r) noexcept;
+  void pivot_step(const Pose2& measured, StepResult& r) noexcept;
+  void drive_step(const Pose2& measured, const WheelStates& wheels, StepResult& r) noexcept;
+  void stop(StepResult& r, std::optional<std::string_view> why = std::nullopt) const noexcept;
 
-  const PathReference& path_;
+  std::shared_ptr<const PathReference> path_;
   VehicleProfile profile_;
-  ControllerKind kind_;
-  TrackerGains g_;
-  InverseKinematics ik_;
-  Capabilities caps_;
+  std::unique_ptr<Controller> controller_;
+  TrackerOptions o_;
+  ActuatorEnvelope envelope_;
   std::size_t k_ = 0;
   std::size_t hint_ = 0;
   TrackerPhase phase_ = TrackerPhase::resteer;
+  WheelAngles resteer_target_{};
 };
+
+// A tracker by name (config): the controller from the table with its gains,
+// the tracker's gains from the same map. Throws rowpilot::Error (bad_input)
+// for an unknown controller or gain, a gain out of range, or a trajectory the
+// controller cannot drive (why_not_driveable).
+[[nodiscard]] PathTracker make_tracker(std::shared_ptr<const PathReference> path, const VehicleProfile& profile, const TrackerConfig& config,
+                                       double dt_s);
 
 }  // namespace rowpilot::tracker

@@ -120,6 +120,38 @@ struct DrivingPolicy {
 // "anywhere", "in transitions, at most 3.0 m at a time", "never".
 [[nodiscard]] std::string describe(const DrivingPolicy& d);
 
+// How the robot meets the ground, for the simulator's tyre model
+// (docs/vehicle-profile.md, "dynamics"). Optional in the file; the defaults
+// are assumed values for the paper's prototype.
+struct Dynamics {
+  double mass_kg = 45.0;
+  double yaw_inertia_kgm2 = 3.75;  // about the vertical axis through the body origin
+  double cog_height_m = 0.30;      // above the ground
+  double cog_x_m = 0.0;            // ahead of the body origin (shifts the static wheel loads)
+  double cog_y_m = 0.0;            // left of it
+  // Tyre: lateral force per unit wheel load per radian of slip angle (linear
+  // range), and longitudinal force per unit load per unit slip ratio; both
+  // saturate at mu times the load (the friction circle).
+  double cornering_stiffness_per_rad = 6.0;
+  double longitudinal_stiffness = 10.0;
+  double rolling_resistance = 0.04;  // rolling-resistance force per unit load
+  double drive_force_max_n = 300.0;  // one hub motor's force at the rim, at full duty from rest
+};
+
+// The RTK-GNSS pose error (docs/vehicle-profile.md, "gnss"): a first-order
+// Gauss-Markov process per axis plus white noise per fix, and an optional
+// loss of fix to RTK float.
+struct GnssErrorModel {
+  double sigma_m = 0.012;           // RTK fixed: stationary std of the correlated error, per axis
+  double tau_s = 5.0;               // its correlation time
+  double white_sigma_m = 0.004;     // uncorrelated part, per axis, per fix
+  double heading_sigma_rad = deg_to_rad(0.2);  // correlated heading error (dual antenna), stationary std
+  double float_sigma_m = 0.15;      // RTK float: stationary std of the added error
+  double float_tau_s = 30.0;
+  double fix_losses_per_hour = 0.0;  // mean rate of losing the fix (0: it is never lost)
+  double float_duration_s = 20.0;    // mean time until the fix returns
+};
+
 struct VehicleProfile {
   std::string name;
   Geometry geometry;
@@ -130,6 +162,8 @@ struct VehicleProfile {
   Control control;
   ModeSpeedLimits mode_limits;
   DrivingPolicy driving;  // optional section; anywhere when left out
+  Dynamics dynamics;      // optional section
+  GnssErrorModel gnss;    // optional section
 };
 
 // Cross-field checks that a field-by-field range check cannot make (angle range
