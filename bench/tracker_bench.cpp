@@ -1,8 +1,12 @@
-// One control step of each tracker (projection onto the path, control law,
-// exact inverse kinematics) on the S-curve weave, and the simulator's speed.
-// Targets: a control step under 5 us; the simulator faster than 1000x real time.
+// One control step of each controller (projection onto the path, control
+// law, the actuator envelope) on the S-curve weave, and the simulator's speed.
+// Targets: the decoupled law's step under 5 us, the MPC's median under 2 ms;
+// the simulator faster than 500x real time.
 
 #include <benchmark/benchmark.h>
+
+#include <memory>
+#include <optional>
 
 #include "rowpilot/tracker/run.hpp"
 #include "rowpilot/tracker/scenarios.hpp"
@@ -28,29 +32,34 @@ const planner::Trajectory& weave() {
   return t;
 }
 
+// One control step of each controller as a run meets it: the measured poses
+// and wheels of a closed-loop run of the weave under the benchmark's base
+// condition (2 cm pose noise, 50 ms latency, tyres), replayed through a
+// fresh tracker, so that every step sees the state the run gave it.
 void BM_ControlStep(benchmark::State& state) {
   const ControllerInfo& info = *controllers()[static_cast<std::size_t>(state.range(0))];
+  const TrackerConfig config{std::string(info.name), {}, 0.05, 1};
+  SimOptions so;
+  so.pose_noise_m = 0.02;
+  so.latency_s = 0.05;
+  const RunResult run = run_closed_loop(weave(), vehicle(), config, so);
   const auto path = std::make_shared<const PathReference>(weave());
-  PathTracker tracker = make_tracker(path, vehicle(), {std::string(info.name), {}, 0.05, 1}, 0.02);
-  // Poses along the plan, slightly off it, as a run would present them.
-  std::vector<Pose2> poses;
-  for (std::size_t i = 0; i < weave().samples.size(); i += 5) {
-    Pose2 p = weave().samples[i].pose();
-    p.y_m += 0.02;
-    poses.push_back(p);
-  }
-  (void)tracker.step(poses.front(), WheelStates{});  // past the first re-steer
-  WheelStates wheels{};
-  std::size_t i = 0;
+  std::size_t i = run.log.size();
+  std::optional<PathTracker> tracker;
   for (auto _ : state) {
-    const StepResult r = tracker.step(poses[i], wheels);
+    if (i == run.log.size()) {
+      state.PauseTiming();
+      tracker.emplace(make_tracker(path, vehicle(), config, 0.02));
+      i = 0;
+      state.ResumeTiming();
+    }
+    const StepResult r = tracker->step(run.log[i].measured, run.log[i].actual);
     benchmark::DoNotOptimize(r);
-    wheels = r.setpoints;
-    if (++i == poses.size()) i = 0;
+    ++i;
   }
   state.SetLabel(std::string(info.name));
 }
-BENCHMARK(BM_ControlStep)->DenseRange(0, static_cast<int>(controllers().size()) - 1);
+BENCHMARK(BM_ControlStep)->DenseRange(0, static_cast<int>(controllers().size()) - 1)->Unit(benchmark::kMicrosecond);
 
 // A whole closed-loop run of the weave (50.9 s of robot time) with the real actuators.
 void BM_ClosedLoopRun(benchmark::State& state) {

@@ -77,10 +77,10 @@ TEST(SmallQp, FindsTheOptimumThatExhaustiveEnumerationFinds) {
       A.row(j) << n(rng), n(rng), n(rng);
       b(j) = 0.3 * n(rng) + 0.2;
     }
-    Eigen::Matrix3d R = Eigen::Matrix3d::Random();
-    const Eigen::Matrix3d Q = R * R.transpose() + 0.1 * Eigen::Matrix3d::Identity();
+    const Eigen::Vector3d q(0.1 + std::abs(n(rng)), 0.1 + std::abs(n(rng)), 0.1 + std::abs(n(rng)));
+    const Eigen::Matrix3d Q = q.asDiagonal();
     const Eigen::Vector3d t_d(2 * n(rng), 2 * n(rng), 2 * n(rng));
-    const auto mine = detail::solve_small_qp(Q, t_d, A, b);
+    const auto mine = detail::solve_small_qp(q, t_d, A, b);
     const auto theirs = brute_force(Q, t_d, A, b);
     ASSERT_EQ(mine.has_value(), theirs.has_value()) << "trial " << trial;
     if (!mine) {

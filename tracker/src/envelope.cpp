@@ -183,7 +183,7 @@ static std::optional<Eigen::Vector3d> rigid_fit(const WheelArray<WheelFit>& f, c
   // 4 |v - v_d|^2 + sum |r_i|^2 (omega - omega_d)^2.
   double rho2 = 0.0;
   for (const Vec2& q : r) rho2 += 0.25 * q.dot(q);
-  const Eigen::Matrix3d Q = Eigen::Vector3d(1.0, 1.0, rho2).asDiagonal();
+  const Eigen::Vector3d Q(1.0, 1.0, rho2);  // the diagonal
   // First the direction: the twist nearest the desired whose wheels point
   // inside their steering bands (homogeneous cones: any multiple of it
   // points the same way). Then the speed: that twist scaled, as near to
@@ -273,6 +273,20 @@ Realised ActuatorEnvelope::realise(const Twist2& desired_in, bool front_only) co
     }
     return out;
   };
+  // Most ticks the wish itself fits every (braked) band: it is sent as it is.
+  bool fits = true;
+  for (std::size_t i = 0; i < 4 && fits; ++i) {
+    const WheelFit& f = braked[i];
+    const Vec2 v = v_d[i] * f.sigma;
+    const double speed = v.norm();
+    if (speed <= 1e-12) {
+      fits = f.speed_lo <= 0.0;
+      continue;
+    }
+    const double angle = f.mid() + angle_diff(direction_of(v.y, v.x), f.mid());
+    fits = angle >= f.band.angle_lo_rad && angle <= f.band.angle_hi_rad && speed >= f.speed_lo && speed <= f.speed_hi;
+  }
+  if (fits) return finish(t_d, braked);
   if (const auto t = rigid_fit(braked, r_, t_d)) return finish(*t, braked);
   if (const auto t = rigid_fit(plain, r_, t_d)) return finish(*t, plain);
   out.changed = true;
@@ -282,9 +296,19 @@ Realised ActuatorEnvelope::realise(const Twist2& desired_in, bool front_only) co
   bool can_stand = true;
   for (const WheelFit& f : plain) can_stand = can_stand && f.speed_lo <= 0.0;
   if (can_stand) {
+    // Toward the rigid twist nearest the desired that the steering's range
+    // allows at all (a wish beyond the range would be waited for forever).
+    WheelArray<WheelFit> reach = plain;
+    const bool narrow = angle_max_ - angle_min_ < 0.9 * kPi;
+    for (WheelFit& f : reach) {
+      f.speed_lo = 0.0, f.speed_hi = 1e300;
+      if (narrow) f.band.angle_lo_rad = angle_min_, f.band.angle_hi_rad = angle_max_;
+    }
+    const std::optional<Eigen::Vector3d> toward = narrow ? rigid_fit(reach, r_, t_d) : std::nullopt;
+    const Twist2 aim = toward ? Twist2{(*toward)(0), (*toward)(1), (*toward)(2)} : desired;
     WheelAngles target{};
     for (std::size_t i = 0; i < 4; ++i) {
-      const Vec2 v = v_d[i] * plain[i].sigma;
+      const Vec2 v = aim.velocity_at(r_[i]) * plain[i].sigma;
       target[i] = v.norm() > 1e-12 ? last_[i].angle_rad + angle_diff(direction_of(v.y, v.x), last_[i].angle_rad) : last_[i].angle_rad;
     }
     out.setpoints = steer_toward(target);

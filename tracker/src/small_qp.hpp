@@ -1,7 +1,8 @@
 #pragma once
 // A strictly convex quadratic programme in three variables with a few linear
 // inequalities, solved exactly:
-//     minimise (t - t_d)' Q (t - t_d)   subject to   A t <= b.
+//     minimise (t - t_d)' Q (t - t_d)   subject to   A t <= b,
+// Q diagonal (positive).
 // The envelope (envelope.cpp) solves one per control step, with 12 to 20 rows, and
 // the decoupled law's whole step must stay within a few microseconds: no
 // Debian 12 package ships a small dense QP solver (OSQP, qpOASES, quadprog
@@ -17,6 +18,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/LU>
+#include <array>
 #include <cmath>
 #include <optional>
 
@@ -28,7 +30,7 @@ using QpVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxQpRows, 1>;
 
 // nullopt when the constraints admit no point (to `tol`, in the units of b
 // after each row is normalised to unit length).
-[[nodiscard]] inline std::optional<Eigen::Vector3d> solve_small_qp(const Eigen::Matrix3d& Q, const Eigen::Vector3d& t_d, QpRows A, QpVector b,
+[[nodiscard]] inline std::optional<Eigen::Vector3d> solve_small_qp(const Eigen::Vector3d& q, const Eigen::Vector3d& t_d, QpRows A, QpVector b,
                                                                    double tol = 1e-10) {
   const Eigen::Index m_in = A.rows();
   // Normalise the rows; a zero row is 0 <= b, which holds or cannot.
@@ -48,9 +50,16 @@ using QpVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxQpRows, 1>;
   const QpVector r = A * t_d - b;  // > 0: violated at t_d
   if (m == 0 || r.maxCoeff() <= tol) return t_d;
 
-  const Eigen::Matrix3d H = Q.inverse();
-  const QpRows AH = A * H;
-  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxQpRows, kMaxQpRows> P = AH * A.transpose();
+  const Eigen::Vector3d h = q.cwiseInverse();  // Q^-1, diagonal
+  const QpRows AH = A * h.asDiagonal();
+  // The Gram matrix P = A H A', a column at a time as the sets need them
+  // (most steps need one or two).
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxQpRows, kMaxQpRows> gram(m, m);
+  std::array<bool, kMaxQpRows> have{};
+  const auto column = [&](Eigen::Index j) {
+    if (!have[static_cast<std::size_t>(j)]) gram.col(j) = A * AH.row(j).transpose(), have[static_cast<std::size_t>(j)] = true;
+  };
+  const auto P = [&](Eigen::Index i, Eigen::Index j) { return gram(i, j); };
   const auto violated = [&](Eigen::Index j) { return r(j) > tol; };
 
   // The candidate of active set {j...} with multipliers lambda: feasible?
@@ -58,6 +67,7 @@ using QpVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxQpRows, 1>;
     for (const auto& [j, lambda] : active) {
       if (lambda < -tol) return false;
     }
+    for (const auto& [j, lambda] : active) column(j);
     for (Eigen::Index i = 0; i < m; ++i) {
       double after = r(i);
       for (const auto& [j, lambda] : active) after -= P(i, j) * lambda;
@@ -73,12 +83,14 @@ using QpVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxQpRows, 1>;
 
   for (Eigen::Index j = 0; j < m; ++j) {
     if (!violated(j)) continue;
+    column(j);
     const double lambda = r(j) / P(j, j);
     if (feasible({{j, lambda}})) return point({{j, lambda}});
   }
   for (Eigen::Index j = 0; j < m; ++j) {
     for (Eigen::Index k = j + 1; k < m; ++k) {
       if (!violated(j) && !violated(k)) continue;
+      column(j), column(k);
       const double det = P(j, j) * P(k, k) - P(j, k) * P(k, j);
       if (!(std::abs(det) > 1e-12 * P(j, j) * P(k, k))) continue;  // parallel rows
       const double lj = (P(k, k) * r(j) - P(j, k) * r(k)) / det;
@@ -90,6 +102,7 @@ using QpVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxQpRows, 1>;
     for (Eigen::Index k = j + 1; k < m; ++k) {
       for (Eigen::Index l = k + 1; l < m; ++l) {
         if (!violated(j) && !violated(k) && !violated(l)) continue;
+        column(j), column(k), column(l);
         Eigen::Matrix3d G;
         G << P(j, j), P(j, k), P(j, l), P(k, j), P(k, k), P(k, l), P(l, j), P(l, k), P(l, l);
         const double scale = P(j, j) * P(k, k) * P(l, l);

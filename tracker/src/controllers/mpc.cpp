@@ -31,6 +31,7 @@
 #include <cmath>
 #include <deque>
 #include <memory>
+#include <optional>
 
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/tracker/controller.hpp"
@@ -46,11 +47,13 @@ constexpr int kResiduals = 2 * kSteps + 2 * kKnots + 4 * kKnots * 4;
 
 constexpr GainSpec kGains[] = {
     {"horizon_s", 1.2, 0.3, 4.0, "prediction horizon (s); the knots are a horizon / 8 apart"},
-    {"w_lateral", 0.3, 0.0, 100.0, "weight of the predicted cross-track error, per cm"},
+    {"w_lateral", 1.0, 0.0, 100.0, "weight of the predicted cross-track error, per cm"},
     {"w_heading", 0.3, 0.0, 100.0, "weight of the predicted heading error, per 0.01 rad"},
-    {"w_effort", 3.0, 0.0, 100.0, "weight of each wheel's steering between knots, per the rate limit's reach"},
+    {"w_effort", 1.0, 0.0, 100.0, "weight of each wheel's steering between knots, per the rate limit's reach"},
     {"w_plan", 0.1, 0.0, 100.0, "weight of the inputs' distance from the plan's crab (per 0.1 rad) and curvature (per 0.2 1/m)"},
     {"iterations", 8.0, 1.0, 50.0, "Levenberg-Marquardt iterations per control step (a count, never a time)"},
+    {"observer_s", 0.3, 0.0, 10.0, "the pose observer's time constant (s); 0: the measured pose as it comes"},
+    {"slip_s", 0.0, 0.0, 100.0, "the slip estimate's time constant (s); 0: no slip estimate"},
 };
 
 // What one solve is about; the cost functor reads it.
@@ -62,6 +65,7 @@ struct Problem {
   double beta0 = 0.0, kappa0 = 0.0;        // knot 0: what the wheels hold now
   std::array<double, 4> angle0{}, rate0{};  // the wheels' angles and rates now
   double x0 = 0.0, y0 = 0.0, h0 = 0.0;     // where the robot is when the first command acts (local frame)
+  double slip_vx = 0.0, slip_vy = 0.0, slip_w = 0.0;  // the observer's slip velocity (body frame)
   double step_s = 0.05, knot_s = 0.15;
   std::array<double, 4> wx{}, wy{};        // wheel positions
   double w_lateral = 1.0, w_heading = 0.3, w_effort = 0.3, w_plan = 0.1;
@@ -101,10 +105,11 @@ struct Cost {
       const T beta = beta_at(j) + (beta_at(j + 1) - beta_at(j)) * f;
       const T kappa = kappa_at(j) + (kappa_at(j + 1) - kappa_at(j)) * f;
       const double ds = q.v[static_cast<std::size_t>(k)] * q.step_s;
-      const T mid = h + T(0.5 * ds) * kappa;
-      x += T(q.d * ds) * ceres::cos(mid + beta);
-      y += T(q.d * ds) * ceres::sin(mid + beta);
-      h += T(ds) * kappa;
+      const T mid = h + T(0.5 * ds) * kappa + T(0.5 * q.slip_w * q.step_s);
+      const T ch = ceres::cos(mid), sh = ceres::sin(mid);
+      x += T(q.d * ds) * ceres::cos(mid + beta) + (ch * q.slip_vx - sh * q.slip_vy) * q.step_s;
+      y += T(q.d * ds) * ceres::sin(mid + beta) + (sh * q.slip_vx + ch * q.slip_vy) * q.step_s;
+      h += T(ds) * kappa + T(q.slip_w * q.step_s);
       const auto i = static_cast<std::size_t>(k);
       r[n++] = T(q.w_lateral / 0.01) * ((x - q.ref_x[i]) * q.ref_nx[i] + (y - q.ref_y[i]) * q.ref_ny[i]);
       r[n++] = T(q.w_heading / 0.01) * (h - q.ref_h[i]);
@@ -151,7 +156,10 @@ class Mpc final : public Controller {
         latency_s_(std::max(0.0, s.latency_s)),
         latency_steps_(static_cast<int>(std::ceil(latency_s_ / s.dt_s - 1e-9))),
         horizon_s_(s.gains["horizon_s"]),
-        iterations_(static_cast<int>(std::lround(s.gains["iterations"]))) {
+        iterations_(static_cast<int>(std::lround(s.gains["iterations"]))),
+        observer_s_(s.gains["observer_s"]),
+        slip_s_(s.gains["slip_s"]),
+        fk_(s.profile.geometry) {
     p_.w_lateral = s.gains["w_lateral"];
     p_.w_heading = s.gains["w_heading"];
     p_.w_effort = s.gains["w_effort"];
@@ -181,9 +189,44 @@ class Mpc final : public Controller {
   void begin_segment(const PathReference&, std::size_t) override {
     sent_.clear();
     warm_ = false;
+    estimate_ = {}, observed_ = false;  // the slip estimate is kept: the ground has not changed
   }
 
-  [[nodiscard]] ControlOutput drive(const ControlContext& c) noexcept override {
+  // The observer: the pose predicted from wheel odometry (the twist of the
+  // measured wheels, by forward kinematics) and the slip estimate, corrected
+  // toward each measurement as an alpha-beta filter:
+  // the pose by alpha of the innovation, the body-frame slip velocity by
+  // beta of it per period (alpha = dt / observer_s, beta = alpha dt /
+  // slip_s). It filters white pose noise and makes the prediction
+  // offset-free against a steady slip (a side slope, the tyres' slip angles
+  // in a turn).
+  Pose2 observe(const Pose2& z, const WheelStates& wheels) {
+    if (observer_s_ <= 0.0) return z;
+    if (!observed_) {
+      estimate_ = z, observed_ = true;
+      return z;
+    }
+    // What the wheels do (wheel odometry: their measured angles and speeds).
+    const Twist2 acting = fk_.solve(wheels).twist;
+    estimate_ = integrate(estimate_, {acting.vx_mps + slip_.vx_mps, acting.vy_mps + slip_.vy_mps, acting.omega_radps + slip_.omega_radps}, dt_);
+    const double alpha = std::min(1.0, dt_ / observer_s_), beta = slip_s_ > 0.0 ? alpha * std::min(1.0, dt_ / slip_s_) : 0.0;
+    const double ex = z.x_m - estimate_.x_m, ey = z.y_m - estimate_.y_m, eh = angle_diff(z.yaw_rad, estimate_.yaw_rad);
+    estimate_ = {estimate_.x_m + alpha * ex, estimate_.y_m + alpha * ey, wrap_to_pi(estimate_.yaw_rad + alpha * eh)};
+    const double cy = std::cos(estimate_.yaw_rad), sy = std::sin(estimate_.yaw_rad);
+    slip_.vx_mps += beta / dt_ * (cy * ex + sy * ey);
+    slip_.vy_mps += beta / dt_ * (-sy * ex + cy * ey);
+    slip_.omega_radps += beta / dt_ * eh;
+    // A slip estimate is a few cm/s and a few deg/s; more is a jump in the poses, not slip.
+    slip_ = {std::clamp(slip_.vx_mps, -0.2, 0.2), std::clamp(slip_.vy_mps, -0.2, 0.2), std::clamp(slip_.omega_radps, -0.3, 0.3)};
+    return estimate_;
+  }
+
+  [[nodiscard]] ControlOutput drive(const ControlContext& context) noexcept override {
+    ControlContext c = context;
+    c.measured = observe(context.measured, context.wheels);
+    if (observer_s_ > 0.0) {
+      c.reference = c.path.nearest(c.segment, {c.measured.x_m, c.measured.y_m}, context.reference.sample);
+    }
     const PathReference& path = c.path;
     const double d = c.direction;
     p_.d = d;
@@ -204,6 +247,7 @@ class Mpc final : public Controller {
       travelled += std::hypot(sent_[k].vx_mps, sent_[k].vy_mps) * span;
     }
     p_.x0 = start.x_m, p_.y0 = start.y_m, p_.h0 = start.yaw_rad;
+    p_.slip_vx = slip_.vx_mps, p_.slip_vy = slip_.vy_mps, p_.slip_w = slip_.omega_radps;
     // Knot 0: the twist the wheels hold now (the last one sent), or the plan's at rest.
     const Twist2 now = sent_.empty() ? Twist2{} : sent_.back();
     const auto [beta_now, kappa_now] = coordinates(now, d);
@@ -278,6 +322,11 @@ class Mpc final : public Controller {
   std::array<double, kParams> u_{};
   bool warm_ = false;
   std::deque<Twist2> sent_;  // the twists sent within the latency, oldest first
+  double observer_s_, slip_s_;
+  ForwardKinematics fk_;
+  Pose2 estimate_{};
+  Twist2 slip_{};
+  bool observed_ = false;
   ceres::Problem problem_;
   ceres::Solver::Options options_;
 };

@@ -138,6 +138,7 @@ struct ControllerInfo {
   X(four_ws)                    \
   X(mpc)                        \
   X(pure_pursuit_4ws)           \
+  X(mppi_omni)                  \
   X(pure_pursuit)               \
   X(stanley)
 
