@@ -79,6 +79,8 @@ link::SourceStep TrackingSource::next(double t_s) {
     s_.finished = true;
     return {link::SourceStep::Kind::finished, {}};
   }
+  // Setpoints start from the wheels the firmware first reported (the robot stands until then).
+  if (!from_wheels_ && s_.telemetry > 0) tracker_.start_from(wheels_), from_wheels_ = true;
   const tracker::StepResult r = tracker_.step(odometry_.pose(), wheels_);
   ++s_.steps;
   s_.segments_done = tracker_.finished() ? path_->segments().size() : tracker_.segment();

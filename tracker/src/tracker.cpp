@@ -36,6 +36,14 @@ PathTracker::PathTracker(std::shared_ptr<const PathReference> path, const Vehicl
   }
 }
 
+void PathTracker::start_from(const WheelStates& wheels) noexcept {
+  if (!envelope_.at_rest()) return;  // only before the robot has been driven
+  WheelStates at_rest = wheels;
+  for (WheelState& w : at_rest) w.speed_mps = 0.0;
+  envelope_.reset(at_rest);
+  if (phase_ != TrackerPhase::done) start_segment(k_);
+}
+
 void PathTracker::start_segment(std::size_t k) noexcept {
   k_ = k;
   hint_ = path_->segments()[k].first;

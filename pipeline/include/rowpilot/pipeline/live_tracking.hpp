@@ -87,6 +87,7 @@ class TrackingSource final : public link::SetpointSource, public link::StreamObs
   double turned_at_fix_rad_ = 0.0;
   std::size_t rejected_in_a_row_ = 0;
   WheelStates wheels_{};  // as the last TELEMETRY measured them
+  bool from_wheels_ = false;  // the tracker has started from them
   double duration_s_;
   LiveTrackingSummary s_;
   std::vector<Vec2> path_points_;

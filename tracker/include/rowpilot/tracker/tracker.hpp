@@ -72,6 +72,10 @@ class PathTracker {
   // (angles, and rim speeds from the encoders). The setpoints returned are
   // taken as sent (the envelope's next tick starts from them).
   [[nodiscard]] StepResult step(const Pose2& measured, const WheelStates& wheels) noexcept;
+  // The wheels as they are before the robot drives (the robot's, not the
+  // straight ones the envelope assumes): setpoints start from their angles.
+  // Ignored once the setpoints have moved.
+  void start_from(const WheelStates& wheels) noexcept;
   [[nodiscard]] bool finished() const noexcept { return phase_ == TrackerPhase::done; }
   [[nodiscard]] std::size_t segment() const noexcept { return k_; }
   [[nodiscard]] const PathReference& path() const noexcept { return *path_; }
