@@ -57,3 +57,28 @@ mode_speed_limits:
 # driving:
 #   reverse: transitions      # anywhere | transitions (lanes forwards) | never
 #   max_reverse_m: 3.0        # with transitions: the longest reverse stretch
+
+# Optional: how the robot meets the ground, for the simulator's tyre model
+# (docs/vehicle-profile.md, "dynamics"). All assumed; these are the defaults.
+dynamics:
+  mass_kg: 45
+  yaw_inertia_kgm2: 3.75
+  cog_height_m: 0.30
+  cog_x_m: 0.0
+  cog_y_m: 0.0
+  cornering_stiffness_per_rad: 6.0
+  longitudinal_stiffness: 10.0
+  rolling_resistance: 0.04
+  drive_force_max_n: 300
+
+# Optional: the RTK-GNSS pose error the simulator's rtk condition draws
+# (docs/vehicle-profile.md, "gnss"). Assumed; these are the defaults.
+gnss:
+  sigma_m: 0.012
+  tau_s: 5
+  white_sigma_m: 0.004
+  heading_sigma_deg: 0.2
+  float_sigma_m: 0.15
+  float_tau_s: 30
+  fix_losses_per_hour: 0
+  float_duration_s: 20

@@ -82,6 +82,7 @@ TEST(VehicleProfile, EveryFieldIsRequired) {
   const auto fields = field_lines(lines);
   ASSERT_GE(fields.size(), 30u);
   for (const FieldLine& f : fields) {
+    if (f.section == "dynamics" || f.section == "gnss") continue;  // optional sections (TheSimulatorsSectionsAreOptional)
     auto edited = lines;
     edited.erase(edited.begin() + static_cast<std::ptrdiff_t>(f.line));
     EXPECT_THAT(error_of(join(edited)), AllOf(HasSubstr("vehicle.yaml"), HasSubstr(f.section + "." + f.key + ": missing")));
@@ -93,6 +94,7 @@ TEST(VehicleProfile, NanAndNegativeValuesAreRefusedByName) {
   for (const FieldLine& f : field_lines(lines)) {
     for (const char* bad : {".nan", "-1", ".inf", "fast"}) {
       if (f.key == "angle_min_deg" && std::string(bad) == "-1") continue;  // a legal minimum angle
+      if ((f.key == "cog_x_m" || f.key == "cog_y_m") && std::string(bad) == "-1") continue;  // legal, then outside the wheels (below)
       auto edited = lines;
       edited[f.line] = "  " + f.key + ": " + bad;
       EXPECT_THAT(error_of(join(edited)), HasSubstr("vehicle.yaml: " + f.section + "." + f.key + ":"))
@@ -150,6 +152,36 @@ TEST(VehicleProfile, TheDrivingSectionSetsTheReversePolicy) {
   EXPECT_THAT(error_of(text + "\ndriving:\n  reverse: transitions\n  max_reverse_m: -1\n"), HasSubstr("driving.max_reverse_m: -1 is outside"));
   EXPECT_THAT(error_of(text + "\ndriving:\n  backwards: no\n"), HasSubstr("driving.backwards: unknown field"));
   EXPECT_THAT(error_of(text + "\ndriving: fast\n"), HasSubstr("driving: must be a mapping"));
+}
+
+// The simulator's sections: left out, the documented defaults (the example
+// profile spells them out); given, checked field by field like the rest.
+TEST(VehicleProfile, TheSimulatorsSectionsAreOptionalWithTheDocumentedDefaults) {
+  std::string text = example_text();
+  const VehicleProfile spelled = parse_vehicle_profile(text, "vehicle.yaml");
+  text = text.substr(0, text.find("\n# Optional: how the robot meets the ground"));
+  const VehicleProfile left_out = parse_vehicle_profile(text, "vehicle.yaml");
+  EXPECT_EQ(left_out.dynamics.mass_kg, 45.0);
+  EXPECT_EQ(left_out.dynamics.drive_force_max_n, 300.0);
+  EXPECT_EQ(left_out.gnss.sigma_m, 0.012);
+  EXPECT_EQ(left_out.gnss.fix_losses_per_hour, 0.0);
+  for (const auto& [a, b] : {std::pair{spelled.dynamics.mass_kg, left_out.dynamics.mass_kg},
+                             {spelled.dynamics.yaw_inertia_kgm2, left_out.dynamics.yaw_inertia_kgm2},
+                             {spelled.dynamics.cornering_stiffness_per_rad, left_out.dynamics.cornering_stiffness_per_rad},
+                             {spelled.dynamics.rolling_resistance, left_out.dynamics.rolling_resistance},
+                             {spelled.gnss.tau_s, left_out.gnss.tau_s},
+                             {spelled.gnss.heading_sigma_rad, left_out.gnss.heading_sigma_rad},
+                             {spelled.gnss.float_sigma_m, left_out.gnss.float_sigma_m}}) {
+    EXPECT_NEAR(a, b, 1e-15);
+  }
+  const VehicleProfile heavy = parse_vehicle_profile(text + "\ndynamics:\n  mass_kg: 120\ngnss:\n  fix_losses_per_hour: 6\n", "vehicle.yaml");
+  EXPECT_EQ(heavy.dynamics.mass_kg, 120.0);
+  EXPECT_EQ(heavy.dynamics.cog_height_m, 0.30);
+  EXPECT_EQ(heavy.gnss.fix_losses_per_hour, 6.0);
+  EXPECT_THAT(error_of(text + "\ndynamics:\n  mass_kg: 0\n"), HasSubstr("dynamics.mass_kg: 0 is outside"));
+  EXPECT_THAT(error_of(text + "\ndynamics:\n  cog_x_m: 0.3\n"), HasSubstr("dynamics.cog_x_m/cog_y_m: the centre of gravity must lie inside"));
+  EXPECT_THAT(error_of(text + "\ngnss:\n  tau_s: .nan\n"), HasSubstr("gnss.tau_s"));
+  EXPECT_THAT(error_of(text + "\ngnss:\n  sigma: 1\n"), HasSubstr("gnss.sigma: unknown field"));
 }
 
 TEST(VehicleProfile, CrossFieldChecksNameTheFields) {
