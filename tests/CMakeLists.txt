@@ -61,7 +61,7 @@ endif()
 
 set(ROWPILOT_TEST_LIBS rowpilot::tracker)
 rowpilot_add_test(tracker_tests tracker/tracker_test.cpp tracker/envelope_test.cpp tracker/simulator_test.cpp tracker/setpoints_test.cpp
-  tracker/odometry_test.cpp)
+  tracker/odometry_test.cpp tracker/docs_test.cpp)
 target_compile_options(tracker_tests PRIVATE -Wno-maybe-uninitialized)
 # The envelope's QP is tested through the tracker's own header.
 target_include_directories(tracker_tests PRIVATE ${PROJECT_SOURCE_DIR}/tracker/src)
