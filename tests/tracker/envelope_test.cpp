@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/LU>
+
 #include <cmath>
 #include <random>
 
@@ -69,14 +71,18 @@ TEST(SmallQp, FindsTheOptimumThatExhaustiveEnumerationFinds) {
   std::mt19937_64 rng(5);
   std::normal_distribution<double> n(0.0, 1.0);
   int infeasible = 0;
-  for (int trial = 0; trial < 400; ++trial) {
-    const int m = 4 + trial % 13;
+  for (int trial = 0; trial < 1000; ++trial) {
+    const int m = 4 + trial % 17;
     detail::QpRows A(m, 3);
     detail::QpVector b(m);
     for (int j = 0; j < m; ++j) {
       A.row(j) << n(rng), n(rng), n(rng);
       b(j) = 0.3 * n(rng) + 0.2;
     }
+    // Degenerate rows as the envelope makes them: a repeated row, and a
+    // scaled copy of another.
+    if (trial % 5 == 0) A.row(m - 1) = A.row(0), b(m - 1) = b(0);
+    if (trial % 7 == 0) A.row(m - 2) = 3.0 * A.row(1), b(m - 2) = 3.0 * b(1);
     const Eigen::Vector3d q(0.1 + std::abs(n(rng)), 0.1 + std::abs(n(rng)), 0.1 + std::abs(n(rng)));
     const Eigen::Matrix3d Q = q.asDiagonal();
     const Eigen::Vector3d t_d(2 * n(rng), 2 * n(rng), 2 * n(rng));
@@ -91,7 +97,9 @@ TEST(SmallQp, FindsTheOptimumThatExhaustiveEnumerationFinds) {
     EXPECT_NEAR(mine_cost, their_cost, 1e-7 * (1.0 + their_cost)) << "trial " << trial;
     EXPECT_LT((*mine - *theirs).norm(), 1e-5) << "trial " << trial;
   }
-  EXPECT_LT(infeasible, 300);  // both kinds of problem were met
+  // Both kinds of problem were met.
+  EXPECT_GT(infeasible, 50);
+  EXPECT_LT(infeasible, 950);
 }
 
 TEST(Envelope, ATwistInsideTheBandsIsRealisedExactly) {

@@ -8,18 +8,22 @@
 // Debian 12 package ships a small dense QP solver (OSQP, qpOASES, quadprog
 // are not packaged), and a general NLP solver costs a hundred times more.
 //
-// Method: in three variables the optimum has at most three active
-// constraints, and a set S of them is optimal exactly when the minimiser on
-// A_S t = b_S is feasible and its multipliers are >= 0 (the KKT conditions,
-// sufficient for a convex problem). Every optimal set with a positive
-// multiplier contains a row violated at t_d, so the sets are enumerated by
-// size, each holding a violated row: a handful in the common case, a few
-// hundred at worst, each a 1-3 unknown solve on a precomputed Gram matrix.
-
+// Method: Goldfarb and Idnani's dual active-set method (Math. Programming
+// 27, 1983). With u = Q^(1/2) t the problem is the projection of u_d onto a
+// polyhedron. Starting from the unconstrained optimum, the most violated
+// constraint is added and the point moved toward it along the part of its
+// normal orthogonal to the active ones, dropping an active constraint whose
+// multiplier would turn negative; each iteration keeps the multipliers
+// non-negative and raises the dual objective, so it ends in a few steps at
+// the optimum (the KKT conditions hold exactly), or finds that the violated
+// constraint cannot be met with the active ones (no feasible point). At most
+// three constraints are active, and each step is a solve of at most three
+// unknowns.
 #include <Eigen/Core>
-#include <Eigen/LU>
+#include <Eigen/Cholesky>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <optional>
 
 namespace rowpilot::tracker::detail {
@@ -32,87 +36,87 @@ using QpVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxQpRows, 1>;
 // after each row is normalised to unit length).
 [[nodiscard]] inline std::optional<Eigen::Vector3d> solve_small_qp(const Eigen::Vector3d& q, const Eigen::Vector3d& t_d, QpRows A, QpVector b,
                                                                    double tol = 1e-10) {
+  // To u = Q^(1/2) t: the rows become A Q^(-1/2), then unit length; a zero
+  // row is 0 <= b, which holds or cannot.
+  const Eigen::Vector3d root = q.cwiseSqrt();
   const Eigen::Index m_in = A.rows();
-  // Normalise the rows; a zero row is 0 <= b, which holds or cannot.
   Eigen::Index m = 0;
   for (Eigen::Index j = 0; j < m_in; ++j) {
-    const double n = A.row(j).norm();
+    const Eigen::RowVector3d row = A.row(j).cwiseQuotient(root.transpose());
+    const double n = row.norm();
     if (!(n > 1e-300)) {
       if (b(j) < -tol) return std::nullopt;
       continue;
     }
-    A.row(m) = A.row(j) / n;
+    A.row(m) = row / n;
     b(m) = b(j) / n;
     ++m;
   }
-  A.conservativeResize(m, 3);
-  b.conservativeResize(m);
-  const QpVector r = A * t_d - b;  // > 0: violated at t_d
-  if (m == 0 || r.maxCoeff() <= tol) return t_d;
+  Eigen::Vector3d u = root.cwiseProduct(t_d);
+  const auto back = [&] { return Eigen::Vector3d(u.cwiseQuotient(root)); };
 
-  const Eigen::Vector3d h = q.cwiseInverse();  // Q^-1, diagonal
-  const QpRows AH = A * h.asDiagonal();
-  // The Gram matrix P = A H A', a column at a time as the sets need them
-  // (most steps need one or two).
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxQpRows, kMaxQpRows> gram(m, m);
-  std::array<bool, kMaxQpRows> have{};
-  const auto column = [&](Eigen::Index j) {
-    if (!have[static_cast<std::size_t>(j)]) gram.col(j) = A * AH.row(j).transpose(), have[static_cast<std::size_t>(j)] = true;
+  // The active set: its rows' indices and multipliers (at most three,
+  // linearly independent).
+  std::array<Eigen::Index, 3> active{};
+  std::array<double, 3> lambda{};
+  int k = 0;
+  const auto drop = [&](int i) {
+    for (int j = i; j + 1 < k; ++j) active[static_cast<std::size_t>(j)] = active[static_cast<std::size_t>(j + 1)],
+                                    lambda[static_cast<std::size_t>(j)] = lambda[static_cast<std::size_t>(j + 1)];
+    --k;
   };
-  const auto P = [&](Eigen::Index i, Eigen::Index j) { return gram(i, j); };
-  const auto violated = [&](Eigen::Index j) { return r(j) > tol; };
-
-  // The candidate of active set {j...} with multipliers lambda: feasible?
-  const auto feasible = [&](std::initializer_list<std::pair<Eigen::Index, double>> active) {
-    for (const auto& [j, lambda] : active) {
-      if (lambda < -tol) return false;
+  // Each step adds a constraint or drops one. The method is finite and takes
+  // a handful; the bound only guards against rounding cycling it.
+  constexpr int kMaxSteps = 64 + 8 * kMaxQpRows;
+  int steps = 0;
+  for (;;) {
+    // The most violated constraint.
+    Eigen::Index p = -1;
+    double worst = tol;
+    for (Eigen::Index j = 0; j < m; ++j) {
+      const double s = A.row(j).dot(u) - b(j);
+      if (s > worst) worst = s, p = j;
     }
-    for (const auto& [j, lambda] : active) column(j);
-    for (Eigen::Index i = 0; i < m; ++i) {
-      double after = r(i);
-      for (const auto& [j, lambda] : active) after -= P(i, j) * lambda;
-      if (after > tol) return false;
-    }
-    return true;
-  };
-  const auto point = [&](std::initializer_list<std::pair<Eigen::Index, double>> active) {
-    Eigen::Vector3d t = t_d;
-    for (const auto& [j, lambda] : active) t -= AH.row(j).transpose() * lambda;
-    return t;
-  };
-
-  for (Eigen::Index j = 0; j < m; ++j) {
-    if (!violated(j)) continue;
-    column(j);
-    const double lambda = r(j) / P(j, j);
-    if (feasible({{j, lambda}})) return point({{j, lambda}});
-  }
-  for (Eigen::Index j = 0; j < m; ++j) {
-    for (Eigen::Index k = j + 1; k < m; ++k) {
-      if (!violated(j) && !violated(k)) continue;
-      column(j), column(k);
-      const double det = P(j, j) * P(k, k) - P(j, k) * P(k, j);
-      if (!(std::abs(det) > 1e-12 * P(j, j) * P(k, k))) continue;  // parallel rows
-      const double lj = (P(k, k) * r(j) - P(j, k) * r(k)) / det;
-      const double lk = (P(j, j) * r(k) - P(k, j) * r(j)) / det;
-      if (feasible({{j, lj}, {k, lk}})) return point({{j, lj}, {k, lk}});
-    }
-  }
-  for (Eigen::Index j = 0; j < m; ++j) {
-    for (Eigen::Index k = j + 1; k < m; ++k) {
-      for (Eigen::Index l = k + 1; l < m; ++l) {
-        if (!violated(j) && !violated(k) && !violated(l)) continue;
-        column(j), column(k), column(l);
-        Eigen::Matrix3d G;
-        G << P(j, j), P(j, k), P(j, l), P(k, j), P(k, k), P(k, l), P(l, j), P(l, k), P(l, l);
-        const double scale = P(j, j) * P(k, k) * P(l, l);
-        if (!(std::abs(G.determinant()) > 1e-10 * scale)) continue;  // dependent rows
-        const Eigen::Vector3d lambda = G.inverse() * Eigen::Vector3d(r(j), r(k), r(l));
-        if (feasible({{j, lambda(0)}, {k, lambda(1)}, {l, lambda(2)}})) return point({{j, lambda(0)}, {k, lambda(1)}, {l, lambda(2)}});
+    if (p < 0) return back();
+    const Eigen::Vector3d n_p = A.row(p).transpose();
+    double lambda_p = 0.0;
+    // Move toward p until it holds, dropping actives on the way.
+    for (;;) {
+      if (++steps > kMaxSteps) return std::nullopt;
+      // r = N+ n_p (the actives' share of n_p), z = n_p - N r (the rest).
+      Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 3> N(3, k);
+      for (int i = 0; i < k; ++i) N.col(i) = A.row(active[static_cast<std::size_t>(i)]).transpose();
+      Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3, 1> r(k);
+      if (k > 0) r = (N.transpose() * N).ldlt().solve(N.transpose() * n_p);
+      // (With three actives n_p lies in their span: z is rounding.)
+      const Eigen::Vector3d z = k == 3 ? Eigen::Vector3d::Zero() : k > 0 ? Eigen::Vector3d(n_p - N * r) : n_p;
+      // The partial step: the first active multiplier to reach zero.
+      double t1 = std::numeric_limits<double>::infinity();
+      int leaving = -1;
+      for (int i = 0; i < k; ++i) {
+        if (r(i) > 1e-12) {
+          const double ti = lambda[static_cast<std::size_t>(i)] / r(i);
+          if (ti < t1) t1 = ti, leaving = i;
+        }
       }
+      // The full step: the one that makes p hold with equality.
+      const double zz = z.squaredNorm();
+      const double s_p = n_p.dot(u) - b(p);
+      const double t2 = zz > 1e-12 ? s_p / zz : std::numeric_limits<double>::infinity();
+      const double t = std::min(t1, t2);
+      if (!std::isfinite(t)) return std::nullopt;  // p cannot hold with the actives
+      if (std::isfinite(t2)) u -= t * z;
+      for (int i = 0; i < k; ++i) lambda[static_cast<std::size_t>(i)] -= t * r(i);
+      lambda_p += t;
+      if (t2 <= t1) {
+        active[static_cast<std::size_t>(k)] = p;
+        lambda[static_cast<std::size_t>(k)] = lambda_p;
+        ++k;
+        break;
+      }
+      drop(leaving);
     }
   }
-  return std::nullopt;
 }
 
 }  // namespace rowpilot::tracker::detail
