@@ -32,6 +32,11 @@ inline constexpr int kMaxQpRows = 20;
 using QpRows = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor, kMaxQpRows, 3>;
 using QpVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxQpRows, 1>;
 
+// Cones that meet only at their common apex (homogeneous rows, b = 0, as
+// the envelope's direction problem has) may, within rounding, be reported
+// as admitting no point rather than the apex: the envelope takes either as
+// "no direction fits".
+//
 // nullopt when the constraints admit no point (to `tol`, in the units of b
 // after each row is normalised to unit length).
 [[nodiscard]] inline std::optional<Eigen::Vector3d> solve_small_qp(const Eigen::Vector3d& q, const Eigen::Vector3d& t_d, QpRows A, QpVector b,
