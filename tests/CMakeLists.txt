@@ -84,7 +84,8 @@ set(ROWPILOT_TEST_LIBS rowpilot::firmware_host)
 rowpilot_add_test(firmware_host_tests firmware/emulator_test.cpp link/streamer_test.cpp link/stream_session_test.cpp)
 
 set(ROWPILOT_TEST_LIBS rowpilot::pipeline rowpilot::firmware_host ${OCTOMAP_LIBRARIES})
-rowpilot_add_test(pipeline_tests pipeline/live_tracking_test.cpp pipeline/pose_auth_test.cpp pipeline/field_plan_test.cpp pipeline/bench_suite_test.cpp)
+rowpilot_add_test(pipeline_tests pipeline/live_tracking_test.cpp pipeline/pose_auth_test.cpp pipeline/field_plan_test.cpp pipeline/bench_suite_test.cpp
+  pipeline/tracking_sweep_test.cpp)
 target_include_directories(pipeline_tests SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_compile_options(pipeline_tests PRIVATE -Wno-maybe-uninitialized)
 
