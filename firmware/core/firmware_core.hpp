@@ -76,7 +76,9 @@ struct Pid {
 // period), at the target's rate plus the braking speed to it. A target that
 // moves within the rate and acceleration limits is then followed a few
 // steps behind, instead of the v^2 / (2 a) a still target's braking curve
-// lags a moving one by (11 degrees at 90 deg/s and 360 deg/s^2).
+// lags a moving one by (11 degrees at 90 deg/s and 360 deg/s^2). A moving
+// target stops at the end of CONFIG's range, and the axis brakes for that
+// end (v^2 <= 2 a d to it), so that it never runs past the range.
 class StepPlanner {
  public:
   float plan(int32_t position, float dt, float max_rate, float max_accel) {
@@ -93,6 +95,12 @@ class StepPlanner {
     const float dist = to_go < 0.0f ? -to_go : to_go;
     const float dir = to_go > 0.0f ? 1.0f : (to_go < 0.0f ? -1.0f : 0.0f);
     float v_goal = rate_ + dir * __builtin_sqrtf(2.0f * max_accel * dist);
+    if (moving) {
+      const float room = rate_ > 0.0f ? static_cast<float>(hi_ - position) : static_cast<float>(position - lo_);
+      const float v_end = room > 0.0f ? __builtin_sqrtf(2.0f * max_accel * room) : 0.0f;
+      if (rate_ > 0.0f && v_goal > v_end) v_goal = v_end;
+      if (rate_ < 0.0f && v_goal < -v_end) v_goal = -v_end;
+    }
     if (v_goal > max_rate) v_goal = max_rate;
     if (v_goal < -max_rate) v_goal = -max_rate;
     const float dv = max_accel * dt;
@@ -102,14 +110,19 @@ class StepPlanner {
     return velocity_;
   }
   // A still target (homing, a clamped range).
-  void set_target(int32_t t) { follow(t, 0.0f, 0.0f); }
-  // A streamed target moving at rate_steps_s until the next, for at most hold_s.
-  void follow(int32_t t, float rate_steps_s, float hold_s) {
-    target_ = t, rate_ = hold_s > 0.0f ? rate_steps_s : 0.0f, hold_ = hold_s, ahead_ = 0.0f;
+  void set_target(int32_t t) { follow(t, 0.0f, 0.0f, t, t); }
+  // A streamed target t in [lo, hi] moving at rate_steps_s until the next,
+  // for at most hold_s and no further than lo or hi.
+  void follow(int32_t t, float rate_steps_s, float hold_s, int32_t lo, int32_t hi) {
+    if (rate_steps_s != 0.0f) {
+      const float room = static_cast<float>((rate_steps_s > 0.0f ? hi : lo) - t) / rate_steps_s;
+      if (room < hold_s) hold_s = room;
+    }
+    target_ = t, rate_ = hold_s > 0.0f ? rate_steps_s : 0.0f, hold_ = hold_s, ahead_ = 0.0f, lo_ = lo, hi_ = hi;
   }
   // Stops at once where the axis is (at a homing speed, under a stepper's
   // start-stop speed).
-  void halt(int32_t position) { follow(position, 0.0f, 0.0f), velocity_ = 0.0f; }
+  void halt(int32_t position) { set_target(position), velocity_ = 0.0f; }
   int32_t target() const { return target_; }
   float velocity() const { return velocity_; }
   bool arrived(int32_t position) const { return rate_ == 0.0f && position == target_ && velocity_ == 0.0f; }
@@ -120,6 +133,7 @@ class StepPlanner {
   float rate_ = 0.0f;   // steps/s the target moves at
   float hold_ = 0.0f;   // s it moves for
   float ahead_ = 0.0f;  // s it has moved for
+  int32_t lo_ = 0, hi_ = 0;  // the range a moving target stops at
 };
 
 // Q16 steps per ISR tick for a speed in steps/s.
@@ -633,7 +647,7 @@ class Core {
             if (rate > steer_rate_) rate = steer_rate_;
             if (rate < -steer_rate_) rate = -steer_rate_;
           }
-          steppers_[i].follow(s.angle_steps[i], rate, streaming ? static_cast<float>(gap_ms) / 1000.0f : 0.0f);
+          steppers_[i].follow(s.angle_steps[i], rate, streaming ? static_cast<float>(gap_ms) / 1000.0f : 0.0f, angle_min_[i], angle_max_[i]);
           last_setpoint_steps_[i] = s.angle_steps[i];
           braking_[i] = false;
         }

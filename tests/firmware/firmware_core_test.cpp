@@ -371,6 +371,38 @@ TEST(FirmwareCore, AStreamedTargetIsFollowedNotLaggedByItsBrakingCurve) {
   EXPECT_LE(peak_a, 24000.0f * 1.01f);
 }
 
+// A stream that ramps into the end of the range: the target moves on past
+// each SETPOINT, but never past CONFIG's range, and the axis stops on it.
+TEST(FirmwareCore, AStreamedTargetStopsAtTheEndOfTheRange) {
+  for (const int direction : {1, -1}) {
+    Core c;
+    configure(c);
+    int32_t position = 0, acc = 0, last_target = 0;
+    uint16_t seq = 1;
+    for (uint32_t ms = 0; ms <= 4000; ms += 4) {
+      if (ms % 20 == 0 && ms <= 2000) {
+        // 4,000 steps/s toward the range's end (8,000), held there from 2 s.
+        const int32_t angle = direction * std::min<int32_t>(8000, static_cast<int32_t>(4.0 * ms));
+        feed(c, to_frame(cruise(0, static_cast<int16_t>(angle)), seq++), ms);
+        last_target = angle;
+      }
+      c.poll(ms);
+      const int32_t pos[4] = {position, position, position, position};
+      int32_t inc[4];
+      c.plan_steppers(pos, 0, 4e-3f, 20000.0f, inc);
+      for (int k = 0; k < 80; ++k) {
+        acc += inc[0];
+        if (acc >= 65536) acc -= 65536, ++position;
+        if (acc <= -65536) acc += 65536, --position;
+      }
+      ASSERT_LE(std::abs(c.steer_target(0)), 8000) << "at " << ms << " ms";
+      ASSERT_LE(std::abs(position), 8000) << "at " << ms << " ms";
+    }
+    EXPECT_EQ(last_target, direction * 8000);
+    EXPECT_EQ(position, direction * 8000);
+  }
+}
+
 // One wheel's A line as the AVR sees it, in 1 us steps: A is high over the
 // first `duty` of each encoder cycle (not 50 %: real encoders are not), the
 // window is built as main.cpp builds it (timing only while EdgeSpeed asks,

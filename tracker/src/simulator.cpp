@@ -77,15 +77,21 @@ void Simulator::advance(double until_s) {
 // (firmware/core/firmware_core.hpp, StepPlanner): toward the target, which
 // moves on at the setpoints' rate until the next one (for at most the gap
 // between the last two), at the speed that still stops there
-// (target rate + sqrt(2 a d)), within the rate limit, the speed changing by
-// at most the acceleration limit.
+// (target rate + sqrt(2 a d)), braking for the end of the range, within the
+// rate limit, the speed changing by at most the acceleration limit.
 void Simulator::steer(std::size_t i, double dt) {
   const double rate = p_.steering.rate_max_radps, accel = p_.steering.accel_max_radps2;
   const double ahead = std::min(t_ - target_at_[i], arrival_gap_);
   const double target = std::clamp(active_[i].angle_rad + target_rate_[i] * ahead, p_.steering.angle_min_rad, p_.steering.angle_max_rad);
   const double to_go = target - motor_angle_[i];
   const double moving = ahead < arrival_gap_ ? target_rate_[i] : 0.0;
-  const double goal = std::clamp(moving + std::copysign(std::sqrt(2.0 * accel * std::abs(to_go)), to_go), -rate, rate);
+  double goal = moving + std::copysign(std::sqrt(2.0 * accel * std::abs(to_go)), to_go);
+  if (moving != 0.0) {  // braking for the range's end, where a moving target stops
+    const double room = moving > 0.0 ? p_.steering.angle_max_rad - motor_angle_[i] : motor_angle_[i] - p_.steering.angle_min_rad;
+    const double v_end = std::sqrt(2.0 * accel * std::max(room, 0.0));
+    goal = moving > 0.0 ? std::min(goal, v_end) : std::max(goal, -v_end);
+  }
+  goal = std::clamp(goal, -rate, rate);
   double& v = motor_rate_[i];
   v = std::clamp(goal, v - accel * dt, v + accel * dt);
   double next = motor_angle_[i] + v * dt;
