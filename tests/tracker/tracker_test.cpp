@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <set>
 
 #include "actuator_checks.hpp"
@@ -127,6 +128,25 @@ TEST(Tracker, TheRealActuatorsStillFinishWithinCentimetresAndRepeatPerSeed) {
   EXPECT_EQ(again.metrics.cross_track_rms_m, r.metrics.cross_track_rms_m);
   so.seed = 2;
   EXPECT_NE(run_closed_loop(scenario("straight lane").plan, p, config("4ws", so), so).metrics.cross_track_rms_m, r.metrics.cross_track_rms_m);
+}
+
+// Latency is predicted through, not needed: without it the MPC starts its
+// horizon from the twist the wheels hold, as with it, and tracks the turns
+// as well (a controller that forgot that twist without latency turned from
+// the plan's curvature every step: 4 cm p95 on the U-turn against 0.8).
+TEST(Tracker, TheMpcTracksTheTurnsAsWellWithoutLatencyAsWithIt) {
+  const VehicleProfile p = test::paper_prototype();
+  for (const char* name : {"headland U-turn", "S-curve weave"}) {
+    for (const std::uint64_t seed : {std::uint64_t{1}, std::uint64_t{2}}) {
+      SimOptions so;
+      so.pose_noise_m = 0.02;
+      so.seed = seed;
+      const double without = run_closed_loop(scenario(name).plan, p, config("mpc", so), so).metrics.cross_track_p95_m;
+      so.latency_s = 0.05;
+      const double with = run_closed_loop(scenario(name).plan, p, config("mpc", so), so).metrics.cross_track_p95_m;
+      EXPECT_LE(without, 1.5 * with + 0.002) << name << ", seed " << seed;
+    }
+  }
 }
 
 // The property behind "what the robot is sent, it can do": every controller,

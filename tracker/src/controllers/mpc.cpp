@@ -188,6 +188,7 @@ class Mpc final : public Controller {
 
   void begin_segment(const PathReference&, std::size_t) override {
     sent_.clear();
+    holding_.reset();
     warm_ = false;
     estimate_ = {}, observed_ = false;  // the slip estimate is kept: the ground has not changed
   }
@@ -249,7 +250,7 @@ class Mpc final : public Controller {
     p_.x0 = start.x_m, p_.y0 = start.y_m, p_.h0 = start.yaw_rad;
     p_.slip_vx = slip_.vx_mps, p_.slip_vy = slip_.vy_mps, p_.slip_w = slip_.omega_radps;
     // Knot 0: the twist the wheels hold now (the last one sent), or the plan's at rest.
-    const Twist2 now = sent_.empty() ? Twist2{} : sent_.back();
+    const Twist2 now = holding_.value_or(Twist2{});
     const auto [beta_now, kappa_now] = coordinates(now, d);
     const bool moving = std::hypot(now.vx_mps, now.vy_mps) > 1e-3;
     p_.beta0 = moving ? beta_now : c.reference.crab_rad;
@@ -307,6 +308,7 @@ class Mpc final : public Controller {
     const double v = c.speed_mps;
     const Twist2 wish{d * v * std::cos(beta), d * v * std::sin(beta), v * kappa};
     ControlOutput out = realise(c, wish, p_.rear_straight);
+    holding_ = out.twist;
     sent_.push_back(out.twist);
     while (static_cast<int>(sent_.size()) > latency_steps_) sent_.pop_front();
     return out;
@@ -322,6 +324,7 @@ class Mpc final : public Controller {
   std::array<double, kParams> u_{};
   bool warm_ = false;
   std::deque<Twist2> sent_;  // the twists sent within the latency, oldest first
+  std::optional<Twist2> holding_;  // the last twist sent (without latency too)
   double observer_s_, slip_s_;
   ForwardKinematics fk_;
   Pose2 estimate_{};
