@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 
 #include "rowpilot/core/angles.hpp"
 
@@ -90,8 +91,12 @@ PathPoint PathReference::nearest(std::size_t k, Vec2 q, std::size_t hint) const 
 PathPoint PathReference::ahead(const PathPoint& from, double ahead_m) const noexcept {
   const Segment& g = segments_[from.segment];
   const double target = seg_s_[g.first] + std::min(g.length_m, from.s_m + ahead_m);
-  std::size_t i = g.first;
-  while (i + 1 < g.last && seg_s_[i + 1] < target) ++i;
+  // The last sample before the target (seg_s_ does not decrease): a binary
+  // search, since a lane can be thousands of samples and the MPC looks
+  // ahead forty times a step.
+  const auto begin = seg_s_.begin() + static_cast<std::ptrdiff_t>(g.first + 1);
+  const auto end = seg_s_.begin() + static_cast<std::ptrdiff_t>(std::max(g.last, g.first + 1));
+  const std::size_t i = static_cast<std::size_t>(std::lower_bound(begin, end, target) - seg_s_.begin()) - 1;
   const double span = seg_s_[std::min(i + 1, g.last)] - seg_s_[i];
   return at(from.segment, i, span > 1e-12 ? std::clamp((target - seg_s_[i]) / span, 0.0, 1.0) : 0.0);
 }
