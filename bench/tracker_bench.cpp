@@ -61,7 +61,7 @@ void BM_ControlStep(benchmark::State& state) {
 }
 BENCHMARK(BM_ControlStep)->DenseRange(0, static_cast<int>(controllers().size()) - 1)->Unit(benchmark::kMicrosecond);
 
-// A whole closed-loop run of the weave (50.9 s of robot time) with the real actuators.
+// A whole closed-loop run of the weave (49.6 s of robot time) with the real actuators.
 void BM_ClosedLoopRun(benchmark::State& state) {
   SimOptions so;
   so.pose_noise_m = 0.02;
