@@ -328,6 +328,21 @@ TEST(FirmwareCore, StepPlanningReachesTheTargetWithinRateAndAcceleration) {
   EXPECT_EQ(a.position, -200);
 }
 
+// One 4 ms main-loop pass of axis 0, every axis at `position`: the step
+// planner, then the step ISR at 20 kHz over the 4 ms (a Q16 phase
+// accumulator in `acc`). Returns the planned speed, steps/s.
+float plan_and_step(Core& c, int32_t& position, int32_t& acc) {
+  const int32_t pos[4] = {position, position, position, position};
+  int32_t inc[4];
+  c.plan_steppers(pos, 0, 4e-3f, 20000.0f, inc);
+  for (int k = 0; k < 80; ++k) {
+    acc += inc[0];
+    if (acc >= 65536) acc -= 65536, ++position;
+    if (acc <= -65536) acc += 65536, --position;
+  }
+  return static_cast<float>(inc[0]) * 20000.0f / 65536.0f;
+}
+
 // SETPOINTs at 50 Hz whose angle ramps at 4,000 steps/s (60 deg/s, its
 // start within the acceleration), then holds: the axis follows them about a
 // period's travel behind, where a still target's braking curve would lag
@@ -349,16 +364,7 @@ TEST(FirmwareCore, AStreamedTargetIsFollowedNotLaggedByItsBrakingCurve) {
       feed(c, to_frame(cruise(0, static_cast<int16_t>(angle)), seq++), ms);
     }
     c.poll(ms);
-    const int32_t pos[4] = {position, position, position, position};
-    int32_t inc[4];
-    c.plan_steppers(pos, 0, 4e-3f, 20000.0f, inc);
-    // The step ISR at 20 kHz over the 4 ms.
-    for (int k = 0; k < 80; ++k) {
-      acc += inc[0];
-      if (acc >= 65536) acc -= 65536, ++position;
-      if (acc <= -65536) acc += 65536, --position;
-    }
-    const float v = static_cast<float>(inc[0]) * 20000.0f / 65536.0f;
+    const float v = plan_and_step(c, position, acc);
     peak_v = std::max(peak_v, std::abs(v));
     // Above the start-stop speed (500 steps/s) the acceleration limit holds.
     if (std::abs(v) > 500.0f && std::abs(last_v) > 500.0f) peak_a = std::max(peak_a, std::abs(v - last_v) / 4e-3f);
@@ -387,14 +393,7 @@ TEST(FirmwareCore, AStreamedTargetStopsAtTheEndOfTheRange) {
         last_target = angle;
       }
       c.poll(ms);
-      const int32_t pos[4] = {position, position, position, position};
-      int32_t inc[4];
-      c.plan_steppers(pos, 0, 4e-3f, 20000.0f, inc);
-      for (int k = 0; k < 80; ++k) {
-        acc += inc[0];
-        if (acc >= 65536) acc -= 65536, ++position;
-        if (acc <= -65536) acc += 65536, --position;
-      }
+      (void)plan_and_step(c, position, acc);
       ASSERT_LE(std::abs(c.steer_target(0)), 8000) << "at " << ms << " ms";
       ASSERT_LE(std::abs(position), 8000) << "at " << ms << " ms";
     }
