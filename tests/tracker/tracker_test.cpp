@@ -115,6 +115,47 @@ TEST(Tracker, ANonFinitePoseBrakesWithAReasonWithinTheActuatorsLimits) {
   for (const WheelState& w : r.setpoints) EXPECT_EQ(w.speed_mps, 0.0);
 }
 
+// A controller that drives straight on and keeps the speeds it was handed.
+class SpeedRecorder final : public Controller {
+ public:
+  SpeedRecorder(const ControllerSetup& s, std::vector<double>& speeds) : Controller(s), speeds_(speeds) {}
+  [[nodiscard]] std::string_view name() const noexcept override { return "speed recorder"; }
+  [[nodiscard]] ControlOutput drive(const ControlContext& c) noexcept override {
+    speeds_.push_back(c.speed_mps);
+    return realise(c, {c.direction * c.speed_mps, 0.0, 0.0});
+  }
+
+ private:
+  std::vector<double>& speeds_;
+};
+
+// At a segment's first sample the plan is at rest, and a noisy pose is
+// often behind it: the speed a controller is handed is then the plan's a
+// little on, never the braking bound to the segment's end (metres per
+// second on a long lane: the MPC predicted with it and turned off the
+// vineyard's lanes).
+TEST(Tracker, AControllerIsNeverHandedMoreThanThePlansSpeedAtASegmentsStart) {
+  const VehicleProfile p = test::paper_prototype();
+  const planner::Trajectory& plan = scenario("straight lane").plan;
+  double fastest = 0.0;
+  for (const planner::TrajectorySample& s : plan.samples) fastest = std::max(fastest, s.speed_mps);
+  std::vector<double> speeds;
+  ControllerSetup setup;
+  setup.profile = p;
+  PathTracker t(std::make_shared<const PathReference>(plan), p, std::make_unique<SpeedRecorder>(setup, speeds), TrackerOptions{});
+  const Pose2 start = plan.samples.front().pose();
+  for (const double behind_m : {0.0, 0.02, 0.05}) {
+    const Pose2 seen{start.x_m - behind_m * std::cos(start.yaw_rad), start.y_m - behind_m * std::sin(start.yaw_rad), start.yaw_rad};
+    StepResult r;
+    for (int k = 0; k < 100; ++k) r = t.step(seen, r.setpoints);
+  }
+  ASSERT_FALSE(speeds.empty());
+  for (const double v : speeds) {
+    EXPECT_GT(v, 0.0);
+    EXPECT_LE(v, fastest);
+  }
+}
+
 TEST(Tracker, TheRealActuatorsStillFinishWithinCentimetresAndRepeatPerSeed) {
   const VehicleProfile p = test::paper_prototype();
   SimOptions so;

@@ -13,6 +13,8 @@ namespace rowpilot::tracker {
 namespace {
 // A wheel rolling slower than this has stopped (a re-steer waits for it).
 constexpr double kStoppedMps = 0.01;
+// How far on a plan at rest is read for the speed it starts with.
+constexpr double kStartLookM = 0.05;
 }  // namespace
 
 std::string_view to_string(TrackerPhase phase) noexcept {
@@ -153,8 +155,14 @@ void PathTracker::drive_step(const Pose2& measured, const WheelStates& wheels, S
   double rolling = 0.0;
   for (const WheelState& w : wheels) rolling += 0.25 * std::abs(w.speed_mps);
   const double brake = std::sqrt(2.0 * 0.9 * decel / g * std::max(0.0, remaining - rolling * o_.lag_s));
-  const double planned = r.reference.speed_mps > 0 ? r.reference.speed_mps : brake;
-  const double v = std::max(o_.min_speed_mps, std::min(planned, brake));
+  // The plan's speed here; where it is at rest (a segment's first sample,
+  // and a robot measured behind it), the speed it starts with a few
+  // centimetres on: never the braking bound, which on a long segment is
+  // far beyond anything the wheels can reach and would be handed to the
+  // controller as the speed to predict with.
+  double planned = r.reference.speed_mps;
+  if (!(planned > 0.0)) planned = path_->ahead(r.reference, kStartLookM).speed_mps;
+  const double v = std::clamp(std::min(planned, brake), o_.min_speed_mps, std::max(o_.min_speed_mps, profile_.drive.max_speed_mps));
   const Segment& seg = path_->segments()[k_];
   const ControlContext c{*path_, k_, measured, r.reference, v, seg.direction == planner::DrivingDirection::forward ? 1.0 : -1.0, wheels, envelope_};
   const ControlOutput out = controller_->drive(c);
