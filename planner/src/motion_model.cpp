@@ -210,4 +210,12 @@ double longest_reverse_m(const Maneuver& m) noexcept {
   return longest;
 }
 
+double reversed_m(const Maneuver& m, bool back_leads) noexcept {
+  double total = 0.0;
+  for (const Primitive& p : m.primitives) {
+    if (p.kind != PrimitiveKind::pivot && (p.direction == DrivingDirection::reverse) != back_leads) total += p.length_m;
+  }
+  return total;
+}
+
 }  // namespace rowpilot::planner

@@ -93,10 +93,32 @@ std::optional<Pose2> free_pose_near(const Pose2& p, double lane_heading_rad, con
   return std::nullopt;
 }
 
+// The line from `from_m` along it on.
+maps::Polyline from_on(const maps::Polyline& line, double from_m) {
+  maps::Polyline out{maps::to_point(maps::sample_at(line, from_m).point)};
+  double s = 0.0;
+  for (std::size_t i = 1; i < line.size(); ++i) {
+    s += (maps::to_vec(line[i]) - maps::to_vec(line[i - 1])).norm();
+    if (s > from_m + 1e-9) out.push_back(line[i]);
+  }
+  return out;
+}
+
+// A lane's samples in the direction of travel (`along` its centre line or
+// against it), from `from_m` along that way on.
 void append_lane(Trajectory& t, const maps::Lane& lane, bool along, bool flipped, const MotionModel& model, double spacing,
-                 double lane_speed, int lane_id, SegmentKind kind = SegmentKind::lane) {
-  maps::Polyline line = maps::resample(lane.centre, spacing);
-  if (!along) std::reverse(line.begin(), line.end());
+                 double lane_speed, int lane_id, SegmentKind kind = SegmentKind::lane, double from_m = 0.0) {
+  maps::Polyline line;
+  if (from_m > 0.0) {
+    maps::Polyline way = lane.centre;
+    if (!along) std::reverse(way.begin(), way.end());
+    line = maps::resample(from_on(way, from_m), spacing);
+    // From where the robot is: within a centimetre of the line (end_pivot).
+    if (!t.samples.empty()) line.front() = maps::Point{t.samples.back().x_m, t.samples.back().y_m};
+  } else {
+    line = maps::resample(lane.centre, spacing);
+    if (!along) std::reverse(line.begin(), line.end());
+  }
   const std::size_t n = line.size();
   std::vector<double> s(n, 0.0), heading(n), curvature(n, 0.0);
   for (std::size_t i = 0; i < n; ++i) {
@@ -278,6 +300,18 @@ struct Cursor {
   std::string name = "start";
   std::optional<LaneVisit> visit;  // the lane just driven
   std::size_t moves = 0;           // transitions committed when the robot got here
+  // An out-and-back lane left forwards: the robot turned on the spot this
+  // far before its blocked end, and retraces the lane from there.
+  double retrace_from_m = 0.0;
+};
+
+// How a lane blocked at one end is left forwards: from its blocked end,
+// back a little (within the reverse policy) to where the footprint can
+// turn on the spot, and a pivot to face the way out.
+struct EndPivot {
+  double back_m = 0.0;
+  Maneuver maneuver;  // travel frame, from the blocked end
+  double time_s = 0.0;
 };
 
 class FieldPlanner {
@@ -294,6 +328,7 @@ class FieldPlanner {
     topt_ = o.transition;
     topt_.deadline = &deadline_;
     topt_.max_reverse_m = policy_.reverse_limit_m();
+    topt_.reverse_cost_s_per_m = policy_.reverse_cost_s_per_m;
     if (!topt_.describe_blocker) {
       const double reach = std::hypot(checker_.half_length_m() + checker_.end_overhang_m(), checker_.half_width_m() + checker_.side_overhang_m()) +
                            checker_.margin_m() + 0.05;
@@ -335,8 +370,9 @@ class FieldPlanner {
     drive_queue(at, queue, on_route);
     retry_deferred(at);
     if (plan_.route.empty()) {
-      throw_infeasible("no lane can be reached from the start (" + fixed(route_from.x_m, 2) + ", " + fixed(route_from.y_m, 2) +
-                       "):\n  " + deferred_.front().reason);
+      std::string why;
+      for (const Deferred& d : deferred_) why += "\n  " + d.reason;
+      throw_infeasible("no lane can be reached from the start (" + fixed(route_from.x_m, 2) + ", " + fixed(route_from.y_m, 2) + "):" + why);
     }
     for (const Deferred& d : deferred_) plan_.skipped.push_back({d.visit.lane, d.reason});
     if (!plan_.skipped.empty() && !o_.allow_partial) throw_infeasible(unreachable_message());
@@ -360,6 +396,9 @@ class FieldPlanner {
     // The robot first reverses through the lane just driven, to where it
     // entered it (back_cursor), and the transition starts there.
     bool backed = false;
+    // Or it first turns on the spot near the lane's end and retraces it
+    // forwards (turned_cursor).
+    bool turned = false;
   };
   struct Deferred {
     LaneVisit visit;
@@ -426,10 +465,15 @@ class FieldPlanner {
       entry = *end_;
     }
     pt.request = {at.exit, {entry.x_m, entry.y_m}, entry.yaw_rad, !policy_.lanes_forwards(), pt.from + " -> " + pt.to};
-    if (to && to->out_and_back && policy_.lanes_forwards()) {
+    pt.request.back_leads = at.flipped;
+    if (to) pt.request.lane_after_m = maps::length_m(layout_.lanes[to->lane].centre);
+    if (to && to->out_and_back && policy_.lanes_forwards() && !end_pivot(*to)) {
       // Into its blocked end and back out: its whole length backwards.
-      pt.plan.reason = pt.to + " is blocked at one end: it can only be left by reversing its whole length (" +
-                       fixed(maps::length_m(layout_.lanes[to->lane].centre), 1) + " m), and the reverse policy drives lanes forwards";
+      const maps::Lane& lane = layout_.lanes[to->lane];
+      pt.plan.reason = pt.to + " is blocked at one end, and the footprint cannot turn on the spot there or within " +
+                       fixed(pivot_search_m(lane), 2) + " m of it (" + end_pivot_blocker(*to) +
+                       "): it can only be left by reversing its whole length (" + fixed(maps::length_m(lane.centre), 1) +
+                       " m), and the reverse policy drives lanes forwards";
       return a;
     }
     if (at.visit && at.visit->out_and_back) pt.retrace_lane = at.visit->lane;
@@ -552,15 +596,42 @@ class FieldPlanner {
     return back;
   }
 
+  // Where the robot is once it has turned on the spot near the end of the
+  // lane just driven (end_pivot) and retraced it forwards to where it
+  // entered it.
+  Cursor turned_cursor(const Cursor& at) {
+    Cursor back = at;
+    back.visit = LaneVisit{at.visit->lane, at.visit->along, true};
+    back.exit = lane_ends(layout_.lanes[at.visit->lane], *back.visit).exit;
+    back.retrace_from_m = end_pivot(*at.visit)->back_m;
+    back.name = at.name + " (turned round)";
+    return back;
+  }
+
+  // The turn that starts turned_cursor's retrace.
+  void append_end_pivot(const Cursor& at) {
+    const maps::Lane& lane = layout_.lanes[at.visit->lane];
+    append_maneuver(plan_.trajectory, lane_ends(lane, at.visit->along).exit, end_pivot(*at.visit)->maneuver, false, model_, o_.sample_spacing_m,
+                    static_cast<int>(at.visit->lane));
+  }
+
   // The detours when no transition fits: through another lane, or back
-  // along the lane just driven.
+  // along the lane just driven: in reverse where the policy allows it,
+  // forwards after a turn on the spot near its end where one fits.
   Attempt attempt_detour(const Cursor& at, const std::optional<LaneVisit>& to) {
     Attempt a = attempt_via(at, to);
-    // Back along the lane just driven: reversing the lane, unless the policy forbids it.
-    if (a.ok || !at.visit || at.visit->out_and_back || policy_.lanes_forwards()) return a;
-    Attempt back = leg(back_cursor(at), to);
-    back.backed = back.ok;
-    return back.ok ? std::move(back) : std::move(a);
+    if (a.ok || !at.visit || at.visit->out_and_back) return a;
+    if (!policy_.lanes_forwards()) {
+      Attempt back = leg(back_cursor(at), to);
+      back.backed = back.ok;
+      if (back.ok) return back;
+    }
+    if (!at.flipped && end_pivot(*at.visit)) {
+      Attempt turned = leg(turned_cursor(at), to);
+      turned.turned = turned.ok;
+      if (turned.ok) return turned;
+    }
+    return a;
   }
 
   // The visits of a lane, the preferred one first.
@@ -627,7 +698,9 @@ class FieldPlanner {
           Attempt a = attempt_detour(at, v);
           if (a.ok) {
             plan_.notes.push_back(lane_label(v.lane) + " reached from " + at.name +
-                                  (a.backed ? " by reversing back along it" : " through " + layout_.lanes[a.via->lane].id));
+                                  (a.backed   ? " by reversing back along it"
+                                   : a.turned ? " by turning round near its end and driving back along it"
+                                              : " through " + layout_.lanes[a.via->lane].id));
             done = std::move(a);
             done_visit = v;
             break;
@@ -674,23 +747,43 @@ class FieldPlanner {
     }
   }
 
-  void drive_to_end(Cursor& at) {
+  Attempt attempt_end(const Cursor& at) {
     Attempt a = attempt(at, std::nullopt, o_.transition.ompl_collision_checks, o_.transition.ompl_box_margin_m);
-    const std::string why = failure(a, at);
     if (!a.ok && !a.pruned) a = attempt(at, std::nullopt, o_.ompl_retry_collision_checks, 0.0);
     if (!a.ok) a = attempt_detour(at, std::nullopt);
+    return a;
+  }
+
+  void drive_to_end(Cursor& at) {
+    Attempt a = attempt_end(at);
+    const std::string why = failure(a, at);
+    if (!a.ok && !o_.end && policy_.lanes_forwards()) {
+      // Back at the start by default: its heading faces into the field, and
+      // with the lanes driven forwards the robot may have to arrive facing
+      // out of it (the way it will leave).
+      end_->yaw_rad = wrap_to_pi(end_->yaw_rad + kPi);
+      std::erase_if(failed_, [this](const auto& kv) { return std::get<2>(kv.first) == layout_.lanes.size(); });
+      a = attempt_end(at);
+      if (a.ok) plan_.notes.push_back("back at the start facing out of the field: its own heading cannot be reached from " + at.name + " forwards");
+      else end_->yaw_rad = wrap_to_pi(end_->yaw_rad + kPi);
+    }
     if (!a.ok) {
       if (!o_.allow_partial) throw_infeasible(why);
       plan_.notes.push_back("the plan ends after " + at.name + ": the end pose cannot be reached from there");
       return;
     }
     if (a.backed) plan_.notes.push_back("the end reached from " + at.name + " by reversing back along it");
+    if (a.turned) plan_.notes.push_back("the end reached from " + at.name + " by turning round near its end and driving back along it");
     commit_attempt(at, std::move(a), -1);
   }
 
   // A transition, or a transit through a corridor lane and out of it.
   void commit_attempt(Cursor& at, Attempt&& a, int to_lane) {
     if (a.backed) at = back_cursor(at);
+    if (a.turned) {
+      append_end_pivot(at);
+      at = turned_cursor(at);
+    }
     a.pt.into_corridor = a.via.has_value();
     commit_transition(at, std::move(a.pt), to_lane);
     if (!a.via) return;
@@ -710,7 +803,7 @@ class FieldPlanner {
     if (pt.retrace_lane) {
       const LaneVisit& v = *at.visit;
       append_lane(traj, layout_.lanes[v.lane], !v.along, at.flipped, model_, o_.sample_spacing_m, o_.lane_speed_mps, to_lane,
-                  SegmentKind::transition);
+                  SegmentKind::transition, at.retrace_from_m);
     }
     const Candidate& c = pt.plan.candidates[*pt.plan.chosen];
     append_maneuver(traj, pt.request.from, c.maneuver, at.flipped, model_, o_.sample_spacing_m, to_lane);
@@ -729,11 +822,80 @@ class FieldPlanner {
     append_lane(plan_.trajectory, lane, v.along, at.flipped, model_, o_.sample_spacing_m, o_.lane_speed_mps, static_cast<int>(v.lane));
     plan_.route.push_back(v);
     if (o_.progress) o_.progress(plan_.route.size(), total_);
-    // An out-and-back lane is left in reverse, from where it was entered: the back leads.
-    if (v.out_and_back) at.flipped = !at.flipped;
+    at.retrace_from_m = 0.0;
+    if (v.out_and_back) {
+      // An out-and-back lane is left from where it was entered: forwards
+      // after a pivot near its blocked end where one fits and reversing is
+      // not allowed or costs more, else in reverse, the back leading.
+      const std::optional<EndPivot> turn = at.flipped ? std::nullopt : end_pivot(v);
+      const double reversing_s = policy_.reverse_cost_s_per_m * maps::length_m(lane.centre);
+      if (turn && (policy_.lanes_forwards() || turn->time_s < reversing_s)) {
+        at.visit = v;
+        append_end_pivot(at);
+        at.retrace_from_m = turn->back_m;
+        plan_.notes.push_back(lane.id + " is blocked at one end: left forwards after a pivot " + fixed(turn->back_m, 2) + " m before it");
+      } else {
+        at.flipped = !at.flipped;
+      }
+    }
     at.exit = lane_ends(lane, v).exit;
     at.name = lane.id;
     at.visit = v;
+  }
+
+  // How far before a blocked end the robot may turn: as far as the reverse
+  // policy lets it back (3 m where it allows any), within the lane.
+  double pivot_search_m(const maps::Lane& lane) const {
+    return std::clamp(policy_.reverse_limit_m().value_or(policy_.max_reverse_m), 0.0, maps::length_m(lane.centre));
+  }
+
+  // The nearest place to an out-and-back lane's blocked end where a pivot
+  // fits (in 5 cm steps), or nullopt.
+  std::optional<EndPivot> end_pivot(const LaneVisit& v) {
+    const auto key = std::make_pair(v.lane, v.along);
+    if (const auto it = end_pivots_.find(key); it != end_pivots_.end()) return it->second;
+    std::optional<EndPivot> found;
+    const maps::Lane& lane = layout_.lanes[v.lane];
+    if (model_.can_pivot()) {
+      const Pose2 end = lane_ends(lane, v.along).exit;
+      const double limit = pivot_search_m(lane), len = maps::length_m(lane.centre);
+      for (int k = 0; !found && k * 0.05 <= limit + 1e-9; ++k) {
+        const double back = std::min(k * 0.05, limit);
+        // Backing straight: no further than it stays within a centimetre of a curved lane.
+        const Vec2 on_lane = maps::sample_at(lane.centre, v.along ? len - back : back).point;
+        const Vec2 backed = Vec2{end.x_m, end.y_m} - Vec2{std::cos(end.yaw_rad), std::sin(end.yaw_rad)} * back;
+        if ((on_lane - backed).norm() > 0.01) break;
+        for (const double turn : {kPi, -kPi}) {
+          EndPivot e;
+          e.back_m = back;
+          if (e.back_m > 0.0) e.maneuver.primitives.push_back({PrimitiveKind::straight, DrivingDirection::reverse, e.back_m});
+          Primitive p;
+          p.kind = PrimitiveKind::pivot;
+          p.turn_rad = turn;
+          e.maneuver.primitives.push_back(p);
+          const auto cost = model_.cost(e.maneuver);
+          if (!cost || !sweep(checker_, end, e.maneuver).free) continue;
+          e.time_s = cost->time_s;
+          found = std::move(e);
+          break;
+        }
+      }
+    }
+    end_pivots_.emplace(key, found);
+    return found;
+  }
+
+  // What keeps the footprint from turning at a blocked end, for messages.
+  std::string end_pivot_blocker(const LaneVisit& v) const {
+    if (!model_.can_pivot()) return "the profile cannot pivot";
+    const maps::Lane& lane = layout_.lanes[v.lane];
+    Maneuver m;
+    Primitive p;
+    p.kind = PrimitiveKind::pivot;
+    p.turn_rad = kPi;
+    m.primitives.push_back(p);
+    const Sweep at_end = sweep(checker_, lane_ends(lane, v.along).exit, m);
+    return "at the end it touches " + blocker_near(field_, {at_end.worst.x_m, at_end.worst.y_m}).what;
   }
 
   std::string unreachable_message() const {
@@ -754,6 +916,7 @@ class FieldPlanner {
   std::optional<Reachability> reach_;  // built when a search is first considered
   TransitionOptions topt_;
   std::map<std::size_t, std::size_t> region_of_;
+  std::map<std::pair<std::size_t, bool>, std::optional<EndPivot>> end_pivots_;  // by lane and way in
   std::optional<Pose2> end_;
   std::size_t total_ = 0;
   std::uint64_t searches_ = 0;

@@ -249,6 +249,8 @@ Candidate evaluate(const TransitionRequest& r, Draft&& draft, const MotionModel&
   c.time_s = cost->time_s;
   c.resteer_s = cost->resteer_s;
   c.stops = cost->stops;
+  c.reverse_m = reversed_m(c.maneuver, r.back_leads) + (r.back_leads != c.enters_reversed ? r.lane_after_m : 0.0);
+  c.score_s = c.time_s + o.reverse_cost_s_per_m * c.reverse_m;
   if (o.max_reverse_m) {
     const double reverse_m = longest_reverse_m(c.maneuver);
     if (reverse_m > *o.max_reverse_m + 1e-9) {
@@ -278,7 +280,7 @@ Candidate evaluate(const TransitionRequest& r, Draft&& draft, const MotionModel&
 void rank(std::vector<Candidate>& cs) {
   std::stable_sort(cs.begin(), cs.end(), [](const Candidate& a, const Candidate& b) {
     if (a.feasible != b.feasible) return a.feasible;
-    return a.time_s < b.time_s;
+    return a.score_s < b.score_s;
   });
 }
 
@@ -470,6 +472,10 @@ TransitionPlan plan_transition(const TransitionRequest& r, const MotionModel& mo
   rank(plan.candidates);
   if (plan.candidates.empty()) {
     plan.reason = "no family is allowed by the headland mode " + std::string(to_string(o.mode)) + " for this pair of lanes";
+    if (o.mode == HeadlandMode::crab && !r.allow_reverse_entry) {
+      plan.reason += " (a crab shift between lanes driven in opposite directions enters the next one in reverse, which the reverse "
+                     "policy does not allow: --reverse anywhere)";
+    }
     return plan;
   }
   const Candidate& best = plan.candidates.front();
@@ -478,13 +484,17 @@ TransitionPlan plan_transition(const TransitionRequest& r, const MotionModel& mo
     return plan;
   }
   plan.chosen = 0;
-  plan.reason = std::string(to_string(best.family)) + " is the fastest free candidate (" + fixed(best.time_s, 2) + " s";
+  plan.reason = std::string(to_string(best.family)) + " is the best free candidate (" + fixed(best.time_s, 2) + " s";
+  if (best.reverse_m > 0.0) plan.reason += ", " + fixed(best.reverse_m, 1) + " m reversed";
   // The runner-up of another family, for the explanation.
   for (std::size_t i = 1; i < plan.candidates.size(); ++i) {
     const Candidate& c = plan.candidates[i];
     if (c.family == best.family) continue;
     if (c.feasible) {
-      plan.reason += ", " + fixed(c.time_s - best.time_s, 2) + " s ahead of " + std::string(to_string(c.family)) +
+      const double ahead = c.time_s - best.time_s;
+      plan.reason += ", " + (ahead >= 0.0 ? fixed(ahead, 2) + " s ahead of " + std::string(to_string(c.family))
+                                          : fixed(-ahead, 2) + " s behind " + std::string(to_string(c.family)) + ", which reverses " +
+                                                fixed(c.reverse_m, 1) + " m") +
                      "; needs " + fixed(best.depth_m, 2) + " m of headland against " + fixed(c.depth_m, 2) + " m";
     } else {
       plan.reason += "; " + std::string(to_string(c.family)) + " " + c.why_not;

@@ -66,8 +66,9 @@ class FieldGeometry {
   }
 
   // The smallest distance from a shape to anything it must not touch
-  // (negative: an overlap of a canopy by that much; -1 for a shape outside
-  // the boundary, in a hole or in an obstacle or no-go zone), capped at `cap`.
+  // (negative: an overlap by that much, of a canopy or across a ring; -1
+  // for a shape whose centre is outside the boundary, in a hole or in an
+  // obstacle or no-go zone), capped at `cap`.
   // `centre` lies inside the shape: a shape crossing no ring with its centre
   // inside the boundary and outside every solid is inside the field.
   template <typename Shape>
@@ -84,11 +85,38 @@ class FieldGeometry {
     double best = cap;
     for (auto it = tree_.qbegin(bgi::intersects(query)); it != tree_.qend(); ++it) {
       const double d = static_cast<double>(bg::distance(shape, it->first));
-      if (it->second == 0.0 && d == 0.0) return -1.0;  // crosses a ring
-      best = std::min(best, d - it->second);
+      if (it->second == 0.0 && d == 0.0) best = std::min(best, -crossing_depth(shape));  // crosses a ring
+      else best = std::min(best, d - it->second);
     }
     return best;
   }
+  // How far a shape that crosses a ring reaches beyond it: the furthest of
+  // its corners outside the boundary or inside a hole or solid, and of the
+  // rings' corners inside it, from the ring they are beyond.
+  double crossing_depth(const maps::Point&) const { return 0.0; }
+  double crossing_depth(const maps::Polygon& shape) const {
+    double depth = 0.0;
+    const auto beyond = [&](const maps::Point& p) {
+      double d = 0.0;
+      if (!bg::covered_by(p, field_.boundary)) d = std::max(d, static_cast<double>(bg::distance(p, field_.boundary)));
+      for (const maps::Polygon& solid : solids_) {
+        if (bg::within(p, solid)) d = std::max(d, static_cast<double>(bg::distance(p, maps::Polyline(solid.outer().begin(), solid.outer().end()))));
+      }
+      return d;
+    };
+    for (const maps::Point& p : shape.outer()) depth = std::max(depth, beyond(p));
+    const maps::Polyline edge(shape.outer().begin(), shape.outer().end());
+    const auto poking = [&](const auto& ring) {
+      for (const maps::Point& p : ring) {
+        if (bg::within(p, shape)) depth = std::max(depth, static_cast<double>(bg::distance(p, edge)));
+      }
+    };
+    poking(field_.boundary.outer());
+    for (const auto& hole : field_.boundary.inners()) poking(hole);
+    for (const maps::Polygon& solid : solids_) poking(solid.outer());
+    return depth;
+  }
+
   double clearance(const maps::Polygon& rect, double cap) const {
     maps::Point c;
     bg::centroid(rect, c);

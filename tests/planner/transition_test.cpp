@@ -79,7 +79,7 @@ TEST(Transition, TheFastestFreeCandidateWinsAndEachFamilyIsTried) {
   bool families[4] = {};
   for (const Candidate& c : plan.candidates) families[static_cast<int>(c.family)] = true;
   EXPECT_TRUE(families[0] && families[1] && families[2] && families[3]);
-  EXPECT_THAT(plan.reason, HasSubstr("fastest free candidate"));
+  EXPECT_THAT(plan.reason, HasSubstr("best free candidate"));
 }
 
 // The largest |curvature| of a maneuver's curves.

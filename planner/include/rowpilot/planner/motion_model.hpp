@@ -64,6 +64,10 @@ struct Maneuver {
 // The longest run of consecutive primitives driven in reverse, m (a pivot
 // ends a run: the robot then faces another way).
 [[nodiscard]] double longest_reverse_m(const Maneuver& m) noexcept;
+// The metres a maneuver drives backwards in all (pivots excluded); with
+// back_leads the robot drives it with its back leading, so that the
+// maneuver's forward primitives are the ones driven backwards.
+[[nodiscard]] double reversed_m(const Maneuver& m, bool back_leads = false) noexcept;
 
 // The pose after driving `u_m` along a primitive (for a pivot, u is the
 // fraction of the turn in [0, 1]).

@@ -56,6 +56,11 @@ struct TransitionRequest {
   // value, the footprint's half diagonal plus the margin.
   std::optional<double> exit_clear_m = std::nullopt;
   std::optional<double> entry_clear_m = std::nullopt;
+  // For the reversing cost: the robot arrives with its back leading (a lane
+  // driven in reverse: the travel frame's forwards is backwards), and the
+  // length of the lane entered, which is driven the way the transition ends.
+  bool back_leads = false;
+  double lane_after_m = 0.0;
 };
 
 // The shortest run-outs out of the two lanes after which the robot can move
@@ -117,6 +122,11 @@ struct TransitionOptions {
   // only when none of the wider ones is free. A curve at the tightest radius
   // leaves the smoother no curvature to blend its joints with.
   double curve_headroom = 0.0;
+  // Candidates are ranked by time plus this many seconds per metre driven
+  // backwards (DrivingPolicy::reverse_cost_s_per_m; the lane entered counts
+  // when it is driven in reverse), so that reversing wins only where it
+  // saves more.
+  double reverse_cost_s_per_m = 0.0;
   // Names what blocks a pose (an obstacle, a row, the boundary), for messages.
   std::function<Blocker(Vec2)> describe_blocker;
 };
@@ -131,6 +141,8 @@ struct Candidate {
   int stops = 0;
   double length_m = 0.0;
   double depth_m = 0.0;  // headland needed beyond the exit lane's end line, footprint included
+  double reverse_m = 0.0;  // driven backwards: in the maneuver, and the lane after when it is entered reversed
+  double score_s = 0.0;    // time_s + reverse_cost_s_per_m * reverse_m: what the ranking compares
   bool feasible = false;  // kinematically (every primitive has a wheel setting) and collision-free
   std::string why_not;    // when not feasible
   std::optional<Blocker> blocker;  // what it collides with, when the request can tell (describe_blocker)
@@ -138,7 +150,7 @@ struct Candidate {
 };
 
 struct TransitionPlan {
-  std::vector<Candidate> candidates;  // fastest first; infeasible after feasible
+  std::vector<Candidate> candidates;  // lowest score first; infeasible after feasible
   std::optional<std::size_t> chosen;  // index into candidates
   std::string reason;                 // why the winner won, or why nothing works
   bool used_ompl = false;
