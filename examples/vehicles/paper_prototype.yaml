@@ -52,11 +52,13 @@ mode_speed_limits:
   front_ackermann_mps: 3.5
   pivot_yaw_rate_radps: 1.0
 
-# Optional: where the robot may drive backwards (its sensors decide); left out,
-# anywhere. A robot with a forward-looking camera or LiDAR would say:
-# driving:
-#   reverse: transitions      # anywhere | transitions (lanes forwards) | never
-#   max_reverse_m: 3.0        # with transitions: the longest reverse stretch
+# Optional: where the robot may drive backwards (its sensors decide). Left
+# out, as here written out: lanes forwards, at most 3 m backwards at a time in
+# transitions, and a metre backwards counted as a second when plans compare.
+driving:
+  reverse: transitions        # anywhere | transitions (lanes forwards) | never
+  max_reverse_m: 3.0          # with transitions: the longest reverse stretch
+  reverse_cost_s_per_m: 1.0   # reversing must save this much time per metre
 
 # Optional: how the robot meets the ground, for the simulator's tyre model
 # (docs/vehicle-profile.md, "dynamics"). All assumed; these are the defaults.

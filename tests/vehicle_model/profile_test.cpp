@@ -24,6 +24,15 @@ std::string example_text() {
   return s.str();
 }
 
+// The example without its optional `driving` section (the lines from
+// "driving:" to the next blank line).
+std::string without_driving(const std::string& text) {
+  const auto at = text.find("\ndriving:\n");
+  if (at == std::string::npos) return text;
+  const auto end = text.find("\n\n", at + 1);
+  return text.substr(0, at + 1) + (end == std::string::npos ? "" : text.substr(end + 2));
+}
+
 struct FieldLine {
   std::size_t line;
   std::string section, key, value;
@@ -82,7 +91,8 @@ TEST(VehicleProfile, EveryFieldIsRequired) {
   const auto fields = field_lines(lines);
   ASSERT_GE(fields.size(), 30u);
   for (const FieldLine& f : fields) {
-    if (f.section == "dynamics" || f.section == "gnss") continue;  // optional sections (TheSimulatorsSectionsAreOptional)
+    // Optional sections (TheSimulatorsSectionsAreOptional, TheDrivingSectionSetsTheReversePolicy).
+    if (f.section == "dynamics" || f.section == "gnss" || f.section == "driving") continue;
     auto edited = lines;
     edited.erase(edited.begin() + static_cast<std::ptrdiff_t>(f.line));
     EXPECT_THAT(error_of(join(edited)), AllOf(HasSubstr("vehicle.yaml"), HasSubstr(f.section + "." + f.key + ": missing")));
@@ -136,11 +146,28 @@ TEST(VehicleProfile, OutOfRangeUnknownAndMalformedAreRefused) {
 }
 
 // The optional driving section: where the robot may reverse.
+// Without one: lanes forwards, at most 3 m backwards at a time, a metre
+// backwards costed as a second; the bundled profile writes the same out.
 TEST(VehicleProfile, TheDrivingSectionSetsTheReversePolicy) {
-  const std::string text = example_text();
+  const std::string text = without_driving(example_text());
+  ASSERT_EQ(text.find("driving:"), std::string::npos);
   const VehicleProfile none = parse_vehicle_profile(text, "vehicle.yaml");
-  EXPECT_EQ(none.driving.reverse, ReverseUse::anywhere);
-  EXPECT_FALSE(none.driving.reverse_limit_m());
+  EXPECT_EQ(none.driving.reverse, ReverseUse::transitions);
+  EXPECT_EQ(none.driving.reverse_limit_m(), 3.0);
+  EXPECT_EQ(none.driving.reverse_cost_s_per_m, 1.0);
+  EXPECT_EQ(none.driving.origin, "default");
+  EXPECT_THAT(describe_with_origin(none.driving), HasSubstr("(the default: the profile has no driving section)"));
+  const VehicleProfile bundled = parse_vehicle_profile(example_text(), "vehicle.yaml");
+  EXPECT_EQ(bundled.driving.reverse, none.driving.reverse);
+  EXPECT_EQ(bundled.driving.max_reverse_m, none.driving.max_reverse_m);
+  EXPECT_EQ(bundled.driving.reverse_cost_s_per_m, none.driving.reverse_cost_s_per_m);
+  EXPECT_EQ(bundled.driving.origin, "profile");
+  const VehicleProfile any = parse_vehicle_profile(text + "\ndriving:\n  reverse: anywhere\n  reverse_cost_s_per_m: 0.25\n", "vehicle.yaml");
+  EXPECT_FALSE(any.driving.reverse_limit_m());
+  EXPECT_EQ(any.driving.reverse_cost_s_per_m, 0.25);
+  for (const char* bad : {"-1", ".nan", "fast"}) {
+    EXPECT_THAT(error_of(text + "\ndriving:\n  reverse_cost_s_per_m: " + bad + "\n"), HasSubstr("driving.reverse_cost_s_per_m: "));
+  }
   const VehicleProfile some = parse_vehicle_profile(text + "\ndriving:\n  reverse: transitions\n  max_reverse_m: 2.5\n", "vehicle.yaml");
   EXPECT_EQ(some.driving.reverse, ReverseUse::transitions);
   EXPECT_EQ(some.driving.reverse_limit_m(), 2.5);

@@ -41,6 +41,12 @@ std::string describe(const DrivingPolicy& d) {
   return to_string(d.reverse);
 }
 
+std::string describe_with_origin(const DrivingPolicy& d) {
+  std::string out = describe(d);
+  if (d.reverse != ReverseUse::never) out += ", " + fixed(d.reverse_cost_s_per_m, 2) + " s per metre reversed";
+  return out + " (" + (d.origin == "default" ? "the default: the profile has no driving section" : d.origin == "profile" ? "the profile's driving section" : d.origin) + ")";
+}
+
 void validate(const VehicleProfile& p) {
   const Geometry& g = p.geometry;
   if (g.footprint_length_m < g.wheelbase_m + 2.0 * g.wheel_radius_m) {

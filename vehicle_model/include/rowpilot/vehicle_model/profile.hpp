@@ -106,9 +106,19 @@ enum class ReverseUse {
 [[nodiscard]] const char* to_string(ReverseUse use) noexcept;
 [[nodiscard]] std::optional<ReverseUse> parse_reverse_use(std::string_view name) noexcept;  // "anywhere", "transitions", "never"
 
+// The default, for a profile without a `driving` section: lanes forwards,
+// reversing at most 3 m at a time in transitions.
 struct DrivingPolicy {
-  ReverseUse reverse = ReverseUse::anywhere;
+  ReverseUse reverse = ReverseUse::transitions;
   double max_reverse_m = 3.0;  // with `transitions`: the longest stretch driven backwards in one go
+  // When candidates are compared, each metre driven backwards (a lane
+  // entered reversed counts its length) costs this many seconds: a plan
+  // reverses only where that saves more time than this, and equal plans
+  // are driven forwards.
+  double reverse_cost_s_per_m = 1.0;
+  // Where the policy came from, for reports: "default" (no `driving`
+  // section), "profile", or the option that set it ("--reverse").
+  std::string origin = "default";
 
   // The longest reverse stretch allowed, nullopt for any (0 for never).
   [[nodiscard]] std::optional<double> reverse_limit_m() const noexcept {
@@ -119,6 +129,9 @@ struct DrivingPolicy {
 };
 // "anywhere", "in transitions, at most 3.0 m at a time", "never".
 [[nodiscard]] std::string describe(const DrivingPolicy& d);
+// describe() with the reversing cost and where the policy came from:
+// "in transitions, at most 3.0 m at a time, 1.00 s per metre reversed (the default: ...)".
+[[nodiscard]] std::string describe_with_origin(const DrivingPolicy& d);
 
 // How the robot meets the ground, for the simulator's tyre model
 // (docs/vehicle-profile.md, "dynamics"). Optional in the file; the defaults
