@@ -104,12 +104,14 @@ DrivingPolicy driving_policy(const PlanCliOptions& o, const VehicleProfile& vehi
     const auto use = parse_reverse_use(o.reverse);
     if (!use) throw_bad_input("--reverse: '" + o.reverse + "' is not anywhere, transitions or never");
     d.reverse = *use;
+    d.origin = "--reverse";
   }
   if (o.max_reverse_m) {
     if (!(*o.max_reverse_m >= 0.0 && *o.max_reverse_m <= 1000.0)) throw_bad_input("--max-reverse-m must be in [0, 1000] m");
     if (o.reverse.empty()) d.reverse = ReverseUse::transitions;
     if (d.reverse != ReverseUse::transitions) throw_bad_input("--max-reverse-m goes with --reverse transitions");
     d.max_reverse_m = *o.max_reverse_m;
+    d.origin = o.reverse.empty() ? "--max-reverse-m" : "--reverse, --max-reverse-m";
   }
   return d;
 }
@@ -150,7 +152,7 @@ int run_plan(const PlanCliOptions& o) {
   const bool tty = ::isatty(STDERR_FILENO) != 0;
   if (!o.quiet) {
     std::cerr << "planning " << layout.lanes.size() << " lanes of '" << field.name << "' (" << planner::to_string(po.pattern)
-              << ", headland " << o.headland_mode << ", reversing " << describe(*po.driving) << ")\n";
+              << ", headland " << o.headland_mode << ", reversing " << describe_with_origin(*po.driving) << ")\n";
     po.progress = [tty, last = std::size_t{0}](std::size_t done, std::size_t total) mutable {
       if (tty) {
         std::cerr << "\r  lane " << done << " / " << total << std::flush;
@@ -205,7 +207,7 @@ Run add_plan_command(CLI::App& app, const FieldLoadFlags& load) {
                 "Plan every lane that can be reached, list the others in the report and the trajectory file, exit 0");
   cmd->add_option("--reverse", o->reverse,
                   "Where the robot may drive backwards: anywhere, transitions (lanes forwards, at most --max-reverse-m at a time) or "
-                  "never; default: the vehicle profile's driving.reverse (anywhere when it has none)");
+                  "never; default: the vehicle profile's driving.reverse (transitions when it has none)");
   cmd->add_option("--max-reverse-m", o->max_reverse_m,
                   "Longest stretch a transition may reverse in one go, m (implies --reverse transitions); default: the profile's "
                   "driving.max_reverse_m, 3");

@@ -42,8 +42,8 @@ int run_check(const VehicleOptions& o) {
   out += line("rate", fixed(rad_to_deg(p.steering.rate_max_radps), 1) + " deg/s; straight to full lock in " +
                           fixed(steering_move_time_s(p.steering, p.steering.angle_max_rad), 3) + " s");
   out += "driving\n";
-  out += line("reverse", describe(p.driving) + (p.driving.lanes_forwards() ? "; lanes forwards" : "; lanes either way") +
-                             " (plan --reverse, --max-reverse-m override it)");
+  out += line("reverse", describe_with_origin(p.driving) + (p.driving.lanes_forwards() ? "; lanes forwards" : "; lanes either way") +
+                             "; plan --reverse, --max-reverse-m override it");
   out += "firmware units\n";
   out += line("stepper", fixed(u.steps_per_rad() * kPi / 180.0, 3) + " steps/deg, resolution " +
                              fixed(rad_to_deg(2.0 * u.max_angle_error_rad()), 4) + " deg");

@@ -116,7 +116,7 @@ std::string summary(const Plan& plan, const maps::FieldLayout& layout, double pl
   const planner::ReverseStats back = planner::reverse_stats(t);
   const std::string reversing = "  reversing: " + fixed(back.lanes_m, 1) + " m in lanes, " + fixed(back.transitions_m, 1) +
                                 " m in transitions, longest stretch " + fixed(back.longest_m, 1) + " m (from t = " +
-                                fixed(back.longest_from_s, 1) + " s); allowed " + describe(plan.driving) + "\n";
+                                fixed(back.longest_from_s, 1) + " s); allowed " + describe_with_origin(plan.driving) + "\n";
   return "plan: " + std::to_string(plan.route.size()) + " of " + std::to_string(layout.lanes.size()) + " lanes, " +
          std::to_string(plan.transitions.size()) + " transitions (" + fam + ")\n" +
          "  length " + fixed(t.length_m(), 1) + " m (" + fixed(lane_m, 1) + " m in lanes), time " + fixed(t.duration_s(), 1) +

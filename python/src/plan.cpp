@@ -275,11 +275,13 @@ PyPlanJob plan_job(const VehicleProfile& vehicle, const py::kwargs& kw) {
     const auto use = parse_reverse_use(*reverse);
     if (!use) throw Error(ErrorKind::bad_input, "plan: reverse: '" + *reverse + "' is not anywhere, transitions or never");
     d.reverse = *use;
+    d.origin = "--reverse";  // as the CLI names it: the summaries are the same
   }
   if (max_reverse_m) {
     if (!reverse) d.reverse = ReverseUse::transitions;
     if (d.reverse != ReverseUse::transitions) throw Error(ErrorKind::bad_input, "plan: max_reverse_m goes with reverse='transitions'");
     d.max_reverse_m = *max_reverse_m;
+    d.origin = reverse ? "--reverse, --max-reverse-m" : "--max-reverse-m";
   }
   o.driving = d;
   return out;
@@ -377,6 +379,8 @@ py::dict report_dict(const pipeline::PreparedField& field, const pipeline::Field
   rev["longest_m"] = back.longest_m;
   rev["longest_from_s"] = back.longest_from_s;
   rev["allowed"] = describe(plan.driving);
+  rev["policy"] = describe_with_origin(plan.driving);
+  rev["cost_s_per_m"] = plan.driving.reverse_cost_s_per_m;
   d["reversing"] = rev;
   d["ompl_collision_checks"] = plan.ompl_collision_checks;
   d["planning_s"] = planning_s;

@@ -151,18 +151,34 @@ TEST(Cli, VehicleCheckPrintsDerivedCapabilities) {
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_THAT(r.out, HasSubstr("min radius 0.364 m"));
   EXPECT_THAT(r.out, HasSubstr("4800 counts per wheel turn"));
-  EXPECT_THAT(r.out, HasSubstr("reverse: anywhere; lanes either way"));
-  // A profile whose robot looks forwards.
-  const auto forwards = std::filesystem::temp_directory_path() / ("rowpilot_forwards_" + std::to_string(::getpid()) + ".yaml");
+  EXPECT_THAT(r.out, HasSubstr("reverse: in transitions, at most 3.0 m at a time, 1.00 s per metre reversed (the profile's driving section); "
+                                "lanes forwards"));
+  // The same profile with other driving sections, and without one.
+  std::string text;
   {
     std::ifstream in(kVehicle);
-    std::ofstream out(forwards);
-    out << in.rdbuf() << "\ndriving:\n  reverse: transitions\n  max_reverse_m: 2\n";
+    text.assign(std::istreambuf_iterator<char>(in), {});
   }
-  const Invocation f = rowpilot("vehicle check --vehicle " + forwards.string());
+  const auto at = text.find("\ndriving:\n");
+  ASSERT_NE(at, std::string::npos);
+  const std::string without = text.substr(0, at + 1) + text.substr(text.find("\n\n", at + 1) + 2);
+  const auto profile = std::filesystem::temp_directory_path() / ("rowpilot_driving_" + std::to_string(::getpid()) + ".yaml");
+  const auto check_with = [&](const std::string& driving) {
+    std::ofstream(profile) << without << driving;
+    return rowpilot("vehicle check --vehicle " + profile.string());
+  };
+  const Invocation none = check_with("");
+  EXPECT_EQ(none.exit_code, 0) << none.out;
+  EXPECT_THAT(none.out, HasSubstr("at most 3.0 m at a time, 1.00 s per metre reversed (the default: the profile has no driving section)"));
+  const Invocation f = check_with("\ndriving:\n  reverse: transitions\n  max_reverse_m: 2\n");
   EXPECT_EQ(f.exit_code, 0) << f.out;
-  EXPECT_THAT(f.out, HasSubstr("in transitions, at most 2.0 m at a time; lanes forwards"));
-  std::filesystem::remove(forwards);
+  EXPECT_THAT(f.out, HasSubstr("in transitions, at most 2.0 m at a time, 1.00 s per metre reversed (the profile's driving section); lanes forwards"));
+  const Invocation any = check_with("\ndriving:\n  reverse: anywhere\n");
+  EXPECT_THAT(any.out, HasSubstr("reverse: anywhere, 1.00 s per metre reversed (the profile's driving section); lanes either way"));
+  const Invocation bad = check_with("\ndriving:\n  reverse_cost_s_per_m: -2\n");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_THAT(bad.out, HasSubstr("driving.reverse_cost_s_per_m: -2 is outside"));
+  std::filesystem::remove(profile);
 }
 
 
@@ -590,7 +606,7 @@ TEST(CliPlan, PlansTheExampleFieldAndWritesEveryOutput) {
                                 (dir / "plan.svg").string() + " --explain --quiet");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_THAT(r.out, HasSubstr("transition 1: start -> lane-"));
-  EXPECT_THAT(r.out, HasSubstr("fastest free candidate"));
+  EXPECT_THAT(r.out, HasSubstr("best free candidate"));
   EXPECT_THAT(r.out, HasSubstr("plan: 3 of 3 lanes"));
   const rowpilot::planner::Trajectory t = rowpilot::planner::load_trajectory(out);
   EXPECT_GT(t.samples.size(), 100u);
@@ -634,13 +650,20 @@ TEST(CliPlan, AWgs84FieldGivesWgs84GeoJson) {
   std::filesystem::remove_all(dir);
 }
 
+// As the README runs them: crab shifts between lanes driven in opposite
+// directions enter the next lane in reverse, so crab goes with --reverse
+// anywhere, and without it says so.
 TEST(CliPlan, EveryHeadlandModeOfTheReadmePlansTheExampleField) {
-  for (const char* mode : {"auto", "uturn", "crab", "pivot"}) {
-    const Invocation r = rowpilot("plan --field " + kExampleField + " --vehicle " + kVehicle + " --headland-mode " + mode +
-                                  " --start 5,5,0 --out /tmp/rowpilot_modes_" + std::to_string(::getpid()) + ".json --quiet --no-smooth");
+  const std::string plan = "plan --field " + kExampleField + " --vehicle " + kVehicle + " --start 5,5,0 --out /tmp/rowpilot_modes_" +
+                           std::to_string(::getpid()) + ".json --quiet --no-smooth --headland-mode ";
+  for (const std::string mode : {"auto", "uturn", "crab --reverse anywhere", "pivot"}) {
+    const Invocation r = rowpilot(plan + mode);
     EXPECT_EQ(r.exit_code, 0) << mode << ": " << r.out;
     EXPECT_THAT(r.out, HasSubstr("plan: 3 of 3 lanes")) << mode;
   }
+  const Invocation forwards = rowpilot(plan + "crab");
+  EXPECT_EQ(forwards.exit_code, 3) << forwards.out;
+  EXPECT_THAT(forwards.out, HasSubstr("which the reverse policy does not allow: --reverse anywhere"));
   std::filesystem::remove("/tmp/rowpilot_modes_" + std::to_string(::getpid()) + ".json");
 }
 
@@ -659,7 +682,11 @@ TEST(CliPlan, TheReversePolicyFromTheCommandLine) {
   EXPECT_EQ(three.exit_code, 0) << three.out;
   EXPECT_THAT(three.out, testing::ContainsRegex("reversing: 0\\.0 m in lanes, [0-9.]+ m in transitions, longest stretch [0-3]\\.[0-9] m"));
   EXPECT_THAT(three.out, HasSubstr("allowed in transitions, at most 3.0 m at a time"));
-  EXPECT_THAT(rowpilot(base).out, HasSubstr("allowed anywhere"));
+  EXPECT_THAT(three.out, HasSubstr("(--max-reverse-m)"));
+  const Invocation any = rowpilot(base + "--reverse anywhere");
+  EXPECT_EQ(any.exit_code, 0) << any.out;
+  EXPECT_THAT(any.out, HasSubstr("allowed anywhere, 1.00 s per metre reversed (--reverse)"));
+  EXPECT_THAT(rowpilot(base).out, HasSubstr("allowed in transitions, at most 3.0 m at a time, 1.00 s per metre reversed (the profile's driving section)"));
   EXPECT_EQ(rowpilot(base + "--reverse sometimes").exit_code, 2);
   EXPECT_EQ(rowpilot(base + "--max-reverse-m -1").exit_code, 2);
   const Invocation both = rowpilot(base + "--reverse never --max-reverse-m 2");
@@ -711,7 +738,9 @@ TEST(CliPlan, AnUnreachableLaneIsExitThreeAndAllowPartialPlansTheOthers) {
                              {"geometry", {{"type", "Point"}, {"coordinates", {x, 2.25}}}}});
   }
   std::ofstream(field) << j.dump();
-  const std::string plan = "plan --field " + field + " --vehicle " + kVehicle + " --quiet --no-smooth --out ";
+  // Lanes either way: the stretches the posts cut at one end are backed
+  // out of (1.5 m spacing leaves no room to turn on the spot there).
+  const std::string plan = "plan --field " + field + " --vehicle " + kVehicle + " --reverse anywhere --quiet --no-smooth --out ";
   const Invocation whole = rowpilot(plan + (dir / "whole.json").string());
   EXPECT_EQ(whole.exit_code, 3) << whole.out;
   EXPECT_THAT(whole.out, HasSubstr("cannot be reached"));

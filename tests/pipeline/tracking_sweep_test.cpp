@@ -60,6 +60,12 @@ tracker::SimOptions base_condition(std::uint64_t seed) {
   return so;
 }
 
+// rowpilot's own controllers, which must also finish every plan; the
+// baselines must keep within the actuators, and how well they follow is
+// the benchmark's measure (pure-pursuit-4ws and mppi-omni do not finish
+// some of the generated plans' forward U-turns at 3 m spacing).
+bool must_finish(const ControllerInfo& c) { return c.name == "4ws" || c.name == "mpc"; }
+
 // Follows `plan` with `c` and checks every setpoint; false when `c` cannot
 // drive it (a front-steered law on a crab or a tight turn).
 bool follow_within_limits(const planner::Trajectory& plan, const VehicleProfile& v, const ControllerInfo& c, const std::string& what) {
@@ -74,8 +80,10 @@ bool follow_within_limits(const planner::Trajectory& plan, const VehicleProfile&
   EXPECT_LE(r.metrics.peak_steer_rate_radps, v.steering.rate_max_radps * (1 + 1e-9)) << c.name << " on " << what;
   EXPECT_LE(r.metrics.peak_steer_accel_radps2, v.steering.accel_max_radps2 * (1 + 1e-6)) << c.name << " on " << what;
   EXPECT_EQ(r.metrics.stopped_steps, 0) << c.name << " on " << what;
-  EXPECT_TRUE(r.metrics.finished) << c.name << " on " << what;
-  EXPECT_EQ(r.metrics.lanes_completed, r.metrics.lanes_total) << c.name << " on " << what;
+  if (must_finish(c)) {
+    EXPECT_TRUE(r.metrics.finished) << c.name << " on " << what;
+    EXPECT_EQ(r.metrics.lanes_completed, r.metrics.lanes_total) << c.name << " on " << what;
+  }
   return true;
 }
 
@@ -97,11 +105,8 @@ TEST(TrackingSweep, EveryControllerStaysWithinTheActuatorsOnTheVineyardsPlan) {
   const VehicleProfile v = test::paper_prototype();
   const PreparedField field = prepare_field(test::source_path("examples/fields/jojos_vineyard.geojson"), v);
   PlanJob job;
-  DrivingPolicy driving = v.driving;
-  driving.reverse = ReverseUse::transitions;
-  driving.max_reverse_m = 3.0;
-  job.plan.driving = driving;
-  const FieldPlan planned = plan_field(field, job);
+  const FieldPlan planned = plan_field(field, job);  // the default policy: lanes forwards, at most 3 m backwards at a time
+  ASSERT_EQ(planned.plan.driving.reverse, ReverseUse::transitions);
   ASSERT_TRUE(planned.plan.skipped.empty());
   int followed = 0;
   for (const ControllerInfo* c : tracker::controllers()) {

@@ -145,9 +145,43 @@ testing::AssertionResult NoLaneFits(const maps::Field& f, const test::FieldGeome
 struct Outcomes {
   int planned = 0, partial = 0, no_lane = 0, unreachable = 0;
   int narrow = 0;  // lanes (or fields without a lane) refused beyond a gap narrower than the footprint model needs
+  // Lanes blocked at one end where the rectangle could turn on the spot but
+  // the footprint model cannot: its cover sweeps a wider circle (with the
+  // margin) than the rectangle's half diagonal, by design.
+  int narrow_turn = 0;
 };
 
-void expect_founded(const RefusalCheck& check, const maps::Lane& lane, const std::string& reason, Outcomes& out) {
+// A lane blocked at one end that the forwards policy refuses, checked
+// independently: the disc the footprint rectangle sweeps turning on the
+// spot (its half diagonal) fits nowhere within `search_m` of the blocked
+// end, exactly (proven), or only with less room than the footprint model
+// keeps (narrower than the model).
+Refusal no_pivot_near_end(const maps::Lane& lane, bool at_end, const test::FieldGeometry& geometry, const Geometry& g, double search_m) {
+  const double turn = std::hypot(0.5 * g.footprint_length_m, 0.5 * g.footprint_width_m);
+  const double room = maps::lateral_reach_m(g, maps::LaneOptions{}.clearance_margin_m, 0.1) - 0.5 * g.footprint_width_m;
+  const double len = maps::length_m(lane.centre);
+  const bool end_blocked = at_end;
+  Refusal r = Refusal::proven;
+  for (double back = 0.0; back <= std::min(search_m, len) + 1e-9; back += 0.05) {
+    const Vec2 p = maps::sample_at(lane.centre, end_blocked ? len - back : back).point;
+    const double c = geometry.point_clearance(p, turn + room + 0.1);
+    if (c >= turn + room) return Refusal::unfounded;
+    if (c >= turn) r = Refusal::narrower_than_the_model;
+  }
+  return r;
+}
+
+// The refusal of `lane` is founded: a blocked lane's by the pivot check,
+// any other by the two discs.
+void expect_founded(const RefusalCheck& check, const maps::Lane& lane, const std::string& reason, Outcomes& out,
+                    const test::FieldGeometry& geometry, const Geometry& g) {
+  if (reason.find(lane.id + " is blocked at one end") != std::string::npos) {
+    const Refusal r = no_pivot_near_end(lane, lane.end == maps::LaneEnd::blocked, geometry, g, 3.0);
+    EXPECT_NE(r, Refusal::unfounded) << lane.id << " was refused as blocked at one end, but the footprint can turn on the spot within 3 m of "
+                                     << "that end; the reason given:\n" << reason;
+    if (r == Refusal::narrower_than_the_model) ++out.narrow_turn;
+    return;
+  }
   std::string way;
   const Refusal r = check.of(lane, &way);
   EXPECT_NE(r, Refusal::unfounded) << lane.id << " was refused, but a disc as wide as the footprint needs reaches it, back to the start by"
@@ -193,8 +227,18 @@ void check_plan(const maps::Field& field, const maps::FieldLayout& layout, const
     EXPECT_TRUE(test::DirectionChangesOnlyAtStops(*t));
     EXPECT_TRUE(test::ModeChangesOnlyAtRest(*t));
     EXPECT_TRUE(test::TimingConsistent(*t, 0.02));
-    // A plan from a start returns to it.
-    if (!field.entrances.empty()) {
+    // A plan from a start returns to it, unless it says it cannot: then,
+    // with the lanes driven forwards, the robot cannot turn on the spot
+    // near the end of the last lane (it found no turn in the headland
+    // either, which this does not check).
+    const bool short_of_end = std::any_of(plan.notes.begin(), plan.notes.end(), [](const std::string& n) {
+      return n.find("the end pose cannot be reached") != std::string::npos;
+    });
+    if (short_of_end && !plan.route.empty()) {
+      const LaneVisit& last = plan.route.back();
+      EXPECT_NE(no_pivot_near_end(layout.lanes[last.lane], last.along != last.out_and_back, geometry, g, 3.0), Refusal::unfounded)
+          << "the plan ends after " << layout.lanes[last.lane].id << ", short of its start, but the footprint can turn near its end";
+    } else if (!field.entrances.empty()) {
       EXPECT_LT(std::hypot(t->samples.back().x_m - plan.start.x_m, t->samples.back().y_m - plan.start.y_m), 1e-6);
     }
   }
@@ -233,13 +277,16 @@ void check_field(const maps::SyntheticFieldSpec& spec, bool smooth_too, Outcomes
     const std::optional<Vec2> start = start_named(e.what());
     ASSERT_TRUE(start.has_value()) << e.what();
     const RefusalCheck check(field, geometry, g, *start);
-    for (const maps::Lane& l : layout.lanes) expect_founded(check, l, e.what(), out);
+    for (const maps::Lane& l : layout.lanes) expect_founded(check, l, e.what(), out, geometry, g);
     ++out.unreachable;
     return;
   }
-  if (!plan.skipped.empty()) {
+  const bool short_of_end = std::any_of(plan.notes.begin(), plan.notes.end(), [](const std::string& n) {
+    return n.find("the end pose cannot be reached") != std::string::npos;
+  });
+  if (!plan.skipped.empty() || short_of_end) {
     const RefusalCheck check(field, geometry, g, {plan.start.x_m, plan.start.y_m});
-    for (const SkippedLaneReport& s : plan.skipped) expect_founded(check, layout.lanes[s.lane], s.reason, out);
+    for (const SkippedLaneReport& s : plan.skipped) expect_founded(check, layout.lanes[s.lane], s.reason, out, geometry, g);
     ++out.partial;
   } else {
     ++out.planned;
@@ -278,11 +325,16 @@ TEST_P(PlanSweep, EveryGeneratedFieldIsPlannedOrProvablyImpossible) {
   RecordProperty("planned", out.planned);
   std::cout << "shard " << shard << ", fields: " << out.planned << " planned whole, " << out.partial << " with unreachable lanes proven so, "
             << out.no_lane << " without a lane that fits, " << out.unreachable << " with no lane reachable; " << out.narrow
-            << " refusals beyond a gap narrower than the footprint model\n";
+            << " refusals beyond a gap narrower than the footprint model; " << out.narrow_turn
+            << " blocked lanes where only the rectangle, not the model, could turn\n";
   // The shares hold over many fields (a shard of the ci preset's 50), not
   // over the sanitizers' few.
   if (checked >= 20) {
-    EXPECT_GT(out.planned, checked * 3 / 4);
+    // With the lanes driven forwards (the default), a field with a lane
+    // blocked at one end where the footprint cannot turn, or whose last
+    // lane cannot be turned out of, is planned in part (each such refusal
+    // is proven above): 69-83 % of a shard's fields are planned whole.
+    EXPECT_GT(3 * out.planned, 2 * checked);
     // Gaps in the band between the two discs are rare in the sweep.
     EXPECT_LE(out.narrow, std::max(1, checked / 20));
   }

@@ -133,16 +133,31 @@ TEST(Plan, OptimalIsNoSlowerThanSnake) {
   EXPECT_LE(b.plan.trajectory.duration_s(), a.plan.trajectory.duration_s() * 1.02);
 }
 
+std::size_t transitions_of(const Planned& p, TransitionFamily family) {
+  std::size_t n = 0;
+  for (const PlannedTransition& t : p.plan.transitions) {
+    if (t.plan.chosen && t.plan.candidates[*t.plan.chosen].family == family) ++n;
+  }
+  return n;
+}
+
 TEST(Plan, TheRealVineyardIsPlannedLaneByLane) {
-  const Planned p = plan_of(maps::load_field(test::source_path("examples/fields/jojos_vineyard.geojson")));
+  const maps::Field field = maps::load_field(test::source_path("examples/fields/jojos_vineyard.geojson"));
+  const Planned p = plan_of(field);
   EXPECT_EQ(p.layout.lanes.size(), 94u);
   check_all(p);
-  // Crab shifts do most of the work: the lanes are 2.4 m apart and the 4WIS body turns in none of that.
-  std::size_t crab = 0;
-  for (const PlannedTransition& t : p.plan.transitions) {
-    if (t.plan.chosen && t.plan.candidates[*t.plan.chosen].family == TransitionFamily::crab) ++crab;
-  }
-  EXPECT_GT(crab, p.plan.transitions.size() / 2);
+  // Lanes forwards (the default): the lanes are 2.4 m apart, and U-turns in
+  // counter-phase do most of the work.
+  EXPECT_GT(transitions_of(p, TransitionFamily::uturn), p.plan.transitions.size() / 2);
+  // Lanes either way at no cost for reversing: crab shifts, and the 4WIS
+  // body turns in none of that.
+  PlanOptions o;
+  o.driving = DrivingPolicy{};
+  o.driving->reverse = ReverseUse::anywhere;
+  o.driving->reverse_cost_s_per_m = 0.0;
+  const Planned either = plan_of(field, o);
+  check_all(either, o);
+  EXPECT_GT(transitions_of(either, TransitionFamily::crab), either.plan.transitions.size() / 2);
 }
 
 DrivingPolicy policy(ReverseUse use, double max_m = 3.0) {
@@ -177,24 +192,36 @@ TEST(ReversePolicy, TheExampleFieldUnderEveryPolicy) {
   }
 }
 
-// The vineyard, lanes forwards and at most 3 m of reversing at a time: every
-// lane still driven, and the policy kept (today's default drives half of it
-// backwards).
+// The vineyard, with the default policy (lanes forwards, at most 3 m of
+// reversing at a time): every lane still driven, and the policy kept. Under
+// `anywhere` without a cost for reversing, half the lanes are driven
+// backwards for no gain; with the default cost, no more than 1 % of the
+// lanes' length.
 TEST(ReversePolicy, TheVineyardLanesForwardsAtMostThreeMetres) {
-  PlanOptions o;
-  o.driving = policy(ReverseUse::transitions, 3.0);
-  const Planned p = plan_of(maps::load_field(test::source_path("examples/fields/jojos_vineyard.geojson")), o);
+  const maps::Field field = maps::load_field(test::source_path("examples/fields/jojos_vineyard.geojson"));
+  const Planned p = plan_of(field);
+  EXPECT_EQ(p.plan.driving.reverse, ReverseUse::transitions);
   EXPECT_EQ(p.plan.route.size(), p.layout.lanes.size());
-  check_all(p, o);
-  EXPECT_TRUE(test::KeepsTheReversePolicy(p.plan.trajectory, *o.driving));
+  check_all(p);
+  EXPECT_TRUE(test::KeepsTheReversePolicy(p.plan.trajectory, p.plan.driving));
   EXPECT_EQ(reverse_stats(p.plan.trajectory).lanes_m, 0.0);
-  const Planned any = plan_of(maps::load_field(test::source_path("examples/fields/jojos_vineyard.geojson")));
-  EXPECT_GT(reverse_stats(any.plan.trajectory).lanes_m, 1000.0) << "the policy changed nothing";
+  EXPECT_LE(reverse_stats(p.plan.trajectory).longest_m, 3.0 + 1e-6);
+  double lanes_m = 0.0;
+  for (const maps::Lane& l : p.layout.lanes) lanes_m += maps::length_m(l.centre);
+  PlanOptions costed, free;
+  costed.driving = policy(ReverseUse::anywhere);
+  free.driving = policy(ReverseUse::anywhere);
+  free.driving->reverse_cost_s_per_m = 0.0;
+  const Planned any = plan_of(field, costed);
+  EXPECT_LE(reverse_stats(any.plan.trajectory).lanes_m, 0.01 * lanes_m);
+  const Planned careless = plan_of(field, free);
+  EXPECT_GT(reverse_stats(careless.plan.trajectory).lanes_m, 1000.0) << "the cost changed nothing";
 }
 
 // Lanes cut by obstacles end blocked at one end: under a forwards policy
-// they cannot be driven (out and back is the whole lane in reverse) and are
-// named with that reason; every other lane keeps the policy.
+// they are driven in forwards and left forwards after a pivot near the
+// blocked end where the footprint can turn there, and otherwise named with
+// that reason; every lane keeps the policy.
 TEST(ReversePolicy, ALaneBlockedAtOneEndIsNotDrivenBackwards) {
   maps::SyntheticFieldSpec spec;
   spec.rows = 6;
@@ -212,15 +239,22 @@ TEST(ReversePolicy, ALaneBlockedAtOneEndIsNotDrivenBackwards) {
     if ((lane.start == maps::LaneEnd::blocked) != (lane.end == maps::LaneEnd::blocked)) one_end_blocked.insert(l);
   }
   ASSERT_FALSE(one_end_blocked.empty()) << "the field has no lane blocked at one end: change the seed";
-  for (const SkippedLaneReport& k : p.plan.skipped) {
-    if (one_end_blocked.contains(k.lane)) {
-      EXPECT_THAT(k.reason, HasSubstr("the reverse policy drives lanes forwards")) << k.reason;
-    }
-  }
+  int pivoted = 0;
   for (std::size_t l : one_end_blocked) {
-    EXPECT_TRUE(std::any_of(p.plan.skipped.begin(), p.plan.skipped.end(), [&](const SkippedLaneReport& k) { return k.lane == l; }))
-        << p.layout.lanes[l].id << " was driven";
+    const std::string& id = p.layout.lanes[l].id;
+    const auto skipped = std::find_if(p.plan.skipped.begin(), p.plan.skipped.end(), [&](const SkippedLaneReport& k) { return k.lane == l; });
+    if (skipped != p.plan.skipped.end()) {
+      EXPECT_THAT(skipped->reason, HasSubstr("cannot turn on the spot there")) << skipped->reason;
+      continue;
+    }
+    const bool noted = std::any_of(p.plan.notes.begin(), p.plan.notes.end(), [&](const std::string& n) {
+      return n.starts_with(id + " is blocked at one end: left forwards after a pivot");
+    });
+    EXPECT_TRUE(noted) << id << " was driven without the pivot";
+    pivoted += noted ? 1 : 0;
   }
+  EXPECT_GT(pivoted, 0) << "no lane blocked at one end was driven: change the seed";
+  EXPECT_EQ(reverse_stats(p.plan.trajectory).lanes_m, 0.0);
   check_all(p, o);
   EXPECT_TRUE(test::KeepsTheReversePolicy(p.plan.trajectory, *o.driving));
 }
@@ -260,6 +294,11 @@ TEST(Plan, AHeadlandTooNarrowIsInfeasibleNamingTheLanesAndTheShortfall) {
   PlanOptions o;
   o.transition.ompl_collision_checks = 5000;
   const maps::Field f = maps::generate_field(spec);
+  EXPECT_THAT(infeasible_message([&] { (void)plan_of(f, o); }),
+              testing::AllOf(HasSubstr("lane-00"), HasSubstr("no transition fits"), HasSubstr("uturn"), HasSubstr("too narrow")));
+  // With the lanes allowed either way, the crab shift is tried too.
+  o.driving = DrivingPolicy{};
+  o.driving->reverse = ReverseUse::anywhere;
   EXPECT_THAT(infeasible_message([&] { (void)plan_of(f, o); }),
               testing::AllOf(HasSubstr("lane-00"), HasSubstr("no transition fits"), HasSubstr("crab"), HasSubstr("too narrow")));
 }
