@@ -4,7 +4,10 @@
 // headlands, staggered row ends, holes). Each field is either planned, and
 // the smoothed plan passes every path checker and the independent checks of
 // field_checkers.hpp, or refused where an independent check shows that no
-// plan exists. Nothing else.
+// plan exists. Nothing else. Every plan is made under the default reverse
+// policy (lanes forwards, at most 3 m backwards at a time), which its poses
+// must keep; a lane blocked at one end that it refuses must have no room
+// to turn on the spot near that end.
 //
 // The sweep leaves out two bands where the outcome depends on the grid the
 // collision model runs on rather than on the field (support/field_sweep.hpp).
@@ -225,6 +228,10 @@ void check_plan(const maps::Field& field, const maps::FieldLayout& layout, const
     EXPECT_TRUE(test::CrabKeepsHeading(*t));
     EXPECT_TRUE(test::PoseContinuous(*t, o.sample_spacing_m, o.sample_spacing_m / 0.5 + 1e-9));
     EXPECT_TRUE(test::DirectionChangesOnlyAtStops(*t));
+    // The default policy, kept by the poses themselves: no lane driven
+    // backwards, no transition reversing more than 3 m in one go.
+    EXPECT_EQ(plan.driving.reverse, ReverseUse::transitions);
+    EXPECT_TRUE(test::KeepsTheReversePolicy(*t, plan.driving));
     EXPECT_TRUE(test::ModeChangesOnlyAtRest(*t));
     EXPECT_TRUE(test::TimingConsistent(*t, 0.02));
     // A plan from a start returns to it, unless it says it cannot: then,
