@@ -93,6 +93,14 @@ std::optional<Pose2> free_pose_near(const Pose2& p, double lane_heading_rad, con
   return std::nullopt;
 }
 
+// A turn on the spot by `turn_rad`, CCW +.
+Primitive pivot_by(double turn_rad) {
+  Primitive p;
+  p.kind = PrimitiveKind::pivot;
+  p.turn_rad = turn_rad;
+  return p;
+}
+
 // The line from `from_m` along it on.
 maps::Polyline from_on(const maps::Polyline& line, double from_m) {
   maps::Polyline out{maps::to_point(maps::sample_at(line, from_m).point)};
@@ -762,6 +770,7 @@ class FieldPlanner {
       // with the lanes driven forwards the robot may have to arrive facing
       // out of it (the way it will leave).
       end_->yaw_rad = wrap_to_pi(end_->yaw_rad + kPi);
+      // Forget the failed attempts at the end (their key's target lane is lanes.size()).
       std::erase_if(failed_, [this](const auto& kv) { return std::get<2>(kv.first) == layout_.lanes.size(); });
       a = attempt_end(at);
       if (a.ok) plan_.notes.push_back("back at the start facing out of the field: its own heading cannot be reached from " + at.name + " forwards");
@@ -869,10 +878,7 @@ class FieldPlanner {
           EndPivot e;
           e.back_m = back;
           if (e.back_m > 0.0) e.maneuver.primitives.push_back({PrimitiveKind::straight, DrivingDirection::reverse, e.back_m});
-          Primitive p;
-          p.kind = PrimitiveKind::pivot;
-          p.turn_rad = turn;
-          e.maneuver.primitives.push_back(p);
+          e.maneuver.primitives.push_back(pivot_by(turn));
           const auto cost = model_.cost(e.maneuver);
           if (!cost || !sweep(checker_, end, e.maneuver).free) continue;
           e.time_s = cost->time_s;
@@ -890,10 +896,7 @@ class FieldPlanner {
     if (!model_.can_pivot()) return "the profile cannot pivot";
     const maps::Lane& lane = layout_.lanes[v.lane];
     Maneuver m;
-    Primitive p;
-    p.kind = PrimitiveKind::pivot;
-    p.turn_rad = kPi;
-    m.primitives.push_back(p);
+    m.primitives.push_back(pivot_by(kPi));
     const Sweep at_end = sweep(checker_, lane_ends(lane, v.along).exit, m);
     return "at the end it touches " + blocker_near(field_, {at_end.worst.x_m, at_end.worst.y_m}).what;
   }

@@ -192,6 +192,12 @@ void expect_founded(const RefusalCheck& check, const maps::Lane& lane, const std
   if (r == Refusal::narrower_than_the_model) ++out.narrow;
 }
 
+// The plan says it could not get back to its end pose.
+bool ends_short_of_start(const Plan& plan) {
+  return std::any_of(plan.notes.begin(), plan.notes.end(),
+                     [](const std::string& n) { return n.find("the end pose cannot be reached") != std::string::npos; });
+}
+
 // Every check of a plan: the path checkers (on the smoothed plan too, when
 // `smooth_too`), the footprint clear of the field in exact geometry, the
 // plan back at its start, and (when no lane was skipped) every stretch the
@@ -238,9 +244,7 @@ void check_plan(const maps::Field& field, const maps::FieldLayout& layout, const
     // with the lanes driven forwards, the robot cannot turn on the spot
     // near the end of the last lane (it found no turn in the headland
     // either, which this does not check).
-    const bool short_of_end = std::any_of(plan.notes.begin(), plan.notes.end(), [](const std::string& n) {
-      return n.find("the end pose cannot be reached") != std::string::npos;
-    });
+    const bool short_of_end = ends_short_of_start(plan);
     if (short_of_end && !plan.route.empty()) {
       const LaneVisit& last = plan.route.back();
       EXPECT_NE(no_pivot_near_end(layout.lanes[last.lane], last.along != last.out_and_back, geometry, g, 3.0), Refusal::unfounded)
@@ -288,9 +292,7 @@ void check_field(const maps::SyntheticFieldSpec& spec, bool smooth_too, Outcomes
     ++out.unreachable;
     return;
   }
-  const bool short_of_end = std::any_of(plan.notes.begin(), plan.notes.end(), [](const std::string& n) {
-    return n.find("the end pose cannot be reached") != std::string::npos;
-  });
+  const bool short_of_end = ends_short_of_start(plan);
   if (!plan.skipped.empty() || short_of_end) {
     const RefusalCheck check(field, geometry, g, {plan.start.x_m, plan.start.y_m});
     for (const SkippedLaneReport& s : plan.skipped) expect_founded(check, layout.lanes[s.lane], s.reason, out, geometry, g);
