@@ -134,10 +134,34 @@ void append_lane(Trajectory& t, const maps::Lane& lane, bool along, bool flipped
     heading[i] = direction_of(tan.y, tan.x);
     if (i > 0) s[i] = s[i - 1] + (maps::to_vec(line[i]) - maps::to_vec(line[i - 1])).norm();
   }
+  // Menger's curvature with the headings along the neighbours' chord: between
+  // samples the heading turns by what the curvature says, also at the
+  // polyline's corners (half of each corner on either side).
+  // At the ends, what agrees with the end intervals' turns (0 where the line
+  // is straight there; where the robot starts off the line's first point, the
+  // turn onto it).
   double max_k = 0.0;
   for (std::size_t i = 1; i + 1 < n; ++i) {
-    curvature[i] = angle_diff(heading[i + 1], heading[i - 1]) / std::max(1e-9, s[i + 1] - s[i - 1]);
+    curvature[i] = menger_curvature(maps::to_vec(line[i - 1]), maps::to_vec(line[i]), maps::to_vec(line[i + 1]));
     max_k = std::max(max_k, std::abs(curvature[i]));
+  }
+  // From where the robot stands (a transition's end, or off the line after
+  // a turn on the spot), its own heading: where that is not the line's, the
+  // wheels re-steer at rest to the curvature that turns it onto the line.
+  const bool joined = !t.samples.empty();
+  if (joined) heading[0] = flipped ? wrap_to_pi(t.samples.back().heading_rad + kPi) : t.samples.back().heading_rad;
+  if (n >= 3) {
+    const auto chord = [&](std::size_t a) { return (maps::to_vec(line[a + 1]) - maps::to_vec(line[a])).norm(); };
+    curvature[0] = end_curvature(angle_diff(heading[1], heading[0]), chord(0), curvature[1]);
+    curvature[n - 1] = end_curvature(angle_diff(heading[n - 1], heading[n - 2]), chord(n - 2), curvature[n - 2]);
+  }
+  if (joined && std::abs(curvature[0] - t.samples.back().curvature_1pm) > 1e-6) {
+    Primitive onto;
+    onto.kind = PrimitiveKind::arc;
+    onto.direction = flipped ? DrivingDirection::reverse : DrivingDirection::forward;
+    onto.curvature_1pm = curvature[0];
+    const WheelAngles none{};
+    pause(t, model.resteer_time_s(none, model.wheel_angles(onto, none).value_or(none)), &onto);
   }
   const VehicleProfile& p = model.profile();
   const double v = std::min({lane_speed, p.mode_limits.counter_phase_mps,

@@ -118,17 +118,27 @@ void roll_where_planned(std::vector<Piece>& pieces) {
 
 double seg(const Pose2& a, const Pose2& b) { return std::hypot(b.x_m - a.x_m, b.y_m - a.y_m); }
 
-// Headings and curvatures of a run's poses from its points: the tangent
-// (central differences; the given headings at the ends), reversed when
-// driving backwards; crab runs keep their heading.
+// Headings of a run's poses from its points: the tangent at each point of
+// the circle through it and its neighbours (the mean of what each chord
+// says: its direction, turned by half the arc it spans), exact on an arc
+// however unevenly the points are spaced, and along the neighbours' chord
+// for even spacing; reversed when driving backwards. The given headings
+// stay at the ends; crab runs keep their heading.
 void derive_headings(Piece& p) {
   const std::size_t n = p.poses.size();
   if (p.mode == SteeringMode::crab || n < 3) return;
   const double flip = p.direction == DrivingDirection::reverse ? kPi : 0.0;
+  const auto xy = [&](std::size_t i) { return Vec2{p.poses[i].x_m, p.poses[i].y_m}; };
+  const auto half_arc = [](double k, double chord) { return std::asin(std::clamp(0.5 * k * chord, -1.0, 1.0)); };
+  std::vector<double> yaw(n);
   for (std::size_t i = 1; i + 1 < n; ++i) {
-    const double dx = p.poses[i + 1].x_m - p.poses[i - 1].x_m, dy = p.poses[i + 1].y_m - p.poses[i - 1].y_m;
-    p.poses[i].yaw_rad = wrap_to_pi(direction_of(dy, dx) + flip);
+    const Vec2 u = xy(i) - xy(i - 1), v = xy(i + 1) - xy(i);
+    const double k = menger_curvature(xy(i - 1), xy(i), xy(i + 1));
+    const double from_u = direction_of(u.y, u.x) + half_arc(k, u.norm());
+    const double from_v = direction_of(v.y, v.x) - half_arc(k, v.norm());
+    yaw[i] = from_u + 0.5 * angle_diff(from_v, from_u);
   }
+  for (std::size_t i = 1; i + 1 < n; ++i) p.poses[i].yaw_rad = wrap_to_pi(yaw[i] + flip);
 }
 
 std::vector<double> arc_lengths(const Piece& p) {
@@ -138,32 +148,39 @@ std::vector<double> arc_lengths(const Piece& p) {
 }
 
 // Signed curvature at each pose: Menger's (the circle through the pose and
-// its neighbours, exact for points on an arc) inside, the neighbour's at the
-// ends; for a run of two points 2 sin(dtheta/2) / chord (exact on an arc
-// too). Crab runs: 0.
+// its neighbours, exact for points on an arc) inside; at the ends, what
+// makes the end interval's heading change agree with its curvature; for a
+// run of two points 2 sin(dtheta/2) / chord (exact on an arc too). Crab
+// runs: 0.
 std::vector<double> curvatures(const Piece& p, const std::vector<double>& s) {
-  (void)s;
   const std::size_t n = p.poses.size();
   std::vector<double> k(n, 0.0);
   if (p.mode == SteeringMode::crab || n < 2) return k;
   // The heading turns with the direction of travel (reversing, it is that direction plus pi),
   // so the path's signed curvature is d heading / d s either way.
-  for (std::size_t i = 1; i + 1 < n; ++i) {
-    const double ux = p.poses[i].x_m - p.poses[i - 1].x_m, uy = p.poses[i].y_m - p.poses[i - 1].y_m;
-    const double vx = p.poses[i + 1].x_m - p.poses[i].x_m, vy = p.poses[i + 1].y_m - p.poses[i].y_m;
-    const double denom = std::hypot(ux, uy) * std::hypot(vx, vy) * std::hypot(ux + vx, uy + vy);
-    if (denom > 1e-15) k[i] = 2.0 * (ux * vy - uy * vx) / denom;
-  }
+  const auto xy = [&](std::size_t i) { return Vec2{p.poses[i].x_m, p.poses[i].y_m}; };
+  for (std::size_t i = 1; i + 1 < n; ++i) k[i] = menger_curvature(xy(i - 1), xy(i), xy(i + 1));
   const auto end_k = [&](std::size_t a, std::size_t b) {
     const double chord = seg(p.poses[a], p.poses[b]);
     return chord > 1e-12 ? 2.0 * std::sin(0.5 * angle_diff(p.poses[b].yaw_rad, p.poses[a].yaw_rad)) / chord : 0.0;
   };
+  // Below a millimetre (a sliver of a planned curve) a turn is noise: the neighbour's, or none.
+  const auto sliver = [&](std::size_t a, std::size_t b) { return seg(p.poses[a], p.poses[b]) < 1e-3; };
   if (n == 2) {
-    k[0] = k[1] = end_k(0, 1);
+    k[0] = k[1] = sliver(0, 1) ? 0.0 : end_k(0, 1);
   } else {
-    // At the ends, the bend of the path next to them (a stop: the wheels hold that setting).
-    k[0] = k[1];
-    k[n - 1] = k[n - 2];
+    // At each end, the curvature with which the first (last) interval turns
+    // the heading as much as the poses do, by the trapezoid of the two
+    // samples' curvatures (the interval's own as 2 sin(dtheta/2) / chord):
+    // on an arc, exactly the arc's; where the end's neighbour lies on the
+    // end heading (a smoothed run from rest), 0, the wheels turning as the
+    // robot leaves.
+    (void)s;
+    const auto end = [&](std::size_t a, std::size_t b, std::size_t neighbour) {
+      return end_curvature(angle_diff(p.poses[b].yaw_rad, p.poses[a].yaw_rad), seg(p.poses[a], p.poses[b]), k[neighbour]);
+    };
+    k[0] = sliver(0, 1) ? k[1] : end(0, 1, 1);
+    k[n - 1] = sliver(n - 2, n - 1) ? k[n - 2] : end(n - 2, n - 1, n - 2);
   }
   return k;
 }
@@ -468,6 +485,25 @@ struct CurvatureRate {
   }
 };
 
+// The heading at the start of a window that starts at rest: the tangent at
+// the first point a of the circle through it and its two neighbours b and c
+// (the chord a -> b turned back by half the arc it spans) equals the start
+// heading (hx, hy). The first point is held and its neighbours are free to
+// lie on the arc of the curvature there, so that the wheels, set to that
+// curvature standing, drive the first interval as the poses turn.
+struct StartHeading {
+  double w, hx, hy;
+  template <typename T>
+  bool operator()(const T* a, const T* b, const T* c, T* r) const {
+    const T ux = b[0] - a[0], uy = b[1] - a[1];
+    const T chord = ceres::sqrt(ux * ux + uy * uy + T(1e-18));
+    const T half = ceres::asin(T(0.5) * curvature_at(a, b, c) * chord);
+    const T chord_dir = ceres::atan2(T(hx) * uy - T(hy) * ux, T(hx) * ux + T(hy) * uy);  // from the heading
+    r[0] = T(w) * (chord_dir - half);
+    return true;
+  }
+};
+
 // p_i - p0_i: stay near the planned path.
 struct Deviation {
   double w, x0, y0;
@@ -760,7 +796,12 @@ struct Window {
   std::vector<double> ds;                         // per interval: its planned length
   std::vector<std::optional<double>> corridor;    // per pose: the lane corridor it keeps within
   std::vector<double> speed;                      // per pose: the speed planned there
-  [[nodiscard]] std::size_t held_front() const { return from_anchor ? 3 : 2; }
+  // Points held at each end: three on an anchor's path; at rest, at the
+  // start the first point (its heading an EndHeading term: the robot sets
+  // its wheels to the first curvature standing), at the end two, the second
+  // to last on the end heading (the wheels straighten over the last interval
+  // as the robot comes to rest).
+  [[nodiscard]] std::size_t held_front() const { return from_anchor ? 3 : 1; }
   [[nodiscard]] std::size_t held_back() const { return into_anchor ? 3 : 2; }
 };
 
@@ -809,7 +850,8 @@ Piece joined(const std::vector<Part>& parts, const Window& w) {
 // second-to-last points placed along the end headings, so that holding two
 // points there holds position and heading. Next to an anchor three points
 // are held, all on the anchor's path: curvature continues from it.
-void resample(Window& w, const std::vector<Part>& parts, const SmootherOptions& o, double transition_speed) {
+void resample(Window& w, const std::vector<Part>& parts, const SmootherOptions& o, const MotionModel& model) {
+  const double transition_speed = std::min(model.limits().transition_speed_mps, model.profile().mode_limits.counter_phase_mps);
   Piece& path = w.path;
   path = parts[w.first].piece;
   path.stops.clear();
@@ -900,6 +942,12 @@ class SmoothingProblem {
     // The ends are held: their positions and headings, and next to an anchor its curvature.
     for (std::size_t i = 0; i < win.held_front(); ++i) problem_.SetParameterBlockConstant(pts[i].data());
     for (std::size_t i = 0; i < win.held_back(); ++i) problem_.SetParameterBlockConstant(pts[n - 1 - i].data());
+    const double flip = r.direction == DrivingDirection::reverse ? kPi : 0.0;
+    if (!win.from_anchor) {
+      const double h = r.poses.front().yaw_rad + flip;
+      problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<StartHeading, 1, 2, 2, 2>(new StartHeading{w.start_heading, std::cos(h), std::sin(h)}),
+                                nullptr, pts[0].data(), pts[1].data(), pts[2].data());
+    }
   }
 
   // Solves (single-threaded: the same result on any machine); false when
@@ -1054,7 +1102,7 @@ SmoothResult smooth(const Trajectory& planned, const MotionModel& model, const F
       ++result.runs_needing_none;
       continue;
     }
-    resample(w, parts, o, model.limits().transition_speed_mps);
+    resample(w, parts, o, model);
     if (w.path.poses.size() < w.held_front() + w.held_back() + 1) {
       ++result.runs_needing_none;
       continue;

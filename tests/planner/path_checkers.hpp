@@ -162,6 +162,31 @@ inline testing::AssertionResult PoseContinuous(const planner::Trajectory& t, dou
   return testing::AssertionSuccess();
 }
 
+// Every counter-phase interval turns the heading by what its end samples'
+// curvature says: the turn between consecutive samples, against the
+// trapezoid of their curvatures over the path length between them, agrees
+// within `tolerance_rad` plus `relative` of the turn the curvature gives
+// (the sampling's accuracy: a smoothed run's points are spaced a few per
+// cent unevenly, and its length is the sum of its chords; where a lane's
+// polyline has a corner, the samples either side each carry half of it). A
+// tracker that feeds the curvature forward is then fed the turn the poses
+// make, from the first sample on.
+inline testing::AssertionResult HeadingsAgreeWithCurvature(const planner::Trajectory& t, double tolerance_rad, double relative) {
+  for (std::size_t i = 1; i < t.samples.size(); ++i) {
+    const planner::TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
+    if (a.mode != SteeringMode::counter_phase || b.mode != SteeringMode::counter_phase || a.direction != b.direction) continue;
+    const double ds = b.s_m - a.s_m;
+    if (ds < 1e-9) continue;  // a stop: the wheels re-steer in place
+    const double turn = angle_diff(b.heading_rad, a.heading_rad);
+    const double expected = 0.5 * (a.curvature_1pm + b.curvature_1pm) * ds;
+    if (std::abs(turn - expected) > tolerance_rad + relative * std::abs(expected)) {
+      return testing::AssertionFailure() << at(t, i) << ": the heading turns " << turn << " rad over " << ds << " m where the curvature ("
+                                         << a.curvature_1pm << ", " << b.curvature_1pm << " 1/m) says " << expected;
+    }
+  }
+  return testing::AssertionSuccess();
+}
+
 // The driving direction changes only where the robot is at rest.
 inline testing::AssertionResult DirectionChangesOnlyAtStops(const planner::Trajectory& t) {
   for (std::size_t i = 1; i < t.samples.size(); ++i) {

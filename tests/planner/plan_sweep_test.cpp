@@ -240,6 +240,7 @@ void check_plan(const maps::Field& field, const maps::FieldLayout& layout, const
     EXPECT_TRUE(test::KeepsTheReversePolicy(*t, plan.driving));
     EXPECT_TRUE(test::ModeChangesOnlyAtRest(*t));
     EXPECT_TRUE(test::TimingConsistent(*t, 0.02));
+    EXPECT_TRUE(test::HeadingsAgreeWithCurvature(*t, 5e-3, 0.05));
     // A plan from a start returns to it, unless it says it cannot: then,
     // with the lanes driven forwards, the robot cannot turn on the spot
     // near the end of the last lane (it found no turn in the headland

@@ -59,10 +59,10 @@ def test_the_log_keeps_the_steering_limits_and_follows_the_plan(planned, prototy
     assert set(np.unique(a["phase"])) <= {"resteer", "drive", "pivot", "done"}
     assert np.max(np.abs(a["cross_track_m"])) == pytest.approx(r.metrics["cross_track_max_m"], abs=1e-4)
     # The decoupled law lags in the S-bend of the transit from the start,
-    # where the plan's steering runs near its rate limit, and the start of
-    # that smoothed run is straight for its first 10 cm while its samples
-    # already carry the bend beyond (12 cm there); the MPC previews both.
-    assert r.metrics["cross_track_max_m"] < 0.13
+    # where the plan's steering runs near its rate limit (9.7 cm there); the
+    # MPC previews it. (Until the samples agreed with their curvature, that
+    # run started straight while its samples carried the bend: 12 cm.)
+    assert r.metrics["cross_track_max_m"] < 0.11
     m = rowpilot.track(rowpilot.Trajectory.load(planned), prototype, controller="mpc", perfect_actuators=True, body="kinematic")
     assert m.finished and m.metrics["cross_track_max_m"] < 0.02
     assert r.metrics["peak_steer_rate_deg_s"] <= 90.0 + 1e-9 and r.metrics["peak_steer_accel_deg_s2"] <= 360.0 + 1e-6

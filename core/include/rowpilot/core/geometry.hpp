@@ -60,4 +60,25 @@ struct Twist2 {
   return {p.x_m + cy * dx - sy * dy, p.y_m + sy * dx + cy * dy, wrap_to_pi(p.yaw_rad + th)};
 }
 
+// Signed (Menger) curvature at b of the circle through a, b and c, 1/m: exact
+// for points on an arc, 0 for points in a line (or any two the same). With a
+// path's heading at b taken along c - a, the heading turns between
+// neighbours by the trapezoid of this curvature over the distance, exactly
+// on an arc and to second order for even spacing.
+[[nodiscard]] inline double menger_curvature(Vec2 a, Vec2 b, Vec2 c) noexcept {
+  const Vec2 u = b - a, v = c - b;
+  const double denom = u.norm() * v.norm() * (u + v).norm();
+  return denom > 1e-15 ? 2.0 * u.cross(v) / denom : 0.0;
+}
+
+// The curvature at the end sample of a sampled path with which the
+// trapezoid over the end interval gives that interval's heading change
+// `turn_rad` over the chord, the neighbour's curvature being `k_neighbour`:
+// exactly the arc's on an arc (the interval's own curvature is
+// 2 sin(turn / 2) / chord), 0 where the path leaves its end straight and
+// bends after the neighbour.
+[[nodiscard]] inline double end_curvature(double turn_rad, double chord_m, double k_neighbour) noexcept {
+  return chord_m > 1e-12 ? 4.0 * std::sin(0.5 * turn_rad) / chord_m - k_neighbour : k_neighbour;
+}
+
 }  // namespace rowpilot

@@ -37,6 +37,7 @@ struct SmootherWeights {
   double deviation = 0.1;        // distance from the planned point, m
   double clearance = 200.0;      // footprint clearance below the target
   double corridor = 200.0;       // distance from the lane centre beyond the corridor
+  double start_heading = 1000.0;  // a window's start tangent off the heading held at rest, rad
 };
 
 struct SmootherOptions {
