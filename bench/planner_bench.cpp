@@ -30,6 +30,7 @@
 #include "rowpilot/maps/grid.hpp"
 #include "rowpilot/maps/lanes.hpp"
 #include "rowpilot/pipeline/field_plan.hpp"
+#include "rowpilot/pipeline/plan_report.hpp"
 #include "rowpilot/planner/plan.hpp"
 #include "rowpilot/planner/transition.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
@@ -167,20 +168,33 @@ void BM_PlanField(benchmark::State& state) {
 }
 BENCHMARK(BM_PlanField)->Arg(20)->Arg(100)->Arg(400)->Unit(benchmark::kMillisecond);
 
-// The real vineyard from file to trajectory as `rowpilot plan --max-reverse-m
-// 3` makes it: 0 without smoothing (--no-smooth), 1 smoothed (the wheels
+// The lane-to-lane transitions against their kinematic lower bounds
+// (pipeline::lane_transition_timings): their total time over the bounds'
+// total, and the worst single ratio.
+void report_bounds(benchmark::State& state, const Plan& plan, const MotionLimits& limits) {
+  const pipeline::TimingTotals lt = pipeline::totals(pipeline::lane_transition_timings(plan, MotionModel(vehicle(), limits)));
+  state.counters["lane_transitions"] = static_cast<double>(lt.count);
+  state.counters["lane_transitions_s"] = lt.time_s;
+  state.counters["bound_s"] = lt.bound_s;
+  state.counters["over_bound"] = lt.ratio();
+  state.counters["worst_over_bound"] = lt.worst_ratio;
+}
+
+// A bundled field from file to trajectory as `rowpilot plan` makes it with
+// the defaults: 0 without smoothing (--no-smooth), 1 smoothed (the wheels
 // turning as the robot rolls). Counters: the drive time, the time in
-// transitions, the stops, the metres driven backwards.
-void BM_PlanVineyard(benchmark::State& state) {
+// transitions, the stops, the metres driven backwards, and the lane-to-lane
+// transitions against their kinematic lower bounds.
+void plan_bundled(benchmark::State& state, const char* file) {
   const bool smoothed = state.range(0) != 0;
   pipeline::PlanJob job;
-  job.plan.driving = DrivingPolicy{ReverseUse::transitions, 3.0};
   if (!smoothed) job.smooth.reset();
-  Trajectory t;
+  Plan plan;
   for (auto _ : state) {
-    const pipeline::PreparedField field = pipeline::prepare_field(ROWPILOT_SOURCE_DIR "/examples/fields/jojos_vineyard.geojson", vehicle());
-    t = pipeline::plan_field(field, job).plan.trajectory;
+    const pipeline::PreparedField field = pipeline::prepare_field(std::string(ROWPILOT_SOURCE_DIR "/examples/fields/") + file, vehicle());
+    plan = pipeline::plan_field(field, job).plan;
   }
+  const Trajectory& t = plan.trajectory;
   double transitions = 0.0;
   int stops = 0;
   for (std::size_t i = 1; i < t.samples.size(); ++i) {
@@ -193,8 +207,12 @@ void BM_PlanVineyard(benchmark::State& state) {
   state.counters["transitions_s"] = transitions;
   state.counters["stops"] = stops;
   state.counters["reversed_m"] = back.lanes_m + back.transitions_m;
+  report_bounds(state, plan, job.plan.limits);
 }
+void BM_PlanVineyard(benchmark::State& state) { plan_bundled(state, "jojos_vineyard.geojson"); }
 BENCHMARK(BM_PlanVineyard)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(1);
+void BM_PlanExampleField(benchmark::State& state) { plan_bundled(state, "example_local.geojson"); }
+BENCHMARK(BM_PlanExampleField)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace
 
@@ -204,15 +222,18 @@ namespace {
 // up to 120 rows of up to 300 m): the share planned whole, with unreachable
 // lanes, without a lane or with none reachable, and the median and worst
 // time from field to plan (lanes, grid, route, every transition; smoothing
-// is bench_smoother's). ROWPILOT_SWEEP_FIELDS sets the number of fields (60).
+// is bench_smoother's), and the median and worst field's lane-to-lane
+// transitions over their kinematic lower bounds. ROWPILOT_SWEEP_FIELDS sets
+// the number of fields (60).
 void BM_PlanSweep(benchmark::State& state) {
   const char* env = std::getenv("ROWPILOT_SWEEP_FIELDS");
   const int fields = env != nullptr ? std::max(1, std::atoi(env)) : 60;
-  std::vector<double> seconds;
+  std::vector<double> seconds, over_bound;
   int whole = 0, partial = 0, no_lane = 0, unreachable = 0;
   for (auto _ : state) {
     test::FieldSweep sweep(vehicle().geometry, 20261216, {120, 300.0});
     seconds.clear();
+    over_bound.clear();
     whole = partial = no_lane = unreachable = 0;
     for (int i = 0; i < fields; ++i) {
       const maps::Field field = maps::generate_field(sweep.next(i));
@@ -223,6 +244,8 @@ void BM_PlanSweep(benchmark::State& state) {
         o.allow_partial = true;
         const Plan plan = plan_field(field, layout, vehicle(), o);
         (plan.skipped.empty() ? whole : partial) += 1;
+        const pipeline::TimingTotals lt = pipeline::totals(pipeline::lane_transition_timings(plan, MotionModel(vehicle(), o.limits)));
+        if (lt.count > 0) over_bound.push_back(lt.ratio());
       } catch (const Error& e) {
         (std::string(e.what()).find("no lane is wide enough") != std::string::npos ? no_lane : unreachable) += 1;
       }
@@ -237,6 +260,12 @@ void BM_PlanSweep(benchmark::State& state) {
   state.counters["unreachable_pct"] = 100.0 * unreachable / fields;
   state.counters["median_s"] = seconds[seconds.size() / 2];
   state.counters["worst_s"] = seconds.back();
+  // Per field, its lane-to-lane transitions' time over their lower bounds (as planned, unsmoothed).
+  std::sort(over_bound.begin(), over_bound.end());
+  if (!over_bound.empty()) {
+    state.counters["over_bound_median"] = over_bound[over_bound.size() / 2];
+    state.counters["over_bound_worst"] = over_bound.back();
+  }
 }
 BENCHMARK(BM_PlanSweep)->Iterations(1)->Unit(benchmark::kSecond);
 

@@ -27,7 +27,7 @@ struct FieldMotionOptions {
   std::string field_path, vehicle_path;
   std::string lanes = "auto";
   double lane_speed_mps = 1.0;
-  double transition_speed_mps = 1.0;
+  double transition_speed_mps = planner::MotionLimits{}.transition_speed_mps;
   double lateral_accel_mps2 = 1.0;
   double grid_resolution_m = 0.1;
   maps::FieldLoadOptions load;  // the top-level --role-attribute and --role-map
@@ -39,7 +39,9 @@ struct FieldMotionOptions {
         ->check(CLI::IsMember({"auto", "between", "straddle"}))
         ->capture_default_str();
     cmd->add_option("--lane-speed", lane_speed_mps, "Cruise speed in lanes, m/s (capped by the counter-phase limit)")->capture_default_str();
-    cmd->add_option("--transition-speed", transition_speed_mps, "Top speed in the headland, m/s (capped per mode)")->capture_default_str();
+    cmd->add_option("--transition-speed", transition_speed_mps,
+                    "Top speed in the headland, m/s; below it the mode's limit, the lateral acceleration on arcs and the steering rate set it")
+        ->capture_default_str();
     cmd->add_option("--lateral-accel", lateral_accel_mps2, "Lateral acceleration limit on arcs, m/s^2")->capture_default_str();
     cmd->add_option("--grid-resolution", grid_resolution_m, "Collision grid resolution, m")->capture_default_str();
   }
@@ -176,7 +178,7 @@ int run_plan(const PlanCliOptions& o) {
   if (!o.geojson_path.empty()) write_file_atomically(o.geojson_path, plan_to_geojson(plan, field));
   if (!o.svg_path.empty()) draw_plan(o.svg_path, plan, field, layout);
   if (o.explain) std::cout << pipeline::explain(plan);
-  std::cout << smoothing << pipeline::summary(plan, layout, planning_s);
+  std::cout << smoothing << pipeline::summary(plan, layout, planner::MotionModel(loaded.vehicle, job.plan.limits), planning_s);
   return 0;
 }
 

@@ -96,7 +96,63 @@ std::string notes(const Plan& plan) {
 
 }  // namespace
 
-std::string summary(const Plan& plan, const maps::FieldLayout& layout, double planning_s) {
+std::vector<TransitionTiming> lane_transition_timings(const Plan& plan, const planner::MotionModel& model) {
+  const planner::Trajectory& t = plan.trajectory;
+  // The stretches of transition samples, each with the lane it leads to, and the lane speed.
+  struct Stretch {
+    int lane_id;
+    double t0, t1;
+  };
+  std::vector<Stretch> stretches;
+  double lane_speed = 0.0;
+  for (std::size_t i = 1; i < t.samples.size(); ++i) {
+    const planner::TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
+    if (b.kind == planner::SegmentKind::lane) lane_speed = std::max(lane_speed, b.speed_mps);
+    if (b.kind != planner::SegmentKind::transition) continue;
+    if (a.kind == planner::SegmentKind::transition && a.lane_id == b.lane_id && !stretches.empty()) {
+      stretches.back().t1 = b.t_s;
+    } else {
+      stretches.push_back({b.lane_id, a.t_s, b.t_s});
+    }
+  }
+  // The first sample of the lane entered ends the transition.
+  for (Stretch& st : stretches) {
+    const auto next = std::upper_bound(t.samples.begin(), t.samples.end(), st.t1,
+                                       [](double v, const planner::TrajectorySample& q) { return v < q.t_s; });
+    if (next != t.samples.end() && next->kind == planner::SegmentKind::lane) st.t1 = next->t_s;
+  }
+  std::vector<TransitionTiming> out;
+  std::size_t next = 0;
+  for (std::size_t i = 0; i < plan.transitions.size(); ++i) {
+    const planner::PlannedTransition& pt = plan.transitions[i];
+    const int to = pt.to_lane ? static_cast<int>(*pt.to_lane) : -1;
+    std::size_t j = next;
+    while (j < stretches.size() && stretches[j].lane_id != to) ++j;
+    if (j == stretches.size()) continue;
+    const bool through_corridor = pt.into_corridor || (i > 0 && plan.transitions[i - 1].into_corridor);
+    if (!through_corridor) next = j + 1;
+    const bool lane_to_lane = pt.from_lane && pt.to_lane && !pt.retrace_lane && !through_corridor && pt.from.find('(') == std::string::npos;
+    if (!lane_to_lane || !pt.plan.chosen) continue;
+    out.push_back({i, pt.plan.candidates[*pt.plan.chosen].time_s, stretches[j].t1 - stretches[j].t0,
+                   planner::transition_lower_bound(pt.request, model, lane_speed)});
+  }
+  return out;
+}
+
+TimingTotals totals(const std::vector<TransitionTiming>& timings) {
+  TimingTotals s;
+  for (const TransitionTiming& x : timings) {
+    ++s.count;
+    s.time_s += x.time_s;
+    s.driven_s += x.driven_s;
+    s.bound_s += x.bound.time_s;
+    const double r = x.bound.time_s > 0.0 ? x.time_s / x.bound.time_s : 0.0;
+    if (r > s.worst_ratio) s.worst_ratio = r, s.worst = x.index;
+  }
+  return s;
+}
+
+std::string summary(const Plan& plan, const maps::FieldLayout& layout, const planner::MotionModel& model, double planning_s) {
   const planner::Trajectory& t = plan.trajectory;
   std::map<std::string, int> families;
   int ompl = 0;
@@ -117,8 +173,16 @@ std::string summary(const Plan& plan, const maps::FieldLayout& layout, double pl
   const std::string reversing = "  reversing: " + fixed(back.lanes_m, 1) + " m in lanes, " + fixed(back.transitions_m, 1) +
                                 " m in transitions, longest stretch " + fixed(back.longest_m, 1) + " m (from t = " +
                                 fixed(back.longest_from_s, 1) + " s); allowed " + describe_with_origin(plan.driving) + "\n";
+  const TimingTotals lt = totals(lane_transition_timings(plan, model));
+  std::string bound;
+  if (lt.count > 0) {
+    const planner::PlannedTransition& w = plan.transitions[lt.worst];
+    bound = "  lane to lane: " + std::to_string(lt.count) + " transitions, planned in " + fixed(lt.time_s, 1) + " s, " + fixed(lt.ratio(), 2) +
+            " x their kinematic lower bound of " + fixed(lt.bound_s, 1) + " s (worst " + fixed(lt.worst_ratio, 2) + " x, " + w.from + " -> " +
+            w.to + "); driven in " + fixed(lt.driven_s, 1) + " s beyond the lanes' ends\n";
+  }
   return "plan: " + std::to_string(plan.route.size()) + " of " + std::to_string(layout.lanes.size()) + " lanes, " +
-         std::to_string(plan.transitions.size()) + " transitions (" + fam + ")\n" +
+         std::to_string(plan.transitions.size()) + " transitions (" + fam + ")\n" + bound +
          "  length " + fixed(t.length_m(), 1) + " m (" + fixed(lane_m, 1) + " m in lanes), time " + fixed(t.duration_s(), 1) +
          " s (" + fixed(lane_s, 1) + " s in lanes), " + std::to_string(t.samples.size()) + " samples\n" + reversing +
          "  OMPL searched " + std::to_string(ompl) + " transitions; planned in " + fixed(planning_s, 2) + " s\n" + notes(plan);

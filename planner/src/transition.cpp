@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <optional>
 
 #include "ompl_steering.hpp"
 #include "rowpilot/core/angles.hpp"
@@ -329,6 +331,84 @@ double turn_clear_depth_m(const FootprintChecker& checker, const Pose2& pose, do
     if (df.bilinear(at) >= need && wheels_clear(at)) return e;
   }
   return max_m;
+}
+
+namespace {
+
+// The shortest time to turn the heading by `turn` (rad) with the wheels
+// straight before and after. Rolling: on an arc of curvature k the yaw rate
+// is v k with v <= sqrt(a_lat / k), so at most sqrt(a_lat k); the curvature
+// starts and ends at 0 and changes no faster than the steering rate over the
+// smallest wheel-angle sensitivity d(delta)/dk of the exact kinematics
+// allows (c, 1/m per s). Bang-bang is fastest: k ramps at c up to k_max (or
+// less, for a small turn), holds, and ramps down; over a ramp of T s the
+// heading turns sqrt(a_lat c) (2/3) T^1.5. On the spot: the wheels re-steer
+// to the pivot setting and back at rest, and the pivot runs rest to rest.
+double turn_lower_bound_s(double turn, const MotionModel& model) {
+  if (turn <= 0.0) return 0.0;
+  const VehicleProfile& prof = model.profile();
+  const double a_lat = model.limits().max_lateral_accel_mps2;
+  const double k_max = 1.0 / model.min_turning_radius_m();
+  constexpr int kSteps = 50;
+  double sensitivity = std::numeric_limits<double>::infinity();
+  std::optional<WheelAngles> prev;
+  for (int i = 0; i <= kSteps; ++i) {
+    Primitive arc;
+    arc.kind = PrimitiveKind::arc;
+    arc.curvature_1pm = k_max * i / kSteps;
+    const std::optional<WheelAngles> w = model.wheel_angles(arc, prev.value_or(WheelAngles{}));
+    if (!w) continue;
+    if (prev) {
+      double fastest = 0.0;
+      for (std::size_t j = 0; j < 4; ++j) fastest = std::max(fastest, std::abs((*w)[j] - (*prev)[j]));
+      sensitivity = std::min(sensitivity, fastest / (k_max / kSteps));
+    }
+    prev = w;
+  }
+  double rolling = std::numeric_limits<double>::infinity();
+  if (std::isfinite(sensitivity) && sensitivity > 0.0) {
+    const double c = prof.steering.rate_max_radps / sensitivity;
+    const auto ramp_turn = [&](double t) { return std::sqrt(a_lat * c) * (2.0 / 3.0) * std::pow(t, 1.5); };
+    const double t_full = k_max / c;  // one ramp to the tightest curvature
+    if (2.0 * ramp_turn(t_full) >= turn) {
+      rolling = 2.0 * std::pow(0.5 * turn / (std::sqrt(a_lat * c) * 2.0 / 3.0), 2.0 / 3.0);
+    } else {
+      rolling = 2.0 * t_full + (turn - 2.0 * ramp_turn(t_full)) / std::sqrt(a_lat * k_max);
+    }
+  }
+  if (!model.can_pivot()) return rolling;
+  Primitive pivot;
+  pivot.kind = PrimitiveKind::pivot;
+  pivot.turn_rad = turn;
+  const std::optional<WheelAngles> set = model.wheel_angles(pivot, {});
+  if (!set) return rolling;
+  const double on_spot = 2.0 * model.resteer_time_s({}, *set) + model.drive_time_s(pivot);
+  return std::min(rolling, on_spot);
+}
+
+}  // namespace
+
+TransitionBound transition_lower_bound(const TransitionRequest& r, const MotionModel& model, double end_speed_mps) {
+  TransitionBound b;
+  const double out = r.exit_clear_m.value_or(0.0), in = r.entry_clear_m.value_or(0.0);
+  const Vec2 a = xy(r.from) + dir(r.from.yaw_rad) * out;
+  const Vec2 c = r.to_point - dir(r.to_heading_rad) * in;
+  b.distance_m = out + (c - a).norm() + in;
+  Primitive straight, crab;
+  straight.kind = PrimitiveKind::straight;
+  crab.kind = PrimitiveKind::crab;
+  const double v_top = std::max(model.top_speed(straight), model.top_speed(crab));
+  const double v_end = std::min(std::max(end_speed_mps, 0.0), v_top);
+  const double acc = model.profile().drive.max_accel_mps2;
+  // From v_end up to at most v_top and back to v_end over the distance.
+  const double peak = std::min(v_top, std::sqrt(v_end * v_end + acc * b.distance_m));
+  const double ramp_m = (peak * peak - v_end * v_end) / acc;  // both ramps
+  b.drive_s = 2.0 * (peak - v_end) / acc + (peak > 1e-12 ? std::max(0.0, b.distance_m - ramp_m) / peak : 0.0);
+  b.turn_rad = std::abs(angle_diff(r.to_heading_rad, r.from.yaw_rad));
+  if (r.allow_reverse_entry) b.turn_rad = std::min(b.turn_rad, std::abs(angle_diff(r.to_heading_rad + kPi, r.from.yaw_rad)));
+  b.turn_s = turn_lower_bound_s(b.turn_rad, model);
+  b.time_s = std::max(b.drive_s, b.turn_s);
+  return b;
 }
 
 double headland_depth_m(const Pose2& from, const Maneuver& m, const Geometry& g) {

@@ -7,6 +7,7 @@
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -340,10 +341,17 @@ py::dict candidate_dict(const planner::Candidate& c) {
 py::dict report_dict(const pipeline::PreparedField& field, const pipeline::FieldPlan& r, const planner::MotionLimits& limits,
                      double planning_s) {
   const planner::Plan& plan = r.plan;
+  const planner::MotionModel model(field.vehicle, limits);
+  const std::vector<pipeline::TransitionTiming> timings = pipeline::lane_transition_timings(plan, model);
   py::dict d;
   py::list transitions;
-  for (const planner::PlannedTransition& pt : plan.transitions) {
+  for (std::size_t i = 0; i < plan.transitions.size(); ++i) {
+    const planner::PlannedTransition& pt = plan.transitions[i];
     py::dict t;
+    // As driven, against the kinematic lower bound (lane-to-lane transitions only).
+    const auto timing = std::find_if(timings.begin(), timings.end(), [&](const pipeline::TransitionTiming& x) { return x.index == i; });
+    t["driven_s"] = timing != timings.end() ? py::object(py::float_(timing->driven_s)) : py::object(py::none());
+    t["lower_bound_s"] = timing != timings.end() ? py::object(py::float_(timing->bound.time_s)) : py::object(py::none());
     t["from"] = pt.from;
     t["to"] = pt.to;
     t["into_corridor"] = pt.into_corridor;
@@ -382,6 +390,15 @@ py::dict report_dict(const pipeline::PreparedField& field, const pipeline::Field
   rev["policy"] = describe_with_origin(plan.driving);
   rev["cost_s_per_m"] = plan.driving.reverse_cost_s_per_m;
   d["reversing"] = rev;
+  const pipeline::TimingTotals lt = pipeline::totals(timings);
+  py::dict bound;
+  bound["count"] = lt.count;
+  bound["planned_s"] = lt.time_s;
+  bound["driven_s"] = lt.driven_s;
+  bound["lower_bound_s"] = lt.bound_s;
+  bound["ratio"] = lt.ratio();
+  bound["worst_ratio"] = lt.worst_ratio;
+  d["lane_transitions"] = bound;
   d["ompl_collision_checks"] = plan.ompl_collision_checks;
   d["planning_s"] = planning_s;
   d["smoothing"] = r.smoothing ? py::object(smoothing_dict(*r.smoothing)) : py::object(py::none());
@@ -389,7 +406,7 @@ py::dict report_dict(const pipeline::PreparedField& field, const pipeline::Field
   d["path"] = stats_dict(r.smoothing ? r.smoothing->after : pipeline::path_stats(field, plan.trajectory, limits));
   d["explanation"] = pipeline::explain(plan);
   d["summary"] = (r.smoothing ? pipeline::smoothing_report(*r.smoothing, false) : std::string()) +
-                 pipeline::summary(plan, field.layout, planning_s);
+                 pipeline::summary(plan, field.layout, model, planning_s);
   return d;
 }
 

@@ -43,6 +43,14 @@ TransitionRequest adjacent(double spacing) {
   return {{0.0, 0.0, 0.0}, {0.0, spacing}, kPi, true, "a -> b"};
 }
 
+// The request with the run-outs the checker finds out of both lanes.
+TransitionRequest with_runouts(TransitionRequest r, const FootprintChecker& checker) {
+  const RunOuts e = runout_depths(checker, r);
+  r.exit_clear_m = e.exit_m;
+  r.entry_clear_m = e.entry_m;
+  return r;
+}
+
 TEST(Transition, EveryCandidateEndsExactlyAtTheNextLane) {
   const MotionModel model(test::paper_prototype(), {});
   for (double spacing : {0.5, 0.75, 1.0, 2.4}) {
@@ -62,12 +70,7 @@ TEST(Transition, TheFastestFreeCandidateWinsAndEachFamilyIsTried) {
   const MotionModel model(test::paper_prototype(), {});
   const maps::DistanceField df(headland(3.0, 1.0, 0.42));
   const FootprintChecker checker(df, model.profile().geometry, 0.0);
-  TransitionRequest r = adjacent(1.0);
-  {
-    const RunOuts e = runout_depths(checker, r);
-    r.exit_clear_m = e.exit_m;
-    r.entry_clear_m = e.entry_m;
-  }
+  const TransitionRequest r = with_runouts(adjacent(1.0), checker);
   const TransitionPlan plan = plan_transition(r, model, &checker, {});
   ASSERT_TRUE(plan.chosen.has_value()) << plan.reason;
   const Candidate& best = plan.candidates[*plan.chosen];
@@ -105,10 +108,7 @@ TEST(Transition, CurveHeadroomWidensTheCurvesWhereTheyFit) {
   const auto curves_only = [&](double depth_m, double spacing_m) {
     const maps::DistanceField df(headland(depth_m, spacing_m, 0.42));
     const FootprintChecker checker(df, model.profile().geometry, 0.0);
-    TransitionRequest r = adjacent(spacing_m);
-    const RunOuts e = runout_depths(checker, r);
-    r.exit_clear_m = e.exit_m;
-    r.entry_clear_m = e.entry_m;
+    TransitionRequest r = with_runouts(adjacent(spacing_m), checker);
     return plan_transition(r, model, &checker, o);
   };
   const TransitionPlan open = curves_only(4.0, 2.4);
@@ -141,12 +141,7 @@ TEST(Transition, CrabAndPivotTurnWithinLittleMoreThanTheBodyLength) {
   const MotionModel model(test::paper_prototype(), {});
   const maps::DistanceField df(headland(5.0, 1.0, 0.42));
   const FootprintChecker checker(df, model.profile().geometry, 0.0);
-  TransitionRequest r = adjacent(1.0);
-  {
-    const RunOuts e = runout_depths(checker, r);
-    r.exit_clear_m = e.exit_m;
-    r.entry_clear_m = e.entry_m;
-  }
+  const TransitionRequest r = with_runouts(adjacent(1.0), checker);
   const TransitionPlan plan = plan_transition(r, model, &checker, {});
   double best_depth = 1e9;
   for (const Candidate& c : plan.candidates) {
@@ -168,12 +163,7 @@ TEST(Transition, ABlockedHeadlandFallsBackToOmplAndStaysFree) {
   }
   const maps::DistanceField df(grid);
   const FootprintChecker checker(df, model.profile().geometry, 0.0);
-  TransitionRequest r = adjacent(2.4);
-  {
-    const RunOuts e = runout_depths(checker, r);
-    r.exit_clear_m = e.exit_m;
-    r.entry_clear_m = e.entry_m;
-  }
+  const TransitionRequest r = with_runouts(adjacent(2.4), checker);
   TransitionOptions o;
   o.ompl_collision_checks = 200000;
   const TransitionPlan plan = plan_transition(r, model, &checker, o);
@@ -212,6 +202,63 @@ TEST(Transition, HeadlandModesRestrictTheFamilies) {
   }
   EXPECT_EQ(parse_headland_mode("auto"), HeadlandMode::automatic);
   EXPECT_FALSE(parse_headland_mode("fly").has_value());
+}
+
+}  // namespace
+}  // namespace rowpilot::planner
+
+namespace rowpilot::planner {
+namespace {
+
+// The kinematic lower bound is a bound: no candidate of any family, at any
+// spacing or headland depth, planned from rest or with rolling joins, is
+// faster; and its parts are what they say: the distance out, across and
+// in, and no turn for a crab into a lane entered reversed.
+TEST(TransitionBound, NoCandidateBeatsIt) {
+  for (const bool rolling : {false, true}) {
+    MotionLimits limits;
+    limits.rolling_joins = rolling;
+    const MotionModel model(test::paper_prototype(), limits);
+    for (const double spacing : {0.5, 0.75, 1.0, 1.8, 3.0}) {
+      for (const double depth : {2.0, 4.0}) {
+        const maps::DistanceField df(headland(depth, spacing, 0.42));
+        const FootprintChecker checker(df, model.profile().geometry, 0.0);
+        TransitionRequest r = with_runouts(adjacent(spacing), checker);
+        const TransitionBound b = transition_lower_bound(r, model, 1.0);
+        EXPECT_NEAR(b.distance_m, *r.exit_clear_m + spacing + *r.entry_clear_m, 1e-9);
+        EXPECT_DOUBLE_EQ(b.turn_rad, 0.0);  // it may enter reversed: a crab shift keeps the heading
+        r.allow_reverse_entry = false;
+        const TransitionBound forwards = transition_lower_bound(r, model, 1.0);
+        EXPECT_NEAR(forwards.turn_rad, kPi, 1e-9);
+        EXPECT_GT(forwards.turn_s, 0.0);
+        EXPECT_GE(forwards.time_s, b.time_s);
+        for (const bool reverse_entry : {true, false}) {
+          r.allow_reverse_entry = reverse_entry;
+          const TransitionPlan plan = plan_transition(r, model, &checker, {});
+          const double bound = transition_lower_bound(r, model, 1.0).time_s;
+          for (const Candidate& c : plan.candidates) {
+            if (!c.feasible) continue;
+            EXPECT_GE(c.time_s, bound) << to_string(c.family) << " " << c.variant << " at " << spacing << " m, depth " << depth;
+          }
+        }
+      }
+    }
+  }
+}
+
+// Lanes in one line (a gap in a row): no turn, and the time is the
+// distance from and back to the lane speed at the fastest speed allowed.
+TEST(TransitionBound, StraightOnIsTheDistanceAtTopSpeed) {
+  TransitionRequest r{{0.0, 0.0, 0.0}, {10.0, 0.0}, 0.0, false, "a -> b"};
+  const TransitionBound capped = transition_lower_bound(r, MotionModel(test::paper_prototype(), {}), 1.0);
+  EXPECT_DOUBLE_EQ(capped.turn_rad, 0.0);
+  EXPECT_NEAR(capped.distance_m, 10.0, 1e-12);
+  EXPECT_NEAR(capped.time_s, 10.0, 1e-9);  // the default 1 m/s transition speed, already the lane speed
+  MotionLimits uncapped;
+  uncapped.transition_speed_mps = 20.0;
+  const TransitionBound b = transition_lower_bound(r, MotionModel(test::paper_prototype(), uncapped), 1.0);
+  // 3.5 m/s (crab) from and to 1 m/s at 2 m/s^2: 1.25 s and 2.8125 m each way, 4.375 m at the top.
+  EXPECT_NEAR(b.time_s, 2 * 1.25 + 4.375 / 3.5, 1e-9);
 }
 
 }  // namespace

@@ -134,6 +134,16 @@ def test_the_vineyards_plan_and_summary_are_the_clis(vineyard, tmp_path):
         assert tr["modes"] and set(tr["modes"]) <= {"counter-phase", "crab", "pivot"}
         assert all(c["why_not"] for c in tr["candidates"] if not c["feasible"])
     assert "transition 1: start -> " in r.explanation
+    # The lane-to-lane transitions as driven, each no faster than its kinematic lower bound.
+    timed = [tr for tr in r.transitions if tr["driven_s"] is not None]
+    lt = r.lane_transitions
+    assert lt["count"] == len(timed) == r.lanes_total - 1
+    assert all(tr["time_s"] >= tr["lower_bound_s"] > 0 and tr["driven_s"] > 0 for tr in timed)
+    assert lt["planned_s"] == pytest.approx(sum(tr["time_s"] for tr in timed))
+    assert lt["driven_s"] == pytest.approx(sum(tr["driven_s"] for tr in timed))
+    assert lt["lower_bound_s"] == pytest.approx(sum(tr["lower_bound_s"] for tr in timed))
+    assert 1.0 <= lt["ratio"] <= lt["worst_ratio"]
+    assert "x their kinematic lower bound" in r.summary
 
 
 def test_smooth_is_the_clis_smooth(example, tmp_path):

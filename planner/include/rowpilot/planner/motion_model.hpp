@@ -101,7 +101,14 @@ struct RestToRest {
 
 struct MotionLimits {
   double max_lateral_accel_mps2 = 1.0;  // bounds the speed on arcs: v <= sqrt(a * R)
-  double transition_speed_mps = 1.0;    // top speed in headland transitions (the mode limits cap it too)
+  // A cap of its own on the speed in headland transitions, below which the
+  // mode's limit, the lateral acceleration on arcs, the wheel speed limit
+  // and (in the smoother's timing) the steering rate set it. 1 m/s by
+  // default: the tracker's limit, not the robot's. Under the benchmark's
+  // base condition (2 cm pose noise, 50 ms latency) the default tracker
+  // (4ws) loses the vineyard's plan at 1.5 m/s and finishes it at 1 m/s
+  // (docs/planner.md, "Motion model").
+  double transition_speed_mps = 1.0;
   // The plan will be smoothed: a maneuver's cost assumes the robot rolls
   // through the joints the smoother blends (MotionModel::cost).
   bool rolling_joins = false;

@@ -167,6 +167,29 @@ struct TransitionPlan {
 // The cheapest analytic time, without collision checks, for ordering lanes.
 [[nodiscard]] double estimate_transition_time(const TransitionRequest& request, const MotionModel& model, HeadlandMode mode);
 
+// What no maneuver can beat, to judge a transition by (docs/planner.md,
+// "Kinematic lower bound"): the robot drives straight out of the exit lane by
+// its run-out (exit_clear_m), in a straight line to the point that run-out
+// before the next lane's entry, and straight in, at the fastest speed any
+// mode has (the transition speed, the mode limits and the wheel speed
+// limit), accelerating at the drive's limit from and back to `end_speed_mps`
+// (the lane speed); and it turns the heading change it needs (none when it
+// may enter reversed and the lanes are antiparallel) as fast as any motion
+// can from straight wheels back to straight wheels: on the spot (re-steering
+// at rest, the pivot at its rate and acceleration), or rolling, the yaw rate
+// sqrt(a_lat k) at curvature k, the curvature ramped as fast as the
+// steering rate allows. The bound is the larger of the two times; it
+// ignores the geometry a turn must fit (the lanes' spacing) and the drive's
+// acceleration in a turn, so it is low.
+struct TransitionBound {
+  double time_s = 0.0;
+  double distance_m = 0.0;  // out, across, in
+  double turn_rad = 0.0;    // the heading change it needs
+  double drive_s = 0.0;     // the distance at top speed
+  double turn_s = 0.0;      // the turn at the top yaw rate
+};
+[[nodiscard]] TransitionBound transition_lower_bound(const TransitionRequest& request, const MotionModel& model, double end_speed_mps);
+
 // Headland depth the footprint reaches beyond the line through `from`
 // perpendicular to its heading, along a maneuver.
 [[nodiscard]] double headland_depth_m(const Pose2& from, const Maneuver& m, const Geometry& geometry);
