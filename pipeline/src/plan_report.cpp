@@ -131,7 +131,8 @@ std::vector<TransitionTiming> lane_transition_timings(const Plan& plan, const pl
     if (j == stretches.size()) continue;
     const bool through_corridor = pt.into_corridor || (i > 0 && plan.transitions[i - 1].into_corridor);
     if (!through_corridor) next = j + 1;
-    const bool lane_to_lane = pt.from_lane && pt.to_lane && !pt.retrace_lane && !through_corridor && pt.from.find('(') == std::string::npos;
+    // A cursor backed out of or turned round in a lane is an out-and-back visit: retrace_lane is set.
+    const bool lane_to_lane = pt.from_lane && pt.to_lane && !pt.retrace_lane && !through_corridor;
     if (!lane_to_lane || !pt.plan.chosen) continue;
     out.push_back({i, pt.plan.candidates[*pt.plan.chosen].time_s, stretches[j].t1 - stretches[j].t0,
                    planner::transition_lower_bound(pt.request, model, lane_speed)});

@@ -153,6 +153,7 @@ std::vector<double> arc_lengths(const Piece& p) {
 // run of two points 2 sin(dtheta/2) / chord (exact on an arc too). Crab
 // runs: 0.
 std::vector<double> curvatures(const Piece& p, const std::vector<double>& s) {
+  (void)s;  // the chords are taken from the poses themselves
   const std::size_t n = p.poses.size();
   std::vector<double> k(n, 0.0);
   if (p.mode == SteeringMode::crab || n < 2) return k;
@@ -172,10 +173,9 @@ std::vector<double> curvatures(const Piece& p, const std::vector<double>& s) {
     // At each end, the curvature with which the first (last) interval turns
     // the heading as much as the poses do, by the trapezoid of the two
     // samples' curvatures (the interval's own as 2 sin(dtheta/2) / chord):
-    // on an arc, exactly the arc's; where the end's neighbour lies on the
-    // end heading (a smoothed run from rest), 0, the wheels turning as the
-    // robot leaves.
-    (void)s;
+    // on an arc (a planned one, or a smoothed run's start held on the
+    // circle tangent to its heading), exactly the arc's; where the end's
+    // neighbour lies on the end heading (a smoothed run coming to rest), 0.
     const auto end = [&](std::size_t a, std::size_t b, std::size_t neighbour) {
       return end_curvature(angle_diff(p.poses[b].yaw_rad, p.poses[a].yaw_rad), seg(p.poses[a], p.poses[b]), k[neighbour]);
     };
@@ -797,7 +797,7 @@ struct Window {
   std::vector<std::optional<double>> corridor;    // per pose: the lane corridor it keeps within
   std::vector<double> speed;                      // per pose: the speed planned there
   // Points held at each end: three on an anchor's path; at rest, at the
-  // start the first point (its heading an EndHeading term: the robot sets
+  // start the first point (its heading a StartHeading term: the robot sets
   // its wheels to the first curvature standing), at the end two, the second
   // to last on the end heading (the wheels straighten over the last interval
   // as the robot comes to rest).
@@ -847,9 +847,10 @@ Piece joined(const std::vector<Part>& parts, const Window& w) {
 
 // Fills the window's path: each part resampled on its own (so every join is
 // a point), and where the window starts or ends at rest its second and
-// second-to-last points placed along the end headings, so that holding two
-// points there holds position and heading. Next to an anchor three points
-// are held, all on the anchor's path: curvature continues from it.
+// second-to-last points placed along the end headings: at the end, holding
+// two points holds position and heading; at the start, the solver's first
+// guess (a StartHeading term holds the heading). Next to an anchor three
+// points are held, all on the anchor's path: curvature continues from it.
 void resample(Window& w, const std::vector<Part>& parts, const SmootherOptions& o, const MotionModel& model) {
   const double transition_speed = std::min(model.limits().transition_speed_mps, model.profile().mode_limits.counter_phase_mps);
   Piece& path = w.path;
