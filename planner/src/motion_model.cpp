@@ -11,10 +11,25 @@ SteeringMode Primitive::mode() const noexcept {
   switch (kind) {
     case PrimitiveKind::arc:
     case PrimitiveKind::straight: return SteeringMode::counter_phase;
-    case PrimitiveKind::crab: return SteeringMode::crab;
+    case PrimitiveKind::crab:
+    case PrimitiveKind::crab_ramp: return SteeringMode::crab;
     case PrimitiveKind::pivot: return SteeringMode::pivot;
   }
   return SteeringMode::counter_phase;
+}
+
+double Primitive::crab_at(double u_m) const noexcept {
+  if (kind != PrimitiveKind::crab_ramp || length_m <= 0.0) return crab_rad;
+  const double x = std::clamp(u_m / length_m, 0.0, 1.0);
+  return crab_rad + (crab_end_rad - crab_rad) * x * x * (3.0 - 2.0 * x);
+}
+
+Primitive end_setting(const Primitive& p) noexcept {
+  if (p.kind != PrimitiveKind::crab_ramp) return p;
+  Primitive q = p;
+  q.kind = PrimitiveKind::crab;
+  q.crab_rad = p.crab_end_rad;
+  return q;
 }
 
 double Maneuver::length_m() const noexcept {
@@ -23,9 +38,33 @@ double Maneuver::length_m() const noexcept {
   return l;
 }
 
+namespace {
+
+// Over a crab ramp the travel direction turns with the crab angle while the
+// heading stays: the displacement is the integral of the travel direction,
+// by Simpson's rule on 32 intervals (the integrand is smooth: exact to well
+// below a micrometre over a ramp's metre or two).
+Vec2 crab_ramp_displacement(const Primitive& p, double heading, double u) {
+  constexpr int kIntervals = 32;
+  const double h = u / kIntervals;
+  Vec2 sum{0.0, 0.0};
+  for (int i = 0; i <= kIntervals; ++i) {
+    const double w = i == 0 || i == kIntervals ? 1.0 : (i % 2 == 1 ? 4.0 : 2.0);
+    const double a = heading + p.crab_at(i * h);
+    sum = sum + Vec2{std::cos(a), std::sin(a)} * w;
+  }
+  return sum * (h / 3.0);
+}
+
+}  // namespace
+
 Pose2 advance(const Pose2& from, const Primitive& p, double u) noexcept {
   const double d = p.direction == DrivingDirection::forward ? 1.0 : -1.0;
   switch (p.kind) {
+    case PrimitiveKind::crab_ramp: {
+      const Vec2 moved = crab_ramp_displacement(p, from.yaw_rad, std::clamp(u, 0.0, p.length_m));
+      return {from.x_m + d * moved.x, from.y_m + d * moved.y, from.yaw_rad};
+    }
     case PrimitiveKind::pivot: return {from.x_m, from.y_m, wrap_to_pi(from.yaw_rad + p.turn_rad * std::clamp(u, 0.0, 1.0))};
     case PrimitiveKind::crab:
     case PrimitiveKind::straight: {
@@ -75,7 +114,8 @@ Twist2 MotionModel::unit_twist(const Primitive& p) noexcept {
     // omega = d heading / dt = curvature * speed (the curvature's sign already holds the direction).
     case PrimitiveKind::arc: return {d, 0.0, p.curvature_1pm};
     case PrimitiveKind::straight: return {d, 0.0, 0.0};
-    case PrimitiveKind::crab: return {d * std::cos(p.crab_rad), d * std::sin(p.crab_rad), 0.0};
+    case PrimitiveKind::crab:
+    case PrimitiveKind::crab_ramp: return {d * std::cos(p.crab_rad), d * std::sin(p.crab_rad), 0.0};  // a ramp: at its start
     case PrimitiveKind::pivot: return {0.0, 0.0, p.turn_rad >= 0.0 ? 1.0 : -1.0};
   }
   return {};
@@ -86,7 +126,8 @@ double MotionModel::top_speed(const Primitive& p) const noexcept {
   double v = 0.0;
   switch (p.kind) {
     case PrimitiveKind::pivot: v = m.pivot_yaw_rate_radps; break;
-    case PrimitiveKind::crab: v = std::min(m.crab_mps, limits_.transition_speed_mps); break;
+    case PrimitiveKind::crab:
+    case PrimitiveKind::crab_ramp: v = std::min(m.crab_mps, limits_.transition_speed_mps); break;
     case PrimitiveKind::straight: v = std::min(m.counter_phase_mps, limits_.transition_speed_mps); break;
     case PrimitiveKind::arc:
       v = std::min({m.counter_phase_mps, limits_.transition_speed_mps,
@@ -99,6 +140,24 @@ double MotionModel::top_speed(const Primitive& p) const noexcept {
   for (Wheel w : kWheels) fastest = std::max(fastest, t.velocity_at(profile_.geometry.wheel_position(w)).norm());
   if (fastest > 0.0) v = std::min(v, profile_.drive.max_speed_mps / fastest);
   return v;
+}
+
+double MotionModel::crab_ramp_length_m(double from_rad, double to_rad) const noexcept {
+  Primitive crab;
+  crab.kind = PrimitiveKind::crab;
+  const double v = top_speed(crab), turn = std::abs(to_rad - from_rad);
+  const SteeringLimits& st = profile_.steering;
+  return 1.1 * v * std::max(1.5 * turn / st.rate_max_radps, std::sqrt(6.0 * turn / st.accel_max_radps2));
+}
+
+Primitive MotionModel::crab_ramp(double from_rad, double to_rad, DrivingDirection direction) const noexcept {
+  Primitive p;
+  p.kind = PrimitiveKind::crab_ramp;
+  p.direction = direction;
+  p.crab_rad = from_rad;
+  p.crab_end_rad = to_rad;
+  p.length_m = crab_ramp_length_m(from_rad, to_rad);
+  return p;
 }
 
 double MotionModel::drive_time_s(const Primitive& p) const noexcept {
@@ -134,7 +193,7 @@ std::optional<MotionModel::Cost> MotionModel::cost(const Maneuver& m) const noex
     c.resteer_s += resteer;
     c.time_s += resteer + drive_time_s(p);
     ++c.stops;
-    wheels = *next;
+    wheels = wheel_angles(end_setting(p), *next).value_or(*next);
   }
   const double back = resteer_time_s(wheels, WheelAngles{});
   c.resteer_s += back;
@@ -143,8 +202,9 @@ std::optional<MotionModel::Cost> MotionModel::cost(const Maneuver& m) const noex
 }
 
 std::optional<MotionModel::Cost> MotionModel::rolling_cost(const Maneuver& m) const noexcept {
-  const auto rolls = [](const Primitive& p) { return p.kind == PrimitiveKind::arc || p.kind == PrimitiveKind::straight; };
+  const auto counter_phase = [](const Primitive& p) { return p.kind == PrimitiveKind::arc || p.kind == PrimitiveKind::straight; };
   const auto forward = [](const Primitive& p) { return p.direction == DrivingDirection::forward; };
+  const auto kept = [&](const WheelAngles& a, const WheelAngles& b) { return resteer_time_s(a, b) < 1e-9; };
   const double a = profile_.drive.max_accel_mps2;
   Cost c;
   WheelAngles wheels{};  // lanes are driven with straight wheels
@@ -154,8 +214,7 @@ std::optional<MotionModel::Cost> MotionModel::rolling_cost(const Maneuver& m) co
     const Primitive& p = m.primitives[i];
     const auto first = wheel_angles(p, wheels);
     if (!first) return std::nullopt;
-    const bool from_lane = i == 0 && rolls(p) && forward(p);
-    if (!rolls(p)) {
+    if (p.kind == PrimitiveKind::pivot) {
       const double resteer = resteer_time_s(wheels, *first);
       c.resteer_s += resteer;
       c.time_s += resteer + drive_time_s(p);
@@ -165,26 +224,36 @@ std::optional<MotionModel::Cost> MotionModel::rolling_cost(const Maneuver& m) co
       ++i;
       continue;
     }
-    // A run of arcs and straights in one direction.
+    // A run in one direction, rolled through from its first primitive to its last.
+    const bool from_lane = i == 0 && forward(p) && (counter_phase(p) || kept(wheels, *first));
+    if (from_lane) {
+      c.time_s += 0.25 * resteer_time_s(wheels, *first);
+    } else {
+      const double resteer = resteer_time_s(wheels, *first);
+      c.resteer_s += resteer;
+      c.time_s += resteer;
+      ++c.stops;
+    }
+    wheels = *first;
     std::size_t j = i;
-    double v_first = top_speed(p), v_last = v_first;
-    for (; j < n && rolls(m.primitives[j]) && m.primitives[j].direction == p.direction; ++j) {
+    const double v_first = top_speed(p);
+    double v_last = v_first;
+    for (;;) {
       const Primitive& q = m.primitives[j];
-      const auto next = wheel_angles(q, wheels);
-      if (!next) return std::nullopt;
-      if (j == i && !from_lane) {
-        const double resteer = resteer_time_s(wheels, *next);
-        c.resteer_s += resteer;
-        c.time_s += resteer;
-        ++c.stops;
-      } else {
-        c.time_s += 0.25 * resteer_time_s(wheels, *next);
-      }
       v_last = top_speed(q);
       if (q.length_m > 0.0 && v_last > 0.0) c.time_s += q.length_m / v_last;
-      wheels = *next;
+      wheels = wheel_angles(end_setting(q), wheels).value_or(wheels);
+      if (++j == n) break;
+      const Primitive& next = m.primitives[j];
+      if (next.kind == PrimitiveKind::pivot || next.direction != q.direction) break;
+      const auto start = wheel_angles(next, wheels);
+      if (!start) return std::nullopt;
+      if (!(counter_phase(q) && counter_phase(next)) && !kept(wheels, *start)) break;
+      c.time_s += 0.25 * resteer_time_s(wheels, *start);
+      wheels = *start;
     }
-    const bool into_lane = j == n && forward(m.primitives[j - 1]);
+    const Primitive& last = m.primitives[j - 1];
+    const bool into_lane = j == n && forward(last) && (counter_phase(last) || kept(wheels, WheelAngles{}));
     if (!from_lane) c.time_s += 0.5 * v_first / a;
     if (!into_lane) c.time_s += 0.5 * v_last / a;
     rolling = into_lane;

@@ -155,7 +155,7 @@ void append_lane(Trajectory& t, const maps::Lane& lane, bool along, bool flipped
     curvature[0] = end_curvature(angle_diff(heading[1], heading[0]), chord(0), curvature[1]);
     curvature[n - 1] = end_curvature(angle_diff(heading[n - 1], heading[n - 2]), chord(n - 2), curvature[n - 2]);
   }
-  if (joined && std::abs(curvature[0] - t.samples.back().curvature_1pm) > 1e-6) {
+  if (joined && std::abs(curvature[0] - t.samples.back().curvature_1pm) >= kSameSettingCurvature_1pm) {
     Primitive onto;
     onto.kind = PrimitiveKind::arc;
     onto.direction = flipped ? DrivingDirection::reverse : DrivingDirection::forward;
@@ -227,7 +227,7 @@ void append_maneuver(Trajectory& t, const Pose2& from, const Maneuver& m, bool f
     const Primitive p = physical(travel, flipped);
     const WheelAngles next = model.wheel_angles(p, wheels).value_or(wheels);
     pause(t, model.resteer_time_s(wheels, next), &p);
-    wheels = next;
+    wheels = model.wheel_angles(end_setting(p), next).value_or(next);
     const bool is_pivot = p.kind == PrimitiveKind::pivot;
     const double total = is_pivot ? std::abs(p.turn_rad) : p.length_m;
     const double reach = std::hypot(0.5 * prof.geometry.footprint_length_m, 0.5 * prof.geometry.footprint_width_m);
@@ -255,7 +255,7 @@ void append_maneuver(Trajectory& t, const Pose2& from, const Maneuver& m, bool f
       } else {
         q.speed_mps = v;
         q.curvature_1pm = p.curvature_1pm;
-        q.crab_rad = p.crab_rad;
+        q.crab_rad = p.crab_at(u);
         q.yaw_rate_radps = v * p.curvature_1pm;
       }
       t.samples.push_back(q);

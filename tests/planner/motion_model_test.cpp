@@ -15,14 +15,17 @@
 namespace rowpilot::planner {
 namespace {
 
-// Euler integration of the body twist in the field frame, 1e5 steps.
+// Euler integration of the body twist in the field frame, 1e5 steps (a
+// crab ramp's twist at each step's crab angle).
 Pose2 integrate(const Pose2& from, const Primitive& p) {
-  const Twist2 tw = MotionModel::unit_twist(p);
   const double total = p.kind == PrimitiveKind::pivot ? std::abs(p.turn_rad) : p.length_m;
   const int n = 100000;
   const double dt = total / n;
   double x = from.x_m, y = from.y_m, h = from.yaw_rad;
   for (int i = 0; i < n; ++i) {
+    Primitive at = p;
+    if (p.kind == PrimitiveKind::crab_ramp) at.crab_rad = p.crab_at((i + 0.5) * dt);
+    const Twist2 tw = MotionModel::unit_twist(at);
     const double hm = h + 0.5 * dt * tw.omega_radps;  // midpoint rule
     x += dt * (tw.vx_mps * std::cos(hm) - tw.vy_mps * std::sin(hm));
     y += dt * (tw.vx_mps * std::sin(hm) + tw.vy_mps * std::cos(hm));
@@ -34,13 +37,14 @@ Pose2 integrate(const Pose2& from, const Primitive& p) {
 TEST(MotionModel, AdvanceAgreesWithIntegratingTheTwist) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  for (int k = 0; k < 200; ++k) {
+  for (int k = 0; k < 250; ++k) {
     Primitive p;
-    p.kind = static_cast<PrimitiveKind>(k % 4);
-    p.direction = k % 8 < 4 ? DrivingDirection::forward : DrivingDirection::reverse;
+    p.kind = static_cast<PrimitiveKind>(k % 5);
+    p.direction = k % 10 < 5 ? DrivingDirection::forward : DrivingDirection::reverse;
     p.length_m = p.kind == PrimitiveKind::pivot ? 0.0 : 0.1 + 3.0 * std::abs(u(rng));
     if (p.kind == PrimitiveKind::arc) p.curvature_1pm = 2.5 * u(rng);
-    if (p.kind == PrimitiveKind::crab) p.crab_rad = 1.0 * u(rng);
+    if (p.kind == PrimitiveKind::crab || p.kind == PrimitiveKind::crab_ramp) p.crab_rad = 1.0 * u(rng);
+    if (p.kind == PrimitiveKind::crab_ramp) p.crab_end_rad = 1.0 * u(rng);
     if (p.kind == PrimitiveKind::pivot) p.turn_rad = 3.0 * u(rng);
     const Pose2 from{5 * u(rng), 5 * u(rng), kPi * u(rng)};
     const Pose2 a = advance(from, p, p.kind == PrimitiveKind::pivot ? 1.0 : p.length_m);
@@ -133,7 +137,57 @@ TEST(MotionModel, RollingJoinsStopOnlyWhereTheRobotMust) {
   const auto c = rolls.cost(Maneuver{{crab}}), d = stops.cost(Maneuver{{crab}});
   ASSERT_TRUE(c && d);
   EXPECT_EQ(c->stops, 1);
-  EXPECT_DOUBLE_EQ(c->time_s, d->time_s);
+  EXPECT_NEAR(c->time_s, d->time_s, 1e-9);
+  // Ramped into and out of, the same crab rolls from the lane and back into
+  // the next: no stop, no re-steer at rest, faster than stopping at each end.
+  const Maneuver ramped{{rolls.crab_ramp(0.0, crab.crab_rad, DrivingDirection::forward), crab,
+                         rolls.crab_ramp(crab.crab_rad, 0.0, DrivingDirection::forward)}};
+  const auto r = rolls.cost(ramped), s = stops.cost(ramped);
+  ASSERT_TRUE(r && s);
+  EXPECT_EQ(r->stops, 0);
+  EXPECT_DOUBLE_EQ(r->resteer_s, 0.0);
+  EXPECT_EQ(s->stops, 3);
+  EXPECT_LT(r->time_s, s->time_s);
+  EXPECT_NEAR(r->time_s, ramped.length_m() / rolls.top_speed(crab), 1e-9);
+  // A jump of the crab angle between two crabs, or a reversal, still stops.
+  Primitive other = crab;
+  other.crab_rad = -crab.crab_rad;
+  const auto jump = rolls.cost(Maneuver{{ramped.primitives[0], crab, other}});
+  ASSERT_TRUE(jump);
+  EXPECT_EQ(jump->stops, 1);
+}
+
+// A crab ramp is what the steering follows at the crab's top speed: from
+// its start angle to its end angle, the rate never beyond the limit, the
+// change of rate between intervals within the acceleration limit, and
+// rate 0 at both ends (it joins straight wheels or a crab without a jump).
+TEST(MotionModel, CrabRampsStayWithinTheSteeringLimits) {
+  const VehicleProfile prof = test::paper_prototype();
+  for (const double speed : {0.5, 1.0, 3.5}) {
+    MotionLimits limits;
+    limits.transition_speed_mps = speed;
+    const MotionModel m(prof, limits);
+    Primitive crab;
+    crab.kind = PrimitiveKind::crab;
+    const double v = m.top_speed(crab);
+    for (const auto& [from, to] : {std::pair{0.0, 1.0}, std::pair{0.3, -0.9}, std::pair{-1.0, 0.0}, std::pair{0.0, 0.05}}) {
+      const Primitive ramp = m.crab_ramp(from, to, DrivingDirection::forward);
+      EXPECT_EQ(ramp.mode(), SteeringMode::crab);
+      EXPECT_DOUBLE_EQ(ramp.crab_at(0.0), from);
+      EXPECT_DOUBLE_EQ(ramp.crab_at(ramp.length_m), to);
+      EXPECT_DOUBLE_EQ(end_setting(ramp).crab_rad, to);
+      const int n = 2000;
+      const double dt = ramp.length_m / v / n;
+      double rate_before = 0.0;
+      for (int i = 0; i < n; ++i) {
+        const double rate = (ramp.crab_at((i + 1) * dt * v) - ramp.crab_at(i * dt * v)) / dt;
+        EXPECT_LE(std::abs(rate), prof.steering.rate_max_radps) << from << " -> " << to << " at " << v << " m/s";
+        EXPECT_LE(std::abs(rate - rate_before) / dt, prof.steering.accel_max_radps2 * 1.001) << from << " -> " << to << " at " << v << " m/s";
+        rate_before = rate;
+      }
+      EXPECT_LT(std::abs(rate_before), 1e-3 * prof.steering.rate_max_radps);
+    }
+  }
 }
 
 }  // namespace

@@ -6,7 +6,11 @@
 //    through the exact kinematics (capabilities.hpp), forwards and in reverse,
 //    and straights (counter-phase at delta = 0);
 //  - crab segments: a translation at a crab angle within the limit, heading
-//    unchanged;
+//    unchanged; and crab ramps, over which the crab angle moves from one
+//    value to another along a smoothstep of the distance (its rate and
+//    acceleration within the steering's at the crab's top speed), so that
+//    the robot rolls from straight wheels into a crab and out of it, or
+//    from one crab angle to another;
 //  - pivot turns on the spot, where the profile allows them.
 //
 // As planned, every joint where the wheels must take other angles, or the
@@ -16,8 +20,10 @@
 // a trapezoidal speed profile. A plan that is to be smoothed
 // (MotionLimits::rolling_joins) is costed as the smoother drives it: arcs
 // and straights in one direction, and the lanes they leave and enter
-// forwards, are rolled through, the wheels turning on the move; only a
-// reversal, a crab segment or a pivot stops the robot.
+// forwards, are rolled through, the wheels turning on the move; so is every
+// joint in one direction where the wheels keep their angles (a crab ramp
+// into or out of a crab, or from straight wheels); a reversal, a pivot or
+// a joint where the wheels would jump stops the robot.
 
 #include <algorithm>
 #include <cmath>
@@ -33,18 +39,33 @@
 
 namespace rowpilot::planner {
 
-enum class PrimitiveKind { arc, straight, crab, pivot };
+// Curvatures closer than this (1/m) are one wheel setting: a radius beyond
+// a kilometre, the wheels within a third of a milliradian of each other. A
+// lane drawn from surveyed points starts and ends straight to within it, so
+// the robot rolls into it from straight wheels without re-steering.
+inline constexpr double kSameSettingCurvature_1pm = 1e-3;
+
+enum class PrimitiveKind { arc, straight, crab, crab_ramp, pivot };
 
 struct Primitive {
   PrimitiveKind kind = PrimitiveKind::straight;
   DrivingDirection direction = DrivingDirection::forward;
   double length_m = 0.0;       // path length (arc, straight, crab); 0 for a pivot
   double curvature_1pm = 0.0;  // arc: d heading / d s, CCW + (its sign includes the direction)
-  double crab_rad = 0.0;       // crab: travel direction relative to the heading when driving forwards
+  double crab_rad = 0.0;       // crab: travel direction relative to the heading when driving forwards; a ramp's at its start
+  double crab_end_rad = 0.0;   // crab ramp: the crab angle at its end
   double turn_rad = 0.0;       // pivot: heading change, CCW +
 
   [[nodiscard]] SteeringMode mode() const noexcept;
+  // The crab angle after `u_m` along the primitive: a ramp's moves from
+  // crab_rad to crab_end_rad along 3x^2 - 2x^3 of x = u / length (its rate
+  // 0 at both ends, at most 1.5 (end - start) / length in the middle).
+  [[nodiscard]] double crab_at(double u_m) const noexcept;
 };
+
+// The primitive whose wheel setting the robot holds at the primitive's end:
+// for a crab ramp, a crab at its end angle; any other primitive itself.
+[[nodiscard]] Primitive end_setting(const Primitive& p) noexcept;
 
 // The primitive whose wheel setting drives a path point of this mode,
 // direction, curvature and crab angle (length and turn unset): what the
@@ -129,6 +150,14 @@ class MotionModel {
   // Top speed of a primitive (m/s; rad/s for a pivot): the mode's limit, the
   // transition speed, the lateral acceleration on an arc, and the wheel speed limit.
   [[nodiscard]] double top_speed(const Primitive& p) const noexcept;
+  // The length of a crab ramp between two crab angles that the steering
+  // follows at the crab's top speed: the ramp's peak rate 1.5 d / L times
+  // the speed within the rate limit, its peak acceleration 6 d / L^2 times
+  // the speed squared within the acceleration limit (d = |to - from|), with
+  // 10 % to spare for the sampling.
+  [[nodiscard]] double crab_ramp_length_m(double from_rad, double to_rad) const noexcept;
+  // A crab ramp from one crab angle to another, that long.
+  [[nodiscard]] Primitive crab_ramp(double from_rad, double to_rad, DrivingDirection direction) const noexcept;
   // Rest-to-rest time of one primitive (trapezoidal profile at max_accel).
   [[nodiscard]] double drive_time_s(const Primitive& p) const noexcept;
   // The wheel angles a primitive needs (flipped as the IK chooses, nearest to `current`).
@@ -139,12 +168,15 @@ class MotionModel {
   // Whole maneuver from straight wheels to straight wheels (how a lane is
   // left and entered): drive times plus every re-steer at rest; nullopt when
   // a primitive has no wheel setting (beyond the limits). With rolling
-  // joins, a run of arcs and straights in one direction costs its length at
-  // each primitive's top speed, plus accelerating from and braking to rest
-  // at an end that stops (one leaving or entering a lane forwards does not),
-  // plus, at each joint it rolls through, a quarter of the time the wheels
-  // need to turn to the next setting at rest (the speed the steering rate
-  // allows there).
+  // joins, a run in one direction costs its length at each primitive's top
+  // speed, plus accelerating from and braking to rest at an end that stops
+  // (one leaving or entering a lane forwards on straight wheels does not),
+  // plus, at each joint between arcs and straights it rolls through, a
+  // quarter of the time the wheels need to turn to the next setting at rest
+  // (the speed the steering rate allows there). A run goes on through every
+  // joint between arcs and straights, and through every joint where the
+  // wheels keep their angles (into, out of and between crab ramps); any
+  // other joint, a reversal or a pivot stops the robot.
   struct Cost {
     double time_s = 0.0;
     double resteer_s = 0.0;  // of which re-steering
