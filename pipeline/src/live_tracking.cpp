@@ -89,7 +89,10 @@ link::SourceStep TrackingSource::next(double t_s) {
   if (r.phase == tracker::TrackerPhase::drive) {
     cross_track_.add(r.reference.cross_track_m);
   }
-  const SteeringMode mode = r.segment < path_->segments().size() ? path_->segments()[r.segment].mode : SteeringMode::counter_phase;
+  // The mode of the stretch driven (informational on the wire): a segment that rolls from straight wheels into a crab changes it on the move.
+  const SteeringMode mode = r.phase == tracker::TrackerPhase::drive ? r.reference.mode
+                            : r.segment < path_->segments().size() ? path_->segments()[r.segment].mode
+                                                                   : SteeringMode::counter_phase;
   const auto wire = link::to_wire_setpoint(mode, r.setpoints, units_, 0);
   if (!wire) {
     // Cannot happen within the profile's limits, which the tracker keeps; stop rather than send nonsense.

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/error.hpp"
@@ -87,31 +88,18 @@ std::vector<Piece> pieces_of(const Trajectory& t) {
       p.pivot = pivot, p.mode = b.mode, p.direction = b.direction, p.kind = b.kind, p.lane_id = b.lane_id;
       p.stop_before = stopped_at_a;
       p.poses.push_back(a.pose());
-      p.crab.push_back(b.crab_rad);
+      // The crab angle at the piece's first pose: the sample's own there (a
+      // crab ramp starts from straight wheels, a crab after a stop from the
+      // angle it re-steered to); a counter-phase piece has none.
+      p.crab.push_back(b.mode == SteeringMode::crab && a.mode == SteeringMode::crab ? a.crab_rad : 0.0);
       out.push_back(std::move(p));
     } else if (stopped_at_a) {
       out.back().stops.push_back(out.back().poses.size() - 1);  // drove through a planned stop
     }
     out.back().poses.push_back(b.pose());
-    out.back().crab.push_back(b.crab_rad);
+    out.back().crab.push_back(b.mode == SteeringMode::crab ? b.crab_rad : 0.0);
   }
   return out;
-}
-
-// Whether the robot can drive from `a` into `b` without stopping, the
-// wheels turning as it rolls: both counter-phase runs in the same direction,
-// meeting in one pose. (A reversal, a pivot or a change of mode stops it.)
-bool linkable(const Piece& a, const Piece& b) {
-  return !a.pivot && !b.pivot && a.mode == SteeringMode::counter_phase && b.mode == SteeringMode::counter_phase &&
-         a.direction == b.direction && same_pose(a.poses.back(), b.poses.front());
-}
-
-// As planned, the robot rolls from one piece into the next where it can and
-// the plan did not stop there.
-void roll_where_planned(std::vector<Piece>& pieces) {
-  for (std::size_t i = 1; i < pieces.size(); ++i) {
-    pieces[i].rolls_in = linkable(pieces[i - 1], pieces[i]) && !pieces[i].stop_before;
-  }
 }
 
 // ---------------------------------------------------------------- geometry
@@ -183,6 +171,38 @@ std::vector<double> curvatures(const Piece& p, const std::vector<double>& s) {
     k[n - 1] = sliver(n - 2, n - 1) ? k[n - 2] : end(n - 2, n - 1, n - 2);
   }
   return k;
+}
+
+// The crab angle of the wheels where a piece starts (or ends): a crab run's
+// own; a counter-phase run's when it is straight there (its end curvature
+// within kSameSettingCurvature_1pm of 0), a crab at 0; none otherwise.
+std::optional<double> crab_at_end(const Piece& p, bool back) {
+  if (p.pivot) return std::nullopt;
+  if (p.mode == SteeringMode::crab) return back ? p.crab.back() : p.crab.front();
+  if (p.mode != SteeringMode::counter_phase) return std::nullopt;
+  const std::vector<double> k = curvatures(p, arc_lengths(p));
+  if (std::abs(back ? k.back() : k.front()) < kSameSettingCurvature_1pm) return 0.0;
+  return std::nullopt;
+}
+
+// Whether the robot can drive from `a` into `b` without stopping: in the
+// same direction, meeting in one pose, and either both counter-phase runs
+// (the wheels turn as it rolls) or with the wheels keeping their angles
+// across the joint (a crab ramp from or to straight wheels, or between crab
+// runs at one angle). A reversal, a pivot or a jump of the wheels stops it.
+bool linkable(const Piece& a, const Piece& b) {
+  if (a.pivot || b.pivot || a.direction != b.direction || !same_pose(a.poses.back(), b.poses.front())) return false;
+  if (a.mode == SteeringMode::counter_phase && b.mode == SteeringMode::counter_phase) return true;
+  const std::optional<double> out = crab_at_end(a, true), in = crab_at_end(b, false);
+  return out && in && std::abs(*out - *in) < 1e-6;
+}
+
+// As planned, the robot rolls from one piece into the next where it can and
+// the plan did not stop there.
+void roll_where_planned(std::vector<Piece>& pieces) {
+  for (std::size_t i = 1; i < pieces.size(); ++i) {
+    pieces[i].rolls_in = linkable(pieces[i - 1], pieces[i]) && !pieces[i].stop_before;
+  }
 }
 
 Primitive primitive_at(const Piece& p, double curvature, double crab) {
@@ -259,15 +279,16 @@ std::vector<double> steering_accels(const std::vector<WheelAngles>& angles, cons
 // steering would accelerate beyond its limit, the speeds around that point
 // are lowered (the steering acceleration there falls with the square of the
 // speed) and the passes run again.
-// `s` and `k`: the drive's arc lengths and curvatures (arc_lengths, curvatures).
-Timing time_run(const Piece& p, const std::vector<double>& s, const std::vector<double>& k, const std::vector<bool>& in_lane,
-                const MotionModel& model, double lane_speed, WheelAngles& wheels, std::vector<WheelAngles>& angles_out) {
-  const std::size_t n = p.poses.size();
+// `s`: the drive's arc lengths; `at`: the wheel setting at each point (its
+// mode, curvature and crab angle: drive_settings).
+Timing time_run(const std::vector<double>& s, const std::vector<Primitive>& at, const std::vector<bool>& in_lane, const MotionModel& model,
+                double lane_speed, WheelAngles& wheels, std::vector<WheelAngles>& angles_out) {
+  const std::size_t n = s.size();
   const VehicleProfile& prof = model.profile();
   std::vector<double> cap(n);
   angles_out.assign(n, wheels);
   for (std::size_t i = 0; i < n; ++i) {
-    const Primitive q = primitive_at(p, k[i], p.crab[i]);
+    const Primitive& q = at[i];
     cap[i] = model.top_speed(q);
     if (in_lane[i]) cap[i] = std::min(cap[i], lane_speed);
     wheels = setting(model, q, wheels);
@@ -331,6 +352,39 @@ struct Drive {
   std::vector<std::size_t> owner;
 };
 
+// Each point's curvature and wheel setting along a drive: the curvatures of
+// each stretch of one mode taken on its own (curvatures(); a crab stretch
+// has none, and a counter-phase one rolls into or out of it straight), and
+// at a joint the earlier piece's setting (where modes meet, the wheels are
+// straight on both sides, within kSameSettingCurvature_1pm).
+std::vector<double> drive_curvatures(const std::vector<Piece>& pieces, const Drive& d) {
+  const Piece& p = d.path;
+  std::vector<double> k(p.poses.size(), 0.0);
+  std::size_t from = 0;
+  while (from + 1 < p.poses.size()) {
+    const SteeringMode mode = pieces[d.owner[from + 1]].mode;
+    std::size_t to = from + 1;
+    while (to + 1 < p.poses.size() && pieces[d.owner[to + 1]].mode == mode) ++to;
+    if (mode == SteeringMode::counter_phase) {
+      Piece stretch = sub_piece(p, from, to);
+      stretch.mode = mode;
+      const std::vector<double> ks = curvatures(stretch, arc_lengths(stretch));
+      // A joint a crab run owns (rolling out of it) keeps its crab setting: no curvature.
+      for (std::size_t i = from; i <= to; ++i) {
+        if (pieces[d.owner[i]].mode == SteeringMode::counter_phase) k[i] = ks[i - from];
+      }
+    }
+    from = to;
+  }
+  return k;
+}
+
+std::vector<Primitive> drive_settings(const std::vector<Piece>& pieces, const Drive& d, const std::vector<double>& k) {
+  std::vector<Primitive> at(k.size());
+  for (std::size_t i = 0; i < k.size(); ++i) at[i] = primitive_at(pieces[d.owner[i]], k[i], d.path.crab[i]);
+  return at;
+}
+
 Drive join_pieces(const std::vector<Piece>& pieces, std::size_t first, std::size_t last) {
   Drive d;
   d.path = pieces[first];
@@ -363,7 +417,7 @@ Trajectory assemble(const Trajectory& like, const std::vector<Piece>& pieces, co
     const Drive d = join_pieces(pieces, first, last);
     const Piece& p = d.path;
     const std::vector<double> s = arc_lengths(p);
-    const std::vector<double> k = curvatures(p, s);
+    const std::vector<double> k = p.pivot ? curvatures(p, s) : drive_curvatures(pieces, d);
     // The re-steer stop before the drive: from the wheels as they are to its first setting.
     const Primitive start_setting = primitive_at(p, k.front(), p.crab.front());
     const WheelAngles target = setting(model, start_setting, wheels);
@@ -391,7 +445,7 @@ Trajectory assemble(const Trajectory& like, const std::vector<Piece>& pieces, co
     std::vector<bool> in_lane(d.owner.size());
     for (std::size_t i = 0; i < in_lane.size(); ++i) in_lane[i] = pieces[d.owner[i]].kind == SegmentKind::lane;
     std::vector<WheelAngles> angles;
-    const Timing tm = time_run(p, s, k, in_lane, model, lane_speed, wheels, angles);
+    const Timing tm = time_run(s, drive_settings(pieces, d, k), in_lane, model, lane_speed, wheels, angles);
     for (std::size_t i = 1; i < p.poses.size(); ++i) {
       const Piece& of = pieces[d.owner[i]];
       TrajectorySample r = q;

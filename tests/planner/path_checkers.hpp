@@ -199,12 +199,41 @@ inline testing::AssertionResult DirectionChangesOnlyAtStops(const planner::Traje
 }
 
 // The steering mode changes only where the robot is at rest (worm gears
-// re-steer standing still).
-inline testing::AssertionResult ModeChangesOnlyAtRest(const planner::Trajectory& t) {
+// re-steer standing still), or where it rolls from one mode into the other
+// on straight wheels: the last sample of the old mode is counter-phase at a
+// curvature within planner::kSameSettingCurvature_1pm of 0, or a crab at 0,
+// and the new mode is counter-phase or crab.
+inline testing::AssertionResult ModeChangesOnlyAtRestOrOnStraightWheels(const planner::Trajectory& t) {
+  const auto rolls = [](SteeringMode m) { return m == SteeringMode::counter_phase || m == SteeringMode::crab; };
   for (std::size_t i = 1; i < t.samples.size(); ++i) {
     const planner::TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
-    if (a.mode != b.mode && (a.speed_mps != 0.0 || a.yaw_rate_radps != 0.0)) {
-      return testing::AssertionFailure() << at(t, i) << ": mode changes from " << to_string(a.mode) << " in motion";
+    if (a.mode == b.mode || (a.speed_mps == 0.0 && a.yaw_rate_radps == 0.0)) continue;
+    const bool straight = (a.mode == SteeringMode::counter_phase && std::abs(a.curvature_1pm) < planner::kSameSettingCurvature_1pm && a.crab_rad == 0.0) ||
+                          (a.mode == SteeringMode::crab && std::abs(a.crab_rad) < 1e-9);
+    if (!straight || !rolls(a.mode) || !rolls(b.mode)) {
+      return testing::AssertionFailure() << at(t, i) << ": mode changes from " << to_string(a.mode) << " in motion (curvature " << a.curvature_1pm
+                                         << " 1/m, crab " << a.crab_rad << " rad)";
+    }
+  }
+  return testing::AssertionSuccess();
+}
+
+// Between consecutive crab samples in motion the robot moves along its crab
+// angle: the chord between them points along the heading plus the mean of
+// their crab angles (plus pi reversing), within `tolerance_rad` (the
+// sampling's accuracy where the angle ramps: the chord follows the mean of
+// the travel direction over the interval, the samples its ends).
+inline testing::AssertionResult CrabMovesAlongItsAngle(const planner::Trajectory& t, double tolerance_rad) {
+  for (std::size_t i = 1; i < t.samples.size(); ++i) {
+    const planner::TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
+    if (a.mode != SteeringMode::crab || b.mode != SteeringMode::crab || a.direction != b.direction) continue;
+    const double dx = b.x_m - a.x_m, dy = b.y_m - a.y_m;
+    if (std::hypot(dx, dy) < 1e-6) continue;
+    const double flip = b.direction == planner::DrivingDirection::reverse ? kPi : 0.0;
+    const double want = a.heading_rad + 0.5 * (a.crab_rad + b.crab_rad) + flip;
+    const double off = angle_diff(std::atan2(dy, dx), want);
+    if (std::abs(off) > tolerance_rad) {
+      return testing::AssertionFailure() << at(t, i) << ": moves " << off << " rad off its crab angles (" << a.crab_rad << ", " << b.crab_rad << ")";
     }
   }
   return testing::AssertionSuccess();

@@ -238,7 +238,8 @@ void check_plan(const maps::Field& field, const maps::FieldLayout& layout, const
     // backwards, no transition reversing more than 3 m in one go.
     EXPECT_EQ(plan.driving.reverse, ReverseUse::transitions);
     EXPECT_TRUE(test::KeepsTheReversePolicy(*t, plan.driving));
-    EXPECT_TRUE(test::ModeChangesOnlyAtRest(*t));
+    EXPECT_TRUE(test::ModeChangesOnlyAtRestOrOnStraightWheels(*t));
+    EXPECT_TRUE(test::CrabMovesAlongItsAngle(*t, 0.01));
     EXPECT_TRUE(test::TimingConsistent(*t, 0.02));
     EXPECT_TRUE(test::HeadingsAgreeWithCurvature(*t, 5e-3, 0.05));
     // A plan from a start returns to it, unless it says it cannot: then,

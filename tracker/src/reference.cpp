@@ -51,7 +51,8 @@ PathPoint PathReference::at(std::size_t k, std::size_t i, double f) const noexce
   p.point = {a.x_m + f * (b.x_m - a.x_m), a.y_m + f * (b.y_m - a.y_m)};
   p.heading_rad = wrap_to_pi(a.heading_rad + f * angle_diff(b.heading_rad, a.heading_rad));
   p.curvature_1pm = b.curvature_1pm;
-  p.crab_rad = b.crab_rad;
+  p.crab_rad = a.crab_rad + f * (b.crab_rad - a.crab_rad);
+  p.mode = b.mode;
   p.speed_mps = a.speed_mps + f * (b.speed_mps - a.speed_mps);
   p.lane_id = b.lane_id;
   p.kind = b.kind;

@@ -29,8 +29,9 @@ struct PathPoint {
   double heading_rad = 0.0;  // the planned body heading there
   double travel_rad = 0.0;   // direction of travel (heading, + crab, + pi reversing)
   double curvature_1pm = 0.0;
-  double crab_rad = 0.0;
+  double crab_rad = 0.0;     // interpolated between the samples (it moves along a crab ramp)
   double speed_mps = 0.0;
+  SteeringMode mode = SteeringMode::counter_phase;  // the next sample's (a rolled joint changes it on the move)
   int lane_id = -1;
   planner::SegmentKind kind = planner::SegmentKind::lane;
   double cross_track_m = 0.0;  // signed: + when the pose is left of the travel direction
