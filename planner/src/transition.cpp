@@ -109,10 +109,83 @@ std::string runout_text(const std::pair<double, double>& e) {
   return "run-out " + fixed(e.first, 2) + "/" + fixed(e.second, 2) + " m";
 }
 
+// ---------------------------------------------------------------- crab joins that roll
+//
+// A crab maneuver rolls from straight wheels into its crab angle and back
+// over crab ramps (MotionModel::crab_ramp), so that the robot need not stop
+// where the wheels pass straight. Their geometry in the heading's frame
+// (x along the heading, y to its left):
+
+// Where a ramp from straight wheels to crab angle c ends, from (0, 0).
+Vec2 ramp_offset(const MotionModel& model, double c) {
+  const Primitive ramp = model.crab_ramp(0.0, c, DrivingDirection::forward);
+  return xy(advance({0.0, 0.0, 0.0}, ramp, ramp.length_m));
+}
+
+// A shift sideways by `lateral` with the heading kept: ramp to a crab angle
+// (the limit, or less where the ramps alone shift far enough), crab, ramp
+// back to straight wheels. The ramp back ends as far on as the ramp out,
+// its angles in reverse order: it moves by the same offset.
+struct Shift {
+  double crab_rad = 0.0, leg_m = 0.0, along_m = 0.0;
+};
+Shift crab_shift(const MotionModel& model, double lateral, double cmax) {
+  const double side = lateral >= 0.0 ? 1.0 : -1.0, want = std::abs(lateral);
+  Shift sh;
+  if (want < 1e-9) return sh;
+  double c = cmax;
+  if (2.0 * ramp_offset(model, cmax).y > want) {
+    double lo = 0.0, hi = cmax;  // the ramps' sideways offset grows with the angle they reach
+    for (int it = 0; it < 60; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (2.0 * ramp_offset(model, mid).y > want ? hi : lo) = mid;
+    }
+    c = lo;
+  }
+  const Vec2 r = ramp_offset(model, c);
+  sh.crab_rad = side * c;
+  sh.leg_m = std::max(0.0, (want - 2.0 * r.y) / std::sin(c));
+  sh.along_m = 2.0 * r.x + sh.leg_m * std::cos(c);
+  return sh;
+}
+void push_shift(Maneuver& m, const MotionModel& model, const Shift& sh) {
+  if (std::abs(sh.crab_rad) < 1e-12) return;
+  push_nonzero(m, model.crab_ramp(0.0, sh.crab_rad, DrivingDirection::forward));
+  push_nonzero(m, crab(sh.leg_m, sh.crab_rad, DrivingDirection::forward));
+  push_nonzero(m, model.crab_ramp(sh.crab_rad, 0.0, DrivingDirection::forward));
+}
+
+// An arm: a ramp from straight wheels to crab angle c, then a crab leg at c,
+// reaching `target` (ahead, to one side). The angle that puts the leg's line
+// through the target, by bisection: the steeper the leg, the further it
+// passes to that side. Nothing when even the limit passes short of it.
+struct Arm {
+  double crab_rad = 0.0, leg_m = 0.0;
+};
+std::optional<Arm> crab_arm(const MotionModel& model, Vec2 target, double cmax) {
+  if (target.x <= 0.0) return std::nullopt;
+  const double side = target.y >= 0.0 ? 1.0 : -1.0;
+  if (std::abs(target.y) < 1e-12) return Arm{0.0, target.x};
+  const auto short_of = [&](double c) { return side * dir(side * c).cross(target - ramp_offset(model, side * c)) > 0.0; };
+  if (short_of(cmax)) return std::nullopt;
+  double lo = 0.0, hi = cmax;
+  for (int it = 0; it < 60; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (short_of(mid) ? lo : hi) = mid;
+  }
+  const double c = side * hi;
+  const double leg = dir(c).dot(target - ramp_offset(model, c));
+  if (leg < 0.0) return std::nullopt;
+  return Arm{c, leg};
+}
+
 // Round something straight ahead (a post between two pieces of one lane):
-// crab out sideways at the crab limit, drive past, crab back in, heading
-// kept, all forwards, the next lane entered forwards. The detour's width is
-// tried from 0.5 m to 3 m either side of the entry's line.
+// shift out sideways, drive past, shift back in, heading kept, all forwards,
+// the next lane entered forwards. The detour's width is tried from 0.5 m to
+// 3 m either side of the entry's line, each shift either rolled into and
+// out of (crab ramps: no stop, a longer way) or at the crab limit from
+// straight wheels re-steered at rest (the shortest way, stopping at each
+// end of each shift).
 void dodge_drafts(const TransitionRequest& r, const MotionModel& model, std::vector<Draft>& out) {
   const double h = r.from.yaw_rad;
   const double cmax = 0.97 * model.max_crab_rad();
@@ -121,18 +194,30 @@ void dodge_drafts(const TransitionRequest& r, const MotionModel& model, std::vec
   const Vec2 ab = r.to_point - xy(r.from);
   const double lat = ab.dot(left), lon = ab.dot(fwd);
   if (lon <= 0.0) return;
-  for (const double width : {0.5, 1.0, 1.5, 2.0, 3.0}) {
-    for (const double side : {1.0, -1.0}) {
-      const double out_lat = lat + side * width;  // the detour's line, relative to the exit
-      const double leg1_lon = std::abs(out_lat) / std::tan(cmax), leg2_lon = std::abs(out_lat - lat) / std::tan(cmax);
-      const double past = lon - leg1_lon - leg2_lon;
-      if (past < 0.0) continue;
-      Maneuver m;
-      push_nonzero(m, crab(std::hypot(leg1_lon, out_lat), wrap_to_pi(direction_of(out_lat, leg1_lon)), DrivingDirection::forward));
-      push_nonzero(m, straight(past, DrivingDirection::forward));
-      push_nonzero(m, crab(std::hypot(leg2_lon, lat - out_lat), wrap_to_pi(direction_of(lat - out_lat, leg2_lon)), DrivingDirection::forward));
-      out.push_back({TransitionFamily::crab, "dodge " + fixed(width, 1) + " m to the " + (side > 0 ? "left" : "right") + ", enter forwards", m,
-                     false});
+  for (const bool rolled : {true, false}) {
+    for (const double width : {0.5, 1.0, 1.5, 2.0, 3.0}) {
+      for (const double side : {1.0, -1.0}) {
+        const double out_lat = lat + side * width;  // the detour's line, relative to the exit
+        Maneuver m;
+        if (rolled) {
+          const Shift away = crab_shift(model, out_lat, cmax), back = crab_shift(model, lat - out_lat, cmax);
+          const double past = lon - away.along_m - back.along_m;
+          if (past < 0.0) continue;
+          push_shift(m, model, away);
+          push_nonzero(m, straight(past, DrivingDirection::forward));
+          push_shift(m, model, back);
+        } else {
+          const double leg1_lon = std::abs(out_lat) / std::tan(cmax), leg2_lon = std::abs(out_lat - lat) / std::tan(cmax);
+          const double past = lon - leg1_lon - leg2_lon;
+          if (past < 0.0) continue;
+          push_nonzero(m, crab(std::hypot(leg1_lon, out_lat), wrap_to_pi(direction_of(out_lat, leg1_lon)), DrivingDirection::forward));
+          push_nonzero(m, straight(past, DrivingDirection::forward));
+          push_nonzero(m, crab(std::hypot(leg2_lon, lat - out_lat), wrap_to_pi(direction_of(lat - out_lat, leg2_lon)), DrivingDirection::forward));
+        }
+        out.push_back({TransitionFamily::crab,
+                       "dodge " + fixed(width, 1) + " m to the " + (side > 0 ? "left" : "right") + (rolled ? ", rolled" : "") + ", enter forwards", m,
+                       false});
+      }
     }
   }
 }
@@ -147,23 +232,45 @@ void crab_drafts(const TransitionRequest& r, const MotionModel& model, double ma
   const double cmax = 0.97 * model.max_crab_rad();
   if (cmax < deg_to_rad(5.0)) return;
   const Vec2 fwd = dir(h), left = dir(h + kPi / 2);
+  const auto frame = [&](Vec2 v) { return Vec2{v.dot(fwd), v.dot(left)}; };
   for (const auto& e : runouts(r, model, margin)) {
     const Vec2 a = xy(r.from) + fwd * e.first;     // out of the exit lane
     const Vec2 b = r.to_point + fwd * e.second;    // out of the entry lane (its outward direction is the exit heading)
-    const Vec2 ab = b - a;
-    const double lat = ab.dot(left), lon = ab.dot(fwd);
-    // The V's apex: half the shift on each leg, deep enough for both crab angles to stay within the limit.
-    const double reach = 0.5 * std::abs(lat) / std::tan(cmax);
-    const double apex_lon = std::max(0.0, lon) + reach;
-    const Vec2 apex = a + fwd * apex_lon + left * (0.5 * lat);
-    const Vec2 leg1 = apex - a, leg2 = b - apex;
+    const Vec2 ab = frame(b - a);
+    const double reach = 0.5 * std::abs(ab.y) / std::tan(cmax);
+    // Straight legs from straight wheels re-steered at rest: the V's apex
+    // half the shift across, deep enough for both crab angles to stay
+    // within the limit (the shallowest V).
+    {
+      const Vec2 apex = a + fwd * (std::max(0.0, ab.x) + reach) + left * (0.5 * ab.y);
+      const Vec2 leg1 = apex - a, leg2 = b - apex;
+      Maneuver m;
+      push_nonzero(m, straight(e.first, DrivingDirection::forward));
+      push_nonzero(m, crab(leg1.norm(), wrap_to_pi(direction_of(leg1.dot(left), leg1.dot(fwd))), DrivingDirection::forward));
+      // Reversing with crab angle c moves along heading + c + pi.
+      push_nonzero(m, crab(leg2.norm(), wrap_to_pi(direction_of(leg2.dot(left), leg2.dot(fwd)) - kPi), DrivingDirection::reverse));
+      push_nonzero(m, straight(e.second, DrivingDirection::reverse));
+      out.push_back({TransitionFamily::crab, "V-shift, " + runout_text(e) + ", enter reversed", m, true});
+    }
+    // Rolled: each arm ramps from straight wheels, out of the exit forwards
+    // and, driven back in reverse, into the entry; the apex at the first
+    // depth (in 5 cm steps from the shallowest V's) both arms reach.
+    std::optional<Arm> out_arm, in_arm;
+    for (int step = 0; step <= 200 && !(out_arm && in_arm); ++step) {
+      const Vec2 apex{std::max(0.0, ab.x) + reach + 0.05 * step, 0.5 * ab.y};
+      out_arm = crab_arm(model, apex, cmax);
+      in_arm = crab_arm(model, apex - ab, cmax);
+    }
+    if (!out_arm || !in_arm) continue;
     Maneuver m;
     push_nonzero(m, straight(e.first, DrivingDirection::forward));
-    push_nonzero(m, crab(leg1.norm(), wrap_to_pi(direction_of(leg1.dot(left), leg1.dot(fwd))), DrivingDirection::forward));
-    // Reversing with crab angle c moves along heading + c + pi.
-    push_nonzero(m, crab(leg2.norm(), wrap_to_pi(direction_of(leg2.dot(left), leg2.dot(fwd)) - kPi), DrivingDirection::reverse));
+    push_nonzero(m, model.crab_ramp(0.0, out_arm->crab_rad, DrivingDirection::forward));
+    push_nonzero(m, crab(out_arm->leg_m, out_arm->crab_rad, DrivingDirection::forward));
+    // Reversing with crab angle c moves along heading + c + pi: back down the entry's arm.
+    push_nonzero(m, crab(in_arm->leg_m, in_arm->crab_rad, DrivingDirection::reverse));
+    push_nonzero(m, model.crab_ramp(in_arm->crab_rad, 0.0, DrivingDirection::reverse));
     push_nonzero(m, straight(e.second, DrivingDirection::reverse));
-    out.push_back({TransitionFamily::crab, "V-shift, " + runout_text(e) + ", enter reversed", m, true});
+    out.push_back({TransitionFamily::crab, "V-shift, rolled, " + runout_text(e) + ", enter reversed", m, true});
   }
 }
 

@@ -149,6 +149,7 @@ TEST(Smoother, TheSteeringChecksCatchAWheelTurnedTooFast) {
 struct TransitionStops {
   int stops = 0;
   bool reverses = false;
+  bool crab = false;     // drives some of it in crab
   bool transit = false;  // from the start, to the end, or longer than 20 m
 };
 std::vector<TransitionStops> transition_stops(const Trajectory& t) {
@@ -162,6 +163,7 @@ std::vector<TransitionStops> transition_stops(const Trajectory& t) {
     ts.transit = j == q.size() || q[j].lane_id != q[j - 1].lane_id || q[j - 1].s_m - q[i - 1].s_m > 20.0;
     for (std::size_t k = i; k < j; ++k) {
       if (q[k].direction == DrivingDirection::reverse) ts.reverses = true;
+      if (q[k].mode == SteeringMode::crab) ts.crab = true;
       const bool rest = q[k].speed_mps == 0.0 && q[k].yaw_rate_radps == 0.0, was_moving = q[k - 1].speed_mps > 0.0 || q[k - 1].yaw_rate_radps != 0.0;
       if (rest && was_moving) ++ts.stops;
     }
@@ -184,9 +186,10 @@ struct AsPlanned {
   pipeline::PreparedField field;
   pipeline::FieldPlan plan;
 };
-AsPlanned plan_as_the_cli(const std::string& example, const DrivingPolicy& policy) {
+AsPlanned plan_as_the_cli(const std::string& example, const DrivingPolicy& policy, HeadlandMode mode = HeadlandMode::automatic) {
   AsPlanned p;
   p.job.plan.driving = policy;
+  p.job.plan.transition.mode = mode;
   p.field = pipeline::prepare_field(test::source_path("examples/fields/" + example), p.vehicle);
   p.plan = pipeline::plan_field(p.field, p.job);
   return p;
@@ -218,6 +221,41 @@ TEST(Smoother, TheVineyardRollsThroughEveryLaneToLaneTransition) {
   EXPECT_GT(lane_to_lane, 80);
   ASSERT_TRUE(fp.smoothing.has_value());
   EXPECT_LT(fp.smoothing->after.stops, 20);
+}
+
+// Crab shifts only (V-shifts between lanes driven in opposite directions):
+// where the rolled V is chosen, the robot rolls out of the lane into the
+// crab and out of the crab into the next lane, stopping once, where it
+// reverses at the apex, the crab angle ramped within the steering's rate
+// and acceleration. A V from straight wheels re-steered at rest is
+// shallower and shorter, so it also reverses less; where that wins on the
+// reversing cost it stops at the lane ends too.
+TEST(Smoother, TheVineyardsCrabShiftsStopOnlyToReverse) {
+  const AsPlanned p = plan_as_the_cli("jojos_vineyard.geojson", DrivingPolicy{ReverseUse::anywhere, 3.0}, HeadlandMode::crab);
+  const VehicleProfile& v = p.vehicle;
+  const Trajectory& t = p.plan.plan.trajectory;
+  const MotionModel model(v, p.job.plan.limits);
+  const FootprintChecker loose(*p.field.layout.distance, v.geometry, p.field.layout.clearance_margin_m - 0.01);
+  EXPECT_TRUE(test::EveryLaneCoveredOnce(t, p.field.layout, 0.05));
+  EXPECT_TRUE(test::EverySampleCollisionFree(t, loose));
+  EXPECT_TRUE(test::WithinModeLimits(t, model));
+  EXPECT_TRUE(test::CrabKeepsHeading(t));
+  EXPECT_TRUE(test::CrabMovesAlongItsAngle(t, 0.01));
+  EXPECT_TRUE(test::ModeChangesOnlyAtRestOrOnStraightWheels(t));
+  EXPECT_TRUE(test::TimingConsistent(t, 0.02));
+  EXPECT_TRUE(test::SteeringRateWithinLimit(t, v));
+  EXPECT_TRUE(test::SteeringAccelWithinLimit(t, v));
+  int shifts = 0, rolled = 0;
+  for (const TransitionStops& ts : transition_stops(t)) {
+    if (ts.transit || !ts.crab) continue;
+    ++shifts;
+    EXPECT_TRUE(ts.reverses);
+    EXPECT_GE(ts.stops, 1) << "crab shift " << shifts;
+    EXPECT_LE(ts.stops, 3) << "crab shift " << shifts;
+    rolled += ts.stops == 1 ? 1 : 0;
+  }
+  EXPECT_GT(shifts, 80);
+  EXPECT_GT(rolled, 75);
 }
 
 // The example field's transits (from its entrance, and back to it), under a

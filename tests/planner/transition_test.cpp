@@ -9,8 +9,11 @@
 
 #include <cmath>
 
+#include "path_checkers.hpp"
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/maps/grid.hpp"
+#include "rowpilot/planner/plan.hpp"
+#include "rowpilot/planner/smoother.hpp"
 #include "support/test_data.hpp"
 
 namespace rowpilot::planner {
@@ -173,6 +176,61 @@ TEST(Transition, ABlockedHeadlandFallsBackToOmplAndStaysFree) {
   const Pose2 end = end_pose(r.from, best.maneuver);
   EXPECT_NEAR(end.x_m, 0.0, 1e-6);
   EXPECT_NEAR(end.y_m, 2.4, 1e-6);
+}
+
+// A post between two pieces of one lane: the robot dodges it in crab,
+// rolling out of the first piece into the crab and back onto the line
+// without a stop, the crab angle ramped within the steering's limits, and
+// ends exactly where the second piece starts.
+TEST(Transition, ADodgeRollsRoundAPostWithoutStopping) {
+  MotionLimits rolling;
+  rolling.rolling_joins = true;
+  const MotionModel model(test::paper_prototype(), rolling);
+  maps::GridSpec g;
+  g.origin_m = {-3.0, -4.0};
+  g.resolution_m = 0.05;
+  g.width = 320;
+  g.height = 160;
+  maps::OccupancyGrid grid(g, false);
+  for (int iy = 0; iy < g.height; ++iy) {
+    for (int ix = 0; ix < g.width; ++ix) {
+      const Vec2 c = g.centre(ix, iy);
+      if (std::abs(c.x - 6.0) < 0.2 && std::abs(c.y) < 0.2) grid.set(ix, iy, true);
+    }
+  }
+  const maps::DistanceField df(grid);
+  const FootprintChecker checker(df, model.profile().geometry, 0.05);
+  const TransitionRequest r{{0.0, 0.0, 0.0}, {12.0, 0.0}, 0.0, false, "a -> b"};
+  TransitionOptions o;
+  o.mode = HeadlandMode::crab;
+  const TransitionPlan plan = plan_transition(r, model, &checker, o);
+  ASSERT_TRUE(plan.chosen.has_value()) << plan.reason;
+  const Candidate& best = plan.candidates[*plan.chosen];
+  EXPECT_THAT(best.variant, HasSubstr("dodge"));
+  EXPECT_EQ(best.stops, 0);
+  const Pose2 end = end_pose(r.from, best.maneuver);
+  EXPECT_NEAR(end.x_m, 12.0, 1e-6);
+  EXPECT_NEAR(end.y_m, 0.0, 1e-6);
+  EXPECT_NEAR(end.yaw_rad, 0.0, 1e-12);
+  // Every joint keeps the wheels' crab angle, from straight wheels to straight wheels.
+  double crab = 0.0;
+  for (const Primitive& p : best.maneuver.primitives) {
+    EXPECT_NEAR(p.kind == PrimitiveKind::straight ? 0.0 : p.crab_at(0.0), crab, 1e-12);
+    crab = p.kind == PrimitiveKind::straight ? 0.0 : end_setting(p).crab_rad;
+    EXPECT_LE(std::abs(crab), model.max_crab_rad());
+  }
+  EXPECT_NEAR(crab, 0.0, 1e-12);
+  // Driven from rest to rest as one drive: no stop inside, the steering within its limits.
+  Trajectory t;
+  append_maneuver(t, r.from, best.maneuver, false, model, 0.1, 0);
+  const Trajectory timed = time_parametrize(t, model, 1.0);
+  for (std::size_t i = 1; i + 1 < timed.samples.size(); ++i) EXPECT_GT(timed.samples[i].speed_mps, 0.0) << test::at(timed, i);
+  EXPECT_TRUE(test::SteeringRateWithinLimit(timed, model.profile()));
+  EXPECT_TRUE(test::SteeringAccelWithinLimit(timed, model.profile()));
+  EXPECT_TRUE(test::CrabMovesAlongItsAngle(timed, 0.01));
+  EXPECT_TRUE(test::ModeChangesOnlyAtRestOrOnStraightWheels(timed));
+  EXPECT_TRUE(test::EverySampleCollisionFree(timed, checker));
+  EXPECT_LT(timed.duration_s(), 1.2 * (best.maneuver.length_m() / model.top_speed(best.maneuver.primitives.front()) + 1.0));
 }
 
 TEST(Transition, AHeadlandTooShallowForEveryFamilyGivesTheReasons) {
