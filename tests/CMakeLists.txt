@@ -69,7 +69,7 @@ target_include_directories(tracker_tests PRIVATE ${PROJECT_SOURCE_DIR}/tracker/s
 set(ROWPILOT_TEST_LIBS rowpilot::firmware_core)
 rowpilot_add_test(firmware_tests firmware/firmware_core_test.cpp)
 if(ROWPILOT_HAVE_FIRMWARE_SIM)
-  set(ROWPILOT_TEST_LIBS rowpilot::firmware_sim rowpilot::link)
+  set(ROWPILOT_TEST_LIBS rowpilot::firmware_sim rowpilot::link rowpilot::firmware_host)
   # Seconds of one core at full load: run alone, so that the pty tests' timing is not disturbed.
   set(ROWPILOT_TEST_SERIAL ON)
   rowpilot_add_test(firmware_loop_tests firmware/avr_in_the_loop_test.cpp)

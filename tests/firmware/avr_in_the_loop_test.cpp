@@ -16,7 +16,12 @@
 #include <array>
 #include <cmath>
 #include <random>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
 
+#include "rowpilot/firmware/emulator.hpp"
 #include "rowpilot/link/protocol/messages.hpp"
 #include "rowpilot/link/wire_units.hpp"
 #include "rowpilot/vehicle_model/kinematics.hpp"
@@ -339,6 +344,126 @@ TEST(FirmwareInTheLoop, HomesEveryAxisOnItsSwitch) {
   ASSERT_TRUE(t2.has_value());
   EXPECT_NE(t2->faults & kFaultNotHomed, 0);
   for (int i = 0; i < 4; ++i) EXPECT_EQ(unhomed.steps(i), 0) << "axis " << i;
+}
+
+}  // namespace
+}  // namespace rowpilot::firmware_sim
+
+namespace rowpilot::firmware_sim {
+namespace {
+
+using namespace link::protocol;
+
+// One host session, the same bytes at the same times, against the
+// emulator (`rowpilot emulate --pty`: the firmware's core on the host) and
+// against the real firmware on simavr, neither with home switches: the
+// fault bits and status of their TELEMETRY go through the same states in
+// the same order, each change within two TELEMETRY periods of the other's
+// (the board receives each frame at the line's pace, a few milliseconds
+// after the emulator). The session: boot, CONFIG, a stream of SETPOINTs,
+// a STOP, silence until the watchdog, a SETPOINT whose validity runs out,
+// the watchdog again, HEARTBEATs (which do not clear it), a SETPOINT.
+struct State {
+  std::uint16_t faults = 0;
+  std::uint8_t status = 0;
+  std::uint32_t since_ms = 0;
+  bool operator==(const State& o) const { return faults == o.faults && status == o.status; }
+};
+
+std::vector<State> changes(const std::vector<Telemetry>& telemetry) {
+  std::vector<State> out;
+  for (const Telemetry& t : telemetry) {
+    const State s{t.faults, t.status, t.time_ms};
+    if (out.empty() || !(out.back() == s)) out.push_back(s);
+  }
+  return out;
+}
+
+TEST(FirmwareInTheLoop, TheEmulatorReportsTheFaultsTheFirmwareReports) {
+  const VehicleProfile p = test::paper_prototype();
+  const FirmwareUnits units(p);
+  std::vector<std::pair<std::uint32_t, Frame>> script;
+  std::uint16_t seq = 0;
+  const auto at = [&](std::uint32_t ms, const auto& m) { script.emplace_back(ms, to_frame(m, seq++)); };
+  Setpoint sp;
+  for (int i = 0; i < 4; ++i) sp.speed_counts_x16[i] = static_cast<std::int16_t>(units.speed_to_counts_per_tick_fixed(0.3));
+  sp.valid_ms = 100;
+  at(100, link::to_wire_config(p, 200));
+  for (std::uint32_t t = 200; t < 600; t += 20) at(t, sp);
+  at(600, Stop{StopReason::user});
+  Setpoint brief = sp;
+  brief.valid_ms = 50;
+  at(1000, brief);
+  for (std::uint32_t t = 1400; t < 1800; t += 100) at(t, Heartbeat{t});
+  at(1800, sp);
+  constexpr std::uint32_t kEndMs = 2100;
+
+  const auto encoded = [](const Frame& f) {
+    std::vector<std::uint8_t> w(kMaxEncoded);
+    w.resize(encode(f, w.data(), w.size()));
+    return w;
+  };
+  const auto telemetry_of = [](Decoder& d, const std::vector<std::uint8_t>& bytes, std::vector<Telemetry>& out) {
+    for (std::uint8_t b : bytes) {
+      Telemetry t;
+      if (d.feed(b) == DecodeStatus::frame && parse(d.frame(), t)) out.push_back(t);
+    }
+  };
+
+  std::vector<Telemetry> emulated;
+  {
+    firmware::FirmwareEmulator e(p, {}, 0);
+    Decoder d;
+    std::size_t next = 0;
+    for (std::uint32_t t = 1; t <= kEndMs; ++t) {
+      for (; next < script.size() && script[next].first == t; ++next) {
+        const std::vector<std::uint8_t> w = encoded(script[next].second);
+        e.receive(w.data(), w.size(), t);
+      }
+      e.advance(t);
+      telemetry_of(d, e.take_output(), emulated);
+    }
+  }
+  std::vector<Telemetry> real;
+  {
+    AvrBoard board(ROWPILOT_FIRMWARE_ELF, p);
+    Decoder d;
+    double now_ms = 0.0;
+    for (const auto& [ms, frame] : script) {
+      board.run_for((ms - now_ms) * 1e-3);
+      now_ms = ms;
+      const std::vector<std::uint8_t> w = encoded(frame);
+      board.write_uart(w.data(), w.size());
+      telemetry_of(d, board.take_uart_output(), real);
+    }
+    board.run_for((kEndMs - now_ms) * 1e-3);
+    telemetry_of(d, board.take_uart_output(), real);
+  }
+  ASSERT_GT(emulated.size(), 90u);
+  ASSERT_GT(real.size(), 90u);
+  EXPECT_EQ(emulated.front().faults, kFaultConfig | kFaultNotHomed | kFaultWatchdog);
+  const std::vector<State> a = changes(emulated), b = changes(real);
+  const auto show = [](const std::vector<State>& v) {
+    std::ostringstream o;
+    for (const State& x : v) o << " " << x.since_ms << " ms: faults 0x" << std::hex << x.faults << " status 0x" << +x.status << std::dec;
+    return o.str();
+  };
+  ASSERT_EQ(a.size(), b.size()) << "emulator:" << show(a) << "\nfirmware:" << show(b);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].faults, b[i].faults) << "state " << i << "\nemulator:" << show(a) << "\nfirmware:" << show(b);
+    EXPECT_EQ(a[i].status, b[i].status) << "state " << i;
+    EXPECT_NEAR(static_cast<double>(a[i].since_ms), static_cast<double>(b[i].since_ms), 40.0) << "state " << i;
+  }
+  // What the session passes through: stopped, then the watchdog on top; the
+  // validity running out, then the watchdog; "not homed" throughout.
+  const auto has = [&](std::uint16_t faults) {
+    return std::any_of(a.begin(), a.end(), [&](const State& s) { return s.faults == faults; });
+  };
+  EXPECT_TRUE(has(kFaultNotHomed | kFaultStopped));
+  EXPECT_TRUE(has(kFaultNotHomed | kFaultStopped | kFaultWatchdog));
+  EXPECT_TRUE(has(kFaultNotHomed | kFaultExpired));
+  EXPECT_TRUE(has(kFaultNotHomed | kFaultExpired | kFaultWatchdog));
+  for (const State& s : a) EXPECT_NE(s.faults & kFaultNotHomed, 0);
 }
 
 }  // namespace

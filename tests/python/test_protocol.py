@@ -188,7 +188,8 @@ def test_a_host_session_against_the_emulator_in_simulated_time(prototype):
         e.advance(t)
         telemetry += [f for f in d.feed(e.take_output()) if f["type"] == "telemetry"]
     last = telemetry[-1]
-    assert last["faults"] & 0x1F == 0 and protocol.faults(last["faults"]) == []
+    # Without home switches the steering counts from its power-up angle: "not homed" stays, as on the Mega.
+    assert protocol.faults(last["faults"]) == ["not homed"]
     np.testing.assert_allclose(protocol.wheels(prototype, last)[1], speeds[0], rtol=0.05)
     # Silence: the watchdog stops the wheels and says so.
     replies = []

@@ -142,8 +142,6 @@ struct FirmwareEmulator::State {
 FirmwareEmulator::FirmwareEmulator(const VehicleProfile& p, const EmulatorOptions& o, std::uint32_t now_ms)
     : s_(std::make_unique<State>(p, o)) {
   s_->now_ms = s_->boot_ms = now_ms;
-  // Without home switches the emulated steering knows where it is: homed.
-  if (!o.home_switch_steps) s_->core.set_fault(link::protocol::kFaultNotHomed, false);
   s_->core.poll(0);  // the boot HEARTBEAT
   s_->drain();
 }

@@ -30,8 +30,10 @@ struct EmulatorOptions {
   std::uint32_t heartbeat_period_ms = 1000;
   // Steering home switches: each closes this many steps on the negative side
   // of its axis's power-up position, and the firmware homes after its first
-  // valid CONFIG (as the Mega does with its homing jumper closed). Unset: the
-  // emulated steering starts homed at step 0.
+  // valid CONFIG (as the Mega does with its homing jumper closed). Unset: no
+  // switches, as the Mega with the jumper open: the power-up position is
+  // step 0 and TELEMETRY keeps fault bit 1 "not homed" (the firmware's core
+  // decides every fault bit, here as on the board).
   std::optional<std::array<std::int32_t, 4>> home_switch_steps;
   // The emergency stop pressed at this time (ms since power-up) and held: the
   // firmware's E-stop input (docs/firmware.md). Unset: never pressed.
