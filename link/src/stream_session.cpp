@@ -240,6 +240,10 @@ bool StreamSession::advance_first_telemetry(double now_s, SessionOutput& out) {
   }
   if (stats_.telemetry_received != telemetry_before_) {
     if ((stats_.firmware_faults & kFaultHoming) == 0) {
+      // A board without home switches (or one that homed before): it says which.
+      if ((stats_.firmware_faults & kFaultNotHomed) != 0) {
+        event(now_s, "the steering is not homed: it counts from its power-up angle (fault 'not homed'; no home switches)");
+      }
       ready(now_s);
     } else {
       event(now_s, "the firmware is homing its steering; waiting up to " + std::to_string(o_.homing_timeout_ms) + " ms");
