@@ -28,8 +28,9 @@ PACKAGES=(
   libcairo2-dev fonts-dejavu-core
   # the Mega firmware (avr-gcc, avr-libc), its simulator (simavr) and avrdude to flash a board
   gcc-avr avr-libc binutils-avr simavr libsimavr-dev libelf-dev avrdude
-  # the Python package (pybind11, numpy) and its tests and examples
-  python3-dev pybind11-dev python3-numpy python3-pytest python3-matplotlib
+  # the Python package (pybind11, numpy) and its tests and examples (PyYAML: the
+  # protocol test that reads vehicle profiles from the documents alone)
+  python3-dev pybind11-dev python3-numpy python3-pytest python3-matplotlib python3-yaml
   # tests and benchmarks; clang for the libFuzzer target
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   clang-14 libclang-rt-14-dev
