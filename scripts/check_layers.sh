@@ -5,23 +5,23 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-# folder -> the include prefixes (rowpilot/<prefix>/) its code may use
-declare -A allowed=(
-  [core]="core"
-  [vehicle_model]="core vehicle_model"
-  [maps]="core vehicle_model maps"
-  [planner]="core vehicle_model maps planner"
-  [tracker]="core vehicle_model maps planner tracker"
-  [link/protocol]="link/protocol"
-  [link]="core vehicle_model link"
-  [firmware/core]="link/protocol"
-  [firmware/avr]="link/protocol"
-  [firmware/host]="core vehicle_model link firmware"
-  [firmware/sim]="core vehicle_model link firmware firmware_sim"
-  [pipeline]="core vehicle_model maps planner tracker link pipeline"
-  [cli]="core vehicle_model maps planner tracker link firmware firmware_sim pipeline"
-  [python]="core vehicle_model maps planner tracker link firmware pipeline"
-)
+# folder -> the include prefixes (rowpilot/<prefix>/) its code may use: the
+# rows of ARCHITECTURE.md's "Modules" table, first column the folder, last
+# column the modules in backquotes.
+declare -A allowed=()
+while IFS='|' read -r folder modules; do
+  allowed[$folder]=$modules
+done < <(awk -F'|' '
+  /^## / { in_table = ($0 == "## Modules") }
+  in_table && $2 ~ /^ `[a-z_\/]+\/` $/ {
+    folder = $2; gsub(/[ `]/, "", folder); sub(/\/$/, "", folder)
+    modules = $(NF - 1); gsub(/`/, "", modules); gsub(/^ +| +$/, "", modules)
+    print folder "|" modules
+  }' ARCHITECTURE.md)
+if [[ ${#allowed[@]} == 0 ]]; then
+  echo "check_layers: ARCHITECTURE.md has no \"## Modules\" table to check against" >&2
+  exit 1
+fi
 
 status=0
 # Longest folder first, so link/protocol is matched before link.
