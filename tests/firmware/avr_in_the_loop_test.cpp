@@ -358,9 +358,10 @@ using namespace link::protocol;
 // emulator (`rowpilot emulate --pty`: the firmware's core on the host) and
 // against the real firmware on simavr, neither with home switches: the
 // fault bits and status of their TELEMETRY go through the same states in
-// the same order, each change within two TELEMETRY periods of the other's
-// (the board receives each frame at the line's pace, a few milliseconds
-// after the emulator). The session: boot, CONFIG, a stream of SETPOINTs,
+// the same order, each change within two TELEMETRY periods of the other's,
+// and every TELEMETRY agrees with the other's of the same period or, next
+// to a change, the one beside it (the board receives each frame at the
+// line's pace, a few milliseconds after the emulator). The session: boot, CONFIG, a stream of SETPOINTs,
 // a STOP, silence until the watchdog, a SETPOINT whose validity runs out,
 // the watchdog again, HEARTBEATs (which do not clear it), a SETPOINT.
 struct State {
@@ -453,6 +454,18 @@ TEST(FirmwareInTheLoop, TheEmulatorReportsTheFaultsTheFirmwareReports) {
     EXPECT_EQ(a[i].faults, b[i].faults) << "state " << i << "\nemulator:" << show(a) << "\nfirmware:" << show(b);
     EXPECT_EQ(a[i].status, b[i].status) << "state " << i;
     EXPECT_NEAR(static_cast<double>(a[i].since_ms), static_cast<double>(b[i].since_ms), 40.0) << "state " << i;
+  }
+  // Every TELEMETRY, frame by frame (both send one each 20 ms from power-up):
+  // the same faults and status, or, next to a change, those of the other's
+  // frame before or after (a change seen one period apart).
+  const std::size_t n = std::min(emulated.size(), real.size());
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto same = [&](std::size_t j) {
+      return j < n && emulated[k].faults == real[j].faults && emulated[k].status == real[j].status;
+    };
+    EXPECT_TRUE(same(k) || (k > 0 && same(k - 1)) || same(k + 1))
+        << "TELEMETRY " << k << " at " << emulated[k].time_ms << " ms: the emulator's faults 0x" << std::hex << emulated[k].faults
+        << ", the firmware's 0x" << real[k].faults << std::dec;
   }
   // What the session passes through: stopped, then the watchdog on top; the
   // validity running out, then the watchdog; "not homed" throughout.
