@@ -48,20 +48,39 @@ for preset in ci $([[ ${ROWPILOT_SKIP_ASAN:-0} == 1 ]] || echo asan); do
   fi
 done
 
+# Runs a fuzzer with its whole log in build/fuzz/<name>.log: its last lines
+# when it passes; when it fails, the crash report (from the sanitizer's or
+# libFuzzer's first error line on) and the path of the input that crashed.
+fuzz() {
+  local name=$1 log=build/fuzz/$1.log
+  shift
+  if "$@" > "$log" 2>&1; then
+    tail -n 5 "$log"
+    return 0
+  fi
+  echo "fuzz: $name failed (the whole log: $log); its crash:" >&2
+  if grep -qE '^==[0-9]+==ERROR|deadly signal|runtime error:|^SUMMARY' "$log"; then
+    sed -n -E '/^==[0-9]+==ERROR|deadly signal|runtime error:/,$p' "$log" | head -n 120 >&2
+  else
+    tail -n 60 "$log" >&2
+  fi
+  return 1
+}
+
 stage "fuzz: the wire-protocol decoder, libFuzzer + ASan + UBSan, ${ROWPILOT_FUZZ_SECONDS:-30} s"
 mkdir -p build/fuzz/corpus
 clang++-14 -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
   -I link/protocol/include tests/link/protocol_fuzz.cpp -o build/fuzz/protocol_fuzz
 # Seeded with the documented test vectors; new inputs go to build/fuzz/corpus.
-build/fuzz/protocol_fuzz -max_total_time="${ROWPILOT_FUZZ_SECONDS:-30}" -max_len=512 -print_final_stats=1 \
-  build/fuzz/corpus tests/link/fuzz_corpus 2>&1 | tail -n 5
+fuzz protocol_fuzz build/fuzz/protocol_fuzz -max_total_time="${ROWPILOT_FUZZ_SECONDS:-30}" -max_len=512 -print_final_stats=1 \
+  build/fuzz/corpus tests/link/fuzz_corpus
 
 stage "fuzz: the firmware core (frames, time, encoders, E-stop; its safety invariants), libFuzzer + ASan + UBSan, ${ROWPILOT_FUZZ_SECONDS:-30} s"
 mkdir -p build/fuzz/core_corpus
 clang++-14 -std=c++14 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
   -I link/protocol/include -I firmware/core tests/firmware/firmware_core_fuzz.cpp -o build/fuzz/firmware_core_fuzz
-build/fuzz/firmware_core_fuzz -max_total_time="${ROWPILOT_FUZZ_SECONDS:-30}" -max_len=2048 -print_final_stats=1 \
-  build/fuzz/core_corpus 2>&1 | tail -n 5
+fuzz firmware_core_fuzz build/fuzz/firmware_core_fuzz -max_total_time="${ROWPILOT_FUZZ_SECONDS:-30}" -max_len=2048 -print_final_stats=1 \
+  build/fuzz/core_corpus
 
 stage "fuzz: the field and vehicle loaders and the pose datagrams, libFuzzer + ASan + UBSan, ${ROWPILOT_FUZZ_SECONDS:-30} s each"
 cmake --preset fuzz >/dev/null
@@ -72,14 +91,14 @@ mkdir -p build/fuzz/fields build/fuzz/vehicles build/fuzz/poses
 cp examples/fields/example_local.geojson examples/fields/fields2cover_test.json examples/fields/example_de_nrw.json \
   examples/fields/ee_field_103.wkt examples/fields/TASKDATA.XML build/fuzz/fields/
 cp examples/vehicles/*.yaml build/fuzz/vehicles/
-build/fuzz/bin/field_fuzz -max_total_time="${ROWPILOT_FUZZ_SECONDS:-30}" -max_len=20000 -print_final_stats=1 \
-  build/fuzz/fields 2>&1 | tail -n 5
-build/fuzz/bin/vehicle_fuzz -max_total_time="${ROWPILOT_FUZZ_SECONDS:-30}" -max_len=8192 -print_final_stats=1 \
-  build/fuzz/vehicles 2>&1 | tail -n 5
+fuzz field_fuzz build/fuzz/bin/field_fuzz -max_total_time="${ROWPILOT_FUZZ_SECONDS:-30}" -max_len=20000 -print_final_stats=1 \
+  build/fuzz/fields
+fuzz vehicle_fuzz build/fuzz/bin/vehicle_fuzz -max_total_time="${ROWPILOT_FUZZ_SECONDS:-30}" -max_len=8192 -print_final_stats=1 \
+  build/fuzz/vehicles
 printf '12.503 -3.250 1.5708' > build/fuzz/poses/text
 printf '$GNHDT,30.000,T*18\r\n$GNGGA,123519.00,5100.0000,N,00700.0000,E,4,14,0.7,45.0,M,20.0,M,1.0,0001*66\r\n' > build/fuzz/poses/nmea
-build/fuzz/bin/pose_fuzz -max_total_time="${ROWPILOT_FUZZ_SECONDS:-30}" -max_len=512 -print_final_stats=1 \
-  build/fuzz/poses 2>&1 | tail -n 5
+fuzz pose_fuzz build/fuzz/bin/pose_fuzz -max_total_time="${ROWPILOT_FUZZ_SECONDS:-30}" -max_len=512 -print_final_stats=1 \
+  build/fuzz/poses
 
 stage "benchmarks (build/ci, short run; targets in bench/README.md)"
 build/ci/bin/bench_kinematics --benchmark_min_time=0.2
