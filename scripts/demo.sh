@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Sets up (Debian packages), builds the release preset and runs rowpilot's main
+# Sets up (Debian packages), builds the rowpilot executable (release preset,
+# nothing else: no tests, benchmarks or Python module) and runs rowpilot's main
 # job on the bundled examples: it plans the example field and the real 92-row
 # vineyard for the paper's prototype (every lane, every headland transition
 # with its steering mode, explained for the small field) and draws both to
@@ -11,7 +12,7 @@ cd "$(dirname "$0")/.."
 
 bash scripts/setup.sh
 cmake --preset release >/dev/null
-cmake --build --preset release -j "$(nproc)"
+cmake --build --preset release -j "$(nproc)" --target rowpilot
 
 vehicle=examples/vehicles/paper_prototype.yaml
 set -x
