@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <type_traits>
 
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/maps/footprint.hpp"
@@ -21,6 +22,11 @@ Row straight_row(std::string id, Vec2 a, Vec2 b, double width) {
   r.width_m = width;
   return r;
 }
+
+// The checker keeps a reference to its distance field: built from a
+// temporary it would dangle, so that does not compile.
+static_assert(std::is_constructible_v<FootprintChecker, const DistanceField&, const Geometry&, double>);
+static_assert(!std::is_constructible_v<FootprintChecker, DistanceField&&, const Geometry&, double>);
 
 TEST(LowCrop, DistancesAreTheCanopiesOwn) {
   Row plain = straight_row("plain", {0, 0}, {10, 3}, 0.3);
