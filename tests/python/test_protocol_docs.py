@@ -49,12 +49,17 @@ def cobs(data):
     return bytes(out + bytes([len(block) + 1]) + block) + b"\x00"
 
 
+def units(profile):
+    """docs/protocol.md, Units: steps per radian S and encoder counts per wheel turn C."""
+    sp, enc = profile["stepper"], profile["encoder"]
+    return sp["steps_per_rev"] * sp["microsteps"] * sp["gear_ratio"] / (2 * math.pi), enc["ppr"] * enc["quadrature"] * enc["gear_ratio"]
+
+
 def documented_config(profile, watchdog_ms, seq):
     """The CONFIG frame on the line, from the tables of docs/protocol.md."""
-    st, sp, enc, ctl, drive = profile["steering"], profile["stepper"], profile["encoder"], profile["control"], profile["drive"]
+    st, ctl, drive = profile["steering"], profile["control"], profile["drive"]
     rad = math.pi / 180.0
-    steps_per_rad = sp["steps_per_rev"] * sp["microsteps"] * sp["gear_ratio"] / (2 * math.pi)
-    counts_per_turn = enc["ppr"] * enc["quadrature"] * enc["gear_ratio"]
+    steps_per_rad, counts_per_turn = units(profile)
     u = ctl["tick_hz"] / counts_per_turn * 2 * math.pi * profile["geometry"]["wheel_radius_m"]
     lo = nearest(st["angle_min_deg"] * rad * steps_per_rad)
     hi = nearest(st["angle_max_deg"] * rad * steps_per_rad)
@@ -117,9 +122,8 @@ def test_halves_round_away_from_zero():
 
 def documented_setpoint(profile, mode, angles_rad, speeds_mps, valid_ms, seq):
     """A SETPOINT on the line from SI wheel values, by docs/protocol.md's Units table."""
-    sp, enc, ctl = profile["stepper"], profile["encoder"], profile["control"]
-    steps_per_rad = sp["steps_per_rev"] * sp["microsteps"] * sp["gear_ratio"] / (2 * math.pi)
-    counts_per_turn = enc["ppr"] * enc["quadrature"] * enc["gear_ratio"]
+    ctl = profile["control"]
+    steps_per_rad, counts_per_turn = units(profile)
     r = profile["geometry"]["wheel_radius_m"]
     angles = [nearest(a * steps_per_rad) for a in angles_rad]
     speeds = [nearest(v / r / (2 * math.pi) * counts_per_turn / ctl["tick_hz"] * 16) for v in speeds_mps]
