@@ -195,16 +195,18 @@ void plan_bundled(benchmark::State& state, const char* file) {
     plan = pipeline::plan_field(field, job).plan;
   }
   const Trajectory& t = plan.trajectory;
-  double transitions = 0.0;
+  double transitions = 0.0, transits = 0.0;
   int stops = 0;
   for (std::size_t i = 1; i < t.samples.size(); ++i) {
     const TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
     if (b.kind == SegmentKind::transition) transitions += b.t_s - a.t_s;
+    if (b.kind == SegmentKind::transit) transits += b.t_s - a.t_s;
     if (i + 1 < t.samples.size() && b.speed_mps == 0.0 && b.yaw_rate_radps == 0.0 && (a.speed_mps > 0.0 || a.yaw_rate_radps != 0.0)) ++stops;
   }
   const ReverseStats back = reverse_stats(t);
   state.counters["drive_s"] = t.duration_s();
   state.counters["transitions_s"] = transitions;
+  state.counters["transits_s"] = transits;
   state.counters["stops"] = stops;
   state.counters["reversed_m"] = back.lanes_m + back.transitions_m;
   report_bounds(state, plan, job.plan.limits);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "rowpilot/core/angles.hpp"
 
@@ -121,17 +122,32 @@ Twist2 MotionModel::unit_twist(const Primitive& p) noexcept {
   return {};
 }
 
-double MotionModel::top_speed(const Primitive& p) const noexcept {
+double MotionLimits::speed_cap_mps(SegmentKind kind) const noexcept {
+  switch (kind) {
+    case SegmentKind::lane: break;
+    case SegmentKind::transition: return transition_speed_mps;
+    case SegmentKind::transit: return transit_speed_mps.value_or(std::numeric_limits<double>::infinity());
+  }
+  return std::numeric_limits<double>::infinity();
+}
+
+MotionModel MotionModel::for_transits() const {
+  MotionLimits l = limits_;
+  l.transition_speed_mps = l.speed_cap_mps(SegmentKind::transit);
+  return MotionModel(profile_, l);
+}
+
+double MotionModel::top_speed(const Primitive& p, SegmentKind in) const noexcept {
   const ModeSpeedLimits& m = profile_.mode_limits;
+  const double cap = limits_.speed_cap_mps(in);
   double v = 0.0;
   switch (p.kind) {
     case PrimitiveKind::pivot: v = m.pivot_yaw_rate_radps; break;
     case PrimitiveKind::crab:
-    case PrimitiveKind::crab_ramp: v = std::min(m.crab_mps, limits_.transition_speed_mps); break;
-    case PrimitiveKind::straight: v = std::min(m.counter_phase_mps, limits_.transition_speed_mps); break;
+    case PrimitiveKind::crab_ramp: v = std::min(m.crab_mps, cap); break;
+    case PrimitiveKind::straight: v = std::min(m.counter_phase_mps, cap); break;
     case PrimitiveKind::arc:
-      v = std::min({m.counter_phase_mps, limits_.transition_speed_mps,
-                    std::sqrt(limits_.max_lateral_accel_mps2 / std::max(std::abs(p.curvature_1pm), 1e-9))});
+      v = std::min({m.counter_phase_mps, cap, std::sqrt(limits_.max_lateral_accel_mps2 / std::max(std::abs(p.curvature_1pm), 1e-9))});
       break;
   }
   // No wheel above its limit: the fastest wheel at unit body speed scales it.

@@ -212,14 +212,14 @@ std::string failure_message(const PlannedTransition& pt, double available_depth_
 }  // namespace
 
 void append_maneuver(Trajectory& t, const Pose2& from, const Maneuver& m, bool flipped, const MotionModel& model, double spacing,
-                     int lane_id) {
+                     int lane_id, SegmentKind kind) {
   const VehicleProfile& prof = model.profile();
   Pose2 at = from;
   WheelAngles wheels{};
   if (t.samples.empty()) {
     TrajectorySample s;
     s.x_m = from.x_m, s.y_m = from.y_m, s.heading_rad = heading_of(from, flipped);
-    s.kind = SegmentKind::transition;
+    s.kind = kind;
     s.lane_id = lane_id;
     t.samples.push_back(s);
   }
@@ -247,7 +247,7 @@ void append_maneuver(Trajectory& t, const Pose2& from, const Maneuver& m, bool f
       q.heading_rad = heading_of(pose, flipped);
       q.mode = p.mode();
       q.direction = p.direction;
-      q.kind = SegmentKind::transition;
+      q.kind = kind;
       q.lane_id = lane_id;
       const double v = k == n ? 0.0 : tz.speed_at(u);
       if (is_pivot) {
@@ -354,6 +354,7 @@ class FieldPlanner {
         vehicle_(vehicle),
         o_(o),
         model_(vehicle, o.limits),
+        transit_model_(model_.for_transits()),
         policy_(o.driving.value_or(vehicle.driving)),
         checker_(layout.checker(vehicle.geometry)),
         deadline_(o.time_limit_s > 0.0 ? Deadline(o.time_limit_s) : Deadline()) {
@@ -544,7 +545,8 @@ class FieldPlanner {
       a.pruned = !reach_->may_connect({at.exit.x_m, at.exit.y_m}, {entry.x_m, entry.y_m});
       return !a.pruned;
     };
-    pt.plan = plan_transition(pt.request, model_, &checker_, topt);
+    pt.transit = !between_lanes;
+    pt.plan = plan_transition(pt.request, pt.transit ? transit_model_ : model_, &checker_, topt);
     plan_.ompl_collision_checks += pt.plan.ompl_collision_checks;
     if (pt.plan.timed_out || deadline_.expired()) {
       throw_infeasible("time limit: planning took longer than " + fixed(deadline_.seconds(), 1) + " s (PlanOptions::time_limit_s), at " +
@@ -839,7 +841,8 @@ class FieldPlanner {
                   SegmentKind::transition, at.retrace_from_m);
     }
     const Candidate& c = pt.plan.candidates[*pt.plan.chosen];
-    append_maneuver(traj, pt.request.from, c.maneuver, at.flipped, model_, o_.sample_spacing_m, to_lane);
+    append_maneuver(traj, pt.request.from, c.maneuver, at.flipped, pt.transit ? transit_model_ : model_, o_.sample_spacing_m, to_lane,
+                    pt.transit ? SegmentKind::transit : SegmentKind::transition);
     at.flipped = at.flipped != c.enters_reversed;
     plan_.transitions.push_back(std::move(pt));
     ++at.moves;
@@ -937,6 +940,7 @@ class FieldPlanner {
   const VehicleProfile& vehicle_;
   const PlanOptions& o_;
   MotionModel model_;
+  MotionModel transit_model_;  // model_.for_transits()
   DrivingPolicy policy_;
   FootprintChecker checker_;
   Deadline deadline_;
@@ -958,6 +962,8 @@ Plan plan_field(const maps::Field& field, const maps::FieldLayout& layout, const
   if (layout.lanes.empty() || !layout.distance) throw_infeasible("the field has no lanes to drive");
   if (!(o.sample_spacing_m > 0.0 && o.sample_spacing_m <= 5.0)) throw_bad_input("sample spacing must be in (0, 5] m");
   if (!(o.lane_speed_mps > 0.0)) throw_bad_input("lane speed must be positive");
+  if (!(o.limits.transition_speed_mps > 0.0)) throw_bad_input("transition speed must be positive");
+  if (o.limits.transit_speed_mps && !(*o.limits.transit_speed_mps > 0.0)) throw_bad_input("transit speed must be positive");
   if (o.transition.ompl_collision_checks == 0 || o.ompl_retry_collision_checks == 0) {
     throw_bad_input("OMPL budgets must be at least one collision check");
   }

@@ -272,16 +272,17 @@ std::vector<double> steering_accels(const std::vector<WheelAngles>& angles, cons
 }
 
 // The speed profile of a drive: a run of one mode and direction from rest to
-// rest, which may join several pieces (`in_lane` per point: capped at the
-// lane speed). Per point, the mode's and the transition's (or lane's) top
-// speed, the lateral acceleration and the wheel speed limit; per interval,
+// rest, which may join several pieces (`kind` per point: a lane's capped at
+// the lane speed, a transition's at the transition speed, a transit's at
+// its own cap if any). Per point, the mode's top speed and that cap, the
+// lateral acceleration and the wheel speed limit; per interval,
 // the steering rate; then the acceleration passes; then, wherever a wheel's
 // steering would accelerate beyond its limit, the speeds around that point
 // are lowered (the steering acceleration there falls with the square of the
 // speed) and the passes run again.
 // `s`: the drive's arc lengths; `at`: the wheel setting at each point (its
 // mode, curvature and crab angle: drive_settings).
-Timing time_run(const std::vector<double>& s, const std::vector<Primitive>& at, const std::vector<bool>& in_lane, const MotionModel& model,
+Timing time_run(const std::vector<double>& s, const std::vector<Primitive>& at, const std::vector<SegmentKind>& kind, const MotionModel& model,
                 double lane_speed, WheelAngles& wheels, std::vector<WheelAngles>& angles_out) {
   const std::size_t n = s.size();
   const VehicleProfile& prof = model.profile();
@@ -289,8 +290,8 @@ Timing time_run(const std::vector<double>& s, const std::vector<Primitive>& at, 
   angles_out.assign(n, wheels);
   for (std::size_t i = 0; i < n; ++i) {
     const Primitive& q = at[i];
-    cap[i] = model.top_speed(q);
-    if (in_lane[i]) cap[i] = std::min(cap[i], lane_speed);
+    cap[i] = model.top_speed(q, kind[i]);
+    if (kind[i] == SegmentKind::lane) cap[i] = std::min(cap[i], lane_speed);
     wheels = setting(model, q, wheels);
     angles_out[i] = wheels;
   }
@@ -442,10 +443,10 @@ Trajectory assemble(const Trajectory& like, const std::vector<Piece>& pieces, co
       first = last;
       continue;
     }
-    std::vector<bool> in_lane(d.owner.size());
-    for (std::size_t i = 0; i < in_lane.size(); ++i) in_lane[i] = pieces[d.owner[i]].kind == SegmentKind::lane;
+    std::vector<SegmentKind> kind(d.owner.size());
+    for (std::size_t i = 0; i < kind.size(); ++i) kind[i] = pieces[d.owner[i]].kind;
     std::vector<WheelAngles> angles;
-    const Timing tm = time_run(s, drive_settings(pieces, d, k), in_lane, model, lane_speed, wheels, angles);
+    const Timing tm = time_run(s, drive_settings(pieces, d, k), kind, model, lane_speed, wheels, angles);
     for (std::size_t i = 1; i < p.poses.size(); ++i) {
       const Piece& of = pieces[d.owner[i]];
       TrajectorySample r = q;
@@ -906,7 +907,6 @@ Piece joined(const std::vector<Part>& parts, const Window& w) {
 // guess (a StartHeading term holds the heading). Next to an anchor three
 // points are held, all on the anchor's path: curvature continues from it.
 void resample(Window& w, const std::vector<Part>& parts, const SmootherOptions& o, const MotionModel& model) {
-  const double transition_speed = std::min(model.limits().transition_speed_mps, model.profile().mode_limits.counter_phase_mps);
   Piece& path = w.path;
   path = parts[w.first].piece;
   path.stops.clear();
@@ -920,7 +920,8 @@ void resample(Window& w, const std::vector<Part>& parts, const SmootherOptions& 
     const Piece& q = parts[j].piece;
     const std::vector<Pose2> u = uniform_poses(q, o.spacing_m);
     const std::optional<double> corridor = corridor_of(o, q);
-    const double speed = q.kind == SegmentKind::lane ? o.lane_speed_mps : transition_speed;
+    const double speed = std::min(q.kind == SegmentKind::lane ? o.lane_speed_mps : model.limits().speed_cap_mps(q.kind),
+                                  model.profile().mode_limits.counter_phase_mps);
     for (std::size_t i = path.poses.empty() ? 0 : 1; i < u.size(); ++i) {
       if (!path.poses.empty()) w.ds.push_back(std::max(1e-3, seg(path.poses.back(), u[i])));
       path.poses.push_back(u[i]);

@@ -12,6 +12,7 @@ std::string_view to_string(SegmentKind kind) noexcept {
   switch (kind) {
     case SegmentKind::lane: return "lane";
     case SegmentKind::transition: return "transition";
+    case SegmentKind::transit: return "transit";
   }
   return "?";
 }

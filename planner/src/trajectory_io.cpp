@@ -22,6 +22,7 @@ constexpr std::size_t kNumeric = 9;
 std::optional<SegmentKind> parse_kind(std::string_view s) {
   if (s == "lane") return SegmentKind::lane;
   if (s == "transition") return SegmentKind::transition;
+  if (s == "transit") return SegmentKind::transit;
   return std::nullopt;
 }
 std::optional<DrivingDirection> parse_direction(std::string_view s) {
@@ -114,7 +115,7 @@ Trajectory trajectory_from_json(const std::string& text, const std::string& sour
       const auto kind = parse_kind(text_at(11));
       if (!direction) throw fail(where + "direction must be forward or reverse");
       if (!mode) throw fail(where + "mode '" + text_at(10) + "' is not a steering mode");
-      if (!kind) throw fail(where + "kind must be lane or transition");
+      if (!kind) throw fail(where + "kind must be lane, transition or transit");
       if (!row[12].is_number_integer()) throw fail(where + "lane is not an integer");
       s.direction = *direction;
       s.mode = *mode;

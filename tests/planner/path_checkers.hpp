@@ -133,6 +133,26 @@ inline testing::AssertionResult WithinModeLimits(const planner::Trajectory& t, c
   return testing::AssertionSuccess();
 }
 
+// No sample faster than its kind allows: a lane's the lane speed, a
+// transition's the transition speed, a transit's its own cap if any; and on
+// a counter-phase curve no faster than the lateral acceleration allows
+// (v^2 |k| <= a_lat, within `slack`).
+inline testing::AssertionResult WithinSpeedCaps(const planner::Trajectory& t, const planner::MotionLimits& limits, double lane_speed_mps,
+                                                double slack = 1.01) {
+  for (std::size_t i = 0; i < t.samples.size(); ++i) {
+    const planner::TrajectorySample& s = t.samples[i];
+    const double cap = s.kind == planner::SegmentKind::lane ? lane_speed_mps : limits.speed_cap_mps(s.kind);
+    if (s.speed_mps > cap * (1.0 + 1e-9)) {
+      return testing::AssertionFailure() << at(t, i) << ": " << s.speed_mps << " m/s in a " << planner::to_string(s.kind) << ", capped at " << cap;
+    }
+    if (s.mode == SteeringMode::counter_phase && s.speed_mps * s.speed_mps * std::abs(s.curvature_1pm) > limits.max_lateral_accel_mps2 * slack) {
+      return testing::AssertionFailure() << at(t, i) << ": " << s.speed_mps << " m/s at curvature " << s.curvature_1pm << " 1/m is beyond "
+                                         << limits.max_lateral_accel_mps2 << " m/s^2 lateral";
+    }
+  }
+  return testing::AssertionSuccess();
+}
+
 // Consecutive crab samples of one run keep the heading.
 inline testing::AssertionResult CrabKeepsHeading(const planner::Trajectory& t) {
   for (std::size_t i = 1; i < t.samples.size(); ++i) {

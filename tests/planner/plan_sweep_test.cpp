@@ -241,6 +241,7 @@ void check_plan(const maps::Field& field, const maps::FieldLayout& layout, const
     EXPECT_TRUE(test::ModeChangesOnlyAtRestOrOnStraightWheels(*t));
     EXPECT_TRUE(test::CrabMovesAlongItsAngle(*t, 0.01));
     EXPECT_TRUE(test::TimingConsistent(*t, 0.02));
+    EXPECT_TRUE(test::WithinSpeedCaps(*t, o.limits, o.lane_speed_mps));
     EXPECT_TRUE(test::HeadingsAgreeWithCurvature(*t, 5e-3, 0.05));
     // A plan from a start returns to it, unless it says it cannot: then,
     // with the lanes driven forwards, the robot cannot turn on the spot

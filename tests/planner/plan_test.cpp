@@ -77,6 +77,7 @@ void check_all(const Planned& p, const PlanOptions& o = {}) {
   EXPECT_TRUE(test::PoseContinuous(t, o.sample_spacing_m, o.sample_spacing_m / 0.5 + 1e-9));
   EXPECT_TRUE(test::DirectionChangesOnlyAtStops(t));
   EXPECT_TRUE(test::TimingConsistent(t, 0.02));
+  EXPECT_TRUE(test::WithinSpeedCaps(t, o.limits, o.lane_speed_mps));
   EXPECT_NO_THROW(validate(t));
 }
 
@@ -97,6 +98,35 @@ TEST(Plan, TheBundledExampleFieldPassesEveryChecker) {
       EXPECT_EQ(t.to, p.layout.lanes[*t.to_lane].id);
     }
   }
+}
+
+// The transits from the entrance and back to it are driven at what the
+// robot can do, not at the headland transitions' cap; a cap of their own
+// holds where one is given.
+TEST(Plan, TransitsRunAtTheRobotsSpeedUnlessCapped) {
+  const maps::Field field = maps::load_field(test::source_path("examples/fields/example_local.geojson"));
+  const Planned p = plan_of(field);
+  const auto fastest = [](const Planned& q, SegmentKind kind) {
+    double v = 0.0;
+    for (const TrajectorySample& s : q.plan.trajectory.samples) {
+      if (s.kind == kind) v = std::max(v, s.speed_mps);
+    }
+    return v;
+  };
+  ASSERT_TRUE(p.plan.transitions.front().transit);
+  ASSERT_TRUE(p.plan.transitions.back().transit);
+  for (std::size_t k = 1; k + 1 < p.plan.transitions.size(); ++k) EXPECT_FALSE(p.plan.transitions[k].transit) << k;
+  const PlanOptions defaults;
+  EXPECT_GT(fastest(p, SegmentKind::transit), 1.5 * defaults.limits.transition_speed_mps);
+  EXPECT_LE(fastest(p, SegmentKind::transition), defaults.limits.transition_speed_mps);
+  PlanOptions capped;
+  capped.limits.transit_speed_mps = 1.0;
+  const Planned slow = plan_of(field, capped);
+  check_all(slow, capped);
+  EXPECT_LE(fastest(slow, SegmentKind::transit), 1.0);
+  EXPECT_GT(slow.plan.trajectory.duration_s(), p.plan.trajectory.duration_s() + 5.0);
+  capped.limits.transit_speed_mps = 0.0;
+  EXPECT_THROW((void)plan_of(field, capped), Error);
 }
 
 class PlanPatterns : public testing::TestWithParam<std::string> {};

@@ -122,17 +122,29 @@ struct RestToRest {
 
 struct MotionLimits {
   double max_lateral_accel_mps2 = 1.0;  // bounds the speed on arcs: v <= sqrt(a * R)
-  // A cap of its own on the speed in headland transitions, below which the
-  // mode's limit, the lateral acceleration on arcs, the wheel speed limit
-  // and (in the smoother's timing) the steering rate set it. 1 m/s by
-  // default: the tracker's limit, not the robot's. Under the benchmark's
-  // base condition (2 cm pose noise, 50 ms latency) the default tracker
-  // (4ws) loses the vineyard's plan at 1.5 m/s and finishes it at 1 m/s
+  // A cap of its own on the speed in the transitions between lanes of one
+  // region (SegmentKind::transition), below which the mode's limit, the
+  // lateral acceleration on arcs, the wheel speed limit and (in the
+  // smoother's timing) the steering rate set it. 1 m/s by default: the
+  // trackers' margin in tight turns, not the robot's limit. Under the
+  // benchmark's base condition (2 cm pose noise, 50 ms latency) the reactive
+  // 4ws law loses the vineyard's plan at 1.5 m/s and finishes it at 1 m/s
   // (docs/planner.md, "Motion model").
   double transition_speed_mps = 1.0;
+  // The cap on transits (SegmentKind::transit: from the start, to the end
+  // and between regions, through open headland). None by default: there the
+  // mode's limit, the lateral acceleration, the wheel speed limit and the
+  // steering rate and acceleration alone set the speed (2.8 m/s
+  // counter-phase on the prototype's straights; docs/planner.md, "Motion
+  // model"). The mpc tracker follows that; the 4ws law needs 1 m/s.
+  std::optional<double> transit_speed_mps;
   // The plan will be smoothed: a maneuver's cost assumes the robot rolls
   // through the joints the smoother blends (MotionModel::cost).
   bool rolling_joins = false;
+
+  // The cap on the speed in a segment of this kind (infinite: none; a lane's
+  // speed is the plan's lane speed, not a limit of the motion model).
+  [[nodiscard]] double speed_cap_mps(SegmentKind kind) const noexcept;
 };
 
 class MotionModel {
@@ -148,8 +160,12 @@ class MotionModel {
   [[nodiscard]] bool can_pivot() const noexcept { return caps_.can_pivot; }
 
   // Top speed of a primitive (m/s; rad/s for a pivot): the mode's limit, the
-  // transition speed, the lateral acceleration on an arc, and the wheel speed limit.
-  [[nodiscard]] double top_speed(const Primitive& p) const noexcept;
+  // cap of the segment it is driven in (the transition speed by default), the
+  // lateral acceleration on an arc, and the wheel speed limit.
+  [[nodiscard]] double top_speed(const Primitive& p, SegmentKind in = SegmentKind::transition) const noexcept;
+  // The model a transit is planned with: its transition cap is the transit's
+  // (so its candidates are costed, and its crab ramps sized, at that speed).
+  [[nodiscard]] MotionModel for_transits() const;
   // The length of a crab ramp between two crab angles that the steering
   // follows at the crab's top speed: the ramp's peak rate 1.5 d / L times
   // the speed within the rate limit, its peak acceleration 6 d / L^2 times

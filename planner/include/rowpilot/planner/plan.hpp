@@ -74,6 +74,10 @@ struct PlannedTransition {
   // True when `to` is a lane driven through as a corridor (a transit, not
   // its visit): the next transition leaves it towards the lane sought.
   bool into_corridor = false;
+  // Not between lanes of one region (from the start, to the end, between
+  // regions): planned, costed and sampled at the transit speed
+  // (MotionModel::for_transits), its samples of kind transit.
+  bool transit = false;
 };
 
 struct SkippedLaneReport {
@@ -103,9 +107,10 @@ struct Plan {
 [[nodiscard]] Plan plan_field(const maps::Field& field, const maps::FieldLayout& layout, const VehicleProfile& vehicle,
                               const PlanOptions& options);
 
-// Samples a maneuver from `from` (travel frame) into trajectory samples,
-// re-steering pauses included; `flipped` when the robot's back leads.
+// Samples a maneuver from `from` (travel frame) into trajectory samples of
+// `kind`, re-steering pauses included; `flipped` when the robot's back
+// leads. The speeds are the model's top speeds (MotionModel::top_speed).
 void append_maneuver(Trajectory& t, const Pose2& from, const Maneuver& m, bool flipped, const MotionModel& model,
-                     double spacing_m, int lane_id);
+                     double spacing_m, int lane_id, SegmentKind kind = SegmentKind::transition);
 
 }  // namespace rowpilot::planner

@@ -21,7 +21,10 @@
 
 namespace rowpilot::planner {
 
-enum class SegmentKind { lane, transition };
+// A lane; a transition between lanes of one region (and the lane stretches a
+// transition drives back along or through as a corridor); a transit from
+// the start, to the end or between regions, through open headland.
+enum class SegmentKind { lane, transition, transit };
 enum class DrivingDirection { forward, reverse };
 
 [[nodiscard]] std::string_view to_string(SegmentKind kind) noexcept;
@@ -40,7 +43,7 @@ struct TrajectorySample {
   DrivingDirection direction = DrivingDirection::forward;
   SteeringMode mode = SteeringMode::counter_phase;
   SegmentKind kind = SegmentKind::lane;
-  int lane_id = -1;  // the lane driven, or for a transition the lane it leads to
+  int lane_id = -1;  // the lane driven, or for a transition or transit the lane it leads to
 
   [[nodiscard]] Pose2 pose() const noexcept { return {x_m, y_m, heading_rad}; }
   // The body twist the sample asks for (body frame, at the origin).
