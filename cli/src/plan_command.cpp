@@ -6,6 +6,7 @@
 #include <cmath>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 
@@ -28,6 +29,7 @@ struct FieldMotionOptions {
   std::string lanes = "auto";
   double lane_speed_mps = 1.0;
   double transition_speed_mps = planner::MotionLimits{}.transition_speed_mps;
+  std::optional<double> transit_speed_mps;  // none: no cap of its own
   double lateral_accel_mps2 = 1.0;
   double grid_resolution_m = 0.1;
   maps::FieldLoadOptions load;  // the top-level --role-attribute and --role-map
@@ -40,18 +42,24 @@ struct FieldMotionOptions {
         ->capture_default_str();
     cmd->add_option("--lane-speed", lane_speed_mps, "Cruise speed in lanes, m/s (capped by the counter-phase limit)")->capture_default_str();
     cmd->add_option("--transition-speed", transition_speed_mps,
-                    "Top speed in the headland, m/s; below it the mode's limit, the lateral acceleration on arcs and the steering rate set it")
+                    "Top speed of the transitions between lanes, m/s; below it the mode's limit, the lateral acceleration on arcs and the "
+                    "steering rate set it")
         ->capture_default_str();
+    cmd->add_option("--transit-speed", transit_speed_mps,
+                    "Top speed of the transits (from the start, to the end, between regions), m/s; by default none of its own: the mode's "
+                    "limit, the lateral acceleration on arcs and the steering rate set it");
     cmd->add_option("--lateral-accel", lateral_accel_mps2, "Lateral acceleration limit on arcs, m/s^2")->capture_default_str();
     cmd->add_option("--grid-resolution", grid_resolution_m, "Collision grid resolution, m")->capture_default_str();
   }
   planner::MotionLimits limits() const {
     positive(lane_speed_mps, "--lane-speed", 20.0);
     positive(transition_speed_mps, "--transition-speed", 20.0);
+    if (transit_speed_mps) positive(*transit_speed_mps, "--transit-speed", 20.0);
     positive(lateral_accel_mps2, "--lateral-accel", 20.0);
     positive(grid_resolution_m, "--grid-resolution", 2.0);
     planner::MotionLimits l;
     l.transition_speed_mps = transition_speed_mps;
+    l.transit_speed_mps = transit_speed_mps;
     l.max_lateral_accel_mps2 = lateral_accel_mps2;
     return l;
   }

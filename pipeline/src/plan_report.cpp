@@ -94,11 +94,11 @@ std::string notes(const Plan& plan) {
   return out;
 }
 
-}  // namespace
-
-std::vector<TransitionTiming> lane_transition_timings(const Plan& plan, const planner::MotionModel& model) {
+// The lane-to-lane transitions' timings, or the transits'.
+std::vector<TransitionTiming> timings_of(const Plan& plan, const planner::MotionModel& model, bool transits) {
   const planner::Trajectory& t = plan.trajectory;
-  // The stretches of transition samples, each with the lane it leads to, and the lane speed.
+  const planner::MotionModel transit_model = model.for_transits();
+  // The stretches of transition and transit samples, each with the lane it leads to, and the lane speed.
   struct Stretch {
     int lane_id;
     double t0, t1;
@@ -108,8 +108,8 @@ std::vector<TransitionTiming> lane_transition_timings(const Plan& plan, const pl
   for (std::size_t i = 1; i < t.samples.size(); ++i) {
     const planner::TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
     if (b.kind == planner::SegmentKind::lane) lane_speed = std::max(lane_speed, b.speed_mps);
-    if (b.kind != planner::SegmentKind::transition) continue;
-    if (a.kind == planner::SegmentKind::transition && a.lane_id == b.lane_id && !stretches.empty()) {
+    if (b.kind == planner::SegmentKind::lane) continue;
+    if (a.kind != planner::SegmentKind::lane && a.lane_id == b.lane_id && !stretches.empty()) {
       stretches.back().t1 = b.t_s;
     } else {
       stretches.push_back({b.lane_id, a.t_s, b.t_s});
@@ -132,13 +132,22 @@ std::vector<TransitionTiming> lane_transition_timings(const Plan& plan, const pl
     const bool through_corridor = pt.into_corridor || (i > 0 && plan.transitions[i - 1].into_corridor);
     if (!through_corridor) next = j + 1;
     // A cursor backed out of or turned round in a lane is an out-and-back visit: retrace_lane is set.
-    const bool lane_to_lane = pt.from_lane && pt.to_lane && !pt.retrace_lane && !through_corridor;
-    if (!lane_to_lane || !pt.plan.chosen) continue;
+    const bool direct = !pt.retrace_lane && !through_corridor;
+    const bool wanted = transits ? pt.transit : pt.from_lane && pt.to_lane && !pt.transit;
+    if (!direct || !wanted || !pt.plan.chosen) continue;
     out.push_back({i, pt.plan.candidates[*pt.plan.chosen].time_s, stretches[j].t1 - stretches[j].t0,
-                   planner::transition_lower_bound(pt.request, model, lane_speed)});
+                   planner::transition_lower_bound(pt.request, transits ? transit_model : model, lane_speed)});
   }
   return out;
 }
+
+}  // namespace
+
+std::vector<TransitionTiming> lane_transition_timings(const Plan& plan, const planner::MotionModel& model) {
+  return timings_of(plan, model, false);
+}
+
+std::vector<TransitionTiming> transit_timings(const Plan& plan, const planner::MotionModel& model) { return timings_of(plan, model, true); }
 
 TimingTotals totals(const std::vector<TransitionTiming>& timings) {
   TimingTotals s;
@@ -161,12 +170,19 @@ std::string summary(const Plan& plan, const maps::FieldLayout& layout, const pla
     if (pt.plan.chosen) ++families[std::string(to_string(pt.plan.candidates[*pt.plan.chosen].family))];
     if (pt.plan.used_ompl) ++ompl;
   }
-  double lane_m = 0.0, lane_s = 0.0;
+  double lane_m = 0.0, lane_s = 0.0, transit_m = 0.0, transit_top = 0.0;
   for (std::size_t i = 1; i < t.samples.size(); ++i) {
-    if (t.samples[i].kind == planner::SegmentKind::lane) {
-      lane_m += t.samples[i].s_m - t.samples[i - 1].s_m;
-      lane_s += t.samples[i].t_s - t.samples[i - 1].t_s;
-    }
+    const planner::TrajectorySample& q = t.samples[i];
+    const double ds = q.s_m - t.samples[i - 1].s_m;
+    if (q.kind == planner::SegmentKind::lane) lane_m += ds, lane_s += q.t_s - t.samples[i - 1].t_s;
+    if (q.kind == planner::SegmentKind::transit) transit_m += ds, transit_top = std::max(transit_top, q.speed_mps);
+  }
+  const TimingTotals tt = totals(transit_timings(plan, model));
+  std::string transit;
+  if (tt.count > 0) {
+    transit = "  transits (from the start, to the end, between regions): " + std::to_string(tt.count) + ", planned in " + fixed(tt.time_s, 1) +
+              " s, " + fixed(tt.ratio(), 2) + " x their kinematic lower bound of " + fixed(tt.bound_s, 1) + " s; " + fixed(transit_m, 1) +
+              " m at up to " + fixed(transit_top, 2) + " m/s\n";
   }
   std::string fam;
   for (const auto& [name, n] : families) fam += (fam.empty() ? "" : ", ") + std::to_string(n) + " " + name;
@@ -182,6 +198,7 @@ std::string summary(const Plan& plan, const maps::FieldLayout& layout, const pla
             " x their kinematic lower bound of " + fixed(lt.bound_s, 1) + " s (worst " + fixed(lt.worst_ratio, 2) + " x, " + w.from + " -> " +
             w.to + "); driven in " + fixed(lt.driven_s, 1) + " s beyond the lanes' ends\n";
   }
+  bound += transit;
   return "plan: " + std::to_string(plan.route.size()) + " of " + std::to_string(layout.lanes.size()) + " lanes, " +
          std::to_string(plan.transitions.size()) + " transitions (" + fam + ")\n" + bound +
          "  length " + fixed(t.length_m(), 1) + " m (" + fixed(lane_m, 1) + " m in lanes), time " + fixed(t.duration_s(), 1) +

@@ -171,7 +171,8 @@ class PlanReport:
     """What `rowpilot plan` prints, as values: `transitions` (each with its
     from, to, family, modes, time_s, length_m, stops, reason and every
     candidate), `route`, `lanes_planned`, `lanes_total`, `skipped`, `notes`,
-    `reversing`, `path` (curvature, clearance, stops, steering rates),
+    `reversing`, `lane_transitions` and `transits` (against their kinematic
+    lower bounds), `path` (curvature, clearance, stops, steering rates),
     `smoothing` (before and after, when smoothed), and the CLI's texts
     `summary` and `explanation` (str() is the summary)."""
 
@@ -198,7 +199,8 @@ def plan(field, vehicle=None, **options):
     `vehicle` defaults to the one the field was loaded for; another derives
     the field's lanes again for it. Options, as the CLI's flags (docs/python.md):
     pattern, headland_mode, reverse, max_reverse_m, seed, lane_speed_mps,
-    transition_speed_mps, lateral_accel_mps2, spacing_m, start and end
+    transition_speed_mps, transit_speed_mps (None: no cap of its own),
+    lateral_accel_mps2, spacing_m, start and end
     ((x_m, y_m, yaw_rad)), ompl_budget, ompl_retry_budget, transit_budget,
     time_limit_s, allow_partial, smooth, and progress (called with lanes
     done and lanes in all; an exception it raises ends the plan).
@@ -213,7 +215,8 @@ def plan(field, vehicle=None, **options):
 def smooth(field, trajectory, **options):
     """Smooths a trajectory planned on `field` (plan(..., smooth=False), or any
     trajectory) with Ceres and times it again, as `rowpilot smooth` does.
-    Options: lane_speed_mps, transition_speed_mps, lateral_accel_mps2. The
+    Options: lane_speed_mps, transition_speed_mps, transit_speed_mps,
+    lateral_accel_mps2. The
     result's `.report` is the smoothing report: `before` and `after` (path
     figures), the runs smoothed and refused, and `text` as the CLI prints it."""
     smoothed, report = _rowpilot._smooth(field, trajectory, **options)

@@ -196,19 +196,20 @@ Pose2 pose_of(const py::handle& value, const std::string& name) {
 // The speeds and accelerations plan and smooth share, as MotionLimits.
 bool motion_option(const std::string& name, const std::string& key, const py::handle& value, planner::MotionLimits& limits,
                    double& lane_speed_mps) {
+  const auto in_range = [&](const char* unit) {
+    const double v = value_of<double>(value, key);
+    if (!(v > 0.0 && v <= 20.0)) throw Error(ErrorKind::bad_input, key + " must be in (0, 20] " + unit);
+    return v;
+  };
   if (name == "lane_speed_mps") {
-    lane_speed_mps = value_of<double>(value, key);
-    if (!(lane_speed_mps > 0.0 && lane_speed_mps <= 20.0)) throw Error(ErrorKind::bad_input, key + " must be in (0, 20] m/s");
+    lane_speed_mps = in_range("m/s");
   } else if (name == "transition_speed_mps") {
-    limits.transition_speed_mps = value_of<double>(value, key);
-    if (!(limits.transition_speed_mps > 0.0 && limits.transition_speed_mps <= 20.0)) {
-      throw Error(ErrorKind::bad_input, key + " must be in (0, 20] m/s");
-    }
+    limits.transition_speed_mps = in_range("m/s");
+  } else if (name == "transit_speed_mps") {
+    // None: the mode limits, the lateral acceleration and the steering alone.
+    limits.transit_speed_mps = value.is_none() ? std::nullopt : std::optional<double>(in_range("m/s"));
   } else if (name == "lateral_accel_mps2") {
-    limits.max_lateral_accel_mps2 = value_of<double>(value, key);
-    if (!(limits.max_lateral_accel_mps2 > 0.0 && limits.max_lateral_accel_mps2 <= 20.0)) {
-      throw Error(ErrorKind::bad_input, key + " must be in (0, 20] m/s^2");
-    }
+    limits.max_lateral_accel_mps2 = in_range("m/s^2");
   } else {
     return false;
   }
@@ -343,18 +344,21 @@ py::dict report_dict(const pipeline::PreparedField& field, const pipeline::Field
   const planner::Plan& plan = r.plan;
   const planner::MotionModel model(field.vehicle, limits);
   const std::vector<pipeline::TransitionTiming> timings = pipeline::lane_transition_timings(plan, model);
+  const std::vector<pipeline::TransitionTiming> transits = pipeline::transit_timings(plan, model);
   py::dict d;
   py::list transitions;
   for (std::size_t i = 0; i < plan.transitions.size(); ++i) {
     const planner::PlannedTransition& pt = plan.transitions[i];
     py::dict t;
-    // As driven, against the kinematic lower bound (lane-to-lane transitions only).
-    const auto timing = std::find_if(timings.begin(), timings.end(), [&](const pipeline::TransitionTiming& x) { return x.index == i; });
-    t["driven_s"] = timing != timings.end() ? py::object(py::float_(timing->driven_s)) : py::object(py::none());
-    t["lower_bound_s"] = timing != timings.end() ? py::object(py::float_(timing->bound.time_s)) : py::object(py::none());
+    // As driven, against the kinematic lower bound (lane-to-lane transitions and direct transits).
+    const std::vector<pipeline::TransitionTiming>& of = pt.transit ? transits : timings;
+    const auto timing = std::find_if(of.begin(), of.end(), [&](const pipeline::TransitionTiming& x) { return x.index == i; });
+    t["driven_s"] = timing != of.end() ? py::object(py::float_(timing->driven_s)) : py::object(py::none());
+    t["lower_bound_s"] = timing != of.end() ? py::object(py::float_(timing->bound.time_s)) : py::object(py::none());
     t["from"] = pt.from;
     t["to"] = pt.to;
     t["into_corridor"] = pt.into_corridor;
+    t["transit"] = pt.transit;
     t["retraces_lane"] = pt.retrace_lane.has_value();
     t["used_ompl"] = pt.plan.used_ompl;
     t["reason"] = pt.plan.reason;
@@ -399,6 +403,15 @@ py::dict report_dict(const pipeline::PreparedField& field, const pipeline::Field
   bound["ratio"] = lt.ratio();
   bound["worst_ratio"] = lt.worst_ratio;
   d["lane_transitions"] = bound;
+  const pipeline::TimingTotals tt = pipeline::totals(transits);
+  py::dict transit;
+  transit["count"] = tt.count;
+  transit["planned_s"] = tt.time_s;
+  transit["driven_s"] = tt.driven_s;
+  transit["lower_bound_s"] = tt.bound_s;
+  transit["ratio"] = tt.ratio();
+  transit["worst_ratio"] = tt.worst_ratio;
+  d["transits"] = transit;
   d["ompl_collision_checks"] = plan.ompl_collision_checks;
   d["planning_s"] = planning_s;
   d["smoothing"] = r.smoothing ? py::object(smoothing_dict(*r.smoothing)) : py::object(py::none());
@@ -436,7 +449,7 @@ py::dict columns(const planner::Trajectory& t) {
   py::list directions, modes, kinds;
   for (auto d : {planner::DrivingDirection::forward, planner::DrivingDirection::reverse}) directions.append(std::string(to_string(d)));
   for (int m = 0; m <= static_cast<int>(SteeringMode::twist); ++m) modes.append(std::string(to_string(static_cast<SteeringMode>(m))));
-  for (auto k : {planner::SegmentKind::lane, planner::SegmentKind::transition}) kinds.append(std::string(to_string(k)));
+  for (auto k : {planner::SegmentKind::lane, planner::SegmentKind::transition, planner::SegmentKind::transit}) kinds.append(std::string(to_string(k)));
   py::dict out;
   out["values"] = values;
   out["lane"] = lane;

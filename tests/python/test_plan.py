@@ -72,7 +72,13 @@ def test_plan_save_load_round_trip_and_numpy(example, tmp_path):
     a = t.to_numpy()
     assert a.dtype == rowpilot.TRAJECTORY_DTYPE and len(a) == len(t)
     assert np.all(np.diff(a["t_s"]) >= 0) and a["t_s"][-1] == pytest.approx(t.duration_s)
-    assert set(a["kind"]) == {"lane", "transition"}
+    assert set(a["kind"]) == {"lane", "transition", "transit"}
+    # The transits from the entrance and back to it: faster than the headland's 1 m/s cap.
+    assert a["speed_mps"][a["kind"] == "transit"].max() > 1.5
+    assert a["speed_mps"][a["kind"] == "transition"].max() <= 1.0 + 1e-9
+    capped = rowpilot.plan(example, seed=1, transit_speed_mps=1.0).to_numpy()
+    assert capped["speed_mps"][capped["kind"] == "transit"].max() <= 1.0 + 1e-9
+    assert capped["t_s"][-1] > a["t_s"][-1]
     # The array is the file's samples, column by column.
     doc = json.loads(t.to_json())
     assert doc["columns"] == list(rowpilot.TRAJECTORY_DTYPE.names)
@@ -135,15 +141,20 @@ def test_the_vineyards_plan_and_summary_are_the_clis(vineyard, tmp_path):
         assert all(c["why_not"] for c in tr["candidates"] if not c["feasible"])
     assert "transition 1: start -> " in r.explanation
     # The lane-to-lane transitions as driven, each no faster than its kinematic lower bound.
-    timed = [tr for tr in r.transitions if tr["driven_s"] is not None]
+    timed = [tr for tr in r.transitions if tr["driven_s"] is not None and not tr["transit"]]
     lt = r.lane_transitions
-    assert lt["count"] == len(timed) == r.lanes_total - 1
+    assert lt["count"] == len(timed) == sum(1 for tr in r.transitions if not tr["transit"])
     assert all(tr["time_s"] >= tr["lower_bound_s"] > 0 and tr["driven_s"] > 0 for tr in timed)
     assert lt["planned_s"] == pytest.approx(sum(tr["time_s"] for tr in timed))
     assert lt["driven_s"] == pytest.approx(sum(tr["driven_s"] for tr in timed))
     assert lt["lower_bound_s"] == pytest.approx(sum(tr["lower_bound_s"] for tr in timed))
     assert 1.0 <= lt["ratio"] <= lt["worst_ratio"]
     assert "x their kinematic lower bound" in r.summary
+    # The transits (from the start, back to it, between the vineyard's blocks): their own bounds, at the robot's speed.
+    transits = [tr for tr in r.transitions if tr["transit"] and tr["lower_bound_s"] is not None]
+    assert r.transits["count"] == len(transits) >= 2 and transits[0]["from"] == "start"
+    assert all(tr["time_s"] >= tr["lower_bound_s"] > 0 for tr in transits)
+    assert r.transits["planned_s"] == pytest.approx(sum(tr["time_s"] for tr in transits))
 
 
 def test_smooth_is_the_clis_smooth(example, tmp_path):
@@ -202,7 +213,8 @@ def test_bad_options_and_files_raise_the_exit_codes_exceptions(example, prototyp
     for key, value in [("lane_speed_mps", 0.0), ("lane_speed_mps", float("nan")), ("ompl_budget", 0), ("spacing_m", 9.0),
                        ("time_limit_s", -1.0), ("start", (0.0, float("inf"), 0.0)), ("pattern", "skip:0"),
                        ("lane_speed_mps", "fast"), ("seed", "one"), ("start", (1.0, 2.0)), ("ompl_budget", 1.5e3),
-                       ("smooth", None), ("allow_partial", 2.5), ("seed", -1)]:
+                       ("smooth", None), ("allow_partial", 2.5), ("seed", -1), ("transit_speed_mps", 0.0),
+                       ("transit_speed_mps", 25.0)]:
         with pytest.raises(rowpilot.BadInput, match="plan: " + key):
             rowpilot.plan(example, **{key: value})
     with pytest.raises(rowpilot.Infeasible):

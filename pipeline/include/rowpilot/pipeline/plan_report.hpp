@@ -29,8 +29,9 @@ namespace rowpilot::pipeline {
 // lane that the robot rolls through belongs to its lane, and the turn
 // starts there, so the driven time is shorter than the whole maneuver and
 // is not held against the bound. Transitions that back out of a lane
-// first, turn round in it, or pass through another lane as a corridor are
-// transits, not counted here.
+// first, turn round in it, or pass through another lane as a corridor, and
+// the transits (from the start, to the end, between regions:
+// transit_timings), are not counted here.
 struct TransitionTiming {
   std::size_t index = 0;  // into Plan::transitions
   double time_s = 0.0;    // as planned
@@ -38,6 +39,9 @@ struct TransitionTiming {
   planner::TransitionBound bound;
 };
 [[nodiscard]] std::vector<TransitionTiming> lane_transition_timings(const planner::Plan& plan, const planner::MotionModel& model);
+// The same for the transits that neither retrace a lane nor pass one as a
+// corridor, their bounds at the transit speed (MotionModel::for_transits).
+[[nodiscard]] std::vector<TransitionTiming> transit_timings(const planner::Plan& plan, const planner::MotionModel& model);
 
 // The timings' total against the total of their bounds, and the worst ratio.
 struct TimingTotals {
