@@ -69,7 +69,7 @@ struct StreamCliOptions {
   std::string pose_key_path;
   int pose_auth_window_ms = 1000;
   double pose_timeout_s = pipeline::PoseGateOptions{}.max_silence_s;
-  std::string controller = "4ws";
+  std::string controller = "mpc";
   std::vector<std::string> gains;
 };
 

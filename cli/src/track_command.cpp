@@ -142,7 +142,7 @@ void draw_wheel_speeds(const std::string& path, const PaperBenchTrace& exact, co
 }
 
 struct TrackCli {
-  std::string plan_path, vehicle_path, controller = "4ws", log_path, svg_path;
+  std::string plan_path, vehicle_path, controller = "mpc", log_path, svg_path;
   std::vector<std::string> gains;
   SimCli sim;
 };

@@ -333,7 +333,7 @@ class TrackResult:
             100 * m["cross_track_rms_m"], 100 * m["cross_track_max_m"], m["time_s"], "" if self.finished else ", NOT finished")
 
 
-def track(trajectory, vehicle, controller="4ws", noise=0.0, heading_noise=0.0, latency=0.0, mu=0.8, side_slope=0.0, grade=0.0,
+def track(trajectory, vehicle, controller="mpc", noise=0.0, heading_noise=0.0, latency=0.0, mu=0.8, side_slope=0.0, grade=0.0,
           pose_error="white", fix_losses_per_hour=None, body="tyres", perfect_actuators=False, seed=1, rate_hz=50.0, gains=None,
           time_limit_factor=3.0):
     """Follows `trajectory` with `controller` (controllers() lists them) on

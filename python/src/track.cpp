@@ -307,7 +307,7 @@ py::dict bench_paper(const VehicleProfile& vehicle, const py::object& seed_value
 }  // namespace
 
 void bind_tracking(py::module_& m) {
-  m.def("_track", &track, py::arg("trajectory"), py::arg("vehicle"), py::arg("controller") = "4ws", py::arg("seed") = 1,
+  m.def("_track", &track, py::arg("trajectory"), py::arg("vehicle"), py::arg("controller") = "mpc", py::arg("seed") = 1,
         py::arg("rate_hz") = 50.0, py::arg("gains") = py::none(), py::arg("time_limit_factor") = 3.0);
   m.def("_bench_default", &bench_default, py::arg("vehicle"), py::arg("controllers") = py::none(), py::arg("seed") = 1,
         py::arg("rate_hz") = 50.0, py::arg("gains") = py::none(), py::arg("progress") = py::none(), py::arg("logs") = false,

@@ -60,15 +60,19 @@ tracker::SimOptions base_condition(std::uint64_t seed) {
   return so;
 }
 
-// rowpilot's own controllers, which must also finish every plan; the
-// baselines must keep within the actuators, and how well they follow is
-// the benchmark's measure (pure-pursuit-4ws and mppi-omni do not finish
-// some of the generated plans' forward U-turns at 3 m spacing).
-bool must_finish(const ControllerInfo& c) { return c.name == "4ws" || c.name == "mpc"; }
+// rowpilot's own controllers, which must also finish: mpc (the default)
+// every plan, 4ws every plan made with its transits at 1 m/s
+// (`--transit-speed 1`, as docs/cli.md says to plan for it: it oscillates
+// on the transits' fast straights). The baselines must keep within the
+// actuators, and how well they follow is the benchmark's measure
+// (pure-pursuit-4ws and mppi-omni do not finish some of the generated
+// plans' forward U-turns at 3 m spacing).
+bool must_finish(const ControllerInfo& c, bool transits_capped) { return c.name == "mpc" || (transits_capped && c.name == "4ws"); }
 
 // Follows `plan` with `c` and checks every setpoint; false when `c` cannot
 // drive it (a front-steered law on a crab or a tight turn).
-bool follow_within_limits(const planner::Trajectory& plan, const VehicleProfile& v, const ControllerInfo& c, const std::string& what) {
+bool follow_within_limits(const planner::Trajectory& plan, const VehicleProfile& v, const ControllerInfo& c, const std::string& what,
+                          bool transits_capped = false) {
   if (const auto why = tracker::why_not_driveable(c, plan, v)) {
     EXPECT_FALSE(c.can.steers_rear) << c.name << " refuses " << what << ": " << *why;
     return false;
@@ -80,7 +84,7 @@ bool follow_within_limits(const planner::Trajectory& plan, const VehicleProfile&
   EXPECT_LE(r.metrics.peak_steer_rate_radps, v.steering.rate_max_radps * (1 + 1e-9)) << c.name << " on " << what;
   EXPECT_LE(r.metrics.peak_steer_accel_radps2, v.steering.accel_max_radps2 * (1 + 1e-6)) << c.name << " on " << what;
   EXPECT_EQ(r.metrics.stopped_steps, 0) << c.name << " on " << what;
-  if (must_finish(c)) {
+  if (must_finish(c, transits_capped)) {
     EXPECT_TRUE(r.metrics.finished) << c.name << " on " << what;
     EXPECT_EQ(r.metrics.lanes_completed, r.metrics.lanes_total) << c.name << " on " << what;
   }
@@ -90,9 +94,9 @@ bool follow_within_limits(const planner::Trajectory& plan, const VehicleProfile&
 bool named(const ControllerInfo& c, std::string_view name) { return c.name == name; }
 
 // How many lanes of the vineyard each controller follows: all of them with
-// the default controller; the first ones, with their turns, with the others
-// (the predictive ones cost 0.2 to 3 ms a step: a whole 10,000 s plan is
-// the benchmark's job, not a test's).
+// 4ws (on the plan with its transits at 1 m/s); the first ones, with their
+// turns, with the others (the predictive ones cost 0.2 to 3 ms a step: a
+// whole 10,000 s plan is the benchmark's job, not a test's).
 int vineyard_lanes(const ControllerInfo& c) {
   if (named(c, "4ws")) return 0;  // all
   if (named(c, "mpc")) return 3;
@@ -108,12 +112,16 @@ TEST(TrackingSweep, EveryControllerStaysWithinTheActuatorsOnTheVineyardsPlan) {
   const FieldPlan planned = plan_field(field, job);  // the default policy: lanes forwards, at most 3 m backwards at a time
   ASSERT_EQ(planned.plan.driving.reverse, ReverseUse::transitions);
   ASSERT_TRUE(planned.plan.skipped.empty());
+  job.plan.limits.transit_speed_mps = 1.0;
+  const FieldPlan capped = plan_field(field, job);
   int followed = 0;
   for (const ControllerInfo* c : tracker::controllers()) {
     // The predictive controllers cost 0.2 to 3 ms a step: the first lanes and turns, not all 10,000 s.
     const int lanes = vineyard_lanes(*c);
-    const planner::Trajectory plan = lanes > 0 ? first_lanes(planned.plan.trajectory, lanes) : planned.plan.trajectory;
-    followed += follow_within_limits(plan, v, *c, "the vineyard") ? 1 : 0;
+    const bool slow = named(*c, "4ws");
+    const planner::Trajectory& whole = (slow ? capped : planned).plan.trajectory;
+    const planner::Trajectory plan = lanes > 0 ? first_lanes(whole, lanes) : whole;
+    followed += follow_within_limits(plan, v, *c, slow ? "the vineyard, --transit-speed 1" : "the vineyard", slow) ? 1 : 0;
   }
   EXPECT_GE(followed, 4);  // every controller that steers the rear
 }
@@ -129,22 +137,27 @@ TEST(TrackingSweep, EveryControllerStaysWithinTheActuatorsOnGeneratedPlans) {
     PlanJob job;
     job.plan.allow_partial = true;
     if (!smoothed) job.smooth.reset();
-    FieldPlan planned;
+    FieldPlan planned, capped;
     try {
-      planned = plan_field(prepare_field(maps::generate_field(spec), v), job);
+      const PreparedField field = prepare_field(maps::generate_field(spec), v);
+      planned = plan_field(field, job);
+      job.plan.limits.transit_speed_mps = 1.0;
+      capped = plan_field(field, job);
     } catch (const Error& e) {
       ASSERT_EQ(e.kind(), ErrorKind::infeasible) << what << ": " << e.what();
       continue;  // no lane, or none reachable: tests/planner/plan_sweep_test.cpp checks why
     }
     ++plans;
-    const planner::Trajectory plan = kSanitized ? first_lanes(planned.plan.trajectory, 2) : planned.plan.trajectory;
+    const auto cut = [](const FieldPlan& f) { return kSanitized ? first_lanes(f.plan.trajectory, 2) : f.plan.trajectory; };
+    const planner::Trajectory plan = cut(planned);
     for (const ControllerInfo* c : tracker::controllers()) {
-      // The predictive controllers on the first fields' first lanes (MPPI at
-      // its defaults: a smaller batch does not finish the turns).
-      const bool mpc = named(*c, "mpc"), mppi = named(*c, "mppi-omni");
-      if ((mpc || mppi) && (kSanitized || i >= (mpc ? 4 : 2))) continue;
-      followed += follow_within_limits(mpc ? first_lanes(plan, 2) : mppi ? first_lanes(plan, 1) : plan, v, *c, what) ? 1 : 0;
+      // mpc on every plan; MPPI (2.3 ms a step) on the first fields' first
+      // lane, at its defaults (a smaller batch does not finish the turns).
+      const bool mppi = named(*c, "mppi-omni");
+      if (mppi && (kSanitized || i >= 2)) continue;
+      followed += follow_within_limits(mppi ? first_lanes(plan, 1) : plan, v, *c, what) ? 1 : 0;
     }
+    EXPECT_TRUE(follow_within_limits(cut(capped), v, tracker::controller_named("4ws", "test"), what + ", --transit-speed 1", true));
   }
   EXPECT_GE(plans, kGeneratedFields / 2);
   EXPECT_GE(followed, 2 * plans);

@@ -23,6 +23,14 @@ def planned(prototype, tmp_path_factory):
     return path
 
 
+@pytest.fixture(scope="module")
+def planned_for_4ws(prototype, tmp_path_factory):
+    """The plan with its transits at 1 m/s, as docs/cli.md says to plan for the 4ws law."""
+    path = tmp_path_factory.mktemp("track") / "plan_4ws.json"
+    run_cli("plan", "--field", EXAMPLE, "--vehicle", PROFILE, "--transit-speed", "1", "--out", path, "--quiet")
+    return path
+
+
 def test_a_run_and_its_log_are_the_clis(planned, prototype, tmp_path):
     log = tmp_path / "run.csv"
     printed = run_cli("track", "--plan", planned, "--vehicle", PROFILE, "--noise", "0.02", "--latency", "50", "--mu", "0.6",
@@ -68,19 +76,21 @@ def test_the_log_keeps_the_steering_limits_and_follows_the_plan(planned, prototy
     assert r.metrics["peak_steer_rate_deg_s"] <= 90.0 + 1e-9 and r.metrics["peak_steer_accel_deg_s2"] <= 360.0 + 1e-6
 
 
-def test_gains_change_the_run_and_bad_ones_are_refused(planned, prototype):
-    t = rowpilot.Trajectory.load(planned)
-    base = rowpilot.track(t, prototype, noise=0.02, latency=0.05)
-    soft = rowpilot.track(t, prototype, noise=0.02, latency=0.05, gains={"k_lateral_1pm": 0.2, "k_heading_1pm": 0.2})
+def test_gains_change_the_run_and_bad_ones_are_refused(planned_for_4ws, prototype):
+    t = rowpilot.Trajectory.load(planned_for_4ws)
+    base = rowpilot.track(t, prototype, controller="4ws", noise=0.02, latency=0.05)
+    soft = rowpilot.track(t, prototype, controller="4ws", noise=0.02, latency=0.05, gains={"k_lateral_1pm": 0.2, "k_heading_1pm": 0.2})
     assert soft.metrics["cross_track_rms_m"] != base.metrics["cross_track_rms_m"]
-    again = rowpilot.track(t, prototype, noise=0.02, latency=0.05)
+    again = rowpilot.track(t, prototype, controller="4ws", noise=0.02, latency=0.05)
     assert again.metrics == base.metrics  # deterministic per seed
     with pytest.raises(rowpilot.BadInput, match="unknown gain 'kp'"):
         rowpilot.track(t, prototype, gains={"kp": 1.0})
     with pytest.raises(rowpilot.BadInput, match="k_lateral_1pm of 4ws must be in"):
-        rowpilot.track(t, prototype, gains={"k_lateral_1pm": -1.0})
+        rowpilot.track(t, prototype, controller="4ws", gains={"k_lateral_1pm": -1.0})
     with pytest.raises(rowpilot.BadInput, match="unknown gain 'k_stanley'"):
-        rowpilot.track(t, prototype, gains={"k_stanley": 1.0})  # stanley's, not 4ws's
+        rowpilot.track(t, prototype, controller="4ws", gains={"k_stanley": 1.0})  # stanley's, not 4ws's
+    with pytest.raises(rowpilot.BadInput, match="unknown gain 'k_lateral_1pm'"):
+        rowpilot.track(t, prototype, gains={"k_lateral_1pm": 0.2})  # 4ws's, not mpc's (the default)
     with pytest.raises(rowpilot.BadInput, match="controller: 'fly' is not 4ws"):
         rowpilot.track(t, prototype, controller="fly")
     with pytest.raises(rowpilot.BadInput, match="latency"):
@@ -97,13 +107,14 @@ def test_gains_change_the_run_and_bad_ones_are_refused(planned, prototype):
             rowpilot.track(t, prototype, **{key: value})
 
 
-def test_every_controller_of_the_table_drives_the_plan(planned, prototype):
+def test_every_controller_of_the_table_drives_the_plan(planned, planned_for_4ws, prototype):
     table = rowpilot.controllers()
     names = [c["name"] for c in table]
     assert names[0] == "4ws" and "mpc" in names and len(set(names)) == len(names)
     assert {g["name"] for g in rowpilot.tracker_gains()} >= {"min_speed_mps", "end_tolerance_m"}
-    t = rowpilot.Trajectory.load(planned)
     for c in table:
+        # 4ws on the plan made for it (its transits at 1 m/s: it oscillates on fast straights).
+        t = rowpilot.Trajectory.load(planned_for_4ws if c["name"] == "4ws" else planned)
         for g in c["gains"]:
             assert g["min"] <= g["default"] <= g["max"] and g["help"]
         try:
@@ -191,10 +202,10 @@ def test_one_controller_with_its_logs_and_given_conditions(prototype):
         rowpilot.bench(prototype, suite="paper", controllers=["4ws"])
 
 
-def test_a_plan_joins_the_scenarios(planned, prototype):
-    t = rowpilot.Trajectory.load(planned)
-    b = rowpilot.bench(prototype, controllers=["4ws"], seeds=1, plans=[("example field", t)])
-    assert b.cells[-1]["scenario"] == "example field" and b.cells[-1]["finished"] == 1
+def test_a_plan_joins_the_scenarios(planned, planned_for_4ws, prototype):
+    for controllers, path in ((["mpc"], planned), (["4ws"], planned_for_4ws)):
+        b = rowpilot.bench(prototype, controllers=controllers, seeds=1, plans=[("example field", rowpilot.Trajectory.load(path))])
+        assert b.cells[-1]["scenario"] == "example field" and b.cells[-1]["finished"] == 1, controllers
 
 
 def test_the_papers_bench_is_the_clis(prototype, tmp_path):

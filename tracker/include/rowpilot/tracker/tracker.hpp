@@ -40,7 +40,7 @@ struct TrackerOptions {
 // How to build a tracker by name: the controller, the gains (its own and the
 // tracker's, by name), and what a predictive or sampling controller is told.
 struct TrackerConfig {
-  std::string controller = "4ws";
+  std::string controller = "mpc";
   Gains gains;
   double latency_s = 0.0;  // the known setpoint-to-actuator latency
   std::uint64_t seed = 1;
