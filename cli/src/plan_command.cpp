@@ -109,32 +109,14 @@ Pose2 parse_pose(const std::string& text, const char* option) {
 
 // The profile's reverse policy with --reverse and --max-reverse-m over it.
 DrivingPolicy driving_policy(const PlanCliOptions& o, const VehicleProfile& vehicle) {
-  DrivingPolicy d = vehicle.driving;
-  if (!o.reverse.empty()) {
-    const auto use = parse_reverse_use(o.reverse);
-    if (!use) throw_bad_input("--reverse: '" + o.reverse + "' is not anywhere, transitions or never");
-    d.reverse = *use;
-    d.origin = "--reverse";
-  }
-  if (o.max_reverse_m) {
-    if (!(*o.max_reverse_m >= 0.0 && *o.max_reverse_m <= 1000.0)) throw_bad_input("--max-reverse-m must be in [0, 1000] m");
-    if (o.reverse.empty()) d.reverse = ReverseUse::transitions;
-    if (d.reverse != ReverseUse::transitions) throw_bad_input("--max-reverse-m goes with --reverse transitions");
-    d.max_reverse_m = *o.max_reverse_m;
-    d.origin = o.reverse.empty() ? "--max-reverse-m" : "--reverse, --max-reverse-m";
-  }
-  return d;
+  return with_reverse_options(vehicle.driving, o.reverse.empty() ? std::nullopt : std::optional<std::string>(o.reverse), o.max_reverse_m);
 }
 
 int run_plan(const PlanCliOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   planner::PlanOptions po;
-  const auto pattern = planner::parse_pattern(o.pattern);
-  if (!pattern) throw_bad_input("--pattern: '" + o.pattern + "' is not snake, skip:K (K >= 1) or optimal");
-  po.pattern = *pattern;
-  const auto mode = planner::parse_headland_mode(o.headland_mode);
-  if (!mode) throw_bad_input("--headland-mode: '" + o.headland_mode + "' is not auto, uturn, crab or pivot");
-  po.transition.mode = *mode;
+  po.pattern = planner::pattern_named(o.pattern, "--pattern");
+  po.transition.mode = planner::headland_mode_named(o.headland_mode, "--headland-mode");
   po.limits = o.common.limits();
   FieldMotionOptions::positive(o.spacing_m, "--spacing", 5.0);
   if (o.ompl_budget < 1 || o.ompl_budget > 100000000 || o.ompl_retry_budget < 1 || o.ompl_retry_budget > 100000000) {

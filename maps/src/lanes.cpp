@@ -19,6 +19,11 @@ std::optional<LanePlacement> parse_lane_placement(std::string_view name) noexcep
   if (name == "auto") return LanePlacement::automatic;
   return std::nullopt;
 }
+
+LanePlacement lane_placement_named(std::string_view name, std::string_view what) {
+  if (const auto p = parse_lane_placement(name)) return *p;
+  throw_not_one_of(what, name, {"auto", "between", "straddle"});
+}
 namespace {
 
 // Rows whose directions differ by less than this are one family of parallel rows.

@@ -359,15 +359,17 @@ class FieldPlanner {
         checker_(layout.checker(vehicle.geometry)),
         deadline_(o.time_limit_s > 0.0 ? Deadline(o.time_limit_s) : Deadline()) {
     topt_ = o.transition;
-    topt_.deadline = &deadline_;
     topt_.max_reverse_m = policy_.reverse_limit_m();
     topt_.reverse_cost_s_per_m = policy_.reverse_cost_s_per_m;
-    if (!topt_.describe_blocker) {
-      const double reach = std::hypot(checker_.half_length_m() + checker_.end_overhang_m(), checker_.half_width_m() + checker_.side_overhang_m()) +
-                           checker_.margin_m() + 0.05;
-      topt_.describe_blocker = [this, reach](Vec2 p) { return blocker_near(field_, p, reach); };
-    }
+    context_.deadline = &deadline_;
+    const double reach = std::hypot(checker_.half_length_m() + checker_.end_overhang_m(), checker_.half_width_m() + checker_.side_overhang_m()) +
+                         checker_.margin_m() + 0.05;
+    context_.describe_blocker = [this, reach](Vec2 p) { return blocker_near(field_, p, reach); };
   }
+
+  // context_ refers to this planner: it is neither copied nor moved.
+  FieldPlanner(const FieldPlanner&) = delete;
+  FieldPlanner& operator=(const FieldPlanner&) = delete;
 
   Plan run() {
     plan_.driving = policy_;
@@ -513,12 +515,11 @@ class FieldPlanner {
     // Run-outs: how far out of the lanes the robot must drive before it can cross between them.
     if (!at.visit) {
       const Pose2 out{entry.x_m, entry.y_m, wrap_to_pi(entry.yaw_rad + kPi)};
+      // Nowhere free to turn within 10 m: no run-out (the candidates still say why they fail).
       pt.request.exit_clear_m = 0.0;
-      const double e = turn_clear_depth_m(checker_, out);
-      pt.request.entry_clear_m = e < 10.0 ? e : 0.0;
+      pt.request.entry_clear_m = turn_clear_depth_m(checker_, out).value_or(0.0);
     } else if (to_end) {
-      const double e = turn_clear_depth_m(checker_, at.exit);
-      pt.request.exit_clear_m = e < 10.0 ? e : 0.0;
+      pt.request.exit_clear_m = turn_clear_depth_m(checker_, at.exit).value_or(0.0);
       pt.request.entry_clear_m = 0.0;
     } else {
       // No free crossing within 10 m: no run-out variants (the candidates without one still say why they fail).
@@ -540,13 +541,14 @@ class FieldPlanner {
     topt.seed = mix_seed(o_.seed ^ mix_seed(++searches_));
     // The components are labelled when a search is first considered (when
     // an analytic candidate fits, none is).
-    topt.may_search = [&] {
+    TransitionContext ctx = context_;
+    ctx.may_search = [&] {
       if (!reach_) reach_.emplace(*layout_.distance, 0.5 * vehicle_.geometry.footprint_width_m - 1.5 * layout_.distance->spec().resolution_m);
       a.pruned = !reach_->may_connect({at.exit.x_m, at.exit.y_m}, {entry.x_m, entry.y_m});
       return !a.pruned;
     };
     pt.transit = !between_lanes;
-    pt.plan = plan_transition(pt.request, pt.transit ? transit_model_ : model_, &checker_, topt);
+    pt.plan = plan_transition(pt.request, pt.transit ? transit_model_ : model_, &checker_, topt, ctx);
     plan_.ompl_collision_checks += pt.plan.ompl_collision_checks;
     if (pt.plan.timed_out || deadline_.expired()) {
       throw_infeasible("time limit: planning took longer than " + fixed(deadline_.seconds(), 1) + " s (PlanOptions::time_limit_s), at " +
@@ -946,6 +948,7 @@ class FieldPlanner {
   Deadline deadline_;
   std::optional<Reachability> reach_;  // built when a search is first considered
   TransitionOptions topt_;
+  TransitionContext context_;  // the deadline and the blocker's names; each search adds may_search
   std::map<std::size_t, std::size_t> region_of_;
   std::map<std::pair<std::size_t, bool>, std::optional<EndPivot>> end_pivots_;  // by lane and way in
   std::optional<Pose2> end_;

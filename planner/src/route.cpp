@@ -10,6 +10,7 @@
 #include <tuple>
 
 #include "rowpilot/core/angles.hpp"
+#include "rowpilot/core/error.hpp"
 
 namespace rowpilot::planner {
 
@@ -23,6 +24,11 @@ std::optional<Pattern> parse_pattern(std::string_view t) noexcept {
     if (ec == std::errc() && end == digits.data() + digits.size() && k >= 1 && k <= 50) return Pattern{PatternKind::skip, k};
   }
   return std::nullopt;
+}
+
+Pattern pattern_named(std::string_view text, std::string_view what) {
+  if (const auto p = parse_pattern(text)) return *p;
+  throw_not_one_of(what, text, {"snake", "skip:K (K >= 1)", "optimal"});
 }
 
 std::string to_string(const Pattern& p) {

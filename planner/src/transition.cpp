@@ -7,6 +7,7 @@
 
 #include "ompl_steering.hpp"
 #include "rowpilot/core/angles.hpp"
+#include "rowpilot/core/error.hpp"
 #include "rowpilot/core/format.hpp"
 
 namespace rowpilot::planner {
@@ -29,6 +30,12 @@ std::optional<HeadlandMode> parse_headland_mode(std::string_view name) noexcept 
   if (name == "crab") return HeadlandMode::crab;
   if (name == "pivot") return HeadlandMode::pivot;
   return std::nullopt;
+}
+
+HeadlandMode headland_mode_named(std::string_view name, std::string_view what) {
+  if (const auto m = parse_headland_mode(name)) return *m;
+  throw_not_one_of(what, name, {to_string(HeadlandMode::automatic), to_string(HeadlandMode::uturn), to_string(HeadlandMode::crab),
+                                to_string(HeadlandMode::pivot)});
 }
 
 std::string_view to_string(HeadlandMode m) noexcept {
@@ -342,7 +349,7 @@ std::vector<Draft> drafts(const TransitionRequest& r, const MotionModel& model, 
 }
 
 Candidate evaluate(const TransitionRequest& r, Draft&& draft, const MotionModel& model, const FootprintChecker* checker,
-                   const TransitionOptions& o) {
+                   const TransitionOptions& o, const TransitionContext& ctx) {
   Candidate c;
   c.family = draft.family;
   c.variant = std::move(draft.variant);
@@ -374,8 +381,8 @@ Candidate evaluate(const TransitionRequest& r, Draft&& draft, const MotionModel&
     if (!s.free) {
       c.why_not = "collides at (" + fixed(s.worst.x_m, 2) + ", " + fixed(s.worst.y_m, 2) + ") by " +
                   fixed(-s.min_clearance_m, 2) + " m";
-      if (o.describe_blocker) {
-        c.blocker = o.describe_blocker({s.worst.x_m, s.worst.y_m});
+      if (ctx.describe_blocker) {
+        c.blocker = ctx.describe_blocker({s.worst.x_m, s.worst.y_m});
         c.why_not += " with " + c.blocker->what;
       }
       if (checker->wheel_clearance(s.worst) < 0.0) c.why_not += " (a wheel on low crop: a straddled canopy or low OctoMap voxels)";
@@ -420,7 +427,7 @@ RunOuts runout_depths(const FootprintChecker& checker, const TransitionRequest& 
   return {0.0, 0.0, false};
 }
 
-double turn_clear_depth_m(const FootprintChecker& checker, const Pose2& pose, double max_m) {
+std::optional<double> turn_clear_depth_m(const FootprintChecker& checker, const Pose2& pose, double max_m) {
   const maps::DistanceField& df = checker.distance_field();
   const double need = checker.half_diagonal_m() + checker.margin_m();
   const Vec2 out = dir(pose.yaw_rad);
@@ -437,7 +444,7 @@ double turn_clear_depth_m(const FootprintChecker& checker, const Pose2& pose, do
     const Vec2 at = xy(pose) + out * e;
     if (df.bilinear(at) >= need && wheels_clear(at)) return e;
   }
-  return max_m;
+  return std::nullopt;
 }
 
 namespace {
@@ -537,14 +544,15 @@ namespace {
 // search found a way, infeasible with its message when not. False when the
 // deadline ran out (the plan fails loudly).
 bool add_searched(TransitionPlan& plan, const TransitionRequest& r, Draft&& d, bool found, const std::string& message, std::size_t checks,
-                  bool timed_out, const MotionModel& model, const FootprintChecker& checker, const TransitionOptions& o) {
+                  bool timed_out, const MotionModel& model, const FootprintChecker& checker, const TransitionOptions& o,
+                  const TransitionContext& ctx) {
   plan.ompl_collision_checks += checks;
   if (timed_out) {
     plan.timed_out = true;
     plan.reason = message;
     return false;
   }
-  Candidate c = evaluate(r, std::move(d), model, &checker, o);
+  Candidate c = evaluate(r, std::move(d), model, &checker, o, ctx);
   if (!found) {
     c.feasible = false;
     c.why_not = message;
@@ -553,21 +561,32 @@ bool add_searched(TransitionPlan& plan, const TransitionRequest& r, Draft&& d, b
   return true;
 }
 
+// The steering an OMPL search steers with: Reeds-Shepp curves (with
+// reversing), or Dubins curves (forwards only).
+enum class Steering { reeds_shepp, dubins };
+
+// What a search found: the steering of a way within the reverse policy, if
+// any; `timed_out` when the deadline ran out (the plan fails loudly).
+struct SearchOutcome {
+  std::optional<Steering> found;
+  bool timed_out = false;
+};
+
 // One search towards both ways of entering the next lane: on Reeds-Shepp
 // steering, and when the reverse policy refuses its path (or allows no
-// reversing at all), on Dubins steering, forwards only. `steering` 1: only
-// Reeds-Shepp, 2: only Dubins. Returns the steering that found a way within the policy (1
-// Reeds-Shepp, 2 Dubins; 0 none), or -1 when the deadline ran out.
-int search_with(TransitionPlan& plan, const TransitionRequest& r, const MotionModel& model, const FootprintChecker& checker,
-                const TransitionOptions& o, OmplPlanner planner, std::size_t budget, int steering) {
+// reversing at all), on Dubins steering; `only` restricts it to one.
+SearchOutcome search_with(TransitionPlan& plan, const TransitionRequest& r, const MotionModel& model, const FootprintChecker& checker,
+                          const TransitionOptions& o, const TransitionContext& ctx, OmplPlanner planner, std::size_t budget,
+                          std::optional<Steering> only) {
   std::vector<Pose2> goals{{r.to_point.x, r.to_point.y, r.to_heading_rad}};
   if (r.allow_reverse_entry) goals.push_back({r.to_point.x, r.to_point.y, wrap_to_pi(r.to_heading_rad + kPi)});
   const bool never_reverse = o.max_reverse_m && *o.max_reverse_m <= 0.0;
   const std::string name = planner == OmplPlanner::rrt_star ? "RRT*" : "RRTConnect";
-  for (const bool forward_only : {false, true}) {
-    if ((never_reverse || steering == 2) && !forward_only) continue;
-    if (steering == 1 && forward_only) break;
-    OmplSearch search{budget, o.seed, o.ompl_box_margin_m, o.deadline, forward_only, planner};
+  for (const Steering steering : {Steering::reeds_shepp, Steering::dubins}) {
+    const bool forward_only = steering == Steering::dubins;
+    if (only && *only != steering) continue;
+    if (never_reverse && !forward_only) continue;
+    OmplSearch search{budget, o.seed, o.ompl_box_margin_m, ctx.deadline, forward_only, planner};
     if (planner == OmplPlanner::rrt_star) {
       // A transit through open headland keeps the curve headroom the smoother needs.
       search.seed = o.seed ^ 0x5bd1e995u;
@@ -578,11 +597,13 @@ int search_with(TransitionPlan& plan, const TransitionRequest& r, const MotionMo
     Draft d{TransitionFamily::ompl,
             name + (forward_only ? " forwards only, " : ", ") + (found.exact ? (reversed ? "enter reversed" : "enter forwards") : "either entry"),
             found.maneuver, reversed};
-    if (!add_searched(plan, r, std::move(d), found.exact, found.message, found.collision_checks, found.timed_out, model, checker, o)) return -1;
-    if (plan.candidates.back().feasible && !plan.candidates.back().breaks_reverse_policy) return forward_only ? 2 : 1;
-    if (!plan.candidates.back().breaks_reverse_policy) return 0;
+    if (!add_searched(plan, r, std::move(d), found.exact, found.message, found.collision_checks, found.timed_out, model, checker, o, ctx)) {
+      return {std::nullopt, true};
+    }
+    if (plan.candidates.back().feasible && !plan.candidates.back().breaks_reverse_policy) return {steering};
+    if (!plan.candidates.back().breaks_reverse_policy) return {};
   }
-  return 0;
+  return {};
 }
 
 // RRTConnect, and for a transit RRT* when the way RRTConnect found is long
@@ -591,36 +612,38 @@ int search_with(TransitionPlan& plan, const TransitionRequest& r, const MotionMo
 // only when no forward way is found. Its budget grows with the way's length
 // (10,000 collision checks a metre) up to the option's.
 bool search_with_ompl(TransitionPlan& plan, const TransitionRequest& r, const MotionModel& model, const FootprintChecker& checker,
-                      const TransitionOptions& o) {
-  const int found = search_with(plan, r, model, checker, o, OmplPlanner::rrt_connect, o.ompl_collision_checks, 0);
-  if (found < 0) return false;
-  if (found == 0 || o.optimal_collision_checks == 0) return true;
+                      const TransitionOptions& o, const TransitionContext& ctx) {
+  const SearchOutcome found = search_with(plan, r, model, checker, o, ctx, OmplPlanner::rrt_connect, o.ompl_collision_checks, std::nullopt);
+  if (found.timed_out) return false;
+  if (!found.found || o.optimal_collision_checks == 0) return true;
   const Maneuver& first = plan.candidates.back().maneuver;
   const double way = first.length_m();
   const double straight = std::hypot(r.to_point.x - r.from.x_m, r.to_point.y - r.from.y_m);
   const bool wanders = way > 1.2 * straight + 2.0 * kPi * model.min_turning_radius_m();
   if (way < 10.0 || (!wanders && longest_reverse_m(first) <= 1.0)) return true;
   const std::size_t budget = std::min(o.optimal_collision_checks, static_cast<std::size_t>(10000.0 * way));
-  const int forwards = search_with(plan, r, model, checker, o, OmplPlanner::rrt_star, budget, 2);
-  if (forwards < 0) return false;
-  if (forwards == 0 && found == 1) return search_with(plan, r, model, checker, o, OmplPlanner::rrt_star, budget, 1) >= 0;
+  const SearchOutcome forwards = search_with(plan, r, model, checker, o, ctx, OmplPlanner::rrt_star, budget, Steering::dubins);
+  if (forwards.timed_out) return false;
+  if (!forwards.found && found.found == Steering::reeds_shepp) {
+    return !search_with(plan, r, model, checker, o, ctx, OmplPlanner::rrt_star, budget, Steering::reeds_shepp).timed_out;
+  }
   return true;
 }
 
 // The guided transit, entering forwards, then in reverse, with a budget as
 // large as the search's for all its segment searches together.
 bool search_guided(TransitionPlan& plan, const TransitionRequest& r, const MotionModel& model, const FootprintChecker& checker,
-                   const TransitionOptions& o) {
+                   const TransitionOptions& o, const TransitionContext& ctx) {
   for (const bool reversed : {false, true}) {
     if (reversed && !r.allow_reverse_entry) continue;
     const Pose2 goal{r.to_point.x, r.to_point.y, reversed ? wrap_to_pi(r.to_heading_rad + kPi) : r.to_heading_rad};
     const std::size_t budget = o.ompl_collision_checks;
     const GuidedResult g = guided_maneuver(r.from, goal, r.to_heading_rad, model, checker, std::min<std::size_t>(20000, budget), budget,
-                                           o.seed * 4 + (reversed ? 3 : 2), o.deadline);
+                                           o.seed * 4 + (reversed ? 3 : 2), ctx.deadline);
     Draft d{TransitionFamily::guided,
             "along the grid's shortest path, " + std::to_string(g.waypoints) + " waypoints, " + (reversed ? "enter reversed" : "enter forwards"),
             g.maneuver, reversed};
-    if (!add_searched(plan, r, std::move(d), g.ok, g.message, g.collision_checks, g.timed_out, model, checker, o)) return false;
+    if (!add_searched(plan, r, std::move(d), g.ok, g.message, g.collision_checks, g.timed_out, model, checker, o, ctx)) return false;
     if (plan.candidates.back().feasible) return true;
   }
   return true;
@@ -633,11 +656,11 @@ bool any_feasible(const TransitionPlan& plan) {
 }  // namespace
 
 TransitionPlan plan_transition(const TransitionRequest& r, const MotionModel& model, const FootprintChecker* checker,
-                               const TransitionOptions& o) {
+                               const TransitionOptions& o, const TransitionContext& ctx) {
   TransitionPlan plan;
   const double tightest = model.min_turning_radius_m();
   const double wide = tightest * (1.0 + std::max(0.0, o.curve_headroom));
-  for (Draft& d : drafts(r, model, o, wide)) plan.candidates.push_back(evaluate(r, std::move(d), model, checker, o));
+  for (Draft& d : drafts(r, model, o, wide)) plan.candidates.push_back(evaluate(r, std::move(d), model, checker, o, ctx));
   // The tightest curves when no wider one is free.
   const auto free_curve = [&plan] {
     return std::any_of(plan.candidates.begin(), plan.candidates.end(), [](const Candidate& c) {
@@ -647,14 +670,14 @@ TransitionPlan plan_transition(const TransitionRequest& r, const MotionModel& mo
   if (wide > tightest && allowed(TransitionFamily::uturn, o.mode) && !free_curve()) {
     std::vector<Draft> tight;
     curve_drafts(r, model, o.clear_margin_m, tightest, tight);
-    for (Draft& d : tight) plan.candidates.push_back(evaluate(r, std::move(d), model, checker, o));
+    for (Draft& d : tight) plan.candidates.push_back(evaluate(r, std::move(d), model, checker, o, ctx));
   }
   const bool search = !any_feasible(plan) && checker != nullptr && o.use_ompl && allowed(TransitionFamily::ompl, o.mode) &&
-                      (!o.may_search || o.may_search());
+                      (!ctx.may_search || ctx.may_search());
   if (search) {
     plan.used_ompl = true;
-    if (!search_with_ompl(plan, r, model, *checker, o)) return plan;
-    if (!any_feasible(plan) && o.guided && !search_guided(plan, r, model, *checker, o)) return plan;
+    if (!search_with_ompl(plan, r, model, *checker, o, ctx)) return plan;
+    if (!any_feasible(plan) && o.guided && !search_guided(plan, r, model, *checker, o, ctx)) return plan;
   }
   rank(plan.candidates);
   if (plan.candidates.empty()) {
@@ -695,7 +718,7 @@ TransitionPlan plan_transition(const TransitionRequest& r, const MotionModel& mo
 double estimate_transition_time(const TransitionRequest& r, const MotionModel& model, HeadlandMode mode) {
   TransitionOptions o;
   o.mode = mode;
-  double best = 1e300;
+  double best = std::numeric_limits<double>::infinity();
   for (Draft& d : drafts(r, model, o, model.min_turning_radius_m())) {
     if (const auto c = model.cost(d.maneuver)) best = std::min(best, c->time_s);
   }

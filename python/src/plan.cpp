@@ -165,9 +165,7 @@ std::shared_ptr<PyField> load_field(const py::object& path, const VehicleProfile
                                     const py::object& role_attribute, const py::object& role_map) {
   auto out = std::make_shared<PyField>();
   const std::string placement_name = value_of<std::string>(lanes, "Field.load: lanes");
-  const auto placement = maps::parse_lane_placement(placement_name);
-  if (!placement) throw Error(ErrorKind::bad_input, "Field.load: lanes: '" + placement_name + "' is not auto, between or straddle");
-  out->lanes.placement = *placement;
+  out->lanes.placement = maps::lane_placement_named(placement_name, "Field.load: lanes");
   out->lanes.grid_resolution_m = value_of<double>(grid, "Field.load: grid_resolution_m");
   if (!(out->lanes.grid_resolution_m > 0.0 && out->lanes.grid_resolution_m <= 2.0)) {
     throw Error(ErrorKind::bad_input, "Field.load: grid_resolution_m must be in (0, 2] m");
@@ -232,13 +230,9 @@ PyPlanJob plan_job(const VehicleProfile& vehicle, const py::kwargs& kw) {
     const std::string name = py::str(key_handle), key = "plan: " + name;  // `key` names it in messages
     if (motion_option(name, key, value, o.limits, o.lane_speed_mps)) continue;
     if (name == "pattern") {
-      const auto p = planner::parse_pattern(value_of<std::string>(value, key));
-      if (!p) throw Error(ErrorKind::bad_input, key + ": '" + value_of<std::string>(value, key) + "' is not snake, skip:K (K >= 1) or optimal");
-      o.pattern = *p;
+      o.pattern = planner::pattern_named(value_of<std::string>(value, key), key);
     } else if (name == "headland_mode") {
-      const auto m = planner::parse_headland_mode(value_of<std::string>(value, key));
-      if (!m) throw Error(ErrorKind::bad_input, key + ": '" + value_of<std::string>(value, key) + "' is not auto, uturn, crab or pivot");
-      o.transition.mode = *m;
+      o.transition.mode = planner::headland_mode_named(value_of<std::string>(value, key), key);
     } else if (name == "reverse") {
       if (!value.is_none()) reverse = value_of<std::string>(value, key);
     } else if (name == "max_reverse_m") {
@@ -271,21 +265,8 @@ PyPlanJob plan_job(const VehicleProfile& vehicle, const py::kwargs& kw) {
       throw Error(ErrorKind::bad_input, "plan: unknown option '" + name + "'");
     }
   }
-  // The reverse policy: the profile's, with reverse and max_reverse_m over it (as --reverse and --max-reverse-m).
-  DrivingPolicy d = vehicle.driving;
-  if (reverse) {
-    const auto use = parse_reverse_use(*reverse);
-    if (!use) throw Error(ErrorKind::bad_input, "plan: reverse: '" + *reverse + "' is not anywhere, transitions or never");
-    d.reverse = *use;
-    d.origin = "--reverse";  // as the CLI names it: the summaries are the same
-  }
-  if (max_reverse_m) {
-    if (!reverse) d.reverse = ReverseUse::transitions;
-    if (d.reverse != ReverseUse::transitions) throw Error(ErrorKind::bad_input, "plan: max_reverse_m goes with reverse='transitions'");
-    d.max_reverse_m = *max_reverse_m;
-    d.origin = reverse ? "--reverse, --max-reverse-m" : "--max-reverse-m";
-  }
-  o.driving = d;
+  // The reverse policy: the profile's, with reverse and max_reverse_m over it, as the CLI merges them.
+  o.driving = with_reverse_options(vehicle.driving, reverse, max_reverse_m, {"plan: reverse", "plan: max_reverse_m", "reverse='transitions'"});
   return out;
 }
 

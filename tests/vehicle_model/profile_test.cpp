@@ -181,6 +181,40 @@ TEST(VehicleProfile, TheDrivingSectionSetsTheReversePolicy) {
   EXPECT_THAT(error_of(text + "\ndriving: fast\n"), HasSubstr("driving: must be a mapping"));
 }
 
+// The overrides a front end puts over the profile's policy, merged in one
+// place for the CLI and Python: a stretch alone means transitions, the
+// origin names what set it, and each refusal names the option as given.
+TEST(VehicleProfile, ReverseOptionsOverTheProfilesPolicy) {
+  const DrivingPolicy profile{ReverseUse::anywhere, 3.0, 0.5, "profile"};
+  const DrivingPolicy kept = with_reverse_options(profile, std::nullopt, std::nullopt);
+  EXPECT_EQ(kept.reverse, ReverseUse::anywhere);
+  EXPECT_EQ(kept.origin, "profile");
+  EXPECT_EQ(kept.reverse_cost_s_per_m, 0.5);
+  const DrivingPolicy stretch = with_reverse_options(profile, std::nullopt, 1.5);
+  EXPECT_EQ(stretch.reverse, ReverseUse::transitions);
+  EXPECT_EQ(stretch.reverse_limit_m(), 1.5);
+  EXPECT_EQ(stretch.origin, "--max-reverse-m");
+  const DrivingPolicy never = with_reverse_options(profile, std::string("never"), std::nullopt);
+  EXPECT_EQ(never.reverse_limit_m(), 0.0);
+  EXPECT_EQ(never.origin, "--reverse");
+  EXPECT_EQ(with_reverse_options(profile, std::string("transitions"), 2.0).origin, "--reverse, --max-reverse-m");
+  const auto refused = [&](const std::optional<std::string>& use, std::optional<double> m, const ReverseOptionNames& names = {}) {
+    try {
+      (void)with_reverse_options(profile, use, m, names);
+    } catch (const Error& e) {
+      EXPECT_EQ(e.kind(), ErrorKind::bad_input);
+      return std::string(e.what());
+    }
+    ADD_FAILURE() << "accepted";
+    return std::string();
+  };
+  EXPECT_EQ(refused(std::string("sideways"), std::nullopt), "--reverse: 'sideways' is not anywhere, transitions or never");
+  EXPECT_EQ(refused(std::string("never"), 2.0), "--max-reverse-m goes with --reverse transitions");
+  EXPECT_EQ(refused(std::nullopt, -1.0), "--max-reverse-m must be in [0, 1000] m");
+  EXPECT_EQ(refused(std::string("anywhere"), 1.0, {"plan: reverse", "plan: max_reverse_m", "reverse='transitions'"}),
+            "plan: max_reverse_m goes with reverse='transitions'");
+}
+
 // The simulator's sections: left out, the documented defaults (the example
 // profile spells them out); given, checked field by field like the rest.
 TEST(VehicleProfile, TheSimulatorsSectionsAreOptionalWithTheDocumentedDefaults) {

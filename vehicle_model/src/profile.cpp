@@ -29,11 +29,36 @@ const char* to_string(ReverseUse use) noexcept {
   return "?";
 }
 
+namespace {
+constexpr ReverseUse kReverseUses[] = {ReverseUse::anywhere, ReverseUse::transitions, ReverseUse::never};
+}  // namespace
+
 std::optional<ReverseUse> parse_reverse_use(std::string_view name) noexcept {
-  for (const ReverseUse u : {ReverseUse::anywhere, ReverseUse::transitions, ReverseUse::never}) {
+  for (const ReverseUse u : kReverseUses) {
     if (name == to_string(u)) return u;
   }
   return std::nullopt;
+}
+
+ReverseUse reverse_use_named(std::string_view name, std::string_view what) {
+  if (const auto use = parse_reverse_use(name)) return *use;
+  throw_not_one_of(what, name, {to_string(kReverseUses[0]), to_string(kReverseUses[1]), to_string(kReverseUses[2])});
+}
+
+DrivingPolicy with_reverse_options(DrivingPolicy d, const std::optional<std::string>& reverse, std::optional<double> max_reverse_m,
+                                   const ReverseOptionNames& names) {
+  if (reverse) {
+    d.reverse = reverse_use_named(*reverse, names.reverse);
+    d.origin = "--reverse";
+  }
+  if (max_reverse_m) {
+    if (!(*max_reverse_m >= 0.0 && *max_reverse_m <= 1000.0)) throw_bad_input(names.max_reverse_m + " must be in [0, 1000] m");
+    if (!reverse) d.reverse = ReverseUse::transitions;
+    if (d.reverse != ReverseUse::transitions) throw_bad_input(names.max_reverse_m + " goes with " + names.transitions);
+    d.max_reverse_m = *max_reverse_m;
+    d.origin = reverse ? "--reverse, --max-reverse-m" : "--max-reverse-m";
+  }
+  return d;
 }
 
 std::string describe(const DrivingPolicy& d) {

@@ -203,9 +203,7 @@ VehicleProfile parse_root(const YAML::Node& root) {
     Section dr(root, "driving");
     p.driving.origin = "profile";
     const std::string use = dr.optional_text("reverse", to_string(p.driving.reverse));
-    const auto reverse = parse_reverse_use(use);
-    if (!reverse) throw_bad_input("driving.reverse: '" + use + "' is not anywhere, transitions or never");
-    p.driving.reverse = *reverse;
+    p.driving.reverse = reverse_use_named(use, "driving.reverse");
     p.driving.max_reverse_m = dr.optional_number("max_reverse_m", {0.0, 1000.0}, p.driving.max_reverse_m);
     p.driving.reverse_cost_s_per_m = dr.optional_number("reverse_cost_s_per_m", {0.0, 1000.0}, p.driving.reverse_cost_s_per_m);
     dr.reject_unknown_keys();

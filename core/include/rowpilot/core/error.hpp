@@ -2,8 +2,10 @@
 // rowpilot::Error is thrown by construction, configuration and file code (never
 // from a control step). Its kind maps one-to-one to the CLI's exit codes.
 
+#include <initializer_list>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace rowpilot {
 
@@ -37,5 +39,7 @@ class Error : public std::runtime_error {
 
 [[noreturn]] void throw_bad_input(const std::string& message);
 [[noreturn]] void throw_infeasible(const std::string& message);
+// Bad input "<what>: '<name>' is not a, b or c": a name outside its list.
+[[noreturn]] void throw_not_one_of(std::string_view what, std::string_view name, std::initializer_list<std::string_view> names);
 
 }  // namespace rowpilot

@@ -61,6 +61,8 @@ struct Lane {
 enum class LanePlacement { between, straddle, automatic };
 // "between", "straddle", "auto".
 [[nodiscard]] std::optional<LanePlacement> parse_lane_placement(std::string_view name) noexcept;
+// The placement `name` names; else bad input "<what>: 'name' is not auto, between or straddle".
+[[nodiscard]] LanePlacement lane_placement_named(std::string_view name, std::string_view what);
 
 struct LaneOptions {
   LanePlacement placement = LanePlacement::automatic;

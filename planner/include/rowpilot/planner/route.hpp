@@ -30,6 +30,8 @@ struct Pattern {
 };
 // "snake", "skip:K" (K >= 1), "optimal"
 [[nodiscard]] std::optional<Pattern> parse_pattern(std::string_view text) noexcept;
+// The pattern `text` names; else bad input "<what>: 'text' is not snake, skip:K (K >= 1) or optimal".
+[[nodiscard]] Pattern pattern_named(std::string_view text, std::string_view what);
 [[nodiscard]] std::string to_string(const Pattern& p);
 
 // A lane driven from its centre line's first point to its last (along), or

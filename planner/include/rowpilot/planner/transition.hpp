@@ -43,6 +43,8 @@ enum class TransitionFamily { uturn, fishtail, crab, pivot, ompl, guided };
 // Which families a plan may use: auto = all; uturn = uturn, fishtail (and the searches); crab; pivot.
 enum class HeadlandMode { automatic, uturn, crab, pivot };
 [[nodiscard]] std::optional<HeadlandMode> parse_headland_mode(std::string_view name) noexcept;
+// The mode `name` names; else bad input "<what>: 'name' is not auto, uturn, crab or pivot".
+[[nodiscard]] HeadlandMode headland_mode_named(std::string_view name, std::string_view what);
 [[nodiscard]] std::string_view to_string(HeadlandMode m) noexcept;
 
 struct TransitionRequest {
@@ -78,8 +80,9 @@ struct RunOuts {
 // The shortest run-out straight ahead of `pose` after which the robot could
 // turn on the spot (its circumscribed circle is free, and over low crop its
 // wheels all round the turn): for transits from the
-// start or to the end, which have no second lane.
-[[nodiscard]] double turn_clear_depth_m(const FootprintChecker& checker, const Pose2& pose, double max_m = 10.0);
+// start or to the end, which have no second lane. Nullopt when no place
+// within max_m is free.
+[[nodiscard]] std::optional<double> turn_clear_depth_m(const FootprintChecker& checker, const Pose2& pose, double max_m = 10.0);
 
 // What a footprint collides with.
 struct Blocker {
@@ -99,10 +102,6 @@ struct TransitionOptions {
   std::size_t ompl_collision_checks = 20000;
   std::uint64_t seed = 1;
   double ompl_box_margin_m = 8.0;
-  const Deadline* deadline = nullptr;  // the plan's outer wall-clock limit, if any
-  // Asked once the analytic candidates have all failed: whether a search can
-  // succeed at all (the plan answers from the grid's connected components).
-  std::function<bool()> may_search;
   // Also try the guided transit when the search fails (its segment searches
   // together get a budget as large as the search's).
   bool guided = false;
@@ -127,6 +126,17 @@ struct TransitionOptions {
   // when it is driven in reverse), so that reversing wins only where it
   // saves more.
   double reverse_cost_s_per_m = 0.0;
+};
+
+// What the plan around one transition lends it for the call: its outer
+// time limit and two questions it can answer. Not options (nothing here is
+// a value to keep): each may refer to the caller's state, and is used only
+// while plan_transition runs.
+struct TransitionContext {
+  const Deadline* deadline = nullptr;  // the plan's outer wall-clock limit, if any
+  // Asked once the analytic candidates have all failed: whether a search can
+  // succeed at all (the plan answers from the grid's connected components).
+  std::function<bool()> may_search;
   // Names what blocks a pose (an obstacle, a row, the boundary), for messages.
   std::function<Blocker(Vec2)> describe_blocker;
 };
@@ -162,9 +172,11 @@ struct TransitionPlan {
 // for the route's cost estimates). Never throws for an infeasible request:
 // the result has no `chosen` and a reason.
 [[nodiscard]] TransitionPlan plan_transition(const TransitionRequest& request, const MotionModel& model,
-                                             const FootprintChecker* checker, const TransitionOptions& options);
+                                             const FootprintChecker* checker, const TransitionOptions& options,
+                                             const TransitionContext& context = {});
 
-// The cheapest analytic time, without collision checks, for ordering lanes.
+// The cheapest analytic time, without collision checks, for ordering lanes
+// (infinite when no candidate has a wheel setting).
 [[nodiscard]] double estimate_transition_time(const TransitionRequest& request, const MotionModel& model, HeadlandMode mode);
 
 // What no maneuver can beat, to judge a transition by (docs/planner.md,

@@ -105,6 +105,9 @@ enum class ReverseUse {
 };
 [[nodiscard]] const char* to_string(ReverseUse use) noexcept;
 [[nodiscard]] std::optional<ReverseUse> parse_reverse_use(std::string_view name) noexcept;  // "anywhere", "transitions", "never"
+// The use named `name`; else rowpilot::Error (bad input) "<what>: 'name' is
+// not anywhere, transitions or never".
+[[nodiscard]] ReverseUse reverse_use_named(std::string_view name, std::string_view what);
 
 // The default, for a profile without a `driving` section: lanes forwards,
 // reversing at most 3 m at a time in transitions.
@@ -127,6 +130,22 @@ struct DrivingPolicy {
   }
   [[nodiscard]] bool lanes_forwards() const noexcept { return reverse != ReverseUse::anywhere; }
 };
+// How the options that override a profile's policy are named where they
+// are given, for messages: the CLI's flags by default.
+struct ReverseOptionNames {
+  std::string reverse = "--reverse";
+  std::string max_reverse_m = "--max-reverse-m";
+  std::string transitions = "--reverse transitions";  // how the use `transitions` is asked for
+};
+// `base` (a profile's policy) with a reverse use and a longest reverse
+// stretch over it, as `rowpilot plan --reverse` and `--max-reverse-m` set
+// them: a stretch alone means `transitions`, and with another use it is bad
+// input, as is a stretch outside [0, 1000] m or an unknown use. The origin
+// names the CLI's flags that set it (the Python API's summaries are the
+// CLI's too).
+[[nodiscard]] DrivingPolicy with_reverse_options(DrivingPolicy base, const std::optional<std::string>& reverse,
+                                                 std::optional<double> max_reverse_m, const ReverseOptionNames& names = {});
+
 // "anywhere", "in transitions, at most 3.0 m at a time", "never".
 [[nodiscard]] std::string describe(const DrivingPolicy& d);
 // describe() with the reversing cost and where the policy came from:
