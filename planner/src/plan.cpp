@@ -575,8 +575,9 @@ class FieldPlanner {
     return m;
   }
 
-  // One leg of a transit through a corridor lane: the first search, and the
-  // second (the whole field, the guided transit) when that fails.
+  // The first search, and the second (the whole field, the guided transit)
+  // when that fails: a leg of a transit through a corridor lane, and the
+  // first two ways of by_any_way.
   Attempt leg(const Cursor& at, const std::optional<LaneVisit>& to) {
     Attempt a = attempt(at, to, o_.transition.ompl_collision_checks, o_.transition.ompl_box_margin_m);
     if (!a.ok && !a.pruned) a = attempt(at, to, o_.ompl_retry_collision_checks, 0.0);
@@ -766,9 +767,7 @@ class FieldPlanner {
       for (std::size_t d = 0; d < deferred_.size(); ++d) {
         if (deferred_[d].moves == at.moves) continue;  // tried from here already
         for (const LaneVisit& v : visits(at, deferred_[d].visit, false)) {
-          Attempt a = attempt(at, v, o_.transition.ompl_collision_checks, o_.transition.ompl_box_margin_m);
-          if (!a.ok && !a.pruned) a = attempt(at, v, o_.ompl_retry_collision_checks, 0.0);
-          if (!a.ok) a = attempt_detour(at, v);
+          Attempt a = by_any_way(at, v);
           if (a.ok) {
             plan_.notes.push_back(lane_label(v.lane) + " reached later, from " + at.name);
             deferred_.erase(deferred_.begin() + static_cast<std::ptrdiff_t>(d));
@@ -783,15 +782,16 @@ class FieldPlanner {
     }
   }
 
-  Attempt attempt_end(const Cursor& at) {
-    Attempt a = attempt(at, std::nullopt, o_.transition.ompl_collision_checks, o_.transition.ompl_box_margin_m);
-    if (!a.ok && !a.pruned) a = attempt(at, std::nullopt, o_.ompl_retry_collision_checks, 0.0);
-    if (!a.ok) a = attempt_detour(at, std::nullopt);
+  // Every way there in turn: the first search, the second through the
+  // whole field (leg), then the detours.
+  Attempt by_any_way(const Cursor& at, const std::optional<LaneVisit>& to) {
+    Attempt a = leg(at, to);
+    if (!a.ok) a = attempt_detour(at, to);
     return a;
   }
 
   void drive_to_end(Cursor& at) {
-    Attempt a = attempt_end(at);
+    Attempt a = by_any_way(at, std::nullopt);
     const std::string why = failure(a, at);
     if (!a.ok && !o_.end && policy_.lanes_forwards()) {
       // Back at the start by default: its heading faces into the field, and
@@ -800,7 +800,7 @@ class FieldPlanner {
       end_->yaw_rad = wrap_to_pi(end_->yaw_rad + kPi);
       // Forget the failed attempts at the end (their key's target lane is lanes.size()).
       std::erase_if(failed_, [this](const auto& kv) { return std::get<2>(kv.first) == layout_.lanes.size(); });
-      a = attempt_end(at);
+      a = by_any_way(at, std::nullopt);
       if (a.ok) plan_.notes.push_back("back at the start facing out of the field: its own heading cannot be reached from " + at.name + " forwards");
       else end_->yaw_rad = wrap_to_pi(end_->yaw_rad + kPi);
     }
