@@ -97,7 +97,7 @@ std::string notes(const Plan& plan) {
 // The lane-to-lane transitions' timings, or the transits'.
 std::vector<TransitionTiming> timings_of(const Plan& plan, const planner::MotionModel& model, bool transits) {
   const planner::Trajectory& t = plan.trajectory;
-  const planner::MotionModel transit_model = model.for_transits();
+  const planner::MotionModel bound_model = transits ? model.for_transits() : model;  // the bounds at the cap of what is timed
   // The stretches of transition and transit samples, each with the lane it leads to, and the lane speed.
   struct Stretch {
     int lane_id;
@@ -136,7 +136,7 @@ std::vector<TransitionTiming> timings_of(const Plan& plan, const planner::Motion
     const bool wanted = transits ? pt.transit : pt.from_lane && pt.to_lane && !pt.transit;
     if (!direct || !wanted || !pt.plan.chosen) continue;
     out.push_back({i, pt.plan.candidates[*pt.plan.chosen].time_s, stretches[j].t1 - stretches[j].t0,
-                   planner::transition_lower_bound(pt.request, transits ? transit_model : model, lane_speed)});
+                   planner::transition_lower_bound(pt.request, bound_model, lane_speed)});
   }
   return out;
 }

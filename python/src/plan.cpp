@@ -319,6 +319,18 @@ py::dict candidate_dict(const planner::Candidate& c) {
   return d;
 }
 
+// Timings' totals against their kinematic lower bounds.
+py::dict totals_dict(const pipeline::TimingTotals& t) {
+  py::dict d;
+  d["count"] = t.count;
+  d["planned_s"] = t.time_s;
+  d["driven_s"] = t.driven_s;
+  d["lower_bound_s"] = t.bound_s;
+  d["ratio"] = t.ratio();
+  d["worst_ratio"] = t.worst_ratio;
+  return d;
+}
+
 // The plan's report: the CLI's texts and the same facts as values.
 py::dict report_dict(const pipeline::PreparedField& field, const pipeline::FieldPlan& r, const planner::MotionLimits& limits,
                      double planning_s) {
@@ -375,24 +387,8 @@ py::dict report_dict(const pipeline::PreparedField& field, const pipeline::Field
   rev["policy"] = describe_with_origin(plan.driving);
   rev["cost_s_per_m"] = plan.driving.reverse_cost_s_per_m;
   d["reversing"] = rev;
-  const pipeline::TimingTotals lt = pipeline::totals(timings);
-  py::dict bound;
-  bound["count"] = lt.count;
-  bound["planned_s"] = lt.time_s;
-  bound["driven_s"] = lt.driven_s;
-  bound["lower_bound_s"] = lt.bound_s;
-  bound["ratio"] = lt.ratio();
-  bound["worst_ratio"] = lt.worst_ratio;
-  d["lane_transitions"] = bound;
-  const pipeline::TimingTotals tt = pipeline::totals(transits);
-  py::dict transit;
-  transit["count"] = tt.count;
-  transit["planned_s"] = tt.time_s;
-  transit["driven_s"] = tt.driven_s;
-  transit["lower_bound_s"] = tt.bound_s;
-  transit["ratio"] = tt.ratio();
-  transit["worst_ratio"] = tt.worst_ratio;
-  d["transits"] = transit;
+  d["lane_transitions"] = totals_dict(pipeline::totals(timings));
+  d["transits"] = totals_dict(pipeline::totals(transits));
   d["ompl_collision_checks"] = plan.ompl_collision_checks;
   d["planning_s"] = planning_s;
   d["smoothing"] = r.smoothing ? py::object(smoothing_dict(*r.smoothing)) : py::object(py::none());
