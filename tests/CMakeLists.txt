@@ -14,7 +14,7 @@ function(rowpilot_add_test name)
 endfunction()
 
 set(ROWPILOT_TEST_LIBS rowpilot::core)
-rowpilot_add_test(core_tests core/angles_test.cpp core/geometry_test.cpp)
+rowpilot_add_test(core_tests core/angles_test.cpp core/error_test.cpp core/geometry_test.cpp)
 
 set(ROWPILOT_TEST_LIBS rowpilot::vehicle)
 rowpilot_add_test(vehicle_model_tests

@@ -5,10 +5,12 @@
 #include <chrono>
 #include <cmath>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <optional>
 #include <sstream>
 #include <string>
+#include <string_view>
 
 #include "atomic_write.hpp"
 #include "commands.hpp"
@@ -52,27 +54,55 @@ struct FieldMotionOptions {
     cmd->add_option("--grid-resolution", grid_resolution_m, "Collision grid resolution, m")->capture_default_str();
   }
   planner::MotionLimits limits() const {
-    positive(lane_speed_mps, "--lane-speed", 20.0);
-    positive(transition_speed_mps, "--transition-speed", 20.0);
-    if (transit_speed_mps) positive(*transit_speed_mps, "--transit-speed", 20.0);
-    positive(lateral_accel_mps2, "--lateral-accel", 20.0);
-    positive(grid_resolution_m, "--grid-resolution", 2.0);
     planner::MotionLimits l;
     l.transition_speed_mps = transition_speed_mps;
     l.transit_speed_mps = transit_speed_mps;
     l.max_lateral_accel_mps2 = lateral_accel_mps2;
     return l;
   }
-  static void positive(double v, const char* name, double hi) {
-    if (!(v > 0.0 && v <= hi)) throw_bad_input(std::string(name) + " must be in (0, " + fixed(hi, 1) + "]");
+  maps::LaneOptions lane_options() const {
+    maps::LaneOptions lo;
+    lo.placement = maps::parse_lane_placement(lanes).value_or(maps::LanePlacement::automatic);
+    lo.grid_resolution_m = grid_resolution_m;
+    return lo;
   }
 };
 
+// The flag that sets a library option, by the option's key (Error::options):
+// the library checks every value and names it by its key, plan and smooth
+// name it as the user set it.
+std::string flag_of(std::string_view key) {
+  static const std::map<std::string_view, std::string_view> flags = {
+      {"lane_speed_mps", "--lane-speed"},
+      {"transition_speed_mps", "--transition-speed"},
+      {"transit_speed_mps", "--transit-speed"},
+      {"max_lateral_accel_mps2", "--lateral-accel"},
+      {"grid_resolution_m", "--grid-resolution"},
+      {"sample_spacing_m", "--spacing"},
+      {"ompl_collision_checks", "--ompl-budget"},
+      {"ompl_retry_collision_checks", "--ompl-retry-budget"},
+      {"transit_collision_checks", "--transit-budget"},
+      {"time_limit_s", "--time-limit"},
+      {"allow_partial", "--allow-partial"},
+      {"start", "--start"},
+      {"end", "--end"},
+  };
+  const auto it = flags.find(option_member(key));
+  return it == flags.end() ? std::string() : std::string(it->second);
+}
+
+// Runs a command with the library's option keys in its errors named by their flags.
+template <class Command>
+int naming_flags(Command&& command) {
+  try {
+    return command();
+  } catch (const Error& e) {
+    throw e.respelled(flag_of);
+  }
+}
+
 pipeline::PreparedField load(const FieldMotionOptions& o, const VehicleProfile& vehicle) {
-  maps::LaneOptions lo;
-  lo.placement = maps::parse_lane_placement(o.lanes).value_or(maps::LanePlacement::automatic);
-  lo.grid_resolution_m = o.grid_resolution_m;
-  return pipeline::prepare_field(o.field_path, vehicle, lo, o.load);
+  return pipeline::prepare_field(o.field_path, vehicle, o.lane_options(), o.load);
 }
 
 struct PlanCliOptions {
@@ -118,12 +148,6 @@ int run_plan(const PlanCliOptions& o) {
   po.pattern = planner::pattern_named(o.pattern, "--pattern");
   po.transition.mode = planner::headland_mode_named(o.headland_mode, "--headland-mode");
   po.limits = o.common.limits();
-  FieldMotionOptions::positive(o.spacing_m, "--spacing", 5.0);
-  if (o.ompl_budget < 1 || o.ompl_budget > 100000000 || o.ompl_retry_budget < 1 || o.ompl_retry_budget > 100000000) {
-    throw_bad_input("--ompl-budget and --ompl-retry-budget must be in [1, 100000000] collision checks");
-  }
-  if (o.transit_budget > 100000000) throw_bad_input("--transit-budget must be in [0, 100000000] collision checks (0: no RRT*)");
-  if (!(o.time_limit_s >= 0.0 && o.time_limit_s <= 1e6)) throw_bad_input("--time-limit must be in [0, 1000000] s (0: none)");
   po.sample_spacing_m = o.spacing_m;
   po.lane_speed_mps = o.common.lane_speed_mps;
   po.transition.ompl_collision_checks = o.ompl_budget;
@@ -134,6 +158,8 @@ int run_plan(const PlanCliOptions& o) {
   po.seed = o.seed;
   if (!o.start.empty()) po.start = parse_pose(o.start, "--start");
   if (!o.end.empty()) po.end = parse_pose(o.end, "--end");
+  po.validate();  // before the field is loaded
+  o.common.lane_options().validate();
 
   const VehicleProfile vehicle = load_vehicle_profile(o.common.vehicle_path);
   po.driving = driving_policy(o, vehicle);
@@ -158,7 +184,7 @@ int run_plan(const PlanCliOptions& o) {
   pipeline::PlanJob job;
   job.plan = std::move(po);
   if (o.no_smooth) job.smooth.reset();
-  const pipeline::FieldPlan result = pipeline::plan_field(loaded, job, {"--time-limit", "--allow-partial"});  // its errors name the flags
+  const pipeline::FieldPlan result = pipeline::plan_field(loaded, job);
   const planner::Plan& plan = result.plan;
   const std::string smoothing = result.smoothing ? pipeline::smoothing_report(*result.smoothing, o.explain) : "";
   const double planning_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -215,7 +241,7 @@ Run add_plan_command(CLI::App& app, const FieldLoadFlags& load) {
               "vehicle, or the --time-limit ran out.");
   return [o, &load] {
     o->common.load = load.options();
-    return run_plan(*o);
+    return naming_flags([&] { return run_plan(*o); });
   };
 }
 
@@ -230,11 +256,14 @@ int run_smooth(const SmoothCliOptions& o) {
   const planner::Trajectory planned = planner::load_trajectory(o.plan_path);
   const VehicleProfile vehicle = load_vehicle_profile(o.common.vehicle_path);
   const planner::MotionLimits limits = o.common.limits();
+  planner::SmootherOptions so;
+  so.lane_speed_mps = o.common.lane_speed_mps;
+  limits.validate();  // before the field is loaded
+  so.validate();
+  o.common.lane_options().validate();
   const pipeline::PreparedField loaded = load(o.common, vehicle);
   const maps::Field& field = loaded.field;
   const maps::FieldLayout& layout = loaded.layout;
-  planner::SmootherOptions so;
-  so.lane_speed_mps = o.common.lane_speed_mps;
   const planner::SmoothResult r = pipeline::smooth(loaded, planned, limits, so);
   write_file_atomically(o.out_path, planner::trajectory_to_json(r.trajectory));
   if (!o.csv_path.empty()) write_file_atomically(o.csv_path, planner::trajectory_to_csv(r.trajectory));
@@ -261,7 +290,7 @@ Run add_smooth_command(CLI::App& app, const FieldLoadFlags& load) {
   cmd->footer("Exit codes: 0 ok, 2 bad input (the plan, field or profile).");
   return [o, &load] {
     o->common.load = load.options();
-    return run_smooth(*o);
+    return naming_flags([&] { return run_smooth(*o); });
   };
 }
 

@@ -725,12 +725,16 @@ const char* to_string(LaneKind kind) noexcept {
   return "?";
 }
 
+void LaneOptions::validate() const {
+  require_option_in("LaneOptions::sample_step_m", sample_step_m, 0.0, 10.0, true, "m");
+  require_option_in("LaneOptions::grid_resolution_m", grid_resolution_m, 0.0, 2.0, true, "m");
+  require_option_in("LaneOptions::min_lane_length_m", min_lane_length_m, 0.0, 1000.0, false, "m");
+  require_option_in("LaneOptions::boundary_margin_m", boundary_margin_m, 0.0, 100.0, false, "m");
+  require_option_in("LaneOptions::clearance_margin_m", clearance_margin_m, 0.0, 1.0, false, "m");
+}
+
 FieldLayout derive_layout(const Field& field, const VehicleProfile& vehicle, const LaneOptions& options) {
-  if (!(options.sample_step_m > 0.0) || !(options.min_lane_length_m >= 0.0) || !(options.boundary_margin_m >= 0.0) ||
-      !(options.grid_resolution_m > 0.0 && options.grid_resolution_m <= 2.0) ||
-      !(options.clearance_margin_m >= 0.0 && options.clearance_margin_m <= 1.0)) {
-    throw_bad_input("lane options out of range: sample step and grid resolution (at most 2 m) must be positive, lengths and margins >= 0");
-  }
+  options.validate();
   return LayoutBuilder(field, vehicle, options).build();
 }
 

@@ -23,6 +23,7 @@ PreparedField prepare_field(maps::Field field, const VehicleProfile& vehicle, co
 
 planner::SmoothResult smooth(const PreparedField& field, const planner::Trajectory& planned, const planner::MotionLimits& limits,
                              planner::SmootherOptions options) {
+  limits.validate();
   const planner::MotionModel model(field.vehicle, limits);
   const planner::FootprintChecker checker = field.layout.checker(field.vehicle.geometry);
   options.corridor_half_width_m = planner::corridor_half_widths(field.layout.lanes);
@@ -65,19 +66,6 @@ FieldPlan plan_field(const PreparedField& field, const PlanJob& job) {
     out.smoothing->trajectory = {};
   }
   return out;
-}
-
-FieldPlan plan_field(const PreparedField& field, const PlanJob& job, const OptionNames& names) {
-  try {
-    return plan_field(field, job);
-  } catch (const Error& e) {
-    std::string m = e.what();
-    const OptionNames planner;
-    for (const auto& [option, name] : {std::pair{planner.time_limit, names.time_limit}, {planner.allow_partial, names.allow_partial}}) {
-      for (auto at = m.find(option); at != std::string::npos; at = m.find(option, at + name.size())) m.replace(at, option.size(), name);
-    }
-    throw Error(e.kind(), m);
-  }
 }
 
 }  // namespace rowpilot::pipeline

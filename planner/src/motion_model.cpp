@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "rowpilot/core/angles.hpp"
+#include "rowpilot/core/error.hpp"
 
 namespace rowpilot::planner {
 
@@ -129,6 +130,13 @@ double MotionLimits::speed_cap_mps(SegmentKind kind) const noexcept {
     case SegmentKind::transit: return transit_speed_mps.value_or(std::numeric_limits<double>::infinity());
   }
   return std::numeric_limits<double>::infinity();
+}
+
+void MotionLimits::validate(std::string_view owner) const {
+  const auto key = [&](const char* member) { return std::string(owner) + "." + member; };
+  require_option_in(key("transition_speed_mps"), transition_speed_mps, 0.0, 20.0, true, "m/s");
+  if (transit_speed_mps) require_option_in(key("transit_speed_mps"), *transit_speed_mps, 0.0, 20.0, true, "m/s");
+  require_option_in(key("max_lateral_accel_mps2"), max_lateral_accel_mps2, 0.0, 20.0, true, "m/s^2");
 }
 
 MotionModel MotionModel::for_transits() const {

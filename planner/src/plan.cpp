@@ -410,7 +410,7 @@ class FieldPlanner {
       throw_infeasible("no lane can be reached from the start (" + fixed(route_from.x_m, 2) + ", " + fixed(route_from.y_m, 2) + "):" + why);
     }
     for (const Deferred& d : deferred_) plan_.skipped.push_back({d.visit.lane, d.reason});
-    if (!plan_.skipped.empty() && !o_.allow_partial) throw_infeasible(unreachable_message());
+    if (!plan_.skipped.empty() && !o_.allow_partial) throw Error(ErrorKind::infeasible, unreachable_message(), {"PlanOptions::allow_partial"});
     if (end_) drive_to_end(at);
     for (const SkippedLaneReport& s : plan_.skipped) traj.skipped_lanes.push_back({layout_.lanes[s.lane].id, s.reason});
     plan_.start = start.value_or(route_from);
@@ -551,8 +551,10 @@ class FieldPlanner {
     pt.plan = plan_transition(pt.request, pt.transit ? transit_model_ : model_, &checker_, topt, ctx);
     plan_.ompl_collision_checks += pt.plan.ompl_collision_checks;
     if (pt.plan.timed_out || deadline_.expired()) {
-      throw_infeasible("time limit: planning took longer than " + fixed(deadline_.seconds(), 1) + " s (PlanOptions::time_limit_s), at " +
-                       pt.request.label);
+      throw Error(ErrorKind::infeasible,
+                  "time limit: planning took longer than " + fixed(deadline_.seconds(), 1) + " s (PlanOptions::time_limit_s), at " +
+                      pt.request.label,
+                  {"PlanOptions::time_limit_s"});
     }
     a.ok = pt.plan.chosen.has_value();
     return a;
@@ -961,15 +963,28 @@ class FieldPlanner {
 
 }  // namespace
 
-Plan plan_field(const maps::Field& field, const maps::FieldLayout& layout, const VehicleProfile& vehicle, const PlanOptions& o) {
-  if (layout.lanes.empty() || !layout.distance) throw_infeasible("the field has no lanes to drive");
-  if (!(o.sample_spacing_m > 0.0 && o.sample_spacing_m <= 5.0)) throw_bad_input("sample spacing must be in (0, 5] m");
-  if (!(o.lane_speed_mps > 0.0)) throw_bad_input("lane speed must be positive");
-  if (!(o.limits.transition_speed_mps > 0.0)) throw_bad_input("transition speed must be positive");
-  if (o.limits.transit_speed_mps && !(*o.limits.transit_speed_mps > 0.0)) throw_bad_input("transit speed must be positive");
-  if (o.transition.ompl_collision_checks == 0 || o.ompl_retry_collision_checks == 0) {
-    throw_bad_input("OMPL budgets must be at least one collision check");
+void PlanOptions::validate() const {
+  require_option_in("PlanOptions::lane_speed_mps", lane_speed_mps, 0.0, 20.0, true, "m/s");
+  limits.validate("PlanOptions::limits");
+  require_option_in("PlanOptions::sample_spacing_m", sample_spacing_m, 0.0, 5.0, true, "m");
+  constexpr double kMaxBudget = 1e8;
+  require_option_in("PlanOptions::transition.ompl_collision_checks", static_cast<double>(transition.ompl_collision_checks), 1.0,
+                    kMaxBudget, false, "collision checks");
+  require_option_in("PlanOptions::ompl_retry_collision_checks", static_cast<double>(ompl_retry_collision_checks), 1.0, kMaxBudget,
+                    false, "collision checks");
+  require_option_in("PlanOptions::transit_collision_checks", static_cast<double>(transit_collision_checks), 0.0, kMaxBudget, false,
+                    "collision checks", "0: no RRT*");
+  require_option_in("PlanOptions::time_limit_s", time_limit_s, 0.0, 1e6, false, "s", "0: none");
+  for (const auto& [key, pose] : {std::pair{"PlanOptions::start", start}, {"PlanOptions::end", end}}) {
+    if (pose && !(std::isfinite(pose->x_m) && std::isfinite(pose->y_m) && std::isfinite(pose->yaw_rad))) {
+      throw_bad_option(key, "must be finite (x_m, y_m, yaw_rad)");
+    }
   }
+}
+
+Plan plan_field(const maps::Field& field, const maps::FieldLayout& layout, const VehicleProfile& vehicle, const PlanOptions& o) {
+  o.validate();
+  if (layout.lanes.empty() || !layout.distance) throw_infeasible("the field has no lanes to drive");
   return FieldPlanner(field, layout, vehicle, o).run();
 }
 

@@ -1137,7 +1137,15 @@ std::vector<Piece> assemble_parts(const std::vector<Part>& parts, const std::vec
 
 }  // namespace
 
+void SmootherOptions::validate() const {
+  require_option_in("SmootherOptions::lane_speed_mps", lane_speed_mps, 0.0, 20.0, true, "m/s");
+  require_option_in("SmootherOptions::spacing_m", spacing_m, 0.0, 5.0, true, "m");
+  require_option_in("SmootherOptions::target_clearance_m", target_clearance_m, 0.0, 1.0, false, "m");
+  require_option_in("SmootherOptions::max_iterations", max_iterations, 1.0, 100000.0, false, "");
+}
+
 SmoothResult smooth(const Trajectory& planned, const MotionModel& model, const FootprintChecker& checker, const SmootherOptions& o) {
+  o.validate();
   validate(planned);
   SmoothResult result;
   result.before = path_stats(planned, model, checker);

@@ -16,6 +16,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <string_view>
 
 #include "module.hpp"
 #include "rowpilot/core/angles.hpp"
@@ -161,15 +162,38 @@ py::dict collection(const PyField& f, const std::string& frame) {
   return out;
 }
 
+// The keyword that sets a library option, by the option's key
+// (Error::options), as `call` ("plan", "smooth", "Field.load") names it.
+OptionSpelling keywords_of(std::string call) {
+  return [call = std::move(call)](std::string_view key) {
+    static const std::map<std::string_view, std::string_view> renamed = {
+        {"max_lateral_accel_mps2", "lateral_accel_mps2"},     {"sample_spacing_m", "spacing_m"},
+        {"ompl_collision_checks", "ompl_budget"},             {"ompl_retry_collision_checks", "ompl_retry_budget"},
+        {"transit_collision_checks", "transit_budget"},       {"allow_partial", "allow_partial=True"},
+    };
+    const std::string_view member = option_member(key);
+    const auto it = renamed.find(member);
+    return call + ": " + std::string(it == renamed.end() ? member : it->second);
+  };
+}
+
+// Runs `f` with the library's option keys in its errors named as `call`'s keywords.
+template <class F>
+auto naming_keywords(const std::string& call, F&& f) {
+  try {
+    return f();
+  } catch (const Error& e) {
+    throw e.respelled(keywords_of(call));
+  }
+}
+
 std::shared_ptr<PyField> load_field(const py::object& path, const VehicleProfile& vehicle, const py::object& lanes, const py::object& grid,
                                     const py::object& role_attribute, const py::object& role_map) {
   auto out = std::make_shared<PyField>();
   const std::string placement_name = value_of<std::string>(lanes, "Field.load: lanes");
   out->lanes.placement = maps::lane_placement_named(placement_name, "Field.load: lanes");
   out->lanes.grid_resolution_m = value_of<double>(grid, "Field.load: grid_resolution_m");
-  if (!(out->lanes.grid_resolution_m > 0.0 && out->lanes.grid_resolution_m <= 2.0)) {
-    throw Error(ErrorKind::bad_input, "Field.load: grid_resolution_m must be in (0, 2] m");
-  }
+  naming_keywords("Field.load", [&] { out->lanes.validate(); });
   maps::FieldLoadOptions load;
   load.role_attribute = value_of<std::string>(role_attribute, "Field.load: role_attribute");
   load.role_map = value_of<std::map<std::string, std::string>>(role_map, "Field.load: role_map");
@@ -179,8 +203,9 @@ std::shared_ptr<PyField> load_field(const py::object& path, const VehicleProfile
   return out;
 }
 
-std::size_t budget(const py::handle& value, std::size_t lo, const std::string& name) {
-  return static_cast<std::size_t>(integer_of(value, name + " (collision checks)", static_cast<long long>(lo), 100000000));
+// A number of collision checks (its range is PlanOptions::validate's).
+std::size_t budget(const py::handle& value, const std::string& name) {
+  return static_cast<std::size_t>(integer_of(value, name + " (collision checks)", 0, std::numeric_limits<long long>::max()));
 }
 
 Pose2 pose_of(const py::handle& value, const std::string& name) {
@@ -191,23 +216,19 @@ Pose2 pose_of(const py::handle& value, const std::string& name) {
   return {v[0], v[1], wrap_to_pi(v[2])};
 }
 
-// The speeds and accelerations plan and smooth share, as MotionLimits.
+// The speeds and accelerations plan and smooth share, as MotionLimits (their
+// ranges are the library's: MotionLimits::validate).
 bool motion_option(const std::string& name, const std::string& key, const py::handle& value, planner::MotionLimits& limits,
                    double& lane_speed_mps) {
-  const auto in_range = [&](const char* unit) {
-    const double v = value_of<double>(value, key);
-    if (!(v > 0.0 && v <= 20.0)) throw Error(ErrorKind::bad_input, key + " must be in (0, 20] " + unit);
-    return v;
-  };
   if (name == "lane_speed_mps") {
-    lane_speed_mps = in_range("m/s");
+    lane_speed_mps = value_of<double>(value, key);
   } else if (name == "transition_speed_mps") {
-    limits.transition_speed_mps = in_range("m/s");
+    limits.transition_speed_mps = value_of<double>(value, key);
   } else if (name == "transit_speed_mps") {
     // None: the mode limits, the lateral acceleration and the steering alone.
-    limits.transit_speed_mps = value.is_none() ? std::nullopt : std::optional<double>(in_range("m/s"));
+    limits.transit_speed_mps = value.is_none() ? std::nullopt : std::optional<double>(value_of<double>(value, key));
   } else if (name == "lateral_accel_mps2") {
-    limits.max_lateral_accel_mps2 = in_range("m/s^2");
+    limits.max_lateral_accel_mps2 = value_of<double>(value, key);
   } else {
     return false;
   }
@@ -241,15 +262,14 @@ PyPlanJob plan_job(const VehicleProfile& vehicle, const py::kwargs& kw) {
       o.seed = static_cast<std::uint64_t>(integer_of(value, key, 0, std::numeric_limits<long long>::max()));
     } else if (name == "spacing_m") {
       o.sample_spacing_m = value_of<double>(value, key);
-      if (!(o.sample_spacing_m > 0.0 && o.sample_spacing_m <= 5.0)) throw Error(ErrorKind::bad_input, key + " must be in (0, 5] m");
     } else if (name == "ompl_budget") {
-      o.transition.ompl_collision_checks = budget(value, 1, key);
+      o.transition.ompl_collision_checks = budget(value, key);
     } else if (name == "ompl_retry_budget") {
-      o.ompl_retry_collision_checks = budget(value, 1, key);
+      o.ompl_retry_collision_checks = budget(value, key);
     } else if (name == "transit_budget") {
-      o.transit_collision_checks = budget(value, 0, key);
+      o.transit_collision_checks = budget(value, key);
     } else if (name == "time_limit_s") {
-      o.time_limit_s = number_in(value, key, 0.0, 1e6, "s (0: none)");
+      o.time_limit_s = value_of<double>(value, key);
     } else if (name == "allow_partial") {
       o.allow_partial = flag_of(value, key);
     } else if (name == "start") {
@@ -267,6 +287,7 @@ PyPlanJob plan_job(const VehicleProfile& vehicle, const py::kwargs& kw) {
   }
   // The reverse policy: the profile's, with reverse and max_reverse_m over it, as the CLI merges them.
   o.driving = with_reverse_options(vehicle.driving, reverse, max_reverse_m, {"plan: reverse", "plan: max_reverse_m", "reverse='transitions'"});
+  naming_keywords("plan", [&] { o.validate(); });  // before any planning
   return out;
 }
 
@@ -537,7 +558,7 @@ void bind_plans(py::module_& m) {
         PyPlanJob job = plan_job(field.prepared.vehicle, kw);
         const pipeline::FieldPlan r = with_progress(job.progress, [&](std::function<void(std::size_t, std::size_t)> hook) {
           job.job.plan.progress = std::move(hook);
-          return pipeline::plan_field(field.prepared, job.job, {"time_limit_s", "allow_partial=True"});
+          return naming_keywords("plan", [&] { return pipeline::plan_field(field.prepared, job.job); });
         });
         const double planning_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         return py::make_tuple(r.plan.trajectory, report_dict(field.prepared, r, job.job.plan.limits, planning_s));
@@ -559,7 +580,7 @@ void bind_plans(py::module_& m) {
         planner::SmoothResult r;
         {
           py::gil_scoped_release release;
-          r = pipeline::smooth(field.prepared, planned, limits, so);
+          r = naming_keywords("smooth", [&] { return pipeline::smooth(field.prepared, planned, limits, so); });
         }
         planner::Trajectory t = std::move(r.trajectory);
         r.trajectory = {};

@@ -765,6 +765,21 @@ TEST(CliPlan, BadOptionsAreExitTwoAndAnImpossibleHeadlandIsExitThree) {
   EXPECT_EQ(rowpilot(base + "--headland-mode fly").exit_code, 2);
   EXPECT_EQ(rowpilot(base + "--start 1,2").exit_code, 2);
   EXPECT_EQ(rowpilot(base + "--spacing nan").exit_code, 2);
+  // The library checks the ranges (PlanOptions::validate); the CLI names its flags.
+  for (const auto& [flags, message] : std::vector<std::pair<std::string, std::string>>{
+           {"--lane-speed 0", "--lane-speed must be in (0, 20] m/s"},
+           {"--transit-speed 21", "--transit-speed must be in (0, 20] m/s"},
+           {"--lateral-accel -1", "--lateral-accel must be in (0, 20] m/s^2"},
+           {"--spacing 6", "--spacing must be in (0, 5] m"},
+           {"--ompl-budget 0", "--ompl-budget must be in [1, 100000000] collision checks"},
+           {"--transit-budget 200000000", "--transit-budget must be in [0, 100000000] collision checks (0: no RRT*)"},
+           {"--time-limit -1", "--time-limit must be in [0, 1000000] s (0: none)"},
+           {"--grid-resolution 3", "--grid-resolution must be in (0, 2] m"}}) {
+    const Invocation bad = rowpilot(base + flags + " --quiet");
+    EXPECT_EQ(bad.exit_code, 2) << flags;
+    EXPECT_THAT(bad.out, HasSubstr(message)) << flags;
+    EXPECT_THAT(bad.out, testing::Not(HasSubstr("Options::"))) << flags;
+  }
   // A start inside the obstacle post.
   const Invocation blocked = rowpilot(base + "--start 55,20,0 --quiet");
   EXPECT_EQ(blocked.exit_code, 3) << blocked.out;
@@ -803,6 +818,9 @@ TEST(CliSmooth, SmoothsAPlanMadeWithoutSmoothing) {
   const Invocation bad = rowpilot("smooth --plan " + field + " --field " + field + " --vehicle " + kVehicle + " --out " + out);
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_THAT(bad.out, HasSubstr("not a rowpilot trajectory"));
+  const Invocation slow = rowpilot("smooth --plan " + raw + " --field " + field + " --vehicle " + kVehicle + " --out " + out + " --lane-speed 0");
+  EXPECT_EQ(slow.exit_code, 2);
+  EXPECT_THAT(slow.out, HasSubstr("--lane-speed must be in (0, 20] m/s"));
   std::filesystem::remove_all(dir);
 }
 

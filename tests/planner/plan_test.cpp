@@ -435,6 +435,61 @@ TEST(PlanDeterminism, TheTimeLimitFailsLoudlyInsteadOfChangingThePlan) {
   PlanOptions o;
   o.time_limit_s = 1e-9;
   EXPECT_THAT(infeasible_message([&] { (void)plan_field(field, layout, v, o); }), HasSubstr("time limit"));
+  // The error names the option by its key, for a front end to name as its user sets it.
+  try {
+    (void)plan_field(field, layout, v, o);
+    ADD_FAILURE() << "planned within 1 ns";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.options(), std::vector<std::string>{"PlanOptions::time_limit_s"});
+    EXPECT_THAT(e.respelled([](std::string_view) { return std::string("--time-limit"); }).what(), HasSubstr("s (--time-limit), at"));
+  }
+}
+
+// Every range PlanOptions::validate checks: the first value out of range is
+// refused as bad input with its key in the error; a value at the edge of its
+// range is accepted.
+TEST(PlanOptionsValidate, RefusesEachValueOutOfItsRangeByItsKey) {
+  const auto key_of = [](const PlanOptions& o) -> std::string {
+    try {
+      o.validate();
+      return "";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.kind(), ErrorKind::bad_input);
+      EXPECT_EQ(e.options().size(), 1u);
+      return e.options().empty() ? "?" : e.options().front();
+    }
+  };
+  EXPECT_EQ(key_of(PlanOptions{}), "");
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<std::pair<std::function<void(PlanOptions&)>, std::string>> cases = {
+      {[](PlanOptions& o) { o.lane_speed_mps = 0.0; }, "PlanOptions::lane_speed_mps"},
+      {[&](PlanOptions& o) { o.lane_speed_mps = nan; }, "PlanOptions::lane_speed_mps"},
+      {[](PlanOptions& o) { o.limits.transition_speed_mps = 20.5; }, "PlanOptions::limits.transition_speed_mps"},
+      {[](PlanOptions& o) { o.limits.transit_speed_mps = -1.0; }, "PlanOptions::limits.transit_speed_mps"},
+      {[](PlanOptions& o) { o.limits.max_lateral_accel_mps2 = 0.0; }, "PlanOptions::limits.max_lateral_accel_mps2"},
+      {[](PlanOptions& o) { o.sample_spacing_m = 5.01; }, "PlanOptions::sample_spacing_m"},
+      {[](PlanOptions& o) { o.transition.ompl_collision_checks = 0; }, "PlanOptions::transition.ompl_collision_checks"},
+      {[](PlanOptions& o) { o.ompl_retry_collision_checks = 100000001; }, "PlanOptions::ompl_retry_collision_checks"},
+      {[](PlanOptions& o) { o.transit_collision_checks = 100000001; }, "PlanOptions::transit_collision_checks"},
+      {[](PlanOptions& o) { o.time_limit_s = -1.0; }, "PlanOptions::time_limit_s"},
+      {[&](PlanOptions& o) { o.start = Pose2{nan, 0.0, 0.0}; }, "PlanOptions::start"},
+      {[&](PlanOptions& o) { o.end = Pose2{0.0, 0.0, nan}; }, "PlanOptions::end"},
+  };
+  for (const auto& [change, key] : cases) {
+    PlanOptions o;
+    change(o);
+    EXPECT_EQ(key_of(o), key);
+  }
+  PlanOptions edges;
+  edges.lane_speed_mps = 20.0;
+  edges.sample_spacing_m = 5.0;
+  edges.transit_collision_checks = 0;
+  edges.time_limit_s = 0.0;
+  edges.transition.ompl_collision_checks = 1;
+  EXPECT_EQ(key_of(edges), "");
+  PlanOptions named;
+  named.sample_spacing_m = 0.0;
+  EXPECT_THAT([&] { named.validate(); }, testing::ThrowsMessage<Error>(testing::StrEq("PlanOptions::sample_spacing_m must be in (0, 5] m")));
 }
 
 }  // namespace

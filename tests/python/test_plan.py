@@ -171,6 +171,10 @@ def test_smooth_is_the_clis_smooth(example, tmp_path):
     assert s.report["after"]["stops"] < s.report["before"]["stops"]
     with pytest.raises(rowpilot.BadInput, match="unknown option 'seed'"):
         rowpilot.smooth(example, raw, seed=2)
+    with pytest.raises(rowpilot.BadInput, match=r"^smooth: lane_speed_mps must be in \(0, 20\] m/s"):
+        rowpilot.smooth(example, raw, lane_speed_mps=-1.0)
+    with pytest.raises(rowpilot.BadInput, match=r"^smooth: transition_speed_mps must be in"):
+        rowpilot.smooth(example, raw, transition_speed_mps=0.0)
 
 
 def test_the_default_vehicle_is_the_papers_prototype(example, prototype):
@@ -217,6 +221,15 @@ def test_bad_options_and_files_raise_the_exit_codes_exceptions(example, prototyp
                        ("transit_speed_mps", 25.0)]:
         with pytest.raises(rowpilot.BadInput, match="plan: " + key):
             rowpilot.plan(example, **{key: value})
+    # The library's ranges, named by the keyword (never by the C++ option).
+    for key, value, says in [("lateral_accel_mps2", 0.0, r"\(0, 20\] m/s\^2"), ("spacing_m", 0.0, r"\(0, 5\] m"),
+                             ("transit_budget", 10**9, r"\[0, 100000000\] collision checks"),
+                             ("ompl_retry_budget", 0, r"\[1, 100000000\]")]:
+        with pytest.raises(rowpilot.BadInput, match=f"^plan: {key} must be in {says}") as refused:
+            rowpilot.plan(example, **{key: value})
+        assert "Options::" not in str(refused.value)
+    with pytest.raises(rowpilot.BadInput, match=r"^Field.load: grid_resolution_m must be in \(0, 2\] m"):
+        rowpilot.Field.load(EXAMPLE, prototype, grid_resolution_m=0.0)
     with pytest.raises(rowpilot.Infeasible):
         rowpilot.plan(example, start=(-1000.0, -1000.0, 0.0))
     bad = tmp_path / "field.geojson"

@@ -73,6 +73,13 @@ struct LaneOptions {
   // The collision model (footprint.hpp) every user of the layout shares.
   double grid_resolution_m = 0.1;   // of the occupancy grid and distance field
   double clearance_margin_m = 0.02; // kept between the footprint and anything it must not touch
+
+  // Throws rowpilot::Error (bad input) for a value out of its range, its
+  // key in Error::options ("LaneOptions::grid_resolution_m"): the sample
+  // step in (0, 10] m, the grid resolution in (0, 2] m, the lane length in
+  // [0, 1000] m, the margins in [0, 100] m and the clearance margin in
+  // [0, 1] m. derive_layout calls it first.
+  void validate() const;
 };
 
 // What the layout took from the field's OctoMap (Field::octomap_path).

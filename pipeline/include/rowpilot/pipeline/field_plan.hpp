@@ -52,17 +52,10 @@ struct FieldPlan {
 };
 
 // Plans every lane and its transitions, then smooths. Throws rowpilot::Error
-// (infeasible) as planner::plan_field does.
+// as planner::plan_field does: bad input for an option out of range
+// (PlanOptions::validate), infeasible; the options a message names are in
+// Error::options, for Error::respelled.
 [[nodiscard]] FieldPlan plan_field(const PreparedField& field, const PlanJob& job = {});
-
-// How the caller's user sets the options planning errors name (the CLI's
-// flags, the Python package's keywords).
-struct OptionNames {
-  std::string time_limit = "PlanOptions::time_limit_s";
-  std::string allow_partial = "PlanOptions::allow_partial";
-};
-// plan_field, with the options its errors name as `names` has them.
-[[nodiscard]] FieldPlan plan_field(const PreparedField& field, const PlanJob& job, const OptionNames& names);
 
 // Smooths a trajectory planned on `field` (rowpilot plan --no-smooth, or
 // any trajectory) within `limits`, lanes driven at `options.lane_speed_mps`.

@@ -29,6 +29,7 @@
 #include <cmath>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "rowpilot/core/geometry.hpp"
@@ -145,6 +146,11 @@ struct MotionLimits {
   // The cap on the speed in a segment of this kind (infinite: none; a lane's
   // speed is the plan's lane speed, not a limit of the motion model).
   [[nodiscard]] double speed_cap_mps(SegmentKind kind) const noexcept;
+  // Throws rowpilot::Error (bad input) for a value out of its range, naming
+  // it by the key `owner` + "." + member ("MotionLimits.transit_speed_mps";
+  // Error::options): speeds in (0, 20] m/s, the lateral acceleration in
+  // (0, 20] m/s^2.
+  void validate(std::string_view owner = "MotionLimits") const;
 };
 
 class MotionModel {

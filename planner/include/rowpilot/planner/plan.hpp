@@ -56,9 +56,18 @@ struct PlanOptions {
   std::optional<Pose2> end;         // default: the start
   std::uint64_t seed = 1;           // seeds every OMPL search: plans are reproducible
   bool allow_partial = false;       // plan the reachable lanes and list the others instead of failing
-  double time_limit_s = 600.0;      // outer wall-clock safety limit (<= 0: none)
+  double time_limit_s = 600.0;      // outer wall-clock safety limit, in [0, 1e6] (0: none)
   // Called after each lane with (lanes driven, lanes in the layout).
   std::function<void(std::size_t, std::size_t)> progress;
+
+  // Throws rowpilot::Error (bad input) for the first value out of its
+  // range, its key in Error::options ("PlanOptions::sample_spacing_m",
+  // "PlanOptions::limits.transit_speed_mps") for a front end to name as its
+  // user sets it: lane speed in (0, 20] m/s, sample spacing in (0, 5] m, OMPL
+  // budgets in [1, 1e8] and the transit budget in [0, 1e8] collision checks,
+  // the time limit in [0, 1e6] s, finite start and end poses, and the
+  // limits (MotionLimits::validate). plan_field calls it first.
+  void validate() const;
 };
 
 struct PlannedTransition {

@@ -49,6 +49,12 @@ struct SmootherOptions {
   // The lanes' corridor half-widths by trajectory lane id (corridor_half_widths
   // of the layout's lanes): smoothed lanes keep within them. Empty: no corridor term.
   std::vector<double> corridor_half_width_m;
+
+  // Throws rowpilot::Error (bad input) for a value out of its range, its
+  // key in Error::options ("SmootherOptions::lane_speed_mps"): the lane
+  // speed in (0, 20] m/s, the spacing in (0, 5] m, the clearance target in
+  // [0, 1] m, the iterations in [1, 100000]. smooth calls it first.
+  void validate() const;
 };
 
 // Each lane's corridor half-width, by its index (= the trajectory's lane id).
