@@ -10,6 +10,8 @@ add_library(rowpilot_planner
   src/ompl_steering.cpp
   src/route.cpp
   src/plan.cpp
+  src/smoothing_pieces.cpp
+  src/time_parametrization.cpp
   src/smoother.cpp)
 add_library(rowpilot::planner ALIAS rowpilot_planner)
 target_include_directories(rowpilot_planner PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
