@@ -400,44 +400,42 @@ class QuietOmpl {
 
 }  // namespace
 
-OmplResult plan_with_ompl(const Pose2& from, const std::vector<Pose2>& all_goals, const MotionModel& model,
-                          const FootprintChecker& checker, const OmplSearch& search) {
-  const QuietOmpl quiet;
-  OmplResult result;
-  std::vector<std::size_t> goals;  // the free ones
-  for (std::size_t g = 0; g < all_goals.size(); ++g) {
-    if (checker.free(all_goals[g])) goals.push_back(g);
-  }
-  if (!checker.free(from) || goals.empty()) {
-    result.message = std::string("the footprint is not free at the ") + (checker.free(from) ? "next lane's entry" : "transition's start") +
-                     " itself";
-    return result;
-  }
-  const double radius = model.min_turning_radius_m() * std::max(1.0, search.radius_scale);
+namespace {
+
+// The steering space of a search: Dubins forwards only, else the 4WIS
+// Reeds-Shepp space with its cusp cost; its states sampled by the search's
+// seed in the grid, or in a box around start and goals within it.
+struct SearchSpace {
+  double radius_m = 0.0;
+  std::shared_ptr<RobustDubinsSpace> dubins;
+  std::shared_ptr<FourWisStateSpace> reeds_shepp;
+  std::shared_ptr<ob::SE2StateSpace> space;  // one of the two
+};
+
+SearchSpace search_space(const Pose2& from, const std::vector<Pose2>& goals, const MotionModel& model, const FootprintChecker& checker,
+                         const OmplSearch& search) {
+  SearchSpace out;
+  out.radius_m = model.min_turning_radius_m() * std::max(1.0, search.radius_scale);
   Primitive arc;
   arc.kind = PrimitiveKind::arc;
-  arc.curvature_1pm = 1.0 / radius;
+  arc.curvature_1pm = 1.0 / out.radius_m;
   const double arc_speed = model.top_speed(arc);
   const double cusp_cost_m = 2.0 * model.resteer_time_s(WheelAngles{}, model.wheel_angles(arc, {}).value_or(WheelAngles{})) * arc_speed;
   // Forwards only: Dubins steering (its distance, too, is never below the
   // straight-line distance).
-  std::shared_ptr<RobustDubinsSpace> dubins;
-  std::shared_ptr<FourWisStateSpace> reeds_shepp;
-  std::shared_ptr<ob::SE2StateSpace> space;
   if (search.forward_only) {
-    space = dubins = std::make_shared<RobustDubinsSpace>(radius);
+    out.space = out.dubins = std::make_shared<RobustDubinsSpace>(out.radius_m);
   } else {
-    space = reeds_shepp = std::make_shared<FourWisStateSpace>(radius, cusp_cost_m);
+    out.space = out.reeds_shepp = std::make_shared<FourWisStateSpace>(out.radius_m, cusp_cost_m);
   }
-  // The sampling box: the grid, or a box around start and goal within it.
   const maps::GridSpec& g = checker.distance_field().spec();
   double lo_x = g.origin_m.x, lo_y = g.origin_m.y;
   double hi_x = lo_x + static_cast<double>(g.width) * g.resolution_m, hi_y = lo_y + static_cast<double>(g.height) * g.resolution_m;
   if (search.box_margin_m > 0.0) {
     double bx0 = from.x_m, by0 = from.y_m, bx1 = from.x_m, by1 = from.y_m;
-    for (std::size_t k : goals) {
-      bx0 = std::min(bx0, all_goals[k].x_m), by0 = std::min(by0, all_goals[k].y_m);
-      bx1 = std::max(bx1, all_goals[k].x_m), by1 = std::max(by1, all_goals[k].y_m);
+    for (const Pose2& goal : goals) {
+      bx0 = std::min(bx0, goal.x_m), by0 = std::min(by0, goal.y_m);
+      bx1 = std::max(bx1, goal.x_m), by1 = std::max(by1, goal.y_m);
     }
     lo_x = std::max(lo_x, bx0 - search.box_margin_m);
     lo_y = std::max(lo_y, by0 - search.box_margin_m);
@@ -449,11 +447,84 @@ OmplResult plan_with_ompl(const Pose2& from, const std::vector<Pose2>& all_goals
   bounds.setLow(1, lo_y);
   bounds.setHigh(0, hi_x);
   bounds.setHigh(1, hi_y);
-  space->setBounds(bounds);
+  out.space->setBounds(bounds);
   const std::uint64_t seed = search.seed;
-  space->setStateSamplerAllocator([seed](const ob::StateSpace* s) { return std::make_shared<SeededSampler>(s, seed); });
+  out.space->setStateSamplerAllocator([seed](const ob::StateSpace* s) { return std::make_shared<SeededSampler>(s, seed); });
+  return out;
+}
 
-  og::SimpleSetup ss(space);
+// RRTConnect: bidirectional trees meet through the exact steering function,
+// so a solution is exact, and it finds one fast in narrow headland corridors
+// where a unidirectional or asymptotically optimal planner spends its
+// budget. RRT*: for transits through open headland, where the first way
+// found wanders; its own generator (goal bias) is seeded by this search too.
+void set_planner(og::SimpleSetup& ss, const OmplSearch& search) {
+  const ob::SpaceInformationPtr& si = ss.getSpaceInformation();
+  if (search.planner == OmplPlanner::rrt_star) {
+    auto planner = std::make_shared<SeededRRTstar>(si, static_cast<std::uint32_t>(search.seed * 2654435761u + 97u));
+    ss.setPlanner(planner);
+    ss.setup();
+    planner->setNearestNeighbors<ExactNearest>();
+  } else {
+    auto planner = std::make_shared<og::RRTConnect>(si);
+    ss.setPlanner(planner);
+    ss.setup();
+    planner->setNearestNeighbors<ExactNearest>();
+  }
+}
+
+// The states of `path` a greedy shortcut keeps: from each kept state, the
+// furthest later state the steering reaches without collision
+// (deterministic, unlike OMPL's randomised simplifier), while the validity
+// checker's count `checks` stays below `limit`.
+std::vector<std::size_t> shortcut(const og::PathGeometric& path, const ob::SpaceInformation& si, const std::size_t& checks,
+                                  std::size_t limit) {
+  const auto state = [&path](std::size_t i) { return path.getState(static_cast<unsigned>(i)); };
+  const std::size_t n = path.getStateCount();
+  std::vector<std::size_t> kept{0};
+  while (kept.back() + 1 < n) {
+    const std::size_t i = kept.back();
+    std::size_t next = i + 1;
+    for (std::size_t j = n - 1; j > i + 1 && checks < limit; --j) {
+      if (si.checkMotion(state(i), state(j))) {
+        next = j;
+        break;
+      }
+    }
+    kept.push_back(next);
+  }
+  return kept;
+}
+
+// The index (into `goals`) of the goal nearest `reached`, position and heading.
+std::size_t nearest_goal(const Pose2& reached, const std::vector<Pose2>& goals, const std::vector<std::size_t>& candidates) {
+  double nearest = INFINITY;
+  std::size_t out = candidates.front();
+  for (std::size_t k : candidates) {
+    const double d = std::hypot(reached.x_m - goals[k].x_m, reached.y_m - goals[k].y_m) + std::abs(angle_diff(reached.yaw_rad, goals[k].yaw_rad));
+    if (d < nearest) nearest = d, out = k;
+  }
+  return out;
+}
+
+}  // namespace
+
+OmplResult plan_with_ompl(const Pose2& from, const std::vector<Pose2>& all_goals, const MotionModel& model,
+                          const FootprintChecker& checker, const OmplSearch& search) {
+  const QuietOmpl quiet;
+  OmplResult result;
+  std::vector<std::size_t> goals;  // the free ones
+  std::vector<Pose2> free_goals;
+  for (std::size_t g = 0; g < all_goals.size(); ++g) {
+    if (checker.free(all_goals[g])) goals.push_back(g), free_goals.push_back(all_goals[g]);
+  }
+  if (!checker.free(from) || goals.empty()) {
+    result.message = std::string("the footprint is not free at the ") + (checker.free(from) ? "next lane's entry" : "transition's start") +
+                     " itself";
+    return result;
+  }
+  const SearchSpace steering = search_space(from, free_goals, model, checker, search);
+  og::SimpleSetup ss(steering.space);
   std::size_t checks = 0;
   ss.setStateValidityChecker([&checker, &checks](const ob::State* s) {
     ++checks;
@@ -468,34 +539,20 @@ OmplResult plan_with_ompl(const Pose2& from, const std::vector<Pose2>& all_goals
   // Check motions so that no footprint corner moves more than half a cell
   // between checks: on the tightest arc a corner half a diagonal from the
   // centre moves (1 + reach / radius) times as far as the centre.
-  const double corner_factor = 1.0 + checker.half_diagonal_m() / radius;
-  si->setStateValidityCheckingResolution(0.5 * g.resolution_m / corner_factor / space->getMaximumExtent());
-  ob::ScopedState<> start(space);
+  const double corner_factor = 1.0 + checker.half_diagonal_m() / steering.radius_m;
+  si->setStateValidityCheckingResolution(0.5 * checker.distance_field().spec().resolution_m / corner_factor /
+                                         steering.space->getMaximumExtent());
+  ob::ScopedState<> start(steering.space);
   set(start.get(), from);
   ss.addStartState(start);
   auto goal_states = std::make_shared<ob::GoalStates>(si);
-  for (std::size_t k : goals) {
-    ob::ScopedState<> goal(space);
-    set(goal.get(), all_goals[k]);
+  for (const Pose2& g : free_goals) {
+    ob::ScopedState<> goal(steering.space);
+    set(goal.get(), g);
     goal_states->addState(goal);
   }
   ss.setGoal(goal_states);
-  // RRTConnect: bidirectional trees meet through the exact steering function,
-  // so a solution is exact, and it finds one fast in narrow headland corridors
-  // where a unidirectional or asymptotically optimal planner spends its
-  // budget. RRT*: for transits through open headland, where the first way
-  // found wanders; its own generator (goal bias) is seeded by this search too.
-  if (search.planner == OmplPlanner::rrt_star) {
-    auto planner = std::make_shared<SeededRRTstar>(si, static_cast<std::uint32_t>(seed * 2654435761u + 97u));
-    ss.setPlanner(planner);
-    ss.setup();
-    planner->setNearestNeighbors<ExactNearest>();
-  } else {
-    auto planner = std::make_shared<og::RRTConnect>(si);
-    ss.setPlanner(planner);
-    ss.setup();
-    planner->setNearestNeighbors<ExactNearest>();
-  }
+  set_planner(ss, search);
   const std::size_t budget = search.collision_checks;
   bool timed_out = false;
   const ob::PlannerTerminationCondition ptc([&] {
@@ -515,41 +572,19 @@ OmplResult plan_with_ompl(const Pose2& from, const std::vector<Pose2>& all_goals
                          : "OMPL found no path within " + std::to_string(budget) + " collision checks (" + status.asString() + ")";
     return result;
   }
-  // Shortcut greedily: from each kept state, the furthest later state the
-  // steering reaches without collision (deterministic, unlike OMPL's
-  // randomised simplifier), within a budget as large as the search's.
+  // Shortened within a budget as large as the search's.
   const og::PathGeometric& path = ss.getSolutionPath();
   const auto state = [&path](std::size_t i) { return path.getState(static_cast<unsigned>(i)); };
-  const std::size_t n = path.getStateCount();
-  std::vector<std::size_t> kept{0};
-  const std::size_t shortcut_limit = checks + budget;
-  while (kept.back() + 1 < n) {
-    const std::size_t i = kept.back();
-    std::size_t next = i + 1;
-    for (std::size_t j = n - 1; j > i + 1 && checks < shortcut_limit; --j) {
-      if (si->checkMotion(state(i), state(j))) {
-        next = j;
-        break;
-      }
-    }
-    kept.push_back(next);
-  }
+  const std::vector<std::size_t> kept = shortcut(path, *si, checks, checks + budget);
   result.collision_checks = checks;
   for (std::size_t k = 0; k + 1 < kept.size(); ++k) {
     if (search.forward_only) {
-      append_dubins(result.maneuver, dubins->path(state(kept[k]), state(kept[k + 1])), radius);
+      append_dubins(result.maneuver, steering.dubins->path(state(kept[k]), state(kept[k + 1])), steering.radius_m);
     } else {
-      append_rs(result.maneuver, reeds_shepp->reedsShepp(state(kept[k]), state(kept[k + 1])), radius);
+      append_rs(result.maneuver, steering.reeds_shepp->reedsShepp(state(kept[k]), state(kept[k + 1])), steering.radius_m);
     }
   }
-  // Which goal the path ends at.
-  const Pose2 reached = get(state(n - 1));
-  double nearest = INFINITY;
-  for (std::size_t k : goals) {
-    const double d = std::hypot(reached.x_m - all_goals[k].x_m, reached.y_m - all_goals[k].y_m) +
-                     std::abs(angle_diff(reached.yaw_rad, all_goals[k].yaw_rad));
-    if (d < nearest) nearest = d, result.goal = k;
-  }
+  result.goal = nearest_goal(get(state(path.getStateCount() - 1)), all_goals, goals);
   result.exact = true;
   return result;
 }
