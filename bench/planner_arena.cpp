@@ -36,7 +36,7 @@
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/maps/grid.hpp"
 #include "rowpilot/pipeline/field_plan.hpp"
-#include "rowpilot/planner/footprint.hpp"
+#include "rowpilot/planner/sweep.hpp"
 #include "rowpilot/vehicle_model/capabilities.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
 #include "transition_problem.hpp"

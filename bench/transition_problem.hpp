@@ -14,7 +14,7 @@
 
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/maps/grid.hpp"
-#include "rowpilot/planner/footprint.hpp"
+#include "rowpilot/planner/sweep.hpp"
 
 namespace rowpilot::bench {
 

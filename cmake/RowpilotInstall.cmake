@@ -8,9 +8,9 @@ include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
 set(ROWPILOT_EXPORTED
-  rowpilot_core:core rowpilot_vehicle:vehicle rowpilot_maps:maps rowpilot_planner:planner
+  rowpilot_core:core rowpilot_vehicle_model:vehicle_model rowpilot_maps:maps rowpilot_planner:planner
   rowpilot_tracker:tracker rowpilot_link_protocol:link_protocol rowpilot_link:link
-  rowpilot_firmware_host:firmware_host rowpilot_pipeline:pipeline
+  rowpilot_firmware_host:firmware_host rowpilot_inputs:inputs rowpilot_pipeline:pipeline
   rowpilot_ompl:ompl rowpilot_geographiclib:geographiclib)
 set(_targets "")
 foreach(entry ${ROWPILOT_EXPORTED})
@@ -28,7 +28,7 @@ install(TARGETS rowpilot RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # Public headers: each module's include/ tree (rowpilot/<module>/...).
 foreach(dir core/include vehicle_model/include maps/include planner/include tracker/include
-            link/include link/protocol/include firmware/host/include pipeline/include)
+            link/include link/protocol/include firmware/host/include inputs/include pipeline/include)
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/${dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endforeach()
 

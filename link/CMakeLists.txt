@@ -15,4 +15,4 @@ add_library(rowpilot_link src/serial_port.cpp src/wire_units.cpp src/stream_sess
 add_library(rowpilot::link ALIAS rowpilot_link)
 target_include_directories(rowpilot_link PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 # The emulator runs the firmware's own core (firmware/core/, header-only).
-target_link_libraries(rowpilot_link PUBLIC rowpilot::link_protocol rowpilot::vehicle PRIVATE $<BUILD_INTERFACE:rowpilot_warnings>)
+target_link_libraries(rowpilot_link PUBLIC rowpilot::link_protocol rowpilot::vehicle_model PRIVATE $<BUILD_INTERFACE:rowpilot_warnings>)

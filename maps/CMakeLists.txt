@@ -20,7 +20,7 @@ target_compile_definitions(rowpilot_maps PUBLIC BOOST_ALLOW_DEPRECATED_HEADERS)
 target_include_directories(rowpilot_maps SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 # Ceres is private and header-only here: grid.cpp uses its BiCubicInterpolator.
 target_link_libraries(rowpilot_maps
-  PUBLIC rowpilot::core rowpilot::vehicle Boost::headers Threads::Threads
+  PUBLIC rowpilot::core rowpilot::vehicle_model Boost::headers Threads::Threads
   PRIVATE ${OCTOMAP_LIBRARIES} rowpilot_geographiclib nlohmann_json::nlohmann_json tinyxml2::tinyxml2 Ceres::ceres GDAL::GDAL $<BUILD_INTERFACE:rowpilot_warnings>)
 # GCC 12 reports maybe-uninitialized inside Boost.Geometry's envelope code
 # (a known false positive of its inlined templates); keep -Werror for the rest.

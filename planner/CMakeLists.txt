@@ -5,7 +5,7 @@ add_library(rowpilot_planner
   src/trajectory.cpp
   src/trajectory_io.cpp
   src/motion_model.cpp
-  src/footprint.cpp
+  src/sweep.cpp
   src/transition.cpp
   src/ompl_steering.cpp
   src/route.cpp
@@ -17,5 +17,5 @@ add_library(rowpilot::planner ALIAS rowpilot_planner)
 target_include_directories(rowpilot_planner PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 # OMPL is private: only ompl_steering.cpp includes it (it costs ~15 s per file to compile).
 target_link_libraries(rowpilot_planner
-  PUBLIC rowpilot::vehicle rowpilot::maps
+  PUBLIC rowpilot::vehicle_model rowpilot::maps
   PRIVATE rowpilot_ompl Ceres::ceres nlohmann_json::nlohmann_json $<BUILD_INTERFACE:rowpilot_warnings>)

@@ -5,7 +5,7 @@ find_package(Python 3.11 REQUIRED COMPONENTS Interpreter Development.Module)
 
 pybind11_add_module(rowpilot_python MODULE src/module.cpp src/plan.cpp src/track.cpp src/link.cpp)
 set_target_properties(rowpilot_python PROPERTIES OUTPUT_NAME _rowpilot LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/python/rowpilot")
-target_link_libraries(rowpilot_python PRIVATE rowpilot::vehicle rowpilot::pipeline rowpilot::firmware_host rowpilot_warnings)
+target_link_libraries(rowpilot_python PRIVATE rowpilot::vehicle_model rowpilot::pipeline rowpilot::firmware_host rowpilot_warnings)
 
 # The pure-Python layer next to the module, so that PYTHONPATH=build/<preset>/python imports the package.
 file(GLOB rowpilot_python_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/rowpilot/*.py")

@@ -16,7 +16,7 @@ endfunction()
 set(ROWPILOT_TEST_LIBS rowpilot::core)
 rowpilot_add_test(core_tests core/angles_test.cpp core/error_test.cpp core/geometry_test.cpp)
 
-set(ROWPILOT_TEST_LIBS rowpilot::vehicle)
+set(ROWPILOT_TEST_LIBS rowpilot::vehicle_model)
 rowpilot_add_test(vehicle_model_tests
   vehicle_model/kinematics_test.cpp
   vehicle_model/paper_eds_test.cpp
@@ -83,8 +83,11 @@ rowpilot_add_test(link_tests link/protocol_test.cpp link/serial_test.cpp link/wi
 set(ROWPILOT_TEST_LIBS rowpilot::firmware_host)
 rowpilot_add_test(firmware_host_tests firmware/emulator_test.cpp link/streamer_test.cpp link/stream_session_test.cpp)
 
+set(ROWPILOT_TEST_LIBS rowpilot::inputs)
+rowpilot_add_test(inputs_tests inputs/pose_input_test.cpp inputs/pose_auth_test.cpp)
+
 set(ROWPILOT_TEST_LIBS rowpilot::pipeline rowpilot::firmware_host ${OCTOMAP_LIBRARIES})
-rowpilot_add_test(pipeline_tests pipeline/live_tracking_test.cpp pipeline/pose_auth_test.cpp pipeline/field_plan_test.cpp pipeline/bench_suite_test.cpp
+rowpilot_add_test(pipeline_tests pipeline/live_tracking_test.cpp pipeline/field_plan_test.cpp pipeline/bench_suite_test.cpp
   pipeline/tracking_sweep_test.cpp)
 target_include_directories(pipeline_tests SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_compile_options(pipeline_tests PRIVATE -Wno-maybe-uninitialized)

@@ -6,4 +6,4 @@ add_library(rowpilot_tracker src/reference.cpp src/envelope.cpp src/controller.c
 add_library(rowpilot::tracker ALIAS rowpilot_tracker)
 target_include_directories(rowpilot_tracker PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 # Ceres is private: only the MPC (src/controllers/mpc.cpp) includes it.
-target_link_libraries(rowpilot_tracker PUBLIC rowpilot::vehicle rowpilot::planner PRIVATE Ceres::ceres $<BUILD_INTERFACE:rowpilot_warnings>)
+target_link_libraries(rowpilot_tracker PUBLIC rowpilot::vehicle_model rowpilot::planner PRIVATE Ceres::ceres $<BUILD_INTERFACE:rowpilot_warnings>)

@@ -1,4 +1,4 @@
-add_library(rowpilot_vehicle
+add_library(rowpilot_vehicle_model
   src/profile.cpp
   src/profile_yaml.cpp
   src/steering_mode.cpp
@@ -8,7 +8,7 @@ add_library(rowpilot_vehicle
   src/firmware_units.cpp
   src/capabilities.cpp
   src/paper_profiles.cpp)
-add_library(rowpilot::vehicle ALIAS rowpilot_vehicle)
-target_include_directories(rowpilot_vehicle PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+add_library(rowpilot::vehicle_model ALIAS rowpilot_vehicle_model)
+target_include_directories(rowpilot_vehicle_model PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 # yaml-cpp is private: only profile_yaml.cpp reads files; the kinematics do no I/O.
-target_link_libraries(rowpilot_vehicle PUBLIC rowpilot::core PRIVATE yaml-cpp $<BUILD_INTERFACE:rowpilot_warnings>)
+target_link_libraries(rowpilot_vehicle_model PUBLIC rowpilot::core PRIVATE yaml-cpp $<BUILD_INTERFACE:rowpilot_warnings>)

@@ -27,17 +27,17 @@
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
 #include "field_plot.hpp"
 #include "rowpilot/pipeline/live_tracking.hpp"
-#include "rowpilot/pipeline/pose_auth.hpp"
+#include "rowpilot/inputs/pose_auth.hpp"
 #include "rowpilot/pipeline/stream_schedule.hpp"
 
 namespace rowpilot::cli {
 
 using pipeline::LiveTrackingSummary;
-using pipeline::NmeaPoseDecoder;
-using pipeline::PoseDecoder;
-using pipeline::TextPoseDecoder;
+using inputs::NmeaPoseDecoder;
+using inputs::PoseDecoder;
+using inputs::TextPoseDecoder;
 using pipeline::TrackingSource;
-using pipeline::UdpPoseInput;
+using inputs::UdpPoseInput;
 using pipeline::wire_schedule;
 namespace {
 
@@ -68,7 +68,7 @@ struct StreamCliOptions {
   std::string pose_format = "text";
   std::string pose_key_path;
   int pose_auth_window_ms = 1000;
-  double pose_timeout_s = pipeline::PoseGateOptions{}.max_silence_s;
+  double pose_timeout_s = inputs::PoseGateOptions{}.max_silence_s;
   std::string controller = "mpc";
   std::vector<std::string> gains;
 };
@@ -133,7 +133,7 @@ struct StreamJob {
   std::vector<link::TimedSetpoint> schedule;  // open loop (the closed loop checks the plan with it too)
   std::optional<planner::Trajectory> plan;             // the plan followed, closed loop
   std::unique_ptr<UdpPoseInput> poses;        // external poses, closed loop
-  const pipeline::AuthenticatedPoseDecoder* auth = nullptr;  // their authentication, owned by `poses`
+  const inputs::AuthenticatedPoseDecoder* auth = nullptr;  // their authentication, owned by `poses`
   std::unique_ptr<TrackingSource> tracking;   // closed loop
   std::string what;
 };
@@ -151,24 +151,24 @@ StreamJob bench_profile_job(const StreamCliOptions& o, const VehicleProfile& veh
 
 // The UDP pose input of a closed-loop run, authenticated with --pose-key.
 void open_pose_input(const StreamCliOptions& o, const planner::Trajectory& plan, StreamJob& job) {
-  const auto format = pipeline::parse_pose_format(o.pose_format);
+  const auto format = inputs::parse_pose_format(o.pose_format);
   if (!format) throw_bad_input("--pose-format: '" + o.pose_format + "' is not text or nmea");
   std::optional<maps::GeoOrigin> origin;
   if (plan.origin_lat_deg && plan.origin_lon_deg) origin = maps::GeoOrigin{*plan.origin_lat_deg, *plan.origin_lon_deg, 0.0};
-  if (*format == pipeline::PoseFormat::nmea && !origin) {
+  if (*format == inputs::PoseFormat::nmea && !origin) {
     throw_bad_input(o.plan_path + ": --pose-format nmea needs the plan's WGS84 origin (plan a field given in WGS84)");
   }
-  pipeline::UdpEndpoint at;
+  inputs::UdpEndpoint at;
   try {
-    at = pipeline::parse_udp_endpoint(o.pose_udp);
+    at = inputs::parse_udp_endpoint(o.pose_udp);
   } catch (const Error& e) {
     throw Error(e.kind(), std::string("--pose-udp: ") + e.what());
   }
-  std::unique_ptr<PoseDecoder> decoder = pipeline::make_pose_decoder(*format, origin);
+  std::unique_ptr<PoseDecoder> decoder = inputs::make_pose_decoder(*format, origin);
   if (!o.pose_key_path.empty()) {
-    pipeline::PoseAuthOptions auth;
+    inputs::PoseAuthOptions auth;
     auth.window_us = static_cast<std::uint64_t>(o.pose_auth_window_ms) * 1000u;
-    auto checked = std::make_unique<pipeline::AuthenticatedPoseDecoder>(pipeline::load_pose_key(o.pose_key_path), std::move(decoder), auth);
+    auto checked = std::make_unique<inputs::AuthenticatedPoseDecoder>(inputs::load_pose_key(o.pose_key_path), std::move(decoder), auth);
     job.auth = checked.get();
     decoder = std::move(checked);
   } else if (!at.loopback()) {
@@ -199,7 +199,7 @@ StreamJob plan_job(const StreamCliOptions& o, const VehicleProfile& vehicle) {
   job.plan = plan;
   if (!o.pose_udp.empty()) {
     open_pose_input(o, plan, job);
-    pipeline::PoseGateOptions gate;
+    inputs::PoseGateOptions gate;
     gate.max_silence_s = o.pose_timeout_s;
     job.tracking = std::make_unique<TrackingSource>(plan, vehicle, config, o.rate_hz, *job.poses, gate);
   } else {

@@ -19,7 +19,7 @@ TrackingSource::TrackingSource(const planner::Trajectory& plan, const VehiclePro
 }
 
 TrackingSource::TrackingSource(const planner::Trajectory& plan, const VehicleProfile& vehicle, const tracker::TrackerConfig& config,
-                               double rate_hz, PoseInput& poses, const PoseGateOptions& gate)
+                               double rate_hz, inputs::PoseInput& poses, const inputs::PoseGateOptions& gate)
     : TrackingSource(plan, vehicle, config, rate_hz) {
   poses_ = &poses;
   gate_ = gate;
@@ -39,7 +39,7 @@ void TrackingSource::on_frame(double, link::Direction direction, const link::pro
 bool TrackingSource::take_pose(double t_s) {
   const auto fix = poses_->poll();
   if (fix) {
-    const auto jump = pose_jump(*fix, odometry_.pose(), odometry_.distance_m() - distance_at_fix_m_,
+    const auto jump = inputs::pose_jump(*fix, odometry_.pose(), odometry_.distance_m() - distance_at_fix_m_,
                                 odometry_.turned_rad() - turned_at_fix_rad_, gate_);
     if (jump) {
       ++s_.jumps_rejected;

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "rowpilot/planner/footprint.hpp"
+#include "rowpilot/planner/sweep.hpp"
 #include "rowpilot/planner/motion_model.hpp"
 #include "rowpilot/planner/transition.hpp"
 

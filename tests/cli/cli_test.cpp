@@ -28,7 +28,7 @@
 #include "rowpilot/link/serial_port.hpp"
 #include "rowpilot/link/wire_units.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
-#include "rowpilot/pipeline/pose_auth.hpp"
+#include "rowpilot/inputs/pose_auth.hpp"
 #include "rowpilot/planner/trajectory_io.hpp"
 
 namespace {
@@ -500,7 +500,7 @@ class PoseSender {
     const auto start = std::chrono::steady_clock::now();
     while (!done_) {
       const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      for (const std::string& d : make(t, rowpilot::pipeline::unix_time_us())) {
+      for (const std::string& d : make(t, rowpilot::inputs::unix_time_us())) {
         ::sendto(fd, d.data(), d.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof to);
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -550,8 +550,8 @@ TEST(CliStream, AuthenticatedPosesFromTheNetwork) {
   const auto key_path = std::filesystem::temp_directory_path() / ("rowpilot_auth_" + tag + ".key");
   std::ofstream(key_path) << "000102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d1e1f\n";
   std::filesystem::permissions(key_path, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
-  const rowpilot::pipeline::PoseKey key = rowpilot::pipeline::load_pose_key(key_path.string());
-  rowpilot::pipeline::PoseKey wrong = key;
+  const rowpilot::inputs::PoseKey key = rowpilot::inputs::load_pose_key(key_path.string());
+  rowpilot::inputs::PoseKey wrong = key;
   wrong.bytes[5] ^= 0x40;
   const int udp_port = 30000 + static_cast<int>(::getpid() % 10000);
 
@@ -559,8 +559,8 @@ TEST(CliStream, AuthenticatedPosesFromTheNetwork) {
   const auto& s0 = trajectory.samples.front();
   const std::string pose = std::to_string(s0.x_m) + " " + std::to_string(s0.y_m) + " " + std::to_string(s0.heading_rad);
   PoseSender sender(udp_port, [&](double, std::uint64_t now) {
-    const std::string good = rowpilot::pipeline::seal_pose_datagram(key, now, pose);
-    return std::vector<std::string>{good, rowpilot::pipeline::seal_pose_datagram(wrong, now + 1, pose), good};
+    const std::string good = rowpilot::inputs::seal_pose_datagram(key, now, pose);
+    return std::vector<std::string>{good, rowpilot::inputs::seal_pose_datagram(wrong, now + 1, pose), good};
   });
   const Invocation r = rowpilot("stream --port " + port.string() + " --vehicle " + kVehicle + " --plan " + plan.string() +
                                 " --closed-loop --quiet --duration 1 --pose-udp 0.0.0.0:" + std::to_string(udp_port) + " --pose-key " +

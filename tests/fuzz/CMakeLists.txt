@@ -7,10 +7,8 @@ foreach(name field_fuzz vehicle_fuzz)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
 endforeach()
 target_link_libraries(field_fuzz PRIVATE rowpilot::maps)
-target_link_libraries(vehicle_fuzz PRIVATE rowpilot::vehicle)
-# The pose decoders alone (not the whole pipeline library, whose planner this
-# preset does not need to build).
-add_executable(pose_fuzz pose_fuzz.cpp ${PROJECT_SOURCE_DIR}/pipeline/src/pose_input.cpp ${PROJECT_SOURCE_DIR}/pipeline/src/pose_auth.cpp)
+target_link_libraries(vehicle_fuzz PRIVATE rowpilot::vehicle_model)
+# The pose decoders (the inputs library).
+add_executable(pose_fuzz pose_fuzz.cpp)
 target_link_options(pose_fuzz PRIVATE -fsanitize=fuzzer)
-target_include_directories(pose_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/pipeline/include)
-target_link_libraries(pose_fuzz PRIVATE rowpilot::maps OpenSSL::Crypto)
+target_link_libraries(pose_fuzz PRIVATE rowpilot::inputs)

@@ -13,12 +13,12 @@
 #include <string_view>
 
 #include "rowpilot/core/angles.hpp"
-#include "rowpilot/pipeline/pose_auth.hpp"
-#include "rowpilot/pipeline/pose_input.hpp"
+#include "rowpilot/inputs/pose_auth.hpp"
+#include "rowpilot/inputs/pose_input.hpp"
 
 namespace {
 
-using namespace rowpilot::pipeline;
+using namespace rowpilot::inputs;
 
 void check(const std::optional<rowpilot::Pose2>& p) {
   if (!p) return;

@@ -13,7 +13,7 @@
 
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/maps/lanes.hpp"
-#include "rowpilot/planner/footprint.hpp"
+#include "rowpilot/planner/sweep.hpp"
 #include "rowpilot/planner/motion_model.hpp"
 #include "rowpilot/planner/trajectory.hpp"
 #include "rowpilot/vehicle_model/kinematics.hpp"

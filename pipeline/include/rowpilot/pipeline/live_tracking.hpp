@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "rowpilot/pipeline/pose_input.hpp"
+#include "rowpilot/inputs/pose_input.hpp"
 #include "rowpilot/link/streamer.hpp"
 #include "rowpilot/planner/trajectory.hpp"
 #include "rowpilot/tracker/odometry.hpp"
@@ -37,7 +37,7 @@ struct LiveTrackingSummary {
   std::size_t fixes = 0;      // external poses used
   double max_fix_gap_s = 0.0;  // longest time without one, once the first came
   std::size_t steps_waiting = 0;   // held still, no external pose accepted yet
-  std::size_t jumps_rejected = 0;  // external poses beyond the gate (PoseGateOptions)
+  std::size_t jumps_rejected = 0;  // external poses beyond the gate (inputs::PoseGateOptions)
   std::string last_jump;           // the last one's description
   // Why the source ended the run before the plan's end (empty: it did not):
   // external poses rejected too often in a row or none accepted for too
@@ -57,7 +57,7 @@ class TrackingSource final : public link::SetpointSource, public link::StreamObs
   // passed (the odometry starts at the plan's first pose, so the first must
   // be near it).
   TrackingSource(const planner::Trajectory& plan, const VehicleProfile& vehicle, const tracker::TrackerConfig& config, double rate_hz,
-                 PoseInput& poses, const PoseGateOptions& gate = {});
+                 inputs::PoseInput& poses, const inputs::PoseGateOptions& gate = {});
 
   link::SourceStep next(double t_s) override;
   [[nodiscard]] double duration_s() const noexcept override { return duration_s_; }
@@ -79,8 +79,8 @@ class TrackingSource final : public link::SetpointSource, public link::StreamObs
   FirmwareUnits units_;
   tracker::PathTracker tracker_;
   tracker::WheelOdometry odometry_;
-  PoseInput* poses_ = nullptr;  // none: odometry only
-  PoseGateOptions gate_;
+  inputs::PoseInput* poses_ = nullptr;  // none: odometry only
+  inputs::PoseGateOptions gate_;
   std::optional<double> last_fix_s_;
   std::optional<double> first_step_s_;  // when the source first stepped (the silence limit counts from there)
   double distance_at_fix_m_ = 0.0;  // the odometry's distance and turn at the last accepted pose

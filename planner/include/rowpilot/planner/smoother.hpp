@@ -23,7 +23,7 @@
 #include <vector>
 
 #include "rowpilot/maps/lanes.hpp"
-#include "rowpilot/planner/footprint.hpp"
+#include "rowpilot/planner/sweep.hpp"
 #include "rowpilot/planner/motion_model.hpp"
 #include "rowpilot/planner/trajectory.hpp"
 

@@ -32,7 +32,7 @@
 #include <vector>
 
 #include "rowpilot/planner/deadline.hpp"
-#include "rowpilot/planner/footprint.hpp"
+#include "rowpilot/planner/sweep.hpp"
 #include "rowpilot/planner/motion_model.hpp"
 
 namespace rowpilot::planner {

@@ -1,4 +1,4 @@
-#include "rowpilot/planner/footprint.hpp"
+#include "rowpilot/planner/sweep.hpp"
 
 #include <algorithm>
 #include <cmath>

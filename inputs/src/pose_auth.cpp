@@ -1,4 +1,4 @@
-#include "rowpilot/pipeline/pose_auth.hpp"
+#include "rowpilot/inputs/pose_auth.hpp"
 
 #include <openssl/crypto.h>
 #include <openssl/evp.h>
@@ -14,7 +14,7 @@
 
 #include "rowpilot/core/error.hpp"
 
-namespace rowpilot::pipeline {
+namespace rowpilot::inputs {
 
 namespace {
 
@@ -149,4 +149,4 @@ std::optional<Pose2> AuthenticatedPoseDecoder::feed(std::string_view datagram) {
   return inner_->feed(payload);
 }
 
-}  // namespace rowpilot::pipeline
+}  // namespace rowpilot::inputs

@@ -1,4 +1,4 @@
-#include "rowpilot/pipeline/pose_input.hpp"
+#include "rowpilot/inputs/pose_input.hpp"
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -16,7 +16,7 @@
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/core/format.hpp"
 
-namespace rowpilot::pipeline {
+namespace rowpilot::inputs {
 
 std::optional<Pose2> parse_pose_datagram(std::string_view text) {
   std::istringstream in{std::string(text)};
@@ -208,4 +208,4 @@ UdpEndpoint parse_udp_endpoint(std::string_view text) {
   return e;
 }
 
-}  // namespace rowpilot::pipeline
+}  // namespace rowpilot::inputs

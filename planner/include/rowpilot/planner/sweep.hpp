@@ -1,5 +1,5 @@
 #pragma once
-// Collision checks of maneuvers: the footprint (maps/footprint.hpp, the
+// Sweeps: collision checks of maneuvers, the footprint (maps/footprint.hpp, the
 // model lane derivation uses too) swept along a maneuver's poses.
 
 #include <functional>

@@ -20,9 +20,9 @@
 #include <string_view>
 #include <vector>
 
-#include "rowpilot/pipeline/pose_input.hpp"
+#include "rowpilot/inputs/pose_input.hpp"
 
-namespace rowpilot::pipeline {
+namespace rowpilot::inputs {
 
 // The shared key: 32 to 64 bytes.
 struct PoseKey {
@@ -74,4 +74,4 @@ class AuthenticatedPoseDecoder final : public PoseDecoder {
   std::size_t malformed_ = 0, forged_ = 0, replayed_ = 0, stale_ = 0;
 };
 
-}  // namespace rowpilot::pipeline
+}  // namespace rowpilot::inputs

@@ -18,7 +18,7 @@
 #include "rowpilot/core/geometry.hpp"
 #include "rowpilot/maps/projection.hpp"
 
-namespace rowpilot::pipeline {
+namespace rowpilot::inputs {
 
 class PoseInput {
  public:
@@ -133,4 +133,4 @@ struct PoseGateOptions {
 // The NMEA 0183 checksum of a sentence's body (between '$' and '*').
 [[nodiscard]] std::uint8_t nmea_checksum(std::string_view body) noexcept;
 
-}  // namespace rowpilot::pipeline
+}  // namespace rowpilot::inputs

@@ -2,7 +2,7 @@
 // the key, newer than the last and near the receiver's clock reach the pose
 // decoder, and only poses the odometry's motion can explain reach the tracker.
 
-#include "rowpilot/pipeline/pose_auth.hpp"
+#include "rowpilot/inputs/pose_auth.hpp"
 
 #include <gtest/gtest.h>
 #include <sys/stat.h>
@@ -14,7 +14,7 @@
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/error.hpp"
 
-namespace rowpilot::pipeline {
+namespace rowpilot::inputs {
 namespace {
 
 PoseKey test_key() {
@@ -137,4 +137,4 @@ TEST(PoseGate, AJumpIsWhatTheMotionSinceCannotExplain) {
 }
 
 }  // namespace
-}  // namespace rowpilot::pipeline
+}  // namespace rowpilot::inputs
