@@ -92,6 +92,10 @@ rowpilot_add_test(pipeline_tests pipeline/live_tracking_test.cpp pipeline/field_
 target_include_directories(pipeline_tests SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_compile_options(pipeline_tests PRIVATE -Wno-maybe-uninitialized)
 
+# A controller added with its own file and one registration (process-wide: its own binary).
+set(ROWPILOT_TEST_LIBS rowpilot::pipeline)
+rowpilot_add_test(controller_addition_tests tracker/controller_addition_test.cpp)
+
 set(ROWPILOT_TEST_LIBS rowpilot_cli_lib)
 rowpilot_add_test(cli_tests cli/cli_test.cpp cli/atomic_write_test.cpp)
 target_link_libraries(cli_tests PRIVATE nlohmann_json::nlohmann_json)

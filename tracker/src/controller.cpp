@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <vector>
 
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/error.hpp"
@@ -67,11 +68,24 @@ ControlOutput Controller::realise(const ControlContext& c, const Twist2& twist, 
   return out;
 }
 
-std::span<const ControllerInfo* const> controllers() {
+namespace {
+
+std::vector<const ControllerInfo*>& registry() {
 #define ROWPILOT_LIST_CONTROLLER(id) &id##_controller(),
-  static const ControllerInfo* const all[] = {ROWPILOT_CONTROLLERS(ROWPILOT_LIST_CONTROLLER)};
+  static std::vector<const ControllerInfo*> all{ROWPILOT_CONTROLLERS(ROWPILOT_LIST_CONTROLLER)};
 #undef ROWPILOT_LIST_CONTROLLER
   return all;
+}
+
+}  // namespace
+
+std::span<const ControllerInfo* const> controllers() { return registry(); }
+
+void register_controller(const ControllerInfo& info) {
+  if (info.name.empty()) throw_bad_input("register_controller: a controller needs a name");
+  if (find_controller(info.name) != nullptr) throw_bad_input("register_controller: '" + std::string(info.name) + "' is taken");
+  if (info.make == nullptr) throw_bad_input("register_controller: '" + std::string(info.name) + "' has no factory");
+  registry().push_back(&info);
 }
 
 const ControllerInfo* find_controller(std::string_view name) noexcept {

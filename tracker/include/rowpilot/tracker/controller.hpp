@@ -13,7 +13,8 @@
 // Adding a controller: one file in tracker/src/controllers/ that defines
 // `const ControllerInfo& <name>_controller()` (its name, what it can drive,
 // its gains with ranges and defaults, and a factory), and one line in
-// ROWPILOT_CONTROLLERS below. The CLI (track, bench, stream --closed-loop,
+// ROWPILOT_CONTROLLERS below; or, in a program of its own that links
+// rowpilot, its file and one register_controller call. The CLI (track, bench, stream --closed-loop,
 // controllers), the Python package and the bench list controllers and gains
 // from this table (docs/tracker.md, "Adding a controller").
 
@@ -146,8 +147,16 @@ struct ControllerInfo {
 ROWPILOT_CONTROLLERS(ROWPILOT_DECLARE_CONTROLLER)
 #undef ROWPILOT_DECLARE_CONTROLLER
 
-// Every controller, in the registration order.
+// Every controller, in the registration order: ROWPILOT_CONTROLLERS', then
+// those registered. The span holds until the next register_controller.
 [[nodiscard]] std::span<const ControllerInfo* const> controllers();
+// Adds a controller of a program's own after the built-in ones: from then on
+// the tracker, the benchmark suite, the gain checks and the listings take it
+// as they take those. Register before tracking starts (it is not safe
+// against lookups on other threads); `info` must outlive every use. Throws
+// rowpilot::Error (bad_input) for an empty name, a name already taken or no
+// factory.
+void register_controller(const ControllerInfo& info);
 // nullptr for an unknown name.
 [[nodiscard]] const ControllerInfo* find_controller(std::string_view name) noexcept;
 // The named controller; throws rowpilot::Error (bad_input) for an unknown
