@@ -3,7 +3,9 @@
 # Python_EXECUTABLE (default /usr/bin/python3) and PYBIND11_FINDPYTHON are set before pybind11 is found (top level).
 find_package(Python 3.11 REQUIRED COMPONENTS Interpreter Development.Module)
 
-pybind11_add_module(rowpilot_python MODULE src/module.cpp src/plan.cpp src/track.cpp src/link.cpp)
+# NO_EXTRAS: no link-time optimisation, whose serial link of the whole
+# library took 13 s of every build (the libraries are optimised already).
+pybind11_add_module(rowpilot_python MODULE NO_EXTRAS src/module.cpp src/plan.cpp src/track.cpp src/link.cpp)
 set_target_properties(rowpilot_python PROPERTIES OUTPUT_NAME _rowpilot LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/python/rowpilot")
 target_link_libraries(rowpilot_python PRIVATE rowpilot::vehicle_model rowpilot::pipeline rowpilot::firmware_host rowpilot_warnings)
 
