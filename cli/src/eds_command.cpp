@@ -107,6 +107,7 @@ std::vector<double> parse_sweep(const std::string& text) {
   const double count = std::floor((to - from) / step + 1e-9) + 1.0;
   if (count > 100000.0) throw_bad_input("--sweep: more than 100000 rows");
   std::vector<double> values;
+  values.reserve(static_cast<std::size_t>(count));
   for (int k = 0; k < static_cast<int>(count); ++k) values.push_back(from + k * step);
   return values;
 }

@@ -112,7 +112,10 @@ const ControllerInfo& controller_named(std::string_view name, std::string_view w
 std::span<const GainSpec> tracker_gain_specs() { return kTrackerGains; }
 
 void check_gains(const Gains& given, std::span<const ControllerInfo* const> taking) {
-  for (const auto& [name, value] : given) {
+  for (const auto& entry : given) {
+    // Named, not bound: clang 14 (the linter's) cannot capture a structured binding.
+    const std::string& name = entry.first;
+    const double value = entry.second;
     bool known = false;
     const auto check = [&](std::span<const GainSpec> specs, std::string_view owner) {
       for (const GainSpec& s : specs) {

@@ -57,6 +57,7 @@ std::optional<SteeringMode> parse_steering_mode(std::string_view name) noexcept 
   return std::nullopt;
 }
 
+// NOLINTNEXTLINE(bugprone-exception-escape)
 SteeringMode mode_of(const ModeCommand& command) noexcept {
   return std::visit(Overloaded{
                         [](const CounterPhase&) { return SteeringMode::counter_phase; },
@@ -69,6 +70,7 @@ SteeringMode mode_of(const ModeCommand& command) noexcept {
                     command);
 }
 
+// NOLINTNEXTLINE(bugprone-exception-escape)
 std::optional<Twist2> to_twist(const ModeCommand& command, const Geometry& geometry) noexcept {
   const double L = geometry.wheelbase_m;
   return std::visit(

@@ -52,11 +52,16 @@ struct BodyTwist {
 
 using ModeCommand = std::variant<CounterPhase, Crab, General4ws, Pivot, FrontAckermann, BodyTwist>;
 
+// (std::visit throws only for a variant left valueless by an exception,
+// which a ModeCommand, whose alternatives copy without throwing, never is.)
+// NOLINTNEXTLINE(bugprone-exception-escape)
 [[nodiscard]] SteeringMode mode_of(const ModeCommand& command) noexcept;
 
 // The body twist a mode command asks for. nullopt when an input is not finite
 // or an axle-centre angle is at +-90 degrees or beyond (the axle would move
 // sideways only, which the front/rear parametrisation cannot express: use crab).
+// (std::visit: as mode_of.)
+// NOLINTNEXTLINE(bugprone-exception-escape)
 [[nodiscard]] std::optional<Twist2> to_twist(const ModeCommand& command, const Geometry& geometry) noexcept;
 
 // The instantaneous centre of rotation of a twist in the body frame, where
