@@ -125,7 +125,8 @@ void BM_TransitionReedsSheppFrontOnly(benchmark::State& state) {
   // Drive time on the same cost model: arcs at this radius and straights,
   // stopping to re-steer at every joint (the last path found).
   Maneuver m;
-  const og::PathGeometric path = ss.haveExactSolutionPath() ? ss.getSolutionPath() : og::PathGeometric(ss.getSpaceInformation(), start, goal);
+  const og::PathGeometric path =
+      ss.haveExactSolutionPath() ? ss.getSolutionPath() : og::PathGeometric(ss.getSpaceInformation(), start, goal);
   for (unsigned i = 0; i + 1 < static_cast<unsigned>(path.getStateCount()); ++i) {
     const auto rs = space->reedsShepp(path.getState(i), path.getState(i + 1));
     for (int k = 0; k < 5; ++k) {
@@ -201,7 +202,8 @@ void plan_bundled(benchmark::State& state, const char* file) {
     const TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
     if (b.kind == SegmentKind::transition) transitions += b.t_s - a.t_s;
     if (b.kind == SegmentKind::transit) transits += b.t_s - a.t_s;
-    if (i + 1 < t.samples.size() && b.speed_mps == 0.0 && b.yaw_rate_radps == 0.0 && (a.speed_mps > 0.0 || a.yaw_rate_radps != 0.0)) ++stops;
+    if (i + 1 < t.samples.size() && b.speed_mps == 0.0 && b.yaw_rate_radps == 0.0 && (a.speed_mps > 0.0 || a.yaw_rate_radps != 0.0))
+      ++stops;
   }
   const ReverseStats back = reverse_stats(t);
   state.counters["drive_s"] = t.duration_s();

@@ -26,8 +26,8 @@ py::object vehicle() { return rowpilot().attr("Vehicle").attr("load")(ROWPILOT_S
 py::object twists(py::ssize_t n) {
   py::module_ np = py::module_::import("numpy");
   py::object rng = np.attr("random").attr("default_rng")(1);
-  return np.attr("column_stack")(py::make_tuple(rng.attr("uniform")(-1.0, 1.0, n), rng.attr("uniform")(-0.3, 0.3, n),
-                                                rng.attr("uniform")(-1.0, 1.0, n)));
+  return np.attr("column_stack")(
+      py::make_tuple(rng.attr("uniform")(-1.0, 1.0, n), rng.attr("uniform")(-0.3, 0.3, n), rng.attr("uniform")(-1.0, 1.0, n)));
 }
 
 void BM_PythonIk(benchmark::State& state) {

@@ -41,7 +41,7 @@ inline maps::OccupancyGrid headland_grid(double spacing_m, std::optional<Vec2> p
 // validity checker, from the end of the lane at y = 0 (heading east) to the
 // start of the lane at y = spacing (heading west).
 inline std::shared_ptr<ompl::geometric::SimpleSetup> reeds_shepp_setup(double radius_m, const planner::FootprintChecker& checker,
-                                                                        double spacing_m) {
+                                                                       double spacing_m) {
   namespace ob = ompl::base;
   auto space = std::make_shared<ob::ReedsSheppStateSpace>(radius_m);
   ob::RealVectorBounds bounds(2);

@@ -52,8 +52,8 @@ AtomicFileWriter::AtomicFileWriter(std::filesystem::path path) : path_(std::move
   tmp_ = dir / ("." + path_.filename().string() + ".tmp." + std::to_string(::getpid()));
   out_.open(tmp_, std::ios::binary | std::ios::trunc);
   if (!out_) {
-    throw Error(ErrorKind::bad_input, path_.string() + ": cannot write output (creating " + tmp_.string() + ": " +
-                                          std::strerror(errno) + ")");
+    throw Error(ErrorKind::bad_input,
+                path_.string() + ": cannot write output (creating " + tmp_.string() + ": " + std::strerror(errno) + ")");
   }
 }
 

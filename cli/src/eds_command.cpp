@@ -63,12 +63,18 @@ struct ModeOptions {
 ModeOptions options_for(SteeringMode mode) {
   using enum Use;
   switch (mode) {
-    case SteeringMode::counter_phase: return {required, swept, optional, refused, refused, refused};
-    case SteeringMode::general_4ws: return {required, swept, required, refused, refused, refused};
-    case SteeringMode::front_ackermann: return {required, swept, refused, refused, refused, refused};
-    case SteeringMode::crab: return {required, refused, refused, swept, refused, refused};
-    case SteeringMode::pivot: return {refused, refused, refused, refused, required, refused};
-    case SteeringMode::twist: return {refused, refused, refused, refused, optional, optional};
+    case SteeringMode::counter_phase:
+      return {required, swept, optional, refused, refused, refused};
+    case SteeringMode::general_4ws:
+      return {required, swept, required, refused, refused, refused};
+    case SteeringMode::front_ackermann:
+      return {required, swept, refused, refused, refused, refused};
+    case SteeringMode::crab:
+      return {required, refused, refused, swept, refused, refused};
+    case SteeringMode::pivot:
+      return {refused, refused, refused, refused, required, refused};
+    case SteeringMode::twist:
+      return {refused, refused, refused, refused, optional, optional};
   }
   return {};
 }
@@ -118,11 +124,16 @@ ModeCommand make_command(SteeringMode mode, const EdsOptions& o, double swept_de
     case SteeringMode::counter_phase:
       if (o.rear_steer->count() > 0) return General4ws{o.speed_mps, deg_to_rad(swept_deg), deg_to_rad(rear_deg)};
       return CounterPhase{o.speed_mps, deg_to_rad(swept_deg)};
-    case SteeringMode::general_4ws: return General4ws{o.speed_mps, deg_to_rad(swept_deg), deg_to_rad(rear_deg)};
-    case SteeringMode::front_ackermann: return FrontAckermann{o.speed_mps, deg_to_rad(swept_deg)};
-    case SteeringMode::crab: return Crab{o.speed_mps, deg_to_rad(swept_deg)};
-    case SteeringMode::pivot: return Pivot{o.yaw_rate_radps};
-    case SteeringMode::twist: return BodyTwist{{o.vx_mps, o.vy_mps, o.yaw_rate_radps}};
+    case SteeringMode::general_4ws:
+      return General4ws{o.speed_mps, deg_to_rad(swept_deg), deg_to_rad(rear_deg)};
+    case SteeringMode::front_ackermann:
+      return FrontAckermann{o.speed_mps, deg_to_rad(swept_deg)};
+    case SteeringMode::crab:
+      return Crab{o.speed_mps, deg_to_rad(swept_deg)};
+    case SteeringMode::pivot:
+      return Pivot{o.yaw_rate_radps};
+    case SteeringMode::twist:
+      return BodyTwist{{o.vx_mps, o.vy_mps, o.yaw_rate_radps}};
   }
   return BodyTwist{};
 }
@@ -143,13 +154,14 @@ nlohmann::json wheels_json(const EdsEvaluation& e, const VehicleProfile& profile
 }
 
 std::string render_json(const std::vector<Row>& rows, SteeringMode mode, bool sweep, const char* swept_key,
-                        const std::vector<ModeCommand>& commands, const VehicleProfile& profile,
-                        const FirmwareUnits& units) {
+                        const std::vector<ModeCommand>& commands, const VehicleProfile& profile, const FirmwareUnits& units) {
   std::string out;
   for (std::size_t i = 0; i < rows.size(); ++i) {
     for (const EdsEvaluation& e : rows[i].evaluations) {
-      nlohmann::json j{{"model", to_string(e.model)}, {"mode", std::string(to_string(mode))},
-                       {"vehicle", profile.name}, {"command", describe(mode, commands[i])}};
+      nlohmann::json j{{"model", to_string(e.model)},
+                       {"mode", std::string(to_string(mode))},
+                       {"vehicle", profile.name},
+                       {"command", describe(mode, commands[i])}};
       if (sweep) j[swept_key] = rows[i].swept_deg;
       j["feasible"] = !e.error.has_value();
       if (e.error) {
@@ -166,22 +178,19 @@ std::string render_json(const std::vector<Row>& rows, SteeringMode mode, bool sw
   return out;
 }
 
-std::string render_single_table(const Row& row, const ModeCommand& command, SteeringMode mode,
-                                const VehicleProfile& profile, const std::string& vehicle_path,
-                                const FirmwareUnits& units) {
+std::string render_single_table(const Row& row, const ModeCommand& command, SteeringMode mode, const VehicleProfile& profile,
+                                const std::string& vehicle_path, const FirmwareUnits& units) {
   std::string out = "vehicle  " + profile.name + " (" + vehicle_path + ")\n";
   out += "command  " + describe(mode, command) + "\n";
   for (const EdsEvaluation& e : row.evaluations) {
     out += "\n";
-    out += e.model == EdsModel::exact ? "exact rigid-body kinematics (v_i = v + omega x r_i)\n"
-                                   : "paper's mapping, eq. (1)-(4) verbatim\n";
+    out += e.model == EdsModel::exact ? "exact rigid-body kinematics (v_i = v + omega x r_i)\n" : "paper's mapping, eq. (1)-(4) verbatim\n";
     if (e.error) {
       out += "  infeasible: " + *e.error + "\n";
       continue;
     }
-    out += std::string(e.model == EdsModel::exact ? "  twist  " : "  least-squares twist  ") + "vx " +
-           fixed(e.twist.vx_mps, 4) + " m/s, vy " + fixed(e.twist.vy_mps, 4) + " m/s, omega " +
-           fixed(e.twist.omega_radps, 4) + " rad/s";
+    out += std::string(e.model == EdsModel::exact ? "  twist  " : "  least-squares twist  ") + "vx " + fixed(e.twist.vx_mps, 4) +
+           " m/s, vy " + fixed(e.twist.vy_mps, 4) + " m/s, omega " + fixed(e.twist.omega_radps, 4) + " rad/s";
     if (const auto c = icr(e.twist)) out += "; ICR at (" + fixed(c->x, 3) + ", " + fixed(c->y, 3) + ") m";
     out += "\n";
     if (e.speed_scale < 1.0) {
@@ -196,9 +205,8 @@ std::string render_single_table(const Row& row, const ModeCommand& command, Stee
     out += "\n";
     for (Wheel w : kWheels) {
       const WheelState& s = e.wheels[index(w)];
-      out += "  " + std::string(wheel_name(w)) + "   " + pad(fixed(rad_to_deg(s.angle_rad), 3), 10) +
-             pad(fixed(s.speed_mps, 4), 11) + pad(fixed(s.speed_mps / profile.geometry.wheel_radius_m, 3), 13) +
-             pad(std::to_string(units.angle_to_steps(s.angle_rad)), 8) +
+      out += "  " + std::string(wheel_name(w)) + "   " + pad(fixed(rad_to_deg(s.angle_rad), 3), 10) + pad(fixed(s.speed_mps, 4), 11) +
+             pad(fixed(s.speed_mps / profile.geometry.wheel_radius_m, 3), 13) + pad(std::to_string(units.angle_to_steps(s.angle_rad)), 8) +
              pad(fixed(units.quantized_counts_per_tick(s.speed_mps), 3), 17);
       if (e.slip_vs_exact_pct) out += pad(fixed((*e.slip_vs_exact_pct)[index(w)], 2), 17);
       out += "\n";
@@ -207,8 +215,8 @@ std::string render_single_table(const Row& row, const ModeCommand& command, Stee
   return out;
 }
 
-std::string render_sweep_tables(const std::vector<Row>& rows, SteeringMode mode, const char* swept_key,
-                                const EdsOptions& o, const VehicleProfile& profile) {
+std::string render_sweep_tables(const std::vector<Row>& rows, SteeringMode mode, const char* swept_key, const EdsOptions& o,
+                                const VehicleProfile& profile) {
   std::string out = "vehicle " + profile.name + " (" + o.vehicle_path + "), mode " + std::string(to_string(mode));
   if (o.speed->count() > 0) out += ", speed " + fixed(o.speed_mps, 3) + " m/s at the body origin";
   if (o.rear_steer->count() > 0) out += ", delta_rear " + fixed(o.rear_steer_deg, 3) + " deg";
@@ -270,8 +278,11 @@ void check_options(const EdsOptions& o, const ModeOptions& takes) {
   check_use(takes.vx_vy, o.vx, "--vx");
   check_use(takes.vx_vy, o.vy, "--vy");
 
-  for (auto [value, name] : {std::pair{o.speed_mps, "--speed"}, {o.crab_deg, "--crab"}, {o.yaw_rate_radps, "--yaw-rate"},
-                             {o.vx_mps, "--vx"}, {o.vy_mps, "--vy"}}) {
+  for (auto [value, name] : {std::pair{o.speed_mps, "--speed"},
+                             {o.crab_deg, "--crab"},
+                             {o.yaw_rate_radps, "--yaw-rate"},
+                             {o.vx_mps, "--vx"},
+                             {o.vy_mps, "--vy"}}) {
     check_finite(value, name);
   }
   if (o.steer->count() > 0) check_axle_angle(o.steer_deg, "--steer");
@@ -354,8 +365,8 @@ int run_eds(const EdsOptions& o) {
 
 Run add_eds_command(CLI::App& app) {
   auto o = std::make_shared<EdsOptions>();
-  CLI::App* cmd = app.add_subcommand(
-      "eds", "Wheel setpoints (steering angle, speed, firmware units) of the electronic differential for one command");
+  CLI::App* cmd =
+      app.add_subcommand("eds", "Wheel setpoints (steering angle, speed, firmware units) of the electronic differential for one command");
   cmd->footer(
       "Speeds are of the body origin (the geometric centre); negative drives in reverse.\n"
       "--steer is the front axle-centre angle delta_front of the paper (left is +). counter-phase\n"

@@ -20,9 +20,9 @@
 #include "commands.hpp"
 #include "output.hpp"
 #include "rowpilot/core/error.hpp"
+#include "rowpilot/core/format.hpp"
 #include "rowpilot/firmware/emulator.hpp"
 #include "rowpilot/link/serial_port.hpp"
-#include "rowpilot/core/format.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
 #ifdef ROWPILOT_HAVE_FIRMWARE_SIM
 #include "rowpilot/firmware_sim/avr_board.hpp"
@@ -52,8 +52,7 @@ std::optional<std::array<std::int32_t, 4>> home_switches(const EmulateOptions& o
   for (std::size_t i = 0; i < 4; ++i) {
     const int v = o.home_switch_steps[i];
     if (v < 0 || v > 32767) {  // the firmware counts steps in 16 bits; beyond a turn homing never finds it
-      throw_bad_input("--home-switches: axis " + std::to_string(i) + ": " + std::to_string(v) +
-                      " steps is outside [0, 32767]");
+      throw_bad_input("--home-switches: axis " + std::to_string(i) + ": " + std::to_string(v) + " steps is outside [0, 32767]");
     }
     out[i] = v;
   }
@@ -123,8 +122,7 @@ int run_emulate(const EmulateOptions& o) {
   firmware::FirmwareEmulator emulator(vehicle, eo, 0);
   firmware::serve(emulator, pty, std::chrono::steady_clock::now(), g_stop, o.duration_s);
   if (!o.link_path.empty()) std::filesystem::remove(o.link_path);
-  std::cerr << "emulator: " << emulator.frames_received() << " frames received, " << emulator.decode_errors()
-            << " rejected\n";
+  std::cerr << "emulator: " << emulator.frames_received() << " frames received, " << emulator.decode_errors() << " rejected\n";
   return 0;
 }
 
@@ -135,18 +133,24 @@ Run add_emulate_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("emulate", "Emulate the Mega firmware on a pseudo-terminal (docs/protocol.md)");
   cmd->add_flag("--pty", o->pty, "Serve a pseudo-terminal; its path is printed on stdout")->required();
   cmd->add_option("--link", o->link_path, "Also make this path a symlink to the pseudo-terminal");
-  cmd->add_option("--avr", o->avr_elf, "Run this firmware ELF (build/<preset>/firmware/rowpilot_mega.elf) on a simulated ATmega2560 instead");
-  cmd->add_option("--vehicle", o->vehicle_path, "Vehicle profile (PID gains, motor time constant, encoder, steering rate and acceleration)")->required();
-  cmd->add_option("--watchdog-ms", o->watchdog_ms, "Watchdog until the first CONFIG sets the host's (20 to 2000 ms; nothing moves before a CONFIG)")->capture_default_str();
+  cmd->add_option("--avr", o->avr_elf,
+                  "Run this firmware ELF (build/<preset>/firmware/rowpilot_mega.elf) on a simulated ATmega2560 instead");
+  cmd->add_option("--vehicle", o->vehicle_path, "Vehicle profile (PID gains, motor time constant, encoder, steering rate and acceleration)")
+      ->required();
+  cmd->add_option("--watchdog-ms", o->watchdog_ms,
+                  "Watchdog until the first CONFIG sets the host's (20 to 2000 ms; nothing moves before a CONFIG)")
+      ->capture_default_str();
   cmd->add_option("--telemetry-hz", o->telemetry_hz, "TELEMETRY rate")->capture_default_str();
   cmd->add_option("--duration", o->duration_s, "Stop after this many seconds (default: until Ctrl-C)");
-  cmd->add_option("--home-switches", o->home_switch_steps,
-                  "Model steering home switches FL,FR,RL,RR steps below each axis's power-up position; the firmware homes after the first CONFIG")
+  cmd->add_option(
+         "--home-switches", o->home_switch_steps,
+         "Model steering home switches FL,FR,RL,RR steps below each axis's power-up position; the firmware homes after the first CONFIG")
       ->expected(4)
       ->delimiter(',');
   cmd->add_option("--estop-at", o->estop_at_s, "Press the emergency stop this many seconds after power-up, and hold it");
-  cmd->footer("Nothing moves until the host's CONFIG is accepted (docs/protocol.md).\n"
-              "Exit codes: 0 ok, 2 bad input, 4 the pseudo-terminal could not be made.");
+  cmd->footer(
+      "Nothing moves until the host's CONFIG is accepted (docs/protocol.md).\n"
+      "Exit codes: 0 ok, 2 bad input, 4 the pseudo-terminal could not be made.");
   return [o] { return run_emulate(*o); };
 }
 

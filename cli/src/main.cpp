@@ -18,9 +18,10 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   rowpilot::cli::FieldLoadFlags field_flags;
   field_flags.add(app);
-  app.footer("Exit codes: 0 ok, 2 bad input, 3 infeasible or planning failed, 4 link or device error.\n"
-             "Run 'rowpilot SUBCOMMAND --help' for the options of each subcommand. --role-attribute and --role-map\n"
-             "go before the subcommand: rowpilot --role-map Parcel=boundary map info parcels.shp");
+  app.footer(
+      "Exit codes: 0 ok, 2 bad input, 3 infeasible or planning failed, 4 link or device error.\n"
+      "Run 'rowpilot SUBCOMMAND --help' for the options of each subcommand. --role-attribute and --role-map\n"
+      "go before the subcommand: rowpilot --role-map Parcel=boundary map info parcels.shp");
 
   const rowpilot::cli::Run eds = rowpilot::cli::add_eds_command(app);
   const rowpilot::cli::Run vehicle_check = rowpilot::cli::add_vehicle_command(app);

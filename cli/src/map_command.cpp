@@ -1,21 +1,21 @@
 // rowpilot map: field maps (info, generate, render).
 
 #include <algorithm>
-#include <filesystem>
-#include <iostream>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "commands.hpp"
+#include "field_plot.hpp"
 #include "output.hpp"
+#include "plot.hpp"
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/core/format.hpp"
-#include "field_plot.hpp"
-#include "plot.hpp"
 #include "rowpilot/maps/field_io.hpp"
 #include "rowpilot/maps/field_summary.hpp"
 #include "rowpilot/maps/generator.hpp"
@@ -129,16 +129,16 @@ std::string layout_table(const Field& field, const FieldLayout& layout, const La
 std::string info_table(const InfoOptions& o, const Field& field, const FieldLayout* layout, const FieldSummary& sum) {
   std::string out = o.field_path + ": field '" + field.name + "'\n";
   out += "  area            " + fixed(sum.area_m2 / 1e4, 4) + " ha, boundary of " + std::to_string(sum.boundary_vertices) + " vertices" +
-         (sum.boundary_holes == 0 ? "" : ", " + std::to_string(sum.boundary_holes) + " holes") + (field.boundary_derived ? " (derived)" : "") +
-         "\n";
+         (sum.boundary_holes == 0 ? "" : ", " + std::to_string(sum.boundary_holes) + " holes") +
+         (field.boundary_derived ? " (derived)" : "") + "\n";
   out += "  extent          " + fixed(sum.bbox.max_corner().x() - sum.bbox.min_corner().x(), 1) + " m east x " +
          fixed(sum.bbox.max_corner().y() - sum.bbox.min_corner().y(), 1) + " m north";
   if (field.origin) out += ", origin " + fixed(field.origin->lat_deg, 7) + " N, " + fixed(field.origin->lon_deg, 7) + " E";
   out += "\n";
   out += "  rows            " + std::to_string(sum.rows);
   if (sum.rows > 0) {
-    out += ", length " + fixed(sum.row_length_m.min, 1) + " / " + fixed(sum.row_length_m.median, 1) + " / " + fixed(sum.row_length_m.max, 1) +
-           " m (min / median / max)";
+    out += ", length " + fixed(sum.row_length_m.min, 1) + " / " + fixed(sum.row_length_m.median, 1) + " / " +
+           fixed(sum.row_length_m.max, 1) + " m (min / median / max)";
   }
   out += "\n  obstacles       " + std::to_string(sum.obstacles) + ", no-go zones " + std::to_string(sum.no_go_zones) + ", entrances " +
          std::to_string(sum.entrances) + "\n";
@@ -216,8 +216,8 @@ int run_from_octomap(const FromOctomapOptions& o) {
   const auto low = static_cast<std::size_t>(std::count(p.low.begin(), p.low.end(), 1));
   std::cerr << o.octomap_path << ": " << p.occupied_leaves << " occupied voxels at " << fixed(p.octree_resolution_m, 3)
             << " m; ground at z = " << fixed(p.ground_z_m, 3) << " m; " << tall << " of " << p.spec.size() << " cells ("
-            << fixed(o.resolution_m, 2) << " m) blocked above the " << fixed(vehicle.geometry.ground_clearance_m, 2)
-            << " m clearance, " << low << " with low crop only\n";
+            << fixed(o.resolution_m, 2) << " m) blocked above the " << fixed(vehicle.geometry.ground_clearance_m, 2) << " m clearance, "
+            << low << " with low crop only\n";
   return 0;
 }
 
@@ -298,8 +298,8 @@ int run_generate(const GenerateOptions& o) {
     SyntheticFieldSpec spec = o.synthetic;
     if (!o.wgs84.empty()) {
       double lat = NAN, lon = NAN;
-      if (std::sscanf(o.wgs84.c_str(), "%lf,%lf", &lat, &lon) != 2 || !std::isfinite(lat) || !std::isfinite(lon) ||
-          std::abs(lat) > 90.0 || std::abs(lon) > 180.0) {
+      if (std::sscanf(o.wgs84.c_str(), "%lf,%lf", &lat, &lon) != 2 || !std::isfinite(lat) || !std::isfinite(lon) || std::abs(lat) > 90.0 ||
+          std::abs(lon) > 180.0) {
         throw_bad_input("--wgs84: '" + o.wgs84 + "' must be LAT,LON in degrees");
       }
       spec.wgs84_origin = GeoOrigin{lat, lon, 0.0};
@@ -320,7 +320,9 @@ Run add_map_command(CLI::App& app, const FieldLoadFlags& load) {
   CLI::App* cmd = map->add_subcommand("info", "Area, rows, lanes with their lengths, headland depth at each end, bounding box");
   cmd->add_option("field", info->field_path, "Field file (GeoJSON, WKT, fiboa, ISO 11783 TASKDATA.XML)")->required();
   cmd->add_option("--vehicle", info->vehicle_path, "Vehicle profile: derive lanes and headland for it");
-  cmd->add_option("--lanes", info->placement, "Lane placement")->check(CLI::IsMember({"auto", "between", "straddle"}))->capture_default_str();
+  cmd->add_option("--lanes", info->placement, "Lane placement")
+      ->check(CLI::IsMember({"auto", "between", "straddle"}))
+      ->capture_default_str();
   cmd->add_option("--format", info->format, "Output format")->check(CLI::IsMember({"table", "json"}))->capture_default_str();
   cmd->add_option("--out", info->out_path, "Write to this file (atomically) instead of stdout");
   cmd->footer("Exit codes: 0 ok, 2 bad input (the message names the file and the feature), 3 no lane fits the vehicle.");
@@ -329,7 +331,9 @@ Run add_map_command(CLI::App& app, const FieldLoadFlags& load) {
   CLI::App* rcmd = map->add_subcommand("render", "Draw a field: boundary, rows, lanes, headland, obstacles, scale bar, north arrow");
   rcmd->add_option("field", render->field_path, "Field file")->required();
   rcmd->add_option("--vehicle", render->vehicle_path, "Vehicle profile: also draw its lanes and the headland");
-  rcmd->add_option("--lanes", render->placement, "Lane placement")->check(CLI::IsMember({"auto", "between", "straddle"}))->capture_default_str();
+  rcmd->add_option("--lanes", render->placement, "Lane placement")
+      ->check(CLI::IsMember({"auto", "between", "straddle"}))
+      ->capture_default_str();
   rcmd->add_option("--width", render->width_px, "Drawing width in pixels")->capture_default_str();
   rcmd->add_option("--out", render->out_path, "field.svg or field.png")->required();
 
@@ -338,10 +342,13 @@ Run add_map_command(CLI::App& app, const FieldLoadFlags& load) {
   gcmd->add_option("--rows", gen->synthetic.rows, "Synthetic: number of rows")->capture_default_str();
   gen->spacing = gcmd->add_option("--spacing", gen->synthetic.spacing_m, "Row spacing, m")->capture_default_str();
   gcmd->add_option("--length", gen->synthetic.length_m, "Synthetic: row length, m")->capture_default_str();
-  gcmd->add_option("--curvature", gen->synthetic.curvature_per_m, "Synthetic: curvature of the first row, 1/m (left is +)")->capture_default_str();
+  gcmd->add_option("--curvature", gen->synthetic.curvature_per_m, "Synthetic: curvature of the first row, 1/m (left is +)")
+      ->capture_default_str();
   gen->headland = gcmd->add_option("--headland", gen->synthetic.headland_m, "Headland depth, m")->capture_default_str();
-  gcmd->add_option("--gaps", gen->synthetic.gap_fraction, "Synthetic: share of each row with missing plants, 0..0.9")->capture_default_str();
-  gcmd->add_option("--obstacles", gen->synthetic.obstacles, "Synthetic: obstacles, in turn on rows, in lanes and in headlands")->capture_default_str();
+  gcmd->add_option("--gaps", gen->synthetic.gap_fraction, "Synthetic: share of each row with missing plants, 0..0.9")
+      ->capture_default_str();
+  gcmd->add_option("--obstacles", gen->synthetic.obstacles, "Synthetic: obstacles, in turn on rows, in lanes and in headlands")
+      ->capture_default_str();
   gcmd->add_option("--holes", gen->synthetic.holes, "Synthetic: holes in the boundary inside the planted area, rows cut around them")
       ->capture_default_str();
   gcmd->add_option("--stagger", gen->synthetic.stagger_m, "Synthetic: move each row end inwards by a random amount up to this, m")
@@ -353,17 +360,20 @@ Run add_map_command(CLI::App& app, const FieldLoadFlags& load) {
       ->capture_default_str();
   gcmd->add_option("--wgs84", gen->wgs84, "Synthetic: anchor at LAT,LON and write WGS84");
   gcmd->add_option("--boundary", gen->boundary_path, "Fill this field's boundary with rows instead");
-  gcmd->add_option("--heading", gen->heading, "With --boundary: row direction in degrees counter-clockwise from east, auto (fewest rows) or longest-edge")
+  gcmd->add_option("--heading", gen->heading,
+                   "With --boundary: row direction in degrees counter-clockwise from east, auto (fewest rows) or longest-edge")
       ->capture_default_str();
   gcmd->add_option("--ab-line", gen->ab_line, "With --boundary: rows parallel to A->B, one through it: X1,Y1,X2,Y2 (or LAT,LON pairs)")
       ->delimiter(',')
       ->expected(4);
-  gcmd->add_option("--guidance", gen->guidance, "With --boundary: rows along the field's guidance pattern NAME (or 'first'), e.g. from TASKDATA.XML");
+  gcmd->add_option("--guidance", gen->guidance,
+                   "With --boundary: rows along the field's guidance pattern NAME (or 'first'), e.g. from TASKDATA.XML");
   gcmd->add_option("--out", gen->out_path, "Write the field (GeoJSON) here, atomically")->required();
   gcmd->footer(
       "Synthetic rows run east, row k at k * spacing to the north; curved rows are concentric arcs.\n"
       "Bounds: --rows [1, 500], --spacing (0.3, 20] m, --length [2, 1000] m, --headland [0, 50] m, --gaps [0, 0.9),\n"
-      "--obstacles [0, 200], --holes [0, 10], --stagger [0, 0.45 * length] m, --row-width [0, spacing) and at most 20 m, --row-height [0, 100] m,\n"
+      "--obstacles [0, 200], --holes [0, 10], --stagger [0, 0.45 * length] m, --row-width [0, spacing) and at most 20 m, --row-height [0, "
+      "100] m,\n"
       "|--curvature| * ((rows - 0.5) * spacing + headland) < 0.9 and the rows turning through less than 160 degrees,\n"
       "and at most 1 km2 in all. Deterministic per --seed. Examples:\n"
       "  rowpilot map generate --rows 20 --spacing 2.5 --length 80 --curvature 0.005 --obstacles 4 --out field.geojson\n"
@@ -376,8 +386,9 @@ Run add_map_command(CLI::App& app, const FieldLoadFlags& load) {
   ocmd->add_option("--resolution", oct->resolution_m, "2-D grid resolution, m")->capture_default_str();
   ocmd->add_option("--ground-z", oct->ground_z, "Ground height, m (default: the lowest occupied voxel)");
   ocmd->add_option("--out", oct->out_path, "Field (GeoJSON, local frame) to write")->required();
-  ocmd->footer("The field's boundary is the octree's occupied xy extent; its rowpilot.octomap names the file, so\n"
-               "distance fields built from the field block every cell whose voxels rise above the clearance.");
+  ocmd->footer(
+      "The field's boundary is the octree's occupied xy extent; its rowpilot.octomap names the file, so\n"
+      "distance fields built from the field block every cell whose voxels rise above the clearance.");
 
   return [&load, cmd, info, rcmd, render, gcmd, gen, ocmd, oct] {
     info->load = render->load = gen->load = load.options();

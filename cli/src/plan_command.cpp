@@ -42,7 +42,8 @@ struct FieldMotionOptions {
     cmd->add_option("--lanes", lanes, "Lane placement: auto, between or straddle")
         ->check(CLI::IsMember({"auto", "between", "straddle"}))
         ->capture_default_str();
-    cmd->add_option("--lane-speed", lane_speed_mps, "Cruise speed in lanes, m/s (capped by the counter-phase limit)")->capture_default_str();
+    cmd->add_option("--lane-speed", lane_speed_mps, "Cruise speed in lanes, m/s (capped by the counter-phase limit)")
+        ->capture_default_str();
     cmd->add_option("--transition-speed", transition_speed_mps,
                     "Top speed of the transitions between lanes, m/s; below it the mode's limit, the lateral acceleration on arcs and the "
                     "steering rate set it")
@@ -136,7 +137,6 @@ Pose2 parse_pose(const std::string& text, const char* option) {
   return {x, y, wrap_to_pi(deg_to_rad(yaw_deg))};
 }
 
-
 // The profile's reverse policy with --reverse and --max-reverse-m over it.
 DrivingPolicy driving_policy(const PlanCliOptions& o, const VehicleProfile& vehicle) {
   return with_reverse_options(vehicle.driving, o.reverse.empty() ? std::nullopt : std::optional<std::string>(o.reverse), o.max_reverse_m);
@@ -205,11 +205,14 @@ Run add_plan_command(CLI::App& app, const FieldLoadFlags& load) {
   CLI::App* cmd = app.add_subcommand("plan", "Plan every lane of a field and its headland transitions (docs/planner.md)");
   o->common.add_to(cmd, "Field file (GeoJSON, WKT, fiboa, ISO 11783 TASKDATA.XML)");
   cmd->add_option("--pattern", o->pattern, "Lane order: snake, skip:K or optimal")->capture_default_str();
-  cmd->add_option("--headland-mode", o->headland_mode, "Transitions allowed between lanes of one region: auto (all), uturn, crab or pivot (transits use any)")->capture_default_str();
+  cmd->add_option("--headland-mode", o->headland_mode,
+                  "Transitions allowed between lanes of one region: auto (all), uturn, crab or pivot (transits use any)")
+      ->capture_default_str();
   cmd->add_option("--start", o->start, "Start pose X,Y,YAW (m, m, deg CCW from east); default: the free pose nearest the field's entrance");
   cmd->add_option("--end", o->end, "End pose X,Y,YAW; default: the start");
   cmd->add_option("--spacing", o->spacing_m, "Trajectory sample spacing, m")->capture_default_str();
-  cmd->add_option("--ompl-budget", o->ompl_budget, "OMPL search budget per transition, in collision checks (not time: plans are the same on any machine)")
+  cmd->add_option("--ompl-budget", o->ompl_budget,
+                  "OMPL search budget per transition, in collision checks (not time: plans are the same on any machine)")
       ->capture_default_str();
   cmd->add_option("--ompl-retry-budget", o->ompl_retry_budget,
                   "Budget of the second search, through the whole field, for a lane the first cannot reach, in collision checks")
@@ -236,9 +239,10 @@ Run add_plan_command(CLI::App& app, const FieldLoadFlags& load) {
   cmd->add_flag("--no-smooth", o->no_smooth, "Keep the planned path: stop to re-steer at every joint (no Ceres smoothing)");
   cmd->add_flag("--explain", o->explain, "Print every transition's candidates and why the winner won");
   cmd->add_flag("--quiet", o->quiet, "No progress on stderr");
-  cmd->footer("Exit codes: 0 ok, 2 bad input, 3 infeasible: a lane cannot be reached (the message names each such lane,\n"
-              "the candidates tried and why; --allow-partial plans the others), the start is not free, no lane fits the\n"
-              "vehicle, or the --time-limit ran out.");
+  cmd->footer(
+      "Exit codes: 0 ok, 2 bad input, 3 infeasible: a lane cannot be reached (the message names each such lane,\n"
+      "the candidates tried and why; --allow-partial plans the others), the start is not free, no lane fits the\n"
+      "vehicle, or the --time-limit ran out.");
   return [o, &load] {
     o->common.load = load.options();
     return naming_flags([&] { return run_plan(*o); });

@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <utility>
 #include <vector>
-#include <nlohmann/json.hpp>
 
 #include "field_plot.hpp"
 #include "output.hpp"
@@ -25,12 +25,18 @@ bool same_run(const planner::TrajectorySample& a, const planner::TrajectorySampl
 
 Colour mode_colour(SteeringMode m) {
   switch (m) {
-    case SteeringMode::counter_phase: return {0.10, 0.35, 0.85};
-    case SteeringMode::crab: return {0.85, 0.25, 0.55};
-    case SteeringMode::pivot: return {0.95, 0.55, 0.05};
-    case SteeringMode::general_4ws: return {0.45, 0.20, 0.75};
-    case SteeringMode::front_ackermann: return {0.30, 0.30, 0.30};
-    case SteeringMode::twist: return {0.0, 0.6, 0.6};
+    case SteeringMode::counter_phase:
+      return {0.10, 0.35, 0.85};
+    case SteeringMode::crab:
+      return {0.85, 0.25, 0.55};
+    case SteeringMode::pivot:
+      return {0.95, 0.55, 0.05};
+    case SteeringMode::general_4ws:
+      return {0.45, 0.20, 0.75};
+    case SteeringMode::front_ackermann:
+      return {0.30, 0.30, 0.30};
+    case SteeringMode::twist:
+      return {0.0, 0.6, 0.6};
   }
   return {0, 0, 0};
 }
@@ -93,7 +99,8 @@ void draw_plan(const std::string& path, const Plan& plan, const maps::Field& fie
     std::vector<Vec2> pts;
     for (std::size_t i = a; i <= b; ++i) pts.push_back({t.samples[i].x_m, t.samples[i].y_m});
     const planner::TrajectorySample& s = t.samples[a];
-    c.polyline(pts, mode_colour(s.mode), s.kind == planner::SegmentKind::lane ? 1.5 : 2.5, s.direction == planner::DrivingDirection::reverse);
+    c.polyline(pts, mode_colour(s.mode), s.kind == planner::SegmentKind::lane ? 1.5 : 2.5,
+               s.direction == planner::DrivingDirection::reverse);
     if (s.mode == SteeringMode::pivot) c.circle(pts.front(), 3.0, mode_colour(s.mode));
   });
   c.circle({plan.start.x_m, plan.start.y_m}, 6.0, {0.1, 0.7, 0.1});

@@ -6,8 +6,8 @@
 
 #include "rowpilot/maps/field.hpp"
 #include "rowpilot/maps/lanes.hpp"
-#include "rowpilot/planner/plan.hpp"
 #include "rowpilot/pipeline/plan_report.hpp"
+#include "rowpilot/planner/plan.hpp"
 #include "rowpilot/planner/smoother.hpp"
 
 namespace rowpilot::cli {

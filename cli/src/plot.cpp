@@ -12,11 +12,12 @@
 
 namespace rowpilot::cli {
 
-Canvas::Canvas(const std::string& path, Vec2 world_min, Vec2 world_max, double width_px)
-    : path_(path), min_(world_min), max_(world_max) {
+Canvas::Canvas(const std::string& path, Vec2 world_min, Vec2 world_max, double width_px) : path_(path), min_(world_min), max_(world_max) {
   const std::string ext = std::filesystem::path(path).extension().string();
-  if (ext == ".png") png_ = true;
-  else if (ext != ".svg") throw_bad_input(path + ": the output must end in .svg or .png");
+  if (ext == ".png")
+    png_ = true;
+  else if (ext != ".svg")
+    throw_bad_input(path + ": the output must end in .svg or .png");
   const double w = std::max(1e-6, max_.x - min_.x), h = std::max(1e-6, max_.y - min_.y);
   scale_ = width_px / w;
   width_ = width_px + 2 * margin_;
@@ -27,7 +28,9 @@ Canvas::Canvas(const std::string& path, Vec2 world_min, Vec2 world_max, double w
     height_ = h * scale_ + 2 * margin_;
   }
   const std::filesystem::path p(path);
-  tmp_path_ = (p.has_parent_path() ? p.parent_path() / ("." + p.filename().string() + ".tmp") : std::filesystem::path("." + p.filename().string() + ".tmp")).string();
+  tmp_path_ = (p.has_parent_path() ? p.parent_path() / ("." + p.filename().string() + ".tmp")
+                                   : std::filesystem::path("." + p.filename().string() + ".tmp"))
+                  .string();
   surface_ = png_ ? cairo_image_surface_create(CAIRO_FORMAT_ARGB32, static_cast<int>(width_), static_cast<int>(height_))
                   : cairo_svg_surface_create(tmp_path_.c_str(), width_, height_);
   if (const cairo_status_t status = cairo_surface_status(surface_); status != CAIRO_STATUS_SUCCESS) {
@@ -85,7 +88,9 @@ void Canvas::circle(Vec2 c, double radius_px, Colour fill) {
   cairo_fill(cr_);
 }
 
-void Canvas::text(Vec2 at, const std::string& label, double size_px, Colour colour) { text_px(px_x(at.x), px_y(at.y), label, size_px, colour); }
+void Canvas::text(Vec2 at, const std::string& label, double size_px, Colour colour) {
+  text_px(px_x(at.x), px_y(at.y), label, size_px, colour);
+}
 
 void Canvas::text_px(double x, double y, const std::string& label, double size_px, Colour colour) {
   cairo_set_font_size(cr_, size_px);

@@ -12,32 +12,32 @@
 
 #include "atomic_write.hpp"
 #include "commands.hpp"
-#include "track_options.hpp"
+#include "field_plot.hpp"
 #include "output.hpp"
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/core/format.hpp"
+#include "rowpilot/inputs/pose_auth.hpp"
 #include "rowpilot/link/stream_log.hpp"
 #include "rowpilot/link/streamer.hpp"
 #include "rowpilot/link/wire_units.hpp"
+#include "rowpilot/pipeline/live_tracking.hpp"
+#include "rowpilot/pipeline/stream_schedule.hpp"
 #include "rowpilot/planner/trajectory_io.hpp"
 #include "rowpilot/vehicle_model/kinematics.hpp"
 #include "rowpilot/vehicle_model/paper_eds.hpp"
 #include "rowpilot/vehicle_model/paper_profiles.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
-#include "field_plot.hpp"
-#include "rowpilot/pipeline/live_tracking.hpp"
-#include "rowpilot/inputs/pose_auth.hpp"
-#include "rowpilot/pipeline/stream_schedule.hpp"
+#include "track_options.hpp"
 
 namespace rowpilot::cli {
 
-using pipeline::LiveTrackingSummary;
 using inputs::NmeaPoseDecoder;
 using inputs::PoseDecoder;
 using inputs::TextPoseDecoder;
-using pipeline::TrackingSource;
 using inputs::UdpPoseInput;
+using pipeline::LiveTrackingSummary;
+using pipeline::TrackingSource;
 using pipeline::wire_schedule;
 namespace {
 
@@ -81,9 +81,9 @@ class Progress final : public link::StreamObserver {
     if (quiet_) return;
     if (!tty_ && s.stream_time_s < next_line_s_) return;
     next_line_s_ = s.stream_time_s + 5.0;
-    std::string line = "stream " + fixed(s.stream_time_s, 1) + (duration_s > 0 ? " / " + fixed(duration_s, 1) : "") +
-                       " s  sent " + std::to_string(s.setpoints_sent) + "  telemetry " + std::to_string(s.telemetry_received) +
-                       "  faults 0x" + hex4(s.firmware_faults);
+    std::string line = "stream " + fixed(s.stream_time_s, 1) + (duration_s > 0 ? " / " + fixed(duration_s, 1) : "") + " s  sent " +
+                       std::to_string(s.setpoints_sent) + "  telemetry " + std::to_string(s.telemetry_received) + "  faults 0x" +
+                       hex4(s.firmware_faults);
     if (tty_) {
       std::cerr << "\r" << line << "   " << std::flush;
       dirty_ = true;
@@ -130,11 +130,11 @@ void check_options(const StreamCliOptions& o) {
 
 // What is streamed: a replayed schedule, or a tracker closing the loop.
 struct StreamJob {
-  std::vector<link::TimedSetpoint> schedule;  // open loop (the closed loop checks the plan with it too)
-  std::optional<planner::Trajectory> plan;             // the plan followed, closed loop
-  std::unique_ptr<UdpPoseInput> poses;        // external poses, closed loop
+  std::vector<link::TimedSetpoint> schedule;               // open loop (the closed loop checks the plan with it too)
+  std::optional<planner::Trajectory> plan;                 // the plan followed, closed loop
+  std::unique_ptr<UdpPoseInput> poses;                     // external poses, closed loop
   const inputs::AuthenticatedPoseDecoder* auth = nullptr;  // their authentication, owned by `poses`
-  std::unique_ptr<TrackingSource> tracking;   // closed loop
+  std::unique_ptr<TrackingSource> tracking;                // closed loop
   std::string what;
 };
 
@@ -144,7 +144,8 @@ StreamJob bench_profile_job(const StreamCliOptions& o, const VehicleProfile& veh
   if (o.model != "exact" && o.model != "paper") throw_bad_input("--model must be exact or paper");
   const auto mapping = o.model == "paper" ? tracker::EdsMapping::paper : tracker::EdsMapping::exact;
   StreamJob job;
-  job.schedule = wire_schedule(tracker::paper_profile_setpoints(*c, mapping, o.speed_mps, o.rate_hz, vehicle), vehicle, std::string(to_string(*c)));
+  job.schedule =
+      wire_schedule(tracker::paper_profile_setpoints(*c, mapping, o.speed_mps, o.rate_hz, vehicle), vehicle, std::string(to_string(*c)));
   job.what = std::string(to_string(*c)) + " (" + o.model + " EDS, " + fixed(o.speed_mps, 3) + " m/s)";
   return job;
 }
@@ -175,14 +176,16 @@ void open_pose_input(const StreamCliOptions& o, const planner::Trajectory& plan,
     // Unauthenticated poses steer the robot: anything off this machine must
     // be asked for, and is warned about.
     if (!o.pose_bind_nonlocal) {
-      throw_bad_input("--pose-udp: " + at.host + " is not a loopback address: any machine that can reach it could steer the robot with "
+      throw_bad_input("--pose-udp: " + at.host +
+                      " is not a loopback address: any machine that can reach it could steer the robot with "
                       "unauthenticated poses; authenticate them with --pose-key FILE, or give --pose-bind-nonlocal to bind it anyway");
     }
     std::cerr << "rowpilot: warning: poses from UDP " << at.host << ":" << at.port
               << " are not authenticated: anything that can send to it steers the robot\n";
   }
   job.poses = std::make_unique<UdpPoseInput>(at.host, at.port, std::move(decoder));
-  job.what += ", " + std::string(job.auth ? "authenticated " : "") + o.pose_format + " poses from UDP " + at.host + ":" + std::to_string(at.port);
+  job.what +=
+      ", " + std::string(job.auth ? "authenticated " : "") + o.pose_format + " poses from UDP " + at.host + ":" + std::to_string(at.port);
 }
 
 StreamJob plan_job(const StreamCliOptions& o, const VehicleProfile& vehicle) {
@@ -247,12 +250,12 @@ void print_link_report(const link::StreamResult& r, std::string_view ended) {
   const link::StreamStats& s = r.stats;
   std::cout << "stream: " << (ended.empty() ? to_string(r.end) : ended) << " after " << fixed(s.stream_time_s, 2) << " s"
             << (r.stop_sent ? ", STOP sent" : ", STOP could not be sent") << "\n"
-            << "  sent " << s.frames_sent << " frames (" << s.setpoints_sent << " SETPOINT), received " << s.frames_received
-            << " (" << s.telemetry_received << " TELEMETRY, " << s.heartbeats_received << " HEARTBEAT)\n";
+            << "  sent " << s.frames_sent << " frames (" << s.setpoints_sent << " SETPOINT), received " << s.frames_received << " ("
+            << s.telemetry_received << " TELEMETRY, " << s.heartbeats_received << " HEARTBEAT)\n";
   if (s.firmware_last_seq) {
     const bool all = *s.firmware_last_seq == s.last_seq_sent && s.firmware_errors == 0;
-    std::cout << "  firmware received up to seq " << *s.firmware_last_seq << " of " << s.last_seq_sent << " sent, "
-              << s.firmware_errors << " rejected" << (all ? ": nothing lost" : "") << "\n";
+    std::cout << "  firmware received up to seq " << *s.firmware_last_seq << " of " << s.last_seq_sent << " sent, " << s.firmware_errors
+              << " rejected" << (all ? ": nothing lost" : "") << "\n";
   }
   if (s.firmware_stale_setpoints) {
     std::cout << "  firmware dropped " << s.firmware_stale_setpoints << " SETPOINT(s) as older than one it had applied\n";
@@ -324,13 +327,16 @@ int run_stream(const StreamCliOptions& o) {
   }
 
   switch (r.end) {
-    case link::StreamEnd::end_of_plan: return 0;
-    case link::StreamEnd::user_stop: return 130;
+    case link::StreamEnd::end_of_plan:
+      return 0;
+    case link::StreamEnd::user_stop:
+      return 130;
     case link::StreamEnd::link_lost:
     case link::StreamEnd::no_heartbeat:
     case link::StreamEnd::config_refused:
     case link::StreamEnd::homing_timeout:
-    case link::StreamEnd::estop: throw Error(ErrorKind::link, r.message);
+    case link::StreamEnd::estop:
+      throw Error(ErrorKind::link, r.message);
   }
   return 1;
 }
@@ -342,14 +348,16 @@ Run add_stream_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("stream", "Stream setpoints to the firmware over serial (docs/protocol.md)");
   cmd->add_option("--port", o->port, "Serial device of the Mega (or the emulator's pty)")->required();
   cmd->add_option("--baud", o->baud, "Baud rate, 8N1")->capture_default_str();
-  auto* plan = cmd->add_option("--plan", o->plan_path, "Trajectory JSON to replay open-loop or follow with --closed-loop (docs/formats.md)");
+  auto* plan =
+      cmd->add_option("--plan", o->plan_path, "Trajectory JSON to replay open-loop or follow with --closed-loop (docs/formats.md)");
   auto* profile = cmd->add_option("--profile", o->profile_name, "A bench profile of the paper: paper-case1, paper-case2, paper-case3");
   plan->excludes(profile);
   cmd->add_option("--vehicle", o->vehicle_path, "Vehicle profile YAML (geometry, firmware units, PID gains)")->required();
   cmd->add_option("--model", o->model, "EDS for --profile: exact (rigid body) or paper (eq. 4)")->capture_default_str();
   cmd->add_option("--speed", o->speed_mps, "Body speed for --profile, m/s")->capture_default_str();
   cmd->add_option("--rate", o->rate_hz, "SETPOINTs per second")->capture_default_str();
-  cmd->add_option("--valid-ms", o->valid_ms, "Validity of each SETPOINT; the firmware stops when it runs out (0: off)")->capture_default_str();
+  cmd->add_option("--valid-ms", o->valid_ms, "Validity of each SETPOINT; the firmware stops when it runs out (0: off)")
+      ->capture_default_str();
   cmd->add_option("--watchdog-ms", o->watchdog_ms, "Watchdog sent in CONFIG, 20 to 2000 ms")->capture_default_str();
   cmd->add_option("--boot-timeout-ms", o->boot_timeout_ms, "Wait this long for the firmware's first HEARTBEAT")->capture_default_str();
   cmd->add_option("--reconnect-timeout-ms", o->reconnect_timeout_ms, "Retry a vanished port this long")->capture_default_str();
@@ -382,9 +390,10 @@ Run add_stream_command(CLI::App& app) {
                   "since the last; 0: never")
       ->capture_default_str();
   cmd->add_option("--svg", o->svg_path, "With --closed-loop: the plan and the path driven on odometry, .svg or .png");
-  cmd->footer("Exit codes: 0 end of plan, 2 bad input, 3 the plan exceeds the vehicle's limits,\n"
-              "4 link error (no firmware, port lost, E-stop, external poses rejected as jumps or silent; STOP was attempted and the log is kept),\n"
-              "130 stopped by Ctrl-C.");
+  cmd->footer(
+      "Exit codes: 0 end of plan, 2 bad input, 3 the plan exceeds the vehicle's limits,\n"
+      "4 link error (no firmware, port lost, E-stop, external poses rejected as jumps or silent; STOP was attempted and the log is kept),\n"
+      "130 stopped by Ctrl-C.");
   return [o] { return run_stream(*o); };
 }
 

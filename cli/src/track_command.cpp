@@ -35,7 +35,8 @@ namespace {
 using namespace tracker;
 
 // The planned path and each run's actual path.
-void draw_runs(const std::string& path, const planner::Trajectory& plan, const std::vector<std::pair<std::string, const RunResult*>>& runs) {
+void draw_runs(const std::string& path, const planner::Trajectory& plan,
+               const std::vector<std::pair<std::string, const RunResult*>>& runs) {
   std::vector<std::pair<std::string, std::vector<Vec2>>> driven;
   for (const auto& [name, run] : runs) {
     std::vector<Vec2> actual;
@@ -46,7 +47,8 @@ void draw_runs(const std::string& path, const planner::Trajectory& plan, const s
 }
 
 // Cross-track error over time, one line per run, with gaps where the robot stands (re-steering, pivoting).
-void draw_cross_track(const std::string& path, const std::string& title, const std::vector<std::pair<std::string, const RunResult*>>& runs) {
+void draw_cross_track(const std::string& path, const std::string& title,
+                      const std::vector<std::pair<std::string, const RunResult*>>& runs) {
   ChartPanel panel{"cross-track error of the true pose (cm)", {}, {{0.0, "", {0.5, 0.5, 0.5}}}};
   for (std::size_t k = 0; k < runs.size(); ++k) {
     ChartSeries s{runs[k].first, {}, series_colour(k)};
@@ -63,9 +65,11 @@ void draw_cross_track(const std::string& path, const std::string& title, const s
 void draw_steering(const std::string& path, const std::string& title, const VehicleProfile& v,
                    const std::vector<std::pair<std::string, const RunResult*>>& runs) {
   const Colour limit{0.7, 0.0, 0.0};
-  ChartPanel angle{"front-left wheel angle, commanded (deg)", {},
+  ChartPanel angle{"front-left wheel angle, commanded (deg)",
+                   {},
                    {{rad_to_deg(v.steering.angle_max_rad), "steering range", limit}, {rad_to_deg(v.steering.angle_min_rad), "", limit}}};
-  ChartPanel rate{"fastest wheel's commanded steering rate (deg/s)", {},
+  ChartPanel rate{"fastest wheel's commanded steering rate (deg/s)",
+                  {},
                   {{rad_to_deg(v.steering.rate_max_radps), "rate limit", limit}, {-rad_to_deg(v.steering.rate_max_radps), "", limit}}};
   for (std::size_t k = 0; k < runs.size(); ++k) {
     ChartSeries a{runs[k].first, {}, series_colour(k)}, r{runs[k].first, {}, series_colour(k), 1.0};
@@ -98,19 +102,23 @@ std::string ompl_log(const pipeline::BenchSuite& suite, std::size_t condition, s
     if (c.condition == condition && c.scenario == scenario && c.not_driveable.empty()) cells.push_back(&c);
   }
   std::ostringstream o;
-  o << "OMPL version 1.5\nExperiment rowpilot tracking: " << sc.name << " (" << suite.conditions[condition].name << ")\n0 experiment properties\n"
+  o << "OMPL version 1.5\nExperiment rowpilot tracking: " << sc.name << " (" << suite.conditions[condition].name
+    << ")\n0 experiment properties\n"
     << "Running on rowpilot\nStarting at 1970-01-01 00:00:00\n<<<|\nrowpilot closed-loop simulator: pose noise " << base.pose_noise_m
     << " m, latency " << base.latency_s << " s, mu " << base.mu << "\n|>>>\n<<<|\n|>>>\n"
-    << 1 << " is the random seed\n" << 3.0 * sc.plan.duration_s() + 30.0 << " seconds per run\n0 MB per run\n"
-    << suite.seeds << " runs per planner\n0 seconds spent to collect the data\n0 enum types\n" << cells.size() << " planners\n";
+    << 1 << " is the random seed\n"
+    << 3.0 * sc.plan.duration_s() + 30.0 << " seconds per run\n0 MB per run\n"
+    << suite.seeds << " runs per planner\n0 seconds spent to collect the data\n0 enum types\n"
+    << cells.size() << " planners\n";
   for (const pipeline::BenchCell* c : cells) {
     o << "tracker_" << c->controller << "\n0 common properties\n9 properties for each run\n"
       << "time REAL\nsolved BOOLEAN\ncross track rms REAL\ncross track p95 REAL\ncross track max REAL\nheading rms REAL\n"
-      << "peak steering rate REAL\nlimited count INTEGER\ndistance REAL\n" << c->runs.size() << " runs\n";
+      << "peak steering rate REAL\nlimited count INTEGER\ndistance REAL\n"
+      << c->runs.size() << " runs\n";
     for (const RunMetrics& m : c->runs) {
-      o << m.time_s << "; " << (m.finished ? 1 : 0) << "; " << m.cross_track_rms_m << "; " << m.cross_track_p95_m << "; " << m.cross_track_max_m
-        << "; " << m.heading_rms_rad << "; " << m.peak_steer_rate_radps << "; " << m.limited_steps + m.stopped_steps << "; " << m.distance_m
-        << "; \n";
+      o << m.time_s << "; " << (m.finished ? 1 : 0) << "; " << m.cross_track_rms_m << "; " << m.cross_track_p95_m << "; "
+        << m.cross_track_max_m << "; " << m.heading_rms_rad << "; " << m.peak_steer_rate_radps << "; " << m.limited_steps + m.stopped_steps
+        << "; " << m.distance_m << "; \n";
     }
     o << ".\n";
   }
@@ -162,18 +170,19 @@ int run_track(const TrackCli& o) {
   if (!o.svg_path.empty()) draw_runs(o.svg_path, plan, {{o.controller, &r}});
   const RunMetrics& m = r.metrics;
   std::cout << "track: " << o.plan_path << " with " << o.controller << (m.finished ? ", finished" : ", NOT finished (time limit)") << "\n"
-            << "  cross-track  rms " << fixed(100 * m.cross_track_rms_m, 2) << " cm, p95 " << fixed(100 * m.cross_track_p95_m, 2) << " cm, max "
-            << fixed(100 * m.cross_track_max_m, 2) << " cm\n"
+            << "  cross-track  rms " << fixed(100 * m.cross_track_rms_m, 2) << " cm, p95 " << fixed(100 * m.cross_track_p95_m, 2)
+            << " cm, max " << fixed(100 * m.cross_track_max_m, 2) << " cm\n"
             << "  heading      rms " << fixed(rad_to_deg(m.heading_rms_rad), 2) << " deg\n"
             << "  wheel speed  error " << fixed(m.wheel_speed_error_pct[0], 2) << " / " << fixed(m.wheel_speed_error_pct[1], 2) << " / "
             << fixed(m.wheel_speed_error_pct[2], 2) << " / " << fixed(m.wheel_speed_error_pct[3], 2) << " % (fl/fr/rl/rr)\n"
             << "  scrub        " << fixed(m.scrub_rms_mps, 4) << " m/s rms (forward-kinematics residual)\n"
             << "  steering     peak rate " << fixed(rad_to_deg(m.peak_steer_rate_radps), 1) << " deg/s (limit "
-            << fixed(rad_to_deg(vehicle.steering.rate_max_radps), 1) << "), peak acceleration " << fixed(rad_to_deg(m.peak_steer_accel_radps2), 1)
-            << " deg/s^2 (limit " << fixed(rad_to_deg(vehicle.steering.accel_max_radps2), 1) << "), travel " << fixed(rad_to_deg(m.steer_travel_rad), 0)
+            << fixed(rad_to_deg(vehicle.steering.rate_max_radps), 1) << "), peak acceleration "
+            << fixed(rad_to_deg(m.peak_steer_accel_radps2), 1) << " deg/s^2 (limit "
+            << fixed(rad_to_deg(vehicle.steering.accel_max_radps2), 1) << "), travel " << fixed(rad_to_deg(m.steer_travel_rad), 0)
             << " deg per wheel\n"
-            << "  time " << fixed(m.time_s, 1) << " s (planned " << fixed(plan.duration_s(), 1) << " s), distance " << fixed(m.distance_m, 1)
-            << " m, lanes " << m.lanes_completed << " of " << m.lanes_total << "\n"
+            << "  time " << fixed(m.time_s, 1) << " s (planned " << fixed(plan.duration_s(), 1) << " s), distance "
+            << fixed(m.distance_m, 1) << " m, lanes " << m.lanes_completed << " of " << m.lanes_total << "\n"
             << "  envelope     limited the command in " << m.limited_steps << " steps (" << m.non_rigid_steps
             << " without a rigid twist), safe stops " << m.stopped_steps << "\n";
   return m.finished ? 0 : 3;
@@ -205,7 +214,8 @@ void run_paper_suite(const BenchCli& o, const VehicleProfile& vehicle, nlohmann:
   for (const PaperBenchRow& r : bench.rows) {
     const std::string mapping = r.mapping == EdsMapping::exact ? "exact" : "paper eq. 4";
     const auto line = [&](const std::string& source, const std::array<double, 4>& v, const std::string& err) {
-      std::cout << pad(std::string(to_string(r.c)), 12) << pad(fixed(r.t_s, 0), 6) << pad(fixed(r.delta_deg, 0), 7) << "  " << pad(source, 16);
+      std::cout << pad(std::string(to_string(r.c)), 12) << pad(fixed(r.t_s, 0), 6) << pad(fixed(r.delta_deg, 0), 7) << "  "
+                << pad(source, 16);
       for (double x : v) std::cout << pad(fixed(x, 3), 8);
       std::cout << pad(err, 8) << "\n";
     };
@@ -218,8 +228,13 @@ void run_paper_suite(const BenchCli& o, const VehicleProfile& vehicle, nlohmann:
         line("Table 2 exp", {t.exp_mps[0], t.exp_mps[1], t.exp_mps[2], t.exp_mps[3]}, "");
       }
     }
-    report["rows"].push_back({{"case", to_string(r.c)}, {"t_s", r.t_s}, {"delta_deg", r.delta_deg}, {"mapping", mapping},
-                              {"reference_mps", r.reference_mps}, {"simulated_mps", r.simulated_mps}, {"max_error_pct", r.max_error_pct}});
+    report["rows"].push_back({{"case", to_string(r.c)},
+                              {"t_s", r.t_s},
+                              {"delta_deg", r.delta_deg},
+                              {"mapping", mapping},
+                              {"reference_mps", r.reference_mps},
+                              {"simulated_mps", r.simulated_mps},
+                              {"max_error_pct", r.max_error_pct}});
   }
   if (o.plots_dir.empty()) return;
   std::filesystem::create_directories(o.plots_dir);
@@ -253,8 +268,7 @@ void print_suite(const pipeline::BenchSuite& suite, const VehicleProfile& v) {
     std::cout << "\ncondition " << describe(suite.conditions[c]) << "\n"
               << pad("scenario", 16) << pad("controller", 18) << pad("xt_rms", 8) << pad("xt_p95 [95% CI]", 22) << pad("xt_max", 8)
               << pad("steer", 8) << pad("finished", 10) << "\n"
-              << pad("", 16) << pad("", 18) << pad("cm", 8) << pad("cm", 22) << pad("cm", 8)
-              << pad("deg/s", 8) << "\n";
+              << pad("", 16) << pad("", 18) << pad("cm", 8) << pad("cm", 22) << pad("cm", 8) << pad("deg/s", 8) << "\n";
     for (const pipeline::BenchCell& cell : suite.cells) {
       if (cell.condition != c) continue;
       const std::string& name = suite.scenarios[c][cell.scenario].name;
@@ -329,15 +343,16 @@ void write_scenario_files(const BenchCli& o, const VehicleProfile& vehicle, cons
 std::function<void(std::size_t, std::size_t)> progress_bar(const std::string& what) {
   if (::isatty(STDERR_FILENO) == 0) return {};
   return [what](std::size_t done, std::size_t total) {
-    std::cerr << "\r  " << what << " [" << std::string(done * 30 / total, '#') << std::string(30 - done * 30 / total, '.') << "] " << done << "/"
-              << total << (done == total ? "\n" : "") << std::flush;
+    std::cerr << "\r  " << what << " [" << std::string(done * 30 / total, '#') << std::string(30 - done * 30 / total, '.') << "] " << done
+              << "/" << total << (done == total ? "\n" : "") << std::flush;
   };
 }
 
 void run_default_suite(const BenchCli& o, const VehicleProfile& vehicle, nlohmann::json& report) {
   std::vector<pipeline::BenchCondition> conditions = pipeline::bench_conditions(o.conditions);
   if (o.sim_given || o.speed_given) {
-    if (o.conditions != "base") throw_bad_input("the condition flags (--noise, --mu, --speed, ...) replace the base condition: use them with --conditions base");
+    if (o.conditions != "base")
+      throw_bad_input("the condition flags (--noise, --mu, --speed, ...) replace the base condition: use them with --conditions base");
     pipeline::BenchCondition& c = conditions.front();
     c.name = "given";
     if (o.sim_given) c.sim = o.sim.options();
@@ -361,14 +376,21 @@ void run_default_suite(const BenchCli& o, const VehicleProfile& vehicle, nlohman
   report = suite_json(suite);
   if (o.noise_floor) {
     const std::vector<pipeline::NoiseFloor> floor = pipeline::noise_floor(vehicle, setup);
-    std::cout << "\nnoise floor (straight lane, 1 m/s, no latency, " << setup.seeds << " seeds): how much of the pose error reaches the true path\n"
-              << pad("controller", 18) << pad("pose error", 12) << pad("seen", 8) << pad("true xt", 9) << pad("without", 9) << pad("passed", 8) << "\n"
+    std::cout << "\nnoise floor (straight lane, 1 m/s, no latency, " << setup.seeds
+              << " seeds): how much of the pose error reaches the true path\n"
+              << pad("controller", 18) << pad("pose error", 12) << pad("seen", 8) << pad("true xt", 9) << pad("without", 9)
+              << pad("passed", 8) << "\n"
               << pad("", 18) << pad("", 12) << pad("cm rms", 8) << pad("cm rms", 9) << pad("cm rms", 9) << pad("%", 8) << "\n";
     for (const pipeline::NoiseFloor& f : floor) {
-      std::cout << pad(f.controller, 18) << pad(f.pose_error, 12) << pad(fixed(100 * f.seen_rms_m, 2), 8) << pad(fixed(100 * f.with_rms_m, 2), 9)
-                << pad(fixed(100 * f.without_rms_m, 2), 9) << pad(fixed(100 * f.passed, 0), 8) << "\n";
-      report["noise_floor"].push_back({{"controller", f.controller}, {"pose_error", f.pose_error}, {"seen_rms_m", f.seen_rms_m},
-                                       {"with_rms_m", f.with_rms_m}, {"without_rms_m", f.without_rms_m}, {"passed", f.passed}});
+      std::cout << pad(f.controller, 18) << pad(f.pose_error, 12) << pad(fixed(100 * f.seen_rms_m, 2), 8)
+                << pad(fixed(100 * f.with_rms_m, 2), 9) << pad(fixed(100 * f.without_rms_m, 2), 9) << pad(fixed(100 * f.passed, 0), 8)
+                << "\n";
+      report["noise_floor"].push_back({{"controller", f.controller},
+                                       {"pose_error", f.pose_error},
+                                       {"seen_rms_m", f.seen_rms_m},
+                                       {"with_rms_m", f.with_rms_m},
+                                       {"without_rms_m", f.without_rms_m},
+                                       {"passed", f.passed}});
     }
   }
   write_scenario_files(o, vehicle, suite);
@@ -396,13 +418,17 @@ int run_controllers(const ControllersCli& o) {
   if (o.format != "text" && o.format != "json") throw_bad_input("--format: '" + o.format + "' is not text or json");
   const auto gains_json = [](std::span<const GainSpec> specs) {
     nlohmann::json a = nlohmann::json::array();
-    for (const GainSpec& g : specs) a.push_back({{"name", g.name}, {"default", g.default_value}, {"min", g.min}, {"max", g.max}, {"help", g.help}});
+    for (const GainSpec& g : specs)
+      a.push_back({{"name", g.name}, {"default", g.default_value}, {"min", g.min}, {"max", g.max}, {"help", g.help}});
     return a;
   };
   if (o.format == "json") {
     nlohmann::json j;
     for (const ControllerInfo* c : controllers()) {
-      j["controllers"].push_back({{"name", c->name}, {"label", c->label}, {"summary", c->summary}, {"steers_rear", c->can.steers_rear},
+      j["controllers"].push_back({{"name", c->name},
+                                  {"label", c->label},
+                                  {"summary", c->summary},
+                                  {"steers_rear", c->can.steers_rear},
                                   {"gains", gains_json(c->gains)}});
     }
     j["tracker_gains"] = gains_json(tracker_gain_specs());
@@ -411,12 +437,13 @@ int run_controllers(const ControllersCli& o) {
   }
   const auto gains_text = [](std::span<const GainSpec> specs) {
     for (const GainSpec& g : specs) {
-      std::cout << "    " << g.name << " = " << compact(g.default_value) << "  [" << compact(g.min) << ", " << compact(g.max) << "]  " << g.help << "\n";
+      std::cout << "    " << g.name << " = " << compact(g.default_value) << "  [" << compact(g.min) << ", " << compact(g.max) << "]  "
+                << g.help << "\n";
     }
   };
   for (const ControllerInfo* c : controllers()) {
-    std::cout << c->name << ": " << c->label << (c->can.steers_rear ? "" : "; cannot crab, pivot or turn tighter than front-only steering") << "\n  "
-              << c->summary << "\n";
+    std::cout << c->name << ": " << c->label << (c->can.steers_rear ? "" : "; cannot crab, pivot or turn tighter than front-only steering")
+              << "\n  " << c->summary << "\n";
     gains_text(c->gains);
   }
   std::cout << "every controller (the tracker's own):\n";
@@ -436,16 +463,20 @@ Run add_track_command(CLI::App& app) {
   o->sim.add_to(cmd);
   cmd->add_option("--log", o->log_path, "CSV of every control step (docs/formats.md, \"Tracking log\")");
   cmd->add_option("--svg", o->svg_path, "Planned and driven path: .svg or .png");
-  cmd->footer("Exit codes: 0 finished, 2 bad input (a controller that cannot drive the plan's modes among it), 3 the plan was not finished within the time limit.");
+  cmd->footer(
+      "Exit codes: 0 finished, 2 bad input (a controller that cannot drive the plan's modes among it), 3 the plan was not finished within "
+      "the time limit.");
   return [o] { return run_track(*o); };
 }
 
 Run add_bench_command(CLI::App& app) {
   auto o = std::make_shared<BenchCli>();
-  CLI::App* cmd = app.add_subcommand("bench", "Path-following benchmark over conditions and seeds, or the paper's bench experiment (docs/tracker.md)");
+  CLI::App* cmd =
+      app.add_subcommand("bench", "Path-following benchmark over conditions and seeds, or the paper's bench experiment (docs/tracker.md)");
   cmd->add_option("--vehicle", o->vehicle_path, "Vehicle profile YAML")->required();
   cmd->add_option("--suite", o->suite, "default (scenarios x controllers x conditions x seeds) or paper (Table 2)")->capture_default_str();
-  cmd->add_option("--conditions", o->conditions, std::string("Condition set: ") + pipeline::kConditionSets + " (docs/tracker.md)")->capture_default_str();
+  cmd->add_option("--conditions", o->conditions, std::string("Condition set: ") + pipeline::kConditionSets + " (docs/tracker.md)")
+      ->capture_default_str();
   cmd->add_option("--seeds", o->seeds, "Seeds per scenario, controller and condition")->check(CLI::Range(1, 10000))->capture_default_str();
   cmd->add_option("--controllers", o->controllers, "Controllers to compare (default: all): " + tracker::controller_names())->delimiter(',');
   cmd->add_option("--gain", o->gains, gain_help());
@@ -454,7 +485,9 @@ Run add_bench_command(CLI::App& app) {
   cmd->add_option("--jobs", o->jobs, "Threads (default: the machine's cores; results do not depend on it)")->check(CLI::Range(1, 256));
   cmd->add_flag("--noise-floor", o->noise_floor, "Also measure how much of the pose error reaches the true path, per controller");
   cmd->add_option("--out", o->out_path, "JSON report");
-  cmd->add_option("--plots", o->plots_dir, "Directory for the plots: per scenario the paths, the cross-track error over time and the steering against its limits; for --suite paper each case's wheel speeds over time");
+  cmd->add_option("--plots", o->plots_dir,
+                  "Directory for the plots: per scenario the paths, the cross-track error over time and the steering against its limits; "
+                  "for --suite paper each case's wheel speeds over time");
   cmd->add_option("--ompl-logs", o->ompl_logs_dir, "Directory for one OMPL benchmark log per scenario (Planner Arena)");
   o->sim.add_to(cmd);
   cmd->callback([o, cmd] {
@@ -469,7 +502,8 @@ Run add_bench_command(CLI::App& app) {
 
 Run add_controllers_command(CLI::App& app) {
   auto o = std::make_shared<ControllersCli>();
-  CLI::App* cmd = app.add_subcommand("controllers", "The path-following controllers, what they can drive and their gains (docs/tracker.md)");
+  CLI::App* cmd =
+      app.add_subcommand("controllers", "The path-following controllers, what they can drive and their gains (docs/tracker.md)");
   cmd->add_option("--format", o->format, "text or json")->capture_default_str();
   cmd->footer("Exit codes: 0 ok, 2 bad input.");
   return [o] { return run_controllers(*o); };

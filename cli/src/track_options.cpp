@@ -17,22 +17,28 @@ tracker::Gains parse_gains(const std::vector<std::string>& given) {
     const std::string value = item.substr(eq + 1);
     char* end = nullptr;
     const double v = std::strtod(value.c_str(), &end);
-    if (value.empty() || end != value.c_str() + value.size() || !std::isfinite(v)) throw_bad_input("--gain " + item + ": the value is not a number");
+    if (value.empty() || end != value.c_str() + value.size() || !std::isfinite(v))
+      throw_bad_input("--gain " + item + ": the value is not a number");
     if (!g.emplace(item.substr(0, eq), v).second) throw_bad_input("--gain " + item.substr(0, eq) + ": given twice");
   }
   return g;
 }
 
-std::string controller_help() { return "The path-following controller: " + tracker::controller_names() + " (rowpilot controllers describes them)"; }
+std::string controller_help() {
+  return "The path-following controller: " + tracker::controller_names() + " (rowpilot controllers describes them)";
+}
 
-std::string gain_help() { return "A controller's or the tracker's gain, NAME=VALUE (repeatable; rowpilot controllers lists them with ranges)"; }
+std::string gain_help() {
+  return "A controller's or the tracker's gain, NAME=VALUE (repeatable; rowpilot controllers lists them with ranges)";
+}
 
 void SimCli::add_to(CLI::App* c) {
   c->add_option("--noise", noise_m, "White pose noise sigma, m (with --pose-error white)")->capture_default_str();
   c->add_option("--heading-noise", heading_noise_deg, "White heading noise sigma, deg")->capture_default_str();
   c->add_option("--pose-error", pose_error, "white, or rtk: the profile's RTK model (correlated, Gauss-Markov; docs/tracker.md)")
       ->capture_default_str();
-  c->add_option("--fix-losses-per-hour", fix_losses_per_hour, "With --pose-error rtk: mean RTK fix losses per hour (default: the profile's)");
+  c->add_option("--fix-losses-per-hour", fix_losses_per_hour,
+                "With --pose-error rtk: mean RTK fix losses per hour (default: the profile's)");
   c->add_option("--latency", latency_ms, "Setpoint-to-actuator latency, ms (the controllers are told it)")->capture_default_str();
   c->add_option("--mu", mu, "Ground friction coefficient (dry soil 0.8, wet 0.4)")->capture_default_str();
   c->add_option("--side-slope", side_slope_deg, "The ground rises toward the field's +y by this angle, deg")->capture_default_str();
@@ -49,7 +55,8 @@ void SimCli::check_rate() const {
 
 tracker::SimOptions SimCli::options() const {
   const auto in = [](double v, double lo, double hi, const char* name) {
-    if (!(v >= lo && v <= hi)) throw_bad_input(std::string(name) + " must be in [" + compact(lo) + ", " + compact(hi) + "], not " + compact(v));
+    if (!(v >= lo && v <= hi))
+      throw_bad_input(std::string(name) + " must be in [" + compact(lo) + ", " + compact(hi) + "], not " + compact(v));
   };
   in(noise_m, 0.0, 10.0, "--noise");
   in(heading_noise_deg, 0.0, 45.0, "--heading-noise");
@@ -59,12 +66,18 @@ tracker::SimOptions SimCli::options() const {
   in(grade_deg, -30.0, 30.0, "--grade");
   check_rate();
   tracker::SimOptions o;
-  if (pose_error == "white") o.pose_error = tracker::PoseErrorKind::white;
-  else if (pose_error == "rtk") o.pose_error = tracker::PoseErrorKind::rtk;
-  else throw_bad_input("--pose-error: '" + pose_error + "' is not white or rtk");
-  if (body == "tyres") o.body = tracker::BodyModel::tyres;
-  else if (body == "kinematic") o.body = tracker::BodyModel::kinematic;
-  else throw_bad_input("--body: '" + body + "' is not tyres or kinematic");
+  if (pose_error == "white")
+    o.pose_error = tracker::PoseErrorKind::white;
+  else if (pose_error == "rtk")
+    o.pose_error = tracker::PoseErrorKind::rtk;
+  else
+    throw_bad_input("--pose-error: '" + pose_error + "' is not white or rtk");
+  if (body == "tyres")
+    o.body = tracker::BodyModel::tyres;
+  else if (body == "kinematic")
+    o.body = tracker::BodyModel::kinematic;
+  else
+    throw_bad_input("--body: '" + body + "' is not tyres or kinematic");
   if (fix_losses_per_hour >= 0.0) {
     in(fix_losses_per_hour, 0.0, 3600.0, "--fix-losses-per-hour");
     if (o.pose_error != tracker::PoseErrorKind::rtk) throw_bad_input("--fix-losses-per-hour applies to --pose-error rtk");

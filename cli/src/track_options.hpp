@@ -30,7 +30,7 @@ struct SimCli {
   double rate_hz = 50.0;
   // The flags of the conditions (not --seed, --rate): given on the command line or not.
   static constexpr const char* kConditionFlags[] = {"--noise", "--heading-noise", "--latency", "--pose-error", "--fix-losses-per-hour",
-                                                      "--mu", "--side-slope", "--grade", "--body", "--perfect-actuators"};
+                                                    "--mu",    "--side-slope",    "--grade",   "--body",       "--perfect-actuators"};
   void add_to(CLI::App* c);
   // Checked (bad_input naming the flag).
   [[nodiscard]] tracker::SimOptions options() const;

@@ -4,10 +4,10 @@
 #include <string>
 
 #include "commands.hpp"
-#include "rowpilot/link/wire_units.hpp"
 #include "output.hpp"
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/format.hpp"
+#include "rowpilot/link/wire_units.hpp"
 #include "rowpilot/vehicle_model/capabilities.hpp"
 #include "rowpilot/vehicle_model/firmware_units.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
@@ -31,12 +31,12 @@ int run_check(const VehicleOptions& o) {
   out += line("wheelbase x track", fixed(p.geometry.wheelbase_m, 3) + " m x " + fixed(p.geometry.track_m, 3) + " m");
   out += line("wheel radius", fixed(p.geometry.wheel_radius_m, 3) + " m");
   out += "steering (derived through the exact kinematics)\n";
-  out += line("wheel angle range", "[" + fixed(rad_to_deg(p.steering.angle_min_rad), 1) + ", " +
-                                        fixed(rad_to_deg(p.steering.angle_max_rad), 1) + "] deg");
-  out += line("counter-phase", "max delta_front " + fixed(rad_to_deg(c.max_delta_front_counter_phase_rad), 2) +
-                                   " deg, min radius " + fixed(c.min_radius_counter_phase_m, 3) + " m (body origin)");
-  out += line("front-only ackermann", "max delta_front " + fixed(rad_to_deg(c.max_delta_front_ackermann_rad), 2) +
-                                          " deg, min radius " + fixed(c.min_radius_ackermann_m, 3) + " m (body origin)");
+  out += line("wheel angle range",
+              "[" + fixed(rad_to_deg(p.steering.angle_min_rad), 1) + ", " + fixed(rad_to_deg(p.steering.angle_max_rad), 1) + "] deg");
+  out += line("counter-phase", "max delta_front " + fixed(rad_to_deg(c.max_delta_front_counter_phase_rad), 2) + " deg, min radius " +
+                                   fixed(c.min_radius_counter_phase_m, 3) + " m (body origin)");
+  out += line("front-only ackermann", "max delta_front " + fixed(rad_to_deg(c.max_delta_front_ackermann_rad), 2) + " deg, min radius " +
+                                          fixed(c.min_radius_ackermann_m, 3) + " m (body origin)");
   out += line("crab", "up to +-" + fixed(rad_to_deg(c.max_crab_rad), 2) + " deg");
   out += line("pivot", c.can_pivot ? "yes" : "no (a wheel cannot point along its tangent)");
   out += line("rate", fixed(rad_to_deg(p.steering.rate_max_radps), 1) + " deg/s; straight to full lock in " +
@@ -47,11 +47,10 @@ int run_check(const VehicleOptions& o) {
   out += "firmware units\n";
   out += line("stepper", fixed(u.steps_per_rad() * kPi / 180.0, 3) + " steps/deg, resolution " +
                              fixed(rad_to_deg(2.0 * u.max_angle_error_rad()), 4) + " deg");
-  out += line("encoder", fixed(u.counts_per_wheel_rev(), 0) + " counts per wheel turn; 1 count per tick at " +
-                             fixed(u.tick_hz(), 0) + " Hz = " + fixed(u.speed_per_count_per_tick_mps(), 4) + " m/s");
-  out += line("top speed", fixed(p.drive.max_speed_mps, 3) + " m/s = " +
-                               fixed(u.speed_to_counts_per_tick(p.drive.max_speed_mps), 1) + " counts per tick, " +
-                               fixed(u.speed_to_counts_per_tick(p.drive.max_speed_mps) * u.tick_hz() / 1000.0, 1) +
+  out += line("encoder", fixed(u.counts_per_wheel_rev(), 0) + " counts per wheel turn; 1 count per tick at " + fixed(u.tick_hz(), 0) +
+                             " Hz = " + fixed(u.speed_per_count_per_tick_mps(), 4) + " m/s");
+  out += line("top speed", fixed(p.drive.max_speed_mps, 3) + " m/s = " + fixed(u.speed_to_counts_per_tick(p.drive.max_speed_mps), 1) +
+                               " counts per tick, " + fixed(u.speed_to_counts_per_tick(p.drive.max_speed_mps) * u.tick_hz() / 1000.0, 1) +
                                " k edges/s per wheel");
   // What the firmware will be told, and that it fits (exit 2 naming the field if not).
   const link::protocol::Config cfg = link::to_wire_config(p, 200);
@@ -70,8 +69,8 @@ Run add_vehicle_command(CLI::App& app) {
   auto o = std::make_shared<VehicleOptions>();
   CLI::App* cmd = app.add_subcommand("vehicle", "Vehicle profiles");
   cmd->require_subcommand(1);
-  CLI::App* check = cmd->add_subcommand(
-      "check", "Validate a vehicle profile and print what it implies (turning radii, crab range, firmware resolution)");
+  CLI::App* check =
+      cmd->add_subcommand("check", "Validate a vehicle profile and print what it implies (turning radii, crab range, firmware resolution)");
   check->footer("Exit codes: 0 valid, 2 invalid (the message names the file and the field).");
   check->add_option("--vehicle", o->vehicle_path, "Vehicle profile (YAML)")->required();
   check->add_option("--out", o->out_path, "Write to this file (atomically) instead of stdout");

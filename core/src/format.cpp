@@ -36,10 +36,14 @@ bool valid_utf8(std::string_view s) {
       ++i;
       continue;
     }
-    if (c >= 0xC2 && c <= 0xDF) n = 1, cp = c & 0x1Fu;
-    else if (c >= 0xE0 && c <= 0xEF) n = 2, cp = c & 0x0Fu;
-    else if (c >= 0xF0 && c <= 0xF4) n = 3, cp = c & 0x07u;
-    else return false;
+    if (c >= 0xC2 && c <= 0xDF)
+      n = 1, cp = c & 0x1Fu;
+    else if (c >= 0xE0 && c <= 0xEF)
+      n = 2, cp = c & 0x0Fu;
+    else if (c >= 0xF0 && c <= 0xF4)
+      n = 3, cp = c & 0x07u;
+    else
+      return false;
     for (std::size_t k = 1; k <= n; ++k) {
       if (i + k >= s.size()) return false;
       const auto d = static_cast<unsigned char>(s[i + k]);

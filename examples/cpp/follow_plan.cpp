@@ -24,9 +24,8 @@ int main(int argc, char** argv) {
     const rowpilot::tracker::TrackerConfig tracker{"4ws", {}, sim.latency_s, sim.seed};
     const rowpilot::tracker::RunResult run = rowpilot::tracker::run_closed_loop(plan, vehicle, tracker, sim);
     const rowpilot::tracker::RunMetrics& m = run.metrics;
-    std::cout << "lanes " << m.lanes_completed << " / " << m.lanes_total << ", cross-track rms " << m.cross_track_rms_m
-              << " m, max " << m.cross_track_max_m << " m, " << m.time_s << " s, " << (m.finished ? "finished" : "not finished")
-              << "\n";
+    std::cout << "lanes " << m.lanes_completed << " / " << m.lanes_total << ", cross-track rms " << m.cross_track_rms_m << " m, max "
+              << m.cross_track_max_m << " m, " << m.time_s << " s, " << (m.finished ? "finished" : "not finished") << "\n";
     return m.finished ? 0 : 3;
   } catch (const rowpilot::Error& e) {
     std::cerr << "follow_plan: " << e.what() << "\n";

@@ -130,13 +130,23 @@ void set_motor(int i, float duty) {
   const bool reverse = duty < 0.0f;
   const float mag = reverse ? -duty : duty;
   const uint16_t ocr = static_cast<uint16_t>((mag > 1.0f ? 1.0f : mag) * pins::kPwmTop);
-  if (reverse) PORTC |= static_cast<uint8_t>(1u << i);
-  else PORTC &= static_cast<uint8_t>(~(1u << i));
+  if (reverse)
+    PORTC |= static_cast<uint8_t>(1u << i);
+  else
+    PORTC &= static_cast<uint8_t>(~(1u << i));
   switch (i) {
-    case 0: OCR3A = ocr; break;
-    case 1: OCR3B = ocr; break;
-    case 2: OCR3C = ocr; break;
-    default: OCR4A = ocr; break;
+    case 0:
+      OCR3A = ocr;
+      break;
+    case 1:
+      OCR3B = ocr;
+      break;
+    case 2:
+      OCR3C = ocr;
+      break;
+    default:
+      OCR4A = ocr;
+      break;
   }
 }
 
@@ -359,8 +369,10 @@ int main() {
       core.set_estop((PINL & pins::kEStopMask) == 0, held);
       core.control_tick(per_tick);
       for (int i = 0; i < 4; ++i) set_motor(i, core.duty(i));
-      if (core.brake()) PORTL |= pins::kBrakeMask;
-      else PORTL &= static_cast<uint8_t>(~pins::kBrakeMask);
+      if (core.brake())
+        PORTL |= pins::kBrakeMask;
+      else
+        PORTL &= static_cast<uint8_t>(~pins::kBrakeMask);
     }
     // Output waiting: let the UDRE interrupt send it.
     if (core.has_output() && (UCSR0B & _BV(UDRIE0)) == 0) {

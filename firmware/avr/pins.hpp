@@ -22,14 +22,14 @@ namespace pins {
 // Timer3/Timer4 fast PWM, TOP = ICRn: 16 MHz / (1 + 799) = 20 kHz, above hearing.
 constexpr uint16_t kPwmTop = 799;
 
-constexpr uint8_t kMotorDirMask = 0x0F;  // PORTC bits 0..3, fl fr rl rr
+constexpr uint8_t kMotorDirMask = 0x0F;        // PORTC bits 0..3, fl fr rl rr
 constexpr uint8_t kStepBit[4] = {0, 2, 4, 6};  // PORTA
 constexpr uint8_t kDirBit[4] = {1, 3, 5, 7};   // PORTA
 constexpr uint8_t kStepMask = 0x55;            // PORTA bits 0, 2, 4, 6
 constexpr uint8_t kDirMask = 0xAA;             // PORTA bits 1, 3, 5, 7
-constexpr uint8_t kHomeMask = 0x0F;        // PINL bits 0..3, low = at home
-constexpr uint8_t kHomeEnableMask = 0x80;  // PINL bit 7, low = home switches fitted: home after the first CONFIG
-constexpr uint8_t kEStopMask = 0x40;       // PINL bit 6, low = emergency stop pressed (normally-closed contact to ground)
-constexpr uint8_t kBrakeMask = 0x20;       // PORTL bit 5, high = assert the motor drivers' brake input
+constexpr uint8_t kHomeMask = 0x0F;            // PINL bits 0..3, low = at home
+constexpr uint8_t kHomeEnableMask = 0x80;      // PINL bit 7, low = home switches fitted: home after the first CONFIG
+constexpr uint8_t kEStopMask = 0x40;           // PINL bit 6, low = emergency stop pressed (normally-closed contact to ground)
+constexpr uint8_t kBrakeMask = 0x20;           // PORTL bit 5, high = assert the motor drivers' brake input
 
 }  // namespace pins

@@ -130,16 +130,14 @@ class StepPlanner {
  private:
   int32_t target_ = 0;
   float velocity_ = 0.0f;
-  float rate_ = 0.0f;   // steps/s the target moves at
-  float hold_ = 0.0f;   // s it moves for
-  float ahead_ = 0.0f;  // s it has moved for
+  float rate_ = 0.0f;        // steps/s the target moves at
+  float hold_ = 0.0f;        // s it moves for
+  float ahead_ = 0.0f;       // s it has moved for
   int32_t lo_ = 0, hi_ = 0;  // the range a moving target stops at
 };
 
 // Q16 steps per ISR tick for a speed in steps/s.
-inline int32_t phase_increment(float steps_per_s, float isr_hz) {
-  return static_cast<int32_t>(steps_per_s / isr_hz * 65536.0f);
-}
+inline int32_t phase_increment(float steps_per_s, float isr_hz) { return static_cast<int32_t>(steps_per_s / isr_hz * 65536.0f); }
 
 // One wheel's encoder over one control tick, as the AVR measured it: the
 // signed A edges of the tick, and, while edge timing is on for the wheel, the
@@ -208,8 +206,10 @@ class EdgeSpeed {
     }
     estimate_ = est;
     const float mag = est < 0.0f ? -est : est;
-    if (mag < kTimingOnEdges) timing_ = true;
-    else if (mag > kTimingOffEdges) timing_ = false;
+    if (mag < kTimingOnEdges)
+      timing_ = true;
+    else if (mag > kTimingOffEdges)
+      timing_ = false;
     return est;
   }
   // Whether the pin-change interrupt should time this wheel's edges.
@@ -247,10 +247,10 @@ struct CoreDefaults {
   float encoder_max_counts_per_tick = static_cast<float>(link::protocol::kMaxPlausibleCountsPerTick);
   uint16_t encoder_against_ms = 300;
   // Homing (HomingAxis): seek fast, pull off, locate the switch's edge slowly.
-  float home_seek_steps_s = 3000.0f;    // 45 deg/s at the module
-  float home_locate_steps_s = 250.0f;   // about one step per 250 Hz planning period
-  int32_t home_span_steps = 24000;      // one module turn: 200 steps x 1/8 microstepping x 1:15
-  int32_t home_pull_off_steps = 200;    // past the switch's opening: more than the seek's braking distance (188 steps)
+  float home_seek_steps_s = 3000.0f;   // 45 deg/s at the module
+  float home_locate_steps_s = 250.0f;  // about one step per 250 Hz planning period
+  int32_t home_span_steps = 24000;     // one module turn: 200 steps x 1/8 microstepping x 1:15
+  int32_t home_pull_off_steps = 200;   // past the switch's opening: more than the seek's braking distance (188 steps)
 };
 
 // Homing of one steering axis, as the main loop's step planning runs it (no
@@ -270,8 +270,8 @@ class HomingAxis {
  public:
   enum class State : uint8_t { off, seek, pull_off, locate, homed, failed };
   struct Step {
-    float rate = 0.0f;   // the planner's speed limit for this period
-    bool zero = false;   // the axis is at home (or gave up) now: this position becomes step 0
+    float rate = 0.0f;  // the planner's speed limit for this period
+    bool zero = false;  // the axis is at home (or gave up) now: this position becomes step 0
   };
 
   void begin() { state_ = State::seek, started_ = false; }
@@ -318,7 +318,8 @@ class HomingAxis {
         return out;
       case State::off:
       case State::homed:
-      case State::failed: return out;
+      case State::failed:
+        return out;
     }
     return out;
   }
@@ -340,15 +341,18 @@ class HomingAxis {
 class Core {
  public:
   explicit Core(const CoreDefaults& d = CoreDefaults{})
-      : d_(d), watchdog_ms_(d.watchdog_ms),
-        stall_ticks_limit_(ticks_of(d.stall_ms, d.tick_hz)), against_ticks_limit_(ticks_of(d.encoder_against_ms, d.tick_hz)) {}
+      : d_(d),
+        watchdog_ms_(d.watchdog_ms),
+        stall_ticks_limit_(ticks_of(d.stall_ms, d.tick_hz)),
+        against_ticks_limit_(ticks_of(d.encoder_against_ms, d.tick_hz)) {}
 
   // One byte from the UART at now_ms.
   void receive(uint8_t byte, uint32_t now_ms) {
     const p::DecodeStatus s = decoder_.feed(byte);
     switch (s) {
       case p::DecodeStatus::incomplete:
-      case p::DecodeStatus::empty: return;
+      case p::DecodeStatus::empty:
+        return;
       case p::DecodeStatus::frame:
         ++frames_received_;
         handle(decoder_.frame(), now_ms);
@@ -400,7 +404,8 @@ class Core {
     const float dt = 1.0f / d_.tick_hz;
     bool stalled = false, encoder_fault = false;
     const bool stop = stopped();
-    const bool cut = stop && (!configured_ || (faults_ & (p::kFaultEncoder | p::kFaultEStop)) != 0 || (flags_ & p::kConfigDriverBrake) != 0);
+    const bool cut =
+        stop && (!configured_ || (faults_ & (p::kFaultEncoder | p::kFaultEStop)) != 0 || (flags_ & p::kConfigDriverBrake) != 0);
     brake_ = cut && (flags_ & p::kConfigDriverBrake) != 0;
     for (int i = 0; i < 4; ++i) {
       measured_counts_[i] = counts_this_tick[i];
@@ -437,8 +442,8 @@ class Core {
         stall_ticks_[i] = 0;
       }
       // Driven against its motion and not slowing down (braking would).
-      const bool against = duty_[i] * counts_this_tick[i] < 0.0f && drive >= 0.25f * limit_ &&
-                           turning >= d_.stall_counts_per_tick && turning + 1.0f >= last_turning_[i];
+      const bool against = duty_[i] * counts_this_tick[i] < 0.0f && drive >= 0.25f * limit_ && turning >= d_.stall_counts_per_tick &&
+                           turning + 1.0f >= last_turning_[i];
       against_ticks_[i] = against ? static_cast<uint16_t>(against_ticks_[i] + 1) : 0;
       if (against_ticks_[i] >= against_ticks_limit_ || turning > d_.encoder_max_counts_per_tick) encoder_fault = true;
       last_turning_[i] = turning;
@@ -545,8 +550,7 @@ class Core {
   uint32_t frames_received() const { return frames_received_; }
   uint32_t decode_errors() const { return decode_errors_; }
   bool stopped() const {
-    return !configured_ ||
-           (faults_ & (p::kFaultWatchdog | p::kFaultExpired | p::kFaultStopped | p::kFaultHoming | kLatched)) != 0;
+    return !configured_ || (faults_ & (p::kFaultWatchdog | p::kFaultExpired | p::kFaultStopped | p::kFaultHoming | kLatched)) != 0;
   }
 
  private:
@@ -560,9 +564,7 @@ class Core {
   // Faults that hold the motors until a STOP acknowledges them (the E-stop
   // also until its input is released).
   static constexpr uint16_t kLatched = p::kFaultStall | p::kFaultEncoder | p::kFaultEStop;
-  static uint16_t ticks_of(uint16_t ms, float tick_hz) {
-    return static_cast<uint16_t>(static_cast<float>(ms) * tick_hz / 1000.0f + 0.5f);
-  }
+  static uint16_t ticks_of(uint16_t ms, float tick_hz) { return static_cast<uint16_t>(static_cast<float>(ms) * tick_hz / 1000.0f + 0.5f); }
   static int16_t x16_of(float counts) {
     const float v = counts * 16.0f;
     if (v >= 32767.0f) return 32767;
@@ -647,7 +649,8 @@ class Core {
             if (rate > steer_rate_) rate = steer_rate_;
             if (rate < -steer_rate_) rate = -steer_rate_;
           }
-          steppers_[i].follow(s.angle_steps[i], rate, streaming ? static_cast<float>(gap_ms) / 1000.0f : 0.0f, angle_min_[i], angle_max_[i]);
+          steppers_[i].follow(s.angle_steps[i], rate, streaming ? static_cast<float>(gap_ms) / 1000.0f : 0.0f, angle_min_[i],
+                              angle_max_[i]);
           last_setpoint_steps_[i] = s.angle_steps[i];
           braking_[i] = false;
         }
@@ -658,7 +661,9 @@ class Core {
         faults_ = static_cast<uint16_t>(faults_ & ~(p::kFaultWatchdog | p::kFaultExpired | p::kFaultStopped));
         return;
       }
-      case p::FrameType::heartbeat: last_valid_rx_ms_ = now_ms; return;
+      case p::FrameType::heartbeat:
+        last_valid_rx_ms_ = now_ms;
+        return;
       case p::FrameType::stop: {
         // A STOP is always carried out; one whose reason is not a known one
         // is answered NACK out_of_range so that the host learns of its bug.
@@ -682,7 +687,8 @@ class Core {
       case p::FrameType::telemetry:
       case p::FrameType::ack:
       case p::FrameType::nack:
-      case p::FrameType::error: return nack(f, p::NackReason::unsupported);
+      case p::FrameType::error:
+        return nack(f, p::NackReason::unsupported);
     }
   }
 

@@ -5,8 +5,8 @@
 #include <openssl/hmac.h>
 #include <sys/stat.h>
 
-#include <cctype>
 #include <array>
+#include <cctype>
 #include <charconv>
 #include <chrono>
 #include <fstream>
@@ -64,7 +64,7 @@ std::string mac_input(std::string_view counter, std::string_view payload) {
 }  // namespace
 
 PoseKey load_pose_key(const std::string& path) {
-  struct stat st{};
+  struct stat st {};
   if (::stat(path.c_str(), &st) != 0) throw_bad_input(path + ": cannot read the pose key file");
   if ((st.st_mode & (S_IRWXG | S_IRWXO)) != 0) {
     throw_bad_input(path + ": the pose key file may be read or written by users other than its owner (chmod 600 it)");
@@ -103,7 +103,8 @@ std::uint64_t unix_time_us() {
 
 AuthenticatedPoseDecoder::AuthenticatedPoseDecoder(PoseKey key, std::unique_ptr<PoseDecoder> inner, PoseAuthOptions options)
     : key_(std::move(key)), inner_(std::move(inner)), options_(std::move(options)) {
-  if (key_.bytes.size() < kMinKeyBytes || key_.bytes.size() > kMaxKeyBytes) throw_bad_input("pose authentication: the key must be 32 to 64 bytes");
+  if (key_.bytes.size() < kMinKeyBytes || key_.bytes.size() > kMaxKeyBytes)
+    throw_bad_input("pose authentication: the key must be 32 to 64 bytes");
   if (!inner_ || !options_.now_us) throw_bad_input("pose authentication: needs a pose decoder and a clock");
 }
 
@@ -112,8 +113,7 @@ std::optional<Pose2> AuthenticatedPoseDecoder::feed(std::string_view datagram) {
   const std::size_t newline = datagram.find('\n');
   const std::string_view header = datagram.substr(0, newline);
   const std::size_t space = header.rfind(' ');
-  if (newline == std::string_view::npos || !header.starts_with(kTag) || space < kTag.size() ||
-      header.size() - space - 1 != kMacHexDigits) {
+  if (newline == std::string_view::npos || !header.starts_with(kTag) || space < kTag.size() || header.size() - space - 1 != kMacHexDigits) {
     ++malformed_;
     ++rejected_;
     return std::nullopt;

@@ -5,9 +5,9 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
-#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <sstream>
@@ -175,7 +175,8 @@ std::unique_ptr<PoseDecoder> make_pose_decoder(PoseFormat format, const std::opt
   return std::make_unique<NmeaPoseDecoder>(*origin);
 }
 
-std::optional<std::string> pose_jump(const Pose2& fix, const Pose2& odometry, double moved_m, double turned_rad, const PoseGateOptions& gate) {
+std::optional<std::string> pose_jump(const Pose2& fix, const Pose2& odometry, double moved_m, double turned_rad,
+                                     const PoseGateOptions& gate) {
   const double off_m = std::hypot(fix.x_m - odometry.x_m, fix.y_m - odometry.y_m);
   const double allowed_m = gate.position_m + gate.position_per_m * std::max(moved_m, 0.0);
   const double off_rad = std::abs(wrap_to_pi(fix.yaw_rad - odometry.yaw_rad));

@@ -17,8 +17,8 @@ constexpr bool round_trip() {
   DecodeStatus last = DecodeStatus::incomplete;
   for (std::size_t i = 0; i < n; ++i) last = d.feed(wire[i]);
   Setpoint back;
-  return last == DecodeStatus::frame && parse(d.frame(), back) && back.angle_steps[0] == -1288 &&
-         back.speed_counts_x16[3] == 6606 && d.frame().seq == 7;
+  return last == DecodeStatus::frame && parse(d.frame(), back) && back.angle_steps[0] == -1288 && back.speed_counts_x16[3] == 6606 &&
+         d.frame().seq == 7;
 }
 static_assert(round_trip());
 constexpr std::uint8_t kCheck[] = {'1', '2', '3', '4', '5', '6', '7', '8', '9'};

@@ -20,16 +20,26 @@ namespace {
 
 speed_t speed_of(int baud, const std::string& path) {
   switch (baud) {
-    case 9600: return B9600;
-    case 19200: return B19200;
-    case 38400: return B38400;
-    case 57600: return B57600;
-    case 115200: return B115200;
-    case 230400: return B230400;
-    case 460800: return B460800;
-    case 500000: return B500000;
-    case 1000000: return B1000000;
-    default: throw Error(ErrorKind::bad_input, path + ": unsupported baud rate " + std::to_string(baud));
+    case 9600:
+      return B9600;
+    case 19200:
+      return B19200;
+    case 38400:
+      return B38400;
+    case 57600:
+      return B57600;
+    case 115200:
+      return B115200;
+    case 230400:
+      return B230400;
+    case 460800:
+      return B460800;
+    case 500000:
+      return B500000;
+    case 1000000:
+      return B1000000;
+    default:
+      throw Error(ErrorKind::bad_input, path + ": unsupported baud rate " + std::to_string(baud));
   }
 }
 

@@ -14,14 +14,22 @@ namespace {
 
 std::string_view type_name(FrameType t) {
   switch (t) {
-    case FrameType::setpoint: return "SETPOINT";
-    case FrameType::telemetry: return "TELEMETRY";
-    case FrameType::heartbeat: return "HEARTBEAT";
-    case FrameType::stop: return "STOP";
-    case FrameType::config: return "CONFIG";
-    case FrameType::ack: return "ACK";
-    case FrameType::nack: return "NACK";
-    case FrameType::error: return "ERROR";
+    case FrameType::setpoint:
+      return "SETPOINT";
+    case FrameType::telemetry:
+      return "TELEMETRY";
+    case FrameType::heartbeat:
+      return "HEARTBEAT";
+    case FrameType::stop:
+      return "STOP";
+    case FrameType::config:
+      return "CONFIG";
+    case FrameType::ack:
+      return "ACK";
+    case FrameType::nack:
+      return "NACK";
+    case FrameType::error:
+      return "ERROR";
   }
   return "?";
 }
@@ -53,9 +61,7 @@ std::string_view CsvStreamLog::header() noexcept {
          "speed_mps_fl,speed_mps_fr,speed_mps_rl,speed_mps_rr,status,stale_setpoints,note";
 }
 
-CsvStreamLog::CsvStreamLog(std::ostream& out, const FirmwareUnits& units) : out_(out), units_(units) {
-  out_ << header() << '\n';
-}
+CsvStreamLog::CsvStreamLog(std::ostream& out, const FirmwareUnits& units) : out_(out), units_(units) { out_ << header() << '\n'; }
 
 void CsvStreamLog::on_frame(double host_time_s, Direction direction, const Frame& f, double stream_time_s) {
   std::string row = num(host_time_s, "%.4f") + (direction == Direction::host_to_firmware ? ",tx," : ",rx,") +
@@ -91,8 +97,7 @@ void CsvStreamLog::on_frame(double host_time_s, Direction direction, const Frame
     note = "of " + std::string(type_name(a.type)) + " seq " + std::to_string(a.seq);
   } else if (Nack n; parse(f, n)) {
     static constexpr const char* kReasons[] = {"out of range", "not now", "unsupported"};
-    note = "of " + std::string(type_name(n.type)) + " seq " + std::to_string(n.seq) + ": " +
-           kReasons[static_cast<int>(n.reason)];
+    note = "of " + std::string(type_name(n.type)) + " seq " + std::to_string(n.seq) + ": " + kReasons[static_cast<int>(n.reason)];
   } else if (ErrorReport e; parse(f, e)) {
     static constexpr const char* kCodes[] = {"crc", "framing", "length", "version", "type", "internal"};
     note = std::string(kCodes[static_cast<int>(e.code)]) + " errors: " + std::to_string(e.count);

@@ -20,8 +20,8 @@ double ms(int value) { return 1e-3 * value; }
 StreamSession::StreamSession(std::string port_name, const StreamOptions& options, SetpointSource& source, StreamObserver& observer)
     : port_(std::move(port_name)), o_(options), source_(source), observer_(observer) {
   if (!(o_.rate_hz > 0.0 && o_.rate_hz <= 1000.0)) throw_bad_input("stream rate must be in (0, 1000] Hz");
-  if (o_.boot_timeout_ms < 0 || o_.reconnect_timeout_ms < 0 || o_.ack_timeout_ms < 0 || o_.homing_timeout_ms < 0 ||
-      !(o_.linger_s >= 0.0) || !(o_.progress_period_s > 0.0)) {
+  if (o_.boot_timeout_ms < 0 || o_.reconnect_timeout_ms < 0 || o_.ack_timeout_ms < 0 || o_.homing_timeout_ms < 0 || !(o_.linger_s >= 0.0) ||
+      !(o_.progress_period_s > 0.0)) {
     throw_bad_input("stream timeouts must not be negative");
   }
 }
@@ -71,7 +71,8 @@ void StreamSession::port_failed(double now_s, const std::string& why) {
       state_ = State::ended;
       return;
     case State::reconnect_wait:
-    case State::ended: return;
+    case State::ended:
+      return;
     case State::booting:
     case State::configuring:
     case State::first_telemetry:
@@ -123,13 +124,16 @@ void StreamSession::handle(const Frame& f, double now_s) {
         stats_.firmware_stale_setpoints = t.stale_setpoints;
         if ((t.faults & kFaultEStop) != 0 && !estop_) {
           estop_ = true;
-          message_ = port_ + ": the firmware's emergency stop was pressed: the drive is cut and the steering held; release it, "
-                             "and a STOP (the next stream sends one) clears the fault";
+          message_ = port_ +
+                     ": the firmware's emergency stop was pressed: the drive is cut and the steering held; release it, "
+                     "and a STOP (the next stream sends one) clears the fault";
         }
       }
       return;
     }
-    case FrameType::heartbeat: ++stats_.heartbeats_received; return;
+    case FrameType::heartbeat:
+      ++stats_.heartbeats_received;
+      return;
     case FrameType::ack: {
       Ack a;
       if (parse(f, a) && pending_config_ && a.seq == pending_config_->first) {
@@ -148,13 +152,15 @@ void StreamSession::handle(const Frame& f, double now_s) {
       ++stats_.firmware_errors;
       ErrorReport r;
       if (parse(f, r)) {
-        event(now_s, "firmware reports error code " + std::to_string(static_cast<int>(r.code)) + " (" + std::to_string(r.count) + " so far)");
+        event(now_s,
+              "firmware reports error code " + std::to_string(static_cast<int>(r.code)) + " (" + std::to_string(r.count) + " so far)");
       }
       return;
     }
     case FrameType::setpoint:
     case FrameType::stop:
-    case FrameType::config: return;  // host frames: a loopback or a confused peer; logged, ignored
+    case FrameType::config:
+      return;  // host frames: a loopback or a confused peer; logged, ignored
   }
 }
 
@@ -177,11 +183,16 @@ void StreamSession::setup_failed(double now_s, StreamEnd end, SessionOutput& out
 
 bool StreamSession::advance_setup(double now_s, SessionOutput& out) {
   switch (state_) {
-    case State::booting: return advance_booting(now_s, out);
-    case State::configuring: return advance_configuring(now_s, out);
-    case State::first_telemetry: return advance_first_telemetry(now_s, out);
-    case State::homing: return advance_homing(now_s, out);
-    default: return false;
+    case State::booting:
+      return advance_booting(now_s, out);
+    case State::configuring:
+      return advance_configuring(now_s, out);
+    case State::first_telemetry:
+      return advance_first_telemetry(now_s, out);
+    case State::homing:
+      return advance_homing(now_s, out);
+    default:
+      return false;
   }
 }
 

@@ -17,13 +17,20 @@ using Clock = std::chrono::steady_clock;
 
 std::string_view to_string(StreamEnd end) noexcept {
   switch (end) {
-    case StreamEnd::end_of_plan: return "end of plan";
-    case StreamEnd::user_stop: return "stopped by the user";
-    case StreamEnd::link_lost: return "link lost";
-    case StreamEnd::no_heartbeat: return "no heartbeat from the firmware";
-    case StreamEnd::config_refused: return "configuration refused";
-    case StreamEnd::homing_timeout: return "steering homing did not finish";
-    case StreamEnd::estop: return "emergency stop";
+    case StreamEnd::end_of_plan:
+      return "end of plan";
+    case StreamEnd::user_stop:
+      return "stopped by the user";
+    case StreamEnd::link_lost:
+      return "link lost";
+    case StreamEnd::no_heartbeat:
+      return "no heartbeat from the firmware";
+    case StreamEnd::config_refused:
+      return "configuration refused";
+    case StreamEnd::homing_timeout:
+      return "steering homing did not finish";
+    case StreamEnd::estop:
+      return "emergency stop";
   }
   return "?";
 }
@@ -53,9 +60,9 @@ SourceStep TimeLimitedSource::next(double t_s) {
 std::string describe_faults(std::uint16_t faults) {
   using namespace protocol;
   static constexpr std::pair<std::uint16_t, const char*> kBits[] = {
-      {kFaultWatchdog, "watchdog"}, {kFaultNotHomed, "not homed"}, {kFaultStall, "stall"},     {kFaultEncoder, "encoder"},
-      {kFaultConfig, "no config"},  {kFaultExpired, "expired"},    {kFaultStopped, "stopped"}, {kFaultHoming, "homing"},
-      {kFaultEStop, "E-stop"}};
+      {kFaultWatchdog, "watchdog"}, {kFaultNotHomed, "not homed"}, {kFaultStall, "stall"},
+      {kFaultEncoder, "encoder"},   {kFaultConfig, "no config"},   {kFaultExpired, "expired"},
+      {kFaultStopped, "stopped"},   {kFaultHoming, "homing"},      {kFaultEStop, "E-stop"}};
   std::string s;
   for (const auto& [bit, name] : kBits) {
     if ((faults & bit) != 0) s += (s.empty() ? "" : ", ") + std::string(name);
@@ -71,8 +78,8 @@ double seconds(Clock::duration d) { return std::chrono::duration<double>(d).coun
 
 // The session's driver: the serial port and the clock. Every decision is the
 // session's (stream_session.hpp).
-StreamResult stream_setpoints(const std::string& port_path, SetpointSource& source, const StreamOptions& options,
-                              StreamObserver& observer, const std::atomic<bool>& stop_requested) {
+StreamResult stream_setpoints(const std::string& port_path, SetpointSource& source, const StreamOptions& options, StreamObserver& observer,
+                              const std::atomic<bool>& stop_requested) {
   StreamSession session(port_path, options, source, observer);
   const Clock::time_point origin = Clock::now();
   const auto now = [origin] { return seconds(Clock::now() - origin); };

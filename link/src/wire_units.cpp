@@ -44,12 +44,18 @@ FirmwareUnits wire_units(const VehicleProfile& p) {
 
 protocol::WireMode to_wire(SteeringMode mode) noexcept {
   switch (mode) {
-    case SteeringMode::counter_phase: return protocol::WireMode::counter_phase;
-    case SteeringMode::crab: return protocol::WireMode::crab;
-    case SteeringMode::general_4ws: return protocol::WireMode::general;
-    case SteeringMode::pivot: return protocol::WireMode::pivot;
-    case SteeringMode::front_ackermann: return protocol::WireMode::ackermann;
-    case SteeringMode::twist: return protocol::WireMode::twist;
+    case SteeringMode::counter_phase:
+      return protocol::WireMode::counter_phase;
+    case SteeringMode::crab:
+      return protocol::WireMode::crab;
+    case SteeringMode::general_4ws:
+      return protocol::WireMode::general;
+    case SteeringMode::pivot:
+      return protocol::WireMode::pivot;
+    case SteeringMode::front_ackermann:
+      return protocol::WireMode::ackermann;
+    case SteeringMode::twist:
+      return protocol::WireMode::twist;
   }
   return protocol::WireMode::twist;
 }
@@ -98,17 +104,18 @@ protocol::Config to_wire_config(const VehicleProfile& p, std::uint16_t watchdog_
   c.steer_rate_steps_s = to_u16(p.steering.rate_max_radps * units.steps_per_rad(), "steering.rate_max_deg_s");
   c.steer_accel_steps_s2 = to_u16(p.steering.accel_max_radps2 * units.steps_per_rad(), "steering.accel_max_deg_s2");
   if (c.steer_rate_steps_s < 1 || c.steer_rate_steps_s > protocol::kMaxSteerRateStepsS) {
-    throw_bad_input("steering.rate_max_deg_s: " + std::to_string(c.steer_rate_steps_s) + " steps/s is outside what the firmware generates (1 .. " +
-                    std::to_string(protocol::kMaxSteerRateStepsS) + ")");
+    throw_bad_input("steering.rate_max_deg_s: " + std::to_string(c.steer_rate_steps_s) +
+                    " steps/s is outside what the firmware generates (1 .. " + std::to_string(protocol::kMaxSteerRateStepsS) + ")");
   }
   if (c.steer_accel_steps_s2 < 1) throw_bad_input("steering.accel_max_deg_s2: under one step/s^2");
   if (watchdog_ms < protocol::kMinWatchdogMs || watchdog_ms > protocol::kMaxWatchdogMs) {
-    throw_bad_input("the watchdog time " + std::to_string(watchdog_ms) + " ms is outside " + std::to_string(protocol::kMinWatchdogMs) + " .. " +
-                    std::to_string(protocol::kMaxWatchdogMs) + " ms");
+    throw_bad_input("the watchdog time " + std::to_string(watchdog_ms) + " ms is outside " + std::to_string(protocol::kMinWatchdogMs) +
+                    " .. " + std::to_string(protocol::kMaxWatchdogMs) + " ms");
   }
   c.control_tick_hz = protocol::kControlTickHz;
   const std::int32_t lo = units.angle_to_steps(p.steering.angle_min_rad), hi = units.angle_to_steps(p.steering.angle_max_rad);
-  if (!fits_i16(lo) || !fits_i16(hi) || lo >= hi) throw_bad_input("steering.angle_min_deg, angle_max_deg: the range does not fit the wire's steps");
+  if (!fits_i16(lo) || !fits_i16(hi) || lo >= hi)
+    throw_bad_input("steering.angle_min_deg, angle_max_deg: the range does not fit the wire's steps");
   for (std::size_t i = 0; i < 4; ++i) {
     const std::int32_t home = units.angle_to_steps(p.steering.home_offset_rad[i]);
     if (!fits_i16(home)) throw_bad_input("steering.home_offset_deg[" + std::to_string(i) + "]: does not fit the wire's steps");

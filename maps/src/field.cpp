@@ -78,7 +78,8 @@ void validate(const Field& field) {
   // Rows may not cross or touch: sweep over the boxes sorted by min x.
   std::vector<std::size_t> order(field.rows.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return boxes[a].min_corner().x() < boxes[b].min_corner().x(); });
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return boxes[a].min_corner().x() < boxes[b].min_corner().x(); });
   for (std::size_t a = 0; a < order.size(); ++a) {
     const Box& ba = boxes[order[a]];
     for (std::size_t b = a + 1; b < order.size(); ++b) {

@@ -25,9 +25,9 @@ std::string trimmed_start(const std::string& text) {
 
 bool all_lon_lat(const Polygon& p) {
   const Box b = bg::return_envelope<Box>(p);
-  return std::abs(b.min_corner().x()) <= 180.0 && std::abs(b.max_corner().x()) <= 180.0 &&
-         std::abs(b.min_corner().y()) <= 90.0 && std::abs(b.max_corner().y()) <= 90.0 &&
-         b.max_corner().x() - b.min_corner().x() <= 0.5 && b.max_corner().y() - b.min_corner().y() <= 0.5;
+  return std::abs(b.min_corner().x()) <= 180.0 && std::abs(b.max_corner().x()) <= 180.0 && std::abs(b.min_corner().y()) <= 90.0 &&
+         std::abs(b.max_corner().y()) <= 90.0 && b.max_corner().x() - b.min_corner().x() <= 0.5 &&
+         b.max_corner().y() - b.min_corner().y() <= 0.5;
 }
 
 template <typename Ring>
@@ -186,7 +186,10 @@ class IsoXmlReader {
         } else if (type == "3") {
           g.pattern = "curve";
         } else {
-          f.notes.push_back(where + ": " + (type == "4" ? "pivot" : type == "5" ? "spiral" : "unknown") +
+          f.notes.push_back(where + ": " +
+                            (type == "4"   ? "pivot"
+                             : type == "5" ? "spiral"
+                                           : "unknown") +
                             " guidance pattern, kept but not usable as rows");
           g.pattern = type == "4" ? "pivot" : "spiral";
         }

@@ -75,8 +75,7 @@ double FootprintChecker::clearance(const Pose2& pose) const noexcept {
 std::array<Vec2, 4> FootprintChecker::corners(const Pose2& p) const noexcept {
   const double c = std::cos(p.yaw_rad), s = std::sin(p.yaw_rad);
   const auto at = [&](double x, double y) { return Vec2{p.x_m + c * x - s * y, p.y_m + s * x + c * y}; };
-  return {at(half_length_, half_width_), at(half_length_, -half_width_), at(-half_length_, -half_width_),
-          at(-half_length_, half_width_)};
+  return {at(half_length_, half_width_), at(half_length_, -half_width_), at(-half_length_, -half_width_), at(-half_length_, half_width_)};
 }
 
 }  // namespace rowpilot::maps

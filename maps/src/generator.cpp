@@ -127,7 +127,8 @@ std::vector<Polygon> place_holes(const Polyline& ref, const Polygon& boundary, c
       const double radius = 1.0 + (max_radius - 1.0) * draw.unit();
       const Polygon hole = circle(sample_at(offset_polyline(ref, lateral), along).point, radius, 20);
       const bool inside = bg::within(buffer(hole, s.headland_m + 1.0), boundary);
-      const bool apart = std::all_of(holes.begin(), holes.end(), [&](const Polygon& o) { return bg::distance(hole, o) > 2.0 * s.headland_m + 1.0; });
+      const bool apart =
+          std::all_of(holes.begin(), holes.end(), [&](const Polygon& o) { return bg::distance(hole, o) > 2.0 * s.headland_m + 1.0; });
       if (inside && apart) {
         holes.push_back(hole);
         break;
@@ -289,8 +290,8 @@ std::vector<Polyline> offsets_of(const MultiPolygon& area, const Polyline& refer
   if (!(away <= std::min(10.0 * diag + 100.0, 1e4))) {
     throw_bad_input("the reference line lies " + fixed(away, 0) + " m from the field");
   }
-  const double reach = diag + (to_vec(box.min_corner()) - to_vec(reference.front())).norm() +
-                       (to_vec(box.min_corner()) - to_vec(reference.back())).norm();
+  const double reach =
+      diag + (to_vec(box.min_corner()) - to_vec(reference.front())).norm() + (to_vec(box.min_corner()) - to_vec(reference.back())).norm();
   if (!(reach / spacing <= 1e5)) throw_bad_input("the reference line is too long for the spacing");
   Polyline base = reference;
   const Vec2 t0 = vertex_tangent(reference, 0), t1 = vertex_tangent(reference, reference.size() - 1);
@@ -353,7 +354,9 @@ struct ChosenHeading {
 ChosenHeading row_heading(const Field& input, const MultiPolygon& area, const FillSpec& s) {
   ChosenHeading c{s.heading_rad, ""};
   switch (s.heading) {
-    case RowHeading::given: c.why = "given"; break;
+    case RowHeading::given:
+      c.why = "given";
+      break;
     case RowHeading::reference: {
       const Vec2 ab = to_vec(s.reference_line.back()) - to_vec(s.reference_line.front());
       c.heading_rad = direction_of(ab.y, ab.x);

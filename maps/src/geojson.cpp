@@ -1,9 +1,9 @@
 #include "rowpilot/maps/geojson.hpp"
 
+#include <boost/numeric/conversion/converter_policies.hpp>
 #include <cmath>
 #include <fstream>
 #include <map>
-#include <boost/numeric/conversion/converter_policies.hpp>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -66,8 +66,7 @@ double number_property(const RawFeature& f, const char* key, double fallback, do
   if (!v.is_number()) throw_bad_input(f.where + ": property " + key + " must be a number");
   const double x = v.get<double>();
   if (!std::isfinite(x) || x < min || x > max) {
-    throw_bad_input(f.where + ": property " + key + " = " + fixed(x, 6) + " is outside [" + fixed(min, 3) + ", " +
-                    fixed(max, 3) + "]");
+    throw_bad_input(f.where + ": property " + key + " = " + fixed(x, 6) + " is outside [" + fixed(min, 3) + ", " + fixed(max, 3) + "]");
   }
   return x;
 }
@@ -87,9 +86,9 @@ std::string string_property(const json& properties, const char* key) {
 }
 
 // Sizes given to what AGRIDS maps as points or lines (docs/formats.md).
-constexpr double kAnchorPostRadiusM = 0.10;   // an end or anchor post, with its placement error
+constexpr double kAnchorPostRadiusM = 0.10;     // an end or anchor post, with its placement error
 constexpr double kAnchorWireHalfWidthM = 0.10;  // an anchor wire, from the end post down to its ground anchor
-constexpr double kFacilityRadiusM = 1.0;      // a toilet, tank or store mapped as a point
+constexpr double kFacilityRadiusM = 1.0;        // a toilet, tank or store mapped as a point
 
 // How a feature is read: its role (empty: ignored, for `ignored`), its id,
 // and for canopies the row they belong to.
@@ -138,8 +137,10 @@ Reading classify(const json& p, const std::string& geometry) {
   if (cls == "entrance_exit") return {"entrance", "", "", ""};
   if (cls == "drainage_line") return {"", "", "", "drainage lines (taken as passable: buried or flush with the ground)"};
   if (!cls.empty() && (category == "fixed_structure" || category == "hazardous_material")) {
-    return {geometry == "Point" ? "facility" : geometry == "Polygon" || geometry == "MultiPolygon" ? "obstacle" : "", "", "",
-            "class '" + cls + "' (" + category + ") as a " + geometry};
+    return {geometry == "Point"                                   ? "facility"
+            : geometry == "Polygon" || geometry == "MultiPolygon" ? "obstacle"
+                                                                  : "",
+            "", "", "class '" + cls + "' (" + category + ") as a " + geometry};
   }
   if (!cls.empty()) return {"", "", "", "class '" + cls + "'" + (category.empty() ? "" : " (" + category + ")")};
   std::string keys;
@@ -181,23 +182,38 @@ class Loader {
     std::vector<const RawFeature*> unassigned_polygons, canopies;
     std::map<std::string, std::size_t> ignored;  // why -> how many
     for (const RawFeature& f : raw) {
-      if (f.role == "boundary") add_boundary(f);
-      else if (f.role == "row") add_row(f);
-      else if (f.role == "row_block") add_row_block(f);
-      else if (f.role == "obstacle") add_obstacle(f);
-      else if (f.role == "no_go") field_.no_go.push_back({f.id, polygon_of(f)});
-      else if (f.role == "entrance") add_entrance(f);
-      else if (f.role == "block") add_block(f);
-      else if (f.role == "guidance") add_guidance(f);
-      else if (f.role == "canopy") canopies.push_back(&f);
-      else if (f.role == "mid_row_line") field_.mid_row_lines.push_back({f.id, line_feature(f, "a mid-row line")});
-      else if (f.role == "anchor_post") add_point_obstacle(f, kAnchorPostRadiusM, "anchor post");
-      else if (f.role == "facility") add_point_obstacle(f, kFacilityRadiusM, "facility");
-      else if (f.role == "anchor_line") add_wire(f);
+      if (f.role == "boundary")
+        add_boundary(f);
+      else if (f.role == "row")
+        add_row(f);
+      else if (f.role == "row_block")
+        add_row_block(f);
+      else if (f.role == "obstacle")
+        add_obstacle(f);
+      else if (f.role == "no_go")
+        field_.no_go.push_back({f.id, polygon_of(f)});
+      else if (f.role == "entrance")
+        add_entrance(f);
+      else if (f.role == "block")
+        add_block(f);
+      else if (f.role == "guidance")
+        add_guidance(f);
+      else if (f.role == "canopy")
+        canopies.push_back(&f);
+      else if (f.role == "mid_row_line")
+        field_.mid_row_lines.push_back({f.id, line_feature(f, "a mid-row line")});
+      else if (f.role == "anchor_post")
+        add_point_obstacle(f, kAnchorPostRadiusM, "anchor post");
+      else if (f.role == "facility")
+        add_point_obstacle(f, kFacilityRadiusM, "facility");
+      else if (f.role == "anchor_line")
+        add_wire(f);
       else if (f.role.empty()) {
         const std::string type = text_value(f.geometry, "type", "", f.where);
-        if (type == "Polygon" || type == "MultiPolygon") unassigned_polygons.push_back(&f);
-        else ++ignored[f.ignored];
+        if (type == "Polygon" || type == "MultiPolygon")
+          unassigned_polygons.push_back(&f);
+        else
+          ++ignored[f.ignored];
       } else {
         throw_bad_input(f.where + ": unknown role '" + f.role +
                         "' (boundary, row, row_block, obstacle, no_go, entrance, guidance, block, canopy, mid_row_line)");
@@ -211,13 +227,14 @@ class Loader {
     if (!has_boundary_ && field_.rows.empty() && !boundary_only) {
       // Nothing a field is made of was understood: refuse rather than read an empty field.
       for (const RawFeature* f : unassigned_polygons) ++ignored[f->ignored];
-      throw_bad_input("no rows and no boundary recognised in " + std::to_string(raw.size()) + " features (not a rowpilot or AGRIDS field?): " +
-                      summary(ignored));
+      throw_bad_input("no rows and no boundary recognised in " + std::to_string(raw.size()) +
+                      " features (not a rowpilot or AGRIDS field?): " + summary(ignored));
     }
     if (!has_boundary_ && !unassigned_polygons.empty() && boundary_only) {
       add_boundary(*unassigned_polygons.front());
       if (unassigned_polygons.size() > 1) {
-        notes_.push_back(std::to_string(unassigned_polygons.size() - 1) + " further polygons without a role ignored (the first is the boundary)");
+        notes_.push_back(std::to_string(unassigned_polygons.size() - 1) +
+                         " further polygons without a role ignored (the first is the boundary)");
       }
     } else {
       for (const RawFeature* f : unassigned_polygons) ++ignored[f->ignored];
@@ -249,8 +266,10 @@ class Loader {
     const json& h = doc["rowpilot"];
     if (!h.is_object()) throw_bad_input("'rowpilot' must be an object");
     const std::string frame = text_value(h, "frame", "wgs84", "rowpilot");
-    if (frame == "local") frame_ = Frame::local;
-    else if (frame != "wgs84") throw_bad_input("rowpilot.frame must be \"wgs84\" or \"local\", got \"" + frame + "\"");
+    if (frame == "local")
+      frame_ = Frame::local;
+    else if (frame != "wgs84")
+      throw_bad_input("rowpilot.frame must be \"wgs84\" or \"local\", got \"" + frame + "\"");
     field_.name = text_value(h, "name", "", "rowpilot");
     if (h.contains("octomap")) {
       if (!h["octomap"].is_string()) throw_bad_input("rowpilot.octomap must be a file name");
@@ -263,8 +282,8 @@ class Loader {
       }
       if (o.contains("alt") && !o["alt"].is_number()) throw_bad_input("rowpilot.origin.alt must be a number");
       GeoOrigin g{o["lat"].get<double>(), o["lon"].get<double>(), o.contains("alt") ? o["alt"].get<double>() : 0.0};
-      if (!std::isfinite(g.lat_deg) || std::abs(g.lat_deg) > 90.0 || !std::isfinite(g.lon_deg) ||
-          std::abs(g.lon_deg) > 180.0 || !std::isfinite(g.alt_m)) {
+      if (!std::isfinite(g.lat_deg) || std::abs(g.lat_deg) > 90.0 || !std::isfinite(g.lon_deg) || std::abs(g.lon_deg) > 180.0 ||
+          !std::isfinite(g.alt_m)) {
         throw_bad_input("rowpilot.origin is not a valid WGS84 position");
       }
       origin_ = g;
@@ -409,7 +428,8 @@ class Loader {
   // count rows parallel to a reference (AB) line, spacing_m apart, towards the
   // left of its direction (side "left"), right, or centred on it ("centre").
   void add_row_block(const RawFeature& f) {
-    if (text_value(f.geometry, "type", "", f.where) != "LineString") throw_bad_input(f.where + ": a row_block's reference line must be a LineString");
+    if (text_value(f.geometry, "type", "", f.where) != "LineString")
+      throw_bad_input(f.where + ": a row_block's reference line must be a LineString");
     const Polyline ref = line_of(f.geometry["coordinates"], f.where);
     const double spacing = number_property(f, "spacing_m", NAN, 0.05, 50.0);
     if (std::isnan(spacing)) throw_bad_input(f.where + ": a row_block needs spacing_m");
@@ -418,9 +438,12 @@ class Loader {
     const auto count = static_cast<int>(count_d);
     const std::string side = text_value(f.properties, "side", "left", f.where);
     double first = 0.0, step = spacing;
-    if (side == "right") step = -spacing;
-    else if (side == "centre" || side == "center") first = -0.5 * spacing * (count - 1);
-    else if (side != "left") throw_bad_input(f.where + ": side must be left, right or centre");
+    if (side == "right")
+      step = -spacing;
+    else if (side == "centre" || side == "center")
+      first = -0.5 * spacing * (count - 1);
+    else if (side != "left")
+      throw_bad_input(f.where + ": side must be left, right or centre");
     for (int k = 0; k < count; ++k) {
       Row row;
       row.id = (f.id.empty() ? "block" : f.id) + "-" + std::to_string(k);
@@ -437,7 +460,8 @@ class Loader {
   void add_canopy(const RawFeature& f) {
     const auto it = row_index_.find(f.row);
     if (f.row.empty() || it == row_index_.end()) {
-      throw_bad_input(f.where + ": a canopy outline for " + (f.row.empty() ? "no row (give properties.row)" : "row '" + f.row + "', which the file does not have"));
+      throw_bad_input(f.where + ": a canopy outline for " +
+                      (f.row.empty() ? "no row (give properties.row)" : "row '" + f.row + "', which the file does not have"));
     }
     Row& row = field_.rows[it->second];
     if (row.outline) throw_bad_input(f.where + ": row '" + row.id + "' has a canopy outline already");
@@ -551,7 +575,7 @@ class Loader {
   Field field_;
   bool has_boundary_ = false;
   std::map<std::string, std::size_t> row_index_;  // a row's id (and vine_row_id) -> its index
-  std::set<std::size_t> width_given_;              // rows whose file gives row_width_m
+  std::set<std::size_t> width_given_;             // rows whose file gives row_width_m
   std::vector<std::string> notes_;
 };
 
@@ -655,8 +679,8 @@ class Writer {
       features.push_back(f);
     }
     for (std::size_t i = 0; i < field_.entrances.size(); ++i) {
-      features.push_back(feature("entrance", "entrance-" + std::to_string(i + 1),
-                                 {{"type", "Point"}, {"coordinates", position(field_.entrances[i])}}));
+      features.push_back(
+          feature("entrance", "entrance-" + std::to_string(i + 1), {{"type", "Point"}, {"coordinates", position(field_.entrances[i])}}));
     }
     // One feature per line: readable, and diffs of field files stay small.
     // Text that is not UTF-8 (every loader should have made it so) is

@@ -1,6 +1,5 @@
 #include "rowpilot/maps/grid.hpp"
 
-
 #include <ceres/cubic_interpolation.h>
 
 #include <algorithm>

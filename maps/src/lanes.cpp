@@ -110,8 +110,10 @@ class LayoutBuilder {
       throw_infeasible("the field has no rows, so no lanes: fill its boundary with rows first (rowpilot map generate --boundary)");
     }
     const bool straddle = use_straddle();
-    if (straddle) add_straddle_lanes();
-    else add_between_lanes();
+    if (straddle)
+      add_straddle_lanes();
+    else
+      add_between_lanes();
     // The one collision model: the lanes, the planner and the smoother check
     // the footprint on this grid. Straddled rows do not block the body.
     // Straddled rows do not block the body but do the wheels, as do OctoMap
@@ -124,8 +126,9 @@ class LayoutBuilder {
     if (field_.octomap_path) {
       octomap = project_octomap(*field_.octomap_path, vehicle_.geometry.ground_clearance_m, opt_.grid_resolution_m);
       block_tall_cells(grid, *octomap);
-      out.octomap = OctomapUse{octomap->occupied_leaves, static_cast<std::size_t>(std::count(octomap->tall.begin(), octomap->tall.end(), 1)),
-                               static_cast<std::size_t>(std::count(octomap->low.begin(), octomap->low.end(), 1)), opt_.grid_resolution_m};
+      out.octomap =
+          OctomapUse{octomap->occupied_leaves, static_cast<std::size_t>(std::count(octomap->tall.begin(), octomap->tall.end(), 1)),
+                     static_cast<std::size_t>(std::count(octomap->low.begin(), octomap->low.end(), 1)), opt_.grid_resolution_m};
     }
     out.distance = std::make_shared<const DistanceField>(grid);
     std::vector<const Row*> low_rows;
@@ -272,7 +275,8 @@ class LayoutBuilder {
   bool use_straddle() const {
     if (rows_.empty()) return false;
     switch (opt_.placement) {
-      case LanePlacement::between: return false;
+      case LanePlacement::between:
+        return false;
       case LanePlacement::straddle:
         for (const RowInfo& r : rows_) {
           if (!straddle_fits(r, false)) {
@@ -502,9 +506,10 @@ class LayoutBuilder {
         const double len = run.size() >= 2 ? length_m(run) : 0.0;
         if (len < opt_.min_lane_length_m) {
           const bool whole = k == 0 && j + 1 == fine.size();
-          notes_.push_back((whole ? lane_name(lane) + " is " + fixed(len, 1) + " m long" : "a " + fixed(len, 1) + " m piece of " + lane_name(lane)) +
-                           " at (" + fixed(run.front().x(), 1) + ", " + fixed(run.front().y(), 1) + "), shorter than " +
-                           fixed(opt_.min_lane_length_m, 1) + " m: dropped");
+          notes_.push_back(
+              (whole ? lane_name(lane) + " is " + fixed(len, 1) + " m long" : "a " + fixed(len, 1) + " m piece of " + lane_name(lane)) +
+              " at (" + fixed(run.front().x(), 1) + ", " + fixed(run.front().y(), 1) + "), shorter than " +
+              fixed(opt_.min_lane_length_m, 1) + " m: dropped");
         } else {
           Lane p = lane;
           Polyline simple;
@@ -638,8 +643,8 @@ class LayoutBuilder {
           if (!ok) continue;
           fine = std::move(moved);
           for (std::size_t k = k0; k <= k1; ++k) free[k] = true;
-          notes_.push_back(lane_name(lane) + " swerves " + fixed(d, 2) + " m to the " + (side > 0 ? "left" : "right") + " round what blocks it at (" +
-                           fixed(fine[k0].x(), 1) + ", " + fixed(fine[k0].y(), 1) + ")");
+          notes_.push_back(lane_name(lane) + " swerves " + fixed(d, 2) + " m to the " + (side > 0 ? "left" : "right") +
+                           " round what blocks it at (" + fixed(fine[k0].x(), 1) + ", " + fixed(fine[k0].y(), 1) + ")");
           bridged = true;
           break;
         }
@@ -665,8 +670,8 @@ class LayoutBuilder {
     std::size_t next = 0;
     for (std::size_t k = 0; k < order.size(); ++k) {
       const std::size_t n = order[k];
-      const bool same_column = k > 0 && lane_family_[order[k - 1]] == lane_family_[n] &&
-                               lateral[n] - lateral[order[k - 1]] <= 0.25 * lanes_[n].spacing_m;
+      const bool same_column =
+          k > 0 && lane_family_[order[k - 1]] == lane_family_[n] && lateral[n] - lateral[order[k - 1]] <= 0.25 * lanes_[n].spacing_m;
       if (k > 0 && !same_column) ++next;
       slot[n] = next;
     }
@@ -710,17 +715,22 @@ class LayoutBuilder {
 
 const char* to_string(LaneEnd end) noexcept {
   switch (end) {
-    case LaneEnd::rows_end: return "rows_end";
-    case LaneEnd::blocked: return "blocked";
+    case LaneEnd::rows_end:
+      return "rows_end";
+    case LaneEnd::blocked:
+      return "blocked";
   }
   return "?";
 }
 
 const char* to_string(LaneKind kind) noexcept {
   switch (kind) {
-    case LaneKind::between_rows: return "between";
-    case LaneKind::edge: return "edge";
-    case LaneKind::straddle: return "straddle";
+    case LaneKind::between_rows:
+      return "between";
+    case LaneKind::edge:
+      return "edge";
+    case LaneKind::straddle:
+      return "straddle";
   }
   return "?";
 }

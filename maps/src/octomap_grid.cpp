@@ -43,8 +43,7 @@ std::unique_ptr<octomap::OcTree> read_tree(const std::filesystem::path& path) {
 
 }  // namespace
 
-OctomapProjection project_octomap(const std::filesystem::path& path, double clearance, double resolution,
-                                  std::optional<double> ground_z) {
+OctomapProjection project_octomap(const std::filesystem::path& path, double clearance, double resolution, std::optional<double> ground_z) {
   if (!(resolution > 0.0) || !(clearance >= 0.0)) throw_bad_input("octomap projection: resolution must be > 0, clearance >= 0");
   const auto tree = read_tree(path);
   OctomapProjection out;

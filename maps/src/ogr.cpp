@@ -11,8 +11,8 @@
 
 #include <memory>
 #include <mutex>
-#include <sstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/maps/field_io.hpp"
@@ -111,8 +111,8 @@ Field load_field_ogr(const std::filesystem::path& path, const FieldLoadOptions& 
     }
     const std::unique_ptr<OGRCoordinateTransformation> to_wgs84(OGRCreateCoordinateTransformation(srs, &wgs84));
     if (!to_wgs84) {
-      throw Error(ErrorKind::bad_input, where + ": its coordinate reference system cannot be transformed to WGS84 (" +
-                                            QuietGdal::last_error() + ")");
+      throw Error(ErrorKind::bad_input,
+                  where + ": its coordinate reference system cannot be transformed to WGS84 (" + QuietGdal::last_error() + ")");
     }
     layer->ResetReading();
     std::size_t index = 0;
@@ -142,7 +142,8 @@ Field load_field_ogr(const std::filesystem::path& path, const FieldLoadOptions& 
     }
   }
   if (features.empty()) throw Error(ErrorKind::bad_input, source + ": no features with a geometry in any layer");
-  const nlohmann::json doc{{"type", "FeatureCollection"}, {"rowpilot", {{"name", path.stem().string()}}}, {"features", std::move(features)}};
+  const nlohmann::json doc{
+      {"type", "FeatureCollection"}, {"rowpilot", {{"name", path.stem().string()}}}, {"features", std::move(features)}};
   try {
     return parse_field_geojson(doc.dump(), source);
   } catch (const Error& e) {

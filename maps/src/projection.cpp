@@ -5,8 +5,7 @@
 namespace rowpilot::maps {
 
 LocalProjection::LocalProjection(const GeoOrigin& origin)
-    : origin_(origin),
-      cartesian_(std::make_unique<GeographicLib::LocalCartesian>(origin.lat_deg, origin.lon_deg, origin.alt_m)) {}
+    : origin_(origin), cartesian_(std::make_unique<GeographicLib::LocalCartesian>(origin.lat_deg, origin.lon_deg, origin.alt_m)) {}
 
 LocalProjection::~LocalProjection() = default;
 

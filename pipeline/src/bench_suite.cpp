@@ -89,9 +89,9 @@ SeedStats seed_stats(std::vector<double> v) {
 }
 
 std::vector<RunLogColumn> run_log_columns() {
-  std::vector<RunLogColumn> c = {{"t_s", 3},          {"x_m", 4},          {"y_m", 4},     {"heading_rad", 5},
-                                 {"measured_x_m", 4}, {"measured_y_m", 4}, {"ref_x_m", 4}, {"ref_y_m", 4},
-                                 {"cross_track_m", 4}, {"heading_error_rad", 5}, {"phase", -1}, {"segment", 0}};
+  std::vector<RunLogColumn> c = {{"t_s", 3},          {"x_m", 4},     {"y_m", 4},     {"heading_rad", 5},   {"measured_x_m", 4},
+                                 {"measured_y_m", 4}, {"ref_x_m", 4}, {"ref_y_m", 4}, {"cross_track_m", 4}, {"heading_error_rad", 5},
+                                 {"phase", -1},       {"segment", 0}};
   for (const char* w : kWheels) c.push_back({std::string("sp_angle_deg_") + w, 3}), c.push_back({std::string("sp_speed_mps_") + w, 4});
   for (const char* w : kWheels) c.push_back({std::string("angle_deg_") + w, 3}), c.push_back({std::string("speed_mps_") + w, 4});
   c.push_back({"rtk_fixed", 0});
@@ -99,9 +99,17 @@ std::vector<RunLogColumn> run_log_columns() {
 }
 
 std::vector<double> run_log_numbers(const tracker::RunLogRow& x) {
-  std::vector<double> v = {x.t_s,          x.pose.x_m,          x.pose.y_m,          x.pose.yaw_rad,
-                           x.measured.x_m, x.measured.y_m,      x.reference.point.x, x.reference.point.y,
-                           x.cross_track_m, x.heading_error_rad, static_cast<double>(x.segment)};
+  std::vector<double> v = {x.t_s,
+                           x.pose.x_m,
+                           x.pose.y_m,
+                           x.pose.yaw_rad,
+                           x.measured.x_m,
+                           x.measured.y_m,
+                           x.reference.point.x,
+                           x.reference.point.y,
+                           x.cross_track_m,
+                           x.heading_error_rad,
+                           static_cast<double>(x.segment)};
   for (const WheelState& w : x.setpoints) v.push_back(rad_to_deg(w.angle_rad)), v.push_back(w.speed_mps);
   for (const WheelState& w : x.actual) v.push_back(rad_to_deg(w.angle_rad)), v.push_back(w.speed_mps);
   v.push_back(x.rtk_fixed ? 1.0 : 0.0);
@@ -119,8 +127,10 @@ std::string run_log_csv(const tracker::RunResult& r) {
     const std::vector<double> v = run_log_numbers(x);
     for (std::size_t i = 0, k = 0; i < columns.size(); ++i) {
       o << (i ? "," : "");
-      if (columns[i].decimals < 0) o << run_log_phase(x);
-      else o << fixed(v[k++], columns[i].decimals);
+      if (columns[i].decimals < 0)
+        o << run_log_phase(x);
+      else
+        o << fixed(v[k++], columns[i].decimals);
     }
     o << "\n";
   }
@@ -148,7 +158,8 @@ std::vector<BenchCondition> bench_conditions(std::string_view set) {
     out.push_back(c);
   };
   for (const double v : {0.5, 2.0, 2.778}) vary(fixed(v, v == 2.778 ? 3 : 1) + " m/s", [v](BenchCondition& c) { c.speed_mps = v; });
-  for (const double deg : {5.0, 10.0}) vary(fixed(deg, 0) + " deg side slope", [deg](BenchCondition& c) { c.sim.side_slope_rad = deg_to_rad(deg); });
+  for (const double deg : {5.0, 10.0})
+    vary(fixed(deg, 0) + " deg side slope", [deg](BenchCondition& c) { c.sim.side_slope_rad = deg_to_rad(deg); });
   vary("wet (mu 0.4)", [](BenchCondition& c) { c.sim.mu = 0.4; });
   vary("rtk error", [](BenchCondition& c) { c.sim.pose_error = tracker::PoseErrorKind::rtk, c.sim.pose_noise_m = 0.0; });
   vary("rtk, fix lost 60/h", [](BenchCondition& c) {
@@ -178,7 +189,8 @@ std::vector<std::string> controllers_of(const BenchSetup& setup) {
   return names;
 }
 
-tracker::TrackerConfig config_for(const BenchSetup& setup, const std::string& controller, const tracker::SimOptions& sim, std::uint64_t seed) {
+tracker::TrackerConfig config_for(const BenchSetup& setup, const std::string& controller, const tracker::SimOptions& sim,
+                                  std::uint64_t seed) {
   tracker::TrackerConfig t;
   t.controller = controller;
   // Each controller takes the gains that are its own or the tracker's.
@@ -270,7 +282,8 @@ BenchSuite run_bench_suite(const VehicleProfile& vehicle, const std::vector<Benc
         cell.condition = c;
         cell.scenario = s;
         cell.controller = name;
-        cell.not_driveable = tracker::why_not_driveable(tracker::controller_named(name, "controllers"), scenarios[s].plan, vehicle).value_or("");
+        cell.not_driveable =
+            tracker::why_not_driveable(tracker::controller_named(name, "controllers"), scenarios[s].plan, vehicle).value_or("");
         if (cell.not_driveable.empty()) {
           cell.runs.resize(static_cast<std::size_t>(setup.seeds));
           for (int k = 0; k < setup.seeds; ++k) jobs.push_back({suite.cells.size(), k});
@@ -280,16 +293,19 @@ BenchSuite run_bench_suite(const VehicleProfile& vehicle, const std::vector<Benc
     }
     suite.scenarios.push_back(std::move(scenarios));
   }
-  run_parallel(jobs.size(), setup.jobs, [&](std::size_t j) {
-    BenchCell& cell = suite.cells[jobs[j].cell];
-    const BenchCondition& condition = suite.conditions[cell.condition];
-    tracker::SimOptions sim = condition.sim;
-    sim.seed = setup.seed + static_cast<std::uint64_t>(jobs[j].seed_index);
-    tracker::RunResult r = tracker::run_closed_loop(suite.scenarios[cell.condition][cell.scenario].plan, vehicle,
-                                                    config_for(setup, cell.controller, sim, sim.seed), sim, setup.run);
-    cell.runs[static_cast<std::size_t>(jobs[j].seed_index)] = r.metrics;
-    if (setup.keep_logs && jobs[j].seed_index == 0) cell.first = std::move(r);
-  }, progress);
+  run_parallel(
+      jobs.size(), setup.jobs,
+      [&](std::size_t j) {
+        BenchCell& cell = suite.cells[jobs[j].cell];
+        const BenchCondition& condition = suite.conditions[cell.condition];
+        tracker::SimOptions sim = condition.sim;
+        sim.seed = setup.seed + static_cast<std::uint64_t>(jobs[j].seed_index);
+        tracker::RunResult r = tracker::run_closed_loop(suite.scenarios[cell.condition][cell.scenario].plan, vehicle,
+                                                        config_for(setup, cell.controller, sim, sim.seed), sim, setup.run);
+        cell.runs[static_cast<std::size_t>(jobs[j].seed_index)] = r.metrics;
+        if (setup.keep_logs && jobs[j].seed_index == 0) cell.first = std::move(r);
+      },
+      progress);
   for (BenchCell& cell : suite.cells) {
     std::vector<double> rms, p95, max;
     for (const tracker::RunMetrics& m : cell.runs) {
@@ -322,24 +338,27 @@ std::vector<NoiseFloor> noise_floor(const VehicleProfile& vehicle, const BenchSe
   std::vector<Result> results(names.size() * cases.size());
   const std::size_t per = cases.size() * static_cast<std::size_t>(setup.seeds);
   std::mutex mutex;
-  run_parallel(names.size() * per, setup.jobs, [&](std::size_t j) {
-    const std::size_t k = j / per, c = (j % per) / static_cast<std::size_t>(setup.seeds);
-    tracker::SimOptions sim = cases[c].sim;
-    sim.seed = setup.seed + j % static_cast<std::size_t>(setup.seeds);
-    const tracker::RunResult r = tracker::run_closed_loop(lane.plan, vehicle, config_for(setup, names[k], sim, sim.seed), sim, setup.run);
-    double seen = 0.0;
-    std::size_t n = 0;
-    for (const tracker::RunLogRow& row : r.log) {
-      if (row.phase != tracker::TrackerPhase::drive) continue;
-      seen += (row.measured.y_m - row.pose.y_m) * (row.measured.y_m - row.pose.y_m);
-      ++n;
-    }
-    std::lock_guard lock(mutex);
-    Result& out = results[k * cases.size() + c];
-    out.seen_sq += seen, out.n += n;
-    out.true_sq += r.metrics.cross_track_rms_m * r.metrics.cross_track_rms_m;
-    ++out.runs;
-  }, {});
+  run_parallel(names.size() * per, setup.jobs,
+               [&](std::size_t j) {
+                 const std::size_t k = j / per, c = (j % per) / static_cast<std::size_t>(setup.seeds);
+                 tracker::SimOptions sim = cases[c].sim;
+                 sim.seed = setup.seed + j % static_cast<std::size_t>(setup.seeds);
+                 const tracker::RunResult r =
+                     tracker::run_closed_loop(lane.plan, vehicle, config_for(setup, names[k], sim, sim.seed), sim, setup.run);
+                 double seen = 0.0;
+                 std::size_t n = 0;
+                 for (const tracker::RunLogRow& row : r.log) {
+                   if (row.phase != tracker::TrackerPhase::drive) continue;
+                   seen += (row.measured.y_m - row.pose.y_m) * (row.measured.y_m - row.pose.y_m);
+                   ++n;
+                 }
+                 std::lock_guard lock(mutex);
+                 Result& out = results[k * cases.size() + c];
+                 out.seen_sq += seen, out.n += n;
+                 out.true_sq += r.metrics.cross_track_rms_m * r.metrics.cross_track_rms_m;
+                 ++out.runs;
+               },
+               {});
   std::vector<NoiseFloor> out;
   for (std::size_t k = 0; k < names.size(); ++k) {
     const Result& clean = results[k * cases.size()];

@@ -40,7 +40,7 @@ bool TrackingSource::take_pose(double t_s) {
   const auto fix = poses_->poll();
   if (fix) {
     const auto jump = inputs::pose_jump(*fix, odometry_.pose(), odometry_.distance_m() - distance_at_fix_m_,
-                                odometry_.turned_rad() - turned_at_fix_rad_, gate_);
+                                        odometry_.turned_rad() - turned_at_fix_rad_, gate_);
     if (jump) {
       ++s_.jumps_rejected;
       s_.last_jump = *jump;
@@ -89,10 +89,11 @@ link::SourceStep TrackingSource::next(double t_s) {
   if (r.phase == tracker::TrackerPhase::drive) {
     cross_track_.add(r.reference.cross_track_m);
   }
-  // The mode of the stretch driven (informational on the wire): a segment that rolls from straight wheels into a crab changes it on the move.
+  // The mode of the stretch driven (informational on the wire): a segment that rolls from straight wheels into a crab changes it on the
+  // move.
   const SteeringMode mode = r.phase == tracker::TrackerPhase::drive ? r.reference.mode
-                            : r.segment < path_->segments().size() ? path_->segments()[r.segment].mode
-                                                                   : SteeringMode::counter_phase;
+                            : r.segment < path_->segments().size()  ? path_->segments()[r.segment].mode
+                                                                    : SteeringMode::counter_phase;
   const auto wire = link::to_wire_setpoint(mode, r.setpoints, units_, 0);
   if (!wire) {
     // Cannot happen within the profile's limits, which the tracker keeps; stop rather than send nonsense.

@@ -27,13 +27,14 @@ std::string explain(const Plan& plan) {
       const bool won = pt.plan.chosen && *pt.plan.chosen == k;
       out += std::string(won ? "  * " : "    ") + std::string(to_string(c.family));
       out += std::string(10 - std::min<std::size_t>(9, to_string(c.family).size()), ' ');
-      out += fixed(c.time_s, 2) + " s  " + fixed(c.length_m, 2) + " m  depth " + fixed(c.depth_m, 2) + " m  " +
-             std::to_string(c.stops) + " stops  " + c.variant + (c.feasible ? "" : "  -- " + c.why_not) + "\n";
+      out += fixed(c.time_s, 2) + " s  " + fixed(c.length_m, 2) + " m  depth " + fixed(c.depth_m, 2) + " m  " + std::to_string(c.stops) +
+             " stops  " + c.variant + (c.feasible ? "" : "  -- " + c.why_not) + "\n";
     }
     out += "    " + pt.plan.reason + "\n";
     // Row-end hazards that ruled candidates out decided the choice.
-    const auto by_anchors = std::count_if(pt.plan.candidates.begin(), pt.plan.candidates.end(),
-                                          [](const planner::Candidate& c) { return !c.feasible && c.blocker && c.blocker->kind == planner::Blocker::Kind::anchor; });
+    const auto by_anchors = std::count_if(pt.plan.candidates.begin(), pt.plan.candidates.end(), [](const planner::Candidate& c) {
+      return !c.feasible && c.blocker && c.blocker->kind == planner::Blocker::Kind::anchor;
+    });
     const auto by_policy = std::count_if(pt.plan.candidates.begin(), pt.plan.candidates.end(),
                                          [](const planner::Candidate& c) { return c.breaks_reverse_policy; });
     if (by_policy > 0) {
@@ -49,7 +50,8 @@ std::string explain(const Plan& plan) {
 
 std::string smoothing_report(const planner::SmoothResult& r, bool every_run) {
   const auto row = [](const std::string& name, double a, double b, int decimals, const std::string& unit) {
-    return "  " + name + std::string(22 - name.size(), ' ') + pad(fixed(a, decimals), 10) + pad(fixed(b, decimals), 10) + "  " + unit + "\n";
+    return "  " + name + std::string(22 - name.size(), ' ') + pad(fixed(a, decimals), 10) + pad(fixed(b, decimals), 10) + "  " + unit +
+           "\n";
   };
   const auto rates = [](const planner::PathStats& s) {
     std::string o;
@@ -57,7 +59,8 @@ std::string smoothing_report(const planner::SmoothResult& r, bool every_run) {
     return o;
   };
   std::string out = "smoothing: " + std::to_string(r.runs_smoothed) + " runs smoothed, " + std::to_string(r.runs_needing_none) +
-                    " needed none (straight, short, crab, pivot or followed as planned), " + std::to_string(r.runs_refused) + " refused (kept as planned)\n";
+                    " needed none (straight, short, crab, pivot or followed as planned), " + std::to_string(r.runs_refused) +
+                    " refused (kept as planned)\n";
   // The refusals by reason, the most frequent first.
   std::vector<std::pair<int, std::string>> reasons;
   for (const auto& [reason, n] : r.refused_because) reasons.emplace_back(-n, reason);
@@ -117,8 +120,8 @@ std::vector<TransitionTiming> timings_of(const Plan& plan, const planner::Motion
   }
   // The first sample of the lane entered ends the transition.
   for (Stretch& st : stretches) {
-    const auto next = std::upper_bound(t.samples.begin(), t.samples.end(), st.t1,
-                                       [](double v, const planner::TrajectorySample& q) { return v < q.t_s; });
+    const auto next =
+        std::upper_bound(t.samples.begin(), t.samples.end(), st.t1, [](double v, const planner::TrajectorySample& q) { return v < q.t_s; });
     if (next != t.samples.end() && next->kind == planner::SegmentKind::lane) st.t1 = next->t_s;
   }
   std::vector<TransitionTiming> out;
@@ -180,30 +183,31 @@ std::string summary(const Plan& plan, const maps::FieldLayout& layout, const pla
   const TimingTotals tt = totals(transit_timings(plan, model));
   std::string transit;
   if (tt.count > 0) {
-    transit = "  transits (from the start, to the end, between regions): " + std::to_string(tt.count) + ", planned in " + fixed(tt.time_s, 1) +
-              " s, " + fixed(tt.ratio(), 2) + " x their kinematic lower bound of " + fixed(tt.bound_s, 1) + " s; " + fixed(transit_m, 1) +
-              " m at up to " + fixed(transit_top, 2) + " m/s\n";
+    transit = "  transits (from the start, to the end, between regions): " + std::to_string(tt.count) + ", planned in " +
+              fixed(tt.time_s, 1) + " s, " + fixed(tt.ratio(), 2) + " x their kinematic lower bound of " + fixed(tt.bound_s, 1) + " s; " +
+              fixed(transit_m, 1) + " m at up to " + fixed(transit_top, 2) + " m/s\n";
   }
   std::string fam;
   for (const auto& [name, n] : families) fam += (fam.empty() ? "" : ", ") + std::to_string(n) + " " + name;
   const planner::ReverseStats back = planner::reverse_stats(t);
   const std::string reversing = "  reversing: " + fixed(back.lanes_m, 1) + " m in lanes, " + fixed(back.transitions_m, 1) +
-                                " m in transitions, longest stretch " + fixed(back.longest_m, 1) + " m (from t = " +
-                                fixed(back.longest_from_s, 1) + " s); allowed " + describe_with_origin(plan.driving) + "\n";
+                                " m in transitions, longest stretch " + fixed(back.longest_m, 1) +
+                                " m (from t = " + fixed(back.longest_from_s, 1) + " s); allowed " + describe_with_origin(plan.driving) +
+                                "\n";
   const TimingTotals lt = totals(lane_transition_timings(plan, model));
   std::string bound;
   if (lt.count > 0) {
     const planner::PlannedTransition& w = plan.transitions[lt.worst];
-    bound = "  lane to lane: " + std::to_string(lt.count) + " transitions, planned in " + fixed(lt.time_s, 1) + " s, " + fixed(lt.ratio(), 2) +
-            " x their kinematic lower bound of " + fixed(lt.bound_s, 1) + " s (worst " + fixed(lt.worst_ratio, 2) + " x, " + w.from + " -> " +
-            w.to + "); driven in " + fixed(lt.driven_s, 1) + " s beyond the lanes' ends\n";
+    bound = "  lane to lane: " + std::to_string(lt.count) + " transitions, planned in " + fixed(lt.time_s, 1) + " s, " +
+            fixed(lt.ratio(), 2) + " x their kinematic lower bound of " + fixed(lt.bound_s, 1) + " s (worst " + fixed(lt.worst_ratio, 2) +
+            " x, " + w.from + " -> " + w.to + "); driven in " + fixed(lt.driven_s, 1) + " s beyond the lanes' ends\n";
   }
   bound += transit;
   return "plan: " + std::to_string(plan.route.size()) + " of " + std::to_string(layout.lanes.size()) + " lanes, " +
-         std::to_string(plan.transitions.size()) + " transitions (" + fam + ")\n" + bound +
-         "  length " + fixed(t.length_m(), 1) + " m (" + fixed(lane_m, 1) + " m in lanes), time " + fixed(t.duration_s(), 1) +
-         " s (" + fixed(lane_s, 1) + " s in lanes), " + std::to_string(t.samples.size()) + " samples\n" + reversing +
-         "  OMPL searched " + std::to_string(ompl) + " transitions; planned in " + fixed(planning_s, 2) + " s\n" + notes(plan);
+         std::to_string(plan.transitions.size()) + " transitions (" + fam + ")\n" + bound + "  length " + fixed(t.length_m(), 1) + " m (" +
+         fixed(lane_m, 1) + " m in lanes), time " + fixed(t.duration_s(), 1) + " s (" + fixed(lane_s, 1) + " s in lanes), " +
+         std::to_string(t.samples.size()) + " samples\n" + reversing + "  OMPL searched " + std::to_string(ompl) +
+         " transitions; planned in " + fixed(planning_s, 2) + " s\n" + notes(plan);
 }
 
 }  // namespace rowpilot::pipeline

@@ -13,7 +13,8 @@ std::vector<link::TimedSetpoint> wire_schedule(const std::vector<tracker::TimedW
   out.reserve(setpoints.size());
   for (const tracker::TimedWheels& s : setpoints) {
     const auto wire = link::to_wire_setpoint(s.mode, s.wheels, units, 0);
-    if (!wire) throw_infeasible(source + " at t = " + fixed(s.t_s, 2) + " s: a wheel angle or speed does not fit the protocol's int16 fields");
+    if (!wire)
+      throw_infeasible(source + " at t = " + fixed(s.t_s, 2) + " s: a wheel angle or speed does not fit the protocol's int16 fields");
     out.push_back({s.t_s, *wire});
   }
   return out;

@@ -12,10 +12,13 @@ namespace rowpilot::planner {
 SteeringMode Primitive::mode() const noexcept {
   switch (kind) {
     case PrimitiveKind::arc:
-    case PrimitiveKind::straight: return SteeringMode::counter_phase;
+    case PrimitiveKind::straight:
+      return SteeringMode::counter_phase;
     case PrimitiveKind::crab:
-    case PrimitiveKind::crab_ramp: return SteeringMode::crab;
-    case PrimitiveKind::pivot: return SteeringMode::pivot;
+    case PrimitiveKind::crab_ramp:
+      return SteeringMode::crab;
+    case PrimitiveKind::pivot:
+      return SteeringMode::pivot;
   }
   return SteeringMode::counter_phase;
 }
@@ -67,7 +70,8 @@ Pose2 advance(const Pose2& from, const Primitive& p, double u) noexcept {
       const Vec2 moved = crab_ramp_displacement(p, from.yaw_rad, std::clamp(u, 0.0, p.length_m));
       return {from.x_m + d * moved.x, from.y_m + d * moved.y, from.yaw_rad};
     }
-    case PrimitiveKind::pivot: return {from.x_m, from.y_m, wrap_to_pi(from.yaw_rad + p.turn_rad * std::clamp(u, 0.0, 1.0))};
+    case PrimitiveKind::pivot:
+      return {from.x_m, from.y_m, wrap_to_pi(from.yaw_rad + p.turn_rad * std::clamp(u, 0.0, 1.0))};
     case PrimitiveKind::crab:
     case PrimitiveKind::straight: {
       const double a = from.yaw_rad + (p.kind == PrimitiveKind::crab ? p.crab_rad : 0.0);
@@ -78,8 +82,7 @@ Pose2 advance(const Pose2& from, const Primitive& p, double u) noexcept {
       const double k = p.curvature_1pm;
       const double t0 = from.yaw_rad, t1 = from.yaw_rad + k * u;
       if (std::abs(k * u) < 1e-9) return {from.x_m + d * u * std::cos(t0), from.y_m + d * u * std::sin(t0), wrap_to_pi(t1)};
-      return {from.x_m + d * (std::sin(t1) - std::sin(t0)) / k, from.y_m - d * (std::cos(t1) - std::cos(t0)) / k,
-              wrap_to_pi(t1)};
+      return {from.x_m + d * (std::sin(t1) - std::sin(t0)) / k, from.y_m - d * (std::cos(t1) - std::cos(t0)) / k, wrap_to_pi(t1)};
     }
   }
   return from;
@@ -114,20 +117,27 @@ Twist2 MotionModel::unit_twist(const Primitive& p) noexcept {
   const double d = p.direction == DrivingDirection::forward ? 1.0 : -1.0;
   switch (p.kind) {
     // omega = d heading / dt = curvature * speed (the curvature's sign already holds the direction).
-    case PrimitiveKind::arc: return {d, 0.0, p.curvature_1pm};
-    case PrimitiveKind::straight: return {d, 0.0, 0.0};
+    case PrimitiveKind::arc:
+      return {d, 0.0, p.curvature_1pm};
+    case PrimitiveKind::straight:
+      return {d, 0.0, 0.0};
     case PrimitiveKind::crab:
-    case PrimitiveKind::crab_ramp: return {d * std::cos(p.crab_rad), d * std::sin(p.crab_rad), 0.0};  // a ramp: at its start
-    case PrimitiveKind::pivot: return {0.0, 0.0, p.turn_rad >= 0.0 ? 1.0 : -1.0};
+    case PrimitiveKind::crab_ramp:
+      return {d * std::cos(p.crab_rad), d * std::sin(p.crab_rad), 0.0};  // a ramp: at its start
+    case PrimitiveKind::pivot:
+      return {0.0, 0.0, p.turn_rad >= 0.0 ? 1.0 : -1.0};
   }
   return {};
 }
 
 double MotionLimits::speed_cap_mps(SegmentKind kind) const noexcept {
   switch (kind) {
-    case SegmentKind::lane: break;
-    case SegmentKind::transition: return transition_speed_mps;
-    case SegmentKind::transit: return transit_speed_mps.value_or(std::numeric_limits<double>::infinity());
+    case SegmentKind::lane:
+      break;
+    case SegmentKind::transition:
+      return transition_speed_mps;
+    case SegmentKind::transit:
+      return transit_speed_mps.value_or(std::numeric_limits<double>::infinity());
   }
   return std::numeric_limits<double>::infinity();
 }
@@ -150,10 +160,16 @@ double MotionModel::top_speed(const Primitive& p, SegmentKind in) const noexcept
   const double cap = limits_.speed_cap_mps(in);
   double v = 0.0;
   switch (p.kind) {
-    case PrimitiveKind::pivot: v = m.pivot_yaw_rate_radps; break;
+    case PrimitiveKind::pivot:
+      v = m.pivot_yaw_rate_radps;
+      break;
     case PrimitiveKind::crab:
-    case PrimitiveKind::crab_ramp: v = std::min(m.crab_mps, cap); break;
-    case PrimitiveKind::straight: v = std::min(m.counter_phase_mps, cap); break;
+    case PrimitiveKind::crab_ramp:
+      v = std::min(m.crab_mps, cap);
+      break;
+    case PrimitiveKind::straight:
+      v = std::min(m.counter_phase_mps, cap);
+      break;
     case PrimitiveKind::arc:
       v = std::min({m.counter_phase_mps, cap, std::sqrt(limits_.max_lateral_accel_mps2 / std::max(std::abs(p.curvature_1pm), 1e-9))});
       break;

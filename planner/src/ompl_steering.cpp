@@ -13,9 +13,9 @@
 #include <ompl/util/Console.h>
 
 #include <algorithm>
+#include <cmath>
 #include <mutex>
 #include <queue>
-#include <cmath>
 #include <random>
 
 #include "rowpilot/core/angles.hpp"
@@ -51,9 +51,15 @@ void append_rs(Maneuver& m, const ob::ReedsSheppStateSpace::ReedsSheppPath& path
     p.length_m = std::abs(v) * radius;
     const double sign = v > 0 ? 1.0 : -1.0;
     switch (path.type_[i]) {
-      case ob::ReedsSheppStateSpace::RS_LEFT: p.kind = PrimitiveKind::arc, p.curvature_1pm = sign / radius; break;
-      case ob::ReedsSheppStateSpace::RS_RIGHT: p.kind = PrimitiveKind::arc, p.curvature_1pm = -sign / radius; break;
-      default: p.kind = PrimitiveKind::straight; break;
+      case ob::ReedsSheppStateSpace::RS_LEFT:
+        p.kind = PrimitiveKind::arc, p.curvature_1pm = sign / radius;
+        break;
+      case ob::ReedsSheppStateSpace::RS_RIGHT:
+        p.kind = PrimitiveKind::arc, p.curvature_1pm = -sign / radius;
+        break;
+      default:
+        p.kind = PrimitiveKind::straight;
+        break;
     }
     m.primitives.push_back(p);
   }
@@ -66,9 +72,15 @@ void append_dubins(Maneuver& m, const ob::DubinsStateSpace::DubinsPath& path, do
     Primitive p;
     p.length_m = path.length_[i] * radius;
     switch (path.type_[i]) {
-      case ob::DubinsStateSpace::DUBINS_LEFT: p.kind = PrimitiveKind::arc, p.curvature_1pm = 1.0 / radius; break;
-      case ob::DubinsStateSpace::DUBINS_RIGHT: p.kind = PrimitiveKind::arc, p.curvature_1pm = -1.0 / radius; break;
-      case ob::DubinsStateSpace::DUBINS_STRAIGHT: p.kind = PrimitiveKind::straight; break;
+      case ob::DubinsStateSpace::DUBINS_LEFT:
+        p.kind = PrimitiveKind::arc, p.curvature_1pm = 1.0 / radius;
+        break;
+      case ob::DubinsStateSpace::DUBINS_RIGHT:
+        p.kind = PrimitiveKind::arc, p.curvature_1pm = -1.0 / radius;
+        break;
+      case ob::DubinsStateSpace::DUBINS_STRAIGHT:
+        p.kind = PrimitiveKind::straight;
+        break;
     }
     m.primitives.push_back(p);
   }
@@ -247,8 +259,10 @@ class ExactNearest final : public ompl::NearestNeighbors<T> {
     std::vector<T> rest;
     bool found = false;
     for (const Node& n : nodes_) {
-      if (n.data == data) found = true;
-      else rest.push_back(n.data);
+      if (n.data == data)
+        found = true;
+      else
+        rest.push_back(n.data);
     }
     if (!found) return false;
     clear();
@@ -281,12 +295,8 @@ class ExactNearest final : public ompl::NearestNeighbors<T> {
     }
     return nodes_[static_cast<std::size_t>(best_i)].data;
   }
-  void nearestK(const T& q, std::size_t k, std::vector<T>& out) const override {
-    collect(q, k, INFINITY, out);
-  }
-  void nearestR(const T& q, double radius, std::vector<T>& out) const override {
-    collect(q, nodes_.size(), radius, out);
-  }
+  void nearestK(const T& q, std::size_t k, std::vector<T>& out) const override { collect(q, k, INFINITY, out); }
+  void nearestR(const T& q, double radius, std::vector<T>& out) const override { collect(q, nodes_.size(), radius, out); }
   std::size_t size() const override { return nodes_.size(); }
   void list(std::vector<T>& out) const override {
     out.clear();
@@ -501,7 +511,8 @@ std::size_t nearest_goal(const Pose2& reached, const std::vector<Pose2>& goals, 
   double nearest = INFINITY;
   std::size_t out = candidates.front();
   for (std::size_t k : candidates) {
-    const double d = std::hypot(reached.x_m - goals[k].x_m, reached.y_m - goals[k].y_m) + std::abs(angle_diff(reached.yaw_rad, goals[k].yaw_rad));
+    const double d =
+        std::hypot(reached.x_m - goals[k].x_m, reached.y_m - goals[k].y_m) + std::abs(angle_diff(reached.yaw_rad, goals[k].yaw_rad));
     if (d < nearest) nearest = d, out = k;
   }
   return out;
@@ -509,8 +520,8 @@ std::size_t nearest_goal(const Pose2& reached, const std::vector<Pose2>& goals, 
 
 }  // namespace
 
-OmplResult plan_with_ompl(const Pose2& from, const std::vector<Pose2>& all_goals, const MotionModel& model,
-                          const FootprintChecker& checker, const OmplSearch& search) {
+OmplResult plan_with_ompl(const Pose2& from, const std::vector<Pose2>& all_goals, const MotionModel& model, const FootprintChecker& checker,
+                          const OmplSearch& search) {
   const QuietOmpl quiet;
   OmplResult result;
   std::vector<std::size_t> goals;  // the free ones
@@ -519,8 +530,8 @@ OmplResult plan_with_ompl(const Pose2& from, const std::vector<Pose2>& all_goals
     if (checker.free(all_goals[g])) goals.push_back(g), free_goals.push_back(all_goals[g]);
   }
   if (!checker.free(from) || goals.empty()) {
-    result.message = std::string("the footprint is not free at the ") + (checker.free(from) ? "next lane's entry" : "transition's start") +
-                     " itself";
+    result.message =
+        std::string("the footprint is not free at the ") + (checker.free(from) ? "next lane's entry" : "transition's start") + " itself";
     return result;
   }
   const SearchSpace steering = search_space(from, free_goals, model, checker, search);
@@ -632,9 +643,12 @@ std::vector<std::size_t> grid_path(const maps::DistanceField& df, Vec2 a, Vec2 b
   std::vector<std::size_t> came(g.size(), SIZE_MAX);
   using Entry = std::pair<double, std::size_t>;  // (estimate, cell): ties go to the lower cell
   std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open;
-  const Vec2 goal = g.centre(static_cast<int>(*to % static_cast<std::size_t>(g.width)), static_cast<int>(*to / static_cast<std::size_t>(g.width)));
+  const Vec2 goal =
+      g.centre(static_cast<int>(*to % static_cast<std::size_t>(g.width)), static_cast<int>(*to / static_cast<std::size_t>(g.width)));
   const auto estimate = [&](std::size_t c) {
-    return (g.centre(static_cast<int>(c % static_cast<std::size_t>(g.width)), static_cast<int>(c / static_cast<std::size_t>(g.width))) - goal).norm();
+    return (g.centre(static_cast<int>(c % static_cast<std::size_t>(g.width)), static_cast<int>(c / static_cast<std::size_t>(g.width))) -
+            goal)
+        .norm();
   };
   cost[*from] = 0.0;
   open.push({estimate(*from), *from});
@@ -714,7 +728,9 @@ GuidedResult guided_over(const Pose2& from_pose, const Pose2& to_pose, double to
   }
   // Waypoints every 3 m along the path, facing along it; the last is `to`.
   std::vector<Vec2> points;
-  for (std::size_t c : cells) points.push_back(g.centre(static_cast<int>(c % static_cast<std::size_t>(g.width)), static_cast<int>(c / static_cast<std::size_t>(g.width))));
+  for (std::size_t c : cells)
+    points.push_back(
+        g.centre(static_cast<int>(c % static_cast<std::size_t>(g.width)), static_cast<int>(c / static_cast<std::size_t>(g.width))));
   std::vector<std::size_t> picks;
   double run = 0.0;
   for (std::size_t i = 1; i + 1 < points.size(); ++i) {
@@ -777,8 +793,9 @@ GuidedResult guided_over(const Pose2& from_pose, const Pose2& to_pose, double to
 
 }  // namespace
 
-GuidedResult guided_maneuver(const Pose2& from, const Pose2& to, double to_travel_rad, const MotionModel& model, const FootprintChecker& checker,
-                             std::size_t segment_checks, std::size_t total_checks, std::uint64_t seed, const Deadline* deadline) {
+GuidedResult guided_maneuver(const Pose2& from, const Pose2& to, double to_travel_rad, const MotionModel& model,
+                             const FootprintChecker& checker, std::size_t segment_checks, std::size_t total_checks, std::uint64_t seed,
+                             const Deadline* deadline) {
   const double res = checker.distance_field().spec().resolution_m;
   // First where the footprint can turn on the spot anywhere along the way,
   // then where it only fits across it (a narrow gap may let it through).
@@ -799,8 +816,9 @@ GuidedResult guided_maneuver(const Pose2& from, const Pose2& to, double to_trave
     for (int round = 0; round <= kRepairs; ++round) {
       std::optional<Vec2> failed_at;
       double failed_radius = 0.0;
-      result = guided_over(from, to, to_travel_rad, model, checker, room, across, segment_checks, total_checks > used ? total_checks - used : 0,
-                           seed + static_cast<std::uint64_t>(round) * 1000, deadline, blocked, failed_at, failed_radius);
+      result =
+          guided_over(from, to, to_travel_rad, model, checker, room, across, segment_checks, total_checks > used ? total_checks - used : 0,
+                      seed + static_cast<std::uint64_t>(round) * 1000, deadline, blocked, failed_at, failed_radius);
       used += result.collision_checks;
       result.collision_checks = used;
       if (result.ok || result.timed_out || !failed_at || used >= total_checks) break;

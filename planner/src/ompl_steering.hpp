@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "rowpilot/planner/sweep.hpp"
 #include "rowpilot/planner/motion_model.hpp"
+#include "rowpilot/planner/sweep.hpp"
 #include "rowpilot/planner/transition.hpp"
 
 namespace rowpilot::planner {
@@ -28,18 +28,18 @@ struct OmplSearch {
   std::uint64_t seed = 1;                // this search's own random sequence
   // Half-size margin of the sampling box around start and goal, m; the whole grid when <= 0.
   double box_margin_m = 0.0;
-  const Deadline* deadline = nullptr;    // the outer wall-clock safety limit, if any
-  bool forward_only = false;             // Dubins steering instead of Reeds-Shepp: never reverses
+  const Deadline* deadline = nullptr;  // the outer wall-clock safety limit, if any
+  bool forward_only = false;           // Dubins steering instead of Reeds-Shepp: never reverses
   OmplPlanner planner = OmplPlanner::rrt_connect;
   double radius_scale = 1.0;  // steer on this multiple of the tightest radius (>= 1)
 };
 
 struct OmplResult {
-  bool exact = false;  // an exact solution: the maneuver ends at a goal
-  std::size_t goal = 0;  // which of the goals it ends at
+  bool exact = false;      // an exact solution: the maneuver ends at a goal
+  std::size_t goal = 0;    // which of the goals it ends at
   bool timed_out = false;  // stopped by the deadline (the caller fails loudly)
   Maneuver maneuver;
-  std::string message;  // why not, when not exact
+  std::string message;               // why not, when not exact
   std::size_t collision_checks = 0;  // the work it took
 };
 

@@ -58,7 +58,8 @@ Blocker blocker_near(const maps::Field& field, Vec2 p, double reach_m = INFINITY
     const double d = maps::canopy_distance_m(r, p);
     if (d < best) best = d, b = {Kind::row, "row '" + r.id + "'"};
   }
-  if (field.octomap_path && best > reach_m) return {Kind::octomap, "the OctoMap's voxels above the ground clearance (" + *field.octomap_path + ")"};
+  if (field.octomap_path && best > reach_m)
+    return {Kind::octomap, "the OctoMap's voxels above the ground clearance (" + *field.octomap_path + ")"};
   return b;
 }
 
@@ -85,7 +86,8 @@ std::optional<Pose2> free_pose_near(const Pose2& p, double lane_heading_rad, con
   }
   std::sort(cells.begin(), cells.end());
   for (const auto& [d, i] : cells) {
-    const Vec2 c = g.centre(static_cast<int>(i % static_cast<std::size_t>(g.width)), static_cast<int>(i / static_cast<std::size_t>(g.width)));
+    const Vec2 c =
+        g.centre(static_cast<int>(i % static_cast<std::size_t>(g.width)), static_cast<int>(i / static_cast<std::size_t>(g.width)));
     for (const double h : headings) {
       if (checker.free({c.x, c.y, h})) return Pose2{c.x, c.y, h};
     }
@@ -164,8 +166,8 @@ void append_lane(Trajectory& t, const maps::Lane& lane, bool along, bool flipped
     pause(t, model.resteer_time_s(none, model.wheel_angles(onto, none).value_or(none)), &onto);
   }
   const VehicleProfile& p = model.profile();
-  const double v = std::min({lane_speed, p.mode_limits.counter_phase_mps,
-                             std::sqrt(model.limits().max_lateral_accel_mps2 / std::max(max_k, 1e-9))});
+  const double v =
+      std::min({lane_speed, p.mode_limits.counter_phase_mps, std::sqrt(model.limits().max_lateral_accel_mps2 / std::max(max_k, 1e-9))});
   const RestToRest tz{s.back(), v, p.drive.max_accel_mps2};
   const double t0 = t.samples.empty() ? 0.0 : t.samples.back().t_s;
   const double s0 = t.samples.empty() ? 0.0 : t.samples.back().s_m;
@@ -362,8 +364,9 @@ class FieldPlanner {
     topt_.max_reverse_m = policy_.reverse_limit_m();
     topt_.reverse_cost_s_per_m = policy_.reverse_cost_s_per_m;
     context_.deadline = &deadline_;
-    const double reach = std::hypot(checker_.half_length_m() + checker_.end_overhang_m(), checker_.half_width_m() + checker_.side_overhang_m()) +
-                         checker_.margin_m() + 0.05;
+    const double reach =
+        std::hypot(checker_.half_length_m() + checker_.end_overhang_m(), checker_.half_width_m() + checker_.side_overhang_m()) +
+        checker_.margin_m() + 0.05;
     context_.describe_blocker = [this, reach](Vec2 p) { return blocker_near(field_, p, reach); };
   }
 
@@ -410,7 +413,8 @@ class FieldPlanner {
       throw_infeasible("no lane can be reached from the start (" + fixed(route_from.x_m, 2) + ", " + fixed(route_from.y_m, 2) + "):" + why);
     }
     for (const Deferred& d : deferred_) plan_.skipped.push_back({d.visit.lane, d.reason});
-    if (!plan_.skipped.empty() && !o_.allow_partial) throw Error(ErrorKind::infeasible, unreachable_message(), {"PlanOptions::allow_partial"});
+    if (!plan_.skipped.empty() && !o_.allow_partial)
+      throw Error(ErrorKind::infeasible, unreachable_message(), {"PlanOptions::allow_partial"});
     if (end_) drive_to_end(at);
     for (const SkippedLaneReport& s : plan_.skipped) traj.skipped_lanes.push_back({layout_.lanes[s.lane].id, s.reason});
     plan_.start = start.value_or(route_from);
@@ -453,8 +457,8 @@ class FieldPlanner {
       const Vec2 in = centre - e;
       start = free_pose_near({e.x, e.y, direction_of(in.y, in.x)}, lane_ends(layout_.lanes.front(), true).entry.yaw_rad, checker_);
       if (!start) {
-        throw_infeasible("no free pose within 30 m of the entrance (" + fixed(e.x, 2) + ", " + fixed(e.y, 2) +
-                         "): the footprint touches " + blocker_near(field_, e).what);
+        throw_infeasible("no free pose within 30 m of the entrance (" + fixed(e.x, 2) + ", " + fixed(e.y, 2) + "): the footprint touches " +
+                         blocker_near(field_, e).what);
       }
     }
     if (start && !checker_.free(*start)) {
@@ -467,8 +471,8 @@ class FieldPlanner {
   std::string lane_label(std::size_t lane) const {
     const maps::Lane& l = layout_.lanes[lane];
     std::string rows = l.kind == maps::LaneKind::straddle ? "over row '" + l.left_row + "'"
-                       : l.kind == maps::LaneKind::edge  ? "beside row '" + (l.left_row.empty() ? l.right_row : l.left_row) + "'"
-                                                         : "between rows '" + l.right_row + "' and '" + l.left_row + "'";
+                       : l.kind == maps::LaneKind::edge   ? "beside row '" + (l.left_row.empty() ? l.right_row : l.left_row) + "'"
+                                                          : "between rows '" + l.right_row + "' and '" + l.left_row + "'";
     return l.id + " (" + rows + ")";
   }
 
@@ -543,7 +547,8 @@ class FieldPlanner {
     // an analytic candidate fits, none is).
     TransitionContext ctx = context_;
     ctx.may_search = [&] {
-      if (!reach_) reach_.emplace(*layout_.distance, 0.5 * vehicle_.geometry.footprint_width_m - 1.5 * layout_.distance->spec().resolution_m);
+      if (!reach_)
+        reach_.emplace(*layout_.distance, 0.5 * vehicle_.geometry.footprint_width_m - 1.5 * layout_.distance->spec().resolution_m);
       a.pruned = !reach_->may_connect({at.exit.x_m, at.exit.y_m}, {entry.x_m, entry.y_m});
       return !a.pruned;
     };
@@ -650,8 +655,8 @@ class FieldPlanner {
   // The turn that starts turned_cursor's retrace.
   void append_end_pivot(const Cursor& at) {
     const maps::Lane& lane = layout_.lanes[at.visit->lane];
-    append_maneuver(plan_.trajectory, lane_ends(lane, at.visit->along).exit, end_pivot(*at.visit)->maneuver, false, model_, o_.sample_spacing_m,
-                    static_cast<int>(at.visit->lane));
+    append_maneuver(plan_.trajectory, lane_ends(lane, at.visit->along).exit, end_pivot(*at.visit)->maneuver, false, model_,
+                    o_.sample_spacing_m, static_cast<int>(at.visit->lane));
   }
 
   // The detours when no transition fits: through another lane, or back
@@ -682,7 +687,8 @@ class FieldPlanner {
         // Off the route's order: enter at the end the estimate prefers from here.
         const auto cost = [&](const LaneVisit& x) {
           const Pose2 e = lane_ends(layout_.lanes[x.lane], x).entry;
-          return estimate_transition_time({at.exit, {e.x_m, e.y_m}, e.yaw_rad, !policy_.lanes_forwards(), ""}, model_, HeadlandMode::automatic);
+          return estimate_transition_time({at.exit, {e.x_m, e.y_m}, e.yaw_rad, !policy_.lanes_forwards(), ""}, model_,
+                                          HeadlandMode::automatic);
         };
         along_first = cost(v[0]) <= cost(v[1]);
       }
@@ -803,8 +809,10 @@ class FieldPlanner {
       // Forget the failed attempts at the end (their key's target lane is lanes.size()).
       std::erase_if(failed_, [this](const auto& kv) { return std::get<2>(kv.first) == layout_.lanes.size(); });
       a = by_any_way(at, std::nullopt);
-      if (a.ok) plan_.notes.push_back("back at the start facing out of the field: its own heading cannot be reached from " + at.name + " forwards");
-      else end_->yaw_rad = wrap_to_pi(end_->yaw_rad + kPi);
+      if (a.ok)
+        plan_.notes.push_back("back at the start facing out of the field: its own heading cannot be reached from " + at.name + " forwards");
+      else
+        end_->yaw_rad = wrap_to_pi(end_->yaw_rad + kPi);
     }
     if (!a.ok) {
       if (!o_.allow_partial) throw_infeasible(why);
@@ -968,10 +976,10 @@ void PlanOptions::validate() const {
   limits.validate("PlanOptions::limits");
   require_option_in("PlanOptions::sample_spacing_m", sample_spacing_m, 0.0, 5.0, true, "m");
   constexpr double kMaxBudget = 1e8;
-  require_option_in("PlanOptions::transition.ompl_collision_checks", static_cast<double>(transition.ompl_collision_checks), 1.0,
-                    kMaxBudget, false, "collision checks");
-  require_option_in("PlanOptions::ompl_retry_collision_checks", static_cast<double>(ompl_retry_collision_checks), 1.0, kMaxBudget,
+  require_option_in("PlanOptions::transition.ompl_collision_checks", static_cast<double>(transition.ompl_collision_checks), 1.0, kMaxBudget,
                     false, "collision checks");
+  require_option_in("PlanOptions::ompl_retry_collision_checks", static_cast<double>(ompl_retry_collision_checks), 1.0, kMaxBudget, false,
+                    "collision checks");
   require_option_in("PlanOptions::transit_collision_checks", static_cast<double>(transit_collision_checks), 0.0, kMaxBudget, false,
                     "collision checks", "0: no RRT*");
   require_option_in("PlanOptions::time_limit_s", time_limit_s, 0.0, 1e6, false, "s", "0: none");

@@ -33,9 +33,12 @@ Pattern pattern_named(std::string_view text, std::string_view what) {
 
 std::string to_string(const Pattern& p) {
   switch (p.kind) {
-    case PatternKind::snake: return "snake";
-    case PatternKind::skip: return "skip:" + std::to_string(p.skip);
-    case PatternKind::optimal: return "optimal";
+    case PatternKind::snake:
+      return "snake";
+    case PatternKind::skip:
+      return "skip:" + std::to_string(p.skip);
+    case PatternKind::optimal:
+      return "optimal";
   }
   return "?";
 }

@@ -40,8 +40,8 @@ namespace {
 
 // The curvature the smoother aims for and the limits it checks against.
 struct CurvatureBounds {
-  double k_max = 0.0;     // the tightest radius through the exact kinematics
-  double k_target = 0.0;  // 3 % inside it, so that the result lands within it
+  double k_max = 0.0;           // the tightest radius through the exact kinematics
+  double k_target = 0.0;        // 3 % inside it, so that the result lands within it
   double rate_max_radps = 0.0;  // the steering's
   double sensitivity = 1e-3;    // of the fastest wheel angle to curvature, rad per 1/m
 
@@ -120,7 +120,9 @@ std::vector<Part> parts_of(const std::vector<Piece>& pieces, const std::vector<b
   for (std::size_t i = 0; i < pieces.size(); ++i) {
     anchor[i] = material(i) && !to_smooth[i] && pieces[i].stops.empty() && arc_lengths(pieces[i]).back() >= kAnchorMin_m;
   }
-  const auto window_side = [&](std::size_t i, std::size_t j) { return material(j) && !anchor[j] && linkable(pieces[std::min(i, j)], pieces[std::max(i, j)]); };
+  const auto window_side = [&](std::size_t i, std::size_t j) {
+    return material(j) && !anchor[j] && linkable(pieces[std::min(i, j)], pieces[std::max(i, j)]);
+  };
   std::vector<Part> out;
   for (std::size_t i = 0; i < pieces.size(); ++i) {
     const Piece& p = pieces[i];
@@ -148,7 +150,7 @@ std::vector<Part> parts_of(const std::vector<Piece>& pieces, const std::vector<b
 }
 
 struct Window {
-  std::size_t first = 0, last = 0;  // parts [first, last)
+  std::size_t first = 0, last = 0;                // parts [first, last)
   bool from_anchor = false, into_anchor = false;  // rolls in from / out into an anchor
   Piece path;                                     // the parts joined and resampled
   std::vector<std::size_t> ends;                  // the index in `path` of each part's last pose
@@ -254,8 +256,12 @@ void resample(Window& w, const std::vector<Part>& parts, const SmootherOptions& 
 class SmoothingProblem {
  public:
   SmoothingProblem(const MotionModel& model, const FootprintChecker& checker, const SmootherOptions& o)
-      : model_(model), checker_(checker), o_(o), bounds_(model),
-        grid_(checker.distance_field().values().data(), 0, checker.distance_field().spec().height, 0, checker.distance_field().spec().width),
+      : model_(model),
+        checker_(checker),
+        o_(o),
+        bounds_(model),
+        grid_(checker.distance_field().values().data(), 0, checker.distance_field().spec().height, 0,
+              checker.distance_field().spec().width),
         field_(grid_) {}
 
   [[nodiscard]] const CurvatureBounds& bounds() const noexcept { return bounds_; }
@@ -277,23 +283,23 @@ class SmoothingProblem {
       }
     }
     for (std::size_t i = 0; i + 1 < n; ++i) {
-      problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<Spacing, 1, 2, 2>(new Spacing{w.spacing, win.ds[i]}), nullptr, pts[i].data(),
-                                pts[i + 1].data());
+      problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<Spacing, 1, 2, 2>(new Spacing{w.spacing, win.ds[i]}), nullptr,
+                                pts[i].data(), pts[i + 1].data());
     }
     for (std::size_t i = 1; i + 1 < n; ++i) {
       double* a = pts[i - 1].data();
       double* b = pts[i].data();
       double* c = pts[i + 1].data();
-      problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<CurvatureLimit, 1, 2, 2, 2>(new CurvatureLimit{w.curvature, bounds_.k_target}),
-                                nullptr, a, b, c);
+      problem_.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<CurvatureLimit, 1, 2, 2, 2>(new CurvatureLimit{w.curvature, bounds_.k_target}), nullptr, a, b, c);
       // Clearance terms only where an obstacle is near enough to matter: the
       // deviation term keeps points within a few decimetres of the plan.
       if (checker_.clearance(r.poses[i]) <= 0.5) add_clearance(a, b, c);
       if (i + 2 < n) {
         double* d = pts[i + 2].data();
         const double ds = 0.5 * (win.ds[i - 1] + win.ds[i + 1]);
-        problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<CurvatureChange, 1, 2, 2, 2, 2>(new CurvatureChange{w.smoothness}), nullptr,
-                                  a, b, c, d);
+        problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<CurvatureChange, 1, 2, 2, 2, 2>(new CurvatureChange{w.smoothness}),
+                                  nullptr, a, b, c, d);
         problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<CurvatureRate, 1, 2, 2, 2, 2>(
                                       new CurvatureRate{w.curvature_rate, 1.0 / ds, bounds_.rate_limit(win.speed[i])}),
                                   nullptr, a, b, c, d);
@@ -305,8 +311,9 @@ class SmoothingProblem {
     const double flip = r.direction == DrivingDirection::reverse ? kPi : 0.0;
     if (!win.from_anchor) {
       const double h = r.poses.front().yaw_rad + flip;
-      problem_.AddResidualBlock(new ceres::AutoDiffCostFunction<StartHeading, 1, 2, 2, 2>(new StartHeading{w.start_heading, std::cos(h), std::sin(h)}),
-                                nullptr, pts[0].data(), pts[1].data(), pts[2].data());
+      problem_.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<StartHeading, 1, 2, 2, 2>(new StartHeading{w.start_heading, std::cos(h), std::sin(h)}), nullptr,
+          pts[0].data(), pts[1].data(), pts[2].data());
     }
   }
 
@@ -341,13 +348,15 @@ class SmoothingProblem {
       arc.curvature_1pm = k[i];
       if (!model_.wheel_angles(arc, {})) return "would need a wheel beyond its angle limit";
       // The headings must agree: no interval may turn faster than the tightest radius allows.
-      if (i > 0 && std::abs(angle_diff(candidate.poses[i].yaw_rad, candidate.poses[i - 1].yaw_rad)) > bounds_.k_max * (s[i] - s[i - 1]) * 1.05 + 1e-9) {
+      if (i > 0 && std::abs(angle_diff(candidate.poses[i].yaw_rad, candidate.poses[i - 1].yaw_rad)) >
+                       bounds_.k_max * (s[i] - s[i - 1]) * 1.05 + 1e-9) {
         return "would kink (a heading step beyond the tightest turn)";
       }
       // Points stay about evenly spaced: a trajectory's samples are at most 1.5 spacings apart.
       if (i > 0 && s[i] - s[i - 1] > 1.4 * o_.spacing_m) return "would spread its points unevenly";
       const Pose2& planned = before.path.poses[i];
-      if (before.corridor[i] && std::hypot(candidate.poses[i].x_m - planned.x_m, candidate.poses[i].y_m - planned.y_m) > *before.corridor[i]) {
+      if (before.corridor[i] &&
+          std::hypot(candidate.poses[i].x_m - planned.x_m, candidate.poses[i].y_m - planned.y_m) > *before.corridor[i]) {
         return "would leave the lane corridor";
       }
     }
@@ -358,8 +367,8 @@ class SmoothingProblem {
   void add_clearance(double* a, double* b, double* c) {
     const int nc = static_cast<int>(checker_.circle_centres().size());
     auto* clear = new ceres::DynamicAutoDiffCostFunction<Clearance>(
-        new Clearance{&field_, &checker_.distance_field().spec(), &checker_.circle_centres(), o_.weights.clearance, checker_.circle_radius_m(),
-                      checker_.margin_m() + o_.target_clearance_m, std::numeric_limits<double>::quiet_NaN()});
+        new Clearance{&field_, &checker_.distance_field().spec(), &checker_.circle_centres(), o_.weights.clearance,
+                      checker_.circle_radius_m(), checker_.margin_m() + o_.target_clearance_m, std::numeric_limits<double>::quiet_NaN()});
     clear->AddParameterBlock(2);
     clear->AddParameterBlock(2);
     clear->AddParameterBlock(2);
@@ -387,7 +396,8 @@ std::string kept_note(const Piece& kept, const std::string& why) {
 // The windows' pieces as smoothed (or, refused or not smoothed, as planned
 // with their stops) and the anchors between, in order, each marked where the
 // robot rolls into it.
-std::vector<Piece> assemble_parts(const std::vector<Part>& parts, const std::vector<Window>& windows, const std::vector<std::optional<Piece>>& smoothed) {
+std::vector<Piece> assemble_parts(const std::vector<Part>& parts, const std::vector<Window>& windows,
+                                  const std::vector<std::optional<Piece>>& smoothed) {
   std::vector<Piece> out;
   std::vector<bool> rolled;  // set by a smoothed window, per output piece
   std::size_t wi = 0;
@@ -399,7 +409,8 @@ std::vector<Piece> assemble_parts(const std::vector<Part>& parts, const std::vec
         for (std::size_t j = w.first; j < w.last; ++j) {
           Piece q = parts[j].piece;
           const std::size_t to = w.ends[j - w.first];
-          q.poses.assign(path->poses.begin() + static_cast<std::ptrdiff_t>(from), path->poses.begin() + static_cast<std::ptrdiff_t>(to) + 1);
+          q.poses.assign(path->poses.begin() + static_cast<std::ptrdiff_t>(from),
+                         path->poses.begin() + static_cast<std::ptrdiff_t>(to) + 1);
           q.crab.assign(q.poses.size(), parts[j].piece.crab.front());
           q.stops.clear();
           out.push_back(std::move(q));
@@ -461,7 +472,8 @@ SmoothResult smooth(const Trajectory& planned, const MotionModel& model, const F
   }
   const std::vector<Part> parts = parts_of(pieces, to_smooth);
   std::vector<Window> windows = windows_of(parts);
-  result.runs_needing_none = static_cast<int>(std::count_if(parts.begin(), parts.end(), [](const Part& p) { return p.role == Role::anchor || p.role == Role::solo; }));
+  result.runs_needing_none = static_cast<int>(
+      std::count_if(parts.begin(), parts.end(), [](const Part& p) { return p.role == Role::anchor || p.role == Role::solo; }));
   std::vector<std::vector<std::array<double, 2>>> points(windows.size());
   std::vector<bool> optimised(windows.size(), false);
   for (std::size_t wi = 0; wi < windows.size(); ++wi) {
@@ -493,7 +505,8 @@ SmoothResult smooth(const Trajectory& planned, const MotionModel& model, const F
       continue;
     }
     Piece candidate = windows[wi].path;
-    for (std::size_t i = 0; i < candidate.poses.size(); ++i) candidate.poses[i].x_m = points[wi][i][0], candidate.poses[i].y_m = points[wi][i][1];
+    for (std::size_t i = 0; i < candidate.poses.size(); ++i)
+      candidate.poses[i].x_m = points[wi][i][0], candidate.poses[i].y_m = points[wi][i][1];
     derive_headings(candidate);
     if (const auto why = problem.refusal(candidate, windows[wi])) {
       refuse(wi, *why);

@@ -43,9 +43,8 @@ std::vector<Piece> pieces_of(const Trajectory& t) {
     const TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
     if (same_pose(a, b)) continue;  // a stop
     const bool pivot = b.mode == SteeringMode::pivot;
-    const bool extends = !out.empty() && !pivot && !out.back().pivot && out.back().mode == b.mode &&
-                         out.back().direction == b.direction && out.back().kind == b.kind && out.back().lane_id == b.lane_id &&
-                         same_pose(out.back().poses.back(), a.pose());
+    const bool extends = !out.empty() && !pivot && !out.back().pivot && out.back().mode == b.mode && out.back().direction == b.direction &&
+                         out.back().kind == b.kind && out.back().lane_id == b.lane_id && same_pose(out.back().poses.back(), a.pose());
     const bool stopped_at_a = i >= 2 && same_pose(t.samples[i - 2], a);
     if (!extends) {
       Piece p;

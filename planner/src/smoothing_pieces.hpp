@@ -26,8 +26,8 @@ struct Piece {
   DrivingDirection direction = DrivingDirection::forward;
   SegmentKind kind = SegmentKind::lane;
   int lane_id = -1;
-  std::vector<Pose2> poses;  // at least two
-  std::vector<double> crab;  // per pose (crab runs)
+  std::vector<Pose2> poses;        // at least two
+  std::vector<double> crab;        // per pose (crab runs)
   std::vector<std::size_t> stops;  // indices of poses where the planner stopped inside the piece
   bool stop_before = false;        // the plan stops at the first pose before driving the piece
   bool rolls_in = false;
@@ -103,6 +103,5 @@ void roll_where_planned(std::vector<Piece>& pieces);
 
 // All the piece's points on one line.
 [[nodiscard]] bool straight(const Piece& p);
-
 
 }  // namespace rowpilot::planner::smoothing

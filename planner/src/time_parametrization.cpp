@@ -12,7 +12,6 @@ namespace rowpilot::planner {
 namespace smoothing {
 namespace {
 
-
 // The speed profile of a drive from rest to rest under per-point speed caps
 // and the acceleration limit (a forward and a backward pass), and the times.
 struct Timing {
@@ -71,8 +70,8 @@ namespace {
 // speed) and the passes run again.
 // `s`: the drive's arc lengths; `at`: the wheel setting at each point (its
 // mode, curvature and crab angle: drive_settings).
-Timing time_run(const std::vector<double>& s, const std::vector<Primitive>& at, const std::vector<SegmentKind>& kind, const MotionModel& model,
-                double lane_speed, WheelAngles& wheels, std::vector<WheelAngles>& angles_out) {
+Timing time_run(const std::vector<double>& s, const std::vector<Primitive>& at, const std::vector<SegmentKind>& kind,
+                const MotionModel& model, double lane_speed, WheelAngles& wheels, std::vector<WheelAngles>& angles_out) {
   const std::size_t n = s.size();
   const VehicleProfile& prof = model.profile();
   std::vector<double> cap(n);
@@ -311,7 +310,8 @@ PathStats path_stats(const Trajectory& t, const MotionModel& model, const Footpr
       if (prev && i > 0) {
         const double dt = s.t_s - t.samples[i - 1].t_s;
         if (dt > 1e-9) {
-          for (std::size_t w = 0; w < 4; ++w) st.peak_steer_rate_radps[w] = std::max(st.peak_steer_rate_radps[w], std::abs((*a)[w] - (*prev)[w]) / dt);
+          for (std::size_t w = 0; w < 4; ++w)
+            st.peak_steer_rate_radps[w] = std::max(st.peak_steer_rate_radps[w], std::abs((*a)[w] - (*prev)[w]) / dt);
         }
       }
       wheels = *a;
@@ -327,8 +327,10 @@ PathStats path_stats(const Trajectory& t, const MotionModel& model, const Footpr
     std::size_t last = first;
     while (last + 1 < t.samples.size() && !same_pose(t.samples[last], t.samples[last + 1])) ++last;
     if (last > first) {
-      const std::vector<WheelAngles> a(angles.begin() + static_cast<std::ptrdiff_t>(first), angles.begin() + static_cast<std::ptrdiff_t>(last) + 1);
-      const std::vector<double> tt(times.begin() + static_cast<std::ptrdiff_t>(first), times.begin() + static_cast<std::ptrdiff_t>(last) + 1);
+      const std::vector<WheelAngles> a(angles.begin() + static_cast<std::ptrdiff_t>(first),
+                                       angles.begin() + static_cast<std::ptrdiff_t>(last) + 1);
+      const std::vector<double> tt(times.begin() + static_cast<std::ptrdiff_t>(first),
+                                   times.begin() + static_cast<std::ptrdiff_t>(last) + 1);
       for (const double acc : steering_accels(a, tt)) st.peak_steer_accel_radps2 = std::max(st.peak_steer_accel_radps2, acc);
     }
     first = last + 1;

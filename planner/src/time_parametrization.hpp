@@ -23,5 +23,4 @@ namespace rowpilot::planner::smoothing {
 // The pieces as the plan drives them: cut at its stops, rolling through the joints it does not stop at.
 [[nodiscard]] std::vector<Piece> as_planned(const std::vector<Piece>& pieces);
 
-
 }  // namespace rowpilot::planner::smoothing

@@ -10,17 +10,22 @@ namespace rowpilot::planner {
 
 std::string_view to_string(SegmentKind kind) noexcept {
   switch (kind) {
-    case SegmentKind::lane: return "lane";
-    case SegmentKind::transition: return "transition";
-    case SegmentKind::transit: return "transit";
+    case SegmentKind::lane:
+      return "lane";
+    case SegmentKind::transition:
+      return "transition";
+    case SegmentKind::transit:
+      return "transit";
   }
   return "?";
 }
 
 std::string_view to_string(DrivingDirection direction) noexcept {
   switch (direction) {
-    case DrivingDirection::forward: return "forward";
-    case DrivingDirection::reverse: return "reverse";
+    case DrivingDirection::forward:
+      return "forward";
+    case DrivingDirection::reverse:
+      return "reverse";
   }
   return "?";
 }
@@ -56,10 +61,14 @@ void validate(const Trajectory& t) {
     const auto fail = [&](const char* field, double value, const char* why) {
       throw_bad_input("sample " + std::to_string(i) + ": " + field + " = " + fixed(value, 6) + " " + why);
     };
-    const std::pair<const char*, double> values[] = {{"t", s.t_s},           {"s", s.s_m},
-                                                     {"x", s.x_m},           {"y", s.y_m},
-                                                     {"heading", s.heading_rad}, {"curvature", s.curvature_1pm},
-                                                     {"crab", s.crab_rad},   {"speed", s.speed_mps},
+    const std::pair<const char*, double> values[] = {{"t", s.t_s},
+                                                     {"s", s.s_m},
+                                                     {"x", s.x_m},
+                                                     {"y", s.y_m},
+                                                     {"heading", s.heading_rad},
+                                                     {"curvature", s.curvature_1pm},
+                                                     {"crab", s.crab_rad},
+                                                     {"speed", s.speed_mps},
                                                      {"yaw_rate", s.yaw_rate_radps}};
     for (const auto& [name, v] : values) {
       if (!std::isfinite(v)) fail(name, v, "is not finite");

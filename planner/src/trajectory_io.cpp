@@ -15,8 +15,9 @@ using nlohmann::json;
 constexpr const char* kFormat = "rowpilot-trajectory";
 constexpr int kVersion = 1;
 // Column order of "samples" rows and of the CSV.
-constexpr const char* kColumns[] = {"t_s",   "s_m",       "x_m",       "y_m",       "heading_rad", "curvature_1pm", "crab_rad",
-                                    "speed_mps", "yaw_rate_radps", "direction", "mode", "kind", "lane"};
+constexpr const char* kColumns[] = {
+    "t_s",       "s_m",  "x_m",  "y_m", "heading_rad", "curvature_1pm", "crab_rad", "speed_mps", "yaw_rate_radps",
+    "direction", "mode", "kind", "lane"};
 constexpr std::size_t kNumeric = 9;
 
 std::optional<SegmentKind> parse_kind(std::string_view s) {
@@ -32,7 +33,7 @@ std::optional<DrivingDirection> parse_direction(std::string_view s) {
 }
 
 double* numeric_field(TrajectorySample& s, std::size_t i) {
-  double* const fields[kNumeric] = {&s.t_s,          &s.s_m,      &s.x_m,       &s.y_m,          &s.heading_rad,
+  double* const fields[kNumeric] = {&s.t_s,           &s.s_m,      &s.x_m,       &s.y_m,           &s.heading_rad,
                                     &s.curvature_1pm, &s.crab_rad, &s.speed_mps, &s.yaw_rate_radps};
   return fields[i];
 }
@@ -80,7 +81,8 @@ Trajectory trajectory_from_json(const std::string& text, const std::string& sour
   } catch (const json::exception& e) {
     throw fail(std::string("not valid JSON (") + e.what() + ")");
   }
-  if (!j.is_object() || j.value("format", "") != kFormat) throw fail("not a rowpilot trajectory (\"format\" is not \"" + std::string(kFormat) + "\")");
+  if (!j.is_object() || j.value("format", "") != kFormat)
+    throw fail("not a rowpilot trajectory (\"format\" is not \"" + std::string(kFormat) + "\")");
   if (!j.contains("version") || !j["version"].is_number_integer() || j["version"].get<int>() != kVersion) {
     throw fail("unsupported trajectory version (this rowpilot reads version " + std::to_string(kVersion) + ")");
   }
@@ -100,7 +102,8 @@ Trajectory trajectory_from_json(const std::string& text, const std::string& sour
     for (std::size_t r = 0; r < rows.size(); ++r) {
       const json& row = rows[r];
       const std::string where = "sample " + std::to_string(r) + ": ";
-      if (!row.is_array() || row.size() != std::size(kColumns)) throw fail(where + "must be an array of " + std::to_string(std::size(kColumns)) + " values");
+      if (!row.is_array() || row.size() != std::size(kColumns))
+        throw fail(where + "must be an array of " + std::to_string(std::size(kColumns)) + " values");
       TrajectorySample s;
       for (std::size_t i = 0; i < kNumeric; ++i) {
         if (!row[i].is_number()) throw fail(where + kColumns[i] + " is not a number");
@@ -159,8 +162,8 @@ std::string trajectory_to_csv(const Trajectory& t) {
   for (const TrajectorySample& s0 : t.samples) {
     TrajectorySample s = s0;
     for (std::size_t i = 0; i < kNumeric; ++i) out += fixed(*numeric_field(s, i), i == 0 ? 3 : 6) + ",";
-    out += std::string(to_string(s.direction)) + "," + std::string(to_string(s.mode)) + "," +
-           std::string(to_string(s.kind)) + "," + std::to_string(s.lane_id) + "\n";
+    out += std::string(to_string(s.direction)) + "," + std::string(to_string(s.mode)) + "," + std::string(to_string(s.kind)) + "," +
+           std::to_string(s.lane_id) + "\n";
   }
   return out;
 }

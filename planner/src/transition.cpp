@@ -14,12 +14,18 @@ namespace rowpilot::planner {
 
 std::string_view to_string(TransitionFamily f) noexcept {
   switch (f) {
-    case TransitionFamily::uturn: return "uturn";
-    case TransitionFamily::fishtail: return "fishtail";
-    case TransitionFamily::crab: return "crab";
-    case TransitionFamily::pivot: return "pivot";
-    case TransitionFamily::ompl: return "ompl";
-    case TransitionFamily::guided: return "guided";
+    case TransitionFamily::uturn:
+      return "uturn";
+    case TransitionFamily::fishtail:
+      return "fishtail";
+    case TransitionFamily::crab:
+      return "crab";
+    case TransitionFamily::pivot:
+      return "pivot";
+    case TransitionFamily::ompl:
+      return "ompl";
+    case TransitionFamily::guided:
+      return "guided";
   }
   return "?";
 }
@@ -34,16 +40,21 @@ std::optional<HeadlandMode> parse_headland_mode(std::string_view name) noexcept 
 
 HeadlandMode headland_mode_named(std::string_view name, std::string_view what) {
   if (const auto m = parse_headland_mode(name)) return *m;
-  throw_not_one_of(what, name, {to_string(HeadlandMode::automatic), to_string(HeadlandMode::uturn), to_string(HeadlandMode::crab),
-                                to_string(HeadlandMode::pivot)});
+  throw_not_one_of(
+      what, name,
+      {to_string(HeadlandMode::automatic), to_string(HeadlandMode::uturn), to_string(HeadlandMode::crab), to_string(HeadlandMode::pivot)});
 }
 
 std::string_view to_string(HeadlandMode m) noexcept {
   switch (m) {
-    case HeadlandMode::automatic: return "auto";
-    case HeadlandMode::uturn: return "uturn";
-    case HeadlandMode::crab: return "crab";
-    case HeadlandMode::pivot: return "pivot";
+    case HeadlandMode::automatic:
+      return "auto";
+    case HeadlandMode::uturn:
+      return "uturn";
+    case HeadlandMode::crab:
+      return "crab";
+    case HeadlandMode::pivot:
+      return "pivot";
   }
   return "?";
 }
@@ -52,11 +63,15 @@ namespace {
 
 bool allowed(TransitionFamily f, HeadlandMode m) {
   switch (m) {
-    case HeadlandMode::automatic: return true;
+    case HeadlandMode::automatic:
+      return true;
     case HeadlandMode::uturn:
-      return f == TransitionFamily::uturn || f == TransitionFamily::fishtail || f == TransitionFamily::ompl || f == TransitionFamily::guided;
-    case HeadlandMode::crab: return f == TransitionFamily::crab;
-    case HeadlandMode::pivot: return f == TransitionFamily::pivot;
+      return f == TransitionFamily::uturn || f == TransitionFamily::fishtail || f == TransitionFamily::ompl ||
+             f == TransitionFamily::guided;
+    case HeadlandMode::crab:
+      return f == TransitionFamily::crab;
+    case HeadlandMode::pivot:
+      return f == TransitionFamily::pivot;
   }
   return false;
 }
@@ -219,11 +234,13 @@ void dodge_drafts(const TransitionRequest& r, const MotionModel& model, std::vec
           if (past < 0.0) continue;
           push_nonzero(m, crab(std::hypot(leg1_lon, out_lat), wrap_to_pi(direction_of(out_lat, leg1_lon)), DrivingDirection::forward));
           push_nonzero(m, straight(past, DrivingDirection::forward));
-          push_nonzero(m, crab(std::hypot(leg2_lon, lat - out_lat), wrap_to_pi(direction_of(lat - out_lat, leg2_lon)), DrivingDirection::forward));
+          push_nonzero(
+              m, crab(std::hypot(leg2_lon, lat - out_lat), wrap_to_pi(direction_of(lat - out_lat, leg2_lon)), DrivingDirection::forward));
         }
-        out.push_back({TransitionFamily::crab,
-                       "dodge " + fixed(width, 1) + " m to the " + (side > 0 ? "left" : "right") + (rolled ? ", rolled" : "") + ", enter forwards", m,
-                       false});
+        out.push_back(
+            {TransitionFamily::crab,
+             "dodge " + fixed(width, 1) + " m to the " + (side > 0 ? "left" : "right") + (rolled ? ", rolled" : "") + ", enter forwards", m,
+             false});
       }
     }
   }
@@ -241,8 +258,8 @@ void crab_drafts(const TransitionRequest& r, const MotionModel& model, double ma
   const Vec2 fwd = dir(h), left = dir(h + kPi / 2);
   const auto frame = [&](Vec2 v) { return Vec2{v.dot(fwd), v.dot(left)}; };
   for (const auto& e : runouts(r, model, margin)) {
-    const Vec2 a = xy(r.from) + fwd * e.first;     // out of the exit lane
-    const Vec2 b = r.to_point + fwd * e.second;    // out of the entry lane (its outward direction is the exit heading)
+    const Vec2 a = xy(r.from) + fwd * e.first;   // out of the exit lane
+    const Vec2 b = r.to_point + fwd * e.second;  // out of the entry lane (its outward direction is the exit heading)
     const Vec2 ab = frame(b - a);
     const double reach = 0.5 * std::abs(ab.y) / std::tan(cmax);
     // Straight legs from straight wheels re-steered at rest: the V's apex
@@ -330,7 +347,8 @@ void curve_drafts(const TransitionRequest& r, const MotionModel& model, double m
         return m;
       };
       // Reversed entry arrives with the robot's back first: a forward-only curve cannot end reversing.
-      if (!reversed) out.push_back({TransitionFamily::uturn, "Dubins" + wider + ", " + label, wrap(dubins_maneuver(from, goal, radius)), false});
+      if (!reversed)
+        out.push_back({TransitionFamily::uturn, "Dubins" + wider + ", " + label, wrap(dubins_maneuver(from, goal, radius)), false});
       Maneuver rs = reeds_shepp_maneuver(from, goal, radius);
       const bool reverses = std::any_of(rs.primitives.begin(), rs.primitives.end(),
                                         [](const Primitive& p) { return p.direction == DrivingDirection::reverse; });
@@ -371,16 +389,16 @@ Candidate evaluate(const TransitionRequest& r, Draft&& draft, const MotionModel&
     const double reverse_m = longest_reverse_m(c.maneuver);
     if (reverse_m > *o.max_reverse_m + 1e-9) {
       c.breaks_reverse_policy = true;
-      c.why_not = *o.max_reverse_m > 0.0 ? "reverses " + fixed(reverse_m, 2) + " m in one go; the reverse policy allows " + fixed(*o.max_reverse_m, 2) + " m"
-                                          : "reverses " + fixed(reverse_m, 2) + " m; the reverse policy allows none";
+      c.why_not = *o.max_reverse_m > 0.0
+                      ? "reverses " + fixed(reverse_m, 2) + " m in one go; the reverse policy allows " + fixed(*o.max_reverse_m, 2) + " m"
+                      : "reverses " + fixed(reverse_m, 2) + " m; the reverse policy allows none";
       return c;
     }
   }
   if (checker != nullptr) {
     const Sweep s = sweep(*checker, r.from, c.maneuver);
     if (!s.free) {
-      c.why_not = "collides at (" + fixed(s.worst.x_m, 2) + ", " + fixed(s.worst.y_m, 2) + ") by " +
-                  fixed(-s.min_clearance_m, 2) + " m";
+      c.why_not = "collides at (" + fixed(s.worst.x_m, 2) + ", " + fixed(s.worst.y_m, 2) + ") by " + fixed(-s.min_clearance_m, 2) + " m";
       if (ctx.describe_blocker) {
         c.blocker = ctx.describe_blocker({s.worst.x_m, s.worst.y_m});
         c.why_not += " with " + c.blocker->what;
@@ -595,7 +613,8 @@ SearchOutcome search_with(TransitionPlan& plan, const TransitionRequest& r, cons
     const OmplResult found = plan_with_ompl(r.from, goals, model, checker, search);
     const bool reversed = found.exact && found.goal == 1;
     Draft d{TransitionFamily::ompl,
-            name + (forward_only ? " forwards only, " : ", ") + (found.exact ? (reversed ? "enter reversed" : "enter forwards") : "either entry"),
+            name + (forward_only ? " forwards only, " : ", ") +
+                (found.exact ? (reversed ? "enter reversed" : "enter forwards") : "either entry"),
             found.maneuver, reversed};
     if (!add_searched(plan, r, std::move(d), found.exact, found.message, found.collision_checks, found.timed_out, model, checker, o, ctx)) {
       return {std::nullopt, true};
@@ -641,7 +660,8 @@ bool search_guided(TransitionPlan& plan, const TransitionRequest& r, const Motio
     const GuidedResult g = guided_maneuver(r.from, goal, r.to_heading_rad, model, checker, std::min<std::size_t>(20000, budget), budget,
                                            o.seed * 4 + (reversed ? 3 : 2), ctx.deadline);
     Draft d{TransitionFamily::guided,
-            "along the grid's shortest path, " + std::to_string(g.waypoints) + " waypoints, " + (reversed ? "enter reversed" : "enter forwards"),
+            "along the grid's shortest path, " + std::to_string(g.waypoints) + " waypoints, " +
+                (reversed ? "enter reversed" : "enter forwards"),
             g.maneuver, reversed};
     if (!add_searched(plan, r, std::move(d), g.ok, g.message, g.collision_checks, g.timed_out, model, checker, o, ctx)) return false;
     if (plan.candidates.back().feasible) return true;
@@ -683,8 +703,9 @@ TransitionPlan plan_transition(const TransitionRequest& r, const MotionModel& mo
   if (plan.candidates.empty()) {
     plan.reason = "no family is allowed by the headland mode " + std::string(to_string(o.mode)) + " for this pair of lanes";
     if (o.mode == HeadlandMode::crab && !r.allow_reverse_entry) {
-      plan.reason += " (a crab shift between lanes driven in opposite directions enters the next one in reverse, which the reverse "
-                     "policy does not allow: --reverse anywhere)";
+      plan.reason +=
+          " (a crab shift between lanes driven in opposite directions enters the next one in reverse, which the reverse "
+          "policy does not allow: --reverse anywhere)";
     }
     return plan;
   }
@@ -702,9 +723,10 @@ TransitionPlan plan_transition(const TransitionRequest& r, const MotionModel& mo
     if (c.family == best.family) continue;
     if (c.feasible) {
       const double ahead = c.time_s - best.time_s;
-      plan.reason += ", " + (ahead >= 0.0 ? fixed(ahead, 2) + " s ahead of " + std::string(to_string(c.family))
-                                          : fixed(-ahead, 2) + " s behind " + std::string(to_string(c.family)) + ", which reverses " +
-                                                fixed(c.reverse_m, 1) + " m") +
+      plan.reason += ", " +
+                     (ahead >= 0.0 ? fixed(ahead, 2) + " s ahead of " + std::string(to_string(c.family))
+                                   : fixed(-ahead, 2) + " s behind " + std::string(to_string(c.family)) + ", which reverses " +
+                                         fixed(c.reverse_m, 1) + " m") +
                      "; needs " + fixed(best.depth_m, 2) + " m of headland against " + fixed(c.depth_m, 2) + " m";
     } else {
       plan.reason += "; " + std::string(to_string(c.family)) + " " + c.why_not;

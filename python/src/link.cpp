@@ -85,10 +85,12 @@ class Fields {
 };
 
 Frame frame_of(const py::dict& d) {
-  if (!d.contains("type")) throw Error(ErrorKind::bad_input, "frame: no 'type' (setpoint, telemetry, heartbeat, stop, config, ack, nack or error)");
+  if (!d.contains("type"))
+    throw Error(ErrorKind::bad_input, "frame: no 'type' (setpoint, telemetry, heartbeat, stop, config, ack, nack or error)");
   const std::string name = py::str(d["type"]);
   const auto type = type_of(name);
-  if (!type) throw Error(ErrorKind::bad_input, "frame: type '" + name + "' is not setpoint, telemetry, heartbeat, stop, config, ack, nack or error");
+  if (!type)
+    throw Error(ErrorKind::bad_input, "frame: type '" + name + "' is not setpoint, telemetry, heartbeat, stop, config, ack, nack or error");
   Fields f(d, name);
   const auto seq = static_cast<std::uint16_t>(d.contains("seq") ? integer_of(d["seq"], name + ": seq", 0, 65535) : 0);
   Frame out;
@@ -114,8 +116,12 @@ Frame frame_of(const py::dict& d) {
       out = to_frame(m, seq);
       break;
     }
-    case FrameType::heartbeat: out = to_frame(Heartbeat{f.get<std::uint32_t>("time_ms")}, seq); break;
-    case FrameType::stop: out = to_frame(Stop{static_cast<StopReason>(f.get<std::uint8_t>("reason"))}, seq); break;
+    case FrameType::heartbeat:
+      out = to_frame(Heartbeat{f.get<std::uint32_t>("time_ms")}, seq);
+      break;
+    case FrameType::stop:
+      out = to_frame(Stop{static_cast<StopReason>(f.get<std::uint8_t>("reason"))}, seq);
+      break;
     case FrameType::config: {
       Config m;
       m.kp_q16 = f.get<std::uint16_t>("kp");
@@ -169,7 +175,8 @@ std::optional<py::dict> dict_of(const Frame& f) {
     case FrameType::setpoint: {
       Setpoint m;
       if (!parse(f, m)) return std::nullopt;
-      d["mode"] = static_cast<int>(m.mode), d["angle"] = list4(m.angle_steps), d["speed"] = list4(m.speed_counts_x16), d["valid_ms"] = m.valid_ms;
+      d["mode"] = static_cast<int>(m.mode), d["angle"] = list4(m.angle_steps), d["speed"] = list4(m.speed_counts_x16),
+      d["valid_ms"] = m.valid_ms;
       break;
     }
     case FrameType::telemetry: {
@@ -232,13 +239,20 @@ py::bytes encode_frame(const py::object& frame) {
 
 constexpr const char* status_name(DecodeStatus s) {
   switch (s) {
-    case DecodeStatus::oversized: return "oversized";
-    case DecodeStatus::bad_cobs: return "bad_cobs";
-    case DecodeStatus::bad_length: return "bad_length";
-    case DecodeStatus::bad_version: return "bad_version";
-    case DecodeStatus::unknown_type: return "unknown_type";
-    case DecodeStatus::bad_crc: return "bad_crc";
-    default: return "";
+    case DecodeStatus::oversized:
+      return "oversized";
+    case DecodeStatus::bad_cobs:
+      return "bad_cobs";
+    case DecodeStatus::bad_length:
+      return "bad_length";
+    case DecodeStatus::bad_version:
+      return "bad_version";
+    case DecodeStatus::unknown_type:
+      return "unknown_type";
+    case DecodeStatus::bad_crc:
+      return "bad_crc";
+    default:
+      return "";
   }
 }
 
@@ -263,8 +277,10 @@ struct PyDecoder {
     for (const char c : bytes) {
       const DecodeStatus s = decoder.feed(static_cast<std::uint8_t>(c));
       if (s == DecodeStatus::frame) {
-        if (auto d = dict_of(decoder.frame())) out.append(*d);
-        else ++errors["bad_payload"];
+        if (auto d = dict_of(decoder.frame()))
+          out.append(*d);
+        else
+          ++errors["bad_payload"];
       } else if (s != DecodeStatus::incomplete && s != DecodeStatus::empty) {
         ++errors[status_name(s)];
       }
@@ -283,7 +299,8 @@ py::dict setpoint(const VehicleProfile& v, const py::object& mode_value, const p
                   const py::object& valid_ms_value, const py::object& seq_value) {
   const std::string mode_name = value_of<std::string>(mode_value, "setpoint: mode");
   const auto mode = parse_steering_mode(mode_name);
-  if (!mode) throw Error(ErrorKind::bad_input, "setpoint: mode: '" + mode_name + "' is not counter-phase, crab, general, pivot, ackermann or twist");
+  if (!mode)
+    throw Error(ErrorKind::bad_input, "setpoint: mode: '" + mode_name + "' is not counter-phase, crab, general, pivot, ackermann or twist");
   const auto valid_ms = integer_of(valid_ms_value, "setpoint: valid_ms", 0, 65535);
   const auto seq = integer_of(seq_value, "setpoint: seq", 0, 65535);
   const auto a = four(value_of<std::vector<double>>(angles, "setpoint: angles_rad"), "setpoint: angles_rad");
@@ -302,9 +319,12 @@ py::tuple wheels(const VehicleProfile& v, const py::object& frame) {
   WheelStates w{};
   Setpoint sp;
   Telemetry t;
-  if (parse(f, sp)) w = link::wheels_of(sp, link::wire_units(v));
-  else if (parse(f, t)) w = link::wheels_of(t, link::wire_units(v));
-  else throw Error(ErrorKind::bad_input, "wheels: a setpoint or telemetry frame is needed, not " + type_name(f.type));
+  if (parse(f, sp))
+    w = link::wheels_of(sp, link::wire_units(v));
+  else if (parse(f, t))
+    w = link::wheels_of(t, link::wire_units(v));
+  else
+    throw Error(ErrorKind::bad_input, "wheels: a setpoint or telemetry frame is needed, not " + type_name(f.type));
   py::list angles, speeds;
   for (const WheelState& x : w) angles.append(x.angle_rad), speeds.append(x.speed_mps);
   return py::make_tuple(angles, speeds);
@@ -315,7 +335,8 @@ firmware::EmulatorOptions emulator_options(const py::object& watchdog_ms, const 
   firmware::EmulatorOptions o;
   o.watchdog_ms = static_cast<std::uint16_t>(integer_of(watchdog_ms, "emulator: watchdog_ms", kMinWatchdogMs, kMaxWatchdogMs));
   o.telemetry_hz = value_of<double>(telemetry_hz, "emulator: telemetry_hz");
-  if (!(o.telemetry_hz > 0.0 && o.telemetry_hz <= 1000.0)) throw Error(ErrorKind::bad_input, "emulator: telemetry_hz must be in (0, 1000] Hz");
+  if (!(o.telemetry_hz > 0.0 && o.telemetry_hz <= 1000.0))
+    throw Error(ErrorKind::bad_input, "emulator: telemetry_hz must be in (0, 1000] Hz");
   if (!home.is_none()) {
     const auto steps = value_of<std::vector<py::object>>(home, "emulator: home_switch_steps");
     if (steps.size() != 4) throw Error(ErrorKind::bad_input, "emulator: home_switch_steps must be 4 step counts (fl, fr, rl, rr)");
@@ -418,7 +439,8 @@ void bind_link(py::module_& m) {
   py::class_<PyDecoder>(p, "Decoder", "Byte-at-a-time receiver: feed() what the line delivers, get the frames it completed")
       .def(py::init<>())
       .def("feed", &PyDecoder::feed, py::arg("data"))
-      .def_readonly("errors", &PyDecoder::errors, "Frames dropped, by reason (bad_crc, bad_cobs, bad_length, ...; bad_payload: a field out of its range)");
+      .def_readonly("errors", &PyDecoder::errors,
+                    "Frames dropped, by reason (bad_crc, bad_cobs, bad_length, ...; bad_payload: a field out of its range)");
   p.def("setpoint", &setpoint, py::arg("vehicle"), py::arg("mode"), py::arg("angles_rad"), py::arg("speeds_mps"), py::arg("valid_ms") = 0,
         py::arg("seq") = 0, "A SETPOINT frame dict from SI wheel angles and rim speeds, in the vehicle's firmware units");
   p.def(
@@ -449,7 +471,8 @@ void bind_link(py::module_& m) {
             e.core.receive(reinterpret_cast<const std::uint8_t*>(b.data()), b.size(), t);
           },
           py::arg("data"), py::arg("now_ms"))
-      .def("advance", [](SimEmulator& e, const py::object& now_ms) { e.core.advance(e.clock_to(now_ms)); }, py::arg("now_ms"))
+      .def(
+          "advance", [](SimEmulator& e, const py::object& now_ms) { e.core.advance(e.clock_to(now_ms)); }, py::arg("now_ms"))
       .def("take_output",
            [](SimEmulator& e) {
              const std::vector<std::uint8_t> out = e.core.take_output();
@@ -473,7 +496,8 @@ void bind_link(py::module_& m) {
       .def_property_readonly("frames_received", &PtyEmulator::frames_received)
       .def_property_readonly("decode_errors", &PtyEmulator::decode_errors)
       .def("stop", &PtyEmulator::stop)
-      .def("__enter__", [](PtyEmulator& e) -> PtyEmulator& { return e; }, py::return_value_policy::reference)
+      .def(
+          "__enter__", [](PtyEmulator& e) -> PtyEmulator& { return e; }, py::return_value_policy::reference)
       .def("__exit__", [](PtyEmulator& e, const py::args&) { e.stop(); });
   m.def(
       "emulate",
@@ -486,5 +510,6 @@ void bind_link(py::module_& m) {
       },
       py::arg("vehicle"), py::arg("watchdog_ms") = 200, py::arg("telemetry_hz") = 50.0, py::arg("home_switch_steps") = py::none(),
       py::arg("estop_at_s") = py::none(), py::arg("link") = "",
-      "Serves the emulated firmware on a new pseudo-terminal from a background thread; .path is its device, stop() (or a with block) ends it");
+      "Serves the emulated firmware on a new pseudo-terminal from a background thread; .path is its device, stop() (or a with block) ends "
+      "it");
 }

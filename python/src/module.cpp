@@ -91,7 +91,8 @@ py::tuple fk(const VehicleProfile& v, const py::object& angles_in, const py::obj
 
 // rowpilot.paper_eds: the paper's eq. (1)-(4) for one command, or None where eq. (1) is undefined.
 py::object paper(const VehicleProfile& v, const py::object& speed, const py::object& front, const py::object& rear) {
-  const double speed_mps = value_of<double>(speed, "paper_eds: speed_mps"), delta_front_rad = value_of<double>(front, "paper_eds: delta_front_rad"),
+  const double speed_mps = value_of<double>(speed, "paper_eds: speed_mps"),
+               delta_front_rad = value_of<double>(front, "paper_eds: delta_front_rad"),
                delta_rear_rad = value_of<double>(rear, "paper_eds: delta_rear_rad");
   if (!std::isfinite(speed_mps) || !std::isfinite(delta_front_rad) || !std::isfinite(delta_rear_rad)) {
     throw Error(ErrorKind::bad_input, "paper_eds: the speed and both angles must be finite");
@@ -135,15 +136,17 @@ PYBIND11_MODULE(_rowpilot, m) {
   });
 
   py::class_<VehicleProfile>(m, "Vehicle", "A vehicle profile (docs/vehicle-profile.md)")
-      .def_static("load", [](const py::object& path) { return load_vehicle_profile(path_of(path, "Vehicle.load: path")); }, py::arg("path"),
-                  "Loads and validates a vehicle profile YAML file; BadInput naming the file and field otherwise")
+      .def_static(
+          "load", [](const py::object& path) { return load_vehicle_profile(path_of(path, "Vehicle.load: path")); }, py::arg("path"),
+          "Loads and validates a vehicle profile YAML file; BadInput naming the file and field otherwise")
       .def_static(
           "from_yaml",
           [](const py::object& text, const py::object& source) {
-            return parse_vehicle_profile(value_of<std::string>(text, "Vehicle.from_yaml: text"), value_of<std::string>(source, "Vehicle.from_yaml: source"));
+            return parse_vehicle_profile(value_of<std::string>(text, "Vehicle.from_yaml: text"),
+                                         value_of<std::string>(source, "Vehicle.from_yaml: source"));
           },
           py::arg("text"), py::arg("source") = "<string>",
-                  "A vehicle profile from YAML text; BadInput naming `source` and the field otherwise")
+          "A vehicle profile from YAML text; BadInput naming `source` and the field otherwise")
       .def_property_readonly("name", [](const VehicleProfile& v) { return v.name; })
       .def_property_readonly("wheelbase_m", [](const VehicleProfile& v) { return v.geometry.wheelbase_m; })
       .def_property_readonly("track_m", [](const VehicleProfile& v) { return v.geometry.track_m; })

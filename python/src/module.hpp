@@ -81,7 +81,8 @@ inline double number_in(const pybind11::handle& value, const std::string& what, 
       std::snprintf(b, sizeof b, "%g", x);
       return std::string(b);
     };
-    throw rowpilot::Error(rowpilot::ErrorKind::bad_input, what + " must be in [" + g(lo) + ", " + g(hi) + "]" + (unit.empty() ? "" : " " + unit));
+    throw rowpilot::Error(rowpilot::ErrorKind::bad_input,
+                          what + " must be in [" + g(lo) + ", " + g(hi) + "]" + (unit.empty() ? "" : " " + unit));
   }
   return v;
 }

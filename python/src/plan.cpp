@@ -167,9 +167,9 @@ py::dict collection(const PyField& f, const std::string& frame) {
 OptionSpelling keywords_of(std::string call) {
   return [call = std::move(call)](std::string_view key) {
     static const std::map<std::string_view, std::string_view> renamed = {
-        {"max_lateral_accel_mps2", "lateral_accel_mps2"},     {"sample_spacing_m", "spacing_m"},
-        {"ompl_collision_checks", "ompl_budget"},             {"ompl_retry_collision_checks", "ompl_retry_budget"},
-        {"transit_collision_checks", "transit_budget"},       {"allow_partial", "allow_partial=True"},
+        {"max_lateral_accel_mps2", "lateral_accel_mps2"}, {"sample_spacing_m", "spacing_m"},
+        {"ompl_collision_checks", "ompl_budget"},         {"ompl_retry_collision_checks", "ompl_retry_budget"},
+        {"transit_collision_checks", "transit_budget"},   {"allow_partial", "allow_partial=True"},
     };
     const std::string_view member = option_member(key);
     const auto it = renamed.find(member);
@@ -279,14 +279,16 @@ PyPlanJob plan_job(const VehicleProfile& vehicle, const py::kwargs& kw) {
     } else if (name == "smooth") {
       if (!flag_of(value, key)) out.job.smooth.reset();
     } else if (name == "progress") {
-      if (!value.is_none() && !PyCallable_Check(value.ptr())) throw Error(ErrorKind::bad_input, key + " must be callable(done, total) or None");
+      if (!value.is_none() && !PyCallable_Check(value.ptr()))
+        throw Error(ErrorKind::bad_input, key + " must be callable(done, total) or None");
       out.progress = py::reinterpret_borrow<py::object>(value);
     } else {
       throw Error(ErrorKind::bad_input, "plan: unknown option '" + name + "'");
     }
   }
   // The reverse policy: the profile's, with reverse and max_reverse_m over it, as the CLI merges them.
-  o.driving = with_reverse_options(vehicle.driving, reverse, max_reverse_m, {"plan: reverse", "plan: max_reverse_m", "reverse='transitions'"});
+  o.driving =
+      with_reverse_options(vehicle.driving, reverse, max_reverse_m, {"plan: reverse", "plan: max_reverse_m", "reverse='transitions'"});
   naming_keywords("plan", [&] { o.validate(); });  // before any planning
   return out;
 }
@@ -447,7 +449,8 @@ py::dict columns(const planner::Trajectory& t) {
   py::list directions, modes, kinds;
   for (auto d : {planner::DrivingDirection::forward, planner::DrivingDirection::reverse}) directions.append(std::string(to_string(d)));
   for (int m = 0; m <= static_cast<int>(SteeringMode::twist); ++m) modes.append(std::string(to_string(static_cast<SteeringMode>(m))));
-  for (auto k : {planner::SegmentKind::lane, planner::SegmentKind::transition, planner::SegmentKind::transit}) kinds.append(std::string(to_string(k)));
+  for (auto k : {planner::SegmentKind::lane, planner::SegmentKind::transition, planner::SegmentKind::transit})
+    kinds.append(std::string(to_string(k)));
   py::dict out;
   out["values"] = values;
   out["lane"] = lane;
@@ -516,11 +519,16 @@ void bind_plans(py::module_& m) {
                                for (const maps::Row& r : f.prepared.field.rows) ids.push_back(r.id);
                                return ids;
                              })
-      .def("_rows", [](const PyField& f, const std::string& frame) { return rows_of(f.prepared.field, Positions(f.prepared.field, frame)); })
-      .def("_lanes", [](const PyField& f, const std::string& frame) { return lanes_of(f.prepared.layout, Positions(f.prepared.field, frame)); })
-      .def("_headland", [](const PyField& f, const std::string& frame) { return headland_of(f.prepared.layout, Positions(f.prepared.field, frame)); })
-      .def("_obstacles", [](const PyField& f, const std::string& frame) { return obstacles_of(f.prepared.field, Positions(f.prepared.field, frame)); })
-      .def("_boundary", [](const PyField& f, const std::string& frame) { return boundary_of(f.prepared.field, Positions(f.prepared.field, frame)); })
+      .def("_rows",
+           [](const PyField& f, const std::string& frame) { return rows_of(f.prepared.field, Positions(f.prepared.field, frame)); })
+      .def("_lanes",
+           [](const PyField& f, const std::string& frame) { return lanes_of(f.prepared.layout, Positions(f.prepared.field, frame)); })
+      .def("_headland",
+           [](const PyField& f, const std::string& frame) { return headland_of(f.prepared.layout, Positions(f.prepared.field, frame)); })
+      .def("_obstacles",
+           [](const PyField& f, const std::string& frame) { return obstacles_of(f.prepared.field, Positions(f.prepared.field, frame)); })
+      .def("_boundary",
+           [](const PyField& f, const std::string& frame) { return boundary_of(f.prepared.field, Positions(f.prepared.field, frame)); })
       .def("features", &collection, py::arg("frame") = "local",
            "Every feature as a GeoJSON FeatureCollection: frame 'local' (metres east, north) or 'wgs84' (longitude, latitude)")
       .def_property_readonly("__geo_interface__", [](const PyField& f) { return collection(f, "local"); })
@@ -530,9 +538,11 @@ void bind_plans(py::module_& m) {
       });
 
   py::class_<planner::Trajectory>(m, "Trajectory", py::dynamic_attr(), "A planned trajectory (docs/formats.md, \"Trajectory\")")
-      .def_static("from_json", [](const std::string& text, const std::string& source) { return planner::trajectory_from_json(text, source); },
-                  py::arg("text"), py::arg("source") = "<string>")
-      .def_static("load", [](const std::filesystem::path& path) { return planner::load_trajectory(path); }, py::arg("path"))
+      .def_static(
+          "from_json", [](const std::string& text, const std::string& source) { return planner::trajectory_from_json(text, source); },
+          py::arg("text"), py::arg("source") = "<string>")
+      .def_static(
+          "load", [](const std::filesystem::path& path) { return planner::load_trajectory(path); }, py::arg("path"))
       .def("to_json", [](const planner::Trajectory& t) { return planner::trajectory_to_json(t); })
       .def("to_csv", [](const planner::Trajectory& t) { return planner::trajectory_to_csv(t); })
       .def("_columns", &columns)

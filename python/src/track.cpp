@@ -8,8 +8,8 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
-#include <span>
 #include <limits>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -46,21 +46,28 @@ tracker::SimOptions conditions(const py::kwargs& kw, const char* call, std::uint
   take("grade", -deg_to_rad(30.0), deg_to_rad(30.0), "rad", o.grade_rad);
   if (has("pose_error")) {
     const std::string e = value_of<std::string>(kw["pose_error"], std::string(call) + ": pose_error");
-    if (e == "white") o.pose_error = tracker::PoseErrorKind::white;
-    else if (e == "rtk") o.pose_error = tracker::PoseErrorKind::rtk;
-    else throw Error(ErrorKind::bad_input, std::string(call) + ": pose_error: '" + e + "' is not white or rtk");
+    if (e == "white")
+      o.pose_error = tracker::PoseErrorKind::white;
+    else if (e == "rtk")
+      o.pose_error = tracker::PoseErrorKind::rtk;
+    else
+      throw Error(ErrorKind::bad_input, std::string(call) + ": pose_error: '" + e + "' is not white or rtk");
     given = true;
   }
   if (has("fix_losses_per_hour")) {
-    if (o.pose_error != tracker::PoseErrorKind::rtk) throw Error(ErrorKind::bad_input, std::string(call) + ": fix_losses_per_hour applies to pose_error='rtk'");
+    if (o.pose_error != tracker::PoseErrorKind::rtk)
+      throw Error(ErrorKind::bad_input, std::string(call) + ": fix_losses_per_hour applies to pose_error='rtk'");
     o.fix_losses_per_hour = number_in(kw["fix_losses_per_hour"], std::string(call) + ": fix_losses_per_hour", 0.0, 3600.0, "per hour");
     given = true;
   }
   if (has("body")) {
     const std::string b = value_of<std::string>(kw["body"], std::string(call) + ": body");
-    if (b == "tyres") o.body = tracker::BodyModel::tyres;
-    else if (b == "kinematic") o.body = tracker::BodyModel::kinematic;
-    else throw Error(ErrorKind::bad_input, std::string(call) + ": body: '" + b + "' is not tyres or kinematic");
+    if (b == "tyres")
+      o.body = tracker::BodyModel::tyres;
+    else if (b == "kinematic")
+      o.body = tracker::BodyModel::kinematic;
+    else
+      throw Error(ErrorKind::bad_input, std::string(call) + ": body: '" + b + "' is not tyres or kinematic");
     given = true;
   }
   if (has("perfect_actuators")) {
@@ -90,8 +97,8 @@ std::string controller_of(const py::handle& value) {
   return std::string(tracker::controller_named(name, "controller").name);
 }
 
-constexpr const char* kSimKeys[] = {"noise", "heading_noise", "latency", "mu", "side_slope", "grade", "pose_error",
-                                    "fix_losses_per_hour", "body", "perfect_actuators"};
+constexpr const char* kSimKeys[] = {
+    "noise", "heading_noise", "latency", "mu", "side_slope", "grade", "pose_error", "fix_losses_per_hour", "body", "perfect_actuators"};
 
 void only(const py::kwargs& kw, std::initializer_list<const char*> also, const char* call) {
   for (const auto& [k, v] : kw) {
@@ -147,17 +154,18 @@ py::dict track(const planner::Trajectory& plan, const VehicleProfile& vehicle, c
   return out;
 }
 
-py::dict bench_default(const VehicleProfile& vehicle, const py::object& controllers, const py::object& seed_value, const py::object& rate_hz,
-                       const py::object& gains, const py::object& progress, const py::object& logs_value, const py::object& seeds,
-                       const py::object& condition_set, const py::object& speed, const py::object& plans, const py::object& jobs,
-                       const py::object& noise_floor_value, const py::kwargs& kw) {
+py::dict bench_default(const VehicleProfile& vehicle, const py::object& controllers, const py::object& seed_value,
+                       const py::object& rate_hz, const py::object& gains, const py::object& progress, const py::object& logs_value,
+                       const py::object& seeds, const py::object& condition_set, const py::object& speed, const py::object& plans,
+                       const py::object& jobs, const py::object& noise_floor_value, const py::kwargs& kw) {
   only(kw, {}, "bench");
   bool given = false;
   const std::uint64_t seed = seed_of(seed_value, "bench");
   const tracker::SimOptions sim = conditions(kw, "bench", seed, given);
   std::vector<pipeline::BenchCondition> set = pipeline::bench_conditions(value_of<std::string>(condition_set, "bench: conditions"));
   if (given || !speed.is_none()) {
-    if (set.size() != 1) throw Error(ErrorKind::bad_input, "bench: conditions given as keywords replace the base condition: use them with conditions='base'");
+    if (set.size() != 1)
+      throw Error(ErrorKind::bad_input, "bench: conditions given as keywords replace the base condition: use them with conditions='base'");
     set.front().name = "given";
     if (given) set.front().sim = sim;
     if (!speed.is_none()) set.front().speed_mps = number_in(speed, "bench: speed", 1e-3, vehicle.drive.max_speed_mps, "m/s");
@@ -173,20 +181,24 @@ py::dict bench_default(const VehicleProfile& vehicle, const py::object& controll
   setup.keep_logs = logs;
   if (!controllers.is_none()) {
     if (py::isinstance<py::str>(controllers)) throw Error(ErrorKind::bad_input, "bench: controllers must be a list of names, not a str");
-    for (const py::object& c : value_of<std::vector<py::object>>(value_of<py::sequence>(controllers, "bench: controllers"), "bench: controllers")) {
+    for (const py::object& c :
+         value_of<std::vector<py::object>>(value_of<py::sequence>(controllers, "bench: controllers"), "bench: controllers")) {
       setup.controllers.push_back(controller_of(c));
     }
     if (setup.controllers.empty()) throw Error(ErrorKind::bad_input, "bench: controllers is empty (None: all of them)");
   }
   if (!plans.is_none()) {
-    if (py::isinstance<py::str>(plans)) throw Error(ErrorKind::bad_input, "bench: plans must be a list of (name, Trajectory) pairs, not a str");
+    if (py::isinstance<py::str>(plans))
+      throw Error(ErrorKind::bad_input, "bench: plans must be a list of (name, Trajectory) pairs, not a str");
     for (const py::object& item : value_of<std::vector<py::object>>(value_of<py::sequence>(plans, "bench: plans"), "bench: plans")) {
       const auto pair = value_of<py::tuple>(item, "bench: plans: an item");
       if (pair.size() != 2) throw Error(ErrorKind::bad_input, "bench: plans: an item must be a (name, Trajectory) pair");
-      setup.extra.push_back({value_of<std::string>(pair[0], "bench: plans: a name"), value_of<planner::Trajectory>(pair[1], "bench: plans: a trajectory"), true});
+      setup.extra.push_back({value_of<std::string>(pair[0], "bench: plans: a name"),
+                             value_of<planner::Trajectory>(pair[1], "bench: plans: a trajectory"), true});
     }
   }
-  if (!progress.is_none() && !PyCallable_Check(progress.ptr())) throw Error(ErrorKind::bad_input, "bench: progress must be callable(done, total) or None");
+  if (!progress.is_none() && !PyCallable_Check(progress.ptr()))
+    throw Error(ErrorKind::bad_input, "bench: progress must be callable(done, total) or None");
   std::function<void(std::size_t, std::size_t)> hook;
   if (!progress.is_none()) {
     // Called on this thread (run_bench_suite reports there): the GIL taken back for it.

@@ -3,12 +3,12 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "rowpilot/tracker/controller.hpp"
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include "rowpilot/tracker/controller.hpp"
 
 #include <chrono>
 #include <cstdlib>
@@ -24,12 +24,12 @@
 #include <thread>
 
 #include "rowpilot/core/angles.hpp"
+#include "rowpilot/inputs/pose_auth.hpp"
 #include "rowpilot/link/protocol/messages.hpp"
 #include "rowpilot/link/serial_port.hpp"
 #include "rowpilot/link/wire_units.hpp"
-#include "rowpilot/vehicle_model/profile_yaml.hpp"
-#include "rowpilot/inputs/pose_auth.hpp"
 #include "rowpilot/planner/trajectory_io.hpp"
+#include "rowpilot/vehicle_model/profile_yaml.hpp"
 
 namespace {
 
@@ -151,8 +151,9 @@ TEST(Cli, VehicleCheckPrintsDerivedCapabilities) {
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_THAT(r.out, HasSubstr("min radius 0.364 m"));
   EXPECT_THAT(r.out, HasSubstr("4800 counts per wheel turn"));
-  EXPECT_THAT(r.out, HasSubstr("reverse: in transitions, at most 3.0 m at a time, 1.00 s per metre reversed (the profile's driving section); "
-                                "lanes forwards"));
+  EXPECT_THAT(r.out,
+              HasSubstr("reverse: in transitions, at most 3.0 m at a time, 1.00 s per metre reversed (the profile's driving section); "
+                        "lanes forwards"));
   // The same profile with other driving sections, and without one.
   std::string text;
   {
@@ -172,7 +173,9 @@ TEST(Cli, VehicleCheckPrintsDerivedCapabilities) {
   EXPECT_THAT(none.out, HasSubstr("at most 3.0 m at a time, 1.00 s per metre reversed (the default: the profile has no driving section)"));
   const Invocation f = check_with("\ndriving:\n  reverse: transitions\n  max_reverse_m: 2\n");
   EXPECT_EQ(f.exit_code, 0) << f.out;
-  EXPECT_THAT(f.out, HasSubstr("in transitions, at most 2.0 m at a time, 1.00 s per metre reversed (the profile's driving section); lanes forwards"));
+  EXPECT_THAT(
+      f.out,
+      HasSubstr("in transitions, at most 2.0 m at a time, 1.00 s per metre reversed (the profile's driving section); lanes forwards"));
   const Invocation any = check_with("\ndriving:\n  reverse: anywhere\n");
   EXPECT_THAT(any.out, HasSubstr("reverse: anywhere, 1.00 s per metre reversed (the profile's driving section); lanes either way"));
   const Invocation bad = check_with("\ndriving:\n  reverse_cost_s_per_m: -2\n");
@@ -181,12 +184,11 @@ TEST(Cli, VehicleCheckPrintsDerivedCapabilities) {
   std::filesystem::remove(profile);
 }
 
-
 const std::string kFields = std::string(ROWPILOT_SOURCE_DIR) + "/examples/fields/";
 
 TEST(CliMap, InfoOnEveryRealFieldAndTheVineyardLanes) {
-  for (const char* f : {"jojos_vineyard.geojson", "jojo_agrids.geojson", "fields2cover_test.json", "fields2cover_test.kml", "ee_field_103.wkt",
-                        "example_de_nrw.json", "TASKDATA.XML"}) {
+  for (const char* f : {"jojos_vineyard.geojson", "jojo_agrids.geojson", "fields2cover_test.json", "fields2cover_test.kml",
+                        "ee_field_103.wkt", "example_de_nrw.json", "TASKDATA.XML"}) {
     const Invocation r = rowpilot("map info " + kFields + f);
     EXPECT_EQ(r.exit_code, 0) << f << "\n" << r.out;
   }
@@ -211,9 +213,11 @@ TEST(CliMap, GenerateRenderAndFill) {
   const auto dir = std::filesystem::temp_directory_path() / "rowpilot_cli_map";
   std::filesystem::create_directories(dir);
   const std::string field = (dir / "gen.geojson").string();
-  const Invocation g = rowpilot("map generate --rows 6 --spacing 2.5 --length 30 --curvature 0.01 --obstacles 2 --seed 7 --wgs84 51.5,-0.9 --out " + field);
+  const Invocation g =
+      rowpilot("map generate --rows 6 --spacing 2.5 --length 30 --curvature 0.01 --obstacles 2 --seed 7 --wgs84 51.5,-0.9 --out " + field);
   ASSERT_EQ(g.exit_code, 0) << g.out;
-  const Invocation again = rowpilot("map generate --rows 6 --spacing 2.5 --length 30 --curvature 0.01 --obstacles 2 --seed 7 --wgs84 51.5,-0.9 --out " + field + ".2");
+  const Invocation again = rowpilot(
+      "map generate --rows 6 --spacing 2.5 --length 30 --curvature 0.01 --obstacles 2 --seed 7 --wgs84 51.5,-0.9 --out " + field + ".2");
   ASSERT_EQ(again.exit_code, 0);
   std::ifstream a(field), b(field + ".2");
   EXPECT_EQ(std::string(std::istreambuf_iterator<char>(a), {}), std::string(std::istreambuf_iterator<char>(b), {}));
@@ -223,9 +227,11 @@ TEST(CliMap, GenerateRenderAndFill) {
     EXPECT_EQ(r.exit_code, 0) << r.out;
     EXPECT_GT(std::filesystem::file_size(out), 1000u);
   }
-  const Invocation fill = rowpilot("map generate --boundary " + kFields + "TASKDATA.XML --guidance blt --spacing 3 --headland 5 --out " + (dir / "iso.geojson").string());
+  const Invocation fill = rowpilot("map generate --boundary " + kFields + "TASKDATA.XML --guidance blt --spacing 3 --headland 5 --out " +
+                                   (dir / "iso.geojson").string());
   EXPECT_EQ(fill.exit_code, 0) << fill.out;
-  const Invocation none = rowpilot("map generate --boundary " + kFields + "TASKDATA.XML --guidance nosuch --spacing 3 --out " + (dir / "x.geojson").string());
+  const Invocation none =
+      rowpilot("map generate --boundary " + kFields + "TASKDATA.XML --guidance nosuch --spacing 3 --out " + (dir / "x.geojson").string());
   EXPECT_EQ(none.exit_code, 2);
   EXPECT_THAT(none.out, HasSubstr("it has: "));
 }
@@ -233,7 +239,8 @@ TEST(CliMap, GenerateRenderAndFill) {
 TEST(CliMap, BadFieldsExitTwoAndNameTheFile) {
   const auto dir = std::filesystem::temp_directory_path() / "rowpilot_cli_map";
   std::filesystem::create_directories(dir);
-  std::ofstream(dir / "bad.geojson") << R"({"type":"FeatureCollection","features":[{"type":"Feature","properties":{"role":"row"},"geometry":{"type":"Point","coordinates":[0,0]}}]})";
+  std::ofstream(dir / "bad.geojson")
+      << R"({"type":"FeatureCollection","features":[{"type":"Feature","properties":{"role":"row"},"geometry":{"type":"Point","coordinates":[0,0]}}]})";
   const Invocation r = rowpilot("map info " + (dir / "bad.geojson").string());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.out, HasSubstr("bad.geojson: feature 0 (row): a row must be a LineString"));
@@ -256,13 +263,12 @@ TEST(CliMap, FromOctomapWritesAFieldThatNamesIt) {
   ASSERT_EQ(info.exit_code, 0) << info.out;
 }
 
-
 TEST(CliEmulate, AnswersConfigOverItsPseudoTerminal) {
   namespace lp = rowpilot::link::protocol;
   const auto link = std::filesystem::temp_directory_path() / "rowpilot_cli_emulate_link";
   std::filesystem::remove(link);
-  const std::string cmd = std::string(ROWPILOT_BIN) + " emulate --pty --vehicle " + kVehicle + " --link " + link.string() +
-                          " --duration 8 > /dev/null 2>&1 &";
+  const std::string cmd =
+      std::string(ROWPILOT_BIN) + " emulate --pty --vehicle " + kVehicle + " --link " + link.string() + " --duration 8 > /dev/null 2>&1 &";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   for (int i = 0; i < 100 && !std::filesystem::exists(link); ++i) ::usleep(50'000);
   ASSERT_TRUE(std::filesystem::exists(link));
@@ -288,13 +294,12 @@ TEST(CliEmulate, AnswersConfigOverItsPseudoTerminal) {
   EXPECT_TRUE(telemetry);
 }
 
-
 // `rowpilot emulate` in the background on a symlinked pty; waits until it is up.
 std::filesystem::path start_emulator(const std::string& name, double duration_s, const std::string& extra = "") {
   const auto link = std::filesystem::temp_directory_path() / (name + "_" + std::to_string(::getpid()));
   std::filesystem::remove(link);
-  const std::string cmd = std::string(ROWPILOT_BIN) + " emulate --pty --vehicle " + kVehicle + " --link " + link.string() +
-                          " --duration " + std::to_string(duration_s) + " " + extra + " > /dev/null 2>&1 &";
+  const std::string cmd = std::string(ROWPILOT_BIN) + " emulate --pty --vehicle " + kVehicle + " --link " + link.string() + " --duration " +
+                          std::to_string(duration_s) + " " + extra + " > /dev/null 2>&1 &";
   if (std::system(cmd.c_str()) != 0) return {};
   for (int i = 0; i < 100 && !std::filesystem::exists(link); ++i) ::usleep(50'000);
   return link;
@@ -336,7 +341,8 @@ TEST(CliStream, StreamsABenchProfileToTheEmulatorLosingNothing) {
 TEST(CliStream, AnEStopEndsTheStreamWithExitFour) {
   const auto port = start_emulator("rowpilot_cli_stream_estop", 8, "--estop-at 1.5");
   ASSERT_TRUE(std::filesystem::exists(port));
-  const Invocation r = rowpilot("stream --port " + port.string() + " --vehicle " + kVehicle + " --profile paper-case2 --duration 5 --quiet");
+  const Invocation r =
+      rowpilot("stream --port " + port.string() + " --vehicle " + kVehicle + " --profile paper-case2 --duration 5 --quiet");
   EXPECT_EQ(r.exit_code, 4) << r.out;
   EXPECT_THAT(r.out, HasSubstr("emergency stop"));
   EXPECT_THAT(r.out, HasSubstr("E-stop"));  // the faults at the end
@@ -399,7 +405,6 @@ TEST(CliStream, BadRequestsAreExitTwoAndAMissingPortIsExitFour) {
   EXPECT_THAT(malformed.out, HasSubstr("columns"));
 }
 
-
 // A short plan: 1 s straight at 0.5 m/s, a counter-phase arc, then a crab shift.
 rowpilot::planner::Trajectory short_plan(double arc_curvature) {
   rowpilot::planner::Trajectory t;
@@ -438,8 +443,8 @@ TEST(CliStream, ReplaysAPlanFileThroughTheExactKinematics) {
   const auto plan = std::filesystem::temp_directory_path() / ("rowpilot_plan_" + std::to_string(::getpid()) + ".json");
   std::ofstream(plan) << rowpilot::planner::trajectory_to_json(short_plan(1.0));
   const auto log = std::filesystem::temp_directory_path() / ("rowpilot_plan_" + std::to_string(::getpid()) + ".csv");
-  const Invocation r = rowpilot("stream --port " + port.string() + " --vehicle " + kVehicle + " --plan " + plan.string() +
-                                " --quiet --log " + log.string());
+  const Invocation r =
+      rowpilot("stream --port " + port.string() + " --vehicle " + kVehicle + " --plan " + plan.string() + " --quiet --log " + log.string());
   EXPECT_EQ(r.exit_code, 0) << r.out;
   EXPECT_THAT(r.out, HasSubstr("nothing lost"));
   const std::string csv = read_text(log);
@@ -470,8 +475,8 @@ TEST(CliStream, FollowsAPlanClosedLoopOnTheFirmwaresOdometry) {
   EXPECT_THAT(r.out, testing::ContainsRegex("cross-track RMS [0-4]\\.[0-9] cm"));
   EXPECT_EQ(rowpilot("stream --port " + port.string() + " --vehicle " + kVehicle + " --profile paper-case1 --closed-loop").exit_code, 2);
   // Unauthenticated poses from off this machine only when asked for.
-  const Invocation open = rowpilot("stream --port /dev/null --vehicle " + kVehicle + " --plan " + plan.string() +
-                                   " --closed-loop --pose-udp 0.0.0.0:5601");
+  const Invocation open =
+      rowpilot("stream --port /dev/null --vehicle " + kVehicle + " --plan " + plan.string() + " --closed-loop --pose-udp 0.0.0.0:5601");
   EXPECT_EQ(open.exit_code, 2) << open.out;
   EXPECT_THAT(open.out, HasSubstr("--pose-bind-nonlocal"));
   EXPECT_EQ(rowpilot("stream --port /dev/null --vehicle " + kVehicle + " --profile paper-case1 --pose-bind-nonlocal").exit_code, 2);
@@ -562,9 +567,9 @@ TEST(CliStream, AuthenticatedPosesFromTheNetwork) {
     const std::string good = rowpilot::inputs::seal_pose_datagram(key, now, pose);
     return std::vector<std::string>{good, rowpilot::inputs::seal_pose_datagram(wrong, now + 1, pose), good};
   });
-  const Invocation r = rowpilot("stream --port " + port.string() + " --vehicle " + kVehicle + " --plan " + plan.string() +
-                                " --closed-loop --quiet --duration 1 --pose-udp 0.0.0.0:" + std::to_string(udp_port) + " --pose-key " +
-                                key_path.string());
+  const Invocation r =
+      rowpilot("stream --port " + port.string() + " --vehicle " + kVehicle + " --plan " + plan.string() +
+               " --closed-loop --quiet --duration 1 --pose-udp 0.0.0.0:" + std::to_string(udp_port) + " --pose-key " + key_path.string());
   sender.stop();
   EXPECT_EQ(r.exit_code, 0) << r.out;
   EXPECT_THAT(r.out, testing::ContainsRegex("external poses: [1-9][0-9]* used of [1-9][0-9]* received"));
@@ -577,7 +582,9 @@ TEST(CliStream, AuthenticatedPosesFromTheNetwork) {
   EXPECT_EQ(open.exit_code, 2) << open.out;
   EXPECT_THAT(open.out, HasSubstr(key_path.string() + ": the pose key file may be read or written by users other than its owner"));
   EXPECT_EQ(rowpilot("stream --port /dev/null --vehicle " + kVehicle + " --plan " + plan.string() + " --closed-loop --pose-key " +
-                     key_path.string()).exit_code, 2);
+                     key_path.string())
+                .exit_code,
+            2);
   std::filesystem::remove(plan);
   std::filesystem::remove(key_path);
 }
@@ -601,9 +608,9 @@ TEST(CliPlan, PlansTheExampleFieldAndWritesEveryOutput) {
   const auto dir = std::filesystem::temp_directory_path() / ("rowpilot_plan_cli_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string out = (dir / "plan.json").string();
-  const Invocation r = rowpilot("plan --field " + kExampleField + " --vehicle " + kVehicle + " --out " + out + " --csv " +
-                                (dir / "plan.csv").string() + " --geojson " + (dir / "plan.geojson").string() + " --svg " +
-                                (dir / "plan.svg").string() + " --explain --quiet");
+  const Invocation r =
+      rowpilot("plan --field " + kExampleField + " --vehicle " + kVehicle + " --out " + out + " --csv " + (dir / "plan.csv").string() +
+               " --geojson " + (dir / "plan.geojson").string() + " --svg " + (dir / "plan.svg").string() + " --explain --quiet");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_THAT(r.out, HasSubstr("transition 1: start -> lane-"));
   EXPECT_THAT(r.out, HasSubstr("best free candidate"));
@@ -638,8 +645,8 @@ TEST(CliPlan, AWgs84FieldGivesWgs84GeoJson) {
   const auto dir = std::filesystem::temp_directory_path() / ("rowpilot_plan_wgs_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string field = std::string(ROWPILOT_SOURCE_DIR) + "/examples/fields/jojos_vineyard.geojson";
-  const Invocation r = rowpilot("plan --field " + field + " --vehicle " + kVehicle + " --out " + (dir / "p.json").string() +
-                                " --geojson " + (dir / "p.geojson").string() + " --quiet --no-smooth");
+  const Invocation r = rowpilot("plan --field " + field + " --vehicle " + kVehicle + " --out " + (dir / "p.json").string() + " --geojson " +
+                                (dir / "p.geojson").string() + " --quiet --no-smooth");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_THAT(r.out, HasSubstr("94 of 94 lanes"));
   const nlohmann::json gj = nlohmann::json::parse(read_text(dir / "p.geojson"));
@@ -686,7 +693,8 @@ TEST(CliPlan, TheReversePolicyFromTheCommandLine) {
   const Invocation any = rowpilot(base + "--reverse anywhere");
   EXPECT_EQ(any.exit_code, 0) << any.out;
   EXPECT_THAT(any.out, HasSubstr("allowed anywhere, 1.00 s per metre reversed (--reverse)"));
-  EXPECT_THAT(rowpilot(base).out, HasSubstr("allowed in transitions, at most 3.0 m at a time, 1.00 s per metre reversed (the profile's driving section)"));
+  EXPECT_THAT(rowpilot(base).out,
+              HasSubstr("allowed in transitions, at most 3.0 m at a time, 1.00 s per metre reversed (the profile's driving section)"));
   EXPECT_EQ(rowpilot(base + "--reverse sometimes").exit_code, 2);
   EXPECT_EQ(rowpilot(base + "--max-reverse-m -1").exit_code, 2);
   const Invocation both = rowpilot(base + "--reverse never --max-reverse-m 2");
@@ -733,9 +741,10 @@ TEST(CliPlan, AnUnreachableLaneIsExitThreeAndAllowPartialPlansTheOthers) {
   // (y = 2.25), too wide to pass beside: the stretch between them is shut in.
   nlohmann::json j = nlohmann::json::parse(read_text(field));
   for (const double x : {10.0, 20.0}) {
-    j["features"].push_back({{"type", "Feature"},
-                             {"properties", {{"role", "obstacle"}, {"id", "post-" + std::to_string(static_cast<int>(x))}, {"radius_m", 0.45}}},
-                             {"geometry", {{"type", "Point"}, {"coordinates", {x, 2.25}}}}});
+    j["features"].push_back(
+        {{"type", "Feature"},
+         {"properties", {{"role", "obstacle"}, {"id", "post-" + std::to_string(static_cast<int>(x))}, {"radius_m", 0.45}}},
+         {"geometry", {{"type", "Point"}, {"coordinates", {x, 2.25}}}}});
   }
   std::ofstream(field) << j.dump();
   // Lanes either way: the stretches the posts cut at one end are backed
@@ -788,8 +797,8 @@ TEST(CliPlan, BadOptionsAreExitTwoAndAnImpossibleHeadlandIsExitThree) {
   // A headland of 0.45 m around 4 rows: nothing turns there.
   const auto narrow = std::filesystem::temp_directory_path() / ("rowpilot_narrow_" + std::to_string(::getpid()) + ".geojson");
   ASSERT_EQ(rowpilot("map generate --rows 4 --spacing 1.5 --length 10 --headland 0.45 --out " + narrow.string()).exit_code, 0);
-  const Invocation tight = rowpilot("plan --field " + narrow.string() + " --vehicle " + kVehicle +
-                                    " --out /tmp/rowpilot_never.json --ompl-budget 5000 --quiet");
+  const Invocation tight =
+      rowpilot("plan --field " + narrow.string() + " --vehicle " + kVehicle + " --out /tmp/rowpilot_never.json --ompl-budget 5000 --quiet");
   EXPECT_EQ(tight.exit_code, 3) << tight.out;
   EXPECT_THAT(tight.out, HasSubstr("no transition fits"));
   EXPECT_THAT(tight.out, HasSubstr("too narrow"));
@@ -818,7 +827,8 @@ TEST(CliSmooth, SmoothsAPlanMadeWithoutSmoothing) {
   const Invocation bad = rowpilot("smooth --plan " + field + " --field " + field + " --vehicle " + kVehicle + " --out " + out);
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_THAT(bad.out, HasSubstr("not a rowpilot trajectory"));
-  const Invocation slow = rowpilot("smooth --plan " + raw + " --field " + field + " --vehicle " + kVehicle + " --out " + out + " --lane-speed 0");
+  const Invocation slow =
+      rowpilot("smooth --plan " + raw + " --field " + field + " --vehicle " + kVehicle + " --out " + out + " --lane-speed 0");
   EXPECT_EQ(slow.exit_code, 2);
   EXPECT_THAT(slow.out, HasSubstr("--lane-speed must be in (0, 20] m/s"));
   std::filesystem::remove_all(dir);
@@ -844,7 +854,8 @@ TEST(CliTrack, TracksAPlanAndLogsEveryStep) {
   EXPECT_EQ(csv.rfind("t_s,x_m,y_m,heading_rad", 0), 0u);
   EXPECT_GT(count(csv, ",drive,"), 1000u);
   // The MPC drives it too, under RTK pose error.
-  const Invocation mpc = rowpilot("track --plan " + plan + " --vehicle " + kVehicle + " --controller mpc --gain horizon_s=1.0 --pose-error rtk");
+  const Invocation mpc =
+      rowpilot("track --plan " + plan + " --vehicle " + kVehicle + " --controller mpc --gain horizon_s=1.0 --pose-error rtk");
   EXPECT_EQ(mpc.exit_code, 0) << mpc.out;
   for (const std::string bad : {"--controller fly", "--mu 5", "--side-slope 40", "--pose-error foggy", "--body rubber", "--gain kp=1",
                                 "--gain k_lateral_1pm=-1", "--gain k_lateral_1pm", "--gain k_lateral_1pm=x", "--fix-losses-per-hour 3"}) {
@@ -857,8 +868,9 @@ TEST(CliTrack, TracksAPlanAndLogsEveryStep) {
 
 TEST(CliBench, RunsTheSuiteAndThePaperBench) {
   const auto dir = std::filesystem::temp_directory_path() / ("rowpilot_bench_cli_" + std::to_string(::getpid()));
-  const Invocation b = rowpilot("bench --vehicle " + kVehicle + " --seeds 2 --controllers 4ws,pure-pursuit --out " + (dir / "r.json").string() +
-                                " --plots " + (dir / "plots").string() + " --ompl-logs " + (dir / "logs").string());
+  const Invocation b =
+      rowpilot("bench --vehicle " + kVehicle + " --seeds 2 --controllers 4ws,pure-pursuit --out " + (dir / "r.json").string() +
+               " --plots " + (dir / "plots").string() + " --ompl-logs " + (dir / "logs").string());
   ASSERT_EQ(b.exit_code, 0) << b.out;
   EXPECT_THAT(b.out, HasSubstr("S-curve weave"));
   EXPECT_THAT(b.out, HasSubstr("not driveable: pure-pursuit steers the front wheels only and cannot crab"));
@@ -879,7 +891,9 @@ TEST(CliBench, RunsTheSuiteAndThePaperBench) {
   // A line per controller, broken at the stops: more than one path for each (and the axes, ticks and legend).
   const std::string chart = read_text(dir / "plots" / "crab_shift_cross_track.svg");
   std::size_t lines = 0;
-  for (std::size_t at = chart.find("fill:none;stroke-width:1.4"); at != std::string::npos; at = chart.find("fill:none;stroke-width:1.4", at + 1)) ++lines;
+  for (std::size_t at = chart.find("fill:none;stroke-width:1.4"); at != std::string::npos;
+       at = chart.find("fill:none;stroke-width:1.4", at + 1))
+    ++lines;
   EXPECT_GE(lines, 3u);
   EXPECT_THAT(read_text(dir / "logs" / "crab_shift.log"), HasSubstr("1 planners"));
   const Invocation list = rowpilot("controllers --format json");

@@ -176,7 +176,8 @@ TEST_F(ConfiguredBoard, SlowWheelsAreTimedAndTheTopSpeedIsKeptUpWith) {
     EXPECT_GE(tel.size(), want_n) << v << " m/s";
     for (const Telemetry& t : tel) {
       const WheelStates m = link::wheels_of(t, units);
-      for (std::size_t i = 0; i < 4; ++i) EXPECT_NEAR(m[i].speed_mps, v, tol * v) << v << " m/s, wheel " << i << " at " << t.time_ms << " ms";
+      for (std::size_t i = 0; i < 4; ++i)
+        EXPECT_NEAR(m[i].speed_mps, v, tol * v) << v << " m/s, wheel " << i << " at " << t.time_ms << " ms";
       EXPECT_EQ(t.faults & (kFaultWatchdog | kFaultExpired | kFaultStopped), 0);
     }
     for (int i = 0; i < 4; ++i) EXPECT_NEAR(board.wheel_speed_mps(i), v, tol * v) << v << " m/s, wheel " << i << " (true)";
@@ -460,9 +461,7 @@ TEST(FirmwareInTheLoop, TheEmulatorReportsTheFaultsTheFirmwareReports) {
   // frame before or after (a change seen one period apart).
   const std::size_t n = std::min(emulated.size(), real.size());
   for (std::size_t k = 0; k < n; ++k) {
-    const auto same = [&](std::size_t j) {
-      return j < n && emulated[k].faults == real[j].faults && emulated[k].status == real[j].status;
-    };
+    const auto same = [&](std::size_t j) { return j < n && emulated[k].faults == real[j].faults && emulated[k].status == real[j].status; };
     EXPECT_TRUE(same(k) || (k > 0 && same(k - 1)) || same(k + 1))
         << "TELEMETRY " << k << " at " << emulated[k].time_ms << " ms: the emulator's faults 0x" << std::hex << emulated[k].faults
         << ", the firmware's 0x" << real[k].faults << std::dec;

@@ -86,14 +86,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         feed(core, to_frame(c, in.u16()), now);
         break;
       }
-      case 3: feed(core, to_frame(Heartbeat{now}, in.u16()), now), last_feed = now; break;
+      case 3:
+        feed(core, to_frame(Heartbeat{now}, in.u16()), now), last_feed = now;
+        break;
       case 4: {
         Frame f = to_frame(Stop{StopReason::user}, in.u16());
         f.payload[0] = in.u8();
         feed(core, f, now);
         break;
       }
-      case 5: estop = (in.u8() & 1) != 0; break;
+      case 5:
+        estop = (in.u8() & 1) != 0;
+        break;
       case 6:  // time passes
         now += 1u + in.u8();
         break;

@@ -178,7 +178,9 @@ struct WheelRig {
 
   void send(const Frame& f) { feed(c, f, tick * 10); }
   template <typename M>
-  void send(const M& m) { send(to_frame(m, seq++)); }
+  void send(const M& m) {
+    send(to_frame(m, seq++));
+  }
   // Runs n ticks; returns after how many `fault` was first set (-1: never).
   int run(int n, uint16_t fault) {
     int first = -1;
@@ -372,7 +374,7 @@ TEST(FirmwareCore, AStreamedTargetIsFollowedNotLaggedByItsBrakingCurve) {
     if (ms >= 400 && ms <= 1200) worst_lag = std::max(worst_lag, static_cast<float>(std::abs(angle - position)));
   }
   EXPECT_LT(worst_lag, 4000.0f * 0.02f * 1.5f);  // about a SETPOINT period's travel
-  EXPECT_EQ(position, angle);                      // stopped on the last angle
+  EXPECT_EQ(position, angle);                    // stopped on the last angle
   EXPECT_LE(peak_v, 6000.0f * 1.001f);
   EXPECT_LE(peak_a, 24000.0f * 1.01f);
 }
@@ -488,8 +490,10 @@ TEST(EdgeSpeed, CountsAtSpeedAndSwitchesWithHysteresis) {
     if (rig.speed.timing() != was_timing) {
       ++switches;
       const double mag = std::abs(est);
-      if (rig.speed.timing()) EXPECT_LT(mag, EdgeSpeed::kTimingOnEdges);
-      else EXPECT_GT(mag, EdgeSpeed::kTimingOffEdges);
+      if (rig.speed.timing())
+        EXPECT_LT(mag, EdgeSpeed::kTimingOnEdges);
+      else
+        EXPECT_GT(mag, EdgeSpeed::kTimingOffEdges);
     }
     was_timing = rig.speed.timing();
   }
@@ -512,7 +516,7 @@ TEST(EdgeSpeed, AStoppedWheelReadsZeroAndARestartIsMeasured) {
     last = est;
   }
   EXPECT_EQ(rig.speed.estimate(), 0.0f);
-  for (int t = 0; t < 300; ++t) rig.tick(0.0);  // long enough for the 16-bit timer to wrap several times
+  for (int t = 0; t < 300; ++t) rig.tick(0.0);   // long enough for the 16-bit timer to wrap several times
   for (int t = 0; t < 10; ++t) rig.tick(200.0);  // 4 edges per tick
   EXPECT_NEAR(rig.speed.estimate(), 4.0f, 0.02f);
   // Creeping at one edge every 400 ms, slower than the timer spans: once the
@@ -618,7 +622,7 @@ TEST(Homing, FindsEverySwitchEdgeWhileFramesGoOn) {
   EXPECT_FALSE(r.core.homing());
   EXPECT_LT(r.ms, 3000u) << "homing took too long";
   EXPECT_GE(r.all<Heartbeat>().size(), r.ms / 1000);  // one per second throughout
-  r.run_ms(100);  // back from the steps taken after the switch was read
+  r.run_ms(100);                                      // back from the steps taken after the switch was read
   for (std::size_t i = 0; i < 4; ++i) {
     EXPECT_EQ(r.core.homing_state(static_cast<int>(i)), HomingAxis::State::homed) << "axis " << i;
     EXPECT_EQ(r.counter[i], 0) << "axis " << i;
@@ -810,9 +814,9 @@ TEST(FirmwareLimits, StaleSetpointsAreDroppedAndCounted) {
   EXPECT_NE(t.status & kStatusReceived, 0) << "a seq 0 was received";
   EXPECT_EQ(t.last_seq, 0);
   feed(c, to_frame(cruise(2000, 200), 10), now);
-  feed(c, to_frame(cruise(3000, 300), 10), now);    // duplicate
-  feed(c, to_frame(cruise(3000, 300), 9), now);     // older
-  feed(c, to_frame(cruise(3000, 300), 40000), now); // more than half the sequence space ahead: behind
+  feed(c, to_frame(cruise(3000, 300), 10), now);     // duplicate
+  feed(c, to_frame(cruise(3000, 300), 9), now);      // older
+  feed(c, to_frame(cruise(3000, 300), 40000), now);  // more than half the sequence space ahead: behind
   EXPECT_EQ(c.speed_setpoint_x16(0), 2000);
   EXPECT_EQ(c.steer_target(0), 200);
   EXPECT_EQ(c.stale_setpoints(), 3);

@@ -20,9 +20,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::size_t first = text.find_first_not_of(" \t\r\n");
   rowpilot::maps::Field field;
   try {
-    if (first != std::string::npos && text[first] == '<') field = rowpilot::maps::parse_field_isoxml(text, "fuzz.xml");
-    else if (first != std::string::npos && text[first] == '{') field = rowpilot::maps::parse_field_geojson(text, "fuzz.geojson");
-    else field = rowpilot::maps::parse_field_wkt(text, "fuzz.wkt");
+    if (first != std::string::npos && text[first] == '<')
+      field = rowpilot::maps::parse_field_isoxml(text, "fuzz.xml");
+    else if (first != std::string::npos && text[first] == '{')
+      field = rowpilot::maps::parse_field_geojson(text, "fuzz.geojson");
+    else
+      field = rowpilot::maps::parse_field_wkt(text, "fuzz.wkt");
   } catch (const rowpilot::Error&) {
     return 0;  // refused, with a message: what bad input must get
   }

@@ -67,7 +67,9 @@ TEST(PoseAuth, OnlySealedNewAndCurrentDatagramsArePoses) {
   EXPECT_FALSE(d.feed(seal_pose_datagram(test_key(), kNowUs + 30, "1 2 0.5"))) << "an old capture, newer than the last";
   EXPECT_EQ(d.stale(), 2u);
 
-  for (const char* bad : {"1 2 0.5", "RPA1 1 abc\n1 2 0.5", "RPA2 1766059205000000 " "f29e8b1f3d6d7772fab12cac539aaa7c3885bac9e4d135d7cd9cc827f6a1fa4a\n1 2 0",
+  for (const char* bad : {"1 2 0.5", "RPA1 1 abc\n1 2 0.5",
+                          "RPA2 1766059205000000 "
+                          "f29e8b1f3d6d7772fab12cac539aaa7c3885bac9e4d135d7cd9cc827f6a1fa4a\n1 2 0",
                           "RPA1 -5 f29e8b1f3d6d7772fab12cac539aaa7c3885bac9e4d135d7cd9cc827f6a1fa4a\n1 2 0",
                           "RPA1 17660592 zz9e8b1f3d6d7772fab12cac539aaa7c3885bac9e4d135d7cd9cc827f6a1fa4a\n1 2 0", ""}) {
     EXPECT_FALSE(d.feed(bad)) << bad;
@@ -86,9 +88,9 @@ TEST(PoseAuth, OnlySealedNewAndCurrentDatagramsArePoses) {
 class KeyFile : public ::testing::Test {
  protected:
   std::string write(const std::string& text, ::mode_t mode) {
-    const std::string path = (std::filesystem::temp_directory_path() / ("rowpilot_pose_key_" + std::to_string(::getpid()) + "_" +
-                                                                         std::to_string(files_.size())))
-                                 .string();
+    const std::string path =
+        (std::filesystem::temp_directory_path() / ("rowpilot_pose_key_" + std::to_string(::getpid()) + "_" + std::to_string(files_.size())))
+            .string();
     std::ofstream(path) << text;
     ::chmod(path.c_str(), mode);
     files_.push_back(path);
@@ -116,8 +118,8 @@ TEST_F(KeyFile, HexDigitsReadableByTheOwnerOnly) {
   };
   refused(write(hex, 0644), "chmod 600");
   refused(write(hex, 0620), "chmod 600");
-  refused(write(hex.substr(2), 0600), "64 to 128 hex digits");               // 31 bytes
-  refused(write(hex + hex + "00", 0600), "64 to 128 hex digits");            // 65 bytes
+  refused(write(hex.substr(2), 0600), "64 to 128 hex digits");     // 31 bytes
+  refused(write(hex + hex + "00", 0600), "64 to 128 hex digits");  // 65 bytes
   refused(write("x" + hex.substr(1), 0600), "64 to 128 hex digits");
   refused(write(hex.substr(0, 32) + " " + hex.substr(32), 0600), "64 to 128 hex digits");
   refused("/nonexistent/pose.key", "cannot read");

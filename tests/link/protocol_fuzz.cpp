@@ -34,14 +34,30 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (d.feed(data[i]) != DecodeStatus::frame) continue;
     const Frame& f = d.frame();
     switch (f.type) {
-      case FrameType::setpoint: check<Setpoint>(f); break;
-      case FrameType::telemetry: check<Telemetry>(f); break;
-      case FrameType::heartbeat: check<Heartbeat>(f); break;
-      case FrameType::stop: check<Stop>(f); break;
-      case FrameType::config: check<Config>(f); break;
-      case FrameType::ack: check<Ack>(f); break;
-      case FrameType::nack: check<Nack>(f); break;
-      case FrameType::error: check<ErrorReport>(f); break;
+      case FrameType::setpoint:
+        check<Setpoint>(f);
+        break;
+      case FrameType::telemetry:
+        check<Telemetry>(f);
+        break;
+      case FrameType::heartbeat:
+        check<Heartbeat>(f);
+        break;
+      case FrameType::stop:
+        check<Stop>(f);
+        break;
+      case FrameType::config:
+        check<Config>(f);
+        break;
+      case FrameType::ack:
+        check<Ack>(f);
+        break;
+      case FrameType::nack:
+        check<Nack>(f);
+        break;
+      case FrameType::error:
+        check<ErrorReport>(f);
+        break;
     }
   }
   // COBS alone, with a small output buffer: never writes past it.

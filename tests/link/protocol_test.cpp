@@ -88,7 +88,9 @@ TEST(Protocol, DocumentedTestVectors) {
       {to_frame(estop, 900), "06 02 02 84 03 1b 01 01 01 01 01 01 01 01 01 01 01 01 01 01 01 07 40 01 2c 03 60 ea 01 03 03 02 03 e4 e5 00"},
       {to_frame(Heartbeat{1000}, 2), "04 02 03 02 04 04 e8 03 01 03 fc a7 00"},
       {to_frame(Stop{StopReason::end_of_plan}, 3), "04 02 04 03 05 01 01 9a b4 00"},
-      {to_frame(c, 4), "04 02 05 04 03 2a 8b 03 44 03 01 03 64 c8 06 70 17 c0 5d 64 11 60 f0 60 f0 60 f0 60 f0 a0 0f a0 0f a0 0f a0 0f 01 01 01 01 01 01 01 02 26 01 03 92 2e 00"},
+      {to_frame(c, 4),
+       "04 02 05 04 03 2a 8b 03 44 03 01 03 64 c8 06 70 17 c0 5d 64 11 60 f0 60 f0 60 f0 60 f0 a0 0f a0 0f a0 0f a0 0f 01 01 01 01 01 01 "
+       "01 02 26 01 03 92 2e 00"},
       {to_frame(Ack{FrameType::config, 4}, 5), "04 02 06 05 04 03 05 04 03 54 e0 00"},
       {to_frame(Nack{FrameType::config, 4, NackReason::out_of_range}, 6), "04 02 07 06 04 04 05 04 01 03 ab 51 00"},
       {to_frame(ErrorReport{ErrorCode::crc, 3}, 7), "04 02 08 07 02 03 02 03 03 fb 2b 00"},
@@ -225,10 +227,17 @@ TEST(Protocol, DecoderSurvivesGarbageTruncationAndOversizedInput) {
     const int g = len(rng);
     for (int i = 0; i < g; ++i) stream.push_back(static_cast<std::uint8_t>(byte(rng)));
     switch (n % 4) {
-      case 0: break;                                                      // pure garbage
-      case 1: stream.insert(stream.end(), good.begin(), good.begin() + 10); break;  // truncated frame
-      case 2: stream.insert(stream.end(), 400, 0x55); break;              // oversized block
-      case 3: stream.push_back(0x00); break;                              // a stray delimiter
+      case 0:
+        break;  // pure garbage
+      case 1:
+        stream.insert(stream.end(), good.begin(), good.begin() + 10);
+        break;  // truncated frame
+      case 2:
+        stream.insert(stream.end(), 400, 0x55);
+        break;  // oversized block
+      case 3:
+        stream.push_back(0x00);
+        break;  // a stray delimiter
     }
     // The next good frame after a delimiter is always decoded.
     stream.push_back(0x00);
@@ -270,7 +279,7 @@ TEST(Protocol, HeaderFieldsAreChecked) {
   EXPECT_EQ(status_of(v, m), DecodeStatus::bad_length);
   Decoder d;
   EXPECT_EQ(feed(d, Bytes{0x00}).statuses.back(), DecodeStatus::empty);
-  EXPECT_EQ(feed(d, Bytes{0x01, 0x00}).statuses.back(), DecodeStatus::bad_cobs);  // a block that decodes to nothing
+  EXPECT_EQ(feed(d, Bytes{0x01, 0x00}).statuses.back(), DecodeStatus::bad_cobs);        // a block that decodes to nothing
   EXPECT_EQ(feed(d, Bytes{0x05, 0x01, 0x00}).statuses.back(), DecodeStatus::bad_cobs);  // code runs past the end
 }
 

@@ -105,8 +105,8 @@ TEST(StreamSession, StreamsEverySetpointAndStopsAtTheEnd) {
   const StreamResult r = link.run(30.0);
   EXPECT_EQ(r.end, StreamEnd::end_of_plan);
   EXPECT_TRUE(r.stop_sent);
-  EXPECT_EQ(r.stats.setpoints_sent, 100u);  // 2 s at 50 Hz
-  EXPECT_EQ(r.stats.frames_sent, 102u);     // CONFIG, the setpoints, STOP
+  EXPECT_EQ(r.stats.setpoints_sent, 100u);                          // 2 s at 50 Hz
+  EXPECT_EQ(r.stats.frames_sent, 102u);                             // CONFIG, the setpoints, STOP
   EXPECT_EQ(link.firmware.frames_received(), r.stats.frames_sent);  // nothing lost
   EXPECT_EQ(link.firmware.decode_errors(), 0u);
   ASSERT_TRUE(r.stats.firmware_last_seq.has_value());

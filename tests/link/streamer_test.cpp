@@ -48,8 +48,7 @@ std::vector<TimedSetpoint> constant_schedule(double duration_s, double rate_hz, 
 // The firmware, emulated on its own thread on a fresh pty.
 class EmulatedFirmware {
  public:
-  explicit EmulatedFirmware(std::uint16_t watchdog_ms = 200,
-                            std::optional<std::array<std::int32_t, 4>> home_switch_steps = std::nullopt)
+  explicit EmulatedFirmware(std::uint16_t watchdog_ms = 200, std::optional<std::array<std::int32_t, 4>> home_switch_steps = std::nullopt)
       : pty_(PseudoTerminal::open()),
         emulator_(test::paper_prototype(), options(watchdog_ms, home_switch_steps), 0),
         thread_([this] { serve(emulator_, pty_, std::chrono::steady_clock::now(), stop_); }) {}
@@ -205,7 +204,9 @@ TEST(Streamer, EndToEndOverAPtyLosesNothingLogsTelemetryAndStops) {
   std::getline(lines, line);
   const std::vector<std::string> header = cells(line);
   ASSERT_EQ(header.size(), 29u);
-  const auto column = [&](const std::string& name) { return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin()); };
+  const auto column = [&](const std::string& name) {
+    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
   std::size_t telemetry_rows = 0;
   bool received = false;  // TELEMETRY flows from power-up: "received" is set from CONFIG on, and stays
   while (std::getline(lines, line)) {

@@ -79,7 +79,8 @@ TEST(WireUnits, AProfileWithAnotherControlTickIsRefused) {
   ASSERT_EQ(p.control.tick_hz, protocol::kControlTickHz);
   EXPECT_NO_THROW((void)wire_units(p));
   p.control.tick_hz = 50.0;
-  for (const auto& f : {std::function<void()>([&] { (void)wire_units(p); }), std::function<void()>([&] { (void)to_wire_config(p, 200); })}) {
+  for (const auto& f :
+       {std::function<void()>([&] { (void)wire_units(p); }), std::function<void()>([&] { (void)to_wire_config(p, 200); })}) {
     try {
       f();
       ADD_FAILURE() << "a 50 Hz profile was accepted";

@@ -180,13 +180,16 @@ std::string wgs84_collection(const std::string& features) { return R"({"type":"F
 
 TEST(Agrids, FilesOfAnotherSchemaAreRefusedNamingWhatWasNotUnderstood) {
   const auto err = [](const std::string& text) { return test::error_of([&] { (void)parse_field_geojson(text, "parcels.geojson"); }); };
-  const std::string point = R"({"type":"Feature","properties":{"FLIK":"DENW1","kind":"tree"},"geometry":{"type":"Point","coordinates":[7.0,51.0]}})";
-  const std::string line = R"({"type":"Feature","properties":{"FLIK":"DENW2"},"geometry":{"type":"LineString","coordinates":[[7.0,51.0],[7.001,51.0]]}})";
+  const std::string point =
+      R"({"type":"Feature","properties":{"FLIK":"DENW1","kind":"tree"},"geometry":{"type":"Point","coordinates":[7.0,51.0]}})";
+  const std::string line =
+      R"({"type":"Feature","properties":{"FLIK":"DENW2"},"geometry":{"type":"LineString","coordinates":[[7.0,51.0],[7.001,51.0]]}})";
   EXPECT_THAT(err(wgs84_collection(point + "," + line)),
-              AllOf(HasSubstr("parcels.geojson: no rows and no boundary recognised in 2 features"), HasSubstr("no role (properties: FLIK, kind)"),
-                    HasSubstr("no role (properties: FLIK)")));
+              AllOf(HasSubstr("parcels.geojson: no rows and no boundary recognised in 2 features"),
+                    HasSubstr("no role (properties: FLIK, kind)"), HasSubstr("no role (properties: FLIK)")));
   // Rows, but most of the file not understood.
-  const std::string row = R"({"type":"Feature","properties":{"vine_row_id":"a","user_defined_id":"r1"},"geometry":{"type":"LineString","coordinates":[[7.0,51.0],[7.001,51.0]]}})";
+  const std::string row =
+      R"({"type":"Feature","properties":{"vine_row_id":"a","user_defined_id":"r1"},"geometry":{"type":"LineString","coordinates":[[7.0,51.0],[7.001,51.0]]}})";
   EXPECT_THAT(err(wgs84_collection(row + "," + point + "," + point)), HasSubstr("2 of 3 features not understood"));
   // A canopy outline for a row the file does not have.
   const std::string canopy =

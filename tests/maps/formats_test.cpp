@@ -21,10 +21,9 @@ TEST(Formats, EveryRealFieldLoads) {
     double tol;
   };
   for (const Case& c : {Case{"jojos_vineyard.geojson", 36548.0, 100.0}, Case{"fields2cover_test.json", 35955.0, 100.0},
-                        Case{"fields2cover_test.kml", 35955.0, 100.0},
-                        Case{"ee_field_103.wkt", 6800.0, 200.0},  // "about 0.68 ha"
+                        Case{"fields2cover_test.kml", 35955.0, 100.0}, Case{"ee_field_103.wkt", 6800.0, 200.0},  // "about 0.68 ha"
                         Case{"example_de_nrw.json", 16300.0, 100.0},  // fiboa metrics:area 1.63 ha
-                        Case{"TASKDATA.XML", 3629.0, 30.0}}) {      // PFD D = 3629 m2
+                        Case{"TASKDATA.XML", 3629.0, 30.0}}) {        // PFD D = 3629 m2
     const Field f = load_field(test::source_path(std::string("examples/fields/") + c.file));
     EXPECT_NEAR(bg::area(f.boundary), c.area_m2, c.tol) << c.file;
     EXPECT_TRUE(f.origin.has_value()) << c.file;
@@ -104,8 +103,13 @@ TEST(Formats, MalformedFilesNameTheProblem) {
   // self-crossing ring that every loader now refuses as GeoJSON does.
   EXPECT_THAT(test::error_of([] { (void)parse_field_wkt("POLYGON ((0 0, 1e300 0, 1 1, 0 0))", "f.wkt"); }),
               HasSubstr("f.wkt: a coordinate is beyond 10000000"));
-  EXPECT_THAT(test::error_of([] { (void)parse_field_geojson(R"({"type":"FeatureCollection","rowpilot":{"frame":"local"},"features":[{"type":"Feature","properties":{"role":"boundary"},"geometry":{"type":"Polygon","coordinates":[[[0,0],[1e300,0],[1,1],[0,0]]]}}]})", "f.geojson"); }),
-              HasSubstr("a local coordinate is beyond 10000000 m"));
+  EXPECT_THAT(
+      test::error_of([] {
+        (void)parse_field_geojson(
+            R"({"type":"FeatureCollection","rowpilot":{"frame":"local"},"features":[{"type":"Feature","properties":{"role":"boundary"},"geometry":{"type":"Polygon","coordinates":[[[0,0],[1e300,0],[1,1],[0,0]]]}}]})",
+            "f.geojson");
+      }),
+      HasSubstr("a local coordinate is beyond 10000000 m"));
   EXPECT_THAT(test::error_of([] { (void)parse_field_wkt("POLYGON ((0 0, 10 10, 10 0, 0 10, 0 0))", "f.wkt"); }),
               HasSubstr("f.wkt: boundary: the polygon crosses itself"));
   const Field local = parse_field_wkt("POLYGON ((0 0, 100 0, 100 100, 0 100, 0 0))\n", "f.wkt");

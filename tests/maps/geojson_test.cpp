@@ -85,36 +85,56 @@ TEST(GeoJson, BadInputNamesFileFeatureAndProblem) {
   EXPECT_THAT(err("{not json"), AllOf(HasSubstr("field.geojson"), HasSubstr("not JSON")));
   EXPECT_THAT(err(R"({"type":"Feature"})"), HasSubstr("must be a GeoJSON FeatureCollection"));
   EXPECT_THAT(err(R"({"type":"FeatureCollection","features":{}})"), HasSubstr("'features' must be an array"));
-  EXPECT_THAT(err(local_field(kSquare + R"(,{"type":"Feature","properties":{"role":"row","id":"x"},"geometry":{"type":"Point","coordinates":[1,2]}})")),
+  EXPECT_THAT(err(local_field(
+                  kSquare + R"(,{"type":"Feature","properties":{"role":"row","id":"x"},"geometry":{"type":"Point","coordinates":[1,2]}})")),
               HasSubstr("feature 1 (row 'x'): a row must be a LineString"));
-  EXPECT_THAT(err(local_field(R"({"type":"Feature","properties":{"role":"boundary"},"geometry":{"type":"Polygon","coordinates":[[[0,0],[50,0],[50,40],[0,40]]]}})")),
-              HasSubstr("feature 0 (boundary), outer ring: ring is not closed"));
+  EXPECT_THAT(
+      err(local_field(
+          R"({"type":"Feature","properties":{"role":"boundary"},"geometry":{"type":"Polygon","coordinates":[[[0,0],[50,0],[50,40],[0,40]]]}})")),
+      HasSubstr("feature 0 (boundary), outer ring: ring is not closed"));
   // A bow tie crosses itself.
-  EXPECT_THAT(err(local_field(R"({"type":"Feature","properties":{"role":"boundary"},"geometry":{"type":"Polygon","coordinates":[[[0,0],[10,10],[10,0],[0,10],[0,0]]]}})")),
-              HasSubstr("feature 0 (boundary): the polygon crosses itself"));
-  EXPECT_THAT(err(local_field(kSquare + "," + R"({"type":"Feature","properties":{"role":"row","id":"far"},"geometry":{"type":"LineString","coordinates":[[100,100],[120,100]]}})")),
-              HasSubstr("row 'far': lies entirely outside the boundary"));
-  EXPECT_THAT(err(local_field(kSquare + "," + row(10, "a") + "," +
-                              R"({"type":"Feature","properties":{"role":"row","id":"b"},"geometry":{"type":"LineString","coordinates":[[20,5],[20,20]]}})")),
-              HasSubstr("rows 'a' and 'b' overlap"));
-  EXPECT_THAT(err(local_field(kSquare + "," + R"({"type":"Feature","properties":{"role":"row"},"geometry":{"type":"LineString","coordinates":[[5,1e999],[6,2]]}})")),
+  EXPECT_THAT(
+      err(local_field(
+          R"({"type":"Feature","properties":{"role":"boundary"},"geometry":{"type":"Polygon","coordinates":[[[0,0],[10,10],[10,0],[0,10],[0,0]]]}})")),
+      HasSubstr("feature 0 (boundary): the polygon crosses itself"));
+  EXPECT_THAT(
+      err(local_field(
+          kSquare + "," +
+          R"({"type":"Feature","properties":{"role":"row","id":"far"},"geometry":{"type":"LineString","coordinates":[[100,100],[120,100]]}})")),
+      HasSubstr("row 'far': lies entirely outside the boundary"));
+  EXPECT_THAT(
+      err(local_field(
+          kSquare + "," + row(10, "a") + "," +
+          R"({"type":"Feature","properties":{"role":"row","id":"b"},"geometry":{"type":"LineString","coordinates":[[20,5],[20,20]]}})")),
+      HasSubstr("rows 'a' and 'b' overlap"));
+  EXPECT_THAT(err(local_field(
+                  kSquare + "," +
+                  R"({"type":"Feature","properties":{"role":"row"},"geometry":{"type":"LineString","coordinates":[[5,1e999],[6,2]]}})")),
               HasSubstr("field.geojson: [json.exception.out_of_range.406] number overflow parsing '1e999'"));
-  EXPECT_THAT(err(R"({"type":"FeatureCollection","features":[{"type":"Feature","properties":{"role":"boundary"},"geometry":{"type":"Polygon","coordinates":[[[0,95],[1,95],[1,96],[0,95]]]}}]})"),
-              HasSubstr("latitude 95.000000 is outside [-90, 90]"));
-  EXPECT_THAT(err(R"({"type":"FeatureCollection","features":[{"type":"Feature","properties":{"role":"boundary"},"geometry":{"type":"Polygon","coordinates":[[[200,5],[201,5],[201,6],[200,5]]]}}]})"),
-              HasSubstr("longitude 200.000000 is outside [-180, 180]"));
-  EXPECT_THAT(err(local_field(kSquare + R"(,{"type":"Feature","properties":{"role":"tree"},"geometry":{"type":"Point","coordinates":[1,2]}})")),
-              HasSubstr("unknown role 'tree'"));
-  EXPECT_THAT(err(local_field(kSquare + R"(,{"type":"Feature","properties":{"role":"row","row_width_m":-1},"geometry":{"type":"LineString","coordinates":[[5,5],[6,6]]}})")),
-              HasSubstr("property row_width_m = -1.000000 is outside"));
-  EXPECT_THAT(err(local_field(kSquare + R"(,{"type":"Feature","properties":{"role":"obstacle"},"geometry":{"type":"Point","coordinates":[1,2]}})")),
-              HasSubstr("a Point obstacle needs radius_m"));
+  EXPECT_THAT(
+      err(R"({"type":"FeatureCollection","features":[{"type":"Feature","properties":{"role":"boundary"},"geometry":{"type":"Polygon","coordinates":[[[0,95],[1,95],[1,96],[0,95]]]}}]})"),
+      HasSubstr("latitude 95.000000 is outside [-90, 90]"));
+  EXPECT_THAT(
+      err(R"({"type":"FeatureCollection","features":[{"type":"Feature","properties":{"role":"boundary"},"geometry":{"type":"Polygon","coordinates":[[[200,5],[201,5],[201,6],[200,5]]]}}]})"),
+      HasSubstr("longitude 200.000000 is outside [-180, 180]"));
+  EXPECT_THAT(
+      err(local_field(kSquare + R"(,{"type":"Feature","properties":{"role":"tree"},"geometry":{"type":"Point","coordinates":[1,2]}})")),
+      HasSubstr("unknown role 'tree'"));
+  EXPECT_THAT(
+      err(local_field(
+          kSquare +
+          R"(,{"type":"Feature","properties":{"role":"row","row_width_m":-1},"geometry":{"type":"LineString","coordinates":[[5,5],[6,6]]}})")),
+      HasSubstr("property row_width_m = -1.000000 is outside"));
+  EXPECT_THAT(
+      err(local_field(kSquare + R"(,{"type":"Feature","properties":{"role":"obstacle"},"geometry":{"type":"Point","coordinates":[1,2]}})")),
+      HasSubstr("a Point obstacle needs radius_m"));
   EXPECT_THAT(err(local_field("")), HasSubstr("no rows and no boundary recognised in 0 features"));
   EXPECT_THAT(err(local_field(kSquare + "," + kSquare)), HasSubstr("feature 1 (boundary): a second boundary"));
   EXPECT_THAT(err(R"({"type":"FeatureCollection","rowpilot":{"frame":"utm"},"features":[]})"), HasSubstr("rowpilot.frame"));
   // Deep nesting is refused while parsing, before anything recurses over it.
-  const std::string deep = R"({"type":"FeatureCollection","features":[{"type":"Feature","properties":{"role":"boundary"},"geometry":{"type":"Polygon","coordinates":)" +
-                           std::string(100000, '[') + std::string(100000, ']') + "}}]}";
+  const std::string deep =
+      R"({"type":"FeatureCollection","features":[{"type":"Feature","properties":{"role":"boundary"},"geometry":{"type":"Polygon","coordinates":)" +
+      std::string(100000, '[') + std::string(100000, ']') + "}}]}";
   EXPECT_THAT(err(deep), HasSubstr("nested deeper than 32 levels"));
 }
 
@@ -129,7 +149,8 @@ TEST(GeoJson, HugeAndMissingFilesAreRefusedBeforeReading) {
 
 TEST(GeoJson, RowBlocksExpandAnAbLine) {
   const Field f = parse(local_field(
-      kSquare + R"(,{"type":"Feature","properties":{"role":"row_block","id":"ab","spacing_m":2.0,"count":5},"geometry":{"type":"LineString","coordinates":[[5,5],[45,5]]}})"));
+      kSquare +
+      R"(,{"type":"Feature","properties":{"role":"row_block","id":"ab","spacing_m":2.0,"count":5},"geometry":{"type":"LineString","coordinates":[[5,5],[45,5]]}})"));
   ASSERT_EQ(f.rows.size(), 5u);
   for (std::size_t k = 0; k < 5; ++k) {
     EXPECT_NEAR(f.rows[k].line.front().y(), 5.0 + 2.0 * static_cast<double>(k), 1e-12);
@@ -145,16 +166,23 @@ namespace {
 
 TEST(GeoJson, ReviewedEdgeCasesGiveErrorsOrSaneFields) {
   // A boundary without positions and no origin: an error, not a crash.
-  EXPECT_THAT(test::error_of([] {
-                (void)parse(R"({"type":"FeatureCollection","features":[{"type":"Feature","properties":{"role":"boundary"},"geometry":{"type":"Polygon","coordinates":[]}}]})");
-              }),
-              HasSubstr("field.geojson"));
+  EXPECT_THAT(
+      test::error_of([] {
+        (void)parse(
+            R"({"type":"FeatureCollection","features":[{"type":"Feature","properties":{"role":"boundary"},"geometry":{"type":"Polygon","coordinates":[]}}]})");
+      }),
+      HasSubstr("field.geojson"));
   // A single row without a boundary gets an area around it, not a circle at one end.
   const Field one = parse(local_field(row(10, "only")));
   EXPECT_TRUE(bg::within(one.rows.front().line, one.boundary));
   // Non-string members are named.
-  EXPECT_THAT(test::error_of([] { (void)parse(local_field(kSquare + R"(,{"type":"Feature","properties":{"role":"row_block","spacing_m":2,"count":2,"side":1},"geometry":{"type":"LineString","coordinates":[[5,5],[45,5]]}})")); }),
-              HasSubstr("feature 1 (row_block): 'side' must be a string"));
+  EXPECT_THAT(
+      test::error_of([] {
+        (void)parse(local_field(
+            kSquare +
+            R"(,{"type":"Feature","properties":{"role":"row_block","spacing_m":2,"count":2,"side":1},"geometry":{"type":"LineString","coordinates":[[5,5],[45,5]]}})"));
+      }),
+      HasSubstr("feature 1 (row_block): 'side' must be a string"));
 }
 
 TEST(Geometry, SamplingAndResamplingIgnoreRepeatedVertices) {

@@ -116,7 +116,8 @@ TEST(Lanes, BoundaryCutsRowsIntoLanePieces) {
   for (Row r : f.rows) {
     MultiPolyline pieces;
     bg::intersection(r.line, f.boundary, pieces);
-    for (std::size_t k = 0; k < pieces.size(); ++k) kept.push_back({r.id + "." + std::to_string(k), pieces[k], r.width_m, r.height_m, "", {}, std::nullopt});
+    for (std::size_t k = 0; k < pieces.size(); ++k)
+      kept.push_back({r.id + "." + std::to_string(k), pieces[k], r.width_m, r.height_m, "", {}, std::nullopt});
   }
   f.rows = kept;
   const FieldLayout layout = derive_layout(f, test::paper_prototype());

@@ -63,12 +63,12 @@ TEST(LowCrop, LowVoxelCellsAreBoxes) {
   o.low[o.spec.index(9, 4)] = 1;                                   // x in [1.9, 2.0), y in [2.4, 2.5)
   const LowCrop low({}, &o);
   EXPECT_EQ(low.shapes(), 2u);
-  EXPECT_NEAR(low.distance_m({1.35, 2.5}, 1.0), 0.3, 1e-9);                       // above the run
-  EXPECT_NEAR(low.distance_m({1.0, 2.15}, 1.0), 0.2, 1e-9);                       // west of it
-  EXPECT_NEAR(low.distance_m({1.6, 2.3}, 1.0), std::hypot(0.1, 0.1), 1e-9);       // off a corner
-  EXPECT_LE(low.distance_m({1.3, 2.15}, 1.0), 0.0);                               // on it
-  EXPECT_NEAR(low.distance_m({2.3, 2.45}, 1.0), 0.3, 1e-9);                       // east of the single cell
-  EXPECT_NEAR(low.distance_m({5.0, 5.0}, 1.0), 1.0, 1e-12);                       // beyond reach
+  EXPECT_NEAR(low.distance_m({1.35, 2.5}, 1.0), 0.3, 1e-9);                  // above the run
+  EXPECT_NEAR(low.distance_m({1.0, 2.15}, 1.0), 0.2, 1e-9);                  // west of it
+  EXPECT_NEAR(low.distance_m({1.6, 2.3}, 1.0), std::hypot(0.1, 0.1), 1e-9);  // off a corner
+  EXPECT_LE(low.distance_m({1.3, 2.15}, 1.0), 0.0);                          // on it
+  EXPECT_NEAR(low.distance_m({2.3, 2.45}, 1.0), 0.3, 1e-9);                  // east of the single cell
+  EXPECT_NEAR(low.distance_m({5.0, 5.0}, 1.0), 1.0, 1e-12);                  // beyond reach
 }
 
 TEST(LowCrop, TheBodyPassesOverAndTheWheelsDoNot) {

@@ -28,8 +28,10 @@ std::filesystem::path make_tree(const std::string& name, bool binary) {
   for (double z = 0.15; z < 1.0; z += kRes) tree.updateNode(octomap::point3d(2.05f, 2.05f, float(z)), true);
   const auto path = std::filesystem::temp_directory_path() / "rowpilot_map_tests" / name;
   std::filesystem::create_directories(path.parent_path());
-  if (binary) tree.writeBinary(path.string());
-  else tree.write(path.string());
+  if (binary)
+    tree.writeBinary(path.string());
+  else
+    tree.write(path.string());
   return path;
 }
 

@@ -158,8 +158,7 @@ TEST(Ogr, RolesComeFromAnAttributeAndItsMap) {
   const Vec2 mid{0.5 * (box.min_corner().x() + box.max_corner().x()), 0.5 * (box.min_corner().y() + box.max_corner().y())};
   for (int k = 0; k < 3; ++k) {
     const GeoOrigin a = proj.to_wgs84(mid + Vec2{-20.0, 3.0 * k}), b = proj.to_wgs84(mid + Vec2{20.0, 3.0 * k});
-    items.push_back({"LINESTRING(" + position(a) + "," + position(b) + ")",
-                     {{"kind", "Vine"}, {"id", "v" + std::to_string(k)}}});
+    items.push_back({"LINESTRING(" + position(a) + "," + position(b) + ")", {{"kind", "Vine"}, {"id", "v" + std::to_string(k)}}});
   }
   const auto path = write_ogr("GPKG", "vines.gpkg", 4326, items);
   FieldLoadOptions o;

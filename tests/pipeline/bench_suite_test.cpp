@@ -26,8 +26,9 @@ TEST(BenchSuite, TheConditionsAreTheDocumentedOnes) {
   const std::vector<BenchCondition> sweep = bench_conditions("sweep");
   std::vector<std::string> names;
   for (const BenchCondition& c : sweep) names.push_back(c.name);
-  EXPECT_THAT(names, testing::ElementsAre("base", "0.5 m/s", "2.0 m/s", "2.778 m/s", "5 deg side slope", "10 deg side slope", "wet (mu 0.4)",
-                                          "rtk error", "rtk, fix lost 60/h", "latency 0 ms", "latency 100 ms", "hard field"));
+  EXPECT_THAT(names,
+              testing::ElementsAre("base", "0.5 m/s", "2.0 m/s", "2.778 m/s", "5 deg side slope", "10 deg side slope", "wet (mu 0.4)",
+                                   "rtk error", "rtk, fix lost 60/h", "latency 0 ms", "latency 100 ms", "hard field"));
   EXPECT_EQ(sweep[5].sim.side_slope_rad, deg_to_rad(10.0));
   EXPECT_EQ(sweep[7].sim.pose_error, tracker::PoseErrorKind::rtk);
   EXPECT_THROW((void)bench_conditions("nightly"), Error);
@@ -48,7 +49,8 @@ TEST(BenchSuite, SeededRunsRepeatPerSeedDifferBetweenSeedsAndDoNotDependOnThread
   for (std::size_t k = 0; k < a.cells.size(); ++k) {
     EXPECT_EQ(a.cells[k].not_driveable, b.cells[k].not_driveable);
     ASSERT_EQ(a.cells[k].runs.size(), b.cells[k].runs.size());
-    for (std::size_t s = 0; s < a.cells[k].runs.size(); ++s) EXPECT_EQ(a.cells[k].runs[s].cross_track_rms_m, b.cells[k].runs[s].cross_track_rms_m);
+    for (std::size_t s = 0; s < a.cells[k].runs.size(); ++s)
+      EXPECT_EQ(a.cells[k].runs[s].cross_track_rms_m, b.cells[k].runs[s].cross_track_rms_m);
     if (a.cells[k].runs.size() >= 2) {
       EXPECT_NE(a.cells[k].runs[0].cross_track_rms_m, a.cells[k].runs[1].cross_track_rms_m);
     }
@@ -90,10 +92,12 @@ TEST(BenchSuite, UnknownControllersAndGainsAreRefused) {
   const VehicleProfile v = test::paper_prototype();
   BenchSetup setup;
   setup.controllers = {"fly"};
-  EXPECT_THAT([&] { (void)run_bench_suite(v, bench_conditions("base"), setup); }, testing::ThrowsMessage<Error>(testing::HasSubstr("'fly'")));
+  EXPECT_THAT([&] { (void)run_bench_suite(v, bench_conditions("base"), setup); },
+              testing::ThrowsMessage<Error>(testing::HasSubstr("'fly'")));
   setup.controllers = {"4ws"};
   setup.gains = {{"k_stanley", 1.0}};
-  EXPECT_THAT([&] { (void)run_bench_suite(v, bench_conditions("base"), setup); }, testing::ThrowsMessage<Error>(testing::HasSubstr("k_stanley")));
+  EXPECT_THAT([&] { (void)run_bench_suite(v, bench_conditions("base"), setup); },
+              testing::ThrowsMessage<Error>(testing::HasSubstr("k_stanley")));
 }
 
 }  // namespace

@@ -133,7 +133,8 @@ TEST(TrackingSweep, EveryControllerStaysWithinTheActuatorsOnGeneratedPlans) {
   for (int i = 0; i < kGeneratedFields; ++i) {
     const maps::SyntheticFieldSpec spec = sweep.next(i);
     const bool smoothed = i % 2 == 0;
-    const std::string what = "generated field " + std::to_string(i) + (smoothed ? " (smoothed)" : " (as planned)") + ": " + test::describe(spec);
+    const std::string what =
+        "generated field " + std::to_string(i) + (smoothed ? " (smoothed)" : " (as planned)") + ": " + test::describe(spec);
     PlanJob job;
     job.plan.allow_partial = true;
     if (!smoothed) job.smooth.reset();

@@ -41,8 +41,10 @@ class FieldGeometry {
     };
     for (const maps::Row& r : field.rows) {
       // A measured canopy outline is the canopy; otherwise the band of the row's width.
-      if (rows_block && r.outline) solids_.push_back(*r.outline);
-      else if (rows_block) add_line(r.line, 0.5 * r.width_m);
+      if (rows_block && r.outline)
+        solids_.push_back(*r.outline);
+      else if (rows_block)
+        add_line(r.line, 0.5 * r.width_m);
       if (rows_block && !r.outline) widest_half_ = std::max(widest_half_, 0.5 * r.width_m);
     }
     add_line(field.boundary.outer(), 0.0);
@@ -85,8 +87,10 @@ class FieldGeometry {
     double best = cap;
     for (auto it = tree_.qbegin(bgi::intersects(query)); it != tree_.qend(); ++it) {
       const double d = static_cast<double>(bg::distance(shape, it->first));
-      if (it->second == 0.0 && d == 0.0) best = std::min(best, -crossing_depth(shape));  // crosses a ring
-      else best = std::min(best, d - it->second);
+      if (it->second == 0.0 && d == 0.0)
+        best = std::min(best, -crossing_depth(shape));  // crosses a ring
+      else
+        best = std::min(best, d - it->second);
     }
     return best;
   }
@@ -100,7 +104,8 @@ class FieldGeometry {
       double d = 0.0;
       if (!bg::covered_by(p, field_.boundary)) d = std::max(d, static_cast<double>(bg::distance(p, field_.boundary)));
       for (const maps::Polygon& solid : solids_) {
-        if (bg::within(p, solid)) d = std::max(d, static_cast<double>(bg::distance(p, maps::Polyline(solid.outer().begin(), solid.outer().end()))));
+        if (bg::within(p, solid))
+          d = std::max(d, static_cast<double>(bg::distance(p, maps::Polyline(solid.outer().begin(), solid.outer().end()))));
       }
       return d;
     };
@@ -142,9 +147,8 @@ inline testing::AssertionResult FootprintClearOfField(const planner::Trajectory&
     const planner::TrajectorySample& s = t.samples[i];
     const double c = field.clearance(FieldGeometry::rectangle(s.pose(), g.footprint_length_m, g.footprint_width_m), 0.5);
     if (c < -tolerance_m) {
-      return testing::AssertionFailure() << "sample " << i << " at (" << s.x_m << ", " << s.y_m << ", " << s.heading_rad
-                                         << " rad), " << to_string(s.kind) << " lane " << s.lane_id << ": the footprint overlaps by " << -c
-                                         << " m";
+      return testing::AssertionFailure() << "sample " << i << " at (" << s.x_m << ", " << s.y_m << ", " << s.heading_rad << " rad), "
+                                         << to_string(s.kind) << " lane " << s.lane_id << ": the footprint overlaps by " << -c << " m";
     }
   }
   return testing::AssertionSuccess();
@@ -182,9 +186,9 @@ inline testing::AssertionResult WheelsOffEveryCanopy(const planner::Trajectory& 
 // lane sample passes on that side within a metre along, no further out than
 // that, or, where something stands within `swerve_window_m` along (a lane
 // may swerve round it and ramp back), than `swerve_m` further.
-inline testing::AssertionResult CoverableStretchesDriven(const planner::Trajectory& t, const maps::Field& field, const FieldGeometry& geometry,
-                                                         const Geometry& g, double spacing_m, double room_m, double swerve_m,
-                                                         double swerve_window_m) {
+inline testing::AssertionResult CoverableStretchesDriven(const planner::Trajectory& t, const maps::Field& field,
+                                                         const FieldGeometry& geometry, const Geometry& g, double spacing_m, double room_m,
+                                                         double swerve_m, double swerve_window_m) {
   using Item = std::pair<maps::Point, std::size_t>;
   std::vector<Item> lane_points;
   for (std::size_t i = 0; i < t.samples.size(); ++i) {
@@ -212,7 +216,8 @@ inline testing::AssertionResult CoverableStretchesDriven(const planner::Trajecto
         const double reach = std::max(closest, half) + 0.1 + (open ? 0.0 : swerve_m);
         const maps::PolylineSample p = maps::sample_at(r.line, s);
         const Vec2 n{-p.tangent.y, p.tangent.x};
-        const maps::Box box(maps::Point{p.point.x - reach - 1.0, p.point.y - reach - 1.0}, maps::Point{p.point.x + reach + 1.0, p.point.y + reach + 1.0});
+        const maps::Box box(maps::Point{p.point.x - reach - 1.0, p.point.y - reach - 1.0},
+                            maps::Point{p.point.x + reach + 1.0, p.point.y + reach + 1.0});
         bool found = false;
         for (auto it = driven.qbegin(bgi::intersects(box)); it != driven.qend() && !found; ++it) {
           const Vec2 d = maps::to_vec(it->first) - p.point;
@@ -220,8 +225,8 @@ inline testing::AssertionResult CoverableStretchesDriven(const planner::Trajecto
           found = lateral > 0.5 * r.width_m && lateral <= reach && along <= 1.0;
         }
         if (!found) {
-          return testing::AssertionFailure() << "beside row '" << r.id << "' at " << s << " m (" << p.point.x << ", " << p.point.y
-                                             << "), " << (side > 0 ? "left" : "right") << " side, the footprint fits with " << room_m
+          return testing::AssertionFailure() << "beside row '" << r.id << "' at " << s << " m (" << p.point.x << ", " << p.point.y << "), "
+                                             << (side > 0 ? "left" : "right") << " side, the footprint fits with " << room_m
                                              << " m to spare, but no lane passes within " << reach << " m";
         }
       }
@@ -309,7 +314,9 @@ class DiscReach {
   }
 
  private:
-  std::size_t index(int ix, int iy) const { return static_cast<std::size_t>(iy) * static_cast<std::size_t>(nx_) + static_cast<std::size_t>(ix); }
+  std::size_t index(int ix, int iy) const {
+    return static_cast<std::size_t>(iy) * static_cast<std::size_t>(nx_) + static_cast<std::size_t>(ix);
+  }
   bool inside(int ix, int iy) const { return ix >= 0 && iy >= 0 && ix < nx_ && iy < ny_; }
   Vec2 centre(int ix, int iy) const { return {origin_.x + (ix + 0.5) * cell_, origin_.y + (iy + 0.5) * cell_}; }
   std::pair<int, int> cell_of(Vec2 p) const {

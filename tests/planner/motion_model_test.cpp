@@ -182,7 +182,8 @@ TEST(MotionModel, CrabRampsStayWithinTheSteeringLimits) {
       for (int i = 0; i < n; ++i) {
         const double rate = (ramp.crab_at((i + 1) * dt * v) - ramp.crab_at(i * dt * v)) / dt;
         EXPECT_LE(std::abs(rate), prof.steering.rate_max_radps) << from << " -> " << to << " at " << v << " m/s";
-        EXPECT_LE(std::abs(rate - rate_before) / dt, prof.steering.accel_max_radps2 * 1.001) << from << " -> " << to << " at " << v << " m/s";
+        EXPECT_LE(std::abs(rate - rate_before) / dt, prof.steering.accel_max_radps2 * 1.001)
+            << from << " -> " << to << " at " << v << " m/s";
         rate_before = rate;
       }
       EXPECT_LT(std::abs(rate_before), 1e-3 * prof.steering.rate_max_radps);

@@ -13,8 +13,8 @@
 
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/maps/lanes.hpp"
-#include "rowpilot/planner/sweep.hpp"
 #include "rowpilot/planner/motion_model.hpp"
+#include "rowpilot/planner/sweep.hpp"
 #include "rowpilot/planner/trajectory.hpp"
 #include "rowpilot/vehicle_model/kinematics.hpp"
 
@@ -23,8 +23,8 @@ namespace rowpilot::test {
 inline std::string at(const planner::Trajectory& t, std::size_t i) {
   const planner::TrajectorySample& s = t.samples[i];
   std::ostringstream o;
-  o << "sample " << i << " (t " << s.t_s << " s, at " << s.x_m << ", " << s.y_m << ", " << to_string(s.mode) << ", "
-    << to_string(s.kind) << " lane " << s.lane_id << ")";
+  o << "sample " << i << " (t " << s.t_s << " s, at " << s.x_m << ", " << s.y_m << ", " << to_string(s.mode) << ", " << to_string(s.kind)
+    << " lane " << s.lane_id << ")";
   return o.str();
 }
 
@@ -110,9 +110,11 @@ inline testing::AssertionResult WithinModeLimits(const planner::Trajectory& t, c
     const planner::TrajectorySample& s = t.samples[i];
     switch (s.mode) {
       case SteeringMode::counter_phase:
-        if (std::abs(s.curvature_1pm) > k_max * (1 + 1e-6)) return testing::AssertionFailure() << at(t, i) << ": curvature " << s.curvature_1pm << " beyond " << k_max;
+        if (std::abs(s.curvature_1pm) > k_max * (1 + 1e-6))
+          return testing::AssertionFailure() << at(t, i) << ": curvature " << s.curvature_1pm << " beyond " << k_max;
         if (s.crab_rad != 0.0) return testing::AssertionFailure() << at(t, i) << ": counter-phase with a crab angle";
-        if (s.speed_mps > model.profile().mode_limits.counter_phase_mps + 1e-9) return testing::AssertionFailure() << at(t, i) << ": too fast";
+        if (s.speed_mps > model.profile().mode_limits.counter_phase_mps + 1e-9)
+          return testing::AssertionFailure() << at(t, i) << ": too fast";
         break;
       case SteeringMode::crab:
         if (std::abs(s.crab_rad) > model.max_crab_rad() + 1e-9) return testing::AssertionFailure() << at(t, i) << ": crab " << s.crab_rad;
@@ -123,7 +125,8 @@ inline testing::AssertionResult WithinModeLimits(const planner::Trajectory& t, c
         if (s.speed_mps != 0.0) return testing::AssertionFailure() << at(t, i) << ": a pivot that moves";
         if (!model.can_pivot()) return testing::AssertionFailure() << at(t, i) << ": pivot on a vehicle that cannot";
         break;
-      default: return testing::AssertionFailure() << at(t, i) << ": unexpected mode";
+      default:
+        return testing::AssertionFailure() << at(t, i) << ": unexpected mode";
     }
     const IkResult r = ik.solve(s.body_twist(), current);
     if (!r.ok()) return testing::AssertionFailure() << at(t, i) << ": " << describe_failure(r, model.profile().steering);
@@ -143,9 +146,11 @@ inline testing::AssertionResult WithinSpeedCaps(const planner::Trajectory& t, co
     const planner::TrajectorySample& s = t.samples[i];
     const double cap = s.kind == planner::SegmentKind::lane ? lane_speed_mps : limits.speed_cap_mps(s.kind);
     if (s.speed_mps > cap * (1.0 + 1e-9)) {
-      return testing::AssertionFailure() << at(t, i) << ": " << s.speed_mps << " m/s in a " << planner::to_string(s.kind) << ", capped at " << cap;
+      return testing::AssertionFailure() << at(t, i) << ": " << s.speed_mps << " m/s in a " << planner::to_string(s.kind) << ", capped at "
+                                         << cap;
     }
-    if (s.mode == SteeringMode::counter_phase && s.speed_mps * s.speed_mps * std::abs(s.curvature_1pm) > limits.max_lateral_accel_mps2 * slack) {
+    if (s.mode == SteeringMode::counter_phase &&
+        s.speed_mps * s.speed_mps * std::abs(s.curvature_1pm) > limits.max_lateral_accel_mps2 * slack) {
       return testing::AssertionFailure() << at(t, i) << ": " << s.speed_mps << " m/s at curvature " << s.curvature_1pm << " 1/m is beyond "
                                          << limits.max_lateral_accel_mps2 << " m/s^2 lateral";
     }
@@ -172,12 +177,14 @@ inline testing::AssertionResult PoseContinuous(const planner::Trajectory& t, dou
     const planner::TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
     const double d = std::hypot(b.x_m - a.x_m, b.y_m - a.y_m);
     if (d > 1.5 * spacing_m + 1e-6) return testing::AssertionFailure() << at(t, i) << ": jumps " << d << " m";
-    if (d > (b.s_m - a.s_m) + 1e-6) return testing::AssertionFailure() << at(t, i) << ": moved " << d << " m but s grew by " << b.s_m - a.s_m;
+    if (d > (b.s_m - a.s_m) + 1e-6)
+      return testing::AssertionFailure() << at(t, i) << ": moved " << d << " m but s grew by " << b.s_m - a.s_m;
     const double turn = std::abs(angle_diff(b.heading_rad, a.heading_rad));
     // Curvature may change along the interval: the larger of its ends bounds the turn.
     const double k = std::max(std::abs(a.curvature_1pm), std::abs(b.curvature_1pm));
     const double allowed = b.mode == SteeringMode::pivot ? max_pivot_step_rad : k * (b.s_m - a.s_m) + 0.05;
-    if (turn > allowed + 1e-6) return testing::AssertionFailure() << at(t, i) << ": heading turns " << turn << " rad, " << allowed << " allowed";
+    if (turn > allowed + 1e-6)
+      return testing::AssertionFailure() << at(t, i) << ": heading turns " << turn << " rad, " << allowed << " allowed";
   }
   return testing::AssertionSuccess();
 }
@@ -228,11 +235,12 @@ inline testing::AssertionResult ModeChangesOnlyAtRestOrOnStraightWheels(const pl
   for (std::size_t i = 1; i < t.samples.size(); ++i) {
     const planner::TrajectorySample &a = t.samples[i - 1], &b = t.samples[i];
     if (a.mode == b.mode || (a.speed_mps == 0.0 && a.yaw_rate_radps == 0.0)) continue;
-    const bool straight = (a.mode == SteeringMode::counter_phase && std::abs(a.curvature_1pm) < planner::kSameSettingCurvature_1pm && a.crab_rad == 0.0) ||
-                          (a.mode == SteeringMode::crab && std::abs(a.crab_rad) < 1e-9);
+    const bool straight =
+        (a.mode == SteeringMode::counter_phase && std::abs(a.curvature_1pm) < planner::kSameSettingCurvature_1pm && a.crab_rad == 0.0) ||
+        (a.mode == SteeringMode::crab && std::abs(a.crab_rad) < 1e-9);
     if (!straight || !rolls(a.mode) || !rolls(b.mode)) {
-      return testing::AssertionFailure() << at(t, i) << ": mode changes from " << to_string(a.mode) << " in motion (curvature " << a.curvature_1pm
-                                         << " 1/m, crab " << a.crab_rad << " rad)";
+      return testing::AssertionFailure() << at(t, i) << ": mode changes from " << to_string(a.mode) << " in motion (curvature "
+                                         << a.curvature_1pm << " 1/m, crab " << a.crab_rad << " rad)";
     }
   }
   return testing::AssertionSuccess();
@@ -253,7 +261,8 @@ inline testing::AssertionResult CrabMovesAlongItsAngle(const planner::Trajectory
     const double want = a.heading_rad + 0.5 * (a.crab_rad + b.crab_rad) + flip;
     const double off = angle_diff(std::atan2(dy, dx), want);
     if (std::abs(off) > tolerance_rad) {
-      return testing::AssertionFailure() << at(t, i) << ": moves " << off << " rad off its crab angles (" << a.crab_rad << ", " << b.crab_rad << ")";
+      return testing::AssertionFailure() << at(t, i) << ": moves " << off << " rad off its crab angles (" << a.crab_rad << ", "
+                                         << b.crab_rad << ")";
     }
   }
   return testing::AssertionSuccess();
@@ -268,7 +277,8 @@ inline testing::AssertionResult TimingConsistent(const planner::Trajectory& t, d
     const double ds = b.s_m - a.s_m, dt = b.t_s - a.t_s;
     // Trapezoid ramps make the mean-speed rule exact at constant acceleration.
     if (std::abs(ds - 0.5 * (a.speed_mps + b.speed_mps) * dt) > tolerance_m) {
-      return testing::AssertionFailure() << at(t, i) << ": " << ds << " m in " << dt << " s at " << a.speed_mps << " -> " << b.speed_mps << " m/s";
+      return testing::AssertionFailure() << at(t, i) << ": " << ds << " m in " << dt << " s at " << a.speed_mps << " -> " << b.speed_mps
+                                         << " m/s";
     }
   }
   return testing::AssertionSuccess();
@@ -294,9 +304,15 @@ inline IkAngles wheel_angles_by_ik(const planner::Trajectory& t, const VehiclePr
     const double d = s.direction == planner::DrivingDirection::forward ? 1.0 : -1.0;
     Twist2 unit;
     switch (s.mode) {
-      case SteeringMode::pivot: unit = {0.0, 0.0, 1.0}; break;
-      case SteeringMode::crab: unit = {d * std::cos(s.crab_rad), d * std::sin(s.crab_rad), 0.0}; break;
-      default: unit = {d, 0.0, s.curvature_1pm}; break;
+      case SteeringMode::pivot:
+        unit = {0.0, 0.0, 1.0};
+        break;
+      case SteeringMode::crab:
+        unit = {d * std::cos(s.crab_rad), d * std::sin(s.crab_rad), 0.0};
+        break;
+      default:
+        unit = {d, 0.0, s.curvature_1pm};
+        break;
     }
     const IkResult r = ik.solve(unit.scaled(0.1), current);
     if (!r.ok()) {
@@ -354,14 +370,16 @@ inline testing::AssertionResult SteeringAccelWithinLimit(const planner::Trajecto
       if (held(j)) {
         const double need = turn >= rate * rate / accel ? turn / rate + rate / accel : 2.0 * std::sqrt(turn / accel);
         if (turn > 1e-9 && dt(j) * slack < need) {
-          return testing::AssertionFailure() << at(t, j + 1) << ": wheel " << w << " re-steers " << turn << " rad at rest in " << dt(j) << " s, needs " << need;
+          return testing::AssertionFailure() << at(t, j + 1) << ": wheel " << w << " re-steers " << turn << " rad at rest in " << dt(j)
+                                             << " s, needs " << need;
         }
         continue;
       }
       // Next to a sample at rest.
       for (const std::size_t end : {j, j + 1}) {
         if (at_rest(end) && turn > 0.5 * accel * dt(j) * dt(j) * slack + 1e-9) {
-          return testing::AssertionFailure() << at(t, j + 1) << ": wheel " << w << " turns " << turn << " rad in " << dt(j) << " s next to a stop";
+          return testing::AssertionFailure() << at(t, j + 1) << ": wheel " << w << " turns " << turn << " rad in " << dt(j)
+                                             << " s next to a stop";
         }
       }
       // Between two intervals in motion.

@@ -19,8 +19,8 @@
 #include <cctype>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <optional>
 #include <random>
 #include <set>
@@ -131,12 +131,12 @@ testing::AssertionResult NoLaneFits(const maps::Field& f, const test::FieldGeome
             const maps::PolylineSample p = maps::sample_at(r.line, s + ds);
             const Vec2 q = p.point + Vec2{-p.tangent.y, p.tangent.x} * (side * d);
             const Pose2 pose{q.x, q.y, std::atan2(p.tangent.y, p.tangent.x)};
-            fits = fits &&
-                   geometry.clearance(test::FieldGeometry::rectangle(pose, g.footprint_length_m, g.footprint_width_m), room_m + 0.1) >= room_m;
+            fits = fits && geometry.clearance(test::FieldGeometry::rectangle(pose, g.footprint_length_m, g.footprint_width_m),
+                                              room_m + 0.1) >= room_m;
           }
           if (fits) {
-            return testing::AssertionFailure() << "the layout found no lane, but the footprint fits beside row '" << r.id << "' from "
-                                               << s << " m, " << d << " m to its " << (side > 0 ? "left" : "right");
+            return testing::AssertionFailure() << "the layout found no lane, but the footprint fits beside row '" << r.id << "' from " << s
+                                               << " m, " << d << " m to its " << (side > 0 ? "left" : "right");
           }
         }
       }
@@ -180,15 +180,18 @@ void expect_founded(const RefusalCheck& check, const maps::Lane& lane, const std
                     const test::FieldGeometry& geometry, const Geometry& g) {
   if (reason.find(lane.id + " is blocked at one end") != std::string::npos) {
     const Refusal r = no_pivot_near_end(lane, lane.end == maps::LaneEnd::blocked, geometry, g, 3.0);
-    EXPECT_NE(r, Refusal::unfounded) << lane.id << " was refused as blocked at one end, but the footprint can turn on the spot within 3 m of "
-                                     << "that end; the reason given:\n" << reason;
+    EXPECT_NE(r, Refusal::unfounded) << lane.id
+                                     << " was refused as blocked at one end, but the footprint can turn on the spot within 3 m of "
+                                     << "that end; the reason given:\n"
+                                     << reason;
     if (r == Refusal::narrower_than_the_model) ++out.narrow_turn;
     return;
   }
   std::string way;
   const Refusal r = check.of(lane, &way);
   EXPECT_NE(r, Refusal::unfounded) << lane.id << " was refused, but a disc as wide as the footprint needs reaches it, back to the start by"
-                                   << way << "; the reason given:\n" << reason;
+                                   << way << "; the reason given:\n"
+                                   << reason;
   if (r == Refusal::narrower_than_the_model) ++out.narrow;
 }
 
@@ -206,7 +209,8 @@ void check_plan(const maps::Field& field, const maps::FieldLayout& layout, const
                 double spacing_m, bool smooth_too) {
   // Over straddled rows the body passes above the canopies and the wheels
   // beside them: the body is checked against the rest, the wheels against the canopies.
-  const bool straddled = std::any_of(layout.lanes.begin(), layout.lanes.end(), [](const maps::Lane& l) { return l.kind == maps::LaneKind::straddle; });
+  const bool straddled =
+      std::any_of(layout.lanes.begin(), layout.lanes.end(), [](const maps::Lane& l) { return l.kind == maps::LaneKind::straddle; });
   const test::FieldGeometry body_geometry(field, !straddled);
   const VehicleProfile v = test::paper_prototype();
   const Geometry& g = v.geometry;
@@ -319,7 +323,8 @@ TEST_P(PlanSweep, EveryGeneratedFieldIsPlannedOrProvablyImpossible) {
   // ROWPILOT_SWEEP_FROM=N starts at field N (the same fields: the draws before
   // it are made); ROWPILOT_SWEEP_FIELDS=N checks N fields instead.
   const int from = std::getenv("ROWPILOT_SWEEP_FROM") != nullptr ? std::atoi(std::getenv("ROWPILOT_SWEEP_FROM")) : 0;
-  const int fields = std::getenv("ROWPILOT_SWEEP_FIELDS") != nullptr ? std::max(1, std::atoi(std::getenv("ROWPILOT_SWEEP_FIELDS"))) : kFields;
+  const int fields =
+      std::getenv("ROWPILOT_SWEEP_FIELDS") != nullptr ? std::max(1, std::atoi(std::getenv("ROWPILOT_SWEEP_FIELDS"))) : kFields;
   int checked = 0;
   for (int i = 0; i < fields; ++i) {
     const maps::SyntheticFieldSpec spec = sweep.next(i);
@@ -329,15 +334,16 @@ TEST_P(PlanSweep, EveryGeneratedFieldIsPlannedOrProvablyImpossible) {
     // Ceres takes most of a field's time: every fourth plan is smoothed too.
     check_field(spec, i % 4 == 0, out);
     if (std::getenv("ROWPILOT_SWEEP_VERBOSE") != nullptr) {
-      std::cout << i << " " << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s: " << test::describe(spec) << "\n";
+      std::cout << i << " " << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()
+                << " s: " << test::describe(spec) << "\n";
     }
     if (HasFailure()) break;  // one field's report is enough to work on
   }
   if (checked == 0) GTEST_SKIP() << "no field of this shard among the " << fields << " checked";
   RecordProperty("planned", out.planned);
-  std::cout << "shard " << shard << ", fields: " << out.planned << " planned whole, " << out.partial << " with unreachable lanes proven so, "
-            << out.no_lane << " without a lane that fits, " << out.unreachable << " with no lane reachable; " << out.narrow
-            << " refusals beyond a gap narrower than the footprint model; " << out.narrow_turn
+  std::cout << "shard " << shard << ", fields: " << out.planned << " planned whole, " << out.partial
+            << " with unreachable lanes proven so, " << out.no_lane << " without a lane that fits, " << out.unreachable
+            << " with no lane reachable; " << out.narrow << " refusals beyond a gap narrower than the footprint model; " << out.narrow_turn
             << " blocked lanes where only the rectangle, not the model, could turn\n";
   // The shares hold over many fields (a shard of the ci preset's 50), not
   // over the sanitizers' few.
@@ -388,8 +394,8 @@ TEST_P(RealFields, PlanAndPassEveryCheck) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Examples, RealFields,
-                         testing::Values("example_local.geojson", "jojos_vineyard.geojson", "jojo_agrids.geojson", "fields2cover_test.json", "ee_field_103.wkt",
-                                         "example_de_nrw.json", "TASKDATA.XML"),
+                         testing::Values("example_local.geojson", "jojos_vineyard.geojson", "jojo_agrids.geojson", "fields2cover_test.json",
+                                         "ee_field_103.wkt", "example_de_nrw.json", "TASKDATA.XML"),
                          [](const testing::TestParamInfo<std::string>& i) {
                            std::string name = i.param.substr(0, i.param.find('.'));
                            for (char& c : name) c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';

@@ -8,12 +8,12 @@
 #include <gtest/gtest.h>
 #include <ompl/util/Console.h>
 
+#include <algorithm>
 #include <atomic>
 #include <filesystem>
 #include <set>
 #include <thread>
 #include <tuple>
-#include <algorithm>
 
 #include "field_checkers.hpp"
 #include "path_checkers.hpp"
@@ -272,7 +272,8 @@ TEST(ReversePolicy, ALaneBlockedAtOneEndIsNotDrivenBackwards) {
   int pivoted = 0;
   for (std::size_t l : one_end_blocked) {
     const std::string& id = p.layout.lanes[l].id;
-    const auto skipped = std::find_if(p.plan.skipped.begin(), p.plan.skipped.end(), [&](const SkippedLaneReport& k) { return k.lane == l; });
+    const auto skipped =
+        std::find_if(p.plan.skipped.begin(), p.plan.skipped.end(), [&](const SkippedLaneReport& k) { return k.lane == l; });
     if (skipped != p.plan.skipped.end()) {
       EXPECT_THAT(skipped->reason, HasSubstr("cannot turn on the spot there")) << skipped->reason;
       continue;
@@ -293,8 +294,8 @@ TEST(ReversePolicy, ALaneBlockedAtOneEndIsNotDrivenBackwards) {
 // planned forwards only (or lanes are named), and no sample reverses.
 TEST(ReversePolicy, GeneratedFieldsNeverReverse) {
   int planned = 0;
-  for (const auto& [rows, curvature, headland, stagger, seed] :
-       std::vector<std::tuple<int, double, double, double, std::uint64_t>>{{4, 0.0, 8.0, 0.0, 1}, {8, 0.01, 6.0, 0.0, 2}, {5, 0.0, 5.0, 6.0, 3}, {6, -0.015, 7.0, 3.0, 4}}) {
+  for (const auto& [rows, curvature, headland, stagger, seed] : std::vector<std::tuple<int, double, double, double, std::uint64_t>>{
+           {4, 0.0, 8.0, 0.0, 1}, {8, 0.01, 6.0, 0.0, 2}, {5, 0.0, 5.0, 6.0, 3}, {6, -0.015, 7.0, 3.0, 4}}) {
     maps::SyntheticFieldSpec spec;
     spec.rows = rows;
     spec.length_m = 40.0;
@@ -360,7 +361,6 @@ TEST(Route, PatternsVisitEveryLaneOnceAndSkipSpansKPlusOne) {
   }
   EXPECT_GE(spans, static_cast<int>(route.size()) - 3);
 }
-
 
 // Obstacles in a narrow headland: some transitions need OMPL's search.
 maps::Field searched_field() {
@@ -472,8 +472,14 @@ TEST(PlanOptionsValidate, RefusesEachValueOutOfItsRangeByItsKey) {
       {[](PlanOptions& o) { o.ompl_retry_collision_checks = 100000001; }, "PlanOptions::ompl_retry_collision_checks"},
       {[](PlanOptions& o) { o.transit_collision_checks = 100000001; }, "PlanOptions::transit_collision_checks"},
       {[](PlanOptions& o) { o.time_limit_s = -1.0; }, "PlanOptions::time_limit_s"},
-      {[&](PlanOptions& o) { o.start = Pose2{nan, 0.0, 0.0}; }, "PlanOptions::start"},
-      {[&](PlanOptions& o) { o.end = Pose2{0.0, 0.0, nan}; }, "PlanOptions::end"},
+      {[&](PlanOptions& o) {
+         o.start = Pose2{nan, 0.0, 0.0};
+       },
+       "PlanOptions::start"},
+      {[&](PlanOptions& o) {
+         o.end = Pose2{0.0, 0.0, nan};
+       },
+       "PlanOptions::end"},
   };
   for (const auto& [change, key] : cases) {
     PlanOptions o;
@@ -489,7 +495,8 @@ TEST(PlanOptionsValidate, RefusesEachValueOutOfItsRangeByItsKey) {
   EXPECT_EQ(key_of(edges), "");
   PlanOptions named;
   named.sample_spacing_m = 0.0;
-  EXPECT_THAT([&] { named.validate(); }, testing::ThrowsMessage<Error>(testing::StrEq("PlanOptions::sample_spacing_m must be in (0, 5] m")));
+  EXPECT_THAT([&] { named.validate(); },
+              testing::ThrowsMessage<Error>(testing::StrEq("PlanOptions::sample_spacing_m must be in (0, 5] m")));
 }
 
 }  // namespace

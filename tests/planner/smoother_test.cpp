@@ -62,7 +62,8 @@ void check_smoothed(const Planned& s, const SmoothResult& r) {
   EXPECT_TRUE(test::SteeringRateWithinLimit(t, v));
   EXPECT_TRUE(test::SteeringAccelWithinLimit(t, v));
   // The ends are kept exactly.
-  for (const auto& [a, b] : {std::pair{t.samples.front(), s.planned.samples.front()}, std::pair{t.samples.back(), s.planned.samples.back()}}) {
+  for (const auto& [a, b] :
+       {std::pair{t.samples.front(), s.planned.samples.front()}, std::pair{t.samples.back(), s.planned.samples.back()}}) {
     EXPECT_DOUBLE_EQ(a.x_m, b.x_m);
     EXPECT_DOUBLE_EQ(a.y_m, b.y_m);
     EXPECT_DOUBLE_EQ(a.heading_rad, b.heading_rad);
@@ -164,7 +165,8 @@ std::vector<TransitionStops> transition_stops(const Trajectory& t) {
     for (std::size_t k = i; k < j; ++k) {
       if (q[k].direction == DrivingDirection::reverse) ts.reverses = true;
       if (q[k].mode == SteeringMode::crab) ts.crab = true;
-      const bool rest = q[k].speed_mps == 0.0 && q[k].yaw_rate_radps == 0.0, was_moving = q[k - 1].speed_mps > 0.0 || q[k - 1].yaw_rate_radps != 0.0;
+      const bool rest = q[k].speed_mps == 0.0 && q[k].yaw_rate_radps == 0.0,
+                 was_moving = q[k - 1].speed_mps > 0.0 || q[k - 1].yaw_rate_radps != 0.0;
       if (rest && was_moving) ++ts.stops;
     }
     if (j < q.size() && q[i - 1].speed_mps == 0.0 && i >= 2 && q[i - 2].speed_mps > 0.0) ++ts.stops;  // stopped at the lane's end

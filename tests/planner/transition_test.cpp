@@ -119,7 +119,8 @@ TEST(Transition, CurveHeadroomWidensTheCurvesWhereTheyFit) {
   const Candidate& wide = open.candidates[*open.chosen];
   EXPECT_LE(sharpest_curve(wide), k_tight / 1.25 + 1e-9) << wide.variant;
   EXPECT_THAT(wide.variant, HasSubstr("1.25x the tightest radius"));
-  for (const Candidate& c : open.candidates) EXPECT_LE(sharpest_curve(c), k_tight / 1.25 + 1e-9) << "the tightest were tried though a wide one fits";
+  for (const Candidate& c : open.candidates)
+    EXPECT_LE(sharpest_curve(c), k_tight / 1.25 + 1e-9) << "the tightest were tried though a wide one fits";
 
   // Headlands from shallow to deep: the tightest U-turns are tried exactly
   // where no wide one is free (in shallow ones), and never otherwise.
@@ -128,7 +129,8 @@ TEST(Transition, CurveHeadroomWidensTheCurvesWhereTheyFit) {
     const TransitionPlan p = curves_only(depth, 0.65);
     const bool wide_free = std::any_of(p.candidates.begin(), p.candidates.end(),
                                        [&](const Candidate& c) { return c.feasible && sharpest_curve(c) <= k_tight / 1.25 + 1e-9; });
-    const bool tight_tried = std::any_of(p.candidates.begin(), p.candidates.end(), [&](const Candidate& c) { return sharpest_curve(c) > k_tight / 1.2; });
+    const bool tight_tried =
+        std::any_of(p.candidates.begin(), p.candidates.end(), [&](const Candidate& c) { return sharpest_curve(c) > k_tight / 1.2; });
     EXPECT_EQ(tight_tried, !wide_free) << "depth " << depth;
     tight_tried_at += tight_tried ? 1 : 0;
     wide_free_at += wide_free ? 1 : 0;
@@ -148,7 +150,8 @@ TEST(Transition, CrabAndPivotTurnWithinLittleMoreThanTheBodyLength) {
   const TransitionPlan plan = plan_transition(r, model, &checker, {});
   double best_depth = 1e9;
   for (const Candidate& c : plan.candidates) {
-    if (c.feasible && (c.family == TransitionFamily::crab || c.family == TransitionFamily::pivot)) best_depth = std::min(best_depth, c.depth_m);
+    if (c.feasible && (c.family == TransitionFamily::crab || c.family == TransitionFamily::pivot))
+      best_depth = std::min(best_depth, c.depth_m);
   }
   EXPECT_LT(best_depth, 1.6);
   EXPECT_GT(best_depth, 0.8);  // at least the whole body out of the rows
@@ -251,7 +254,8 @@ TEST(Transition, AHeadlandTooShallowForEveryFamilyGivesTheReasons) {
 
 TEST(Transition, HeadlandModesRestrictTheFamilies) {
   const MotionModel model(test::paper_prototype(), {});
-  for (const auto& [mode, family] : {std::pair{HeadlandMode::crab, TransitionFamily::crab}, std::pair{HeadlandMode::pivot, TransitionFamily::pivot}}) {
+  for (const auto& [mode, family] :
+       {std::pair{HeadlandMode::crab, TransitionFamily::crab}, std::pair{HeadlandMode::pivot, TransitionFamily::pivot}}) {
     TransitionOptions o;
     o.mode = mode;
     const TransitionPlan plan = plan_transition(adjacent(1.0), model, nullptr, o);

@@ -81,9 +81,9 @@ class FieldSweep {
 // The spec as the command line that makes the same field.
 inline std::string describe(const maps::SyntheticFieldSpec& s) {
   std::ostringstream o;
-  o << "map generate --rows " << s.rows << " --spacing " << s.spacing_m << " --row-width " << s.row_width_m << " --row-height " << s.row_height_m << " --length " << s.length_m
-    << " --headland " << s.headland_m << " --curvature " << s.curvature_per_m << " --gaps " << s.gap_fraction << " --obstacles "
-    << s.obstacles << " --holes " << s.holes << " --stagger " << s.stagger_m << " --seed " << s.seed;
+  o << "map generate --rows " << s.rows << " --spacing " << s.spacing_m << " --row-width " << s.row_width_m << " --row-height "
+    << s.row_height_m << " --length " << s.length_m << " --headland " << s.headland_m << " --curvature " << s.curvature_per_m << " --gaps "
+    << s.gap_fraction << " --obstacles " << s.obstacles << " --holes " << s.holes << " --stagger " << s.stagger_m << " --seed " << s.seed;
   return o.str();
 }
 

@@ -25,7 +25,8 @@ inline std::filesystem::path write_voxel_bands(const maps::Field& f, const std::
   octomap::OcTree tree(kRes);
   const maps::Box box = boost::geometry::return_envelope<maps::Box>(f.boundary);
   for (double x = box.min_corner().x(); x < box.max_corner().x(); x += kRes) {
-    for (double y = box.min_corner().y(); y < box.max_corner().y(); y += kRes) tree.updateNode(octomap::point3d(float(x), float(y), 0.05f), true);
+    for (double y = box.min_corner().y(); y < box.max_corner().y(); y += kRes)
+      tree.updateNode(octomap::point3d(float(x), float(y), 0.05f), true);
   }
   for (const double x_m : bands_x_m) {
     for (double x = x_m + 0.05; x < x_m + 0.3; x += kRes) {

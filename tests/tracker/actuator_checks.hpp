@@ -28,14 +28,16 @@ inline testing::AssertionResult SetpointsWithinActuators(const RunResult& r, con
       const double a = sp[i].angle_rad, v = sp[i].speed_mps;
       const double q = (a - last[i].angle_rad) / dt_s;
       const auto fail = [&](const char* what, double value, double limit) {
-        return testing::AssertionFailure() << "step " << k << " (t " << r.log[k].t_s << " s, " << to_string(r.log[k].phase) << ") wheel " << i
-                                           << ": " << what << " " << value << " beyond " << limit;
+        return testing::AssertionFailure() << "step " << k << " (t " << r.log[k].t_s << " s, " << to_string(r.log[k].phase) << ") wheel "
+                                           << i << ": " << what << " " << value << " beyond " << limit;
       };
       if (a < s.angle_min_rad - kActuatorTol || a > s.angle_max_rad + kActuatorTol) return fail("angle", a, s.angle_max_rad);
       if (std::abs(q) > s.rate_max_radps * (1 + kActuatorTol) + kActuatorTol) return fail("steering rate", q, s.rate_max_radps);
-      if (std::abs(q - rate[i]) / dt_s > s.accel_max_radps2 * (1 + 1e-6) + 1e-6) return fail("steering acceleration", (q - rate[i]) / dt_s, s.accel_max_radps2);
+      if (std::abs(q - rate[i]) / dt_s > s.accel_max_radps2 * (1 + 1e-6) + 1e-6)
+        return fail("steering acceleration", (q - rate[i]) / dt_s, s.accel_max_radps2);
       if (std::abs(v) > p.drive.max_speed_mps * (1 + kActuatorTol)) return fail("wheel speed", v, p.drive.max_speed_mps);
-      if (std::abs(v - last[i].speed_mps) > speed_step * (1 + 1e-6) + 1e-9) return fail("wheel speed change", v - last[i].speed_mps, speed_step);
+      if (std::abs(v - last[i].speed_mps) > speed_step * (1 + 1e-6) + 1e-9)
+        return fail("wheel speed change", v - last[i].speed_mps, speed_step);
       rate[i] = q;
     }
     last = sp;

@@ -50,8 +50,8 @@ class StraightOn final : public Controller {
 std::unique_ptr<Controller> make(const ControllerSetup& s) { return std::make_unique<StraightOn>(s); }
 
 const ControllerInfo& straight_on_controller() {
-  static const ControllerInfo info{"straight-on", "straight-on (a test's own)", "curvature feedforward, heading and lateral feedback",
-                                   {true}, kGains, &make};
+  static const ControllerInfo info{
+      "straight-on", "straight-on (a test's own)", "curvature feedforward, heading and lateral feedback", {true}, kGains, &make};
   return info;
 }
 

@@ -54,8 +54,7 @@ std::vector<double> numbers(const std::string& cell) {
   return out;
 }
 
-bool documents(const std::vector<std::vector<std::string>>& rows, const GainSpec& gain,
-               std::string_view controller) {
+bool documents(const std::vector<std::vector<std::string>>& rows, const GainSpec& gain, std::string_view controller) {
   const std::string tag = "`" + std::string(gain.name) + "`";
   for (const auto& row : rows) {
     if (row.size() < 5 || row[0].find(tag) == std::string::npos || row[3] != controller) continue;
@@ -79,11 +78,9 @@ TEST(TrackerDocs, EveryControllerHasItsRow) {
 
 TEST(TrackerDocs, EveryGainHasItsRowWithItsDefault) {
   const auto rows = table_rows(kDoc);
-  for (const GainSpec& g : tracker_gain_specs())
-    EXPECT_TRUE(documents(rows, g, "all")) << g.name << " (all controllers)";
+  for (const GainSpec& g : tracker_gain_specs()) EXPECT_TRUE(documents(rows, g, "all")) << g.name << " (all controllers)";
   for (const ControllerInfo* c : controllers())
-    for (const GainSpec& g : c->gains)
-      EXPECT_TRUE(documents(rows, g, c->name)) << g.name << " of " << c->name;
+    for (const GainSpec& g : c->gains) EXPECT_TRUE(documents(rows, g, c->name)) << g.name << " of " << c->name;
 }
 
 }  // namespace

@@ -25,7 +25,8 @@ constexpr double kDt = 0.02;
 
 // The QP's optimum by brute force: every subset of up to three rows taken
 // as equalities, the best feasible point (feasibility as the solver's).
-std::optional<Eigen::Vector3d> brute_force(const Eigen::Matrix3d& Q, const Eigen::Vector3d& t_d, const detail::QpRows& A, const detail::QpVector& b) {
+std::optional<Eigen::Vector3d> brute_force(const Eigen::Matrix3d& Q, const Eigen::Vector3d& t_d, const detail::QpRows& A,
+                                           const detail::QpVector& b) {
   const auto m = A.rows();
   const auto feasible = [&](const Eigen::Vector3d& t) {
     for (Eigen::Index j = 0; j < m; ++j) {
@@ -137,7 +138,7 @@ TEST(Envelope, RandomWishesGiveSetpointsWithinEveryLimitFromRigidTwists) {
   double worst_scrub = 0.0;
   const double speed_step = std::max(p.drive.max_accel_mps2, p.drive.brake_decel_mps2) * kDt;
   for (int k = 0; k < 30000; ++k) {
-    if (u(rng) < 0.002) target = (u(rng) < 0.3 ? -1.0 : 1.0) * 3.0 * u(rng);  // a new speed, sometimes reversing
+    if (u(rng) < 0.002) target = (u(rng) < 0.3 ? -1.0 : 1.0) * 3.0 * u(rng);       // a new speed, sometimes reversing
     if (u(rng) < 0.01) kappa = 2.5 * (u(rng) - 0.5), beta = 0.8 * (u(rng) - 0.5);  // a jump
     kappa = 0.99 * kappa + 0.05 * n(rng);
     beta = 0.99 * beta + 0.02 * n(rng);

@@ -49,11 +49,11 @@ TEST_P(OdometryArcs, EndWhereTheClosedFormArcEnds) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Twists, OdometryArcs,
-                         testing::Values(Twist2{1.0, 0.0, 0.0},     // straight
-                                         Twist2{1.0, 0.0, 1.5},     // counter-phase arc, R 0.67 m
-                                         Twist2{-0.5, 0.0, -0.8},   // reversing arc
-                                         Twist2{0.8, 0.5, 0.0},     // crab
-                                         Twist2{0.6, 0.2, 0.4}));   // general 4WS
+                         testing::Values(Twist2{1.0, 0.0, 0.0},    // straight
+                                         Twist2{1.0, 0.0, 1.5},    // counter-phase arc, R 0.67 m
+                                         Twist2{-0.5, 0.0, -0.8},  // reversing arc
+                                         Twist2{0.8, 0.5, 0.0},    // crab
+                                         Twist2{0.6, 0.2, 0.4}));  // general 4WS
 
 TEST(Odometry, ARebootRestartsTheClockNotThePose) {
   const VehicleProfile p = test::paper_prototype();

@@ -168,7 +168,8 @@ TEST(Tracker, TheRealActuatorsStillFinishWithinCentimetresAndRepeatPerSeed) {
   const RunResult again = run_closed_loop(scenario("straight lane").plan, p, config("4ws", so), so);
   EXPECT_EQ(again.metrics.cross_track_rms_m, r.metrics.cross_track_rms_m);
   so.seed = 2;
-  EXPECT_NE(run_closed_loop(scenario("straight lane").plan, p, config("4ws", so), so).metrics.cross_track_rms_m, r.metrics.cross_track_rms_m);
+  EXPECT_NE(run_closed_loop(scenario("straight lane").plan, p, config("4ws", so), so).metrics.cross_track_rms_m,
+            r.metrics.cross_track_rms_m);
 }
 
 // Latency is predicted through, not needed: without it the MPC starts its
@@ -237,7 +238,8 @@ TEST(Controllers, TheTableHasUniqueNamesAndGainsWithinTheirRanges) {
     EXPECT_NE(controller_names().find(std::string(c->name)), std::string::npos);
   }
   EXPECT_EQ(find_controller("fly"), nullptr);
-  EXPECT_THAT([] { (void)controller_named("fly", "--controller"); }, testing::ThrowsMessage<Error>(testing::HasSubstr("--controller: 'fly' is not 4ws")));
+  EXPECT_THAT([] { (void)controller_named("fly", "--controller"); },
+              testing::ThrowsMessage<Error>(testing::HasSubstr("--controller: 'fly' is not 4ws")));
 }
 
 TEST(Controllers, UnknownGainsAndGainsOutOfRangeAreRefusedNamingThem) {
@@ -247,7 +249,8 @@ TEST(Controllers, UnknownGainsAndGainsOutOfRangeAreRefusedNamingThem) {
   c.gains = {{"kp", 1.0}};
   EXPECT_THAT([&] { (void)make_tracker(path, p, c, 0.02); }, testing::ThrowsMessage<Error>(testing::HasSubstr("unknown gain 'kp'")));
   c.gains = {{"k_lateral_1pm", -1.0}};
-  EXPECT_THAT([&] { (void)make_tracker(path, p, c, 0.02); }, testing::ThrowsMessage<Error>(testing::HasSubstr("k_lateral_1pm of 4ws must be in")));
+  EXPECT_THAT([&] { (void)make_tracker(path, p, c, 0.02); },
+              testing::ThrowsMessage<Error>(testing::HasSubstr("k_lateral_1pm of 4ws must be in")));
   c.gains = {{"k_stanley", 1.0}};  // another controller's
   EXPECT_THAT([&] { (void)make_tracker(path, p, c, 0.02); }, testing::ThrowsMessage<Error>(testing::HasSubstr("unknown gain 'k_stanley'")));
   c.gains = {{"min_speed_mps", 0.1}};  // the tracker's own: every controller takes it

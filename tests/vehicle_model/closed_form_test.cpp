@@ -32,7 +32,8 @@ Case counter_phase(double V, double delta_deg) {
   const double a_in = std::atan(0.5 * L / in), a_out = std::atan(0.5 * L / out);
   const double s_in = std::abs(V) * std::hypot(0.5 * L, in) / std::abs(R1);
   const double s_out = std::abs(V) * std::hypot(0.5 * L, out) / std::abs(R1);
-  return {"counter_phase_" + std::to_string(static_cast<int>(delta_deg)), CounterPhase{V, d},
+  return {"counter_phase_" + std::to_string(static_cast<int>(delta_deg)),
+          CounterPhase{V, d},
           {{{a_in, s_in}, {a_out, s_out}, {-a_in, s_in}, {-a_out, s_out}}}};
 }
 
@@ -44,7 +45,8 @@ Case ackermann(double V, double delta_deg) {
   const double R = L / std::tan(d);
   const double omega = std::abs(V) / std::hypot(0.5 * L, R);  // magnitude
   const double in = R - 0.5 * W, out = R + 0.5 * W;
-  return {"ackermann_" + std::to_string(static_cast<int>(delta_deg)), FrontAckermann{V, d},
+  return {"ackermann_" + std::to_string(static_cast<int>(delta_deg)),
+          FrontAckermann{V, d},
           {{{std::atan(L / in), omega * std::hypot(L, in)},
             {std::atan(L / out), omega * std::hypot(L, out)},
             {0.0, omega * std::abs(in)},
@@ -81,9 +83,8 @@ TEST_P(ClosedForm, MatchesTheTurnGeometry) {
 
 INSTANTIATE_TEST_SUITE_P(Modes, ClosedForm,
                          testing::Values(counter_phase(2.778, 5), counter_phase(2.778, 15), counter_phase(2.778, 30),
-                                         counter_phase(1.0, -20), counter_phase(-1.0, 12), ackermann(1.5, 10),
-                                         ackermann(1.5, 40), ackermann(1.0, -25), crab(2.0, 30), crab(1.0, -45),
-                                         pivot(0.8)),
+                                         counter_phase(1.0, -20), counter_phase(-1.0, 12), ackermann(1.5, 10), ackermann(1.5, 40),
+                                         ackermann(1.0, -25), crab(2.0, 30), crab(1.0, -45), pivot(0.8)),
                          [](const testing::TestParamInfo<Case>& param_info) {
                            std::string n = param_info.param.name + "_" + std::to_string(param_info.index);
                            for (char& ch : n) ch = std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_';

@@ -37,8 +37,8 @@ testing::AssertionResult rigid_body_rule_holds(const IkResult& r, const InverseK
     const Vec2 expected = r.twist.velocity_at(ik.wheel_positions()[index(w)]);
     const Vec2 got = wheel_velocity(r.wheels[index(w)]);
     if ((expected - got).norm() > tol) {
-      return testing::AssertionFailure() << "wheel " << wheel_name(w) << " velocity (" << got.x << ", " << got.y
-                                         << ") != v + omega x r = (" << expected.x << ", " << expected.y << ")";
+      return testing::AssertionFailure() << "wheel " << wheel_name(w) << " velocity (" << got.x << ", " << got.y << ") != v + omega x r = ("
+                                         << expected.x << ", " << expected.y << ")";
     }
   }
   return testing::AssertionSuccess();
@@ -77,8 +77,7 @@ TEST_F(ExactKinematics, WheelAxesMeetAtTheIcr) {
       // contact point, i.e. the wheel's axle line passes through the ICR.
       const Vec2 ray = ik_wide.wheel_positions()[index(w)] - *c;
       if (ray.norm() < 1e-6) continue;
-      ASSERT_NEAR(direction(r.wheels[index(w)].angle_rad).dot(ray) / ray.norm(), 0.0, 1e-9)
-          << "sample " << i << " wheel " << wheel_name(w);
+      ASSERT_NEAR(direction(r.wheels[index(w)].angle_rad).dot(ray) / ray.norm(), 0.0, 1e-9) << "sample " << i << " wheel " << wheel_name(w);
     }
   }
 }
@@ -322,8 +321,8 @@ TEST(SteeringModes, AreConstraintsOnTheTwist) {
   EXPECT_FALSE(to_twist(General4ws{1.0, 0.1, -0.5 * kPi}, g));
   EXPECT_FALSE(to_twist(Crab{NAN, 0.0}, g));
   EXPECT_EQ(mode_of(Pivot{1.0}), SteeringMode::pivot);
-  for (SteeringMode m : {SteeringMode::counter_phase, SteeringMode::crab, SteeringMode::general_4ws,
-                         SteeringMode::pivot, SteeringMode::front_ackermann, SteeringMode::twist}) {
+  for (SteeringMode m : {SteeringMode::counter_phase, SteeringMode::crab, SteeringMode::general_4ws, SteeringMode::pivot,
+                         SteeringMode::front_ackermann, SteeringMode::twist}) {
     EXPECT_EQ(parse_steering_mode(to_string(m)), m);
   }
   EXPECT_FALSE(parse_steering_mode("sideways"));

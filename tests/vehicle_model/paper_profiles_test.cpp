@@ -16,8 +16,7 @@ TEST(PaperProfiles, PassThroughEveryTable2Sample) {
   for (PaperCase c : {PaperCase::straight, PaperCase::periodic, PaperCase::dynamic}) {
     ASSERT_FALSE(paper_table2(c).empty());
     for (const PaperTableRow& row : paper_table2(c)) {
-      EXPECT_NEAR(rad_to_deg(paper_bench_delta_front_rad(c, row.t_s)), row.delta_deg, 1e-9)
-          << to_string(c) << " t = " << row.t_s;
+      EXPECT_NEAR(rad_to_deg(paper_bench_delta_front_rad(c, row.t_s)), row.delta_deg, 1e-9) << to_string(c) << " t = " << row.t_s;
       EXPECT_LE(row.t_s, paper_bench_duration_s(c));
     }
   }

@@ -45,8 +45,10 @@ std::vector<FieldLine> field_lines(const std::vector<std::string>& lines) {
   const std::regex section_re(R"(^([a-z_]+):\s*(#.*)?$)"), field_re(R"(^  ([a-z0-9_]+):\s*([^ #]+))");
   for (std::size_t i = 0; i < lines.size(); ++i) {
     std::smatch m;
-    if (std::regex_search(lines[i], m, section_re)) section = m[1];
-    else if (std::regex_search(lines[i], m, field_re)) out.push_back({i, section, m[1], m[2]});
+    if (std::regex_search(lines[i], m, section_re))
+      section = m[1];
+    else if (std::regex_search(lines[i], m, field_re))
+      out.push_back({i, section, m[1], m[2]});
   }
   return out;
 }
@@ -103,12 +105,11 @@ TEST(VehicleProfile, NanAndNegativeValuesAreRefusedByName) {
   const auto lines = split_lines(example_text());
   for (const FieldLine& f : field_lines(lines)) {
     for (const char* bad : {".nan", "-1", ".inf", "fast"}) {
-      if (f.key == "angle_min_deg" && std::string(bad) == "-1") continue;  // a legal minimum angle
+      if (f.key == "angle_min_deg" && std::string(bad) == "-1") continue;                    // a legal minimum angle
       if ((f.key == "cog_x_m" || f.key == "cog_y_m") && std::string(bad) == "-1") continue;  // legal, then outside the wheels (below)
       auto edited = lines;
       edited[f.line] = "  " + f.key + ": " + bad;
-      EXPECT_THAT(error_of(join(edited)), HasSubstr("vehicle.yaml: " + f.section + "." + f.key + ":"))
-          << f.key << " = " << bad;
+      EXPECT_THAT(error_of(join(edited)), HasSubstr("vehicle.yaml: " + f.section + "." + f.key + ":")) << f.key << " = " << bad;
     }
   }
 }
@@ -140,9 +141,12 @@ TEST(VehicleProfile, OutOfRangeUnknownAndMalformedAreRefused) {
               HasSubstr("steering.home_offset_deg: must be a list of four numbers, fl, fr, rl, rr"));
   EXPECT_THAT(error_of(replace("angle_max_deg: 60", offsets + "[1, 2, 400, 4]")),
               HasSubstr("steering.home_offset_deg[2]: 400 is outside [-360.000000, 360.000000]"));
-  EXPECT_THAT(error_of(replace("angle_max_deg: 60", offsets + "[1, .nan, 3, 4]")), HasSubstr("steering.home_offset_deg[1]: must be finite"));
-  EXPECT_THAT(error_of(replace("angle_max_deg: 60", offsets + "[x, 2, 3, 4]")), HasSubstr("steering.home_offset_deg[0]: 'x' is not a number"));
-  EXPECT_THAT(error_of(replace("angle_max_deg: 60", offsets + "[[1], 2, 3, 4]")), HasSubstr("steering.home_offset_deg[0]: must be a number"));
+  EXPECT_THAT(error_of(replace("angle_max_deg: 60", offsets + "[1, .nan, 3, 4]")),
+              HasSubstr("steering.home_offset_deg[1]: must be finite"));
+  EXPECT_THAT(error_of(replace("angle_max_deg: 60", offsets + "[x, 2, 3, 4]")),
+              HasSubstr("steering.home_offset_deg[0]: 'x' is not a number"));
+  EXPECT_THAT(error_of(replace("angle_max_deg: 60", offsets + "[[1], 2, 3, 4]")),
+              HasSubstr("steering.home_offset_deg[0]: must be a number"));
 }
 
 // The optional driving section: where the robot may reverse.
@@ -162,7 +166,8 @@ TEST(VehicleProfile, TheDrivingSectionSetsTheReversePolicy) {
   EXPECT_EQ(bundled.driving.max_reverse_m, none.driving.max_reverse_m);
   EXPECT_EQ(bundled.driving.reverse_cost_s_per_m, none.driving.reverse_cost_s_per_m);
   EXPECT_EQ(bundled.driving.origin, "profile");
-  const VehicleProfile any = parse_vehicle_profile(text + "\ndriving:\n  reverse: anywhere\n  reverse_cost_s_per_m: 0.25\n", "vehicle.yaml");
+  const VehicleProfile any =
+      parse_vehicle_profile(text + "\ndriving:\n  reverse: anywhere\n  reverse_cost_s_per_m: 0.25\n", "vehicle.yaml");
   EXPECT_FALSE(any.driving.reverse_limit_m());
   EXPECT_EQ(any.driving.reverse_cost_s_per_m, 0.25);
   for (const char* bad : {"-1", ".nan", "fast"}) {
@@ -175,8 +180,10 @@ TEST(VehicleProfile, TheDrivingSectionSetsTheReversePolicy) {
   EXPECT_EQ(describe(some.driving), "in transitions, at most 2.5 m at a time");
   const VehicleProfile never = parse_vehicle_profile(text + "\ndriving:\n  reverse: never\n", "vehicle.yaml");
   EXPECT_EQ(never.driving.reverse_limit_m(), 0.0);
-  EXPECT_THAT(error_of(text + "\ndriving:\n  reverse: sometimes\n"), HasSubstr("driving.reverse: 'sometimes' is not anywhere, transitions or never"));
-  EXPECT_THAT(error_of(text + "\ndriving:\n  reverse: transitions\n  max_reverse_m: -1\n"), HasSubstr("driving.max_reverse_m: -1 is outside"));
+  EXPECT_THAT(error_of(text + "\ndriving:\n  reverse: sometimes\n"),
+              HasSubstr("driving.reverse: 'sometimes' is not anywhere, transitions or never"));
+  EXPECT_THAT(error_of(text + "\ndriving:\n  reverse: transitions\n  max_reverse_m: -1\n"),
+              HasSubstr("driving.max_reverse_m: -1 is outside"));
   EXPECT_THAT(error_of(text + "\ndriving:\n  backwards: no\n"), HasSubstr("driving.backwards: unknown field"));
   EXPECT_THAT(error_of(text + "\ndriving: fast\n"), HasSubstr("driving: must be a mapping"));
 }
@@ -235,12 +242,14 @@ TEST(VehicleProfile, TheSimulatorsSectionsAreOptionalWithTheDocumentedDefaults) 
                              {spelled.gnss.float_sigma_m, left_out.gnss.float_sigma_m}}) {
     EXPECT_NEAR(a, b, 1e-15);
   }
-  const VehicleProfile heavy = parse_vehicle_profile(text + "\ndynamics:\n  mass_kg: 120\ngnss:\n  fix_losses_per_hour: 6\n", "vehicle.yaml");
+  const VehicleProfile heavy =
+      parse_vehicle_profile(text + "\ndynamics:\n  mass_kg: 120\ngnss:\n  fix_losses_per_hour: 6\n", "vehicle.yaml");
   EXPECT_EQ(heavy.dynamics.mass_kg, 120.0);
   EXPECT_EQ(heavy.dynamics.cog_height_m, 0.30);
   EXPECT_EQ(heavy.gnss.fix_losses_per_hour, 6.0);
   EXPECT_THAT(error_of(text + "\ndynamics:\n  mass_kg: 0\n"), HasSubstr("dynamics.mass_kg: 0 is outside"));
-  EXPECT_THAT(error_of(text + "\ndynamics:\n  cog_x_m: 0.3\n"), HasSubstr("dynamics.cog_x_m/cog_y_m: the centre of gravity must lie inside"));
+  EXPECT_THAT(error_of(text + "\ndynamics:\n  cog_x_m: 0.3\n"),
+              HasSubstr("dynamics.cog_x_m/cog_y_m: the centre of gravity must lie inside"));
   EXPECT_THAT(error_of(text + "\ngnss:\n  tau_s: .nan\n"), HasSubstr("gnss.tau_s"));
   EXPECT_THAT(error_of(text + "\ngnss:\n  sigma: 1\n"), HasSubstr("gnss.sigma: unknown field"));
 }
@@ -251,10 +260,8 @@ TEST(VehicleProfile, CrossFieldChecksNameTheFields) {
     std::string t = text;
     return t.replace(t.find(from), from.size(), to);
   };
-  EXPECT_THAT(error_of(replace("footprint_width_m: 0.6", "footprint_width_m: 0.3")),
-              HasSubstr("geometry.footprint_width_m"));
-  EXPECT_THAT(error_of(replace("footprint_length_m: 0.8", "footprint_length_m: 0.55")),
-              HasSubstr("geometry.footprint_length_m"));
+  EXPECT_THAT(error_of(replace("footprint_width_m: 0.6", "footprint_width_m: 0.3")), HasSubstr("geometry.footprint_width_m"));
+  EXPECT_THAT(error_of(replace("footprint_length_m: 0.8", "footprint_length_m: 0.55")), HasSubstr("geometry.footprint_length_m"));
   EXPECT_THAT(error_of(replace("rate_max_deg_s: 90", "rate_max_deg_s: 500")),
               HasSubstr("steering.rate_max_deg_s: 500.00 deg/s needs more than stepper.max_step_rate_hz allows (120.00"));
   EXPECT_THAT(error_of(replace("crab_mps: 3.5", "crab_mps: 9")), HasSubstr("mode_speed_limits.crab_mps"));

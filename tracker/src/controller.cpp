@@ -31,7 +31,8 @@ GainValues::GainValues(std::span<const GainSpec> specs, const Gains& given, std:
     if (const auto it = given.find(s.name); it != given.end()) {
       v = it->second;
       if (!(std::isfinite(v) && v >= s.min && v <= s.max)) {
-        throw_bad_input("gain " + std::string(s.name) + " of " + std::string(owner) + " must be in " + range_text(s) + ", not " + compact(v));
+        throw_bad_input("gain " + std::string(s.name) + " of " + std::string(owner) + " must be in " + range_text(s) + ", not " +
+                        compact(v));
       }
     }
     values_.emplace(std::string(s.name), v);

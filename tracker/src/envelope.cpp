@@ -175,8 +175,8 @@ static std::optional<Eigen::Vector3d> rigid_fit(const WheelArray<WheelFit>& f, c
     const double s = f[i].sigma;
     const Vec2 n_lo{-std::sin(f[i].band.angle_lo_rad), std::cos(f[i].band.angle_lo_rad)};
     const Vec2 n_hi{-std::sin(f[i].band.angle_hi_rad), std::cos(f[i].band.angle_hi_rad)};
-    row(i, n_lo * -s, 0.0);  // s v_i is counter-clockwise of the band's low end...
-    row(i, n_hi * s, 0.0);   // ...and clockwise of its high end...
+    row(i, n_lo * -s, 0.0);              // s v_i is counter-clockwise of the band's low end...
+    row(i, n_hi * s, 0.0);               // ...and clockwise of its high end...
     row(i, unit(f[i].mid()) * -s, 0.0);  // ...and not opposite the band (which a band of no width would allow)
   }
   // Nearest in the four wheels' velocities: sum |v_i - v_i,d|^2 is
@@ -202,8 +202,10 @@ static std::optional<Eigen::Vector3d> rigid_fit(const WheelArray<WheelFit>& f, c
     bool standing = false;
     for (std::size_t i = 0; i < 4; ++i) {
       const double n = dir.velocity_at(r[i]).norm();
-      if (n > floor) lo = std::max(lo, f[i].speed_lo / n), hi = std::min(hi, f[i].speed_hi / n);
-      else standing = standing || f[i].speed_lo > 0.0;  // a wheel that must keep rolling, asked to stand
+      if (n > floor)
+        lo = std::max(lo, f[i].speed_lo / n), hi = std::min(hi, f[i].speed_hi / n);
+      else
+        standing = standing || f[i].speed_lo > 0.0;  // a wheel that must keep rolling, asked to stand
     }
     if (!standing && lo <= hi && std::clamp(1.0, lo, hi) * t->norm() <= 1e3 * (1.0 + t_d.norm())) return *t * std::clamp(1.0, lo, hi);
   }
@@ -253,8 +255,10 @@ Realised ActuatorEnvelope::realise(const Twist2& desired_in, bool front_only) co
         if (std::abs(moved) < 0.5 * kPi) target_rate = std::clamp(moved / dt_, -rate_max_, rate_max_);
       }
       const double reach = stoppable_rate(std::abs(e), accel_max_, dt_);
-      if (e >= 0.0) b.band.angle_hi_rad = std::clamp(th + (target_rate + reach) * dt_, b.band.angle_lo_rad, b.band.angle_hi_rad);
-      else b.band.angle_lo_rad = std::clamp(th + (target_rate - reach) * dt_, b.band.angle_lo_rad, b.band.angle_hi_rad);
+      if (e >= 0.0)
+        b.band.angle_hi_rad = std::clamp(th + (target_rate + reach) * dt_, b.band.angle_lo_rad, b.band.angle_hi_rad);
+      else
+        b.band.angle_lo_rad = std::clamp(th + (target_rate - reach) * dt_, b.band.angle_lo_rad, b.band.angle_hi_rad);
     }
   }
   Realised out;

@@ -39,8 +39,9 @@ class RunRecorder {
   RunRecorder(const PathReference& path, double dt) : path_(path), dt_(dt) {
     const auto& samples = path.trajectory().samples;
     for (std::size_t i = 0; i < samples.size(); ++i) {
-      const bool lane_ends = samples[i].kind == planner::SegmentKind::lane &&
-                             (i + 1 == samples.size() || samples[i + 1].kind != planner::SegmentKind::lane || samples[i + 1].lane_id != samples[i].lane_id);
+      const bool lane_ends =
+          samples[i].kind == planner::SegmentKind::lane &&
+          (i + 1 == samples.size() || samples[i + 1].kind != planner::SegmentKind::lane || samples[i + 1].lane_id != samples[i].lane_id);
       if (lane_ends) lane_ends_.emplace_back(i, samples[i].lane_id);
       if (samples[i].kind == planner::SegmentKind::lane) lanes_all_.insert(samples[i].lane_id);
     }
@@ -142,8 +143,8 @@ class RunRecorder {
 
 }  // namespace
 
-RunResult run_closed_loop(const planner::Trajectory& plan, const VehicleProfile& profile, const TrackerConfig& config, const SimOptions& sim_options,
-                          const RunOptions& options) {
+RunResult run_closed_loop(const planner::Trajectory& plan, const VehicleProfile& profile, const TrackerConfig& config,
+                          const SimOptions& sim_options, const RunOptions& options) {
   if (!(options.control_hz >= 1.0 && options.control_hz <= 1000.0)) throw_bad_input("the control rate must be in [1, 1000] Hz");
   const auto path = std::make_shared<const PathReference>(plan);
   const double dt = 1.0 / options.control_hz;

@@ -140,7 +140,8 @@ PaperBench paper_bench(const VehicleProfile& profile, std::uint64_t seed) {
           for (std::size_t i = 0; i < 4; ++i) {
             row.reference_mps[i] = ref[i].speed_mps;
             row.simulated_mps[i] = n > 0 ? sum[i] / n : 0.0;
-            row.max_error_pct = std::max(row.max_error_pct, 100.0 * std::abs(row.simulated_mps[i] - ref[i].speed_mps) / std::abs(ref[i].speed_mps));
+            row.max_error_pct =
+                std::max(row.max_error_pct, 100.0 * std::abs(row.simulated_mps[i] - ref[i].speed_mps) / std::abs(ref[i].speed_mps));
           }
           rows.push_back(row);
           sum = {};

@@ -8,10 +8,7 @@
 
 namespace rowpilot::tracker {
 
-namespace {
-
-
-}  // namespace
+namespace {}  // namespace
 
 WheelStates paper_bench_wheels(PaperCase c, EdsMapping mapping, double speed_mps, double t_s, const InverseKinematics& ik,
                                const VehicleProfile& vehicle, const WheelAngles& previous) {
@@ -51,7 +48,8 @@ std::vector<TimedWheels> paper_profile_setpoints(PaperCase c, EdsMapping mapping
   return out;
 }
 
-std::vector<TimedWheels> trajectory_setpoints(const planner::Trajectory& trajectory, const VehicleProfile& vehicle, const std::string& source) {
+std::vector<TimedWheels> trajectory_setpoints(const planner::Trajectory& trajectory, const VehicleProfile& vehicle,
+                                              const std::string& source) {
   validate(trajectory);
   const InverseKinematics ik(vehicle);
   std::vector<TimedWheels> out;

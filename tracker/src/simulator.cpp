@@ -122,8 +122,8 @@ void Simulator::tyre_forces() {
     const std::size_t i = index(w);
     const bool is_front = w == Wheel::fl || w == Wheel::fr, is_left = w == Wheel::fl || w == Wheel::rl;
     TyreState& t = tyre_[i];
-    t.load_n = std::max(0.0, normal * (is_front ? front : 1.0 - front) * (is_left ? left : 1.0 - left) + 0.5 * (is_front ? to_front : -to_front) +
-                                 0.5 * (is_left ? to_left : -to_left));
+    t.load_n = std::max(0.0, normal * (is_front ? front : 1.0 - front) * (is_left ? left : 1.0 - left) +
+                                 0.5 * (is_front ? to_front : -to_front) + 0.5 * (is_left ? to_left : -to_left));
     // The contact point's velocity in the wheel's frame.
     const Vec2 vc = nu_.velocity_at(r_[i]);
     const double c = std::cos(actual_[i].angle_rad), s = std::sin(actual_[i].angle_rad);
@@ -156,11 +156,12 @@ void Simulator::body_step(double dt) {
     F += Eigen::Vector3d(fb.x, fb.y, -r_[i].y * fb.x + r_[i].x * fb.y);
     const Vec2 vc = nu_.velocity_at(r_[i]);
     const double v_long = c * vc.x + s * vc.y;
-    const double scale = t.sliding ? o_.mu * t.load_n / std::max(1e-9, std::hypot(d.longitudinal_stiffness * t.load_n * t.slip_ratio,
-                                                                                    d.cornering_stiffness_per_rad * t.load_n * t.slip_angle_rad))
+    const double scale = t.sliding ? o_.mu * t.load_n /
+                                         std::max(1e-9, std::hypot(d.longitudinal_stiffness * t.load_n * t.slip_ratio,
+                                                                   d.cornering_stiffness_per_rad * t.load_n * t.slip_angle_rad))
                                    : 1.0;
-    const double kx = scale * d.longitudinal_stiffness * t.load_n /
-                      std::max({std::abs(actual_[i].speed_mps), std::abs(v_long), kSlipSpeedFloorMps});
+    const double kx =
+        scale * d.longitudinal_stiffness * t.load_n / std::max({std::abs(actual_[i].speed_mps), std::abs(v_long), kSlipSpeedFloorMps});
     const double ky = scale * d.cornering_stiffness_per_rad * t.load_n / std::max(std::abs(v_long), kSlipSpeedFloorMps);
     Eigen::Matrix<double, 2, 3> J;
     J << 1.0, 0.0, -r_[i].y, 0.0, 1.0, r_[i].x;
@@ -174,13 +175,15 @@ void Simulator::body_step(double dt) {
   const double cy = std::cos(pose_.yaw_rad), sy = std::sin(pose_.yaw_rad);
   const Vec2 gb{cy * gx + sy * gy, -sy * gx + cy * gy};
   const double m = d.mass_kg;
-  const Eigen::Vector3d rhs = dt * (F + Eigen::Vector3d(m * (gb.x + nu_.omega_radps * nu_.vy_mps), m * (gb.y - nu_.omega_radps * nu_.vx_mps), 0.0));
+  const Eigen::Vector3d rhs =
+      dt * (F + Eigen::Vector3d(m * (gb.x + nu_.omega_radps * nu_.vy_mps), m * (gb.y - nu_.omega_radps * nu_.vx_mps), 0.0));
   const Eigen::Matrix3d M = Eigen::Vector3d(m, m, d.yaw_inertia_kgm2).asDiagonal();
   const Eigen::Vector3d dnu = (M + dt * D).ldlt().solve(rhs);
   const Twist2 before = nu_;
   nu_ = {nu_.vx_mps + dnu(0), nu_.vy_mps + dnu(1), nu_.omega_radps + dnu(2)};
   // Specific force (acceleration less gravity) for the next step's loads.
-  const Vec2 a{(nu_.vx_mps - before.vx_mps) / dt - before.omega_radps * before.vy_mps, (nu_.vy_mps - before.vy_mps) / dt + before.omega_radps * before.vx_mps};
+  const Vec2 a{(nu_.vx_mps - before.vx_mps) / dt - before.omega_radps * before.vy_mps,
+               (nu_.vy_mps - before.vy_mps) / dt + before.omega_radps * before.vx_mps};
   const double k = 1.0 - std::exp(-dt / kLoadTransferTauS);
   specific_force_ = specific_force_ + ((a - gb) - specific_force_) * k;
   pose_ = integrate(pose_, nu_, dt);
@@ -241,8 +244,10 @@ void Simulator::step(double dt) {
       const double rolling = p_.dynamics.rolling_resistance * t.load_n * std::tanh(v / kSlipSpeedFloorMps);
       const Vec2 vc = nu_.velocity_at(r_[i]);
       const double v_long = std::cos(actual_[i].angle_rad) * vc.x + std::sin(actual_[i].angle_rad) * vc.y;
-      const double k = t.sliding ? 0.0 : p_.dynamics.longitudinal_stiffness * t.load_n / std::max({std::abs(v), std::abs(v_long), kSlipSpeedFloorMps});
-      v += dt * (f_max * (duty_[i] - v / p_.drive.max_speed_mps) - t.force_long_n - rolling) / (rim_mass + dt * (f_max / p_.drive.max_speed_mps + k));
+      const double k =
+          t.sliding ? 0.0 : p_.dynamics.longitudinal_stiffness * t.load_n / std::max({std::abs(v), std::abs(v_long), kSlipSpeedFloorMps});
+      v += dt * (f_max * (duty_[i] - v / p_.drive.max_speed_mps) - t.force_long_n - rolling) /
+           (rim_mass + dt * (f_max / p_.drive.max_speed_mps + k));
     }
     wheel_turn_rad_[i] += v / p_.geometry.wheel_radius_m * dt;
   }

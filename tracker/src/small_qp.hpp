@@ -19,8 +19,8 @@
 // constraint cannot be met with the active ones (no feasible point). At most
 // three constraints are active, and each step is a solve of at most three
 // unknowns.
-#include <Eigen/Core>
 #include <Eigen/Cholesky>
+#include <Eigen/Core>
 #include <array>
 #include <cmath>
 #include <limits>
@@ -39,8 +39,8 @@ using QpVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxQpRows, 1>;
 //
 // nullopt when the constraints admit no point (to `tol`, in the units of b
 // after each row is normalised to unit length).
-[[nodiscard]] inline std::optional<Eigen::Vector3d> solve_small_qp(const Eigen::Vector3d& q, const Eigen::Vector3d& t_d, QpRows A, QpVector b,
-                                                                   double tol = 1e-10) {
+[[nodiscard]] inline std::optional<Eigen::Vector3d> solve_small_qp(const Eigen::Vector3d& q, const Eigen::Vector3d& t_d, QpRows A,
+                                                                   QpVector b, double tol = 1e-10) {
   // To u = Q^(1/2) t: the rows become A Q^(-1/2), then unit length; a zero
   // row is 0 <= b, which holds or cannot.
   const Eigen::Vector3d root = q.cwiseSqrt();
@@ -66,8 +66,9 @@ using QpVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxQpRows, 1>;
   std::array<double, 3> lambda{};
   int k = 0;
   const auto drop = [&](int i) {
-    for (int j = i; j + 1 < k; ++j) active[static_cast<std::size_t>(j)] = active[static_cast<std::size_t>(j + 1)],
-                                    lambda[static_cast<std::size_t>(j)] = lambda[static_cast<std::size_t>(j + 1)];
+    for (int j = i; j + 1 < k; ++j)
+      active[static_cast<std::size_t>(j)] = active[static_cast<std::size_t>(j + 1)],
+      lambda[static_cast<std::size_t>(j)] = lambda[static_cast<std::size_t>(j + 1)];
     --k;
   };
   // Each step adds a constraint or drops one. The method is finite and takes

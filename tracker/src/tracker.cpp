@@ -19,10 +19,14 @@ constexpr double kStartLookM = 0.05;
 
 std::string_view to_string(TrackerPhase phase) noexcept {
   switch (phase) {
-    case TrackerPhase::resteer: return "resteer";
-    case TrackerPhase::drive: return "drive";
-    case TrackerPhase::pivot: return "pivot";
-    case TrackerPhase::done: return "done";
+    case TrackerPhase::resteer:
+      return "resteer";
+    case TrackerPhase::drive:
+      return "drive";
+    case TrackerPhase::pivot:
+      return "pivot";
+    case TrackerPhase::done:
+      return "done";
   }
   return "?";
 }
@@ -55,8 +59,10 @@ void PathTracker::start_segment(std::size_t k) noexcept {
 
 // The next segment, or done after the last.
 void PathTracker::finish_segment() noexcept {
-  if (k_ + 1 < path_->segments().size()) start_segment(k_ + 1);
-  else phase_ = TrackerPhase::done;
+  if (k_ + 1 < path_->segments().size())
+    start_segment(k_ + 1);
+  else
+    phase_ = TrackerPhase::done;
 }
 
 // Braking: the wheels to rest and their steering to a standstill, as fast as
@@ -81,10 +87,17 @@ StepResult PathTracker::step(const Pose2& measured, const WheelStates& wheels) n
     hint_ = r.reference.sample;
     r.heading_error_rad = angle_diff(measured.yaw_rad, r.reference.heading_rad);
     switch (phase_) {
-      case TrackerPhase::resteer: resteer_step(wheels, r); break;
-      case TrackerPhase::pivot: pivot_step(measured, r); break;
-      case TrackerPhase::drive: drive_step(measured, wheels, r); break;
-      case TrackerPhase::done: break;
+      case TrackerPhase::resteer:
+        resteer_step(wheels, r);
+        break;
+      case TrackerPhase::pivot:
+        pivot_step(measured, r);
+        break;
+      case TrackerPhase::drive:
+        drive_step(measured, wheels, r);
+        break;
+      case TrackerPhase::done:
+        break;
     }
   }
   // The envelope is the contract: a setpoint outside it is never sent.
@@ -164,7 +177,8 @@ void PathTracker::drive_step(const Pose2& measured, const WheelStates& wheels, S
   if (!(planned > 0.0)) planned = path_->ahead(r.reference, kStartLookM).speed_mps;
   const double v = std::clamp(std::min(planned, brake), o_.min_speed_mps, std::max(o_.min_speed_mps, profile_.drive.max_speed_mps));
   const Segment& seg = path_->segments()[k_];
-  const ControlContext c{*path_, k_, measured, r.reference, v, seg.direction == planner::DrivingDirection::forward ? 1.0 : -1.0, wheels, envelope_};
+  const ControlContext c{*path_, k_,       measured, r.reference, v, seg.direction == planner::DrivingDirection::forward ? 1.0 : -1.0,
+                         wheels, envelope_};
   const ControlOutput out = controller_->drive(c);
   r.wish = out.wish;
   r.setpoints = out.setpoints;
@@ -174,7 +188,8 @@ void PathTracker::drive_step(const Pose2& measured, const WheelStates& wheels, S
   if (out.stop_reason) stop(r, out.stop_reason);
 }
 
-PathTracker make_tracker(std::shared_ptr<const PathReference> path, const VehicleProfile& profile, const TrackerConfig& config, double dt_s) {
+PathTracker make_tracker(std::shared_ptr<const PathReference> path, const VehicleProfile& profile, const TrackerConfig& config,
+                         double dt_s) {
   const ControllerInfo& info = controller_named(config.controller, "controller");
   const ControllerInfo* const taking[] = {&info};
   check_gains(config.gains, taking);

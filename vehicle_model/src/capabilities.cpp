@@ -61,9 +61,7 @@ Capabilities capabilities(const VehicleProfile& profile) {
   const double icr_lateral = g.wheelbase_m / std::tan(c.max_delta_front_ackermann_rad);
   c.min_radius_ackermann_m = std::hypot(0.5 * g.wheelbase_m, icr_lateral);
 
-  c.max_crab_rad = feasible_limit(kPi, [&](double b) {
-    return feasible(Crab{kProbeSpeedMps, b}) && feasible(Crab{kProbeSpeedMps, -b});
-  });
+  c.max_crab_rad = feasible_limit(kPi, [&](double b) { return feasible(Crab{kProbeSpeedMps, b}) && feasible(Crab{kProbeSpeedMps, -b}); });
   c.can_pivot = feasible(Pivot{kProbeSpeedMps}) && feasible(Pivot{-kProbeSpeedMps});
   return c;
 }

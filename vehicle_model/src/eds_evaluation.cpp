@@ -72,11 +72,11 @@ std::string describe(SteeringMode mode, const ModeCommand& command) {
         using T = std::decay_t<decltype(c)>;
         if constexpr (requires { c.speed_mps; }) s += ", speed " + fixed(c.speed_mps, 3) + " m/s";
         if constexpr (std::is_same_v<T, CounterPhase>) {
-          s += ", delta_front " + fixed(rad_to_deg(c.delta_front_rad), 3) + " deg, delta_rear " +
-               fixed(rad_to_deg(c.delta_front_rad), 3) + " deg";
+          s += ", delta_front " + fixed(rad_to_deg(c.delta_front_rad), 3) + " deg, delta_rear " + fixed(rad_to_deg(c.delta_front_rad), 3) +
+               " deg";
         } else if constexpr (std::is_same_v<T, General4ws>) {
-          s += ", delta_front " + fixed(rad_to_deg(c.delta_front_rad), 3) + " deg, delta_rear " +
-               fixed(rad_to_deg(c.delta_rear_rad), 3) + " deg";
+          s += ", delta_front " + fixed(rad_to_deg(c.delta_front_rad), 3) + " deg, delta_rear " + fixed(rad_to_deg(c.delta_rear_rad), 3) +
+               " deg";
         } else if constexpr (std::is_same_v<T, FrontAckermann>) {
           s += ", delta_front " + fixed(rad_to_deg(c.delta_front_rad), 3) + " deg, rear straight";
         } else if constexpr (std::is_same_v<T, Crab>) {

@@ -27,9 +27,7 @@ FirmwareUnits::FirmwareUnits(const VehicleProfile& p) noexcept
       tick_hz_(p.control.tick_hz),
       wheel_radius_m_(p.geometry.wheel_radius_m) {}
 
-std::int32_t FirmwareUnits::angle_to_steps(double angle_rad) const noexcept {
-  return round_saturated(angle_rad * steps_per_rad_);
-}
+std::int32_t FirmwareUnits::angle_to_steps(double angle_rad) const noexcept { return round_saturated(angle_rad * steps_per_rad_); }
 
 double FirmwareUnits::steps_to_angle_rad(std::int32_t steps) const noexcept { return steps / steps_per_rad_; }
 

@@ -24,12 +24,14 @@ bool all_finite(const WheelAngles& a) noexcept {
 
 std::string describe_failure(const IkResult& result, const SteeringLimits& limits) {
   switch (result.status) {
-    case IkStatus::ok: return "ok";
-    case IkStatus::non_finite_input: return "the command or the current wheel angles are not finite (NaN or infinity)";
+    case IkStatus::ok:
+      return "ok";
+    case IkStatus::non_finite_input:
+      return "the command or the current wheel angles are not finite (NaN or infinity)";
     case IkStatus::angle_out_of_range: {
       const double a = result.required_angle_rad;
-      return std::string("wheel ") + wheel_name(result.failed_wheel) + " must point at " + fixed(rad_to_deg(a), 1) +
-             " deg (or " + fixed(rad_to_deg(opposite_direction(a)), 1) + " deg reversed); the steering range is [" +
+      return std::string("wheel ") + wheel_name(result.failed_wheel) + " must point at " + fixed(rad_to_deg(a), 1) + " deg (or " +
+             fixed(rad_to_deg(opposite_direction(a)), 1) + " deg reversed); the steering range is [" +
              fixed(rad_to_deg(limits.angle_min_rad), 1) + ", " + fixed(rad_to_deg(limits.angle_max_rad), 1) + "] deg";
     }
   }

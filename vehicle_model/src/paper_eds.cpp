@@ -7,8 +7,7 @@
 
 namespace rowpilot {
 
-std::optional<PaperEdsResult> paper_eds(const Geometry& geometry, double V_mps, double delta_front_rad,
-                                        double delta_rear_rad) noexcept {
+std::optional<PaperEdsResult> paper_eds(const Geometry& geometry, double V_mps, double delta_front_rad, double delta_rear_rad) noexcept {
   const double L = geometry.wheelbase_m;
   const double W = geometry.track_m;
   const auto axle_ok = [](double a) { return std::isfinite(a) && std::abs(a) < 0.5 * kPi - 1e-9; };
@@ -42,12 +41,8 @@ std::optional<PaperEdsResult> paper_eds(const Geometry& geometry, double V_mps, 
   const auto R_front_wheel = [&](double delta_i) { return C1 / std::sin(delta_i); };
   const auto R_rear_wheel = [&](double delta_i) { return C2 / std::sin(delta_i); };
   // Eq. (4), with the body speed V standing for the paper's omega.
-  const auto front_speed = [&](double delta_i) {
-    return V_mps * (R_front_wheel(delta_i) * delta_i) / (R_front * delta_front_rad);
-  };
-  const auto rear_speed = [&](double delta_i) {
-    return V_mps * (R_rear_wheel(delta_i) * delta_i) / (R_rear * delta_rear_rad);
-  };
+  const auto front_speed = [&](double delta_i) { return V_mps * (R_front_wheel(delta_i) * delta_i) / (R_front * delta_front_rad); };
+  const auto rear_speed = [&](double delta_i) { return V_mps * (R_rear_wheel(delta_i) * delta_i) / (R_rear * delta_rear_rad); };
   out.wheels[index(Wheel::fl)] = {delta_fl, front_speed(delta_fl)};
   out.wheels[index(Wheel::fr)] = {delta_fr, front_speed(delta_fr)};
   out.wheels[index(Wheel::rl)] = {delta_rl, rear_speed(delta_rl)};

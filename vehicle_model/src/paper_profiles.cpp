@@ -38,17 +38,22 @@ std::optional<PaperCase> parse_paper_case(std::string_view name) noexcept {
 
 std::string_view to_string(PaperCase c) noexcept {
   switch (c) {
-    case PaperCase::straight: return "paper-case1";
-    case PaperCase::periodic: return "paper-case2";
-    case PaperCase::dynamic: return "paper-case3";
+    case PaperCase::straight:
+      return "paper-case1";
+    case PaperCase::periodic:
+      return "paper-case2";
+    case PaperCase::dynamic:
+      return "paper-case3";
   }
   return "?";
 }
 
 double paper_bench_delta_front_rad(PaperCase c, double t_s) noexcept {
   switch (c) {
-    case PaperCase::straight: return 0.0;
-    case PaperCase::periodic: return 15.0 * kDeg * std::sin(2.0 * std::numbers::pi * t_s / 16.0);
+    case PaperCase::straight:
+      return 0.0;
+    case PaperCase::periodic:
+      return 15.0 * kDeg * std::sin(2.0 * std::numbers::pi * t_s / 16.0);
     case PaperCase::dynamic: {
       const double amplitude_deg = std::clamp(5.0 * (t_s - 2.0) / 3.0, 0.0, 30.0);
       return amplitude_deg * kDeg * std::cos(std::numbers::pi * (t_s - 5.0) / 3.0);
@@ -59,18 +64,24 @@ double paper_bench_delta_front_rad(PaperCase c, double t_s) noexcept {
 
 double paper_bench_duration_s(PaperCase c) noexcept {
   switch (c) {
-    case PaperCase::straight: return 16.0;
-    case PaperCase::periodic: return 21.0;
-    case PaperCase::dynamic: return 21.0;
+    case PaperCase::straight:
+      return 16.0;
+    case PaperCase::periodic:
+      return 21.0;
+    case PaperCase::dynamic:
+      return 21.0;
   }
   return 0.0;
 }
 
 std::span<const PaperTableRow> paper_table2(PaperCase c) noexcept {
   switch (c) {
-    case PaperCase::straight: return kCase1;
-    case PaperCase::periodic: return kCase2;
-    case PaperCase::dynamic: return kCase3;
+    case PaperCase::straight:
+      return kCase1;
+    case PaperCase::periodic:
+      return kCase2;
+    case PaperCase::dynamic:
+      return kCase3;
   }
   return {};
 }

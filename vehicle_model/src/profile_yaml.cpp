@@ -125,9 +125,8 @@ constexpr Range kPositiveLength{0.0, 20.0, Bound::exclusive};
 
 VehicleProfile parse_root(const YAML::Node& root) {
   if (!root.IsMap()) throw_bad_input("the document must be a mapping with the sections of a vehicle profile");
-  static const std::set<std::string> kSections{"name",    "geometry", "steering", "stepper",          "drive",
-                                               "encoder", "control",  "mode_speed_limits", "driving",
-                                               "dynamics", "gnss"};
+  static const std::set<std::string> kSections{"name",    "geometry",          "steering", "stepper",  "drive", "encoder",
+                                               "control", "mode_speed_limits", "driving",  "dynamics", "gnss"};
   for (const auto& item : root) {
     const auto key = item.first.as<std::string>();
     if (!kSections.contains(key)) throw_bad_input(key + ": unknown section");
@@ -217,7 +216,8 @@ VehicleProfile parse_root(const YAML::Node& root) {
     q.cog_height_m = dy.optional_number("cog_height_m", {0.0, 10.0}, q.cog_height_m);
     q.cog_x_m = dy.optional_number("cog_x_m", {-10.0, 10.0}, q.cog_x_m);
     q.cog_y_m = dy.optional_number("cog_y_m", {-10.0, 10.0}, q.cog_y_m);
-    q.cornering_stiffness_per_rad = dy.optional_number("cornering_stiffness_per_rad", {0.0, 100.0, Bound::exclusive}, q.cornering_stiffness_per_rad);
+    q.cornering_stiffness_per_rad =
+        dy.optional_number("cornering_stiffness_per_rad", {0.0, 100.0, Bound::exclusive}, q.cornering_stiffness_per_rad);
     q.longitudinal_stiffness = dy.optional_number("longitudinal_stiffness", {0.0, 100.0, Bound::exclusive}, q.longitudinal_stiffness);
     q.rolling_resistance = dy.optional_number("rolling_resistance", {0.0, 1.0}, q.rolling_resistance);
     q.drive_force_max_n = dy.optional_number("drive_force_max_n", {0.0, 1.0e6, Bound::exclusive}, q.drive_force_max_n);

@@ -73,25 +73,24 @@ SteeringMode mode_of(const ModeCommand& command) noexcept {
 // NOLINTNEXTLINE(bugprone-exception-escape)
 std::optional<Twist2> to_twist(const ModeCommand& command, const Geometry& geometry) noexcept {
   const double L = geometry.wheelbase_m;
-  return std::visit(
-      Overloaded{
-          [&](const CounterPhase& c) { return from_axle_angles(c.speed_mps, c.delta_front_rad, -c.delta_front_rad, L); },
-          [&](const General4ws& c) { return from_axle_angles(c.speed_mps, c.delta_front_rad, -c.delta_rear_rad, L); },
-          [&](const FrontAckermann& c) { return from_axle_angles(c.speed_mps, c.delta_front_rad, 0.0, L); },
-          [](const Crab& c) -> std::optional<Twist2> {
-            if (!std::isfinite(c.speed_mps) || !std::isfinite(c.crab_rad)) return std::nullopt;
-            return Twist2{c.speed_mps * std::cos(c.crab_rad), c.speed_mps * std::sin(c.crab_rad), 0.0};
-          },
-          [](const Pivot& c) -> std::optional<Twist2> {
-            if (!std::isfinite(c.yaw_rate_radps)) return std::nullopt;
-            return Twist2{0.0, 0.0, c.yaw_rate_radps};
-          },
-          [](const BodyTwist& c) -> std::optional<Twist2> {
-            if (!c.twist.is_finite()) return std::nullopt;
-            return c.twist;
-          },
-      },
-      command);
+  return std::visit(Overloaded{
+                        [&](const CounterPhase& c) { return from_axle_angles(c.speed_mps, c.delta_front_rad, -c.delta_front_rad, L); },
+                        [&](const General4ws& c) { return from_axle_angles(c.speed_mps, c.delta_front_rad, -c.delta_rear_rad, L); },
+                        [&](const FrontAckermann& c) { return from_axle_angles(c.speed_mps, c.delta_front_rad, 0.0, L); },
+                        [](const Crab& c) -> std::optional<Twist2> {
+                          if (!std::isfinite(c.speed_mps) || !std::isfinite(c.crab_rad)) return std::nullopt;
+                          return Twist2{c.speed_mps * std::cos(c.crab_rad), c.speed_mps * std::sin(c.crab_rad), 0.0};
+                        },
+                        [](const Pivot& c) -> std::optional<Twist2> {
+                          if (!std::isfinite(c.yaw_rate_radps)) return std::nullopt;
+                          return Twist2{0.0, 0.0, c.yaw_rate_radps};
+                        },
+                        [](const BodyTwist& c) -> std::optional<Twist2> {
+                          if (!c.twist.is_finite()) return std::nullopt;
+                          return c.twist;
+                        },
+                    },
+                    command);
 }
 
 std::optional<Vec2> icr(const Twist2& twist) noexcept {

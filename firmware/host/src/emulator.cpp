@@ -23,8 +23,8 @@ fw::CoreDefaults defaults_of(const EmulatorOptions& o) {
   return d;
 }
 
-constexpr double kTimerUs = 4.0;  // Timer5: 4 us per count
-constexpr int kPlanMs = 4;        // step planning at 250 Hz, as on the Mega
+constexpr double kTimerUs = 4.0;     // Timer5: 4 us per count
+constexpr int kPlanMs = 4;           // step planning at 250 Hz, as on the Mega
 constexpr double kBrakeTauS = 0.03;  // a driver's brake input: the wheel stops within about 0.1 s
 
 }  // namespace
@@ -68,7 +68,12 @@ struct Encoder {
 
 struct FirmwareEmulator::State {
   State(const VehicleProfile& p, const EmulatorOptions& o)
-      : core(defaults_of(o)), home_switch_steps(o.home_switch_steps), estop_at_ms(o.estop_at_ms), units(link::wire_units(p)), max_speed_mps(p.drive.max_speed_mps), tau_s(p.drive.motor_time_constant_s),
+      : core(defaults_of(o)),
+        home_switch_steps(o.home_switch_steps),
+        estop_at_ms(o.estop_at_ms),
+        units(link::wire_units(p)),
+        max_speed_mps(p.drive.max_speed_mps),
+        tau_s(p.drive.motor_time_constant_s),
         tick_ms(link::protocol::kControlTickMs) {}
 
   fw::Core core;

@@ -161,7 +161,8 @@ void AvrBoard::run_for(double seconds) {
     const avr_cycle_count_t step_end = step_start + cycles_per_step;
     while (avr->cycle < step_end) {
       const int state = avr_run(avr);
-      if (state == cpu_Done || state == cpu_Crashed) throw Error(ErrorKind::link, "the simulated firmware stopped (simavr state " + std::to_string(state) + ")");
+      if (state == cpu_Done || state == cpu_Crashed)
+        throw Error(ErrorKind::link, "the simulated firmware stopped (simavr state " + std::to_string(state) + ")");
       // STEP edges: count on the rising edge, signed by DIR.
       const std::uint8_t a = avr->data[kPortA];
       const std::uint8_t rising = static_cast<std::uint8_t>(a & ~s_->last_port_a);

@@ -46,8 +46,9 @@ std::unique_ptr<Controller> make(const ControllerSetup& s) { return std::make_un
 }  // namespace
 
 const ControllerInfo& four_ws_controller() {
-  static const ControllerInfo info{"4ws", "decoupled 4WS law (rowpilot)",
-                                   "yaw rate from curvature and heading error, lateral error removed by crabbing", {true}, kGains, &make};
+  static const ControllerInfo info{
+      "4ws", "decoupled 4WS law (rowpilot)", "yaw rate from curvature and heading error, lateral error removed by crabbing", {true}, kGains,
+      &make};
   return info;
 }
 

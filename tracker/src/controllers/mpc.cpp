@@ -39,10 +39,10 @@
 namespace rowpilot::tracker {
 namespace {
 
-constexpr int kKnots = 8;               // decision knots (knot 0, now, is fixed)
-constexpr int kStepsPerKnot = 3;        // rollout steps between knots
+constexpr int kKnots = 8;         // decision knots (knot 0, now, is fixed)
+constexpr int kStepsPerKnot = 3;  // rollout steps between knots
 constexpr int kSteps = kKnots * kStepsPerKnot;
-constexpr int kParams = 2 * kKnots;     // (beta, kappa) per knot
+constexpr int kParams = 2 * kKnots;  // (beta, kappa) per knot
 constexpr int kResiduals = 2 * kSteps + 2 * kKnots + 4 * kKnots * 4;
 
 constexpr GainSpec kGains[] = {
@@ -58,19 +58,19 @@ constexpr GainSpec kGains[] = {
 
 // What one solve is about; the cost functor reads it.
 struct Problem {
-  double d = 1.0;                           // driving direction
-  std::array<double, kSteps> v{};           // speed at each rollout step
+  double d = 1.0;                                                            // driving direction
+  std::array<double, kSteps> v{};                                            // speed at each rollout step
   std::array<double, kSteps> ref_x{}, ref_y{}, ref_h{}, ref_nx{}, ref_ny{};  // the plan where the robot will be (local frame)
-  std::array<double, kKnots + 1> plan_beta{}, plan_kappa{};  // the plan's inputs at each knot
-  double beta0 = 0.0, kappa0 = 0.0;        // knot 0: what the wheels hold now
-  std::array<double, 4> angle0{}, rate0{};  // the wheels' angles and rates now
-  double x0 = 0.0, y0 = 0.0, h0 = 0.0;     // where the robot is when the first command acts (local frame)
-  double slip_vx = 0.0, slip_vy = 0.0, slip_w = 0.0;  // the observer's slip velocity (body frame)
+  std::array<double, kKnots + 1> plan_beta{}, plan_kappa{};                  // the plan's inputs at each knot
+  double beta0 = 0.0, kappa0 = 0.0;                                          // knot 0: what the wheels hold now
+  std::array<double, 4> angle0{}, rate0{};                                   // the wheels' angles and rates now
+  double x0 = 0.0, y0 = 0.0, h0 = 0.0;                                       // where the robot is when the first command acts (local frame)
+  double slip_vx = 0.0, slip_vy = 0.0, slip_w = 0.0;                         // the observer's slip velocity (body frame)
   double step_s = 0.05, knot_s = 0.15;
-  std::array<double, 4> wx{}, wy{};        // wheel positions
+  std::array<double, 4> wx{}, wy{};  // wheel positions
   double w_lateral = 1.0, w_heading = 0.3, w_effort = 0.3, w_plan = 0.1;
   double rate_max = 1.0, accel_max = 1.0, angle_min = -1.0, angle_max = 1.0;
-  bool rear_straight = false;               // a front-Ackermann segment
+  bool rear_straight = false;  // a front-Ackermann segment
 };
 
 template <typename T>
@@ -209,7 +209,8 @@ class Mpc final : public Controller {
     }
     // What the wheels do (wheel odometry: their measured angles and speeds).
     const Twist2 acting = fk_.solve(wheels).twist;
-    estimate_ = integrate(estimate_, {acting.vx_mps + slip_.vx_mps, acting.vy_mps + slip_.vy_mps, acting.omega_radps + slip_.omega_radps}, dt_);
+    estimate_ =
+        integrate(estimate_, {acting.vx_mps + slip_.vx_mps, acting.vy_mps + slip_.vy_mps, acting.omega_radps + slip_.omega_radps}, dt_);
     const double alpha = std::min(1.0, dt_ / observer_s_), beta = slip_s_ > 0.0 ? alpha * std::min(1.0, dt_ / slip_s_) : 0.0;
     const double ex = z.x_m - estimate_.x_m, ey = z.y_m - estimate_.y_m, eh = angle_diff(z.yaw_rad, estimate_.yaw_rad);
     estimate_ = {estimate_.x_m + alpha * ex, estimate_.y_m + alpha * ey, wrap_to_pi(estimate_.yaw_rad + alpha * eh)};
@@ -272,7 +273,8 @@ class Mpc final : public Controller {
       const Vec2 at = local(q.point);
       p_.ref_x[i] = at.x, p_.ref_y[i] = at.y;
       // Headings unwrapped along the prediction, relative to the robot's.
-      const double h = k == 0 ? angle_diff(q.heading_rad, c.measured.yaw_rad) : h_prev + angle_diff(q.heading_rad, h_prev + c.measured.yaw_rad);
+      const double h =
+          k == 0 ? angle_diff(q.heading_rad, c.measured.yaw_rad) : h_prev + angle_diff(q.heading_rad, h_prev + c.measured.yaw_rad);
       p_.ref_h[i] = h_prev = h;
       const double travel = angle_diff(q.travel_rad, c.measured.yaw_rad);
       p_.ref_nx[i] = -std::sin(travel), p_.ref_ny[i] = std::cos(travel);
@@ -289,7 +291,9 @@ class Mpc final : public Controller {
         const double t = (j - 1) + dt_ / p_.knot_s;  // in knots of the last solution, from its knot 1
         const int a = std::min(static_cast<int>(t), kKnots - 1), b = std::min(a + 1, kKnots - 1);
         const double f = std::min(1.0, t - a);
-        for (int m = 0; m < 2; ++m) next[static_cast<std::size_t>(2 * (j - 1) + m)] = u_[static_cast<std::size_t>(2 * a + m)] * (1 - f) + u_[static_cast<std::size_t>(2 * b + m)] * f;
+        for (int m = 0; m < 2; ++m)
+          next[static_cast<std::size_t>(2 * (j - 1) + m)] =
+              u_[static_cast<std::size_t>(2 * a + m)] * (1 - f) + u_[static_cast<std::size_t>(2 * b + m)] * f;
       }
       u_ = next;
     } else {
@@ -323,7 +327,7 @@ class Mpc final : public Controller {
   Problem p_;
   std::array<double, kParams> u_{};
   bool warm_ = false;
-  std::deque<Twist2> sent_;  // the twists sent within the latency, oldest first
+  std::deque<Twist2> sent_;        // the twists sent within the latency, oldest first
   std::optional<Twist2> holding_;  // the last twist sent (without latency too)
   double observer_s_, slip_s_;
   ForwardKinematics fk_;
@@ -339,9 +343,12 @@ std::unique_ptr<Controller> make(const ControllerSetup& s) { return std::make_un
 }  // namespace
 
 const ControllerInfo& mpc_controller() {
-  static const ControllerInfo info{"mpc", "model-predictive 4WS (rowpilot)",
+  static const ControllerInfo info{"mpc",
+                                   "model-predictive 4WS (rowpilot)",
                                    "receding horizon over crab and curvature with the steering's limits and the latency predicted through",
-                                   {true}, kGains, &make};
+                                   {true},
+                                   kGains,
+                                   &make};
   return info;
 }
 

@@ -57,7 +57,7 @@ struct Control {
 
 // Nav2's 9-tap order-2 Savitzky-Golay kernel.
 constexpr std::array<double, 9> kSavGol = {-21.0 / 231, 14.0 / 231, 39.0 / 231, 54.0 / 231, 59.0 / 231,
-                                           54.0 / 231, 39.0 / 231, 14.0 / 231, -21.0 / 231};
+                                           54.0 / 231,  39.0 / 231, 14.0 / 231, -21.0 / 231};
 
 class MppiOmni final : public Controller {
  public:
@@ -143,15 +143,18 @@ class MppiOmni final : public Controller {
         // drive's acceleration: the sample decides the direction of travel.
         const double target = speed_at[t];
         const double sp = std::hypot(v.vx, v.vy);
-        if (sp > 1e-9) v.vx *= target / sp, v.vy *= target / sp;
-        else v.vx = target * std::cos(travel), v.vy = target * std::sin(travel);
+        if (sp > 1e-9)
+          v.vx *= target / sp, v.vy *= target / sp;
+        else
+          v.vx = target * std::cos(travel), v.vy = target * std::sin(travel);
         const Pose2 before = pose;
         pose = integrate(pose, {v.vx, v.vy, v.wz}, model_dt_);
         s_traj += std::hypot(pose.x_m - before.x_m, pose.y_m - before.y_m);
         traj[t] = pose;
       }
       // The furthest path point the trajectory reaches: the nearest to its end among those within its length.
-      const std::size_t m = std::min<std::size_t>(path_.size() - 1, static_cast<std::size_t>(std::lower_bound(cumulative.begin(), cumulative.end(), s_traj) - cumulative.begin()));
+      const std::size_t m = std::min<std::size_t>(
+          path_.size() - 1, static_cast<std::size_t>(std::lower_bound(cumulative.begin(), cumulative.end(), s_traj) - cumulative.begin()));
       double best = 1e300;
       for (std::size_t i = 0; i <= m; ++i) {
         const double d = (path_[i].point - Vec2{traj.back().x_m, traj.back().y_m}).norm();
@@ -179,7 +182,8 @@ class MppiOmni final : public Controller {
       // Goal and GoalAngle near the segment's end: the mean over the trajectory.
       if (to_goal <= 1.4) {
         double g = 0.0, ga = 0.0;
-        for (const Pose2& p : traj) g += std::hypot(p.x_m - goal.point.x, p.y_m - goal.point.y), ga += std::abs(angle_diff(p.yaw_rad, goal.heading_rad));
+        for (const Pose2& p : traj)
+          g += std::hypot(p.x_m - goal.point.x, p.y_m - goal.point.y), ga += std::abs(angle_diff(p.yaw_rad, goal.heading_rad));
         costs_[k] += w_goal_ * g / static_cast<double>(T);
         if (to_goal <= 0.5) costs_[k] += w_goal_angle_ * ga / static_cast<double>(T);
       }
@@ -210,7 +214,9 @@ class MppiOmni final : public Controller {
       Control acc;
       for (int q = -4; q <= 4; ++q) {
         const long idx = static_cast<long>(t) + q;
-        const Control& x = idx < 0 ? (static_cast<long>(history_.size()) + idx >= 0 ? history_[static_cast<std::size_t>(static_cast<long>(history_.size()) + idx)] : next.front())
+        const Control& x = idx < 0 ? (static_cast<long>(history_.size()) + idx >= 0
+                                          ? history_[static_cast<std::size_t>(static_cast<long>(history_.size()) + idx)]
+                                          : next.front())
                                    : next[static_cast<std::size_t>(std::min<long>(idx, static_cast<long>(T) - 1))];
         const double k = kSavGol[static_cast<std::size_t>(q + 4)];
         acc.vx += k * x.vx, acc.vy += k * x.vy, acc.wz += k * x.wz;
@@ -232,8 +238,10 @@ class MppiOmni final : public Controller {
     last_ = u_.front();
     const double sp = std::hypot(last_.vx, last_.vy);
     const double first = std::min(speed_cap, now + a_max_ * dt_);
-    if (sp > 1e-9) last_.vx *= first / sp, last_.vy *= first / sp;
-    else last_.vx = first * std::cos(travel), last_.vy = first * std::sin(travel);
+    if (sp > 1e-9)
+      last_.vx *= first / sp, last_.vy *= first / sp;
+    else
+      last_.vx = first * std::cos(travel), last_.vy = first * std::sin(travel);
     history_.push_back(last_);
     if (history_.size() > 4) history_.erase(history_.begin());
     ControlOutput out = realise(c, {last_.vx, last_.vy, last_.wz});
@@ -269,8 +277,12 @@ std::unique_ptr<Controller> make(const ControllerSetup& s) { return std::make_un
 }  // namespace
 
 const ControllerInfo& mppi_omni_controller() {
-  static const ControllerInfo info{"mppi-omni", "MPPI, Nav2's omni model (baseline)",
-                                   "sampling MPC over body twists with Nav2's path critics; knows no steering limits", {true}, kGains, &make};
+  static const ControllerInfo info{"mppi-omni",
+                                   "MPPI, Nav2's omni model (baseline)",
+                                   "sampling MPC over body twists with Nav2's path critics; knows no steering limits",
+                                   {true},
+                                   kGains,
+                                   &make};
   return info;
 }
 

@@ -19,7 +19,8 @@ constexpr GainSpec kGains[] = {
 
 class PurePursuit final : public detail::FrontSteered {
  public:
-  explicit PurePursuit(const ControllerSetup& s) : FrontSteered(s), lookahead_s_(s.gains["lookahead_s"]), lookahead_min_m_(s.gains["lookahead_min_m"]) {}
+  explicit PurePursuit(const ControllerSetup& s)
+      : FrontSteered(s), lookahead_s_(s.gains["lookahead_s"]), lookahead_min_m_(s.gains["lookahead_min_m"]) {}
   [[nodiscard]] std::string_view name() const noexcept override { return "pure-pursuit"; }
 
   [[nodiscard]] ControlOutput drive(const ControlContext& c) noexcept override {
@@ -43,8 +44,9 @@ std::unique_ptr<Controller> make(const ControllerSetup& s) { return std::make_un
 }  // namespace
 
 const ControllerInfo& pure_pursuit_controller() {
-  static const ControllerInfo info{"pure-pursuit", "pure pursuit (front-steer only)",
-                                   "classic pure pursuit from the rear axle; rear wheels straight", {false}, kGains, &make};
+  static const ControllerInfo info{
+      "pure-pursuit", "pure pursuit (front-steer only)", "classic pure pursuit from the rear axle; rear wheels straight", {false}, kGains,
+      &make};
   return info;
 }
 

@@ -51,7 +51,8 @@ class PurePursuit4ws final : public Controller {
       const double at = std::max(0.0, along);
       const Vec2 n = trace(side, at), tangent = trace(side, at + kStep) - n, goal = trace(side, at + lookahead);
       const Vec2 seen = goal - axle, chord = goal - n;
-      const double direction = direction_of(tangent.y, tangent.x) + angle_diff(direction_of(seen.y, seen.x), direction_of(chord.y, chord.x));
+      const double direction =
+          direction_of(tangent.y, tangent.x) + angle_diff(direction_of(seen.y, seen.x), direction_of(chord.y, chord.x));
       return angle_diff(direction, yaw);
     };
     const double beta_f = aim(1.0), beta_r = aim(-1.0);
@@ -75,8 +76,12 @@ std::unique_ptr<Controller> make(const ControllerSetup& s) { return std::make_un
 }  // namespace
 
 const ControllerInfo& pure_pursuit_4ws_controller() {
-  static const ControllerInfo info{"pure-pursuit-4ws", "4WS pure pursuit (baseline)",
-                                   "front and rear axle centres each aimed at their place a lookahead ahead", {true}, kGains, &make};
+  static const ControllerInfo info{"pure-pursuit-4ws",
+                                   "4WS pure pursuit (baseline)",
+                                   "front and rear axle centres each aimed at their place a lookahead ahead",
+                                   {true},
+                                   kGains,
+                                   &make};
   return info;
 }
 

@@ -37,8 +37,8 @@ std::unique_ptr<Controller> make(const ControllerSetup& s) { return std::make_un
 }  // namespace
 
 const ControllerInfo& stanley_controller() {
-  static const ControllerInfo info{"stanley", "Stanley (front-steer only)", "the Stanley law at the front axle; rear wheels straight",
-                                   {false}, kGains, &make};
+  static const ControllerInfo info{
+      "stanley", "Stanley (front-steer only)", "the Stanley law at the front axle; rear wheels straight", {false}, kGains, &make};
   return info;
 }
 

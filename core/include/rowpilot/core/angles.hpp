@@ -16,7 +16,7 @@ inline constexpr double kPi = std::numbers::pi;
 // Wraps to (-pi, pi]: -pi maps to +pi so that every direction has one name.
 [[nodiscard]] inline double wrap_to_pi(double angle_rad) noexcept {
   if (angle_rad > -kPi && angle_rad <= kPi) return angle_rad;  // the common case, without a division
-  double wrapped = std::remainder(angle_rad, 2.0 * kPi);      // in [-pi, pi]
+  double wrapped = std::remainder(angle_rad, 2.0 * kPi);       // in [-pi, pi]
   if (wrapped <= -kPi) wrapped += 2.0 * kPi;
   return wrapped;
 }
@@ -42,8 +42,6 @@ inline constexpr double kPi = std::numbers::pi;
 }
 
 // Signed smallest rotation that takes `from_rad` to `to_rad`, in (-pi, pi].
-[[nodiscard]] inline double angle_diff(double to_rad, double from_rad) noexcept {
-  return wrap_to_pi(to_rad - from_rad);
-}
+[[nodiscard]] inline double angle_diff(double to_rad, double from_rad) noexcept { return wrap_to_pi(to_rad - from_rad); }
 
 }  // namespace rowpilot

@@ -19,9 +19,12 @@ enum class ErrorKind {
 
 [[nodiscard]] constexpr int exit_code(ErrorKind kind) noexcept {
   switch (kind) {
-    case ErrorKind::bad_input: return 2;
-    case ErrorKind::infeasible: return 3;
-    case ErrorKind::link: return 4;
+    case ErrorKind::bad_input:
+      return 2;
+    case ErrorKind::infeasible:
+      return 3;
+    case ErrorKind::link:
+      return 4;
   }
   return 1;
 }

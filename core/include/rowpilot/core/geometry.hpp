@@ -37,13 +37,9 @@ struct Twist2 {
   double omega_radps = 0.0;  // CCW is +
 
   [[nodiscard]] constexpr Twist2 scaled(double s) const noexcept { return {vx_mps * s, vy_mps * s, omega_radps * s}; }
-  [[nodiscard]] bool is_finite() const noexcept {
-    return std::isfinite(vx_mps) && std::isfinite(vy_mps) && std::isfinite(omega_radps);
-  }
+  [[nodiscard]] bool is_finite() const noexcept { return std::isfinite(vx_mps) && std::isfinite(vy_mps) && std::isfinite(omega_radps); }
   // v + omega x r: the velocity of the body point at r (body frame).
-  [[nodiscard]] constexpr Vec2 velocity_at(Vec2 r_m) const noexcept {
-    return {vx_mps - omega_radps * r_m.y, vy_mps + omega_radps * r_m.x};
-  }
+  [[nodiscard]] constexpr Vec2 velocity_at(Vec2 r_m) const noexcept { return {vx_mps - omega_radps * r_m.y, vy_mps + omega_radps * r_m.x}; }
 };
 
 // The pose after moving with body twist `t` for dt seconds, exactly: the

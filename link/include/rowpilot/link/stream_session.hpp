@@ -68,9 +68,9 @@ class StreamSession {
     first_telemetry,  // for the first TELEMETRY: is the firmware homing?
     homing,           // for the homing bit to clear
     streaming,
-    reconnect_wait,   // the port is closed; the next open is due at retry_at_
-    stopping,         // STOP handed to the driver; written unless it fails
-    lingering,        // reading after STOP until deadline_
+    reconnect_wait,  // the port is closed; the next open is due at retry_at_
+    stopping,        // STOP handed to the driver; written unless it fails
+    lingering,       // reading after STOP until deadline_
     ended,
   };
 
@@ -99,8 +99,8 @@ class StreamSession {
   bool stop_requested_ = false;
   bool estop_ = false;  // a TELEMETRY said the emergency stop was pressed
   bool opened_once_ = false;
-  bool reconnecting_ = false;    // the waits belong to a reconnection
-  double deadline_ = 0.0;        // of the current wait
+  bool reconnecting_ = false;  // the waits belong to a reconnection
+  double deadline_ = 0.0;      // of the current wait
   double reconnect_deadline_ = 0.0;
   double retry_at_ = 0.0;
   std::string lost_why_;

@@ -81,27 +81,27 @@ class TimeLimitedSource final : public SetpointSource {
 
 struct StreamOptions {
   int baud = 115200;
-  double rate_hz = 50.0;               // SETPOINTs per second
-  std::uint16_t valid_ms = 100;        // each SETPOINT's validity (0: until the next one)
-  int boot_timeout_ms = 5000;          // for the first HEARTBEAT after (re)opening the port
-  int reconnect_timeout_ms = 5000;     // how long a vanished port is retried
-  int ack_timeout_ms = 500;            // for the ACK of CONFIG
-  int homing_timeout_ms = 30000;       // for the firmware's steering homing (a whole turn takes 8 s)
+  double rate_hz = 50.0;            // SETPOINTs per second
+  std::uint16_t valid_ms = 100;     // each SETPOINT's validity (0: until the next one)
+  int boot_timeout_ms = 5000;       // for the first HEARTBEAT after (re)opening the port
+  int reconnect_timeout_ms = 5000;  // how long a vanished port is retried
+  int ack_timeout_ms = 500;         // for the ACK of CONFIG
+  int homing_timeout_ms = 30000;    // for the firmware's steering homing (a whole turn takes 8 s)
   // Sent after each boot, before anything else (to_wire_config of the
   // profile): the firmware moves nothing until it has accepted one.
   protocol::Config config;
-  double linger_s = 0.5;               // telemetry still logged after STOP
+  double linger_s = 0.5;  // telemetry still logged after STOP
   double progress_period_s = 0.5;
 };
 
 enum class StreamEnd {
-  end_of_plan,       // the source finished; STOP sent
-  user_stop,         // stop requested; STOP sent
-  link_lost,         // the port vanished and did not come back; STOP attempted
-  no_heartbeat,      // the firmware never announced itself after opening
-  config_refused,    // the firmware answered CONFIG with NACK, or not at all
-  homing_timeout,    // the firmware was still homing its steering at the homing timeout; STOP sent
-  estop,             // the firmware reported its emergency stop pressed; STOP sent
+  end_of_plan,     // the source finished; STOP sent
+  user_stop,       // stop requested; STOP sent
+  link_lost,       // the port vanished and did not come back; STOP attempted
+  no_heartbeat,    // the firmware never announced itself after opening
+  config_refused,  // the firmware answered CONFIG with NACK, or not at all
+  homing_timeout,  // the firmware was still homing its steering at the homing timeout; STOP sent
+  estop,           // the firmware reported its emergency stop pressed; STOP sent
 };
 [[nodiscard]] std::string_view to_string(StreamEnd end) noexcept;
 
@@ -150,8 +150,7 @@ class StreamObserver {
 
 // Throws rowpilot::Error: bad_input for invalid options, link when the port
 // cannot be opened at all. Every later failure is a StreamResult.
-[[nodiscard]] StreamResult stream_setpoints(const std::string& port_path, SetpointSource& source,
-                                            const StreamOptions& options, StreamObserver& observer,
-                                            const std::atomic<bool>& stop_requested);
+[[nodiscard]] StreamResult stream_setpoints(const std::string& port_path, SetpointSource& source, const StreamOptions& options,
+                                            StreamObserver& observer, const std::atomic<bool>& stop_requested);
 
 }  // namespace rowpilot::link

@@ -17,8 +17,8 @@ namespace rowpilot::link {
 [[nodiscard]] protocol::WireMode to_wire(SteeringMode mode) noexcept;
 
 // nullopt when an angle or speed does not fit the int16 fields (or is not finite).
-[[nodiscard]] std::optional<protocol::Setpoint> to_wire_setpoint(SteeringMode mode, const WheelStates& wheels,
-                                                                 const FirmwareUnits& units, std::uint16_t valid_ms) noexcept;
+[[nodiscard]] std::optional<protocol::Setpoint> to_wire_setpoint(SteeringMode mode, const WheelStates& wheels, const FirmwareUnits& units,
+                                                                 std::uint16_t valid_ms) noexcept;
 
 // Wheel angles and speeds a SETPOINT or TELEMETRY carries, back in SI.
 [[nodiscard]] WheelStates wheels_of(const protocol::Setpoint& s, const FirmwareUnits& units) noexcept;

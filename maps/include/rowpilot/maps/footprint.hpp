@@ -44,10 +44,10 @@ class FootprintChecker {
  public:
   // `distance` must outlive the checker. Without `low_crop` (or with an
   // empty one) only the body is checked.
-  FootprintChecker(const DistanceField& distance, const Geometry& geometry, double margin_m,
-                   std::shared_ptr<const LowCrop> low_crop = {});
+  FootprintChecker(const DistanceField& distance, const Geometry& geometry, double margin_m, std::shared_ptr<const LowCrop> low_crop = {});
   // A temporary distance field would dangle: refused at compile time.
-  FootprintChecker(DistanceField&& distance, const Geometry& geometry, double margin_m, std::shared_ptr<const LowCrop> low_crop = {}) = delete;
+  FootprintChecker(DistanceField&& distance, const Geometry& geometry, double margin_m,
+                   std::shared_ptr<const LowCrop> low_crop = {}) = delete;
 
   // Smallest clearance of the footprint at `pose`: >= 0 free, < 0 by how
   // much it overlaps. The body's and, over low crop, the wheels' (which is

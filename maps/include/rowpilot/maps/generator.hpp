@@ -25,8 +25,8 @@ struct SyntheticFieldSpec {
   // [0, 0.45 * length]: each row end is moved inwards by a random amount up to this.
   double stagger_m = 0.0;
   std::uint64_t seed = 1;
-  double row_width_m = 0.5;      // [0, spacing), at most 20 m
-  double row_height_m = 1.2;     // [0, 100]; 0 = unknown
+  double row_width_m = 0.5;               // [0, spacing), at most 20 m
+  double row_height_m = 1.2;              // [0, 100]; 0 = unknown
   std::optional<GeoOrigin> wgs84_origin;  // anchor the field here (written as WGS84)
 };
 

@@ -18,8 +18,7 @@ struct GeoJsonOptions {
 
 // Throws rowpilot::Error (bad_input) "<file>: feature <i> (<role> '<id>'): <problem>".
 [[nodiscard]] Field load_field_geojson(const std::filesystem::path& path, const GeoJsonOptions& options = {});
-[[nodiscard]] Field parse_field_geojson(const std::string& text, const std::string& source_name,
-                                        const GeoJsonOptions& options = {});
+[[nodiscard]] Field parse_field_geojson(const std::string& text, const std::string& source_name, const GeoJsonOptions& options = {});
 
 // Writes a field as GeoJSON: in WGS84 when it has an origin, else in the local
 // frame (rowpilot.frame = "local"). parse_field_geojson reads it back.

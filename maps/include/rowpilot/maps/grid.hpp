@@ -36,9 +36,7 @@ class OccupancyGrid {
 
   [[nodiscard]] const GridSpec& spec() const noexcept { return spec_; }
   // Outside the grid counts as occupied.
-  [[nodiscard]] bool occupied(int ix, int iy) const noexcept {
-    return !spec_.contains(ix, iy) || cells_[spec_.index(ix, iy)] != 0;
-  }
+  [[nodiscard]] bool occupied(int ix, int iy) const noexcept { return !spec_.contains(ix, iy) || cells_[spec_.index(ix, iy)] != 0; }
   void set(int ix, int iy, bool occupied) noexcept { cells_[spec_.index(ix, iy)] = occupied ? 1 : 0; }
   // Marks every cell whose centre lies inside the polygon (holes excluded).
   void fill(const Polygon& polygon, bool occupied);
@@ -52,8 +50,8 @@ class OccupancyGrid {
 
 struct RasterOptions {
   double resolution_m = 0.1;
-  double padding_m = 1.0;       // grid margin around the boundary (occupied)
-  bool rows_block = true;       // row canopies (row_width_m bands) are occupied
+  double padding_m = 1.0;  // grid margin around the boundary (occupied)
+  bool rows_block = true;  // row canopies (row_width_m bands) are occupied
 };
 
 // The field's OctoMap is not read here: derive_layout (lanes.hpp) projects it

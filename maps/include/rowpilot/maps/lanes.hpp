@@ -66,13 +66,13 @@ enum class LanePlacement { between, straddle, automatic };
 
 struct LaneOptions {
   LanePlacement placement = LanePlacement::automatic;
-  bool edge_lanes = true;           // also drive outside the outermost rows
-  double sample_step_m = 0.5;       // resolution of the lane centre lines
-  double min_lane_length_m = 2.0;   // shorter pieces (after cuts) are dropped
-  double boundary_margin_m = 0.0;   // the headland polygon keeps this far from the boundary
+  bool edge_lanes = true;          // also drive outside the outermost rows
+  double sample_step_m = 0.5;      // resolution of the lane centre lines
+  double min_lane_length_m = 2.0;  // shorter pieces (after cuts) are dropped
+  double boundary_margin_m = 0.0;  // the headland polygon keeps this far from the boundary
   // The collision model (footprint.hpp) every user of the layout shares.
-  double grid_resolution_m = 0.1;   // of the occupancy grid and distance field
-  double clearance_margin_m = 0.02; // kept between the footprint and anything it must not touch
+  double grid_resolution_m = 0.1;    // of the occupancy grid and distance field
+  double clearance_margin_m = 0.02;  // kept between the footprint and anything it must not touch
 
   // Throws rowpilot::Error (bad input) for a value out of its range, its
   // key in Error::options ("LaneOptions::grid_resolution_m"): the sample
@@ -110,9 +110,7 @@ struct FieldLayout {
   double clearance_margin_m = 0.02;
 
   // The footprint checker lanes were cut with; `distance` must outlive it.
-  [[nodiscard]] FootprintChecker checker(const Geometry& geometry) const {
-    return {*distance, geometry, clearance_margin_m, low_crop};
-  }
+  [[nodiscard]] FootprintChecker checker(const Geometry& geometry) const { return {*distance, geometry, clearance_margin_m, low_crop}; }
 };
 
 // The lanes of a field for a vehicle: each lane is kept where the footprint,

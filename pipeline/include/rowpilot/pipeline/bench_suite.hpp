@@ -64,8 +64,8 @@ struct BenchCell {
   std::size_t condition = 0;  // into BenchSuite::conditions
   std::size_t scenario = 0;   // into BenchSuite::scenarios[condition]
   std::string controller;
-  std::string not_driveable;  // why the controller was not run on the scenario (empty: it was)
-  std::vector<tracker::RunMetrics> runs;  // per seed
+  std::string not_driveable;                // why the controller was not run on the scenario (empty: it was)
+  std::vector<tracker::RunMetrics> runs;    // per seed
   std::optional<tracker::RunResult> first;  // the first seed's run with its log (BenchSetup::keep_logs)
   SeedStats rms, p95, max;                  // of the runs' cross-track RMS, p95 and max, m
   int finished = 0;
@@ -75,7 +75,7 @@ struct BenchCell {
 struct BenchSuite {
   std::vector<BenchCondition> conditions;
   std::vector<std::vector<tracker::Scenario>> scenarios;  // per condition (timed at its speed)
-  std::vector<BenchCell> cells;  // condition by condition, scenario by scenario, the controllers' order within
+  std::vector<BenchCell> cells;                           // condition by condition, scenario by scenario, the controllers' order within
   std::vector<std::string> controllers;
   int seeds = 0;
 };
@@ -83,7 +83,8 @@ struct BenchSuite {
 // Runs the suite; `progress` (if given) is called on the calling thread with
 // the runs done and in all. Throws rowpilot::Error (bad_input) for an unknown
 // controller or gain, or a gain out of range.
-[[nodiscard]] BenchSuite run_bench_suite(const VehicleProfile& vehicle, const std::vector<BenchCondition>& conditions, const BenchSetup& setup,
+[[nodiscard]] BenchSuite run_bench_suite(const VehicleProfile& vehicle, const std::vector<BenchCondition>& conditions,
+                                         const BenchSetup& setup,
                                          const std::function<void(std::size_t done, std::size_t total)>& progress = {});
 
 // How much of the pose error reaches the true path: per controller and pose

@@ -47,7 +47,7 @@ struct PlanJob {
 };
 
 struct FieldPlan {
-  planner::Plan plan;  // plan.trajectory is the final (smoothed, timed) trajectory
+  planner::Plan plan;                              // plan.trajectory is the final (smoothed, timed) trajectory
   std::optional<planner::SmoothResult> smoothing;  // the smoother's report, when it ran (its trajectory moved into plan)
 };
 
@@ -59,8 +59,8 @@ struct FieldPlan {
 
 // Smooths a trajectory planned on `field` (rowpilot plan --no-smooth, or
 // any trajectory) within `limits`, lanes driven at `options.lane_speed_mps`.
-[[nodiscard]] planner::SmoothResult smooth(const PreparedField& field, const planner::Trajectory& planned, const planner::MotionLimits& limits,
-                                           planner::SmootherOptions options = {});
+[[nodiscard]] planner::SmoothResult smooth(const PreparedField& field, const planner::Trajectory& planned,
+                                           const planner::MotionLimits& limits, planner::SmootherOptions options = {});
 
 // A lane as `rowpilot map info --format json` lists it (docs/cli.md): id,
 // kind, length, corridor, spacing, rows, headland depths, ends, slot.

@@ -28,14 +28,14 @@ struct LiveTrackingSummary {
   std::size_t segments_done = 0;
   double cross_track_rms_m = 0.0;  // while driving, odometry against the plan
   double cross_track_max_m = 0.0;
-  double end_error_m = 0.0;        // the odometry's last pose to the plan's end
+  double end_error_m = 0.0;  // the odometry's last pose to the plan's end
   double distance_m = 0.0;
   std::size_t limited = 0;  // steps whose command the actuator envelope moved
   std::size_t stopped = 0;
   std::string last_stop_reason;
   bool finished = false;
-  std::size_t fixes = 0;      // external poses used
-  double max_fix_gap_s = 0.0;  // longest time without one, once the first came
+  std::size_t fixes = 0;           // external poses used
+  double max_fix_gap_s = 0.0;      // longest time without one, once the first came
   std::size_t steps_waiting = 0;   // held still, no external pose accepted yet
   std::size_t jumps_rejected = 0;  // external poses beyond the gate (inputs::PoseGateOptions)
   std::string last_jump;           // the last one's description
@@ -83,10 +83,10 @@ class TrackingSource final : public link::SetpointSource, public link::StreamObs
   inputs::PoseGateOptions gate_;
   std::optional<double> last_fix_s_;
   std::optional<double> first_step_s_;  // when the source first stepped (the silence limit counts from there)
-  double distance_at_fix_m_ = 0.0;  // the odometry's distance and turn at the last accepted pose
+  double distance_at_fix_m_ = 0.0;      // the odometry's distance and turn at the last accepted pose
   double turned_at_fix_rad_ = 0.0;
   std::size_t rejected_in_a_row_ = 0;
-  WheelStates wheels_{};  // as the last TELEMETRY measured them
+  WheelStates wheels_{};      // as the last TELEMETRY measured them
   bool from_wheels_ = false;  // the tracker has started from them
   double duration_s_;
   LiveTrackingSummary s_;

@@ -55,6 +55,7 @@ struct TimingTotals {
 
 // The plan's summary; `model` (the motion model planned with) gives the
 // transitions' lower bounds.
-[[nodiscard]] std::string summary(const planner::Plan& plan, const maps::FieldLayout& layout, const planner::MotionModel& model, double planning_s);
+[[nodiscard]] std::string summary(const planner::Plan& plan, const maps::FieldLayout& layout, const planner::MotionModel& model,
+                                  double planning_s);
 
 }  // namespace rowpilot::pipeline

@@ -13,8 +13,9 @@ class Deadline {
  public:
   Deadline() = default;  // no limit
   explicit Deadline(double seconds)
-      : seconds_(seconds), at_(std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                                      std::chrono::duration<double>(seconds))) {}
+      : seconds_(seconds),
+        at_(std::chrono::steady_clock::now() +
+            std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(seconds))) {}
 
   [[nodiscard]] bool expired() const noexcept { return at_ && std::chrono::steady_clock::now() >= *at_; }
   [[nodiscard]] double seconds() const noexcept { return seconds_; }

@@ -71,8 +71,7 @@ struct Primitive {
 // The primitive whose wheel setting drives a path point of this mode,
 // direction, curvature and crab angle (length and turn unset): what the
 // wheels hold, or are turning to, at a trajectory sample.
-[[nodiscard]] Primitive setting_primitive(SteeringMode mode, DrivingDirection direction, double curvature_1pm,
-                                          double crab_rad) noexcept;
+[[nodiscard]] Primitive setting_primitive(SteeringMode mode, DrivingDirection direction, double curvature_1pm, double crab_rad) noexcept;
 [[nodiscard]] inline Primitive setting_primitive(const TrajectorySample& s) noexcept {
   return setting_primitive(s.mode, s.direction, s.curvature_1pm, s.crab_rad);
 }

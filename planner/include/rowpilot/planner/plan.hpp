@@ -50,13 +50,13 @@ struct PlanOptions {
   // lane blocked at one end cannot be driven, and no transition reverses
   // further in one go than it allows.
   std::optional<DrivingPolicy> driving;
-  double lane_speed_mps = 1.0;      // cruise speed in the lanes (capped by the counter-phase limit)
-  double sample_spacing_m = 0.1;    // trajectory samples at most this far apart
-  std::optional<Pose2> start;       // default: the field's first entrance (or the first lane's entry)
-  std::optional<Pose2> end;         // default: the start
-  std::uint64_t seed = 1;           // seeds every OMPL search: plans are reproducible
-  bool allow_partial = false;       // plan the reachable lanes and list the others instead of failing
-  double time_limit_s = 600.0;      // outer wall-clock safety limit, in [0, 1e6] (0: none)
+  double lane_speed_mps = 1.0;    // cruise speed in the lanes (capped by the counter-phase limit)
+  double sample_spacing_m = 0.1;  // trajectory samples at most this far apart
+  std::optional<Pose2> start;     // default: the field's first entrance (or the first lane's entry)
+  std::optional<Pose2> end;       // default: the start
+  std::uint64_t seed = 1;         // seeds every OMPL search: plans are reproducible
+  bool allow_partial = false;     // plan the reachable lanes and list the others instead of failing
+  double time_limit_s = 600.0;    // outer wall-clock safety limit, in [0, 1e6] (0: none)
   // Called after each lane with (lanes driven, lanes in the layout).
   std::function<void(std::size_t, std::size_t)> progress;
 
@@ -73,8 +73,8 @@ struct PlanOptions {
 struct PlannedTransition {
   std::optional<std::size_t> from_lane;  // index into FieldLayout::lanes; none: from the start pose
   std::optional<std::size_t> to_lane;    // none: to the end pose
-  std::string from;  // for messages: the lane's id, "start", or "<id> (backed out)"
-  std::string to;    // for messages: the lane's id or "end"
+  std::string from;                      // for messages: the lane's id, "start", or "<id> (backed out)"
+  std::string to;                        // for messages: the lane's id or "end"
   TransitionRequest request;
   TransitionPlan plan;
   // Set when the transition begins by driving the lane just visited back
@@ -119,7 +119,7 @@ struct Plan {
 // Samples a maneuver from `from` (travel frame) into trajectory samples of
 // `kind`, re-steering pauses included; `flipped` when the robot's back
 // leads. The speeds are the model's top speeds (MotionModel::top_speed).
-void append_maneuver(Trajectory& t, const Pose2& from, const Maneuver& m, bool flipped, const MotionModel& model,
-                     double spacing_m, int lane_id, SegmentKind kind = SegmentKind::transition);
+void append_maneuver(Trajectory& t, const Pose2& from, const Maneuver& m, bool flipped, const MotionModel& model, double spacing_m,
+                     int lane_id, SegmentKind kind = SegmentKind::transition);
 
 }  // namespace rowpilot::planner

@@ -74,7 +74,7 @@ struct Region {
 // pattern inside each. `cost` is the estimated transition time from one
 // lane's exit to another's entry.
 using TransitionCost = std::function<double(const Pose2& exit, const Pose2& entry)>;
-[[nodiscard]] std::vector<LaneVisit> order_lanes(const maps::FieldLayout& layout, const std::vector<Region>& regions,
-                                                 const Pose2& start, const Pattern& pattern, const TransitionCost& cost);
+[[nodiscard]] std::vector<LaneVisit> order_lanes(const maps::FieldLayout& layout, const std::vector<Region>& regions, const Pose2& start,
+                                                 const Pattern& pattern, const TransitionCost& cost);
 
 }  // namespace rowpilot::planner

@@ -23,20 +23,20 @@
 #include <vector>
 
 #include "rowpilot/maps/lanes.hpp"
-#include "rowpilot/planner/sweep.hpp"
 #include "rowpilot/planner/motion_model.hpp"
+#include "rowpilot/planner/sweep.hpp"
 #include "rowpilot/planner/trajectory.hpp"
 
 namespace rowpilot::planner {
 
 struct SmootherWeights {
-  double smoothness = 1.0;       // change of curvature between neighbouring points, 1/m
-  double curvature = 100.0;      // |curvature| beyond the mode's limit, 1/m
-  double curvature_rate = 1.0;   // |d curvature / ds| beyond the steering's limit, 1/m^2
-  double spacing = 10.0;         // relative departure from even spacing
-  double deviation = 0.1;        // distance from the planned point, m
-  double clearance = 200.0;      // footprint clearance below the target
-  double corridor = 200.0;       // distance from the lane centre beyond the corridor
+  double smoothness = 1.0;        // change of curvature between neighbouring points, 1/m
+  double curvature = 100.0;       // |curvature| beyond the mode's limit, 1/m
+  double curvature_rate = 1.0;    // |d curvature / ds| beyond the steering's limit, 1/m^2
+  double spacing = 10.0;          // relative departure from even spacing
+  double deviation = 0.1;         // distance from the planned point, m
+  double clearance = 200.0;       // footprint clearance below the target
+  double corridor = 200.0;        // distance from the lane centre beyond the corridor
   double start_heading = 1000.0;  // a window's start tangent off the heading held at rest, rad
 };
 
@@ -85,7 +85,7 @@ struct SmoothResult {
   // or a lane the steering already follows (no stop inside, its curvature
   // changing no faster than the steering at the lane speed).
   int runs_needing_none = 0;
-  int runs_refused = 0;       // left as planned because the smoothed run failed a check
+  int runs_refused = 0;                        // left as planned because the smoothed run failed a check
   std::map<std::string, int> refused_because;  // each refusal's reason ("would collide", ...) and how many
   std::string solver;                          // Ceres' summary line, when it ran
   std::vector<std::string> notes;              // one per refused run: which, and why

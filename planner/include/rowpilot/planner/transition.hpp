@@ -32,8 +32,8 @@
 #include <vector>
 
 #include "rowpilot/planner/deadline.hpp"
-#include "rowpilot/planner/sweep.hpp"
 #include "rowpilot/planner/motion_model.hpp"
+#include "rowpilot/planner/sweep.hpp"
 
 namespace rowpilot::planner {
 
@@ -52,7 +52,7 @@ struct TransitionRequest {
   Vec2 to_point;              // the next lane's entry point
   double to_heading_rad = 0;  // the next lane's direction of travel into it
   bool allow_reverse_entry = true;
-  std::string label;          // for messages, e.g. "lane-003 -> lane-004"
+  std::string label;  // for messages, e.g. "lane-003 -> lane-004"
   // How far the robot must drive out of each lane before it may turn on the
   // spot or shift sideways (clear of the rows, see clear_depth_m); without a
   // value, the footprint's half diagonal plus the margin.
@@ -150,12 +150,12 @@ struct Candidate {
   double resteer_s = 0.0;
   int stops = 0;
   double length_m = 0.0;
-  double depth_m = 0.0;  // headland needed beyond the exit lane's end line, footprint included
-  double reverse_m = 0.0;  // driven backwards: in the maneuver, and the lane after when it is entered reversed
-  double score_s = 0.0;    // time_s + reverse_cost_s_per_m * reverse_m: what the ranking compares
-  bool feasible = false;  // kinematically (every primitive has a wheel setting) and collision-free
-  std::string why_not;    // when not feasible
-  std::optional<Blocker> blocker;  // what it collides with, when the request can tell (describe_blocker)
+  double depth_m = 0.0;                // headland needed beyond the exit lane's end line, footprint included
+  double reverse_m = 0.0;              // driven backwards: in the maneuver, and the lane after when it is entered reversed
+  double score_s = 0.0;                // time_s + reverse_cost_s_per_m * reverse_m: what the ranking compares
+  bool feasible = false;               // kinematically (every primitive has a wheel setting) and collision-free
+  std::string why_not;                 // when not feasible
+  std::optional<Blocker> blocker;      // what it collides with, when the request can tell (describe_blocker)
   bool breaks_reverse_policy = false;  // infeasible because it reverses further than max_reverse_m
 };
 
@@ -165,15 +165,14 @@ struct TransitionPlan {
   std::string reason;                 // why the winner won, or why nothing works
   bool used_ompl = false;
   std::size_t ompl_collision_checks = 0;  // the work OMPL's searches took
-  bool timed_out = false;  // the deadline ran out during the OMPL search (the plan fails loudly)
+  bool timed_out = false;                 // the deadline ran out during the OMPL search (the plan fails loudly)
 };
 
 // Plans one transition. `checker` may be null (no collision checking: used
 // for the route's cost estimates). Never throws for an infeasible request:
 // the result has no `chosen` and a reason.
-[[nodiscard]] TransitionPlan plan_transition(const TransitionRequest& request, const MotionModel& model,
-                                             const FootprintChecker* checker, const TransitionOptions& options,
-                                             const TransitionContext& context = {});
+[[nodiscard]] TransitionPlan plan_transition(const TransitionRequest& request, const MotionModel& model, const FootprintChecker* checker,
+                                             const TransitionOptions& options, const TransitionContext& context = {});
 
 // The cheapest analytic time, without collision checks, for ordering lanes
 // (infinite when no candidate has a wheel setting).

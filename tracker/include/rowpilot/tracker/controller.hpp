@@ -71,10 +71,10 @@ struct DriveCapability {
 // Everything a controller is made with.
 struct ControllerSetup {
   VehicleProfile profile;
-  double dt_s = 0.02;       // control period
-  double latency_s = 0.0;   // setpoint-to-actuator latency the controller may predict through
-  std::uint64_t seed = 1;   // for sampling controllers (deterministic per seed)
-  GainValues gains;         // the controller's own gains, resolved
+  double dt_s = 0.02;      // control period
+  double latency_s = 0.0;  // setpoint-to-actuator latency the controller may predict through
+  std::uint64_t seed = 1;  // for sampling controllers (deterministic per seed)
+  GainValues gains;        // the controller's own gains, resolved
 };
 
 // One control tick while driving a segment.
@@ -90,11 +90,11 @@ struct ControlContext {
 };
 
 struct ControlOutput {
-  WheelStates setpoints{};  // from the envelope
-  std::optional<Twist2> wish;  // the twist the envelope was asked to realise, if it was
-  Twist2 twist{};           // the body twist they realise
-  bool limited = false;     // the envelope moved the controller's wish
-  bool rigid = true;        // false: no rigid twist fitted the envelope (Realised::rigid)
+  WheelStates setpoints{};                      // from the envelope
+  std::optional<Twist2> wish;                   // the twist the envelope was asked to realise, if it was
+  Twist2 twist{};                               // the body twist they realise
+  bool limited = false;                         // the envelope moved the controller's wish
+  bool rigid = true;                            // false: no rigid twist fitted the envelope (Realised::rigid)
   std::optional<std::string_view> stop_reason;  // the controller had to stop the robot (a static text)
 };
 

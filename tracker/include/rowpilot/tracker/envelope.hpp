@@ -39,11 +39,11 @@ struct WheelBand {
 };
 
 struct Realised {
-  Twist2 wish{};            // the twist asked for
+  Twist2 wish{};  // the twist asked for
   WheelStates setpoints{};
-  Twist2 twist{};           // the rigid twist the setpoints realise (rigid only)
-  bool changed = false;     // the desired twist did not fit and was moved into the envelope
-  bool rigid = true;        // false: no rigid twist fitted; the wheels were set one by one
+  Twist2 twist{};        // the rigid twist the setpoints realise (rigid only)
+  bool changed = false;  // the desired twist did not fit and was moved into the envelope
+  bool rigid = true;     // false: no rigid twist fitted; the wheels were set one by one
 };
 
 class ActuatorEnvelope {

@@ -29,7 +29,7 @@ struct PathPoint {
   double heading_rad = 0.0;  // the planned body heading there
   double travel_rad = 0.0;   // direction of travel (heading, + crab, + pi reversing)
   double curvature_1pm = 0.0;
-  double crab_rad = 0.0;     // interpolated between the samples (it moves along a crab ramp)
+  double crab_rad = 0.0;  // interpolated between the samples (it moves along a crab ramp)
   double speed_mps = 0.0;
   SteeringMode mode = SteeringMode::counter_phase;  // the next sample's (a rolled joint changes it on the move)
   int lane_id = -1;

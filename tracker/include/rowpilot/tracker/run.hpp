@@ -20,8 +20,8 @@ struct RunOptions {
 
 struct RunLogRow {
   double t_s = 0.0;
-  Pose2 pose{};       // true
-  Pose2 measured{};   // what the controller saw
+  Pose2 pose{};      // true
+  Pose2 measured{};  // what the controller saw
   PathPoint reference{};
   double cross_track_m = 0.0;  // true pose to the path
   double heading_error_rad = 0.0;
@@ -52,7 +52,7 @@ struct RunMetrics {
   double cross_track_rms_m = 0.0, cross_track_p95_m = 0.0, cross_track_max_m = 0.0;
   double heading_rms_rad = 0.0;
   std::array<double, 4> wheel_speed_error_pct{};  // mean |actual - setpoint| / |setpoint| while driving
-  double scrub_rms_mps = 0.0;                      // mean forward-kinematics residual while driving
+  double scrub_rms_mps = 0.0;                     // mean forward-kinematics residual while driving
   double time_s = 0.0;
   double distance_m = 0.0;
   int lanes_completed = 0;

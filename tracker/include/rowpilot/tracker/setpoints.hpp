@@ -29,8 +29,8 @@ struct TimedWheels {
 // turning from `previous`, the angles they had) or through eq. (4). Throws
 // rowpilot::Error (infeasible) naming the case and time when no wheel
 // setting realises it or a wheel would exceed the drive's speed limit.
-[[nodiscard]] WheelStates paper_bench_wheels(PaperCase c, EdsMapping mapping, double speed_mps, double t_s,
-                                             const InverseKinematics& ik, const VehicleProfile& vehicle, const WheelAngles& previous);
+[[nodiscard]] WheelStates paper_bench_wheels(PaperCase c, EdsMapping mapping, double speed_mps, double t_s, const InverseKinematics& ik,
+                                             const VehicleProfile& vehicle, const WheelAngles& previous);
 
 // One setpoint per 1/rate_hz over the case. Throws rowpilot::Error
 // (bad_input) for a speed beyond the drive's limit or a rate outside

@@ -45,12 +45,12 @@ struct SimOptions {
   double dt_s = 0.001;
   double latency_s = 0.0;  // setpoint to actuators
   BodyModel body = BodyModel::tyres;
-  double mu = 0.8;               // the ground's friction coefficient (dry soil; wet about 0.4)
-  double side_slope_rad = 0.0;   // the ground rises toward the field's +y by this angle
-  double grade_rad = 0.0;        // ... and toward its +x
+  double mu = 0.8;              // the ground's friction coefficient (dry soil; wet about 0.4)
+  double side_slope_rad = 0.0;  // the ground rises toward the field's +y by this angle
+  double grade_rad = 0.0;       // ... and toward its +x
   PoseErrorKind pose_error = PoseErrorKind::white;
-  double pose_noise_m = 0.0;       // white: sigma of measured x and y
-  double heading_noise_rad = 0.0;  // white: sigma of measured heading (rtk: added to the model's)
+  double pose_noise_m = 0.0;                  // white: sigma of measured x and y
+  double heading_noise_rad = 0.0;             // white: sigma of measured heading (rtk: added to the model's)
   std::optional<double> fix_losses_per_hour;  // rtk: instead of the profile's
   bool perfect_actuators = false;
   bool wheels_off_ground = false;  // the paper's bench: wheels spin, the body stays
@@ -59,8 +59,8 @@ struct SimOptions {
 
 // One wheel's contact with the ground (tyre body model).
 struct TyreState {
-  double load_n = 0.0;      // Fz
-  double slip_ratio = 0.0;  // (rim speed - ground speed along the wheel) / speed
+  double load_n = 0.0;          // Fz
+  double slip_ratio = 0.0;      // (rim speed - ground speed along the wheel) / speed
   double slip_angle_rad = 0.0;  // of the contact point's velocity from the wheel's heading
   double force_long_n = 0.0;    // along the wheel (+ pushes the robot the way the wheel points)
   double force_lat_n = 0.0;     // across it (+ to the wheel's left)
@@ -110,7 +110,7 @@ class Simulator {
   double t_ = 0.0;
   Pose2 pose_;
   Twist2 nu_{};
-  Vec2 specific_force_{};  // body frame, low-passed: drives the load transfer
+  Vec2 specific_force_{};                             // body frame, low-passed: drives the load transfer
   std::deque<std::pair<double, WheelStates>> queue_;  // (apply at, setpoints)
   WheelStates active_{};
   WheelStates actual_{};

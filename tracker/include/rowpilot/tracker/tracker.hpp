@@ -54,11 +54,11 @@ struct StepResult {
   Twist2 twist{};           // the body command they realise
   TrackerPhase phase = TrackerPhase::done;
   std::size_t segment = 0;
-  PathPoint reference{};    // the path at the robot
+  PathPoint reference{};  // the path at the robot
   double heading_error_rad = 0.0;
-  bool limited = false;     // the envelope moved the controller's command
-  bool rigid = true;        // false: the wheels were set one by one (no rigid twist fitted)
-  std::optional<Twist2> wish;  // the twist the envelope was asked for, if it was
+  bool limited = false;                         // the envelope moved the controller's command
+  bool rigid = true;                            // false: the wheels were set one by one (no rigid twist fitted)
+  std::optional<Twist2> wish;                   // the twist the envelope was asked for, if it was
   std::optional<std::string_view> stop_reason;  // set when the step had to stop the robot (a static text)
 };
 
@@ -106,7 +106,7 @@ class PathTracker {
 // the tracker's gains from the same map. Throws rowpilot::Error (bad_input)
 // for an unknown controller or gain, a gain out of range, or a trajectory the
 // controller cannot drive (why_not_driveable).
-[[nodiscard]] PathTracker make_tracker(std::shared_ptr<const PathReference> path, const VehicleProfile& profile, const TrackerConfig& config,
-                                       double dt_s);
+[[nodiscard]] PathTracker make_tracker(std::shared_ptr<const PathReference> path, const VehicleProfile& profile,
+                                       const TrackerConfig& config, double dt_s);
 
 }  // namespace rowpilot::tracker

@@ -12,9 +12,9 @@ struct Capabilities {
   double max_delta_front_counter_phase_rad = 0.0;  // largest |delta_front| feasible both ways
   double min_radius_counter_phase_m = 0.0;         // of the body origin at that angle
   double max_delta_front_ackermann_rad = 0.0;
-  double min_radius_ackermann_m = 0.0;             // of the body origin
-  double max_crab_rad = 0.0;  // largest |crab angle| reachable continuously from 0, both ways
-  bool can_pivot = false;     // every wheel can take its tangent direction about the body origin
+  double min_radius_ackermann_m = 0.0;  // of the body origin
+  double max_crab_rad = 0.0;            // largest |crab angle| reachable continuously from 0, both ways
+  bool can_pivot = false;               // every wheel can take its tangent direction about the body origin
 };
 
 [[nodiscard]] Capabilities capabilities(const VehicleProfile& profile);
@@ -26,7 +26,6 @@ struct Capabilities {
 // wheel farthest from the body origin, rad/s^2. Planner, smoother and tracker
 // time every turn on the spot with it.
 [[nodiscard]] double pivot_yaw_accel_radps2(const VehicleProfile& profile) noexcept;
-
 
 [[nodiscard]] double steering_move_time_s(const SteeringLimits& limits, double delta_rad) noexcept;
 

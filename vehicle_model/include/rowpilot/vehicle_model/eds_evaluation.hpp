@@ -22,9 +22,9 @@ struct EdsEvaluation {
   EdsModel model = EdsModel::exact;
   std::optional<std::string> error;  // set when the command is infeasible for this mapping
   WheelStates wheels{};
-  Twist2 twist{};            // exact: the realised twist; paper: the least-squares fit of its setpoints
-  double speed_scale = 1.0;  // exact only: < 1 where the fastest wheel was held to the drive limit
-  double fk_residual_rms_mps = 0.0;  // how far the setpoints are from one rigid-body motion (0 = no scrub)
+  Twist2 twist{};                                       // exact: the realised twist; paper: the least-squares fit of its setpoints
+  double speed_scale = 1.0;                             // exact only: < 1 where the fastest wheel was held to the drive limit
+  double fk_residual_rms_mps = 0.0;                     // how far the setpoints are from one rigid-body motion (0 = no scrub)
   std::optional<WheelArray<double>> slip_vs_exact_pct;  // paper only
 };
 
@@ -39,8 +39,7 @@ struct PaperCommand {
 
 // The exact inverse kinematics of the command, from the present wheel angles
 // (a flip prefers the nearer solution).
-[[nodiscard]] EdsEvaluation evaluate_exact(const ModeCommand& command, const VehicleProfile& profile,
-                                           const WheelAngles& current = {});
+[[nodiscard]] EdsEvaluation evaluate_exact(const ModeCommand& command, const VehicleProfile& profile, const WheelAngles& current = {});
 
 // The paper's mapping of the command, and its slip against the exact rim
 // speed of the same command before any wheel-speed limit:

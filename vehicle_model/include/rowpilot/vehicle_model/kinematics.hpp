@@ -80,9 +80,9 @@ class InverseKinematics {
 };
 
 struct FkResult {
-  Twist2 twist{};                   // least-squares body twist
+  Twist2 twist{};                     // least-squares body twist
   WheelArray<double> residual_mps{};  // |measured - rigid| wheel velocity, per wheel
-  double residual_rms_mps = 0.0;    // slip/scrub indicator: 0 for a rigid motion
+  double residual_rms_mps = 0.0;      // slip/scrub indicator: 0 for a rigid motion
 };
 
 class ForwardKinematics {

@@ -43,9 +43,9 @@ struct Geometry {
 struct SteeringLimits {
   double angle_min_rad = 0.0;  // every wheel's steering angle lies in [min, max]; left is +
   double angle_max_rad = 0.0;
-  double rate_max_radps = 0.0;     // at the wheel, after the worm gear
+  double rate_max_radps = 0.0;  // at the wheel, after the worm gear
   double accel_max_radps2 = 0.0;
-  double backlash_rad = 0.0;       // dead band of the worm gear and linkage
+  double backlash_rad = 0.0;  // dead band of the worm gear and linkage
   // Per wheel: the angle at which its home switch's edge lies (where homing
   // puts the axis), left is +. Only used when the board has home switches.
   std::array<double, 4> home_offset_rad{};
@@ -70,15 +70,15 @@ struct Drive {
 };
 
 struct Encoder {
-  int ppr = 0;             // pulses per encoder revolution, per channel
-  int quadrature = 0;      // edges counted per pulse: 1, 2 or 4
-  double gear_ratio = 0.0; // encoder turns per wheel turn (the 1:2 speed-up gear gives 2)
+  int ppr = 0;              // pulses per encoder revolution, per channel
+  int quadrature = 0;       // edges counted per pulse: 1, 2 or 4
+  double gear_ratio = 0.0;  // encoder turns per wheel turn (the 1:2 speed-up gear gives 2)
 };
 
 struct PidGains {
-  double kp = 0.0;  // duty per (m/s) of speed error
-  double ki = 0.0;  // duty per (m/s * s)
-  double kd = 0.0;  // duty per (m/s / s)
+  double kp = 0.0;            // duty per (m/s) of speed error
+  double ki = 0.0;            // duty per (m/s * s)
+  double kd = 0.0;            // duty per (m/s / s)
   double output_limit = 0.0;  // |duty| <= limit, 1 = full PWM
 };
 
@@ -174,11 +174,11 @@ struct Dynamics {
 // Gauss-Markov process per axis plus white noise per fix, and an optional
 // loss of fix to RTK float.
 struct GnssErrorModel {
-  double sigma_m = 0.012;           // RTK fixed: stationary std of the correlated error, per axis
-  double tau_s = 5.0;               // its correlation time
-  double white_sigma_m = 0.004;     // uncorrelated part, per axis, per fix
+  double sigma_m = 0.012;                      // RTK fixed: stationary std of the correlated error, per axis
+  double tau_s = 5.0;                          // its correlation time
+  double white_sigma_m = 0.004;                // uncorrelated part, per axis, per fix
   double heading_sigma_rad = deg_to_rad(0.2);  // correlated heading error (dual antenna), stationary std
-  double float_sigma_m = 0.15;      // RTK float: stationary std of the added error
+  double float_sigma_m = 0.15;                 // RTK float: stationary std of the added error
   double float_tau_s = 30.0;
   double fix_losses_per_hour = 0.0;  // mean rate of losing the fix (0: it is never lost)
   double float_duration_s = 20.0;    // mean time until the fix returns

@@ -32,20 +32,20 @@ enum class WireMode : std::uint8_t { counter_phase = 0, crab = 1, general = 2, p
 
 // Fault bits of TELEMETRY.
 enum FaultBit : std::uint16_t {
-  kFaultWatchdog = 1u << 0,      // no valid SETPOINT or HEARTBEAT within the watchdog time: motors stopped
-  kFaultNotHomed = 1u << 1,      // steering not homed since power-up
-  kFaultStall = 1u << 2,         // a wheel does not turn under full duty: motors stopped until a STOP
-  kFaultEncoder = 1u << 3,       // implausible encoder: a rate no wheel reaches, or a wheel running away against its duty
-  kFaultConfig = 1u << 4,        // running on defaults: no CONFIG accepted yet
-  kFaultExpired = 1u << 5,       // the last SETPOINT's validity ran out: motors stopped
-  kFaultStopped = 1u << 6,       // a STOP was received; the next SETPOINT clears it
-  kFaultHoming = 1u << 7,        // the steering is homing: motors stopped, SETPOINTs refused (NACK not_now)
-  kFaultEStop = 1u << 8,         // the emergency-stop input was pressed: drive cut, steering held, until released and a STOP
+  kFaultWatchdog = 1u << 0,  // no valid SETPOINT or HEARTBEAT within the watchdog time: motors stopped
+  kFaultNotHomed = 1u << 1,  // steering not homed since power-up
+  kFaultStall = 1u << 2,     // a wheel does not turn under full duty: motors stopped until a STOP
+  kFaultEncoder = 1u << 3,   // implausible encoder: a rate no wheel reaches, or a wheel running away against its duty
+  kFaultConfig = 1u << 4,    // running on defaults: no CONFIG accepted yet
+  kFaultExpired = 1u << 5,   // the last SETPOINT's validity ran out: motors stopped
+  kFaultStopped = 1u << 6,   // a STOP was received; the next SETPOINT clears it
+  kFaultHoming = 1u << 7,    // the steering is homing: motors stopped, SETPOINTs refused (NACK not_now)
+  kFaultEStop = 1u << 8,     // the emergency-stop input was pressed: drive cut, steering held, until released and a STOP
 };
 
 // TELEMETRY's status bits.
 enum StatusBit : std::uint8_t {
-  kStatusReceived = 1u << 0,  // a valid frame has come from the host since power-up (last_seq is its seq)
+  kStatusReceived = 1u << 0,    // a valid frame has come from the host since power-up (last_seq is its seq)
   kStatusEStopInput = 1u << 1,  // the emergency-stop input is pressed now
   kStatusBrake = 1u << 2,       // the motor drivers' brake input is asserted now
 };
@@ -71,9 +71,9 @@ struct Telemetry {
   std::int16_t speed_counts_x16[4] = {};  // measured by the encoders
   std::int16_t angle_steps[4] = {};       // stepper positions
   std::uint16_t faults = 0;
-  std::uint16_t last_seq = 0;  // sequence number of the last valid frame received (see kStatusReceived)
-  std::uint32_t time_ms = 0;   // firmware clock since power-up
-  std::uint8_t status = 0;     // StatusBit
+  std::uint16_t last_seq = 0;         // sequence number of the last valid frame received (see kStatusReceived)
+  std::uint32_t time_ms = 0;          // firmware clock since power-up
+  std::uint8_t status = 0;            // StatusBit
   std::uint16_t stale_setpoints = 0;  // SETPOINTs dropped as older than the last applied one (saturating)
 };
 
@@ -87,19 +87,19 @@ struct Stop {
 };
 
 struct Config {
-  std::uint16_t kp_q16 = 0;  // PWM duty (1 = full) per (count/tick) of speed error, times 65536
-  std::uint16_t ki_q16 = 0;  // the same per (count/tick x s) of integrated error
-  std::uint16_t kd_q16 = 0;  // the same per (count/tick / s) of error change
-  std::uint8_t output_limit_pct = 100;    // 1 .. 100
-  std::uint16_t watchdog_ms = 200;        // kMinWatchdogMs .. kMaxWatchdogMs
-  std::uint16_t steer_rate_steps_s = 0;   // 1 .. kMaxSteerRateStepsS
-  std::uint16_t steer_accel_steps_s2 = 0; // >= 1
+  std::uint16_t kp_q16 = 0;                        // PWM duty (1 = full) per (count/tick) of speed error, times 65536
+  std::uint16_t ki_q16 = 0;                        // the same per (count/tick x s) of integrated error
+  std::uint16_t kd_q16 = 0;                        // the same per (count/tick / s) of error change
+  std::uint8_t output_limit_pct = 100;             // 1 .. 100
+  std::uint16_t watchdog_ms = 200;                 // kMinWatchdogMs .. kMaxWatchdogMs
+  std::uint16_t steer_rate_steps_s = 0;            // 1 .. kMaxSteerRateStepsS
+  std::uint16_t steer_accel_steps_s2 = 0;          // >= 1
   std::uint16_t control_tick_hz = kControlTickHz;  // must be the firmware's
-  std::int16_t angle_min_steps[4] = {};   // each axis's steering range: min <= 0 <= max, min < max
+  std::int16_t angle_min_steps[4] = {};            // each axis's steering range: min <= 0 <= max, min < max
   std::int16_t angle_max_steps[4] = {};
-  std::int16_t home_offset_steps[4] = {}; // where each axis is at its home switch's edge, steps from straight ahead
-  std::uint16_t brake_decel_x16 = 0;      // braking: counts per tick x 16 by which the speed setpoint falls per tick, >= 1
-  std::uint8_t flags = 0;                 // ConfigFlag
+  std::int16_t home_offset_steps[4] = {};  // where each axis is at its home switch's edge, steps from straight ahead
+  std::uint16_t brake_decel_x16 = 0;       // braking: counts per tick x 16 by which the speed setpoint falls per tick, >= 1
+  std::uint8_t flags = 0;                  // ConfigFlag
 };
 
 struct Ack {

@@ -59,14 +59,22 @@ enum class FrameType : std::uint8_t {
 // Payload sizes per type, fixed by the protocol version.
 constexpr std::size_t payload_size(FrameType t) {
   switch (t) {
-    case FrameType::setpoint: return 19;
-    case FrameType::telemetry: return 27;
-    case FrameType::heartbeat: return 4;
-    case FrameType::stop: return 1;
-    case FrameType::config: return 42;
-    case FrameType::ack: return 3;
-    case FrameType::nack: return 4;
-    case FrameType::error: return 3;
+    case FrameType::setpoint:
+      return 19;
+    case FrameType::telemetry:
+      return 27;
+    case FrameType::heartbeat:
+      return 4;
+    case FrameType::stop:
+      return 1;
+    case FrameType::config:
+      return 42;
+    case FrameType::ack:
+      return 3;
+    case FrameType::nack:
+      return 4;
+    case FrameType::error:
+      return 3;
   }
   return 0xFF;
 }
@@ -179,12 +187,12 @@ constexpr std::size_t encode(const Frame& f, std::uint8_t* out, std::size_t capa
 }
 
 enum class DecodeStatus : std::uint8_t {
-  incomplete,    // no delimiter yet
-  frame,         // a valid frame is in frame()
-  empty,         // two delimiters in a row (harmless; senders may pad with 0x00)
-  oversized,     // more than kMaxEncoded bytes before a delimiter: dropped
-  bad_cobs,      // malformed COBS block
-  bad_length,    // too short, or the length field disagrees with the frame
+  incomplete,  // no delimiter yet
+  frame,       // a valid frame is in frame()
+  empty,       // two delimiters in a row (harmless; senders may pad with 0x00)
+  oversized,   // more than kMaxEncoded bytes before a delimiter: dropped
+  bad_cobs,    // malformed COBS block
+  bad_length,  // too short, or the length field disagrees with the frame
   bad_version,
   unknown_type,
   bad_crc,
@@ -197,8 +205,10 @@ class Decoder {
  public:
   constexpr DecodeStatus feed(std::uint8_t byte) {
     if (byte != 0x00) {
-      if (count_ < kMaxEncoded) buffer_[count_] = byte;
-      else overflow_ = true;
+      if (count_ < kMaxEncoded)
+        buffer_[count_] = byte;
+      else
+        overflow_ = true;
       if (count_ < kMaxEncoded) ++count_;
       return DecodeStatus::incomplete;
     }
