@@ -30,10 +30,11 @@ PACKAGES=(
   gcc-avr avr-libc binutils-avr simavr libsimavr-dev libelf-dev avrdude
   # the Python package (pybind11, numpy) and its tests and examples (PyYAML: the
   # protocol test that reads vehicle profiles from the documents alone)
-  python3-dev pybind11-dev python3-numpy python3-pytest python3-matplotlib python3-yaml
-  # tests and benchmarks; clang for the libFuzzer target
+  python3-dev pybind11-dev python3-numpy python3-pytest python3-pytest-xdist python3-matplotlib python3-yaml
+  # tests and benchmarks; clang for the libFuzzer target; the formatter and
+  # linter CI runs (scripts/lint.sh)
   libgtest-dev libgmock-dev googletest libbenchmark-dev
-  clang-14 libclang-rt-14-dev
+  clang-14 libclang-rt-14-dev clang-format-14 clang-tidy-14
 )
 
 missing=()
