@@ -12,4 +12,13 @@ inline std::string source_path(const std::string& relative) { return std::string
 
 inline VehicleProfile paper_prototype() { return load_vehicle_profile(source_path("examples/vehicles/paper_prototype.yaml")); }
 
+// Built with AddressSanitizer (the asan preset): property tests then run
+// fewer cases, looking for memory errors on the same code paths; the ci
+// preset checks the properties over all of them.
+#if defined(__SANITIZE_ADDRESS__)
+inline constexpr bool kSanitized = true;
+#else
+inline constexpr bool kSanitized = false;
+#endif
+
 }  // namespace rowpilot::test

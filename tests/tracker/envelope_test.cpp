@@ -72,7 +72,8 @@ TEST(SmallQp, FindsTheOptimumThatExhaustiveEnumerationFinds) {
   std::mt19937_64 rng(5);
   std::normal_distribution<double> n(0.0, 1.0);
   int infeasible = 0;
-  for (int trial = 0; trial < 1000; ++trial) {
+  const int trials = test::kSanitized ? 200 : 1000;
+  for (int trial = 0; trial < trials; ++trial) {
     const int m = 4 + trial % 17;
     detail::QpRows A(m, 3);
     detail::QpVector b(m);
@@ -99,8 +100,8 @@ TEST(SmallQp, FindsTheOptimumThatExhaustiveEnumerationFinds) {
     EXPECT_LT((*mine - *theirs).norm(), 1e-5) << "trial " << trial;
   }
   // Both kinds of problem were met.
-  EXPECT_GT(infeasible, 50);
-  EXPECT_LT(infeasible, 950);
+  EXPECT_GT(infeasible, trials / 20);
+  EXPECT_LT(infeasible, trials - trials / 20);
 }
 
 TEST(Envelope, ATwistInsideTheBandsIsRealisedExactly) {

@@ -197,7 +197,9 @@ TEST(Tracker, TheMpcTracksTheTurnsAsWellWithoutLatencyAsWithIt) {
 // acceleration or range, or the drive's speed or acceleration.
 TEST(Tracker, EverySetpointOfEveryControllerIsWithinTheActuatorsOverTheSuite) {
   const VehicleProfile p = test::paper_prototype();
-  for (const double speed : {0.5, 1.0, 2.0, 2.778}) {
+  // Under the sanitizers the slowest and the fastest speed.
+  const std::vector<double> speeds = test::kSanitized ? std::vector<double>{0.5, 2.778} : std::vector<double>{0.5, 1.0, 2.0, 2.778};
+  for (const double speed : speeds) {
     const std::vector<Scenario> suite = default_scenarios(p, speed);
     for (const Scenario& sc : suite) {
       for (const ControllerInfo* c : controllers()) {
