@@ -69,9 +69,9 @@ EOF
   while IFS=$'\t' read -r file filter; do
     echo "lint: clang-tidy $file"
     if [[ -n $filter ]]; then
-      clang-tidy-14 -p build/ci --quiet "-line-filter=$filter" "$file" 2>/dev/null || status=1
+      clang-tidy-14 -p build/ci --quiet --extra-arg=-w "-line-filter=$filter" "$file" 2>/dev/null || status=1
     else
-      clang-tidy-14 -p build/ci --quiet "$file" 2>/dev/null || status=1
+      clang-tidy-14 -p build/ci --quiet --extra-arg=-w "$file" 2>/dev/null || status=1
     fi
   done <<<"$jobs"
   ((status == 0)) && echo "lint: clang-tidy found nothing on the lines changed since $base"

@@ -8,8 +8,9 @@
 
 #include "rowpilot/core/geometry.hpp"
 
-typedef struct _cairo cairo_t;
-typedef struct _cairo_surface cairo_surface_t;
+// cairo's own names for its types, declared as cairo.h does.
+typedef struct _cairo cairo_t;                  // NOLINT(bugprone-reserved-identifier)
+typedef struct _cairo_surface cairo_surface_t;  // NOLINT(bugprone-reserved-identifier)
 
 namespace rowpilot::cli {
 

@@ -46,7 +46,7 @@ void project_ring(Ring& ring, const LocalProjection& proj) {
 std::string attr(const tinyxml2::XMLElement* e, const char* name) {
   const char* v = e->Attribute(name);
   if (v == nullptr) return "";
-  const std::string text(v);
+  std::string text(v);
   if (valid_utf8(text)) return text;
   std::string out;
   for (const char ch : text) {

@@ -307,6 +307,7 @@ std::vector<Polyline> offsets_of(const MultiPolygon& area, const Polyline& refer
     }
   }
   std::vector<Polyline> rows;
+  rows.reserve(found.size());
   for (auto& [k, piece] : found) rows.push_back(std::move(piece));
   return rows;
 }

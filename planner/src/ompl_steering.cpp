@@ -728,6 +728,7 @@ GuidedResult guided_over(const Pose2& from_pose, const Pose2& to_pose, double to
   }
   // Waypoints every 3 m along the path, facing along it; the last is `to`.
   std::vector<Vec2> points;
+  points.reserve(cells.size());
   for (std::size_t c : cells)
     points.push_back(
         g.centre(static_cast<int>(c % static_cast<std::size_t>(g.width)), static_cast<int>(c / static_cast<std::size_t>(g.width))));
