@@ -125,15 +125,15 @@ if [[ ${fuzz_failed:-0} == 1 ]]; then
 fi
 
 stage "benchmarks (build/ci, short run; targets in bench/README.md)"
-build/ci/bin/bench_kinematics --benchmark_min_time=0.2
-build/ci/bin/bench_maps --benchmark_min_time=0.2
-build/ci/bin/bench_link --benchmark_min_time=0.2
-build/ci/bin/bench_planner --benchmark_min_time=0.2
-build/ci/bin/bench_smoother --benchmark_min_time=0.2
-build/ci/bin/bench_tracker --benchmark_min_time=0.2
+build/ci/bin/bench_kinematics --benchmark_min_time=0.05
+build/ci/bin/bench_maps --benchmark_min_time=0.05
+build/ci/bin/bench_link --benchmark_min_time=0.05
+build/ci/bin/bench_planner --benchmark_min_time=0.05
+build/ci/bin/bench_smoother --benchmark_min_time=0.05
+build/ci/bin/bench_tracker --benchmark_min_time=0.05
 # The Python package's calls from an embedded interpreter (when the package is built).
 if [[ -x build/ci/bin/bench_python ]]; then
-  build/ci/bin/bench_python --benchmark_min_time=0.2
+  build/ci/bin/bench_python --benchmark_min_time=0.05
 fi
 # The firmware's edge budget in simavr (when the firmware-in-the-loop harness is built).
 if [[ -x build/ci/bin/bench_firmware ]]; then
