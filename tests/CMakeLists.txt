@@ -14,7 +14,7 @@ function(rowpilot_add_test name)
 endfunction()
 
 set(ROWPILOT_TEST_LIBS rowpilot::core)
-rowpilot_add_test(core_tests core/angles_test.cpp core/error_test.cpp core/geometry_test.cpp)
+rowpilot_add_test(core_tests core/angles_test.cpp core/error_test.cpp core/geometry_test.cpp core/named_test.cpp)
 
 set(ROWPILOT_TEST_LIBS rowpilot::vehicle_model)
 rowpilot_add_test(vehicle_model_tests
@@ -97,6 +97,6 @@ set(ROWPILOT_TEST_LIBS rowpilot::pipeline)
 rowpilot_add_test(controller_addition_tests tracker/controller_addition_test.cpp)
 
 set(ROWPILOT_TEST_LIBS rowpilot_cli_lib)
-rowpilot_add_test(cli_tests cli/cli_test.cpp cli/atomic_write_test.cpp)
+rowpilot_add_test(cli_tests cli/cli_test.cpp cli/atomic_write_test.cpp cli/docs_test.cpp)
 target_link_libraries(cli_tests PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(cli_tests rowpilot)

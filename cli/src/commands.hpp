@@ -5,12 +5,22 @@
 
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <string>
+#include <vector>
 
 #include "rowpilot/maps/field_io.hpp"
 
 namespace rowpilot::cli {
 
 using Run = std::function<int()>;
+
+// The names of a table of choices (core/named.hpp), for CLI::IsMember.
+template <class Table>
+std::vector<std::string> choices(const Table& table) {
+  std::vector<std::string> out;
+  for (const auto& n : table) out.emplace_back(n.name);
+  return out;
+}
 
 // How the commands that read field files read them: the top-level
 // --role-attribute and --role-map options. `add` registers them before

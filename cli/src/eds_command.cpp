@@ -314,9 +314,7 @@ std::vector<EdsModel> models_of(const EdsOptions& o, SteeringMode mode) {
 
 int run_eds(const EdsOptions& o) {
   const VehicleProfile profile = load_vehicle_profile(o.vehicle_path);
-  const auto mode_opt = parse_steering_mode(o.mode_name);
-  if (!mode_opt) throw_bad_input("--mode: unknown mode '" + o.mode_name + "'");
-  const SteeringMode mode = *mode_opt;
+  const SteeringMode mode = value_named(kSteeringModes, o.mode_name, "--mode");
   const ModeOptions takes = options_for(mode);
   check_options(o, takes);
   const WheelAngles current = current_angles(o);
@@ -378,9 +376,9 @@ Run add_eds_command(CLI::App& app) {
       "  rowpilot eds --vehicle examples/vehicles/paper_prototype.yaml --mode counter-phase --speed 2.778 \\\n"
       "      --sweep 5:30:5 --model both");
   cmd->add_option("--vehicle", o->vehicle_path, "Vehicle profile (YAML)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--mode", o->mode_name, "Steering mode")
+  cmd->add_option("--mode", o->mode_name, "Steering mode: " + described(kSteeringModes))
       ->required()
-      ->check(CLI::IsMember({"counter-phase", "crab", "general", "pivot", "ackermann", "twist"}));
+      ->check(CLI::IsMember(choices(kSteeringModes)));
   o->speed = cmd->add_option("--speed", o->speed_mps, "Body-origin speed, m/s (counter-phase, general, ackermann, crab)");
   o->steer = cmd->add_option("--steer", o->steer_deg, "Front axle-centre angle delta_front, deg");
   o->rear_steer = cmd->add_option("--rear-steer", o->rear_steer_deg, "Rear axle-centre angle delta_rear, deg (paper sign)");

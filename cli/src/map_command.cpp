@@ -320,8 +320,8 @@ Run add_map_command(CLI::App& app, const FieldLoadFlags& load) {
   CLI::App* cmd = map->add_subcommand("info", "Area, rows, lanes with their lengths, headland depth at each end, bounding box");
   cmd->add_option("field", info->field_path, "Field file (GeoJSON, WKT, fiboa, ISO 11783 TASKDATA.XML)")->required();
   cmd->add_option("--vehicle", info->vehicle_path, "Vehicle profile: derive lanes and headland for it");
-  cmd->add_option("--lanes", info->placement, "Lane placement")
-      ->check(CLI::IsMember({"auto", "between", "straddle"}))
+  cmd->add_option("--lanes", info->placement, "Lane placement: " + described(maps::kLanePlacements))
+      ->check(CLI::IsMember(choices(maps::kLanePlacements)))
       ->capture_default_str();
   cmd->add_option("--format", info->format, "Output format")->check(CLI::IsMember({"table", "json"}))->capture_default_str();
   cmd->add_option("--out", info->out_path, "Write to this file (atomically) instead of stdout");
@@ -331,8 +331,8 @@ Run add_map_command(CLI::App& app, const FieldLoadFlags& load) {
   CLI::App* rcmd = map->add_subcommand("render", "Draw a field: boundary, rows, lanes, headland, obstacles, scale bar, north arrow");
   rcmd->add_option("field", render->field_path, "Field file")->required();
   rcmd->add_option("--vehicle", render->vehicle_path, "Vehicle profile: also draw its lanes and the headland");
-  rcmd->add_option("--lanes", render->placement, "Lane placement")
-      ->check(CLI::IsMember({"auto", "between", "straddle"}))
+  rcmd->add_option("--lanes", render->placement, "Lane placement: " + described(maps::kLanePlacements))
+      ->check(CLI::IsMember(choices(maps::kLanePlacements)))
       ->capture_default_str();
   rcmd->add_option("--width", render->width_px, "Drawing width in pixels")->capture_default_str();
   rcmd->add_option("--out", render->out_path, "field.svg or field.png")->required();

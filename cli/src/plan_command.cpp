@@ -39,8 +39,8 @@ struct FieldMotionOptions {
   void add_to(CLI::App* cmd, const char* field_help) {
     cmd->add_option("--field", field_path, field_help)->required();
     cmd->add_option("--vehicle", vehicle_path, "Vehicle profile YAML")->required();
-    cmd->add_option("--lanes", lanes, "Lane placement: auto, between or straddle")
-        ->check(CLI::IsMember({"auto", "between", "straddle"}))
+    cmd->add_option("--lanes", lanes, "Lane placement: " + described(maps::kLanePlacements))
+        ->check(CLI::IsMember(choices(maps::kLanePlacements)))
         ->capture_default_str();
     cmd->add_option("--lane-speed", lane_speed_mps, "Cruise speed in lanes, m/s (capped by the counter-phase limit)")
         ->capture_default_str();
@@ -206,7 +206,7 @@ Run add_plan_command(CLI::App& app, const FieldLoadFlags& load) {
   o->common.add_to(cmd, "Field file (GeoJSON, WKT, fiboa, ISO 11783 TASKDATA.XML)");
   cmd->add_option("--pattern", o->pattern, "Lane order: snake, skip:K or optimal")->capture_default_str();
   cmd->add_option("--headland-mode", o->headland_mode,
-                  "Transitions allowed between lanes of one region: auto (all), uturn, crab or pivot (transits use any)")
+                  "Transitions allowed between lanes of one region: " + described(planner::kHeadlandModes) + " (transits use any)")
       ->capture_default_str();
   cmd->add_option("--start", o->start, "Start pose X,Y,YAW (m, m, deg CCW from east); default: the free pose nearest the field's entrance");
   cmd->add_option("--end", o->end, "End pose X,Y,YAW; default: the start");
@@ -227,8 +227,8 @@ Run add_plan_command(CLI::App& app, const FieldLoadFlags& load) {
   cmd->add_flag("--allow-partial", o->allow_partial,
                 "Plan every lane that can be reached, list the others in the report and the trajectory file, exit 0");
   cmd->add_option("--reverse", o->reverse,
-                  "Where the robot may drive backwards: anywhere, transitions (lanes forwards, at most --max-reverse-m at a time) or "
-                  "never; default: the vehicle profile's driving.reverse (transitions when it has none)");
+                  "Where the robot may drive backwards: " + described(kReverseUses) +
+                      "; default: the vehicle profile's driving.reverse (transitions when it has none)");
   cmd->add_option("--max-reverse-m", o->max_reverse_m,
                   "Longest stretch a transition may reverse in one go, m (implies --reverse transitions); default: the profile's "
                   "driving.max_reverse_m, 3");

@@ -152,8 +152,7 @@ StreamJob bench_profile_job(const StreamCliOptions& o, const VehicleProfile& veh
 
 // The UDP pose input of a closed-loop run, authenticated with --pose-key.
 void open_pose_input(const StreamCliOptions& o, const planner::Trajectory& plan, StreamJob& job) {
-  const auto format = inputs::parse_pose_format(o.pose_format);
-  if (!format) throw_bad_input("--pose-format: '" + o.pose_format + "' is not text or nmea");
+  const auto format = std::optional<inputs::PoseFormat>(value_named(inputs::kPoseFormats, o.pose_format, "--pose-format"));
   std::optional<maps::GeoOrigin> origin;
   if (plan.origin_lat_deg && plan.origin_lon_deg) origin = maps::GeoOrigin{*plan.origin_lat_deg, *plan.origin_lon_deg, 0.0};
   if (*format == inputs::PoseFormat::nmea && !origin) {
@@ -382,9 +381,7 @@ Run add_stream_command(CLI::App& app) {
   cmd->add_option("--pose-auth-window-ms", o->pose_auth_window_ms,
                   "With --pose-key: how far a datagram's counter (the sender's clock) may be from this machine's clock")
       ->capture_default_str();
-  cmd->add_option("--pose-format", o->pose_format,
-                  "For --pose-udp: text ('x_m y_m yaw_rad' in the plan's frame) or nmea (GGA + HDT, needs a WGS84 plan)")
-      ->capture_default_str();
+  cmd->add_option("--pose-format", o->pose_format, "For --pose-udp: " + described(inputs::kPoseFormats))->capture_default_str();
   cmd->add_option("--pose-timeout", o->pose_timeout_s,
                   "For --pose-udp: end the run (STOP, exit 4) when no pose has been accepted for this long, s, from the start or "
                   "since the last; 0: never")

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "rowpilot/core/named.hpp"
+
 namespace rowpilot {
 
 void throw_bad_input(const std::string& message) { throw Error(ErrorKind::bad_input, message); }
@@ -49,14 +51,16 @@ void require_option_in(const std::string& key, double v, double lo, double hi, b
   throw_bad_option(key, "must be in " + range);
 }
 
-void throw_not_one_of(std::string_view what, std::string_view name, std::initializer_list<std::string_view> names) {
+std::string one_of(const std::vector<std::string_view>& names) {
   std::string list;
-  std::size_t i = 0;
-  for (const std::string_view n : names) {
-    list += std::string(i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + std::string(n);
-    ++i;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    list += std::string(i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + std::string(names[i]);
   }
-  throw_bad_input(std::string(what) + ": '" + std::string(name) + "' is not " + list);
+  return list;
+}
+
+void throw_not_one_of(std::string_view what, std::string_view name, std::initializer_list<std::string_view> names) {
+  throw_bad_input(std::string(what) + ": '" + std::string(name) + "' is not " + one_of(names));
 }
 
 }  // namespace rowpilot

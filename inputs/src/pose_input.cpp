@@ -163,11 +163,7 @@ std::optional<Pose2> UdpPoseInput::poll() {
   return newest;
 }
 
-std::optional<PoseFormat> parse_pose_format(std::string_view name) noexcept {
-  if (name == "text") return PoseFormat::text;
-  if (name == "nmea") return PoseFormat::nmea;
-  return std::nullopt;
-}
+std::optional<PoseFormat> parse_pose_format(std::string_view name) noexcept { return value_of(kPoseFormats, name); }
 
 std::unique_ptr<PoseDecoder> make_pose_decoder(PoseFormat format, const std::optional<maps::GeoOrigin>& origin) {
   if (format == PoseFormat::text) return std::make_unique<TextPoseDecoder>();

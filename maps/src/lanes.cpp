@@ -13,17 +13,9 @@
 
 namespace rowpilot::maps {
 
-std::optional<LanePlacement> parse_lane_placement(std::string_view name) noexcept {
-  if (name == "between") return LanePlacement::between;
-  if (name == "straddle") return LanePlacement::straddle;
-  if (name == "auto") return LanePlacement::automatic;
-  return std::nullopt;
-}
+std::optional<LanePlacement> parse_lane_placement(std::string_view name) noexcept { return value_of(kLanePlacements, name); }
 
-LanePlacement lane_placement_named(std::string_view name, std::string_view what) {
-  if (const auto p = parse_lane_placement(name)) return *p;
-  throw_not_one_of(what, name, {"auto", "between", "straddle"});
-}
+LanePlacement lane_placement_named(std::string_view name, std::string_view what) { return value_named(kLanePlacements, name, what); }
 namespace {
 
 // Rows whose directions differ by less than this are one family of parallel rows.

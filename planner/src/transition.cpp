@@ -12,52 +12,13 @@
 
 namespace rowpilot::planner {
 
-std::string_view to_string(TransitionFamily f) noexcept {
-  switch (f) {
-    case TransitionFamily::uturn:
-      return "uturn";
-    case TransitionFamily::fishtail:
-      return "fishtail";
-    case TransitionFamily::crab:
-      return "crab";
-    case TransitionFamily::pivot:
-      return "pivot";
-    case TransitionFamily::ompl:
-      return "ompl";
-    case TransitionFamily::guided:
-      return "guided";
-  }
-  return "?";
-}
+std::string_view to_string(TransitionFamily f) noexcept { return name_of(kTransitionFamilies, f); }
 
-std::optional<HeadlandMode> parse_headland_mode(std::string_view name) noexcept {
-  if (name == "auto") return HeadlandMode::automatic;
-  if (name == "uturn") return HeadlandMode::uturn;
-  if (name == "crab") return HeadlandMode::crab;
-  if (name == "pivot") return HeadlandMode::pivot;
-  return std::nullopt;
-}
+std::optional<HeadlandMode> parse_headland_mode(std::string_view name) noexcept { return value_of(kHeadlandModes, name); }
 
-HeadlandMode headland_mode_named(std::string_view name, std::string_view what) {
-  if (const auto m = parse_headland_mode(name)) return *m;
-  throw_not_one_of(
-      what, name,
-      {to_string(HeadlandMode::automatic), to_string(HeadlandMode::uturn), to_string(HeadlandMode::crab), to_string(HeadlandMode::pivot)});
-}
+HeadlandMode headland_mode_named(std::string_view name, std::string_view what) { return value_named(kHeadlandModes, name, what); }
 
-std::string_view to_string(HeadlandMode m) noexcept {
-  switch (m) {
-    case HeadlandMode::automatic:
-      return "auto";
-    case HeadlandMode::uturn:
-      return "uturn";
-    case HeadlandMode::crab:
-      return "crab";
-    case HeadlandMode::pivot:
-      return "pivot";
-  }
-  return "?";
-}
+std::string_view to_string(HeadlandMode m) noexcept { return name_of(kHeadlandModes, m); }
 
 namespace {
 

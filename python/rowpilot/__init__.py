@@ -12,6 +12,7 @@ import numpy as np
 
 from . import _rowpilot
 from ._rowpilot import (  # noqa: F401
+    CHOICES,
     BadInput,
     Emulator,
     Error,

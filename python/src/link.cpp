@@ -22,6 +22,7 @@
 
 #include "module.hpp"
 #include "rowpilot/core/error.hpp"
+#include "rowpilot/core/named.hpp"
 #include "rowpilot/firmware/emulator.hpp"
 #include "rowpilot/link/protocol/messages.hpp"
 #include "rowpilot/link/serial_port.hpp"
@@ -298,9 +299,7 @@ std::array<double, 4> four(const std::vector<double>& v, const char* what) {
 py::dict setpoint(const VehicleProfile& v, const py::object& mode_value, const py::object& angles, const py::object& speeds,
                   const py::object& valid_ms_value, const py::object& seq_value) {
   const std::string mode_name = value_of<std::string>(mode_value, "setpoint: mode");
-  const auto mode = parse_steering_mode(mode_name);
-  if (!mode)
-    throw Error(ErrorKind::bad_input, "setpoint: mode: '" + mode_name + "' is not counter-phase, crab, general, pivot, ackermann or twist");
+  const auto mode = std::optional<SteeringMode>(value_named(kSteeringModes, mode_name, "setpoint: mode"));
   const auto valid_ms = integer_of(valid_ms_value, "setpoint: valid_ms", 0, 65535);
   const auto seq = integer_of(seq_value, "setpoint: seq", 0, 65535);
   const auto a = four(value_of<std::vector<double>>(angles, "setpoint: angles_rad"), "setpoint: angles_rad");

@@ -14,10 +14,16 @@
 
 #include "module.hpp"
 #include "rowpilot/core/error.hpp"
+#include "rowpilot/core/named.hpp"
+#include "rowpilot/inputs/pose_input.hpp"
+#include "rowpilot/maps/lanes.hpp"
+#include "rowpilot/planner/transition.hpp"
+#include "rowpilot/tracker/controller.hpp"
 #include "rowpilot/vehicle_model/kinematics.hpp"
 #include "rowpilot/vehicle_model/paper_eds.hpp"
 #include "rowpilot/vehicle_model/profile.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
+#include "rowpilot/vehicle_model/steering_mode.hpp"
 
 namespace py = pybind11;
 using namespace rowpilot;
@@ -134,6 +140,24 @@ PYBIND11_MODULE(_rowpilot, m) {
       Py_XDECREF(message);
     }
   });
+
+  // The names each keyword takes, from the library's tables (core/named.hpp).
+  const auto names = [](const auto& table) {
+    py::list out;
+    for (const auto& n : table) out.append(std::string(n.name));
+    return out;
+  };
+  py::dict choices;
+  choices["lanes"] = names(maps::kLanePlacements);
+  choices["headland_mode"] = names(planner::kHeadlandModes);
+  choices["transition_family"] = names(planner::kTransitionFamilies);
+  choices["reverse"] = names(kReverseUses);
+  choices["steering_mode"] = names(kSteeringModes);
+  choices["pose_format"] = names(inputs::kPoseFormats);
+  py::list controllers;
+  for (const tracker::ControllerInfo* c : tracker::controllers()) controllers.append(std::string(c->name));
+  choices["controller"] = controllers;
+  m.attr("CHOICES") = choices;
 
   py::class_<VehicleProfile>(m, "Vehicle", "A vehicle profile (docs/vehicle-profile.md)")
       .def_static(

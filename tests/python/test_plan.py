@@ -207,6 +207,22 @@ def test_progress_is_reported_and_an_exception_in_it_ends_the_plan(example):
         rowpilot.plan(example, progress=stop)
 
 
+def test_choices_are_the_names_the_calls_take(example, prototype):
+    assert rowpilot.CHOICES["reverse"] == ["anywhere", "transitions", "never"]
+    assert "mpc" in rowpilot.CHOICES["controller"]
+
+    def listed(names):
+        return ", ".join(names[:-1]) + " or " + names[-1]
+
+    for keyword, key in [("headland_mode", "headland_mode"), ("reverse", "reverse")]:
+        with pytest.raises(rowpilot.BadInput) as refused:
+            rowpilot.plan(example, **{keyword: "sideways"})
+        assert str(refused.value).endswith("is not " + listed(rowpilot.CHOICES[key]))
+    with pytest.raises(rowpilot.BadInput) as refused:
+        rowpilot.Field.load(EXAMPLE, prototype, lanes="diagonal")
+    assert str(refused.value).endswith("is not " + listed(rowpilot.CHOICES["lanes"]))
+
+
 def test_bad_options_and_files_raise_the_exit_codes_exceptions(example, prototype, tmp_path):
     with pytest.raises(rowpilot.BadInput, match="unknown option 'speed'"):
         rowpilot.plan(example, speed=3)

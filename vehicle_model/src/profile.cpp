@@ -24,33 +24,11 @@ const char* wheel_name(Wheel w) noexcept {
   return "?";
 }
 
-const char* to_string(ReverseUse use) noexcept {
-  switch (use) {
-    case ReverseUse::anywhere:
-      return "anywhere";
-    case ReverseUse::transitions:
-      return "transitions";
-    case ReverseUse::never:
-      return "never";
-  }
-  return "?";
-}
+const char* to_string(ReverseUse use) noexcept { return name_of(kReverseUses, use).data(); }
 
-namespace {
-constexpr ReverseUse kReverseUses[] = {ReverseUse::anywhere, ReverseUse::transitions, ReverseUse::never};
-}  // namespace
+std::optional<ReverseUse> parse_reverse_use(std::string_view name) noexcept { return value_of(kReverseUses, name); }
 
-std::optional<ReverseUse> parse_reverse_use(std::string_view name) noexcept {
-  for (const ReverseUse u : kReverseUses) {
-    if (name == to_string(u)) return u;
-  }
-  return std::nullopt;
-}
-
-ReverseUse reverse_use_named(std::string_view name, std::string_view what) {
-  if (const auto use = parse_reverse_use(name)) return *use;
-  throw_not_one_of(what, name, {to_string(kReverseUses[0]), to_string(kReverseUses[1]), to_string(kReverseUses[2])});
-}
+ReverseUse reverse_use_named(std::string_view name, std::string_view what) { return value_named(kReverseUses, name, what); }
 
 DrivingPolicy with_reverse_options(DrivingPolicy d, const std::optional<std::string>& reverse, std::optional<double> max_reverse_m,
                                    const ReverseOptionNames& names) {

@@ -9,15 +9,6 @@
 namespace rowpilot {
 namespace {
 
-constexpr std::array<std::pair<SteeringMode, std::string_view>, 6> kModeNames{{
-    {SteeringMode::counter_phase, "counter-phase"},
-    {SteeringMode::crab, "crab"},
-    {SteeringMode::general_4ws, "general"},
-    {SteeringMode::pivot, "pivot"},
-    {SteeringMode::front_ackermann, "ackermann"},
-    {SteeringMode::twist, "twist"},
-}};
-
 template <class... Ts>
 struct Overloaded : Ts... {
   using Ts::operator()...;
@@ -43,19 +34,9 @@ std::optional<Twist2> from_axle_angles(double speed_mps, double alpha_f, double 
 
 }  // namespace
 
-std::string_view to_string(SteeringMode mode) noexcept {
-  for (const auto& [m, name] : kModeNames) {
-    if (m == mode) return name;
-  }
-  return "?";
-}
+std::string_view to_string(SteeringMode mode) noexcept { return name_of(kSteeringModes, mode); }
 
-std::optional<SteeringMode> parse_steering_mode(std::string_view name) noexcept {
-  for (const auto& [m, n] : kModeNames) {
-    if (n == name) return m;
-  }
-  return std::nullopt;
-}
+std::optional<SteeringMode> parse_steering_mode(std::string_view name) noexcept { return value_of(kSteeringModes, name); }
 
 // NOLINTNEXTLINE(bugprone-exception-escape)
 SteeringMode mode_of(const ModeCommand& command) noexcept {

@@ -7,6 +7,7 @@
 //    heading, from a dual-antenna receiver), checksums checked, projected
 //    into the plan's frame through its WGS84 origin.
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -16,6 +17,7 @@
 
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/geometry.hpp"
+#include "rowpilot/core/named.hpp"
 #include "rowpilot/maps/projection.hpp"
 
 namespace rowpilot::inputs {
@@ -86,7 +88,11 @@ class UdpPoseInput final : public PoseInput {
 };
 
 enum class PoseFormat { text, nmea };
-[[nodiscard]] std::optional<PoseFormat> parse_pose_format(std::string_view name) noexcept;  // "text", "nmea"
+inline constexpr std::array<Named<PoseFormat>, 2> kPoseFormats{{
+    {"text", PoseFormat::text, "'x_m y_m yaw_rad' in the plan's frame"},
+    {"nmea", PoseFormat::nmea, "GGA + HDT, needs a WGS84 plan"},
+}};
+[[nodiscard]] std::optional<PoseFormat> parse_pose_format(std::string_view name) noexcept;
 
 // The decoder of a format. NMEA needs the WGS84 origin of the plan's frame:
 // throws rowpilot::Error (bad_input) without one.

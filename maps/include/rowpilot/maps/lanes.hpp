@@ -2,12 +2,14 @@
 // What a robot drives in a field: lanes between (or over) crop rows, their
 // ends, and the headland where it turns. Derived from a Field for a vehicle.
 
+#include <array>
 #include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "rowpilot/core/named.hpp"
 #include "rowpilot/maps/field.hpp"
 #include "rowpilot/maps/footprint.hpp"
 #include "rowpilot/maps/grid.hpp"
@@ -59,7 +61,12 @@ struct Lane {
 };
 
 enum class LanePlacement { between, straddle, automatic };
-// "between", "straddle", "auto".
+// Their names, in the order lists give them.
+inline constexpr std::array<Named<LanePlacement>, 3> kLanePlacements{{
+    {"auto", LanePlacement::automatic, "over the rows when the wheels clear every canopy, else between them"},
+    {"between", LanePlacement::between, "in the gaps between rows"},
+    {"straddle", LanePlacement::straddle, "over the rows"},
+}};
 [[nodiscard]] std::optional<LanePlacement> parse_lane_placement(std::string_view name) noexcept;
 // The placement `name` names; else bad input "<what>: 'name' is not auto, between or straddle".
 [[nodiscard]] LanePlacement lane_placement_named(std::string_view name, std::string_view what);

@@ -24,6 +24,7 @@
 // "forwards" along `from.yaw_rad`. The plan assembler flips the frame for a
 // robot that drives a lane in reverse (the 4WIS body is symmetric).
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -31,6 +32,7 @@
 #include <string_view>
 #include <vector>
 
+#include "rowpilot/core/named.hpp"
 #include "rowpilot/planner/deadline.hpp"
 #include "rowpilot/planner/motion_model.hpp"
 #include "rowpilot/planner/sweep.hpp"
@@ -38,10 +40,24 @@
 namespace rowpilot::planner {
 
 enum class TransitionFamily { uturn, fishtail, crab, pivot, ompl, guided };
+inline constexpr std::array<Named<TransitionFamily>, 6> kTransitionFamilies{{
+    {"uturn", TransitionFamily::uturn, "a counter-phase U-turn (Dubins, forwards)"},
+    {"fishtail", TransitionFamily::fishtail, "a turn with reversing (Reeds-Shepp)"},
+    {"crab", TransitionFamily::crab, "a sideways shift at a crab angle"},
+    {"pivot", TransitionFamily::pivot, "turns on the spot"},
+    {"ompl", TransitionFamily::ompl, "an OMPL search"},
+    {"guided", TransitionFamily::guided, "along the grid's shortest way, OMPL between waypoints"},
+}};
 [[nodiscard]] std::string_view to_string(TransitionFamily f) noexcept;
 
 // Which families a plan may use: auto = all; uturn = uturn, fishtail (and the searches); crab; pivot.
 enum class HeadlandMode { automatic, uturn, crab, pivot };
+inline constexpr std::array<Named<HeadlandMode>, 4> kHeadlandModes{{
+    {"auto", HeadlandMode::automatic, "every family"},
+    {"uturn", HeadlandMode::uturn, "U-turns and fishtails"},
+    {"crab", HeadlandMode::crab, "crab shifts"},
+    {"pivot", HeadlandMode::pivot, "pivots"},
+}};
 [[nodiscard]] std::optional<HeadlandMode> parse_headland_mode(std::string_view name) noexcept;
 // The mode `name` names; else bad input "<what>: 'name' is not auto, uturn, crab or pivot".
 [[nodiscard]] HeadlandMode headland_mode_named(std::string_view name, std::string_view what);

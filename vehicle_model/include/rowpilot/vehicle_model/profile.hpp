@@ -10,6 +10,7 @@
 #include <string_view>
 
 #include "rowpilot/core/geometry.hpp"
+#include "rowpilot/core/named.hpp"
 
 namespace rowpilot {
 
@@ -103,6 +104,11 @@ enum class ReverseUse {
   transitions,  // lanes forwards; a transition may reverse up to max_reverse_m at a time
   never,        // no reversing at all
 };
+inline constexpr std::array<Named<ReverseUse>, 3> kReverseUses{{
+    {"anywhere", ReverseUse::anywhere, "lanes and transitions"},
+    {"transitions", ReverseUse::transitions, "lanes forwards, at most max_reverse_m at a time"},
+    {"never", ReverseUse::never, ""},
+}};
 [[nodiscard]] const char* to_string(ReverseUse use) noexcept;
 [[nodiscard]] std::optional<ReverseUse> parse_reverse_use(std::string_view name) noexcept;  // "anywhere", "transitions", "never"
 // The use named `name`; else rowpilot::Error (bad input) "<what>: 'name' is

@@ -6,16 +6,26 @@
 // positive when the rear axle turns opposite to a positive front (counter-phase),
 // so the rear axle's CCW angle is -delta_rear.
 
+#include <array>
 #include <optional>
 #include <string_view>
 #include <variant>
 
 #include "rowpilot/core/geometry.hpp"
+#include "rowpilot/core/named.hpp"
 #include "rowpilot/vehicle_model/profile.hpp"
 
 namespace rowpilot {
 
 enum class SteeringMode { counter_phase, crab, general_4ws, pivot, front_ackermann, twist };
+inline constexpr std::array<Named<SteeringMode>, 6> kSteeringModes{{
+    {"counter-phase", SteeringMode::counter_phase, "the rear wheels steer opposite to the front"},
+    {"crab", SteeringMode::crab, "every wheel at one angle: sideways without turning"},
+    {"general", SteeringMode::general_4ws, "front and rear axle angles of their own"},
+    {"pivot", SteeringMode::pivot, "turns on the spot"},
+    {"ackermann", SteeringMode::front_ackermann, "front wheels only"},
+    {"twist", SteeringMode::twist, "any body twist: vx, vy and yaw rate"},
+}};
 
 [[nodiscard]] std::string_view to_string(SteeringMode mode) noexcept;
 [[nodiscard]] std::optional<SteeringMode> parse_steering_mode(std::string_view name) noexcept;
