@@ -45,6 +45,7 @@ template <class Table>
 template <class Table>
 [[nodiscard]] std::vector<std::string_view> names_of(const Table& table) {
   std::vector<std::string_view> out;
+  out.reserve(table.size());
   for (const auto& n : table) out.push_back(n.name);
   return out;
 }
@@ -57,6 +58,7 @@ template <class Table>
 template <class Table>
 [[nodiscard]] std::string described(const Table& table) {
   std::vector<std::string> parts;
+  parts.reserve(table.size());
   for (const auto& n : table)
     parts.push_back(n.help.empty() ? std::string(n.name) : std::string(n.name) + " (" + std::string(n.help) + ")");
   std::vector<std::string_view> views(parts.begin(), parts.end());
