@@ -18,6 +18,7 @@ using Run = std::function<int()>;
 template <class Table>
 std::vector<std::string> choices(const Table& table) {
   std::vector<std::string> out;
+  out.reserve(table.size());
   for (const auto& n : table) out.emplace_back(n.name);
   return out;
 }
