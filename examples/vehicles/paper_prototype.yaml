@@ -84,3 +84,8 @@ gnss:
   float_tau_s: 30
   fix_losses_per_hour: 0
   float_duration_s: 20
+
+# Optional: how far the footprint stays from an obstacle reported while the
+# robot drives (docs/vehicle-profile.md, "safety"). Assumed; the default.
+safety:
+  obstacle_margin_m: 0.3

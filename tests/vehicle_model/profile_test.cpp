@@ -94,7 +94,7 @@ TEST(VehicleProfile, EveryFieldIsRequired) {
   ASSERT_GE(fields.size(), 30u);
   for (const FieldLine& f : fields) {
     // Optional sections (TheSimulatorsSectionsAreOptional, TheDrivingSectionSetsTheReversePolicy).
-    if (f.section == "dynamics" || f.section == "gnss" || f.section == "driving") continue;
+    if (f.section == "dynamics" || f.section == "gnss" || f.section == "driving" || f.section == "safety") continue;
     auto edited = lines;
     edited.erase(edited.begin() + static_cast<std::ptrdiff_t>(f.line));
     EXPECT_THAT(error_of(join(edited)), AllOf(HasSubstr("vehicle.yaml"), HasSubstr(f.section + "." + f.key + ": missing")));
@@ -252,6 +252,15 @@ TEST(VehicleProfile, TheSimulatorsSectionsAreOptionalWithTheDocumentedDefaults) 
               HasSubstr("dynamics.cog_x_m/cog_y_m: the centre of gravity must lie inside"));
   EXPECT_THAT(error_of(text + "\ngnss:\n  tau_s: .nan\n"), HasSubstr("gnss.tau_s"));
   EXPECT_THAT(error_of(text + "\ngnss:\n  sigma: 1\n"), HasSubstr("gnss.sigma: unknown field"));
+}
+
+TEST(VehicleProfile, TheSafetySectionSetsTheObstacleMargin) {
+  std::string text = example_text();
+  text.erase(text.find("safety:"));
+  EXPECT_EQ(parse_vehicle_profile(text, "vehicle.yaml").safety.obstacle_margin_m, 0.30);
+  EXPECT_EQ(parse_vehicle_profile(text + "safety:\n  obstacle_margin_m: 0.5\n", "vehicle.yaml").safety.obstacle_margin_m, 0.5);
+  EXPECT_THAT(error_of(text + "safety:\n  obstacle_margin_m: -0.1\n"), HasSubstr("safety.obstacle_margin_m: -0.1 is outside"));
+  EXPECT_THAT(error_of(text + "safety:\n  margin: 1\n"), HasSubstr("safety.margin: unknown field"));
 }
 
 TEST(VehicleProfile, CrossFieldChecksNameTheFields) {

@@ -126,7 +126,7 @@ constexpr Range kPositiveLength{0.0, 20.0, Bound::exclusive};
 VehicleProfile parse_root(const YAML::Node& root) {
   if (!root.IsMap()) throw_bad_input("the document must be a mapping with the sections of a vehicle profile");
   static const std::set<std::string> kSections{"name",    "geometry",          "steering", "stepper",  "drive", "encoder",
-                                               "control", "mode_speed_limits", "driving",  "dynamics", "gnss"};
+                                               "control", "mode_speed_limits", "driving",  "dynamics", "gnss",  "safety"};
   for (const auto& item : root) {
     const auto key = item.first.as<std::string>();
     if (!kSections.contains(key)) throw_bad_input(key + ": unknown section");
@@ -236,6 +236,12 @@ VehicleProfile parse_root(const YAML::Node& root) {
     q.fix_losses_per_hour = gn.optional_number("fix_losses_per_hour", {0.0, 3600.0}, q.fix_losses_per_hour);
     q.float_duration_s = gn.optional_number("float_duration_s", {0.0, 1.0e5, Bound::exclusive}, q.float_duration_s);
     gn.reject_unknown_keys();
+  }
+
+  if (root["safety"]) {
+    Section sa(root, "safety");
+    p.safety.obstacle_margin_m = sa.optional_number("obstacle_margin_m", {0.0, 10.0}, p.safety.obstacle_margin_m);
+    sa.reject_unknown_keys();
   }
 
   validate(p);

@@ -190,6 +190,14 @@ struct GnssErrorModel {
   double float_duration_s = 20.0;    // mean time until the fix returns
 };
 
+// What the robot keeps from obstacles reported while it drives
+// (docs/vehicle-profile.md, "safety"). Optional in the file.
+struct Safety {
+  // The tracker stops with its footprint at least this far from a reported
+  // obstacle, and the rest of the field is replanned this far clear of it.
+  double obstacle_margin_m = 0.30;
+};
+
 struct VehicleProfile {
   std::string name;
   Geometry geometry;
@@ -202,6 +210,7 @@ struct VehicleProfile {
   DrivingPolicy driving;  // optional section; anywhere when left out
   Dynamics dynamics;      // optional section
   GnssErrorModel gnss;    // optional section
+  Safety safety;          // optional section
 };
 
 // Cross-field checks that a field-by-field range check cannot make (angle range
