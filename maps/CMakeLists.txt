@@ -11,7 +11,8 @@ add_library(rowpilot_maps
   src/octomap_grid.cpp
   src/footprint.cpp
   src/low_crop.cpp
-  src/field_summary.cpp)
+  src/field_summary.cpp
+  src/live_obstacles.cpp)
 add_library(rowpilot::maps ALIAS rowpilot_maps)
 target_include_directories(rowpilot_maps PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 # Boost 1.74's own headers include a header it has deprecated, which prints a

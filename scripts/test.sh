@@ -102,7 +102,7 @@ fuzz firmware_core_fuzz build/fuzz/firmware_core_fuzz -max_total_time="$fuzz_sec
   build/fuzz/core_corpus || fuzz_failed=1
 wait "$first" || fuzz_failed=1
 
-stage "fuzz: the field and vehicle loaders and the pose datagrams, libFuzzer + ASan + UBSan, ${fuzz_seconds} s each, two at a time"
+stage "fuzz: the field and vehicle loaders and the pose and obstacle datagrams, libFuzzer + ASan + UBSan, ${fuzz_seconds} s each, two at a time"
 # Seeded with the real files of examples/ (the small ones: libFuzzer's input
 # length follows its largest seed); new inputs go to build/fuzz/<target>.
 mkdir -p build/fuzz/fields build/fuzz/vehicles build/fuzz/poses
@@ -111,6 +111,7 @@ cp examples/fields/example_local.geojson examples/fields/fields2cover_test.json 
 cp examples/vehicles/*.yaml build/fuzz/vehicles/
 printf '12.503 -3.250 1.5708' > build/fuzz/poses/text
 printf '$GNHDT,30.000,T*18\r\n$GNGGA,123519.00,5100.0000,N,00700.0000,E,4,14,0.7,45.0,M,20.0,M,1.0,0001*66\r\n' > build/fuzz/poses/nmea
+printf 'disc dog 12.5 3.25 0.4 life=5\npolygon trailer 0 0 4 0 4 2.5 0 2.5 height=1.8\nclear post-3' > build/fuzz/poses/obstacles
 fuzz field_fuzz build/fuzz/bin/field_fuzz -max_total_time="$fuzz_seconds" -max_len=20000 -print_final_stats=1 \
   build/fuzz/fields &
 first=$!

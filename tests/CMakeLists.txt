@@ -36,7 +36,8 @@ rowpilot_add_test(maps_tests
   maps/generator_test.cpp
   maps/agrids_test.cpp
   maps/ogr_test.cpp
-  maps/low_crop_test.cpp)
+  maps/low_crop_test.cpp
+  maps/live_obstacles_test.cpp)
 target_include_directories(maps_tests SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 # The OGR test writes its own Shapefiles, KML and GeoPackages.
 target_link_libraries(maps_tests PRIVATE GDAL::GDAL)
@@ -61,7 +62,7 @@ endif()
 
 set(ROWPILOT_TEST_LIBS rowpilot::tracker)
 rowpilot_add_test(tracker_tests tracker/tracker_test.cpp tracker/envelope_test.cpp tracker/simulator_test.cpp tracker/setpoints_test.cpp
-  tracker/odometry_test.cpp tracker/docs_test.cpp)
+  tracker/odometry_test.cpp tracker/docs_test.cpp tracker/obstacle_guard_test.cpp)
 target_compile_options(tracker_tests PRIVATE -Wno-maybe-uninitialized)
 # The envelope's QP is tested through the tracker's own header.
 target_include_directories(tracker_tests PRIVATE ${PROJECT_SOURCE_DIR}/tracker/src)
@@ -84,7 +85,7 @@ set(ROWPILOT_TEST_LIBS rowpilot::firmware_host)
 rowpilot_add_test(firmware_host_tests firmware/emulator_test.cpp link/streamer_test.cpp link/stream_session_test.cpp)
 
 set(ROWPILOT_TEST_LIBS rowpilot::inputs)
-rowpilot_add_test(inputs_tests inputs/pose_input_test.cpp inputs/pose_auth_test.cpp)
+rowpilot_add_test(inputs_tests inputs/pose_input_test.cpp inputs/pose_auth_test.cpp inputs/obstacle_input_test.cpp)
 
 set(ROWPILOT_TEST_LIBS rowpilot::pipeline rowpilot::firmware_host ${OCTOMAP_LIBRARIES})
 rowpilot_add_test(pipeline_tests pipeline/live_tracking_test.cpp pipeline/field_plan_test.cpp pipeline/bench_suite_test.cpp

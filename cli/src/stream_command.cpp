@@ -17,10 +17,12 @@
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/core/format.hpp"
+#include "rowpilot/inputs/obstacle_input.hpp"
 #include "rowpilot/inputs/pose_auth.hpp"
 #include "rowpilot/link/stream_log.hpp"
 #include "rowpilot/link/streamer.hpp"
 #include "rowpilot/link/wire_units.hpp"
+#include "rowpilot/maps/field_io.hpp"
 #include "rowpilot/pipeline/live_tracking.hpp"
 #include "rowpilot/pipeline/stream_schedule.hpp"
 #include "rowpilot/planner/trajectory_io.hpp"
@@ -68,6 +70,10 @@ struct StreamCliOptions {
   std::string pose_format = "text";
   std::string pose_key_path;
   int pose_auth_window_ms = 1000;
+  std::string obstacle_udp;
+  bool obstacle_bind_nonlocal = false;
+  std::string obstacle_key_path;  // default: pose_key_path
+  std::string field_path;
   double pose_timeout_s = inputs::PoseGateOptions{}.max_silence_s;
   std::string controller = "mpc";
   std::vector<std::string> gains;
@@ -124,6 +130,11 @@ void check_options(const StreamCliOptions& o) {
   if (o.pose_bind_nonlocal && o.pose_udp.empty()) throw_bad_input("--pose-bind-nonlocal goes with --pose-udp HOST:PORT");
   if (!o.pose_key_path.empty() && o.pose_udp.empty()) throw_bad_input("--pose-key authenticates the datagrams of --pose-udp");
   if (o.pose_auth_window_ms < 10 || o.pose_auth_window_ms > 60000) throw_bad_input("--pose-auth-window-ms must be in [10, 60000]");
+  if (!o.obstacle_udp.empty() && !o.closed_loop) throw_bad_input("--obstacle-udp feeds the tracker of a --closed-loop run");
+  if (o.obstacle_bind_nonlocal && o.obstacle_udp.empty()) throw_bad_input("--obstacle-bind-nonlocal goes with --obstacle-udp HOST:PORT");
+  if (!o.obstacle_key_path.empty() && o.obstacle_udp.empty())
+    throw_bad_input("--obstacle-key authenticates the datagrams of --obstacle-udp");
+  if (!o.field_path.empty() && o.obstacle_udp.empty()) throw_bad_input("--field bounds the obstacles of --obstacle-udp");
   if (!(o.pose_timeout_s >= 0.0 && o.pose_timeout_s <= 3600.0)) throw_bad_input("--pose-timeout must be in [0, 3600] s (0: none)");
   if (o.duration_s < 0.0 || !std::isfinite(o.duration_s)) throw_bad_input("--duration must be a positive number of seconds");
 }
@@ -134,6 +145,7 @@ struct StreamJob {
   std::optional<planner::Trajectory> plan;                 // the plan followed, closed loop
   std::unique_ptr<UdpPoseInput> poses;                     // external poses, closed loop
   const inputs::AuthenticatedPoseDecoder* auth = nullptr;  // their authentication, owned by `poses`
+  std::unique_ptr<inputs::UdpObstacleInput> obstacles;     // obstacle reports, closed loop
   std::unique_ptr<TrackingSource> tracking;                // closed loop
   std::string what;
 };
@@ -150,6 +162,40 @@ StreamJob bench_profile_job(const StreamCliOptions& o, const VehicleProfile& veh
   return job;
 }
 
+// A UDP input channel of a closed-loop run: its endpoint, and its key when
+// authenticated. Unauthenticated input steers the robot: off this machine it
+// must be asked for (`nonlocal`), and is warned about.
+struct Channel {
+  inputs::UdpEndpoint at;
+  std::optional<inputs::InputKey> key;
+  inputs::AuthOptions auth;
+};
+
+Channel open_channel(const StreamCliOptions& o, std::string_view flag, const std::string& address, const std::string& key_path,
+                     bool nonlocal, std::string_view what) {
+  Channel c;
+  try {
+    c.at = inputs::parse_udp_endpoint(address);
+  } catch (const Error& e) {
+    throw Error(e.kind(), std::string(flag) + ": " + e.what());
+  }
+  c.auth.window_us = static_cast<std::uint64_t>(o.pose_auth_window_ms) * 1000u;
+  if (!key_path.empty()) {
+    c.key = inputs::load_input_key(key_path);
+  } else if (!c.at.loopback()) {
+    const std::string key_flag = std::string(flag.substr(0, flag.find("-udp"))) + "-key";
+    if (!nonlocal) {
+      throw_bad_input(std::string(flag) + ": " + c.at.host +
+                      " is not a loopback address: any machine that can reach it could steer the robot with unauthenticated " +
+                      std::string(what) + "; authenticate them with " + key_flag + " FILE, or give " +
+                      key_flag.substr(0, key_flag.size() - 4) + "-bind-nonlocal to bind it anyway");
+    }
+    std::cerr << "rowpilot: warning: " << what << " from UDP " << c.at.host << ":" << c.at.port
+              << " are not authenticated: anything that can send to it steers the robot\n";
+  }
+  return c;
+}
+
 // The UDP pose input of a closed-loop run, authenticated with --pose-key.
 void open_pose_input(const StreamCliOptions& o, const planner::Trajectory& plan, StreamJob& job) {
   const auto format = std::optional<inputs::PoseFormat>(value_named(inputs::kPoseFormats, o.pose_format, "--pose-format"));
@@ -158,33 +204,29 @@ void open_pose_input(const StreamCliOptions& o, const planner::Trajectory& plan,
   if (*format == inputs::PoseFormat::nmea && !origin) {
     throw_bad_input(o.plan_path + ": --pose-format nmea needs the plan's WGS84 origin (plan a field given in WGS84)");
   }
-  inputs::UdpEndpoint at;
-  try {
-    at = inputs::parse_udp_endpoint(o.pose_udp);
-  } catch (const Error& e) {
-    throw Error(e.kind(), std::string("--pose-udp: ") + e.what());
-  }
+  Channel c = open_channel(o, "--pose-udp", o.pose_udp, o.pose_key_path, o.pose_bind_nonlocal, "poses");
   std::unique_ptr<PoseDecoder> decoder = inputs::make_pose_decoder(*format, origin);
-  if (!o.pose_key_path.empty()) {
-    inputs::PoseAuthOptions auth;
-    auth.window_us = static_cast<std::uint64_t>(o.pose_auth_window_ms) * 1000u;
-    auto checked = std::make_unique<inputs::AuthenticatedPoseDecoder>(inputs::load_pose_key(o.pose_key_path), std::move(decoder), auth);
+  if (c.key) {
+    auto checked = std::make_unique<inputs::AuthenticatedPoseDecoder>(std::move(*c.key), std::move(decoder), c.auth);
     job.auth = checked.get();
     decoder = std::move(checked);
-  } else if (!at.loopback()) {
-    // Unauthenticated poses steer the robot: anything off this machine must
-    // be asked for, and is warned about.
-    if (!o.pose_bind_nonlocal) {
-      throw_bad_input("--pose-udp: " + at.host +
-                      " is not a loopback address: any machine that can reach it could steer the robot with "
-                      "unauthenticated poses; authenticate them with --pose-key FILE, or give --pose-bind-nonlocal to bind it anyway");
-    }
-    std::cerr << "rowpilot: warning: poses from UDP " << at.host << ":" << at.port
-              << " are not authenticated: anything that can send to it steers the robot\n";
   }
-  job.poses = std::make_unique<UdpPoseInput>(at.host, at.port, std::move(decoder));
-  job.what +=
-      ", " + std::string(job.auth ? "authenticated " : "") + o.pose_format + " poses from UDP " + at.host + ":" + std::to_string(at.port);
+  job.poses = std::make_unique<UdpPoseInput>(c.at.host, c.at.port, std::move(decoder));
+  job.what += ", " + std::string(job.auth ? "authenticated " : "") + o.pose_format + " poses from UDP " + c.at.host + ":" +
+              std::to_string(c.at.port);
+}
+
+// The UDP obstacle input, authenticated with --obstacle-key (or --pose-key's file), bounded by --field.
+void open_obstacle_input(const StreamCliOptions& o, StreamJob& job) {
+  const std::string& key_path = o.obstacle_key_path.empty() ? o.pose_key_path : o.obstacle_key_path;
+  Channel c = open_channel(o, "--obstacle-udp", o.obstacle_udp, key_path, o.obstacle_bind_nonlocal, "obstacles");
+  const bool sealed = c.key.has_value();
+  inputs::ObstacleDecoder decoder = sealed ? inputs::ObstacleDecoder(std::move(*c.key), c.auth) : inputs::ObstacleDecoder();
+  job.obstacles = std::make_unique<inputs::UdpObstacleInput>(c.at.host, c.at.port, std::move(decoder));
+  std::optional<maps::Polygon> area;
+  if (!o.field_path.empty()) area = maps::load_field(o.field_path).boundary;
+  job.tracking->watch_obstacles(job.obstacles.get(), std::move(area));
+  job.what += ", " + std::string(sealed ? "authenticated " : "") + "obstacles from UDP " + c.at.host + ":" + std::to_string(c.at.port);
 }
 
 StreamJob plan_job(const StreamCliOptions& o, const VehicleProfile& vehicle) {
@@ -207,6 +249,7 @@ StreamJob plan_job(const StreamCliOptions& o, const VehicleProfile& vehicle) {
   } else {
     job.tracking = std::make_unique<TrackingSource>(plan, vehicle, config, o.rate_hz);
   }
+  if (!o.obstacle_udp.empty()) open_obstacle_input(o, job);
   job.what += ", closed loop on wheel odometry (" + o.controller + ")";
   return job;
 }
@@ -283,6 +326,18 @@ void print_tracking_report(const StreamCliOptions& o, const StreamJob& job) {
     }
     if (t.jumps_rejected) std::cout << "  " << t.jumps_rejected << " pose(s) rejected as jumps (the last " << t.last_jump << ")\n";
   }
+  if (job.obstacles) {
+    const inputs::ObstacleDecoder& d = job.obstacles->decoder();
+    std::cout << "  obstacles: " << t.obstacles.reported << " report(s) applied, " << t.obstacles.refused << " refused, of "
+              << job.obstacles->received() << " datagram(s) (" << d.rejected() << " rejected"
+              << (d.last_error().empty() ? "" : ", the last not reports: " + d.last_error()) << "); " << t.obstacles.holds
+              << " stop(s) for one ahead (" << t.obstacles.too_close << " inside the braking distance), " << t.held_steps
+              << " steps held\n";
+    if (const auto& a = d.authenticator()) {
+      std::cout << "  obstacle authentication: " << a->forged() << " forged, " << a->replayed() << " replayed, " << a->stale()
+                << " outside the clock window, " << a->malformed() << " without the RPO1 header\n";
+    }
+  }
   if (t.stopped > 0) std::cout << "  the tracker stopped the robot in " << t.stopped << " steps: " << t.last_stop_reason << "\n";
   if (!o.svg_path.empty()) {
     draw_driven_paths(o.svg_path, *job.plan, {{"odometry (" + o.controller + ")", job.tracking->path()}},
@@ -313,6 +368,10 @@ int run_stream(const StreamCliOptions& o) {
   Progress progress(o.quiet);
   link::TeeObserver log_and_progress(log ? static_cast<link::StreamObserver&>(*log) : no_log, progress);
   link::TeeObserver observer(log_and_progress, job.tracking ? static_cast<link::StreamObserver&>(*job.tracking) : no_log);
+  if (job.tracking) {
+    job.tracking->on_obstacle_event(
+        [&](double host_time_s, const tracker::ObstacleEvent& e) { log_and_progress.on_event(host_time_s, e.text); });
+  }
 
   if (!o.quiet) std::cerr << "streaming " << job.what << " to " << o.port << " at " << fixed(o.rate_hz, 0) << " Hz; Ctrl-C stops\n";
   const link::StreamResult r = stream_with_signals(o, source, so, observer, log_file);
@@ -381,6 +440,16 @@ Run add_stream_command(CLI::App& app) {
   cmd->add_option("--pose-auth-window-ms", o->pose_auth_window_ms,
                   "With --pose-key: how far a datagram's counter (the sender's clock) may be from this machine's clock")
       ->capture_default_str();
+  cmd->add_option("--obstacle-udp", o->obstacle_udp,
+                  "With --closed-loop: obstacle reports from UDP datagrams at [HOST:]PORT (HOST 127.0.0.1 by default; docs/formats.md, "
+                  "\"Obstacle input\"); the robot stops the vehicle profile's safety.obstacle_margin_m before one on its path");
+  cmd->add_flag("--obstacle-bind-nonlocal", o->obstacle_bind_nonlocal,
+                "With --obstacle-udp HOST:PORT and no key: allow a HOST other than loopback (unauthenticated obstacles from the network)");
+  cmd->add_option("--obstacle-key", o->obstacle_key_path,
+                  "With --obstacle-udp: authenticate each datagram with HMAC-SHA256 under this key file (default: the --pose-key file)");
+  cmd->add_option("--field", o->field_path,
+                  "With --obstacle-udp: the plan's field; obstacles that do not meet its boundary are refused "
+                  "(default: the plan's bounding box grown by 20 m)");
   cmd->add_option("--pose-format", o->pose_format, "For --pose-udp: " + described(inputs::kPoseFormats))->capture_default_str();
   cmd->add_option("--pose-timeout", o->pose_timeout_s,
                   "For --pose-udp: end the run (STOP, exit 4) when no pose has been accepted for this long, s, from the start or "

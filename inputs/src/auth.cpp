@@ -1,4 +1,4 @@
-#include "rowpilot/inputs/pose_auth.hpp"
+#include "rowpilot/inputs/auth.hpp"
 
 #include <openssl/crypto.h>
 #include <openssl/evp.h>
@@ -18,7 +18,6 @@ namespace rowpilot::inputs {
 
 namespace {
 
-constexpr std::string_view kTag = "RPA1 ";
 constexpr std::size_t kMacHexDigits = 64;
 constexpr std::size_t kMinKeyBytes = 32;
 constexpr std::size_t kMaxKeyBytes = 64;
@@ -44,34 +43,34 @@ std::optional<std::vector<std::uint8_t>> from_hex(std::string_view hex) {
   return out;
 }
 
-std::array<std::uint8_t, 32> hmac_sha256(const PoseKey& key, std::string_view message) {
+std::array<std::uint8_t, 32> hmac_sha256(const InputKey& key, std::string_view message) {
   std::array<std::uint8_t, 32> mac{};
   unsigned int length = 0;
   const unsigned char* r = ::HMAC(EVP_sha256(), key.bytes.data(), static_cast<int>(key.bytes.size()),
                                   reinterpret_cast<const unsigned char*>(message.data()), message.size(), mac.data(), &length);
-  if (r == nullptr || length != mac.size()) throw Error(ErrorKind::link, "pose authentication: HMAC-SHA256 failed in libcrypto");
+  if (r == nullptr || length != mac.size()) throw Error(ErrorKind::link, "input authentication: HMAC-SHA256 failed in libcrypto");
   return mac;
 }
 
-// What the MAC covers: the header without the MAC, then the payload.
-std::string mac_input(std::string_view counter, std::string_view payload) {
+// What the MAC covers: the header without the MAC ("<tag> <counter>"), then the payload.
+std::string mac_input(std::string_view tag_space, std::string_view counter, std::string_view payload) {
   std::string m;
-  m.reserve(kTag.size() + counter.size() + 1 + payload.size());
-  m.append(kTag).append(counter).append("\n").append(payload);
+  m.reserve(tag_space.size() + counter.size() + 1 + payload.size());
+  m.append(tag_space).append(counter).append("\n").append(payload);
   return m;
 }
 
 }  // namespace
 
-PoseKey load_pose_key(const std::string& path) {
+InputKey load_input_key(const std::string& path) {
   struct stat st {};
-  if (::stat(path.c_str(), &st) != 0) throw_bad_input(path + ": cannot read the pose key file");
+  if (::stat(path.c_str(), &st) != 0) throw_bad_input(path + ": cannot read the key file");
   if ((st.st_mode & (S_IRWXG | S_IRWXO)) != 0) {
-    throw_bad_input(path + ": the pose key file may be read or written by users other than its owner (chmod 600 it)");
+    throw_bad_input(path + ": the key file may be read or written by users other than its owner (chmod 600 it)");
   }
   std::ifstream in(path, std::ios::binary);
   std::ostringstream text;
-  if (!in || !(text << in.rdbuf())) throw_bad_input(path + ": cannot read the pose key file");
+  if (!in || !(text << in.rdbuf())) throw_bad_input(path + ": cannot read the key file");
   std::string hex = text.str();
   const auto space = [](char c) { return std::isspace(static_cast<unsigned char>(c)) != 0; };
   while (!hex.empty() && space(hex.back())) hex.pop_back();
@@ -79,21 +78,22 @@ PoseKey load_pose_key(const std::string& path) {
   while (first < hex.size() && space(hex[first])) ++first;
   const auto bytes = from_hex(std::string_view(hex).substr(first));
   if (!bytes || bytes->size() < kMinKeyBytes || bytes->size() > kMaxKeyBytes) {
-    throw_bad_input(path + ": a pose key file holds the key as 64 to 128 hex digits (32 to 64 bytes; openssl rand -hex 32)");
+    throw_bad_input(path + ": a key file holds the key as 64 to 128 hex digits (32 to 64 bytes; openssl rand -hex 32)");
   }
-  return PoseKey{*bytes};
+  return InputKey{*bytes};
 }
 
-std::string hmac_sha256_hex(const PoseKey& key, std::string_view message) {
+std::string hmac_sha256_hex(const InputKey& key, std::string_view message) {
   static constexpr char kDigits[] = "0123456789abcdef";
   std::string hex;
   for (std::uint8_t b : hmac_sha256(key, message)) hex.append({kDigits[b >> 4], kDigits[b & 15]});
   return hex;
 }
 
-std::string seal_pose_datagram(const PoseKey& key, std::uint64_t counter_us, std::string_view payload) {
+std::string seal_datagram(std::string_view tag, const InputKey& key, std::uint64_t counter_us, std::string_view payload) {
+  const std::string head = std::string(tag) + " ";
   const std::string counter = std::to_string(counter_us);
-  return std::string(kTag) + counter + " " + hmac_sha256_hex(key, mac_input(counter, payload)) + "\n" + std::string(payload);
+  return head + counter + " " + hmac_sha256_hex(key, mac_input(head, counter, payload)) + "\n" + std::string(payload);
 }
 
 std::uint64_t unix_time_us() {
@@ -101,52 +101,48 @@ std::uint64_t unix_time_us() {
   return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(since).count());
 }
 
-AuthenticatedPoseDecoder::AuthenticatedPoseDecoder(PoseKey key, std::unique_ptr<PoseDecoder> inner, PoseAuthOptions options)
-    : key_(std::move(key)), inner_(std::move(inner)), options_(std::move(options)) {
+DatagramAuthenticator::DatagramAuthenticator(std::string_view tag, InputKey key, AuthOptions options)
+    : tag_(std::string(tag) + " "), key_(std::move(key)), options_(std::move(options)) {
+  if (tag.size() != 4) throw_bad_input("input authentication: a channel's tag is 4 characters");
   if (key_.bytes.size() < kMinKeyBytes || key_.bytes.size() > kMaxKeyBytes)
-    throw_bad_input("pose authentication: the key must be 32 to 64 bytes");
-  if (!inner_ || !options_.now_us) throw_bad_input("pose authentication: needs a pose decoder and a clock");
+    throw_bad_input("input authentication: the key must be 32 to 64 bytes");
+  if (!options_.now_us) throw_bad_input("input authentication: needs a clock");
 }
 
-std::optional<Pose2> AuthenticatedPoseDecoder::feed(std::string_view datagram) {
-  // "RPA1 " counter " " mac "\n" payload
+std::optional<std::string_view> DatagramAuthenticator::open(std::string_view datagram) {
+  // tag " " counter " " mac "\n" payload
   const std::size_t newline = datagram.find('\n');
   const std::string_view header = datagram.substr(0, newline);
   const std::size_t space = header.rfind(' ');
-  if (newline == std::string_view::npos || !header.starts_with(kTag) || space < kTag.size() || header.size() - space - 1 != kMacHexDigits) {
+  if (newline == std::string_view::npos || !header.starts_with(tag_) || space < tag_.size() || header.size() - space - 1 != kMacHexDigits) {
     ++malformed_;
-    ++rejected_;
     return std::nullopt;
   }
-  const std::string_view counter_text = header.substr(kTag.size(), space - kTag.size());
+  const std::string_view counter_text = header.substr(tag_.size(), space - tag_.size());
   std::uint64_t counter = 0;
   const auto parsed = std::from_chars(counter_text.data(), counter_text.data() + counter_text.size(), counter);
   const auto given = from_hex(header.substr(space + 1));
   if (counter_text.empty() || parsed.ec != std::errc{} || parsed.ptr != counter_text.data() + counter_text.size() || !given) {
     ++malformed_;
-    ++rejected_;
     return std::nullopt;
   }
   const std::string_view payload = datagram.substr(newline + 1);
-  const auto expected = hmac_sha256(key_, mac_input(counter_text, payload));
+  const auto expected = hmac_sha256(key_, mac_input(tag_, counter_text, payload));
   if (CRYPTO_memcmp(expected.data(), given->data(), expected.size()) != 0) {
     ++forged_;
-    ++rejected_;
     return std::nullopt;
   }
   if (newest_ && counter <= *newest_) {
     ++replayed_;
-    ++rejected_;
     return std::nullopt;
   }
   const std::uint64_t now = options_.now_us();
   if ((counter > now ? counter - now : now - counter) > options_.window_us) {
     ++stale_;
-    ++rejected_;
     return std::nullopt;
   }
   newest_ = counter;
-  return inner_->feed(payload);
+  return payload;
 }
 
 }  // namespace rowpilot::inputs

@@ -1,15 +1,10 @@
 #include "rowpilot/inputs/pose_input.hpp"
 
 #include <arpa/inet.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <charconv>
 #include <cmath>
-#include <cstring>
 #include <sstream>
 #include <vector>
 
@@ -131,35 +126,13 @@ std::optional<Pose2> NmeaPoseDecoder::sentence(std::string_view s) {
 }
 
 UdpPoseInput::UdpPoseInput(const std::string& host, int port, std::unique_ptr<PoseDecoder> decoder)
-    : port_(port), decoder_(std::move(decoder)) {
-  if (port < 1 || port > 65535) throw_bad_input("pose input: port " + std::to_string(port) + " is not in [1, 65535]");
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_port = htons(static_cast<std::uint16_t>(port));
-  if (::inet_pton(AF_INET, host.c_str(), &addr.sin_addr) != 1) throw_bad_input("pose input: '" + host + "' is not an IPv4 address");
-  fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
-  if (fd_ < 0) throw Error(ErrorKind::link, std::string("pose input: socket: ") + std::strerror(errno));
-  if (::bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
-    const int e = errno;
-    ::close(fd_);
-    fd_ = -1;
-    throw Error(ErrorKind::link, "pose input: cannot bind UDP " + host + ":" + std::to_string(port) + ": " + std::strerror(e));
-  }
-}
-
-UdpPoseInput::~UdpPoseInput() {
-  if (fd_ >= 0) ::close(fd_);
-}
+    : socket_(host, port, "pose input"), decoder_(std::move(decoder)) {}
 
 std::optional<Pose2> UdpPoseInput::poll() {
   std::optional<Pose2> newest;
-  char buf[2048];
-  for (;;) {
-    const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
-    if (n < 0) break;  // EAGAIN: drained (any other error: nothing to read either)
-    ++received_;
-    if (const auto p = decoder_->feed(std::string_view(buf, static_cast<std::size_t>(n)))) newest = p;
-  }
+  received_ += socket_.drain([&](std::string_view datagram) {
+    if (const auto p = decoder_->feed(datagram)) newest = p;
+  });
   return newest;
 }
 

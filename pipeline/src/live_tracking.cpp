@@ -14,8 +14,35 @@ TrackingSource::TrackingSource(const planner::Trajectory& plan, const VehiclePro
       units_(link::wire_units(vehicle)),
       tracker_(tracker::make_tracker(path_, vehicle, config, 1.0 / rate_hz)),
       odometry_(vehicle.geometry, plan.samples.front().pose()),
-      duration_s_(plan.duration_s()) {
+      duration_s_(plan.duration_s()),
+      guard_(vehicle, tracker::plan_area(plan)) {
   s_.segments_total = path_->segments().size();
+}
+
+void TrackingSource::watch_obstacles(inputs::ObstacleInput* input, std::optional<maps::Polygon> area) {
+  obstacle_input_ = input;
+  if (area) guard_.set_area(std::move(area));
+}
+
+void TrackingSource::report_obstacle(const maps::ObstacleReport& report) {
+  const std::lock_guard<std::mutex> lock(reported_mutex_);
+  reported_.push_back(report);
+}
+
+void TrackingSource::take_obstacles(double t_s) {
+  std::vector<maps::ObstacleReport> reports;
+  {
+    const std::lock_guard<std::mutex> lock(reported_mutex_);
+    reports.swap(reported_);
+  }
+  if (obstacle_input_ != nullptr) {
+    for (maps::ObstacleReport& r : obstacle_input_->poll()) reports.push_back(std::move(r));
+  }
+  for (const maps::ObstacleReport& r : reports) guard_.report(r, t_s);
+  guard_.update(tracker_, t_s, wheels_);
+  for (; told_ < guard_.events().size(); ++told_) {
+    if (tell_) tell_(guard_.events()[told_].t_s + host_minus_stream_s_, guard_.events()[told_]);
+  }
 }
 
 TrackingSource::TrackingSource(const planner::Trajectory& plan, const VehicleProfile& vehicle, const tracker::TrackerConfig& config,
@@ -25,7 +52,8 @@ TrackingSource::TrackingSource(const planner::Trajectory& plan, const VehiclePro
   gate_ = gate;
 }
 
-void TrackingSource::on_frame(double, link::Direction direction, const link::protocol::Frame& frame, double) {
+void TrackingSource::on_frame(double host_time_s, link::Direction direction, const link::protocol::Frame& frame, double stream_time_s) {
+  host_minus_stream_s_ = host_time_s - stream_time_s;
   link::protocol::Telemetry t;
   if (direction != link::Direction::firmware_to_host || !link::protocol::parse(frame, t)) return;
   const WheelStates measured = link::wheels_of(t, units_);
@@ -81,8 +109,10 @@ link::SourceStep TrackingSource::next(double t_s) {
   }
   // Setpoints start from the wheels the firmware first reported (the robot stands until then).
   if (!from_wheels_ && s_.telemetry > 0) tracker_.start_from(wheels_), from_wheels_ = true;
+  take_obstacles(t_s);
   const tracker::StepResult r = tracker_.step(odometry_.pose(), wheels_);
   ++s_.steps;
+  if (r.held) ++s_.held_steps;
   s_.segments_done = tracker_.finished() ? path_->segments().size() : tracker_.segment();
   if (r.limited) ++s_.limited;
   if (r.stop_reason) ++s_.stopped, s_.last_stop_reason = *r.stop_reason;
@@ -119,6 +149,8 @@ LiveTrackingSummary TrackingSource::summary() const {
   const planner::TrajectorySample& end = path_->trajectory().samples.back();
   s.end_error_m = std::hypot(odometry_.pose().x_m - end.x_m, odometry_.pose().y_m - end.y_m);
   s.distance_m = odometry_.distance_m();
+  s.obstacles = guard_.counts();
+  s.obstacle_events = guard_.events();
   return s;
 }
 

@@ -457,7 +457,7 @@ TEST(CliStream, ReplaysAPlanFileThroughTheExactKinematics) {
 
 // The same plan followed by the tracker on the emulated firmware's odometry
 // (one segment: the plan never stops, so the switch to crab is driven through;
-// tests/cli/live_tracking_test.cpp drives real plans in simulated time).
+// tests/pipeline/live_tracking_test.cpp drives real plans in simulated time).
 TEST(CliStream, FollowsAPlanClosedLoopOnTheFirmwaresOdometry) {
   const auto port = start_emulator("rowpilot_cli_stream_closed", 12);
   ASSERT_TRUE(std::filesystem::exists(port));
@@ -555,8 +555,8 @@ TEST(CliStream, AuthenticatedPosesFromTheNetwork) {
   const auto key_path = std::filesystem::temp_directory_path() / ("rowpilot_auth_" + tag + ".key");
   std::ofstream(key_path) << "000102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d1e1f\n";
   std::filesystem::permissions(key_path, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
-  const rowpilot::inputs::PoseKey key = rowpilot::inputs::load_pose_key(key_path.string());
-  rowpilot::inputs::PoseKey wrong = key;
+  const rowpilot::inputs::InputKey key = rowpilot::inputs::load_input_key(key_path.string());
+  rowpilot::inputs::InputKey wrong = key;
   wrong.bytes[5] ^= 0x40;
   const int udp_port = 30000 + static_cast<int>(::getpid() % 10000);
 
@@ -580,13 +580,58 @@ TEST(CliStream, AuthenticatedPosesFromTheNetwork) {
   const Invocation open = rowpilot("stream --port /dev/null --vehicle " + kVehicle + " --plan " + plan.string() +
                                    " --closed-loop --pose-udp " + std::to_string(udp_port) + " --pose-key " + key_path.string());
   EXPECT_EQ(open.exit_code, 2) << open.out;
-  EXPECT_THAT(open.out, HasSubstr(key_path.string() + ": the pose key file may be read or written by users other than its owner"));
+  EXPECT_THAT(open.out, HasSubstr(key_path.string() + ": the key file may be read or written by users other than its owner"));
   EXPECT_EQ(rowpilot("stream --port /dev/null --vehicle " + kVehicle + " --plan " + plan.string() + " --closed-loop --pose-key " +
                      key_path.string())
                 .exit_code,
             2);
   std::filesystem::remove(plan);
   std::filesystem::remove(key_path);
+}
+
+// Obstacles over UDP while streaming closed loop: a wall across the plan's
+// second half stops the robot before it (printed as it happens and counted
+// in the summary) until its lifetime ends; one outside the plan's area and
+// a datagram that is not reports are refused and counted. Unauthenticated
+// obstacles from off this machine are refused unless asked for.
+TEST(CliStream, AnObstacleReportedOverUdpStopsTheRobotUntilItGoes) {
+  const auto port = start_emulator("rowpilot_cli_stream_obstacle", 14);
+  ASSERT_TRUE(std::filesystem::exists(port));
+  const std::string tag = std::to_string(::getpid());
+  const auto plan = std::filesystem::temp_directory_path() / ("rowpilot_obstacle_" + tag + ".json");
+  std::ofstream(plan) << rowpilot::planner::trajectory_to_json(short_plan(1.0));
+  const int udp_port = 20000 + static_cast<int>(::getpid() % 10000);
+  bool sent = false;
+  PoseSender sender(udp_port, [&](double t, std::uint64_t) {
+    if (sent || t < 0.3) return std::vector<std::string>{};
+    sent = true;
+    return std::vector<std::string>{"polygon wall 0.9 -3 3 -3 3 3 0.9 3 life=2", "disc far 500 0 1", "box 1 2 3"};
+  });
+  const auto log = std::filesystem::temp_directory_path() / ("rowpilot_obstacle_" + tag + ".csv");
+  const Invocation r = rowpilot("stream --port " + port.string() + " --vehicle " + kVehicle + " --plan " + plan.string() +
+                                " --closed-loop --duration 10 --log " + log.string() + " --obstacle-udp " + std::to_string(udp_port));
+  sender.stop();
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("obstacles from UDP 127.0.0.1:" + std::to_string(udp_port)));
+  EXPECT_THAT(r.out, HasSubstr("obstacle 'wall' ahead: stopping"));
+  EXPECT_THAT(r.out, HasSubstr("refused: obstacle 'far' lies outside the field's boundary"));
+  EXPECT_THAT(r.out, HasSubstr("obstacle 'wall': its lifetime ended"));
+  EXPECT_THAT(r.out, HasSubstr("obstacles: 1 report(s) applied, 1 refused, of 3 datagram(s) (1 rejected, the last not reports: line 1: "
+                               "'box' is not disc, polygon or clear); 1 stop(s) for one ahead (0 inside the braking distance)"));
+  EXPECT_THAT(read_text(log), HasSubstr("obstacle 'wall' ahead: stopping"));
+  std::filesystem::remove(log);
+
+  const std::string base = "stream --port /dev/null --vehicle " + kVehicle + " --plan " + plan.string();
+  const Invocation open = rowpilot(base + " --closed-loop --obstacle-udp 0.0.0.0:" + std::to_string(udp_port));
+  EXPECT_EQ(open.exit_code, 2) << open.out;
+  EXPECT_THAT(open.out, HasSubstr("--obstacle-udp: 0.0.0.0 is not a loopback address: any machine that can reach it could steer the "
+                                  "robot with unauthenticated obstacles; authenticate them with --obstacle-key FILE, or give "
+                                  "--obstacle-bind-nonlocal to bind it anyway"));
+  EXPECT_EQ(rowpilot(base + " --obstacle-udp " + std::to_string(udp_port)).exit_code, 2);  // not closed loop
+  const Invocation field = rowpilot(base + " --closed-loop --obstacle-udp " + std::to_string(udp_port) + " --field /nonexistent.geojson");
+  EXPECT_EQ(field.exit_code, 2) << field.out;
+  EXPECT_THAT(field.out, HasSubstr("/nonexistent.geojson"));
+  std::filesystem::remove(plan);
 }
 
 TEST(CliStream, APlanBeyondTheSteeringRangeIsExitThreeNamingTheSample) {

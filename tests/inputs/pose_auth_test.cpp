@@ -17,8 +17,8 @@
 namespace rowpilot::inputs {
 namespace {
 
-PoseKey test_key() {
-  PoseKey k;
+InputKey test_key() {
+  InputKey k;
   for (int i = 0; i < 32; ++i) k.bytes.push_back(static_cast<std::uint8_t>(i));
   return k;
 }
@@ -28,7 +28,7 @@ constexpr std::uint64_t kNowUs = 1'766'059'200'000'000;  // 2025-12-18 12:00:00 
 // Through OpenSSL as RFC 4231 says (test case 2), and the datagram vector of
 // docs/formats.md, computed there with Python's hmac module.
 TEST(PoseAuth, HmacSha256AndTheDocumentedVector) {
-  PoseKey jefe{{'J', 'e', 'f', 'e'}};
+  InputKey jefe{{'J', 'e', 'f', 'e'}};
   EXPECT_EQ(hmac_sha256_hex(jefe, "what do ya want for nothing?"), "5bdcc146bf60754e6a042426089575c75a003f089d2739839dec58b964ec3843");
   EXPECT_EQ(seal_pose_datagram(test_key(), kNowUs, "12.503 -3.250 1.5708"),
             "RPA1 1766059200000000 f29e8b1f3d6d7772fab12cac539aaa7c3885bac9e4d135d7cd9cc827f6a1fa4a\n12.503 -3.250 1.5708");
@@ -36,7 +36,7 @@ TEST(PoseAuth, HmacSha256AndTheDocumentedVector) {
 
 struct Clocked {
   std::uint64_t now = kNowUs;
-  AuthenticatedPoseDecoder decoder{test_key(), std::make_unique<TextPoseDecoder>(), PoseAuthOptions{1'000'000, [this] { return now; }}};
+  AuthenticatedPoseDecoder decoder{test_key(), std::make_unique<TextPoseDecoder>(), AuthOptions{1'000'000, [this] { return now; }}};
 };
 
 TEST(PoseAuth, OnlySealedNewAndCurrentDatagramsArePoses) {
@@ -57,7 +57,7 @@ TEST(PoseAuth, OnlySealedNewAndCurrentDatagramsArePoses) {
   std::string changed = seal_pose_datagram(test_key(), kNowUs + 10, "1 2 0.5");
   changed.back() = '6';  // yaw 0.6: the MAC no longer matches
   EXPECT_FALSE(d.feed(changed));
-  PoseKey other = test_key();
+  InputKey other = test_key();
   other.bytes[0] ^= 1;
   EXPECT_FALSE(d.feed(seal_pose_datagram(other, kNowUs + 20, "1 2 0.5"))) << "sealed with another key";
   EXPECT_EQ(d.forged(), 2u);
@@ -104,11 +104,11 @@ class KeyFile : public ::testing::Test {
 
 TEST_F(KeyFile, HexDigitsReadableByTheOwnerOnly) {
   const std::string hex = "000102030405060708090a0b0c0d0e0f101112131415161718191a1b1c1d1e1f";
-  EXPECT_EQ(load_pose_key(write(hex + "\n", 0600)).bytes, test_key().bytes);
-  EXPECT_EQ(load_pose_key(write("  " + hex + hex + "\r\n", 0400)).bytes.size(), 64u);
+  EXPECT_EQ(load_input_key(write(hex + "\n", 0600)).bytes, test_key().bytes);
+  EXPECT_EQ(load_input_key(write("  " + hex + hex + "\r\n", 0400)).bytes.size(), 64u);
   const auto refused = [](const std::string& path, const std::string& why) {
     try {
-      (void)load_pose_key(path);
+      (void)load_input_key(path);
       ADD_FAILURE() << path << " was accepted";
     } catch (const Error& e) {
       EXPECT_EQ(e.kind(), ErrorKind::bad_input);

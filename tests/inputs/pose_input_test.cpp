@@ -1,10 +1,7 @@
 // Pose input: UDP datagrams (text, NMEA) and their decoders.
 #include "rowpilot/inputs/pose_input.hpp"
 
-#include <arpa/inet.h>
 #include <gtest/gtest.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -15,6 +12,7 @@
 
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/error.hpp"
+#include "support/loopback_udp.hpp"
 
 namespace rowpilot::inputs {
 namespace {
@@ -25,16 +23,8 @@ TEST(PoseInput, TakesTheNewestGoodDatagramAndCountsBadOnes) {
   const int port = 40000 + static_cast<int>(::getpid() % 20000);
   UdpPoseInput in("127.0.0.1", port, std::make_unique<TextPoseDecoder>());
   EXPECT_FALSE(in.poll().has_value());
-  const int out = ::socket(AF_INET, SOCK_DGRAM, 0);
-  ASSERT_GE(out, 0);
-  sockaddr_in to{};
-  to.sin_family = AF_INET;
-  to.sin_port = htons(static_cast<std::uint16_t>(port));
-  ::inet_pton(AF_INET, "127.0.0.1", &to.sin_addr);
-  for (const char* d : {"1.0 2.0 0.5", "garbage", "1 2 nan", "3.0 4.0 -0.25\n", "1 2 3 4"}) {
-    ASSERT_GT(::sendto(out, d, std::strlen(d), 0, reinterpret_cast<const sockaddr*>(&to), sizeof to), 0);
-  }
-  ::close(out);
+  const test::LoopbackUdp out(port);
+  for (const char* d : {"1.0 2.0 0.5", "garbage", "1 2 nan", "3.0 4.0 -0.25\n", "1 2 3 4"}) ASSERT_TRUE(out.send(d));
   const auto p = in.poll();
   ASSERT_TRUE(p.has_value());
   EXPECT_EQ(p->x_m, 3.0);

@@ -16,17 +16,16 @@
 #include <string>
 #include <vector>
 
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
 #include <unistd.h>
 
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/error.hpp"
 
 #include "rowpilot/firmware/emulator.hpp"
+#include "rowpilot/inputs/auth.hpp"
 #include "rowpilot/link/wire_units.hpp"
 #include "rowpilot/tracker/scenarios.hpp"
+#include "support/loopback_udp.hpp"
 #include "support/test_data.hpp"
 
 namespace rowpilot::pipeline {
@@ -222,6 +221,73 @@ TEST(LiveTracking, ASilentPoseSourceEndsTheRun) {
       EXPECT_LT(s.distance_m, 1e-6) << "it never moved";
     }
   }
+}
+
+// An obstacle reported while the robot streams a row on the emulated
+// firmware: one from the program (report_obstacle) stops it the margin
+// before the obstacle, as the firmware's wheels really move; once it is
+// cleared over authenticated UDP the robot drives on to the row's end. A
+// forged datagram and a report outside the plan's area change nothing.
+TEST(LiveTracking, AnObstacleAheadStopsTheRobotTheMarginBeforeItUntilItIsCleared) {
+  const VehicleProfile p = test::paper_prototype();
+  const auto scenarios = tracker::default_scenarios(p);
+  const tracker::Scenario& row = scenario(scenarios, "straight lane");
+  inputs::InputKey key;
+  for (int i = 0; i < 32; ++i) key.bytes.push_back(static_cast<std::uint8_t>(i));
+  const int port = 41000 + static_cast<int>(::getpid() % 20000);
+  inputs::UdpObstacleInput udp("127.0.0.1", port, inputs::ObstacleDecoder(key));
+  const test::LoopbackUdp out(port);
+  const auto send_udp = [&](const std::string& datagram) { ASSERT_TRUE(out.send(datagram)); };
+
+  firmware::FirmwareEmulator fw(p, {}, 0);
+  TrackingSource source(row.plan, p, tracker::TrackerConfig{}, 50.0);
+  source.watch_obstacles(&udp);
+  std::vector<tracker::ObstacleEvent> told;
+  source.on_obstacle_event([&](double, const tracker::ObstacleEvent& e) { told.push_back(e); });
+  TruthPoses truth(p, row.plan.samples.front().pose());
+  const Vec2 at{row.plan.samples.front().x_m + 9.0, row.plan.samples.front().y_m};  // 9 m along the row
+  std::optional<maps::LiveObstacle> standing;
+  double least = 1e9;
+  std::uint32_t still_since_ms = 0;
+  Pose2 last = truth.truth.pose();
+  bool cleared = false;
+  const LiveTrackingSummary s = drive(source, fw, p, 3.0 * row.plan.duration_s() + 20.0, [&](std::uint32_t t_ms) {
+    truth.update(fw, t_ms);
+    const Pose2 now = truth.truth.pose();
+    if (std::hypot(now.x_m - last.x_m, now.y_m - last.y_m) > 1e-4) still_since_ms = t_ms;
+    last = now;
+    if (t_ms == 2000) {
+      const maps::ObstacleReport dog = maps::disc_obstacle("dog", at, 0.3);
+      source.report_obstacle(dog);
+      source.report_obstacle(maps::disc_obstacle("far", {1e4, 0.0}, 0.3));  // outside the plan's area
+      maps::ObstacleSet mirror;
+      ASSERT_FALSE(mirror.apply(dog, 0.0));
+      standing = mirror.obstacles().front();
+      inputs::InputKey wrong = key;
+      wrong.bytes[0] ^= 1;
+      send_udp(inputs::seal_datagram(inputs::kObstacleTag, wrong, inputs::unix_time_us(), "clear dog"));  // forged: ignored
+    }
+    if (standing) least = std::min(least, maps::obstacle_clearance(*standing, p.geometry, now));
+    if (standing && !cleared && t_ms > still_since_ms + 2000 && t_ms > 4000) {
+      cleared = true;
+      send_udp(inputs::seal_datagram(inputs::kObstacleTag, key, inputs::unix_time_us(), "clear dog"));
+      standing.reset();
+    }
+  });
+  ASSERT_TRUE(cleared) << "the robot never stood";
+  EXPECT_GE(least, p.safety.obstacle_margin_m - 0.03);
+  EXPECT_LE(least, p.safety.obstacle_margin_m + 0.25);
+  EXPECT_EQ(s.obstacles.reported, 2u);  // the dog and its clear
+  EXPECT_EQ(s.obstacles.refused, 1u);
+  EXPECT_EQ(s.obstacles.holds, 1u);
+  EXPECT_EQ(s.obstacles.too_close, 0u);
+  EXPECT_EQ(s.obstacles.resumed, 1u);
+  EXPECT_GT(s.held_steps, 50u);
+  EXPECT_EQ(udp.decoder().authenticator()->forged(), 1u);
+  EXPECT_TRUE(s.finished);
+  EXPECT_LT(s.end_error_m, 0.05);
+  ASSERT_EQ(told.size(), s.obstacle_events.size());
+  EXPECT_NE(told.front().text.find("reported: disc 'dog'"), std::string::npos) << told.front().text;
 }
 
 }  // namespace

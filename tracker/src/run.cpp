@@ -141,6 +141,18 @@ class RunRecorder {
   WheelArray<double> last_rate_{};
 };
 
+// The true footprint against the obstacles standing.
+void watch_obstacles(const ObstacleGuard& guard, const Geometry& geometry, const Pose2& pose, ObstacleRunReport& report) {
+  for (const maps::LiveObstacle& o : guard.obstacles().obstacles()) {
+    const double c = maps::obstacle_clearance(o, geometry, pose);
+    report.min_clearance_m = std::min(report.min_clearance_m.value_or(c), c);
+    if (c <= 0.0) {
+      ++report.collision_steps;
+      return;
+    }
+  }
+}
+
 }  // namespace
 
 RunResult run_closed_loop(const planner::Trajectory& plan, const VehicleProfile& profile, const TrackerConfig& config,
@@ -154,12 +166,19 @@ RunResult run_closed_loop(const planner::Trajectory& plan, const VehicleProfile&
   RunRecorder recorder(*path, dt);
   RunResult result;
   Pose2 last_pose = sim.true_pose();
+  ObstacleGuard guard(profile, options.boundary ? *options.boundary : plan_area(plan));
   while (!tracker.finished() && sim.time_s() < limit) {
     const Pose2 seen = sim.measured_pose();
     const std::size_t seg_before = tracker.segment();
     WheelStates measured = sim.wheels();
     for (std::size_t i = 0; i < 4; ++i) measured[i].speed_mps = sim.measured_speeds_mps()[i];  // the encoders' view
+    if (options.obstacles) {
+      for (const maps::ObstacleReport& report : options.obstacles(sim.time_s(), sim.true_pose())) guard.report(report, sim.time_s());
+      guard.update(tracker, sim.time_s(), measured);
+      watch_obstacles(guard, profile.geometry, sim.true_pose(), result.obstacles);
+    }
     const StepResult r = tracker.step(seen, measured);
+    if (r.held) ++result.obstacles.held_steps;
     sim.command(r.setpoints);
     result.log.push_back(recorder.step(r, seg_before, r.phase == TrackerPhase::done || tracker.segment() != seg_before, seen, sim));
     sim.advance(sim.time_s() + dt);
@@ -167,6 +186,8 @@ RunResult run_closed_loop(const planner::Trajectory& plan, const VehicleProfile&
     last_pose = sim.true_pose();
   }
   result.metrics = recorder.finish(tracker.finished(), sim.time_s());
+  result.obstacles.counts = guard.counts();
+  result.obstacles.events = guard.events();
   return result;
 }
 

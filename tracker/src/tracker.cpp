@@ -118,6 +118,11 @@ void PathTracker::resteer_step(const WheelStates& wheels, StepResult& r) noexcep
             std::abs(wheels[i].angle_rad - resteer_target_[i]) < o_.resteer_tolerance_rad && std::abs(wheels[i].speed_mps) < kStoppedMps;
   }
   if (!ready) return;
+  if (hold_ && hold_->segment == k_ &&
+      hold_->sample <= path_->segments()[k_].first) {  // its first stretch is blocked: re-steered, standing
+    r.held = true;
+    return;
+  }
   const Segment& g = path_->segments()[k_];
   phase_ = g.pivot ? TrackerPhase::pivot : TrackerPhase::drive;
   r.phase = phase_;
@@ -126,6 +131,11 @@ void PathTracker::resteer_step(const WheelStates& wheels, StepResult& r) noexcep
 
 // Turning on the spot to the segment's last heading, braking in time.
 void PathTracker::pivot_step(const Pose2& measured, StepResult& r) noexcept {
+  if (hold_ && hold_->segment == k_) {  // the turn sweeps the obstacle: brake, and turn on once it is lifted
+    stop(r);
+    r.held = true;
+    return;
+  }
   const double target = path_->trajectory().samples[path_->segments()[k_].last].heading_rad;
   const double err = angle_diff(target, measured.yaw_rad);
   if (std::abs(err) < o_.pivot_tolerance_rad) {
@@ -148,8 +158,22 @@ void PathTracker::pivot_step(const Pose2& measured, StepResult& r) noexcept {
 
 // Driving: the planned speed, kept above a creep so that the end is reached,
 // and braking to stop at the segment's end; the controller steers.
+std::optional<double> PathTracker::to_hold_m(const PathPoint& at) const noexcept {
+  if (!hold_ || hold_->segment != k_) return std::nullopt;
+  const Segment& g = path_->segments()[k_];
+  return path_->distance_m(std::clamp(hold_->sample, g.first, g.last)) - path_->distance_m(g.first) - at.s_m;
+}
+
 void PathTracker::drive_step(const Pose2& measured, const WheelStates& wheels, StepResult& r) noexcept {
-  const double remaining = r.reference.remaining_m;
+  double remaining = r.reference.remaining_m;
+  if (const auto hold = to_hold_m(r.reference)) {
+    if (*hold < o_.end_tolerance_m) {
+      stop(r);
+      r.held = true;
+      return;
+    }
+    remaining = std::min(remaining, *hold);
+  }
   if (remaining < o_.end_tolerance_m) {
     finish_segment();
     stop(r);

@@ -18,6 +18,7 @@
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/geometry.hpp"
 #include "rowpilot/core/named.hpp"
+#include "rowpilot/inputs/udp.hpp"
 #include "rowpilot/maps/projection.hpp"
 
 namespace rowpilot::inputs {
@@ -71,18 +72,14 @@ class UdpPoseInput final : public PoseInput {
   // (bad_input) for an address or port that is not one, (link) when it
   // cannot be bound.
   UdpPoseInput(const std::string& host, int port, std::unique_ptr<PoseDecoder> decoder);
-  ~UdpPoseInput() override;
-  UdpPoseInput(const UdpPoseInput&) = delete;
-  UdpPoseInput& operator=(const UdpPoseInput&) = delete;
 
   std::optional<Pose2> poll() override;
   [[nodiscard]] std::size_t received() const noexcept { return received_; }
   [[nodiscard]] std::size_t rejected() const noexcept { return decoder_->rejected(); }
-  [[nodiscard]] int port() const noexcept { return port_; }
+  [[nodiscard]] int port() const noexcept { return socket_.port(); }
 
  private:
-  int fd_ = -1;
-  int port_ = 0;
+  UdpSocket socket_;
   std::unique_ptr<PoseDecoder> decoder_;
   std::size_t received_ = 0;
 };

@@ -6,14 +6,19 @@
 // one of its observers; the streamer calls both from its one thread.
 
 #include <cstddef>
+#include <functional>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "rowpilot/inputs/obstacle_input.hpp"
 #include "rowpilot/inputs/pose_input.hpp"
 #include "rowpilot/link/streamer.hpp"
+#include "rowpilot/maps/live_obstacles.hpp"
 #include "rowpilot/planner/trajectory.hpp"
+#include "rowpilot/tracker/obstacle_guard.hpp"
 #include "rowpilot/tracker/odometry.hpp"
 #include "rowpilot/tracker/run.hpp"
 #include "rowpilot/tracker/tracker.hpp"
@@ -43,6 +48,11 @@ struct LiveTrackingSummary {
   // external poses rejected too often in a row or none accepted for too
   // long, or a setpoint the wire cannot carry.
   std::string abort_reason;
+  // Obstacles reported while driving (tracker/obstacle_guard.hpp): what
+  // was applied, refused, held for, and every event, with its stream time.
+  tracker::ObstacleCounts obstacles;
+  std::vector<tracker::ObstacleEvent> obstacle_events;
+  std::size_t held_steps = 0;  // steps standing (or braking to stand) for an obstacle ahead
 };
 
 class TrackingSource final : public link::SetpointSource, public link::StreamObserver {
@@ -59,6 +69,18 @@ class TrackingSource final : public link::SetpointSource, public link::StreamObs
   TrackingSource(const planner::Trajectory& plan, const VehicleProfile& vehicle, const tracker::TrackerConfig& config, double rate_hz,
                  inputs::PoseInput& poses, const inputs::PoseGateOptions& gate = {});
 
+  // Obstacles: reports from `input` (outliving the source) are taken at
+  // each step, like those of report_obstacle; one that does not meet
+  // `area` is refused. Without a call the area is the plan's samples'
+  // bounding box grown by 20 m (docs/formats.md, "Obstacle input").
+  void watch_obstacles(inputs::ObstacleInput* input, std::optional<maps::Polygon> area = std::nullopt);
+  // An obstacle report from the program (any thread): taken at the next step.
+  void report_obstacle(const maps::ObstacleReport& report);
+  // Called from the streaming thread with each obstacle event as it happens
+  // and the streamer's host time then (the CLI prints and logs them); the
+  // summary keeps them all too, at stream time.
+  void on_obstacle_event(std::function<void(double host_time_s, const tracker::ObstacleEvent&)> tell) { tell_ = std::move(tell); }
+
   link::SourceStep next(double t_s) override;
   [[nodiscard]] double duration_s() const noexcept override { return duration_s_; }
   void on_frame(double host_time_s, link::Direction direction, const link::protocol::Frame& frame, double stream_time_s) override;
@@ -74,6 +96,8 @@ class TrackingSource final : public link::SetpointSource, public link::StreamObs
   bool take_pose(double t_s);
   // Wheels stopped where they are: what is sent until the first external pose is accepted.
   link::SourceStep hold();
+  // The reports received since the last step, to the guard, and its hold point to the tracker.
+  void take_obstacles(double t_s);
 
   std::shared_ptr<const tracker::PathReference> path_;
   FirmwareUnits units_;
@@ -92,6 +116,13 @@ class TrackingSource final : public link::SetpointSource, public link::StreamObs
   LiveTrackingSummary s_;
   std::vector<Vec2> path_points_;
   tracker::CrossTrackStats cross_track_;  // against odometry, while driving
+  tracker::ObstacleGuard guard_;
+  inputs::ObstacleInput* obstacle_input_ = nullptr;
+  std::mutex reported_mutex_;  // report_obstacle may be called from another thread
+  std::vector<maps::ObstacleReport> reported_;
+  std::function<void(double, const tracker::ObstacleEvent&)> tell_;
+  double host_minus_stream_s_ = 0.0;  // the streamer's clocks, from the last frame
+  std::size_t told_ = 0;              // events told so far
 };
 
 }  // namespace rowpilot::pipeline

@@ -51,6 +51,10 @@ class PathReference {
   // `hint_sample` (a sample index, clamped into the segment): pass the
   // previous result's `sample`.
   [[nodiscard]] PathPoint nearest(std::size_t k, Vec2 p, std::size_t hint_sample) const noexcept;
+  // How far sample `i` lies along the samples from the first (m, by their
+  // positions: a pivot adds nothing); within a segment, minus the value at
+  // its first sample, it is PathPoint::s_m.
+  [[nodiscard]] double distance_m(std::size_t i) const noexcept { return seg_s_[i]; }
   // The point `ahead_m` further along segment k from `from` (clamped at its end).
   [[nodiscard]] PathPoint ahead(const PathPoint& from, double ahead_m) const noexcept;
 

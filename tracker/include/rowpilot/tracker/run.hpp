@@ -7,6 +7,8 @@
 #include <optional>
 #include <vector>
 
+#include "rowpilot/maps/live_obstacles.hpp"
+#include "rowpilot/tracker/obstacle_guard.hpp"
 #include "rowpilot/tracker/simulator.hpp"
 #include "rowpilot/tracker/tracker.hpp"
 
@@ -16,6 +18,13 @@ struct RunOptions {
   double control_hz = 50.0;
   double time_limit_factor = 3.0;  // give up after this many times the plan's duration (+ 30 s)
   std::optional<Pose2> start;      // where the robot is at the start; default: the plan's first pose
+  // Obstacles reported while the robot drives: called before each control
+  // step with the simulated time and the robot's true pose, it returns the
+  // reports that arrive then, which the tracker's ObstacleGuard takes at
+  // once. Unset: none.
+  std::function<std::vector<maps::ObstacleReport>(double t_s, const Pose2& pose)> obstacles;
+  // The field's: obstacles that do not meet it are refused (default: plan_area).
+  std::optional<maps::Polygon> boundary;
 };
 
 struct RunLogRow {
@@ -71,8 +80,20 @@ struct RunMetrics {
   bool finished = false;
 };
 
+// How a run with obstacles went (RunOptions::obstacles).
+struct ObstacleRunReport {
+  ObstacleCounts counts;
+  std::vector<ObstacleEvent> events;
+  // The true footprint's least clearance from any obstacle standing, over
+  // the run (none: no obstacle stood), and the steps it touched one.
+  std::optional<double> min_clearance_m;
+  std::size_t collision_steps = 0;
+  std::size_t held_steps = 0;  // steps held for an obstacle ahead
+};
+
 struct RunResult {
   RunMetrics metrics;
+  ObstacleRunReport obstacles;
   std::vector<RunLogRow> log;
 };
 

@@ -60,6 +60,16 @@ struct StepResult {
   bool rigid = true;                            // false: the wheels were set one by one (no rigid twist fitted)
   std::optional<Twist2> wish;                   // the twist the envelope was asked for, if it was
   std::optional<std::string_view> stop_reason;  // set when the step had to stop the robot (a static text)
+  bool held = false;                            // at the hold point (hold_at): braked, or standing
+};
+
+// Where the robot must stand until told otherwise (an obstacle ahead,
+// obstacle_guard.hpp): sample `sample` of segment `segment`. At the
+// segment's first sample the segment is not started (its re-steer may run).
+struct HoldPoint {
+  std::size_t segment = 0;
+  std::size_t sample = 0;
+  [[nodiscard]] bool operator==(const HoldPoint&) const noexcept = default;
 };
 
 class PathTracker {
@@ -76,8 +86,17 @@ class PathTracker {
   // straight ones the envelope assumes): setpoints start from their angles.
   // Ignored once the setpoints have moved.
   void start_from(const WheelStates& wheels) noexcept;
+  // Brakes to stand at `hold` (reached along the path from where the robot
+  // is; one already behind it stops at once, as fast as the envelope
+  // allows) and stands there until the hold is lifted (nullopt) or moved.
+  void hold_at(std::optional<HoldPoint> hold) noexcept { hold_ = hold; }
+  [[nodiscard]] const std::optional<HoldPoint>& hold() const noexcept { return hold_; }
   [[nodiscard]] bool finished() const noexcept { return phase_ == TrackerPhase::done; }
   [[nodiscard]] std::size_t segment() const noexcept { return k_; }
+  // The sample whose span holds the robot's nearest point, as of the last step.
+  [[nodiscard]] std::size_t sample() const noexcept { return hint_; }
+  [[nodiscard]] TrackerPhase phase() const noexcept { return phase_; }
+  [[nodiscard]] const TrackerOptions& options() const noexcept { return o_; }
   [[nodiscard]] const PathReference& path() const noexcept { return *path_; }
   [[nodiscard]] const ActuatorEnvelope& envelope() const noexcept { return envelope_; }
   [[nodiscard]] const Controller& controller() const noexcept { return *controller_; }
@@ -90,6 +109,8 @@ class PathTracker {
   void pivot_step(const Pose2& measured, StepResult& r) noexcept;
   void drive_step(const Pose2& measured, const WheelStates& wheels, StepResult& r) noexcept;
   void stop(StepResult& r, std::optional<std::string_view> why = std::nullopt) const noexcept;
+  // How far along segment k_ the hold point lies from the robot's nearest point, if it is in k_.
+  [[nodiscard]] std::optional<double> to_hold_m(const PathPoint& at) const noexcept;
 
   std::shared_ptr<const PathReference> path_;
   VehicleProfile profile_;
@@ -100,6 +121,7 @@ class PathTracker {
   std::size_t hint_ = 0;
   TrackerPhase phase_ = TrackerPhase::resteer;
   WheelAngles resteer_target_{};
+  std::optional<HoldPoint> hold_;
 };
 
 // A tracker by name (config): the controller from the table with its gains,
