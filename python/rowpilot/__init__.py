@@ -321,12 +321,17 @@ def _log_array(log):
 class TrackResult:
     """One closed-loop run: `metrics` (a dict, the keys of `rowpilot bench
     --out`'s metrics), `log` (a structured array with the columns of the
-    tracking log, docs/formats.md) and `finished`."""
+    tracking log, docs/formats.md), `finished`, and `obstacles` (a dict:
+    reported, refused, holds, too_close, resumed, held_steps,
+    collision_steps, min_clearance_m (None when no obstacle stood) and
+    events, a list of (t_s, text); docs/tracker.md, "Obstacles while
+    driving")."""
 
     def __init__(self, result):
         self.metrics = result["metrics"]
         self.log = _log_array(result["log"])
         self.finished = self.metrics["finished"]
+        self.obstacles = result["obstacles"]
 
     def __repr__(self):
         m = self.metrics
@@ -336,7 +341,7 @@ class TrackResult:
 
 def track(trajectory, vehicle, controller="mpc", noise=0.0, heading_noise=0.0, latency=0.0, mu=0.8, side_slope=0.0, grade=0.0,
           pose_error="white", fix_losses_per_hour=None, body="tyres", perfect_actuators=False, seed=1, rate_hz=50.0, gains=None,
-          time_limit_factor=3.0):
+          time_limit_factor=3.0, obstacles=None):
     """Follows `trajectory` with `controller` (controllers() lists them) on
     the closed-loop simulator, as `rowpilot track` does. SI throughout: noise
     (white pose sigma, m), heading_noise (rad), latency (s, the controller is
@@ -344,9 +349,14 @@ def track(trajectory, vehicle, controller="mpc", noise=0.0, heading_noise=0.0, l
     ('white' or 'rtk': the profile's Gauss-Markov RTK model),
     fix_losses_per_hour (rtk only), body ('tyres' or 'kinematic'); gains: a
     dict of the controller's and the tracker's gains by name
-    (docs/tracker.md). Returns a TrackResult; a run that does not finish is
-    not an error (see .finished)."""
-    r = _rowpilot._track(trajectory, vehicle, controller, seed, rate_hz, gains, time_limit_factor, noise=noise,
+    (docs/tracker.md). obstacles: a list of (t_s, text) pairs, each text a
+    datagram of the obstacle format (docs/formats.md, "Obstacle input", e.g.
+    "disc dog 12.5 3.25 0.4 life=5" or "clear dog"), reported at simulated
+    time t_s; or a function f(t_s, x_m, y_m, yaw_rad) called before each
+    control step with the true pose, returning such texts (or None). The
+    tracker stops before them. Returns a TrackResult; a run
+    that does not finish is not an error (see .finished)."""
+    r = _rowpilot._track(trajectory, vehicle, controller, seed, rate_hz, gains, time_limit_factor, obstacles, noise=noise,
                          heading_noise=heading_noise, latency=latency, mu=mu, side_slope=side_slope, grade=grade,
                          pose_error=pose_error, fix_losses_per_hour=fix_losses_per_hour, body=body,
                          perfect_actuators=perfect_actuators)

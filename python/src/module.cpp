@@ -19,6 +19,7 @@
 #include "rowpilot/maps/lanes.hpp"
 #include "rowpilot/planner/transition.hpp"
 #include "rowpilot/tracker/controller.hpp"
+#include "rowpilot/tracker/obstacle_guard.hpp"
 #include "rowpilot/vehicle_model/kinematics.hpp"
 #include "rowpilot/vehicle_model/paper_eds.hpp"
 #include "rowpilot/vehicle_model/profile.hpp"
@@ -180,6 +181,14 @@ PYBIND11_MODULE(_rowpilot, m) {
       .def_property_readonly("steer_angle_min_rad", [](const VehicleProfile& v) { return v.steering.angle_min_rad; })
       .def_property_readonly("steer_angle_max_rad", [](const VehicleProfile& v) { return v.steering.angle_max_rad; })
       .def_property_readonly("steer_rate_max_radps", [](const VehicleProfile& v) { return v.steering.rate_max_radps; })
+      .def_property_readonly("obstacle_margin_m", [](const VehicleProfile& v) { return v.safety.obstacle_margin_m; })
+      .def(
+          "braking_distance_m",
+          [](const VehicleProfile& v, double speed_mps) {
+            return tracker::ObstacleGuard(v).braking_distance_m(speed_mps, v.drive.motor_time_constant_s);
+          },
+          py::arg("speed_mps"),
+          "How far the tracker needs to stop from speed_mps, m: at 90 % of the drive's deceleration, after the motors' lag")
       .def("__repr__", [](const VehicleProfile& v) { return "<rowpilot.Vehicle '" + v.name + "'>"; });
 
   m.def("ik", &ik, py::arg("vehicle"), py::arg("twists"),

@@ -7,6 +7,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <span>
@@ -16,6 +17,7 @@
 #include "module.hpp"
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/error.hpp"
+#include "rowpilot/inputs/obstacle_input.hpp"
 #include "rowpilot/pipeline/bench_suite.hpp"
 #include "rowpilot/tracker/controller.hpp"
 #include "rowpilot/tracker/run.hpp"
@@ -133,8 +135,52 @@ py::dict log_arrays(const tracker::RunResult& r) {
   return out;
 }
 
+// track(obstacles=[(t_s, "disc dog 12.5 3.25 0.4 life=5"), ...]): each
+// datagram of the obstacle format (docs/formats.md) taken at its time.
+struct TimedReports {
+  std::vector<std::pair<double, maps::ObstacleReport>> reports;  // by time, stable
+  std::size_t next = 0;
+};
+
+TimedReports obstacles_of(const py::object& given) {
+  TimedReports out;
+  if (given.is_none()) return out;
+  if (!py::isinstance<py::sequence>(given) || py::isinstance<py::str>(given))
+    throw Error(ErrorKind::bad_input, "track: obstacles must be a list of (t_s, datagram text) pairs");
+  std::size_t k = 0;
+  for (const py::handle item : given) {
+    const std::string where = "track: obstacles[" + std::to_string(k++) + "]";
+    if (!py::isinstance<py::sequence>(item) || py::isinstance<py::str>(item) || py::len(item) != 2)
+      throw Error(ErrorKind::bad_input, where + ": a (t_s, datagram text) pair");
+    const py::sequence pair = py::reinterpret_borrow<py::sequence>(item);
+    const double t = number_in(pair[0], where + ": t_s", 0.0, 1e6, "s");
+    const inputs::ObstacleDatagram d = inputs::parse_obstacle_datagram(value_of<std::string>(pair[1], where + ": datagram"));
+    if (d.error) throw Error(ErrorKind::bad_input, where + ": " + *d.error);
+    for (const maps::ObstacleReport& r : d.reports) out.reports.emplace_back(t, r);
+  }
+  std::stable_sort(out.reports.begin(), out.reports.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  return out;
+}
+
+py::dict obstacle_report_dict(const tracker::ObstacleRunReport& o) {
+  py::dict d;
+  d["reported"] = o.counts.reported;
+  d["refused"] = o.counts.refused;
+  d["holds"] = o.counts.holds;
+  d["too_close"] = o.counts.too_close;
+  d["resumed"] = o.counts.resumed;
+  d["held_steps"] = o.held_steps;
+  d["collision_steps"] = o.collision_steps;
+  d["min_clearance_m"] = o.min_clearance_m ? py::object(py::float_(*o.min_clearance_m)) : py::object(py::none());
+  py::list events;
+  for (const tracker::ObstacleEvent& e : o.events) events.append(py::make_tuple(e.t_s, e.text));
+  d["events"] = events;
+  return d;
+}
+
 py::dict track(const planner::Trajectory& plan, const VehicleProfile& vehicle, const py::object& controller, const py::object& seed,
-               const py::object& rate_hz, const py::object& gains, const py::object& time_limit_factor, const py::kwargs& kw) {
+               const py::object& rate_hz, const py::object& gains, const py::object& time_limit_factor, const py::object& obstacles,
+               const py::kwargs& kw) {
   only(kw, {}, "track");
   if (plan.samples.size() < 2) throw Error(ErrorKind::bad_input, "track: the trajectory has fewer than 2 samples");
   bool given = false;
@@ -143,6 +189,33 @@ py::dict track(const planner::Trajectory& plan, const VehicleProfile& vehicle, c
   ro.control_hz = number_in(rate_hz, "track: rate_hz", 1.0, 1000.0, "Hz");
   ro.time_limit_factor = number_in(time_limit_factor, "track: time_limit_factor", 1.0, 100.0);
   const tracker::TrackerConfig config{controller_of(controller), gains_of(gains), so.latency_s, so.seed};
+  const bool asked = !obstacles.is_none() && py::isinstance<py::function>(obstacles);
+  TimedReports timed = asked ? TimedReports{} : obstacles_of(obstacles);
+  if (asked) {
+    // obstacles(t_s, x_m, y_m, yaw_rad) -> datagram texts (or None), called before each control step with the true pose.
+    ro.obstacles = [&obstacles](double t_s, const Pose2& pose) {
+      const py::gil_scoped_acquire hold;
+      const py::object got = obstacles(t_s, pose.x_m, pose.y_m, pose.yaw_rad);
+      std::vector<maps::ObstacleReport> now;
+      if (got.is_none()) return now;
+      if (!py::isinstance<py::sequence>(got) || py::isinstance<py::str>(got))
+        throw Error(ErrorKind::bad_input, "track: obstacles(t, x, y, yaw) must return a list of datagram texts or None");
+      for (const py::handle text : got) {
+        const inputs::ObstacleDatagram d = inputs::parse_obstacle_datagram(value_of<std::string>(text, "track: obstacles(...)"));
+        if (d.error) throw Error(ErrorKind::bad_input, "track: obstacles(" + std::to_string(t_s) + ", ...): " + *d.error);
+        now.insert(now.end(), d.reports.begin(), d.reports.end());
+      }
+      return now;
+    };
+  } else if (!timed.reports.empty()) {
+    ro.obstacles = [&timed](double t_s, const Pose2&) {
+      std::vector<maps::ObstacleReport> now;
+      for (; timed.next < timed.reports.size() && timed.reports[timed.next].first <= t_s; ++timed.next) {
+        now.push_back(timed.reports[timed.next].second);
+      }
+      return now;
+    };
+  }
   tracker::RunResult r;
   {
     py::gil_scoped_release release;
@@ -151,6 +224,7 @@ py::dict track(const planner::Trajectory& plan, const VehicleProfile& vehicle, c
   py::dict out;
   out["metrics"] = json_value(pipeline::metrics_json(r.metrics));
   out["log"] = log_arrays(r);
+  out["obstacles"] = obstacle_report_dict(r.obstacles);
   return out;
 }
 
@@ -320,7 +394,7 @@ py::dict bench_paper(const VehicleProfile& vehicle, const py::object& seed_value
 
 void bind_tracking(py::module_& m) {
   m.def("_track", &track, py::arg("trajectory"), py::arg("vehicle"), py::arg("controller") = "mpc", py::arg("seed") = 1,
-        py::arg("rate_hz") = 50.0, py::arg("gains") = py::none(), py::arg("time_limit_factor") = 3.0);
+        py::arg("rate_hz") = 50.0, py::arg("gains") = py::none(), py::arg("time_limit_factor") = 3.0, py::arg("obstacles") = py::none());
   m.def("_bench_default", &bench_default, py::arg("vehicle"), py::arg("controllers") = py::none(), py::arg("seed") = 1,
         py::arg("rate_hz") = 50.0, py::arg("gains") = py::none(), py::arg("progress") = py::none(), py::arg("logs") = false,
         py::arg("seeds") = 20, py::arg("conditions") = "base", py::arg("speed") = py::none(), py::arg("plans") = py::none(),

@@ -33,6 +33,16 @@ def test_gain_sweep_plots_cross_track_error_per_scenario(tmp_path):
     assert "best: k_heading 0.50, k_lateral 0.50" in printed
 
 
+def test_obstacle_trials_stop_before_every_obstacle_and_complete_the_field(tmp_path):
+    out = tmp_path / "obstacles.png"
+    printed = run_example("obstacle_trials.py", "--field", ROOT / "examples/fields/example_local.geojson", "--appearances", "6",
+                          "--out", out, tmp_path=tmp_path)
+    assert is_png(out)
+    assert "appearances: 6 (12 reported, 0 refused)" in printed
+    assert "collisions: 0 steps touching an obstacle" in printed
+    assert "lanes completed: 3 of 3; finished: True" in printed
+
+
 def test_a_bad_file_exits_with_the_clis_code(tmp_path):
     bad = tmp_path / "bad.geojson"
     bad.write_text("{")

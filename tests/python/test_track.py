@@ -5,6 +5,7 @@ are `rowpilot bench`'s, bad options."""
 import csv
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -222,3 +223,33 @@ def test_the_papers_bench_is_the_clis(prototype, tmp_path):
     # Counter-phase at 15 degrees: the exact mapping's setpoints are the kinematics' (fl = rl, fr = rr).
     exact = [r for r in rows if r["mapping"] == "exact" and abs(r["delta_deg"]) > 1]
     assert exact and all(math.isclose(r["reference_mps"][0], r["reference_mps"][2]) for r in exact)
+
+
+def test_an_obstacle_on_the_first_lane_stops_the_robot_the_margin_before_it(planned, prototype):
+    plan = rowpilot.Trajectory.load(planned)
+    a = plan.to_numpy()
+    lane = a[a["kind"] == "lane"]
+    first = lane[lane["lane"] == lane["lane"][0]]
+    mid = first[len(first) // 2]
+    # On the lane's middle from the start, for 60 s (the robot gets there, stands, drives on).
+    report = "disc dog %.3f %.3f 0.3 life=60" % (mid["x_m"], mid["y_m"])
+    r = rowpilot.track(plan, prototype, obstacles=[(0.0, report), (0.0, "disc far 1e6 0 0.3")])
+    o = r.obstacles
+    assert o["reported"] == 1 and o["refused"] == 1  # the second lies outside the field
+    assert o["holds"] == 1 and o["too_close"] == 0 and o["resumed"] == 1
+    assert o["collision_steps"] == 0 and o["held_steps"] > 100
+    assert o["min_clearance_m"] >= 0.3 - 0.02
+    assert r.finished and r.metrics["lanes_completed"] == r.metrics["lanes_total"]
+    texts = [text for _, text in o["events"]]
+    assert any("its lifetime ended" in t for t in texts) and any("refused: obstacle 'far'" in t for t in texts)
+    # Without obstacles nothing is held.
+    assert rowpilot.track(plan, prototype).obstacles["min_clearance_m"] is None
+
+
+def test_bad_obstacle_reports_are_refused_by_index(planned, prototype):
+    plan = rowpilot.Trajectory.load(planned)
+    for bad, why in [("disc dog 1 2", "track: obstacles[0]: line 1: 'disc' needs"), (5, "track: obstacles must be a list"),
+                     ([(1.0,)], "track: obstacles[0]: a (t_s, datagram text) pair"), ([(-1.0, "clear *")], "track: obstacles[0]: t_s")]:
+        obstacles = [(0.0, bad)] if isinstance(bad, str) else bad
+        with pytest.raises(rowpilot.BadInput, match=re.escape(why)):
+            rowpilot.track(plan, prototype, obstacles=obstacles)
