@@ -4,13 +4,12 @@
 #include <fstream>
 #include <string_view>
 
+#include "rowpilot/core/atomic_file.hpp"
+
 namespace rowpilot::cli {
 
-// Writes `contents` to a temporary file beside `path`, flushes it to disk and
-// renames it over `path`, so a reader never sees a half-written file and a
-// failed run leaves the old file in place. Throws rowpilot::Error (bad_input)
-// naming the path on failure.
-void write_file_atomically(const std::filesystem::path& path, std::string_view contents);
+// write_file_atomically (rowpilot/core/atomic_file.hpp) for whole outputs.
+using rowpilot::write_file_atomically;
 
 // A file written incrementally (a log) that appears under its name only on
 // commit(): until then the data goes to a temporary file beside it. Destroyed
