@@ -7,7 +7,8 @@ add_library(rowpilot_pipeline
   src/plan_report.cpp
   src/bench_suite.cpp
   src/live_tracking.cpp
-  src/stream_schedule.cpp)
+  src/stream_schedule.cpp
+  src/progress.cpp)
 add_library(rowpilot::pipeline ALIAS rowpilot_pipeline)
 target_include_directories(rowpilot_pipeline PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(rowpilot_pipeline

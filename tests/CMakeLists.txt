@@ -88,7 +88,7 @@ set(ROWPILOT_TEST_LIBS rowpilot::inputs)
 rowpilot_add_test(inputs_tests inputs/pose_input_test.cpp inputs/pose_auth_test.cpp inputs/obstacle_input_test.cpp)
 
 set(ROWPILOT_TEST_LIBS rowpilot::pipeline rowpilot::firmware_host ${OCTOMAP_LIBRARIES})
-rowpilot_add_test(pipeline_tests pipeline/live_tracking_test.cpp pipeline/field_plan_test.cpp pipeline/bench_suite_test.cpp
+rowpilot_add_test(pipeline_tests pipeline/live_tracking_test.cpp pipeline/field_plan_test.cpp pipeline/bench_suite_test.cpp pipeline/progress_test.cpp
   pipeline/tracking_sweep_test.cpp)
 target_include_directories(pipeline_tests SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_compile_options(pipeline_tests PRIVATE -Wno-maybe-uninitialized)

@@ -19,6 +19,7 @@
 #include "rowpilot/core/error.hpp"
 #include "rowpilot/core/format.hpp"
 #include "rowpilot/pipeline/field_plan.hpp"
+#include "rowpilot/pipeline/progress.hpp"
 #include "rowpilot/planner/trajectory_io.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
 
@@ -87,6 +88,7 @@ std::string flag_of(std::string_view key) {
       {"allow_partial", "--allow-partial"},
       {"start", "--start"},
       {"end", "--end"},
+      {"lanes", "--resume"},
   };
   const auto it = flags.find(option_member(key));
   return it == flags.end() ? std::string() : std::string(it->second);
@@ -121,6 +123,7 @@ struct PlanCliOptions {
   std::string reverse;                  // empty: the vehicle profile's
   std::optional<double> max_reverse_m;  // implies --reverse transitions when that is not given
   std::string out_path, csv_path, geojson_path, svg_path;
+  std::string resume_path;  // a progress file: plan the lanes it has not done
   bool explain = false;
   bool quiet = false;
   bool no_smooth = false;
@@ -184,6 +187,14 @@ int run_plan(const PlanCliOptions& o) {
   pipeline::PlanJob job;
   job.plan = std::move(po);
   if (o.no_smooth) job.smooth.reset();
+  if (!o.resume_path.empty()) {
+    const pipeline::FieldProgress progress = pipeline::load_progress(o.resume_path);
+    job = pipeline::rest_of_field(loaded, progress, std::move(job), o.resume_path);
+    if (!o.quiet) {
+      std::cerr << "resuming: " << progress.done.size() << " of " << progress.lanes.size() << " lanes done, planning the other "
+                << job.plan.lanes->size() << " from (" << fixed(job.plan.start->x_m, 2) << ", " << fixed(job.plan.start->y_m, 2) << ")\n";
+    }
+  }
   const pipeline::FieldPlan result = pipeline::plan_field(loaded, job);
   const planner::Plan& plan = result.plan;
   const std::string smoothing = result.smoothing ? pipeline::smoothing_report(*result.smoothing, o.explain) : "";
@@ -232,6 +243,9 @@ Run add_plan_command(CLI::App& app, const FieldLoadFlags& load) {
   cmd->add_option("--max-reverse-m", o->max_reverse_m,
                   "Longest stretch a transition may reverse in one go, m (implies --reverse transitions); default: the profile's "
                   "driving.max_reverse_m, 3");
+  cmd->add_option("--resume", o->resume_path,
+                  "A progress file of a stream that stopped (docs/formats.md, \"Progress file\"): plan only the lanes it has not done, "
+                  "from its last pose (or --start) to the first plan's end (or --end)");
   cmd->add_option("--out", o->out_path, "Trajectory JSON (docs/formats.md)")->required();
   cmd->add_option("--csv", o->csv_path, "Also the trajectory as CSV");
   cmd->add_option("--geojson", o->geojson_path, "Also the path as GeoJSON (WGS84 when the field is)");

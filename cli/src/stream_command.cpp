@@ -23,7 +23,9 @@
 #include "rowpilot/link/streamer.hpp"
 #include "rowpilot/link/wire_units.hpp"
 #include "rowpilot/maps/field_io.hpp"
+#include "rowpilot/pipeline/field_plan.hpp"
 #include "rowpilot/pipeline/live_tracking.hpp"
+#include "rowpilot/pipeline/progress.hpp"
 #include "rowpilot/pipeline/stream_schedule.hpp"
 #include "rowpilot/planner/trajectory_io.hpp"
 #include "rowpilot/vehicle_model/kinematics.hpp"
@@ -74,6 +76,8 @@ struct StreamCliOptions {
   bool obstacle_bind_nonlocal = false;
   std::string obstacle_key_path;  // default: pose_key_path
   std::string field_path;
+  std::string progress_path;  // default with --resume: the resumed file
+  std::string resume_path;
   double pose_timeout_s = inputs::PoseGateOptions{}.max_silence_s;
   std::string controller = "mpc";
   std::vector<std::string> gains;
@@ -134,7 +138,11 @@ void check_options(const StreamCliOptions& o) {
   if (o.obstacle_bind_nonlocal && o.obstacle_udp.empty()) throw_bad_input("--obstacle-bind-nonlocal goes with --obstacle-udp HOST:PORT");
   if (!o.obstacle_key_path.empty() && o.obstacle_udp.empty())
     throw_bad_input("--obstacle-key authenticates the datagrams of --obstacle-udp");
-  if (!o.field_path.empty() && o.obstacle_udp.empty()) throw_bad_input("--field bounds the obstacles of --obstacle-udp");
+  if (!o.field_path.empty() && o.obstacle_udp.empty() && o.resume_path.empty())
+    throw_bad_input("--field bounds the obstacles of --obstacle-udp, or is what --resume plans the rest of");
+  if (!o.progress_path.empty() && !o.closed_loop) throw_bad_input("--progress records a --closed-loop run");
+  if (!o.resume_path.empty() && !o.closed_loop) throw_bad_input("--resume follows the rest of a field --closed-loop");
+  if (!o.resume_path.empty() && o.field_path.empty()) throw_bad_input("--resume plans the rest of the field: give it with --field FILE");
   if (!(o.pose_timeout_s >= 0.0 && o.pose_timeout_s <= 3600.0)) throw_bad_input("--pose-timeout must be in [0, 3600] s (0: none)");
   if (o.duration_s < 0.0 || !std::isfinite(o.duration_s)) throw_bad_input("--duration must be a positive number of seconds");
 }
@@ -229,9 +237,26 @@ void open_obstacle_input(const StreamCliOptions& o, StreamJob& job) {
   job.what += ", " + std::string(sealed ? "authenticated " : "") + "obstacles from UDP " + c.at.host + ":" + std::to_string(c.at.port);
 }
 
+// With --resume: the rest of the field the progress file has not done,
+// planned on --field from the robot's last pose; the progress to go on with.
+planner::Trajectory rest_of_plan(const StreamCliOptions& o, const VehicleProfile& vehicle, const planner::Trajectory& first,
+                                 pipeline::FieldProgress& progress) {
+  progress = pipeline::load_progress(o.resume_path);
+  pipeline::check_progress_belongs(progress, first.vehicle, first.field, first.lanes, o.resume_path);
+  const pipeline::PreparedField field = pipeline::prepare_field(o.field_path, vehicle);
+  const pipeline::PlanJob job = pipeline::rest_of_field(field, progress, pipeline::PlanJob{}, o.resume_path);
+  if (!o.quiet) {
+    std::cerr << "resuming " << o.resume_path << ": " << progress.done.size() << " of " << progress.lanes.size()
+              << " lanes done; planning the other " << job.plan.lanes->size() << " from the robot's last pose\n";
+  }
+  return pipeline::plan_field(field, job).plan.trajectory;
+}
+
 StreamJob plan_job(const StreamCliOptions& o, const VehicleProfile& vehicle) {
   StreamJob job;
-  const planner::Trajectory plan = planner::load_trajectory(o.plan_path);
+  std::optional<pipeline::FieldProgress> resumed;
+  planner::Trajectory plan = planner::load_trajectory(o.plan_path);
+  if (!o.resume_path.empty()) plan = rest_of_plan(o, vehicle, plan, resumed.emplace());
   // Every sample must be realisable before anything moves, closed loop or not.
   job.schedule = wire_schedule(tracker::trajectory_setpoints(plan, vehicle, o.plan_path), vehicle, o.plan_path);
   job.what = o.plan_path + " (" + std::to_string(plan.samples.size()) + " samples, " + fixed(plan.duration_s(), 1) + " s)";
@@ -250,6 +275,11 @@ StreamJob plan_job(const StreamCliOptions& o, const VehicleProfile& vehicle) {
     job.tracking = std::make_unique<TrackingSource>(plan, vehicle, config, o.rate_hz);
   }
   if (!o.obstacle_udp.empty()) open_obstacle_input(o, job);
+  if (!o.progress_path.empty() || resumed) {
+    const std::string path = o.progress_path.empty() ? o.resume_path : o.progress_path;
+    job.tracking->keep_progress(path, resumed ? *resumed : pipeline::progress_of(plan, o.plan_path));
+    job.what += ", progress in " + path;
+  }
   job.what += ", closed loop on wheel odometry (" + o.controller + ")";
   return job;
 }
@@ -325,6 +355,11 @@ void print_tracking_report(const StreamCliOptions& o, const StreamJob& job) {
                 << " outside the clock window, " << job.auth->malformed() << " without the RPA1 header\n";
     }
     if (t.jumps_rejected) std::cout << "  " << t.jumps_rejected << " pose(s) rejected as jumps (the last " << t.last_jump << ")\n";
+  }
+  if (const auto& p = job.tracking->progress()) {
+    std::cout << "  progress: " << t.lanes_done << " of " << t.lanes_total << " lanes of this plan driven to their end, " << p->done.size()
+              << " of " << p->lanes.size() << " of the field" << (p->finished ? ", the plan's end reached" : "") << "\n";
+    if (!t.progress_error.empty()) std::cout << "  progress file: the last write failed: " << t.progress_error << "\n";
   }
   if (job.obstacles) {
     const inputs::ObstacleDecoder& d = job.obstacles->decoder();
@@ -448,8 +483,14 @@ Run add_stream_command(CLI::App& app) {
   cmd->add_option("--obstacle-key", o->obstacle_key_path,
                   "With --obstacle-udp: authenticate each datagram with HMAC-SHA256 under this key file (default: the --pose-key file)");
   cmd->add_option("--field", o->field_path,
-                  "With --obstacle-udp: the plan's field; obstacles that do not meet its boundary are refused "
-                  "(default: the plan's bounding box grown by 20 m)");
+                  "The plan's field: with --obstacle-udp, obstacles that do not meet its boundary are refused (default: the plan's "
+                  "bounding box grown by 20 m); with --resume, the rest is planned on it");
+  cmd->add_option("--progress", o->progress_path,
+                  "With --closed-loop: record the lanes driven in this file while streaming, replaced whole each time (docs/formats.md, "
+                  "\"Progress file\")");
+  cmd->add_option("--resume", o->resume_path,
+                  "With --closed-loop and --field: plan the lanes this progress file has not done, from the robot's last pose, and stream "
+                  "that, recording on in the same file (or --progress)");
   cmd->add_option("--pose-format", o->pose_format, "For --pose-udp: " + described(inputs::kPoseFormats))->capture_default_str();
   cmd->add_option("--pose-timeout", o->pose_timeout_s,
                   "For --pose-udp: end the run (STOP, exit 4) when no pose has been accepted for this long, s, from the start or "

@@ -145,7 +145,8 @@ std::optional<std::string> why_invalid(const ObstacleReport& r) {
     return std::nullopt;
   }
   if (r.vertices.size() < 3 || r.vertices.size() > kMaxVertices) return who + "a polygon has 3 to 64 vertices";
-  if (!std::all_of(r.vertices.begin(), r.vertices.end(), finite)) return who + "a vertex is not finite, or beyond 1e6 m of the field's origin";
+  if (!std::all_of(r.vertices.begin(), r.vertices.end(), finite))
+    return who + "a vertex is not finite, or beyond 1e6 m of the field's origin";
   const LiveObstacle o = shape_of(r);
   if (crosses_itself(r.vertices)) return who + "the polygon crosses itself";
   if (!(bg::area(o.shape) > 1e-9) || !bg::is_valid(o.shape)) return who + "the polygon has no area";

@@ -15,8 +15,53 @@ TrackingSource::TrackingSource(const planner::Trajectory& plan, const VehiclePro
       tracker_(tracker::make_tracker(path_, vehicle, config, 1.0 / rate_hz)),
       odometry_(vehicle.geometry, plan.samples.front().pose()),
       duration_s_(plan.duration_s()),
-      guard_(vehicle, tracker::plan_area(plan)) {
+      guard_(vehicle, tracker::plan_area(plan)),
+      lanes_(path_->trajectory()) {
   s_.segments_total = path_->segments().size();
+  s_.lanes_total = lanes_.total();
+}
+
+void TrackingSource::keep_progress(std::filesystem::path path, FieldProgress progress) {
+  progress_path_ = std::move(path);
+  progress_ = std::move(progress);
+  progress_->pose = odometry_.pose();
+  progress_->finished = false;
+  write_progress(progress_path_, *progress_);  // a path that cannot be written is an error before anything moves
+}
+
+void TrackingSource::record_progress(const tracker::StepResult& r, std::size_t segment_before, double t_s) {
+  const auto& segments = path_->segments();
+  std::vector<int> now;
+  if (tracker_.finished() || tracker_.segment() != segment_before) {
+    now = lanes_.passed(segments[std::min(segment_before, segments.size() - 1)].last);
+  }
+  if (r.phase == tracker::TrackerPhase::drive) {
+    for (int lane : lanes_.passed(r.reference.sample)) now.push_back(lane);
+  }
+  s_.lanes_done = lanes_.done().size();
+  if (!progress_) return;
+  for (int lane : now) {
+    const auto index = static_cast<std::size_t>(lane);
+    if (lane >= 0 && index < progress_->lanes.size() &&
+        std::find(progress_->done.begin(), progress_->done.end(), index) == progress_->done.end()) {
+      progress_->done.push_back(index);
+    }
+  }
+  const bool due = !now.empty() || tracker_.finished() || !progress_written_s_ || t_s >= *progress_written_s_ + 1.0;
+  if (!due) return;
+  const auto lane = lanes_.lane_at(r.reference.sample);
+  progress_->current = lane && lane->first >= 0 ? std::optional<std::size_t>(static_cast<std::size_t>(lane->first)) : std::nullopt;
+  progress_->current_m = lane ? lane->second : 0.0;
+  progress_->pose = odometry_.pose();
+  progress_->stream_time_s = t_s;
+  progress_->finished = tracker_.finished();
+  try {
+    write_progress(progress_path_, *progress_);
+    progress_written_s_ = t_s;
+  } catch (const Error& e) {
+    s_.progress_error = e.what();
+    progress_written_s_ = t_s;  // try again in a second
+  }
 }
 
 void TrackingSource::watch_obstacles(inputs::ObstacleInput* input, std::optional<maps::Polygon> area) {
@@ -110,9 +155,11 @@ link::SourceStep TrackingSource::next(double t_s) {
   // Setpoints start from the wheels the firmware first reported (the robot stands until then).
   if (!from_wheels_ && s_.telemetry > 0) tracker_.start_from(wheels_), from_wheels_ = true;
   take_obstacles(t_s);
+  const std::size_t segment_before = tracker_.segment();
   const tracker::StepResult r = tracker_.step(odometry_.pose(), wheels_);
   ++s_.steps;
   if (r.held) ++s_.held_steps;
+  record_progress(r, segment_before, t_s);
   s_.segments_done = tracker_.finished() ? path_->segments().size() : tracker_.segment();
   if (r.limited) ++s_.limited;
   if (r.stop_reason) ++s_.stopped, s_.last_stop_reason = *r.stop_reason;

@@ -377,6 +377,12 @@ class FieldPlanner {
   Plan run() {
     plan_.driving = policy_;
     plan_.regions = lane_regions(field_, layout_);
+    if (o_.lanes) {  // only the lanes asked for, in regions that keep one
+      for (Region& r : plan_.regions) {
+        std::erase_if(r.lanes, [&](std::size_t lane) { return std::find(o_.lanes->begin(), o_.lanes->end(), lane) == o_.lanes->end(); });
+      }
+      std::erase_if(plan_.regions, [](const Region& r) { return r.lanes.empty(); });
+    }
     for (std::size_t r = 0; r < plan_.regions.size(); ++r) {
       for (std::size_t lane : plan_.regions[r].lanes) region_of_[lane] = r;
     }
@@ -392,6 +398,8 @@ class FieldPlanner {
     total_ = route.size();
     Trajectory& traj = plan_.trajectory;
     traj.vehicle = vehicle_.name;
+    traj.field = field_.name;
+    for (const maps::Lane& lane : layout_.lanes) traj.lanes.push_back(lane.id);
     if (field_.origin) traj.origin_lat_deg = field_.origin->lat_deg, traj.origin_lon_deg = field_.origin->lon_deg;
 
     std::deque<LaneVisit> queue(route.begin(), route.end());
@@ -993,6 +1001,15 @@ void PlanOptions::validate() const {
 Plan plan_field(const maps::Field& field, const maps::FieldLayout& layout, const VehicleProfile& vehicle, const PlanOptions& o) {
   o.validate();
   if (layout.lanes.empty() || !layout.distance) throw_infeasible("the field has no lanes to drive");
+  if (o.lanes) {
+    if (o.lanes->empty()) throw_bad_option("PlanOptions::lanes", "holds no lane to plan");
+    for (std::size_t lane : *o.lanes) {
+      if (lane >= layout.lanes.size()) {
+        throw_bad_option("PlanOptions::lanes",
+                         "names lane " + std::to_string(lane) + ", beyond the layout's " + std::to_string(layout.lanes.size()));
+      }
+    }
+  }
   return FieldPlanner(field, layout, vehicle, o).run();
 }
 

@@ -193,8 +193,10 @@ Trajectory assemble(const Trajectory& like, const std::vector<Piece>& pieces, co
   Trajectory out;
   out.vehicle = like.vehicle;
   out.origin_lat_deg = like.origin_lat_deg;
-  out.skipped_lanes = like.skipped_lanes;
   out.origin_lon_deg = like.origin_lon_deg;
+  out.field = like.field;
+  out.lanes = like.lanes;
+  out.skipped_lanes = like.skipped_lanes;
   WheelAngles wheels{};
   double t0 = like.samples.empty() ? 0.0 : like.samples.front().t_s;
   double s0 = like.samples.empty() ? 0.0 : like.samples.front().s_m;

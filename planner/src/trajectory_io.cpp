@@ -46,6 +46,8 @@ std::string trajectory_to_json(const Trajectory& t) {
   j["version"] = kVersion;
   j["vehicle"] = t.vehicle;
   if (t.origin_lat_deg && t.origin_lon_deg) j["origin_wgs84"] = {*t.origin_lat_deg, *t.origin_lon_deg};
+  if (!t.field.empty()) j["field"] = t.field;
+  if (!t.lanes.empty()) j["lanes"] = t.lanes;
   j["columns"] = kColumns;
   json rows = json::array();
   for (const TrajectorySample& s0 : t.samples) {
@@ -94,6 +96,18 @@ Trajectory trajectory_from_json(const std::string& text, const std::string& sour
       if (!o.is_array() || o.size() != 2 || !o[0].is_number() || !o[1].is_number()) throw fail("origin_wgs84 must be [lat, lon]");
       t.origin_lat_deg = o[0].get<double>();
       t.origin_lon_deg = o[1].get<double>();
+    }
+    if (j.contains("field")) {
+      if (!j["field"].is_string()) throw fail("\"field\" must be a string");
+      t.field = j["field"].get<std::string>();
+    }
+    if (j.contains("lanes")) {
+      const json& lanes = j["lanes"];
+      if (!lanes.is_array()) throw fail("\"lanes\" must be an array of lane ids");
+      for (std::size_t k = 0; k < lanes.size(); ++k) {
+        if (!lanes[k].is_string()) throw fail("lanes[" + std::to_string(k) + "] must be a string (a lane id)");
+        t.lanes.push_back(lanes[k].get<std::string>());
+      }
     }
     if (!j.contains("columns") || j["columns"] != json(kColumns)) throw fail("\"columns\" must be exactly those of version 1");
     if (!j.contains("samples") || !j["samples"].is_array()) throw fail("\"samples\" is missing or not an array");

@@ -203,8 +203,11 @@ def plan(field, vehicle=None, **options):
     transition_speed_mps, transit_speed_mps (None: no cap of its own),
     lateral_accel_mps2, spacing_m, start and end
     ((x_m, y_m, yaw_rad)), ompl_budget, ompl_retry_budget, transit_budget,
-    time_limit_s, allow_partial, smooth, and progress (called with lanes
-    done and lanes in all; an exception it raises ends the plan).
+    time_limit_s, allow_partial, smooth, resume (a progress file of a
+    stream that stopped: only the lanes it has not done, from its last pose
+    to the first plan's end, as `rowpilot plan --resume`), and progress
+    (called with lanes done and lanes in all; an exception it raises ends
+    the plan).
     Raises BadInput for a bad option, Infeasible when a lane cannot be reached."""
     if vehicle is not None and vehicle is not getattr(field, "_vehicle", None):
         field = field.for_vehicle(vehicle)
@@ -281,11 +284,13 @@ def _save(self, path):
     _write_atomically(path, self.to_csv() if csv else self.to_json())
 
 
-def _from_numpy(samples, vehicle="", origin_wgs84=None):
+def _from_numpy(samples, vehicle="", origin_wgs84=None, field=None, lane_ids=None):
     """A Trajectory from a structured array with TRAJECTORY_DTYPE's fields
     (a path of your own, to track or stream), checked as a trajectory file
     is: BadInput naming the sample and column otherwise. `vehicle` is the
-    profile's name; `origin_wgs84` (lat, lon) the local frame's origin."""
+    profile's name; `origin_wgs84` (lat, lon) the local frame's origin;
+    `field` and `lane_ids` what it was planned on (a progress file is
+    checked against them)."""
     samples = np.asarray(samples)
     missing = [n for n in TRAJECTORY_DTYPE.names if samples.dtype.names is None or n not in samples.dtype.names]
     if missing:
@@ -295,6 +300,10 @@ def _from_numpy(samples, vehicle="", origin_wgs84=None):
            "samples": [list(row) for row in zip(*columns)]}
     if origin_wgs84 is not None:
         doc["origin_wgs84"] = [float(origin_wgs84[0]), float(origin_wgs84[1])]
+    if field is not None:
+        doc["field"] = str(field)
+    if lane_ids is not None:
+        doc["lanes"] = [str(i) for i in lane_ids]
     return Trajectory.from_json(json.dumps(doc), "<numpy array>")
 
 

@@ -25,6 +25,7 @@
 #include "rowpilot/maps/projection.hpp"
 #include "rowpilot/pipeline/field_plan.hpp"
 #include "rowpilot/pipeline/plan_report.hpp"
+#include "rowpilot/pipeline/progress.hpp"
 #include "rowpilot/planner/route.hpp"
 #include "rowpilot/planner/trajectory_io.hpp"
 
@@ -238,6 +239,7 @@ bool motion_option(const std::string& name, const std::string& key, const py::ha
 struct PyPlanJob {
   pipeline::PlanJob job;
   py::object progress = py::none();
+  std::optional<std::filesystem::path> resume;  // a progress file: plan the lanes it has not done
 };
 
 // plan()'s keyword arguments as `rowpilot plan`'s flags set them, checked
@@ -278,6 +280,8 @@ PyPlanJob plan_job(const VehicleProfile& vehicle, const py::kwargs& kw) {
       if (!value.is_none()) o.end = pose_of(value, key);
     } else if (name == "smooth") {
       if (!flag_of(value, key)) out.job.smooth.reset();
+    } else if (name == "resume") {
+      if (!value.is_none()) out.resume = path_of(value, key);
     } else if (name == "progress") {
       if (!value.is_none() && !PyCallable_Check(value.ptr()))
         throw Error(ErrorKind::bad_input, key + " must be callable(done, total) or None");
@@ -547,6 +551,8 @@ void bind_plans(py::module_& m) {
       .def("to_csv", [](const planner::Trajectory& t) { return planner::trajectory_to_csv(t); })
       .def("_columns", &columns)
       .def_property_readonly("vehicle", [](const planner::Trajectory& t) { return t.vehicle; })
+      .def_property_readonly("field", [](const planner::Trajectory& t) { return t.field; })
+      .def_property_readonly("lane_ids", [](const planner::Trajectory& t) { return t.lanes; })
       .def_property_readonly("duration_s", &planner::Trajectory::duration_s)
       .def_property_readonly("length_m", &planner::Trajectory::length_m)
       .def_property_readonly("skipped_lanes",
@@ -566,6 +572,9 @@ void bind_plans(py::module_& m) {
       [](const PyField& field, const py::kwargs& kw) {
         const auto t0 = std::chrono::steady_clock::now();
         PyPlanJob job = plan_job(field.prepared.vehicle, kw);
+        if (job.resume) {
+          job.job = pipeline::rest_of_field(field.prepared, pipeline::load_progress(*job.resume), std::move(job.job), job.resume->string());
+        }
         const pipeline::FieldPlan r = with_progress(job.progress, [&](std::function<void(std::size_t, std::size_t)> hook) {
           job.job.plan.progress = std::move(hook);
           return naming_keywords("plan", [&] { return pipeline::plan_field(field.prepared, job.job); });

@@ -28,6 +28,7 @@
 #include "rowpilot/link/protocol/messages.hpp"
 #include "rowpilot/link/serial_port.hpp"
 #include "rowpilot/link/wire_units.hpp"
+#include "rowpilot/pipeline/progress.hpp"
 #include "rowpilot/planner/trajectory_io.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
 
@@ -41,6 +42,7 @@ struct Invocation {
 };
 
 const std::string kVehicle = std::string(ROWPILOT_SOURCE_DIR) + "/examples/vehicles/paper_prototype.yaml";
+const std::string kExampleField = std::string(ROWPILOT_SOURCE_DIR) + "/examples/fields/example_local.geojson";
 
 Invocation rowpilot(const std::string& args) {
   const std::string command = std::string(ROWPILOT_BIN) + " " + args + " 2>&1";
@@ -634,6 +636,60 @@ TEST(CliStream, AnObstacleReportedOverUdpStopsTheRobotUntilItGoes) {
   std::filesystem::remove(plan);
 }
 
+// A stream killed while it records its progress leaves a whole progress
+// file; plan --resume plans only the lanes it has not done, from where the
+// robot was; a progress file of another vehicle or field is exit 2 naming it.
+TEST(CliStream, AKilledStreamLeavesItsProgressAndPlanResumePlansTheRest) {
+  const auto port = start_emulator("rowpilot_cli_stream_progress", 20);
+  ASSERT_TRUE(std::filesystem::exists(port));
+  const auto dir = std::filesystem::temp_directory_path() / ("rowpilot_progress_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string plan = (dir / "plan.json").string(), progress = (dir / "run.progress").string();
+  ASSERT_EQ(rowpilot("plan --field " + kExampleField + " --vehicle " + kVehicle + " --quiet --out " + plan).exit_code, 0);
+  const std::string kill = "timeout -s KILL 6 " + std::string(ROWPILOT_BIN) + " stream --port " + port.string() + " --vehicle " + kVehicle +
+                           " --plan " + plan + " --closed-loop --quiet --progress " + progress + " > /dev/null 2>&1";
+  EXPECT_NE(std::system(kill.c_str()), 0);                                                  // killed
+  const rowpilot::pipeline::FieldProgress p = rowpilot::pipeline::load_progress(progress);  // whole, whenever it was killed
+  EXPECT_FALSE(p.finished);
+  EXPECT_GT(p.stream_time_s, 1.0);
+  EXPECT_EQ(p.lanes.size(), 3u);
+
+  // Two lanes done: the rest is the third, from the pose it was at.
+  rowpilot::pipeline::FieldProgress two = p;
+  two.done = {0, 1};
+  rowpilot::pipeline::write_progress(progress, two);
+  const std::string rest = (dir / "rest.json").string();
+  const Invocation r = rowpilot("plan --field " + kExampleField + " --vehicle " + kVehicle + " --resume " + progress + " --out " + rest);
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("resuming: 2 of 3 lanes done, planning the other 1"));
+  const rowpilot::planner::Trajectory t = rowpilot::planner::load_trajectory(rest);
+  for (const auto& s : t.samples) {
+    if (s.kind == rowpilot::planner::SegmentKind::lane) {
+      EXPECT_EQ(s.lane_id, 2);
+    }
+  }
+  EXPECT_NEAR(t.samples.front().x_m, p.pose.x_m, 1e-9);
+
+  rowpilot::pipeline::FieldProgress other = p;
+  other.vehicle = "big_robot";
+  rowpilot::pipeline::write_progress(progress, other);
+  const Invocation wrong =
+      rowpilot("plan --field " + kExampleField + " --vehicle " + kVehicle + " --resume " + progress + " --out " + rest);
+  EXPECT_EQ(wrong.exit_code, 2) << wrong.out;
+  EXPECT_THAT(wrong.out, HasSubstr(progress + ": the progress file is of vehicle 'big_robot', not 'paper_prototype'"));
+  rowpilot::pipeline::FieldProgress all = p;
+  all.done = {2, 0, 1};
+  rowpilot::pipeline::write_progress(progress, all);
+  const Invocation none = rowpilot("plan --field " + kExampleField + " --vehicle " + kVehicle + " --resume " + progress + " --out " + rest);
+  EXPECT_EQ(none.exit_code, 2) << none.out;
+  EXPECT_THAT(none.out, HasSubstr("every lane of the field is done"));
+  const Invocation no_field =
+      rowpilot("stream --port /dev/null --vehicle " + kVehicle + " --plan " + plan + " --closed-loop --resume " + progress);
+  EXPECT_EQ(no_field.exit_code, 2);
+  EXPECT_THAT(no_field.out, HasSubstr("--resume plans the rest of the field: give it with --field FILE"));
+  std::filesystem::remove_all(dir);
+}
+
 TEST(CliStream, APlanBeyondTheSteeringRangeIsExitThreeNamingTheSample) {
   const auto plan = std::filesystem::temp_directory_path() / ("rowpilot_tight_" + std::to_string(::getpid()) + ".json");
   std::ofstream(plan) << rowpilot::planner::trajectory_to_json(short_plan(8.0));  // r = 0.125 m: no counter-phase reaches it
@@ -646,8 +702,6 @@ TEST(CliStream, APlanBeyondTheSteeringRangeIsExitThreeNamingTheSample) {
 }  // namespace
 
 namespace {
-
-const std::string kExampleField = std::string(ROWPILOT_SOURCE_DIR) + "/examples/fields/example_local.geojson";
 
 TEST(CliPlan, PlansTheExampleFieldAndWritesEveryOutput) {
   const auto dir = std::filesystem::temp_directory_path() / ("rowpilot_plan_cli_" + std::to_string(::getpid()));

@@ -21,6 +21,7 @@
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/error.hpp"
 
+#include "emulated_stream.hpp"
 #include "rowpilot/firmware/emulator.hpp"
 #include "rowpilot/inputs/auth.hpp"
 #include "rowpilot/link/wire_units.hpp"
@@ -33,35 +34,7 @@ namespace {
 
 using namespace link::protocol;
 
-// Streams `source` to `fw` at 50 Hz in simulated time, as the streamer would;
-// `after` runs after each period.
-LiveTrackingSummary drive(TrackingSource& source, firmware::FirmwareEmulator& fw, const VehicleProfile& p, double limit_s,
-                          const std::function<void(std::uint32_t)>& after = {}) {
-  Decoder decoder;
-  std::uint16_t seq = 0;
-  const auto send = [&](const Frame& f, std::uint32_t t_ms) {
-    std::uint8_t w[kMaxEncoded];
-    fw.receive(w, encode(f, w, sizeof w), t_ms);
-  };
-  const auto deliver = [&] {
-    for (std::uint8_t b : fw.take_output()) {
-      if (decoder.feed(b) == DecodeStatus::frame) source.on_frame(0.0, link::Direction::firmware_to_host, decoder.frame(), 0.0);
-    }
-  };
-  send(to_frame(link::to_wire_config(p, 200), seq++), 0);
-  deliver();
-  for (std::uint32_t t_ms = 20; t_ms < limit_s * 1000.0; t_ms += 20) {
-    const link::SourceStep step = source.next(t_ms / 1000.0);
-    if (step.kind == link::SourceStep::Kind::finished) break;
-    Setpoint sp = step.setpoint;
-    sp.valid_ms = 100;
-    send(to_frame(sp, seq++), t_ms);
-    fw.advance(t_ms + 20);
-    deliver();
-    if (after) after(t_ms + 20);
-  }
-  return source.summary();
-}
+using test_stream::drive;
 
 TEST(LiveTracking, TheTrackerDrivesPlansOnTheFirmwaresOdometry) {
   const VehicleProfile p = test::paper_prototype();

@@ -22,6 +22,8 @@ Trajectory example() {
   t.vehicle = "paper_prototype";
   t.origin_lat_deg = 44.5;
   t.origin_lon_deg = 11.25;
+  t.field = "example";
+  t.lanes = {"lane-000", "lane-001"};
   for (int i = 0; i < 5; ++i) {
     TrajectorySample s;
     s.t_s = 0.1 * i;
@@ -50,6 +52,8 @@ TEST(Trajectory, JsonRoundTripIsExact) {
   EXPECT_EQ(b.vehicle, a.vehicle);
   EXPECT_EQ(b.origin_lat_deg, a.origin_lat_deg);
   EXPECT_EQ(b.origin_lon_deg, a.origin_lon_deg);
+  EXPECT_EQ(b.field, a.field);
+  EXPECT_EQ(b.lanes, a.lanes);
   ASSERT_EQ(b.samples.size(), a.samples.size());
   for (std::size_t i = 0; i < a.samples.size(); ++i) {
     const TrajectorySample &x = a.samples[i], &y = b.samples[i];
@@ -116,6 +120,12 @@ TEST(Trajectory, MalformedFilesNameTheFileTheSampleAndTheField) {
   std::string mode = good;
   mode.replace(mode.find("\"crab\","), 7, "\"warp\",");
   EXPECT_THAT(error_of(mode), HasSubstr("sample 3: mode 'warp'"));
+  std::string lanes = good;
+  lanes.replace(lanes.find("\"lane-001\""), 10, "7");
+  EXPECT_THAT(error_of(lanes), HasSubstr("plan.json: lanes[1] must be a string (a lane id)"));
+  std::string field = good;
+  field.replace(field.find("\"example\""), 9, "[]");
+  EXPECT_THAT(error_of(field), HasSubstr("plan.json: \"field\" must be a string"));
 }
 
 TEST(Trajectory, NonFiniteValuesAreRefused) {

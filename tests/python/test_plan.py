@@ -89,7 +89,7 @@ def test_plan_save_load_round_trip_and_numpy(example, tmp_path):
         else:
             np.testing.assert_allclose(a[name], column, rtol=1e-9, atol=1e-9)
     # And back: the same trajectory; a broken array names what is wrong.
-    assert rowpilot.Trajectory.from_numpy(a, vehicle=t.vehicle).to_json() == t.to_json()
+    assert rowpilot.Trajectory.from_numpy(a, vehicle=t.vehicle, field=t.field, lane_ids=t.lane_ids).to_json() == t.to_json()
     bad = a.copy()
     bad["t_s"][5] = bad["t_s"][4] - 1.0
     with pytest.raises(rowpilot.BadInput, match="sample 5: t = .* is earlier than the sample before"):
@@ -258,3 +258,24 @@ def test_bad_options_and_files_raise_the_exit_codes_exceptions(example, prototyp
     broken.write_text('{"format": "rowpilot-trajectory"}')
     with pytest.raises(rowpilot.BadInput, match="broken.json"):
         rowpilot.Trajectory.load(broken)
+
+
+def test_resume_plans_only_the_lanes_a_progress_file_has_not_done(tmp_path):
+    vehicle = rowpilot.Vehicle.load(ROOT / "examples/vehicles/paper_prototype.yaml")
+    field = rowpilot.Field.load(ROOT / "examples/fields/example_local.geojson", vehicle)
+    whole = rowpilot.plan(field)
+    assert whole.field == "example" and list(whole.lane_ids) == list(field.lane_ids)
+    progress = tmp_path / "run.progress"
+    progress.write_text(json.dumps({
+        "format": "rowpilot-progress", "version": 1, "vehicle": whole.vehicle, "field": whole.field, "lanes": list(whole.lane_ids),
+        "done": [1], "current": None, "current_m": 0.0, "pose": [1.0, 1.0, 0.0], "end": [1.0, 1.0, 0.0], "stream_time_s": 50.0,
+        "finished": False}))
+    rest = rowpilot.plan(field, resume=progress)
+    a = rest.to_numpy()
+    assert sorted(set(a[a["kind"] == "lane"]["lane"])) == [0, 2]
+    assert rest.report.lanes_planned == 2
+    bad = json.loads(progress.read_text())
+    bad["field"] = "another"
+    progress.write_text(json.dumps(bad))
+    with pytest.raises(rowpilot.BadInput, match="the progress file is of field 'another', not 'example'"):
+        rowpilot.plan(field, resume=progress)

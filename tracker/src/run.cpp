@@ -29,6 +29,37 @@ double CrossTrackStats::p95_m() const {
 
 double CrossTrackStats::max_m() const noexcept { return abs_m_.empty() ? 0.0 : *std::max_element(abs_m_.begin(), abs_m_.end()); }
 
+LaneTally::LaneTally(const planner::Trajectory& plan) : plan_(&plan) {
+  const auto& samples = plan.samples;
+  std::set<int> lanes;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    if (samples[i].kind != planner::SegmentKind::lane) continue;
+    lanes.insert(samples[i].lane_id);
+    if (drives_.empty() || drives_.back().last + 1 != i || drives_.back().lane != samples[i].lane_id) {
+      drives_.push_back({i, i, samples[i].lane_id});
+    } else {
+      drives_.back().last = i;
+    }
+  }
+  total_ = lanes.size();
+}
+
+std::vector<int> LaneTally::passed(std::size_t i) {
+  std::vector<int> now;
+  for (; next_ < drives_.size() && drives_[next_].last <= i; ++next_) {
+    const int lane = drives_[next_].lane;
+    if (std::find(done_.begin(), done_.end(), lane) == done_.end()) done_.push_back(lane), now.push_back(lane);
+  }
+  return now;
+}
+
+std::optional<std::pair<int, double>> LaneTally::lane_at(std::size_t i) const {
+  for (std::size_t k = next_; k < drives_.size() && drives_[k].first <= i; ++k) {
+    if (i <= drives_[k].last) return std::pair{drives_[k].lane, plan_->samples[i].s_m - plan_->samples[drives_[k].first].s_m};
+  }
+  return std::nullopt;
+}
+
 namespace {
 
 // What a run measures, step by step; `finish` turns it into the metrics.
@@ -36,16 +67,7 @@ class RunRecorder {
  public:
   // A lane is done once the robot is past its last sample: a segment may
   // drive several lanes and the transitions between them without stopping.
-  RunRecorder(const PathReference& path, double dt) : path_(path), dt_(dt) {
-    const auto& samples = path.trajectory().samples;
-    for (std::size_t i = 0; i < samples.size(); ++i) {
-      const bool lane_ends =
-          samples[i].kind == planner::SegmentKind::lane &&
-          (i + 1 == samples.size() || samples[i + 1].kind != planner::SegmentKind::lane || samples[i + 1].lane_id != samples[i].lane_id);
-      if (lane_ends) lane_ends_.emplace_back(i, samples[i].lane_id);
-      if (samples[i].kind == planner::SegmentKind::lane) lanes_all_.insert(samples[i].lane_id);
-    }
-  }
+  RunRecorder(const PathReference& path, double dt) : path_(path), dt_(dt), lanes_(path.trajectory()) {}
 
   // One control step: the tracker's answer and the simulator right after the command.
   RunLogRow step(const StepResult& r, std::size_t segment_before, bool segment_done, const Pose2& seen, const Simulator& sim) {
@@ -83,8 +105,8 @@ class RunRecorder {
   RunMetrics finish(bool finished, double time_s) {
     m_.finished = finished;
     m_.time_s = time_s;
-    m_.lanes_total = static_cast<int>(lanes_all_.size());
-    m_.lanes_completed = static_cast<int>(lanes_done_.size());
+    m_.lanes_total = static_cast<int>(lanes_.total());
+    m_.lanes_completed = static_cast<int>(lanes_.done().size());
     m_.cross_track_rms_m = cross_track_.rms_m();
     m_.cross_track_p95_m = cross_track_.p95_m();
     m_.cross_track_max_m = cross_track_.max_m();
@@ -97,12 +119,7 @@ class RunRecorder {
   }
 
  private:
-  // Every lane that ends at or before sample `i` is done.
-  void passed(std::size_t i) {
-    for (; next_lane_end_ < lane_ends_.size() && lane_ends_[next_lane_end_].first <= i; ++next_lane_end_) {
-      lanes_done_.insert(lane_ends_[next_lane_end_].second);
-    }
-  }
+  void passed(std::size_t i) { (void)lanes_.passed(i); }
 
   // The true errors, on the segment being driven.
   void driving(const StepResult& r, const Simulator& sim, RunLogRow& row) {
@@ -134,9 +151,7 @@ class RunRecorder {
   std::array<int, 4> speed_err_n_{};
   int driving_ = 0;
   std::size_t hint_ = 0;
-  std::set<int> lanes_done_, lanes_all_;
-  std::vector<std::pair<std::size_t, int>> lane_ends_;  // the last sample of each lane drive, and its lane, in order
-  std::size_t next_lane_end_ = 0;
+  LaneTally lanes_;
   WheelStates last_sp_{};
   WheelArray<double> last_rate_{};
 };

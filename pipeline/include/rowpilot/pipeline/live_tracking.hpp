@@ -6,6 +6,7 @@
 // one of its observers; the streamer calls both from its one thread.
 
 #include <cstddef>
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -17,6 +18,7 @@
 #include "rowpilot/inputs/pose_input.hpp"
 #include "rowpilot/link/streamer.hpp"
 #include "rowpilot/maps/live_obstacles.hpp"
+#include "rowpilot/pipeline/progress.hpp"
 #include "rowpilot/planner/trajectory.hpp"
 #include "rowpilot/tracker/obstacle_guard.hpp"
 #include "rowpilot/tracker/odometry.hpp"
@@ -53,6 +55,11 @@ struct LiveTrackingSummary {
   tracker::ObstacleCounts obstacles;
   std::vector<tracker::ObstacleEvent> obstacle_events;
   std::size_t held_steps = 0;  // steps standing (or braking to stand) for an obstacle ahead
+  // Lanes of the plan driven to their end (as LaneTally counts them), and
+  // why the progress file could not be written, if it could not.
+  std::size_t lanes_done = 0;
+  std::size_t lanes_total = 0;
+  std::string progress_error;
 };
 
 class TrackingSource final : public link::SetpointSource, public link::StreamObserver {
@@ -74,6 +81,13 @@ class TrackingSource final : public link::SetpointSource, public link::StreamObs
   // `area` is refused. Without a call the area is the plan's samples'
   // bounding box grown by 20 m (docs/formats.md, "Obstacle input").
   void watch_obstacles(inputs::ObstacleInput* input, std::optional<maps::Polygon> area = std::nullopt);
+  // Keeps `progress` (progress_of the plan, or a resumed run's with the
+  // lanes done before) in `path` while streaming: rewritten whole when a
+  // lane is done, every second, and when the plan ends. A write that fails
+  // is reported in the summary and the stream goes on.
+  void keep_progress(std::filesystem::path path, FieldProgress progress);
+  [[nodiscard]] const std::optional<FieldProgress>& progress() const noexcept { return progress_; }
+
   // An obstacle report from the program (any thread): taken at the next step.
   void report_obstacle(const maps::ObstacleReport& report);
   // Called from the streaming thread with each obstacle event as it happens
@@ -98,6 +112,8 @@ class TrackingSource final : public link::SetpointSource, public link::StreamObs
   link::SourceStep hold();
   // The reports received since the last step, to the guard, and its hold point to the tracker.
   void take_obstacles(double t_s);
+  // The lanes the step drove to their end, and the progress file when it is due.
+  void record_progress(const tracker::StepResult& r, std::size_t segment_before, double t_s);
 
   std::shared_ptr<const tracker::PathReference> path_;
   FirmwareUnits units_;
@@ -122,7 +138,11 @@ class TrackingSource final : public link::SetpointSource, public link::StreamObs
   std::vector<maps::ObstacleReport> reported_;
   std::function<void(double, const tracker::ObstacleEvent&)> tell_;
   double host_minus_stream_s_ = 0.0;  // the streamer's clocks, from the last frame
-  std::size_t told_ = 0;              // events told so far
+  tracker::LaneTally lanes_;
+  std::optional<FieldProgress> progress_;
+  std::filesystem::path progress_path_;
+  std::optional<double> progress_written_s_;
+  std::size_t told_ = 0;  // events told so far
 };
 
 }  // namespace rowpilot::pipeline

@@ -54,9 +54,12 @@ struct PlanOptions {
   double sample_spacing_m = 0.1;  // trajectory samples at most this far apart
   std::optional<Pose2> start;     // default: the field's first entrance (or the first lane's entry)
   std::optional<Pose2> end;       // default: the start
-  std::uint64_t seed = 1;         // seeds every OMPL search: plans are reproducible
-  bool allow_partial = false;     // plan the reachable lanes and list the others instead of failing
-  double time_limit_s = 600.0;    // outer wall-clock safety limit, in [0, 1e6] (0: none)
+  // Only these lanes (indices into FieldLayout::lanes, e.g. those a stopped
+  // run has not driven: plan --resume); nullopt: every lane.
+  std::optional<std::vector<std::size_t>> lanes;
+  std::uint64_t seed = 1;       // seeds every OMPL search: plans are reproducible
+  bool allow_partial = false;   // plan the reachable lanes and list the others instead of failing
+  double time_limit_s = 600.0;  // outer wall-clock safety limit, in [0, 1e6] (0: none)
   // Called after each lane with (lanes driven, lanes in the layout).
   std::function<void(std::size_t, std::size_t)> progress;
 

@@ -74,6 +74,11 @@ struct Trajectory {
   // Set when the field came in WGS84: the local frame's origin, so outputs can go back.
   std::optional<double> origin_lat_deg;
   std::optional<double> origin_lon_deg;
+  // What it was planned on, when the planner wrote it: the field's name, and
+  // the lanes of its layout by index (TrajectorySample::lane_id), by id. A
+  // progress file is checked against them (pipeline/progress.hpp).
+  std::string field;
+  std::vector<std::string> lanes;
   std::vector<TrajectorySample> samples;
   std::vector<SkippedLane> skipped_lanes;  // empty for a plan that drives every lane
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <functional>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include "rowpilot/maps/live_obstacles.hpp"
@@ -55,6 +56,32 @@ class CrossTrackStats {
 
  private:
   std::vector<double> abs_m_;
+};
+
+// Which lanes a run has driven to their end. A lane is done once the robot
+// is past its last sample: a segment may drive several lanes, and the
+// transitions between them, without stopping.
+class LaneTally {
+ public:
+  explicit LaneTally(const planner::Trajectory& plan);
+  // Every lane whose drive ends at or before sample `i` is done: those
+  // newly done, in order.
+  std::vector<int> passed(std::size_t i);
+  // The lane sample `i` drives, and how far into that drive it lies (m), if it is a lane's.
+  [[nodiscard]] std::optional<std::pair<int, double>> lane_at(std::size_t i) const;
+  [[nodiscard]] const std::vector<int>& done() const noexcept { return done_; }  // each once, in the order done
+  [[nodiscard]] std::size_t total() const noexcept { return total_; }            // lanes the plan drives
+
+ private:
+  struct Drive {
+    std::size_t first, last;  // samples
+    int lane;
+  };
+  const planner::Trajectory* plan_;
+  std::vector<Drive> drives_;  // in order
+  std::size_t next_ = 0;       // the first drive not passed
+  std::vector<int> done_;
+  std::size_t total_ = 0;
 };
 
 struct RunMetrics {
