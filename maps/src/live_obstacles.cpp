@@ -27,7 +27,7 @@ bool id_char(char c) noexcept {
 constexpr double kMaxCoordinateM = 1e6;
 
 // Finite, and within 1000 km of the field frame's origin (beyond, the geometry's arithmetic loses its metres).
-bool finite(Vec2 v) noexcept { return std::abs(v.x) <= kMaxCoordinateM && std::abs(v.y) <= kMaxCoordinateM; }
+bool usable(Vec2 v) noexcept { return std::abs(v.x) <= kMaxCoordinateM && std::abs(v.y) <= kMaxCoordinateM; }
 
 std::string point_text(Vec2 v) { return "(" + fixed(v.x, 2) + ", " + fixed(v.y, 2) + ")"; }
 
@@ -140,12 +140,12 @@ std::optional<std::string> why_invalid(const ObstacleReport& r) {
   if (!(r.height_m >= 0.0 && r.height_m <= kMaxHeightM)) return who + "the height must be in [0, 100] m (0: unknown)";
   if (r.centre) {
     if (!r.vertices.empty()) return who + "a disc or a polygon, not both";
-    if (!finite(*r.centre)) return who + "the centre is not finite, or beyond 1e6 m of the field's origin";
+    if (!usable(*r.centre)) return who + "the centre is not finite, or beyond 1e6 m of the field's origin";
     if (!(r.radius_m > 0.0 && r.radius_m <= kMaxRadiusM)) return who + "the radius must be in (0, 50] m";
     return std::nullopt;
   }
   if (r.vertices.size() < 3 || r.vertices.size() > kMaxVertices) return who + "a polygon has 3 to 64 vertices";
-  if (!std::all_of(r.vertices.begin(), r.vertices.end(), finite))
+  if (!std::all_of(r.vertices.begin(), r.vertices.end(), usable))
     return who + "a vertex is not finite, or beyond 1e6 m of the field's origin";
   const LiveObstacle o = shape_of(r);
   if (crosses_itself(r.vertices)) return who + "the polygon crosses itself";

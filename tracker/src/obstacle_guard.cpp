@@ -77,9 +77,7 @@ ObstacleGuard::ObstacleGuard(const VehicleProfile& profile, std::optional<maps::
 void ObstacleGuard::log(double t_s, std::string text) { events_.push_back({t_s, std::move(text)}); }
 
 double ObstacleGuard::braking_distance_m(double speed_mps, double lag_s) const noexcept {
-  // The tracker brakes at 90 % of the drive's deceleration (tracker.cpp).
-  const double decel = 0.9 * std::max(profile_.drive.max_accel_mps2, profile_.drive.brake_decel_mps2);
-  return speed_mps * speed_mps / (2.0 * decel) + speed_mps * lag_s;
+  return speed_mps * speed_mps / (2.0 * braking_decel_mps2(profile_)) + speed_mps * lag_s;
 }
 
 void ObstacleGuard::report(const maps::ObstacleReport& report, double now_s) {

@@ -17,6 +17,10 @@ constexpr double kStoppedMps = 0.01;
 constexpr double kStartLookM = 0.05;
 }  // namespace
 
+double braking_decel_mps2(const VehicleProfile& profile) noexcept {
+  return 0.9 * std::max(profile.drive.max_accel_mps2, profile.drive.brake_decel_mps2);
+}
+
 std::string_view to_string(TrackerPhase phase) noexcept {
   switch (phase) {
     case TrackerPhase::resteer:
@@ -186,12 +190,12 @@ void PathTracker::drive_step(const Pose2& measured, const WheelStates& wheels, S
   const Twist2 unit{std::cos(r.reference.crab_rad), std::sin(r.reference.crab_rad), r.reference.curvature_1pm};
   double g = 1.0;
   for (const Vec2& q : envelope_.wheel_positions()) g = std::max(g, unit.velocity_at(q).norm());
-  const double decel = std::max(profile_.drive.max_accel_mps2, profile_.drive.brake_decel_mps2);
+  const double decel = braking_decel_mps2(profile_);
   // The wheels follow the setpoints lag_s later: by then the robot has
   // rolled on at the speed it has.
   double rolling = 0.0;
   for (const WheelState& w : wheels) rolling += 0.25 * std::abs(w.speed_mps);
-  const double brake = std::sqrt(2.0 * 0.9 * decel / g * std::max(0.0, remaining - rolling * o_.lag_s));
+  const double brake = std::sqrt(2.0 * decel / g * std::max(0.0, remaining - rolling * o_.lag_s));
   // The plan's speed here; where it is at rest (a segment's first sample,
   // and a robot measured behind it), the speed it starts with a few
   // centimetres on: never the braking bound, which on a long segment is

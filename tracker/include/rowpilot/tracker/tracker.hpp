@@ -72,6 +72,11 @@ struct HoldPoint {
   [[nodiscard]] bool operator==(const HoldPoint&) const noexcept = default;
 };
 
+// The deceleration the tracker brakes at, m/s^2: 90 % of the drive's
+// (the larger of max_accel_mps2 and brake_decel_mps2), at the body origin on
+// a straight path; the ObstacleGuard's braking distance uses the same.
+[[nodiscard]] double braking_decel_mps2(const VehicleProfile& profile) noexcept;
+
 class PathTracker {
  public:
   // Throws rowpilot::Error (bad_input) for a null path or controller or a period outside (0, 1] s.
