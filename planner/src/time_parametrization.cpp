@@ -12,22 +12,25 @@ namespace rowpilot::planner {
 namespace smoothing {
 namespace {
 
-// The speed profile of a drive from rest to rest under per-point speed caps
-// and the acceleration limit (a forward and a backward pass), and the times.
+// The speed profile of a drive from `v_first` to `v_last` (rest to rest by
+// default) under per-point speed caps and the acceleration limit (a forward
+// and a backward pass), and the times. The end speeds are kept even where
+// the caps or the passes would lower them: the caller checks.
 struct Timing {
   std::vector<double> v, t;
+  bool ends_hold = true;  // the end speeds asked for are within the caps and the acceleration
 };
 
-Timing speed_profile(const std::vector<double>& cap, const std::vector<double>& s, double a) {
+Timing speed_profile(const std::vector<double>& cap, const std::vector<double>& s, double a, double v_first = 0.0, double v_last = 0.0) {
   const std::size_t n = s.size();
   Timing tm;
   tm.v.assign(n, 0.0);
   tm.t.assign(n, 0.0);
   for (std::size_t i = 1; i + 1 < n; ++i) tm.v[i] = cap[i];
-  for (std::size_t i = 1; i < n; ++i) tm.v[i] = std::min(tm.v[i], std::sqrt(tm.v[i - 1] * tm.v[i - 1] + 2 * a * (s[i] - s[i - 1])));
-  tm.v[n - 1] = 0.0;
-  for (std::size_t i = n - 1; i-- > 0;) tm.v[i] = std::min(tm.v[i], std::sqrt(tm.v[i + 1] * tm.v[i + 1] + 2 * a * (s[i + 1] - s[i])));
-  tm.v[0] = 0.0;
+  tm.v[0] = v_first;
+  tm.v[n - 1] = v_last;
+  for (std::size_t i = 1; i + 1 < n; ++i) tm.v[i] = std::min(tm.v[i], std::sqrt(tm.v[i - 1] * tm.v[i - 1] + 2 * a * (s[i] - s[i - 1])));
+  for (std::size_t i = n - 1; i-- > 1;) tm.v[i] = std::min(tm.v[i], std::sqrt(tm.v[i + 1] * tm.v[i + 1] + 2 * a * (s[i + 1] - s[i])));
   for (std::size_t i = 1; i < n; ++i) {
     const double ds = s[i] - s[i - 1], vm = tm.v[i - 1] + tm.v[i];
     // Both ends at rest over a single interval (a drive of two points): a triangle at the acceleration limit.
@@ -71,7 +74,8 @@ namespace {
 // `s`: the drive's arc lengths; `at`: the wheel setting at each point (its
 // mode, curvature and crab angle: drive_settings).
 Timing time_run(const std::vector<double>& s, const std::vector<Primitive>& at, const std::vector<SegmentKind>& kind,
-                const MotionModel& model, double lane_speed, WheelAngles& wheels, std::vector<WheelAngles>& angles_out) {
+                const MotionModel& model, double lane_speed, WheelAngles& wheels, std::vector<WheelAngles>& angles_out,
+                double v_first = 0.0, double v_last = 0.0) {
   const std::size_t n = s.size();
   const VehicleProfile& prof = model.profile();
   std::vector<double> cap(n);
@@ -97,7 +101,7 @@ Timing time_run(const std::vector<double>& s, const std::vector<Primitive>& at, 
   }
   const double a = prof.drive.max_accel_mps2;
   const double steer_accel = prof.steering.accel_max_radps2;
-  Timing tm = speed_profile(cap, s, a);
+  Timing tm = speed_profile(cap, s, a, v_first, v_last);
   for (int round = 0; round < 100; ++round) {
     const std::vector<double> acc = steering_accels(angles_out, tm.t);
     bool lowered = false;
@@ -108,8 +112,13 @@ Timing time_run(const std::vector<double>& s, const std::vector<Primitive>& at, 
       lowered = true;
     }
     if (!lowered) break;
-    tm = speed_profile(cap, s, a);
+    tm = speed_profile(cap, s, a, v_first, v_last);
   }
+  // Whether the end speeds held: each is within its cap, and the passes
+  // (which leave the ends alone) reach it from the point beside it.
+  const double reach_first = std::sqrt(tm.v[1] * tm.v[1] + 2 * a * (s[1] - s[0]));
+  const double reach_last = std::sqrt(tm.v[n - 2] * tm.v[n - 2] + 2 * a * (s[n - 1] - s[n - 2]));
+  tm.ends_hold = v_first <= std::min(cap[0], reach_first) + 1e-9 && v_last <= std::min(cap[n - 1], reach_last) + 1e-9;
   return tm;
 }
 
@@ -264,6 +273,32 @@ Trajectory assemble(const Trajectory& like, const std::vector<Piece>& pieces, co
     }
   }
   return out;
+}
+
+bool time_rolled(std::vector<TrajectorySample>& samples, const MotionModel& model, double lane_speed, double v_first, double v_last) {
+  const std::size_t n = samples.size();
+  if (n < 2) return false;
+  std::vector<double> s(n, 0.0);
+  std::vector<Primitive> at(n);
+  std::vector<SegmentKind> kind(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i > 0) s[i] = s[i - 1] + std::hypot(samples[i].x_m - samples[i - 1].x_m, samples[i].y_m - samples[i - 1].y_m);
+    at[i] = setting_primitive(samples[i]);
+    kind[i] = samples[i].kind;
+  }
+  WheelAngles wheels = setting(model, at.front(), WheelAngles{});
+  std::vector<WheelAngles> angles;
+  const Timing tm = time_run(s, at, kind, model, lane_speed, wheels, angles, v_first, v_last);
+  if (!tm.ends_hold) return false;
+  const double t0 = samples.front().t_s, s0 = samples.front().s_m;
+  for (std::size_t i = 0; i < n; ++i) {
+    TrajectorySample& q = samples[i];
+    q.t_s = t0 + tm.t[i];
+    q.s_m = s0 + s[i];
+    q.speed_mps = tm.v[i];
+    q.yaw_rate_radps = q.speed_mps * q.curvature_1pm;
+  }
+  return true;
 }
 
 std::vector<Piece> as_planned(const std::vector<Piece>& pieces) {

@@ -20,6 +20,16 @@ namespace rowpilot::planner::smoothing {
 // the wheels must re-steer.
 [[nodiscard]] Trajectory assemble(const Trajectory& like, const std::vector<Piece>& pieces, const MotionModel& model, double lane_speed);
 
+// Times samples driven as one drive, rolling through every joint (a stretch
+// spliced into a plan while the robot drives: replan.hpp): from `v_first` at
+// the first sample to `v_last` at the last, under the caps time_parametrize
+// applies (the mode's and kind's top speeds, the lane speed, the steering's
+// rate and acceleration). Sets each sample's t_s and s_m (from the first
+// sample's), speed and yaw rate; false, the samples' times unusable, when
+// the end speeds cannot be kept (the stretch needs a slower start or end).
+[[nodiscard]] bool time_rolled(std::vector<TrajectorySample>& samples, const MotionModel& model, double lane_speed, double v_first,
+                               double v_last);
+
 // The pieces as the plan drives them: cut at its stops, rolling through the joints it does not stop at.
 [[nodiscard]] std::vector<Piece> as_planned(const std::vector<Piece>& pieces);
 
