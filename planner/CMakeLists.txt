@@ -12,7 +12,8 @@ add_library(rowpilot_planner
   src/plan.cpp
   src/smoothing_pieces.cpp
   src/time_parametrization.cpp
-  src/smoother.cpp)
+  src/smoother.cpp
+  src/replan.cpp)
 add_library(rowpilot::planner ALIAS rowpilot_planner)
 target_include_directories(rowpilot_planner PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 # OMPL is private: only ompl_steering.cpp includes it (it costs ~15 s per file to compile).
