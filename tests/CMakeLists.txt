@@ -89,7 +89,7 @@ rowpilot_add_test(inputs_tests inputs/pose_input_test.cpp inputs/pose_auth_test.
 
 set(ROWPILOT_TEST_LIBS rowpilot::pipeline rowpilot::firmware_host ${OCTOMAP_LIBRARIES})
 rowpilot_add_test(pipeline_tests pipeline/live_tracking_test.cpp pipeline/field_plan_test.cpp pipeline/bench_suite_test.cpp pipeline/progress_test.cpp
-  pipeline/tracking_sweep_test.cpp)
+  pipeline/tracking_sweep_test.cpp pipeline/replan_test.cpp)
 target_include_directories(pipeline_tests SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_compile_options(pipeline_tests PRIVATE -Wno-maybe-uninitialized)
 

@@ -21,6 +21,17 @@ PreparedField prepare_field(maps::Field field, const VehicleProfile& vehicle, co
   return p;
 }
 
+std::shared_ptr<const planner::Replanner> replanner_for(const PreparedField& field, const planner::Trajectory& plan,
+                                                        const std::string& source) {
+  std::vector<std::string> lanes;
+  for (const maps::Lane& l : field.layout.lanes) lanes.push_back(l.id);
+  if (!plan.lanes.empty() && plan.lanes != lanes) {
+    throw_bad_input(source + ": not the field the plan was planned on (its " + std::to_string(lanes.size()) + " lanes are not the plan's " +
+                    std::to_string(plan.lanes.size()) + ")");
+  }
+  return std::make_shared<const planner::Replanner>(field.layout, field.vehicle);
+}
+
 planner::SmoothResult smooth(const PreparedField& field, const planner::Trajectory& planned, const planner::MotionLimits& limits,
                              planner::SmootherOptions options) {
   limits.validate();

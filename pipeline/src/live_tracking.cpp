@@ -155,6 +155,11 @@ link::SourceStep TrackingSource::next(double t_s) {
   // Setpoints start from the wheels the firmware first reported (the robot stands until then).
   if (!from_wheels_ && s_.telemetry > 0) tracker_.start_from(wheels_), from_wheels_ = true;
   take_obstacles(t_s);
+  if (tracker_.shared_path() != path_) {  // a dodge was spliced in: count on along it
+    path_ = tracker_.shared_path();
+    lanes_.follow(path_->trajectory());
+    s_.segments_total = path_->segments().size();
+  }
   const std::size_t segment_before = tracker_.segment();
   const tracker::StepResult r = tracker_.step(odometry_.pose(), wheels_);
   ++s_.steps;

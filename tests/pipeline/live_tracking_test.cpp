@@ -35,6 +35,7 @@ namespace {
 using namespace link::protocol;
 
 using test_stream::drive;
+using test_stream::TruthPoses;
 
 TEST(LiveTracking, TheTrackerDrivesPlansOnTheFirmwaresOdometry) {
   const VehicleProfile p = test::paper_prototype();
@@ -52,34 +53,6 @@ TEST(LiveTracking, TheTrackerDrivesPlansOnTheFirmwaresOdometry) {
     EXPECT_NEAR(s.distance_m, sc.plan.length_m(), 0.05 * sc.plan.length_m()) << sc.name;
   }
 }
-
-// Where the emulated wheels really took the robot (their true speeds and
-// angles, integrated from the true start), served as a 10 Hz pose input.
-struct TruthPoses final : inputs::PoseInput {
-  TruthPoses(const VehicleProfile& p, const Pose2& start) : units(p), truth(p.geometry, start) {}
-  void update(const firmware::FirmwareEmulator& fw, std::uint32_t t_ms) {
-    WheelStates w{};
-    for (std::size_t i = 0; i < 4; ++i) {
-      w[i].speed_mps = units.counts_per_tick_to_speed_mps(fw.wheel_speed_counts_x16()[i] / 16.0);
-      w[i].angle_rad = units.steps_to_angle_rad(static_cast<std::int32_t>(fw.steering_steps()[i]));
-    }
-    truth.update(w, t_ms / 1000.0);
-    due = t_ms % 100 == 0 && (silent_from_ms == 0 || t_ms < silent_from_ms);
-  }
-  std::optional<Pose2> poll() override {
-    if (!due) return std::nullopt;
-    due = false;
-    Pose2 p = truth.pose();
-    if (jump_every > 0 && ++served % jump_every == 0) p.x_m += 1.0;  // a float fix or a spoofed datagram
-    return p;
-  }
-  FirmwareUnits units;
-  tracker::WheelOdometry truth;
-  bool due = false;
-  int jump_every = 0;
-  int served = 0;
-  std::uint32_t silent_from_ms = 0;  // no pose from then on (0: never silent)
-};
 
 const tracker::Scenario& scenario(const std::vector<tracker::Scenario>& all, const std::string& name) {
   for (const auto& sc : all) {

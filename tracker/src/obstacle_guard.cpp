@@ -22,6 +22,27 @@ HoldPoint hold_for(const PathReference& path, std::size_t k, std::size_t h) {
   return {segments.size() - 1, segments.back().last};
 }
 
+// The first sample from `from` at least `ahead_m` further along the path (the last one if none is).
+std::size_t sample_ahead(const PathReference& path, std::size_t from, double ahead_m) {
+  const std::size_t n = path.trajectory().samples.size();
+  const double target = path.distance_m(from) + ahead_m;
+  std::size_t i = from;
+  while (i + 1 < n && path.distance_m(i) < target) ++i;
+  return i;
+}
+
+double mean_speed(const WheelStates& wheels) {
+  double speed = 0.0;
+  for (const WheelState& w : wheels) speed += 0.25 * std::abs(w.speed_mps);
+  return speed;
+}
+
+// The dodge leaves the path at least this far beyond where the robot will be
+// when the new path takes effect (its lag and two control periods on).
+constexpr double kDodgeLeadM = 0.2;
+// Dodges tried one after another in one update (obstacles one behind another).
+constexpr int kMaxDodges = 4;
+
 }  // namespace
 
 maps::Polygon plan_area(const planner::Trajectory& plan) {
@@ -90,13 +111,37 @@ void ObstacleGuard::report(const maps::ObstacleReport& report, double now_s) {
   log(now_s, "reported: " + maps::describe(report));
 }
 
+void ObstacleGuard::dodge(PathTracker& tracker, double now_s, double speed_mps) {
+  for (int tries = 0; hazard_ && replanner_ && tries < kMaxDodges; ++tries) {
+    const PathReference& path = tracker.path();
+    const double lead = speed_mps * (tracker.options().lag_s + 2.0 * tracker.options().dt_s) + kDodgeLeadM;
+    planner::DodgeResult d =
+        replanner_->dodge(path.trajectory(), sample_ahead(path, tracker.sample(), lead), hazard_->sample, set_.obstacles());
+    if (d.splice && !tracker.replace_path(std::make_shared<const PathReference>(std::move(d.splice->trajectory)), d.splice->first)) {
+      d.why_not = "the robot is past where the dodge leaves the path";
+      d.splice.reset();
+    }
+    if (!d.splice) {
+      ++counts_.no_dodge;
+      log(now_s, "obstacle '" + hazard_->obstacle + "' cannot be dodged: " + d.why_not);
+      return;
+    }
+    ++counts_.dodges;
+    log(now_s, std::move(d.splice->text));
+    hazard_ = first_hazard(tracker.path(), tracker.segment(), tracker.sample(), set_.obstacles(), profile_.geometry,
+                           profile_.safety.obstacle_margin_m);
+  }
+}
+
 void ObstacleGuard::update(PathTracker& tracker, double now_s, const WheelStates& wheels) {
   for (const std::string& id : set_.expire(now_s)) log(now_s, "obstacle '" + id + "': its lifetime ended");
   if (seen_version_ == set_.version() || tracker.finished()) return;
   seen_version_ = set_.version();
   const bool was_held = hazard_.has_value();
+  const double speed = mean_speed(wheels);
   hazard_ = first_hazard(tracker.path(), tracker.segment(), tracker.sample(), set_.obstacles(), profile_.geometry,
                          profile_.safety.obstacle_margin_m);
+  dodge(tracker, now_s, speed);
   if (!hazard_) {
     tracker.hold_at(std::nullopt);
     if (was_held) ++counts_.resumed, log(now_s, "the path ahead is clear: driving on");
@@ -108,8 +153,6 @@ void ObstacleGuard::update(PathTracker& tracker, double now_s, const WheelStates
   if (!was_held) ++counts_.holds;
   std::string text = "obstacle '" + hazard_->obstacle + "' ahead: stopping " + fixed(hazard_->ahead_m, 2) + " m on, " +
                      fixed(profile_.safety.obstacle_margin_m, 2) + " m before it";
-  double speed = 0.0;
-  for (const WheelState& w : wheels) speed += 0.25 * std::abs(w.speed_mps);
   const double braking = braking_distance_m(speed, tracker.options().lag_s);
   if (hazard_->hold.segment == tracker.segment() && tracker.phase() == TrackerPhase::drive && hazard_->ahead_m < braking) {
     if (!was_held) ++counts_.too_close;

@@ -29,7 +29,11 @@ double CrossTrackStats::p95_m() const {
 
 double CrossTrackStats::max_m() const noexcept { return abs_m_.empty() ? 0.0 : *std::max_element(abs_m_.begin(), abs_m_.end()); }
 
-LaneTally::LaneTally(const planner::Trajectory& plan) : plan_(&plan) {
+LaneTally::LaneTally(const planner::Trajectory& plan) { follow(plan); }
+
+void LaneTally::follow(const planner::Trajectory& plan) {
+  plan_ = &plan;
+  drives_.clear();
   const auto& samples = plan.samples;
   std::set<int> lanes;
   for (std::size_t i = 0; i < samples.size(); ++i) {
@@ -67,11 +71,13 @@ class RunRecorder {
  public:
   // A lane is done once the robot is past its last sample: a segment may
   // drive several lanes and the transitions between them without stopping.
-  RunRecorder(const PathReference& path, double dt) : path_(path), dt_(dt), lanes_(path.trajectory()) {}
+  // It follows the tracker's path, spliced or not.
+  RunRecorder(const PathTracker& tracker, double dt) : tracker_(tracker), path_(&tracker.path()), dt_(dt), lanes_(path_->trajectory()) {}
 
   // One control step: the tracker's answer and the simulator right after the command.
   RunLogRow step(const StepResult& r, std::size_t segment_before, bool segment_done, const Pose2& seen, const Simulator& sim) {
-    if (segment_done) passed(path_.segments()[segment_before].last);
+    if (path_ != &tracker_.path()) path_ = &tracker_.path(), lanes_.follow(path_->trajectory());
+    if (segment_done) passed(path_->segments()[segment_before].last);
     if (r.limited) ++m_.limited_steps;
     if (!r.rigid) ++m_.non_rigid_steps;
     if (r.stop_reason) ++m_.stopped_steps;
@@ -96,7 +102,7 @@ class RunRecorder {
     row.phase = r.phase;
     row.segment = r.segment;
     row.rtk_fixed = sim.rtk_fixed();
-    if (r.phase == TrackerPhase::drive && r.segment < path_.segments().size()) driving(r, sim, row);
+    if (r.phase == TrackerPhase::drive && r.segment < path_->segments().size()) driving(r, sim, row);
     return row;
   }
 
@@ -123,8 +129,8 @@ class RunRecorder {
 
   // The true errors, on the segment being driven.
   void driving(const StepResult& r, const Simulator& sim, RunLogRow& row) {
-    hint_ = std::max(hint_, path_.segments()[r.segment].first);
-    const PathPoint at = path_.nearest(r.segment, {row.pose.x_m, row.pose.y_m}, hint_);
+    hint_ = std::max(hint_, path_->segments()[r.segment].first);
+    const PathPoint at = path_->nearest(r.segment, {row.pose.x_m, row.pose.y_m}, hint_);
     hint_ = at.sample;
     passed(at.sample);
     row.cross_track_m = at.cross_track_m;
@@ -142,7 +148,8 @@ class RunRecorder {
     }
   }
 
-  const PathReference& path_;
+  const PathTracker& tracker_;
+  const PathReference* path_;
   double dt_;
   RunMetrics m_;
   CrossTrackStats cross_track_;
@@ -178,10 +185,11 @@ RunResult run_closed_loop(const planner::Trajectory& plan, const VehicleProfile&
   PathTracker tracker = make_tracker(path, profile, config, dt);
   Simulator sim(profile, sim_options, options.start.value_or(plan.samples.front().pose()));
   const double limit = options.time_limit_factor * plan.duration_s() + 30.0;
-  RunRecorder recorder(*path, dt);
+  RunRecorder recorder(tracker, dt);
   RunResult result;
   Pose2 last_pose = sim.true_pose();
   ObstacleGuard guard(profile, options.boundary ? *options.boundary : plan_area(plan));
+  guard.set_replanner(options.replanner);
   while (!tracker.finished() && sim.time_s() < limit) {
     const Pose2 seen = sim.measured_pose();
     const std::size_t seg_before = tracker.segment();

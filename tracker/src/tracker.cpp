@@ -54,6 +54,18 @@ void PathTracker::start_from(const WheelStates& wheels) noexcept {
   if (phase_ != TrackerPhase::done) start_segment(k_);
 }
 
+bool PathTracker::replace_path(std::shared_ptr<const PathReference> path, std::size_t first_changed) noexcept {
+  if (!path || phase_ == TrackerPhase::done || first_changed == 0) return false;
+  const auto& now = path_->segments();
+  const auto& next = path->segments();
+  if (k_ >= now.size() || k_ >= next.size() || next[k_].first != now[k_].first || now[k_].first + 1 > first_changed ||
+      hint_ + 1 >= first_changed || next[k_].pivot != now[k_].pivot || next[k_].direction != now[k_].direction)
+    return false;
+  path_ = std::move(path);
+  if (hold_ && hold_->sample >= first_changed) hold_.reset();  // it named a sample of the old path
+  return true;
+}
+
 void PathTracker::start_segment(std::size_t k) noexcept {
   k_ = k;
   hint_ = path_->segments()[k].first;

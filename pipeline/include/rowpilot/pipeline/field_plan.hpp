@@ -6,6 +6,7 @@
 // these and nothing else to plan a field.
 
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -15,6 +16,7 @@
 #include "rowpilot/maps/field_io.hpp"
 #include "rowpilot/maps/lanes.hpp"
 #include "rowpilot/planner/plan.hpp"
+#include "rowpilot/planner/replan.hpp"
 #include "rowpilot/planner/smoother.hpp"
 #include "rowpilot/vehicle_model/profile.hpp"
 
@@ -56,6 +58,13 @@ struct FieldPlan {
 // (PlanOptions::validate), infeasible; the options a message names are in
 // Error::options, for Error::respelled.
 [[nodiscard]] FieldPlan plan_field(const PreparedField& field, const PlanJob& job = {});
+
+// The replanner that dodges obstacles in `plan`'s lanes (planner/replan.hpp),
+// on the field it was planned on. Throws rowpilot::Error (bad_input)
+// naming `source` (the field's file) when `plan` lists its field's lanes
+// and they are not this field's.
+[[nodiscard]] std::shared_ptr<const planner::Replanner> replanner_for(const PreparedField& field, const planner::Trajectory& plan,
+                                                                      const std::string& source);
 
 // Smooths a trajectory planned on `field` (rowpilot plan --no-smooth, or
 // any trajectory) within `limits`, lanes driven at `options.lane_speed_mps`.

@@ -81,6 +81,10 @@ class TrackingSource final : public link::SetpointSource, public link::StreamObs
   // `area` is refused. Without a call the area is the plan's samples'
   // bounding box grown by 20 m (docs/formats.md, "Obstacle input").
   void watch_obstacles(inputs::ObstacleInput* input, std::optional<maps::Polygon> area = std::nullopt);
+  // Dodges obstacles in lanes where the field leaves room, before stopping
+  // for them (tracker::ObstacleGuard::set_replanner; the replanner is made
+  // on the plan's field, planner/replan.hpp). Without a call: stops only.
+  void dodge_with(std::shared_ptr<const planner::Replanner> replanner) { guard_.set_replanner(std::move(replanner)); }
   // Keeps `progress` (progress_of the plan, or a resumed run's with the
   // lanes done before) in `path` while streaming: rewritten whole when a
   // lane is done, every second, and when the plan ends. A write that fails

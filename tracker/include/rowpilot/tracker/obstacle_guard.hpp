@@ -7,13 +7,22 @@
 // obstacle closer than the braking distance is logged as such, and the
 // robot stops as soon as the envelope lets it. When the obstacle is cleared
 // or its lifetime ends, the hold is lifted and the robot drives on.
+//
+// With a replanner (set_replanner), an obstacle in a lane is dodged first
+// where the lane leaves room (planner/replan.hpp): the dodge is spliced into
+// the path the tracker drives, from a point the robot has not reached yet,
+// and the robot drives round without stopping. Where it cannot be dodged
+// (no room beside it, too close, not in a lane), the guard stops the robot
+// before it as without one, and says why.
 
 #include <cstddef>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "rowpilot/maps/live_obstacles.hpp"
+#include "rowpilot/planner/replan.hpp"
 #include "rowpilot/tracker/reference.hpp"
 #include "rowpilot/tracker/tracker.hpp"
 #include "rowpilot/vehicle_model/profile.hpp"
@@ -51,6 +60,8 @@ struct ObstacleCounts {
   std::size_t holds = 0;      // times a hold point was set on a clear path
   std::size_t too_close = 0;  // of them, inside the braking distance
   std::size_t resumed = 0;    // times the path ahead came clear again
+  std::size_t dodges = 0;     // dodges spliced into the path (with a replanner)
+  std::size_t no_dodge = 0;   // hazards the replanner could not dodge (then held)
 };
 
 class ObstacleGuard {
@@ -61,6 +72,8 @@ class ObstacleGuard {
   // A report received at `now_s` (the clock update() is given): applied, or
   // refused; logged either way.
   void report(const maps::ObstacleReport& report, double now_s);
+  // Dodges obstacles in lanes before holding for them (null: holds only).
+  void set_replanner(std::shared_ptr<const planner::Replanner> replanner) { replanner_ = std::move(replanner); }
   // The area later reports must meet (nullopt: anywhere).
   void set_area(std::optional<maps::Polygon> area) { set_.set_boundary(std::move(area)); }
   // Before each step of `tracker`: ends lifetimes, seeks the first hazard
@@ -79,7 +92,10 @@ class ObstacleGuard {
 
  private:
   void log(double t_s, std::string text);
+  // Replaces the tracker's path with dodges round the hazard, while the replanner finds one.
+  void dodge(PathTracker& tracker, double now_s, double speed_mps);
   VehicleProfile profile_;
+  std::shared_ptr<const planner::Replanner> replanner_;
   maps::ObstacleSet set_;
   std::optional<std::uint64_t> seen_version_;
   std::optional<ObstacleHazard> hazard_;

@@ -26,6 +26,8 @@ struct RunOptions {
   std::function<std::vector<maps::ObstacleReport>(double t_s, const Pose2& pose)> obstacles;
   // The field's: obstacles that do not meet it are refused (default: plan_area).
   std::optional<maps::Polygon> boundary;
+  // Dodges obstacles in lanes before stopping for them (ObstacleGuard::set_replanner); null: stops only.
+  std::shared_ptr<const planner::Replanner> replanner;
 };
 
 struct RunLogRow {
@@ -69,6 +71,10 @@ class LaneTally {
   std::vector<int> passed(std::size_t i);
   // The lane sample `i` drives, and how far into that drive it lies (m), if it is a lane's.
   [[nodiscard]] std::optional<std::pair<int, double>> lane_at(std::size_t i) const;
+  // Counts on along `plan`, a splice of the plan counted so far
+  // (PathTracker::replace_path): the same lanes' drives in the same order,
+  // the samples of those already passed unchanged. `plan` must outlive it.
+  void follow(const planner::Trajectory& plan);
   [[nodiscard]] const std::vector<int>& done() const noexcept { return done_; }  // each once, in the order done
   [[nodiscard]] std::size_t total() const noexcept { return total_; }            // lanes the plan drives
 

@@ -96,6 +96,14 @@ class PathTracker {
   // allows) and stands there until the hold is lifted (nullopt) or moved.
   void hold_at(std::optional<HoldPoint> hold) noexcept { hold_ = hold; }
   [[nodiscard]] const std::optional<HoldPoint>& hold() const noexcept { return hold_; }
+  // Drives `path` from here on, where it agrees with the path driven:
+  // samples before `first_changed` the same (a splice, planner/replan.hpp),
+  // the robot's nearest sample and the segment it drives starting before
+  // it. The segment, the phase, the controller's state and the setpoints
+  // go on as they were: no stop, no gap. False, and nothing changed, when
+  // the robot has already passed first_changed - 1 or the new path does
+  // not share the segment's start.
+  [[nodiscard]] bool replace_path(std::shared_ptr<const PathReference> path, std::size_t first_changed) noexcept;
   [[nodiscard]] bool finished() const noexcept { return phase_ == TrackerPhase::done; }
   [[nodiscard]] std::size_t segment() const noexcept { return k_; }
   // The sample whose span holds the robot's nearest point, as of the last step.
@@ -103,6 +111,7 @@ class PathTracker {
   [[nodiscard]] TrackerPhase phase() const noexcept { return phase_; }
   [[nodiscard]] const TrackerOptions& options() const noexcept { return o_; }
   [[nodiscard]] const PathReference& path() const noexcept { return *path_; }
+  [[nodiscard]] const std::shared_ptr<const PathReference>& shared_path() const noexcept { return path_; }
   [[nodiscard]] const ActuatorEnvelope& envelope() const noexcept { return envelope_; }
   [[nodiscard]] const Controller& controller() const noexcept { return *controller_; }
 
