@@ -76,6 +76,7 @@ struct StreamCliOptions {
   bool obstacle_bind_nonlocal = false;
   std::string obstacle_key_path;  // default: pose_key_path
   std::string field_path;
+  bool no_dodge = false;
   std::string progress_path;  // default with --resume: the resumed file
   std::string resume_path;
   double pose_timeout_s = inputs::PoseGateOptions{}.max_silence_s;
@@ -138,6 +139,7 @@ void check_options(const StreamCliOptions& o) {
   if (o.obstacle_bind_nonlocal && o.obstacle_udp.empty()) throw_bad_input("--obstacle-bind-nonlocal goes with --obstacle-udp HOST:PORT");
   if (!o.obstacle_key_path.empty() && o.obstacle_udp.empty())
     throw_bad_input("--obstacle-key authenticates the datagrams of --obstacle-udp");
+  if (o.no_dodge && (o.obstacle_udp.empty() || o.field_path.empty())) throw_bad_input("--no-dodge goes with --obstacle-udp and --field");
   if (!o.field_path.empty() && o.obstacle_udp.empty() && o.resume_path.empty())
     throw_bad_input("--field bounds the obstacles of --obstacle-udp, or is what --resume plans the rest of");
   if (!o.progress_path.empty() && !o.closed_loop) throw_bad_input("--progress records a --closed-loop run");
@@ -224,15 +226,23 @@ void open_pose_input(const StreamCliOptions& o, const planner::Trajectory& plan,
               std::to_string(c.at.port);
 }
 
-// The UDP obstacle input, authenticated with --obstacle-key (or --pose-key's file), bounded by --field.
-void open_obstacle_input(const StreamCliOptions& o, StreamJob& job) {
+// The UDP obstacle input, authenticated with --obstacle-key (or --pose-key's file), bounded by --field; on
+// --field (unless --no-dodge), obstacles in a lane are dodged where the lane leaves room.
+void open_obstacle_input(const StreamCliOptions& o, const VehicleProfile& vehicle, const planner::Trajectory& plan, StreamJob& job) {
   const std::string& key_path = o.obstacle_key_path.empty() ? o.pose_key_path : o.obstacle_key_path;
   Channel c = open_channel(o, "--obstacle-udp", o.obstacle_udp, key_path, o.obstacle_bind_nonlocal, "obstacles");
   const bool sealed = c.key.has_value();
   inputs::ObstacleDecoder decoder = sealed ? inputs::ObstacleDecoder(std::move(*c.key), c.auth) : inputs::ObstacleDecoder();
   job.obstacles = std::make_unique<inputs::UdpObstacleInput>(c.at.host, c.at.port, std::move(decoder));
   std::optional<maps::Polygon> area;
-  if (!o.field_path.empty()) area = maps::load_field(o.field_path).boundary;
+  if (!o.field_path.empty()) {
+    const pipeline::PreparedField field = pipeline::prepare_field(o.field_path, vehicle);
+    area = field.field.boundary;
+    if (!o.no_dodge) {
+      job.tracking->dodge_with(pipeline::replanner_for(field, plan, "--field " + o.field_path));
+      job.what += ", dodging in lanes";
+    }
+  }
   job.tracking->watch_obstacles(job.obstacles.get(), std::move(area));
   job.what += ", " + std::string(sealed ? "authenticated " : "") + "obstacles from UDP " + c.at.host + ":" + std::to_string(c.at.port);
 }
@@ -274,7 +284,7 @@ StreamJob plan_job(const StreamCliOptions& o, const VehicleProfile& vehicle) {
   } else {
     job.tracking = std::make_unique<TrackingSource>(plan, vehicle, config, o.rate_hz);
   }
-  if (!o.obstacle_udp.empty()) open_obstacle_input(o, job);
+  if (!o.obstacle_udp.empty()) open_obstacle_input(o, vehicle, plan, job);
   if (!o.progress_path.empty() || resumed) {
     const std::string path = o.progress_path.empty() ? o.resume_path : o.progress_path;
     job.tracking->keep_progress(path, resumed ? *resumed : pipeline::progress_of(plan, o.plan_path));
@@ -366,8 +376,8 @@ void print_tracking_report(const StreamCliOptions& o, const StreamJob& job) {
     std::cout << "  obstacles: " << t.obstacles.reported << " report(s) applied, " << t.obstacles.refused << " refused, of "
               << job.obstacles->received() << " datagram(s) (" << d.rejected() << " rejected"
               << (d.last_error().empty() ? "" : ", the last not reports: " + d.last_error()) << "); " << t.obstacles.holds
-              << " stop(s) for one ahead (" << t.obstacles.too_close << " inside the braking distance), " << t.held_steps
-              << " steps held\n";
+              << " stop(s) for one ahead (" << t.obstacles.too_close << " inside the braking distance), " << t.held_steps << " steps held; "
+              << t.obstacles.dodges << " dodge(s) round one in a lane, " << t.obstacles.no_dodge << " that could not be dodged\n";
     if (const auto& a = d.authenticator()) {
       std::cout << "  obstacle authentication: " << a->forged() << " forged, " << a->replayed() << " replayed, " << a->stale()
                 << " outside the clock window, " << a->malformed() << " without the RPO1 header\n";
@@ -475,16 +485,20 @@ Run add_stream_command(CLI::App& app) {
   cmd->add_option("--pose-auth-window-ms", o->pose_auth_window_ms,
                   "With --pose-key: how far a datagram's counter (the sender's clock) may be from this machine's clock")
       ->capture_default_str();
-  cmd->add_option("--obstacle-udp", o->obstacle_udp,
-                  "With --closed-loop: obstacle reports from UDP datagrams at [HOST:]PORT (HOST 127.0.0.1 by default; docs/formats.md, "
-                  "\"Obstacle input\"); the robot stops the vehicle profile's safety.obstacle_margin_m before one on its path");
+  cmd->add_option(
+      "--obstacle-udp", o->obstacle_udp,
+      "With --closed-loop: obstacle reports from UDP datagrams at [HOST:]PORT (HOST 127.0.0.1 by default; docs/formats.md, "
+      "\"Obstacle input\"); the robot stops the vehicle profile's safety.obstacle_margin_m before one on its path, or with --field "
+      "dodges one in a lane where the lane leaves room");
   cmd->add_flag("--obstacle-bind-nonlocal", o->obstacle_bind_nonlocal,
                 "With --obstacle-udp HOST:PORT and no key: allow a HOST other than loopback (unauthenticated obstacles from the network)");
   cmd->add_option("--obstacle-key", o->obstacle_key_path,
                   "With --obstacle-udp: authenticate each datagram with HMAC-SHA256 under this key file (default: the --pose-key file)");
   cmd->add_option("--field", o->field_path,
                   "The plan's field: with --obstacle-udp, obstacles that do not meet its boundary are refused (default: the plan's "
-                  "bounding box grown by 20 m); with --resume, the rest is planned on it");
+                  "bounding box grown by 20 m) and one in a lane is dodged where the lane leaves room (docs/planner.md, \"Replanning "
+                  "round an obstacle\"); with --resume, the rest is planned on it");
+  cmd->add_flag("--no-dodge", o->no_dodge, "With --obstacle-udp and --field: never dodge, stop before every obstacle on the path");
   cmd->add_option("--progress", o->progress_path,
                   "With --closed-loop: record the lanes driven in this file while streaming, replaced whole each time (docs/formats.md, "
                   "\"Progress file\")");

@@ -331,7 +331,7 @@ class TrackResult:
     """One closed-loop run: `metrics` (a dict, the keys of `rowpilot bench
     --out`'s metrics), `log` (a structured array with the columns of the
     tracking log, docs/formats.md), `finished`, and `obstacles` (a dict:
-    reported, refused, holds, too_close, resumed, held_steps,
+    reported, refused, holds, too_close, resumed, dodges, no_dodge, held_steps,
     collision_steps, min_clearance_m (None when no obstacle stood) and
     events, a list of (t_s, text); docs/tracker.md, "Obstacles while
     driving")."""
@@ -350,7 +350,7 @@ class TrackResult:
 
 def track(trajectory, vehicle, controller="mpc", noise=0.0, heading_noise=0.0, latency=0.0, mu=0.8, side_slope=0.0, grade=0.0,
           pose_error="white", fix_losses_per_hour=None, body="tyres", perfect_actuators=False, seed=1, rate_hz=50.0, gains=None,
-          time_limit_factor=3.0, obstacles=None):
+          time_limit_factor=3.0, obstacles=None, field=None):
     """Follows `trajectory` with `controller` (controllers() lists them) on
     the closed-loop simulator, as `rowpilot track` does. SI throughout: noise
     (white pose sigma, m), heading_noise (rad), latency (s, the controller is
@@ -363,9 +363,12 @@ def track(trajectory, vehicle, controller="mpc", noise=0.0, heading_noise=0.0, l
     "disc dog 12.5 3.25 0.4 life=5" or "clear dog"), reported at simulated
     time t_s; or a function f(t_s, x_m, y_m, yaw_rad) called before each
     control step with the true pose, returning such texts (or None). The
-    tracker stops before them. Returns a TrackResult; a run
+    tracker stops before them; with field (the Field the trajectory was
+    planned on, load_field), it dodges one in a lane where the lane leaves
+    room (docs/planner.md, "Replanning round an obstacle"), and refuses
+    obstacles outside the field's boundary. Returns a TrackResult; a run
     that does not finish is not an error (see .finished)."""
-    r = _rowpilot._track(trajectory, vehicle, controller, seed, rate_hz, gains, time_limit_factor, obstacles, noise=noise,
+    r = _rowpilot._track(trajectory, vehicle, controller, seed, rate_hz, gains, time_limit_factor, obstacles, field, noise=noise,
                          heading_noise=heading_noise, latency=latency, mu=mu, side_slope=side_slope, grade=grade,
                          pose_error=pose_error, fix_losses_per_hour=fix_losses_per_hour, body=body,
                          perfect_actuators=perfect_actuators)

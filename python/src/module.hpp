@@ -12,6 +12,15 @@
 #include <nlohmann/json.hpp>
 
 #include "rowpilot/core/error.hpp"
+#include "rowpilot/maps/lanes.hpp"
+#include "rowpilot/pipeline/field_plan.hpp"
+
+// rowpilot.Field: a field and its layout for one vehicle (plan.cpp binds
+// it; track(field=...) dodges on it).
+struct PyField {
+  rowpilot::pipeline::PreparedField prepared;
+  rowpilot::maps::LaneOptions lanes;
+};
 
 void bind_plans(pybind11::module_& m);     // plan.cpp: Field, Trajectory, plan, smooth
 void bind_tracking(pybind11::module_& m);  // track.cpp: track, bench

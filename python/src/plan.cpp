@@ -36,11 +36,6 @@ namespace {
 
 // A field prepared for one vehicle, and the lane options it was derived with
 // (Field.for_vehicle derives it again for another).
-struct PyField {
-  pipeline::PreparedField prepared;
-  maps::LaneOptions lanes;
-};
-
 // Points as GeoJSON positions: local metres (east, north), or WGS84
 // longitude and latitude through the field's origin.
 class Positions {

@@ -168,6 +168,8 @@ py::dict obstacle_report_dict(const tracker::ObstacleRunReport& o) {
   d["refused"] = o.counts.refused;
   d["holds"] = o.counts.holds;
   d["too_close"] = o.counts.too_close;
+  d["dodges"] = o.counts.dodges;
+  d["no_dodge"] = o.counts.no_dodge;
   d["resumed"] = o.counts.resumed;
   d["held_steps"] = o.held_steps;
   d["collision_steps"] = o.collision_steps;
@@ -180,7 +182,7 @@ py::dict obstacle_report_dict(const tracker::ObstacleRunReport& o) {
 
 py::dict track(const planner::Trajectory& plan, const VehicleProfile& vehicle, const py::object& controller, const py::object& seed,
                const py::object& rate_hz, const py::object& gains, const py::object& time_limit_factor, const py::object& obstacles,
-               const py::kwargs& kw) {
+               const py::object& field, const py::kwargs& kw) {
   only(kw, {}, "track");
   if (plan.samples.size() < 2) throw Error(ErrorKind::bad_input, "track: the trajectory has fewer than 2 samples");
   bool given = false;
@@ -189,6 +191,11 @@ py::dict track(const planner::Trajectory& plan, const VehicleProfile& vehicle, c
   ro.control_hz = number_in(rate_hz, "track: rate_hz", 1.0, 1000.0, "Hz");
   ro.time_limit_factor = number_in(time_limit_factor, "track: time_limit_factor", 1.0, 100.0);
   const tracker::TrackerConfig config{controller_of(controller), gains_of(gains), so.latency_s, so.seed};
+  if (!field.is_none()) {
+    const auto f = value_of<std::shared_ptr<PyField>>(field, "track: field");
+    ro.replanner = pipeline::replanner_for(f->prepared, plan, "track: field '" + f->prepared.field.name + "'");
+    ro.boundary = f->prepared.field.boundary;
+  }
   const bool asked = !obstacles.is_none() && py::isinstance<py::function>(obstacles);
   TimedReports timed = asked ? TimedReports{} : obstacles_of(obstacles);
   if (asked) {
@@ -394,7 +401,8 @@ py::dict bench_paper(const VehicleProfile& vehicle, const py::object& seed_value
 
 void bind_tracking(py::module_& m) {
   m.def("_track", &track, py::arg("trajectory"), py::arg("vehicle"), py::arg("controller") = "mpc", py::arg("seed") = 1,
-        py::arg("rate_hz") = 50.0, py::arg("gains") = py::none(), py::arg("time_limit_factor") = 3.0, py::arg("obstacles") = py::none());
+        py::arg("rate_hz") = 50.0, py::arg("gains") = py::none(), py::arg("time_limit_factor") = 3.0, py::arg("obstacles") = py::none(),
+        py::arg("field") = py::none());
   m.def("_bench_default", &bench_default, py::arg("vehicle"), py::arg("controllers") = py::none(), py::arg("seed") = 1,
         py::arg("rate_hz") = 50.0, py::arg("gains") = py::none(), py::arg("progress") = py::none(), py::arg("logs") = false,
         py::arg("seeds") = 20, py::arg("conditions") = "base", py::arg("speed") = py::none(), py::arg("plans") = py::none(),

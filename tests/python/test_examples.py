@@ -1,6 +1,7 @@
 """examples/python: each script runs as the README says and draws its figure."""
 
 import os
+import re
 import subprocess
 import sys
 
@@ -41,6 +42,13 @@ def test_obstacle_trials_stop_before_every_obstacle_and_complete_the_field(tmp_p
     assert "appearances: 6 (12 reported, 0 refused)" in printed
     assert "collisions: 0 steps touching an obstacle" in printed
     assert "lanes completed: 3 of 3; finished: True" in printed
+    # Dodging where the lanes leave room: still no collision, every lane, and the stops and dodges add up.
+    printed = run_example("obstacle_trials.py", "--field", ROOT / "examples/fields/example_local.geojson", "--appearances", "6",
+                          "--dodge", "--offset", "0.6", "--out", out, tmp_path=tmp_path)
+    assert "collisions: 0 steps touching an obstacle" in printed
+    assert "lanes completed: 3 of 3; finished: True" in printed
+    counts = re.search(r"stopped before (\d+), dodged (\d+) on the path, passed (\d+) beside it", printed)
+    assert counts and sum(int(c) for c in counts.groups()) == 6
 
 
 def test_a_bad_file_exits_with_the_clis_code(tmp_path):

@@ -253,3 +253,31 @@ def test_bad_obstacle_reports_are_refused_by_index(planned, prototype):
         obstacles = [(0.0, bad)] if isinstance(bad, str) else bad
         with pytest.raises(rowpilot.BadInput, match=re.escape(why)):
             rowpilot.track(plan, prototype, obstacles=obstacles)
+
+
+def test_with_its_field_an_obstacle_near_a_row_is_dodged_and_one_in_the_middle_is_stopped_for(planned, prototype):
+    plan = rowpilot.Trajectory.load(planned)
+    field = rowpilot.Field.load(EXAMPLE, prototype)
+    a = plan.to_numpy()
+    lane = a[a["kind"] == "lane"]
+    first = lane[lane["lane"] == lane["lane"][1]]  # the second lane driven, between the rows
+    mid = first[len(first) // 2]
+    left = (-math.sin(mid["heading_rad"]), math.cos(mid["heading_rad"]))
+    near_row = "disc stone %.3f %.3f 0.08 life=120" % (mid["x_m"] + 0.5 * left[0], mid["y_m"] + 0.5 * left[1])
+    r = rowpilot.track(plan, prototype, obstacles=[(0.0, near_row)], field=field)
+    o = r.obstacles
+    assert o["dodges"] == 1 and o["no_dodge"] == 0 and o["holds"] == 0 and o["held_steps"] == 0
+    assert o["collision_steps"] == 0 and o["min_clearance_m"] >= 0.3 - 0.05
+    assert r.finished and r.metrics["lanes_completed"] == r.metrics["lanes_total"]
+    assert any(text.startswith("dodging 'stone'") for _, text in o["events"])
+    # Without the field nothing is dodged: the robot stands before it until its lifetime ends.
+    assert rowpilot.track(plan, prototype, obstacles=[(0.0, near_row)]).obstacles["holds"] == 1
+    # In the lane's middle there is no room beside it: stopped for, and said why.
+    middle = "disc dog %.3f %.3f 0.3 life=40" % (mid["x_m"], mid["y_m"])
+    m = rowpilot.track(plan, prototype, obstacles=[(0.0, middle)], field=field).obstacles
+    assert m["dodges"] == 0 and m["no_dodge"] == 1 and m["holds"] == 1 and m["collision_steps"] == 0
+    assert any(re.search(r"cannot be dodged: lane 'lane-00[0-9]' leaves no room beside 'dog'", text) for _, text in m["events"]), m["events"]
+    # A field the trajectory was not planned on is refused.
+    vineyard = rowpilot.Field.load(ROOT / "examples/fields/jojos_vineyard.geojson", prototype)
+    with pytest.raises(rowpilot.BadInput, match="not the field the plan was planned on"):
+        rowpilot.track(plan, prototype, field=vineyard)
