@@ -6,7 +6,8 @@
 //    collides), reporting planning time, path length, time to drive and the
 //    headland depth each needs;
 //  - whole fields of 20, 100 and 400 lanes, route and every transition;
-//  - a sweep of generated fields: success rate, median and worst plan time.
+//  - a sweep of generated fields: success rate, median and worst plan time;
+//  - replanning round an obstacle reported while the vineyard is driven.
 
 #include <benchmark/benchmark.h>
 
@@ -21,6 +22,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -32,7 +34,11 @@
 #include "rowpilot/pipeline/field_plan.hpp"
 #include "rowpilot/pipeline/plan_report.hpp"
 #include "rowpilot/planner/plan.hpp"
+#include "rowpilot/planner/replan.hpp"
 #include "rowpilot/planner/transition.hpp"
+#include "rowpilot/tracker/obstacle_guard.hpp"
+#include "rowpilot/tracker/simulator.hpp"
+#include "rowpilot/tracker/tracker.hpp"
 #include "rowpilot/vehicle_model/profile_yaml.hpp"
 #include "support/field_sweep.hpp"
 #include "transition_problem.hpp"
@@ -272,5 +278,92 @@ void BM_PlanSweep(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_PlanSweep)->Iterations(1)->Unit(benchmark::kSecond);
+
+}  // namespace
+
+namespace {
+
+// Replanning while the robot drives the vineyard's plan (100k samples): from
+// an obstacle report to the first SETPOINT the tracker sends after it. The
+// robot is driven on the simulator (mpc, the default tracker) to a point
+// of the plan; then each iteration reports a disc on the path ahead, lets
+// the ObstacleGuard take it (the sweep of the whole path ahead, the dodge
+// with its splice and the new path's reference, or the hold where no dodge
+// fits) and takes one control step; the path and the guard are put back
+// outside the timing. Cases: 0, in a lane, 0.5 m off the line near a row
+// (dodged); 1, in a headland turn, on the path (held: it is not a lane);
+// 2, on the transit from the start (held). Counters: the median and 95th
+// percentile latency, and whether it dodged.
+struct ReplanScene {
+  pipeline::PreparedField field;
+  std::shared_ptr<const tracker::PathReference> path;
+  std::shared_ptr<const Replanner> replanner;
+};
+
+const ReplanScene& replan_scene() {
+  static const ReplanScene scene = [] {
+    ReplanScene s{pipeline::prepare_field(std::string(ROWPILOT_SOURCE_DIR "/examples/fields/jojos_vineyard.geojson"), vehicle()), {}, {}};
+    s.path = std::make_shared<const tracker::PathReference>(pipeline::plan_field(s.field).plan.trajectory);
+    s.replanner = std::make_shared<const Replanner>(s.field.layout, vehicle());
+    return s;
+  }();
+  return scene;
+}
+
+// Where the robot stands and where the obstacle is, by case: sample indices of the plan.
+std::pair<std::size_t, std::size_t> replan_case(const Trajectory& t, int which) {
+  const auto& S = t.samples;
+  std::size_t lane_starts = 0, i = 1;
+  for (; i < S.size(); ++i) {  // the fourth lane of the route
+    if (S[i].kind == SegmentKind::lane && S[i - 1].kind != SegmentKind::lane && ++lane_starts == 4) break;
+  }
+  if (which == 0) return {i + 80, i + 200};  // 8 m into the lane, the obstacle 12 m on
+  if (which == 1) {
+    while (i < S.size() && S[i].kind == SegmentKind::lane) ++i;
+    return {i - 60, i + 10};  // 6 m before the lane's end, the obstacle in the turn
+  }
+  return {30, 110};  // on the transit from the start
+}
+
+void BM_Replan(benchmark::State& state) {
+  const ReplanScene& scene = replan_scene();
+  const Trajectory& plan = scene.path->trajectory();
+  const auto [at, where] = replan_case(plan, static_cast<int>(state.range(0)));
+  const double dt = 0.02;
+  tracker::PathTracker tracker = tracker::make_tracker(scene.path, vehicle(), tracker::TrackerConfig{}, dt);
+  tracker::Simulator sim(vehicle(), tracker::SimOptions{}, plan.samples.front().pose());
+  while (!tracker.finished() && tracker.sample() < at) {
+    const tracker::StepResult r = tracker.step(sim.measured_pose(), sim.wheels());
+    sim.command(r.setpoints);
+    sim.advance(sim.time_s() + dt);
+  }
+  const TrajectorySample& o = plan.samples[where];
+  const double lateral = state.range(0) == 0 ? 0.5 : 0.0, radius = state.range(0) == 0 ? 0.08 : 0.3;
+  const Vec2 centre{o.x_m - lateral * std::sin(o.heading_rad), o.y_m + lateral * std::cos(o.heading_rad)};
+  tracker::ObstacleGuard guard(vehicle());
+  guard.set_replanner(scene.replanner);
+  const Pose2 seen = sim.measured_pose();
+  std::vector<double> ms;
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    guard.report(maps::disc_obstacle("o", centre, radius), sim.time_s());
+    guard.update(tracker, sim.time_s(), sim.wheels());
+    const tracker::StepResult r = tracker.step(seen, sim.wheels());
+    benchmark::DoNotOptimize(r);
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    state.PauseTiming();
+    (void)tracker.replace_path(scene.path, tracker.sample() + 2);
+    guard.report(maps::clear_obstacle("o"), sim.time_s());
+    guard.update(tracker, sim.time_s(), sim.wheels());
+    state.ResumeTiming();
+  }
+  std::sort(ms.begin(), ms.end());
+  state.counters["median_ms"] = ms[ms.size() / 2];
+  state.counters["p95_ms"] = ms[std::min(ms.size() - 1, ms.size() * 95 / 100)];
+  state.counters["dodges"] = static_cast<double>(guard.counts().dodges) / static_cast<double>(ms.size());
+  state.counters["holds"] = static_cast<double>(guard.counts().holds) / static_cast<double>(ms.size());
+  state.counters["samples"] = static_cast<double>(plan.samples.size());
+}
+BENCHMARK(BM_Replan)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(40);
 
 }  // namespace
