@@ -320,7 +320,7 @@ std::pair<std::size_t, std::size_t> replan_case(const Trajectory& t, int which) 
   if (which == 0) return {i + 80, i + 200};  // 8 m into the lane, the obstacle 12 m on
   if (which == 1) {
     while (i < S.size() && S[i].kind == SegmentKind::lane) ++i;
-    return {i - 60, i + 10};  // 6 m before the lane's end, the obstacle in the turn
+    return {i - 60, i + 25};  // 6 m before the lane's end, the obstacle 2.5 m into the turn
   }
   return {30, 110};  // on the transit from the start
 }
@@ -362,6 +362,13 @@ void BM_Replan(benchmark::State& state) {
   state.counters["p95_ms"] = ms[std::min(ms.size() - 1, ms.size() * 95 / 100)];
   state.counters["dodges"] = static_cast<double>(guard.counts().dodges) / static_cast<double>(ms.size());
   state.counters["holds"] = static_cast<double>(guard.counts().holds) / static_cast<double>(ms.size());
+  state.counters["reconnects"] = static_cast<double>(guard.counts().reconnects) / static_cast<double>(ms.size());
+  for (const tracker::ObstacleEvent& e : guard.events()) {
+    if (e.text.rfind("reported", 0) != 0) {
+      state.SetLabel(e.text.substr(0, 160));
+      break;
+    }
+  }
   state.counters["samples"] = static_cast<double>(plan.samples.size());
 }
 BENCHMARK(BM_Replan)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(40);

@@ -377,7 +377,8 @@ void print_tracking_report(const StreamCliOptions& o, const StreamJob& job) {
               << job.obstacles->received() << " datagram(s) (" << d.rejected() << " rejected"
               << (d.last_error().empty() ? "" : ", the last not reports: " + d.last_error()) << "); " << t.obstacles.holds
               << " stop(s) for one ahead (" << t.obstacles.too_close << " inside the braking distance), " << t.held_steps << " steps held; "
-              << t.obstacles.dodges << " dodge(s) round one in a lane, " << t.obstacles.no_dodge << " that could not be dodged\n";
+              << t.obstacles.dodges << " dodge(s) round one in a lane, " << t.obstacles.reconnects
+              << " new way(s) round one off the lanes, " << t.obstacles.not_passed << " that could not be passed\n";
     if (const auto& a = d.authenticator()) {
       std::cout << "  obstacle authentication: " << a->forged() << " forged, " << a->replayed() << " replayed, " << a->stale()
                 << " outside the clock window, " << a->malformed() << " without the RPO1 header\n";
@@ -489,7 +490,7 @@ Run add_stream_command(CLI::App& app) {
       "--obstacle-udp", o->obstacle_udp,
       "With --closed-loop: obstacle reports from UDP datagrams at [HOST:]PORT (HOST 127.0.0.1 by default; docs/formats.md, "
       "\"Obstacle input\"); the robot stops the vehicle profile's safety.obstacle_margin_m before one on its path, or with --field "
-      "dodges one in a lane where the lane leaves room");
+      "dodges one in a lane where the lane leaves room, or replans round one in a headland or on a transit");
   cmd->add_flag("--obstacle-bind-nonlocal", o->obstacle_bind_nonlocal,
                 "With --obstacle-udp HOST:PORT and no key: allow a HOST other than loopback (unauthenticated obstacles from the network)");
   cmd->add_option("--obstacle-key", o->obstacle_key_path,
@@ -498,7 +499,8 @@ Run add_stream_command(CLI::App& app) {
                   "The plan's field: with --obstacle-udp, obstacles that do not meet its boundary are refused (default: the plan's "
                   "bounding box grown by 20 m) and one in a lane is dodged where the lane leaves room (docs/planner.md, \"Replanning "
                   "round an obstacle\"); with --resume, the rest is planned on it");
-  cmd->add_flag("--no-dodge", o->no_dodge, "With --obstacle-udp and --field: never dodge, stop before every obstacle on the path");
+  cmd->add_flag("--no-dodge", o->no_dodge,
+                "With --obstacle-udp and --field: never dodge or replan, stop before every obstacle on the path");
   cmd->add_option("--progress", o->progress_path,
                   "With --closed-loop: record the lanes driven in this file while streaming, replaced whole each time (docs/formats.md, "
                   "\"Progress file\")");

@@ -146,7 +146,7 @@ def main():
     if dodged:
         passing = np.array([d["least"] for d in dodged])
         print("clearance passing a dodged one: min %.3f m, median %.3f m (margin %.2f m); %d dodges spliced, %d not dodgeable "
-              "(%d of those in a lane)" % (passing.min(), np.median(passing), margin, o["dodges"], o["no_dodge"],
+              "(%d of those in a lane)" % (passing.min(), np.median(passing), margin, o["dodges"], o["not_passed"],
                                            sum(1 for s in stopped if s["lane"])))
     m = run.metrics
     print("lanes completed: %d of %d; finished: %s; %.0f s (%d steps held)" %

@@ -3,12 +3,15 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <utility>
 
 #include "rowpilot/core/angles.hpp"
 #include "rowpilot/core/format.hpp"
+#include "rowpilot/planner/plan.hpp"
 #include "rowpilot/planner/sweep.hpp"
+#include "rowpilot/planner/transition.hpp"
 #include "time_parametrization.hpp"
 
 namespace rowpilot::planner {
@@ -46,6 +49,60 @@ struct LaneFrame {
     return {p.x, p.y, heading};
   }
 };
+
+// Which obstacle comes within a distance of the footprint at a pose, by
+// the exact clearance after a quick test of their enclosing circles.
+struct ObstacleProbe {
+  const std::vector<maps::LiveObstacle>& obstacles;
+  const Geometry& geometry;
+  [[nodiscard]] const maps::LiveObstacle* first_within(const Pose2& pose, double within) const {
+    const double reach = 0.5 * std::hypot(geometry.footprint_length_m, geometry.footprint_width_m);
+    for (const maps::LiveObstacle& o : obstacles) {
+      if (std::hypot(pose.x_m - o.centre.x, pose.y_m - o.centre.y) > reach + o.radius_m + within) continue;
+      if (maps::obstacle_clearance(o, geometry, pose) < within) return &o;
+    }
+    return nullptr;
+  }
+};
+
+// Where the run of blocked samples from `blocked` (to `last` at most) ends,
+// along `frame`: obstacles less than a footprint's length apart are one.
+double blocked_run_end(const std::vector<TrajectorySample>& S, std::size_t blocked, std::size_t last, const LaneFrame& frame,
+                       const ObstacleProbe& probe, double within) {
+  double to = 0.0;
+  for (std::size_t i = blocked; i <= last; ++i) {
+    if (probe.first_within(S[i].pose(), within) == nullptr) {
+      bool again = false;  // blocked again within a footprint's length
+      for (std::size_t j = i + 1; j <= last && frame.station(S[j]) < frame.station(S[i]) + probe.geometry.footprint_length_m; ++j) {
+        if (probe.first_within(S[j].pose(), within) != nullptr) again = true;
+      }
+      if (!again) break;
+    }
+    to = frame.station(S[i]);
+  }
+  return to;
+}
+
+// The smallest sideways offset, in steps of `step` up to `room`, either
+// side (away from `obstacle_at` first), at which the footprint along
+// stations [run.first, run.second] of `frame`, every `every` metres, is
+// `clear`.
+std::optional<double> smallest_offset(const LaneFrame& frame, double heading, std::pair<double, double> run, double every, double room,
+                                      double step, Vec2 obstacle_at, const std::function<bool(const Pose2&)>& clear) {
+  const auto pass_clear = [&](double offset) {
+    for (double st = run.first; st <= run.second + 1e-9; st += every) {
+      if (!clear(frame.at(st, offset, heading))) return false;
+    }
+    return true;
+  };
+  const double toward = (obstacle_at - frame.origin).dot(frame.left);
+  for (double d = step; d <= room + 1e-9; d += step) {
+    for (const double side : toward >= 0.0 ? std::array<double, 2>{-1.0, 1.0} : std::array<double, 2>{1.0, -1.0}) {
+      if (pass_clear(side * d)) return side * d;
+    }
+  }
+  return std::nullopt;
+}
 
 // The sideways shift at crab angle `crab` (its sign the shift's) by `offset`:
 // a ramp into the crab, a crab, a ramp out; nullopt when the two ramps alone
@@ -128,6 +185,79 @@ void append_rolled(std::vector<TrajectorySample>& out, const Maneuver& m, double
 
 std::string side_of(double offset) { return offset >= 0.0 ? "left" : "right"; }
 
+// Obstacles stamped into a copy of the distance field, each grown by
+// `grow_m`: every cell within `reach_m` of one takes its signed distance to
+// the grown obstacle where that is smaller. Exact where a check can tell
+// (the checks need no more than a footprint circle's radius and the margin
+// of clearance); beyond reach_m a cell keeps its distance to the field's own
+// obstacles, which may be larger than to the new one.
+maps::DistanceField with_obstacles(const maps::DistanceField& field, const std::vector<maps::LiveObstacle>& obstacles, double grow_m,
+                                   double reach_m) {
+  maps::DistanceField out = field;
+  const maps::GridSpec& g = field.spec();
+  for (const maps::LiveObstacle& o : obstacles) {
+    const double r = o.radius_m + grow_m + reach_m;
+    const int x0 = static_cast<int>(std::floor((o.centre.x - r - g.origin_m.x) / g.resolution_m));
+    const int y0 = static_cast<int>(std::floor((o.centre.y - r - g.origin_m.y) / g.resolution_m));
+    const int x1 = static_cast<int>(std::ceil((o.centre.x + r - g.origin_m.x) / g.resolution_m));
+    const int y1 = static_cast<int>(std::ceil((o.centre.y + r - g.origin_m.y) / g.resolution_m));
+    for (int iy = std::max(y0, 0); iy <= std::min(y1, g.height - 1); ++iy) {
+      for (int ix = std::max(x0, 0); ix <= std::min(x1, g.width - 1); ++ix) {
+        const Vec2 c = g.centre(ix, iy);
+        if (std::hypot(c.x - o.centre.x, c.y - o.centre.y) > r) continue;
+        out.lower(ix, iy, maps::bg::distance(maps::Point{c.x, c.y}, o.shape) - grow_m);
+      }
+    }
+  }
+  return out;
+}
+
+// The first lane sample after `i`, if any.
+std::optional<std::size_t> next_lane_sample(const std::vector<TrajectorySample>& s, std::size_t i) {
+  for (; i < s.size(); ++i) {
+    if (s[i].kind == SegmentKind::lane) return i;
+  }
+  return std::nullopt;
+}
+
+// The plan's metadata, without samples.
+Trajectory like(const Trajectory& plan) {
+  Trajectory t;
+  t.vehicle = plan.vehicle;
+  t.origin_lat_deg = plan.origin_lat_deg;
+  t.origin_lon_deg = plan.origin_lon_deg;
+  t.field = plan.field;
+  t.lanes = plan.lanes;
+  t.skipped_lanes = plan.skipped_lanes;
+  return t;
+}
+
+// `plan` with samples [a, c] replaced by `stretch` (which starts at the
+// plan's sample a, possibly changed, and ends where sample c is) and the
+// samples after c shifted to follow it.
+Splice splice(const Trajectory& plan, std::size_t a, std::size_t c, const std::vector<TrajectorySample>& stretch) {
+  const auto& S = plan.samples;
+  Splice sp;
+  sp.trajectory = like(plan);
+  Trajectory& t = sp.trajectory;
+  t.samples.reserve(S.size() + stretch.size());
+  t.samples.insert(t.samples.end(), S.begin(), S.begin() + static_cast<std::ptrdiff_t>(a));
+  t.samples.insert(t.samples.end(), stretch.begin(), stretch.end());
+  const double dt = stretch.back().t_s - S[c].t_s, ds = stretch.back().s_m - S[c].s_m;
+  for (std::size_t i = c + 1; i < S.size(); ++i) {
+    TrajectorySample q = S[i];
+    q.t_s += dt;
+    q.s_m += ds;
+    t.samples.push_back(q);
+  }
+  sp.first = stretch.front().speed_mps == S[a].speed_mps && stretch.front().t_s == S[a].t_s ? a + 1 : a;
+  sp.rejoin = a + stretch.size() - 1;
+  sp.rejoin_old = c;
+  sp.length_m = stretch.back().s_m - stretch.front().s_m;
+  sp.delay_s = dt;
+  return sp;
+}
+
 }  // namespace
 
 Replanner::Replanner(const maps::FieldLayout& layout, const VehicleProfile& vehicle, const DodgeOptions& options)
@@ -140,10 +270,10 @@ Replanner::Replanner(const maps::FieldLayout& layout, const VehicleProfile& vehi
       margin_(options.obstacle_margin_m.value_or(vehicle.safety.obstacle_margin_m)),
       lanes_(layout.lanes) {}
 
-DodgeResult Replanner::dodge(const Trajectory& plan, std::size_t earliest, std::size_t blocked,
-                             const std::vector<maps::LiveObstacle>& obstacles) const {
+ReplanResult Replanner::dodge(const Trajectory& plan, std::size_t earliest, std::size_t blocked,
+                              const std::vector<maps::LiveObstacle>& obstacles) const {
   const auto& S = plan.samples;
-  DodgeResult result;
+  ReplanResult result;
   const auto refuse = [&](std::string why) {
     result.why_not = std::move(why);
     return result;
@@ -167,60 +297,22 @@ DodgeResult Replanner::dodge(const Trajectory& plan, std::size_t earliest, std::
   // The new samples no further apart than the plan's own there (at most 0.1 m).
   const double spacing = blocked > 0 ? std::clamp(std::abs(S[blocked].s_m - S[blocked - 1].s_m), 0.02, 0.1) : 0.1;
   const double sweep_slack = 0.5 * spacing;
-  const auto obstacle_clear = [&](const Pose2& pose, double within, const maps::LiveObstacle** by = nullptr) {
-    for (const maps::LiveObstacle& o : obstacles) {
-      if (std::hypot(pose.x_m - o.centre.x, pose.y_m - o.centre.y) > reach + o.radius_m + within) continue;
-      if (maps::obstacle_clearance(o, geometry, pose) < within) {
-        if (by != nullptr) *by = &o;
-        return false;
-      }
-    }
-    return true;
-  };
+  const ObstacleProbe probe{obstacles, geometry};
+  const auto obstacle_clear = [&](const Pose2& pose, double within) { return probe.first_within(pose, within) == nullptr; };
 
   // The run of blocked samples from `blocked` on, in the frame of the lane there.
   const LaneFrame frame(hit);
-  const maps::LiveObstacle* obstacle = nullptr;
-  obstacle_clear(hit.pose(), margin_ + sweep_slack, &obstacle);
+  const maps::LiveObstacle* obstacle = probe.first_within(hit.pose(), margin_ + sweep_slack);
   if (obstacle == nullptr) return refuse("sample " + std::to_string(blocked) + " is clear of every obstacle");
   const double blocked_from = 0.0;  // the frame's origin
-  double blocked_to = 0.0;
-  for (std::size_t i = blocked; i <= last; ++i) {
-    if (obstacle_clear(S[i].pose(), margin_ + sweep_slack)) {
-      // Clear here; blocked again within a footprint's length: one obstacle group.
-      bool again = false;
-      for (std::size_t j = i + 1; j <= last && frame.station(S[j]) < frame.station(S[i]) + geometry.footprint_length_m; ++j) {
-        if (!obstacle_clear(S[j].pose(), margin_ + sweep_slack)) again = true;
-      }
-      if (!again) break;
-    }
-    blocked_to = frame.station(S[i]);
-  }
+  const double blocked_to = blocked_run_end(S, blocked, last, frame, probe, margin_ + sweep_slack);
 
-  // The smallest sideways offset, either side, at which the footprint passes
-  // the whole blocked run clear of the obstacles and of the rows.
-  const double heading = hit.heading_rad;
-  const auto pass_clear = [&](double offset) {
-    for (double st = blocked_from - spacing; st <= blocked_to + spacing + 1e-9; st += 0.5 * spacing) {
-      const Pose2 pose = frame.at(st, offset, heading);
-      if (checker_.clearance(pose) < 0.0 || !obstacle_clear(pose, margin_ + sweep_slack)) return false;
-    }
-    return true;
-  };
   // No further than the lane's corridor: the room its centre line has before the footprint meets a row.
   const double room = static_cast<std::size_t>(lane) < lanes_.size() ? lanes_[static_cast<std::size_t>(lane)].corridor_half_width_m
                                                                      : geometry.footprint_width_m;
-  const double toward = (obstacle->centre - frame.origin).dot(frame.left);  // which side the obstacle stands
-  std::optional<double> offset;
-  for (double d = options_.offset_step_m; d <= room + 1e-9 && !offset; d += options_.offset_step_m) {
-    // Away from the obstacle first.
-    for (const double side : toward >= 0.0 ? std::array<double, 2>{-1.0, 1.0} : std::array<double, 2>{1.0, -1.0}) {
-      if (pass_clear(side * d)) {
-        offset = side * d;
-        break;
-      }
-    }
-  }
+  const std::optional<double> offset = smallest_offset(
+      frame, hit.heading_rad, {blocked_from - spacing, blocked_to + spacing}, 0.5 * spacing, room, options_.offset_step_m, obstacle->centre,
+      [&](const Pose2& pose) { return checker_.clearance(pose) >= 0.0 && obstacle_clear(pose, margin_ + sweep_slack); });
   if (!offset) {
     return refuse("lane " + lane_name + " leaves no room beside '" + obstacle->id + "': no sideways offset up to " + fixed(room, 2) +
                   " m (its corridor) passes it " + fixed(margin_, 2) + " m clear without touching the rows");
@@ -293,32 +385,11 @@ DodgeResult Replanner::dodge(const Trajectory& plan, std::size_t earliest, std::
         continue;  // a longer run-up
       }
 
-      Splice sp;
-      Trajectory& t = sp.trajectory;
-      t.vehicle = plan.vehicle;
-      t.origin_lat_deg = plan.origin_lat_deg;
-      t.origin_lon_deg = plan.origin_lon_deg;
-      t.field = plan.field;
-      t.lanes = plan.lanes;
-      t.skipped_lanes = plan.skipped_lanes;
-      t.samples.reserve(S.size() + stretch.size());
-      t.samples.insert(t.samples.end(), S.begin(), S.begin() + static_cast<std::ptrdiff_t>(a));
-      t.samples.insert(t.samples.end(), stretch.begin(), stretch.end());
-      const double dt = stretch.back().t_s - end.t_s, ds = stretch.back().s_m - end.s_m;
-      for (std::size_t i = c + 1; i < S.size(); ++i) {
-        TrajectorySample q = S[i];
-        q.t_s += dt;
-        q.s_m += ds;
-        t.samples.push_back(q);
-      }
-      sp.first = a + 1;
-      sp.rejoin = a + stretch.size() - 1;
-      sp.rejoin_old = c;
+      Splice sp = splice(plan, a, c, stretch);
+      const double dt = sp.delay_s;
       sp.offset_m = *offset;
       sp.crab_rad = in->primitives.front().crab_end_rad;
       sp.ahead_m = std::max(0.0, frame.station(S[a]) + run_up - earliest_station);
-      sp.length_m = stretch.back().s_m - stretch.front().s_m;
-      sp.delay_s = dt;
       sp.obstacle = obstacle->id;
       sp.text = "dodging '" + obstacle->id + "' " + fixed(std::abs(*offset), 2) + " m to the " + side_of(*offset) + " in lane " +
                 lane_name + ": a crab shift at " + fixed(rad_to_deg(std::abs(sp.crab_rad)), 0) + " deg, " + fixed(middle, 2) +
@@ -328,6 +399,138 @@ DodgeResult Replanner::dodge(const Trajectory& plan, std::size_t earliest, std::
     }
   }
   return refuse(last_why);
+}
+
+ReplanResult Replanner::reconnect(const Trajectory& plan, std::size_t earliest, std::size_t blocked,
+                                  const std::vector<maps::LiveObstacle>& obstacles) const {
+  const auto& S = plan.samples;
+  ReplanResult result;
+  const auto refuse = [&](std::string why) {
+    result.why_not = std::move(why);
+    return result;
+  };
+  if (blocked >= S.size() || earliest >= blocked || obstacles.empty()) return refuse("nothing blocks the plan there");
+  const Geometry& geometry = vehicle_.geometry;
+  const maps::LiveObstacle* obstacle = nullptr;
+  for (const maps::LiveObstacle& o : obstacles) {
+    if (obstacle == nullptr ||
+        maps::obstacle_clearance(o, geometry, S[blocked].pose()) < maps::obstacle_clearance(*obstacle, geometry, S[blocked].pose()))
+      obstacle = &o;
+  }
+  const std::string id = "'" + obstacle->id + "'";
+  const auto lane_name = [&](int lane) {
+    return lane >= 0 && static_cast<std::size_t>(lane) < plan.lanes.size() ? "'" + plan.lanes[static_cast<std::size_t>(lane)] + "'"
+                                                                           : "#" + std::to_string(lane);
+  };
+  if (S[blocked].kind == SegmentKind::lane) return refuse("it blocks lane " + lane_name(S[blocked].lane_id));
+  // To the next lane's entry, or to the plan's end.
+  const std::optional<std::size_t> lane = next_lane_sample(S, blocked);
+  const std::size_t to = lane.value_or(S.size() - 1);
+  const TrajectorySample& target = S[to];
+  if (target.direction != DrivingDirection::forward) return refuse("lane " + lane_name(target.lane_id) + " is driven in reverse");
+  const std::string to_name = lane ? "lane " + lane_name(target.lane_id) : std::string("the plan's end");
+
+  // The obstacles in the distance field, grown so that a free footprint
+  // keeps the margin from each (and the guard's half-sample sweep).
+  constexpr double kSweepSlackM = 0.1;
+  const double grow = std::max(0.0, margin_ + kSweepSlackM - checker_.margin_m());
+  const maps::DistanceField stamped = with_obstacles(*distance_, obstacles, grow, checker_.half_diagonal_m() + 1.0);
+  const maps::FootprintChecker checker(stamped, geometry, checker_.margin_m(), low_crop_);
+  if (!checker.free(target.pose())) return refuse(id + " stands where " + to_name + " begins: it waits there");
+  // Where to stop and leave the plan: the first sample after the lane
+  // before it (whose rest would be lost) and no earlier than the robot can
+  // stop, free of the grown obstacles, driven forwards and not pivoting:
+  // the earlier, the more room to go round.
+  std::size_t after_lane = earliest;
+  for (std::size_t i = earliest; i < blocked; ++i) {
+    if (S[i].kind == SegmentKind::lane) after_lane = i + 1;
+  }
+  std::optional<std::size_t> stop;
+  for (std::size_t i = after_lane; i < blocked && !stop; ++i) {
+    const TrajectorySample& q = S[i];
+    if (q.direction == DrivingDirection::forward && q.mode != SteeringMode::pivot && checker.free(q.pose())) stop = i;
+  }
+  if (!stop) {
+    return refuse("the robot cannot stop clear of " + id + " after its lane and before it (it stops where it can and waits)");
+  }
+  const std::size_t from = *stop;
+
+  TransitionRequest request;
+  request.from = S[from].pose();
+  request.to_point = {target.x_m, target.y_m};
+  request.to_heading_rad = target.heading_rad;
+  request.allow_reverse_entry = false;  // the lane after is driven as planned
+  request.label = "round " + id + " to " + to_name;
+  request.exit_clear_m = 0.0;  // in the headland already
+  if (lane)
+    request.entry_clear_m = turn_clear_depth_m(checker, {target.x_m, target.y_m, wrap_to_pi(target.heading_rad + kPi)}).value_or(0.0);
+  else
+    request.entry_clear_m = 0.0;
+  TransitionOptions topt;
+  topt.ompl_collision_checks = options_.ompl_collision_checks;
+  topt.seed = options_.seed;
+  topt.max_reverse_m = vehicle_.driving.reverse_limit_m();
+  topt.reverse_cost_s_per_m = vehicle_.driving.reverse_cost_s_per_m;
+  const bool transit = S[blocked].kind == SegmentKind::transit;
+  const MotionModel model = transit ? model_.for_transits() : model_;
+  // A transit may cross the field: searched through the whole grid, and along its shortest way when that fails.
+  if (transit) topt.ompl_box_margin_m = 0.0, topt.guided = true;
+  TransitionPlan found = plan_transition(request, model, &checker, topt);
+  if (!found.chosen && !transit) {  // as the planner retries a lane it cannot reach: the whole field, a larger budget, the guided way
+    topt.ompl_box_margin_m = 0.0, topt.guided = true, topt.ompl_collision_checks = 10 * options_.ompl_collision_checks;
+    found = plan_transition(request, model, &checker, topt);
+  }
+  if (!found.chosen) return refuse("no way round " + id + " to " + to_name + ": " + found.reason);
+  const Candidate& way = found.candidates[*found.chosen];
+
+  // Its samples from the stop, at rest, to the target.
+  Trajectory t;
+  TrajectorySample start = S[from];
+  start.speed_mps = 0.0, start.yaw_rate_radps = 0.0;
+  t.samples.push_back(start);
+  const double spacing = from + 1 < S.size() ? std::clamp(S[from + 1].s_m - S[from].s_m, 0.02, 0.1) : 0.1;
+  append_maneuver(t, start.pose(), way.maneuver, false, model, spacing, target.lane_id, S[blocked].kind);
+  std::vector<TrajectorySample> stretch = std::move(t.samples);
+  if (std::hypot(stretch.back().x_m - target.x_m, stretch.back().y_m - target.y_m) > 0.02 ||
+      std::abs(angle_diff(stretch.back().heading_rad, target.heading_rad)) > 0.01) {
+    return refuse("the way round " + id + " does not end where " + to_name + " begins");
+  }
+  stretch.back().x_m = target.x_m, stretch.back().y_m = target.y_m, stretch.back().heading_rad = target.heading_rad;
+  // The lane after, from rest, until it meets the plan's speed (up to 30 m in).
+  std::size_t c = to;
+  if (lane && target.speed_mps > 0.0) {
+    bool timed = false;
+    for (double ahead = 5.0; ahead <= 30.0 && !timed; ahead += 5.0) {
+      std::size_t k = to;
+      while (k + 1 < S.size() && S[k + 1].kind == SegmentKind::lane && S[k + 1].s_m - S[to].s_m < ahead) ++k;
+      std::vector<TrajectorySample> entry{S[to]};
+      entry.front().t_s = stretch.back().t_s, entry.front().s_m = stretch.back().s_m;
+      entry.insert(entry.end(), S.begin() + static_cast<std::ptrdiff_t>(to) + 1, S.begin() + static_cast<std::ptrdiff_t>(k) + 1);
+      if (entry.size() < 2 || !smoothing::time_rolled(entry, model_, target.speed_mps > 0.0 ? S[k].speed_mps : 0.0, 0.0, S[k].speed_mps))
+        continue;
+      entry.front() = stretch.back();
+      stretch.insert(stretch.end(), entry.begin() + 1, entry.end());
+      c = k;
+      timed = true;
+    }
+    if (!timed) return refuse("the lane after the way round " + id + " cannot be driven into from rest");
+  }
+  // Checked against the obstacles themselves, with the margin.
+  for (const TrajectorySample& q : stretch) {
+    for (const maps::LiveObstacle& o : obstacles) {
+      if (maps::obstacle_clearance(o, geometry, q.pose()) < margin_)
+        return refuse("the way round " + id + " comes within the margin of it");
+    }
+  }
+  Splice sp = splice(plan, from, c, stretch);
+  sp.dodge = false;
+  sp.obstacle = obstacle->id;
+  sp.ahead_m = std::max(0.0, S[from].s_m - S[earliest].s_m);
+  sp.text = "replanned round " + id + " to " + to_name + ": " + std::string(to_string(way.family)) +
+            (way.variant.empty() ? "" : " (" + way.variant + ")") + ", " + fixed(way.length_m, 2) + " m from a stop " +
+            fixed(sp.ahead_m, 2) + " m on, " + fixed(sp.delay_s, 1) + " s " + (sp.delay_s >= 0.0 ? "later" : "sooner");
+  result.splice = std::move(sp);
+  return result;
 }
 
 }  // namespace rowpilot::planner

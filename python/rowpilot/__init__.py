@@ -331,7 +331,7 @@ class TrackResult:
     """One closed-loop run: `metrics` (a dict, the keys of `rowpilot bench
     --out`'s metrics), `log` (a structured array with the columns of the
     tracking log, docs/formats.md), `finished`, and `obstacles` (a dict:
-    reported, refused, holds, too_close, resumed, dodges, no_dodge, held_steps,
+    reported, refused, holds, too_close, resumed, dodges, not_passed, reconnects, held_steps,
     collision_steps, min_clearance_m (None when no obstacle stood) and
     events, a list of (t_s, text); docs/tracker.md, "Obstacles while
     driving")."""

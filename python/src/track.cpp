@@ -169,7 +169,8 @@ py::dict obstacle_report_dict(const tracker::ObstacleRunReport& o) {
   d["holds"] = o.counts.holds;
   d["too_close"] = o.counts.too_close;
   d["dodges"] = o.counts.dodges;
-  d["no_dodge"] = o.counts.no_dodge;
+  d["reconnects"] = o.counts.reconnects;
+  d["not_passed"] = o.counts.not_passed;
   d["resumed"] = o.counts.resumed;
   d["held_steps"] = o.held_steps;
   d["collision_steps"] = o.collision_steps;

@@ -7,7 +7,9 @@
 // with the reason. In closed loop on the simulator's actuators and tyres
 // the robot rolls round an obstacle near a row without stopping or
 // touching it and finishes every lane once; one in the lane's middle still
-// stops it. Streamed to the emulated firmware, the dodge goes in under the
+// stops it. An obstacle on a headland turn gets a new way from a stop after
+// the lane to the next lane (every turn of the plan), and one walking
+// across the headland while the robot turns is never touched. Streamed to the emulated firmware, the dodge goes in under the
 // moving robot: a SETPOINT every period, no stop, every lane done once.
 
 #include "rowpilot/planner/replan.hpp"
@@ -127,7 +129,8 @@ TEST(Replan, EveryDodgeKeepsTheMarginLeavesAndRejoinsThePlanAndTheSteeringFollow
   const VehicleProfile p = test::paper_prototype();
   const Planned& s = setup();
   const Replanner replanner(s.field.layout, p);
-  const auto [first, last] = a_lane(s.plan);
+  const std::pair<std::size_t, std::size_t> lane_run = a_lane(s.plan);
+  const std::size_t first = lane_run.first, last = lane_run.second;
   const TrajectorySample& mid = s.plan.samples[(first + last) / 2];
   const Vec2 along{std::cos(mid.heading_rad), std::sin(mid.heading_rad)}, left{-along.y, along.x};
   int dodged = 0, refused = 0;
@@ -138,7 +141,7 @@ TEST(Replan, EveryDodgeKeepsTheMarginLeavesAndRejoinsThePlanAndTheSteeringFollow
       const maps::LiveObstacle o = disc("o", c, radius);
       const auto blocked = blocked_at(s.plan, o, p, first);
       if (!blocked) continue;  // beside the path: nothing to dodge
-      const DodgeResult r = replanner.dodge(s.plan, first + 1, *blocked, {o});
+      const ReplanResult r = replanner.dodge(s.plan, first + 1, *blocked, {o});
       if (!r.splice) {
         ++refused;
         EXPECT_THAT(r.why_not, HasSubstr("leaves no room beside 'o'")) << what;
@@ -163,13 +166,14 @@ TEST(Replan, TooCloseAndOutsideALaneAreRefusedWithTheReason) {
   const VehicleProfile p = test::paper_prototype();
   const Planned& s = setup();
   const Replanner replanner(s.field.layout, p);
-  const auto [first, last] = a_lane(s.plan);
+  const std::pair<std::size_t, std::size_t> lane_run = a_lane(s.plan);
+  const std::size_t first = lane_run.first, last = lane_run.second;
   const TrajectorySample& mid = s.plan.samples[(first + last) / 2];
   const Vec2 along{std::cos(mid.heading_rad), std::sin(mid.heading_rad)}, left{-along.y, along.x};
   const maps::LiveObstacle o = disc("stone", Vec2{mid.x_m, mid.y_m} + left * 0.5, 0.05);
   const std::size_t blocked = *blocked_at(s.plan, o, p, first);
   EXPECT_TRUE(replanner.dodge(s.plan, first + 1, blocked, {o}).splice);
-  const DodgeResult close = replanner.dodge(s.plan, blocked - 3, blocked, {o});
+  const ReplanResult close = replanner.dodge(s.plan, blocked - 3, blocked, {o});
   EXPECT_FALSE(close.splice);
   EXPECT_THAT(close.why_not, HasSubstr("'stone' is too close: the dodge needs"));
   // In a headland turn: the first transition sample after the lane.
@@ -177,7 +181,7 @@ TEST(Replan, TooCloseAndOutsideALaneAreRefusedWithTheReason) {
   while (turn < s.plan.samples.size() && s.plan.samples[turn].kind == SegmentKind::lane) ++turn;
   ASSERT_LT(turn, s.plan.samples.size());
   const maps::LiveObstacle h = disc("dog", {s.plan.samples[turn + 5].x_m, s.plan.samples[turn + 5].y_m}, 0.2);
-  const DodgeResult headland = replanner.dodge(s.plan, last, *blocked_at(s.plan, h, p, turn), {h});
+  const ReplanResult headland = replanner.dodge(s.plan, last, *blocked_at(s.plan, h, p, turn), {h});
   EXPECT_FALSE(headland.splice);
   EXPECT_THAT(headland.why_not, AnyOf(HasSubstr("not a lane"), HasSubstr("not driven forwards on straight wheels")));
 }
@@ -189,6 +193,104 @@ tracker::SimOptions so_of(std::uint64_t seed) {
   return so;
 }
 
+// Obstacles on the headland turns after each lane: a new way from a stop
+// after the lane to the next lane's entry, clear of the obstacle by the
+// margin and of everything else; the plan before the stop and after the
+// next lane's first stretch unchanged; the lane entered from rest.
+TEST(Replan, AnObstacleOnAHeadlandTurnGetsANewWayToTheNextLane) {
+  const VehicleProfile p = test::paper_prototype();
+  const Planned& s = setup();
+  const Replanner replanner(s.field.layout, p);
+  const auto& S = s.plan.samples;
+  const maps::FootprintChecker checker = s.field.layout.checker(p.geometry);
+  int replanned = 0, turns = 0;
+  for (std::size_t i = 1; i < S.size(); ++i) {
+    if (!(S[i - 1].kind == SegmentKind::lane && S[i].kind == SegmentKind::transition)) continue;
+    ++turns;
+    std::size_t lane_after = i;
+    while (S[lane_after].kind != SegmentKind::lane) ++lane_after;
+    // At the turn's middle.
+    const TrajectorySample& apex = S[(i + lane_after) / 2];
+    const maps::LiveObstacle o = disc("dog", {apex.x_m, apex.y_m}, 0.3);
+    const auto blocked = blocked_at(s.plan, o, p, i - 100);
+    ASSERT_TRUE(blocked);
+    const std::string what = "the turn at sample " + std::to_string(i);
+    // Not as a dodge (not a lane), but as a new way, from 10 m before the lane's end on.
+    EXPECT_FALSE(replanner.dodge(s.plan, i - 100, *blocked, {o}).splice) << what;
+    const ReplanResult r = replanner.reconnect(s.plan, i - 100, *blocked, {o});
+    if (!r.splice) {
+      ADD_FAILURE() << what << ": " << r.why_not;
+      continue;
+    }
+    ++replanned;
+    const Splice& sp = *r.splice;
+    const Trajectory& t = sp.trajectory;
+    ASSERT_NO_THROW(validate(t)) << what;
+    EXPECT_FALSE(sp.dodge);
+    EXPECT_THAT(sp.text, HasSubstr("replanned round 'dog' to lane '"));
+    for (std::size_t k = 0; k < sp.first; ++k) ASSERT_EQ(t.samples[k].t_s, S[k].t_s) << what;
+    EXPECT_GE(sp.first, i - 1) << what << ": it stops after the lane, not in it";
+    EXPECT_EQ(t.samples[sp.first].speed_mps, 0.0) << what << ": the new way starts from rest";
+    for (std::size_t k = sp.first; k <= sp.rejoin; ++k) {
+      ASSERT_GE(maps::obstacle_clearance(o, p.geometry, t.samples[k].pose()), p.safety.obstacle_margin_m) << what << " sample " << k;
+      ASSERT_GE(checker.clearance(t.samples[k].pose()), 0.0) << what << " sample " << k;
+    }
+    for (std::size_t k = sp.rejoin, j = sp.rejoin_old; k < t.samples.size(); ++k, ++j) {
+      ASSERT_EQ(t.samples[k].x_m, S[j].x_m) << what;
+      ASSERT_NEAR(t.samples[k].t_s, S[j].t_s + sp.delay_s, 1e-9) << what;
+    }
+    // Every lane still driven, in the same order.
+    std::vector<int> before, after;
+    for (const TrajectorySample& q : S)
+      if (q.kind == SegmentKind::lane && (before.empty() || before.back() != q.lane_id)) before.push_back(q.lane_id);
+    for (const TrajectorySample& q : t.samples)
+      if (q.kind == SegmentKind::lane && (after.empty() || after.back() != q.lane_id)) after.push_back(q.lane_id);
+    EXPECT_EQ(after, before) << what;
+  }
+  EXPECT_GE(turns, 3);
+  EXPECT_EQ(replanned, turns);
+}
+
+// An obstacle that walks across the headland while the robot turns there,
+// reported every second where it now is: the robot never touches it, and
+// every lane is driven exactly once.
+TEST(Replan, AnObstacleCrossingTheHeadlandIsNeverTouchedAndEveryLaneIsDrivenOnce) {
+  const VehicleProfile p = test::paper_prototype();
+  const Planned& s = setup();
+  const auto& S = s.plan.samples;
+  std::size_t turn = 1;  // the first headland turn
+  while (!(S[turn - 1].kind == SegmentKind::lane && S[turn].kind == SegmentKind::transition)) ++turn;
+  const TrajectorySample& exit = S[turn];
+  const Vec2 out{std::cos(exit.heading_rad), std::sin(exit.heading_rad)}, across{-out.y, out.x};
+  // From 6 m beside the turn, 1.5 m out into the headland, across it at 0.5 m/s.
+  const Vec2 from = Vec2{exit.x_m, exit.y_m} + out * 1.5 - across * 6.0;
+  tracker::RunOptions ro;
+  ro.replanner = std::make_shared<const Replanner>(s.field.layout, p);
+  ro.boundary = s.field.field.boundary;
+  double next_s = S[turn].t_s - 12.0;
+  int reports = 0;
+  ro.obstacles = [&](double t_s, const Pose2&) {
+    std::vector<maps::ObstacleReport> now;
+    if (t_s >= next_s && reports < 25) {
+      now.push_back(maps::disc_obstacle("walker", from + across * (0.5 * reports), 0.3, 2.0));
+      ++reports;
+      next_s += 1.0;
+    }
+    return now;
+  };
+  const tracker::RunResult r = tracker::run_closed_loop(s.plan, p, {"mpc", {}, 0.0, 1}, so_of(1), ro);
+  const tracker::ObstacleRunReport& o = r.obstacles;
+  EXPECT_EQ(reports, 25);
+  EXPECT_GE(o.counts.reconnects, 1u);  // it met the turn: a new way round it at least once
+  EXPECT_EQ(o.collision_steps, 0u);
+  ASSERT_TRUE(o.min_clearance_m);
+  EXPECT_GE(*o.min_clearance_m, p.safety.obstacle_margin_m - 0.1);
+  EXPECT_TRUE(r.metrics.finished);
+  EXPECT_EQ(r.metrics.lanes_completed, r.metrics.lanes_total);
+  RecordProperty("reconnects", static_cast<int>(o.counts.reconnects));
+  RecordProperty("holds", static_cast<int>(o.counts.holds));
+}
+
 // The robot at 1 m/s meets an obstacle that appears 8 m ahead in its lane.
 tracker::RunResult drive_past(double lateral, double radius, std::uint64_t seed) {
   const VehicleProfile p = test::paper_prototype();
@@ -196,7 +298,8 @@ tracker::RunResult drive_past(double lateral, double radius, std::uint64_t seed)
   const tracker::SimOptions so = so_of(seed);
   tracker::RunOptions ro;
   ro.replanner = std::make_shared<const Replanner>(s.field.layout, p);
-  const auto [first, last] = a_lane(s.one_lane);
+  const std::pair<std::size_t, std::size_t> lane_run = a_lane(s.one_lane);
+  const std::size_t first = lane_run.first, last = lane_run.second;
   const TrajectorySample& entry = s.one_lane.samples[first];
   const TrajectorySample& exit = s.one_lane.samples[last];
   const double lane_heading = std::atan2(exit.y_m - entry.y_m, exit.x_m - entry.x_m);  // the entry's own turns in from the headland
@@ -242,18 +345,19 @@ TEST(Replan, InClosedLoopTheRobotRollsRoundAnObstacleNearARowAndStopsForOneInThe
   }
   const tracker::RunResult middle = drive_past(0.0, 0.3, 4);
   EXPECT_EQ(middle.obstacles.counts.dodges, 0u);
-  EXPECT_EQ(middle.obstacles.counts.no_dodge, 1u);
+  EXPECT_EQ(middle.obstacles.counts.not_passed, 1u);
   EXPECT_EQ(middle.obstacles.counts.holds, 1u);
   EXPECT_EQ(middle.obstacles.collision_steps, 0u);
   EXPECT_TRUE(std::any_of(middle.obstacles.events.begin(), middle.obstacles.events.end(),
-                          [](const tracker::ObstacleEvent& e) { return e.text.find("cannot be dodged: lane") != std::string::npos; }));
+                          [](const tracker::ObstacleEvent& e) { return e.text.find("cannot be passed: lane") != std::string::npos; }));
   EXPECT_TRUE(middle.metrics.finished);
 }
 
 TEST(Replan, StreamedToTheFirmwareTheDodgeGoesInWithoutAGapInSetpoints) {
   const VehicleProfile p = test::paper_prototype();
   const Planned& s = setup();
-  const auto [first, last] = a_lane(s.one_lane);
+  const std::pair<std::size_t, std::size_t> lane_run = a_lane(s.one_lane);
+  const std::size_t first = lane_run.first, last = lane_run.second;
   const TrajectorySample& entry = s.one_lane.samples[first];
   const TrajectorySample& exit = s.one_lane.samples[last];
   const Vec2 along =

@@ -266,7 +266,7 @@ def test_with_its_field_an_obstacle_near_a_row_is_dodged_and_one_in_the_middle_i
     near_row = "disc stone %.3f %.3f 0.08 life=120" % (mid["x_m"] + 0.5 * left[0], mid["y_m"] + 0.5 * left[1])
     r = rowpilot.track(plan, prototype, obstacles=[(0.0, near_row)], field=field)
     o = r.obstacles
-    assert o["dodges"] == 1 and o["no_dodge"] == 0 and o["holds"] == 0 and o["held_steps"] == 0
+    assert o["dodges"] == 1 and o["not_passed"] == 0 and o["holds"] == 0 and o["held_steps"] == 0
     assert o["collision_steps"] == 0 and o["min_clearance_m"] >= 0.3 - 0.05
     assert r.finished and r.metrics["lanes_completed"] == r.metrics["lanes_total"]
     assert any(text.startswith("dodging 'stone'") for _, text in o["events"])
@@ -275,8 +275,8 @@ def test_with_its_field_an_obstacle_near_a_row_is_dodged_and_one_in_the_middle_i
     # In the lane's middle there is no room beside it: stopped for, and said why.
     middle = "disc dog %.3f %.3f 0.3 life=40" % (mid["x_m"], mid["y_m"])
     m = rowpilot.track(plan, prototype, obstacles=[(0.0, middle)], field=field).obstacles
-    assert m["dodges"] == 0 and m["no_dodge"] == 1 and m["holds"] == 1 and m["collision_steps"] == 0
-    assert any(re.search(r"cannot be dodged: lane 'lane-00[0-9]' leaves no room beside 'dog'", text) for _, text in m["events"]), m["events"]
+    assert m["dodges"] == 0 and m["not_passed"] == 1 and m["holds"] == 1 and m["collision_steps"] == 0
+    assert any(re.search(r"cannot be passed: lane 'lane-00[0-9]' leaves no room beside 'dog'", text) for _, text in m["events"]), m["events"]
     # A field the trajectory was not planned on is refused.
     vineyard = rowpilot.Field.load(ROOT / "examples/fields/jojos_vineyard.geojson", prototype)
     with pytest.raises(rowpilot.BadInput, match="not the field the plan was planned on"):

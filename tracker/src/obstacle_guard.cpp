@@ -40,8 +40,8 @@ double mean_speed(const WheelStates& wheels) {
 // The dodge leaves the path at least this far beyond where the robot will be
 // when the new path takes effect (its lag and two control periods on).
 constexpr double kDodgeLeadM = 0.2;
-// Dodges tried one after another in one update (obstacles one behind another).
-constexpr int kMaxDodges = 4;
+// Replans tried one after another in one update (obstacles one behind another).
+constexpr int kMaxReplans = 4;
 
 }  // namespace
 
@@ -111,22 +111,27 @@ void ObstacleGuard::report(const maps::ObstacleReport& report, double now_s) {
   log(now_s, "reported: " + maps::describe(report));
 }
 
-void ObstacleGuard::dodge(PathTracker& tracker, double now_s, double speed_mps) {
-  for (int tries = 0; hazard_ && replanner_ && tries < kMaxDodges; ++tries) {
+void ObstacleGuard::replan(PathTracker& tracker, double now_s, double speed_mps) {
+  for (int tries = 0; hazard_ && replanner_ && tries < kMaxReplans; ++tries) {
     const PathReference& path = tracker.path();
+    const planner::Trajectory& plan = path.trajectory();
     const double lead = speed_mps * (tracker.options().lag_s + 2.0 * tracker.options().dt_s) + kDodgeLeadM;
-    planner::DodgeResult d =
-        replanner_->dodge(path.trajectory(), sample_ahead(path, tracker.sample(), lead), hazard_->sample, set_.obstacles());
+    planner::ReplanResult d = replanner_->dodge(plan, sample_ahead(path, tracker.sample(), lead), hazard_->sample, set_.obstacles());
+    // Off the lanes: a new way from a stop the robot can still make before it.
+    if (!d.splice && plan.samples[hazard_->sample].kind != planner::SegmentKind::lane) {
+      const double braking = braking_distance_m(speed_mps, tracker.options().lag_s) + lead;
+      d = replanner_->reconnect(plan, sample_ahead(path, tracker.sample(), braking), hazard_->sample, set_.obstacles());
+    }
     if (d.splice && !tracker.replace_path(std::make_shared<const PathReference>(std::move(d.splice->trajectory)), d.splice->first)) {
-      d.why_not = "the robot is past where the dodge leaves the path";
+      d.why_not = "the robot is past where the new way leaves the path";
       d.splice.reset();
     }
     if (!d.splice) {
-      ++counts_.no_dodge;
-      log(now_s, "obstacle '" + hazard_->obstacle + "' cannot be dodged: " + d.why_not);
+      ++counts_.not_passed;
+      log(now_s, "obstacle '" + hazard_->obstacle + "' cannot be passed: " + d.why_not);
       return;
     }
-    ++counts_.dodges;
+    ++(d.splice->dodge ? counts_.dodges : counts_.reconnects);
     log(now_s, std::move(d.splice->text));
     hazard_ = first_hazard(tracker.path(), tracker.segment(), tracker.sample(), set_.obstacles(), profile_.geometry,
                            profile_.safety.obstacle_margin_m);
@@ -141,7 +146,7 @@ void ObstacleGuard::update(PathTracker& tracker, double now_s, const WheelStates
   const double speed = mean_speed(wheels);
   hazard_ = first_hazard(tracker.path(), tracker.segment(), tracker.sample(), set_.obstacles(), profile_.geometry,
                          profile_.safety.obstacle_margin_m);
-  dodge(tracker, now_s, speed);
+  replan(tracker, now_s, speed);
   if (!hazard_) {
     tracker.hold_at(std::nullopt);
     if (was_held) ++counts_.resumed, log(now_s, "the path ahead is clear: driving on");

@@ -6,6 +6,7 @@
 // (minus the distance to the nearest free cell centre), so it is exact to
 // within one cell of the true Euclidean distance to the shapes.
 
+#include <algorithm>
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -79,6 +80,13 @@ class DistanceField {
   [[nodiscard]] Sample bicubic(Vec2 p_m) const noexcept;
   // Values row-major (y outer), for building a ceres::Grid2D elsewhere.
   [[nodiscard]] const std::vector<double>& values() const noexcept { return values_; }
+  // Lowers the value at a cell to `value_m` if that is smaller: something
+  // added that far away (a distance to a union is the least of the
+  // distances to its parts).
+  void lower(int ix, int iy, double value_m) noexcept {
+    double& v = values_[spec_.index(ix, iy)];
+    v = std::min(v, value_m);
+  }
 
  private:
   GridSpec spec_;

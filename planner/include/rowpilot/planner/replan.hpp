@@ -1,6 +1,7 @@
 #pragma once
 // Replanning a plan while the robot drives it, round an obstacle reported on
-// the way (maps/live_obstacles.hpp): a crab dodge within the lane. Where the
+// the way (maps/live_obstacles.hpp): a crab dodge within a lane, or a new way
+// from where the robot stops in a headland to the next lane. Where the
 // obstacle leaves room between itself and the rows, the robot rolls from
 // its straight wheels into a crab ramp, shifts sideways by the smallest
 // offset that keeps the obstacle margin, drives past at that offset with its
@@ -15,8 +16,16 @@
 // plan's, unchanged, so a tracker that is driving them swaps the path under
 // the robot without a stop (tracker::PathTracker::replace_path). Costs one
 // pass over the lane's samples and a copy of the plan: no search.
+//
+// An obstacle on a headland turn or a transit is replanned round instead
+// (reconnect): from the sample where the robot stops for it (at rest) to
+// the next lane's entry (or the plan's end), with the transition planner
+// (its analytic families, then OMPL) on a copy of the layout's distance
+// field with the obstacles stamped in, grown by the margin. The lane after
+// is re-timed from rest; the rest of the plan is kept, shifted in time.
 
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
@@ -37,6 +46,10 @@ struct DodgeOptions {
   std::optional<double> obstacle_margin_m;
   double offset_step_m = 0.05;  // the sideways offsets tried, smallest first
   MotionLimits limits;          // the plan's (the crab ramps are sized with them)
+  // The reconnect's OMPL search, when no analytic transition is free: its
+  // budget in collision checks and its seed (deterministic, as the plan's).
+  std::size_t ompl_collision_checks = 20000;
+  std::uint64_t seed = 1;
 };
 
 // A plan with a stretch replaced.
@@ -56,9 +69,10 @@ struct Splice {
   double delay_s = 0.0;   // how much later the rest of the plan ends
   std::string obstacle;   // the id of the obstacle dodged
   std::string text;       // "dodging 'rock' 0.45 m to the left in lane 'lane-037': ..."
+  bool dodge = true;      // a dodge in a lane; false: a reconnect (offset and crab unset)
 };
 
-struct DodgeResult {
+struct ReplanResult {
   std::optional<Splice> splice;
   std::string why_not;  // when there is none: why ("lane 'lane-037' is too narrow: ...")
 };
@@ -77,8 +91,20 @@ class Replanner {
   // dodged; anything else, no room between the obstacle and the rows, or
   // no room along the lane before the obstacle or before the lane's end,
   // gives the reason instead. Never throws for a plan that validates.
-  [[nodiscard]] DodgeResult dodge(const Trajectory& plan, std::size_t earliest, std::size_t blocked,
-                                  const std::vector<maps::LiveObstacle>& obstacles) const;
+  [[nodiscard]] ReplanResult dodge(const Trajectory& plan, std::size_t earliest, std::size_t blocked,
+                                   const std::vector<maps::LiveObstacle>& obstacles) const;
+
+  // A new way round whatever blocks `plan` at sample `blocked` (a headland
+  // turn or a transit): the robot stops at the last sample before it, no
+  // earlier than `earliest` (where it can still stop: its braking distance
+  // on), whose footprint is clear of the grown obstacles, and drives from
+  // rest to the entry of the next lane, or to the plan's end. Refused with
+  // the reason when no such stop lies between the lane before and the
+  // obstacle (a lane's rest would be lost), when the obstacle stands at the
+  // next lane's entry, when that lane is driven in reverse, and when the
+  // transition planner finds no way. Never throws for a plan that validates.
+  [[nodiscard]] ReplanResult reconnect(const Trajectory& plan, std::size_t earliest, std::size_t blocked,
+                                       const std::vector<maps::LiveObstacle>& obstacles) const;
 
   [[nodiscard]] double obstacle_margin_m() const noexcept { return margin_; }
 

@@ -11,9 +11,12 @@
 // With a replanner (set_replanner), an obstacle in a lane is dodged first
 // where the lane leaves room (planner/replan.hpp): the dodge is spliced into
 // the path the tracker drives, from a point the robot has not reached yet,
-// and the robot drives round without stopping. Where it cannot be dodged
-// (no room beside it, too close, not in a lane), the guard stops the robot
-// before it as without one, and says why.
+// and the robot drives round without stopping. One on a headland turn or a
+// transit, reported while the robot can still stop before it, gets a new
+// way from that stop to the next lane (Replanner::reconnect), spliced in
+// the same way. Where neither works (no room beside it, too close, a lane
+// it would cut short), the guard stops the robot before it as without
+// one, and says why.
 
 #include <cstddef>
 #include <memory>
@@ -55,13 +58,14 @@ struct ObstacleEvent {
 };
 
 struct ObstacleCounts {
-  std::size_t reported = 0;   // reports applied
-  std::size_t refused = 0;    // reports refused (not valid, outside the field)
-  std::size_t holds = 0;      // times a hold point was set on a clear path
-  std::size_t too_close = 0;  // of them, inside the braking distance
-  std::size_t resumed = 0;    // times the path ahead came clear again
-  std::size_t dodges = 0;     // dodges spliced into the path (with a replanner)
-  std::size_t no_dodge = 0;   // hazards the replanner could not dodge (then held)
+  std::size_t reported = 0;    // reports applied
+  std::size_t refused = 0;     // reports refused (not valid, outside the field)
+  std::size_t holds = 0;       // times a hold point was set on a clear path
+  std::size_t too_close = 0;   // of them, inside the braking distance
+  std::size_t resumed = 0;     // times the path ahead came clear again
+  std::size_t dodges = 0;      // dodges spliced into the path (with a replanner)
+  std::size_t reconnects = 0;  // new ways round one off the lanes (with a replanner)
+  std::size_t not_passed = 0;  // hazards the replanner could neither dodge nor pass (then held)
 };
 
 class ObstacleGuard {
@@ -92,8 +96,8 @@ class ObstacleGuard {
 
  private:
   void log(double t_s, std::string text);
-  // Replaces the tracker's path with dodges round the hazard, while the replanner finds one.
-  void dodge(PathTracker& tracker, double now_s, double speed_mps);
+  // Replaces the tracker's path with dodges or new ways round the hazard, while the replanner finds one.
+  void replan(PathTracker& tracker, double now_s, double speed_mps);
   VehicleProfile profile_;
   std::shared_ptr<const planner::Replanner> replanner_;
   maps::ObstacleSet set_;
