@@ -4,7 +4,8 @@ closed-loop simulation: each appears on the plan at a random distance ahead
 of the robot's footprint (beyond the braking distance plus the margin), a
 disc of random size up to --offset (0.25 m) off the path, and is cleared
 once the robot has stood before it for 3 s. With --dodge the robot dodges
-an obstacle in a lane where the lane leaves room (the field's rows checked).
+an obstacle in a lane where the lane leaves room (the field's rows checked)
+and takes a new way round one on a headland turn or a transit.
 Prints the clearance the robot kept from each, the stops and dodges, and
 the lanes it completed, and draws where each obstacle stood.
 
@@ -137,7 +138,7 @@ def main():
     dodged = [o for o in done if not o["stopped"] and o["on_path"]]
     least = np.array([o["least"] for o in stopped]) if stopped else np.zeros(0)
     o = run.obstacles
-    print("appearances: %d (%d reported, %d refused); stopped before %d, dodged %d on the path, passed %d beside it" %
+    print("appearances: %d (%d reported, %d refused); stopped before %d, went round %d on the path, passed %d beside it" %
           (len(done), o["reported"], o["refused"], len(stopped), len(dodged), len(done) - len(stopped) - len(dodged)))
     print("collisions: %d steps touching an obstacle; %d inside the braking distance" % (o["collision_steps"], o["too_close"]))
     if len(least):
@@ -145,9 +146,9 @@ def main():
               (least.min(), np.median(least), least.max(), margin))
     if dodged:
         passing = np.array([d["least"] for d in dodged])
-        print("clearance passing a dodged one: min %.3f m, median %.3f m (margin %.2f m); %d dodges spliced, %d not dodgeable "
-              "(%d of those in a lane)" % (passing.min(), np.median(passing), margin, o["dodges"], o["not_passed"],
-                                           sum(1 for s in stopped if s["lane"])))
+        print("clearance going round one: min %.3f m, median %.3f m (margin %.2f m); %d dodges and %d new ways spliced, %d "
+              "not passed (%d of the stops in a lane)" % (passing.min(), np.median(passing), margin, o["dodges"], o["reconnects"],
+                                                          o["not_passed"], sum(1 for s in stopped if s["lane"])))
     m = run.metrics
     print("lanes completed: %d of %d; finished: %s; %.0f s (%d steps held)" %
           (m["lanes_completed"], m["lanes_total"], run.finished, m["time_s"], o["held_steps"]))
@@ -164,12 +165,12 @@ def main():
         ax.add_patch(plt.Circle(ob["centre"], ob["radius"], color=colour, alpha=0.8))
         ax.plot(*ob["centre"], "o", ms=4, color=colour)
     ax.plot([], [], "o", color="tab:green", label="stopped the margin before it")
-    ax.plot([], [], "o", color="tab:purple", label="dodged, the margin kept")
+    ax.plot([], [], "o", color="tab:purple", label="gone round (a dodge or a new way), the margin kept")
     ax.plot([], [], "o", color="0.5", label="beside the path (passed)")
     ax.set_aspect("equal")
     ax.set_xlabel("east (m)")
     ax.set_ylabel("north (m)")
-    ax.set_title("%d obstacles appearing ahead: %d stops, %d dodges, %d collisions, %d of %d lanes" %
+    ax.set_title("%d obstacles appearing ahead: %d stops, %d gone round, %d collisions, %d of %d lanes" %
                  (len(done), len(stopped), len(dodged), o["collision_steps"], m["lanes_completed"], m["lanes_total"]))
     ax.legend(loc="upper right")
     fig.savefig(a.out, dpi=110, bbox_inches="tight")

@@ -47,7 +47,7 @@ def test_obstacle_trials_stop_before_every_obstacle_and_complete_the_field(tmp_p
                           "--dodge", "--offset", "0.6", "--out", out, tmp_path=tmp_path)
     assert "collisions: 0 steps touching an obstacle" in printed
     assert "lanes completed: 3 of 3; finished: True" in printed
-    counts = re.search(r"stopped before (\d+), dodged (\d+) on the path, passed (\d+) beside it", printed)
+    counts = re.search(r"stopped before (\d+), went round (\d+) on the path, passed (\d+) beside it", printed)
     assert counts and sum(int(c) for c in counts.groups()) == 6
 
 
