@@ -220,16 +220,13 @@ std::optional<std::size_t> next_lane_sample(const std::vector<TrajectorySample>&
   return std::nullopt;
 }
 
-// The plan's metadata, without samples.
-Trajectory like(const Trajectory& plan) {
-  Trajectory t;
-  t.vehicle = plan.vehicle;
-  t.origin_lat_deg = plan.origin_lat_deg;
-  t.origin_lon_deg = plan.origin_lon_deg;
-  t.field = plan.field;
-  t.lanes = plan.lanes;
-  t.skipped_lanes = plan.skipped_lanes;
-  return t;
+// No replan, and why.
+ReplanResult refused(std::string why) { return {std::nullopt, std::move(why)}; }
+
+// A lane of the plan as messages name it: 'lane-037', or #37 when the plan has no lane list.
+std::string lane_label(const Trajectory& plan, int lane) {
+  return lane >= 0 && static_cast<std::size_t>(lane) < plan.lanes.size() ? "'" + plan.lanes[static_cast<std::size_t>(lane)] + "'"
+                                                                         : "#" + std::to_string(lane);
 }
 
 // `plan` with samples [a, c] replaced by `stretch` (which starts at the
@@ -238,7 +235,7 @@ Trajectory like(const Trajectory& plan) {
 Splice splice(const Trajectory& plan, std::size_t a, std::size_t c, const std::vector<TrajectorySample>& stretch) {
   const auto& S = plan.samples;
   Splice sp;
-  sp.trajectory = like(plan);
+  sp.trajectory = without_samples(plan);
   Trajectory& t = sp.trajectory;
   t.samples.reserve(S.size() + stretch.size());
   t.samples.insert(t.samples.end(), S.begin(), S.begin() + static_cast<std::ptrdiff_t>(a));
@@ -273,18 +270,12 @@ Replanner::Replanner(const maps::FieldLayout& layout, const VehicleProfile& vehi
 ReplanResult Replanner::dodge(const Trajectory& plan, std::size_t earliest, std::size_t blocked,
                               const std::vector<maps::LiveObstacle>& obstacles) const {
   const auto& S = plan.samples;
-  ReplanResult result;
-  const auto refuse = [&](std::string why) {
-    result.why_not = std::move(why);
-    return result;
-  };
-  if (blocked >= S.size() || obstacles.empty()) return refuse("nothing blocks the plan there");
+  if (blocked >= S.size() || obstacles.empty()) return refused("nothing blocks the plan there");
   const TrajectorySample& hit = S[blocked];
   const int lane = hit.lane_id;
-  if (hit.kind != SegmentKind::lane || lane < 0) return refuse("it blocks a " + std::string(to_string(hit.kind)) + ", not a lane");
-  const std::string lane_name = static_cast<std::size_t>(lane) < plan.lanes.size() ? "'" + plan.lanes[static_cast<std::size_t>(lane)] + "'"
-                                                                                   : "#" + std::to_string(lane);
-  if (!plain_lane_sample(hit, lane)) return refuse("lane " + lane_name + " is not driven forwards on straight wheels there");
+  if (hit.kind != SegmentKind::lane || lane < 0) return refused("it blocks a " + std::string(to_string(hit.kind)) + ", not a lane");
+  const std::string lane_name = lane_label(plan, lane);
+  if (!plain_lane_sample(hit, lane)) return refused("lane " + lane_name + " is not driven forwards on straight wheels there");
 
   // The stretch of the lane around the blocked sample that a dodge may replace.
   std::size_t first = blocked, last = blocked;
@@ -303,7 +294,7 @@ ReplanResult Replanner::dodge(const Trajectory& plan, std::size_t earliest, std:
   // The run of blocked samples from `blocked` on, in the frame of the lane there.
   const LaneFrame frame(hit);
   const maps::LiveObstacle* obstacle = probe.first_within(hit.pose(), margin_ + sweep_slack);
-  if (obstacle == nullptr) return refuse("sample " + std::to_string(blocked) + " is clear of every obstacle");
+  if (obstacle == nullptr) return refused("sample " + std::to_string(blocked) + " is clear of every obstacle");
   const double blocked_from = 0.0;  // the frame's origin
   const double blocked_to = blocked_run_end(S, blocked, last, frame, probe, margin_ + sweep_slack);
 
@@ -314,11 +305,11 @@ ReplanResult Replanner::dodge(const Trajectory& plan, std::size_t earliest, std:
       frame, hit.heading_rad, {blocked_from - spacing, blocked_to + spacing}, 0.5 * spacing, room, options_.offset_step_m, obstacle->centre,
       [&](const Pose2& pose) { return checker_.clearance(pose) >= 0.0 && obstacle_clear(pose, margin_ + sweep_slack); });
   if (!offset) {
-    return refuse("lane " + lane_name + " leaves no room beside '" + obstacle->id + "': no sideways offset up to " + fixed(room, 2) +
-                  " m (its corridor) passes it " + fixed(margin_, 2) + " m clear without touching the rows");
+    return refused("lane " + lane_name + " leaves no room beside '" + obstacle->id + "': no sideways offset up to " + fixed(room, 2) +
+                   " m (its corridor) passes it " + fixed(margin_, 2) + " m clear without touching the rows");
   }
   const std::optional<Maneuver> in = shortest_shift(model_, *offset);
-  if (!in) return refuse("no crab shift of " + fixed(*offset, 2) + " m within the steering's limits");
+  if (!in) return refused("no crab shift of " + fixed(*offset, 2) + " m within the steering's limits");
   const Maneuver out = mirrored(*in);
   const double shift_m = end_pose({}, *in).x_m;
   const double earliest_station = frame.station(S[std::max(first, std::min(earliest, S.size() - 1))]);
@@ -331,14 +322,14 @@ ReplanResult Replanner::dodge(const Trajectory& plan, std::size_t earliest, std:
       std::size_t a = blocked;
       while (a > first && frame.station(S[a]) > leave_by) --a;
       if (frame.station(S[a]) > leave_by + 1e-9 || a < earliest) {
-        if (!last_why.empty()) return refuse(last_why);  // what a tighter dodge met
-        return refuse("'" + obstacle->id + "' is too close: the dodge needs " + fixed(blocked_from - leave_by, 2) + " m before it, " +
-                      fixed(std::max(0.0, blocked_from - earliest_station), 2) + " m are left");
+        if (!last_why.empty()) return refused(last_why);  // what a tighter dodge met
+        return refused("'" + obstacle->id + "' is too close: the dodge needs " + fixed(blocked_from - leave_by, 2) + " m before it, " +
+                       fixed(std::max(0.0, blocked_from - earliest_station), 2) + " m are left");
       }
       std::size_t c = blocked;
       while (c < last && frame.station(S[c]) < blocked_to + widen + shift_m) ++c;
       if (frame.station(S[c]) < blocked_to + widen + shift_m - 1e-9) {
-        return refuse("no room to shift back before lane " + lane_name + " ends");
+        return refused("no room to shift back before lane " + lane_name + " ends");
       }
       // The lane must run straight under it: the dodge keeps its heading.
       const LaneFrame chord(S[a]);
@@ -347,7 +338,7 @@ ReplanResult Replanner::dodge(const Trajectory& plan, std::size_t earliest, std:
         straight_lane =
             std::abs(chord.lateral(S[i])) <= kStraightM && std::abs(angle_diff(S[i].heading_rad, S[a].heading_rad)) <= kStraightRad;
       }
-      if (!straight_lane) return refuse("lane " + lane_name + " bends under the dodge");
+      if (!straight_lane) return refused("lane " + lane_name + " bends under the dodge");
       const double along = chord.station(S[c]);
       const double middle = along - run_up - 2.0 * shift_m;
       Maneuver m;
@@ -371,7 +362,7 @@ ReplanResult Replanner::dodge(const Trajectory& plan, std::size_t earliest, std:
       append_rolled(stretch, m, spacing);
       const TrajectorySample& end = S[c];
       if (std::hypot(stretch.back().x_m - end.x_m, stretch.back().y_m - end.y_m) > 2.0 * kStraightM) {
-        return refuse("the dodge does not come back onto lane " + lane_name);
+        return refused("the dodge does not come back onto lane " + lane_name);
       }
       {
         TrajectorySample& back = stretch.back();
@@ -394,22 +385,16 @@ ReplanResult Replanner::dodge(const Trajectory& plan, std::size_t earliest, std:
       sp.text = "dodging '" + obstacle->id + "' " + fixed(std::abs(*offset), 2) + " m to the " + side_of(*offset) + " in lane " +
                 lane_name + ": a crab shift at " + fixed(rad_to_deg(std::abs(sp.crab_rad)), 0) + " deg, " + fixed(middle, 2) +
                 " m past it and back, " + fixed(sp.length_m, 2) + " m from " + fixed(sp.ahead_m, 2) + " m on, " + fixed(dt, 2) + " s later";
-      result.splice = std::move(sp);
-      return result;
+      return {std::move(sp), {}};
     }
   }
-  return refuse(last_why);
+  return refused(last_why);
 }
 
 ReplanResult Replanner::reconnect(const Trajectory& plan, std::size_t earliest, std::size_t blocked,
                                   const std::vector<maps::LiveObstacle>& obstacles) const {
   const auto& S = plan.samples;
-  ReplanResult result;
-  const auto refuse = [&](std::string why) {
-    result.why_not = std::move(why);
-    return result;
-  };
-  if (blocked >= S.size() || earliest >= blocked || obstacles.empty()) return refuse("nothing blocks the plan there");
+  if (blocked >= S.size() || earliest >= blocked || obstacles.empty()) return refused("nothing blocks the plan there");
   const Geometry& geometry = vehicle_.geometry;
   const maps::LiveObstacle* obstacle = nullptr;
   for (const maps::LiveObstacle& o : obstacles) {
@@ -418,16 +403,13 @@ ReplanResult Replanner::reconnect(const Trajectory& plan, std::size_t earliest, 
       obstacle = &o;
   }
   const std::string id = "'" + obstacle->id + "'";
-  const auto lane_name = [&](int lane) {
-    return lane >= 0 && static_cast<std::size_t>(lane) < plan.lanes.size() ? "'" + plan.lanes[static_cast<std::size_t>(lane)] + "'"
-                                                                           : "#" + std::to_string(lane);
-  };
-  if (S[blocked].kind == SegmentKind::lane) return refuse("it blocks lane " + lane_name(S[blocked].lane_id));
+  const auto lane_name = [&](int lane) { return lane_label(plan, lane); };
+  if (S[blocked].kind == SegmentKind::lane) return refused("it blocks lane " + lane_name(S[blocked].lane_id));
   // To the next lane's entry, or to the plan's end.
   const std::optional<std::size_t> lane = next_lane_sample(S, blocked);
   const std::size_t to = lane.value_or(S.size() - 1);
   const TrajectorySample& target = S[to];
-  if (target.direction != DrivingDirection::forward) return refuse("lane " + lane_name(target.lane_id) + " is driven in reverse");
+  if (target.direction != DrivingDirection::forward) return refused("lane " + lane_name(target.lane_id) + " is driven in reverse");
   const std::string to_name = lane ? "lane " + lane_name(target.lane_id) : std::string("the plan's end");
 
   // The obstacles in the distance field, grown so that a free footprint
@@ -436,7 +418,7 @@ ReplanResult Replanner::reconnect(const Trajectory& plan, std::size_t earliest, 
   const double grow = std::max(0.0, margin_ + kSweepSlackM - checker_.margin_m());
   const maps::DistanceField stamped = with_obstacles(*distance_, obstacles, grow, checker_.half_diagonal_m() + 1.0);
   const maps::FootprintChecker checker(stamped, geometry, checker_.margin_m(), low_crop_);
-  if (!checker.free(target.pose())) return refuse(id + " stands where " + to_name + " begins: it waits there");
+  if (!checker.free(target.pose())) return refused(id + " stands where " + to_name + " begins: it waits there");
   // Where to stop and leave the plan: the first sample after the lane
   // before it (whose rest would be lost) and no earlier than the robot can
   // stop, free of the grown obstacles, driven forwards and not pivoting:
@@ -451,7 +433,7 @@ ReplanResult Replanner::reconnect(const Trajectory& plan, std::size_t earliest, 
     if (q.direction == DrivingDirection::forward && q.mode != SteeringMode::pivot && checker.free(q.pose())) stop = i;
   }
   if (!stop) {
-    return refuse("the robot cannot stop clear of " + id + " after its lane and before it (it stops where it can and waits)");
+    return refused("the robot cannot stop clear of " + id + " after its lane and before it (it stops where it can and waits)");
   }
   const std::size_t from = *stop;
 
@@ -480,7 +462,7 @@ ReplanResult Replanner::reconnect(const Trajectory& plan, std::size_t earliest, 
     topt.ompl_box_margin_m = 0.0, topt.guided = true, topt.ompl_collision_checks = 10 * options_.ompl_collision_checks;
     found = plan_transition(request, model, &checker, topt);
   }
-  if (!found.chosen) return refuse("no way round " + id + " to " + to_name + ": " + found.reason);
+  if (!found.chosen) return refused("no way round " + id + " to " + to_name + ": " + found.reason);
   const Candidate& way = found.candidates[*found.chosen];
 
   // Its samples from the stop, at rest, to the target.
@@ -493,7 +475,7 @@ ReplanResult Replanner::reconnect(const Trajectory& plan, std::size_t earliest, 
   std::vector<TrajectorySample> stretch = std::move(t.samples);
   if (std::hypot(stretch.back().x_m - target.x_m, stretch.back().y_m - target.y_m) > 0.02 ||
       std::abs(angle_diff(stretch.back().heading_rad, target.heading_rad)) > 0.01) {
-    return refuse("the way round " + id + " does not end where " + to_name + " begins");
+    return refused("the way round " + id + " does not end where " + to_name + " begins");
   }
   stretch.back().x_m = target.x_m, stretch.back().y_m = target.y_m, stretch.back().heading_rad = target.heading_rad;
   // The lane after, from rest, until it meets the plan's speed (up to 30 m in).
@@ -513,13 +495,13 @@ ReplanResult Replanner::reconnect(const Trajectory& plan, std::size_t earliest, 
       c = k;
       timed = true;
     }
-    if (!timed) return refuse("the lane after the way round " + id + " cannot be driven into from rest");
+    if (!timed) return refused("the lane after the way round " + id + " cannot be driven into from rest");
   }
   // Checked against the obstacles themselves, with the margin.
   for (const TrajectorySample& q : stretch) {
     for (const maps::LiveObstacle& o : obstacles) {
       if (maps::obstacle_clearance(o, geometry, q.pose()) < margin_)
-        return refuse("the way round " + id + " comes within the margin of it");
+        return refused("the way round " + id + " comes within the margin of it");
     }
   }
   Splice sp = splice(plan, from, c, stretch);
@@ -529,8 +511,7 @@ ReplanResult Replanner::reconnect(const Trajectory& plan, std::size_t earliest, 
   sp.text = "replanned round " + id + " to " + to_name + ": " + std::string(to_string(way.family)) +
             (way.variant.empty() ? "" : " (" + way.variant + ")") + ", " + fixed(way.length_m, 2) + " m from a stop " +
             fixed(sp.ahead_m, 2) + " m on, " + fixed(sp.delay_s, 1) + " s " + (sp.delay_s >= 0.0 ? "later" : "sooner");
-  result.splice = std::move(sp);
-  return result;
+  return {std::move(sp), {}};
 }
 
 }  // namespace rowpilot::planner

@@ -199,13 +199,7 @@ Drive join_pieces(const std::vector<Piece>& pieces, std::size_t first, std::size
 }  // namespace
 
 Trajectory assemble(const Trajectory& like, const std::vector<Piece>& pieces, const MotionModel& model, double lane_speed) {
-  Trajectory out;
-  out.vehicle = like.vehicle;
-  out.origin_lat_deg = like.origin_lat_deg;
-  out.origin_lon_deg = like.origin_lon_deg;
-  out.field = like.field;
-  out.lanes = like.lanes;
-  out.skipped_lanes = like.skipped_lanes;
+  Trajectory out = without_samples(like);
   WheelAngles wheels{};
   double t0 = like.samples.empty() ? 0.0 : like.samples.front().t_s;
   double s0 = like.samples.empty() ? 0.0 : like.samples.front().s_m;

@@ -83,4 +83,15 @@ void validate(const Trajectory& t) {
   }
 }
 
+Trajectory without_samples(const Trajectory& trajectory) {
+  Trajectory t;
+  t.vehicle = trajectory.vehicle;
+  t.origin_lat_deg = trajectory.origin_lat_deg;
+  t.origin_lon_deg = trajectory.origin_lon_deg;
+  t.field = trajectory.field;
+  t.lanes = trajectory.lanes;
+  t.skipped_lanes = trajectory.skipped_lanes;
+  return t;
+}
+
 }  // namespace rowpilot::planner

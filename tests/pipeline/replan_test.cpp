@@ -88,6 +88,18 @@ std::pair<std::size_t, std::size_t> a_lane(const Trajectory& t) {
   return {best_first, best_last};
 }
 
+// The middle of that stretch, and the direction to its left.
+struct LaneMiddle {
+  std::size_t first, last;
+  const TrajectorySample& mid;
+  Vec2 left;
+};
+LaneMiddle lane_middle(const Trajectory& t) {
+  const auto [first, last] = a_lane(t);
+  const TrajectorySample& mid = t.samples[(first + last) / 2];
+  return {first, last, mid, {-std::sin(mid.heading_rad), std::cos(mid.heading_rad)}};
+}
+
 void check_splice(const Trajectory& old, const Splice& sp, const maps::LiveObstacle& o, const VehicleProfile& p, const std::string& what) {
   const Trajectory& t = sp.trajectory;
   ASSERT_NO_THROW(validate(t)) << what;
@@ -129,10 +141,10 @@ TEST(Replan, EveryDodgeKeepsTheMarginLeavesAndRejoinsThePlanAndTheSteeringFollow
   const VehicleProfile p = test::paper_prototype();
   const Planned& s = setup();
   const Replanner replanner(s.field.layout, p);
-  const std::pair<std::size_t, std::size_t> lane_run = a_lane(s.plan);
-  const std::size_t first = lane_run.first, last = lane_run.second;
-  const TrajectorySample& mid = s.plan.samples[(first + last) / 2];
-  const Vec2 along{std::cos(mid.heading_rad), std::sin(mid.heading_rad)}, left{-along.y, along.x};
+  const LaneMiddle m = lane_middle(s.plan);
+  const std::size_t first = m.first;
+  const TrajectorySample& mid = m.mid;
+  const Vec2 left = m.left;
   int dodged = 0, refused = 0;
   for (const double lateral : {-0.55, -0.45, -0.3, -0.15, 0.0, 0.15, 0.3, 0.45, 0.55}) {
     for (const double radius : {0.05, 0.1, 0.2, 0.3}) {
@@ -166,10 +178,10 @@ TEST(Replan, TooCloseAndOutsideALaneAreRefusedWithTheReason) {
   const VehicleProfile p = test::paper_prototype();
   const Planned& s = setup();
   const Replanner replanner(s.field.layout, p);
-  const std::pair<std::size_t, std::size_t> lane_run = a_lane(s.plan);
-  const std::size_t first = lane_run.first, last = lane_run.second;
-  const TrajectorySample& mid = s.plan.samples[(first + last) / 2];
-  const Vec2 along{std::cos(mid.heading_rad), std::sin(mid.heading_rad)}, left{-along.y, along.x};
+  const LaneMiddle m = lane_middle(s.plan);
+  const std::size_t first = m.first, last = m.last;
+  const TrajectorySample& mid = m.mid;
+  const Vec2 left = m.left;
   const maps::LiveObstacle o = disc("stone", Vec2{mid.x_m, mid.y_m} + left * 0.5, 0.05);
   const std::size_t blocked = *blocked_at(s.plan, o, p, first);
   EXPECT_TRUE(replanner.dodge(s.plan, first + 1, blocked, {o}).splice);

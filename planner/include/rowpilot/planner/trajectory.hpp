@@ -86,6 +86,10 @@ struct Trajectory {
   [[nodiscard]] double length_m() const noexcept { return samples.empty() ? 0.0 : samples.back().s_m - samples.front().s_m; }
 };
 
+// The same plan without its samples: its vehicle, origin, field, lanes and
+// skipped lanes (what a re-timed or spliced trajectory keeps).
+[[nodiscard]] Trajectory without_samples(const Trajectory& trajectory);
+
 // Checks what every consumer relies on: at least one sample, all values
 // finite, t and s non-decreasing, speeds >= 0, headings and crab angles in
 // (-pi, pi]. Throws rowpilot::Error (bad_input) naming the sample and field.
