@@ -29,6 +29,7 @@
 #include "rowpilot/tracker/obstacle_guard.hpp"
 #include "rowpilot/tracker/run.hpp"
 #include "support/test_data.hpp"
+#include "tracker/actuator_checks.hpp"
 
 namespace rowpilot::planner {
 namespace {
@@ -299,6 +300,7 @@ TEST(Replan, AnObstacleCrossingTheHeadlandIsNeverTouchedAndEveryLaneIsDrivenOnce
   EXPECT_GE(*o.min_clearance_m, p.safety.obstacle_margin_m - 0.1);
   EXPECT_TRUE(r.metrics.finished);
   EXPECT_EQ(r.metrics.lanes_completed, r.metrics.lanes_total);
+  EXPECT_TRUE(tracker::checks::SetpointsWithinActuators(r, p, 0.02));
   RecordProperty("reconnects", static_cast<int>(o.counts.reconnects));
   RecordProperty("holds", static_cast<int>(o.counts.holds));
 }
@@ -344,6 +346,7 @@ TEST(Replan, InClosedLoopTheRobotRollsRoundAnObstacleNearARowAndStopsForOneInThe
     EXPECT_GE(*o.min_clearance_m, margin - 0.05) << seed;  // the margin, less the tracking error
     EXPECT_TRUE(r.metrics.finished) << seed;
     EXPECT_EQ(r.metrics.lanes_completed, r.metrics.lanes_total) << seed;
+    EXPECT_TRUE(tracker::checks::SetpointsWithinActuators(r, p, 0.02)) << seed;  // through the splice too
     // The tracker follows the spliced path as closely as the plan's own lanes: while it dodges, and over the run.
     const tracker::RunResult plain = tracker::run_closed_loop(setup().one_lane, p, {"mpc", {}, 0.0, seed}, so_of(seed), {});
     EXPECT_LE(r.metrics.cross_track_rms_m, plain.metrics.cross_track_rms_m + 0.005) << seed;
